@@ -1,0 +1,149 @@
+//! Loading library files: read (bounded), raw stage, validated model, with every referenced file
+//! loaded once and checked against what refers to it.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
+
+use crate::build::{Checker, Resolve, build_document};
+use crate::diag::Diagnostics;
+use crate::library::{Library, LibraryRefError};
+use crate::model::Document;
+use crate::raw::{RawCx, RawDocument};
+use crate::registry::Registry;
+use crate::xml::{self, Element, Limits};
+
+/// References are followed this many files deep; beyond, a file is only checked to exist.
+pub const MAX_REFERENCE_DEPTH: usize = 16;
+
+#[derive(Debug)]
+enum Entry {
+    /// Being loaded further up the stack: a reference cycle, which is allowed (ELs re-add Actions).
+    Loading,
+    Done(Option<Rc<Document>>),
+}
+
+/// Loads and validates library files, remembering each file's outcome.
+#[derive(Debug)]
+pub struct Loader<'r> {
+    library: Library,
+    registry: &'r Registry,
+    limits: Limits,
+    cache: HashMap<PathBuf, Entry>,
+    diags: Diagnostics,
+    depth: usize,
+}
+
+impl<'r> Loader<'r> {
+    pub fn new(library: Library, registry: &'r Registry) -> Self {
+        Self {
+            library,
+            registry,
+            limits: Limits::DEFAULT,
+            cache: HashMap::new(),
+            diags: Diagnostics::new(),
+            depth: 0,
+        }
+    }
+
+    pub fn with_limits(mut self, limits: Limits) -> Self {
+        self.limits = limits;
+        self
+    }
+
+    pub fn library(&self) -> &Library {
+        &self.library
+    }
+
+    /// Every problem found so far, in every file loaded.
+    pub fn diagnostics(&self) -> &Diagnostics {
+        &self.diags
+    }
+
+    pub fn into_diagnostics(self) -> Diagnostics {
+        self.diags
+    }
+
+    /// Loads one file; `None` when it has problems (they are in [`Self::diagnostics`]).
+    pub fn load_file(&mut self, path: &Path) -> Option<Rc<Document>> {
+        let key = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+        match self.cache.get(&key) {
+            Some(Entry::Done(doc)) => return doc.clone(),
+            Some(Entry::Loading) => return None,
+            None => {}
+        }
+        self.cache.insert(key.clone(), Entry::Loading);
+        let doc = match xml::read_file(path, &self.limits) {
+            Ok(root) => self.build(path, &root).map(Rc::new),
+            Err(e) => {
+                self.diags.push(path, e.pos(), e.to_string());
+                None
+            }
+        };
+        self.cache.insert(key, Entry::Done(doc.clone()));
+        doc
+    }
+
+    /// Loads a document held in memory, reporting against `file`.
+    pub fn load_bytes(&mut self, file: &Path, bytes: &[u8]) -> Option<Document> {
+        match xml::parse(bytes, &self.limits) {
+            Ok(root) => self.build(file, &root),
+            Err(e) => {
+                self.diags.push(file, e.pos(), e.to_string());
+                None
+            }
+        }
+    }
+
+    fn build(&mut self, file: &Path, root: &Element) -> Option<Document> {
+        let mut local = Diagnostics::new();
+        let raw = RawDocument::from_root(
+            root,
+            &mut RawCx {
+                file,
+                diags: &mut local,
+            },
+        );
+        let registry = self.registry;
+        let doc = raw.and_then(|raw| {
+            build_document(
+                &raw,
+                &mut Checker {
+                    file,
+                    diags: &mut local,
+                    registry,
+                    resolver: self,
+                },
+            )
+        });
+        let ok = local.is_empty();
+        self.diags.extend(local);
+        doc.filter(|_| ok)
+    }
+}
+
+impl Resolve for Loader<'_> {
+    fn resolve(&mut self, reference: &str) -> Result<Option<Rc<Document>>, LibraryRefError> {
+        let path = self.library.resolve(reference)?;
+        if self.depth >= MAX_REFERENCE_DEPTH {
+            return Ok(None);
+        }
+        self.depth += 1;
+        let doc = self.load_file(&path);
+        self.depth -= 1;
+        Ok(doc)
+    }
+}
+
+/// Loads one file and everything it references; the document, or every problem found.
+pub fn load(
+    path: &Path,
+    library: Library,
+    registry: &Registry,
+) -> Result<Rc<Document>, Diagnostics> {
+    let mut loader = Loader::new(library, registry);
+    match loader.load_file(path) {
+        Some(doc) if loader.diagnostics().is_empty() => Ok(doc),
+        _ => Err(loader.into_diagnostics()),
+    }
+}
