@@ -1,0 +1,122 @@
+//! Executor / pool ↔ base-control: the base Resource's three functions of §5.1 — query state (the
+//! published [`BaseState`]), change state ([`BaseCommand`] `Goto`, the reservation) and cost
+//! estimate ([`CostRequestHeader`] + a `[CostTarget]` slice, answered by [`CostReplyHeader`] + a
+//! `[CostEstimate]` slice, many targets in one request).
+
+use iceoryx2::prelude::ZeroCopySend;
+
+use crate::common::{CorrelationId, Message, Pose2, PoseWithCovariance, Stamp, Twist2};
+
+/// What a [`BaseCommand`] asks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+pub enum BaseCommandKind {
+    /// Keep the deadman fed; changes nothing.
+    #[default]
+    Heartbeat,
+    /// Drive to `target` within `tolerance` (the reservation, §5.1.1).
+    Goto,
+    /// Stop now and drop the goal.
+    Stop,
+    /// Allow motion (the base starts disarmed, and after every restart).
+    Arm,
+    /// Stop and refuse motion until armed again.
+    Disarm,
+}
+
+/// A command to base-control. The deadman stops the base when none arrives within its deadline.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct BaseCommand {
+    pub id: CorrelationId,
+    pub kind: BaseCommandKind,
+    pub target: Pose2,
+    /// Position [m] and heading [rad] tolerance; a negative heading tolerance means any heading.
+    pub tolerance: Pose2,
+}
+
+/// State of the base controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+pub enum BaseMode {
+    #[default]
+    Disarmed,
+    Idle,
+    Driving,
+    /// Algorithm 1 is steering around an obstacle.
+    Avoiding,
+    /// One of the three panic reactions of §6.2.4 is running.
+    Panic,
+    /// The deadman fired: no command or heartbeat within the deadline.
+    Stopped,
+}
+
+/// Outcome of the current or last goal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+pub enum GoalStatus {
+    #[default]
+    None,
+    Active,
+    Reached,
+    /// No path, or stopped, disarmed or pre-empted; `message` says which.
+    Failed,
+}
+
+/// The base's published state: pose, velocity, controller mode, current goal.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct BaseState {
+    pub stamp: Stamp,
+    pub pose: PoseWithCovariance,
+    pub velocity: Twist2,
+    pub mode: BaseMode,
+    pub armed: bool,
+    pub bumper: bool,
+    /// The "stress level" of §6.2.4, 0 (free space) upwards.
+    pub stress: f32,
+    pub goal_id: CorrelationId,
+    pub goal: Pose2,
+    pub goal_status: GoalStatus,
+    /// Control-loop period jitter, worst in the last second [µs].
+    pub jitter_us: f32,
+    pub message: Message,
+}
+
+/// Header of a cost-estimate request; the sample's payload is a `[CostTarget]` slice.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct CostRequestHeader {
+    pub id: CorrelationId,
+    /// From where; usually the Resource's current state.
+    pub from: Pose2,
+}
+
+/// One target whose reservation cost is asked.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct CostTarget {
+    /// The Action the estimate is for, echoed in the reply.
+    pub action_id: u64,
+    /// For the base a pose; for the PTU (pan, tilt, zoom).
+    pub target: Pose2,
+}
+
+/// Header of a cost-estimate reply; the payload is a `[CostEstimate]` slice in request order.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct CostReplyHeader {
+    pub id: CorrelationId,
+    pub stamp: Stamp,
+}
+
+/// Expected reservation time and its variance (t_r, v_r of eq. 5.1).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct CostEstimate {
+    pub action_id: u64,
+    pub mean_s: f64,
+    pub variance_s2: f64,
+    /// False when no path reaches the target; the estimate is then meaningless.
+    pub reachable: bool,
+}

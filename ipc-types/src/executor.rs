@@ -1,0 +1,105 @@
+//! action-pool ↔ executor (thesis §6.2.2): run an aPlan, pause / continue / abort it, and the
+//! progress and result the executor reports. The aPlan travels as the Action's XML (a `[u8]` slice)
+//! behind [`RunHeader`], with the Task's parameters already merged in.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+use crate::common::{CorrelationId, FileRef, Message, Name, Pose2, Stamp, StaticVec};
+use crate::pool::ParamArg;
+
+/// Header of a run request; the payload is the Action's XML.
+#[derive(Debug, Clone, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct RunHeader {
+    pub run_id: CorrelationId,
+    pub task_id: u64,
+    pub action_id: u64,
+    /// The world-model object the Action reserved at (0: none).
+    pub object: u64,
+    /// The location it reserved at.
+    pub location: Pose2,
+    /// Values that override the plan's parameters (from the Task and the command that added it).
+    pub params: StaticVec<ParamArg, 16>,
+    pub action_file: FileRef,
+}
+
+/// What a [`Control`] asks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+pub enum ControlKind {
+    #[default]
+    Pause,
+    Continue,
+    /// Run the plan's cancel routine and end (§5.1.1).
+    Abort,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct Control {
+    pub run_id: CorrelationId,
+    pub kind: ControlKind,
+}
+
+/// What happened to one uTask.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+pub enum UTaskEvent {
+    #[default]
+    Started,
+    Paused,
+    Continued,
+    Succeeded,
+    Failed,
+    Aborted,
+}
+
+/// Progress of a run, one per uTask event.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct Progress {
+    pub stamp: Stamp,
+    pub run_id: CorrelationId,
+    pub utask_id: u32,
+    pub utask: Name,
+    pub event: UTaskEvent,
+}
+
+/// How serious an error is (§5.7.4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+pub enum Severity {
+    /// Could be repaired (e.g. a missing parameter): the pool pauses the Action.
+    #[default]
+    Recoverable,
+    /// No recovery: the pool aborts the Action.
+    Unrecoverable,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+pub enum Outcome {
+    #[default]
+    Succeeded,
+    Failed,
+    /// Ended by an abort, after the cancel routine ran.
+    Aborted,
+}
+
+/// The end of a run.
+#[derive(Debug, Clone, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct RunResult {
+    pub stamp: Stamp,
+    pub run_id: CorrelationId,
+    pub outcome: Outcome,
+    pub severity: Severity,
+    /// The error's string: its type, probable cause and source (§5.7.4).
+    pub message: Message,
+    pub failed_utask: u32,
+    /// The plan's return values.
+    pub returns: StaticVec<ParamArg, 8>,
+    /// How long the aPlan ran [s], for the execution-time statistics.
+    pub elapsed_s: f64,
+}

@@ -1,0 +1,201 @@
+//! apctl / event-listener / other pools ↔ action-pool (thesis §5.7): commands with correlation ids,
+//! their replies, the pool's status, and the notices one pool sends another about remote Actions
+//! (§5.6.1). The pool's full listing (Tasks, Actions, the explanation of each selection) varies in
+//! structure, so it travels as an encoded `[u8]` sample behind [`PoolListingHeader`].
+
+use iceoryx2::prelude::ZeroCopySend;
+
+use crate::common::{
+    CorrelationId, FileRef, Message, Name, Pose2, ReplyStatus, Resource, Stamp, StaticVec,
+};
+
+/// Most Task parameters one command carries.
+pub const MAX_PARAMS: usize = 16;
+/// Most Targets one command carries.
+pub const MAX_TARGETS: usize = 8;
+/// Most instances one `AddTask` creates.
+pub const MAX_INSTANCES: usize = 16;
+
+/// What a [`PoolCommand`] asks (§5.7, and the RESPONSE commands of an EL, Table 6.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+pub enum PoolCommandKind {
+    /// Nothing; answers with the status (a liveness probe).
+    #[default]
+    Ping,
+    /// Add `instances` instances of the Task in `file` (§5.7.1).
+    AddTask,
+    /// Add the Action in `file`: to Task `task_id`, or in a new placeholder Task (§5.7.1).
+    AddAction,
+    RemoveTask,
+    PauseTask,
+    ResumeTask,
+    /// Remove Action `action_id` (an EL's `rmAction`).
+    RemoveAction,
+    /// Abort Action `action_id` if it runs and put it back, undone (§5.3).
+    RestartAction,
+    PausePool,
+    ResumePool,
+    /// Pause every pool of the robot (each pool receives it).
+    PauseRobot,
+    ResumeRobot,
+    /// A remote Action sent by another pool (§5.6.1); `origin` says from where and how.
+    AddRemoteAction,
+    /// The origin of a remote Action removed it (monitored placeholder or mutual origin removed).
+    RemoveRemoteAction,
+}
+
+/// A parameter value given with a command; overrides the Action files' values.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct ParamArg {
+    pub name: Name,
+    pub value: FileRef,
+}
+
+/// A Target given with a command: the world-model object a Task's Target names.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct TargetArg {
+    pub name: Name,
+    pub object: u64,
+}
+
+/// How a remote Action is tied to its origin (§5.6.1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+pub enum RemoteMode {
+    #[default]
+    Unmonitored,
+    Monitored,
+    Mutual,
+}
+
+/// Where a remote Action comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct RemoteOrigin {
+    pub pool: Resource,
+    pub task_id: u64,
+    pub action_id: u64,
+    pub mode: RemoteMode,
+}
+
+/// A command to one pool. `id` is unique per sender; a repeated id is not applied twice.
+#[derive(Debug, Clone, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct PoolCommand {
+    pub id: CorrelationId,
+    /// Who sent it (`apctl`, `event-listener`, `pool/base`), for the reply's routing and the log.
+    pub sender: Name,
+    pub kind: PoolCommandKind,
+    /// A library file reference (Task or Action), for the adding commands.
+    pub file: FileRef,
+    pub task_id: u64,
+    pub action_id: u64,
+    /// Overrides the file's priority when `has_priority`.
+    pub priority: f64,
+    pub has_priority: bool,
+    pub instances: u32,
+    /// The world-model object whose event added this (an EL's `event` Target), 0 for none.
+    pub event_object: u64,
+    /// An explicit reservation location, when `has_location` (e.g. a computed image pose).
+    pub location: Pose2,
+    pub has_location: bool,
+    pub params: StaticVec<ParamArg, MAX_PARAMS>,
+    pub targets: StaticVec<TargetArg, MAX_TARGETS>,
+    pub origin: RemoteOrigin,
+}
+
+/// The reply to one [`PoolCommand`], sent only once the new state is on disk.
+#[derive(Debug, Clone, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct PoolReply {
+    pub id: CorrelationId,
+    pub sender: Name,
+    pub status: ReplyStatus,
+    /// The Tasks created (one per instance), or the Task acted on.
+    pub task_ids: StaticVec<u64, MAX_INSTANCES>,
+    pub action_id: u64,
+    pub message: Message,
+}
+
+/// Whether a pool selects and runs Actions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+pub enum PoolRunState {
+    #[default]
+    Running,
+    /// Paused by a user or an error (§5.7.2).
+    Paused,
+    /// Paused because the whole robot is.
+    RobotPaused,
+}
+
+/// The stage of the running Action (§5.7.2 names three abort stages after the reservation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+pub enum ActionStage {
+    #[default]
+    Idle,
+    /// The context switch: the Resource moves to the Action's location.
+    Reserving,
+    ElStart,
+    Plan,
+    ElFinal,
+}
+
+/// A pool's summary, published on every change.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct PoolStatus {
+    pub stamp: Stamp,
+    pub seq: u64,
+    pub resource: Resource,
+    pub state: PoolRunState,
+    pub tasks: u32,
+    pub actions: u32,
+    pub running_task: u64,
+    pub running_action: u64,
+    pub running_name: Name,
+    pub stage: ActionStage,
+    /// Selections made since start, and how long the last one took [µs].
+    pub selections: u64,
+    pub last_selection_us: f32,
+    /// t_ave of eq. 5.1: the Resource's average context-switch time [s].
+    pub t_ave_s: f64,
+}
+
+/// Header of a pool's full listing; the payload is the encoded listing (see the pool's codec).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct PoolListingHeader {
+    pub stamp: Stamp,
+    pub seq: u64,
+    pub resource: Resource,
+    pub len: u64,
+}
+
+/// What happened to a remote Action, told to its origin pool (§5.6.1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+pub enum RemoteEventKind {
+    #[default]
+    Accepted,
+    Started,
+    Interrupted,
+    Done,
+    Removed,
+}
+
+/// A notice from the pool running a remote Action to the pool it came from.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct RemoteEvent {
+    pub stamp: Stamp,
+    pub from: Resource,
+    pub origin: RemoteOrigin,
+    /// The remote Action's id in the sending pool.
+    pub remote_action_id: u64,
+    pub kind: RemoteEventKind,
+}

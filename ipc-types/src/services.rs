@@ -1,0 +1,165 @@
+//! The names of every iceoryx2 service of one robot, defined once here (DESIGN.md §5).
+//!
+//! Each name carries a publish-subscribe service with the payload listed in [`ServiceNames::all`]
+//! and an event service of the same name that wakes its subscribers' WaitSets. Names are
+//! `ap/<robot>/<part>/<topic>`; a robot name is letters, digits, `-` and `_`.
+
+use crate::common::Resource;
+
+/// Why a robot name cannot be used in service names.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RobotNameError(pub String);
+
+impl std::fmt::Display for RobotNameError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "robot name `{}` must be 1 to 32 letters, digits, `-` or `_`",
+            self.0
+        )
+    }
+}
+
+impl std::error::Error for RobotNameError {}
+
+/// One publish-subscribe service and what it carries.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ServiceSpec {
+    pub name: String,
+    /// The payload type (`[u8]` slices name their header type with `+ [u8]`).
+    pub payload: &'static str,
+}
+
+/// Service names of one robot.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ServiceNames {
+    prefix: String,
+}
+
+macro_rules! names {
+    ($( $(#[$m:meta])* $fn:ident => $path:literal : $payload:literal ),* $(,)?) => {
+        impl ServiceNames {
+            $( $(#[$m])* pub fn $fn(&self) -> String { format!("{}/{}", self.prefix, $path) } )*
+
+            fn robot_services(&self) -> Vec<ServiceSpec> {
+                vec![$( ServiceSpec { name: self.$fn(), payload: $payload } ),*]
+            }
+        }
+    };
+}
+
+macro_rules! resource_names {
+    ($( $(#[$m:meta])* $fn:ident => $path:literal : $payload:literal ),* $(,)?) => {
+        impl ServiceNames {
+            $( $(#[$m])* pub fn $fn(&self, r: Resource) -> String {
+                format!("{}/{}/{}", self.prefix, r.as_str(), $path)
+            } )*
+
+            fn resource_services(&self, r: Resource) -> Vec<ServiceSpec> {
+                vec![$( ServiceSpec { name: self.$fn(r), payload: $payload } ),*]
+            }
+        }
+    };
+}
+
+names! {
+    /// The simulator's clock.
+    clock => "sim/clock": "SimClock",
+    laser => "sim/laser": "LaserScan",
+    body => "sim/body": "BodyState",
+    /// Velocity commands from base-control to the drive.
+    drive => "sim/drive": "DriveCommand",
+    ptu_joint_command => "sim/ptu_joints/command": "PtuJointCommand",
+    ptu_joint_state => "sim/ptu_joints/state": "PtuJointState",
+    /// Raw camera pictures from the simulator (or the camera driver).
+    camera => "sim/camera": "ImageHeader + [u8]",
+    base_state => "base/state": "BaseState",
+    base_command => "base/command": "BaseCommand",
+    ptu_state => "ptu/state": "PtuState",
+    ptu_command => "ptu/command": "PtuCommand",
+    /// Pictures ptu-control took on command.
+    ptu_image => "ptu/image": "ImageHeader + [u8]",
+    el_command => "el/command": "ElCommandHeader + [u8]",
+    el_reply => "el/reply": "ElReply",
+    el_event => "el/event": "ElEvent",
+    wm_observation => "world/observation": "WmObservation",
+    wm_command => "world/command": "WmCommand",
+    wm_reply => "world/reply": "WmReply",
+    wm_change => "world/change": "WmChange",
+    wm_snapshot => "world/snapshot": "WmSnapshotHeader + [WmObject]",
+    wm_texture => "world/texture": "TextureHeader + [u8]",
+    /// Notices about remote Actions, from the pool running one to the pool it came from.
+    remote_event => "pools/remote": "RemoteEvent",
+}
+
+resource_names! {
+    /// Reservation cost requests to the Resource's HAL.
+    cost_request => "cost/request": "CostRequestHeader + [CostTarget]",
+    cost_reply => "cost/reply": "CostReplyHeader + [CostEstimate]",
+    pool_command => "pool/command": "PoolCommand",
+    pool_reply => "pool/reply": "PoolReply",
+    pool_status => "pool/status": "PoolStatus",
+    pool_listing => "pool/listing": "PoolListingHeader + [u8]",
+    exec_run => "exec/run": "RunHeader + [u8]",
+    exec_control => "exec/control": "Control",
+    exec_progress => "exec/progress": "Progress",
+    exec_result => "exec/result": "RunResult",
+}
+
+impl ServiceNames {
+    pub fn new(robot: &str) -> Result<Self, RobotNameError> {
+        let ok = !robot.is_empty()
+            && robot.len() <= 32
+            && robot
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+        if !ok {
+            return Err(RobotNameError(robot.to_string()));
+        }
+        Ok(Self {
+            prefix: format!("ap/{robot}"),
+        })
+    }
+
+    /// Every service of the robot: what the launcher creates before it spawns anything.
+    pub fn all(&self) -> Vec<ServiceSpec> {
+        let mut out = self.robot_services();
+        for r in Resource::ALL {
+            out.extend(self.resource_services(r));
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_prefixed_with_the_robot_and_resource() {
+        let n = ServiceNames::new("rolloottori").expect("valid");
+        assert_eq!(n.base_state(), "ap/rolloottori/base/state");
+        assert_eq!(
+            n.pool_command(Resource::Ptu),
+            "ap/rolloottori/ptu/pool/command"
+        );
+    }
+
+    #[test]
+    fn every_service_name_is_unique() {
+        let all = ServiceNames::new("mary").expect("valid").all();
+        let mut names: Vec<&str> = all.iter().map(|s| s.name.as_str()).collect();
+        names.sort_unstable();
+        let n = names.len();
+        names.dedup();
+        assert_eq!(names.len(), n);
+        assert_eq!(n, 22 + 10 * Resource::ALL.len());
+    }
+
+    #[test]
+    fn robot_names_that_would_break_paths_are_refused() {
+        for bad in ["", "a/b", "..", "robot name", &"x".repeat(33)] {
+            assert!(ServiceNames::new(bad).is_err(), "{bad}");
+        }
+    }
+}

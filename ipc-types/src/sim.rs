@@ -1,0 +1,99 @@
+//! Simulator ↔ HAL and sensors (thesis §6.2.3; DESIGN.md §7): the clock every process follows, the
+//! laser scan, odometry and bumper of the simulated body, and the drive commands the HAL sends it.
+//! A hardware driver publishes the same sensor payloads, so nothing above the HAL knows which runs.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+use crate::common::{PoseWithCovariance, Stamp, Twist2};
+
+/// Beams of a Hokuyo URG-04LX over its 240° field of view.
+pub const LASER_BEAMS: usize = 682;
+
+/// The simulator's clock: published every step, so every process can follow simulated time.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct SimClock {
+    pub now: Stamp,
+    /// Simulated seconds per wall-clock second (1 = real time, 10 = ten times faster).
+    pub time_scale: f64,
+    pub step: u64,
+    /// The seed the run is deterministic for.
+    pub seed: u64,
+}
+
+/// One laser scan: ranges counter-clockwise from `angle_min` in the sensor frame.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+pub struct LaserScan {
+    pub stamp: Stamp,
+    pub seq: u64,
+    /// Where the sensor was in the world when it scanned (odometry estimate).
+    pub sensor_pose: PoseWithCovariance,
+    pub angle_min: f32,
+    pub angle_increment: f32,
+    pub range_min: f32,
+    /// A beam that hits nothing reads this.
+    pub range_max: f32,
+    pub ranges: [f32; LASER_BEAMS],
+}
+
+impl Default for LaserScan {
+    fn default() -> Self {
+        Self {
+            stamp: Stamp::default(),
+            seq: 0,
+            sensor_pose: PoseWithCovariance::default(),
+            angle_min: 0.0,
+            angle_increment: 0.0,
+            range_min: 0.0,
+            range_max: 0.0,
+            ranges: [0.0; LASER_BEAMS],
+        }
+    }
+}
+
+/// Odometry and contact sensors of the body, published every simulation step.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct BodyState {
+    pub stamp: Stamp,
+    /// Pose by odometry, with noise, and its covariance.
+    pub odometry: PoseWithCovariance,
+    /// Velocity the wheels achieved, robot frame.
+    pub velocity: Twist2,
+    /// A bumper segment is pressed.
+    pub bumper: bool,
+}
+
+/// Velocity command to the (simulated) drive: the HAL's output. The body applies its actuator limits.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct DriveCommand {
+    pub stamp: Stamp,
+    pub seq: u64,
+    pub velocity: Twist2,
+}
+
+/// Joint command to the (simulated) PTU: angles it slews to at its rate limits.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct PtuJointCommand {
+    pub stamp: Stamp,
+    pub seq: u64,
+    pub pan: f64,
+    pub tilt: f64,
+    pub zoom: f64,
+    /// Ask the camera for a picture once these joints are reached; 0 = none.
+    pub capture_id: u64,
+}
+
+/// Joint state of the (simulated) PTU.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct PtuJointState {
+    pub stamp: Stamp,
+    pub pan: f64,
+    pub tilt: f64,
+    pub zoom: f64,
+    pub moving: bool,
+}

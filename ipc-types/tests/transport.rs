@@ -1,0 +1,133 @@
+//! The payloads really cross iceoryx2: a fixed payload and a header + `[u8]` slice, each in a domain
+//! of its own that is gone when the test ends.
+
+use iceoryx2::prelude::*;
+use iceoryx2_bb_container::vector::Vector;
+use ipc_types::pool::{PoolCommand, PoolCommandKind, TargetArg};
+use ipc_types::ptu::{ImageHeader, PixelFormat};
+use ipc_types::{Name, domain};
+
+/// A domain of the test's own; its shared memory is removed when it goes out of scope.
+struct TestDomain {
+    config: iceoryx2::config::Config,
+    prefix: String,
+    _root: tempfile::TempDir,
+}
+
+impl Drop for TestDomain {
+    fn drop(&mut self) {
+        let _ = domain::remove_leftovers(&self.prefix);
+    }
+}
+
+fn test_domain(tag: &str) -> TestDomain {
+    let root = tempfile::tempdir().expect("tmp");
+    let prefix = format!("aptest_{tag}_{}", std::process::id());
+    TestDomain {
+        config: domain::config(&prefix, root.path()).expect("domain"),
+        prefix,
+        _root: root,
+    }
+}
+
+#[test]
+fn a_pool_command_arrives_as_it_was_sent() {
+    let d = test_domain("pool");
+    let node = NodeBuilder::new()
+        .config(&d.config)
+        .create::<ipc::Service>()
+        .expect("node");
+    let service = node
+        .service_builder(&ServiceName::new("ap/test/base/pool/command").expect("name"))
+        .publish_subscribe::<PoolCommand>()
+        .create()
+        .expect("service");
+    let publisher = service.publisher_builder().create().expect("publisher");
+    let subscriber = service.subscriber_builder().create().expect("subscriber");
+
+    let mut cmd = PoolCommand {
+        id: 42,
+        sender: Name::new("apctl"),
+        kind: PoolCommandKind::AddTask,
+        file: "TextureWallSegment.xml".into(),
+        instances: 3,
+        ..Default::default()
+    };
+    cmd.targets
+        .push(TargetArg {
+            name: "segment".into(),
+            object: 17,
+        })
+        .expect("room for a target");
+    publisher.send_copy(cmd.clone()).expect("send");
+    let sample = subscriber.receive().expect("receive").expect("one sample");
+    assert_eq!(*sample.payload(), cmd);
+    assert_eq!(sample.payload().targets[0].object, 17);
+}
+
+#[test]
+fn the_domain_leaves_no_shared_memory_behind() {
+    let prefix;
+    {
+        let d = test_domain("clean");
+        prefix = d.prefix.clone();
+        let node = NodeBuilder::new()
+            .config(&d.config)
+            .create::<ipc::Service>()
+            .expect("node");
+        drop(node);
+    }
+    let left: Vec<_> = std::fs::read_dir("/dev/shm")
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+                .collect()
+        })
+        .unwrap_or_default();
+    assert!(left.is_empty(), "{left:?}");
+}
+
+#[test]
+fn a_picture_arrives_with_its_header() {
+    let d = test_domain("image");
+    let node = NodeBuilder::new()
+        .config(&d.config)
+        .create::<ipc::Service>()
+        .expect("node");
+    let service = node
+        .service_builder(&ServiceName::new("ap/test/ptu/image").expect("name"))
+        .publish_subscribe::<[u8]>()
+        .user_header::<ImageHeader>()
+        .create()
+        .expect("service");
+    let header = ImageHeader {
+        id: 7,
+        width: 64,
+        height: 48,
+        format: PixelFormat::Rgb8,
+        ..Default::default()
+    };
+    let publisher = service
+        .publisher_builder()
+        .initial_max_slice_len(header.payload_len())
+        .create()
+        .expect("publisher");
+    let subscriber = service.subscriber_builder().create().expect("subscriber");
+
+    let mut sample = publisher
+        .loan_slice_uninit(header.payload_len())
+        .expect("loan");
+    *sample.user_header_mut() = header;
+    let sample = sample.write_from_fn(|i| (i % 251) as u8);
+    sample.send().expect("send");
+
+    let got = subscriber.receive().expect("receive").expect("one sample");
+    assert_eq!(*got.user_header(), header);
+    assert_eq!(got.payload().len(), 64 * 48 * 3);
+    assert!(
+        got.payload()
+            .iter()
+            .enumerate()
+            .all(|(i, b)| *b == (i % 251) as u8)
+    );
+}
