@@ -1,0 +1,20 @@
+//! The README's main command does what the README says, from the repository root.
+
+use e2e::{repo, run};
+
+#[test]
+fn readme_main_command_validates_the_shipped_library() {
+    let readme = std::fs::read_to_string(repo().join("README.md")).expect("README.md");
+    assert!(
+        readme.contains("cargo run -p apctl -- validate tasks/library"),
+        "the README's main command changed; update this test with it"
+    );
+    let out = run("apctl", &["validate", "tasks/library"]);
+    assert!(
+        out.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("0 problem(s)"));
+}
