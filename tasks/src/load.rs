@@ -32,6 +32,7 @@ pub struct Loader<'r> {
     cache: HashMap<PathBuf, Entry>,
     diags: Diagnostics,
     depth: usize,
+    follow_references: bool,
 }
 
 impl<'r> Loader<'r> {
@@ -43,7 +44,15 @@ impl<'r> Loader<'r> {
             cache: HashMap::new(),
             diags: Diagnostics::new(),
             depth: 0,
+            follow_references: true,
         }
+    }
+
+    /// Checks only the form of file references, not that they exist: for documents that were
+    /// validated when they were first loaded, such as a pool's saved state.
+    pub fn without_following_references(mut self) -> Self {
+        self.follow_references = false;
+        self
     }
 
     pub fn with_limits(mut self, limits: Limits) -> Self {
@@ -74,7 +83,7 @@ impl<'r> Loader<'r> {
         }
         self.cache.insert(key.clone(), Entry::Loading);
         let doc = match xml::read_file(path, &self.limits) {
-            Ok(root) => self.build(path, &root).map(Rc::new),
+            Ok(root) => self.load_element(path, &root).map(Rc::new),
             Err(e) => {
                 self.diags.push(path, e.pos(), e.to_string());
                 None
@@ -87,7 +96,7 @@ impl<'r> Loader<'r> {
     /// Loads a document held in memory, reporting against `file`.
     pub fn load_bytes(&mut self, file: &Path, bytes: &[u8]) -> Option<Document> {
         match xml::parse(bytes, &self.limits) {
-            Ok(root) => self.build(file, &root),
+            Ok(root) => self.load_element(file, &root),
             Err(e) => {
                 self.diags.push(file, e.pos(), e.to_string());
                 None
@@ -95,7 +104,8 @@ impl<'r> Loader<'r> {
         }
     }
 
-    fn build(&mut self, file: &Path, root: &Element) -> Option<Document> {
+    /// Builds a document from an element already read (e.g. one inside a larger file).
+    pub fn load_element(&mut self, file: &Path, root: &Element) -> Option<Document> {
         let mut local = Diagnostics::new();
         let raw = RawDocument::from_root(
             root,
@@ -124,6 +134,10 @@ impl<'r> Loader<'r> {
 
 impl Resolve for Loader<'_> {
     fn resolve(&mut self, reference: &str) -> Result<Option<Rc<Document>>, LibraryRefError> {
+        if !self.follow_references {
+            Library::check_form(reference)?;
+            return Ok(None);
+        }
         let path = self.library.resolve(reference)?;
         if self.depth >= MAX_REFERENCE_DEPTH {
             return Ok(None);

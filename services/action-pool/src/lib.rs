@@ -1,0 +1,13 @@
+//! The mission layer's Action pool of one Resource (thesis chapter 5, §5.1–5.7).
+//!
+//! [`pool::ActionPool`] is the state machine with no IO: selection by eq. 5.1 ([`select`]),
+//! execution-time statistics ([`stats`]), Tasks and their tPlan sets, remote Actions, pausing,
+//! removal and error handling. The `action-pool` binary is its iceoryx2 shell.
+
+pub mod persist;
+pub mod pool;
+pub mod select;
+pub mod stats;
+
+pub use pool::{ActionPool, Command, CommandMeta, Event, Output, PoolConfig};
+pub use select::Policy;

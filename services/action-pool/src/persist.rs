@@ -1,0 +1,589 @@
+//! The pool's whole state on disk, in the thesis's XML format (§6.2.1: "the same file format is
+//! used to save and resume the state of the AP"): every Task and Action definition with the ids the
+//! pool gave them, wrapped in elements that carry the pool's own state (sets, pauses, statistics).
+//!
+//! Written durably before a command is acknowledged (DESIGN.md §6): a temporary file, fsync,
+//! the previous generation kept as `.prev`, rename, fsync of the directory. The last line holds a
+//! checksum that is checked on load; a damaged file falls back to the previous generation.
+//! An Action found running is undone on load (§5.1.1) and selected again from its reservation.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::fs::{File, OpenOptions};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use tasks::model::{Action, Document, RemoteMode};
+use tasks::xml::{Element, Limits};
+use tasks::{Library, Loader, Registry};
+
+use crate::pool::{ActionPool, ActionState, CommandMeta, Origin, PoolConfig, TaskState};
+use crate::stats::{Estimate, KindStats};
+
+/// Version of this file format.
+pub const FORMAT_VERSION: u32 = 1;
+
+const CHECKSUM_PREFIX: &str = "<!-- checksum fnv1a64 ";
+const CHECKSUM_SUFFIX: &str = " -->";
+
+/// Limits for reading a saved state: it is ours, but may hold ten thousand Actions.
+const STATE_LIMITS: Limits = Limits {
+    max_bytes: 512 * 1024 * 1024,
+    max_depth: 48,
+    max_elements: 20_000_000,
+    max_attr_len: 1024 * 1024,
+    max_attrs: 64,
+};
+
+/// Why a saved state cannot be used.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum PersistError {
+    #[error("{path}: {message}")]
+    Io { path: String, message: String },
+    #[error("{path}: checksum does not match: the file is damaged or was cut short")]
+    Checksum { path: String },
+    #[error("{path}: not an ActionPool state of format {FORMAT_VERSION}: {message}")]
+    Format { path: String, message: String },
+    #[error("{path}:{line}:{col}: {message}")]
+    Invalid {
+        path: String,
+        line: u32,
+        col: u32,
+        message: String,
+    },
+}
+
+fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
+/// Escapes an attribute value so it reads back exactly (line breaks and tabs included).
+fn esc(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            '\n' => out.push_str("&#10;"),
+            '\r' => out.push_str("&#13;"),
+            '\t' => out.push_str("&#9;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+fn num(x: f64) -> String {
+    format!("{x}")
+}
+
+fn indent(xml: &str, by: &str) -> String {
+    xml.lines().map(|l| format!("{by}{l}\n")).collect()
+}
+
+fn definition(doc: &Document) -> String {
+    // Serialising our own validated model cannot fail; an empty element would fail the load loudly.
+    tasks::write::to_xml(doc).unwrap_or_default()
+}
+
+fn params(out: &mut String, params: &[(String, String)], by: &str) {
+    for (k, v) in params {
+        let _ = writeln!(out, "{by}<Param name=\"{}\" value=\"{}\"/>", esc(k), esc(v));
+    }
+}
+
+fn mode(m: RemoteMode) -> &'static str {
+    m.as_str()
+}
+
+/// The pool's whole state as XML, with its checksum line.
+pub fn to_xml(pool: &ActionPool) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "<ActionPool format=\"{FORMAT_VERSION}\" resource=\"{}\" nextTask=\"{}\" nextAction=\"{}\" nextRun=\"{}\" paused=\"{}\" robotPaused=\"{}\" tAve=\"{}\" tAveRuns=\"{}\" rng=\"{}\" selections=\"{}\">",
+        esc(&pool.config.resource),
+        pool.next_task,
+        pool.next_action,
+        pool.next_run,
+        u8::from(pool.user_paused),
+        u8::from(pool.robot_paused),
+        num(pool.t_ave.mean),
+        pool.t_ave.runs,
+        pool.rng.state(),
+        pool.selections,
+    );
+    for t in pool.tasks.values() {
+        let _ = writeln!(
+            out,
+            "  <PoolTask id=\"{}\" priority=\"{}\" focusRaised=\"{}\" set=\"{}\" paused=\"{}\" finishedSets=\"{}\" placeholder=\"{}\" failed=\"{}\">",
+            t.id,
+            num(t.priority),
+            u8::from(t.focus_raised),
+            t.set,
+            u8::from(t.paused),
+            u8::from(t.finished_sets),
+            u8::from(t.placeholder),
+            t.failed
+        );
+        params(&mut out, &t.params, "    ");
+        for (name, id) in &t.targets {
+            let _ = writeln!(out, "    <TargetId name=\"{}\" id=\"{id}\"/>", esc(name));
+        }
+        out.push_str(&indent(&definition(&Document::Task(t.def.clone())), "    "));
+        for (file, def) in &t.actions {
+            let _ = writeln!(out, "    <ActionFile filename=\"{}\">", esc(file));
+            out.push_str(&indent(
+                &definition(&Document::Action(def.clone())),
+                "      ",
+            ));
+            out.push_str("    </ActionFile>\n");
+        }
+        out.push_str("  </PoolTask>\n");
+    }
+    for a in pool.actions.values() {
+        let _ = write!(
+            out,
+            "  <PoolAction id=\"{}\" task=\"{}\" file=\"{}\" added=\"{}\" undone=\"{}\" remoteSent=\"{}\"",
+            a.id,
+            a.task,
+            esc(&a.file),
+            num(a.added_at),
+            a.undone,
+            u8::from(a.remote_sent)
+        );
+        if let Some(g) = a.group {
+            let _ = write!(out, " group=\"{g}\"");
+        }
+        if let Some(p) = &a.paused {
+            let _ = write!(out, " pausedBy=\"{}\"", esc(p));
+        }
+        if let Some(o) = a.event_object {
+            let _ = write!(out, " eventObject=\"{o}\"");
+        }
+        if let Some(o) = a.target.object {
+            let _ = write!(out, " targetObject=\"{o}\"");
+        }
+        if let Some(o) = &a.origin {
+            let _ = write!(
+                out,
+                " originPool=\"{}\" originTask=\"{}\" originAction=\"{}\" originMode=\"{}\"",
+                esc(&o.pool),
+                o.task,
+                o.action,
+                mode(o.mode)
+            );
+        }
+        out.push_str(">\n");
+        params(&mut out, &a.params, "    ");
+        out.push_str(&indent(
+            &definition(&Document::Action(a.def.clone())),
+            "    ",
+        ));
+        out.push_str("  </PoolAction>\n");
+    }
+    for (file, s) in &pool.stats {
+        let _ = writeln!(
+            out,
+            "  <Stat file=\"{}\" mean=\"{}\" variance=\"{}\" runs=\"{}\" chosen=\"{}\"/>",
+            esc(file),
+            num(s.time.mean),
+            num(s.time.variance),
+            s.time.runs,
+            s.chosen
+        );
+    }
+    for m in &pool.seen {
+        let _ = writeln!(
+            out,
+            "  <Seen sender=\"{}\" id=\"{}\"/>",
+            esc(&m.sender),
+            m.id
+        );
+    }
+    if let Some(r) = &pool.running {
+        let _ = writeln!(
+            out,
+            "  <Running action=\"{}\" stage=\"{}\"/>",
+            r.action,
+            r.stage.as_str()
+        );
+    }
+    out.push_str("</ActionPool>\n");
+    let sum = fnv1a64(out.as_bytes());
+    let _ = writeln!(out, "{CHECKSUM_PREFIX}{sum:016x}{CHECKSUM_SUFFIX}");
+    out
+}
+
+/// Reads a state written by [`to_xml`]. `registry` validates the embedded definitions.
+pub fn from_xml(
+    text: &str,
+    path: &Path,
+    config: PoolConfig,
+    registry: &Registry,
+) -> Result<ActionPool, PersistError> {
+    let p = path.display().to_string();
+    let body = verify_checksum(text).ok_or_else(|| PersistError::Checksum { path: p.clone() })?;
+    let root = tasks::xml::parse(body.as_bytes(), &STATE_LIMITS).map_err(|e| {
+        let pos = e.pos();
+        PersistError::Invalid {
+            path: p.clone(),
+            line: pos.line,
+            col: pos.col,
+            message: e.to_string(),
+        }
+    })?;
+    Reader { path, registry }.pool(&root, config)
+}
+
+/// The body before the checksum line, when the checksum matches.
+fn verify_checksum(text: &str) -> Option<&str> {
+    let trimmed = text.strip_suffix('\n')?;
+    let start = trimmed.rfind('\n').map_or(0, |i| i + 1);
+    let line = &trimmed[start..];
+    let hex = line
+        .strip_prefix(CHECKSUM_PREFIX)?
+        .strip_suffix(CHECKSUM_SUFFIX)?;
+    let want = u64::from_str_radix(hex, 16).ok()?;
+    let body = &text[..start];
+    (fnv1a64(body.as_bytes()) == want).then_some(body)
+}
+
+struct Reader<'a> {
+    path: &'a Path,
+    registry: &'a Registry,
+}
+
+impl Reader<'_> {
+    fn invalid(&self, el: &Element, message: impl Into<String>) -> PersistError {
+        PersistError::Invalid {
+            path: self.path.display().to_string(),
+            line: el.pos.line,
+            col: el.pos.col,
+            message: message.into(),
+        }
+    }
+
+    fn attr<'e>(&self, el: &'e Element, name: &str) -> Result<&'e str, PersistError> {
+        el.attrs
+            .iter()
+            .find(|a| a.name == name)
+            .map(|a| a.value.as_str())
+            .ok_or_else(|| self.invalid(el, format!("<{}> lacks `{name}`", el.name)))
+    }
+
+    fn opt<'e>(&self, el: &'e Element, name: &str) -> Option<&'e str> {
+        el.attrs
+            .iter()
+            .find(|a| a.name == name)
+            .map(|a| a.value.as_str())
+    }
+
+    fn parse<T: std::str::FromStr>(&self, el: &Element, name: &str) -> Result<T, PersistError> {
+        let v = self.attr(el, name)?;
+        v.parse()
+            .map_err(|_| self.invalid(el, format!("`{name}` = `{v}` is not a valid value")))
+    }
+
+    fn flag(&self, el: &Element, name: &str) -> Result<bool, PersistError> {
+        Ok(self.parse::<u8>(el, name)? != 0)
+    }
+
+    fn definition(&self, el: &Element) -> Result<Document, PersistError> {
+        let mut loader =
+            Loader::new(Library::default(), self.registry).without_following_references();
+        let doc = loader.load_element(self.path, el);
+        match doc {
+            Some(doc) if loader.diagnostics().is_empty() => Ok(doc),
+            _ => Err(self.invalid(
+                el,
+                format!(
+                    "invalid saved definition: {}",
+                    loader.diagnostics().to_string().trim()
+                ),
+            )),
+        }
+    }
+
+    fn action_def(&self, el: &Element) -> Result<Action, PersistError> {
+        let child = el
+            .children
+            .iter()
+            .find(|c| c.name == "Action")
+            .ok_or_else(|| self.invalid(el, format!("<{}> holds no <Action>", el.name)))?;
+        match self.definition(child)? {
+            Document::Action(a) => Ok(a),
+            _ => Err(self.invalid(child, "not an Action")),
+        }
+    }
+
+    fn params(&self, el: &Element) -> Result<Vec<(String, String)>, PersistError> {
+        el.children
+            .iter()
+            .filter(|c| c.name == "Param")
+            .map(|c| {
+                Ok((
+                    self.attr(c, "name")?.to_string(),
+                    self.attr(c, "value")?.to_string(),
+                ))
+            })
+            .collect()
+    }
+
+    fn pool(&self, root: &Element, config: PoolConfig) -> Result<ActionPool, PersistError> {
+        if root.name != "ActionPool" {
+            return Err(PersistError::Format {
+                path: self.path.display().to_string(),
+                message: format!("root is <{}>", root.name),
+            });
+        }
+        let format: u32 = self.parse(root, "format")?;
+        if format != FORMAT_VERSION {
+            return Err(PersistError::Format {
+                path: self.path.display().to_string(),
+                message: format!("format {format}"),
+            });
+        }
+        let resource = self.attr(root, "resource")?;
+        if resource != config.resource {
+            return Err(self.invalid(
+                root,
+                format!("saved by the `{resource}` pool, not `{}`", config.resource),
+            ));
+        }
+        let mut pool = ActionPool::new(config);
+        pool.next_task = self.parse(root, "nextTask")?;
+        pool.next_action = self.parse(root, "nextAction")?;
+        pool.next_run = self.parse(root, "nextRun")?;
+        pool.user_paused = self.flag(root, "paused")?;
+        pool.robot_paused = self.flag(root, "robotPaused")?;
+        pool.t_ave = Estimate {
+            mean: self.parse(root, "tAve")?,
+            variance: 0.0,
+            runs: self.parse(root, "tAveRuns")?,
+        };
+        pool.rng = crate::select::Rng::new(self.parse(root, "rng")?);
+        pool.selections = self.parse(root, "selections")?;
+        let mut seen = Vec::new();
+        let mut running = None;
+        for el in &root.children {
+            match el.name.as_str() {
+                "PoolTask" => {
+                    let t = self.task(el)?;
+                    pool.tasks.insert(t.id, t);
+                }
+                "PoolAction" => {
+                    let a = self.action(el)?;
+                    pool.actions.insert(a.id, a);
+                }
+                "Stat" => {
+                    pool.stats.insert(
+                        self.attr(el, "file")?.to_string(),
+                        KindStats {
+                            time: Estimate {
+                                mean: self.parse(el, "mean")?,
+                                variance: self.parse(el, "variance")?,
+                                runs: self.parse(el, "runs")?,
+                            },
+                            chosen: self.parse(el, "chosen")?,
+                        },
+                    );
+                }
+                "Seen" => seen.push(CommandMeta {
+                    sender: self.attr(el, "sender")?.to_string(),
+                    id: self.parse(el, "id")?,
+                }),
+                "Running" => running = Some(self.parse::<u64>(el, "action")?),
+                other => return Err(self.invalid(el, format!("unknown element <{other}>"))),
+            }
+        }
+        for a in pool.actions.values() {
+            if !pool.tasks.contains_key(&a.task) {
+                return Err(PersistError::Format {
+                    path: self.path.display().to_string(),
+                    message: format!("Action {} belongs to no saved Task {}", a.id, a.task),
+                });
+            }
+        }
+        pool.restore_seen(seen);
+        if let Some(id) = running
+            && let Some(a) = pool.actions.get_mut(&id)
+        {
+            // §5.1.1: found running after a restart, its outcome is unknown: undone.
+            a.undone += 1;
+        }
+        pool.resume_after_restart();
+        Ok(pool)
+    }
+
+    fn task(&self, el: &Element) -> Result<TaskState, PersistError> {
+        let def_el = el
+            .children
+            .iter()
+            .find(|c| c.name == "Task")
+            .ok_or_else(|| self.invalid(el, "<PoolTask> holds no <Task>"))?;
+        let Document::Task(def) = self.definition(def_el)? else {
+            return Err(self.invalid(def_el, "not a Task"));
+        };
+        let mut actions = BTreeMap::new();
+        for f in el.children.iter().filter(|c| c.name == "ActionFile") {
+            actions.insert(self.attr(f, "filename")?.to_string(), self.action_def(f)?);
+        }
+        let mut targets = BTreeMap::new();
+        for t in el.children.iter().filter(|c| c.name == "TargetId") {
+            targets.insert(self.attr(t, "name")?.to_string(), self.parse(t, "id")?);
+        }
+        Ok(TaskState {
+            id: self.parse(el, "id")?,
+            def,
+            actions,
+            priority: self.parse(el, "priority")?,
+            focus_raised: self.flag(el, "focusRaised")?,
+            set: self.parse(el, "set")?,
+            paused: self.flag(el, "paused")?,
+            finished_sets: self.flag(el, "finishedSets")?,
+            params: self.params(el)?,
+            targets,
+            placeholder: self.flag(el, "placeholder")?,
+            failed: self.parse(el, "failed")?,
+        })
+    }
+
+    fn action(&self, el: &Element) -> Result<ActionState, PersistError> {
+        let def = self.action_def(el)?;
+        let origin = match self.opt(el, "originPool") {
+            None => None,
+            Some(pool) => Some(Origin {
+                pool: pool.to_string(),
+                task: self.parse(el, "originTask")?,
+                action: self.parse(el, "originAction")?,
+                mode: RemoteMode::parse(self.attr(el, "originMode")?)
+                    .ok_or_else(|| self.invalid(el, "unknown originMode"))?,
+            }),
+        };
+        let event_object = match self.opt(el, "eventObject") {
+            None => None,
+            Some(_) => Some(self.parse(el, "eventObject")?),
+        };
+        let group = match self.opt(el, "group") {
+            None => None,
+            Some(_) => Some(self.parse(el, "group")?),
+        };
+        let target_object = match self.opt(el, "targetObject") {
+            None => None,
+            Some(_) => Some(self.parse(el, "targetObject")?),
+        };
+        let target = crate::pool::Target {
+            object: target_object,
+            location: def.location.clone(),
+            sigma: def.sigma.clone(),
+        };
+        Ok(ActionState {
+            id: self.parse(el, "id")?,
+            task: self.parse(el, "task")?,
+            file: self.attr(el, "file")?.to_string(),
+            group,
+            added_at: self.parse(el, "added")?,
+            paused: self.opt(el, "pausedBy").map(str::to_string),
+            params: self.params(el)?,
+            event_object,
+            remote_sent: self.flag(el, "remoteSent")?,
+            origin,
+            undone: self.parse(el, "undone")?,
+            target,
+            def,
+        })
+    }
+}
+
+/// Where one pool keeps its state: `<dir>/<resource>.state.xml` and its previous generation.
+#[derive(Debug, Clone)]
+pub struct Store {
+    current: PathBuf,
+    previous: PathBuf,
+    temporary: PathBuf,
+    dir: PathBuf,
+}
+
+impl Store {
+    pub fn new(dir: &Path, resource: &str) -> Self {
+        Self {
+            current: dir.join(format!("{resource}.state.xml")),
+            previous: dir.join(format!("{resource}.state.xml.prev")),
+            temporary: dir.join(format!("{resource}.state.xml.tmp")),
+            dir: dir.to_path_buf(),
+        }
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.current
+    }
+
+    fn io(&self, path: &Path, e: std::io::Error) -> PersistError {
+        PersistError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        }
+    }
+
+    /// Writes the state durably: when this returns, it survives a crash or power loss.
+    pub fn save(&self, pool: &ActionPool) -> Result<(), PersistError> {
+        let text = to_xml(pool);
+        let mut f = OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(true)
+            .open(&self.temporary)
+            .map_err(|e| self.io(&self.temporary, e))?;
+        f.write_all(text.as_bytes())
+            .and_then(|()| f.sync_all())
+            .map_err(|e| self.io(&self.temporary, e))?;
+        drop(f);
+        if self.current.exists() {
+            std::fs::rename(&self.current, &self.previous)
+                .map_err(|e| self.io(&self.current, e))?;
+        }
+        std::fs::rename(&self.temporary, &self.current).map_err(|e| self.io(&self.current, e))?;
+        File::open(&self.dir)
+            .and_then(|d| d.sync_all())
+            .map_err(|e| self.io(&self.dir, e))?;
+        Ok(())
+    }
+
+    /// The saved state: the current generation, or the previous one when the current is missing or
+    /// damaged; `Ok(None)` when there is none at all (a first start). The error of the current
+    /// generation is returned beside a usable previous one, so the caller can report it.
+    #[allow(clippy::type_complexity)]
+    pub fn load(
+        &self,
+        config: &PoolConfig,
+        registry: &Registry,
+    ) -> Result<Option<(ActionPool, Option<PersistError>)>, PersistError> {
+        let read = |path: &Path| -> Option<Result<ActionPool, PersistError>> {
+            match std::fs::read_to_string(path) {
+                Ok(text) => Some(from_xml(&text, path, config.clone(), registry)),
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+                Err(e) => Some(Err(self.io(path, e))),
+            }
+        };
+        let current = match read(&self.current) {
+            Some(Ok(pool)) => return Ok(Some((pool, None))),
+            Some(Err(e)) => Some(e),
+            None => None,
+        };
+        match (read(&self.previous), current) {
+            (Some(Ok(pool)), current_err) => Ok(Some((pool, current_err))),
+            (_, Some(e)) => Err(e),
+            (Some(Err(e)), None) => Err(e),
+            (None, None) => Ok(None),
+        }
+    }
+}

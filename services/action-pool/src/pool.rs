@@ -1,0 +1,1944 @@
+//! The Action pool of one Resource as a state machine with no IO (thesis §5.1–5.7).
+//!
+//! [`ActionPool::step`] takes one [`Event`] — a command, costs from the Resource, the end of a
+//! reservation, of EL interactions or of an aPlan, a notice about a remote Action, a tick — and
+//! returns the [`Output`]s the shell carries out: reserve the Resource, start or stop ELs, run,
+//! pause or abort an aPlan, send remote Actions, reply, persist. When the state changed, the first
+//! output is [`Output::Persist`], so the shell writes the new state before any reply goes out.
+//!
+//! An Action goes through the stages of §5.7.2: the reservation (the context switch, §5.1.1), the
+//! EL interactions before the aPlan (ELstart), the aPlan, the EL interactions after it (ELfinal).
+//! Interrupted, it is undone and later starts again from its reservation.
+
+use std::collections::{BTreeMap, BTreeSet, HashSet, VecDeque};
+
+use tasks::model::{Action, EVENT_TARGET, ElOp, ElRemove, ObjectRef, RemoteMode, Task, TaskEntry};
+
+use crate::select::{Explanation, Policy, Rng, Terms, choose};
+use crate::stats::{Estimate, KindStats};
+
+pub type TaskId = u64;
+pub type ActionId = u64;
+
+/// The world-model id of the robot itself: an Action reserving at it needs no Resource motion
+/// (§7.2.2: "a reference to the robot itself is used for Actions … where the Resource is irrelevant").
+pub const ROBOT_OBJECT: u64 = 1;
+
+/// Tunables of one pool.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoolConfig {
+    /// The Resource's name (`base`, `ptu`): the origin named in remote Actions.
+    pub resource: String,
+    pub policy: Policy,
+    pub seed: u64,
+    /// Added to a Task's priority when its first Action executes (§5.2 focus).
+    pub focus_raise: f64,
+    /// Added to an Action's priority per second it has waited (§5.2 aging); 0 turns it off.
+    pub aging_per_s: f64,
+    /// Static wind-up estimate of the running Action, t_w and v_w (§5.2).
+    pub wind_up: (f64, f64),
+    /// t_ave before any context switch was measured [s].
+    pub t_ave_initial: f64,
+    /// Weight of each measured context switch in t_ave.
+    pub t_ave_lambda: f64,
+    /// `lambda` for Actions that do not give one.
+    pub default_lambda: f64,
+    /// `time` for Actions that do not give one.
+    pub default_time: (f64, f64),
+    /// Selections whose explanation is kept.
+    pub explanations: usize,
+    /// Command ids remembered to ignore duplicates.
+    pub remembered_commands: usize,
+}
+
+impl Default for PoolConfig {
+    fn default() -> Self {
+        Self {
+            resource: "base".into(),
+            policy: Policy::Greedy,
+            seed: 1,
+            focus_raise: 0.05,
+            aging_per_s: 0.0,
+            wind_up: (1.0, 0.25),
+            t_ave_initial: 5.0,
+            t_ave_lambda: 0.1,
+            default_lambda: 0.1,
+            default_time: (1.0, 1.0),
+            explanations: 64,
+            remembered_commands: 1024,
+        }
+    }
+}
+
+/// Where an Action reserves the Resource (§5.1: an explicit location or an object reference).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Target {
+    pub object: Option<u64>,
+    pub location: Option<Vec<f64>>,
+    pub sigma: Option<Vec<f64>>,
+}
+
+impl Target {
+    /// Whether reserving needs no motion of the Resource.
+    pub fn is_irrelevant(&self) -> bool {
+        self.object == Some(ROBOT_OBJECT) || (self.object.is_none() && self.location.is_none())
+    }
+}
+
+/// Where a remote Action came from (§5.6.1).
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Origin {
+    pub pool: String,
+    pub task: TaskId,
+    pub action: ActionId,
+    pub mode: RemoteMode,
+}
+
+/// How a Task ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TaskOutcome {
+    /// Every set ran; `failed` Actions of it ended in unrecoverable errors.
+    Completed {
+        failed: u32,
+    },
+    Removed,
+}
+
+/// How an aPlan run ended, as the executor reports it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlanOutcome {
+    Succeeded,
+    Failed { recoverable: bool, message: String },
+    Aborted,
+}
+
+/// What happened to a remote Action, as its pool tells the origin.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RemoteNotice {
+    Started,
+    Interrupted,
+    Done,
+    Removed,
+}
+
+/// Where an Action is in its execution (§5.7.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    Reserving,
+    ElStart,
+    Plan,
+    ElFinal,
+    /// A mutual remote Action's origin holds its Resource while the remote one runs (§5.6.1).
+    MutualHold,
+}
+
+impl Stage {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Reserving => "reserving",
+            Self::ElStart => "ELstart",
+            Self::Plan => "aPlan",
+            Self::ElFinal => "ELfinal",
+            Self::MutualHold => "mutual hold",
+        }
+    }
+}
+
+/// What to do with an interrupted Action once its aPlan has wound down.
+#[derive(Debug, Clone, PartialEq)]
+enum AbortThen {
+    /// Undone: back in the pool, to start again from its reservation (§5.1.1).
+    Requeue,
+    /// Gone (removed, or its Task removed).
+    Remove,
+    /// Paused by a recoverable error (§5.7.4).
+    Pause(String),
+    /// Failed unrecoverably (§5.7.4): removed, counted against its Task.
+    Fail,
+}
+
+/// The Action the Resource is given to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Running {
+    pub action: ActionId,
+    pub stage: Stage,
+    /// Id of the current aPlan run, when one was asked for.
+    pub run: Option<u64>,
+    pub stage_since: f64,
+    pub reserve_started: f64,
+    /// ELstart interactions are done (the pool may wait here while paused).
+    pub el_start_done: bool,
+    /// Paused with the pool (§5.7.2: the aPlan's pause procedure was called).
+    pub paused: bool,
+    abort: Option<AbortThen>,
+}
+
+/// One Task in the pool.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskState {
+    pub id: TaskId,
+    pub def: Task,
+    /// The Action files of the tPlan, by reference.
+    pub actions: BTreeMap<String, Action>,
+    pub priority: f64,
+    pub focus_raised: bool,
+    /// Index of the current tPlan set.
+    pub set: usize,
+    pub paused: bool,
+    /// All sets ran; a permanent Task stays (its ELs keep watching, §5.6).
+    pub finished_sets: bool,
+    pub params: Vec<(String, String)>,
+    pub targets: BTreeMap<String, u64>,
+    /// A lone Action's placeholder Task (§5.7.1).
+    pub placeholder: bool,
+    pub failed: u32,
+}
+
+/// One Action in the pool.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActionState {
+    pub id: ActionId,
+    pub task: TaskId,
+    /// The Action file: its kind, for statistics.
+    pub file: String,
+    pub def: Action,
+    /// The or-group (order) it belongs to in its Task's current set; `None`: outside the sets.
+    pub group: Option<u32>,
+    pub added_at: f64,
+    /// Paused by a recoverable error, with its string (§5.7.4).
+    pub paused: Option<String>,
+    pub target: Target,
+    pub params: Vec<(String, String)>,
+    pub event_object: Option<u64>,
+    /// A remote Action it sent and waits on (monitored: as a placeholder; mutual: holding).
+    pub remote_sent: bool,
+    /// Where it came from, when it is a remote Action (§5.6.1).
+    pub origin: Option<Origin>,
+    /// Times it was interrupted and put back undone.
+    pub undone: u32,
+}
+
+impl ActionState {
+    fn is_placeholder(&self) -> bool {
+        self.def.placeholder
+            || (self.remote_sent
+                && self
+                    .def
+                    .remote
+                    .as_ref()
+                    .is_some_and(|r| r.mode == RemoteMode::Monitored))
+    }
+}
+
+/// Who sent a command and under which id (§5.7; duplicates are ignored).
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct CommandMeta {
+    pub sender: String,
+    pub id: u64,
+}
+
+/// A command, already decoded and with its files loaded by the shell.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, PartialEq)]
+pub enum Command {
+    AddTask {
+        file: String,
+        task: Task,
+        actions: BTreeMap<String, Action>,
+        instances: u32,
+        priority: Option<f64>,
+        params: Vec<(String, String)>,
+        targets: Vec<(String, u64)>,
+    },
+    AddAction {
+        file: String,
+        action: Action,
+        /// The Task it joins (an EL's or a uTask's Task); `None`: a new placeholder Task.
+        task: Option<TaskId>,
+        /// Joins the Task's current set, so the set waits for it (added by the Task's own aPlan).
+        join_set: bool,
+        priority: Option<f64>,
+        params: Vec<(String, String)>,
+        event_object: Option<u64>,
+        location: Option<Vec<f64>>,
+    },
+    AddRemoteAction {
+        file: String,
+        action: Action,
+        origin: Origin,
+        params: Vec<(String, String)>,
+        event_object: Option<u64>,
+    },
+    RemoveRemoteAction {
+        origin: Origin,
+    },
+    RemoveTask(TaskId),
+    PauseTask(TaskId),
+    ResumeTask(TaskId),
+    RemoveAction(ActionId),
+    RestartAction(ActionId),
+    PausePool,
+    ResumePool,
+    PauseRobot,
+    ResumeRobot,
+    Ping,
+}
+
+/// Something the pool reacts to.
+// Events are handled one at a time as they arrive; a large command needs no boxing.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    Command(CommandMeta, Command),
+    /// Reservation costs for a batch asked with [`Output::RequestCosts`].
+    Costs {
+        request: u64,
+        costs: Vec<Cost>,
+    },
+    /// The Resource's state changed enough to change costs.
+    ResourceMoved,
+    /// The reservation of `action` ended.
+    Reserved {
+        action: ActionId,
+        ok: bool,
+        message: String,
+    },
+    /// The EL interactions of `action` for its current stage were carried out.
+    ElOpsDone {
+        action: ActionId,
+    },
+    PlanResult {
+        run: u64,
+        outcome: PlanOutcome,
+        elapsed_s: f64,
+    },
+    /// A notice about a remote Action this pool sent for `action`.
+    Remote {
+        action: ActionId,
+        notice: RemoteNotice,
+    },
+    Tick,
+}
+
+/// The reservation cost of one Action (t_r, v_r of eq. 5.1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cost {
+    pub action: ActionId,
+    pub mean: f64,
+    pub variance: f64,
+    pub reachable: bool,
+}
+
+/// Which EL interactions an [`Output::ElOps`] carries out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ElPhase {
+    Start,
+    Final,
+    /// Undoing ELstart's ADDs of an interrupted Action (§5.7.2 stage 2).
+    Reverse,
+}
+
+/// What the shell must do.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Output {
+    /// Write the whole state durably before carrying out the outputs after this one.
+    Persist,
+    Reply {
+        meta: CommandMeta,
+        result: Result<Vec<u64>, String>,
+        duplicate: bool,
+    },
+    RequestCosts {
+        request: u64,
+        targets: Vec<(ActionId, Target)>,
+    },
+    /// Move the Resource to the Action's target (the context switch).
+    Reserve {
+        action: ActionId,
+        target: Target,
+    },
+    HaltReservation {
+        action: ActionId,
+    },
+    /// EL interactions, with the empty ids filled: task / action id 0 means independent.
+    ElOps {
+        action: ActionId,
+        task: TaskId,
+        phase: ElPhase,
+        ops: Vec<ElOp>,
+    },
+    /// Stop every EL the Task's Actions started (§5.7.3).
+    StopTaskEls {
+        task: TaskId,
+    },
+    RunPlan {
+        run: u64,
+        action: ActionId,
+        task: TaskId,
+        file: String,
+        def: Box<Action>,
+        params: Vec<(String, String)>,
+        object: Option<u64>,
+        target: Target,
+    },
+    PausePlan {
+        run: u64,
+    },
+    ContinuePlan {
+        run: u64,
+    },
+    AbortPlan {
+        run: u64,
+    },
+    SendRemote {
+        pool: String,
+        file: String,
+        origin: Origin,
+        params: Vec<(String, String)>,
+        event_object: Option<u64>,
+    },
+    RemoveRemote {
+        pool: String,
+        origin: Origin,
+    },
+    /// Tell the pool a remote Action came from what happened to it.
+    NotifyOrigin {
+        origin: Origin,
+        notice: RemoteNotice,
+    },
+    TaskEnded {
+        task: TaskId,
+        outcome: TaskOutcome,
+    },
+    /// The summary changed: publish the status.
+    Status,
+}
+
+/// Why a command was refused; nothing changed.
+fn reject<T>(msg: impl Into<String>) -> Result<T, String> {
+    Err(msg.into())
+}
+
+/// The pool of one Resource.
+#[derive(Debug, Clone)]
+pub struct ActionPool {
+    pub(crate) config: PoolConfig,
+    pub(crate) tasks: BTreeMap<TaskId, TaskState>,
+    pub(crate) actions: BTreeMap<ActionId, ActionState>,
+    pub(crate) next_task: TaskId,
+    pub(crate) next_action: ActionId,
+    pub(crate) next_run: u64,
+    pub(crate) next_request: u64,
+    pub(crate) running: Option<Running>,
+    pub(crate) user_paused: bool,
+    pub(crate) robot_paused: bool,
+    pub(crate) stats: BTreeMap<String, KindStats>,
+    pub(crate) t_ave: Estimate,
+    pub(crate) rng: Rng,
+    pub(crate) explanations: VecDeque<Explanation>,
+    pub(crate) seen: VecDeque<CommandMeta>,
+    seen_set: HashSet<CommandMeta>,
+    /// Last known reservation cost per Action.
+    costs: BTreeMap<ActionId, Cost>,
+    pending_costs: Option<(u64, String)>,
+    select_wanted: Option<String>,
+    reselect_after_costs: bool,
+    dirty: bool,
+    status_changed: bool,
+    pub(crate) selections: u64,
+    ended: Vec<(TaskId, TaskOutcome)>,
+}
+
+impl ActionPool {
+    pub fn new(config: PoolConfig) -> Self {
+        let rng = Rng::new(config.seed);
+        let t_ave = Estimate::new(config.t_ave_initial, 0.0);
+        Self {
+            config,
+            tasks: BTreeMap::new(),
+            actions: BTreeMap::new(),
+            next_task: 1,
+            next_action: 1,
+            next_run: 1,
+            next_request: 1,
+            running: None,
+            user_paused: false,
+            robot_paused: false,
+            stats: BTreeMap::new(),
+            t_ave,
+            rng,
+            explanations: VecDeque::new(),
+            seen: VecDeque::new(),
+            seen_set: HashSet::new(),
+            costs: BTreeMap::new(),
+            pending_costs: None,
+            select_wanted: None,
+            reselect_after_costs: false,
+            dirty: false,
+            status_changed: false,
+            selections: 0,
+            ended: Vec::new(),
+        }
+    }
+
+    // ------------------------------------------------------------------------------ queries
+
+    pub fn config(&self) -> &PoolConfig {
+        &self.config
+    }
+
+    pub fn tasks(&self) -> impl Iterator<Item = &TaskState> {
+        self.tasks.values()
+    }
+
+    pub fn task(&self, id: TaskId) -> Option<&TaskState> {
+        self.tasks.get(&id)
+    }
+
+    pub fn actions(&self) -> impl Iterator<Item = &ActionState> {
+        self.actions.values()
+    }
+
+    pub fn action(&self, id: ActionId) -> Option<&ActionState> {
+        self.actions.get(&id)
+    }
+
+    pub fn running(&self) -> Option<&Running> {
+        self.running.as_ref()
+    }
+
+    pub fn is_paused(&self) -> bool {
+        self.user_paused || self.robot_paused
+    }
+
+    pub fn is_robot_paused(&self) -> bool {
+        self.robot_paused
+    }
+
+    /// t_ave of eq. 5.1.
+    pub fn t_ave(&self) -> f64 {
+        self.t_ave.mean
+    }
+
+    pub fn kind_stats(&self, file: &str) -> Option<&KindStats> {
+        self.stats.get(file)
+    }
+
+    /// The explanations of the latest selections, oldest first.
+    pub fn explanations(&self) -> impl Iterator<Item = &Explanation> {
+        self.explanations.iter()
+    }
+
+    pub fn selections(&self) -> u64 {
+        self.selections
+    }
+
+    /// Tasks that ended, with their outcomes, since the pool started (oldest first).
+    pub fn ended_tasks(&self) -> &[(TaskId, TaskOutcome)] {
+        &self.ended
+    }
+
+    /// The priority selection uses for an Action now (§5.2: inherited, focus-raised, aged).
+    pub fn effective_priority(&self, action: &ActionState, now: f64) -> f64 {
+        let task_p = self.tasks.get(&action.task).map_or(0.0, |t| t.priority);
+        let base = action.def.priority.map_or(task_p, |p| {
+            // An Action's own priority stands in for the Task's; the Task's focus raise applies to both.
+            let raise = self
+                .tasks
+                .get(&action.task)
+                .filter(|t| t.focus_raised)
+                .map_or(0.0, |_| self.config.focus_raise);
+            p + raise
+        });
+        base + self.config.aging_per_s * (now - action.added_at).max(0.0)
+    }
+
+    fn selectable(&self, a: &ActionState) -> bool {
+        if a.is_placeholder() || a.paused.is_some() {
+            return false;
+        }
+        self.tasks.get(&a.task).is_some_and(|t| !t.paused)
+    }
+
+    // ------------------------------------------------------------------------------ step
+
+    /// Applies one event at pool time `now` [s]; returns what the shell must do, in order.
+    pub fn step(&mut self, event: Event, now: f64) -> Vec<Output> {
+        let mut out = Vec::new();
+        match event {
+            Event::Command(meta, cmd) => self.on_command(meta, cmd, now, &mut out),
+            Event::Costs { request, costs } => self.on_costs(request, costs, now, &mut out),
+            Event::ResourceMoved => {
+                if self.running.is_none() {
+                    self.want_selection("Resource moved");
+                }
+            }
+            Event::Reserved {
+                action,
+                ok,
+                message,
+            } => self.on_reserved(action, ok, message, now, &mut out),
+            Event::ElOpsDone { action } => self.on_el_ops_done(action, now, &mut out),
+            Event::PlanResult {
+                run,
+                outcome,
+                elapsed_s,
+            } => self.on_plan_result(run, outcome, elapsed_s, now, &mut out),
+            Event::Remote { action, notice } => self.on_remote(action, notice, now, &mut out),
+            Event::Tick => {}
+        }
+        // A selection can end an Action at once (nothing to reserve, no aPlan), which wants the
+        // next selection: keep going while each round consumes the request.
+        for _ in 0..1024 {
+            if !self.maybe_select(now, &mut out) {
+                break;
+            }
+        }
+        if self.dirty {
+            out.insert(0, Output::Persist);
+        }
+        if self.dirty || self.status_changed {
+            out.push(Output::Status);
+        }
+        self.dirty = false;
+        self.status_changed = false;
+        out
+    }
+
+    fn changed(&mut self) {
+        self.dirty = true;
+    }
+
+    fn want_selection(&mut self, why: &str) {
+        if self.select_wanted.is_none() {
+            self.select_wanted = Some(why.to_string());
+        }
+    }
+
+    // ------------------------------------------------------------------------------ commands
+
+    fn on_command(&mut self, meta: CommandMeta, cmd: Command, now: f64, out: &mut Vec<Output>) {
+        if self.seen_set.contains(&meta) {
+            out.push(Output::Reply {
+                meta,
+                result: Ok(vec![]),
+                duplicate: true,
+            });
+            return;
+        }
+        let result = self.apply(cmd, now, out);
+        if result.is_ok() {
+            self.remember(meta.clone());
+            self.changed();
+        }
+        out.push(Output::Reply {
+            meta,
+            result,
+            duplicate: false,
+        });
+    }
+
+    fn remember(&mut self, meta: CommandMeta) {
+        if self.config.remembered_commands == 0 {
+            return;
+        }
+        if self.seen.len() >= self.config.remembered_commands
+            && let Some(old) = self.seen.pop_front()
+        {
+            self.seen_set.remove(&old);
+        }
+        self.seen_set.insert(meta.clone());
+        self.seen.push_back(meta);
+    }
+
+    pub(crate) fn restore_seen(&mut self, seen: Vec<CommandMeta>) {
+        for m in seen {
+            self.remember(m);
+        }
+    }
+
+    fn apply(&mut self, cmd: Command, now: f64, out: &mut Vec<Output>) -> Result<Vec<u64>, String> {
+        match cmd {
+            Command::AddTask {
+                file,
+                task,
+                actions,
+                instances,
+                priority,
+                params,
+                targets,
+            } => self.add_task(
+                file, task, actions, instances, priority, params, targets, now,
+            ),
+            Command::AddAction {
+                file,
+                action,
+                task,
+                join_set,
+                priority,
+                params,
+                event_object,
+                location,
+            } => {
+                let mut action = action;
+                if priority.is_some() {
+                    action.priority = priority;
+                }
+                if location.is_some() {
+                    action.location = location;
+                }
+                let task_id = match task {
+                    Some(t) if self.tasks.contains_key(&t) => t,
+                    Some(t) => return reject(format!("no Task {t} in this pool")),
+                    None => self.placeholder_task(&file, &action),
+                };
+                let group = if join_set || task.is_none() {
+                    Some(u32::MAX)
+                } else {
+                    None
+                };
+                let id = self.insert_action(
+                    task_id,
+                    file,
+                    action,
+                    group,
+                    params,
+                    event_object,
+                    None,
+                    now,
+                )?;
+                self.want_selection("Action added");
+                Ok(vec![id])
+            }
+            Command::AddRemoteAction {
+                file,
+                action,
+                origin,
+                params,
+                event_object,
+            } => {
+                let task_id = self.placeholder_task(&file, &action);
+                let id = self.insert_action(
+                    task_id,
+                    file,
+                    action,
+                    Some(u32::MAX),
+                    params,
+                    event_object,
+                    Some(origin),
+                    now,
+                )?;
+                self.want_selection("remote Action added");
+                Ok(vec![id])
+            }
+            Command::RemoveRemoteAction { origin } => {
+                let ids: Vec<ActionId> = self
+                    .actions
+                    .values()
+                    .filter(|a| a.origin.as_ref() == Some(&origin))
+                    .map(|a| a.id)
+                    .collect();
+                for id in &ids {
+                    self.remove_action(*id, false, now, out);
+                }
+                Ok(ids)
+            }
+            Command::RemoveTask(t) => {
+                if !self.tasks.contains_key(&t) {
+                    return reject(format!("no Task {t} in this pool"));
+                }
+                self.remove_task(t, TaskOutcome::Removed, now, out);
+                Ok(vec![t])
+            }
+            Command::PauseTask(t) => {
+                let Some(task) = self.tasks.get_mut(&t) else {
+                    return reject(format!("no Task {t} in this pool"));
+                };
+                task.paused = true;
+                if let Some(r) = &self.running
+                    && self.actions.get(&r.action).is_some_and(|a| a.task == t)
+                {
+                    self.abort_running(AbortThen::Requeue, now, out);
+                }
+                Ok(vec![t])
+            }
+            Command::ResumeTask(t) => {
+                let Some(task) = self.tasks.get_mut(&t) else {
+                    return reject(format!("no Task {t} in this pool"));
+                };
+                task.paused = false;
+                for a in self.actions.values_mut().filter(|a| a.task == t) {
+                    a.paused = None;
+                }
+                self.want_selection("Task resumed");
+                Ok(vec![t])
+            }
+            Command::RemoveAction(a) => {
+                if !self.actions.contains_key(&a) {
+                    return reject(format!("no Action {a} in this pool"));
+                }
+                self.remove_action(a, true, now, out);
+                Ok(vec![a])
+            }
+            Command::RestartAction(a) => {
+                let Some(action) = self.actions.get_mut(&a) else {
+                    return reject(format!("no Action {a} in this pool"));
+                };
+                action.paused = None;
+                if self.running.as_ref().is_some_and(|r| r.action == a) {
+                    self.abort_running(AbortThen::Requeue, now, out);
+                } else {
+                    self.want_selection("Action restarted");
+                }
+                Ok(vec![a])
+            }
+            Command::PausePool => {
+                self.user_paused = true;
+                self.pause_running(now, out);
+                Ok(vec![])
+            }
+            Command::PauseRobot => {
+                self.robot_paused = true;
+                self.pause_running(now, out);
+                Ok(vec![])
+            }
+            Command::ResumePool => {
+                self.user_paused = false;
+                self.resume_running(now, out);
+                Ok(vec![])
+            }
+            Command::ResumeRobot => {
+                self.robot_paused = false;
+                self.resume_running(now, out);
+                Ok(vec![])
+            }
+            Command::Ping => Ok(vec![]),
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn add_task(
+        &mut self,
+        _file: String,
+        task: Task,
+        actions: BTreeMap<String, Action>,
+        instances: u32,
+        priority: Option<f64>,
+        params: Vec<(String, String)>,
+        targets: Vec<(String, u64)>,
+        now: f64,
+    ) -> Result<Vec<u64>, String> {
+        // Every check first: a refused command changes nothing.
+        let mut resolved = BTreeMap::new();
+        for t in &task.targets {
+            if let (Some(name), Some(id)) = (&t.name, t.id) {
+                resolved.insert(name.clone(), id);
+            }
+        }
+        for (name, id) in &targets {
+            if !task
+                .targets
+                .iter()
+                .any(|t| t.name.as_deref() == Some(name.as_str()))
+            {
+                return reject(format!("Task `{}` has no Target `{name}`", task.name));
+            }
+            resolved.insert(name.clone(), *id);
+        }
+        for t in &task.targets {
+            if t.id.is_none()
+                && let Some(name) = &t.name
+                && !resolved.contains_key(name)
+            {
+                return reject(format!(
+                    "Target `{name}` of Task `{}` needs an object id (--target {name}=ID)",
+                    task.name
+                ));
+            }
+        }
+        for e in &task.entries {
+            if let Some(f) = &e.filename
+                && !actions.contains_key(f)
+            {
+                return reject(format!(
+                    "Action file `{f}` of Task `{}` was not loaded",
+                    task.name
+                ));
+            }
+        }
+        if task.tplan().sets.is_empty() {
+            return reject(format!("Task `{}` has no Action to run", task.name));
+        }
+        let mut ids = Vec::new();
+        for _ in 0..instances.max(1) {
+            let id = self.next_task;
+            self.next_task += 1;
+            let mut def = task.clone();
+            def.id = Some(id);
+            self.tasks.insert(
+                id,
+                TaskState {
+                    id,
+                    priority: priority.unwrap_or(def.priority),
+                    def,
+                    actions: actions.clone(),
+                    focus_raised: false,
+                    set: 0,
+                    paused: false,
+                    finished_sets: false,
+                    params: params.clone(),
+                    targets: resolved.clone(),
+                    placeholder: false,
+                    failed: 0,
+                },
+            );
+            self.add_set(id, now);
+            ids.push(id);
+        }
+        self.want_selection("Task added");
+        Ok(ids)
+    }
+
+    /// A Task holding a lone Action, so it is listed and ELs can refer back to it (§5.7.1).
+    fn placeholder_task(&mut self, file: &str, action: &Action) -> TaskId {
+        let id = self.next_task;
+        self.next_task += 1;
+        let def = Task {
+            name: if action.name.is_empty() {
+                file.to_string()
+            } else {
+                action.name.clone()
+            },
+            id: Some(id),
+            priority: action.priority.unwrap_or(0.0),
+            permanent: false,
+            replay: false,
+            description: Some("placeholder Task of a lone Action".into()),
+            targets: vec![],
+            entries: vec![TaskEntry {
+                filename: Some(file.to_string()),
+                order: 0,
+                wall: false,
+                last: true,
+                parameters: vec![],
+            }],
+        };
+        let mut actions = BTreeMap::new();
+        actions.insert(file.to_string(), action.clone());
+        self.tasks.insert(
+            id,
+            TaskState {
+                id,
+                priority: def.priority,
+                def,
+                actions,
+                focus_raised: false,
+                // Its one set is filled by the Action being added, not from the tPlan.
+                set: 0,
+                paused: false,
+                finished_sets: false,
+                params: vec![],
+                targets: BTreeMap::new(),
+                placeholder: true,
+                failed: 0,
+            },
+        );
+        id
+    }
+
+    /// Adds the Actions of the Task's current set (§5.6: all of one set at the same time).
+    fn add_set(&mut self, task: TaskId, now: f64) {
+        let Some(t) = self.tasks.get(&task) else {
+            return;
+        };
+        let plan = t.def.tplan();
+        let Some(set) = plan.sets.get(t.set) else {
+            return;
+        };
+        let mut adds = Vec::new();
+        for group in &set.groups {
+            for &i in &group.entries {
+                let entry = &t.def.entries[i];
+                let Some(file) = &entry.filename else {
+                    continue;
+                };
+                let Some(def) = t.actions.get(file) else {
+                    continue;
+                };
+                let params = entry
+                    .parameters
+                    .iter()
+                    .map(|p| (p.name.clone(), p.value.clone()))
+                    .collect();
+                adds.push((file.clone(), def.clone(), group.order, params));
+            }
+        }
+        for (file, def, order, params) in adds {
+            // Cannot fail for tPlan Actions: their Task exists.
+            let _ = self.insert_action(task, file, def, Some(order), params, None, None, now);
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn insert_action(
+        &mut self,
+        task: TaskId,
+        file: String,
+        def: Action,
+        group: Option<u32>,
+        params: Vec<(String, String)>,
+        event_object: Option<u64>,
+        origin: Option<Origin>,
+        now: f64,
+    ) -> Result<ActionId, String> {
+        let target = self.resolve_target(task, &def, event_object)?;
+        let id = self.next_action;
+        self.next_action += 1;
+        let mut def = def;
+        def.id = Some(id);
+        def.task_id = Some(task);
+        self.stats.entry(file.clone()).or_insert_with(|| {
+            let (mean, var) = def
+                .time
+                .map_or(self.config.default_time, |t| (t.mean, t.variance));
+            KindStats {
+                time: Estimate::new(mean, var),
+                chosen: 0,
+            }
+        });
+        self.actions.insert(
+            id,
+            ActionState {
+                id,
+                task,
+                file,
+                def,
+                group,
+                added_at: now,
+                paused: None,
+                target,
+                params,
+                event_object,
+                remote_sent: false,
+                origin,
+                undone: 0,
+            },
+        );
+        Ok(id)
+    }
+
+    fn resolve_target(
+        &self,
+        task: TaskId,
+        def: &Action,
+        event_object: Option<u64>,
+    ) -> Result<Target, String> {
+        let object = match &def.object {
+            None => None,
+            Some(ObjectRef::Id(id)) => Some(*id),
+            Some(ObjectRef::Target(name)) if name == EVENT_TARGET => match event_object {
+                Some(o) => Some(o),
+                None => {
+                    return reject(format!(
+                        "Action `{}` reserves at the object of an event, but none was given",
+                        def.name
+                    ));
+                }
+            },
+            Some(ObjectRef::Target(name)) => {
+                match self.tasks.get(&task).and_then(|t| t.targets.get(name)) {
+                    Some(id) => Some(*id),
+                    None => {
+                        return reject(format!(
+                            "Action `{}` reserves at Target `{name}`, which its Task does not give",
+                            def.name
+                        ));
+                    }
+                }
+            }
+        };
+        Ok(Target {
+            object,
+            location: def.location.clone(),
+            sigma: def.sigma.clone(),
+        })
+    }
+
+    // ------------------------------------------------------------------------------ removal
+
+    /// Removes an Action; when it is running, it is aborted first (its aPlan winds down).
+    /// `notify_remote`: tell the origin of a remote Action that it was removed here.
+    fn remove_action(
+        &mut self,
+        id: ActionId,
+        notify_remote: bool,
+        now: f64,
+        out: &mut Vec<Output>,
+    ) {
+        if self.running.as_ref().is_some_and(|r| r.action == id) {
+            if let Some(a) = self.actions.get_mut(&id)
+                && !notify_remote
+            {
+                a.origin = None;
+            }
+            self.abort_running(AbortThen::Remove, now, out);
+            return;
+        }
+        self.drop_action(id, notify_remote, now, out);
+        self.want_selection("Action removed");
+    }
+
+    /// Takes an Action out of the pool and keeps its Task's sets moving.
+    fn drop_action(&mut self, id: ActionId, notify_remote: bool, now: f64, out: &mut Vec<Output>) {
+        let Some(a) = self.actions.remove(&id) else {
+            return;
+        };
+        self.costs.remove(&id);
+        self.changed();
+        if let Some(remote) = &a.def.remote
+            && a.remote_sent
+            && remote.mode != RemoteMode::Unmonitored
+        {
+            // §5.6.1: removing a monitored placeholder or a mutual origin removes the remote Action.
+            out.push(Output::RemoveRemote {
+                pool: remote.pool.clone(),
+                origin: Origin {
+                    pool: self.config.resource.clone(),
+                    task: a.task,
+                    action: a.id,
+                    mode: remote.mode,
+                },
+            });
+        }
+        if notify_remote && let Some(origin) = &a.origin {
+            out.push(Output::NotifyOrigin {
+                origin: origin.clone(),
+                notice: RemoteNotice::Removed,
+            });
+        }
+        self.after_action_left(&a, now, out);
+    }
+
+    /// Moves the Task on once an Action of its current set is executed or removed.
+    fn after_action_left(&mut self, a: &ActionState, now: f64, out: &mut Vec<Output>) {
+        let task = a.task;
+        let Some(t) = self.tasks.get(&task) else {
+            return;
+        };
+        let set_pending = self
+            .actions
+            .values()
+            .any(|x| x.task == task && x.group.is_some());
+        if set_pending || (a.group.is_none() && !t.placeholder) {
+            return;
+        }
+        self.advance_task(task, now, out);
+    }
+
+    fn advance_task(&mut self, task: TaskId, now: f64, out: &mut Vec<Output>) {
+        let Some(t) = self.tasks.get_mut(&task) else {
+            return;
+        };
+        if t.finished_sets {
+            return;
+        }
+        let sets = if t.placeholder {
+            1
+        } else {
+            t.def.tplan().sets.len()
+        };
+        if t.set + 1 < sets {
+            t.set += 1;
+            self.add_set(task, now);
+            self.want_selection("next set of a Task");
+            return;
+        }
+        // The last set is done (§5.6): episodic ends, permanent stays, replayed starts over.
+        if t.def.replay {
+            t.set = 0;
+            self.add_set(task, now);
+            self.want_selection("Task replayed");
+        } else if t.def.permanent {
+            t.finished_sets = true;
+        } else {
+            let failed = t.failed;
+            self.end_task(task, TaskOutcome::Completed { failed }, out);
+        }
+    }
+
+    fn end_task(&mut self, task: TaskId, outcome: TaskOutcome, out: &mut Vec<Output>) {
+        let loose: Vec<ActionId> = self
+            .actions
+            .values()
+            .filter(|a| a.task == task)
+            .map(|a| a.id)
+            .collect();
+        for id in loose {
+            if let Some(a) = self.actions.remove(&id) {
+                self.costs.remove(&id);
+                if let Some(origin) = &a.origin {
+                    out.push(Output::NotifyOrigin {
+                        origin: origin.clone(),
+                        notice: RemoteNotice::Removed,
+                    });
+                }
+            }
+        }
+        if self.tasks.remove(&task).is_some() {
+            out.push(Output::StopTaskEls { task });
+            out.push(Output::TaskEnded { task, outcome });
+            self.ended.push((task, outcome));
+            self.changed();
+        }
+    }
+
+    fn remove_task(&mut self, task: TaskId, outcome: TaskOutcome, now: f64, out: &mut Vec<Output>) {
+        let running_here = self
+            .running
+            .as_ref()
+            .and_then(|r| self.actions.get(&r.action))
+            .is_some_and(|a| a.task == task);
+        let ids: Vec<ActionId> = self
+            .actions
+            .values()
+            .filter(|a| a.task == task)
+            .map(|a| a.id)
+            .collect();
+        // Remote Actions tied to the removed ones go too.
+        for id in &ids {
+            if self.running.as_ref().is_some_and(|r| r.action == *id) {
+                continue;
+            }
+            if let Some(a) = self.actions.get(id) {
+                let a = a.clone();
+                if let Some(remote) = &a.def.remote
+                    && a.remote_sent
+                    && remote.mode != RemoteMode::Unmonitored
+                {
+                    out.push(Output::RemoveRemote {
+                        pool: remote.pool.clone(),
+                        origin: Origin {
+                            pool: self.config.resource.clone(),
+                            task,
+                            action: a.id,
+                            mode: remote.mode,
+                        },
+                    });
+                }
+                if let Some(origin) = &a.origin {
+                    out.push(Output::NotifyOrigin {
+                        origin: origin.clone(),
+                        notice: RemoteNotice::Removed,
+                    });
+                }
+                self.actions.remove(id);
+                self.costs.remove(id);
+            }
+        }
+        if running_here {
+            self.abort_running(AbortThen::Remove, now, out);
+        }
+        self.end_task(task, outcome, out);
+        self.want_selection("Task removed");
+    }
+
+    // ------------------------------------------------------------------------------ selection
+
+    /// Runs a wanted selection; false when none was wanted or it has to wait.
+    fn maybe_select(&mut self, now: f64, out: &mut Vec<Output>) -> bool {
+        let Some(why) = self.select_wanted.clone() else {
+            return false;
+        };
+        if self.is_paused() {
+            return false;
+        }
+        if let Some(r) = &self.running
+            && (r.abort.is_some() || matches!(r.stage, Stage::ElFinal | Stage::MutualHold))
+        {
+            // Not interruptible now: select again when it ends.
+            return false;
+        }
+        if self.pending_costs.is_some() {
+            self.reselect_after_costs = true;
+            self.select_wanted = None;
+            return false;
+        }
+        self.select_wanted = None;
+        let targets: Vec<(ActionId, Target)> = self
+            .candidates()
+            .into_iter()
+            .filter_map(|id| self.actions.get(&id))
+            .filter(|a| !a.target.is_irrelevant())
+            .map(|a| (a.id, a.target.clone()))
+            .collect();
+        if targets.is_empty() {
+            self.decide(&why, now, out);
+        } else {
+            let request = self.next_request;
+            self.next_request += 1;
+            self.pending_costs = Some((request, why));
+            out.push(Output::RequestCosts { request, targets });
+        }
+        true
+    }
+
+    /// Actions selection may choose, oldest first; the running one included.
+    fn candidates(&self) -> Vec<ActionId> {
+        self.actions
+            .values()
+            .filter(|a| {
+                self.running.as_ref().is_some_and(|r| r.action == a.id) || self.selectable(a)
+            })
+            .map(|a| a.id)
+            .collect()
+    }
+
+    fn on_costs(&mut self, request: u64, costs: Vec<Cost>, now: f64, out: &mut Vec<Output>) {
+        let Some((pending, why)) = self.pending_costs.clone() else {
+            return;
+        };
+        if pending != request {
+            return;
+        }
+        self.pending_costs = None;
+        for c in costs {
+            self.costs.insert(c.action, c);
+        }
+        if self.reselect_after_costs {
+            self.reselect_after_costs = false;
+            self.want_selection(&why);
+        }
+        if self.running.as_ref().is_some_and(|r| r.abort.is_some()) || self.is_paused() {
+            return;
+        }
+        self.decide(&why, now, out);
+    }
+
+    fn decide(&mut self, why: &str, now: f64, out: &mut Vec<Output>) {
+        let running = self.running.as_ref().map(|r| r.action);
+        let mut candidates = Vec::new();
+        for id in self.candidates() {
+            let Some(a) = self.actions.get(&id) else {
+                continue;
+            };
+            let (t_r, v_r) = if a.target.is_irrelevant() {
+                (0.0, 0.0)
+            } else {
+                match self.costs.get(&id) {
+                    Some(c) if c.reachable => (c.mean, c.variance),
+                    // Unreachable, or not estimated yet: not a candidate this time.
+                    _ => continue,
+                }
+            };
+            let stats = self.stats.get(&a.file);
+            let (t_p, v_p) =
+                stats.map_or(self.config.default_time, |s| (s.time.mean, s.time.variance));
+            let wind_up = if running.is_some() {
+                self.config.wind_up
+            } else {
+                (0.0, 0.0)
+            };
+            candidates.push(Terms::evaluate(
+                a.id,
+                a.task,
+                a.def.name.clone(),
+                self.effective_priority(a, now),
+                (t_p, v_p),
+                (t_r, v_r),
+                wind_up,
+                running == Some(a.id),
+                stats.map_or(0, |s| s.chosen),
+                self.t_ave.mean,
+                self.config.policy,
+            ));
+        }
+        let winner =
+            choose(&candidates, self.config.policy, &mut self.rng).map(|i| candidates[i].action);
+        self.selections += 1;
+        self.explanations.push_back(Explanation {
+            at: now,
+            trigger: why.to_string(),
+            policy: self.config.policy,
+            t_ave: self.t_ave.mean,
+            candidates,
+            winner,
+        });
+        while self.explanations.len() > self.config.explanations.max(1) {
+            self.explanations.pop_front();
+        }
+        self.status_changed = true;
+        match (winner, running) {
+            (Some(w), Some(r)) if w == r => {}
+            (Some(_), Some(_)) => {
+                // Pre-empted (§7.2.5 step 4): undone, and selection runs again once it has wound down.
+                self.abort_running(AbortThen::Requeue, now, out);
+                self.want_selection("pre-empted");
+            }
+            (Some(w), None) => self.start(w, now, out),
+            (None, _) => {}
+        }
+    }
+
+    // ------------------------------------------------------------------------------ execution
+
+    fn start(&mut self, id: ActionId, now: f64, out: &mut Vec<Output>) {
+        let Some(a) = self.actions.get(&id) else {
+            return;
+        };
+        let task = a.task;
+        let file = a.file.clone();
+        let target = a.target.clone();
+        let origin = a.origin.clone();
+        if let Some(t) = self.tasks.get_mut(&task)
+            && !t.focus_raised
+        {
+            // §5.2: the Task's first executing Action raises its priority, to keep the focus.
+            t.focus_raised = true;
+            t.priority += self.config.focus_raise;
+        }
+        if let Some(s) = self.stats.get_mut(&file) {
+            s.chosen += 1;
+        }
+        if let Some(origin) = origin
+            && origin.mode != RemoteMode::Unmonitored
+        {
+            out.push(Output::NotifyOrigin {
+                origin,
+                notice: RemoteNotice::Started,
+            });
+        }
+        self.running = Some(Running {
+            action: id,
+            stage: Stage::Reserving,
+            run: None,
+            stage_since: now,
+            reserve_started: now,
+            el_start_done: false,
+            paused: false,
+            abort: None,
+        });
+        self.changed();
+        if target.is_irrelevant() {
+            self.enter_el_start(now, out);
+        } else {
+            out.push(Output::Reserve { action: id, target });
+        }
+    }
+
+    fn set_stage(&mut self, stage: Stage, now: f64) {
+        if let Some(r) = &mut self.running {
+            r.stage = stage;
+            r.stage_since = now;
+        }
+        self.changed();
+    }
+
+    fn on_reserved(
+        &mut self,
+        action: ActionId,
+        ok: bool,
+        message: String,
+        now: f64,
+        out: &mut Vec<Output>,
+    ) {
+        let Some(r) = &self.running else { return };
+        if r.action != action || r.stage != Stage::Reserving {
+            return;
+        }
+        let took = now - r.reserve_started;
+        if !ok {
+            // The Resource could not get there: recoverable, so the Action is paused (§5.7.4).
+            self.finish_abort(
+                AbortThen::Pause(format!("reservation failed: {message}")),
+                now,
+                out,
+            );
+            return;
+        }
+        self.t_ave.update(took.max(0.0), self.config.t_ave_lambda);
+        if self.t_ave.mean <= 0.0 {
+            self.t_ave.mean = self.config.t_ave_initial;
+        }
+        self.enter_el_start(now, out);
+    }
+
+    fn ids_for(&self, action: ActionId) -> Option<(TaskId, ActionId)> {
+        self.actions.get(&action).map(|a| (a.task, a.id))
+    }
+
+    /// Fills the empty ids of EL interactions with the Action's and its Task's (appendix B).
+    fn resolve_el_ops(&self, action: ActionId, ops: &[ElOp]) -> Vec<ElOp> {
+        let Some((task, aid)) = self.ids_for(action) else {
+            return vec![];
+        };
+        ops.iter()
+            .map(|op| match op {
+                ElOp::Add(add) => {
+                    let mut add = add.clone();
+                    add.task_id = Some(add.task_id.unwrap_or(task));
+                    add.action_id = Some(add.action_id.unwrap_or(aid));
+                    ElOp::Add(add)
+                }
+                ElOp::Remove(rm) => {
+                    let mut rm = rm.clone();
+                    rm.task_id = Some(rm.task_id.unwrap_or(task));
+                    rm.action_id = Some(rm.action_id.unwrap_or(aid));
+                    ElOp::Remove(rm)
+                }
+            })
+            .collect()
+    }
+
+    fn enter_el_start(&mut self, now: f64, out: &mut Vec<Output>) {
+        self.set_stage(Stage::ElStart, now);
+        let Some(r) = &self.running else { return };
+        let id = r.action;
+        let Some(a) = self.actions.get(&id) else {
+            return;
+        };
+        if a.def.el_start.is_empty() {
+            self.el_start_finished(now, out);
+            return;
+        }
+        let ops = self.resolve_el_ops(id, &a.def.el_start);
+        out.push(Output::ElOps {
+            action: id,
+            task: a.task,
+            phase: ElPhase::Start,
+            ops,
+        });
+    }
+
+    fn on_el_ops_done(&mut self, action: ActionId, now: f64, out: &mut Vec<Output>) {
+        let Some(r) = &self.running else { return };
+        if r.action != action {
+            return;
+        }
+        match r.stage {
+            Stage::ElStart => self.el_start_finished(now, out),
+            Stage::ElFinal => self.finish_executed(now, out),
+            _ => {}
+        }
+    }
+
+    fn el_start_finished(&mut self, now: f64, out: &mut Vec<Output>) {
+        let Some(r) = &mut self.running else { return };
+        r.el_start_done = true;
+        if let Some(then) = r.abort.clone() {
+            // §5.7.2 stage 2: the abort takes effect after the blocking ELstart, which is reversed.
+            self.reverse_el_start(out);
+            self.finish_abort(then, now, out);
+            return;
+        }
+        if r.paused {
+            // Paused with the pool: the aPlan starts on resume.
+            return;
+        }
+        self.enter_plan(now, out);
+    }
+
+    fn enter_plan(&mut self, now: f64, out: &mut Vec<Output>) {
+        self.set_stage(Stage::Plan, now);
+        let Some(r) = &self.running else { return };
+        let id = r.action;
+        let Some(a) = self.actions.get(&id).cloned() else {
+            return;
+        };
+        if let Some(remote) = &a.def.remote {
+            let origin = Origin {
+                pool: self.config.resource.clone(),
+                task: a.task,
+                action: a.id,
+                mode: remote.mode,
+            };
+            if !a.remote_sent {
+                out.push(Output::SendRemote {
+                    pool: remote.pool.clone(),
+                    file: remote.filename.clone(),
+                    origin,
+                    params: self.merged_params(&a),
+                    event_object: a.event_object,
+                });
+                if let Some(x) = self.actions.get_mut(&id) {
+                    x.remote_sent = remote.mode != RemoteMode::Unmonitored;
+                }
+            }
+            match remote.mode {
+                RemoteMode::Unmonitored => self.enter_el_final(now, out),
+                RemoteMode::Monitored => {
+                    // A placeholder now, until the remote Action ran; the Resource is free.
+                    self.running = None;
+                    self.changed();
+                    self.want_selection("monitored remote Action sent");
+                }
+                RemoteMode::Mutual => self.set_stage(Stage::MutualHold, now),
+            }
+            return;
+        }
+        let Some(_) = &a.def.plan else {
+            self.enter_el_final(now, out);
+            return;
+        };
+        let run = self.next_run;
+        self.next_run += 1;
+        if let Some(r) = &mut self.running {
+            r.run = Some(run);
+        }
+        out.push(Output::RunPlan {
+            run,
+            action: id,
+            task: a.task,
+            file: a.file.clone(),
+            def: Box::new(a.def.clone()),
+            params: self.merged_params(&a),
+            object: a.target.object,
+            target: a.target.clone(),
+        });
+    }
+
+    /// Parameters for the aPlan: the Task's command values, then the tPlan entry's, then the
+    /// Action's own command values, later ones overriding; Targets by name.
+    fn merged_params(&self, a: &ActionState) -> Vec<(String, String)> {
+        let mut merged: BTreeMap<String, String> = BTreeMap::new();
+        if let Some(t) = self.tasks.get(&a.task) {
+            for (name, id) in &t.targets {
+                merged.insert(name.clone(), id.to_string());
+            }
+            for (k, v) in &t.params {
+                merged.insert(k.clone(), v.clone());
+            }
+        }
+        for (k, v) in &a.params {
+            merged.insert(k.clone(), v.clone());
+        }
+        merged.into_iter().collect()
+    }
+
+    fn on_plan_result(
+        &mut self,
+        run: u64,
+        outcome: PlanOutcome,
+        elapsed: f64,
+        now: f64,
+        out: &mut Vec<Output>,
+    ) {
+        let Some(r) = &self.running else { return };
+        if r.run != Some(run) {
+            return;
+        }
+        if let Some(then) = r.abort.clone() {
+            self.reverse_el_start(out);
+            self.finish_abort(then, now, out);
+            return;
+        }
+        match outcome {
+            PlanOutcome::Succeeded => {
+                let file = self
+                    .actions
+                    .get(&r.action)
+                    .map(|a| (a.file.clone(), a.def.lambda));
+                if let Some((file, lambda)) = file
+                    && let Some(s) = self.stats.get_mut(&file)
+                {
+                    s.time.update(
+                        elapsed.max(0.0),
+                        lambda.unwrap_or(self.config.default_lambda),
+                    );
+                }
+                self.enter_el_final(now, out);
+            }
+            PlanOutcome::Failed {
+                recoverable,
+                message,
+            } => {
+                self.reverse_el_start(out);
+                let then = if recoverable {
+                    AbortThen::Pause(message)
+                } else {
+                    AbortThen::Fail
+                };
+                self.finish_abort(then, now, out);
+            }
+            PlanOutcome::Aborted => {
+                // Not asked for (e.g. the executor restarted): the Action is undone.
+                self.reverse_el_start(out);
+                self.finish_abort(AbortThen::Requeue, now, out);
+            }
+        }
+    }
+
+    fn enter_el_final(&mut self, now: f64, out: &mut Vec<Output>) {
+        self.set_stage(Stage::ElFinal, now);
+        let Some(r) = &self.running else { return };
+        let id = r.action;
+        let Some(a) = self.actions.get(&id) else {
+            return;
+        };
+        if a.def.el_final.is_empty() {
+            self.finish_executed(now, out);
+            return;
+        }
+        let ops = self.resolve_el_ops(id, &a.def.el_final);
+        out.push(Output::ElOps {
+            action: id,
+            task: a.task,
+            phase: ElPhase::Final,
+            ops,
+        });
+    }
+
+    /// The Action was executed: it leaves the pool with its alternatives (§5.6 or-groups).
+    fn finish_executed(&mut self, now: f64, out: &mut Vec<Output>) {
+        let Some(r) = self.running.take() else { return };
+        self.changed();
+        let Some(a) = self.actions.remove(&r.action) else {
+            self.want_selection("Action executed");
+            return;
+        };
+        self.costs.remove(&a.id);
+        if let Some(origin) = &a.origin
+            && origin.mode != RemoteMode::Unmonitored
+        {
+            out.push(Output::NotifyOrigin {
+                origin: origin.clone(),
+                notice: RemoteNotice::Done,
+            });
+        }
+        if let Some(order) = a.group.filter(|o| *o != u32::MAX) {
+            let alternatives: Vec<ActionId> = self
+                .actions
+                .values()
+                .filter(|x| x.task == a.task && x.group == Some(order))
+                .map(|x| x.id)
+                .collect();
+            for alt in alternatives {
+                self.drop_action(alt, true, now, out);
+            }
+        }
+        self.after_action_left(&a, now, out);
+        self.want_selection("Action executed");
+    }
+
+    fn reverse_el_start(&mut self, out: &mut Vec<Output>) {
+        let Some(r) = &self.running else { return };
+        if !r.el_start_done {
+            return;
+        }
+        let id = r.action;
+        let Some(a) = self.actions.get(&id) else {
+            return;
+        };
+        let reversed: Vec<ElOp> = self
+            .resolve_el_ops(id, &a.def.el_start)
+            .into_iter()
+            .filter_map(|op| match op {
+                ElOp::Add(add) => Some(ElOp::Remove(ElRemove {
+                    task_id: add.task_id,
+                    action_id: add.action_id,
+                    el_id: add.el_id,
+                    comment: Some("reversing ELstart of an interrupted Action".into()),
+                })),
+                ElOp::Remove(_) => None,
+            })
+            .collect();
+        if !reversed.is_empty() {
+            out.push(Output::ElOps {
+                action: id,
+                task: a.task,
+                phase: ElPhase::Reverse,
+                ops: reversed,
+            });
+        }
+    }
+
+    /// Interrupts the running Action according to its stage (§5.7.2).
+    fn abort_running(&mut self, then: AbortThen, now: f64, out: &mut Vec<Output>) {
+        let Some(r) = &mut self.running else { return };
+        if r.abort.is_some() {
+            // Already winding down: the stronger outcome wins.
+            if matches!(then, AbortThen::Remove | AbortThen::Fail) {
+                r.abort = Some(then);
+            }
+            return;
+        }
+        match r.stage {
+            Stage::Reserving => {
+                // Stage 1: the reservation is simply halted.
+                let action = r.action;
+                out.push(Output::HaltReservation { action });
+                self.finish_abort(then, now, out);
+            }
+            Stage::ElStart if !r.el_start_done => {
+                // Stage 2: ELstart blocks; the abort takes effect when it is done.
+                r.abort = Some(then);
+            }
+            Stage::ElStart => {
+                self.reverse_el_start(out);
+                self.finish_abort(then, now, out);
+            }
+            Stage::Plan => match r.run {
+                Some(run) => {
+                    r.abort = Some(then);
+                    out.push(Output::AbortPlan { run });
+                }
+                None => self.finish_abort(then, now, out),
+            },
+            Stage::ElFinal => {
+                // Stage 3: the effect is already in place; the Action completes.
+                if matches!(then, AbortThen::Remove) {
+                    r.abort = None;
+                }
+            }
+            Stage::MutualHold => {
+                self.finish_abort(then, now, out);
+            }
+        }
+        self.changed();
+    }
+
+    /// The interrupted Action has wound down: requeue it undone, pause it or drop it.
+    fn finish_abort(&mut self, then: AbortThen, now: f64, out: &mut Vec<Output>) {
+        let Some(r) = self.running.take() else { return };
+        self.changed();
+        let id = r.action;
+        match then {
+            AbortThen::Requeue | AbortThen::Pause(_) => {
+                if let Some(a) = self.actions.get_mut(&id) {
+                    a.undone += 1;
+                    if let AbortThen::Pause(msg) = then {
+                        a.paused = Some(msg);
+                    }
+                    if let Some(origin) = &a.origin
+                        && origin.mode != RemoteMode::Unmonitored
+                    {
+                        out.push(Output::NotifyOrigin {
+                            origin: origin.clone(),
+                            notice: RemoteNotice::Interrupted,
+                        });
+                    }
+                }
+            }
+            AbortThen::Remove => self.drop_action(id, true, now, out),
+            AbortThen::Fail => {
+                if let Some(task) = self.actions.get(&id).map(|a| a.task)
+                    && let Some(t) = self.tasks.get_mut(&task)
+                {
+                    t.failed += 1;
+                }
+                self.drop_action(id, true, now, out);
+            }
+        }
+        self.want_selection("Action interrupted");
+    }
+
+    fn pause_running(&mut self, now: f64, out: &mut Vec<Output>) {
+        let Some(r) = &mut self.running else { return };
+        if r.paused {
+            return;
+        }
+        match r.stage {
+            Stage::Reserving => self.abort_running(AbortThen::Requeue, now, out),
+            Stage::ElStart => r.paused = true,
+            Stage::Plan => {
+                r.paused = true;
+                if let Some(run) = r.run {
+                    out.push(Output::PausePlan { run });
+                }
+            }
+            Stage::ElFinal | Stage::MutualHold => {}
+        }
+    }
+
+    fn resume_running(&mut self, now: f64, out: &mut Vec<Output>) {
+        if self.is_paused() {
+            return;
+        }
+        if let Some(r) = &mut self.running
+            && r.paused
+        {
+            r.paused = false;
+            match r.stage {
+                Stage::ElStart if r.el_start_done => self.enter_plan(now, out),
+                Stage::Plan => {
+                    if let Some(run) = r.run {
+                        out.push(Output::ContinuePlan { run });
+                    }
+                }
+                _ => {}
+            }
+        }
+        self.want_selection("pool resumed");
+    }
+
+    fn on_remote(
+        &mut self,
+        action: ActionId,
+        notice: RemoteNotice,
+        now: f64,
+        out: &mut Vec<Output>,
+    ) {
+        let Some(a) = self.actions.get(&action) else {
+            return;
+        };
+        let Some(remote) = a.def.remote.clone() else {
+            return;
+        };
+        let is_running = self.running.as_ref().is_some_and(|r| r.action == action);
+        match (remote.mode, notice) {
+            (_, RemoteNotice::Started) => {}
+            (RemoteMode::Monitored, RemoteNotice::Done) => {
+                // The remote Action ran: the placeholder is executed.
+                if let Some(x) = self.actions.get_mut(&action) {
+                    x.remote_sent = false;
+                }
+                let Some(a) = self.actions.remove(&action) else {
+                    return;
+                };
+                self.costs.remove(&action);
+                self.changed();
+                self.after_action_left(&a, now, out);
+                self.want_selection("monitored remote Action done");
+            }
+            (RemoteMode::Mutual, RemoteNotice::Done) if is_running => {
+                if let Some(x) = self.actions.get_mut(&action) {
+                    x.remote_sent = false;
+                }
+                self.enter_el_final(now, out);
+            }
+            (RemoteMode::Mutual, RemoteNotice::Interrupted) if is_running => {
+                // §5.6.1: an interrupted mutual Action restarts its origin.
+                self.abort_running(AbortThen::Requeue, now, out);
+            }
+            (_, RemoteNotice::Removed) => {
+                if let Some(x) = self.actions.get_mut(&action) {
+                    x.remote_sent = false;
+                }
+                self.remove_action(action, false, now, out);
+            }
+            _ => {}
+        }
+        self.status_changed = true;
+    }
+
+    /// After a restart: the Action found running is undone (§5.1.1) and selected again from its
+    /// reservation; a pending cost request is forgotten.
+    pub fn resume_after_restart(&mut self) {
+        if let Some(r) = self.running.take()
+            && let Some(a) = self.actions.get_mut(&r.action)
+        {
+            a.undone += 1;
+        }
+        self.pending_costs = None;
+        self.reselect_after_costs = false;
+        self.want_selection("pool restarted");
+    }
+
+    /// Ids of the Actions in the current set of a Task (for listings and tests).
+    pub fn set_actions(&self, task: TaskId) -> BTreeSet<ActionId> {
+        self.actions
+            .values()
+            .filter(|a| a.task == task && a.group.is_some())
+            .map(|a| a.id)
+            .collect()
+    }
+}

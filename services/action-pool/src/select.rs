@@ -1,0 +1,398 @@
+//! Action selection, thesis §5.2, eq. 5.1: λ = p + exp(−t / t_ave), with
+//! t = t_p + t_r + √(v_p + v_r) for the running Action and t = t_p + t_r + t_w + √(v_p + v_r + v_w)
+//! for the others; chosen greedily, by roulette or exploratorily (favouring rarely chosen kinds).
+//! Every selection is explained: each candidate's terms and the winner.
+
+/// How the winner is picked from the candidates' values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Policy {
+    /// The highest λ (ties: the running Action, then the oldest).
+    #[default]
+    Greedy,
+    /// At random, with probability proportional to λ (§5.2 "roulette selection").
+    Roulette,
+    /// The highest λ plus a bonus for kinds chosen rarely (§5.2, §8.1 "exploratory").
+    Exploratory,
+}
+
+impl Policy {
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "greedy" => Some(Self::Greedy),
+            "roulette" => Some(Self::Roulette),
+            "exploratory" => Some(Self::Exploratory),
+            _ => None,
+        }
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Greedy => "greedy",
+            Self::Roulette => "roulette",
+            Self::Exploratory => "exploratory",
+        }
+    }
+}
+
+/// Weight of the exploration bonus: c / √(1 + times chosen).
+pub const EXPLORATION_WEIGHT: f64 = 0.5;
+
+/// The terms of eq. 5.1 for one candidate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Terms {
+    pub action: u64,
+    pub task: u64,
+    pub name: String,
+    /// Priority after inheritance, focus raise and aging.
+    pub p: f64,
+    pub t_p: f64,
+    pub v_p: f64,
+    pub t_r: f64,
+    pub v_r: f64,
+    /// Wind-up of the running Action; zero for the running Action itself.
+    pub t_w: f64,
+    pub v_w: f64,
+    pub running: bool,
+    /// Times selection chose this kind before (for the exploratory policy).
+    pub chosen: u64,
+    /// t of eq. 5.1.
+    pub t: f64,
+    /// λ of eq. 5.1.
+    pub lambda: f64,
+    /// The value the policy ranked by (λ, or λ plus the exploration bonus).
+    pub score: f64,
+}
+
+impl Terms {
+    /// Evaluates eq. 5.1.
+    #[allow(clippy::too_many_arguments)]
+    pub fn evaluate(
+        action: u64,
+        task: u64,
+        name: String,
+        p: f64,
+        (t_p, v_p): (f64, f64),
+        (t_r, v_r): (f64, f64),
+        (t_w, v_w): (f64, f64),
+        running: bool,
+        chosen: u64,
+        t_ave: f64,
+        policy: Policy,
+    ) -> Self {
+        let (t_w, v_w) = if running { (0.0, 0.0) } else { (t_w, v_w) };
+        let t = t_p + t_r + t_w + (v_p + v_r + v_w).max(0.0).sqrt();
+        let lambda = p + (-t / t_ave.max(f64::MIN_POSITIVE)).exp();
+        let score = match policy {
+            Policy::Exploratory => lambda + EXPLORATION_WEIGHT / ((1 + chosen) as f64).sqrt(),
+            Policy::Greedy | Policy::Roulette => lambda,
+        };
+        Self {
+            action,
+            task,
+            name,
+            p,
+            t_p,
+            v_p,
+            t_r,
+            v_r,
+            t_w,
+            v_w,
+            running,
+            chosen,
+            t,
+            lambda,
+            score,
+        }
+    }
+}
+
+/// A small seeded generator (SplitMix64): selection is reproducible for a seed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    pub fn state(&self) -> u64 {
+        self.0
+    }
+}
+
+/// Picks the winner's index among `candidates` (in the pool's order: oldest first).
+pub fn choose(candidates: &[Terms], policy: Policy, rng: &mut Rng) -> Option<usize> {
+    if candidates.is_empty() {
+        return None;
+    }
+    match policy {
+        Policy::Greedy | Policy::Exploratory => {
+            let mut best = 0;
+            for (i, c) in candidates.iter().enumerate().skip(1) {
+                let b = &candidates[best];
+                if c.score > b.score || (c.score == b.score && c.running && !b.running) {
+                    best = i;
+                }
+            }
+            Some(best)
+        }
+        Policy::Roulette => {
+            // λ can be below zero with negative priorities: shift so every candidate has a chance.
+            let floor = candidates
+                .iter()
+                .map(|c| c.score)
+                .fold(f64::INFINITY, f64::min);
+            let weights: Vec<f64> = candidates
+                .iter()
+                .map(|c| c.score - floor.min(0.0) + 1e-9)
+                .collect();
+            let total: f64 = weights.iter().sum();
+            let mut x = rng.next_f64() * total;
+            for (i, w) in weights.iter().enumerate() {
+                if x < *w {
+                    return Some(i);
+                }
+                x -= w;
+            }
+            Some(candidates.len() - 1)
+        }
+    }
+}
+
+/// Why one selection chose what it chose.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Explanation {
+    /// Pool clock [s] when it was decided.
+    pub at: f64,
+    /// What started it (an Action added, one removed, the Resource moved, …).
+    pub trigger: String,
+    pub policy: Policy,
+    pub t_ave: f64,
+    pub candidates: Vec<Terms>,
+    /// The chosen Action; `None` when nothing could be chosen.
+    pub winner: Option<u64>,
+}
+
+impl Explanation {
+    /// A table a person can read: one line per candidate, the winner marked.
+    pub fn render(&self) -> String {
+        use std::fmt::Write;
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "selection at {:.3} s ({}), policy {}, t_ave {:.3} s",
+            self.at,
+            self.trigger,
+            self.policy.as_str(),
+            self.t_ave
+        );
+        let _ = writeln!(
+            out,
+            "  {:>1} {:>6} {:>6} {:<24} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
+            "", "action", "task", "name", "p", "t_p", "v_p", "t_r", "v_r", "t_w", "v_w", "t", "λ"
+        );
+        for c in &self.candidates {
+            let mark = if Some(c.action) == self.winner {
+                "*"
+            } else {
+                ""
+            };
+            let name: String = c.name.chars().take(24).collect();
+            let _ = writeln!(
+                out,
+                "  {:>1} {:>6} {:>6} {:<24} {:>7.3} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.4}{}",
+                mark,
+                c.action,
+                c.task,
+                name,
+                c.p,
+                c.t_p,
+                c.v_p,
+                c.t_r,
+                c.v_r,
+                c.t_w,
+                c.v_w,
+                c.t,
+                c.lambda,
+                if c.running { " (running)" } else { "" }
+            );
+        }
+        match self.winner {
+            Some(w) => {
+                let _ = writeln!(out, "  winner: action {w}");
+            }
+            None => {
+                let _ = writeln!(out, "  winner: none");
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn terms(action: u64, p: f64, t_p: f64, t_r: f64, running: bool) -> Terms {
+        Terms::evaluate(
+            action,
+            1,
+            format!("a{action}"),
+            p,
+            (t_p, 0.0),
+            (t_r, 0.0),
+            (2.0, 0.0),
+            running,
+            0,
+            10.0,
+            Policy::Greedy,
+        )
+    }
+
+    /// §5.2 eq. 5.1 with its two cases.
+    #[test]
+    fn eq_5_1_adds_wind_up_only_for_actions_other_than_the_running_one() {
+        let other = Terms::evaluate(
+            1,
+            1,
+            "x".into(),
+            0.5,
+            (3.0, 4.0),
+            (2.0, 5.0),
+            (1.0, 7.0),
+            false,
+            0,
+            10.0,
+            Policy::Greedy,
+        );
+        assert!((other.t - (3.0 + 2.0 + 1.0 + 4.0)).abs() < 1e-12);
+        assert!((other.lambda - (0.5 + (-1.0f64).exp())).abs() < 1e-12);
+        let running = Terms::evaluate(
+            1,
+            1,
+            "x".into(),
+            0.5,
+            (3.0, 4.0),
+            (2.0, 5.0),
+            (1.0, 7.0),
+            true,
+            0,
+            10.0,
+            Policy::Greedy,
+        );
+        assert!((running.t - (3.0 + 2.0 + 3.0)).abs() < 1e-12);
+        assert_eq!((running.t_w, running.v_w), (0.0, 0.0));
+    }
+
+    /// §5.2: "even actions with a lower level of priority will be executed as long as their
+    /// execution time is significantly shorter".
+    #[test]
+    fn a_much_shorter_lower_priority_action_can_win() {
+        let far_important = terms(1, 0.2, 60.0, 60.0, false);
+        let near_minor = terms(2, 0.1, 1.0, 0.0, false);
+        let mut rng = Rng::new(1);
+        assert_eq!(
+            choose(&[far_important, near_minor], Policy::Greedy, &mut rng),
+            Some(1)
+        );
+    }
+
+    #[test]
+    fn greedy_ties_go_to_the_running_action_then_the_oldest() {
+        let mut rng = Rng::new(1);
+        let a = terms(1, 0.5, 1.0, 0.0, true);
+        let mut b = a.clone();
+        b.running = false;
+        b.action = 2;
+        assert_eq!(
+            choose(&[b.clone(), a.clone()], Policy::Greedy, &mut rng),
+            Some(1)
+        );
+        let mut c = b.clone();
+        c.action = 3;
+        assert_eq!(choose(&[b, c], Policy::Greedy, &mut rng), Some(0));
+    }
+
+    /// §5.2 roulette: higher λ is chosen more often, every candidate sometimes; seeded.
+    #[test]
+    fn roulette_follows_the_values_and_repeats_for_a_seed() {
+        let cands = [
+            terms(1, 0.0, 10.0, 0.0, false),
+            terms(2, 1.0, 0.0, 0.0, false),
+        ];
+        let mut rng = Rng::new(7);
+        let mut wins = [0u32; 2];
+        for _ in 0..2000 {
+            wins[choose(&cands, Policy::Roulette, &mut rng).expect("a winner")] += 1;
+        }
+        assert!(wins[1] > wins[0] * 5, "{wins:?}");
+        assert!(wins[0] > 0, "{wins:?}");
+        let run = |seed| {
+            let mut rng = Rng::new(seed);
+            (0..50)
+                .map(|_| choose(&cands, Policy::Roulette, &mut rng))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(run(3), run(3));
+    }
+
+    /// §5.2 / §8.1 exploratory: a kind chosen rarely beats an equal one chosen often.
+    #[test]
+    fn exploratory_favours_rarely_chosen_kinds() {
+        let eval = |action, chosen| {
+            Terms::evaluate(
+                action,
+                1,
+                "k".into(),
+                0.5,
+                (1.0, 0.0),
+                (1.0, 0.0),
+                (0.0, 0.0),
+                false,
+                chosen,
+                10.0,
+                Policy::Exploratory,
+            )
+        };
+        let mut rng = Rng::new(1);
+        assert_eq!(
+            choose(&[eval(1, 50), eval(2, 0)], Policy::Exploratory, &mut rng),
+            Some(1)
+        );
+    }
+
+    #[test]
+    fn explanation_marks_the_winner() {
+        let e = Explanation {
+            at: 1.0,
+            trigger: "action added".into(),
+            policy: Policy::Greedy,
+            t_ave: 10.0,
+            candidates: vec![
+                terms(1, 0.2, 1.0, 1.0, false),
+                terms(2, 0.9, 1.0, 1.0, false),
+            ],
+            winner: Some(2),
+        };
+        let text = e.render();
+        assert!(
+            text.lines()
+                .any(|l| l.trim_start().starts_with("* ") && l.contains(" a2 ")),
+            "{text}"
+        );
+        assert!(text.contains("winner: action 2"));
+    }
+}

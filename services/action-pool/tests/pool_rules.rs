@@ -1,0 +1,1032 @@
+//! Every rule of the Action pool, each test named after what a user would notice and the thesis
+//! section it covers.
+
+mod common;
+
+use action_pool::pool::*;
+use common::*;
+use tasks::model::*;
+
+// ------------------------------------------------------------------------- §5.2 selection
+
+#[test]
+fn s5_2_adding_a_task_asks_every_cost_in_one_batch_and_starts_the_nearest() {
+    let mut h = H::new();
+    h.at = 0.0;
+    let t = task(
+        "two",
+        0.5,
+        vec![
+            entry("Far.xml", 0, false, false),
+            entry("Near.xml", 1, false, false),
+        ],
+    );
+    h.add_task(
+        t,
+        &[
+            ("Far.xml", action_at("Far", 10.0)),
+            ("Near.xml", action_at("Near", 1.0)),
+        ],
+    );
+    let batches: Vec<usize> = h
+        .log
+        .iter()
+        .filter_map(|o| match o {
+            Output::RequestCosts { targets, .. } => Some(targets.len()),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(batches, vec![2], "one request for both Actions");
+    assert_eq!(h.running_name().as_deref(), Some("Near"));
+    assert!(h.log.iter().any(|o| matches!(o, Output::Reserve { target, .. } if target.location.as_deref() == Some(&[1.0, 0.0, 0.0][..]))));
+}
+
+#[test]
+fn s5_2_removing_the_running_action_selects_the_next() {
+    let mut h = H::new();
+    let a = h.add_action(action_at("A", 1.0));
+    let _b = h.add_action(action_at("B", 5.0));
+    assert_eq!(h.running().map(|r| r.0), Some(a));
+    h.cmd(Command::RemoveAction(a)).expect("removed");
+    // The aPlan winds down first.
+    h.finish_plan(PlanOutcome::Aborted, 0.1);
+    assert_eq!(h.running_name().as_deref(), Some("B"));
+    assert_eq!(h.names_in_pool(), vec!["B"]);
+}
+
+fn last_cost_request(h: &H) -> (u64, Vec<(u64, action_pool::pool::Target)>) {
+    h.log
+        .iter()
+        .rev()
+        .find_map(|o| match o {
+            Output::RequestCosts { request, targets } => Some((*request, targets.clone())),
+            _ => None,
+        })
+        .expect("costs were asked")
+}
+
+#[test]
+fn s5_2_the_resource_moving_reselects_when_idle() {
+    let mut h = H::new();
+    h.auto_resource = false;
+    let a = h.add_action(action_at("Behind a door", 3.0));
+    let (request, _) = last_cost_request(&h);
+    h.ev(Event::Costs {
+        request,
+        costs: vec![Cost {
+            action: a,
+            mean: 0.0,
+            variance: 0.0,
+            reachable: false,
+        }],
+    });
+    assert_eq!(h.running(), None, "unreachable from here");
+    h.ev(Event::ResourceMoved);
+    let (again, targets) = last_cost_request(&h);
+    assert!(again > request, "asked again after the move");
+    assert_eq!(targets.len(), 1);
+    h.ev(Event::Costs {
+        request: again,
+        costs: vec![Cost {
+            action: a,
+            mean: 2.0,
+            variance: 0.1,
+            reachable: true,
+        }],
+    });
+    assert_eq!(h.running(), Some((a, Stage::Reserving)));
+}
+
+#[test]
+fn s5_2_selection_is_explained_with_every_term_and_the_winner() {
+    let mut h = H::new();
+    h.cmd(Command::PausePool).expect("paused");
+    h.add_action(action_at("Near", 1.0));
+    h.add_action(Action {
+        priority: Some(0.3),
+        ..action_at("Far", 20.0)
+    });
+    h.cmd(Command::ResumePool).expect("resumed");
+    let e = h.pool.explanations().last().expect("explained").clone();
+    assert_eq!(e.candidates.len(), 2);
+    let near = e
+        .candidates
+        .iter()
+        .find(|c| c.name == "Near")
+        .expect("Near");
+    let far = e.candidates.iter().find(|c| c.name == "Far").expect("Far");
+    assert_eq!((near.t_r, far.t_r), (1.0, 20.0));
+    assert_eq!(far.p, 0.3);
+    assert_eq!(e.winner, Some(near.action));
+    assert!(e.render().contains("winner: action"));
+}
+
+#[test]
+fn s5_2_the_running_action_is_spared_the_wind_up_so_it_is_not_swapped_for_an_equal_one() {
+    let mut h = H::new();
+    let a = h.add_action(action_at("A", 0.0));
+    h.add_action(action_at("B", 0.0));
+    assert_eq!(h.running().map(|r| r.0), Some(a));
+    let e = h.pool.explanations().last().expect("explained");
+    let running = e
+        .candidates
+        .iter()
+        .find(|c| c.running)
+        .expect("A is running");
+    let other = e.candidates.iter().find(|c| !c.running).expect("B waits");
+    assert_eq!(running.t_w, 0.0);
+    assert_eq!(other.t_w, h.pool.config().wind_up.0);
+    assert!(running.lambda > other.lambda);
+    assert_eq!(h.running().map(|r| r.0), Some(a), "not pre-empted");
+}
+
+#[test]
+fn s5_2_execution_time_statistics_follow_each_run_with_the_actions_lambda() {
+    let mut h = H::new();
+    h.add_action(Action {
+        lambda: Some(0.5),
+        time: Some(TimeEstimate {
+            mean: 2.0,
+            variance: 0.0,
+        }),
+        ..action("Work")
+    });
+    h.finish_plan(PlanOutcome::Succeeded, 4.0);
+    let s = h.pool.kind_stats("Work.xml").expect("stats");
+    assert_eq!(s.time.mean, 3.0);
+    assert_eq!(s.time.runs, 1);
+    assert_eq!(s.chosen, 1);
+}
+
+#[test]
+fn s5_2_t_ave_follows_measured_context_switches() {
+    let mut h = H::new();
+    h.auto_resource = false;
+    let before = h.pool.t_ave();
+    h.add_action(action_at("A", 3.0));
+    // Answer the cost, then let the reservation take 20 s.
+    let (request, targets) = h
+        .log
+        .iter()
+        .find_map(|o| match o {
+            Output::RequestCosts { request, targets } => Some((*request, targets.clone())),
+            _ => None,
+        })
+        .expect("costs asked");
+    h.ev(Event::Costs {
+        request,
+        costs: vec![Cost {
+            action: targets[0].0,
+            mean: 3.0,
+            variance: 0.0,
+            reachable: true,
+        }],
+    });
+    h.now += 20.0;
+    let a = h.running().expect("reserving").0;
+    h.ev(Event::Reserved {
+        action: a,
+        ok: true,
+        message: String::new(),
+    });
+    let w = h.pool.config().t_ave_lambda;
+    assert!((h.pool.t_ave() - (before + w * (20.0 - before))).abs() < 1e-9);
+}
+
+#[test]
+fn s5_2_actions_inherit_their_tasks_priority_and_the_first_executed_raises_it() {
+    let mut h = H::new();
+    let t = task(
+        "focus",
+        0.4,
+        vec![
+            entry("A.xml", 0, false, false),
+            entry("B.xml", 1, false, false),
+        ],
+    );
+    let ids = h.add_task(t, &[("A.xml", action("A")), ("B.xml", action("B"))]);
+    let task = h.pool.task(ids[0]).expect("task").clone();
+    assert!(task.focus_raised);
+    assert!((task.priority - (0.4 + h.pool.config().focus_raise)).abs() < 1e-12);
+    let waiting = h
+        .pool
+        .actions()
+        .find(|a| Some(a.id) != h.running().map(|r| r.0))
+        .expect("the other Action")
+        .clone();
+    assert!((h.pool.effective_priority(&waiting, h.now) - task.priority).abs() < 1e-12);
+    // Raised once per Task, not per Action.
+    h.complete();
+    assert!((h.pool.task(ids[0]).expect("task").priority - task.priority).abs() < 1e-12);
+}
+
+#[test]
+fn s5_2_waiting_raises_priority_when_aging_is_on() {
+    let mut h = H::with(PoolConfig {
+        aging_per_s: 0.01,
+        ..PoolConfig::default()
+    });
+    h.cmd(Command::PausePool).expect("paused");
+    let id = h.add_action(action("Old"));
+    h.now += 50.0;
+    let a = h.pool.action(id).expect("in pool").clone();
+    assert!((h.pool.effective_priority(&a, h.now) - 0.5).abs() < 1e-9);
+}
+
+#[test]
+fn s5_2_placeholder_actions_are_never_selected_and_end_only_by_removal() {
+    let mut h = H::new();
+    let id = h.add_action(Action {
+        placeholder: true,
+        plan: None,
+        ..action("Hold")
+    });
+    assert_eq!(h.running(), None);
+    h.ev(Event::Tick);
+    assert_eq!(h.running(), None);
+    assert!(h.pool.action(id).is_some());
+    h.cmd(Command::RemoveAction(id)).expect("removed");
+    assert!(h.pool.action(id).is_none());
+}
+
+// ------------------------------------------------------------------------- §5.6 Tasks
+
+#[test]
+fn s5_6_the_next_set_is_added_only_when_every_action_of_the_set_is_done() {
+    let mut h = H::new();
+    let t = task(
+        "sets",
+        0.5,
+        vec![
+            entry("A.xml", 0, false, false),
+            entry("B.xml", 1, true, false),
+            entry("C.xml", 2, false, true),
+        ],
+    );
+    h.add_task(
+        t,
+        &[
+            ("A.xml", action("A")),
+            ("B.xml", action("B")),
+            ("C.xml", action("C")),
+        ],
+    );
+    let mut names = h.names_in_pool();
+    names.sort();
+    assert_eq!(names, vec!["A", "B"]);
+    h.complete();
+    assert!(!h.names_in_pool().contains(&"C".to_string()));
+    h.complete();
+    assert_eq!(h.names_in_pool(), vec!["C"]);
+}
+
+#[test]
+fn s5_6_executing_one_alternative_removes_the_others() {
+    let mut h = H::new();
+    // [A0 ∧ (A1 ∨ A2)]: A1 is nearer, so it runs and A2 goes.
+    let t = task(
+        "or",
+        0.5,
+        vec![
+            entry("A0.xml", 0, false, false),
+            entry("A1.xml", 1, false, false),
+            entry("A2.xml", 1, false, false),
+        ],
+    );
+    h.at = 0.0;
+    h.add_task(
+        t,
+        &[
+            ("A0.xml", action_at("A0", 50.0)),
+            ("A1.xml", action_at("A1", 1.0)),
+            ("A2.xml", action_at("A2", 30.0)),
+        ],
+    );
+    assert_eq!(h.running_name().as_deref(), Some("A1"));
+    h.complete();
+    assert_eq!(h.names_in_pool(), vec!["A0"]);
+}
+
+#[test]
+fn s5_6_an_episodic_task_ends_with_its_els_when_its_last_set_is_done() {
+    let mut h = H::new();
+    let ids = h.add_task(
+        task("ep", 0.5, vec![entry("A.xml", 0, false, true)]),
+        &[("A.xml", action("A"))],
+    );
+    let mark = h.log.len();
+    h.complete();
+    assert!(h.pool.task(ids[0]).is_none());
+    assert!(
+        h.outputs_since(mark)
+            .contains(&Output::StopTaskEls { task: ids[0] })
+    );
+    assert!(h.outputs_since(mark).contains(&Output::TaskEnded {
+        task: ids[0],
+        outcome: TaskOutcome::Completed { failed: 0 }
+    }));
+}
+
+#[test]
+fn s5_6_a_permanent_task_stays_with_its_els() {
+    let mut h = H::new();
+    let mut t = task("perm", 0.5, vec![entry("A.xml", 0, false, true)]);
+    t.permanent = true;
+    let ids = h.add_task(t, &[("A.xml", action("A"))]);
+    h.complete();
+    let task = h.pool.task(ids[0]).expect("stays");
+    assert!(task.finished_sets);
+    assert!(!h.log.contains(&Output::StopTaskEls { task: ids[0] }));
+}
+
+#[test]
+fn s5_6_a_replayed_task_starts_again_from_its_first_set() {
+    let mut h = H::new();
+    let mut t = task(
+        "again",
+        0.2,
+        vec![
+            entry("A.xml", 0, true, false),
+            entry("B.xml", 1, false, true),
+        ],
+    );
+    t.replay = true;
+    h.add_task(t, &[("A.xml", action("A")), ("B.xml", action("B"))]);
+    let order: Vec<String> = (0..5).map(|_| h.complete()).collect();
+    assert_eq!(order, ["A", "B", "A", "B", "A"]);
+}
+
+#[test]
+fn s5_7_1_several_instances_of_one_task_get_unique_ids() {
+    let mut h = H::new();
+    h.cmd(Command::PausePool).expect("paused");
+    let ids = h.add_task_n(
+        task("t", 0.5, vec![entry("A.xml", 0, false, true)]),
+        &[("A.xml", action("A"))],
+        3,
+    );
+    assert_eq!(ids.len(), 3);
+    let mut unique = ids.clone();
+    unique.dedup();
+    assert_eq!(unique.len(), 3);
+    assert_eq!(h.pool.actions().count(), 3);
+    let tasks: Vec<u64> = h.pool.actions().map(|a| a.task).collect();
+    assert_eq!(tasks, ids);
+}
+
+#[test]
+fn s5_7_1_a_lone_action_gets_a_placeholder_task() {
+    let mut h = H::new();
+    let id = h.add_action(action("Lone"));
+    let a = h.pool.action(id).expect("in pool").clone();
+    let t = h.pool.task(a.task).expect("its Task");
+    assert!(t.placeholder);
+    assert_eq!(t.def.name, "Lone");
+    h.complete();
+    assert!(h.pool.task(a.task).is_none(), "ends with its Action");
+}
+
+#[test]
+fn s5_7_1_a_refused_task_changes_nothing() {
+    let mut h = H::new();
+    let mut t = task("needs", 0.5, vec![entry("A.xml", 0, false, true)]);
+    t.targets.push(tasks::model::Target {
+        id: None,
+        name: Some("segment".into()),
+        description: None,
+    });
+    let before = h.pool.tasks().count();
+    let err = h
+        .cmd(Command::AddTask {
+            file: "needs.xml".into(),
+            task: t,
+            actions: [("A.xml".to_string(), action("A"))].into(),
+            instances: 1,
+            priority: None,
+            params: vec![],
+            targets: vec![],
+        })
+        .expect_err("refused");
+    assert!(err.contains("segment"), "{err}");
+    assert_eq!(h.pool.tasks().count(), before);
+    assert!(!h.log.contains(&Output::Persist));
+}
+
+#[test]
+fn s5_7_a_repeated_command_id_is_not_applied_twice() {
+    let mut h = H::new();
+    h.cmd(Command::PausePool).expect("paused");
+    let meta = CommandMeta {
+        sender: "apctl".into(),
+        id: 99,
+    };
+    let add = Command::AddAction {
+        file: "A.xml".into(),
+        action: action("A"),
+        task: None,
+        join_set: false,
+        priority: None,
+        params: vec![],
+        event_object: None,
+        location: None,
+    };
+    h.ev(Event::Command(meta.clone(), add.clone()));
+    let out = h.ev(Event::Command(meta, add));
+    assert!(out.iter().any(|o| matches!(
+        o,
+        Output::Reply {
+            duplicate: true,
+            ..
+        }
+    )));
+    assert_eq!(h.pool.actions().count(), 1);
+}
+
+#[test]
+fn s5_7_the_state_is_persisted_before_a_command_is_answered() {
+    let mut h = H::new();
+    let meta = CommandMeta {
+        sender: "apctl".into(),
+        id: 5,
+    };
+    let out = h.ev(Event::Command(meta, Command::PausePool));
+    let persist = out
+        .iter()
+        .position(|o| *o == Output::Persist)
+        .expect("persisted");
+    let reply = out
+        .iter()
+        .position(|o| matches!(o, Output::Reply { .. }))
+        .expect("answered");
+    assert!(persist < reply);
+}
+
+// ------------------------------------------------------------------------- §5.6.1 remote Actions
+
+fn remote(mode: RemoteMode) -> Action {
+    Action {
+        remote: Some(RemoteSpec {
+            pool: "ptu".into(),
+            filename: "Shoot.xml".into(),
+            mode,
+        }),
+        plan: None,
+        ..action("Ask")
+    }
+}
+
+fn sent_origin(h: &H) -> Origin {
+    h.log
+        .iter()
+        .find_map(|o| match o {
+            Output::SendRemote { origin, .. } => Some(origin.clone()),
+            _ => None,
+        })
+        .expect("a remote Action was sent")
+}
+
+#[test]
+fn s5_6_1_an_unmonitored_remote_action_is_sent_and_forgotten() {
+    let mut h = H::new();
+    let ids = h.add_task(
+        task(
+            "t",
+            0.5,
+            vec![
+                entry("Ask.xml", 0, true, false),
+                entry("Next.xml", 1, false, true),
+            ],
+        ),
+        &[
+            ("Ask.xml", remote(RemoteMode::Unmonitored)),
+            ("Next.xml", action("Next")),
+        ],
+    );
+    assert_eq!(sent_origin(&h).mode, RemoteMode::Unmonitored);
+    // The Task went on at once.
+    assert_eq!(h.running_name().as_deref(), Some("Next"));
+    h.cmd(Command::RemoveTask(ids[0])).expect("removed");
+    assert!(
+        !h.log
+            .iter()
+            .any(|o| matches!(o, Output::RemoveRemote { .. })),
+        "stays in the remote pool"
+    );
+}
+
+#[test]
+fn s5_6_1_a_monitored_remote_action_holds_the_task_until_it_ran() {
+    let mut h = H::new();
+    h.add_task(
+        task(
+            "t",
+            0.5,
+            vec![
+                entry("Ask.xml", 0, true, false),
+                entry("Next.xml", 1, false, true),
+            ],
+        ),
+        &[
+            ("Ask.xml", remote(RemoteMode::Monitored)),
+            ("Next.xml", action("Next")),
+        ],
+    );
+    let origin = sent_origin(&h);
+    assert_eq!(h.running(), None, "the Resource is free meanwhile");
+    assert_eq!(h.names_in_pool(), vec!["Ask"], "a placeholder waits");
+    h.ev(Event::Remote {
+        action: origin.action,
+        notice: RemoteNotice::Done,
+    });
+    assert_eq!(h.running_name().as_deref(), Some("Next"));
+}
+
+#[test]
+fn s5_6_1_removing_a_monitored_placeholder_removes_the_remote_action() {
+    let mut h = H::new();
+    h.add_task(
+        task("t", 0.5, vec![entry("Ask.xml", 0, false, true)]),
+        &[("Ask.xml", remote(RemoteMode::Monitored))],
+    );
+    let origin = sent_origin(&h);
+    h.cmd(Command::RemoveAction(origin.action))
+        .expect("removed");
+    assert!(h.log.contains(&Output::RemoveRemote {
+        pool: "ptu".into(),
+        origin
+    }));
+}
+
+#[test]
+fn s5_6_1_a_mutual_origin_keeps_its_resource_until_both_ran() {
+    let mut h = H::new();
+    h.add_task(
+        task("t", 0.5, vec![entry("Ask.xml", 0, false, true)]),
+        &[("Ask.xml", remote(RemoteMode::Mutual))],
+    );
+    let origin = sent_origin(&h);
+    assert_eq!(h.running(), Some((origin.action, Stage::MutualHold)));
+    h.add_action(action("Other"));
+    assert_eq!(
+        h.running(),
+        Some((origin.action, Stage::MutualHold)),
+        "not interruptible while held"
+    );
+    h.ev(Event::Remote {
+        action: origin.action,
+        notice: RemoteNotice::Done,
+    });
+    assert_eq!(h.running_name().as_deref(), Some("Other"));
+}
+
+#[test]
+fn s5_6_1_an_interrupted_mutual_action_restarts_its_origin_without_sending_again() {
+    let mut h = H::new();
+    h.add_task(
+        task("t", 0.5, vec![entry("Ask.xml", 0, false, true)]),
+        &[("Ask.xml", remote(RemoteMode::Mutual))],
+    );
+    let origin = sent_origin(&h);
+    h.ev(Event::Remote {
+        action: origin.action,
+        notice: RemoteNotice::Interrupted,
+    });
+    // Restarted from its reservation and holding again, the remote one still pending over there.
+    assert_eq!(h.running(), Some((origin.action, Stage::MutualHold)));
+    assert_eq!(h.pool.action(origin.action).expect("origin").undone, 1);
+    let sends = h
+        .log
+        .iter()
+        .filter(|o| matches!(o, Output::SendRemote { .. }))
+        .count();
+    assert_eq!(sends, 1);
+}
+
+#[test]
+fn s5_6_1_removing_a_mutual_origin_removes_the_remote_action() {
+    let mut h = H::new();
+    let ids = h.add_task(
+        task("t", 0.5, vec![entry("Ask.xml", 0, false, true)]),
+        &[("Ask.xml", remote(RemoteMode::Mutual))],
+    );
+    let origin = sent_origin(&h);
+    h.cmd(Command::RemoveTask(ids[0])).expect("removed");
+    assert!(h.log.contains(&Output::RemoveRemote {
+        pool: "ptu".into(),
+        origin
+    }));
+    assert_eq!(h.running(), None);
+}
+
+#[test]
+fn s5_6_1_the_remote_pool_reports_start_interruption_and_end_to_the_origin() {
+    let mut h = H::new();
+    let origin = Origin {
+        pool: "base".into(),
+        task: 7,
+        action: 70,
+        mode: RemoteMode::Monitored,
+    };
+    h.cmd(Command::AddRemoteAction {
+        file: "Shoot.xml".into(),
+        action: action("Shoot"),
+        origin: origin.clone(),
+        params: vec![],
+        event_object: None,
+    })
+    .expect("accepted");
+    assert!(h.log.contains(&Output::NotifyOrigin {
+        origin: origin.clone(),
+        notice: RemoteNotice::Started
+    }));
+    // A more important Action pre-empts it: interrupted, treated like any other Action here.
+    h.add_action(Action {
+        priority: Some(5.0),
+        ..action("Urgent")
+    });
+    h.finish_plan(PlanOutcome::Aborted, 0.1);
+    assert!(h.log.contains(&Output::NotifyOrigin {
+        origin: origin.clone(),
+        notice: RemoteNotice::Interrupted
+    }));
+    assert_eq!(h.complete(), "Urgent");
+    assert_eq!(h.complete(), "Shoot");
+    assert!(h.log.contains(&Output::NotifyOrigin {
+        origin,
+        notice: RemoteNotice::Done
+    }));
+}
+
+#[test]
+fn s5_6_1_the_origin_removing_its_remote_action_removes_it_here() {
+    let mut h = H::new();
+    h.cmd(Command::PausePool).expect("paused");
+    let origin = Origin {
+        pool: "base".into(),
+        task: 7,
+        action: 70,
+        mode: RemoteMode::Monitored,
+    };
+    h.cmd(Command::AddRemoteAction {
+        file: "Shoot.xml".into(),
+        action: action("Shoot"),
+        origin: origin.clone(),
+        params: vec![],
+        event_object: None,
+    })
+    .expect("accepted");
+    h.cmd(Command::RemoveRemoteAction { origin })
+        .expect("removed");
+    assert_eq!(h.pool.actions().count(), 0);
+}
+
+// ------------------------------------------------------------------------- §5.7.2 pausing
+
+fn busy_task(h: &mut H, action: Action) -> u64 {
+    h.add_task(
+        task("busy", 0.5, vec![entry("A.xml", 0, false, true)]),
+        &[("A.xml", action)],
+    )[0]
+}
+
+#[test]
+fn s5_7_2_pausing_during_the_reservation_halts_it() {
+    let mut h = H::new();
+    h.auto_resource = false;
+    let t = busy_task(&mut h, action_at("A", 4.0));
+    let (request, targets) = h
+        .log
+        .iter()
+        .find_map(|o| match o {
+            Output::RequestCosts { request, targets } => Some((*request, targets.clone())),
+            _ => None,
+        })
+        .expect("asked");
+    h.ev(Event::Costs {
+        request,
+        costs: vec![Cost {
+            action: targets[0].0,
+            mean: 4.0,
+            variance: 0.0,
+            reachable: true,
+        }],
+    });
+    let a = h.running().expect("reserving").0;
+    h.cmd(Command::PauseTask(t)).expect("paused");
+    assert!(h.log.contains(&Output::HaltReservation { action: a }));
+    assert_eq!(h.running(), None);
+    assert_eq!(h.pool.action(a).expect("still there").undone, 1);
+}
+
+#[test]
+fn s5_7_2_pausing_during_elstart_takes_effect_after_it_and_reverses_it() {
+    let mut h = H::new();
+    let t = busy_task(
+        &mut h,
+        Action {
+            el_start: vec![el_add(3)],
+            ..action("A")
+        },
+    );
+    let (a, stage) = h.running().expect("running");
+    assert_eq!(stage, Stage::ElStart);
+    h.cmd(Command::PauseTask(t)).expect("paused");
+    assert_eq!(h.running(), Some((a, Stage::ElStart)), "ELstart blocks");
+    let mark = h.log.len();
+    h.ev(Event::ElOpsDone { action: a });
+    let reversed = h.outputs_since(mark).iter().any(|o| {
+        matches!(o, Output::ElOps { phase: ElPhase::Reverse, ops, .. }
+            if matches!(ops.as_slice(), [ElOp::Remove(rm)] if rm.el_id == Some(3) && rm.action_id == Some(a)))
+    });
+    assert!(reversed);
+    assert!(
+        !h.outputs_since(mark)
+            .iter()
+            .any(|o| matches!(o, Output::RunPlan { .. }))
+    );
+    assert_eq!(h.running(), None);
+}
+
+#[test]
+fn s5_7_2_pausing_during_the_aplan_aborts_it_and_the_action_is_undone() {
+    let mut h = H::new();
+    let t = busy_task(
+        &mut h,
+        Action {
+            el_start: vec![el_add(3)],
+            ..action("A")
+        },
+    );
+    let a = h.running().expect("running").0;
+    h.ev(Event::ElOpsDone { action: a });
+    let run = h.run_id();
+    h.cmd(Command::PauseTask(t)).expect("paused");
+    assert!(h.log.contains(&Output::AbortPlan { run }));
+    assert!(
+        h.running().is_some(),
+        "the Resource is busy until the cancel routine ran"
+    );
+    h.finish_plan(PlanOutcome::Aborted, 0.2);
+    assert_eq!(h.running(), None);
+    assert!(h.log.iter().any(|o| matches!(
+        o,
+        Output::ElOps {
+            phase: ElPhase::Reverse,
+            ..
+        }
+    )));
+    // Paused Task: not selected again until resumed, then from its reservation.
+    h.ev(Event::Tick);
+    assert_eq!(h.running(), None);
+    h.cmd(Command::ResumeTask(t)).expect("resumed");
+    assert_eq!(h.running(), Some((a, Stage::ElStart)));
+}
+
+#[test]
+fn s5_7_2_pausing_in_the_window_after_the_aplan_lets_the_action_complete() {
+    let mut h = H::new();
+    let t = busy_task(
+        &mut h,
+        Action {
+            el_final: vec![el_add(4)],
+            ..action("A")
+        },
+    );
+    h.finish_plan(PlanOutcome::Succeeded, 1.0);
+    let a = h.running().expect("ELfinal").0;
+    assert_eq!(h.running(), Some((a, Stage::ElFinal)));
+    h.cmd(Command::PauseTask(t)).expect("paused");
+    h.ev(Event::ElOpsDone { action: a });
+    assert!(h.pool.action(a).is_none(), "executed");
+}
+
+#[test]
+fn s5_7_2_pausing_the_pool_pauses_the_aplan_and_selection() {
+    let mut h = H::new();
+    h.add_action(action("A"));
+    let run = h.run_id();
+    h.cmd(Command::PausePool).expect("paused");
+    assert!(h.log.contains(&Output::PausePlan { run }));
+    h.add_action(Action {
+        priority: Some(9.0),
+        ..action("Urgent")
+    });
+    assert_eq!(
+        h.running_name().as_deref(),
+        Some("A"),
+        "no selection while paused"
+    );
+    h.cmd(Command::ResumePool).expect("resumed");
+    assert!(h.log.contains(&Output::ContinuePlan { run }));
+}
+
+#[test]
+fn s5_7_2_a_robot_pause_is_not_lifted_by_resuming_the_pool() {
+    let mut h = H::new();
+    h.cmd(Command::PauseRobot).expect("paused");
+    h.cmd(Command::ResumePool).expect("resumed");
+    h.add_action(action("A"));
+    assert_eq!(h.running(), None);
+    h.cmd(Command::ResumeRobot).expect("resumed");
+    assert_eq!(h.running_name().as_deref(), Some("A"));
+}
+
+#[test]
+fn s5_7_2_els_of_a_paused_task_keep_running_and_what_they_add_waits() {
+    let mut h = H::new();
+    let ids = h.add_task(
+        task("watch", 0.5, vec![entry("W.xml", 0, false, true)]),
+        &[(
+            "W.xml",
+            Action {
+                placeholder: true,
+                plan: None,
+                ..action("W")
+            },
+        )],
+    );
+    h.cmd(Command::PauseTask(ids[0])).expect("paused");
+    assert!(!h.log.contains(&Output::StopTaskEls { task: ids[0] }));
+    // An EL of the Task adds an Action to it: skipped while the Task is paused.
+    h.cmd(Command::AddAction {
+        file: "Photo.xml".into(),
+        action: action("Photo"),
+        task: Some(ids[0]),
+        join_set: false,
+        priority: None,
+        params: vec![],
+        event_object: None,
+        location: None,
+    })
+    .expect("accepted");
+    assert_eq!(h.running(), None);
+    h.cmd(Command::ResumeTask(ids[0])).expect("resumed");
+    assert_eq!(h.running_name().as_deref(), Some("Photo"));
+}
+
+// ------------------------------------------------------------------------- §5.7.3, §5.7.4
+
+#[test]
+fn s5_7_3_removing_a_task_aborts_its_running_action_and_removes_its_actions_and_els() {
+    let mut h = H::new();
+    let ids = h.add_task(
+        task(
+            "t",
+            0.5,
+            vec![
+                entry("A.xml", 0, false, false),
+                entry("B.xml", 1, false, true),
+            ],
+        ),
+        &[
+            ("A.xml", action_at("A", 1.0)),
+            ("B.xml", action_at("B", 2.0)),
+        ],
+    );
+    let run = h.run_id();
+    h.cmd(Command::RemoveTask(ids[0])).expect("removed");
+    assert!(h.log.contains(&Output::AbortPlan { run }));
+    assert!(h.log.contains(&Output::StopTaskEls { task: ids[0] }));
+    h.finish_plan(PlanOutcome::Aborted, 0.1);
+    assert_eq!(h.pool.actions().count(), 0);
+    assert!(h.pool.task(ids[0]).is_none());
+    assert_eq!(h.pool.ended_tasks(), &[(ids[0], TaskOutcome::Removed)]);
+}
+
+#[test]
+fn s5_7_4_an_unrecoverable_error_aborts_the_action() {
+    let mut h = H::new();
+    let ids = busy_task(&mut h, action("A"));
+    h.finish_plan(
+        PlanOutcome::Failed {
+            recoverable: false,
+            message: "camera unplugged".into(),
+        },
+        0.5,
+    );
+    assert_eq!(h.pool.actions().count(), 0);
+    assert_eq!(
+        h.pool.ended_tasks(),
+        &[(ids, TaskOutcome::Completed { failed: 1 })]
+    );
+}
+
+#[test]
+fn s5_7_4_a_recoverable_error_pauses_the_action_until_it_is_resumed() {
+    let mut h = H::new();
+    let t = busy_task(&mut h, action("A"));
+    h.finish_plan(
+        PlanOutcome::Failed {
+            recoverable: true,
+            message: "missing parameter sleepTime".into(),
+        },
+        0.5,
+    );
+    let a = h.pool.actions().next().expect("kept").clone();
+    assert_eq!(a.paused.as_deref(), Some("missing parameter sleepTime"));
+    assert_eq!(h.running(), None);
+    h.cmd(Command::ResumeTask(t)).expect("resumed");
+    assert_eq!(h.running_name().as_deref(), Some("A"));
+}
+
+#[test]
+fn s5_7_4_a_failed_reservation_pauses_the_action() {
+    let mut h = H::new();
+    h.auto_resource = false;
+    h.add_action(action_at("A", 4.0));
+    let (request, targets) = h
+        .log
+        .iter()
+        .find_map(|o| match o {
+            Output::RequestCosts { request, targets } => Some((*request, targets.clone())),
+            _ => None,
+        })
+        .expect("asked");
+    h.ev(Event::Costs {
+        request,
+        costs: vec![Cost {
+            action: targets[0].0,
+            mean: 4.0,
+            variance: 0.0,
+            reachable: true,
+        }],
+    });
+    let a = h.running().expect("reserving").0;
+    h.ev(Event::Reserved {
+        action: a,
+        ok: false,
+        message: "no path".into(),
+    });
+    assert!(
+        h.pool
+            .action(a)
+            .expect("kept")
+            .paused
+            .as_deref()
+            .is_some_and(|m| m.contains("no path"))
+    );
+}
+
+// ------------------------------------------------------------------------- §7.2.5 pre-emption
+
+#[test]
+fn s7_2_5_a_more_important_action_preempts_and_the_interrupted_one_is_retaken() {
+    let mut h = H::new();
+    h.add_action(action("Take image"));
+    let run = h.run_id();
+    let urgent = h.add_action(Action {
+        priority: Some(0.9),
+        ..action("Track human")
+    });
+    assert!(h.log.contains(&Output::AbortPlan { run }));
+    h.finish_plan(PlanOutcome::Aborted, 0.1);
+    assert_eq!(h.running().map(|r| r.0), Some(urgent));
+    // "Human too far" removes the tracking; the picture is taken again from its reservation.
+    h.cmd(Command::RemoveAction(urgent)).expect("removed");
+    h.finish_plan(PlanOutcome::Aborted, 0.1);
+    assert_eq!(h.running_name().as_deref(), Some("Take image"));
+    let take = h
+        .pool
+        .action(h.running().expect("running").0)
+        .expect("take image");
+    assert_eq!(take.undone, 1);
+}
+
+#[test]
+fn actions_reserving_at_the_robot_itself_need_no_costs() {
+    let mut h = H::new();
+    h.add_action(Action {
+        object: Some(ObjectRef::Id(ROBOT_OBJECT)),
+        ..action("Stitch")
+    });
+    assert!(
+        !h.log
+            .iter()
+            .any(|o| matches!(o, Output::RequestCosts { .. } | Output::Reserve { .. }))
+    );
+    assert_eq!(h.running_name().as_deref(), Some("Stitch"));
+}
+
+#[test]
+fn an_action_of_an_event_reserves_at_the_events_object() {
+    let mut h = H::new();
+    h.cmd(Command::AddAction {
+        file: "Track.xml".into(),
+        action: Action {
+            object: Some(ObjectRef::Target(EVENT_TARGET.into())),
+            ..action("Track")
+        },
+        task: None,
+        join_set: false,
+        priority: None,
+        params: vec![],
+        event_object: Some(42),
+        location: None,
+    })
+    .expect("accepted");
+    assert!(
+        h.log
+            .iter()
+            .any(|o| matches!(o, Output::Reserve { target, .. } if target.object == Some(42)))
+    );
+}
