@@ -12,7 +12,6 @@ use action_pool::pool::*;
 use common::*;
 use proptest::prelude::*;
 use tasks::Registry;
-use tasks::model::*;
 
 #[derive(Debug, Clone)]
 enum Op {
