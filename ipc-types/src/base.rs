@@ -31,6 +31,8 @@ pub struct BaseCommand {
     pub id: CorrelationId,
     pub kind: BaseCommandKind,
     pub target: Pose2,
+    /// A world-model object to drive to instead of `target` (0: none); resolved by base-control.
+    pub object: u64,
     /// Position [m] and heading [rad] tolerance; a negative heading tolerance means any heading.
     pub tolerance: Pose2,
 }
@@ -100,6 +102,8 @@ pub struct CostTarget {
     pub action_id: u64,
     /// For the base a pose; for the PTU (pan, tilt, zoom).
     pub target: Pose2,
+    /// A world-model object to reserve at instead of `target` (0: none); resolved by the HAL.
+    pub object: u64,
 }
 
 /// Header of a cost-estimate reply; the payload is a `[CostEstimate]` slice in request order.

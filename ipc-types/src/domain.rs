@@ -84,3 +84,36 @@ pub fn remove_leftovers(prefix: &str) -> std::io::Result<usize> {
     }
     Ok(removed)
 }
+
+/// A domain owned by whoever made it (a test, a launcher): its leftover shared memory is removed
+/// when it goes out of scope, after every node of it has gone.
+#[derive(Debug)]
+pub struct OwnedDomain {
+    pub prefix: String,
+    pub root: std::path::PathBuf,
+    pub config: Config,
+}
+
+impl OwnedDomain {
+    pub fn new(prefix: &str, root: &Path) -> Result<Self, DomainError> {
+        Ok(Self {
+            prefix: prefix.to_string(),
+            root: root.to_path_buf(),
+            config: config(prefix, root)?,
+        })
+    }
+
+    /// A domain unique to this process and `tag`, rooted at `root` (for tests).
+    pub fn unique(tag: &str, root: &Path) -> Result<Self, DomainError> {
+        use std::sync::atomic::{AtomicU32, Ordering};
+        static N: AtomicU32 = AtomicU32::new(0);
+        let n = N.fetch_add(1, Ordering::Relaxed);
+        Self::new(&format!("ap_{tag}_{}_{n}", std::process::id()), root)
+    }
+}
+
+impl Drop for OwnedDomain {
+    fn drop(&mut self) {
+        let _ = remove_leftovers(&self.prefix);
+    }
+}

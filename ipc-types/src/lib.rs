@@ -11,6 +11,7 @@
 //! its shell.
 
 pub mod base;
+pub mod channel;
 pub mod common;
 pub mod domain;
 pub mod el;
@@ -25,7 +26,7 @@ pub use common::*;
 
 /// Version of the whole protocol; every process checks it on connecting (the launcher passes it in
 /// service attributes). Bump it when any payload's layout or meaning changes.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 
 #[cfg(test)]
 mod layout_tests;

@@ -102,6 +102,8 @@ pub struct PoolCommand {
     /// An explicit reservation location, when `has_location` (e.g. a computed image pose).
     pub location: Pose2,
     pub has_location: bool,
+    /// The added Action joins its Task's current set (added by the Task's own aPlan).
+    pub join_set: bool,
     pub params: StaticVec<ParamArg, MAX_PARAMS>,
     pub targets: StaticVec<TargetArg, MAX_TARGETS>,
     pub origin: RemoteOrigin,

@@ -1,0 +1,459 @@
+//! Typed channels: the one way services talk (DESIGN.md §5). A channel is a publish-subscribe
+//! service plus an event service of the same name; a [`Sender`] writes the payload into shared
+//! memory and notifies, a [`Receiver`]'s listener wakes the owner's WaitSet and
+//! [`Receiver::drain`] hands every waiting sample over. Slice channels carry a fixed header and a
+//! `[u8]` body (XML, pictures).
+//!
+//! Only the launcher (and tests standing in for it) create services, with [`create`] /
+//! [`create_slice`]; processes open them.
+
+use std::fmt::Debug;
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+
+/// The iceoryx2 service flavour every ActionPool process uses: separate processes, one thread
+/// touching each port.
+pub type Ipc = ipc::Service;
+
+/// A failed channel operation, with the service's name.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChannelError {
+    pub service: String,
+    pub message: String,
+}
+
+impl std::fmt::Display for ChannelError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "service `{}`: {}", self.service, self.message)
+    }
+}
+
+impl std::error::Error for ChannelError {}
+
+fn err(service: &str, e: impl Debug) -> ChannelError {
+    ChannelError {
+        service: service.to_string(),
+        message: format!("{e:?}"),
+    }
+}
+
+fn service_name(name: &str) -> Result<ServiceName, ChannelError> {
+    ServiceName::new(name).map_err(|e| err(name, e))
+}
+
+/// How a channel is sized when it is created.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ChannelOptions {
+    pub max_publishers: usize,
+    pub max_subscribers: usize,
+    /// Samples each subscriber can hold before the oldest is overwritten (safe overflow).
+    pub buffer: usize,
+    /// Samples a late subscriber receives on connecting (for state topics).
+    pub history: usize,
+    /// Largest slice, in elements, for slice channels.
+    pub max_slice_len: usize,
+}
+
+impl ChannelOptions {
+    /// Commands and replies: several senders, nothing dropped under normal load.
+    pub const COMMANDS: ChannelOptions = ChannelOptions {
+        max_publishers: 8,
+        max_subscribers: 4,
+        buffer: 32,
+        history: 0,
+        max_slice_len: 0,
+    };
+    /// States and statuses: the latest matters; a late subscriber gets it.
+    pub const STATE: ChannelOptions = ChannelOptions {
+        max_publishers: 2,
+        max_subscribers: 8,
+        buffer: 4,
+        history: 1,
+        max_slice_len: 0,
+    };
+}
+
+/// Services created by this process; they exist while it holds them (iceoryx2 removes a service
+/// when its last owner goes), so the creator keeps this for as long as the graph runs.
+#[derive(Default)]
+pub struct Created(Vec<Box<dyn std::any::Any>>);
+
+impl std::fmt::Debug for Created {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Created({} services)", self.0.len())
+    }
+}
+
+impl Created {
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
+/// Creates the publish-subscribe and event services of a fixed-size channel.
+pub fn create<T: ZeroCopySend + Debug + 'static>(
+    node: &Node<Ipc>,
+    name: &str,
+    o: ChannelOptions,
+    keep: &mut Created,
+) -> Result<(), ChannelError> {
+    let sn = service_name(name)?;
+    let ps = node
+        .service_builder(&sn)
+        .publish_subscribe::<T>()
+        .max_publishers(o.max_publishers)
+        .max_subscribers(o.max_subscribers)
+        .subscriber_max_buffer_size(o.buffer.max(1))
+        .history_size(o.history)
+        .enable_safe_overflow(true)
+        .create()
+        .map_err(|e| err(name, e))?;
+    keep.0.push(Box::new(ps));
+    create_event(node, name, o, keep)
+}
+
+/// Creates the publish-subscribe and event services of a header + `[E]` channel.
+pub fn create_slice<H: ZeroCopySend + Debug + 'static, E: ZeroCopySend + Debug + 'static>(
+    node: &Node<Ipc>,
+    name: &str,
+    o: ChannelOptions,
+    keep: &mut Created,
+) -> Result<(), ChannelError> {
+    let sn = service_name(name)?;
+    let ps = node
+        .service_builder(&sn)
+        .publish_subscribe::<[E]>()
+        .user_header::<H>()
+        .max_publishers(o.max_publishers)
+        .max_subscribers(o.max_subscribers)
+        .subscriber_max_buffer_size(o.buffer.max(1))
+        .history_size(o.history)
+        .enable_safe_overflow(true)
+        .create()
+        .map_err(|e| err(name, e))?;
+    keep.0.push(Box::new(ps));
+    create_event(node, name, o, keep)
+}
+
+fn create_event(
+    node: &Node<Ipc>,
+    name: &str,
+    o: ChannelOptions,
+    keep: &mut Created,
+) -> Result<(), ChannelError> {
+    let ev = node
+        .service_builder(&service_name(name)?)
+        .event()
+        .max_notifiers(o.max_publishers.max(2))
+        .max_listeners(o.max_subscribers.max(2))
+        .create()
+        .map_err(|e| err(name, e))?;
+    keep.0.push(Box::new(ev));
+    Ok(())
+}
+
+fn open_event(node: &Node<Ipc>, name: &str) -> Result<PortFactoryEvent, ChannelError> {
+    node.service_builder(&service_name(name)?)
+        .event()
+        .open()
+        .map_err(|e| err(name, e))
+}
+
+type PortFactoryEvent = iceoryx2::service::port_factory::event::PortFactory<Ipc>;
+
+/// Sends fixed-size payloads and wakes the receivers.
+#[derive(Debug)]
+pub struct Sender<T: ZeroCopySend + Debug + 'static> {
+    name: String,
+    publisher: Publisher<Ipc, T, ()>,
+    notifier: Notifier<Ipc>,
+}
+
+impl<T: ZeroCopySend + Debug + 'static> Sender<T> {
+    pub fn open(node: &Node<Ipc>, name: &str) -> Result<Self, ChannelError> {
+        let service = node
+            .service_builder(&service_name(name)?)
+            .publish_subscribe::<T>()
+            .open()
+            .map_err(|e| err(name, e))?;
+        let publisher = service
+            .publisher_builder()
+            .create()
+            .map_err(|e| err(name, e))?;
+        let notifier = open_event(node, name)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| err(name, e))?;
+        Ok(Self {
+            name: name.to_string(),
+            publisher,
+            notifier,
+        })
+    }
+
+    /// Writes `value` into a loaned sample, sends it and notifies. Returns how many received it.
+    pub fn send(&self, value: T) -> Result<usize, ChannelError> {
+        let sample = self
+            .publisher
+            .loan_uninit()
+            .map_err(|e| err(&self.name, e))?;
+        let n = sample
+            .write_payload(value)
+            .send()
+            .map_err(|e| err(&self.name, e))?;
+        self.notifier.notify().map_err(|e| err(&self.name, e))?;
+        Ok(n)
+    }
+}
+
+/// Receives fixed-size payloads; its listener goes into the owner's WaitSet.
+#[derive(Debug)]
+pub struct Receiver<T: ZeroCopySend + Debug + 'static> {
+    name: String,
+    subscriber: Subscriber<Ipc, T, ()>,
+    listener: Listener<Ipc>,
+}
+
+impl<T: ZeroCopySend + Debug + 'static> Receiver<T> {
+    pub fn open(node: &Node<Ipc>, name: &str) -> Result<Self, ChannelError> {
+        let service = node
+            .service_builder(&service_name(name)?)
+            .publish_subscribe::<T>()
+            .open()
+            .map_err(|e| err(name, e))?;
+        let subscriber = service
+            .subscriber_builder()
+            .create()
+            .map_err(|e| err(name, e))?;
+        let listener = open_event(node, name)?
+            .listener_builder()
+            .create()
+            .map_err(|e| err(name, e))?;
+        Ok(Self {
+            name: name.to_string(),
+            subscriber,
+            listener,
+        })
+    }
+
+    /// What a WaitSet attaches to.
+    pub fn listener(&self) -> &Listener<Ipc> {
+        &self.listener
+    }
+
+    /// Waits up to `timeout` for a sample for which `f` returns true, handing every sample that
+    /// arrives meanwhile to `f` (for tests and tools; services wait in a WaitSet).
+    pub fn wait_until(
+        &self,
+        timeout: std::time::Duration,
+        mut f: impl FnMut(&T) -> bool,
+    ) -> Result<bool, ChannelError> {
+        let deadline = std::time::Instant::now() + timeout;
+        loop {
+            let mut found = false;
+            self.drain(|v| found |= f(v))?;
+            if found {
+                return Ok(true);
+            }
+            let left = deadline.saturating_duration_since(std::time::Instant::now());
+            if left.is_zero() {
+                return Ok(false);
+            }
+            self.listener
+                .timed_wait(|_| {}, left)
+                .map_err(|e| err(&self.name, e))?;
+        }
+    }
+
+    /// Consumes the wake-ups and hands every waiting sample to `f`, oldest first.
+    pub fn drain(&self, mut f: impl FnMut(&T)) -> Result<usize, ChannelError> {
+        self.listener
+            .try_wait(|_| {})
+            .map_err(|e| err(&self.name, e))?;
+        let mut n = 0;
+        while let Some(sample) = self.subscriber.receive().map_err(|e| err(&self.name, e))? {
+            f(sample.payload());
+            n += 1;
+        }
+        Ok(n)
+    }
+}
+
+/// Sends a header and a body of elements (bytes by default).
+#[derive(Debug)]
+pub struct SliceSender<
+    H: ZeroCopySend + Debug + Default + 'static,
+    E: ZeroCopySend + Debug + Copy + 'static = u8,
+> {
+    name: String,
+    publisher: Publisher<Ipc, [E], H>,
+    notifier: Notifier<Ipc>,
+}
+
+impl<H: ZeroCopySend + Debug + Default + 'static, E: ZeroCopySend + Debug + Copy + 'static>
+    SliceSender<H, E>
+{
+    /// `initial_len`: the body size to reserve; larger bodies reallocate.
+    pub fn open(node: &Node<Ipc>, name: &str, initial_len: usize) -> Result<Self, ChannelError> {
+        let service = node
+            .service_builder(&service_name(name)?)
+            .publish_subscribe::<[E]>()
+            .user_header::<H>()
+            .open()
+            .map_err(|e| err(name, e))?;
+        let publisher = service
+            .publisher_builder()
+            .initial_max_slice_len(initial_len.max(1))
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| err(name, e))?;
+        let notifier = open_event(node, name)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| err(name, e))?;
+        Ok(Self {
+            name: name.to_string(),
+            publisher,
+            notifier,
+        })
+    }
+
+    pub fn send(&self, header: H, body: &[E]) -> Result<usize, ChannelError> {
+        let mut sample = self
+            .publisher
+            .loan_slice_uninit(body.len())
+            .map_err(|e| err(&self.name, e))?;
+        *sample.user_header_mut() = header;
+        let n = sample
+            .write_from_slice(body)
+            .send()
+            .map_err(|e| err(&self.name, e))?;
+        self.notifier.notify().map_err(|e| err(&self.name, e))?;
+        Ok(n)
+    }
+}
+
+/// Receives a header and a body of elements (bytes by default).
+#[derive(Debug)]
+pub struct SliceReceiver<H: ZeroCopySend + Debug + 'static, E: ZeroCopySend + Debug + 'static = u8>
+{
+    name: String,
+    subscriber: Subscriber<Ipc, [E], H>,
+    listener: Listener<Ipc>,
+}
+
+impl<H: ZeroCopySend + Debug + 'static, E: ZeroCopySend + Debug + 'static> SliceReceiver<H, E> {
+    pub fn open(node: &Node<Ipc>, name: &str) -> Result<Self, ChannelError> {
+        let service = node
+            .service_builder(&service_name(name)?)
+            .publish_subscribe::<[E]>()
+            .user_header::<H>()
+            .open()
+            .map_err(|e| err(name, e))?;
+        let subscriber = service
+            .subscriber_builder()
+            .create()
+            .map_err(|e| err(name, e))?;
+        let listener = open_event(node, name)?
+            .listener_builder()
+            .create()
+            .map_err(|e| err(name, e))?;
+        Ok(Self {
+            name: name.to_string(),
+            subscriber,
+            listener,
+        })
+    }
+
+    pub fn listener(&self) -> &Listener<Ipc> {
+        &self.listener
+    }
+
+    /// Like [`Receiver::wait_until`].
+    pub fn wait_until(
+        &self,
+        timeout: std::time::Duration,
+        mut f: impl FnMut(&H, &[E]) -> bool,
+    ) -> Result<bool, ChannelError> {
+        let deadline = std::time::Instant::now() + timeout;
+        loop {
+            let mut found = false;
+            self.drain(|h, b| found |= f(h, b))?;
+            if found {
+                return Ok(true);
+            }
+            let left = deadline.saturating_duration_since(std::time::Instant::now());
+            if left.is_zero() {
+                return Ok(false);
+            }
+            self.listener
+                .timed_wait(|_| {}, left)
+                .map_err(|e| err(&self.name, e))?;
+        }
+    }
+
+    pub fn drain(&self, mut f: impl FnMut(&H, &[E])) -> Result<usize, ChannelError> {
+        self.listener
+            .try_wait(|_| {})
+            .map_err(|e| err(&self.name, e))?;
+        let mut n = 0;
+        while let Some(sample) = self.subscriber.receive().map_err(|e| err(&self.name, e))? {
+            f(sample.user_header(), sample.payload());
+            n += 1;
+        }
+        Ok(n)
+    }
+}
+
+/// Creates every service of one robot (what the launcher does before it spawns anything).
+pub fn create_robot(
+    node: &Node<Ipc>,
+    n: &crate::services::ServiceNames,
+) -> Result<Created, ChannelError> {
+    let mut keep = Created::default();
+    use crate::{base::*, el::*, executor::*, pool::*, ptu::*, sim::*, world::*};
+    let (c, s) = (ChannelOptions::COMMANDS, ChannelOptions::STATE);
+    create::<SimClock>(node, &n.clock(), s, &mut keep)?;
+    create::<LaserScan>(node, &n.laser(), s, &mut keep)?;
+    create::<BodyState>(node, &n.body(), s, &mut keep)?;
+    create::<DriveCommand>(node, &n.drive(), c, &mut keep)?;
+    create::<PtuJointCommand>(node, &n.ptu_joint_command(), c, &mut keep)?;
+    create::<PtuJointState>(node, &n.ptu_joint_state(), s, &mut keep)?;
+    create_slice::<ImageHeader, u8>(node, &n.camera(), s, &mut keep)?;
+    create::<BaseState>(node, &n.base_state(), s, &mut keep)?;
+    create::<BaseCommand>(node, &n.base_command(), c, &mut keep)?;
+    create::<PtuState>(node, &n.ptu_state(), s, &mut keep)?;
+    create::<PtuCommand>(node, &n.ptu_command(), c, &mut keep)?;
+    create_slice::<ImageHeader, u8>(node, &n.ptu_image(), c, &mut keep)?;
+    create_slice::<ElCommandHeader, u8>(node, &n.el_command(), c, &mut keep)?;
+    create::<ElReply>(node, &n.el_reply(), c, &mut keep)?;
+    create::<ElEvent>(node, &n.el_event(), c, &mut keep)?;
+    create::<WmObservation>(node, &n.wm_observation(), c, &mut keep)?;
+    create::<WmCommand>(node, &n.wm_command(), c, &mut keep)?;
+    create::<WmReply>(node, &n.wm_reply(), c, &mut keep)?;
+    create::<WmChange>(node, &n.wm_change(), c, &mut keep)?;
+    create_slice::<WmSnapshotHeader, WmObject>(node, &n.wm_snapshot(), s, &mut keep)?;
+    create_slice::<TextureHeader, u8>(node, &n.wm_texture(), c, &mut keep)?;
+    create::<RemoteEvent>(node, &n.remote_event(), c, &mut keep)?;
+    for r in crate::Resource::ALL {
+        create_slice::<CostRequestHeader, CostTarget>(node, &n.cost_request(r), c, &mut keep)?;
+        create_slice::<CostReplyHeader, CostEstimate>(node, &n.cost_reply(r), c, &mut keep)?;
+        create::<PoolCommand>(node, &n.pool_command(r), c, &mut keep)?;
+        create::<PoolReply>(node, &n.pool_reply(r), c, &mut keep)?;
+        create::<PoolStatus>(node, &n.pool_status(r), s, &mut keep)?;
+        create_slice::<PoolListingHeader, u8>(node, &n.pool_listing(r), s, &mut keep)?;
+        create_slice::<RunHeader, u8>(node, &n.exec_run(r), c, &mut keep)?;
+        create::<Control>(node, &n.exec_control(r), c, &mut keep)?;
+        create::<Progress>(node, &n.exec_progress(r), c, &mut keep)?;
+        create::<RunResult>(node, &n.exec_result(r), c, &mut keep)?;
+    }
+    Ok(keep)
+}
