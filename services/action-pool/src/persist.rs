@@ -185,12 +185,12 @@ pub fn to_xml(pool: &ActionPool) -> String {
         out.push_str(">\n");
         params(&mut out, &a.params, "    ");
         out.push_str(&indent(
-            &definition(&Document::Action(a.def.clone())),
+            &definition(&Document::Action((*a.def).clone())),
             "    ",
         ));
         out.push_str("  </PoolAction>\n");
     }
-    for (file, s) in &pool.stats {
+    for (file, s) in pool.all_kind_stats() {
         let _ = writeln!(
             out,
             "  <Stat file=\"{}\" mean=\"{}\" variance=\"{}\" runs=\"{}\" chosen=\"{}\"/>",
@@ -385,7 +385,7 @@ impl Reader<'_> {
                     pool.actions.insert(a.id, a);
                 }
                 "Stat" => {
-                    pool.stats.insert(
+                    pool.push_kind(
                         self.attr(el, "file")?.to_string(),
                         KindStats {
                             time: Estimate {
@@ -413,6 +413,7 @@ impl Reader<'_> {
                 });
             }
         }
+        pool.rebuild_caches();
         pool.restore_seen(seen);
         if let Some(id) = running
             && let Some(a) = pool.actions.get_mut(&id)
@@ -483,8 +484,8 @@ impl Reader<'_> {
         };
         let target = crate::pool::Target {
             object: target_object,
-            location: def.location.clone(),
-            sigma: def.sigma.clone(),
+            location: def.location.as_deref().map(crate::pool::first3),
+            sigma: def.sigma.as_deref().map(crate::pool::first3),
         };
         Ok(ActionState {
             id: self.parse(el, "id")?,
@@ -499,7 +500,14 @@ impl Reader<'_> {
             origin,
             undone: self.parse(el, "undone")?,
             target,
-            def,
+            name: std::sync::Arc::from(def.name.as_str()),
+            cost: None,
+            kind: 0,
+            inherited_p: 0.0,
+            task_paused: false,
+            placeholder_def: ActionState::flags_of(&def).0,
+            monitored_remote: ActionState::flags_of(&def).1,
+            def: Box::new(def),
         })
     }
 }

@@ -10,7 +10,8 @@
 //! EL interactions before the aPlan (ELstart), the aPlan, the EL interactions after it (ELfinal).
 //! Interrupted, it is undone and later starts again from its reservation.
 
-use std::collections::{BTreeMap, BTreeSet, HashSet, VecDeque};
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet, VecDeque};
+use std::sync::Arc;
 
 use tasks::model::{Action, EVENT_TARGET, ElOp, ElRemove, ObjectRef, RemoteMode, Task, TaskEntry};
 
@@ -47,6 +48,8 @@ pub struct PoolConfig {
     pub default_time: (f64, f64),
     /// Selections whose explanation is kept.
     pub explanations: usize,
+    /// At most this many candidates' terms are kept over all explanations (the latest always).
+    pub explanation_terms: usize,
     /// Command ids remembered to ignore duplicates.
     pub remembered_commands: usize,
 }
@@ -65,17 +68,29 @@ impl Default for PoolConfig {
             default_lambda: 0.1,
             default_time: (1.0, 1.0),
             explanations: 64,
+            explanation_terms: 50_000,
             remembered_commands: 1024,
         }
     }
 }
 
 /// Where an Action reserves the Resource (§5.1: an explicit location or an object reference).
-#[derive(Debug, Clone, PartialEq, Default)]
+/// A location is a pose (x, y, θ) for the base, (pan, tilt, zoom) for the PTU: the first three
+/// values of the Action's `location`, missing ones 0.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Target {
     pub object: Option<u64>,
-    pub location: Option<Vec<f64>>,
-    pub sigma: Option<Vec<f64>>,
+    pub location: Option<[f64; 3]>,
+    pub sigma: Option<[f64; 3]>,
+}
+
+/// The first three values of a coordinate list.
+pub fn first3(v: &[f64]) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    for (o, x) in out.iter_mut().zip(v) {
+        *o = *x;
+    }
+    out
 }
 
 impl Target {
@@ -201,7 +216,8 @@ pub struct ActionState {
     pub task: TaskId,
     /// The Action file: its kind, for statistics.
     pub file: String,
-    pub def: Action,
+    /// The definition, boxed: selection reads only the fields above, which stay close together.
+    pub def: Box<Action>,
     /// The or-group (order) it belongs to in its Task's current set; `None`: outside the sets.
     pub group: Option<u32>,
     pub added_at: f64,
@@ -216,17 +232,33 @@ pub struct ActionState {
     pub origin: Option<Origin>,
     /// Times it was interrupted and put back undone.
     pub undone: u32,
+    /// Its name, shared with the explanations that mention it.
+    pub name: Arc<str>,
+    /// Its last reservation cost estimate.
+    pub cost: Option<Cost>,
+    /// Index of its kind in the pool's statistics.
+    pub(crate) kind: usize,
+    /// Its priority before aging: its own or its Task's, with the Task's focus raise (§5.2).
+    pub(crate) inherited_p: f64,
+    /// Its Task is paused.
+    pub(crate) task_paused: bool,
+    /// `def.placeholder`, and whether `def` is a monitored remote Action, kept beside the hot fields.
+    pub(crate) placeholder_def: bool,
+    pub(crate) monitored_remote: bool,
 }
 
 impl ActionState {
     fn is_placeholder(&self) -> bool {
-        self.def.placeholder
-            || (self.remote_sent
-                && self
-                    .def
-                    .remote
-                    .as_ref()
-                    .is_some_and(|r| r.mode == RemoteMode::Monitored))
+        self.placeholder_def || (self.remote_sent && self.monitored_remote)
+    }
+
+    pub(crate) fn flags_of(def: &Action) -> (bool, bool) {
+        (
+            def.placeholder,
+            def.remote
+                .as_ref()
+                .is_some_and(|r| r.mode == RemoteMode::Monitored),
+        )
     }
 }
 
@@ -432,15 +464,22 @@ pub struct ActionPool {
     pub(crate) running: Option<Running>,
     pub(crate) user_paused: bool,
     pub(crate) robot_paused: bool,
-    pub(crate) stats: BTreeMap<String, KindStats>,
+    /// Statistics per Action kind (file), indexed by `kind_index`.
+    pub(crate) stats: Vec<KindStats>,
+    pub(crate) kind_names: Vec<String>,
+    pub(crate) kind_index: HashMap<String, usize>,
     pub(crate) t_ave: Estimate,
     pub(crate) rng: Rng,
     pub(crate) explanations: VecDeque<Explanation>,
     pub(crate) seen: VecDeque<CommandMeta>,
     seen_set: HashSet<CommandMeta>,
-    /// Last known reservation cost per Action.
-    costs: BTreeMap<ActionId, Cost>,
     pending_costs: Option<(u64, String)>,
+    /// Candidates' terms held by the explanations, bounded by the configuration.
+    explanation_terms: usize,
+    /// Costs just answered, merged into the Actions by the next selection's one pass.
+    incoming_costs: Vec<Cost>,
+    /// The buffer of the last evicted explanation, reused by the next selection.
+    spare_terms: Vec<Terms>,
     select_wanted: Option<String>,
     reselect_after_costs: bool,
     dirty: bool,
@@ -464,14 +503,18 @@ impl ActionPool {
             running: None,
             user_paused: false,
             robot_paused: false,
-            stats: BTreeMap::new(),
+            stats: Vec::new(),
+            kind_names: Vec::new(),
+            kind_index: HashMap::new(),
             t_ave,
             rng,
             explanations: VecDeque::new(),
             seen: VecDeque::new(),
             seen_set: HashSet::new(),
-            costs: BTreeMap::new(),
             pending_costs: None,
+            explanation_terms: 0,
+            spare_terms: Vec::new(),
+            incoming_costs: Vec::new(),
             select_wanted: None,
             reselect_after_costs: false,
             dirty: false,
@@ -521,7 +564,102 @@ impl ActionPool {
     }
 
     pub fn kind_stats(&self, file: &str) -> Option<&KindStats> {
-        self.stats.get(file)
+        self.kind_index.get(file).map(|&i| &self.stats[i])
+    }
+
+    /// The statistics of every Action kind, by file.
+    pub fn all_kind_stats(&self) -> impl Iterator<Item = (&str, &KindStats)> {
+        self.kind_names.iter().map(String::as_str).zip(&self.stats)
+    }
+
+    /// The index of a kind's statistics, created from the Action's `time` when new.
+    fn kind(&mut self, file: &str, def: &Action) -> usize {
+        if let Some(&i) = self.kind_index.get(file) {
+            return i;
+        }
+        let (mean, var) = def
+            .time
+            .map_or(self.config.default_time, |t| (t.mean, t.variance));
+        self.push_kind(
+            file.to_string(),
+            KindStats {
+                time: Estimate::new(mean, var),
+                chosen: 0,
+            },
+        )
+    }
+
+    pub(crate) fn push_kind(&mut self, file: String, stats: KindStats) -> usize {
+        let i = self.stats.len();
+        self.stats.push(stats);
+        self.kind_index.insert(file.clone(), i);
+        self.kind_names.push(file);
+        i
+    }
+
+    /// Recomputes what each Action caches of its Task and kind (after a load).
+    pub(crate) fn rebuild_caches(&mut self) {
+        let ids: Vec<ActionId> = self.actions.keys().copied().collect();
+        for id in ids {
+            let Some(a) = self.actions.get(&id) else {
+                continue;
+            };
+            let (file, def) = (a.file.clone(), a.def.clone());
+            let kind = self.kind(&file, &def);
+            if let Some(a) = self.actions.get_mut(&id) {
+                a.kind = kind;
+                a.name = Arc::from(a.def.name.as_str());
+            }
+        }
+        let tasks: Vec<TaskId> = self.tasks.keys().copied().collect();
+        for t in tasks {
+            self.refresh_task_cache(t);
+        }
+    }
+
+    fn refresh_action_cache(&mut self, id: ActionId) {
+        let Some(a) = self.actions.get(&id) else {
+            return;
+        };
+        let Some(t) = self.tasks.get(&a.task) else {
+            return;
+        };
+        let raise = if t.focus_raised {
+            self.config.focus_raise
+        } else {
+            0.0
+        };
+        let (p, paused) = (
+            a.def.priority.map_or(t.priority, |own| own + raise),
+            t.paused,
+        );
+        if let Some(a) = self.actions.get_mut(&id) {
+            a.inherited_p = p;
+            a.task_paused = paused;
+        }
+    }
+
+    /// Copies a Task's priority and pause into its Actions, which selection reads for each of them.
+    fn refresh_task_cache(&mut self, task: TaskId) {
+        let Some(t) = self.tasks.get(&task) else {
+            return;
+        };
+        let (p, paused, raised) = (t.priority, t.paused, t.focus_raised);
+        let raise = if raised { self.config.focus_raise } else { 0.0 };
+        for a in self.actions.values_mut().filter(|a| a.task == task) {
+            a.inherited_p = a.def.priority.map_or(p, |own| own + raise);
+            a.task_paused = paused;
+        }
+    }
+
+    /// An explanation as a table a person can read, kinds named by their files.
+    pub fn render_explanation(&self, e: &Explanation) -> String {
+        e.render(&|k| {
+            self.kind_names.get(k).map_or_else(
+                || format!("kind {k}"),
+                |f| f.trim_end_matches(".xml").to_string(),
+            )
+        })
     }
 
     /// The explanations of the latest selections, oldest first.
@@ -538,26 +676,14 @@ impl ActionPool {
         &self.ended
     }
 
-    /// The priority selection uses for an Action now (§5.2: inherited, focus-raised, aged).
+    /// The priority selection uses for an Action now (§5.2: inherited, focus-raised, aged). An
+    /// Action's own priority stands in for its Task's; the Task's focus raise applies to both.
     pub fn effective_priority(&self, action: &ActionState, now: f64) -> f64 {
-        let task_p = self.tasks.get(&action.task).map_or(0.0, |t| t.priority);
-        let base = action.def.priority.map_or(task_p, |p| {
-            // An Action's own priority stands in for the Task's; the Task's focus raise applies to both.
-            let raise = self
-                .tasks
-                .get(&action.task)
-                .filter(|t| t.focus_raised)
-                .map_or(0.0, |_| self.config.focus_raise);
-            p + raise
-        });
-        base + self.config.aging_per_s * (now - action.added_at).max(0.0)
+        action.inherited_p + self.config.aging_per_s * (now - action.added_at).max(0.0)
     }
 
-    fn selectable(&self, a: &ActionState) -> bool {
-        if a.is_placeholder() || a.paused.is_some() {
-            return false;
-        }
-        self.tasks.get(&a.task).is_some_and(|t| !t.paused)
+    fn selectable(a: &ActionState) -> bool {
+        !(a.is_placeholder() || a.paused.is_some() || a.task_paused)
     }
 
     // ------------------------------------------------------------------------------ step
@@ -568,11 +694,7 @@ impl ActionPool {
         match event {
             Event::Command(meta, cmd) => self.on_command(meta, cmd, now, &mut out),
             Event::Costs { request, costs } => self.on_costs(request, costs, now, &mut out),
-            Event::ResourceMoved => {
-                if self.running.is_none() {
-                    self.want_selection("Resource moved");
-                }
-            }
+            Event::ResourceMoved => self.want_selection("Resource moved"),
             Event::Reserved {
                 action,
                 ok,
@@ -755,6 +877,7 @@ impl ActionPool {
                     return reject(format!("no Task {t} in this pool"));
                 };
                 task.paused = true;
+                self.refresh_task_cache(t);
                 if let Some(r) = &self.running
                     && self.actions.get(&r.action).is_some_and(|a| a.task == t)
                 {
@@ -770,6 +893,7 @@ impl ActionPool {
                 for a in self.actions.values_mut().filter(|a| a.task == t) {
                     a.paused = None;
                 }
+                self.refresh_task_cache(t);
                 self.want_selection("Task resumed");
                 Ok(vec![t])
             }
@@ -997,22 +1121,18 @@ impl ActionPool {
         let mut def = def;
         def.id = Some(id);
         def.task_id = Some(task);
-        self.stats.entry(file.clone()).or_insert_with(|| {
-            let (mean, var) = def
-                .time
-                .map_or(self.config.default_time, |t| (t.mean, t.variance));
-            KindStats {
-                time: Estimate::new(mean, var),
-                chosen: 0,
-            }
-        });
+        let kind = self.kind(&file, &def);
+        let name: Arc<str> = Arc::from(def.name.as_str());
+        let (placeholder_def, monitored_remote) = ActionState::flags_of(&def);
         self.actions.insert(
             id,
             ActionState {
                 id,
                 task,
                 file,
-                def,
+                def: Box::new(def),
+                placeholder_def,
+                monitored_remote,
                 group,
                 added_at: now,
                 paused: None,
@@ -1022,8 +1142,14 @@ impl ActionPool {
                 remote_sent: false,
                 origin,
                 undone: 0,
+                name,
+                cost: None,
+                kind,
+                inherited_p: 0.0,
+                task_paused: false,
             },
         );
+        self.refresh_action_cache(id);
         Ok(id)
     }
 
@@ -1059,8 +1185,8 @@ impl ActionPool {
         };
         Ok(Target {
             object,
-            location: def.location.clone(),
-            sigma: def.sigma.clone(),
+            location: def.location.as_deref().map(first3),
+            sigma: def.sigma.as_deref().map(first3),
         })
     }
 
@@ -1093,7 +1219,6 @@ impl ActionPool {
         let Some(a) = self.actions.remove(&id) else {
             return;
         };
-        self.costs.remove(&id);
         self.changed();
         if let Some(remote) = &a.def.remote
             && a.remote_sent
@@ -1174,14 +1299,13 @@ impl ActionPool {
             .map(|a| a.id)
             .collect();
         for id in loose {
-            if let Some(a) = self.actions.remove(&id) {
-                self.costs.remove(&id);
-                if let Some(origin) = &a.origin {
-                    out.push(Output::NotifyOrigin {
-                        origin: origin.clone(),
-                        notice: RemoteNotice::Removed,
-                    });
-                }
+            if let Some(a) = self.actions.remove(&id)
+                && let Some(origin) = &a.origin
+            {
+                out.push(Output::NotifyOrigin {
+                    origin: origin.clone(),
+                    notice: RemoteNotice::Removed,
+                });
             }
         }
         if self.tasks.remove(&task).is_some() {
@@ -1232,7 +1356,6 @@ impl ActionPool {
                     });
                 }
                 self.actions.remove(id);
-                self.costs.remove(id);
             }
         }
         if running_here {
@@ -1264,12 +1387,12 @@ impl ActionPool {
             return false;
         }
         self.select_wanted = None;
+        let running = self.running.as_ref().map(|r| r.action);
         let targets: Vec<(ActionId, Target)> = self
-            .candidates()
-            .into_iter()
-            .filter_map(|id| self.actions.get(&id))
-            .filter(|a| !a.target.is_irrelevant())
-            .map(|a| (a.id, a.target.clone()))
+            .actions
+            .values()
+            .filter(|a| (running == Some(a.id) || Self::selectable(a)) && !a.target.is_irrelevant())
+            .map(|a| (a.id, a.target))
             .collect();
         if targets.is_empty() {
             self.decide(&why, now, out);
@@ -1282,17 +1405,6 @@ impl ActionPool {
         true
     }
 
-    /// Actions selection may choose, oldest first; the running one included.
-    fn candidates(&self) -> Vec<ActionId> {
-        self.actions
-            .values()
-            .filter(|a| {
-                self.running.as_ref().is_some_and(|r| r.action == a.id) || self.selectable(a)
-            })
-            .map(|a| a.id)
-            .collect()
-    }
-
     fn on_costs(&mut self, request: u64, costs: Vec<Cost>, now: f64, out: &mut Vec<Output>) {
         let Some((pending, why)) = self.pending_costs.clone() else {
             return;
@@ -1301,9 +1413,7 @@ impl ActionPool {
             return;
         }
         self.pending_costs = None;
-        for c in costs {
-            self.costs.insert(c.action, c);
-        }
+        self.incoming_costs = costs;
         if self.reselect_after_costs {
             self.reselect_after_costs = false;
             self.want_selection(&why);
@@ -1316,40 +1426,56 @@ impl ActionPool {
 
     fn decide(&mut self, why: &str, now: f64, out: &mut Vec<Output>) {
         let running = self.running.as_ref().map(|r| r.action);
-        let mut candidates = Vec::new();
-        for id in self.candidates() {
-            let Some(a) = self.actions.get(&id) else {
+        let wind_up = if running.is_some() {
+            self.config.wind_up
+        } else {
+            (0.0, 0.0)
+        };
+        let aging = self.config.aging_per_s;
+        let (t_ave, policy) = (self.t_ave.mean, self.config.policy);
+        let mut candidates = std::mem::take(&mut self.spare_terms);
+        candidates.clear();
+        candidates.reserve(self.actions.len());
+        // Costs come back in the order asked, the pool's id order: merged in this same pass.
+        let mut costs = std::mem::take(&mut self.incoming_costs);
+        if !costs.is_sorted_by_key(|c| c.action) {
+            costs.sort_by_key(|c| c.action);
+        }
+        let mut costs = costs.into_iter().peekable();
+        let stats = &self.stats;
+        for a in self.actions.values_mut() {
+            while costs.peek().is_some_and(|c| c.action < a.id) {
+                costs.next();
+            }
+            if let Some(c) = costs.next_if(|c| c.action == a.id) {
+                a.cost = Some(c);
+            }
+            let is_running = running == Some(a.id);
+            if !is_running && !Self::selectable(a) {
                 continue;
-            };
+            }
             let (t_r, v_r) = if a.target.is_irrelevant() {
                 (0.0, 0.0)
             } else {
-                match self.costs.get(&id) {
+                match a.cost {
                     Some(c) if c.reachable => (c.mean, c.variance),
                     // Unreachable, or not estimated yet: not a candidate this time.
                     _ => continue,
                 }
             };
-            let stats = self.stats.get(&a.file);
-            let (t_p, v_p) =
-                stats.map_or(self.config.default_time, |s| (s.time.mean, s.time.variance));
-            let wind_up = if running.is_some() {
-                self.config.wind_up
-            } else {
-                (0.0, 0.0)
-            };
+            let s = &stats[a.kind];
             candidates.push(Terms::evaluate(
                 a.id,
                 a.task,
-                a.def.name.clone(),
-                self.effective_priority(a, now),
-                (t_p, v_p),
+                a.kind,
+                a.inherited_p + aging * (now - a.added_at).max(0.0),
+                (s.time.mean, s.time.variance),
                 (t_r, v_r),
                 wind_up,
-                running == Some(a.id),
-                stats.map_or(0, |s| s.chosen),
-                self.t_ave.mean,
-                self.config.policy,
+                is_running,
+                s.chosen,
+                t_ave,
+                policy,
             ));
         }
         let winner =
@@ -1363,8 +1489,15 @@ impl ActionPool {
             candidates,
             winner,
         });
-        while self.explanations.len() > self.config.explanations.max(1) {
-            self.explanations.pop_front();
+        self.explanation_terms += self.explanations.back().map_or(0, |e| e.candidates.len());
+        while self.explanations.len() > 1
+            && (self.explanations.len() > self.config.explanations.max(1)
+                || self.explanation_terms > self.config.explanation_terms)
+        {
+            if let Some(old) = self.explanations.pop_front() {
+                self.explanation_terms -= old.candidates.len();
+                self.spare_terms = old.candidates;
+            }
         }
         self.status_changed = true;
         match (winner, running) {
@@ -1386,8 +1519,8 @@ impl ActionPool {
             return;
         };
         let task = a.task;
-        let file = a.file.clone();
-        let target = a.target.clone();
+        let kind = a.kind;
+        let target = a.target;
         let origin = a.origin.clone();
         if let Some(t) = self.tasks.get_mut(&task)
             && !t.focus_raised
@@ -1395,10 +1528,9 @@ impl ActionPool {
             // §5.2: the Task's first executing Action raises its priority, to keep the focus.
             t.focus_raised = true;
             t.priority += self.config.focus_raise;
+            self.refresh_task_cache(task);
         }
-        if let Some(s) = self.stats.get_mut(&file) {
-            s.chosen += 1;
-        }
+        self.stats[kind].chosen += 1;
         if let Some(origin) = origin
             && origin.mode != RemoteMode::Unmonitored
         {
@@ -1589,10 +1721,10 @@ impl ActionPool {
             action: id,
             task: a.task,
             file: a.file.clone(),
-            def: Box::new(a.def.clone()),
+            def: a.def.clone(),
             params: self.merged_params(&a),
             object: a.target.object,
-            target: a.target.clone(),
+            target: a.target,
         });
     }
 
@@ -1633,14 +1765,10 @@ impl ActionPool {
         }
         match outcome {
             PlanOutcome::Succeeded => {
-                let file = self
-                    .actions
-                    .get(&r.action)
-                    .map(|a| (a.file.clone(), a.def.lambda));
-                if let Some((file, lambda)) = file
-                    && let Some(s) = self.stats.get_mut(&file)
+                if let Some((kind, lambda)) =
+                    self.actions.get(&r.action).map(|a| (a.kind, a.def.lambda))
                 {
-                    s.time.update(
+                    self.stats[kind].time.update(
                         elapsed.max(0.0),
                         lambda.unwrap_or(self.config.default_lambda),
                     );
@@ -1695,7 +1823,6 @@ impl ActionPool {
             self.want_selection("Action executed");
             return;
         };
-        self.costs.remove(&a.id);
         if let Some(origin) = &a.origin
             && origin.mode != RemoteMode::Unmonitored
         {
@@ -1894,7 +2021,6 @@ impl ActionPool {
                 let Some(a) = self.actions.remove(&action) else {
                     return;
                 };
-                self.costs.remove(&action);
                 self.changed();
                 self.after_action_left(&a, now, out);
                 self.want_selection("monitored remote Action done");

@@ -42,7 +42,8 @@ pub const EXPLORATION_WEIGHT: f64 = 0.5;
 pub struct Terms {
     pub action: u64,
     pub task: u64,
-    pub name: String,
+    /// The Action's kind (its file), as an index the pool names (kinds are never forgotten).
+    pub kind: usize,
     /// Priority after inheritance, focus raise and aging.
     pub p: f64,
     pub t_p: f64,
@@ -69,7 +70,7 @@ impl Terms {
     pub fn evaluate(
         action: u64,
         task: u64,
-        name: String,
+        kind: usize,
         p: f64,
         (t_p, v_p): (f64, f64),
         (t_r, v_r): (f64, f64),
@@ -89,7 +90,7 @@ impl Terms {
         Self {
             action,
             task,
-            name,
+            kind,
             p,
             t_p,
             v_p,
@@ -187,8 +188,9 @@ pub struct Explanation {
 }
 
 impl Explanation {
-    /// A table a person can read: one line per candidate, the winner marked.
-    pub fn render(&self) -> String {
+    /// A table a person can read: one line per candidate, the winner marked; `kind_name` names
+    /// each candidate's kind.
+    pub fn render(&self, kind_name: &dyn Fn(usize) -> String) -> String {
         use std::fmt::Write;
         let mut out = String::new();
         let _ = writeln!(
@@ -210,7 +212,7 @@ impl Explanation {
             } else {
                 ""
             };
-            let name: String = c.name.chars().take(24).collect();
+            let name: String = kind_name(c.kind).chars().take(24).collect();
             let _ = writeln!(
                 out,
                 "  {:>1} {:>6} {:>6} {:<24} {:>7.3} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.4}{}",
@@ -250,7 +252,7 @@ mod tests {
         Terms::evaluate(
             action,
             1,
-            format!("a{action}"),
+            action as usize,
             p,
             (t_p, 0.0),
             (t_r, 0.0),
@@ -268,7 +270,7 @@ mod tests {
         let other = Terms::evaluate(
             1,
             1,
-            "x".into(),
+            0,
             0.5,
             (3.0, 4.0),
             (2.0, 5.0),
@@ -283,7 +285,7 @@ mod tests {
         let running = Terms::evaluate(
             1,
             1,
-            "x".into(),
+            0,
             0.5,
             (3.0, 4.0),
             (2.0, 5.0),
@@ -356,7 +358,7 @@ mod tests {
             Terms::evaluate(
                 action,
                 1,
-                "k".into(),
+                0,
                 0.5,
                 (1.0, 0.0),
                 (1.0, 0.0),
@@ -387,7 +389,7 @@ mod tests {
             ],
             winner: Some(2),
         };
-        let text = e.render();
+        let text = e.render(&|k| format!("a{k}"));
         assert!(
             text.lines()
                 .any(|l| l.trim_start().starts_with("* ") && l.contains(" a2 ")),

@@ -38,7 +38,9 @@ fn s5_2_adding_a_task_asks_every_cost_in_one_batch_and_starts_the_nearest() {
         .collect();
     assert_eq!(batches, vec![2], "one request for both Actions");
     assert_eq!(h.running_name().as_deref(), Some("Near"));
-    assert!(h.log.iter().any(|o| matches!(o, Output::Reserve { target, .. } if target.location.as_deref() == Some(&[1.0, 0.0, 0.0][..]))));
+    assert!(h.log.iter().any(
+        |o| matches!(o, Output::Reserve { target, .. } if target.location == Some([1.0, 0.0, 0.0]))
+    ));
 }
 
 #[test]
@@ -109,16 +111,20 @@ fn s5_2_selection_is_explained_with_every_term_and_the_winner() {
     h.cmd(Command::ResumePool).expect("resumed");
     let e = h.pool.explanations().last().expect("explained").clone();
     assert_eq!(e.candidates.len(), 2);
-    let near = e
-        .candidates
-        .iter()
-        .find(|c| c.name == "Near")
-        .expect("Near");
-    let far = e.candidates.iter().find(|c| c.name == "Far").expect("Far");
+    let named = |name: &str| {
+        e.candidates
+            .iter()
+            .find(|c| h.pool.action(c.action).is_some_and(|a| a.def.name == name))
+            .expect("a candidate")
+            .clone()
+    };
+    let (near, far) = (named("Near"), named("Far"));
     assert_eq!((near.t_r, far.t_r), (1.0, 20.0));
     assert_eq!(far.p, 0.3);
     assert_eq!(e.winner, Some(near.action));
-    assert!(e.render().contains("winner: action"));
+    let text = h.pool.render_explanation(&e);
+    assert!(text.contains("winner: action"), "{text}");
+    assert!(text.contains(" Near "), "{text}");
 }
 
 #[test]

@@ -1,0 +1,224 @@
+//! Times one Action selection (eq. 5.1, §5.2) with 10, 100, 1,000 and 10,000 Actions in the pool:
+//! the pool's whole side of it — building the one cost request for every candidate, then, with the
+//! Resource's answer, evaluating every candidate, choosing and recording the explanation.
+//! Prints p50 and p99 per pool size. Run with `cargo bench -p action-pool`.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use action_pool::pool::*;
+use tasks::model::*;
+
+fn plan() -> APlan {
+    let flow = |id, name: &str| UTaskNode {
+        id,
+        name: name.into(),
+        category: Some("FlowControl".into()),
+        priority: None,
+        description: None,
+        parameters: vec![],
+        return_values: vec![],
+        block: None,
+    };
+    APlan {
+        parameters: vec![],
+        return_values: vec![],
+        block: None,
+        graph: Graph {
+            nodes: vec![flow(0, "STARTSTATE"), flow(1, "FINALSTATE")],
+            connections: vec![Connection {
+                from: 0,
+                from_pos: 3,
+                to: 1,
+                to_pos: 1,
+            }],
+        },
+        work_tasks: vec![],
+    }
+}
+
+fn action(name: String, x: f64, y: f64, priority: f64) -> Action {
+    Action {
+        name,
+        object: None,
+        id: None,
+        task_id: None,
+        priority: Some(priority),
+        location: Some(vec![x, y, 0.0]),
+        sigma: Some(vec![0.1, 0.1, 0.1]),
+        lambda: Some(0.1),
+        time: Some(TimeEstimate {
+            mean: 5.0,
+            variance: 1.0,
+        }),
+        description: None,
+        version: None,
+        placeholder: false,
+        parameters: vec![],
+        el_start: vec![],
+        el_final: vec![],
+        remote: None,
+        plan: Some(plan()),
+    }
+}
+
+/// A pool with `n` waiting Actions and one running, most important one (so the selection keeps it
+/// and the pool is the same before and after every timed selection).
+fn pool(n: usize) -> (ActionPool, Vec<u64>) {
+    let mut pool = ActionPool::new(PoolConfig::default());
+    let mut rng = action_pool::select::Rng::new(42);
+    let t = 0.0;
+    let add = |pool: &mut ActionPool, a: Action, id: u64| {
+        pool.step(
+            Event::Command(
+                CommandMeta {
+                    sender: "bench".into(),
+                    id,
+                },
+                Command::AddAction {
+                    file: format!("{}.xml", a.name),
+                    action: a,
+                    task: None,
+                    join_set: false,
+                    priority: None,
+                    params: vec![],
+                    event_object: None,
+                    location: None,
+                },
+            ),
+            t,
+        )
+    };
+    // The running one first: answer its cost and reservation so its aPlan runs.
+    let out = add(&mut pool, action("Keep".into(), 0.0, 0.0, 100.0), 0);
+    let (request, targets) = out
+        .iter()
+        .find_map(|o| match o {
+            Output::RequestCosts { request, targets } => Some((*request, targets.clone())),
+            _ => None,
+        })
+        .expect("costs asked");
+    let out = pool.step(
+        Event::Costs {
+            request,
+            costs: targets
+                .iter()
+                .map(|(id, _)| Cost {
+                    action: *id,
+                    mean: 0.0,
+                    variance: 0.0,
+                    reachable: true,
+                })
+                .collect(),
+        },
+        t,
+    );
+    let keep = match out.iter().find(|o| matches!(o, Output::Reserve { .. })) {
+        Some(Output::Reserve { action, .. }) => *action,
+        _ => panic!("the first Action reserves"),
+    };
+    pool.step(
+        Event::Reserved {
+            action: keep,
+            ok: true,
+            message: String::new(),
+        },
+        t,
+    );
+    for i in 0..n {
+        let a = action(
+            format!("A{i}"),
+            rng.next_f64() * 50.0,
+            rng.next_f64() * 30.0,
+            rng.next_f64(),
+        );
+        let out = add(&mut pool, a, i as u64 + 1);
+        // Each addition asks costs; answer so the pool is settled before the next.
+        if let Some(Output::RequestCosts { request, targets }) = out
+            .iter()
+            .find(|o| matches!(o, Output::RequestCosts { .. }))
+        {
+            let costs = targets
+                .iter()
+                .map(|(id, _)| Cost {
+                    action: *id,
+                    mean: 1.0,
+                    variance: 0.1,
+                    reachable: true,
+                })
+                .collect();
+            pool.step(
+                Event::Costs {
+                    request: *request,
+                    costs,
+                },
+                t,
+            );
+        }
+    }
+    let ids = pool.actions().map(|a| a.id).collect();
+    (pool, ids)
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    let i = ((sorted.len() as f64 - 1.0) * p).round() as usize;
+    sorted[i]
+}
+
+fn main() {
+    println!(
+        "one selection (cost request + eq. 5.1 over every candidate + explanation), release build"
+    );
+    println!(
+        "{:>8} {:>8} {:>12} {:>12} {:>12}",
+        "actions", "samples", "p50 [µs]", "p99 [µs]", "µs/action"
+    );
+    for &n in &[10usize, 100, 1_000, 10_000] {
+        let (mut pool, ids) = pool(n);
+        let samples = match n {
+            10_000 => 300,
+            1_000 => 2_000,
+            _ => 5_000,
+        };
+        let mut rng = action_pool::select::Rng::new(7);
+        let mut times = Vec::with_capacity(samples);
+        let mut now = 1.0;
+        for _ in 0..samples + 20 {
+            // The Resource's answer, prepared outside the timed part (it is the HAL's work).
+            let costs: Vec<Cost> = ids
+                .iter()
+                .map(|id| Cost {
+                    action: *id,
+                    mean: rng.next_f64() * 60.0,
+                    variance: rng.next_f64(),
+                    reachable: true,
+                })
+                .collect();
+            now += 0.001;
+            let start = Instant::now();
+            let out = pool.step(Event::ResourceMoved, now);
+            let request = out
+                .iter()
+                .find_map(|o| match o {
+                    Output::RequestCosts { request, .. } => Some(*request),
+                    _ => None,
+                })
+                .expect("one cost request per selection");
+            let out = pool.step(Event::Costs { request, costs }, now);
+            let elapsed = start.elapsed().as_secs_f64() * 1e6;
+            black_box(out);
+            times.push(elapsed);
+        }
+        let mut times = times.split_off(20); // warm-up
+        times.sort_by(f64::total_cmp);
+        let p50 = percentile(&times, 0.5);
+        let p99 = percentile(&times, 0.99);
+        println!(
+            "{n:>8} {:>8} {p50:>12.1} {p99:>12.1} {:>12.3}",
+            times.len(),
+            p50 / (n + 1) as f64
+        );
+        let last = pool.explanations().last().expect("explained");
+        assert_eq!(last.candidates.len(), n + 1, "every candidate evaluated");
+    }
+}
