@@ -13,6 +13,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 
 /// The iceoryx2 service flavour every ActionPool process uses: separate processes, one thread
@@ -44,6 +45,9 @@ fn err(service: &str, e: impl Debug) -> ChannelError {
 fn service_name(name: &str) -> Result<ServiceName, ChannelError> {
     ServiceName::new(name).map_err(|e| err(name, e))
 }
+
+/// How often `wait_until` looks for samples that came without a wake-up (history).
+const HISTORY_RECHECK: std::time::Duration = std::time::Duration::from_millis(200);
 
 /// How a channel is sized when it is created.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -199,6 +203,14 @@ impl<T: ZeroCopySend + Debug + 'static> Sender<T> {
         })
     }
 
+    /// Connects subscribers that arrived since the last send, handing them the history (a state
+    /// topic's latest sample). Senders of state call it periodically.
+    pub fn refresh(&self) -> Result<(), ChannelError> {
+        self.publisher
+            .update_connections()
+            .map_err(|e| err(&self.name, e))
+    }
+
     /// Writes `value` into a loaned sample, sends it and notifies. Returns how many received it.
     pub fn send(&self, value: T) -> Result<usize, ChannelError> {
         let sample = self
@@ -267,8 +279,10 @@ impl<T: ZeroCopySend + Debug + 'static> Receiver<T> {
             if left.is_zero() {
                 return Ok(false);
             }
+            // A late subscriber's history arrives without a notification: look again at least
+            // every HISTORY_RECHECK.
             self.listener
-                .timed_wait(|_| {}, left)
+                .timed_wait(|_| {}, left.min(HISTORY_RECHECK))
                 .map_err(|e| err(&self.name, e))?;
         }
     }
@@ -324,6 +338,13 @@ impl<H: ZeroCopySend + Debug + Default + 'static, E: ZeroCopySend + Debug + Copy
             publisher,
             notifier,
         })
+    }
+
+    /// Like [`Sender::refresh`].
+    pub fn refresh(&self) -> Result<(), ChannelError> {
+        self.publisher
+            .update_connections()
+            .map_err(|e| err(&self.name, e))
     }
 
     pub fn send(&self, header: H, body: &[E]) -> Result<usize, ChannelError> {
@@ -394,8 +415,10 @@ impl<H: ZeroCopySend + Debug + 'static, E: ZeroCopySend + Debug + 'static> Slice
             if left.is_zero() {
                 return Ok(false);
             }
+            // A late subscriber's history arrives without a notification: look again at least
+            // every HISTORY_RECHECK.
             self.listener
-                .timed_wait(|_| {}, left)
+                .timed_wait(|_| {}, left.min(HISTORY_RECHECK))
                 .map_err(|e| err(&self.name, e))?;
         }
     }

@@ -12,10 +12,12 @@
 
 pub mod base;
 pub mod channel;
+pub mod codec;
 pub mod common;
 pub mod domain;
 pub mod el;
 pub mod executor;
+pub mod listing;
 pub mod pool;
 pub mod ptu;
 pub mod services;

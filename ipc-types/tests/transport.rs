@@ -131,3 +131,62 @@ fn a_picture_arrives_with_its_header() {
             .all(|(i, b)| *b == (i % 251) as u8)
     );
 }
+
+#[test]
+fn a_late_reader_of_a_state_channel_gets_the_latest_sample() {
+    use ipc_types::channel::{self, ChannelOptions, Created, Receiver, Sender};
+    let d = test_domain("history");
+    let node = NodeBuilder::new()
+        .config(&d.config)
+        .create::<ipc::Service>()
+        .expect("node");
+    let mut keep = Created::default();
+    channel::create::<ipc_types::Stamp>(&node, "ap/test/state", ChannelOptions::STATE, &mut keep)
+        .expect("created");
+    let tx: Sender<ipc_types::Stamp> = Sender::open(&node, "ap/test/state").expect("sender");
+    tx.send(ipc_types::Stamp { nanos: 7 }).expect("sent");
+    for reader in 0..3 {
+        let rx: Receiver<ipc_types::Stamp> =
+            Receiver::open(&node, "ap/test/state").expect("receiver");
+        tx.refresh().expect("refresh");
+        let mut got = None;
+        rx.wait_until(std::time::Duration::from_secs(2), |s| {
+            got = Some(s.nanos);
+            true
+        })
+        .expect("waited");
+        assert_eq!(got, Some(7), "reader {reader}");
+    }
+}
+
+#[test]
+fn a_late_reader_of_a_state_slice_channel_gets_the_latest_sample() {
+    use ipc_types::channel::{self, ChannelOptions, Created, SliceReceiver, SliceSender};
+    let d = test_domain("slicehistory");
+    let node = NodeBuilder::new()
+        .config(&d.config)
+        .create::<ipc::Service>()
+        .expect("node");
+    let mut keep = Created::default();
+    channel::create_slice::<ipc_types::Stamp, u8>(
+        &node,
+        "ap/test/listing",
+        ChannelOptions::STATE,
+        &mut keep,
+    )
+    .expect("created");
+    let tx: SliceSender<ipc_types::Stamp> =
+        SliceSender::open(&node, "ap/test/listing", 16).expect("sender");
+    tx.send(ipc_types::Stamp { nanos: 7 }, b"hello")
+        .expect("sent");
+    let rx: SliceReceiver<ipc_types::Stamp> =
+        SliceReceiver::open(&node, "ap/test/listing").expect("receiver");
+    tx.refresh().expect("refresh");
+    let mut got = None;
+    rx.wait_until(std::time::Duration::from_secs(2), |h, b| {
+        got = Some((h.nanos, b.to_vec()));
+        true
+    })
+    .expect("waited");
+    assert_eq!(got, Some((7, b"hello".to_vec())));
+}

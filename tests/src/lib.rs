@@ -34,3 +34,5 @@ pub fn run(name: &str, args: &[&str]) -> Output {
         .output()
         .unwrap_or_else(|e| panic!("run {name}: {e}"))
 }
+
+pub mod standin;

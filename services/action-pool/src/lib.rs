@@ -4,6 +4,7 @@
 //! execution-time statistics ([`stats`]), Tasks and their tPlan sets, remote Actions, pausing,
 //! removal and error handling. The `action-pool` binary is its iceoryx2 shell.
 
+pub mod listing;
 pub mod persist;
 pub mod pool;
 pub mod select;

@@ -652,16 +652,6 @@ impl ActionPool {
         }
     }
 
-    /// An explanation as a table a person can read, kinds named by their files.
-    pub fn render_explanation(&self, e: &Explanation) -> String {
-        e.render(&|k| {
-            self.kind_names.get(k).map_or_else(
-                || format!("kind {k}"),
-                |f| f.trim_end_matches(".xml").to_string(),
-            )
-        })
-    }
-
     /// The explanations of the latest selections, oldest first.
     pub fn explanations(&self) -> impl Iterator<Item = &Explanation> {
         self.explanations.iter()

@@ -187,63 +187,6 @@ pub struct Explanation {
     pub winner: Option<u64>,
 }
 
-impl Explanation {
-    /// A table a person can read: one line per candidate, the winner marked; `kind_name` names
-    /// each candidate's kind.
-    pub fn render(&self, kind_name: &dyn Fn(usize) -> String) -> String {
-        use std::fmt::Write;
-        let mut out = String::new();
-        let _ = writeln!(
-            out,
-            "selection at {:.3} s ({}), policy {}, t_ave {:.3} s",
-            self.at,
-            self.trigger,
-            self.policy.as_str(),
-            self.t_ave
-        );
-        let _ = writeln!(
-            out,
-            "  {:>1} {:>6} {:>6} {:<24} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
-            "", "action", "task", "name", "p", "t_p", "v_p", "t_r", "v_r", "t_w", "v_w", "t", "λ"
-        );
-        for c in &self.candidates {
-            let mark = if Some(c.action) == self.winner {
-                "*"
-            } else {
-                ""
-            };
-            let name: String = kind_name(c.kind).chars().take(24).collect();
-            let _ = writeln!(
-                out,
-                "  {:>1} {:>6} {:>6} {:<24} {:>7.3} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.4}{}",
-                mark,
-                c.action,
-                c.task,
-                name,
-                c.p,
-                c.t_p,
-                c.v_p,
-                c.t_r,
-                c.v_r,
-                c.t_w,
-                c.v_w,
-                c.t,
-                c.lambda,
-                if c.running { " (running)" } else { "" }
-            );
-        }
-        match self.winner {
-            Some(w) => {
-                let _ = writeln!(out, "  winner: action {w}");
-            }
-            None => {
-                let _ = writeln!(out, "  winner: none");
-            }
-        }
-        out
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -374,27 +317,5 @@ mod tests {
             choose(&[eval(1, 50), eval(2, 0)], Policy::Exploratory, &mut rng),
             Some(1)
         );
-    }
-
-    #[test]
-    fn explanation_marks_the_winner() {
-        let e = Explanation {
-            at: 1.0,
-            trigger: "action added".into(),
-            policy: Policy::Greedy,
-            t_ave: 10.0,
-            candidates: vec![
-                terms(1, 0.2, 1.0, 1.0, false),
-                terms(2, 0.9, 1.0, 1.0, false),
-            ],
-            winner: Some(2),
-        };
-        let text = e.render(&|k| format!("a{k}"));
-        assert!(
-            text.lines()
-                .any(|l| l.trim_start().starts_with("* ") && l.contains(" a2 ")),
-            "{text}"
-        );
-        assert!(text.contains("winner: action 2"));
     }
 }

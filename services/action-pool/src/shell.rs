@@ -71,6 +71,9 @@ struct Core {
     next_id: u64,
     replies: Sender<PoolReply>,
     status: Sender<PoolStatus>,
+    listing: SliceSender<PoolListingHeader>,
+    /// The listing changed since it was last published.
+    listing_dirty: bool,
     cost_requests: SliceSender<CostRequestHeader, CostTarget>,
     base_commands: Option<Sender<BaseCommand>>,
     ptu_commands: Option<Sender<PtuCommand>>,
@@ -86,6 +89,10 @@ struct Core {
     el_batches: Vec<ElBatch>,
     status_seq: u64,
 }
+
+/// Selections, and candidates per selection, the published listing carries.
+const LISTED_EXPLANATIONS: usize = 16;
+const LISTED_CANDIDATES: usize = 64;
 
 fn text<const N: usize>(s: &str) -> ipc_types::Text<N> {
     ipc_types::Text::new(s)
@@ -487,7 +494,10 @@ impl Core {
                         self.settings.resource.as_str()
                     );
                 }
-                Output::Status => self.publish_status()?,
+                Output::Status => {
+                    self.publish_status()?;
+                    self.listing_dirty = true;
+                }
             }
         }
         Ok(())
@@ -721,6 +731,26 @@ impl Core {
         Ok(())
     }
 
+    /// Publishes the full listing when it changed (at most every tick: it can be large).
+    fn publish_listing(&mut self) -> anyhow::Result<()> {
+        if !self.listing_dirty {
+            return Ok(());
+        }
+        self.listing_dirty = false;
+        let listing = self
+            .pool
+            .listing(self.now(), LISTED_EXPLANATIONS, LISTED_CANDIDATES);
+        let body = ipc_types::codec::encode(&listing);
+        let header = PoolListingHeader {
+            stamp: self.stamp(),
+            seq: self.status_seq,
+            resource: self.settings.resource,
+            len: body.len() as u64,
+        };
+        self.listing.send(header, &body)?;
+        Ok(())
+    }
+
     fn publish_status(&mut self) -> anyhow::Result<()> {
         self.status_seq += 1;
         let running = self.pool.running();
@@ -867,6 +897,8 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         next_id: 0,
         replies: Sender::open(&node, &names.pool_reply(r))?,
         status: Sender::open(&node, &names.pool_status(r))?,
+        listing: SliceSender::open(&node, &names.pool_listing(r), 64 * 1024)?,
+        listing_dirty: true,
         cost_requests: SliceSender::open(&node, &names.cost_request(r), 64)?,
         base_commands: match r {
             Resource::Base => Some(Sender::open(&node, &names.base_command())?),
@@ -892,6 +924,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     core.pool.resume_after_restart();
     core.step(Event::Tick)?;
     core.publish_status()?;
+    core.publish_listing()?;
 
     let waitset = WaitSetBuilder::new()
         .create::<Ipc>()
@@ -974,6 +1007,10 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
             if id.has_event_from(&g_tick) {
                 core.finish_el_batches(true)?;
                 core.step(Event::Tick)?;
+                core.publish_listing()?;
+                // Late readers (apctl, the monitor) get the latest status and listing.
+                core.status.refresh()?;
+                core.listing.refresh()?;
             }
             Ok(())
         };

@@ -4,14 +4,25 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-use apctl::validate;
+use apctl::{connect, pool, validate};
 
 /// Command and inspect an ActionPool robot.
 #[derive(Debug, Parser)]
 #[command(name = "apctl", version, about)]
-enum Cli {
+struct Cli {
+    #[command(flatten)]
+    robot: connect::RobotArgs,
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum Cmd {
     /// Check Task, Action and EL files; print every problem as file:line:col: message.
     Validate(validate::Args),
+    /// Inspect an Action pool.
+    #[command(subcommand)]
+    Pool(pool::PoolCmd),
 }
 
 fn main() -> ExitCode {
@@ -25,7 +36,9 @@ fn main() -> ExitCode {
 }
 
 fn run() -> anyhow::Result<ExitCode> {
-    match Cli::parse() {
-        Cli::Validate(args) => validate::run(&args),
+    let cli = Cli::parse();
+    match &cli.cmd {
+        Cmd::Validate(args) => validate::run(args),
+        Cmd::Pool(cmd) => pool::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
     }
 }

@@ -1,6 +1,5 @@
-//! The `action-pool` process through iceoryx2, with this test standing in for the launcher, the
-//! base HAL and the executor: it takes commands, reserves, runs aPlans, and after a SIGKILL it
-//! resumes its Tasks from disk with the running Action undone (§5.1.1, DESIGN.md §6).
+//! Stand-ins for the parts of a robot a test does not run (the launcher, a HAL, an executor), and
+//! a pool process to test against.
 
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
@@ -8,22 +7,25 @@ use std::time::Duration;
 
 use iceoryx2::prelude::*;
 use ipc_types::base::*;
-use ipc_types::channel::{self, Ipc, Receiver, Sender, SliceReceiver, SliceSender};
+use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
 use ipc_types::domain::OwnedDomain;
 use ipc_types::executor::*;
 use ipc_types::pool::*;
 use ipc_types::services::ServiceNames;
-use ipc_types::{Name, ReplyStatus, Resource};
+use ipc_types::{Name, Resource};
 
-const WAIT: Duration = Duration::from_secs(20);
+/// How long a test waits for anything before it fails.
+pub const WAIT: Duration = Duration::from_secs(20);
 
-const TASK: &str = r#"<Task name="Visit" priority="0.5" permanent="0" replay="0">
+/// A Task of two Actions on the base, at x = 2 and x = 9.
+pub const TASK: &str = r#"<Task name="Visit" priority="0.5" permanent="0" replay="0">
   <Action filename="Go.xml" order="0" wall="0" last="0"/>
   <Action filename="GoFar.xml" order="1" wall="0" last="1"/>
 </Task>
 "#;
 
-fn action(name: &str, x: f64) -> String {
+/// An Action reserving the base at (x, 0) whose aPlan sleeps a second.
+pub fn action(name: &str, x: f64) -> String {
     format!(
         r#"<Action name="{name}" location="{x}, 0, 0" sigma="0.01, 0.01, 0.1" lambda="0.2" time="2, 1">
   <Plan>
@@ -42,8 +44,9 @@ fn action(name: &str, x: f64) -> String {
     )
 }
 
-/// Kills the pool when the test ends, however it ends.
-struct Pool(Child);
+/// A service process, killed when the test ends, however it ends.
+#[derive(Debug)]
+pub struct Pool(pub Child);
 
 impl Drop for Pool {
     fn drop(&mut self) {
@@ -52,9 +55,10 @@ impl Drop for Pool {
     }
 }
 
-fn spawn(d: &OwnedDomain, state: &Path, lib: &Path) -> Pool {
+/// Starts an `action-pool --resource base` in the domain.
+pub fn spawn_pool(d: &OwnedDomain, state: &Path, lib: &Path) -> Pool {
     Pool(
-        Command::new(env!("CARGO_BIN_EXE_action-pool"))
+        Command::new(crate::binary("action-pool"))
             .args([
                 "--robot",
                 "test",
@@ -76,20 +80,21 @@ fn spawn(d: &OwnedDomain, state: &Path, lib: &Path) -> Pool {
     )
 }
 
-/// The test's side of every channel the pool talks on.
-struct Robot {
-    commands: Sender<PoolCommand>,
-    replies: Receiver<PoolReply>,
-    status: Receiver<PoolStatus>,
-    cost_requests: SliceReceiver<CostRequestHeader, CostTarget>,
-    cost_replies: SliceSender<CostReplyHeader, CostEstimate>,
-    base_commands: Receiver<BaseCommand>,
-    base_state: Sender<BaseState>,
-    runs: SliceReceiver<RunHeader>,
+/// The test's side of every channel a base pool talks on.
+#[allow(missing_debug_implementations)]
+pub struct Robot {
+    pub commands: Sender<PoolCommand>,
+    pub replies: Receiver<PoolReply>,
+    pub status: Receiver<PoolStatus>,
+    pub cost_requests: SliceReceiver<CostRequestHeader, CostTarget>,
+    pub cost_replies: SliceSender<CostReplyHeader, CostEstimate>,
+    pub base_commands: Receiver<BaseCommand>,
+    pub base_state: Sender<BaseState>,
+    pub runs: SliceReceiver<RunHeader>,
 }
 
 impl Robot {
-    fn open(node: &Node<Ipc>, n: &ServiceNames) -> Self {
+    pub fn open(node: &Node<Ipc>, n: &ServiceNames) -> Self {
         let r = Resource::Base;
         Self {
             commands: Sender::open(node, &n.pool_command(r)).expect("commands"),
@@ -103,7 +108,8 @@ impl Robot {
         }
     }
 
-    fn add_task(&self, id: u64) -> PoolReply {
+    /// Sends `AddTask Visit.xml` with command id `id` until the pool answers.
+    pub fn add_task(&self, id: u64) -> PoolReply {
         let cmd = PoolCommand {
             id,
             sender: Name::new("test"),
@@ -135,7 +141,7 @@ impl Robot {
     }
 
     /// Answers the next cost request: distance along x from 0.
-    fn answer_costs(&self) -> Vec<u64> {
+    pub fn answer_costs(&self) -> Vec<u64> {
         let mut asked = Vec::new();
         let mut header = CostRequestHeader::default();
         assert!(
@@ -170,7 +176,7 @@ impl Robot {
     }
 
     /// Waits for the reservation command and reports the goal reached.
-    fn reach_goal(&self) -> BaseCommand {
+    pub fn reach_goal(&self) -> BaseCommand {
         let mut goto = None;
         assert!(
             self.base_commands
@@ -198,7 +204,7 @@ impl Robot {
         goto
     }
 
-    fn run_request(&self) -> RunHeader {
+    pub fn run_request(&self) -> RunHeader {
         let mut run = None;
         assert!(
             self.runs
@@ -213,7 +219,7 @@ impl Robot {
         run.expect("a run")
     }
 
-    fn status_where(&self, f: impl Fn(&PoolStatus) -> bool) -> PoolStatus {
+    pub fn status_where(&self, f: impl Fn(&PoolStatus) -> bool) -> PoolStatus {
         let mut last = None;
         assert!(
             self.status
@@ -228,60 +234,21 @@ impl Robot {
     }
 }
 
-#[test]
-fn a_pool_killed_with_sigkill_resumes_its_tasks_with_the_running_action_undone() {
-    let root = tempfile::tempdir().expect("tmp");
-    let d = OwnedDomain::unique("pool", root.path()).expect("domain");
-    let lib = root.path().join("lib");
-    let state = root.path().join("state");
-    std::fs::create_dir_all(&lib).expect("lib");
+/// Writes the Visit Task and its two Actions into `lib`.
+pub fn write_visit_library(lib: &Path) {
+    std::fs::create_dir_all(lib).expect("lib");
     std::fs::write(lib.join("Visit.xml"), TASK).expect("write");
     std::fs::write(lib.join("Go.xml"), action("Go", 2.0)).expect("write");
     std::fs::write(lib.join("GoFar.xml"), action("GoFar", 9.0)).expect("write");
+}
 
+/// A node in the domain with every robot service created, as the launcher would.
+pub fn robot_services(d: &OwnedDomain) -> (Node<Ipc>, ipc_types::channel::Created, ServiceNames) {
     let node = NodeBuilder::new()
         .config(&d.config)
         .create::<Ipc>()
         .expect("node");
     let names = ServiceNames::new("test").expect("names");
-    let _services = channel::create_robot(&node, &names).expect("services");
-    let robot = Robot::open(&node, &names);
-
-    let mut pool = spawn(&d, &state, &lib);
-    let reply = robot.add_task(1);
-    assert_eq!(reply.status, ReplyStatus::Ok, "{}", reply.message);
-    let task = reply.task_ids[0];
-    assert!(
-        state.join("base.state.xml").exists(),
-        "on disk before it was acknowledged"
-    );
-
-    // Both Actions are costed in one request; the nearer one is reserved and run.
-    assert_eq!(robot.answer_costs().len(), 2);
-    let goto = robot.reach_goal();
-    assert_eq!(goto.target.x, 2.0);
-    let run = robot.run_request();
-    assert_eq!(run.task_id, task);
-    robot.status_where(|s| s.running_action == run.action_id && s.stage == ActionStage::Plan);
-
-    // Killed mid-aPlan, with no chance to clean up.
-    pool.0.kill().expect("SIGKILL");
-    pool.0.wait().expect("reaped");
-    let _restarted = spawn(&d, &state, &lib);
-
-    // The Task is back with both Actions; the one that was running starts again from its
-    // reservation.
-    let s = robot.status_where(|s| s.tasks == 1 && s.actions == 2);
-    assert_eq!(s.running_action, 0);
-    let asked = robot.answer_costs();
-    assert!(asked.contains(&run.action_id), "{asked:?}");
-    let again = robot.reach_goal();
-    assert_eq!(again.target.x, 2.0);
-    let rerun = robot.run_request();
-    assert_eq!(rerun.action_id, run.action_id);
-    assert!(rerun.run_id > run.run_id, "a new run id");
-
-    // A command it acknowledged before the kill is still recognised as a repeat.
-    let dup = robot.add_task(1);
-    assert_eq!(dup.status, ReplyStatus::Duplicate);
+    let created = ipc_types::channel::create_robot(&node, &names).expect("services");
+    (node, created, names)
 }

@@ -1,0 +1,162 @@
+//! A pool's full listing (§5.7: "the AP can be queried as to its current state"): its Tasks, its
+//! Actions and the explanations of its latest selections. Its structure varies, so it travels
+//! encoded by [`crate::codec`] behind a [`crate::pool::PoolListingHeader`].
+
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct PoolListing {
+    pub resource: String,
+    /// `running`, `paused` or `robot paused`.
+    pub state: String,
+    pub t_ave_s: f64,
+    pub selections: u64,
+    pub tasks: Vec<TaskRow>,
+    pub actions: Vec<ActionRow>,
+    /// The latest selections, oldest first.
+    pub explanations: Vec<ExplanationRow>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct TaskRow {
+    pub id: u64,
+    pub name: String,
+    pub priority: f64,
+    /// `active`, `paused` or `finished` (a permanent Task whose sets all ran).
+    pub state: String,
+    /// Current tPlan set (from 0) and how many there are.
+    pub set: u32,
+    pub sets: u32,
+    pub placeholder: bool,
+    pub permanent: bool,
+    pub replay: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct ActionRow {
+    pub id: u64,
+    pub task: u64,
+    pub name: String,
+    pub file: String,
+    /// Priority as selection sees it now.
+    pub priority: f64,
+    pub t_p: f64,
+    pub v_p: f64,
+    /// Last reservation estimate, if any.
+    pub t_r: Option<f64>,
+    pub undone: u32,
+    /// The recoverable error that paused it.
+    pub paused: Option<String>,
+    pub placeholder: bool,
+    /// Its stage when it is the running Action.
+    pub running: Option<String>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct ExplanationRow {
+    pub at_s: f64,
+    pub trigger: String,
+    pub policy: String,
+    pub t_ave_s: f64,
+    pub winner: Option<u64>,
+    /// The candidates, best first; at most a listing's share of them (see `omitted`).
+    pub candidates: Vec<CandidateRow>,
+    /// Candidates left out of this listing (all of them are kept by the pool).
+    pub omitted: u64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct CandidateRow {
+    pub action: u64,
+    pub task: u64,
+    pub name: String,
+    pub p: f64,
+    pub t_p: f64,
+    pub v_p: f64,
+    pub t_r: f64,
+    pub v_r: f64,
+    pub t_w: f64,
+    pub v_w: f64,
+    pub t: f64,
+    pub lambda: f64,
+    pub running: bool,
+}
+
+impl ExplanationRow {
+    /// A table a person can read, the winner marked.
+    pub fn render(&self) -> String {
+        use std::fmt::Write;
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "selection at {:.3} s ({}), policy {}, t_ave {:.3} s",
+            self.at_s, self.trigger, self.policy, self.t_ave_s
+        );
+        let _ = writeln!(
+            out,
+            "  {:1} {:>6} {:>6} {:<24} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
+            "", "action", "task", "name", "p", "t_p", "v_p", "t_r", "v_r", "t_w", "v_w", "t", "λ"
+        );
+        for c in &self.candidates {
+            let mark = if Some(c.action) == self.winner {
+                "*"
+            } else {
+                " "
+            };
+            let name: String = c.name.chars().take(24).collect();
+            let _ = writeln!(
+                out,
+                "  {mark} {:>6} {:>6} {:<24} {:>7.3} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.4}{}",
+                c.action,
+                c.task,
+                name,
+                c.p,
+                c.t_p,
+                c.v_p,
+                c.t_r,
+                c.v_r,
+                c.t_w,
+                c.v_w,
+                c.t,
+                c.lambda,
+                if c.running { "  (running)" } else { "" }
+            );
+        }
+        if self.omitted > 0 {
+            let _ = writeln!(out, "    … and {} more candidates", self.omitted);
+        }
+        let _ = match self.winner {
+            Some(w) => writeln!(out, "  winner: action {w}"),
+            None => writeln!(out, "  winner: none"),
+        };
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_listing_survives_the_codec() {
+        let l = PoolListing {
+            resource: "ptu".into(),
+            state: "running".into(),
+            explanations: vec![ExplanationRow {
+                trigger: "Action added".into(),
+                winner: Some(3),
+                candidates: vec![CandidateRow {
+                    action: 3,
+                    name: "Track human".into(),
+                    lambda: 1.2,
+                    ..Default::default()
+                }],
+                ..Default::default()
+            }],
+            ..Default::default()
+        };
+        let bytes = crate::codec::encode(&l);
+        assert_eq!(crate::codec::decode::<PoolListing>(&bytes), Ok(l));
+        assert!(crate::codec::decode::<PoolListing>(&bytes[..bytes.len() / 2]).is_err());
+    }
+}

@@ -1,0 +1,147 @@
+//! The `action-pool` process through iceoryx2, with this test standing in for the launcher, the
+//! base HAL and the executor: it takes commands, reserves, runs aPlans, and after a SIGKILL it
+//! resumes its Tasks from disk with the running Action undone (§5.1.1, DESIGN.md §6). And
+//! `apctl pool explain` shows why it chose what it runs.
+
+use e2e::standin::*;
+use ipc_types::ReplyStatus;
+use ipc_types::domain::OwnedDomain;
+use ipc_types::pool::ActionStage;
+
+#[test]
+fn a_pool_killed_with_sigkill_resumes_its_tasks_with_the_running_action_undone() {
+    let root = tempfile::tempdir().expect("tmp");
+    let d = OwnedDomain::unique("pool", root.path()).expect("domain");
+    let lib = root.path().join("lib");
+    let state = root.path().join("state");
+    write_visit_library(&lib);
+    let (node, _services, names) = robot_services(&d);
+    let robot = Robot::open(&node, &names);
+
+    let mut pool = spawn_pool(&d, &state, &lib);
+    let reply = robot.add_task(1);
+    assert_eq!(reply.status, ReplyStatus::Ok, "{}", reply.message);
+    let task = reply.task_ids[0];
+    assert!(
+        state.join("base.state.xml").exists(),
+        "on disk before it was acknowledged"
+    );
+
+    // Both Actions are costed in one request; the nearer one is reserved and run.
+    assert_eq!(robot.answer_costs().len(), 2);
+    let goto = robot.reach_goal();
+    assert_eq!(goto.target.x, 2.0);
+    let run = robot.run_request();
+    assert_eq!(run.task_id, task);
+    robot.status_where(|s| s.running_action == run.action_id && s.stage == ActionStage::Plan);
+
+    // Killed mid-aPlan, with no chance to clean up.
+    pool.0.kill().expect("SIGKILL");
+    pool.0.wait().expect("reaped");
+    let _restarted = spawn_pool(&d, &state, &lib);
+
+    // The Task is back with both Actions; the one that was running starts again from its
+    // reservation.
+    let s = robot.status_where(|s| s.tasks == 1 && s.actions == 2);
+    assert_eq!(s.running_action, 0);
+    let asked = robot.answer_costs();
+    assert!(asked.contains(&run.action_id), "{asked:?}");
+    let again = robot.reach_goal();
+    assert_eq!(again.target.x, 2.0);
+    let rerun = robot.run_request();
+    assert_eq!(rerun.action_id, run.action_id);
+    assert!(rerun.run_id > run.run_id, "a new run id");
+
+    // A command it acknowledged before the kill is still recognised as a repeat.
+    let dup = robot.add_task(1);
+    assert_eq!(dup.status, ReplyStatus::Duplicate);
+}
+
+#[test]
+fn apctl_pool_explain_shows_every_candidates_terms_and_the_winner() {
+    let root = tempfile::tempdir().expect("tmp");
+    let d = OwnedDomain::unique("explain", root.path()).expect("domain");
+    let lib = root.path().join("lib");
+    write_visit_library(&lib);
+    let (node, _services, names) = robot_services(&d);
+    let robot = Robot::open(&node, &names);
+    let _pool = spawn_pool(&d, &root.path().join("state"), &lib);
+    assert_eq!(robot.add_task(1).status, ReplyStatus::Ok);
+    robot.answer_costs();
+    robot.status_where(|s| s.running_action != 0);
+
+    let domain_root = d.root.to_str().expect("utf-8 path").to_string();
+    let apctl = |args: &[&str]| {
+        let mut all = vec![
+            "--robot",
+            "test",
+            "--domain",
+            &d.prefix,
+            "--domain-root",
+            &domain_root,
+        ];
+        all.extend_from_slice(args);
+        e2e::run("apctl", &all)
+    };
+    // The listing is published on the pool's next tick.
+    let mut text = String::new();
+    for _ in 0..20 {
+        let out = apctl(&["pool", "explain", "--pool", "base"]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        text = String::from_utf8_lossy(&out.stdout).into_owned();
+        if text.contains("winner: action") {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(250));
+    }
+    assert!(text.contains("policy greedy"), "{text}");
+    let rows: Vec<&str> = text.lines().filter(|l| l.contains(" Go")).collect();
+    assert_eq!(rows.len(), 2, "{text}");
+    // The nearer Action won and is marked; its t_r is 2, the other's 9.
+    let winner = rows
+        .iter()
+        .find(|l| l.trim_start().starts_with('*'))
+        .expect("a winner row");
+    assert!(winner.contains("Go ") && winner.contains("2.00"), "{text}");
+    assert!(
+        rows.iter()
+            .any(|l| l.contains("GoFar") && l.contains("9.00")),
+        "{text}"
+    );
+
+    let json = apctl(&["pool", "status", "--pool", "base", "--json"]);
+    assert!(
+        json.status.success(),
+        "{}",
+        String::from_utf8_lossy(&json.stderr)
+    );
+    let listing: serde_json::Value = serde_json::from_slice(&json.stdout).expect("JSON");
+    assert_eq!(listing["tasks"].as_array().map(Vec::len), Some(1));
+    assert_eq!(listing["actions"].as_array().map(Vec::len), Some(2));
+}
+
+#[test]
+fn apctl_says_clearly_when_no_robot_runs() {
+    let root = tempfile::tempdir().expect("tmp");
+    let d = OwnedDomain::unique("absent", root.path()).expect("domain");
+    let out = e2e::run(
+        "apctl",
+        &[
+            "--robot",
+            "nobody",
+            "--domain",
+            &d.prefix,
+            "--domain-root",
+            d.root.to_str().expect("utf-8"),
+            "pool",
+            "status",
+        ],
+    );
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("is it running?"), "{err}");
+}
