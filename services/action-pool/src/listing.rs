@@ -104,7 +104,7 @@ impl ActionPool {
                         id: a.id,
                         task: a.task,
                         name: a.def.name.clone(),
-                        file: a.file.clone(),
+                        file: a.info.file.clone(),
                         priority: self.effective_priority(a, now),
                         t_p: s.time.mean,
                         v_p: s.time.variance,

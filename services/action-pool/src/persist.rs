@@ -155,7 +155,7 @@ pub fn to_xml(pool: &ActionPool) -> String {
             "  <PoolAction id=\"{}\" task=\"{}\" file=\"{}\" added=\"{}\" undone=\"{}\" remoteSent=\"{}\"",
             a.id,
             a.task,
-            esc(&a.file),
+            esc(&a.info.file),
             num(a.added_at),
             a.undone,
             u8::from(a.remote_sent)
@@ -166,13 +166,13 @@ pub fn to_xml(pool: &ActionPool) -> String {
         if let Some(p) = &a.paused {
             let _ = write!(out, " pausedBy=\"{}\"", esc(p));
         }
-        if let Some(o) = a.event_object {
+        if let Some(o) = a.info.event_object {
             let _ = write!(out, " eventObject=\"{o}\"");
         }
         if let Some(o) = a.target.object {
             let _ = write!(out, " targetObject=\"{o}\"");
         }
-        if let Some(o) = &a.origin {
+        if let Some(o) = &a.info.origin {
             let _ = write!(
                 out,
                 " originPool=\"{}\" originTask=\"{}\" originAction=\"{}\" originMode=\"{}\"",
@@ -183,7 +183,7 @@ pub fn to_xml(pool: &ActionPool) -> String {
             );
         }
         out.push_str(">\n");
-        params(&mut out, &a.params, "    ");
+        params(&mut out, &a.info.params, "    ");
         out.push_str(&indent(
             &definition(&Document::Action((*a.def).clone())),
             "    ",
@@ -490,17 +490,18 @@ impl Reader<'_> {
         Ok(ActionState {
             id: self.parse(el, "id")?,
             task: self.parse(el, "task")?,
-            file: self.attr(el, "file")?.to_string(),
+            info: Box::new(crate::pool::ActionInfo {
+                file: self.attr(el, "file")?.to_string(),
+                params: self.params(el)?,
+                event_object,
+                origin,
+            }),
             group,
             added_at: self.parse(el, "added")?,
             paused: self.opt(el, "pausedBy").map(str::to_string),
-            params: self.params(el)?,
-            event_object,
             remote_sent: self.flag(el, "remoteSent")?,
-            origin,
             undone: self.parse(el, "undone")?,
             target,
-            name: std::sync::Arc::from(def.name.as_str()),
             cost: None,
             kind: 0,
             inherited_p: 0.0,

@@ -11,7 +11,6 @@
 //! Interrupted, it is undone and later starts again from its reservation.
 
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet, VecDeque};
-use std::sync::Arc;
 
 use tasks::model::{Action, EVENT_TARGET, ElOp, ElRemove, ObjectRef, RemoteMode, Task, TaskEntry};
 
@@ -214,8 +213,8 @@ pub struct TaskState {
 pub struct ActionState {
     pub id: ActionId,
     pub task: TaskId,
-    /// The Action file: its kind, for statistics.
-    pub file: String,
+    /// What selection never reads, kept out of the way.
+    pub info: Box<ActionInfo>,
     /// The definition, boxed: selection reads only the fields above, which stay close together.
     pub def: Box<Action>,
     /// The or-group (order) it belongs to in its Task's current set; `None`: outside the sets.
@@ -224,16 +223,10 @@ pub struct ActionState {
     /// Paused by a recoverable error, with its string (§5.7.4).
     pub paused: Option<String>,
     pub target: Target,
-    pub params: Vec<(String, String)>,
-    pub event_object: Option<u64>,
     /// A remote Action it sent and waits on (monitored: as a placeholder; mutual: holding).
     pub remote_sent: bool,
-    /// Where it came from, when it is a remote Action (§5.6.1).
-    pub origin: Option<Origin>,
     /// Times it was interrupted and put back undone.
     pub undone: u32,
-    /// Its name, shared with the explanations that mention it.
-    pub name: Arc<str>,
     /// Its last reservation cost estimate.
     pub cost: Option<Cost>,
     /// Index of its kind in the pool's statistics.
@@ -245,6 +238,17 @@ pub struct ActionState {
     /// `def.placeholder`, and whether `def` is a monitored remote Action, kept beside the hot fields.
     pub(crate) placeholder_def: bool,
     pub(crate) monitored_remote: bool,
+}
+
+/// The parts of an Action in the pool that selection does not read.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActionInfo {
+    /// The Action file: its kind, for statistics.
+    pub file: String,
+    pub params: Vec<(String, String)>,
+    pub event_object: Option<u64>,
+    /// Where it came from, when it is a remote Action (§5.6.1).
+    pub origin: Option<Origin>,
 }
 
 impl ActionState {
@@ -604,11 +608,10 @@ impl ActionPool {
             let Some(a) = self.actions.get(&id) else {
                 continue;
             };
-            let (file, def) = (a.file.clone(), a.def.clone());
+            let (file, def) = (a.info.file.clone(), a.def.clone());
             let kind = self.kind(&file, &def);
             if let Some(a) = self.actions.get_mut(&id) {
                 a.kind = kind;
-                a.name = Arc::from(a.def.name.as_str());
             }
         }
         let tasks: Vec<TaskId> = self.tasks.keys().copied().collect();
@@ -847,7 +850,7 @@ impl ActionPool {
                 let ids: Vec<ActionId> = self
                     .actions
                     .values()
-                    .filter(|a| a.origin.as_ref() == Some(&origin))
+                    .filter(|a| a.info.origin.as_ref() == Some(&origin))
                     .map(|a| a.id)
                     .collect();
                 for id in &ids {
@@ -1112,14 +1115,18 @@ impl ActionPool {
         def.id = Some(id);
         def.task_id = Some(task);
         let kind = self.kind(&file, &def);
-        let name: Arc<str> = Arc::from(def.name.as_str());
         let (placeholder_def, monitored_remote) = ActionState::flags_of(&def);
         self.actions.insert(
             id,
             ActionState {
                 id,
                 task,
-                file,
+                info: Box::new(ActionInfo {
+                    file,
+                    params,
+                    event_object,
+                    origin,
+                }),
                 def: Box::new(def),
                 placeholder_def,
                 monitored_remote,
@@ -1127,12 +1134,8 @@ impl ActionPool {
                 added_at: now,
                 paused: None,
                 target,
-                params,
-                event_object,
                 remote_sent: false,
-                origin,
                 undone: 0,
-                name,
                 cost: None,
                 kind,
                 inherited_p: 0.0,
@@ -1195,7 +1198,7 @@ impl ActionPool {
             if let Some(a) = self.actions.get_mut(&id)
                 && !notify_remote
             {
-                a.origin = None;
+                a.info.origin = None;
             }
             self.abort_running(AbortThen::Remove, now, out);
             return;
@@ -1225,7 +1228,7 @@ impl ActionPool {
                 },
             });
         }
-        if notify_remote && let Some(origin) = &a.origin {
+        if notify_remote && let Some(origin) = &a.info.origin {
             out.push(Output::NotifyOrigin {
                 origin: origin.clone(),
                 notice: RemoteNotice::Removed,
@@ -1290,7 +1293,7 @@ impl ActionPool {
             .collect();
         for id in loose {
             if let Some(a) = self.actions.remove(&id)
-                && let Some(origin) = &a.origin
+                && let Some(origin) = &a.info.origin
             {
                 out.push(Output::NotifyOrigin {
                     origin: origin.clone(),
@@ -1339,7 +1342,7 @@ impl ActionPool {
                         },
                     });
                 }
-                if let Some(origin) = &a.origin {
+                if let Some(origin) = &a.info.origin {
                     out.push(Output::NotifyOrigin {
                         origin: origin.clone(),
                         notice: RemoteNotice::Removed,
@@ -1431,14 +1434,15 @@ impl ActionPool {
         if !costs.is_sorted_by_key(|c| c.action) {
             costs.sort_by_key(|c| c.action);
         }
-        let mut costs = costs.into_iter().peekable();
+        let mut ci = 0;
         let stats = &self.stats;
         for a in self.actions.values_mut() {
-            while costs.peek().is_some_and(|c| c.action < a.id) {
-                costs.next();
+            while ci < costs.len() && costs[ci].action < a.id {
+                ci += 1;
             }
-            if let Some(c) = costs.next_if(|c| c.action == a.id) {
-                a.cost = Some(c);
+            if ci < costs.len() && costs[ci].action == a.id {
+                a.cost = Some(costs[ci]);
+                ci += 1;
             }
             let is_running = running == Some(a.id);
             if !is_running && !Self::selectable(a) {
@@ -1511,7 +1515,7 @@ impl ActionPool {
         let task = a.task;
         let kind = a.kind;
         let target = a.target;
-        let origin = a.origin.clone();
+        let origin = a.info.origin.clone();
         if let Some(t) = self.tasks.get_mut(&task)
             && !t.focus_raised
         {
@@ -1679,7 +1683,7 @@ impl ActionPool {
                     file: remote.filename.clone(),
                     origin,
                     params: self.merged_params(&a),
-                    event_object: a.event_object,
+                    event_object: a.info.event_object,
                 });
                 if let Some(x) = self.actions.get_mut(&id) {
                     x.remote_sent = remote.mode != RemoteMode::Unmonitored;
@@ -1710,7 +1714,7 @@ impl ActionPool {
             run,
             action: id,
             task: a.task,
-            file: a.file.clone(),
+            file: a.info.file.clone(),
             def: a.def.clone(),
             params: self.merged_params(&a),
             object: a.target.object,
@@ -1730,7 +1734,7 @@ impl ActionPool {
                 merged.insert(k.clone(), v.clone());
             }
         }
-        for (k, v) in &a.params {
+        for (k, v) in &a.info.params {
             merged.insert(k.clone(), v.clone());
         }
         merged.into_iter().collect()
@@ -1813,7 +1817,7 @@ impl ActionPool {
             self.want_selection("Action executed");
             return;
         };
-        if let Some(origin) = &a.origin
+        if let Some(origin) = &a.info.origin
             && origin.mode != RemoteMode::Unmonitored
         {
             out.push(Output::NotifyOrigin {
@@ -1925,7 +1929,7 @@ impl ActionPool {
                     if let AbortThen::Pause(msg) = then {
                         a.paused = Some(msg);
                     }
-                    if let Some(origin) = &a.origin
+                    if let Some(origin) = &a.info.origin
                         && origin.mode != RemoteMode::Unmonitored
                     {
                         out.push(Output::NotifyOrigin {
