@@ -212,17 +212,25 @@ impl<T: ZeroCopySend + Debug + 'static> Sender<T> {
     }
 
     /// Writes `value` into a loaned sample, sends it and notifies. Returns how many received it.
+    // Inlined so a large payload is moved into shared memory once, not once per call layer.
+    #[inline(always)]
     pub fn send(&self, value: T) -> Result<usize, ChannelError> {
+        let n = self.publish(value)?;
+        self.notifier.notify().map_err(|e| err(&self.name, e))?;
+        Ok(n)
+    }
+
+    /// Sends without waking anyone: for receivers that poll (a real-time loop, a benchmark).
+    #[inline(always)]
+    pub fn publish(&self, value: T) -> Result<usize, ChannelError> {
         let sample = self
             .publisher
             .loan_uninit()
             .map_err(|e| err(&self.name, e))?;
-        let n = sample
+        sample
             .write_payload(value)
             .send()
-            .map_err(|e| err(&self.name, e))?;
-        self.notifier.notify().map_err(|e| err(&self.name, e))?;
-        Ok(n)
+            .map_err(|e| err(&self.name, e))
     }
 }
 
@@ -287,6 +295,18 @@ impl<T: ZeroCopySend + Debug + 'static> Receiver<T> {
         }
     }
 
+    /// Hands the oldest waiting sample, if any, to `f` in place; no wake-ups are consumed (for
+    /// receivers that poll).
+    pub fn try_receive(&self, f: impl FnOnce(&T)) -> Result<bool, ChannelError> {
+        match self.subscriber.receive().map_err(|e| err(&self.name, e))? {
+            Some(sample) => {
+                f(sample.payload());
+                Ok(true)
+            }
+            None => Ok(false),
+        }
+    }
+
     /// Consumes the wake-ups and hands every waiting sample to `f`, oldest first.
     pub fn drain(&self, mut f: impl FnMut(&T)) -> Result<usize, ChannelError> {
         self.listener
@@ -348,17 +368,22 @@ impl<H: ZeroCopySend + Debug + Default + 'static, E: ZeroCopySend + Debug + Copy
     }
 
     pub fn send(&self, header: H, body: &[E]) -> Result<usize, ChannelError> {
+        let n = self.publish(header, body)?;
+        self.notifier.notify().map_err(|e| err(&self.name, e))?;
+        Ok(n)
+    }
+
+    /// Sends without waking anyone (see [`Sender::publish`]).
+    pub fn publish(&self, header: H, body: &[E]) -> Result<usize, ChannelError> {
         let mut sample = self
             .publisher
             .loan_slice_uninit(body.len())
             .map_err(|e| err(&self.name, e))?;
         *sample.user_header_mut() = header;
-        let n = sample
+        sample
             .write_from_slice(body)
             .send()
-            .map_err(|e| err(&self.name, e))?;
-        self.notifier.notify().map_err(|e| err(&self.name, e))?;
-        Ok(n)
+            .map_err(|e| err(&self.name, e))
     }
 }
 
@@ -420,6 +445,17 @@ impl<H: ZeroCopySend + Debug + 'static, E: ZeroCopySend + Debug + 'static> Slice
             self.listener
                 .timed_wait(|_| {}, left.min(HISTORY_RECHECK))
                 .map_err(|e| err(&self.name, e))?;
+        }
+    }
+
+    /// Like [`Receiver::try_receive`].
+    pub fn try_receive(&self, f: impl FnOnce(&H, &[E])) -> Result<bool, ChannelError> {
+        match self.subscriber.receive().map_err(|e| err(&self.name, e))? {
+            Some(sample) => {
+                f(sample.user_header(), sample.payload());
+                Ok(true)
+            }
+            None => Ok(false),
         }
     }
 
