@@ -1,0 +1,381 @@
+//! The aPlan interpreter (thesis §6.2.2, Table 6.4, appendix B), a state machine with no IO.
+//!
+//! It walks the plan's graph from STARTSTATE along its Connections: every element leaves by its
+//! exit 3, an IF by exit 3 when its IFINPUT is true and by exit 2 when it is false, a SingleTask of
+//! category WorkTask runs that workTask's own graph and comes back. Parameters and return values
+//! pass by name: a value that names a plan variable is that variable's current value, anything
+//! else is a literal; a uTask's ReturnValue stores into the variable its value names. Plan
+//! defaults are overridden by the Action's own Parameters, and those by the values the pool sends
+//! (the Task's and the command's).
+//!
+//! The interpreter stops at each uTask and hands it out as a [`Call`]; the executor runs it and
+//! reports back with [`Interpreter::complete`]. On [`Interpreter::abort`] the plan's cancel
+//! routine (the workTask named `cancel`, §5.1.1) runs before the plan ends as aborted.
+
+use std::collections::BTreeMap;
+
+use tasks::model::{APlan, Graph, ParamType, Parameter, UTaskNode};
+use tasks::registry::{self, Registry};
+
+/// Most flow-control steps between two uTasks: a loop of IFs alone never ends otherwise.
+pub const MAX_FLOW_STEPS: usize = 10_000;
+
+/// How serious a failure is (§5.7.4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Severity {
+    /// Could be repaired, e.g. by giving a missing parameter: the pool pauses the Action.
+    Recoverable,
+    /// Cannot be repaired: the pool aborts the Action.
+    Unrecoverable,
+}
+
+/// A uTask to run, with its parameters resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Call {
+    /// The node's id and the graph it is in (`None`: the plan itself; `Some(name)`: a workTask).
+    pub node: u32,
+    pub work_task: Option<String>,
+    /// The registered kind (aliases resolved).
+    pub kind: String,
+    pub params: BTreeMap<String, String>,
+    /// Whether it runs as part of the cancel routine.
+    pub cancelling: bool,
+}
+
+/// How a uTask ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum UTaskOutcome {
+    Succeeded(BTreeMap<String, String>),
+    Failed { message: String, severity: Severity },
+}
+
+/// What the interpreter wants next.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Step {
+    Run(Call),
+    /// The plan reached FINALSTATE; the values of its return values.
+    Done(BTreeMap<String, String>),
+    Failed {
+        message: String,
+        severity: Severity,
+        node: Option<u32>,
+    },
+    /// Aborted, after the cancel routine (if any) ran.
+    Aborted,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct Frame {
+    work_task: Option<String>,
+    node: u32,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    Normal,
+    Cancelling,
+    Finished,
+}
+
+/// One run of one aPlan.
+#[derive(Debug, Clone)]
+pub struct Interpreter {
+    plan: APlan,
+    registry: Registry,
+    vars: BTreeMap<String, (ParamType, String)>,
+    /// The call stack: the innermost graph last, at the node being run.
+    stack: Vec<Frame>,
+    mode: Mode,
+    /// Per-uTask progress, for reporting: (node, kind) of each call started, in order.
+    pub trace: Vec<(u32, String)>,
+}
+
+fn err(message: impl Into<String>, severity: Severity, node: Option<u32>) -> Step {
+    Step::Failed {
+        message: message.into(),
+        severity,
+        node,
+    }
+}
+
+impl Interpreter {
+    /// A run of `plan`; `action_params` (the Action's own) and then `overrides` (from the pool)
+    /// replace the plan's defaults. An override of no plan variable is refused (recoverable).
+    pub fn new(
+        plan: &APlan,
+        action_params: &[Parameter],
+        overrides: &[(String, String)],
+        registry: &Registry,
+    ) -> Result<Self, Step> {
+        let mut vars = BTreeMap::new();
+        for p in plan.parameters.iter().chain(&plan.return_values) {
+            vars.insert(p.name.clone(), (p.ty, p.value.clone()));
+        }
+        for p in action_params {
+            if let Some(v) = vars.get_mut(&p.name) {
+                v.1 = p.value.clone();
+            }
+        }
+        // Values meant for other Actions of the Task (Targets, shared parameters) pass by.
+        for (name, value) in overrides {
+            if let Some((ty, v)) = vars.get_mut(name) {
+                if !ty.fits(value) {
+                    return Err(err(
+                        format!("parameter `{name}` = `{value}` is not of type {ty}"),
+                        Severity::Recoverable,
+                        None,
+                    ));
+                }
+                *v = value.clone();
+            }
+        }
+        Ok(Self {
+            plan: plan.clone(),
+            registry: registry.clone(),
+            vars,
+            stack: Vec::new(),
+            mode: Mode::Normal,
+            trace: Vec::new(),
+        })
+    }
+
+    /// A plan variable's current value.
+    pub fn var(&self, name: &str) -> Option<&str> {
+        self.vars.get(name).map(|(_, v)| v.as_str())
+    }
+
+    fn graph(&self, work_task: Option<&str>) -> Option<&Graph> {
+        match work_task {
+            None => Some(&self.plan.graph),
+            Some(name) => self.plan.work_task(name).map(|w| &w.graph),
+        }
+    }
+
+    /// Starts at STARTSTATE and runs to the first uTask (or the end).
+    pub fn start(&mut self) -> Step {
+        let Some(start) = self.plan.graph.start().map(|n| n.id) else {
+            return err("the aPlan has no STARTSTATE", Severity::Unrecoverable, None);
+        };
+        self.stack = vec![Frame {
+            work_task: None,
+            node: start,
+        }];
+        self.advance_from_current(registry::NEXT_EXIT)
+    }
+
+    /// The uTask handed out last has ended.
+    pub fn complete(&mut self, outcome: UTaskOutcome) -> Step {
+        if self.mode == Mode::Finished {
+            return err("the aPlan has already ended", Severity::Unrecoverable, None);
+        }
+        let Some(frame) = self.stack.last().cloned() else {
+            return err("no uTask is running", Severity::Unrecoverable, None);
+        };
+        match outcome {
+            UTaskOutcome::Succeeded(returns) => {
+                if let Some(node) = self.node(&frame).cloned() {
+                    for rv in &node.return_values {
+                        if rv.value.is_empty() {
+                            continue;
+                        }
+                        if let (Some(value), Some(var)) =
+                            (returns.get(&rv.name), self.vars.get_mut(&rv.value))
+                        {
+                            var.1 = value.clone();
+                        }
+                    }
+                }
+                self.advance_from_current(registry::NEXT_EXIT)
+            }
+            UTaskOutcome::Failed { message, severity } => {
+                if self.mode == Mode::Cancelling {
+                    // The cancel routine failed: the plan is aborted all the same.
+                    self.mode = Mode::Finished;
+                    return Step::Aborted;
+                }
+                self.mode = Mode::Finished;
+                err(message, severity, Some(frame.node))
+            }
+        }
+    }
+
+    /// Interrupts the plan: its cancel routine runs (from the next step), then it ends aborted.
+    pub fn abort(&mut self) -> Step {
+        if self.mode != Mode::Normal {
+            self.mode = Mode::Finished;
+            return Step::Aborted;
+        }
+        match self
+            .plan
+            .cancel_routine()
+            .and_then(|w| w.graph.start())
+            .map(|n| n.id)
+        {
+            Some(start) => {
+                self.mode = Mode::Cancelling;
+                self.stack = vec![Frame {
+                    work_task: Some(tasks::model::APlan::CANCEL_ROUTINE.to_string()),
+                    node: start,
+                }];
+                self.advance_from_current(registry::NEXT_EXIT)
+            }
+            None => {
+                self.mode = Mode::Finished;
+                Step::Aborted
+            }
+        }
+    }
+
+    fn node(&self, frame: &Frame) -> Option<&UTaskNode> {
+        self.graph(frame.work_task.as_deref())?.node(frame.node)
+    }
+
+    /// Leaves the current node by `exit` and walks flow control until the next uTask.
+    fn advance_from_current(&mut self, mut exit: u32) -> Step {
+        for _ in 0..MAX_FLOW_STEPS {
+            let Some(frame) = self.stack.last().cloned() else {
+                return err("empty call stack", Severity::Unrecoverable, None);
+            };
+            let Some(graph) = self.graph(frame.work_task.as_deref()) else {
+                return err(
+                    format!(
+                        "workTask `{}` is not defined",
+                        frame.work_task.unwrap_or_default()
+                    ),
+                    Severity::Unrecoverable,
+                    None,
+                );
+            };
+            let Some(next) = graph.next(frame.node, exit).map(|c| c.to) else {
+                return err(
+                    format!("uTask {} has no exit {exit}", frame.node),
+                    Severity::Unrecoverable,
+                    Some(frame.node),
+                );
+            };
+            let Some(node) = graph.node(next).cloned() else {
+                return err(
+                    format!("no uTask {next}"),
+                    Severity::Unrecoverable,
+                    Some(frame.node),
+                );
+            };
+            if let Some(top) = self.stack.last_mut() {
+                top.node = next;
+            }
+            if node.name == registry::FINALSTATE {
+                if self.stack.len() > 1 {
+                    // Back from a workTask: continue after its call.
+                    self.stack.pop();
+                    exit = registry::NEXT_EXIT;
+                    continue;
+                }
+                let cancelled = self.mode == Mode::Cancelling;
+                self.mode = Mode::Finished;
+                if cancelled {
+                    return Step::Aborted;
+                }
+                let returns = self
+                    .plan
+                    .return_values
+                    .iter()
+                    .map(|p| {
+                        (
+                            p.name.clone(),
+                            self.var(&p.name).unwrap_or_default().to_string(),
+                        )
+                    })
+                    .collect();
+                return Step::Done(returns);
+            }
+            if node.name == registry::IF {
+                let input = node
+                    .parameters
+                    .iter()
+                    .find(|p| p.name == registry::IF_INPUT)
+                    .map(|p| self.resolve(p));
+                exit = if input.is_some_and(|v| truthy(&v)) {
+                    registry::IF_TRUE_EXIT
+                } else {
+                    registry::IF_FALSE_EXIT
+                };
+                continue;
+            }
+            if node.name == registry::STARTSTATE {
+                exit = registry::NEXT_EXIT;
+                continue;
+            }
+            if node.category.as_deref() == Some(registry::WORK_TASK_CATEGORY) {
+                let Some(start) = self
+                    .plan
+                    .work_task(&node.name)
+                    .and_then(|w| w.graph.start())
+                    .map(|n| n.id)
+                else {
+                    return err(
+                        format!("workTask `{}` has no STARTSTATE", node.name),
+                        Severity::Unrecoverable,
+                        Some(node.id),
+                    );
+                };
+                if self.stack.len() > 64 {
+                    return err(
+                        "workTasks nested too deep",
+                        Severity::Unrecoverable,
+                        Some(node.id),
+                    );
+                }
+                self.stack.push(Frame {
+                    work_task: Some(node.name.clone()),
+                    node: start,
+                });
+                exit = registry::NEXT_EXIT;
+                continue;
+            }
+            let Some(spec) = self.registry.utask(&node.name) else {
+                return err(
+                    format!("unknown uTask kind `{}`", node.name),
+                    Severity::Unrecoverable,
+                    Some(node.id),
+                );
+            };
+            let params = node
+                .parameters
+                .iter()
+                .map(|p| (p.name.clone(), self.resolve(p)))
+                .collect();
+            self.trace.push((node.id, spec.name.to_string()));
+            return Step::Run(Call {
+                node: node.id,
+                work_task: self.stack.last().and_then(|f| f.work_task.clone()),
+                kind: spec.name.to_string(),
+                params,
+                cancelling: self.mode == Mode::Cancelling,
+            });
+        }
+        err(
+            format!(
+                "more than {MAX_FLOW_STEPS} flow-control steps without a uTask: an endless loop"
+            ),
+            Severity::Unrecoverable,
+            None,
+        )
+    }
+
+    /// A parameter's value: the named plan variable's, or the literal.
+    fn resolve(&self, p: &Parameter) -> String {
+        match self.vars.get(&p.value) {
+            Some((_, v)) => v.clone(),
+            None => p.value.clone(),
+        }
+    }
+}
+
+/// An IF's input is true when it is a non-zero number or a non-empty text other than false.
+pub fn truthy(v: &str) -> bool {
+    let t = v.trim();
+    if let Ok(x) = t.parse::<f64>() {
+        return x != 0.0;
+    }
+    !(t.is_empty() || t.eq_ignore_ascii_case("false"))
+}
