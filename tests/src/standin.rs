@@ -55,6 +55,26 @@ impl Drop for Pool {
     }
 }
 
+/// Starts an `executor --resource base` in the domain.
+pub fn spawn_executor(d: &OwnedDomain) -> Pool {
+    Pool(
+        Command::new(crate::binary("executor"))
+            .args([
+                "--robot",
+                "test",
+                "--resource",
+                "base",
+                "--domain",
+                &d.prefix,
+            ])
+            .arg("--domain-root")
+            .arg(&d.root)
+            .stdin(Stdio::null())
+            .spawn()
+            .expect("spawn executor"),
+    )
+}
+
 /// Starts an `action-pool --resource base` in the domain.
 pub fn spawn_pool(d: &OwnedDomain, state: &Path, lib: &Path) -> Pool {
     Pool(

@@ -11,6 +11,7 @@
 
 pub mod catalogue;
 pub mod interp;
+pub mod runtime;
 pub mod texture;
 
 pub use catalogue::{UTASKS, register_utasks};

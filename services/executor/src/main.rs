@@ -1,0 +1,397 @@
+//! `executor --resource base|ptu`: runs the aPlans of one Resource's pool (thesis §6.2.2) as its
+//! own process, reaching the hardware only through the real-time services' protocols.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, bail};
+use clap::Parser;
+use executor::interp::Severity as InterpSeverity;
+use executor::runtime::{
+    BaseRequest, CommandStatus, Event, Executor, Output, PtuRequest, RunEnd, UTaskEvent,
+};
+use iceoryx2::prelude::*;
+use iceoryx2::waitset::WaitSetRunResult;
+use iceoryx2_bb_container::vector::Vector;
+use ipc_types::base::{BaseCommand, BaseCommandKind, BaseState, GoalStatus};
+use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver};
+use ipc_types::executor::{
+    Control, ControlKind, Outcome, Progress, RunHeader, RunResult, Severity,
+};
+use ipc_types::pool::ParamArg;
+use ipc_types::ptu::{PtuCommand, PtuCommandKind, PtuState, PtuStatus};
+use ipc_types::services::ServiceNames;
+use ipc_types::{Message, Name, Pose2, Resource, Stamp};
+use tasks::model::Document;
+
+#[derive(Debug, Parser)]
+#[command(name = "executor", version, about)]
+struct Args {
+    #[arg(long, default_value = "rolloottori")]
+    robot: String,
+    #[arg(long, value_parser = parse_resource)]
+    resource: Resource,
+    #[arg(long, default_value = "actionpool")]
+    domain: String,
+    #[arg(long, default_value = "/tmp/actionpool")]
+    domain_root: PathBuf,
+}
+
+fn parse_resource(s: &str) -> Result<Resource, String> {
+    Resource::parse(s).ok_or_else(|| format!("`{s}` is no Resource (base, ptu)"))
+}
+
+fn main() -> ExitCode {
+    match run(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("executor: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+struct Ports {
+    progress: Sender<Progress>,
+    results: Sender<RunResult>,
+    base: Option<Sender<BaseCommand>>,
+    ptu: Option<Sender<PtuCommand>>,
+}
+
+fn run(a: Args) -> anyhow::Result<()> {
+    let config = ipc_types::domain::config(&a.domain, &a.domain_root)?;
+    let names = ServiceNames::new(&a.robot)?;
+    let r = a.resource;
+    let node = NodeBuilder::new()
+        .name(&NodeName::new(&format!("executor-{}", r.as_str())).context("node name")?)
+        .config(&config)
+        .create::<Ipc>()
+        .context("creating the iceoryx2 node")?;
+    let runs: SliceReceiver<RunHeader> = SliceReceiver::open(&node, &names.exec_run(r))?;
+    let controls: Receiver<Control> = Receiver::open(&node, &names.exec_control(r))?;
+    let base_state: Option<Receiver<BaseState>> = match r {
+        Resource::Base => Some(Receiver::open(&node, &names.base_state())?),
+        Resource::Ptu => None,
+    };
+    let ptu_state: Option<Receiver<PtuState>> = match r {
+        Resource::Ptu => Some(Receiver::open(&node, &names.ptu_state())?),
+        Resource::Base => None,
+    };
+    let ports = Ports {
+        progress: Sender::open(&node, &names.exec_progress(r))?,
+        results: Sender::open(&node, &names.exec_result(r))?,
+        base: match r {
+            Resource::Base => Some(Sender::open(&node, &names.base_command())?),
+            Resource::Ptu => None,
+        },
+        ptu: match r {
+            Resource::Ptu => Some(Sender::open(&node, &names.ptu_command())?),
+            Resource::Base => None,
+        },
+    };
+    let mut registry = tasks::Registry::new();
+    executor::register_utasks(&mut registry);
+    let registry_for_xml = {
+        let mut reg = registry.clone();
+        event_listener::register_el_kinds(&mut reg);
+        reg
+    };
+    let mut exec = Executor::new(registry);
+    let started = Instant::now();
+    let now = || started.elapsed().as_secs_f64();
+    let mut wake: Option<f64> = None;
+
+    let waitset = WaitSetBuilder::new().create::<Ipc>()?;
+    let g_runs = waitset.attach_notification(runs.listener())?;
+    let g_controls = waitset.attach_notification(controls.listener())?;
+    let g_base = base_state
+        .as_ref()
+        .map(|s| waitset.attach_notification(s.listener()))
+        .transpose()?;
+    let g_ptu = ptu_state
+        .as_ref()
+        .map(|s| waitset.attach_notification(s.listener()))
+        .transpose()?;
+    eprintln!("executor {}: ready", r.as_str());
+
+    loop {
+        // The WaitSet's own deadline: until the next uTask timer, or until an event.
+        let timeout = wake.map_or(Duration::MAX, |t| {
+            Duration::from_secs_f64((t - now()).max(0.0))
+        });
+        let mut events = Vec::new();
+        let result = waitset.wait_and_process_once_with_timeout(
+            |id| {
+                let mut collect = || -> anyhow::Result<()> {
+                    if id.has_event_from(&g_runs) {
+                        runs.drain(|h, xml| match decode_run(h, xml, &registry_for_xml) {
+                            Ok(e) => events.push(e),
+                            Err(message) => {
+                                eprintln!("executor: run {} refused: {message}", h.run_id);
+                                events.push(Event::Refuse {
+                                    run: h.run_id,
+                                    message,
+                                });
+                            }
+                        })?;
+                    }
+                    if id.has_event_from(&g_controls) {
+                        controls.drain(|c| {
+                            events.push(match c.kind {
+                                ControlKind::Pause => Event::Pause { run: c.run_id },
+                                ControlKind::Continue => Event::Continue { run: c.run_id },
+                                ControlKind::Abort => Event::Abort { run: c.run_id },
+                            })
+                        })?;
+                    }
+                    if let (Some(g), Some(rx)) = (&g_base, &base_state)
+                        && id.has_event_from(g)
+                    {
+                        rx.drain(|s| match s.goal_status {
+                            GoalStatus::Reached => events.push(Event::Command {
+                                id: s.goal_id,
+                                status: CommandStatus::Reached,
+                            }),
+                            GoalStatus::Failed => events.push(Event::Command {
+                                id: s.goal_id,
+                                status: CommandStatus::Failed(s.message.as_str().to_string()),
+                            }),
+                            _ => {}
+                        })?;
+                    }
+                    if let (Some(g), Some(rx)) = (&g_ptu, &ptu_state)
+                        && id.has_event_from(g)
+                    {
+                        rx.drain(|s| match s.status {
+                            PtuStatus::OnTarget | PtuStatus::Tracking => {
+                                events.push(Event::Command {
+                                    id: s.command_id,
+                                    status: CommandStatus::Reached,
+                                })
+                            }
+                            PtuStatus::Failed => events.push(Event::Command {
+                                id: s.command_id,
+                                status: CommandStatus::Failed(s.message.as_str().to_string()),
+                            }),
+                            _ => {}
+                        })?;
+                    }
+                    Ok(())
+                };
+                if let Err(e) = collect() {
+                    eprintln!("executor: {e:#}");
+                }
+                CallbackProgression::Continue
+            },
+            timeout,
+        );
+        match result {
+            Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => break,
+            Ok(_) => {}
+            Err(e) => bail!("WaitSet: {e:?}"),
+        }
+        if wake.is_some_and(|t| now() >= t) {
+            wake = None;
+            events.push(Event::Tick);
+        }
+        for e in events {
+            for o in exec.step(e, now()) {
+                carry_out(o, &ports, &mut wake, started)?;
+            }
+        }
+    }
+    eprintln!("executor {}: stopped", r.as_str());
+    Ok(())
+}
+
+/// The run request as an event: the Action's XML read with the same validation pools use.
+fn decode_run(h: &RunHeader, xml: &[u8], registry: &tasks::Registry) -> Result<Event, String> {
+    let mut loader =
+        tasks::Loader::new(tasks::Library::default(), registry).without_following_references();
+    let file = std::path::PathBuf::from(format!("run {} ({})", h.run_id, h.action_file.as_str()));
+    let doc = loader.load_bytes(&file, xml);
+    let Some(Document::Action(action)) = doc.filter(|_| loader.diagnostics().is_empty()) else {
+        return Err(loader.diagnostics().to_string().trim().to_string());
+    };
+    let params = h
+        .params
+        .iter()
+        .map(|p: &ParamArg| (p.name.as_str().to_string(), p.value.as_str().to_string()))
+        .collect();
+    Ok(Event::Run {
+        run: h.run_id,
+        action: Box::new(action),
+        params,
+        object: (h.object != 0).then_some(h.object),
+    })
+}
+
+fn stamp(started: Instant) -> Stamp {
+    Stamp {
+        nanos: u64::try_from(started.elapsed().as_nanos()).unwrap_or(u64::MAX),
+    }
+}
+
+fn carry_out(o: Output, p: &Ports, wake: &mut Option<f64>, started: Instant) -> anyhow::Result<()> {
+    match o {
+        Output::Progress {
+            run,
+            node,
+            kind,
+            event,
+        } => {
+            p.progress.send(Progress {
+                stamp: stamp(started),
+                run_id: run,
+                utask_id: node,
+                utask: Name::new(&kind),
+                event: match event {
+                    UTaskEvent::Started => ipc_types::executor::UTaskEvent::Started,
+                    UTaskEvent::Paused => ipc_types::executor::UTaskEvent::Paused,
+                    UTaskEvent::Continued => ipc_types::executor::UTaskEvent::Continued,
+                    UTaskEvent::Succeeded => ipc_types::executor::UTaskEvent::Succeeded,
+                    UTaskEvent::Failed => ipc_types::executor::UTaskEvent::Failed,
+                    UTaskEvent::Aborted => ipc_types::executor::UTaskEvent::Aborted,
+                },
+            })?;
+        }
+        Output::Result {
+            run,
+            end,
+            elapsed_s,
+        } => {
+            let mut r = RunResult {
+                stamp: stamp(started),
+                run_id: run,
+                elapsed_s,
+                ..Default::default()
+            };
+            match end {
+                RunEnd::Succeeded(returns) => {
+                    r.outcome = Outcome::Succeeded;
+                    for (k, v) in returns {
+                        if r.returns
+                            .push(ParamArg {
+                                name: Name::new(&k),
+                                value: v.as_str().into(),
+                            })
+                            .is_err()
+                        {
+                            break;
+                        }
+                    }
+                }
+                RunEnd::Failed { message, severity } => {
+                    r.outcome = Outcome::Failed;
+                    r.message = Message::new(&message);
+                    r.severity = match severity {
+                        InterpSeverity::Recoverable => Severity::Recoverable,
+                        InterpSeverity::Unrecoverable => Severity::Unrecoverable,
+                    };
+                }
+                RunEnd::Aborted => r.outcome = Outcome::Aborted,
+            }
+            p.results.send(r)?;
+        }
+        Output::Base(req) => {
+            let cmd = match req {
+                BaseRequest::Goto {
+                    id,
+                    x,
+                    y,
+                    theta,
+                    tolerance,
+                } => BaseCommand {
+                    id,
+                    kind: BaseCommandKind::Goto,
+                    target: Pose2 {
+                        x,
+                        y,
+                        theta: theta.unwrap_or(0.0),
+                    },
+                    object: 0,
+                    tolerance: Pose2 {
+                        x: tolerance,
+                        y: tolerance,
+                        theta: if theta.is_some() { 0.1 } else { -1.0 },
+                    },
+                },
+                BaseRequest::GotoObject {
+                    id,
+                    object,
+                    distance,
+                } => BaseCommand {
+                    id,
+                    kind: BaseCommandKind::Goto,
+                    object,
+                    tolerance: Pose2 {
+                        x: distance,
+                        y: distance,
+                        theta: -1.0,
+                    },
+                    ..Default::default()
+                },
+                BaseRequest::Stop { id } => BaseCommand {
+                    id,
+                    kind: BaseCommandKind::Stop,
+                    ..Default::default()
+                },
+            };
+            if let Some(s) = &p.base {
+                s.send(cmd)?;
+            }
+        }
+        Output::Ptu(req) => {
+            let cmd = match req {
+                PtuRequest::Point {
+                    id,
+                    pan,
+                    tilt,
+                    zoom,
+                } => PtuCommand {
+                    id,
+                    kind: PtuCommandKind::PointAngles,
+                    pan,
+                    tilt,
+                    zoom,
+                    ..Default::default()
+                },
+                PtuRequest::PointObject { id, object } => PtuCommand {
+                    id,
+                    kind: PtuCommandKind::PointObject,
+                    object,
+                    ..Default::default()
+                },
+                PtuRequest::Track { id, object } => PtuCommand {
+                    id,
+                    kind: PtuCommandKind::Track,
+                    object,
+                    ..Default::default()
+                },
+                PtuRequest::Stop { id } => PtuCommand {
+                    id,
+                    kind: PtuCommandKind::Stop,
+                    ..Default::default()
+                },
+            };
+            if let Some(s) = &p.ptu {
+                s.send(cmd)?;
+            }
+        }
+        Output::Say(phrase) => say(&phrase),
+        Output::WakeAt(t) => *wake = Some(wake.map_or(t, |w| w.min(t))),
+    }
+    Ok(())
+}
+
+/// Greets aloud where espeak-ng is installed; the phrase is logged either way.
+fn say(phrase: &str) {
+    eprintln!("executor: says \"{phrase}\"");
+    let _ = std::process::Command::new("espeak-ng")
+        .arg(phrase)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn();
+}

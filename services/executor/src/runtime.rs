@@ -1,0 +1,612 @@
+//! The executor of one Resource as a state machine with no IO (thesis §6.2.2): it runs the aPlan
+//! its pool sends through the [`Interpreter`], drives each uTask by the events that concern it,
+//! reports progress and the result, and pauses, continues and aborts on command. It reaches the
+//! hardware only through the real-time services' protocols ([`Output::Base`], [`Output::Ptu`]).
+
+use std::collections::BTreeMap;
+
+use tasks::model::Action;
+use tasks::registry::Registry;
+
+use crate::interp::{Call, Interpreter, Severity, Step, UTaskOutcome};
+
+/// What happened to one uTask, as progress reports say.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum UTaskEvent {
+    Started,
+    Paused,
+    Continued,
+    Succeeded,
+    Failed,
+    Aborted,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunEnd {
+    Succeeded(BTreeMap<String, String>),
+    Failed { message: String, severity: Severity },
+    Aborted,
+}
+
+/// A base command the executor asks base-control for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BaseRequest {
+    Goto {
+        id: u64,
+        x: f64,
+        y: f64,
+        theta: Option<f64>,
+        tolerance: f64,
+    },
+    GotoObject {
+        id: u64,
+        object: u64,
+        distance: f64,
+    },
+    Stop {
+        id: u64,
+    },
+}
+
+/// A PTU command the executor asks ptu-control for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PtuRequest {
+    Point {
+        id: u64,
+        pan: f64,
+        tilt: f64,
+        zoom: f64,
+    },
+    PointObject {
+        id: u64,
+        object: u64,
+    },
+    Track {
+        id: u64,
+        object: u64,
+    },
+    Stop {
+        id: u64,
+    },
+}
+
+/// What the Resource reported about a command.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CommandStatus {
+    Reached,
+    Failed(String),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    /// Run an Action's aPlan; `params` from the pool override the Action's values.
+    Run {
+        run: u64,
+        action: Box<Action>,
+        params: Vec<(String, String)>,
+        object: Option<u64>,
+    },
+    Pause {
+        run: u64,
+    },
+    Continue {
+        run: u64,
+    },
+    Abort {
+        run: u64,
+    },
+    /// A base or PTU command ended.
+    Command {
+        id: u64,
+        status: CommandStatus,
+    },
+    /// A run request that could not be read: answered with its problem (recoverable: a fixed file
+    /// can be sent again).
+    Refuse {
+        run: u64,
+        message: String,
+    },
+    /// The pool is gone: wind the plan down (§5.1.1: it will find the Action undone).
+    PoolGone,
+    Tick,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Output {
+    Progress {
+        run: u64,
+        node: u32,
+        kind: String,
+        event: UTaskEvent,
+    },
+    Result {
+        run: u64,
+        end: RunEnd,
+        elapsed_s: f64,
+    },
+    Base(BaseRequest),
+    Ptu(PtuRequest),
+    /// A phrase to say (greet): published, and spoken where a speech synthesiser is installed.
+    Say(String),
+    /// When the next tick is needed (a sleeping uTask's end), pool time [s].
+    WakeAt(f64),
+}
+
+/// A uTask in progress.
+#[derive(Debug, Clone, PartialEq)]
+enum Active {
+    /// Sleeping until `until`; when paused, `left` seconds remain.
+    Sleep { until: f64, left: Option<f64> },
+    /// Waiting for command `id` (a reservation-like motion); `request` resent on continue.
+    Motion {
+        id: u64,
+        base: Option<BaseRequest>,
+        ptu: Option<PtuRequest>,
+    },
+}
+
+#[derive(Debug, Clone)]
+struct RunState {
+    run: u64,
+    interp: Interpreter,
+    call: Option<Call>,
+    active: Option<Active>,
+    started: f64,
+    paused: bool,
+    object: Option<u64>,
+}
+
+/// The executor of one Resource.
+#[derive(Debug, Clone)]
+pub struct Executor {
+    registry: Registry,
+    current: Option<RunState>,
+    next_command: u64,
+}
+
+fn num(params: &BTreeMap<String, String>, name: &str) -> Result<Option<f64>, String> {
+    match params.get(name).map(|v| v.trim()) {
+        None | Some("") => Ok(None),
+        Some(v) => v
+            .parse::<f64>()
+            .map(Some)
+            .map_err(|_| format!("parameter `{name}` = `{v}` is not a number")),
+    }
+}
+
+fn need(params: &BTreeMap<String, String>, name: &str) -> Result<f64, String> {
+    num(params, name)?.ok_or_else(|| format!("missing parameter `{name}`"))
+}
+
+impl Executor {
+    pub fn new(registry: Registry) -> Self {
+        Self {
+            registry,
+            current: None,
+            next_command: 1,
+        }
+    }
+
+    /// The run in progress, if any.
+    pub fn running(&self) -> Option<u64> {
+        self.current.as_ref().map(|r| r.run)
+    }
+
+    pub fn step(&mut self, event: Event, now: f64) -> Vec<Output> {
+        let mut out = Vec::new();
+        match event {
+            Event::Run {
+                run,
+                action,
+                params,
+                object,
+            } => self.start(run, &action, &params, object, now, &mut out),
+            Event::Pause { run } => self.pause(run, now, &mut out),
+            Event::Continue { run } => self.resume(run, now, &mut out),
+            Event::Abort { run } => {
+                if self.running() == Some(run) {
+                    self.abort(now, &mut out);
+                }
+            }
+            Event::Refuse { run, message } => out.push(Output::Result {
+                run,
+                end: RunEnd::Failed {
+                    message,
+                    severity: Severity::Recoverable,
+                },
+                elapsed_s: 0.0,
+            }),
+            Event::PoolGone => {
+                if self.current.is_some() {
+                    self.abort(now, &mut out);
+                }
+            }
+            Event::Command { id, status } => self.on_command(id, status, now, &mut out),
+            Event::Tick => self.on_tick(now, &mut out),
+        }
+        out
+    }
+
+    fn start(
+        &mut self,
+        run: u64,
+        action: &Action,
+        params: &[(String, String)],
+        object: Option<u64>,
+        now: f64,
+        out: &mut Vec<Output>,
+    ) {
+        if self.current.is_some() {
+            // One aPlan per Resource: a new run pre-empts a stale one (its pool has moved on).
+            self.abort(now, out);
+            self.current = None;
+        }
+        let Some(plan) = &action.plan else {
+            out.push(Output::Result {
+                run,
+                end: RunEnd::Succeeded(BTreeMap::new()),
+                elapsed_s: 0.0,
+            });
+            return;
+        };
+        let interp = match Interpreter::new(plan, &action.parameters, params, &self.registry) {
+            Ok(i) => i,
+            Err(Step::Failed {
+                message, severity, ..
+            }) => {
+                out.push(Output::Result {
+                    run,
+                    end: RunEnd::Failed { message, severity },
+                    elapsed_s: 0.0,
+                });
+                return;
+            }
+            Err(_) => return,
+        };
+        self.current = Some(RunState {
+            run,
+            interp,
+            call: None,
+            active: None,
+            started: now,
+            paused: false,
+            object,
+        });
+        let step = self.current.as_mut().map(|r| r.interp.start());
+        if let Some(step) = step {
+            self.follow(step, now, out);
+        }
+    }
+
+    /// Acts on what the interpreter wants next.
+    fn follow(&mut self, mut step: Step, now: f64, out: &mut Vec<Output>) {
+        loop {
+            let Some(r) = &mut self.current else { return };
+            match step {
+                Step::Run(call) => {
+                    out.push(Output::Progress {
+                        run: r.run,
+                        node: call.node,
+                        kind: call.kind.clone(),
+                        event: UTaskEvent::Started,
+                    });
+                    r.call = Some(call.clone());
+                    match self.begin(&call, now, out) {
+                        Ok(Some(active)) => {
+                            if let Some(r) = &mut self.current {
+                                r.active = Some(active);
+                            }
+                            return;
+                        }
+                        Ok(None) => {
+                            // Done at once (template, greet, …).
+                            let returns = immediate_returns(&call);
+                            let Some(r) = &mut self.current else { return };
+                            out.push(Output::Progress {
+                                run: r.run,
+                                node: call.node,
+                                kind: call.kind.clone(),
+                                event: UTaskEvent::Succeeded,
+                            });
+                            step = r.interp.complete(UTaskOutcome::Succeeded(returns));
+                        }
+                        Err((message, severity)) => {
+                            let Some(r) = &mut self.current else { return };
+                            out.push(Output::Progress {
+                                run: r.run,
+                                node: call.node,
+                                kind: call.kind.clone(),
+                                event: UTaskEvent::Failed,
+                            });
+                            step = r
+                                .interp
+                                .complete(UTaskOutcome::Failed { message, severity });
+                        }
+                    }
+                }
+                Step::Done(returns) => return self.finish(RunEnd::Succeeded(returns), now, out),
+                Step::Failed {
+                    message, severity, ..
+                } => {
+                    return self.finish(RunEnd::Failed { message, severity }, now, out);
+                }
+                Step::Aborted => return self.finish(RunEnd::Aborted, now, out),
+            }
+        }
+    }
+
+    fn finish(&mut self, end: RunEnd, now: f64, out: &mut Vec<Output>) {
+        if let Some(r) = self.current.take() {
+            out.push(Output::Result {
+                run: r.run,
+                end,
+                elapsed_s: (now - r.started).max(0.0),
+            });
+        }
+    }
+
+    fn command_id(&mut self) -> u64 {
+        self.next_command += 1;
+        self.next_command
+    }
+
+    /// Starts a uTask: `Ok(None)` when it is already done.
+    fn begin(
+        &mut self,
+        call: &Call,
+        now: f64,
+        out: &mut Vec<Output>,
+    ) -> Result<Option<Active>, (String, Severity)> {
+        let p = &call.params;
+        let bad = |m: String| (m, Severity::Recoverable);
+        let object = self.current.as_ref().and_then(|r| r.object);
+        match call.kind.as_str() {
+            "sleep" => {
+                let t = need(p, "sleepTime").map_err(bad)?;
+                out.push(Output::WakeAt(now + t.max(0.0)));
+                Ok(Some(Active::Sleep {
+                    until: now + t.max(0.0),
+                    left: None,
+                }))
+            }
+            "template" => Ok(None),
+            "greet" => {
+                let phrase = p
+                    .get("phrase")
+                    .cloned()
+                    .filter(|s| !s.is_empty())
+                    .unwrap_or_else(|| "Hello!".to_string());
+                out.push(Output::Say(phrase));
+                Ok(None)
+            }
+            "goto_pose" => {
+                let id = self.command_id();
+                let req = BaseRequest::Goto {
+                    id,
+                    x: need(p, "x").map_err(bad)?,
+                    y: need(p, "y").map_err(bad)?,
+                    theta: num(p, "theta").map_err(bad)?,
+                    tolerance: num(p, "tolerance").map_err(bad)?.unwrap_or(0.1),
+                };
+                out.push(Output::Base(req));
+                Ok(Some(Active::Motion {
+                    id,
+                    base: Some(req),
+                    ptu: None,
+                }))
+            }
+            "goto_object" => {
+                let id = self.command_id();
+                let req = BaseRequest::GotoObject {
+                    id,
+                    object: need(p, "object").map_err(bad)? as u64,
+                    distance: num(p, "distance").map_err(bad)?.unwrap_or(0.5),
+                };
+                out.push(Output::Base(req));
+                Ok(Some(Active::Motion {
+                    id,
+                    base: Some(req),
+                    ptu: None,
+                }))
+            }
+            "base_stop" => {
+                let id = self.command_id();
+                out.push(Output::Base(BaseRequest::Stop { id }));
+                Ok(None)
+            }
+            "ptu_point" => {
+                let id = self.command_id();
+                let req = PtuRequest::Point {
+                    id,
+                    pan: need(p, "pan").map_err(bad)?,
+                    tilt: need(p, "tilt").map_err(bad)?,
+                    zoom: num(p, "zoom").map_err(bad)?.unwrap_or(1.0),
+                };
+                out.push(Output::Ptu(req));
+                Ok(Some(Active::Motion {
+                    id,
+                    base: None,
+                    ptu: Some(req),
+                }))
+            }
+            "ptu_point_object" | "ptu_track" => {
+                let id = self.command_id();
+                let target = match num(p, "object").map_err(bad)? {
+                    Some(o) if o > 0.0 => o as u64,
+                    _ => {
+                        object.ok_or_else(|| bad("no object to point at: give `object`".into()))?
+                    }
+                };
+                let req = if call.kind == "ptu_track" {
+                    PtuRequest::Track { id, object: target }
+                } else {
+                    PtuRequest::PointObject { id, object: target }
+                };
+                out.push(Output::Ptu(req));
+                Ok(Some(Active::Motion {
+                    id,
+                    base: None,
+                    ptu: Some(req),
+                }))
+            }
+            other => Err((
+                format!("uTask `{other}` cannot run in this executor yet"),
+                Severity::Unrecoverable,
+            )),
+        }
+    }
+
+    fn complete_active(&mut self, outcome: UTaskOutcome, now: f64, out: &mut Vec<Output>) {
+        let Some(r) = &mut self.current else { return };
+        r.active = None;
+        if let Some(call) = r.call.take() {
+            out.push(Output::Progress {
+                run: r.run,
+                node: call.node,
+                kind: call.kind,
+                event: match outcome {
+                    UTaskOutcome::Succeeded(_) => UTaskEvent::Succeeded,
+                    UTaskOutcome::Failed { .. } => UTaskEvent::Failed,
+                },
+            });
+        }
+        let step = r.interp.complete(outcome);
+        self.follow(step, now, out);
+    }
+
+    fn on_tick(&mut self, now: f64, out: &mut Vec<Output>) {
+        let due = matches!(
+            self.current.as_ref().and_then(|r| if r.paused { None } else { r.active.as_ref() }),
+            Some(Active::Sleep { until, left: None }) if now >= *until
+        );
+        if due {
+            self.complete_active(UTaskOutcome::Succeeded(BTreeMap::new()), now, out);
+        }
+    }
+
+    fn on_command(&mut self, id: u64, status: CommandStatus, now: f64, out: &mut Vec<Output>) {
+        let mine = matches!(
+            self.current.as_ref().and_then(|r| r.active.as_ref()),
+            Some(Active::Motion { id: a, .. }) if *a == id
+        );
+        if !mine || self.current.as_ref().is_some_and(|r| r.paused) {
+            return;
+        }
+        let outcome = match status {
+            CommandStatus::Reached => UTaskOutcome::Succeeded(BTreeMap::new()),
+            CommandStatus::Failed(message) => UTaskOutcome::Failed {
+                message,
+                severity: Severity::Unrecoverable,
+            },
+        };
+        self.complete_active(outcome, now, out);
+    }
+
+    fn pause(&mut self, run: u64, now: f64, out: &mut Vec<Output>) {
+        let Some(r) = &mut self.current else { return };
+        if r.run != run || r.paused {
+            return;
+        }
+        r.paused = true;
+        match &mut r.active {
+            Some(Active::Sleep { until, left }) => *left = Some((*until - now).max(0.0)),
+            Some(Active::Motion { base, ptu, .. }) => {
+                // A safe pause: the Resource stops; continuing sends the command again.
+                if base.is_some() {
+                    out.push(Output::Base(BaseRequest::Stop { id: 0 }));
+                }
+                if ptu.is_some() {
+                    out.push(Output::Ptu(PtuRequest::Stop { id: 0 }));
+                }
+            }
+            None => {}
+        }
+        if let Some(call) = &r.call {
+            out.push(Output::Progress {
+                run,
+                node: call.node,
+                kind: call.kind.clone(),
+                event: UTaskEvent::Paused,
+            });
+        }
+    }
+
+    fn resume(&mut self, run: u64, now: f64, out: &mut Vec<Output>) {
+        let Some(r) = &mut self.current else { return };
+        if r.run != run || !r.paused {
+            return;
+        }
+        r.paused = false;
+        match &mut r.active {
+            Some(Active::Sleep { until, left }) => {
+                if let Some(rest) = left.take() {
+                    // The pause stopped the sleep's clock: what was left of it remains.
+                    *until = now + rest;
+                    out.push(Output::WakeAt(*until));
+                }
+            }
+            Some(Active::Motion { base, ptu, .. }) => {
+                if let Some(b) = base {
+                    out.push(Output::Base(*b));
+                }
+                if let Some(p) = ptu {
+                    out.push(Output::Ptu(*p));
+                }
+            }
+            None => {}
+        }
+        if let Some(call) = &r.call {
+            out.push(Output::Progress {
+                run,
+                node: call.node,
+                kind: call.kind.clone(),
+                event: UTaskEvent::Continued,
+            });
+        }
+        self.on_tick(now, out);
+    }
+
+    /// Interrupts the running uTask (leaving the Resource safe) and runs the plan's cancel routine.
+    fn abort(&mut self, now: f64, out: &mut Vec<Output>) {
+        let Some(r) = &mut self.current else { return };
+        r.paused = false;
+        match r.active.take() {
+            Some(Active::Motion { base, ptu, .. }) => {
+                if base.is_some() {
+                    let id = self.command_id();
+                    out.push(Output::Base(BaseRequest::Stop { id }));
+                }
+                if ptu.is_some() {
+                    let id = self.command_id();
+                    out.push(Output::Ptu(PtuRequest::Stop { id }));
+                }
+            }
+            Some(Active::Sleep { .. }) | None => {}
+        }
+        let Some(r) = &mut self.current else { return };
+        if let Some(call) = r.call.take() {
+            out.push(Output::Progress {
+                run: r.run,
+                node: call.node,
+                kind: call.kind,
+                event: UTaskEvent::Aborted,
+            });
+        }
+        let step = r.interp.abort();
+        self.follow(step, now, out);
+    }
+}
+
+/// What a uTask that ends at once returns.
+fn immediate_returns(call: &Call) -> BTreeMap<String, String> {
+    match call.kind.as_str() {
+        // appendix B's template returns varName2 as retName1.
+        "template" => call
+            .params
+            .get("varName2")
+            .map(|v| BTreeMap::from([("retName1".to_string(), v.clone())]))
+            .unwrap_or_default(),
+        _ => BTreeMap::new(),
+    }
+}

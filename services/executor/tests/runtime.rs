@@ -1,0 +1,283 @@
+//! The executor's state machine: runs, pauses, continues and aborts an aPlan, leaving the Resource
+//! safe (thesis §6.2.2, §5.1.1, §5.7.2).
+
+use executor::runtime::*;
+use tasks::Registry;
+use tasks::model::*;
+
+fn registry() -> Registry {
+    let mut r = Registry::new();
+    executor::register_utasks(&mut r);
+    r
+}
+
+fn node(id: u32, name: &str, params: &[(&str, ParamType, &str)]) -> UTaskNode {
+    UTaskNode {
+        id,
+        name: name.into(),
+        category: Some(
+            if matches!(name, "STARTSTATE" | "FINALSTATE") {
+                "FlowControl"
+            } else {
+                "any"
+            }
+            .into(),
+        ),
+        priority: None,
+        description: None,
+        parameters: params
+            .iter()
+            .map(|(n, ty, v)| Parameter {
+                name: n.to_string(),
+                ty: *ty,
+                value: v.to_string(),
+                description: None,
+            })
+            .collect(),
+        return_values: vec![],
+        block: None,
+    }
+}
+
+fn action(middle: UTaskNode, cancel: Option<UTaskNode>) -> Action {
+    let chain = |nodes: Vec<UTaskNode>| Graph {
+        connections: nodes
+            .windows(2)
+            .map(|w| Connection {
+                from: w[0].id,
+                from_pos: 3,
+                to: w[1].id,
+                to_pos: 1,
+            })
+            .collect(),
+        nodes,
+    };
+    Action {
+        name: "a".into(),
+        object: None,
+        id: None,
+        task_id: None,
+        priority: None,
+        location: None,
+        sigma: None,
+        lambda: None,
+        time: None,
+        description: None,
+        version: None,
+        placeholder: false,
+        parameters: vec![],
+        el_start: vec![],
+        el_final: vec![],
+        remote: None,
+        plan: Some(APlan {
+            parameters: vec![],
+            return_values: vec![],
+            block: None,
+            graph: chain(vec![
+                node(0, "STARTSTATE", &[]),
+                middle,
+                node(9, "FINALSTATE", &[]),
+            ]),
+            work_tasks: cancel
+                .into_iter()
+                .map(|c| WorkTask {
+                    name: "cancel".into(),
+                    description: None,
+                    graph: chain(vec![
+                        node(0, "STARTSTATE", &[]),
+                        c,
+                        node(9, "FINALSTATE", &[]),
+                    ]),
+                })
+                .collect(),
+        }),
+    }
+}
+
+fn run(e: &mut Executor, a: Action, now: f64) -> Vec<Output> {
+    e.step(
+        Event::Run {
+            run: 1,
+            action: Box::new(a),
+            params: vec![],
+            object: Some(42),
+        },
+        now,
+    )
+}
+
+fn result(out: &[Output]) -> Option<&RunEnd> {
+    out.iter().find_map(|o| match o {
+        Output::Result { end, .. } => Some(end),
+        _ => None,
+    })
+}
+
+#[test]
+fn a_sleep_ends_when_its_time_has_passed() {
+    let mut e = Executor::new(registry());
+    let out = run(
+        &mut e,
+        action(
+            node(1, "sleep", &[("sleepTime", ParamType::Double, "2")]),
+            None,
+        ),
+        0.0,
+    );
+    assert!(out.contains(&Output::WakeAt(2.0)));
+    assert!(result(&e.step(Event::Tick, 1.0)).is_none());
+    let out = e.step(Event::Tick, 2.0);
+    assert!(
+        matches!(result(&out), Some(RunEnd::Succeeded(_))),
+        "{out:?}"
+    );
+}
+
+#[test]
+fn a_paused_sleep_keeps_what_was_left_of_it() {
+    let mut e = Executor::new(registry());
+    run(
+        &mut e,
+        action(
+            node(1, "sleep", &[("sleepTime", ParamType::Double, "2")]),
+            None,
+        ),
+        0.0,
+    );
+    e.step(Event::Pause { run: 1 }, 1.5);
+    assert!(result(&e.step(Event::Tick, 10.0)).is_none(), "paused");
+    let out = e.step(Event::Continue { run: 1 }, 10.0);
+    assert!(out.contains(&Output::WakeAt(10.5)), "{out:?}");
+    assert!(matches!(
+        result(&e.step(Event::Tick, 10.5)),
+        Some(RunEnd::Succeeded(_))
+    ));
+}
+
+#[test]
+fn aborting_a_motion_stops_the_resource_and_runs_the_cancel_routine() {
+    let mut e = Executor::new(registry());
+    let goto = node(
+        1,
+        "goto_pose",
+        &[("x", ParamType::Double, "1"), ("y", ParamType::Double, "2")],
+    );
+    let out = run(
+        &mut e,
+        action(
+            goto,
+            Some(node(1, "greet", &[("phrase", ParamType::String, "sorry")])),
+        ),
+        0.0,
+    );
+    assert!(out.iter().any(
+        |o| matches!(o, Output::Base(BaseRequest::Goto { x, y, .. }) if *x == 1.0 && *y == 2.0)
+    ));
+    let out = e.step(Event::Abort { run: 1 }, 1.0);
+    assert!(
+        out.iter()
+            .any(|o| matches!(o, Output::Base(BaseRequest::Stop { .. }))),
+        "the base is stopped"
+    );
+    assert!(
+        out.contains(&Output::Say("sorry".into())),
+        "the cancel routine ran"
+    );
+    assert_eq!(result(&out), Some(&RunEnd::Aborted));
+    assert_eq!(e.running(), None);
+}
+
+#[test]
+fn aborting_a_ptu_motion_stops_the_ptu() {
+    let mut e = Executor::new(registry());
+    run(&mut e, action(node(1, "ptu_track", &[]), None), 0.0);
+    let out = e.step(Event::Abort { run: 1 }, 1.0);
+    assert!(
+        out.iter()
+            .any(|o| matches!(o, Output::Ptu(PtuRequest::Stop { .. })))
+    );
+    assert_eq!(result(&out), Some(&RunEnd::Aborted));
+}
+
+#[test]
+fn aborting_a_sleep_ends_the_plan_aborted() {
+    let mut e = Executor::new(registry());
+    run(
+        &mut e,
+        action(
+            node(1, "sleep", &[("sleepTime", ParamType::Double, "5")]),
+            None,
+        ),
+        0.0,
+    );
+    assert_eq!(
+        result(&e.step(Event::Abort { run: 1 }, 1.0)),
+        Some(&RunEnd::Aborted)
+    );
+}
+
+#[test]
+fn a_failed_motion_reaches_the_pool_with_its_string_and_severity() {
+    let mut e = Executor::new(registry());
+    let out = run(
+        &mut e,
+        action(
+            node(
+                1,
+                "goto_pose",
+                &[("x", ParamType::Double, "1"), ("y", ParamType::Double, "2")],
+            ),
+            None,
+        ),
+        0.0,
+    );
+    let id = out
+        .iter()
+        .find_map(|o| match o {
+            Output::Base(BaseRequest::Goto { id, .. }) => Some(*id),
+            _ => None,
+        })
+        .expect("a goal");
+    let out = e.step(
+        Event::Command {
+            id,
+            status: CommandStatus::Failed("no path to (1, 2)".into()),
+        },
+        3.0,
+    );
+    assert_eq!(
+        result(&out),
+        Some(&RunEnd::Failed {
+            message: "no path to (1, 2)".into(),
+            severity: executor::interp::Severity::Unrecoverable
+        })
+    );
+}
+
+#[test]
+fn a_missing_parameter_is_a_recoverable_error() {
+    let mut e = Executor::new(registry());
+    let out = run(
+        &mut e,
+        action(
+            node(1, "ptu_point", &[("pan", ParamType::Double, "0.5")]),
+            None,
+        ),
+        0.0,
+    );
+    assert!(
+        matches!(result(&out), Some(RunEnd::Failed { message, severity: executor::interp::Severity::Recoverable }) if message.contains("tilt")),
+        "{out:?}"
+    );
+}
+
+#[test]
+fn point_at_object_uses_the_actions_object_when_none_is_given() {
+    let mut e = Executor::new(registry());
+    let out = run(&mut e, action(node(1, "ptu_point_object", &[]), None), 0.0);
+    assert!(
+        out.iter()
+            .any(|o| matches!(o, Output::Ptu(PtuRequest::PointObject { object: 42, .. }))),
+        "{out:?}"
+    );
+}

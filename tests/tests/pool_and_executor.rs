@@ -1,0 +1,55 @@
+//! The mission and aPlan layers as processes: an `action-pool` and its `executor` run a Task to
+//! its end, with this test as the base HAL (it answers cost requests and reaches every goal).
+
+use std::time::Duration;
+
+use e2e::standin::*;
+use ipc_types::ReplyStatus;
+use ipc_types::Resource;
+use ipc_types::channel::Receiver;
+use ipc_types::domain::OwnedDomain;
+use ipc_types::executor::{Progress, UTaskEvent};
+
+#[test]
+fn a_task_runs_to_its_end_through_the_pool_and_the_executor() {
+    let root = tempfile::tempdir().expect("tmp");
+    let d = OwnedDomain::unique("layers", root.path()).expect("domain");
+    let lib = root.path().join("lib");
+    write_visit_library(&lib);
+    let (node, _services, names) = robot_services(&d);
+    let robot = Robot::open(&node, &names);
+    let progress: Receiver<Progress> =
+        Receiver::open(&node, &names.exec_progress(Resource::Base)).expect("progress");
+    let _executor = spawn_executor(&d);
+    let _pool = spawn_pool(&d, &root.path().join("state"), &lib);
+
+    let reply = robot.add_task(1);
+    assert_eq!(reply.status, ReplyStatus::Ok, "{}", reply.message);
+    // Two Actions, each reserved at its place and then slept through by the executor.
+    let mut goals = Vec::new();
+    for _ in 0..2 {
+        robot.answer_costs();
+        goals.push(robot.reach_goal().target.x);
+    }
+    assert_eq!(goals, [2.0, 9.0], "the nearer first");
+    let done = robot.status_where(|s| s.tasks == 0 && s.actions == 0);
+    assert_eq!(done.running_action, 0);
+
+    // The executor reported each sleep's start and success.
+    let mut events = Vec::new();
+    progress
+        .wait_until(Duration::from_secs(2), |p| {
+            events.push((p.utask.as_str().to_string(), p.event));
+            events.len() >= 4
+        })
+        .expect("progress");
+    assert_eq!(
+        events,
+        [
+            ("sleep".to_string(), UTaskEvent::Started),
+            ("sleep".to_string(), UTaskEvent::Succeeded),
+            ("sleep".to_string(), UTaskEvent::Started),
+            ("sleep".to_string(), UTaskEvent::Succeeded),
+        ]
+    );
+}
