@@ -1,0 +1,471 @@
+//! The EL host (thesis §5.3, Fig. 5.3) as a state machine with no IO: it holds the EL instances
+//! the pools start and stop, evaluates each against the world model when the model changes — at
+//! most at the EL's loop frequency — with hysteresis so one event fires once, and turns a firing
+//! into the EL's RESPONSE commands for any pool.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use tasks::model::{ElDef, ObjectRef, ResponseCommand};
+
+/// Loop frequency of an EL that gives none [Hz].
+pub const DEFAULT_FREQUENCY: f64 = 10.0;
+/// A condition that fired must clear by this factor of its threshold before it fires again.
+pub const HYSTERESIS: f64 = 1.2;
+/// Existence below which a world-model object is not taken for a human.
+pub const HUMAN_EXISTENCE: f64 = 0.5;
+/// Speed under which a human counts as standing still [m/s].
+pub const STILL_SPEED: f64 = 0.15;
+
+/// Who owns an EL instance: its Task, its Action (0: independent of it) and its id in the Task.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct ElKey {
+    pub task: u64,
+    pub action: u64,
+    pub el_id: u64,
+}
+
+/// One world-model object, as ELs see it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Obj {
+    pub id: u64,
+    pub kind: String,
+    pub x: f64,
+    pub y: f64,
+    pub speed: f64,
+    pub existence: f64,
+}
+
+/// The world model as of one snapshot: its objects and where the robot is.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct World {
+    pub robot: (f64, f64),
+    pub objects: Vec<Obj>,
+}
+
+impl World {
+    fn humans(&self) -> impl Iterator<Item = &Obj> {
+        self.objects
+            .iter()
+            .filter(|o| o.kind == "human" && o.existence >= HUMAN_EXISTENCE)
+    }
+
+    fn distance(&self, o: &Obj) -> f64 {
+        (o.x - self.robot.0).hypot(o.y - self.robot.1)
+    }
+
+    fn object(&self, id: u64) -> Option<&Obj> {
+        self.objects.iter().find(|o| o.id == id)
+    }
+}
+
+/// A pool command an EL response sends.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoolOrder {
+    pub pool: String,
+    pub command: ResponseCommand,
+    pub file: Option<String>,
+    pub task: u64,
+    pub action: u64,
+    /// The object whose event fired the EL (the added Action's `event` Target).
+    pub event_object: Option<u64>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    Start {
+        key: ElKey,
+        pool: String,
+        def: ElDef,
+        /// The object of the Action that starts it, used when the EL names none.
+        object: Option<u64>,
+        file: String,
+    },
+    Stop(ElKey),
+    StopTask(u64),
+    World(World),
+    Tick,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Output {
+    Started(ElKey),
+    Stopped(ElKey),
+    Fired {
+        key: ElKey,
+        object: Option<u64>,
+    },
+    Order(PoolOrder),
+    /// An EL that another's response adds: the shell loads the file and starts it.
+    StartFromFile {
+        key: ElKey,
+        pool: String,
+        file: String,
+        object: Option<u64>,
+    },
+    Error {
+        key: ElKey,
+        message: String,
+    },
+}
+
+/// What each kind remembers between loops, for hysteresis.
+#[derive(Debug, Clone, PartialEq, Default)]
+struct Memory {
+    /// Objects it has fired for and that have not cleared yet.
+    fired: BTreeSet<u64>,
+    /// Since when each object has been still [s].
+    still_since: BTreeMap<u64, f64>,
+    /// Where the watched object was first seen.
+    first_seen: Option<(f64, f64)>,
+    last_fire: Option<f64>,
+    rng: u64,
+}
+
+/// One EL instance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Instance {
+    pub key: ElKey,
+    pub pool: String,
+    pub def: ElDef,
+    pub file: String,
+    pub object: Option<u64>,
+    pub started: f64,
+    pub fired: u64,
+    last_eval: Option<f64>,
+    memory: Memory,
+}
+
+impl Instance {
+    fn period(&self) -> f64 {
+        1.0 / self.def.frequency.unwrap_or(DEFAULT_FREQUENCY).max(1e-3)
+    }
+
+    /// The object this EL watches: its own `objectID`, else its Action's object.
+    fn watched(&self) -> Option<u64> {
+        match &self.def.object {
+            Some(ObjectRef::Id(id)) => Some(*id),
+            _ => self.object,
+        }
+    }
+}
+
+/// Every EL instance of one robot.
+#[derive(Debug, Clone, Default)]
+pub struct ElHost {
+    instances: BTreeMap<ElKey, Instance>,
+    /// The latest world-model snapshot; none until the first arrives.
+    world: Option<World>,
+    seed: u64,
+}
+
+fn kind(def: &ElDef) -> &str {
+    match def.kind.as_str() {
+        "test_EL.py" => "random_test",
+        k => k,
+    }
+}
+
+impl ElHost {
+    pub fn new(seed: u64) -> Self {
+        Self {
+            seed,
+            ..Self::default()
+        }
+    }
+
+    pub fn instances(&self) -> impl Iterator<Item = &Instance> {
+        self.instances.values()
+    }
+
+    /// When the next loop of any instance is due (for the shell's WaitSet deadline).
+    pub fn next_due(&self) -> Option<f64> {
+        self.instances
+            .values()
+            .map(|i| i.last_eval.map_or(i.started, |t| t + i.period()))
+            .reduce(f64::min)
+    }
+
+    pub fn step(&mut self, event: Event, now: f64) -> Vec<Output> {
+        let mut out = Vec::new();
+        match event {
+            Event::Start {
+                key,
+                pool,
+                def,
+                object,
+                file,
+            } => {
+                let rng =
+                    self.seed ^ key.task.rotate_left(17) ^ key.el_id.rotate_left(41) ^ 0x9E37_79B9;
+                self.instances.insert(
+                    key,
+                    Instance {
+                        key,
+                        pool,
+                        def,
+                        file,
+                        object,
+                        started: now,
+                        fired: 0,
+                        last_eval: None,
+                        memory: Memory {
+                            rng,
+                            ..Memory::default()
+                        },
+                    },
+                );
+                out.push(Output::Started(key));
+                self.evaluate(now, &mut out);
+            }
+            Event::Stop(key) => {
+                if self.instances.remove(&key).is_some() {
+                    out.push(Output::Stopped(key));
+                }
+            }
+            Event::StopTask(task) => {
+                let keys: Vec<ElKey> = self
+                    .instances
+                    .keys()
+                    .filter(|k| k.task == task)
+                    .copied()
+                    .collect();
+                for k in keys {
+                    self.instances.remove(&k);
+                    out.push(Output::Stopped(k));
+                }
+            }
+            Event::World(w) => {
+                self.world = Some(w);
+                self.evaluate(now, &mut out);
+            }
+            Event::Tick => self.evaluate(now, &mut out),
+        }
+        out
+    }
+
+    fn evaluate(&mut self, now: f64, out: &mut Vec<Output>) {
+        let keys: Vec<ElKey> = self.instances.keys().copied().collect();
+        for key in keys {
+            let Some(inst) = self.instances.get_mut(&key) else {
+                continue;
+            };
+            if inst
+                .last_eval
+                .is_some_and(|t| now - t < inst.period() - 1e-9)
+            {
+                continue;
+            }
+            // Kinds that watch the world wait for its first snapshot (an empty model is not news).
+            let world = match (&self.world, needs_world(&inst.def)) {
+                (Some(w), _) => w.clone(),
+                (None, false) => World::default(),
+                (None, true) => continue,
+            };
+            inst.last_eval = Some(now);
+            let fired = condition(inst, &world, now);
+            for object in fired {
+                inst.fired += 1;
+                out.push(Output::Fired { key, object });
+                let inst = inst.clone();
+                respond(&inst, object, out);
+            }
+        }
+        // Responses that stop ELs (rmEL) act here at once, not in a pool.
+        let removals: Vec<ElKey> = std::mem::take(out)
+            .into_iter()
+            .filter_map(|o| match o {
+                Output::Order(PoolOrder {
+                    command: ResponseCommand::RemoveEl,
+                    task,
+                    action,
+                    file,
+                    ..
+                }) => {
+                    let el_id = file.and_then(|f| f.parse().ok()).unwrap_or(0);
+                    let key = ElKey {
+                        task,
+                        action,
+                        el_id,
+                    };
+                    // Either this exact instance, or the Task's EL of that id.
+                    self.instances
+                        .keys()
+                        .find(|k| **k == key || (k.task == task && k.el_id == el_id))
+                        .copied()
+                }
+                other => {
+                    out.push(other);
+                    None
+                }
+            })
+            .collect();
+        for k in removals {
+            if self.instances.remove(&k).is_some() {
+                out.push(Output::Stopped(k));
+            }
+        }
+    }
+}
+
+fn needs_world(def: &ElDef) -> bool {
+    !matches!(kind(def), "timer" | "random_test")
+}
+
+/// The objects (or `None` for object-less kinds) for which the EL fires now.
+fn condition(inst: &mut Instance, world: &World, now: f64) -> Vec<Option<u64>> {
+    let threshold = inst.def.threshold.unwrap_or(0.0);
+    let watched = inst.watched();
+    let m = &mut inst.memory;
+    let mut fired = Vec::new();
+    match kind(&inst.def) {
+        "human_entered" => {
+            let present: BTreeSet<u64> = world
+                .humans()
+                .filter(|h| h.existence >= threshold.max(HUMAN_EXISTENCE))
+                .map(|h| h.id)
+                .collect();
+            for id in &present {
+                if m.fired.insert(*id) {
+                    fired.push(Some(*id));
+                }
+            }
+            // A human who left can enter again.
+            m.fired.retain(|id| present.contains(id));
+        }
+        "human_too_close" => {
+            for h in world.humans().filter(|h| watched.is_none_or(|w| w == h.id)) {
+                let d = world.distance(h);
+                if d < threshold {
+                    if m.fired.insert(h.id) {
+                        fired.push(Some(h.id));
+                    }
+                } else if d > threshold * HYSTERESIS {
+                    m.fired.remove(&h.id);
+                }
+            }
+        }
+        "human_too_far" => {
+            let candidates: Vec<&Obj> = match watched {
+                Some(id) => world.object(id).into_iter().collect(),
+                None => world.humans().collect(),
+            };
+            for h in candidates {
+                let d = world.distance(h);
+                if d > threshold {
+                    if m.fired.insert(h.id) {
+                        fired.push(Some(h.id));
+                    }
+                } else if d < threshold / HYSTERESIS {
+                    m.fired.remove(&h.id);
+                }
+            }
+            // The watched human vanished from the model: as far as anyone can be.
+            if let Some(id) = watched
+                && world.object(id).is_none()
+                && m.fired.insert(id)
+            {
+                fired.push(Some(id));
+            }
+        }
+        "human_stopped" => {
+            for h in world.humans().filter(|h| watched.is_none_or(|w| w == h.id)) {
+                if h.speed < STILL_SPEED {
+                    let since = *m.still_since.entry(h.id).or_insert(now);
+                    if now - since >= threshold && m.fired.insert(h.id) {
+                        fired.push(Some(h.id));
+                    }
+                } else if h.speed > STILL_SPEED * HYSTERESIS {
+                    m.still_since.remove(&h.id);
+                    m.fired.remove(&h.id);
+                }
+            }
+        }
+        "object_moved" => {
+            if let Some(o) = watched.and_then(|id| world.object(id)) {
+                let first = *m.first_seen.get_or_insert((o.x, o.y));
+                let moved = (o.x - first.0).hypot(o.y - first.1);
+                if moved > threshold {
+                    if m.fired.insert(o.id) {
+                        fired.push(Some(o.id));
+                    }
+                } else if moved < threshold / HYSTERESIS {
+                    m.fired.remove(&o.id);
+                }
+            }
+        }
+        "state_violated" => {
+            if let Some(id) = watched {
+                let existence = world.object(id).map_or(0.0, |o| o.existence);
+                if existence < threshold {
+                    if m.fired.insert(id) {
+                        fired.push(Some(id));
+                    }
+                } else {
+                    m.fired.remove(&id);
+                }
+            }
+        }
+        "timer" => {
+            let period = threshold.max(1e-3);
+            let since = m.last_fire.unwrap_or(inst.started);
+            if now - since >= period {
+                m.last_fire = Some(now);
+                fired.push(watched);
+            }
+        }
+        "random_test" => {
+            m.rng = m.rng.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = m.rng;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            let x = ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64;
+            if x >= threshold {
+                fired.push(watched);
+            }
+        }
+        _ => {}
+    }
+    fired
+}
+
+/// The EL's RESPONSE commands for one firing.
+fn respond(inst: &Instance, object: Option<u64>, out: &mut Vec<Output>) {
+    for r in &inst.def.responses {
+        let pool = r.pool.clone().unwrap_or_else(|| inst.pool.clone());
+        let task = r.task_id.unwrap_or(inst.key.task);
+        let action = r.action_id.unwrap_or(inst.key.action);
+        match r.command {
+            ResponseCommand::AddEl => {
+                if let Some(file) = &r.filename {
+                    out.push(Output::StartFromFile {
+                        key: ElKey {
+                            task,
+                            action: inst.key.action,
+                            el_id: r.el_id.unwrap_or(0),
+                        },
+                        pool,
+                        file: file.clone(),
+                        object: object.or(inst.object),
+                    });
+                }
+            }
+            ResponseCommand::RemoveEl => out.push(Output::Order(PoolOrder {
+                pool,
+                command: ResponseCommand::RemoveEl,
+                // The EL's id travels in `file` for this internal order; a removal of no id is itself.
+                file: Some(r.el_id.unwrap_or(inst.key.el_id).to_string()),
+                task,
+                action: inst.key.action,
+                event_object: object,
+            })),
+            command => out.push(Output::Order(PoolOrder {
+                pool,
+                command,
+                file: r.filename.clone(),
+                task,
+                action,
+                event_object: object,
+            })),
+        }
+    }
+}

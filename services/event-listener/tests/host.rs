@@ -1,0 +1,351 @@
+//! The EL host's kinds and responses (thesis §5.3, §7.2.3–7.2.5), driven by world snapshots.
+
+use event_listener::host::*;
+use tasks::model::{ElDef, ObjectRef, Response, ResponseCommand};
+
+fn el(kind: &str, threshold: f64, responses: Vec<Response>) -> ElDef {
+    ElDef {
+        name: None,
+        kind: kind.into(),
+        threshold: Some(threshold),
+        object: None,
+        description: None,
+        frequency: Some(10.0),
+        responses,
+    }
+}
+
+fn response(command: ResponseCommand, file: Option<&str>) -> Response {
+    Response {
+        command,
+        filename: file.map(Into::into),
+        pool: None,
+        action_id: None,
+        task_id: None,
+        el_id: None,
+        comment: None,
+    }
+}
+
+fn human(id: u64, x: f64, speed: f64) -> Obj {
+    Obj {
+        id,
+        kind: "human".into(),
+        x,
+        y: 0.0,
+        speed,
+        existence: 0.9,
+    }
+}
+
+fn world(objects: Vec<Obj>) -> World {
+    World {
+        robot: (0.0, 0.0),
+        objects,
+    }
+}
+
+const KEY: ElKey = ElKey {
+    task: 3,
+    action: 7,
+    el_id: 1,
+};
+
+fn start(host: &mut ElHost, def: ElDef, object: Option<u64>) {
+    host.step(
+        Event::Start {
+            key: KEY,
+            pool: "ptu".into(),
+            def,
+            object,
+            file: "E.xml".into(),
+        },
+        0.0,
+    );
+}
+
+fn orders(out: &[Output]) -> Vec<&PoolOrder> {
+    out.iter()
+        .filter_map(|o| match o {
+            Output::Order(p) => Some(p),
+            _ => None,
+        })
+        .collect()
+}
+
+/// A person walks up to the robot, stays, leaves and comes back.
+fn approach_and_leave(host: &mut ElHost) -> Vec<Vec<Output>> {
+    let xs = [
+        5.0, 4.0, 3.0, 1.8, 1.5, 1.9, 2.1, 1.7, 3.0, 4.5, 6.0, 2.0, 1.0,
+    ];
+    xs.iter()
+        .enumerate()
+        .map(|(i, x)| host.step(Event::World(world(vec![human(42, *x, 0.5)])), i as f64))
+        .collect()
+}
+
+/// §7.2.5 step 3: "A human approaching the robot triggers the EL to add a Track Human Action".
+#[test]
+fn human_too_close_fires_once_per_approach_with_the_human_as_the_actions_object() {
+    let mut host = ElHost::new(1);
+    start(
+        &mut host,
+        el(
+            "human_too_close",
+            2.0,
+            vec![response(ResponseCommand::AddAction, Some("TrackHuman.xml"))],
+        ),
+        None,
+    );
+    let steps = approach_and_leave(&mut host);
+    let fired_at: Vec<usize> = steps
+        .iter()
+        .enumerate()
+        .filter(|(_, out)| out.iter().any(|o| matches!(o, Output::Fired { .. })))
+        .map(|(i, _)| i)
+        .collect();
+    // Closer than 2 m at step 3; wobbling round 2 m (within the hysteresis) does not fire again;
+    // after leaving past 2.4 m it fires on the next approach (at 1 m; 2 m is not closer than 2).
+    assert_eq!(fired_at, [3, 12]);
+    let o = orders(&steps[3]);
+    assert_eq!(o.len(), 1);
+    assert_eq!(
+        (o[0].command, o[0].file.as_deref()),
+        (ResponseCommand::AddAction, Some("TrackHuman.xml"))
+    );
+    assert_eq!(
+        (o[0].pool.as_str(), o[0].task, o[0].event_object),
+        ("ptu", 3, Some(42))
+    );
+}
+
+/// §7.2.5 step 4: "This EL is triggered once the human moves further away and as a response, it
+/// removes the Track Human Action."
+#[test]
+fn human_too_far_fires_when_the_watched_human_leaves_and_removes_its_action() {
+    let mut host = ElHost::new(1);
+    start(
+        &mut host,
+        el(
+            "human_too_far",
+            3.0,
+            vec![response(ResponseCommand::RemoveAction, None)],
+        ),
+        Some(42),
+    );
+    let steps = approach_and_leave(&mut host);
+    let fired: Vec<usize> = steps
+        .iter()
+        .enumerate()
+        .filter(|(_, out)| out.iter().any(|o| matches!(o, Output::Fired { .. })))
+        .map(|(i, _)| i)
+        .collect();
+    // Far at the start (5 m), then again when leaving (4.5 m) after having come close.
+    assert_eq!(fired, [0, 9]);
+    let o = orders(&steps[9]);
+    assert_eq!(
+        (o[0].command, o[0].action),
+        (ResponseCommand::RemoveAction, 7),
+        "its own Action"
+    );
+}
+
+#[test]
+fn human_entered_fires_once_per_human() {
+    let mut host = ElHost::new(1);
+    start(
+        &mut host,
+        el(
+            "human_entered",
+            0.7,
+            vec![response(
+                ResponseCommand::AddAction,
+                Some("UpdateTexture.xml"),
+            )],
+        ),
+        None,
+    );
+    let a = host.step(Event::World(world(vec![human(1, 3.0, 0.5)])), 1.0);
+    let b = host.step(
+        Event::World(world(vec![human(1, 2.9, 0.5), human(2, 4.0, 0.5)])),
+        2.0,
+    );
+    let c = host.step(
+        Event::World(world(vec![human(1, 2.8, 0.5), human(2, 4.0, 0.5)])),
+        3.0,
+    );
+    let objects = |out: &[Output]| -> Vec<Option<u64>> {
+        out.iter()
+            .filter_map(|o| match o {
+                Output::Fired { object, .. } => Some(*object),
+                _ => None,
+            })
+            .collect()
+    };
+    assert_eq!(
+        (objects(&a), objects(&b), objects(&c)),
+        (vec![Some(1)], vec![Some(2)], vec![])
+    );
+}
+
+#[test]
+fn human_stopped_fires_after_standing_still_for_its_threshold() {
+    let mut host = ElHost::new(1);
+    start(
+        &mut host,
+        el(
+            "human_stopped",
+            1.0,
+            vec![response(ResponseCommand::AddAction, Some("GreetHuman.xml"))],
+        ),
+        None,
+    );
+    let mut fired = vec![];
+    for (t, speed) in [
+        (0.0, 0.8),
+        (0.5, 0.05),
+        (1.0, 0.05),
+        (1.4, 0.05),
+        (1.6, 0.05),
+        (2.0, 0.05),
+    ] {
+        let out = host.step(Event::World(world(vec![human(5, 1.0, speed)])), t);
+        if out.iter().any(|o| matches!(o, Output::Fired { .. })) {
+            fired.push(t);
+        }
+    }
+    assert_eq!(fired, [1.6]);
+}
+
+#[test]
+fn an_el_is_evaluated_at_most_at_its_frequency() {
+    let mut host = ElHost::new(1);
+    let mut def = el("human_too_close", 2.0, vec![]);
+    def.frequency = Some(2.0);
+    start(&mut host, def, None);
+    assert!(host.step(Event::World(world(vec![])), 0.0).is_empty());
+    // Too close at 0.1 s, but the EL loops every 0.5 s: it notices at 0.5 s.
+    assert!(
+        host.step(Event::World(world(vec![human(1, 1.0, 0.0)])), 0.1)
+            .is_empty()
+    );
+    let out = host.step(Event::World(world(vec![human(1, 1.0, 0.0)])), 0.5);
+    assert!(out.iter().any(|o| matches!(o, Output::Fired { .. })));
+    assert_eq!(host.next_due(), Some(1.0));
+}
+
+#[test]
+fn responses_add_and_remove_els_of_the_same_task() {
+    let mut host = ElHost::new(1);
+    let mut add = response(ResponseCommand::AddEl, Some("GreetTooFar.xml"));
+    add.el_id = Some(11);
+    let mut rm_self = response(ResponseCommand::RemoveEl, None);
+    rm_self.el_id = None;
+    start(
+        &mut host,
+        el("human_too_close", 1.5, vec![add, rm_self]),
+        None,
+    );
+    let out = host.step(Event::World(world(vec![human(9, 1.0, 0.0)])), 1.0);
+    assert!(out.contains(&Output::StartFromFile {
+        key: ElKey {
+            task: 3,
+            action: 7,
+            el_id: 11
+        },
+        pool: "ptu".into(),
+        file: "GreetTooFar.xml".into(),
+        object: Some(9),
+    }));
+    assert!(out.contains(&Output::Stopped(KEY)), "it removed itself");
+    assert_eq!(host.instances().count(), 0);
+}
+
+#[test]
+fn removing_a_task_stops_every_el_its_actions_started() {
+    let mut host = ElHost::new(1);
+    start(&mut host, el("timer", 1.0, vec![]), None);
+    host.step(
+        Event::Start {
+            key: ElKey {
+                task: 3,
+                action: 0,
+                el_id: 2,
+            },
+            pool: "base".into(),
+            def: el("timer", 1.0, vec![]),
+            object: None,
+            file: String::new(),
+        },
+        0.0,
+    );
+    let out = host.step(Event::StopTask(3), 1.0);
+    assert_eq!(
+        out.iter()
+            .filter(|o| matches!(o, Output::Stopped(_)))
+            .count(),
+        2
+    );
+}
+
+#[test]
+fn a_timer_fires_every_threshold_seconds() {
+    let mut host = ElHost::new(1);
+    start(
+        &mut host,
+        el(
+            "timer",
+            2.0,
+            vec![response(ResponseCommand::RestartAction, None)],
+        ),
+        None,
+    );
+    let fired: Vec<u32> = (1..=7)
+        .filter(|t| !orders(&host.step(Event::Tick, f64::from(*t))).is_empty())
+        .collect();
+    assert_eq!(fired, [2, 4, 6]);
+}
+
+/// Appendix B's test EL "randomly cause[s] an event": with threshold 0.9, about one loop in ten.
+#[test]
+fn the_random_test_el_fires_about_one_loop_in_ten_and_repeats_for_a_seed() {
+    let count = |seed| {
+        let mut host = ElHost::new(seed);
+        let mut def = el(
+            "test_EL.py",
+            0.9,
+            vec![response(ResponseCommand::AddAction, Some("Sleep.xml"))],
+        );
+        def.object = Some(ObjectRef::Id(1));
+        start(&mut host, def, None);
+        (1..=2000)
+            .filter(|t| !orders(&host.step(Event::Tick, f64::from(*t))).is_empty())
+            .count()
+    };
+    let n = count(7);
+    assert!((120..=280).contains(&n), "{n}");
+    assert_eq!(count(7), n);
+}
+
+#[test]
+fn state_violated_protects_a_causal_link() {
+    let mut host = ElHost::new(1);
+    let mut def = el(
+        "state_violated",
+        0.5,
+        vec![response(ResponseCommand::AddAction, Some("Redo.xml"))],
+    );
+    def.object = Some(ObjectRef::Id(20));
+    start(&mut host, def, None);
+    let there = Obj {
+        id: 20,
+        kind: "door".into(),
+        x: 1.0,
+        y: 1.0,
+        speed: 0.0,
+        existence: 0.9,
+    };
+    assert!(orders(&host.step(Event::World(world(vec![there.clone()])), 1.0)).is_empty());
+    let out = host.step(Event::World(world(vec![])), 2.0);
+    assert_eq!(orders(&out)[0].file.as_deref(), Some("Redo.xml"));
+}
