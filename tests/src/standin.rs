@@ -75,6 +75,21 @@ pub fn spawn_executor(d: &OwnedDomain) -> Pool {
     )
 }
 
+/// Starts the `event-listener` in the domain, its ELs resolved in `lib`.
+pub fn spawn_event_listener(d: &OwnedDomain, lib: &Path) -> Pool {
+    Pool(
+        Command::new(crate::binary("event-listener"))
+            .args(["--robot", "test", "--domain", &d.prefix])
+            .arg("--domain-root")
+            .arg(&d.root)
+            .arg("--library")
+            .arg(lib)
+            .stdin(Stdio::null())
+            .spawn()
+            .expect("spawn event-listener"),
+    )
+}
+
 /// Starts an `action-pool --resource base` in the domain.
 pub fn spawn_pool(d: &OwnedDomain, state: &Path, lib: &Path) -> Pool {
     Pool(

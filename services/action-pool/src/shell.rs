@@ -649,6 +649,12 @@ impl Core {
         ops: &[ElOp],
     ) -> anyhow::Result<()> {
         let mut waiting = Vec::new();
+        // An EL that names no object watches its Action's (e.g. the human a Track human Action follows).
+        let object = self
+            .pool
+            .action(action)
+            .and_then(|a| a.target.object.or(a.info.event_object))
+            .unwrap_or(0);
         for op in ops {
             let id = self.id();
             let (header, body) = match op {
@@ -670,8 +676,8 @@ impl Core {
                             task_id: add.task_id.unwrap_or(task),
                             action_id: add.action_id.unwrap_or(action),
                             el_id: add.el_id.unwrap_or(0),
+                            object,
                             file: text(&file),
-                            ..Default::default()
                         },
                         body,
                     )

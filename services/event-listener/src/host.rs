@@ -13,6 +13,8 @@ pub const DEFAULT_FREQUENCY: f64 = 10.0;
 pub const HYSTERESIS: f64 = 1.2;
 /// Existence below which a world-model object is not taken for a human.
 pub const HUMAN_EXISTENCE: f64 = 0.5;
+/// The world-model id of the robot itself (Table A.2).
+pub const ROBOT_ID: u64 = 1;
 /// Speed under which a human counts as standing still [m/s].
 pub const STILL_SPEED: f64 = 0.15;
 
@@ -315,6 +317,12 @@ fn needs_world(def: &ElDef) -> bool {
 fn condition(inst: &mut Instance, world: &World, now: f64) -> Vec<Option<u64>> {
     let threshold = inst.def.threshold.unwrap_or(0.0);
     let watched = inst.watched();
+    // Human kinds watch one person only when the watched object is one (an Action reserving at
+    // the robot itself, or at a wall, leaves them watching everyone). A person the model has lost
+    // counts as watched: "too far" then fires.
+    let watched_human = watched.filter(|id| {
+        world.object(*id).is_none_or(|o| o.kind == "human") && *id != crate::host::ROBOT_ID
+    });
     let m = &mut inst.memory;
     let mut fired = Vec::new();
     match kind(&inst.def) {
@@ -333,7 +341,10 @@ fn condition(inst: &mut Instance, world: &World, now: f64) -> Vec<Option<u64>> {
             m.fired.retain(|id| present.contains(id));
         }
         "human_too_close" => {
-            for h in world.humans().filter(|h| watched.is_none_or(|w| w == h.id)) {
+            for h in world
+                .humans()
+                .filter(|h| watched_human.is_none_or(|w| w == h.id))
+            {
                 let d = world.distance(h);
                 if d < threshold {
                     if m.fired.insert(h.id) {
@@ -345,7 +356,7 @@ fn condition(inst: &mut Instance, world: &World, now: f64) -> Vec<Option<u64>> {
             }
         }
         "human_too_far" => {
-            let candidates: Vec<&Obj> = match watched {
+            let candidates: Vec<&Obj> = match watched_human {
                 Some(id) => world.object(id).into_iter().collect(),
                 None => world.humans().collect(),
             };
@@ -360,7 +371,7 @@ fn condition(inst: &mut Instance, world: &World, now: f64) -> Vec<Option<u64>> {
                 }
             }
             // The watched human vanished from the model: as far as anyone can be.
-            if let Some(id) = watched
+            if let Some(id) = watched_human
                 && world.object(id).is_none()
                 && m.fired.insert(id)
             {
@@ -368,7 +379,10 @@ fn condition(inst: &mut Instance, world: &World, now: f64) -> Vec<Option<u64>> {
             }
         }
         "human_stopped" => {
-            for h in world.humans().filter(|h| watched.is_none_or(|w| w == h.id)) {
+            for h in world
+                .humans()
+                .filter(|h| watched_human.is_none_or(|w| w == h.id))
+            {
                 if h.speed < STILL_SPEED {
                     let since = *m.still_since.entry(h.id).or_insert(now);
                     if now - since >= threshold && m.fired.insert(h.id) {

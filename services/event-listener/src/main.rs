@@ -1,0 +1,361 @@
+//! `event-listener`: hosts the EL instances of one robot (thesis §5.3) as its own process. Pools
+//! start and stop ELs (ELstart / ELfinal); the world model's snapshots drive them; their responses
+//! go to any pool as ordinary pool commands.
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, bail};
+use clap::Parser;
+use event_listener::host::{ElHost, ElKey, Event, Obj, Output, PoolOrder, World};
+use iceoryx2::prelude::*;
+use iceoryx2::waitset::WaitSetRunResult;
+use ipc_types::channel::{Ipc, Sender, SliceReceiver};
+use ipc_types::el::{ElCommandHeader, ElCommandKind, ElEvent, ElEventKind, ElReply};
+use ipc_types::pool::{PoolCommand, PoolCommandKind};
+use ipc_types::services::ServiceNames;
+use ipc_types::world::{ROBOT, WmObject, WmSnapshotHeader};
+use ipc_types::{Message, Name, ReplyStatus, Resource, Stamp};
+use tasks::model::{Document, ElDef, ResponseCommand};
+use tasks::{Library, Loader, Registry};
+
+#[derive(Debug, Parser)]
+#[command(name = "event-listener", version, about)]
+struct Args {
+    #[arg(long, default_value = "rolloottori")]
+    robot: String,
+    #[arg(long, default_value = "actionpool")]
+    domain: String,
+    #[arg(long, default_value = "/tmp/actionpool")]
+    domain_root: PathBuf,
+    /// Directories EL files resolve in.
+    #[arg(long = "library", short = 'L', default_value = "tasks/library")]
+    library: Vec<PathBuf>,
+    /// Seed of the random test EL.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+fn main() -> ExitCode {
+    match run(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("event-listener: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+struct Shell {
+    library: Library,
+    registry: Registry,
+    replies: Sender<ElReply>,
+    events: Sender<ElEvent>,
+    pools: HashMap<Resource, Sender<PoolCommand>>,
+    /// The pool each instance answers to.
+    owners: HashMap<ElKey, Resource>,
+    kinds: HashMap<ElKey, String>,
+    started: Instant,
+    next_id: u64,
+}
+
+impl Shell {
+    fn stamp(&self) -> Stamp {
+        Stamp {
+            nanos: u64::try_from(self.started.elapsed().as_nanos()).unwrap_or(u64::MAX),
+        }
+    }
+
+    fn load_el(&self, file: &str, body: &[u8]) -> Result<ElDef, String> {
+        let mut loader =
+            Loader::new(self.library.clone(), &self.registry).without_following_references();
+        let doc = if body.is_empty() {
+            let path = self.library.resolve(file).map_err(|e| e.to_string())?;
+            loader.load_file(&path).map(|d| (*d).clone())
+        } else {
+            loader.load_bytes(std::path::Path::new("inline EL"), body)
+        };
+        match doc {
+            Some(Document::El(def)) if loader.diagnostics().is_empty() => Ok(def),
+            Some(_) if loader.diagnostics().is_empty() => Err(format!("`{file}` is not an EL")),
+            _ => Err(loader.diagnostics().to_string().trim().to_string()),
+        }
+    }
+
+    fn reply(&self, id: u64, status: ReplyStatus, message: &str) -> anyhow::Result<()> {
+        self.replies.send(ElReply {
+            id,
+            status,
+            message: Message::new(message),
+        })?;
+        Ok(())
+    }
+
+    fn event(
+        &self,
+        key: ElKey,
+        event: ElEventKind,
+        object: Option<u64>,
+        message: &str,
+    ) -> anyhow::Result<()> {
+        let pool = self.owners.get(&key).copied().unwrap_or(Resource::Base);
+        self.events.send(ElEvent {
+            stamp: self.stamp(),
+            pool,
+            task_id: key.task,
+            action_id: key.action,
+            el_id: key.el_id,
+            kind_name: Name::new(self.kinds.get(&key).map_or("", String::as_str)),
+            event,
+            object: object.unwrap_or(0),
+            message: Message::new(message),
+        })?;
+        Ok(())
+    }
+
+    fn order(&mut self, o: &PoolOrder, from: Option<Resource>) -> anyhow::Result<()> {
+        let Some(pool) = Resource::parse(&o.pool) else {
+            eprintln!(
+                "event-listener: response for unknown pool `{}` dropped",
+                o.pool
+            );
+            return Ok(());
+        };
+        self.next_id += 1;
+        let kind = match o.command {
+            ResponseCommand::AddAction => PoolCommandKind::AddAction,
+            ResponseCommand::RemoveAction => PoolCommandKind::RemoveAction,
+            ResponseCommand::AddTask => PoolCommandKind::AddTask,
+            ResponseCommand::RemoveTask => PoolCommandKind::RemoveTask,
+            ResponseCommand::PauseTask => PoolCommandKind::PauseTask,
+            ResponseCommand::RestartAction => PoolCommandKind::RestartAction,
+            ResponseCommand::AddEl | ResponseCommand::RemoveEl => return Ok(()),
+        };
+        // A Task id means something only in the pool that holds the Task.
+        let same_pool = from == Some(pool);
+        let cmd = PoolCommand {
+            id: self.next_id,
+            sender: Name::new("event-listener"),
+            kind,
+            file: o.file.as_deref().unwrap_or("").into(),
+            task_id: if same_pool { o.task } else { 0 },
+            action_id: o.action,
+            instances: 1,
+            event_object: o.event_object.unwrap_or(0),
+            ..Default::default()
+        };
+        if let Some(s) = self.pools.get(&pool) {
+            s.send(cmd)?;
+        }
+        Ok(())
+    }
+
+    fn carry_out(
+        &mut self,
+        host: &mut ElHost,
+        outputs: Vec<Output>,
+        now: f64,
+    ) -> anyhow::Result<()> {
+        let mut queue = outputs;
+        while !queue.is_empty() {
+            let mut more = Vec::new();
+            for o in queue {
+                match o {
+                    Output::Started(k) => self.event(k, ElEventKind::Started, None, "")?,
+                    Output::Stopped(k) => {
+                        self.event(k, ElEventKind::Stopped, None, "")?;
+                        self.owners.remove(&k);
+                        self.kinds.remove(&k);
+                    }
+                    Output::Fired { key, object } => {
+                        self.event(key, ElEventKind::Fired, object, "")?
+                    }
+                    Output::Error { key, message } => {
+                        self.event(key, ElEventKind::Error, None, &message)?
+                    }
+                    Output::Order(order) => {
+                        // The pool of the EL's own Task: its Task id means something there.
+                        let origin = self
+                            .owners
+                            .iter()
+                            .find(|(k, _)| k.task == order.task)
+                            .map(|(_, r)| *r);
+                        self.order(&order, origin)?;
+                    }
+                    Output::StartFromFile {
+                        key,
+                        pool,
+                        file,
+                        object,
+                    } => match self.load_el(&file, &[]) {
+                        Ok(def) => {
+                            if let Some(r) = Resource::parse(&pool) {
+                                self.owners.insert(key, r);
+                            }
+                            self.kinds.insert(key, def.kind.clone());
+                            more.extend(host.step(
+                                Event::Start {
+                                    key,
+                                    pool,
+                                    def,
+                                    object,
+                                    file,
+                                },
+                                now,
+                            ));
+                        }
+                        Err(message) => self.event(key, ElEventKind::Error, None, &message)?,
+                    },
+                }
+            }
+            queue = more;
+        }
+        Ok(())
+    }
+
+    fn on_command(
+        &mut self,
+        host: &mut ElHost,
+        h: &ElCommandHeader,
+        body: &[u8],
+        now: f64,
+    ) -> anyhow::Result<()> {
+        let key = ElKey {
+            task: h.task_id,
+            action: h.action_id,
+            el_id: h.el_id,
+        };
+        let outputs = match h.kind {
+            ElCommandKind::Start => match self.load_el(h.file.as_str(), body) {
+                Ok(def) => {
+                    self.owners.insert(key, h.pool);
+                    self.kinds.insert(key, def.kind.clone());
+                    self.reply(h.id, ReplyStatus::Ok, "")?;
+                    host.step(
+                        Event::Start {
+                            key,
+                            pool: h.pool.as_str().to_string(),
+                            def,
+                            object: (h.object != 0).then_some(h.object),
+                            file: h.file.as_str().to_string(),
+                        },
+                        now,
+                    )
+                }
+                Err(message) => {
+                    self.reply(h.id, ReplyStatus::Rejected, &message)?;
+                    return Ok(());
+                }
+            },
+            ElCommandKind::Stop => {
+                self.reply(h.id, ReplyStatus::Ok, "")?;
+                host.step(Event::Stop(key), now)
+            }
+            ElCommandKind::StopTask => {
+                self.reply(h.id, ReplyStatus::Ok, "")?;
+                host.step(Event::StopTask(h.task_id), now)
+            }
+        };
+        self.carry_out(host, outputs, now)
+    }
+}
+
+/// The world model's snapshot as ELs see it.
+fn world(objects: &[WmObject]) -> World {
+    let robot = objects
+        .iter()
+        .find(|o| o.id == ROBOT)
+        .map_or((0.0, 0.0), |r| (r.place[0], r.place[1]));
+    World {
+        robot,
+        objects: objects
+            .iter()
+            .map(|o| Obj {
+                id: o.id,
+                kind: o.kind.as_str().to_string(),
+                x: o.place[0],
+                y: o.place[1],
+                speed: o.speed[0].hypot(o.speed[1]),
+                existence: o.existence,
+            })
+            .collect(),
+    }
+}
+
+fn run(a: Args) -> anyhow::Result<()> {
+    let config = ipc_types::domain::config(&a.domain, &a.domain_root)?;
+    let names = ServiceNames::new(&a.robot)?;
+    let node = NodeBuilder::new()
+        .name(&NodeName::new("event-listener").context("node name")?)
+        .config(&config)
+        .create::<Ipc>()
+        .context("creating the iceoryx2 node")?;
+    let commands: SliceReceiver<ElCommandHeader> = SliceReceiver::open(&node, &names.el_command())?;
+    let snapshots: SliceReceiver<WmSnapshotHeader, WmObject> =
+        SliceReceiver::open(&node, &names.wm_snapshot())?;
+    let mut registry = Registry::new();
+    event_listener::register_el_kinds(&mut registry);
+    let mut shell = Shell {
+        library: Library::new(a.library.iter().cloned()),
+        registry,
+        replies: Sender::open(&node, &names.el_reply())?,
+        events: Sender::open(&node, &names.el_event())?,
+        pools: Resource::ALL
+            .iter()
+            .map(|r| Ok((*r, Sender::open(&node, &names.pool_command(*r))?)))
+            .collect::<anyhow::Result<_>>()?,
+        owners: HashMap::new(),
+        kinds: HashMap::new(),
+        started: Instant::now(),
+        next_id: 0,
+    };
+    let mut host = ElHost::new(a.seed);
+    let started = Instant::now();
+    let now = || started.elapsed().as_secs_f64();
+
+    let waitset = WaitSetBuilder::new().create::<Ipc>()?;
+    let g_commands = waitset.attach_notification(commands.listener())?;
+    let g_world = waitset.attach_notification(snapshots.listener())?;
+    eprintln!("event-listener: ready");
+    loop {
+        let timeout = host.next_due().map_or(Duration::MAX, |t| {
+            Duration::from_secs_f64((t - now()).max(0.0))
+        });
+        let mut cmds: Vec<(ElCommandHeader, Vec<u8>)> = Vec::new();
+        let mut latest: Option<Vec<WmObject>> = None;
+        let result = waitset.wait_and_process_once_with_timeout(
+            |id| {
+                if id.has_event_from(&g_commands)
+                    && let Err(e) = commands.drain(|h, b| cmds.push((*h, b.to_vec())))
+                {
+                    eprintln!("event-listener: {e}");
+                }
+                if id.has_event_from(&g_world)
+                    && let Err(e) = snapshots.drain(|_, objects| latest = Some(objects.to_vec()))
+                {
+                    eprintln!("event-listener: {e}");
+                }
+                CallbackProgression::Continue
+            },
+            timeout,
+        );
+        match result {
+            Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => break,
+            Ok(_) => {}
+            Err(e) => bail!("WaitSet: {e:?}"),
+        }
+        let t = now();
+        for (h, body) in cmds {
+            shell.on_command(&mut host, &h, &body, t)?;
+        }
+        let outputs = match latest {
+            Some(objects) => host.step(Event::World(world(&objects)), t),
+            None => host.step(Event::Tick, t),
+        };
+        shell.carry_out(&mut host, outputs, t)?;
+    }
+    eprintln!("event-listener: stopped");
+    Ok(())
+}

@@ -1,0 +1,137 @@
+//! The EL loop as processes (thesis §5.3, §7.2.5 step 3): a pool starts an EL in its Action's
+//! ELstart, the event-listener watches the world model's snapshots, and when a person comes too
+//! close it adds a "Track human" Action to the pool, reserving at that person.
+
+use std::time::Duration;
+
+use e2e::standin::*;
+use ipc_types::channel::{Receiver, SliceSender};
+use ipc_types::domain::OwnedDomain;
+use ipc_types::el::{ElEvent, ElEventKind};
+use ipc_types::world::{ROBOT, WmObject, WmSnapshotHeader};
+use ipc_types::{Name, ReplyStatus};
+
+const WATCH: &str = r#"<Task name="Visit" priority="0.5" permanent="1" replay="0">
+  <Action filename="Watch.xml" order="0" wall="0" last="1"/>
+</Task>
+"#;
+
+const WATCH_ACTION: &str = r#"<Action name="Watch" objectID="1">
+  <ELstart>
+    <ADD EL_ID="1" filename="TooClose.xml"/>
+  </ELstart>
+  <Plan>
+    <SingleTask name="STARTSTATE" category="FlowControl" id="0"/>
+    <SingleTask name="sleep" category="any" id="1">
+      <Parameter type="Double" value="600" name="sleepTime"/>
+    </SingleTask>
+    <SingleTask name="FINALSTATE" category="FlowControl" id="2"/>
+    <Connections>
+      <Connect From="0" FromPos="3" To="1" ToPos="1"/>
+      <Connect From="1" FromPos="3" To="2" ToPos="1"/>
+    </Connections>
+  </Plan>
+</Action>
+"#;
+
+const TOO_CLOSE: &str = r#"<ELheader name="Human too close" threshold="2.0" exeFilename="human_too_close" frequency="20">
+  <RESPONSE command="addAction" filename="Track.xml"/>
+</ELheader>
+"#;
+
+const TRACK: &str = r#"<Action name="Track human" objectID="event" priority="0.9"/>
+"#;
+
+fn object(id: u64, kind: &str, x: f64) -> WmObject {
+    let mut o = WmObject {
+        id,
+        name: Name::new(kind),
+        kind: Name::new(kind),
+        existence: 0.95,
+        ..Default::default()
+    };
+    o.place[0] = x;
+    o
+}
+
+#[test]
+fn a_person_coming_too_close_makes_the_event_listener_add_a_track_action() {
+    let root = tempfile::tempdir().expect("tmp");
+    let d = OwnedDomain::unique("els", root.path()).expect("domain");
+    let lib = root.path().join("lib");
+    std::fs::create_dir_all(&lib).expect("lib");
+    for (f, text) in [
+        ("Visit.xml", WATCH),
+        ("Watch.xml", WATCH_ACTION),
+        ("TooClose.xml", TOO_CLOSE),
+        ("Track.xml", TRACK),
+    ] {
+        std::fs::write(lib.join(f), text).expect("write");
+    }
+    let (node, _services, names) = robot_services(&d);
+    let robot = Robot::open(&node, &names);
+    let el_events: Receiver<ElEvent> = Receiver::open(&node, &names.el_event()).expect("el events");
+    let world: SliceSender<WmSnapshotHeader, WmObject> =
+        SliceSender::open(&node, &names.wm_snapshot(), 16).expect("world");
+    let _listener = spawn_event_listener(&d, &lib);
+    let _pool = spawn_pool(&d, &root.path().join("state"), &lib);
+
+    let reply = robot.add_task(1);
+    assert_eq!(reply.status, ReplyStatus::Ok, "{}", reply.message);
+    let task = reply.task_ids[0];
+    // ELstart of Watch started the EL, owned by the Task and the Action.
+    let mut started = None;
+    assert!(
+        el_events
+            .wait_until(WAIT, |e| {
+                if e.event == ElEventKind::Started {
+                    started = Some(*e);
+                }
+                started.is_some()
+            })
+            .expect("events"),
+        "the EL starts"
+    );
+    let started = started.expect("started");
+    assert_eq!(
+        (started.task_id, started.el_id, started.kind_name.as_str()),
+        (task, 1, "human_too_close")
+    );
+
+    // A person walks up: 5 m, 3 m, then 1.5 m from the robot.
+    let mut fired = None;
+    for x in [5.0, 3.0, 1.5, 1.4, 1.3] {
+        let objects = [object(ROBOT, "robot", 0.0), object(42, "human", x)];
+        world
+            .send(
+                WmSnapshotHeader {
+                    count: 2,
+                    ..Default::default()
+                },
+                &objects,
+            )
+            .expect("snapshot");
+        el_events
+            .wait_until(Duration::from_millis(300), |e| {
+                if e.event == ElEventKind::Fired {
+                    fired = Some(*e);
+                }
+                fired.is_some()
+            })
+            .expect("events");
+    }
+    let fired = fired.expect("the EL fired");
+    assert_eq!(fired.object, 42, "for the person who came close");
+
+    // The response added Track human to the pool, in the EL's Task, reserving at the person.
+    let mut asked = Vec::new();
+    robot
+        .cost_requests
+        .wait_until(WAIT, |_, targets| {
+            asked = targets.to_vec();
+            targets.iter().any(|t| t.object == 42)
+        })
+        .expect("cost requests");
+    assert!(asked.iter().any(|t| t.object == 42), "{asked:?}");
+    robot.status_where(|s| s.tasks == 1 && s.actions == 2);
+}
