@@ -495,6 +495,7 @@ pub fn create_robot(
     create_slice::<ElCommandHeader, u8>(node, &n.el_command(), c, &mut keep)?;
     create::<ElReply>(node, &n.el_reply(), c, &mut keep)?;
     create::<ElEvent>(node, &n.el_event(), c, &mut keep)?;
+    create_slice::<PoolListingHeader, u8>(node, &n.el_listing(), s, &mut keep)?;
     create::<WmObservation>(node, &n.wm_observation(), c, &mut keep)?;
     create::<WmCommand>(node, &n.wm_command(), c, &mut keep)?;
     create::<WmReply>(node, &n.wm_reply(), c, &mut keep)?;

@@ -17,6 +17,27 @@ pub struct PoolListing {
     pub explanations: Vec<ExplanationRow>,
 }
 
+/// Every EL instance the event-listener hosts (§5.3; the thesis's third GUI, Fig. 6.12).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct ElListing {
+    pub els: Vec<ElRow>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct ElRow {
+    pub pool: String,
+    pub task: u64,
+    /// 0: independent of its Action.
+    pub action: u64,
+    pub el_id: u64,
+    pub name: String,
+    pub kind: String,
+    pub threshold: Option<f64>,
+    pub object: Option<u64>,
+    pub file: String,
+    pub fired: u64,
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct TaskRow {
     pub id: u64,

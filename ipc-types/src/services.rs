@@ -82,6 +82,8 @@ names! {
     el_command => "el/command": "ElCommandHeader + [u8]",
     el_reply => "el/reply": "ElReply",
     el_event => "el/event": "ElEvent",
+    /// Every EL instance with its owners, encoded by the codec (`listing::ElListing`).
+    el_listing => "el/listing": "PoolListingHeader + [u8]",
     wm_observation => "world/observation": "WmObservation",
     wm_command => "world/command": "WmCommand",
     wm_reply => "world/reply": "WmReply",
@@ -153,7 +155,7 @@ mod tests {
         let n = names.len();
         names.dedup();
         assert_eq!(names.len(), n);
-        assert_eq!(n, 22 + 10 * Resource::ALL.len());
+        assert_eq!(n, 23 + 10 * Resource::ALL.len());
     }
 
     #[test]

@@ -134,4 +134,32 @@ fn a_person_coming_too_close_makes_the_event_listener_add_a_track_action() {
         .expect("cost requests");
     assert!(asked.iter().any(|t| t.object == 42), "{asked:?}");
     robot.status_where(|s| s.tasks == 1 && s.actions == 2);
+
+    // apctl el list shows the EL with the Task and Action that own it.
+    let root_dir = d.root.to_str().expect("utf-8 path").to_string();
+    let out = e2e::run(
+        "apctl",
+        &[
+            "--robot",
+            "test",
+            "--domain",
+            &d.prefix,
+            "--domain-root",
+            &root_dir,
+            "el",
+            "list",
+            "--json",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let l: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let el = &l["els"][0];
+    assert_eq!(el["kind"], "human_too_close");
+    assert_eq!(el["task"], task);
+    assert_eq!(el["action"], started.action_id);
+    assert_eq!(el["fired"], 1);
 }

@@ -12,9 +12,11 @@ use clap::Parser;
 use event_listener::host::{ElHost, ElKey, Event, Obj, Output, PoolOrder, World};
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
+use ipc_types::channel::SliceSender;
 use ipc_types::channel::{Ipc, Sender, SliceReceiver};
 use ipc_types::el::{ElCommandHeader, ElCommandKind, ElEvent, ElEventKind, ElReply};
-use ipc_types::pool::{PoolCommand, PoolCommandKind};
+use ipc_types::listing::{ElListing, ElRow};
+use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolListingHeader};
 use ipc_types::services::ServiceNames;
 use ipc_types::world::{ROBOT, WmObject, WmSnapshotHeader};
 use ipc_types::{Message, Name, ReplyStatus, Resource, Stamp};
@@ -59,9 +61,47 @@ struct Shell {
     kinds: HashMap<ElKey, String>,
     started: Instant,
     next_id: u64,
+    listing: SliceSender<PoolListingHeader>,
+    listing_dirty: bool,
 }
 
+/// Late readers of the listing get its latest at least this often.
+const REFRESH: Duration = Duration::from_secs(1);
+
 impl Shell {
+    /// Publishes every instance with its owners, when something changed.
+    fn publish_listing(&mut self, host: &ElHost) -> anyhow::Result<()> {
+        if self.listing_dirty {
+            self.listing_dirty = false;
+            let l = ElListing {
+                els: host
+                    .instances()
+                    .map(|i| ElRow {
+                        pool: i.pool.clone(),
+                        task: i.key.task,
+                        action: i.key.action,
+                        el_id: i.key.el_id,
+                        name: i.def.name.clone().unwrap_or_default(),
+                        kind: i.def.kind.clone(),
+                        threshold: i.def.threshold,
+                        object: i.object,
+                        file: i.file.clone(),
+                        fired: i.fired,
+                    })
+                    .collect(),
+            };
+            let body = ipc_types::codec::encode(&l);
+            let header = PoolListingHeader {
+                stamp: self.stamp(),
+                len: body.len() as u64,
+                ..Default::default()
+            };
+            self.listing.send(header, &body)?;
+        }
+        self.listing.refresh()?;
+        Ok(())
+    }
+
     fn stamp(&self) -> Stamp {
         Stamp {
             nanos: u64::try_from(self.started.elapsed().as_nanos()).unwrap_or(u64::MAX),
@@ -162,6 +202,9 @@ impl Shell {
         while !queue.is_empty() {
             let mut more = Vec::new();
             for o in queue {
+                if !matches!(o, Output::Order(_)) {
+                    self.listing_dirty = true;
+                }
                 match o {
                     Output::Started(k) => self.event(k, ElEventKind::Started, None, "")?,
                     Output::Stopped(k) => {
@@ -310,6 +353,8 @@ fn run(a: Args) -> anyhow::Result<()> {
         kinds: HashMap::new(),
         started: Instant::now(),
         next_id: 0,
+        listing: SliceSender::open(&node, &names.el_listing(), 4096)?,
+        listing_dirty: true,
     };
     let mut host = ElHost::new(a.seed);
     let started = Instant::now();
@@ -320,8 +365,8 @@ fn run(a: Args) -> anyhow::Result<()> {
     let g_world = waitset.attach_notification(snapshots.listener())?;
     eprintln!("event-listener: ready");
     loop {
-        let timeout = host.next_due().map_or(Duration::MAX, |t| {
-            Duration::from_secs_f64((t - now()).max(0.0))
+        let timeout = host.next_due().map_or(REFRESH, |t| {
+            Duration::from_secs_f64((t - now()).max(0.0)).min(REFRESH)
         });
         let mut cmds: Vec<(ElCommandHeader, Vec<u8>)> = Vec::new();
         let mut latest: Option<Vec<WmObject>> = None;
@@ -355,6 +400,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             None => host.step(Event::Tick, t),
         };
         shell.carry_out(&mut host, outputs, t)?;
+        shell.publish_listing(&host)?;
     }
     eprintln!("event-listener: stopped");
     Ok(())

@@ -2,5 +2,6 @@
 //! over these modules so tests can drive them directly.
 
 pub mod connect;
+pub mod el;
 pub mod pool;
 pub mod validate;

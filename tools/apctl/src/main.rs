@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-use apctl::{connect, pool, validate};
+use apctl::{connect, el, pool, validate};
 
 /// Command and inspect an ActionPool robot.
 #[derive(Debug, Parser)]
@@ -23,6 +23,9 @@ enum Cmd {
     /// Inspect an Action pool.
     #[command(subcommand)]
     Pool(pool::PoolCmd),
+    /// Inspect the Event Listeners.
+    #[command(subcommand)]
+    El(el::ElCmd),
 }
 
 fn main() -> ExitCode {
@@ -40,5 +43,6 @@ fn run() -> anyhow::Result<ExitCode> {
     match &cli.cmd {
         Cmd::Validate(args) => validate::run(args),
         Cmd::Pool(cmd) => pool::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
+        Cmd::El(cmd) => el::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
     }
 }
