@@ -1,0 +1,286 @@
+//! The robot configuration (thesis §6.2.1: "the common configuration file" describes the structure
+//! of the system): the robot's name, its iceoryx2 domain, where its files are, and the services to
+//! start with their arguments, dependencies and restart policies. Read in two stages: raw TOML with
+//! unknown keys refused, then checks that report every problem with `file:line:col`.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+/// When a stopped service is started again.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Restart {
+    Never,
+    #[default]
+    OnFailure,
+    Always,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Domain {
+    pub prefix: String,
+    pub root: PathBuf,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Paths {
+    /// Library directories Tasks, Actions and ELs resolve in (relative to the working directory).
+    pub library: Vec<PathBuf>,
+    /// Where pools keep their state.
+    pub state: PathBuf,
+}
+
+/// Restarts allowed within a window before a service is given up as failed.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Intensity {
+    pub restarts: u32,
+    pub seconds: f64,
+}
+
+impl Default for Intensity {
+    fn default() -> Self {
+        Self {
+            restarts: 5,
+            seconds: 30.0,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Service {
+    pub name: String,
+    /// A binary of this workspace, found beside `ap-launch`.
+    pub program: String,
+    #[serde(default)]
+    pub args: Vec<String>,
+    /// Services that start first (and stop after this one).
+    #[serde(default)]
+    pub after: Vec<String>,
+    #[serde(default)]
+    pub restart: Restart,
+    /// Whether the service takes `--library` and `--state-dir` from `[paths]`.
+    #[serde(default)]
+    pub library: bool,
+    #[serde(default)]
+    pub state: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Robot {
+    pub robot: String,
+    pub description: Option<String>,
+    pub domain: Domain,
+    pub paths: Paths,
+    #[serde(default)]
+    pub intensity: Intensity,
+    /// Seconds a service has between SIGTERM and SIGKILL.
+    #[serde(default = "default_grace")]
+    pub stop_grace_s: f64,
+    #[serde(rename = "service", default)]
+    pub services: Vec<Service>,
+}
+
+fn default_grace() -> f64 {
+    3.0
+}
+
+/// Programs a configuration may start.
+pub const PROGRAMS: &[&str] = &["action-pool", "executor", "event-listener"];
+
+/// Every problem of a configuration, as `file:line:col: message`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{}", .0.join("\n"))]
+pub struct ConfigError(pub Vec<String>);
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let head = &text[..offset.min(text.len())];
+    let line = head.matches('\n').count() + 1;
+    let col = head.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+/// Where `[[service]]` number `index` (0-based) starts, for messages about it.
+fn service_pos(text: &str, index: usize) -> (usize, usize) {
+    text.match_indices("[[service]]")
+        .nth(index)
+        .map_or((1, 1), |(i, _)| line_col(text, i))
+}
+
+impl Robot {
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ConfigError(vec![format!("{}: {e}", path.display())]))?;
+        Self::parse(&text, path)
+    }
+
+    pub fn parse(text: &str, path: &Path) -> Result<Self, ConfigError> {
+        let file = path.display();
+        let robot: Robot = toml::from_str(text).map_err(|e| {
+            let (line, col) = e.span().map_or((1, 1), |s| line_col(text, s.start));
+            ConfigError(vec![format!("{file}:{line}:{col}: {}", e.message())])
+        })?;
+        let mut problems = Vec::new();
+        if ipc_types::services::ServiceNames::new(&robot.robot).is_err() {
+            problems.push(format!(
+                "{file}:1:1: robot name `{}` must be letters, digits, `-` or `_`",
+                robot.robot
+            ));
+        }
+        let names: Vec<&str> = robot.services.iter().map(|s| s.name.as_str()).collect();
+        let mut seen = BTreeSet::new();
+        for (i, s) in robot.services.iter().enumerate() {
+            let (line, col) = service_pos(text, i);
+            if !seen.insert(s.name.as_str()) {
+                problems.push(format!(
+                    "{file}:{line}:{col}: service `{}` is defined twice",
+                    s.name
+                ));
+            }
+            if !PROGRAMS.contains(&s.program.as_str()) {
+                problems.push(format!(
+                    "{file}:{line}:{col}: `{}` is no ActionPool program (known: {})",
+                    s.program,
+                    PROGRAMS.join(", ")
+                ));
+            }
+            for dep in &s.after {
+                if !names.contains(&dep.as_str()) {
+                    problems.push(format!(
+                        "{file}:{line}:{col}: `{}` starts after `{dep}`, which is not defined",
+                        s.name
+                    ));
+                }
+            }
+        }
+        if robot.start_order().is_none() {
+            problems.push(format!(
+                "{file}:1:1: the services' `after` lists form a cycle"
+            ));
+        }
+        if problems.is_empty() {
+            Ok(robot)
+        } else {
+            Err(ConfigError(problems))
+        }
+    }
+
+    /// Indices of the services in an order that starts each after what it depends on.
+    pub fn start_order(&self) -> Option<Vec<usize>> {
+        let mut order = Vec::new();
+        let mut placed = vec![false; self.services.len()];
+        while order.len() < self.services.len() {
+            let before = order.len();
+            for (i, s) in self.services.iter().enumerate() {
+                if placed[i] {
+                    continue;
+                }
+                let ready = s.after.iter().all(|d| {
+                    self.services
+                        .iter()
+                        .position(|x| &x.name == d)
+                        .is_none_or(|j| placed[j])
+                });
+                if ready {
+                    placed[i] = true;
+                    order.push(i);
+                }
+            }
+            if order.len() == before {
+                return None;
+            }
+        }
+        Some(order)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = r#"
+robot = "test"
+[domain]
+prefix = "ap_test"
+root = "/tmp/ap_test"
+[paths]
+library = ["tasks/library"]
+state = "/tmp/ap_test/state"
+
+[[service]]
+name = "pool-base"
+program = "action-pool"
+args = ["--resource", "base"]
+after = ["executor-base"]
+
+[[service]]
+name = "executor-base"
+program = "executor"
+args = ["--resource", "base"]
+restart = "always"
+"#;
+
+    #[test]
+    fn services_start_after_what_they_depend_on() {
+        let r = Robot::parse(GOOD, Path::new("r.toml")).expect("valid");
+        assert_eq!(r.start_order(), Some(vec![1, 0]));
+        assert_eq!(r.services[1].restart, Restart::Always);
+        assert_eq!(r.services[0].restart, Restart::OnFailure);
+    }
+
+    #[test]
+    fn an_unknown_key_is_refused_at_its_line() {
+        let bad = GOOD.replace(
+            "restart = \"always\"",
+            "restart = \"always\"\ncolour = \"red\"",
+        );
+        let e = Robot::parse(&bad, Path::new("r.toml")).expect_err("refused");
+        assert!(
+            e.0[0].starts_with("r.toml:21:1: unknown field `colour`"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn every_problem_is_reported() {
+        let bad = GOOD
+            .replace("program = \"executor\"", "program = \"rm\"")
+            .replace("after = [\"executor-base\"]", "after = [\"nothing\"]");
+        let e = Robot::parse(&bad, Path::new("r.toml")).expect_err("refused");
+        assert_eq!(e.0.len(), 2, "{e}");
+        assert!(
+            e.0.iter()
+                .any(|m| m.contains("`rm` is no ActionPool program"))
+        );
+        assert!(
+            e.0.iter()
+                .any(|m| m.starts_with("r.toml:10:1:") && m.contains("`nothing`"))
+        );
+    }
+
+    #[test]
+    fn a_dependency_cycle_is_refused() {
+        let bad = GOOD.replace(
+            "restart = \"always\"",
+            "restart = \"always\"\nafter = [\"pool-base\"]",
+        );
+        assert!(Robot::parse(&bad, Path::new("r.toml")).is_err());
+    }
+
+    #[test]
+    fn the_shipped_robots_are_valid() {
+        for robot in ["rolloottori", "mary"] {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("robots")
+                .join(format!("{robot}.toml"));
+            let r = Robot::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(r.robot, robot);
+        }
+    }
+}

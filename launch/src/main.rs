@@ -1,0 +1,381 @@
+//! `ap-launch <robot.toml>`: creates every iceoryx2 service of a robot, then starts its processes
+//! in dependency order, each in its own process group, and supervises them: a restart policy per
+//! service with exponential backoff and an intensity window, a janitor for dead nodes' resources,
+//! and on SIGINT/SIGTERM a stop in reverse order — SIGTERM, then SIGKILL after the grace time
+//! (DESIGN.md §2, §6).
+
+use std::collections::VecDeque;
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode, ExitStatus, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, bail};
+use clap::Parser;
+use iceoryx2::prelude::*;
+use iceoryx2::waitset::WaitSetRunResult;
+use ipc_types::domain::OwnedDomain;
+use ipc_types::services::ServiceNames;
+use nix::sys::signal::{Signal, killpg};
+use nix::unistd::Pid;
+
+mod config;
+
+use config::{Restart, Robot, Service};
+
+/// First wait before a restart, doubled each time up to the cap.
+const BACKOFF_FIRST: Duration = Duration::from_millis(250);
+const BACKOFF_CAP: Duration = Duration::from_secs(8);
+/// A service that ran this long has recovered: its backoff starts again from the first.
+const HEALTHY_AFTER: Duration = Duration::from_secs(10);
+
+#[derive(Debug, Parser)]
+#[command(name = "ap-launch", version, about)]
+struct Args {
+    /// The robot configuration (robots/rolloottori.toml, robots/mary.toml).
+    config: PathBuf,
+    /// Only check the configuration.
+    #[arg(long)]
+    check: bool,
+}
+
+fn main() -> ExitCode {
+    match run(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("ap-launch: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum State {
+    Running { pid: u32, since: Instant },
+    Backoff { until: Instant },
+    Stopped,
+    Failed,
+}
+
+#[derive(Debug)]
+struct Supervised {
+    spec: Service,
+    state: State,
+    restarts: VecDeque<Instant>,
+    backoff: Duration,
+}
+
+/// A child's exit, from its waiter thread.
+type Exit = (usize, u32, ExitStatus);
+
+struct Launcher {
+    robot: Robot,
+    bin_dir: PathBuf,
+    services: Vec<Supervised>,
+    exits_tx: mpsc::Sender<Exit>,
+    notifier_factory: iceoryx2::service::port_factory::event::PortFactory<ipc_threadsafe::Service>,
+    domain: OwnedDomain,
+}
+
+impl Launcher {
+    fn program(&self, name: &str) -> PathBuf {
+        self.bin_dir.join(name)
+    }
+
+    fn start(&mut self, i: usize) -> anyhow::Result<()> {
+        let s = &self.services[i].spec;
+        let mut cmd = Command::new(self.program(&s.program));
+        cmd.args([
+            "--robot",
+            &self.robot.robot,
+            "--domain",
+            &self.domain.prefix,
+        ])
+        .arg("--domain-root")
+        .arg(&self.domain.root)
+        .args(&s.args)
+        .stdin(Stdio::null())
+        // Its own process group: a signal to the launcher's terminal does not reach it first,
+        // and a stop reaches everything it started.
+        .process_group(0);
+        if s.library {
+            for l in &self.robot.paths.library {
+                cmd.arg("--library").arg(l);
+            }
+        }
+        if s.state {
+            cmd.arg("--state-dir").arg(&self.robot.paths.state);
+        }
+        let mut child = cmd.spawn().with_context(|| {
+            format!(
+                "starting {} ({})",
+                s.name,
+                self.program(&s.program).display()
+            )
+        })?;
+        let pid = child.id();
+        let tx = self.exits_tx.clone();
+        let notifier = self
+            .notifier_factory
+            .notifier_builder()
+            .create()
+            .map_err(|e| anyhow::anyhow!("exit notifier: {e:?}"))?;
+        std::thread::spawn(move || {
+            if let Ok(status) = child.wait() {
+                let _ = tx.send((i, pid, status));
+                let _ = notifier.notify();
+            }
+        });
+        self.services[i].state = State::Running {
+            pid,
+            since: Instant::now(),
+        };
+        status_line(&self.services[i]);
+        Ok(())
+    }
+
+    fn on_exit(&mut self, (i, pid, status): Exit, stopping: bool) {
+        let sup = &mut self.services[i];
+        if !matches!(sup.state, State::Running { pid: p, .. } if p == pid) {
+            return;
+        }
+        let ran = match sup.state {
+            State::Running { since, .. } => since.elapsed(),
+            _ => Duration::ZERO,
+        };
+        let failed = !status.success();
+        let again = !stopping
+            && match sup.spec.restart {
+                Restart::Never => false,
+                Restart::OnFailure => failed,
+                Restart::Always => true,
+            };
+        eprintln!("[ap-launch] {} exited ({status})", sup.spec.name);
+        if !again {
+            sup.state = State::Stopped;
+            status_line(sup);
+            return;
+        }
+        let now = Instant::now();
+        let window = Duration::from_secs_f64(self.robot.intensity.seconds.max(0.0));
+        sup.restarts.push_back(now);
+        while sup
+            .restarts
+            .front()
+            .is_some_and(|t| now.duration_since(*t) > window)
+        {
+            sup.restarts.pop_front();
+        }
+        if sup.restarts.len() as u32 > self.robot.intensity.restarts {
+            eprintln!(
+                "[ap-launch] {} restarted more than {} times in {} s: given up",
+                sup.spec.name, self.robot.intensity.restarts, self.robot.intensity.seconds
+            );
+            sup.state = State::Failed;
+            return;
+        }
+        sup.backoff = if ran >= HEALTHY_AFTER {
+            BACKOFF_FIRST
+        } else {
+            (sup.backoff * 2).clamp(BACKOFF_FIRST, BACKOFF_CAP)
+        };
+        sup.state = State::Backoff {
+            until: now + sup.backoff,
+        };
+        status_line(sup);
+    }
+
+    fn next_deadline(&self) -> Option<Instant> {
+        self.services
+            .iter()
+            .filter_map(|s| match s.state {
+                State::Backoff { until } => Some(until),
+                _ => None,
+            })
+            .min()
+    }
+
+    fn restart_due(&mut self) -> anyhow::Result<()> {
+        let now = Instant::now();
+        for i in 0..self.services.len() {
+            if matches!(self.services[i].state, State::Backoff { until } if until <= now) {
+                janitor(&self.domain);
+                self.start(i)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+fn status_line(s: &Supervised) {
+    let state = match s.state {
+        State::Running { pid, .. } => format!("running (pid {pid})"),
+        State::Backoff { until } => format!(
+            "restarting in {:.1} s",
+            until
+                .saturating_duration_since(Instant::now())
+                .as_secs_f64()
+        ),
+        State::Stopped => "stopped".into(),
+        State::Failed => "FAILED".into(),
+    };
+    eprintln!(
+        "[ap-launch] {:<18} {state}{}",
+        s.spec.name,
+        if s.restarts.is_empty() {
+            String::new()
+        } else {
+            format!(", {} restart(s)", s.restarts.len())
+        }
+    );
+}
+
+/// Removes what dead processes of the domain left behind (iceoryx2 notices death only when asked).
+fn janitor(domain: &OwnedDomain) {
+    let _ = Node::<ipc::Service>::list(&domain.config, |state| {
+        if let NodeState::Dead(view) = state {
+            let _ = view.try_remove_stale_resources();
+        }
+        CallbackProgression::Continue
+    });
+}
+
+fn run(a: Args) -> anyhow::Result<()> {
+    let robot = Robot::load(&a.config)?;
+    if a.check {
+        println!(
+            "{}: valid, {} service(s)",
+            a.config.display(),
+            robot.services.len()
+        );
+        return Ok(());
+    }
+    let order = robot.start_order().context("dependency cycle")?;
+    std::fs::create_dir_all(&robot.domain.root)
+        .with_context(|| format!("creating {}", robot.domain.root.display()))?;
+    let root = robot.domain.root.canonicalize()?;
+    let domain = OwnedDomain::new(&robot.domain.prefix, &root)?;
+    janitor(&domain);
+    let names = ServiceNames::new(&robot.robot)?;
+    let node = NodeBuilder::new()
+        .name(&NodeName::new("ap-launch").context("node name")?)
+        .config(&domain.config)
+        .create::<ipc::Service>()
+        .context("creating the launcher's node")?;
+    // Every service first: children only open them (DESIGN.md §5).
+    let _services = ipc_types::channel::create_robot(&node, &names)
+        .context("creating the robot's services (is another launcher running this robot?)")?;
+
+    // Child exits arrive from waiter threads as events, so the main loop waits in a WaitSet.
+    let exits_node = NodeBuilder::new()
+        .config(&domain.config)
+        .create::<ipc_threadsafe::Service>()
+        .context("creating the exit-watch node")?;
+    let exits_name = format!("ap/{}/launch/exits", robot.robot);
+    let notifier_factory = exits_node
+        .service_builder(&ServiceName::new(&exits_name).map_err(|e| anyhow::anyhow!("{e:?}"))?)
+        .event()
+        .max_notifiers(robot.services.len() * 4 + 4)
+        .create()
+        .map_err(|e| anyhow::anyhow!("exit events: {e:?}"))?;
+    let listener = notifier_factory
+        .listener_builder()
+        .create()
+        .map_err(|e| anyhow::anyhow!("exit listener: {e:?}"))?;
+    let (exits_tx, exits_rx) = mpsc::channel::<Exit>();
+
+    let bin_dir = std::env::current_exe()?
+        .parent()
+        .map(Path::to_path_buf)
+        .context("the launcher's directory")?;
+    std::fs::create_dir_all(&robot.paths.state)?;
+    let grace = Duration::from_secs_f64(robot.stop_grace_s.max(0.0));
+    let mut l = Launcher {
+        services: robot
+            .services
+            .iter()
+            .map(|s| Supervised {
+                spec: s.clone(),
+                state: State::Stopped,
+                restarts: VecDeque::new(),
+                backoff: Duration::ZERO,
+            })
+            .collect(),
+        robot,
+        bin_dir,
+        exits_tx,
+        notifier_factory,
+        domain,
+    };
+    eprintln!(
+        "[ap-launch] robot `{}`: {} services in domain `{}` at {}",
+        l.robot.robot,
+        names.all().len(),
+        l.domain.prefix,
+        l.domain.root.display()
+    );
+    for &i in &order {
+        l.start(i)?;
+    }
+
+    let waitset = WaitSetBuilder::new().create::<ipc_threadsafe::Service>()?;
+    let guard = waitset.attach_notification(&listener)?;
+    loop {
+        let timeout = l.next_deadline().map_or(Duration::MAX, |t| {
+            t.saturating_duration_since(Instant::now())
+        });
+        let result = waitset.wait_and_process_once_with_timeout(
+            |id| {
+                if id.has_event_from(&guard) {
+                    let _ = listener.try_wait(|_| {});
+                }
+                CallbackProgression::Continue
+            },
+            timeout,
+        );
+        while let Ok(exit) = exits_rx.try_recv() {
+            l.on_exit(exit, false);
+        }
+        match result {
+            Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => break,
+            Ok(_) => {}
+            Err(e) => bail!("WaitSet: {e:?}"),
+        }
+        l.restart_due()?;
+    }
+
+    // Stop in reverse order: SIGTERM, then SIGKILL after the grace time.
+    eprintln!("[ap-launch] stopping");
+    for &i in order.iter().rev() {
+        let State::Running { pid, .. } = l.services[i].state else {
+            l.services[i].state = State::Stopped;
+            continue;
+        };
+        let group = Pid::from_raw(i32::try_from(pid).unwrap_or(i32::MAX));
+        let _ = killpg(group, Signal::SIGTERM);
+        let deadline = Instant::now() + grace;
+        while matches!(l.services[i].state, State::Running { .. }) {
+            let left = deadline.saturating_duration_since(Instant::now());
+            match exits_rx.recv_timeout(left) {
+                Ok(exit) => l.on_exit(exit, true),
+                Err(_) => {
+                    eprintln!(
+                        "[ap-launch] {} ignored SIGTERM for {} s: SIGKILL",
+                        l.services[i].spec.name,
+                        grace.as_secs_f64()
+                    );
+                    let _ = killpg(group, Signal::SIGKILL);
+                    if let Ok(exit) = exits_rx.recv_timeout(Duration::from_secs(2)) {
+                        l.on_exit(exit, true);
+                    }
+                    l.services[i].state = State::Stopped;
+                }
+            }
+        }
+    }
+    drop(guard);
+    janitor(&l.domain);
+    eprintln!("[ap-launch] stopped");
+    Ok(())
+}
