@@ -287,3 +287,102 @@ pub fn robot_services(d: &OwnedDomain) -> (Node<Ipc>, ipc_types::channel::Create
     let created = ipc_types::channel::create_robot(&node, &names).expect("services");
     (node, created, names)
 }
+
+/// A robot started by the real `ap-launch`, with a base pool and executor; its stderr lines.
+#[derive(Debug)]
+pub struct Launched {
+    pub child: Child,
+    pub lines: std::sync::mpsc::Receiver<String>,
+    pub prefix: String,
+    pub domain_root: std::path::PathBuf,
+}
+
+impl Drop for Launched {
+    fn drop(&mut self) {
+        // A graceful stop, so the launcher stops its children; SIGKILL only if it hangs.
+        if let Ok(pid) = i32::try_from(self.child.id()) {
+            let _ = nix::sys::signal::kill(
+                nix::unistd::Pid::from_raw(pid),
+                nix::sys::signal::Signal::SIGTERM,
+            );
+        }
+        let deadline = std::time::Instant::now() + Duration::from_secs(10);
+        while std::time::Instant::now() < deadline {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Launched {
+    /// Starts `ap-launch` on a configuration written under `root`, Tasks from `lib`.
+    pub fn start(root: &Path, lib: &Path, tag: &str) -> Self {
+        use std::io::{BufRead, BufReader};
+        let prefix = format!("ap_{tag}_{}", std::process::id());
+        let domain_root = root.join("domain");
+        let config = format!(
+            "robot = \"test\"\n[domain]\nprefix = \"{prefix}\"\nroot = \"{}\"\n[paths]\nlibrary = [\"{}\"]\nstate = \"{}\"\n\n\
+             [[service]]\nname = \"executor-base\"\nprogram = \"executor\"\nargs = [\"--resource\", \"base\"]\nrestart = \"always\"\n\n\
+             [[service]]\nname = \"pool-base\"\nprogram = \"action-pool\"\nargs = [\"--resource\", \"base\"]\nafter = [\"executor-base\"]\n\
+             restart = \"always\"\nlibrary = true\nstate = true\n",
+            domain_root.display(),
+            lib.display(),
+            root.join("state").display()
+        );
+        let path = root.join("robot.toml");
+        std::fs::write(&path, config).expect("config");
+        let mut child = Command::new(crate::binary("ap-launch"))
+            .arg(&path)
+            .stderr(Stdio::piped())
+            .stdin(Stdio::null())
+            .spawn()
+            .expect("ap-launch");
+        let (tx, lines) = std::sync::mpsc::channel();
+        let stderr = child.stderr.take().expect("stderr");
+        std::thread::spawn(move || {
+            for l in BufReader::new(stderr).lines().map_while(Result::ok) {
+                eprintln!("{l}");
+                let _ = tx.send(l);
+            }
+        });
+        Self {
+            child,
+            lines,
+            prefix,
+            domain_root,
+        }
+    }
+
+    /// Waits for a launcher line that contains `what`; returns it.
+    pub fn line_with(&self, what: &str) -> String {
+        let deadline = std::time::Instant::now() + Duration::from_secs(30);
+        while let Ok(l) = self
+            .lines
+            .recv_timeout(deadline.saturating_duration_since(std::time::Instant::now()))
+        {
+            if l.contains(what) {
+                return l;
+            }
+        }
+        panic!("the launcher never said `{what}`")
+    }
+
+    /// Runs `apctl` against this robot.
+    pub fn apctl(&self, args: &[&str]) -> std::process::Output {
+        let root = self.domain_root.to_str().expect("utf-8 path").to_string();
+        let mut all = vec![
+            "--robot",
+            "test",
+            "--domain",
+            &self.prefix,
+            "--domain-root",
+            &root,
+        ];
+        all.extend_from_slice(args);
+        crate::run("apctl", &all)
+    }
+}

@@ -2,29 +2,15 @@
 //! one killed with SIGKILL (which resumes its Tasks), and on SIGTERM stops them all in reverse order
 //! and leaves no shared memory behind.
 
-use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
-use std::sync::mpsc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use e2e::standin::write_visit_library;
+use e2e::standin::{Launched, write_visit_library};
 use iceoryx2::prelude::*;
 use ipc_types::Resource;
 use ipc_types::channel::{Ipc, Receiver, Sender};
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolReply, PoolStatus};
 use ipc_types::services::ServiceNames;
 use ipc_types::{Name, ReplyStatus};
-
-/// Waits for a launcher line that contains `what`; returns it.
-fn line_with(rx: &mpsc::Receiver<String>, what: &str) -> String {
-    let deadline = Instant::now() + Duration::from_secs(30);
-    while let Ok(l) = rx.recv_timeout(deadline.saturating_duration_since(Instant::now())) {
-        if l.contains(what) {
-            return l;
-        }
-    }
-    panic!("the launcher never said `{what}`")
-}
 
 fn pid_in(line: &str) -> i32 {
     line.split("(pid ")
@@ -39,54 +25,9 @@ fn the_launcher_starts_restarts_and_stops_the_robot() {
     let root = tempfile::tempdir().expect("tmp");
     let lib = root.path().join("lib");
     write_visit_library(&lib);
-    let prefix = format!("ap_launch_{}", std::process::id());
-    let domain_root = root.path().join("domain");
-    let config = format!(
-        r#"robot = "test"
-[domain]
-prefix = "{prefix}"
-root = "{root}"
-[paths]
-library = ["{lib}"]
-state = "{state}"
-
-[[service]]
-name = "executor-base"
-program = "executor"
-args = ["--resource", "base"]
-restart = "always"
-
-[[service]]
-name = "pool-base"
-program = "action-pool"
-args = ["--resource", "base"]
-after = ["executor-base"]
-restart = "always"
-library = true
-state = true
-"#,
-        root = domain_root.display(),
-        lib = lib.display(),
-        state = root.path().join("state").display()
-    );
-    let path = root.path().join("test.toml");
-    std::fs::write(&path, config).expect("config");
-
-    let mut launcher = Command::new(e2e::binary("ap-launch"))
-        .arg(&path)
-        .stderr(Stdio::piped())
-        .stdin(Stdio::null())
-        .spawn()
-        .expect("ap-launch");
-    let (tx, rx) = mpsc::channel();
-    let stderr = launcher.stderr.take().expect("stderr");
-    std::thread::spawn(move || {
-        for l in BufReader::new(stderr).lines().map_while(Result::ok) {
-            eprintln!("{l}");
-            let _ = tx.send(l);
-        }
-    });
-    let first = pid_in(&line_with(&rx, "pool-base          running"));
+    let robot = Launched::start(root.path(), &lib, "launch");
+    let (prefix, domain_root) = (robot.prefix.clone(), robot.domain_root.clone());
+    let first = pid_in(&robot.line_with("pool-base          running"));
 
     // The robot's services exist: a Task goes in.
     let config = ipc_types::domain::config(&prefix, &domain_root.canonicalize().expect("root"))
@@ -131,8 +72,8 @@ state = true
         nix::sys::signal::Signal::SIGKILL,
     )
     .expect("kill");
-    line_with(&rx, "pool-base exited");
-    let second = pid_in(&line_with(&rx, "pool-base          running"));
+    robot.line_with("pool-base exited");
+    let second = pid_in(&robot.line_with("pool-base          running"));
     assert_ne!(first, second);
     assert!(
         status
@@ -143,15 +84,15 @@ state = true
 
     // SIGTERM: everything stops, in reverse order.
     nix::sys::signal::kill(
-        nix::unistd::Pid::from_raw(i32::try_from(launcher.id()).expect("pid")),
+        nix::unistd::Pid::from_raw(i32::try_from(robot.child.id()).expect("pid")),
         nix::sys::signal::Signal::SIGTERM,
     )
     .expect("term");
-    let pool_stop = line_with(&rx, "pool-base exited");
-    let exec_stop = line_with(&rx, "executor-base exited");
+    let pool_stop = robot.line_with("pool-base exited");
+    let exec_stop = robot.line_with("executor-base exited");
     assert!(pool_stop.contains("exit status: 0") && exec_stop.contains("exit status: 0"));
-    line_with(&rx, "[ap-launch] stopped");
-    assert!(launcher.wait().expect("launcher").success());
+    robot.line_with("[ap-launch] stopped");
+    drop(robot);
     drop((commands, replies, status, node));
     let _ = ipc_types::domain::remove_leftovers(&prefix);
     let left: Vec<String> = std::fs::read_dir("/dev/shm")

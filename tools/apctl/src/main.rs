@@ -4,7 +4,9 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-use apctl::{connect, el, pool, validate};
+use apctl::{command, connect, el, pool, validate};
+use ipc_types::Resource;
+use ipc_types::pool::PoolCommandKind;
 
 /// Command and inspect an ActionPool robot.
 #[derive(Debug, Parser)]
@@ -26,6 +28,21 @@ enum Cmd {
     /// Inspect the Event Listeners.
     #[command(subcommand)]
     El(el::ElCmd),
+    /// Add, list, pause, resume and remove Tasks.
+    #[command(subcommand)]
+    Task(command::TaskCmd),
+    /// Add and remove Actions.
+    #[command(subcommand)]
+    Action(command::ActionCmd),
+    /// Pause or resume the whole robot (every pool).
+    #[command(subcommand)]
+    Robot(RobotCmd),
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum RobotCmd {
+    Pause,
+    Resume,
 }
 
 fn main() -> ExitCode {
@@ -44,5 +61,21 @@ fn run() -> anyhow::Result<ExitCode> {
         Cmd::Validate(args) => validate::run(args),
         Cmd::Pool(cmd) => pool::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
         Cmd::El(cmd) => el::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
+        Cmd::Task(cmd) => command::task(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
+        Cmd::Action(cmd) => command::action(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
+        Cmd::Robot(RobotCmd::Pause) => command::pause(
+            &cli.robot,
+            &Resource::ALL,
+            PoolCommandKind::PauseRobot,
+            "paused",
+        )
+        .map(|()| ExitCode::SUCCESS),
+        Cmd::Robot(RobotCmd::Resume) => command::pause(
+            &cli.robot,
+            &Resource::ALL,
+            PoolCommandKind::ResumeRobot,
+            "resumed",
+        )
+        .map(|()| ExitCode::SUCCESS),
     }
 }

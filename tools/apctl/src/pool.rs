@@ -22,6 +22,16 @@ pub enum PoolCmd {
         #[arg(long, default_value_t = 1)]
         last: usize,
     },
+    /// Stop selecting and pause the running Action's aPlan (§5.7.2).
+    Pause(Which),
+    Resume(Which),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct Which {
+    /// The pool: base or ptu.
+    #[arg(long, default_value = "base", value_parser = parse_resource)]
+    pub pool: Resource,
 }
 
 #[derive(Debug, clap::Args)]
@@ -59,6 +69,25 @@ pub fn fetch(robot: &Robot, pool: Resource, timeout: Duration) -> anyhow::Result
 }
 
 pub fn run(args: &RobotArgs, cmd: &PoolCmd) -> anyhow::Result<()> {
+    match cmd {
+        PoolCmd::Pause(w) => {
+            return crate::command::pause(
+                args,
+                &[w.pool],
+                ipc_types::pool::PoolCommandKind::PausePool,
+                "paused",
+            );
+        }
+        PoolCmd::Resume(w) => {
+            return crate::command::pause(
+                args,
+                &[w.pool],
+                ipc_types::pool::PoolCommandKind::ResumePool,
+                "resumed",
+            );
+        }
+        _ => {}
+    }
     let robot = Robot::connect(args)?;
     match cmd {
         PoolCmd::Status(show) => {
@@ -123,6 +152,7 @@ pub fn run(args: &RobotArgs, cmd: &PoolCmd) -> anyhow::Result<()> {
                 print!("{}", e.render());
             }
         }
+        PoolCmd::Pause(_) | PoolCmd::Resume(_) => {}
     }
     Ok(())
 }

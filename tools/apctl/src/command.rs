@@ -1,0 +1,230 @@
+//! Commanding a pool (thesis §5.7): add, pause, resume and remove Tasks and Actions, pause and
+//! resume a pool or the whole robot. Each command carries an id; the pool answers once its new
+//! state is on disk.
+
+use std::time::Duration;
+
+use anyhow::{anyhow, bail};
+use iceoryx2_bb_container::vector::Vector;
+use ipc_types::channel::{Receiver, Sender};
+use ipc_types::pool::{ParamArg, PoolCommand, PoolCommandKind, PoolReply, TargetArg};
+use ipc_types::{Name, ReplyStatus, Resource};
+
+use crate::connect::{Robot, RobotArgs, parse_resource};
+
+#[derive(Debug, clap::Subcommand)]
+pub enum TaskCmd {
+    /// Add a Task file from the pool's library (several instances with --instances).
+    Add {
+        file: String,
+        #[command(flatten)]
+        opts: AddOpts,
+        #[arg(long, default_value_t = 1)]
+        instances: u32,
+        /// A Target's world-model object: NAME=ID (repeatable).
+        #[arg(long = "target", value_parser = parse_target)]
+        targets: Vec<(String, u64)>,
+    },
+    /// The pool's Tasks (as `apctl pool status`).
+    List {
+        #[arg(long, default_value = "base", value_parser = parse_resource)]
+        pool: Resource,
+        #[arg(long)]
+        json: bool,
+    },
+    Pause(Id),
+    Resume(Id),
+    Remove(Id),
+}
+
+#[derive(Debug, clap::Subcommand)]
+pub enum ActionCmd {
+    /// Add an Action file: to a Task (--task), or in a placeholder Task of its own.
+    Add {
+        file: String,
+        #[command(flatten)]
+        opts: AddOpts,
+        #[arg(long)]
+        task: Option<u64>,
+    },
+    Remove(Id),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct AddOpts {
+    #[arg(long, default_value = "base", value_parser = parse_resource)]
+    pub pool: Resource,
+    /// Overrides the file's priority.
+    #[arg(long)]
+    pub priority: Option<f64>,
+    /// A parameter value: NAME=VALUE (repeatable); overrides the files' values.
+    #[arg(long = "param", value_parser = parse_param)]
+    pub params: Vec<(String, String)>,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct Id {
+    pub id: u64,
+    #[arg(long, default_value = "base", value_parser = parse_resource)]
+    pub pool: Resource,
+}
+
+fn parse_param(s: &str) -> Result<(String, String), String> {
+    s.split_once('=')
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .ok_or_else(|| format!("`{s}` is not NAME=VALUE"))
+}
+
+fn parse_target(s: &str) -> Result<(String, u64), String> {
+    let (k, v) = s
+        .split_once('=')
+        .ok_or_else(|| format!("`{s}` is not NAME=ID"))?;
+    let id = v
+        .parse()
+        .map_err(|_| format!("`{v}` is not an object id"))?;
+    Ok((k.to_string(), id))
+}
+
+/// Sends one command and waits for its reply.
+pub fn send(robot: &Robot, pool: Resource, mut cmd: PoolCommand) -> anyhow::Result<PoolReply> {
+    let what = format!("the {} pool", pool.as_str());
+    let tx: Sender<PoolCommand> = Sender::open(&robot.node, &robot.names.pool_command(pool))
+        .map_err(|e| anyhow!("{}: {e}", robot.not_running(&what)))?;
+    let rx: Receiver<PoolReply> = Receiver::open(&robot.node, &robot.names.pool_reply(pool))
+        .map_err(|e| anyhow!("{}: {e}", robot.not_running(&what)))?;
+    let sender = format!("apctl-{}", std::process::id());
+    cmd.sender = Name::new(&sender);
+    cmd.id = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(1, |d| d.as_nanos() as u64);
+    if tx.send(cmd.clone())? == 0 {
+        bail!(
+            "{} (nobody receives its commands)",
+            robot.not_running(&what)
+        );
+    }
+    let mut reply = None;
+    rx.wait_until(Duration::from_secs(10), |r| {
+        if r.id == cmd.id && r.sender.as_str() == sender {
+            reply = Some(r.clone());
+        }
+        reply.is_some()
+    })?;
+    reply.ok_or_else(|| anyhow!("{} did not answer within 10 s", what))
+}
+
+fn base(kind: PoolCommandKind) -> PoolCommand {
+    PoolCommand {
+        kind,
+        instances: 1,
+        ..Default::default()
+    }
+}
+
+fn with_opts(mut cmd: PoolCommand, file: &str, o: &AddOpts) -> anyhow::Result<PoolCommand> {
+    cmd.file = file.into();
+    if let Some(p) = o.priority {
+        cmd.priority = p;
+        cmd.has_priority = true;
+    }
+    for (k, v) in &o.params {
+        cmd.params
+            .push(ParamArg {
+                name: Name::new(k),
+                value: v.as_str().into(),
+            })
+            .map_err(|_| anyhow!("at most {} parameters", ipc_types::pool::MAX_PARAMS))?;
+    }
+    Ok(cmd)
+}
+
+fn report(r: &PoolReply, done: &str) -> anyhow::Result<()> {
+    match r.status {
+        ReplyStatus::Ok | ReplyStatus::Duplicate => {
+            let ids: Vec<String> = r.task_ids.iter().map(u64::to_string).collect();
+            if ids.is_empty() {
+                println!("{done}");
+            } else {
+                println!("{done}: {}", ids.join(", "));
+            }
+            Ok(())
+        }
+        ReplyStatus::Rejected => bail!("refused: {}", r.message),
+    }
+}
+
+pub fn task(args: &RobotArgs, cmd: &TaskCmd) -> anyhow::Result<()> {
+    if let TaskCmd::List { pool, json } = cmd {
+        return crate::pool::run(
+            args,
+            &crate::pool::PoolCmd::Status(crate::pool::Show {
+                pool: *pool,
+                json: *json,
+            }),
+        );
+    }
+    let robot = Robot::connect(args)?;
+    match cmd {
+        TaskCmd::Add {
+            file,
+            opts,
+            instances,
+            targets,
+        } => {
+            let mut c = with_opts(base(PoolCommandKind::AddTask), file, opts)?;
+            c.instances = (*instances).max(1);
+            for (name, object) in targets {
+                c.targets
+                    .push(TargetArg {
+                        name: Name::new(name),
+                        object: *object,
+                    })
+                    .map_err(|_| anyhow!("at most {} targets", ipc_types::pool::MAX_TARGETS))?;
+            }
+            report(&send(&robot, opts.pool, c)?, "added Task")
+        }
+        TaskCmd::Pause(id) => task_op(&robot, id, PoolCommandKind::PauseTask, "paused Task"),
+        TaskCmd::Resume(id) => task_op(&robot, id, PoolCommandKind::ResumeTask, "resumed Task"),
+        TaskCmd::Remove(id) => task_op(&robot, id, PoolCommandKind::RemoveTask, "removed Task"),
+        TaskCmd::List { .. } => Ok(()),
+    }
+}
+
+fn task_op(robot: &Robot, id: &Id, kind: PoolCommandKind, done: &str) -> anyhow::Result<()> {
+    let mut c = base(kind);
+    c.task_id = id.id;
+    report(&send(robot, id.pool, c)?, done)
+}
+
+pub fn action(args: &RobotArgs, cmd: &ActionCmd) -> anyhow::Result<()> {
+    let robot = Robot::connect(args)?;
+    match cmd {
+        ActionCmd::Add { file, opts, task } => {
+            let mut c = with_opts(base(PoolCommandKind::AddAction), file, opts)?;
+            c.task_id = task.unwrap_or(0);
+            report(&send(&robot, opts.pool, c)?, "added Action")
+        }
+        ActionCmd::Remove(id) => {
+            let mut c = base(PoolCommandKind::RemoveAction);
+            c.action_id = id.id;
+            report(&send(&robot, id.pool, c)?, "removed Action")
+        }
+    }
+}
+
+/// `apctl pool pause|resume` and `apctl robot pause|resume`.
+pub fn pause(
+    args: &RobotArgs,
+    pools: &[Resource],
+    kind: PoolCommandKind,
+    done: &str,
+) -> anyhow::Result<()> {
+    let robot = Robot::connect(args)?;
+    for p in pools {
+        report(
+            &send(&robot, *p, base(kind))?,
+            &format!("{done} {}", p.as_str()),
+        )?;
+    }
+    Ok(())
+}
