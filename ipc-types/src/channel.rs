@@ -173,6 +173,31 @@ fn open_event(node: &Node<Ipc>, name: &str) -> Result<PortFactoryEvent, ChannelE
 
 type PortFactoryEvent = iceoryx2::service::port_factory::event::PortFactory<Ipc>;
 
+/// Drains with `look` until it finds what it waits for or `timeout` passes, sleeping on the
+/// listener between looks (for tests and tools; services wait in a WaitSet).
+fn wait_loop(
+    listener: &Listener<Ipc>,
+    name: &str,
+    timeout: std::time::Duration,
+    mut look: impl FnMut() -> Result<bool, ChannelError>,
+) -> Result<bool, ChannelError> {
+    let deadline = std::time::Instant::now() + timeout;
+    loop {
+        if look()? {
+            return Ok(true);
+        }
+        let left = deadline.saturating_duration_since(std::time::Instant::now());
+        if left.is_zero() {
+            return Ok(false);
+        }
+        // A late subscriber's history arrives without a notification: look again at least
+        // every HISTORY_RECHECK.
+        listener
+            .timed_wait(|_| {}, left.min(HISTORY_RECHECK))
+            .map_err(|e| err(name, e))?;
+    }
+}
+
 /// Sends fixed-size payloads and wakes the receivers.
 #[derive(Debug)]
 pub struct Sender<T: ZeroCopySend + Debug + 'static> {
@@ -276,23 +301,11 @@ impl<T: ZeroCopySend + Debug + 'static> Receiver<T> {
         timeout: std::time::Duration,
         mut f: impl FnMut(&T) -> bool,
     ) -> Result<bool, ChannelError> {
-        let deadline = std::time::Instant::now() + timeout;
-        loop {
+        wait_loop(&self.listener, &self.name, timeout, || {
             let mut found = false;
             self.drain(|v| found |= f(v))?;
-            if found {
-                return Ok(true);
-            }
-            let left = deadline.saturating_duration_since(std::time::Instant::now());
-            if left.is_zero() {
-                return Ok(false);
-            }
-            // A late subscriber's history arrives without a notification: look again at least
-            // every HISTORY_RECHECK.
-            self.listener
-                .timed_wait(|_| {}, left.min(HISTORY_RECHECK))
-                .map_err(|e| err(&self.name, e))?;
-        }
+            Ok(found)
+        })
     }
 
     /// Hands the oldest waiting sample, if any, to `f` in place; no wake-ups are consumed (for
@@ -429,23 +442,11 @@ impl<H: ZeroCopySend + Debug + 'static, E: ZeroCopySend + Debug + 'static> Slice
         timeout: std::time::Duration,
         mut f: impl FnMut(&H, &[E]) -> bool,
     ) -> Result<bool, ChannelError> {
-        let deadline = std::time::Instant::now() + timeout;
-        loop {
+        wait_loop(&self.listener, &self.name, timeout, || {
             let mut found = false;
             self.drain(|h, b| found |= f(h, b))?;
-            if found {
-                return Ok(true);
-            }
-            let left = deadline.saturating_duration_since(std::time::Instant::now());
-            if left.is_zero() {
-                return Ok(false);
-            }
-            // A late subscriber's history arrives without a notification: look again at least
-            // every HISTORY_RECHECK.
-            self.listener
-                .timed_wait(|_| {}, left.min(HISTORY_RECHECK))
-                .map_err(|e| err(&self.name, e))?;
-        }
+            Ok(found)
+        })
     }
 
     /// Like [`Receiver::try_receive`].

@@ -1615,24 +1615,37 @@ impl ActionPool {
             .collect()
     }
 
-    fn enter_el_start(&mut self, now: f64, out: &mut Vec<Output>) {
-        self.set_stage(Stage::ElStart, now);
-        let Some(r) = &self.running else { return };
-        let id = r.action;
-        let Some(a) = self.actions.get(&id) else {
-            return;
+    /// Sends the running Action's EL interactions of `phase`; false when it has none.
+    fn send_el_ops(&mut self, phase: ElPhase, out: &mut Vec<Output>) -> bool {
+        let Some(id) = self.running.as_ref().map(|r| r.action) else {
+            return false;
         };
-        if a.def.el_start.is_empty() {
-            self.el_start_finished(now, out);
-            return;
+        let Some(a) = self.actions.get(&id) else {
+            return false;
+        };
+        let ops = match phase {
+            ElPhase::Start => &a.def.el_start,
+            ElPhase::Final => &a.def.el_final,
+            ElPhase::Reverse => return false,
+        };
+        if ops.is_empty() {
+            return false;
         }
-        let ops = self.resolve_el_ops(id, &a.def.el_start);
+        let ops = self.resolve_el_ops(id, ops);
         out.push(Output::ElOps {
             action: id,
             task: a.task,
-            phase: ElPhase::Start,
+            phase,
             ops,
         });
+        true
+    }
+
+    fn enter_el_start(&mut self, now: f64, out: &mut Vec<Output>) {
+        self.set_stage(Stage::ElStart, now);
+        if !self.send_el_ops(ElPhase::Start, out) {
+            self.el_start_finished(now, out);
+        }
     }
 
     fn on_el_ops_done(&mut self, action: ActionId, now: f64, out: &mut Vec<Output>) {
@@ -1791,22 +1804,9 @@ impl ActionPool {
 
     fn enter_el_final(&mut self, now: f64, out: &mut Vec<Output>) {
         self.set_stage(Stage::ElFinal, now);
-        let Some(r) = &self.running else { return };
-        let id = r.action;
-        let Some(a) = self.actions.get(&id) else {
-            return;
-        };
-        if a.def.el_final.is_empty() {
+        if !self.send_el_ops(ElPhase::Final, out) {
             self.finish_executed(now, out);
-            return;
         }
-        let ops = self.resolve_el_ops(id, &a.def.el_final);
-        out.push(Output::ElOps {
-            action: id,
-            task: a.task,
-            phase: ElPhase::Final,
-            ops,
-        });
     }
 
     /// The Action was executed: it leaves the pool with its alternatives (§5.6 or-groups).
