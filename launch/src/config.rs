@@ -92,7 +92,7 @@ fn default_grace() -> f64 {
 }
 
 /// Programs a configuration may start.
-pub const PROGRAMS: &[&str] = &["action-pool", "executor", "event-listener"];
+pub const PROGRAMS: &[&str] = &["action-pool", "executor", "event-listener", "world-model"];
 
 /// Every problem of a configuration, as `file:line:col: message`.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

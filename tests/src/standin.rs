@@ -90,6 +90,36 @@ pub fn spawn_event_listener(d: &OwnedDomain, lib: &Path) -> Pool {
     )
 }
 
+/// Starts the `world-model` in the domain with its database at `db`.
+pub fn spawn_world_model(d: &OwnedDomain, db: &Path) -> Pool {
+    Pool(
+        Command::new(crate::binary("world-model"))
+            .args(["--robot", "test", "--domain", &d.prefix])
+            .arg("--domain-root")
+            .arg(&d.root)
+            .arg("--db")
+            .arg(db)
+            .stdin(Stdio::null())
+            .spawn()
+            .expect("spawn world-model"),
+    )
+}
+
+/// Runs `apctl` against the test robot in `d`.
+pub fn apctl_in(d: &OwnedDomain, args: &[&str]) -> std::process::Output {
+    let root = d.root.to_str().expect("utf-8 path").to_string();
+    let mut all = vec![
+        "--robot",
+        "test",
+        "--domain",
+        &d.prefix,
+        "--domain-root",
+        &root,
+    ];
+    all.extend_from_slice(args);
+    crate::run("apctl", &all)
+}
+
 /// Starts an `action-pool --resource base` in the domain.
 pub fn spawn_pool(d: &OwnedDomain, state: &Path, lib: &Path) -> Pool {
     Pool(

@@ -6,3 +6,4 @@ pub mod connect;
 pub mod el;
 pub mod pool;
 pub mod validate;
+pub mod world;

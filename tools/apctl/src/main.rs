@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-use apctl::{command, connect, el, pool, validate};
+use apctl::{command, connect, el, pool, validate, world};
 use ipc_types::Resource;
 use ipc_types::pool::PoolCommandKind;
 
@@ -28,6 +28,9 @@ enum Cmd {
     /// Inspect the Event Listeners.
     #[command(subcommand)]
     El(el::ElCmd),
+    /// View and edit the world model.
+    #[command(subcommand)]
+    World(world::WorldCmd),
     /// Add, list, pause, resume and remove Tasks.
     #[command(subcommand)]
     Task(command::TaskCmd),
@@ -61,6 +64,7 @@ fn run() -> anyhow::Result<ExitCode> {
         Cmd::Validate(args) => validate::run(args),
         Cmd::Pool(cmd) => pool::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
         Cmd::El(cmd) => el::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
+        Cmd::World(cmd) => world::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
         Cmd::Task(cmd) => command::task(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
         Cmd::Action(cmd) => command::action(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
         Cmd::Robot(RobotCmd::Pause) => command::pause(

@@ -1,0 +1,156 @@
+//! `world-model`: the robot's world model as its own process (thesis §5.4). Perception agents post
+//! observations, people and uTasks edit; every change is stored in SQLite, announced, and the
+//! whole model published in shared memory as a `[WmObject]` slice.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, bail};
+use clap::Parser;
+use iceoryx2::prelude::*;
+use iceoryx2::waitset::WaitSetRunResult;
+use ipc_types::channel::{Ipc, Receiver, Sender, SliceSender};
+use ipc_types::services::ServiceNames;
+use ipc_types::world::{
+    WmChange, WmChangeKind, WmCommand, WmObject, WmObservation, WmReply, WmSnapshotHeader,
+};
+use ipc_types::{Message, ReplyStatus, Stamp};
+use world_model::model::{Change, WorldModel};
+use world_model::store::Store;
+
+#[derive(Debug, Parser)]
+#[command(name = "world-model", version, about)]
+struct Args {
+    #[arg(long, default_value = "rolloottori")]
+    robot: String,
+    #[arg(long, default_value = "actionpool")]
+    domain: String,
+    #[arg(long, default_value = "/tmp/actionpool")]
+    domain_root: PathBuf,
+    /// The SQLite database (created if missing).
+    #[arg(long, default_value = "/tmp/actionpool/world.db")]
+    db: PathBuf,
+}
+
+/// Late readers get the latest snapshot at least this often.
+const REFRESH: Duration = Duration::from_secs(1);
+
+fn main() -> ExitCode {
+    match run(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("world-model: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(a: Args) -> anyhow::Result<()> {
+    let config = ipc_types::domain::config(&a.domain, &a.domain_root)?;
+    let names = ServiceNames::new(&a.robot)?;
+    let node = NodeBuilder::new()
+        .name(&NodeName::new("world-model").context("node name")?)
+        .config(&config)
+        .create::<Ipc>()
+        .context("creating the iceoryx2 node")?;
+    if let Some(dir) = a.db.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let store = Store::open(&a.db)?;
+    let mut model = WorldModel::from_objects(store.load()?);
+    eprintln!(
+        "world-model: {} object(s) from {}",
+        model.objects().count(),
+        a.db.display()
+    );
+    let observations: Receiver<WmObservation> = Receiver::open(&node, &names.wm_observation())?;
+    let commands: Receiver<WmCommand> = Receiver::open(&node, &names.wm_command())?;
+    let replies: Sender<WmReply> = Sender::open(&node, &names.wm_reply())?;
+    let changes: Sender<WmChange> = Sender::open(&node, &names.wm_change())?;
+    let snapshot: SliceSender<WmSnapshotHeader, WmObject> =
+        SliceSender::open(&node, &names.wm_snapshot(), 256)?;
+    let started = Instant::now();
+    let stamp = || Stamp {
+        nanos: u64::try_from(started.elapsed().as_nanos()).unwrap_or(u64::MAX),
+    };
+    let publish = |model: &WorldModel| -> anyhow::Result<()> {
+        let objects: Vec<WmObject> = model.objects().copied().collect();
+        snapshot.send(
+            WmSnapshotHeader {
+                stamp: stamp(),
+                seq: model.seq(),
+                count: objects.len() as u64,
+            },
+            &objects,
+        )?;
+        Ok(())
+    };
+    publish(&model)?;
+
+    let waitset = WaitSetBuilder::new().create::<Ipc>()?;
+    let g_obs = waitset.attach_notification(observations.listener())?;
+    let g_cmd = waitset.attach_notification(commands.listener())?;
+    loop {
+        let mut obs = Vec::new();
+        let mut cmds = Vec::new();
+        let result = waitset.wait_and_process_once_with_timeout(
+            |id| {
+                if id.has_event_from(&g_obs) {
+                    let _ = observations.drain(|o| obs.push(*o));
+                }
+                if id.has_event_from(&g_cmd) {
+                    let _ = commands.drain(|c| cmds.push(*c));
+                }
+                CallbackProgression::Continue
+            },
+            REFRESH,
+        );
+        match result {
+            Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => break,
+            Ok(_) => {}
+            Err(e) => bail!("WaitSet: {e:?}"),
+        }
+        let mut changed: Vec<Change> = obs.iter().map(|o| model.observe(o)).collect();
+        for c in &cmds {
+            match model.edit(c, stamp()) {
+                Ok(change) => {
+                    changed.push(change);
+                    replies.send(WmReply {
+                        id: c.id,
+                        status: ReplyStatus::Ok,
+                        object: change.object,
+                        ..Default::default()
+                    })?;
+                }
+                Err(e) => {
+                    replies.send(WmReply {
+                        id: c.id,
+                        status: ReplyStatus::Rejected,
+                        object: c.object.id,
+                        message: Message::new(&e.to_string()),
+                    })?;
+                }
+            }
+        }
+        for c in &changed {
+            match (c.kind, model.get(c.object)) {
+                (WmChangeKind::Removed, _) => store.remove(c.object)?,
+                (_, Some(o)) => store.save(o)?,
+                (_, None) => {}
+            }
+            changes.send(WmChange {
+                stamp: stamp(),
+                seq: model.seq(),
+                object: c.object,
+                kind: c.kind,
+            })?;
+        }
+        if !changed.is_empty() {
+            publish(&model)?;
+        }
+        snapshot.refresh()?;
+    }
+    eprintln!("world-model: stopped");
+    Ok(())
+}

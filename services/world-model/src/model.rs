@@ -1,0 +1,398 @@
+//! The world model (thesis §5.4, appendix A) as a state machine with no IO: objects with the
+//! attributes of Table A.2, edits by people and uTasks, and observations from perception agents
+//! fused by their uncertainty — each coordinate a Gaussian update, existence a Bayesian one — not
+//! overwritten. Ids 0 (the world) and 1 (the robot) are reserved.
+
+use std::collections::BTreeMap;
+
+use ipc_types::world::{
+    Gaussian, ROBOT, WORLD, WmChangeKind, WmCommand, WmCommandKind, WmObject, WmObservation, fields,
+};
+use ipc_types::{Name, Stamp};
+
+/// How far [m] an observation without an object id may lie from an object of its kind to be
+/// taken for it.
+pub const ASSOCIATION_GATE: f64 = 1.0;
+/// Variance given to a place nobody said anything about (Table A.2's default 99.9).
+pub const UNKNOWN_VARIANCE: f64 = 99.9;
+
+/// Why an edit was refused; nothing changed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum EditError {
+    #[error("object {0} does not exist")]
+    NoSuchObject(u64),
+    #[error("object {0} is reserved (0 = world, 1 = robot) and cannot be removed")]
+    Reserved(u64),
+    #[error("object {0} already exists")]
+    Exists(u64),
+    #[error("parent {0} does not exist")]
+    NoParent(u64),
+}
+
+/// One change, for the change notices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Change {
+    pub object: u64,
+    pub kind: WmChangeKind,
+}
+
+/// Fuses two estimates of one quantity (inverse-variance weighting).
+pub fn fuse(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    let (ma, va) = (a.0, a.1.max(1e-12));
+    let (mb, vb) = (b.0, b.1.max(1e-12));
+    let v = 1.0 / (1.0 / va + 1.0 / vb);
+    (v * (ma / va + mb / vb), v)
+}
+
+/// Bayes' rule for existence: prior `p`, an observation saying `e`.
+pub fn existence_update(p: f64, e: f64) -> f64 {
+    let (p, e) = (p.clamp(1e-6, 1.0 - 1e-6), e.clamp(1e-6, 1.0 - 1e-6));
+    p * e / (p * e + (1.0 - p) * (1.0 - e))
+}
+
+/// The default object of Table A.2.
+pub fn blank(id: u64, name: &str, kind: &str, parent: u64) -> WmObject {
+    WmObject {
+        id,
+        name: Name::new(name),
+        kind: Name::new(kind),
+        parent,
+        place_var: [UNKNOWN_VARIANCE; 6],
+        place_cov: [UNKNOWN_VARIANCE; 3],
+        size: Gaussian {
+            mean: 0.0,
+            var: 0.5,
+        },
+        weight: Gaussian {
+            mean: 99.9,
+            var: 1.0,
+        },
+        colour: Gaussian {
+            mean: 0.5,
+            var: 1.0,
+        },
+        existence: 0.95,
+        ..Default::default()
+    }
+}
+
+/// Every object the robot knows of.
+#[derive(Debug, Clone)]
+pub struct WorldModel {
+    objects: BTreeMap<u64, WmObject>,
+    next_id: u64,
+    seq: u64,
+}
+
+impl Default for WorldModel {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl WorldModel {
+    /// A model with only the world and the robot.
+    pub fn new() -> Self {
+        let mut objects = BTreeMap::new();
+        objects.insert(WORLD, blank(WORLD, "world", "world", WORLD));
+        let mut robot = blank(ROBOT, "robot", "robot", WORLD);
+        robot.place_var = [0.01; 6];
+        objects.insert(ROBOT, robot);
+        Self {
+            objects,
+            next_id: 2,
+            seq: 0,
+        }
+    }
+
+    /// A model holding `objects` (as loaded from storage); the reserved ones are added if missing.
+    pub fn from_objects(objects: impl IntoIterator<Item = WmObject>) -> Self {
+        let mut m = Self::new();
+        for o in objects {
+            m.next_id = m.next_id.max(o.id + 1);
+            m.objects.insert(o.id, o);
+        }
+        m
+    }
+
+    pub fn objects(&self) -> impl Iterator<Item = &WmObject> {
+        self.objects.values()
+    }
+
+    pub fn get(&self, id: u64) -> Option<&WmObject> {
+        self.objects.get(&id)
+    }
+
+    /// The sequence number of the latest change.
+    pub fn seq(&self) -> u64 {
+        self.seq
+    }
+
+    /// Objects of `kind` within `radius` of (x, y), nearest first.
+    pub fn near(&self, kind: Option<&str>, x: f64, y: f64, radius: f64) -> Vec<&WmObject> {
+        let mut v: Vec<(&WmObject, f64)> = self
+            .objects
+            .values()
+            .filter(|o| kind.is_none_or(|k| o.kind.as_str() == k))
+            .map(|o| (o, (o.place[0] - x).hypot(o.place[1] - y)))
+            .filter(|(_, d)| *d <= radius)
+            .collect();
+        v.sort_by(|a, b| a.1.total_cmp(&b.1));
+        v.into_iter().map(|(o, _)| o).collect()
+    }
+
+    fn changed(&mut self, object: u64, kind: WmChangeKind) -> Change {
+        self.seq += 1;
+        Change { object, kind }
+    }
+
+    /// Applies an edit (apctl world add / set / rm, or a uTask's).
+    pub fn edit(&mut self, cmd: &WmCommand, now: Stamp) -> Result<Change, EditError> {
+        let o = cmd.object;
+        match cmd.kind {
+            WmCommandKind::Add => {
+                let id = if o.id == 0 { self.next_id } else { o.id };
+                if self.objects.contains_key(&id) {
+                    return Err(EditError::Exists(id));
+                }
+                if !self.objects.contains_key(&o.parent) {
+                    return Err(EditError::NoParent(o.parent));
+                }
+                let mut obj = o;
+                obj.id = id;
+                if obj.time.nanos == 0 {
+                    obj.time = now;
+                }
+                if obj.name.is_empty() {
+                    obj.name = Name::new(&format!("object{id}"));
+                }
+                self.next_id = self.next_id.max(id + 1);
+                self.objects.insert(id, obj);
+                Ok(self.changed(id, WmChangeKind::Added))
+            }
+            WmCommandKind::Set => {
+                if cmd.fields & fields::PARENT != 0 && !self.objects.contains_key(&o.parent) {
+                    return Err(EditError::NoParent(o.parent));
+                }
+                let cur = self
+                    .objects
+                    .get_mut(&o.id)
+                    .ok_or(EditError::NoSuchObject(o.id))?;
+                let f = cmd.fields;
+                let set = |bit: u64| f & bit != 0;
+                if set(fields::NAME) {
+                    cur.name = o.name;
+                }
+                if set(fields::KIND) {
+                    cur.kind = o.kind;
+                }
+                if set(fields::PARENT) {
+                    cur.parent = o.parent;
+                }
+                if set(fields::PLACE) {
+                    cur.place = o.place;
+                    cur.place_var = o.place_var;
+                    cur.place_cov = o.place_cov;
+                }
+                if set(fields::SHAPE) {
+                    cur.shape = o.shape;
+                    cur.shape_ratio = o.shape_ratio;
+                }
+                if set(fields::SIZE) {
+                    cur.size = o.size;
+                }
+                if set(fields::WEIGHT) {
+                    cur.weight = o.weight;
+                }
+                if set(fields::COLOUR) {
+                    cur.colour = o.colour;
+                }
+                if set(fields::SPEED) {
+                    cur.speed = o.speed;
+                }
+                if set(fields::EXISTENCE) {
+                    cur.existence = o.existence;
+                }
+                if set(fields::ASSOCIATIONS) {
+                    cur.associations = o.associations;
+                }
+                if set(fields::TEXTURES) {
+                    cur.texture_front = o.texture_front;
+                    cur.texture_back = o.texture_back;
+                }
+                cur.time = now;
+                let id = o.id;
+                Ok(self.changed(id, WmChangeKind::Updated))
+            }
+            WmCommandKind::Remove => {
+                if o.id == WORLD || o.id == ROBOT {
+                    return Err(EditError::Reserved(o.id));
+                }
+                if self.objects.remove(&o.id).is_none() {
+                    return Err(EditError::NoSuchObject(o.id));
+                }
+                Ok(self.changed(o.id, WmChangeKind::Removed))
+            }
+        }
+    }
+
+    /// Fuses an observation into the object it is of: the one it names, else the nearest of its
+    /// kind within the gate, else a new object.
+    pub fn observe(&mut self, obs: &WmObservation) -> Change {
+        let target = if obs.object != 0 && self.objects.contains_key(&obs.object) {
+            Some(obs.object)
+        } else {
+            self.near(
+                Some(obs.kind.as_str()),
+                obs.place[0],
+                obs.place[1],
+                ASSOCIATION_GATE,
+            )
+            .first()
+            .map(|o| o.id)
+            .filter(|id| *id != WORLD)
+        };
+        match target {
+            Some(id) => {
+                let Some(cur) = self.objects.get_mut(&id) else {
+                    return Change {
+                        object: id,
+                        kind: WmChangeKind::Updated,
+                    };
+                };
+                for i in 0..6 {
+                    let (m, v) = fuse(
+                        (cur.place[i], cur.place_var[i]),
+                        (obs.place[i], obs.place_var[i]),
+                    );
+                    cur.place[i] = m;
+                    cur.place_var[i] = v;
+                }
+                if id == ROBOT {
+                    // The robot's own pose comes from odometry / localisation: the latest wins.
+                    cur.place = obs.place;
+                    cur.place_var = obs.place_var;
+                }
+                cur.speed = obs.speed;
+                if obs.size.var > 0.0 {
+                    let (m, v) = fuse((cur.size.mean, cur.size.var), (obs.size.mean, obs.size.var));
+                    cur.size = Gaussian { mean: m, var: v };
+                }
+                cur.existence = existence_update(cur.existence, obs.existence);
+                cur.time = obs.stamp;
+                self.changed(id, WmChangeKind::Updated)
+            }
+            None => {
+                let id = self.next_id;
+                self.next_id += 1;
+                let mut o = blank(
+                    id,
+                    if obs.name.is_empty() {
+                        obs.kind.as_str()
+                    } else {
+                        obs.name.as_str()
+                    },
+                    obs.kind.as_str(),
+                    WORLD,
+                );
+                o.place = obs.place;
+                o.place_var = obs.place_var;
+                o.speed = obs.speed;
+                o.size = obs.size;
+                o.existence = obs.existence;
+                o.time = obs.stamp;
+                self.objects.insert(id, o);
+                self.changed(id, WmChangeKind::Added)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn obs(kind: &str, x: f64, var: f64, existence: f64) -> WmObservation {
+        let mut o = WmObservation {
+            kind: Name::new(kind),
+            existence,
+            ..Default::default()
+        };
+        o.place[0] = x;
+        o.place_var = [var; 6];
+        o
+    }
+
+    /// §6.2.1: "the uncertainty of the numerical properties is modelled with the first and second
+    /// moments": two observations of one person fuse, the more certain one weighing more.
+    #[test]
+    fn observations_fuse_by_their_uncertainty_not_overwrite() {
+        let mut m = WorldModel::new();
+        let first = m.observe(&obs("human", 2.0, 1.0, 0.6));
+        assert_eq!(first.kind, WmChangeKind::Added);
+        let second = m.observe(&obs("human", 2.4, 0.25, 0.6));
+        assert_eq!(
+            (second.object, second.kind),
+            (first.object, WmChangeKind::Updated)
+        );
+        let h = m.get(first.object).expect("human");
+        assert!((h.place[0] - 2.32).abs() < 1e-9, "{}", h.place[0]);
+        assert!((h.place_var[0] - 0.2).abs() < 1e-9);
+        // Existence rises with agreeing evidence.
+        assert!(h.existence > 0.6);
+    }
+
+    #[test]
+    fn an_observation_beyond_the_gate_is_another_object() {
+        let mut m = WorldModel::new();
+        let a = m.observe(&obs("human", 2.0, 0.1, 0.7)).object;
+        let b = m.observe(&obs("human", 5.0, 0.1, 0.7)).object;
+        assert_ne!(a, b);
+        let c = m.observe(&obs("chair", 2.1, 0.1, 0.7)).object;
+        assert_ne!(a, c, "another kind is another object");
+    }
+
+    #[test]
+    fn reserved_objects_cannot_be_removed_and_edits_change_nothing_when_refused() {
+        let mut m = WorldModel::new();
+        let rm = |id| WmCommand {
+            kind: WmCommandKind::Remove,
+            object: WmObject {
+                id,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        assert_eq!(
+            m.edit(&rm(ROBOT), Stamp::default()),
+            Err(EditError::Reserved(ROBOT))
+        );
+        assert_eq!(
+            m.edit(&rm(77), Stamp::default()),
+            Err(EditError::NoSuchObject(77))
+        );
+        assert_eq!(m.objects().count(), 2);
+        assert_eq!(m.seq(), 0);
+    }
+
+    #[test]
+    fn queries_find_objects_by_kind_and_distance_nearest_first() {
+        let mut m = WorldModel::new();
+        m.observe(&obs("human", 3.0, 0.1, 0.9));
+        m.observe(&obs("human", 1.0, 0.1, 0.9));
+        m.observe(&obs("plant", 0.5, 0.1, 0.9));
+        let near: Vec<f64> = m
+            .near(Some("human"), 0.0, 0.0, 5.0)
+            .iter()
+            .map(|o| o.place[0])
+            .collect();
+        assert_eq!(near, [1.0, 3.0]);
+    }
+
+    #[test]
+    fn bayes_existence_falls_with_contrary_evidence() {
+        let p = existence_update(0.9, 0.2);
+        assert!(p < 0.9);
+        assert!((existence_update(0.5, 0.5) - 0.5).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,192 @@
+//! The world model on disk: one SQLite table with the columns of Table A.2 (plus `kind`), so a
+//! person can look with `sqlite3 world.db 'select * from objects'`. Written on every change; read
+//! on start, so the model survives a restart.
+
+use std::path::Path;
+
+use ipc_types::world::{Gaussian, Shape, WmObject};
+use ipc_types::{Name, Stamp};
+use rusqlite::{Connection, params};
+
+const SCHEMA: &str = "CREATE TABLE IF NOT EXISTS objects (
+    id INTEGER PRIMARY KEY,
+    name TEXT NOT NULL,
+    kind TEXT NOT NULL,
+    node INTEGER NOT NULL,
+    placeX REAL, placeY REAL, placeZ REAL, placeA REAL, placeB REAL, placeG REAL,
+    placeX_var REAL, placeY_var REAL, placeZ_var REAL, placeA_var REAL, placeB_var REAL, placeG_var REAL,
+    placeXY_var REAL, placeXZ_var REAL, placeYZ_var REAL,
+    shape TEXT, shape_ratio REAL, size REAL, size_var REAL,
+    weight REAL, weight_var REAL, colour REAL, colour_var REAL,
+    speedX REAL, speedY REAL, speedG REAL,
+    time REAL,
+    association1 TEXT, association2 TEXT, association3 TEXT, association4 TEXT, association5 TEXT,
+    pic_front INTEGER, pic_back INTEGER,
+    existence REAL
+)";
+
+#[derive(Debug, thiserror::Error)]
+#[error("world model store {path}: {source}")]
+pub struct StoreError {
+    pub path: String,
+    #[source]
+    pub source: rusqlite::Error,
+}
+
+fn shape_name(s: Shape) -> &'static str {
+    match s {
+        Shape::Ball => "ball",
+        Shape::Cube => "cube",
+        Shape::Box => "box",
+        Shape::Cone => "cone",
+        Shape::Plane => "plane",
+        Shape::Cylinder => "cylinder",
+    }
+}
+
+fn shape_of(s: &str) -> Shape {
+    match s {
+        "cube" => Shape::Cube,
+        "box" => Shape::Box,
+        "cone" => Shape::Cone,
+        "plane" => Shape::Plane,
+        "cylinder" => Shape::Cylinder,
+        _ => Shape::Ball,
+    }
+}
+
+/// The database of one robot's world model.
+#[derive(Debug)]
+pub struct Store {
+    db: Connection,
+    path: String,
+}
+
+impl Store {
+    pub fn open(path: &Path) -> Result<Self, StoreError> {
+        let p = path.display().to_string();
+        let wrap = |source| StoreError {
+            path: p.clone(),
+            source,
+        };
+        let db = Connection::open(path).map_err(wrap)?;
+        db.execute_batch(SCHEMA).map_err(wrap)?;
+        Ok(Self { db, path: p })
+    }
+
+    fn err(&self, source: rusqlite::Error) -> StoreError {
+        StoreError {
+            path: self.path.clone(),
+            source,
+        }
+    }
+
+    pub fn save(&self, o: &WmObject) -> Result<(), StoreError> {
+        let a = |i: usize| o.associations[i].as_str().to_string();
+        self.db
+            .execute(
+                "INSERT OR REPLACE INTO objects VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16,
+                 ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27, ?28, ?29, ?30, ?31, ?32, ?33, ?34, ?35, ?36, ?37, ?38, ?39)",
+                params![
+                    o.id as i64,
+                    o.name.as_str(),
+                    o.kind.as_str(),
+                    o.parent as i64,
+                    o.place[0], o.place[1], o.place[2], o.place[3], o.place[4], o.place[5],
+                    o.place_var[0], o.place_var[1], o.place_var[2], o.place_var[3], o.place_var[4], o.place_var[5],
+                    o.place_cov[0], o.place_cov[1], o.place_cov[2],
+                    shape_name(o.shape), o.shape_ratio, o.size.mean, o.size.var,
+                    o.weight.mean, o.weight.var, o.colour.mean, o.colour.var,
+                    o.speed[0], o.speed[1], o.speed[2],
+                    o.time.as_secs_f64(),
+                    a(0), a(1), a(2), a(3), a(4),
+                    o.texture_front as i64, o.texture_back as i64,
+                    o.existence,
+                ],
+            )
+            .map(|_| ())
+            .map_err(|e| self.err(e))
+    }
+
+    pub fn remove(&self, id: u64) -> Result<(), StoreError> {
+        self.db
+            .execute("DELETE FROM objects WHERE id = ?1", params![id as i64])
+            .map(|_| ())
+            .map_err(|e| self.err(e))
+    }
+
+    pub fn load(&self) -> Result<Vec<WmObject>, StoreError> {
+        let mut stmt = self
+            .db
+            .prepare("SELECT * FROM objects ORDER BY id")
+            .map_err(|e| self.err(e))?;
+        let rows = stmt
+            .query_map([], |r| {
+                let f = |i: usize| r.get::<_, f64>(i);
+                let name: String = r.get(1)?;
+                let kind: String = r.get(2)?;
+                let shape: String = r.get(19)?;
+                let mut associations = [Name::default(); 5];
+                for (k, a) in associations.iter_mut().enumerate() {
+                    *a = Name::new(&r.get::<_, String>(31 + k)?);
+                }
+                Ok(WmObject {
+                    id: r.get::<_, i64>(0)? as u64,
+                    name: Name::new(&name),
+                    kind: Name::new(&kind),
+                    parent: r.get::<_, i64>(3)? as u64,
+                    place: [f(4)?, f(5)?, f(6)?, f(7)?, f(8)?, f(9)?],
+                    place_var: [f(10)?, f(11)?, f(12)?, f(13)?, f(14)?, f(15)?],
+                    place_cov: [f(16)?, f(17)?, f(18)?],
+                    shape: shape_of(&shape),
+                    shape_ratio: f(20)?,
+                    size: Gaussian {
+                        mean: f(21)?,
+                        var: f(22)?,
+                    },
+                    weight: Gaussian {
+                        mean: f(23)?,
+                        var: f(24)?,
+                    },
+                    colour: Gaussian {
+                        mean: f(25)?,
+                        var: f(26)?,
+                    },
+                    speed: [f(27)?, f(28)?, f(29)?],
+                    time: Stamp::from_secs_f64(f(30)?),
+                    associations,
+                    texture_front: r.get::<_, i64>(36)? as u64,
+                    texture_back: r.get::<_, i64>(37)? as u64,
+                    existence: f(38)?,
+                })
+            })
+            .map_err(|e| self.err(e))?;
+        rows.collect::<Result<Vec<_>, _>>().map_err(|e| self.err(e))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn objects_survive_a_reopen_with_every_column() {
+        let dir = tempfile::tempdir().expect("tmp");
+        let path = dir.path().join("world.db");
+        let mut o = crate::model::blank(7, "Jürgen", "human", 0);
+        o.place = [1.0, 2.0, 0.0, 0.0, 0.0, 0.5];
+        o.speed = [0.3, 0.0, 0.0];
+        o.existence = 0.8;
+        o.associations[0] = Name::new("door");
+        o.shape = Shape::Cylinder;
+        {
+            let s = Store::open(&path).expect("open");
+            s.save(&o).expect("save");
+            s.save(&crate::model::blank(8, "gone", "chair", 0))
+                .expect("save");
+            s.remove(8).expect("remove");
+        }
+        let s = Store::open(&path).expect("reopen");
+        assert_eq!(s.load().expect("load"), vec![o]);
+    }
+}

@@ -1,0 +1,217 @@
+//! `apctl world list | add | set | rm`: a person views and edits the robot's world model (thesis
+//! §5.4: "manually input objects into the world model, i.e. tell the robot where something is").
+
+use std::time::Duration;
+
+use anyhow::{anyhow, bail};
+use ipc_types::channel::{Receiver, Sender, SliceReceiver};
+use ipc_types::world::{WmCommand, WmCommandKind, WmObject, WmReply, WmSnapshotHeader, fields};
+use ipc_types::{Name, ReplyStatus};
+
+use crate::connect::{Robot, RobotArgs};
+
+#[derive(Debug, clap::Subcommand)]
+pub enum WorldCmd {
+    /// Every object: id, name, kind, parent, place, existence.
+    List {
+        #[arg(long)]
+        json: bool,
+    },
+    /// Add an object; prints its id.
+    Add(Fields),
+    /// Change some attributes of an object.
+    Set {
+        id: u64,
+        #[command(flatten)]
+        f: Fields,
+    },
+    /// Remove an object.
+    Rm { id: u64 },
+}
+
+#[derive(Debug, clap::Args)]
+pub struct Fields {
+    #[arg(long)]
+    pub name: Option<String>,
+    #[arg(long)]
+    pub kind: Option<String>,
+    /// The frame it is placed in (0 = world).
+    #[arg(long)]
+    pub parent: Option<u64>,
+    #[arg(long, allow_hyphen_values = true)]
+    pub x: Option<f64>,
+    #[arg(long, allow_hyphen_values = true)]
+    pub y: Option<f64>,
+    #[arg(long, allow_hyphen_values = true)]
+    pub z: Option<f64>,
+    /// Variance of the place (all coordinates) [m²].
+    #[arg(long)]
+    pub var: Option<f64>,
+    #[arg(long)]
+    pub existence: Option<f64>,
+}
+
+fn snapshot(robot: &Robot) -> anyhow::Result<Vec<WmObject>> {
+    let rx: SliceReceiver<WmSnapshotHeader, WmObject> =
+        SliceReceiver::open(&robot.node, &robot.names.wm_snapshot())
+            .map_err(|e| anyhow!("{}: {e}", robot.not_running("the world model")))?;
+    let mut objects = None;
+    rx.wait_until(Duration::from_secs(3), |_, o| {
+        objects = Some(o.to_vec());
+        true
+    })?;
+    objects.ok_or_else(|| {
+        anyhow!(
+            "{} (no snapshot within 3 s)",
+            robot.not_running("the world model")
+        )
+    })
+}
+
+fn edit(robot: &Robot, mut cmd: WmCommand) -> anyhow::Result<WmReply> {
+    let tx: Sender<WmCommand> = Sender::open(&robot.node, &robot.names.wm_command())
+        .map_err(|e| anyhow!("{}: {e}", robot.not_running("the world model")))?;
+    let rx: Receiver<WmReply> = Receiver::open(&robot.node, &robot.names.wm_reply())?;
+    cmd.id = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(1, |d| d.as_nanos() as u64);
+    if tx.send(cmd)? == 0 {
+        bail!(
+            "{} (nobody receives its commands)",
+            robot.not_running("the world model")
+        );
+    }
+    let mut reply = None;
+    rx.wait_until(Duration::from_secs(5), |r| {
+        if r.id == cmd.id {
+            reply = Some(*r);
+        }
+        reply.is_some()
+    })?;
+    let r = reply.ok_or_else(|| anyhow!("the world model did not answer within 5 s"))?;
+    if r.status == ReplyStatus::Rejected {
+        bail!("refused: {}", r.message);
+    }
+    Ok(r)
+}
+
+/// Fills `o` from the given fields; returns which field groups were given.
+fn apply(f: &Fields, o: &mut WmObject) -> u64 {
+    let mut set = 0;
+    if let Some(n) = &f.name {
+        o.name = Name::new(n);
+        set |= fields::NAME;
+    }
+    if let Some(k) = &f.kind {
+        o.kind = Name::new(k);
+        set |= fields::KIND;
+    }
+    if let Some(p) = f.parent {
+        o.parent = p;
+        set |= fields::PARENT;
+    }
+    if f.x.is_some() || f.y.is_some() || f.z.is_some() || f.var.is_some() {
+        o.place[0] = f.x.unwrap_or(o.place[0]);
+        o.place[1] = f.y.unwrap_or(o.place[1]);
+        o.place[2] = f.z.unwrap_or(o.place[2]);
+        if let Some(v) = f.var {
+            o.place_var = [v; 6];
+        }
+        set |= fields::PLACE;
+    }
+    if let Some(e) = f.existence {
+        o.existence = e;
+        set |= fields::EXISTENCE;
+    }
+    set
+}
+
+pub fn run(args: &RobotArgs, cmd: &WorldCmd) -> anyhow::Result<()> {
+    let robot = Robot::connect(args)?;
+    match cmd {
+        WorldCmd::List { json } => {
+            let objects = snapshot(&robot)?;
+            if *json {
+                let rows: Vec<serde_json::Value> = objects
+                    .iter()
+                    .map(|o| {
+                        serde_json::json!({
+                            "id": o.id, "name": o.name.as_str(), "kind": o.kind.as_str(), "parent": o.parent,
+                            "place": o.place, "place_var": o.place_var, "speed": o.speed,
+                            "existence": o.existence, "time_s": o.time.as_secs_f64(),
+                        })
+                    })
+                    .collect();
+                println!("{}", serde_json::to_string_pretty(&rows)?);
+                return Ok(());
+            }
+            println!(
+                "{:>6} {:<16} {:<14} {:>6} {:>8} {:>8} {:>8} {:>9}",
+                "id", "name", "kind", "parent", "x", "y", "z", "existence"
+            );
+            for o in &objects {
+                println!(
+                    "{:>6} {:<16} {:<14} {:>6} {:>8.2} {:>8.2} {:>8.2} {:>9.2}",
+                    o.id, o.name, o.kind, o.parent, o.place[0], o.place[1], o.place[2], o.existence
+                );
+            }
+        }
+        WorldCmd::Add(f) => {
+            let mut o = world_model_blank();
+            apply(f, &mut o);
+            let r = edit(
+                &robot,
+                WmCommand {
+                    kind: WmCommandKind::Add,
+                    fields: fields::ALL,
+                    object: o,
+                    ..Default::default()
+                },
+            )?;
+            println!("added object {}", r.object);
+        }
+        WorldCmd::Set { id, f } => {
+            let mut o = snapshot(&robot)?
+                .into_iter()
+                .find(|o| o.id == *id)
+                .ok_or_else(|| anyhow!("no object {id}"))?;
+            let set = apply(f, &mut o);
+            edit(
+                &robot,
+                WmCommand {
+                    kind: WmCommandKind::Set,
+                    fields: set,
+                    object: o,
+                    ..Default::default()
+                },
+            )?;
+            println!("changed object {id}");
+        }
+        WorldCmd::Rm { id } => {
+            let o = WmObject {
+                id: *id,
+                ..Default::default()
+            };
+            edit(
+                &robot,
+                WmCommand {
+                    kind: WmCommandKind::Remove,
+                    object: o,
+                    ..Default::default()
+                },
+            )?;
+            println!("removed object {id}");
+        }
+    }
+    Ok(())
+}
+
+/// Table A.2's defaults for a new object, placed in the world.
+fn world_model_blank() -> WmObject {
+    WmObject {
+        place_var: [0.01; 6],
+        existence: 0.95,
+        kind: Name::new("object"),
+        ..Default::default()
+    }
+}
