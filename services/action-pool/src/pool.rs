@@ -477,6 +477,9 @@ pub struct ActionPool {
     pub(crate) explanations: VecDeque<Explanation>,
     pub(crate) seen: VecDeque<CommandMeta>,
     seen_set: HashSet<CommandMeta>,
+    /// What each remembered command answered, so a repeat (a sender retrying after a lost
+    /// reply) gets the same answer.
+    answers: HashMap<CommandMeta, Vec<u64>>,
     pending_costs: Option<(u64, String)>,
     /// Candidates' terms held by the explanations, bounded by the configuration.
     explanation_terms: usize,
@@ -515,6 +518,7 @@ impl ActionPool {
             explanations: VecDeque::new(),
             seen: VecDeque::new(),
             seen_set: HashSet::new(),
+            answers: HashMap::new(),
             pending_costs: None,
             explanation_terms: 0,
             spare_terms: Vec::new(),
@@ -734,16 +738,18 @@ impl ActionPool {
 
     fn on_command(&mut self, meta: CommandMeta, cmd: Command, now: f64, out: &mut Vec<Output>) {
         if self.seen_set.contains(&meta) {
+            let ids = self.answers.get(&meta).cloned().unwrap_or_default();
             out.push(Output::Reply {
                 meta,
-                result: Ok(vec![]),
+                result: Ok(ids),
                 duplicate: true,
             });
             return;
         }
         let result = self.apply(cmd, now, out);
-        if result.is_ok() {
+        if let Ok(ids) = &result {
             self.remember(meta.clone());
+            self.answers.insert(meta.clone(), ids.clone());
             self.changed();
         }
         out.push(Output::Reply {
@@ -761,6 +767,7 @@ impl ActionPool {
             && let Some(old) = self.seen.pop_front()
         {
             self.seen_set.remove(&old);
+            self.answers.remove(&old);
         }
         self.seen_set.insert(meta.clone());
         self.seen.push_back(meta);

@@ -436,15 +436,21 @@ fn s5_7_a_repeated_command_id_is_not_applied_twice() {
         event_object: None,
         location: None,
     };
-    h.ev(Event::Command(meta.clone(), add.clone()));
+    let first = h.ev(Event::Command(meta.clone(), add.clone()));
     let out = h.ev(Event::Command(meta, add));
-    assert!(out.iter().any(|o| matches!(
-        o,
-        Output::Reply {
-            duplicate: true,
-            ..
-        }
-    )));
+    let ids = |out: &[Output], dup: bool| {
+        out.iter().find_map(|o| match o {
+            Output::Reply {
+                result: Ok(ids),
+                duplicate,
+                ..
+            } if *duplicate == dup => Some(ids.clone()),
+            _ => None,
+        })
+    };
+    // A sender retrying after a lost reply gets the same answer, and nothing is applied twice.
+    assert!(ids(&first, false).is_some_and(|v| v.len() == 1));
+    assert_eq!(ids(&out, true), ids(&first, false));
     assert_eq!(h.pool.actions().count(), 1);
 }
 

@@ -85,6 +85,9 @@ fn parse_target(s: &str) -> Result<(String, u64), String> {
     Ok((k.to_string(), id))
 }
 
+const RESEND_AFTER: Duration = Duration::from_secs(2);
+const RESENDS: u32 = 5;
+
 /// Sends one command and waits for its reply.
 pub fn send(robot: &Robot, pool: Resource, mut cmd: PoolCommand) -> anyhow::Result<PoolReply> {
     let what = format!("the {} pool", pool.as_str());
@@ -97,20 +100,32 @@ pub fn send(robot: &Robot, pool: Resource, mut cmd: PoolCommand) -> anyhow::Resu
     cmd.id = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(1, |d| d.as_nanos() as u64);
-    if tx.send(cmd.clone())? == 0 {
-        bail!(
-            "{} (nobody receives its commands)",
-            robot.not_running(&what)
-        );
-    }
+    // A reply can be lost while a pool is still starting: the same command (same id) is sent
+    // again, and the pool answers a repeat with what it answered the first time.
     let mut reply = None;
-    rx.wait_until(Duration::from_secs(10), |r| {
-        if r.id == cmd.id && r.sender.as_str() == sender {
-            reply = Some(r.clone());
+    for _ in 0..RESENDS {
+        if tx.send(cmd.clone())? == 0 {
+            bail!(
+                "{} (nobody receives its commands)",
+                robot.not_running(&what)
+            );
         }
-        reply.is_some()
-    })?;
-    reply.ok_or_else(|| anyhow!("{} did not answer within 10 s", what))
+        rx.wait_until(RESEND_AFTER, |r| {
+            if r.id == cmd.id && r.sender.as_str() == sender {
+                reply = Some(r.clone());
+            }
+            reply.is_some()
+        })?;
+        if reply.is_some() {
+            break;
+        }
+    }
+    reply.ok_or_else(|| {
+        anyhow!(
+            "{what} did not answer within {} s",
+            (RESEND_AFTER * RESENDS).as_secs()
+        )
+    })
 }
 
 fn base(kind: PoolCommandKind) -> PoolCommand {
