@@ -183,10 +183,12 @@ impl Robot {
             instances: 1,
             ..Default::default()
         };
-        // The pool may still be opening its ports: resend until it answers.
-        let mut reply = None;
+        // The pool may still be opening its ports: resend (the same id) until it answers.
+        let mut reply: Option<PoolReply> = None;
+        let mut sent = 0;
         for _ in 0..40 {
             self.commands.send(cmd.clone()).expect("send");
+            sent += 1;
             let got = self
                 .replies
                 .wait_until(Duration::from_millis(500), |r| {
@@ -202,7 +204,12 @@ impl Robot {
                 break;
             }
         }
-        reply.expect("the pool answers")
+        let mut reply = reply.expect("the pool answers");
+        // A repeat of our own resend is answered as a duplicate, with the first answer.
+        if sent > 1 && reply.status == ipc_types::ReplyStatus::Duplicate {
+            reply.status = ipc_types::ReplyStatus::Ok;
+        }
+        reply
     }
 
     /// Answers the next cost request: distance along x from 0.

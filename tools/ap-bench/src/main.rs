@@ -17,6 +17,7 @@ use iceoryx2::prelude::*;
 use ipc_types::channel::Ipc;
 use ipc_types::domain::OwnedDomain;
 
+mod idle;
 mod transport;
 
 use transport::{Case, Hop, Ours, PAYLOADS, Raw, Stream, Waiter};
@@ -42,9 +43,18 @@ struct Args {
     cases: Vec<String>,
 }
 
-/// The echo side, run by the benchmark itself in a second process.
+/// The echo side, run by the benchmark itself in a second process; and the idle-CPU measurement.
 #[derive(Debug, clap::Subcommand)]
 enum Echo {
+    /// CPU used by an idle, fully launched robot: `ap-bench idle launch/robots/rolloottori.toml`.
+    Idle {
+        config: PathBuf,
+        #[arg(long, default_value_t = 10.0)]
+        seconds: f64,
+        /// Seconds to let the graph start before measuring.
+        #[arg(long, default_value_t = 3.0)]
+        settle: f64,
+    },
     #[command(hide = true)]
     Echo {
         #[arg(long)]
@@ -78,6 +88,14 @@ fn main() -> std::process::ExitCode {
 
 fn run() -> anyhow::Result<()> {
     let args = Args::parse();
+    if let Some(Echo::Idle {
+        config,
+        seconds,
+        settle,
+    }) = &args.echo
+    {
+        return idle::run(config, *seconds, *settle);
+    }
     if let Some(Echo::Echo {
         case,
         payload,
