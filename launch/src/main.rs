@@ -99,6 +99,22 @@ impl Launcher {
         // Its own process group: a signal to the launcher's terminal does not reach it first,
         // and a stop reaches everything it started.
         .process_group(0);
+        // The launcher's death, even by SIGKILL, stops what it started: the kernel sends SIGTERM
+        // to the child when the thread that forked it ends (always the main thread here).
+        let parent = std::process::id();
+        // SAFETY: runs in the forked child before exec and only makes async-signal-safe calls
+        // (prctl, getppid); the project's one use of `unsafe`.
+        #[allow(unsafe_code)]
+        unsafe {
+            cmd.pre_exec(move || {
+                nix::sys::prctl::set_pdeathsig(Signal::SIGTERM)?;
+                // The launcher may have died between fork and prctl.
+                if nix::unistd::getppid().as_raw() as u32 != parent {
+                    return Err(std::io::Error::other("the launcher is gone"));
+                }
+                Ok(())
+            });
+        }
         if s.library {
             for l in &self.robot.paths.library {
                 cmd.arg("--library").arg(l);

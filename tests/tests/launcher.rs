@@ -105,3 +105,68 @@ fn the_launcher_starts_restarts_and_stops_the_robot() {
         .unwrap_or_default();
     assert!(left.is_empty(), "{left:?}");
 }
+
+#[test]
+fn a_launcher_killed_with_sigkill_takes_its_services_with_it() {
+    let root = tempfile::tempdir().expect("tmp");
+    let lib = root.path().join("lib");
+    write_visit_library(&lib);
+    let mut robot = Launched::start(root.path(), &lib, "orphan");
+    let prefix = robot.prefix.clone();
+    let executor = pid_in(&robot.line_with("executor-base      running"));
+    let pool = pid_in(&robot.line_with("pool-base          running"));
+    // Up and serving: the pool has published its status.
+    let config =
+        ipc_types::domain::config(&prefix, &robot.domain_root.canonicalize().expect("root"))
+            .expect("domain");
+    let node = NodeBuilder::new()
+        .config(&config)
+        .create::<Ipc>()
+        .expect("node");
+    let names = ServiceNames::new("test").expect("names");
+    let status: Receiver<PoolStatus> =
+        Receiver::open(&node, &names.pool_status(Resource::Base)).expect("status");
+    assert!(
+        status
+            .wait_until(Duration::from_secs(20), |_| true)
+            .expect("status"),
+        "the pool came up"
+    );
+
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(i32::try_from(robot.child.id()).expect("pid")),
+        nix::sys::signal::Signal::SIGKILL,
+    )
+    .expect("kill");
+    robot.child.wait().expect("launcher reaped");
+
+    // The services write to the launcher's stderr pipe: it closes when the last of them is gone.
+    let closed = loop {
+        match robot.lines.recv_timeout(Duration::from_secs(20)) {
+            Ok(_) => continue,
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => break true,
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => break false,
+        }
+    };
+    let alive: Vec<i32> = [executor, pool]
+        .into_iter()
+        .filter(|p| {
+            std::fs::read_to_string(format!("/proc/{p}/stat")).is_ok_and(|s| {
+                !s.rsplit(')')
+                    .next()
+                    .unwrap_or("")
+                    .trim_start()
+                    .starts_with('Z')
+            })
+        })
+        .collect();
+    for p in &alive {
+        let _ = nix::sys::signal::kill(
+            nix::unistd::Pid::from_raw(*p),
+            nix::sys::signal::Signal::SIGKILL,
+        );
+    }
+    drop((status, node));
+    let _ = ipc_types::domain::remove_leftovers(&prefix);
+    assert!(closed && alive.is_empty(), "still running: {alive:?}");
+}
