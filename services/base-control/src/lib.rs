@@ -12,7 +12,10 @@
 //! capsule against the wall map, tested by parry2d. One [`Planner::lengths`] call answers many
 //! targets with one Dijkstra from the start; which node each target sees is cached, as targets
 //! repeat from one selection to the next.
+//!
+//! [`avoid`] is Algorithm 1, the reactive obstacle avoidance with the panic reactions.
 
+pub mod avoid;
 mod roadmap;
 
 pub use roadmap::{Path, PlanError, Planner, Roadmap, WallMap};
