@@ -16,6 +16,7 @@ use ipc_types::world::{
     WmChange, WmChangeKind, WmCommand, WmObject, WmObservation, WmReply, WmSnapshotHeader,
 };
 use ipc_types::{Message, ReplyStatus, Stamp};
+use world_model::answers::Answers;
 use world_model::model::{Change, WorldModel};
 use world_model::store::Store;
 
@@ -88,6 +89,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     };
     publish(&model)?;
 
+    let mut answers = Answers::new(256);
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let g_obs = waitset.attach_notification(observations.listener())?;
     let g_cmd = waitset.attach_notification(commands.listener())?;
@@ -113,25 +115,29 @@ fn run(a: Args) -> anyhow::Result<()> {
         }
         let mut changed: Vec<Change> = obs.iter().map(|o| model.observe(o)).collect();
         for c in &cmds {
-            match model.edit(c, stamp()) {
+            if let Some(before) = answers.get(c.id) {
+                replies.send(before)?;
+                continue;
+            }
+            let reply = match model.edit(c, stamp()) {
                 Ok(change) => {
                     changed.push(change);
-                    replies.send(WmReply {
+                    WmReply {
                         id: c.id,
                         status: ReplyStatus::Ok,
                         object: change.object,
                         ..Default::default()
-                    })?;
+                    }
                 }
-                Err(e) => {
-                    replies.send(WmReply {
-                        id: c.id,
-                        status: ReplyStatus::Rejected,
-                        object: c.object.id,
-                        message: Message::new(&e.to_string()),
-                    })?;
-                }
-            }
+                Err(e) => WmReply {
+                    id: c.id,
+                    status: ReplyStatus::Rejected,
+                    object: c.object.id,
+                    message: Message::new(&e.to_string()),
+                },
+            };
+            answers.record(reply);
+            replies.send(reply)?;
         }
         for c in &changed {
             match (c.kind, model.get(c.object)) {

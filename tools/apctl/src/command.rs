@@ -2,9 +2,11 @@
 //! resume a pool or the whole robot. Each command carries an id; the pool answers once its new
 //! state is on disk.
 
+use std::fmt::Debug;
 use std::time::Duration;
 
 use anyhow::{anyhow, bail};
+use iceoryx2::prelude::ZeroCopySend;
 use iceoryx2_bb_container::vector::Vector;
 use ipc_types::channel::{Receiver, Sender};
 use ipc_types::pool::{ParamArg, PoolCommand, PoolCommandKind, PoolReply, TargetArg};
@@ -100,32 +102,45 @@ pub fn send(robot: &Robot, pool: Resource, mut cmd: PoolCommand) -> anyhow::Resu
     cmd.id = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(1, |d| d.as_nanos() as u64);
-    // A reply can be lost while a pool is still starting: the same command (same id) is sent
-    // again, and the pool answers a repeat with what it answered the first time.
+    exchange(robot, &tx, &rx, &cmd, &what, |r: &PoolReply| {
+        r.id == cmd.id && r.sender.as_str() == sender
+    })
+}
+
+/// Sends `cmd` and waits for the reply `is_reply` recognises. A reply can be lost while a service
+/// is still starting, so the same command (same id) is sent again; the services answer a repeat
+/// with what they answered the first time and do not carry it out twice.
+pub fn exchange<C, R>(
+    robot: &Robot,
+    tx: &Sender<C>,
+    rx: &Receiver<R>,
+    cmd: &C,
+    what: &str,
+    is_reply: impl Fn(&R) -> bool,
+) -> anyhow::Result<R>
+where
+    C: ZeroCopySend + Debug + Clone + 'static,
+    R: ZeroCopySend + Debug + Clone + 'static,
+{
     let mut reply = None;
     for _ in 0..RESENDS {
         if tx.send(cmd.clone())? == 0 {
-            bail!(
-                "{} (nobody receives its commands)",
-                robot.not_running(&what)
-            );
+            bail!("{} (nobody receives its commands)", robot.not_running(what));
         }
         rx.wait_until(RESEND_AFTER, |r| {
-            if r.id == cmd.id && r.sender.as_str() == sender {
+            if is_reply(r) {
                 reply = Some(r.clone());
             }
             reply.is_some()
         })?;
-        if reply.is_some() {
-            break;
+        if let Some(r) = reply {
+            return Ok(r);
         }
     }
-    reply.ok_or_else(|| {
-        anyhow!(
-            "{what} did not answer within {} s",
-            (RESEND_AFTER * RESENDS).as_secs()
-        )
-    })
+    bail!(
+        "{what} did not answer within {} s",
+        (RESEND_AFTER * RESENDS).as_secs()
+    )
 }
 
 fn base(kind: PoolCommandKind) -> PoolCommand {

@@ -75,20 +75,9 @@ fn edit(robot: &Robot, mut cmd: WmCommand) -> anyhow::Result<WmReply> {
     cmd.id = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(1, |d| d.as_nanos() as u64);
-    if tx.send(cmd)? == 0 {
-        bail!(
-            "{} (nobody receives its commands)",
-            robot.not_running("the world model")
-        );
-    }
-    let mut reply = None;
-    rx.wait_until(Duration::from_secs(5), |r| {
-        if r.id == cmd.id {
-            reply = Some(*r);
-        }
-        reply.is_some()
+    let r = crate::command::exchange(robot, &tx, &rx, &cmd, "the world model", |r: &WmReply| {
+        r.id == cmd.id
     })?;
-    let r = reply.ok_or_else(|| anyhow!("the world model did not answer within 5 s"))?;
     if r.status == ReplyStatus::Rejected {
         bail!("refused: {}", r.message);
     }
