@@ -73,6 +73,8 @@ fn the_launcher_starts_restarts_and_stops_the_robot() {
     )
     .expect("kill");
     robot.line_with("pool-base exited");
+    // What the killed pool published before it died must not count as the new one's.
+    status.drain(|_| {}).expect("drain");
     let second = pid_in(&robot.line_with("pool-base          running"));
     assert_ne!(first, second);
     assert!(
@@ -148,18 +150,21 @@ fn a_launcher_killed_with_sigkill_takes_its_services_with_it() {
             Err(std::sync::mpsc::RecvTimeoutError::Timeout) => break false,
         }
     };
-    let alive: Vec<i32> = [executor, pool]
-        .into_iter()
-        .filter(|p| {
-            std::fs::read_to_string(format!("/proc/{p}/stat")).is_ok_and(|s| {
-                !s.rsplit(')')
-                    .next()
-                    .unwrap_or("")
-                    .trim_start()
-                    .starts_with('Z')
-            })
+    // A process closes its files a moment before it is gone: give it that moment.
+    let running = |p: &i32| {
+        std::fs::read_to_string(format!("/proc/{p}/stat")).is_ok_and(|s| {
+            !s.rsplit(')')
+                .next()
+                .unwrap_or("")
+                .trim_start()
+                .starts_with('Z')
         })
-        .collect();
+    };
+    let deadline = std::time::Instant::now() + Duration::from_secs(5);
+    while closed && [executor, pool].iter().any(running) && std::time::Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let alive: Vec<i32> = [executor, pool].into_iter().filter(running).collect();
     for p in &alive {
         let _ = nix::sys::signal::kill(
             nix::unistd::Pid::from_raw(*p),
