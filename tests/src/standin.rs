@@ -55,54 +55,33 @@ impl Drop for Pool {
     }
 }
 
-/// Starts an `executor --resource base` in the domain.
-pub fn spawn_executor(d: &OwnedDomain) -> Pool {
+/// Starts `program` as a service of the test robot in `d`, with its own further `args`.
+fn spawn_service(d: &OwnedDomain, program: &str, args: &[&std::ffi::OsStr]) -> Pool {
     Pool(
-        Command::new(crate::binary("executor"))
-            .args([
-                "--robot",
-                "test",
-                "--resource",
-                "base",
-                "--domain",
-                &d.prefix,
-            ])
+        Command::new(crate::binary(program))
+            .args(["--robot", "test", "--domain", &d.prefix])
             .arg("--domain-root")
             .arg(&d.root)
+            .args(args)
             .stdin(Stdio::null())
             .spawn()
-            .expect("spawn executor"),
+            .unwrap_or_else(|e| panic!("spawn {program}: {e}")),
     )
+}
+
+/// Starts an `executor --resource base` in the domain.
+pub fn spawn_executor(d: &OwnedDomain) -> Pool {
+    spawn_service(d, "executor", &["--resource".as_ref(), "base".as_ref()])
 }
 
 /// Starts the `event-listener` in the domain, its ELs resolved in `lib`.
 pub fn spawn_event_listener(d: &OwnedDomain, lib: &Path) -> Pool {
-    Pool(
-        Command::new(crate::binary("event-listener"))
-            .args(["--robot", "test", "--domain", &d.prefix])
-            .arg("--domain-root")
-            .arg(&d.root)
-            .arg("--library")
-            .arg(lib)
-            .stdin(Stdio::null())
-            .spawn()
-            .expect("spawn event-listener"),
-    )
+    spawn_service(d, "event-listener", &["--library".as_ref(), lib.as_ref()])
 }
 
 /// Starts the `world-model` in the domain with its database at `db`.
 pub fn spawn_world_model(d: &OwnedDomain, db: &Path) -> Pool {
-    Pool(
-        Command::new(crate::binary("world-model"))
-            .args(["--robot", "test", "--domain", &d.prefix])
-            .arg("--domain-root")
-            .arg(&d.root)
-            .arg("--db")
-            .arg(db)
-            .stdin(Stdio::null())
-            .spawn()
-            .expect("spawn world-model"),
-    )
+    spawn_service(d, "world-model", &["--db".as_ref(), db.as_ref()])
 }
 
 /// Runs `apctl` against the test robot in `d`.
@@ -122,26 +101,19 @@ pub fn apctl_in(d: &OwnedDomain, args: &[&str]) -> std::process::Output {
 
 /// Starts an `action-pool --resource base` in the domain.
 pub fn spawn_pool(d: &OwnedDomain, state: &Path, lib: &Path) -> Pool {
-    Pool(
-        Command::new(crate::binary("action-pool"))
-            .args([
-                "--robot",
-                "test",
-                "--resource",
-                "base",
-                "--domain",
-                &d.prefix,
-            ])
-            .arg("--domain-root")
-            .arg(&d.root)
-            .arg("--state-dir")
-            .arg(state)
-            .arg("--library")
-            .arg(lib)
-            .args(["--el-timeout", "1"])
-            .stdin(Stdio::null())
-            .spawn()
-            .expect("spawn action-pool"),
+    spawn_service(
+        d,
+        "action-pool",
+        &[
+            "--resource".as_ref(),
+            "base".as_ref(),
+            "--state-dir".as_ref(),
+            state.as_ref(),
+            "--library".as_ref(),
+            lib.as_ref(),
+            "--el-timeout".as_ref(),
+            "1".as_ref(),
+        ],
     )
 }
 
