@@ -9,40 +9,11 @@ use std::time::Instant;
 use action_pool::pool::*;
 use tasks::model::*;
 
-fn plan() -> APlan {
-    let flow = |id, name: &str| UTaskNode {
-        id,
-        name: name.into(),
-        category: Some("FlowControl".into()),
-        priority: None,
-        description: None,
-        parameters: vec![],
-        return_values: vec![],
-        block: None,
-    };
-    APlan {
-        parameters: vec![],
-        return_values: vec![],
-        block: None,
-        graph: Graph {
-            nodes: vec![flow(0, "STARTSTATE"), flow(1, "FINALSTATE")],
-            connections: vec![Connection {
-                from: 0,
-                from_pos: 3,
-                to: 1,
-                to_pos: 1,
-            }],
-        },
-        work_tasks: vec![],
-    }
-}
+#[path = "../tests/common/mod.rs"]
+mod common;
 
 fn action(name: String, x: f64, y: f64, priority: f64) -> Action {
     Action {
-        name,
-        object: None,
-        id: None,
-        task_id: None,
         priority: Some(priority),
         location: Some(vec![x, y, 0.0]),
         sigma: Some(vec![0.1, 0.1, 0.1]),
@@ -51,14 +22,7 @@ fn action(name: String, x: f64, y: f64, priority: f64) -> Action {
             mean: 5.0,
             variance: 1.0,
         }),
-        description: None,
-        version: None,
-        placeholder: false,
-        parameters: vec![],
-        el_start: vec![],
-        el_final: vec![],
-        remote: None,
-        plan: Some(plan()),
+        ..common::action(&name)
     }
 }
 
