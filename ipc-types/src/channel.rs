@@ -484,6 +484,7 @@ pub fn create_robot(
     create::<SimClock>(node, &n.clock(), s, &mut keep)?;
     create::<LaserScan>(node, &n.laser(), s, &mut keep)?;
     create::<BodyState>(node, &n.body(), s, &mut keep)?;
+    create::<SimTruth>(node, &n.truth(), s, &mut keep)?;
     create::<DriveCommand>(node, &n.drive(), c, &mut keep)?;
     create::<PtuJointCommand>(node, &n.ptu_joint_command(), c, &mut keep)?;
     create::<PtuJointState>(node, &n.ptu_joint_state(), s, &mut keep)?;

@@ -21,6 +21,7 @@ pub mod listing;
 pub mod pool;
 pub mod ptu;
 pub mod services;
+pub mod shell;
 pub mod sim;
 pub mod world;
 
@@ -28,7 +29,7 @@ pub use common::*;
 
 /// Version of the whole protocol; every process checks it on connecting (the launcher passes it in
 /// service attributes). Bump it when any payload's layout or meaning changes.
-pub const PROTOCOL_VERSION: u32 = 2;
+pub const PROTOCOL_VERSION: u32 = 3;
 
 #[cfg(test)]
 mod layout_tests;

@@ -67,6 +67,8 @@ names! {
     clock => "sim/clock": "SimClock",
     laser => "sim/laser": "LaserScan",
     body => "sim/body": "BodyState",
+    /// The simulator's ground truth (tests and benchmarks only).
+    truth => "sim/truth": "SimTruth",
     /// Velocity commands from base-control to the drive.
     drive => "sim/drive": "DriveCommand",
     ptu_joint_command => "sim/ptu_joints/command": "PtuJointCommand",
@@ -155,7 +157,7 @@ mod tests {
         let n = names.len();
         names.dedup();
         assert_eq!(names.len(), n);
-        assert_eq!(n, 23 + 10 * Resource::ALL.len());
+        assert_eq!(n, 24 + 10 * Resource::ALL.len());
     }
 
     #[test]

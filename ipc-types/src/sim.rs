@@ -97,3 +97,35 @@ pub struct PtuJointState {
     pub zoom: f64,
     pub moving: bool,
 }
+
+/// People the simulator's ground truth reports at most.
+pub const MAX_PEOPLE: usize = 16;
+
+/// Where one simulated person really is.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct PersonTruth {
+    pub name: crate::common::Name,
+    pub pose: crate::common::Pose2,
+    pub speed: f64,
+    /// In the world now (people come and go on their scripts).
+    pub present: bool,
+}
+
+/// The simulator's ground truth, for tests, benchmarks and the precision/recall of perception.
+/// Only the simulator publishes it; nothing that would also run on hardware may read it.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct SimTruth {
+    pub stamp: Stamp,
+    /// The robot's true pose (odometry has noise).
+    pub robot: crate::common::Pose2,
+    pub velocity: Twist2,
+    /// Touches that began since the start: against walls, and against objects or people.
+    pub wall_contacts: u32,
+    pub other_contacts: u32,
+    /// The PTU's true joints: pan, tilt, zoom.
+    pub ptu: [f64; 3],
+    pub people_len: u32,
+    pub people: [PersonTruth; MAX_PEOPLE],
+}
