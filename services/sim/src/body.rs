@@ -1,0 +1,224 @@
+//! The robots' bodies (thesis §6.1): Rolloottori's differential drive and MARY's omni-directional
+//! base, with speed and acceleration limits, a drive watchdog, a bumper and noisy odometry.
+
+use crate::people::Walker;
+use crate::rng::Rng;
+use crate::scene::Scene;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Drive {
+    /// Forward speed and turning only (vy is ignored).
+    Differential,
+    /// Forward, sideways and turning.
+    Omni,
+}
+
+/// A body's fixed properties.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BodyModel {
+    pub name: &'static str,
+    pub drive: Drive,
+    /// Half the width [m]: the bumper's disc.
+    pub radius: f64,
+    pub max_v: f64,
+    pub max_w: f64,
+    /// Linear [m/s²] and angular [rad/s²] acceleration limits.
+    pub acc_v: f64,
+    pub acc_w: f64,
+    /// Height of the camera's optical centre [m].
+    pub camera_height: f64,
+    /// Stationary standard deviation of the odometry error: position [m], heading [rad].
+    pub odometry_sigma: (f64, f64),
+    /// The drive stops when no velocity command arrives for this long [s].
+    pub watchdog_s: f64,
+}
+
+impl BodyModel {
+    /// Rolloottori: about 0.42 m wide, differential drive (Table 6.1).
+    pub fn rolloottori() -> Self {
+        Self {
+            name: "rolloottori",
+            drive: Drive::Differential,
+            radius: 0.21,
+            max_v: 0.6,
+            max_w: 1.6,
+            acc_v: 1.0,
+            acc_w: 4.0,
+            camera_height: 1.15,
+            odometry_sigma: (0.01, 0.005),
+            watchdog_s: 1.0,
+        }
+    }
+
+    /// MARY: omni-directional base.
+    pub fn mary() -> Self {
+        Self {
+            name: "mary",
+            drive: Drive::Omni,
+            radius: 0.28,
+            max_v: 0.5,
+            max_w: 1.2,
+            acc_v: 0.8,
+            acc_w: 3.0,
+            camera_height: 1.35,
+            odometry_sigma: (0.01, 0.005),
+            watchdog_s: 1.0,
+        }
+    }
+
+    pub fn by_name(name: &str) -> Option<Self> {
+        match name {
+            "rolloottori" => Some(Self::rolloottori()),
+            "mary" => Some(Self::mary()),
+            _ => None,
+        }
+    }
+}
+
+/// Velocity in the robot frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Twist {
+    pub vx: f64,
+    pub vy: f64,
+    pub w: f64,
+}
+
+#[derive(Debug, Clone)]
+pub struct Body {
+    pub model: BodyModel,
+    /// Ground truth x, y, θ.
+    pub pose: [f64; 3],
+    pub velocity: Twist,
+    command: Twist,
+    command_at: f64,
+    /// The odometry's error (x, y, θ), an Ornstein–Uhlenbeck process: bounded, correlated in time.
+    error: [f64; 3],
+    rng: Rng,
+    pub bumper: bool,
+    /// Touches that began, against walls and against anything else.
+    pub wall_contacts: u32,
+    pub other_contacts: u32,
+    touching: (bool, bool),
+}
+
+/// Correlation time of the odometry error [s].
+const ERROR_TAU: f64 = 5.0;
+
+fn approach(from: f64, to: f64, max_step: f64) -> f64 {
+    from + (to - from).clamp(-max_step, max_step)
+}
+
+impl Body {
+    pub fn new(model: BodyModel, start: [f64; 3], rng: Rng) -> Self {
+        Self {
+            model,
+            pose: start,
+            velocity: Twist::default(),
+            command: Twist::default(),
+            command_at: f64::NEG_INFINITY,
+            error: [0.0; 3],
+            rng,
+            bumper: false,
+            wall_contacts: 0,
+            other_contacts: 0,
+            touching: (false, false),
+        }
+    }
+
+    /// A velocity command from the HAL, clamped to the drive's limits.
+    pub fn command(&mut self, now: f64, t: Twist) {
+        let m = &self.model;
+        self.command = Twist {
+            vx: t.vx.clamp(-m.max_v, m.max_v),
+            vy: match m.drive {
+                Drive::Differential => 0.0,
+                Drive::Omni => t.vy.clamp(-m.max_v, m.max_v),
+            },
+            w: t.w.clamp(-m.max_w, m.max_w),
+        };
+        self.command_at = now;
+    }
+
+    /// Moves `dt` seconds: accelerates towards the command, refuses a move into contact.
+    pub fn step(&mut self, now: f64, dt: f64, scene: &Scene, people: &[Walker]) {
+        let m = &self.model;
+        let target = if now - self.command_at > m.watchdog_s {
+            Twist::default()
+        } else {
+            self.command
+        };
+        let v = Twist {
+            vx: approach(self.velocity.vx, target.vx, m.acc_v * dt),
+            vy: approach(self.velocity.vy, target.vy, m.acc_v * dt),
+            w: approach(self.velocity.w, target.w, m.acc_w * dt),
+        };
+        let [x, y, th] = self.pose;
+        let mid = th + v.w * dt / 2.0;
+        let next = [
+            x + (v.vx * mid.cos() - v.vy * mid.sin()) * dt,
+            y + (v.vx * mid.sin() + v.vy * mid.cos()) * dt,
+            wrap(th + v.w * dt),
+        ];
+        let now_touch = scene.contacts((x, y), m.radius, people, now);
+        let next_touch = scene.contacts((next[0], next[1]), m.radius, people, now);
+        let blocked = (next_touch.0 || next_touch.1) && !(now_touch.0 || now_touch.1);
+        if blocked {
+            self.velocity = Twist::default();
+        } else {
+            self.pose = next;
+            self.velocity = v;
+        }
+        // A touch ends only once the body is 2 cm clear, so pressing on counts once.
+        let here = (self.pose[0], self.pose[1]);
+        let near = scene.contacts(here, m.radius + 0.02, people, now);
+        let touch = if blocked {
+            next_touch
+        } else {
+            (
+                now_touch.0 || near.0 && self.touching.0,
+                now_touch.1 || near.1 && self.touching.1,
+            )
+        };
+        if touch.0 && !self.touching.0 {
+            self.wall_contacts += 1;
+        }
+        if touch.1 && !self.touching.1 {
+            self.other_contacts += 1;
+        }
+        self.touching = touch;
+        self.bumper = touch.0 || touch.1;
+        self.drift(dt);
+    }
+
+    fn drift(&mut self, dt: f64) {
+        let moving = self.velocity.vx.abs() + self.velocity.vy.abs() + self.velocity.w.abs() > 1e-6;
+        if !moving {
+            return;
+        }
+        let (sp, sh) = self.model.odometry_sigma;
+        let k = (2.0 * dt / ERROR_TAU).sqrt();
+        for (i, s) in [sp, sp, sh].into_iter().enumerate() {
+            self.error[i] += -self.error[i] * dt / ERROR_TAU + s * k * self.rng.gaussian();
+        }
+    }
+
+    /// The pose odometry reports, and its covariance's diagonal.
+    pub fn odometry(&self) -> ([f64; 3], [f64; 3]) {
+        let (sp, sh) = self.model.odometry_sigma;
+        (
+            [
+                self.pose[0] + self.error[0],
+                self.pose[1] + self.error[1],
+                wrap(self.pose[2] + self.error[2]),
+            ],
+            [sp * sp, sp * sp, sh * sh],
+        )
+    }
+}
+
+/// An angle in (−π, π].
+pub fn wrap(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    let r = a.rem_euclid(t);
+    if r > std::f64::consts::PI { r - t } else { r }
+}
