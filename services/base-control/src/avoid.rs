@@ -9,7 +9,10 @@
 //! 4. *very, very close*: stop, back a little, turn more than 45°.
 //!
 //! The stress level rises while avoiding (bands 2–4) and falls in free space; past its limit
-//! one panic reaction runs, in turn: go ahead 5 s, turn a lot and go ahead 3 s, wait 10 s.
+//! one panic reaction runs, in turn: go ahead 5 s, turn a lot (to face away from the goal) and
+//! go ahead 3 s, wait 10 s.
+//! One addition: something passing beside the robot closer than `side_clear` steers it away and
+//! slows it (the thesis's bands look ahead only; a person's leg then passes a few cm away).
 //! One deviation, for safety among people: no reaction ever drives forward while something is
 //! within the *very, very close* band ahead (the thesis's robot pushed chairs aside).
 
@@ -22,6 +25,8 @@ pub struct AvoidConfig {
     pub close: f64,
     pub very_close: f64,
     pub very_very_close: f64,
+    /// Beside the robot (within 90° of ahead), keep this far from things.
+    pub side_clear: f64,
     /// Half-angle of the cone "ahead".
     pub ahead_half_angle: f64,
     pub max_v: f64,
@@ -42,6 +47,7 @@ impl Default for AvoidConfig {
             close: 0.8,
             very_close: 0.5,
             very_very_close: 0.32,
+            side_clear: 0.5,
             ahead_half_angle: 35f64.to_radians(),
             max_v: 0.5,
             max_w: 1.2,
@@ -101,6 +107,7 @@ pub struct Avoider {
     mode: Mode,
     stress: f64,
     panics: u64,
+    panicking: bool,
     last: Option<f64>,
 }
 
@@ -111,6 +118,7 @@ impl Avoider {
             mode: Mode::Goal { band: 0 },
             stress: 0.0,
             panics: 0,
+            panicking: false,
             last: None,
         }
     }
@@ -120,6 +128,10 @@ impl Avoider {
     }
     pub fn stress(&self) -> f64 {
         self.stress
+    }
+    /// A panic reaction is running (not yet back to steering for the goal or a band reaction).
+    pub fn panicking(&self) -> bool {
+        self.panicking
     }
     /// Panic reactions started so far.
     pub fn panics(&self) -> u64 {
@@ -142,11 +154,21 @@ impl Avoider {
             self.stress = (self.stress - c.stress_down * dt).max(0.0);
         }
 
+        // Something beside the robot: steer away from it (`side_w`), slowly.
+        let side = left.min(right);
+        let side_w = if side < c.side_clear {
+            let away = if left < right { -1.0 } else { 1.0 };
+            let push = (c.side_clear - side) / (c.side_clear - c.very_very_close).max(1e-6);
+            away * c.max_w * 0.5 * push.min(1.0)
+        } else {
+            0.0
+        };
+
         // Reactions that run for a while.
         let out = match self.mode {
             Mode::Ahead { until } if now < until && !blocked => Some(Velocity {
                 v: c.max_v * 0.5,
-                w: 0.0,
+                w: side_w,
             }),
             Mode::Back { until, .. } if now < until => Some(Velocity {
                 v: -c.max_v * 0.3,
@@ -175,6 +197,7 @@ impl Avoider {
         }
 
         // Band 4, band 3, then steering for the goal within bands 0–2.
+        self.panicking = false;
         if blocked {
             self.mode = Mode::Back {
                 until: now + c.little / (c.max_v * 0.3),
@@ -200,7 +223,7 @@ impl Avoider {
             0
         };
         if self.stress > c.panic_at {
-            return self.panic(now);
+            return self.panic(now, roomier, goal.1.atan2(goal.0));
         }
         self.mode = Mode::Goal { band };
         let heading = goal.1.atan2(goal.0);
@@ -210,10 +233,16 @@ impl Avoider {
         match band {
             1 => v *= (ahead - c.close) / (c.near - c.close) * 0.5 + 0.5,
             2 => {
-                v *= 0.3 * (ahead - c.very_close) / (c.close - c.very_close);
-                w = (w + roomier * c.max_w * 0.6).clamp(-c.max_w, c.max_w);
+                // Steering away outweighs steering for the goal, or the two balance and the
+                // robot creeps at the obstacle.
+                v *= 0.2 + 0.3 * (ahead - c.very_close) / (c.close - c.very_close);
+                w = (0.4 * w + roomier * c.max_w * 0.6).clamp(-c.max_w, c.max_w);
             }
             _ => {}
+        }
+        if side_w != 0.0 {
+            w = (w + side_w).clamp(-c.max_w, c.max_w);
+            v *= 0.6;
         }
         Velocity { v, w }
     }
@@ -241,13 +270,23 @@ impl Avoider {
     }
 
     /// The three panic reactions, in turn.
-    fn panic(&mut self, now: f64) -> Velocity {
+    /// "Turn a lot" turns to face away from the goal (`goal_bearing`, robot frame) — out of a
+    /// dead end the way it came — and at least a quarter turn, towards the roomier side.
+    fn panic(&mut self, now: f64, roomier: f64, goal_bearing: f64) -> Velocity {
+        let mut away = goal_bearing + PI;
+        if away > PI {
+            away -= 2.0 * PI;
+        }
+        if away.abs() < PI / 2.0 {
+            away = roomier * PI / 2.0;
+        }
         self.stress = 0.0;
         self.panics += 1;
+        self.panicking = true;
         self.mode = match self.panics % 3 {
             1 => Mode::Ahead { until: now + 5.0 },
             2 => Mode::Turn {
-                left: 120f64.to_radians(),
+                left: away,
                 then_ahead: 3.0,
             },
             _ => Mode::Wait { until: now + 10.0 },

@@ -13,9 +13,26 @@
 //! targets with one Dijkstra from the start; which node each target sees is cached, as targets
 //! repeat from one selection to the next.
 //!
-//! [`avoid`] is Algorithm 1, the reactive obstacle avoidance with the panic reactions.
+//! [`avoid`] is Algorithm 1, the reactive obstacle avoidance with the panic reactions;
+//! [`control`] the goal-pose controller, deadman and cost estimates the process runs.
 
 pub mod avoid;
+pub mod control;
 mod roadmap;
 
 pub use roadmap::{Path, PlanError, Planner, Roadmap, WallMap};
+
+/// Algorithm 2's planner over a world file's walls and roadmap, for a robot of `clearance` radius.
+pub fn planner(world: &sim::world::World, clearance: f64) -> Result<Planner, PlanError> {
+    let walls = WallMap::new(&world.wall_lines());
+    let roadmap = Roadmap {
+        nodes: world
+            .roadmap
+            .nodes
+            .iter()
+            .map(|n| nalgebra::Point2::new(n[0], n[1]))
+            .collect(),
+        edges: world.roadmap.edges.iter().map(|e| (e[0], e[1])).collect(),
+    };
+    Planner::new(walls, roadmap, clearance)
+}

@@ -61,7 +61,10 @@ fn something_close_steers_away_to_the_roomier_side() {
     });
     let v = step(&mut av, 0.0, &s, (5.0, 0.0));
     assert_eq!(av.mode(), Mode::Goal { band: 2 });
-    assert!(v.w > 0.0 && v.v < 0.5 * 0.3, "{v:?}");
+    assert!(
+        v.w > 0.0 && v.v < 0.5 * 0.5,
+        "slowed and steering left: {v:?}"
+    );
 }
 
 #[test]

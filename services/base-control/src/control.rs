@@ -1,0 +1,450 @@
+//! The base controller (thesis §6.2.3–6.2.4): goal-pose control for a differential or an
+//! omni-directional drive, following Algorithm 2's path with Algorithm 1's avoidance on top, the
+//! deadman, arming, and the cost estimates of §5.1. No IO: the process shell feeds it commands,
+//! odometry and scans, and sends the velocity each [`Controller::tick`] returns.
+//!
+//! Time: `now` is the robot's clock (the simulator's, when it runs), used for motion; `wall` is
+//! the computer's monotonic clock, used for the deadman, which guards against a silent commander
+//! however fast simulated time runs.
+//!
+//! A tick allocates nothing (buffers are made when the controller is); planning, on a new goal or
+//! when avoidance has lost sight of the next waypoint, does.
+
+use nalgebra::Point2;
+use sim::body::wrap;
+
+use crate::avoid::{AvoidConfig, Avoider, Mode as AvoidMode, Scan};
+use crate::{PlanError, Planner};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Drive {
+    Differential,
+    Omni,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlConfig {
+    pub drive: Drive,
+    /// Control period [s of robot time].
+    pub period: f64,
+    /// Stop when no command or heartbeat came for this long [s of wall time].
+    pub deadman_s: f64,
+    /// Arm on start (the simulator configurations); otherwise a pool or a person arms it.
+    pub auto_arm: bool,
+    pub avoid: AvoidConfig,
+    /// Speed and turn rate the cost estimates assume [m/s, rad/s], and a fixed overhead [s].
+    pub cost_speed: f64,
+    pub cost_overhead_s: f64,
+    /// Relative standard deviation of a cost estimate, and an absolute floor [s].
+    pub cost_rel_sigma: f64,
+    pub cost_min_sigma: f64,
+    /// Give the goal up after this many panic reactions during it.
+    pub max_panics: u64,
+}
+
+impl ControlConfig {
+    pub fn rolloottori() -> Self {
+        Self {
+            drive: Drive::Differential,
+            period: 0.05,
+            deadman_s: 1.5,
+            auto_arm: false,
+            avoid: AvoidConfig::default(),
+            // Calibrated on the office (tests/tests/simulator.rs prints estimate against time):
+            // the robot cuts corners of the roadmap path, so it averages about its top speed.
+            cost_speed: 0.5,
+            cost_overhead_s: 1.0,
+            cost_rel_sigma: 0.2,
+            cost_min_sigma: 1.0,
+            max_panics: 4,
+        }
+    }
+
+    pub fn mary() -> Self {
+        let avoid = AvoidConfig {
+            very_very_close: 0.4,
+            side_clear: 0.6,
+            very_close: 0.6,
+            close: 0.9,
+            near: 1.3,
+            max_v: 0.45,
+            ..AvoidConfig::default()
+        };
+        Self {
+            drive: Drive::Omni,
+            avoid,
+            cost_speed: 0.45,
+            ..Self::rolloottori()
+        }
+    }
+}
+
+/// A command to the base, as the shell decodes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Command {
+    Heartbeat,
+    /// Drive to `target` (x, y, θ) within `tolerance` metres, and `heading` radians when given.
+    Goto {
+        id: u64,
+        target: [f64; 3],
+        tolerance: f64,
+        heading: Option<f64>,
+    },
+    Stop,
+    Arm,
+    Disarm,
+}
+
+/// What the controller is doing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Mode {
+    #[default]
+    Disarmed,
+    Idle,
+    Driving,
+    Avoiding,
+    Panic,
+    /// The deadman fired.
+    Stopped,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum GoalStatus {
+    #[default]
+    None,
+    Active,
+    Reached,
+    Failed(String),
+}
+
+/// Velocity in the robot frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Twist {
+    pub vx: f64,
+    pub vy: f64,
+    pub w: f64,
+}
+
+#[derive(Debug)]
+struct Goal {
+    target: [f64; 3],
+    tolerance: f64,
+    heading: Option<f64>,
+    path: Vec<Point2<f64>>,
+    /// Index of the path point driven to now.
+    next: usize,
+    panics_before: u64,
+}
+
+/// One cost estimate: expected time and variance [s, s²]; `None` when nothing reaches the target.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cost {
+    pub mean: f64,
+    pub variance: f64,
+}
+
+#[derive(Debug)]
+pub struct Controller {
+    pub config: ControlConfig,
+    planner: Planner,
+    avoider: Avoider,
+    armed: bool,
+    mode: Mode,
+    pose: [f64; 3],
+    goal: Option<Goal>,
+    goal_id: u64,
+    goal_target: [f64; 3],
+    status: GoalStatus,
+    last_heard: f64,
+    angles: Vec<f64>,
+    ranges: Vec<f64>,
+    /// Scratch for cost requests, reused.
+    points: Vec<Point2<f64>>,
+}
+
+/// Within this distance a waypoint counts as passed.
+const WAYPOINT_REACHED: f64 = 0.35;
+/// The final approach of an omni-directional base is holonomic within this distance.
+const OMNI_APPROACH: f64 = 1.0;
+
+impl Controller {
+    pub fn new(config: ControlConfig, planner: Planner, beams: usize, wall: f64) -> Self {
+        let armed = config.auto_arm;
+        Self {
+            avoider: Avoider::new(config.avoid.clone()),
+            config,
+            planner,
+            armed,
+            mode: if armed { Mode::Idle } else { Mode::Disarmed },
+            pose: [0.0; 3],
+            goal: None,
+            goal_id: 0,
+            goal_target: [0.0; 3],
+            status: GoalStatus::None,
+            last_heard: wall,
+            angles: Vec::with_capacity(beams),
+            ranges: Vec::with_capacity(beams),
+            points: Vec::new(),
+        }
+    }
+
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+    pub fn armed(&self) -> bool {
+        self.armed
+    }
+    pub fn stress(&self) -> f64 {
+        self.avoider.stress()
+    }
+    pub fn panics(&self) -> u64 {
+        self.avoider.panics()
+    }
+    pub fn pose(&self) -> [f64; 3] {
+        self.pose
+    }
+    /// The current or last goal: its id, target and status.
+    pub fn goal(&self) -> (u64, [f64; 3], &GoalStatus) {
+        (self.goal_id, self.goal_target, &self.status)
+    }
+    /// The path being followed (empty without a goal).
+    pub fn path(&self) -> &[Point2<f64>] {
+        self.goal.as_ref().map_or(&[], |g| &g.path[..])
+    }
+
+    pub fn set_pose(&mut self, pose: [f64; 3]) {
+        self.pose = pose;
+    }
+
+    /// A scan in the robot's frame: beam `i` at `angle_min + i·increment`.
+    pub fn set_scan(&mut self, angle_min: f64, increment: f64, ranges: &[f32]) {
+        self.angles.clear();
+        self.ranges.clear();
+        for (i, r) in ranges.iter().enumerate() {
+            self.angles.push(angle_min + increment * i as f64);
+            self.ranges.push(f64::from(*r));
+        }
+    }
+
+    fn fail(&mut self, message: String) {
+        if self.goal.take().is_some() || self.status == GoalStatus::Active {
+            self.status = GoalStatus::Failed(message);
+        }
+    }
+
+    pub fn command(&mut self, c: Command, wall: f64) {
+        self.last_heard = wall;
+        match c {
+            Command::Heartbeat => {}
+            Command::Arm => {
+                self.armed = true;
+                if matches!(self.mode, Mode::Disarmed | Mode::Stopped) {
+                    self.mode = Mode::Idle;
+                }
+            }
+            Command::Disarm => {
+                self.armed = false;
+                self.mode = Mode::Disarmed;
+                self.fail("disarmed".into());
+            }
+            Command::Stop => {
+                self.fail("stopped on command".into());
+                if self.armed {
+                    self.mode = Mode::Idle;
+                }
+            }
+            Command::Goto {
+                id,
+                target,
+                tolerance,
+                heading,
+            } => {
+                self.fail(format!("pre-empted by goal {id}"));
+                self.goal_id = id;
+                self.goal_target = target;
+                if !self.armed {
+                    self.status = GoalStatus::Failed("the base is disarmed".into());
+                    return;
+                }
+                match self.plan(target) {
+                    Ok(path) => {
+                        self.goal = Some(Goal {
+                            target,
+                            tolerance: tolerance.max(0.02),
+                            heading,
+                            path,
+                            next: 1,
+                            panics_before: self.avoider.panics(),
+                        });
+                        self.status = GoalStatus::Active;
+                        self.mode = Mode::Driving;
+                    }
+                    Err(e) => self.status = GoalStatus::Failed(format!("no path: {e}")),
+                }
+            }
+        }
+    }
+
+    /// Refuses goal `id` (its target cannot be resolved), dropping any goal being driven to.
+    pub fn refuse(&mut self, id: u64, message: String, wall: f64) {
+        self.last_heard = wall;
+        self.fail(format!("pre-empted by goal {id}"));
+        self.goal_id = id;
+        self.status = GoalStatus::Failed(message);
+    }
+
+    fn plan(&mut self, target: [f64; 3]) -> Result<Vec<Point2<f64>>, PlanError> {
+        let from = Point2::new(self.pose[0], self.pose[1]);
+        Ok(self
+            .planner
+            .plan(from, Point2::new(target[0], target[1]))?
+            .points)
+    }
+
+    /// One control period: the velocity to command.
+    pub fn tick(&mut self, now: f64, wall: f64) -> Twist {
+        if !self.armed {
+            self.mode = Mode::Disarmed;
+            return Twist::default();
+        }
+        if self.goal.is_some() && wall - self.last_heard > self.config.deadman_s {
+            let s = self.config.deadman_s;
+            self.fail(format!("deadman: no command or heartbeat for {s} s"));
+            self.mode = Mode::Stopped;
+        }
+        if self.goal.is_none() {
+            if self.mode != Mode::Stopped {
+                self.mode = Mode::Idle;
+            }
+            return Twist::default();
+        }
+        self.follow(now)
+    }
+
+    fn follow(&mut self, now: f64) -> Twist {
+        let [x, y, th] = self.pose;
+        let here = Point2::new(x, y);
+        let Some(goal) = self.goal.as_mut() else {
+            return Twist::default();
+        };
+        let clearance = self.config.avoid.very_very_close * 0.6;
+        let dist = (goal.target[0] - x).hypot(goal.target[1] - y);
+        if dist <= goal.tolerance {
+            let dth = goal.heading.map_or(0.0, |h| wrap(h - th));
+            if dth.abs() <= 0.05 {
+                self.goal = None;
+                self.status = GoalStatus::Reached;
+                self.mode = Mode::Idle;
+                return Twist::default();
+            }
+            self.mode = Mode::Driving;
+            let w = (2.0 * dth).clamp(-self.config.avoid.max_w, self.config.avoid.max_w);
+            return Twist {
+                vx: 0.0,
+                vy: 0.0,
+                w,
+            };
+        }
+        // Drop passed waypoints, and any the robot can already see past (the direct line).
+        let last = goal.path.len() - 1;
+        while goal.next < last
+            && (nalgebra::distance(&here, &goal.path[goal.next]) < WAYPOINT_REACHED
+                || self
+                    .planner
+                    .walls()
+                    .free(&here, &goal.path[goal.next + 1], clearance))
+        {
+            goal.next += 1;
+        }
+        if !self
+            .planner
+            .walls()
+            .free(&here, &goal.path[goal.next], clearance * 0.5)
+        {
+            // Avoidance took the robot out of sight of its waypoint: plan again from here.
+            let target = goal.target;
+            match self.plan(target) {
+                Ok(path) => {
+                    if let Some(g) = self.goal.as_mut() {
+                        g.path = path;
+                        g.next = 1;
+                    }
+                }
+                Err(e) => {
+                    self.fail(format!("no path from here: {e}"));
+                    self.mode = Mode::Idle;
+                    return Twist::default();
+                }
+            }
+        }
+        let Some(goal) = self.goal.as_ref() else {
+            return Twist::default();
+        };
+        let p = goal.path[goal.next];
+        let (dx, dy) = (p.x - x, p.y - y);
+        let (s, c) = th.sin_cos();
+        let local = (c * dx + s * dy, -s * dx + c * dy);
+        let final_leg = goal.next == goal.path.len() - 1;
+        if self.config.drive == Drive::Omni && final_leg && dist < OMNI_APPROACH {
+            let m = &self.config.avoid;
+            let k = m.max_v / OMNI_APPROACH;
+            let dth = goal.heading.map_or(0.0, |h| wrap(h - th));
+            self.mode = Mode::Driving;
+            return Twist {
+                vx: (k * local.0).clamp(-m.max_v, m.max_v),
+                vy: (k * local.1).clamp(-m.max_v, m.max_v),
+                w: (2.0 * dth).clamp(-m.max_w, m.max_w),
+            };
+        }
+        let panics_before = goal.panics_before;
+        let v = self.avoider.step(
+            now,
+            Scan {
+                angles: &self.angles,
+                ranges: &self.ranges,
+            },
+            local,
+        );
+        let panics = self.avoider.panics() - panics_before;
+        if panics >= self.config.max_panics {
+            self.fail(format!(
+                "stuck: {panics} panic reactions did not free the way"
+            ));
+            self.mode = Mode::Idle;
+            return Twist::default();
+        }
+        self.mode = match self.avoider.mode() {
+            AvoidMode::Goal { band: 0 | 1 } => Mode::Driving,
+            _ if self.avoider.panicking() => Mode::Panic,
+            _ => Mode::Avoiding,
+        };
+        Twist {
+            vx: v.v,
+            vy: 0.0,
+            w: v.w,
+        }
+    }
+
+    /// Expected times to reach each target from `from` (Algorithm 2's path length over the cost
+    /// speed, plus an overhead), with one Dijkstra for all of them.
+    pub fn costs(&mut self, from: [f64; 2], targets: &[[f64; 2]], out: &mut Vec<Option<Cost>>) {
+        self.points.clear();
+        self.points
+            .extend(targets.iter().map(|t| Point2::new(t[0], t[1])));
+        let lengths = self
+            .planner
+            .lengths(Point2::new(from[0], from[1]), &self.points);
+        out.clear();
+        let c = &self.config;
+        out.extend(lengths.into_iter().map(|l| {
+            l.map(|l| {
+                let mean = c.cost_overhead_s + l / c.cost_speed;
+                let sigma = (c.cost_rel_sigma * mean).max(c.cost_min_sigma);
+                Cost {
+                    mean,
+                    variance: sigma * sigma,
+                }
+            })
+        }));
+    }
+}

@@ -1,0 +1,362 @@
+//! `base-control --world FILE --model rolloottori|mary`: the base HAL as a process (thesis
+//! §6.2.3). One WaitSet: commands and cost requests wake it at once; a fixed-rate interval runs
+//! the control loop, which reads the latest odometry and scan, sends one velocity to the drive
+//! and publishes the base's state.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::bail;
+use base_control::control::{Command, ControlConfig, Controller, Cost, GoalStatus as Status, Mode};
+use clap::Parser;
+use iceoryx2::prelude::*;
+use ipc_types::base::{
+    BaseCommand, BaseCommandKind, BaseMode, BaseState, CostEstimate, CostReplyHeader,
+    CostRequestHeader, CostTarget, GoalStatus,
+};
+use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
+use ipc_types::shell::{self, Endpoint};
+use ipc_types::sim::{BodyState, DriveCommand, LaserScan, SimClock};
+use ipc_types::world::{WmObject, WmSnapshotHeader};
+use ipc_types::{Message, Pose2, PoseWithCovariance, Resource, Stamp, Twist2};
+use sim::world::{self, World};
+
+#[derive(Debug, Parser)]
+#[command(name = "base-control", version, about)]
+struct Args {
+    #[command(flatten)]
+    endpoint: Endpoint,
+    /// The map: walls and roadmap (a world file; only those two parts are read).
+    #[arg(long)]
+    world: PathBuf,
+    /// rolloottori (differential drive) or mary (omni-directional).
+    #[arg(long, default_value = "rolloottori")]
+    model: String,
+    /// Robot-clock seconds per wall-clock second (as the simulator runs).
+    #[arg(long, default_value_t = 1.0)]
+    time_scale: f64,
+    /// Arm on start, and again after every restart.
+    #[arg(long)]
+    auto_arm: bool,
+    /// Deadman deadline [s wall time].
+    #[arg(long, default_value_t = 1.5)]
+    deadman: f64,
+}
+
+fn main() -> ExitCode {
+    shell::exit("base-control", run(Args::parse()))
+}
+
+/// The latest state of the world the controller reads at each tick.
+struct Inputs {
+    body: Receiver<BodyState>,
+    laser: Receiver<LaserScan>,
+    clock: Receiver<SimClock>,
+    snapshot: SliceReceiver<WmSnapshotHeader, WmObject>,
+    /// World-model objects' positions, by id (for goals and costs given as objects).
+    objects: Vec<(u64, [f64; 2])>,
+    now: Option<Stamp>,
+    velocity: Twist2,
+    bumper: bool,
+}
+
+impl Inputs {
+    fn refresh(&mut self, c: &mut Controller) -> anyhow::Result<()> {
+        let mut body = None;
+        self.body.drain(|b| body = Some(*b))?;
+        if let Some(b) = body {
+            let p = b.odometry.pose;
+            c.set_pose([p.x, p.y, p.theta]);
+            self.velocity = b.velocity;
+            self.bumper = b.bumper;
+        }
+        self.laser.drain(|s| {
+            c.set_scan(
+                f64::from(s.angle_min),
+                f64::from(s.angle_increment),
+                &s.ranges,
+            );
+        })?;
+        self.clock.drain(|t| self.now = Some(t.now))?;
+        self.snapshot.drain(|_, objects| {
+            self.objects.clear();
+            self.objects
+                .extend(objects.iter().map(|o| (o.id, [o.place[0], o.place[1]])));
+        })?;
+        Ok(())
+    }
+
+    fn object(&self, id: u64) -> Option<[f64; 2]> {
+        self.objects.iter().find(|(i, _)| *i == id).map(|(_, p)| *p)
+    }
+}
+
+fn run(a: Args) -> anyhow::Result<()> {
+    let mut config = match a.model.as_str() {
+        "rolloottori" => ControlConfig::rolloottori(),
+        "mary" => ControlConfig::mary(),
+        other => bail!("`{other}` is no base model (rolloottori, mary)"),
+    };
+    if a.time_scale.is_nan() || a.time_scale <= 0.0 {
+        bail!("--time-scale must be positive");
+    }
+    config.auto_arm = a.auto_arm;
+    config.deadman_s = a.deadman;
+    let world = World::load(&world::resolve(&a.world))?;
+    let planner = base_control::planner(&world, config.avoid.very_very_close)?;
+    let started = Instant::now();
+    let wall = || started.elapsed().as_secs_f64();
+    let mut ctl = Controller::new(config, planner, ipc_types::sim::LASER_BEAMS, wall());
+    ctl.set_pose(world.start);
+
+    let (node, names) = a.endpoint.open("base-control")?;
+    let commands: Receiver<BaseCommand> = Receiver::open(&node, &names.base_command())?;
+    let cost_requests: SliceReceiver<CostRequestHeader, CostTarget> =
+        SliceReceiver::open(&node, &names.cost_request(Resource::Base))?;
+    let cost_replies: SliceSender<CostReplyHeader, CostEstimate> =
+        SliceSender::open(&node, &names.cost_reply(Resource::Base), 1024)?;
+    let state: Sender<BaseState> = Sender::open(&node, &names.base_state())?;
+    let drive: Sender<DriveCommand> = Sender::open(&node, &names.drive())?;
+    let mut inputs = Inputs {
+        body: Receiver::open(&node, &names.body())?,
+        laser: Receiver::open(&node, &names.laser())?,
+        clock: Receiver::open(&node, &names.clock())?,
+        snapshot: SliceReceiver::open(&node, &names.wm_snapshot())?,
+        objects: Vec::new(),
+        now: None,
+        velocity: Twist2::default(),
+        bumper: false,
+    };
+
+    let period = ctl.config.period;
+    let wall_period = period / a.time_scale;
+    let waitset = WaitSetBuilder::new().create::<Ipc>()?;
+    let g_tick = waitset.attach_interval(Duration::from_secs_f64(wall_period))?;
+    let g_commands = waitset.attach_notification(commands.listener())?;
+    let g_costs = waitset.attach_notification(cost_requests.listener())?;
+    eprintln!(
+        "base-control: {} drive, {} (period {period} s, ×{} real time)",
+        a.model,
+        if ctl.armed() { "armed" } else { "disarmed" },
+        a.time_scale
+    );
+
+    let mut seq = 0u64;
+    let mut last_tick: Option<f64> = None;
+    let mut jitter = Jitter::default();
+    let mut last_published = (
+        f64::NEG_INFINITY,
+        BaseMode::Disarmed,
+        GoalStatus::None,
+        0u64,
+    );
+    let mut costs: Vec<Option<Cost>> = Vec::new();
+    let mut estimates: Vec<CostEstimate> = Vec::new();
+    let mut goal_message = Message::default();
+    let mut targets: Vec<[f64; 2]> = Vec::new();
+
+    shell::serve(&waitset, |id| {
+        if id.has_event_from(&g_commands) {
+            inputs.refresh(&mut ctl)?;
+            let mut got = Vec::new();
+            commands.drain(|c| got.push(*c))?;
+            for c in got {
+                match decode(&c, &inputs) {
+                    Some(cmd) => ctl.command(cmd, wall()),
+                    None => ctl.refuse(
+                        c.id,
+                        format!("object {} is not in the world model", c.object),
+                        wall(),
+                    ),
+                }
+            }
+        }
+        if id.has_event_from(&g_costs) {
+            inputs.refresh(&mut ctl)?;
+            let p = ctl.pose();
+            let mut asked: Vec<(CostRequestHeader, Vec<CostTarget>)> = Vec::new();
+            cost_requests.drain(|h, t| asked.push((*h, t.to_vec())))?;
+            for (h, t) in asked {
+                targets.clear();
+                targets.extend(t.iter().map(|t| {
+                    if t.object != 0 {
+                        inputs.object(t.object).unwrap_or([f64::NAN; 2])
+                    } else {
+                        [t.target.x, t.target.y]
+                    }
+                }));
+                ctl.costs([p[0], p[1]], &targets, &mut costs);
+                estimates.clear();
+                estimates.extend(
+                    t.iter()
+                        .zip(&costs)
+                        .zip(&targets)
+                        .map(|((t, c), xy)| match c {
+                            Some(c) if xy[0].is_finite() => CostEstimate {
+                                action_id: t.action_id,
+                                mean_s: c.mean,
+                                variance_s2: c.variance,
+                                reachable: true,
+                            },
+                            _ => CostEstimate {
+                                action_id: t.action_id,
+                                reachable: false,
+                                ..Default::default()
+                            },
+                        }),
+                );
+                cost_replies.send(
+                    CostReplyHeader {
+                        id: h.id,
+                        stamp: inputs.now.unwrap_or_default(),
+                    },
+                    &estimates,
+                )?;
+            }
+        }
+        if id.has_event_from(&g_tick) {
+            let w = wall();
+            if let Some(t) = last_tick {
+                jitter.add(w, ((w - t) - wall_period).abs());
+            }
+            last_tick = Some(w);
+            inputs.refresh(&mut ctl)?;
+            let now = inputs.now.map_or(w * a.time_scale, |s| s.as_secs_f64());
+            let v = ctl.tick(now, w);
+            seq += 1;
+            let stamp = Stamp::from_secs_f64(now);
+            drive.send(DriveCommand {
+                stamp,
+                seq,
+                velocity: Twist2 {
+                    vx: v.vx,
+                    vy: v.vy,
+                    omega: v.w,
+                },
+            })?;
+            let mode = wire_mode(ctl.mode());
+            let (goal_id, goal, status) = ctl.goal();
+            let (goal_status, text) = wire_status(status);
+            let moving =
+                inputs.velocity.vx.abs() + inputs.velocity.vy.abs() + inputs.velocity.omega.abs()
+                    > 1e-4;
+            let changed = (mode, goal_status, goal_id)
+                != (last_published.1, last_published.2, last_published.3);
+            // Publish while moving or on a change; at rest once a second is enough.
+            if moving || changed || w - last_published.0 >= 1.0 {
+                if changed {
+                    goal_message = Message::new(text);
+                }
+                let p = ctl.pose();
+                state.send(BaseState {
+                    stamp,
+                    pose: PoseWithCovariance {
+                        pose: Pose2 {
+                            x: p[0],
+                            y: p[1],
+                            theta: p[2],
+                        },
+                        covariance: [0.0; 9],
+                    },
+                    velocity: inputs.velocity,
+                    mode,
+                    armed: ctl.armed(),
+                    bumper: inputs.bumper,
+                    stress: ctl.stress() as f32,
+                    goal_id,
+                    goal: Pose2 {
+                        x: goal[0],
+                        y: goal[1],
+                        theta: goal[2],
+                    },
+                    goal_status,
+                    jitter_us: (jitter.worst(w) * 1e6) as f32,
+                    message: goal_message,
+                })?;
+                last_published = (w, mode, goal_status, goal_id);
+            }
+        }
+        Ok(())
+    })?;
+    // Leave the base standing still.
+    drive.send(DriveCommand::default())?;
+    eprintln!("base-control: stopped");
+    Ok(())
+}
+
+/// The command for the controller; `None` for a goal object the world model does not know.
+fn decode(c: &BaseCommand, inputs: &Inputs) -> Option<Command> {
+    Some(match c.kind {
+        BaseCommandKind::Heartbeat => Command::Heartbeat,
+        BaseCommandKind::Stop => Command::Stop,
+        BaseCommandKind::Arm => Command::Arm,
+        BaseCommandKind::Disarm => Command::Disarm,
+        BaseCommandKind::Goto => {
+            let (target, heading) = if c.object != 0 {
+                let p = inputs.object(c.object)?;
+                ([p[0], p[1], 0.0], None)
+            } else {
+                let t = c.target;
+                (
+                    [t.x, t.y, t.theta],
+                    (c.tolerance.theta >= 0.0).then_some(t.theta),
+                )
+            };
+            Command::Goto {
+                id: c.id,
+                target,
+                tolerance: c.tolerance.x.max(c.tolerance.y),
+                heading,
+            }
+        }
+    })
+}
+
+fn wire_mode(m: Mode) -> BaseMode {
+    match m {
+        Mode::Disarmed => BaseMode::Disarmed,
+        Mode::Idle => BaseMode::Idle,
+        Mode::Driving => BaseMode::Driving,
+        Mode::Avoiding => BaseMode::Avoiding,
+        Mode::Panic => BaseMode::Panic,
+        Mode::Stopped => BaseMode::Stopped,
+    }
+}
+
+fn wire_status(s: &Status) -> (GoalStatus, &str) {
+    match s {
+        Status::None => (GoalStatus::None, ""),
+        Status::Active => (GoalStatus::Active, ""),
+        Status::Reached => (GoalStatus::Reached, ""),
+        Status::Failed(m) => (GoalStatus::Failed, m.as_str()),
+    }
+}
+
+/// Worst deviation of the loop's period in the last second, from a ring of per-second maxima.
+#[derive(Debug, Default)]
+struct Jitter {
+    second: f64,
+    current: f64,
+    previous: f64,
+}
+
+impl Jitter {
+    fn add(&mut self, wall: f64, deviation: f64) {
+        let s = wall.floor();
+        if s != self.second {
+            self.second = s;
+            self.previous = self.current;
+            self.current = 0.0;
+        }
+        self.current = self.current.max(deviation);
+    }
+
+    fn worst(&self, wall: f64) -> f64 {
+        if wall.floor() == self.second {
+            self.current.max(self.previous)
+        } else {
+            0.0
+        }
+    }
+}

@@ -1,0 +1,188 @@
+//! The base controller closed around the simulator in one process (no IPC): goal-pose control for
+//! both drive types, the deadman, arming, and a control tick that allocates nothing.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+use base_control::control::{Command, ControlConfig, Controller, GoalStatus, Mode};
+use sim::body::{BodyModel, Twist};
+use sim::sim::Sim;
+use sim::world::World;
+
+/// Counts allocations while `COUNTING` is on (this test binary only).
+struct Counting;
+static COUNTING: AtomicBool = AtomicBool::new(false);
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+// SAFETY: forwards every call unchanged to the system allocator; only counts.
+#[allow(unsafe_code)]
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.load(Ordering::Relaxed) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        // SAFETY: the caller's contract is passed on as it is.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: as above.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn world(name: &str) -> World {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../launch/worlds")
+        .join(name);
+    World::load(&p).expect("shipped world")
+}
+
+struct Loop {
+    sim: Sim,
+    ctl: Controller,
+    ranges: Vec<f32>,
+    tick_allocations: u64,
+}
+
+impl Loop {
+    fn new(world: World, body: BodyModel, mut config: ControlConfig) -> Self {
+        config.auto_arm = true;
+        let planner = base_control::planner(&world, config.avoid.very_very_close).expect("planner");
+        let mut ctl = Controller::new(config, planner, ipc_types::sim::LASER_BEAMS, 0.0);
+        let sim = Sim::new(world, body, 1, 0.02);
+        ctl.set_pose(sim.body.pose);
+        Self {
+            sim,
+            ctl,
+            ranges: vec![0.0; ipc_types::sim::LASER_BEAMS],
+            tick_allocations: 0,
+        }
+    }
+
+    /// Runs until the goal ends or `limit` simulated seconds pass, heartbeating on wall = robot time.
+    fn run(&mut self, limit: f64) -> GoalStatus {
+        let end = self.sim.now + limit;
+        while self.sim.now < end {
+            let due = self.sim.step();
+            if due.laser {
+                self.sim.scan(&mut self.ranges);
+                self.ctl.set_scan(
+                    self.sim.laser.angle_min(),
+                    self.sim.laser.increment(),
+                    &self.ranges,
+                );
+            }
+            self.ctl.set_pose(self.sim.body.odometry().0);
+            if self.sim.steps % 2 == 0 {
+                self.ctl.command(Command::Heartbeat, self.sim.now);
+                let before = ALLOCATIONS.load(Ordering::Relaxed);
+                COUNTING.store(true, Ordering::Relaxed);
+                let v = self.ctl.tick(self.sim.now, self.sim.now);
+                COUNTING.store(false, Ordering::Relaxed);
+                self.tick_allocations += ALLOCATIONS.load(Ordering::Relaxed) - before;
+                self.sim.drive(Twist {
+                    vx: v.vx,
+                    vy: v.vy,
+                    w: v.w,
+                });
+            }
+            if *self.ctl.goal().2 != GoalStatus::Active {
+                break;
+            }
+        }
+        self.ctl.goal().2.clone()
+    }
+
+    fn goto(&mut self, target: [f64; 3], heading: Option<f64>) {
+        self.ctl.command(
+            Command::Goto {
+                id: 1,
+                target,
+                tolerance: 0.15,
+                heading,
+            },
+            self.sim.now,
+        );
+    }
+}
+
+#[test]
+fn a_control_tick_allocates_nothing() {
+    let mut l = Loop::new(
+        world("office.toml"),
+        BodyModel::rolloottori(),
+        ControlConfig::rolloottori(),
+    );
+    // Straight down the empty corridor: no replanning, so no tick may allocate.
+    l.goto([12.0, 6.0, 0.0], None);
+    assert_eq!(l.run(120.0), GoalStatus::Reached);
+    assert_eq!(l.tick_allocations, 0, "allocations during ticks");
+}
+
+#[test]
+fn the_differential_base_reaches_a_pose_and_its_heading() {
+    let mut l = Loop::new(
+        world("office.toml"),
+        BodyModel::rolloottori(),
+        ControlConfig::rolloottori(),
+    );
+    let target = [5.5, 2.5, 1.0];
+    l.goto(target, Some(target[2]));
+    assert_eq!(l.run(120.0), GoalStatus::Reached);
+    let p = l.sim.body.pose;
+    assert!((p[0] - target[0]).hypot(p[1] - target[1]) < 0.25, "{p:?}");
+    assert!(sim::body::wrap(p[2] - target[2]).abs() < 0.1, "{p:?}");
+    assert_eq!(l.sim.body.wall_contacts, 0);
+}
+
+#[test]
+fn the_omni_directional_base_reaches_a_pose_and_its_heading() {
+    let mut l = Loop::new(
+        world("mary-lab.toml"),
+        BodyModel::mary(),
+        ControlConfig::mary(),
+    );
+    let target = [8.8, 4.0, -1.5];
+    l.goto(target, Some(target[2]));
+    assert_eq!(l.run(120.0), GoalStatus::Reached);
+    let p = l.sim.body.pose;
+    assert!((p[0] - target[0]).hypot(p[1] - target[1]) < 0.25, "{p:?}");
+    assert!(sim::body::wrap(p[2] - target[2]).abs() < 0.1, "{p:?}");
+    assert_eq!(l.sim.body.wall_contacts, 0);
+}
+
+#[test]
+fn the_deadman_counts_wall_time_and_a_disarmed_base_refuses_goals() {
+    let planner = base_control::planner(&world("office.toml"), 0.32).expect("planner");
+    let mut c = Controller::new(ControlConfig::rolloottori(), planner, 10, 0.0);
+    c.set_pose([1.5, 6.0, 0.0]);
+    let goto = Command::Goto {
+        id: 7,
+        target: [10.0, 6.0, 0.0],
+        tolerance: 0.2,
+        heading: None,
+    };
+    c.command(goto, 0.0);
+    assert_eq!(
+        c.goal(),
+        (
+            7,
+            [10.0, 6.0, 0.0],
+            &GoalStatus::Failed("the base is disarmed".into())
+        )
+    );
+    assert_eq!(c.tick(0.0, 0.0), Default::default());
+    c.command(Command::Arm, 0.0);
+    c.command(goto, 0.0);
+    // Robot time runs far ahead (a fast simulation); the deadman waits for wall time.
+    assert!(c.tick(100.0, 1.0).vx > 0.0 || c.mode() == Mode::Driving);
+    assert_eq!(c.goal().2, &GoalStatus::Active);
+    let v = c.tick(101.0, 1.6);
+    assert_eq!(v, Default::default());
+    assert_eq!(c.mode(), Mode::Stopped);
+    assert!(matches!(c.goal().2, GoalStatus::Failed(m) if m.contains("deadman")));
+}
