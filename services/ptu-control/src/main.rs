@@ -1,0 +1,224 @@
+//! `ptu-control --model rolloottori|mary`: the PTU HAL as a process (thesis §6.2.3). Commands,
+//! cost requests, joint states and camera pictures wake it; a slow interval re-aims while tracking.
+
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::bail;
+use clap::Parser;
+use iceoryx2::prelude::*;
+use ipc_types::base::{BaseState, CostEstimate, CostReplyHeader, CostRequestHeader, CostTarget};
+use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
+use ipc_types::ptu::{ImageHeader, PtuCommand, PtuCommandKind, PtuState, PtuStatus};
+use ipc_types::shell::{self, Endpoint};
+use ipc_types::sim::{PtuJointCommand, PtuJointState, SimClock};
+use ipc_types::world::{WmObject, WmSnapshotHeader};
+use ipc_types::{Message, Resource, Stamp};
+use ptu_control::{Command, JointCommand, Ptu, PtuModel, Status};
+
+#[derive(Debug, Parser)]
+#[command(name = "ptu-control", version, about)]
+struct Args {
+    #[command(flatten)]
+    endpoint: Endpoint,
+    /// The robot the unit sits on (its camera height): rolloottori or mary.
+    #[arg(long, default_value = "rolloottori")]
+    model: String,
+    /// Robot-clock seconds per wall-clock second.
+    #[arg(long, default_value_t = 1.0)]
+    time_scale: f64,
+}
+
+fn main() -> ExitCode {
+    shell::exit("ptu-control", run(Args::parse()))
+}
+
+fn wire(s: Status) -> PtuStatus {
+    match s {
+        Status::Idle => PtuStatus::Idle,
+        Status::Slewing => PtuStatus::Slewing,
+        Status::OnTarget => PtuStatus::OnTarget,
+        Status::Tracking => PtuStatus::Tracking,
+        Status::Failed => PtuStatus::Failed,
+    }
+}
+
+fn decode(c: &PtuCommand) -> Command {
+    match c.kind {
+        PtuCommandKind::Stop => Command::Stop,
+        PtuCommandKind::PointAngles => Command::Angles([c.pan, c.tilt, c.zoom]),
+        PtuCommandKind::PointAt => Command::At([c.point.x, c.point.y, c.point.z]),
+        PtuCommandKind::PointObject => Command::Object {
+            id: c.object,
+            track: false,
+        },
+        PtuCommandKind::Track => Command::Object {
+            id: c.object,
+            track: true,
+        },
+        PtuCommandKind::TakePicture => Command::Picture,
+    }
+}
+
+fn run(a: Args) -> anyhow::Result<()> {
+    let Some(body) = sim::body::BodyModel::by_name(&a.model) else {
+        bail!("`{}` is no robot model (rolloottori, mary)", a.model);
+    };
+    if a.time_scale.is_nan() || a.time_scale <= 0.0 {
+        bail!("--time-scale must be positive");
+    }
+    let mut ptu = Ptu::new(PtuModel::default(), body.camera_height);
+    let (node, names) = a.endpoint.open("ptu-control")?;
+    let commands: Receiver<PtuCommand> = Receiver::open(&node, &names.ptu_command())?;
+    let cost_requests: SliceReceiver<CostRequestHeader, CostTarget> =
+        SliceReceiver::open(&node, &names.cost_request(Resource::Ptu))?;
+    let cost_replies: SliceSender<CostReplyHeader, CostEstimate> =
+        SliceSender::open(&node, &names.cost_reply(Resource::Ptu), 1024)?;
+    let joints: Receiver<PtuJointState> = Receiver::open(&node, &names.ptu_joint_state())?;
+    let camera: SliceReceiver<ImageHeader> = SliceReceiver::open(&node, &names.camera())?;
+    let base: Receiver<BaseState> = Receiver::open(&node, &names.base_state())?;
+    let snapshot: SliceReceiver<WmSnapshotHeader, WmObject> =
+        SliceReceiver::open(&node, &names.wm_snapshot())?;
+    let clock: Receiver<SimClock> = Receiver::open(&node, &names.clock())?;
+    let joint_commands: Sender<PtuJointCommand> = Sender::open(&node, &names.ptu_joint_command())?;
+    let state: Sender<PtuState> = Sender::open(&node, &names.ptu_state())?;
+    let images: SliceSender<ImageHeader> =
+        SliceSender::open(&node, &names.ptu_image(), 320 * 240 * 3)?;
+
+    let waitset = WaitSetBuilder::new().create::<Ipc>()?;
+    let g_commands = waitset.attach_notification(commands.listener())?;
+    let g_costs = waitset.attach_notification(cost_requests.listener())?;
+    let g_joints = waitset.attach_notification(joints.listener())?;
+    let g_camera = waitset.attach_notification(camera.listener())?;
+    let g_tick = waitset.attach_interval(Duration::from_secs_f64(0.1 / a.time_scale))?;
+    eprintln!("ptu-control: ready (camera at {} m)", body.camera_height);
+
+    let started = Instant::now();
+    let mut objects: Vec<(u64, [f64; 3])> = Vec::new();
+    let mut now: Option<Stamp> = None;
+    let mut seq = 0u64;
+    let mut published: (f64, u64, PtuStatus) = (f64::NEG_INFINITY, 0, PtuStatus::Idle);
+    let mut estimates: Vec<CostEstimate> = Vec::new();
+
+    shell::serve(&waitset, |id| {
+        // The latest robot pose, objects and time, for whatever woke us.
+        base.drain(|b| {
+            let p = b.pose.pose;
+            ptu.set_robot([p.x, p.y, p.theta]);
+        })?;
+        snapshot.drain(|_, o| {
+            objects.clear();
+            objects.extend(
+                o.iter()
+                    .map(|o| (o.id, [o.place[0], o.place[1], o.place[2]])),
+            );
+        })?;
+        clock.drain(|c| now = Some(c.now))?;
+        let t = now.map_or_else(
+            || started.elapsed().as_secs_f64() * a.time_scale,
+            |s| s.as_secs_f64(),
+        );
+        let object = |o: u64| objects.iter().find(|(i, _)| *i == o).map(|(_, p)| *p);
+        let mut send = |j: JointCommand| -> anyhow::Result<()> {
+            seq += 1;
+            joint_commands.send(PtuJointCommand {
+                stamp: Stamp::from_secs_f64(t),
+                seq,
+                pan: j.joints[0],
+                tilt: j.joints[1],
+                zoom: j.joints[2],
+                capture_id: j.capture,
+            })?;
+            Ok(())
+        };
+        if id.has_event_from(&g_commands) {
+            let mut got = Vec::new();
+            commands.drain(|c| got.push(*c))?;
+            for c in got {
+                if let Some(j) = ptu.command(c.id, decode(&c), object) {
+                    send(j)?;
+                }
+            }
+        }
+        if id.has_event_from(&g_joints) {
+            joints.drain(|j| ptu.joint_state([j.pan, j.tilt, j.zoom], j.moving, t))?;
+        }
+        if id.has_event_from(&g_camera) {
+            let mut taken = Vec::new();
+            camera.drain(|h, px| {
+                if ptu.picture_taken(h.id) {
+                    taken.push((*h, px.to_vec()));
+                }
+            })?;
+            for (h, px) in taken {
+                images.send(h, &px)?;
+            }
+        }
+        if id.has_event_from(&g_tick)
+            && let Some(j) = ptu.tick(t, object)
+        {
+            send(j)?;
+        }
+        if id.has_event_from(&g_costs) {
+            let mut asked: Vec<(CostRequestHeader, Vec<CostTarget>)> = Vec::new();
+            cost_requests.drain(|h, t| asked.push((*h, t.to_vec())))?;
+            for (h, targets) in asked {
+                estimates.clear();
+                estimates.extend(targets.iter().map(|c| {
+                    let angles = if c.object != 0 {
+                        object(c.object).map(|p| ptu.angles_to(p))
+                    } else {
+                        Some([c.target.x, c.target.y, c.target.theta.max(1.0)])
+                    };
+                    let in_range = angles.filter(|a| {
+                        let m = ptu.model.clamp(*a);
+                        (0..2).all(|i| (m[i] - a[i]).abs() < 1e-6)
+                    });
+                    match in_range {
+                        Some(a) => {
+                            let (mean_s, variance_s2) = ptu.cost(a);
+                            CostEstimate {
+                                action_id: c.action_id,
+                                mean_s,
+                                variance_s2,
+                                reachable: true,
+                            }
+                        }
+                        None => CostEstimate {
+                            action_id: c.action_id,
+                            reachable: false,
+                            ..Default::default()
+                        },
+                    }
+                }));
+                cost_replies.send(
+                    CostReplyHeader {
+                        id: h.id,
+                        stamp: Stamp::from_secs_f64(t),
+                    },
+                    &estimates,
+                )?;
+            }
+        }
+        let (cid, status, message) = ptu.status();
+        let status = wire(status);
+        let w = started.elapsed().as_secs_f64();
+        if (cid, status) != (published.1, published.2) || w - published.0 >= 1.0 {
+            let j = ptu.joints();
+            state.send(PtuState {
+                stamp: Stamp::from_secs_f64(t),
+                pan: j[0],
+                tilt: j[1],
+                zoom: j[2],
+                command_id: cid,
+                status,
+                tracking_object: ptu.tracking().unwrap_or(0),
+                message: Message::new(message),
+            })?;
+            published = (w, cid, status);
+        }
+        Ok(())
+    })?;
+    eprintln!("ptu-control: stopped");
+    Ok(())
+}
