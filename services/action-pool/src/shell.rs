@@ -615,6 +615,19 @@ impl Core {
         Ok(())
     }
 
+    /// Keeps base-control's deadman fed while this pool holds the base (reserving or running an
+    /// Action): should the pool die, the base stops on its own.
+    fn heartbeat(&mut self) -> anyhow::Result<()> {
+        let holding = self.reservation.is_some() || self.pool.running().is_some();
+        if let (true, Some(s)) = (holding, &self.base_commands) {
+            s.send(BaseCommand {
+                kind: BaseCommandKind::Heartbeat,
+                ..Default::default()
+            })?;
+        }
+        Ok(())
+    }
+
     fn halt(&mut self) -> anyhow::Result<()> {
         self.reservation = None;
         let id = self.id();
@@ -1011,6 +1024,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
                 }
             }
             if id.has_event_from(&g_tick) {
+                core.heartbeat()?;
                 core.finish_el_batches(true)?;
                 core.step(Event::Tick)?;
                 core.publish_listing()?;
