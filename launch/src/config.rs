@@ -69,6 +69,12 @@ pub struct Service {
     pub library: bool,
     #[serde(default)]
     pub state: bool,
+    /// Whether the service takes `--world` (the robot's world file or map).
+    #[serde(default)]
+    pub world: bool,
+    /// Whether the service takes `--time-scale` (it follows the simulator's pace).
+    #[serde(default)]
+    pub time_scale: bool,
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -78,6 +84,11 @@ pub struct Robot {
     pub description: Option<String>,
     pub domain: Domain,
     pub paths: Paths,
+    /// The world file: the simulator's world, and the map base-control plans in.
+    pub world: Option<PathBuf>,
+    /// Simulated seconds per wall-clock second (1: real time).
+    #[serde(default = "default_time_scale")]
+    pub time_scale: f64,
     #[serde(default)]
     pub intensity: Intensity,
     /// Seconds a service has between SIGTERM and SIGKILL.
@@ -91,8 +102,20 @@ fn default_grace() -> f64 {
     3.0
 }
 
+fn default_time_scale() -> f64 {
+    1.0
+}
+
 /// Programs a configuration may start.
-pub const PROGRAMS: &[&str] = &["action-pool", "executor", "event-listener", "world-model"];
+pub const PROGRAMS: &[&str] = &[
+    "action-pool",
+    "executor",
+    "event-listener",
+    "world-model",
+    "sim",
+    "base-control",
+    "ptu-control",
+];
 
 /// Every problem of a configuration, as `file:line:col: message`.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -158,6 +181,14 @@ impl Robot {
                     ));
                 }
             }
+        }
+        if robot.world.is_none() && robot.services.iter().any(|s| s.world) {
+            problems.push(format!(
+                "{file}:1:1: a service takes `world`, but the robot names no `world` file"
+            ));
+        }
+        if robot.time_scale.is_nan() || robot.time_scale <= 0.0 {
+            problems.push(format!("{file}:1:1: `time_scale` must be positive"));
         }
         if robot.start_order().is_none() {
             problems.push(format!(

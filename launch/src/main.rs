@@ -123,6 +123,13 @@ impl Launcher {
         if s.state {
             cmd.arg("--state-dir").arg(&self.robot.paths.state);
         }
+        if let (true, Some(w)) = (s.world, &self.robot.world) {
+            cmd.arg("--world").arg(w);
+        }
+        if s.time_scale {
+            cmd.arg("--time-scale")
+                .arg(self.robot.time_scale.to_string());
+        }
         let mut child = cmd.spawn().with_context(|| {
             format!(
                 "starting {} ({})",
@@ -259,6 +266,10 @@ fn janitor(domain: &OwnedDomain) {
 
 fn run(a: Args) -> anyhow::Result<()> {
     let robot = Robot::load(&a.config)?;
+    // The world file is read before anything starts: its problems are the configuration's.
+    if let Some(w) = &robot.world {
+        sim::world::World::load(w)?;
+    }
     if a.check {
         println!(
             "{}: valid, {} service(s)",
