@@ -35,4 +35,5 @@ pub fn run(name: &str, args: &[&str]) -> Output {
         .unwrap_or_else(|e| panic!("run {name}: {e}"))
 }
 
+pub mod simulated;
 pub mod standin;

@@ -56,7 +56,7 @@ impl Drop for Pool {
 }
 
 /// Starts `program` as a service of the test robot in `d`, with its own further `args`.
-fn spawn_service(d: &OwnedDomain, program: &str, args: &[&std::ffi::OsStr]) -> Pool {
+pub fn spawn_service(d: &OwnedDomain, program: &str, args: &[&std::ffi::OsStr]) -> Pool {
     Pool(
         Command::new(crate::binary(program))
             .args(["--robot", "test", "--domain", &d.prefix])
