@@ -475,3 +475,60 @@ fn a_picture_shows_the_wall_texture_where_the_geometry_says() {
         "{matched} of {seen} cells match"
     );
 }
+
+#[test]
+fn a_person_drives_the_base_and_the_ptu_with_apctl() {
+    let root = tempfile::tempdir().expect("tmp");
+    let d = OwnedDomain::unique("apctl-hal", root.path()).expect("domain");
+    let (node, _services, names) = robot_services(&d);
+    let _sim = spawn_sim(&d, &office(), "rolloottori", 1);
+    let _base = spawn_base_control(&d, &office(), "rolloottori");
+    let _ptu = spawn_ptu_control(&d, "rolloottori");
+    Body::open(&node, &names).wait_ready();
+    let run = |args: &[&str]| {
+        let out = e2e::standin::apctl_in(&d, args);
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (code, out, err) = run(&["base", "goto", "4", "6", "--theta", "90"]);
+    assert_eq!(code, Some(0), "{out}{err}");
+    let x: f64 = out
+        .strip_prefix("reached (")
+        .and_then(|r| r.split(',').next())
+        .and_then(|x| x.parse().ok())
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!((x - 4.0).abs() <= 0.2, "{out}");
+    let (_, out, _) = run(&["base", "state", "--json"]);
+    let s: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    assert_eq!(s["mode"], "Idle");
+    assert!(
+        (s["pose"]["x"].as_f64().expect("x") - 4.0).abs() < 0.25,
+        "{s}"
+    );
+    assert!(
+        (s["pose"]["theta"].as_f64().expect("theta") - 1.5708).abs() < 0.1,
+        "{s}"
+    );
+    // Into a wall: no path, a clear failure and exit 1.
+    let (code, out, _) = run(&["base", "goto", "30", "6"]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(out.contains("failed: no path"), "{out}");
+
+    let (code, out, err) = run(&["ptu", "point", "30", "5"]);
+    assert_eq!(code, Some(0), "{out}{err}");
+    assert!(out.starts_with("OnTarget: pan 30.0° tilt 5.0°"), "{out}");
+    let (code, out, _) = run(&["ptu", "point", "150", "0"]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(out.contains("outside the unit's range"), "{out}");
+    let png = root.path().join("shot.png");
+    let (code, out, err) = run(&["ptu", "snapshot", png.to_str().expect("utf-8")]);
+    assert_eq!(code, Some(0), "{out}{err}");
+    let decoder = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(&png).expect("png written"),
+    ));
+    let reader = decoder.read_info().expect("a PNG");
+    assert_eq!((reader.info().width, reader.info().height), (320, 240));
+}

@@ -4,6 +4,7 @@
 pub mod command;
 pub mod connect;
 pub mod el;
+pub mod hal;
 pub mod pool;
 pub mod validate;
 pub mod world;

@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-use apctl::{command, connect, el, pool, validate, world};
+use apctl::{command, connect, el, hal, pool, validate, world};
 use ipc_types::Resource;
 use ipc_types::pool::PoolCommandKind;
 
@@ -37,6 +37,12 @@ enum Cmd {
     /// Add and remove Actions.
     #[command(subcommand)]
     Action(command::ActionCmd),
+    /// Drive and watch the base by hand (goto, stop, arm, disarm, state).
+    #[command(subcommand)]
+    Base(hal::BaseCmd),
+    /// Point the PTU and take pictures by hand (point, snapshot, state).
+    #[command(subcommand)]
+    Ptu(hal::PtuCmd),
     /// Pause or resume the whole robot (every pool).
     #[command(subcommand)]
     Robot(RobotCmd),
@@ -58,10 +64,21 @@ fn main() -> ExitCode {
     }
 }
 
+/// Success, or exit 1 for a command that ran but failed (a goal not reached).
+fn exit(ok: bool) -> ExitCode {
+    if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    }
+}
+
 fn run() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match &cli.cmd {
         Cmd::Validate(args) => validate::run(args),
+        Cmd::Base(cmd) => hal::base(&cli.robot, cmd).map(exit),
+        Cmd::Ptu(cmd) => hal::ptu(&cli.robot, cmd).map(exit),
         Cmd::Pool(cmd) => pool::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
         Cmd::El(cmd) => el::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
         Cmd::World(cmd) => world::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
