@@ -509,7 +509,7 @@ fn a_person_drives_the_base_and_the_ptu_with_apctl() {
         "{s}"
     );
     assert!(
-        (s["pose"]["theta"].as_f64().expect("theta") - 1.5708).abs() < 0.1,
+        (s["pose"]["theta"].as_f64().expect("theta") - std::f64::consts::FRAC_PI_2).abs() < 0.1,
         "{s}"
     );
     // Into a wall: no path, a clear failure and exit 1.
