@@ -25,14 +25,14 @@ fn main() {
         0.0,
     );
     let mut last_mode = None;
-    for step in 0..30000 {
+    for step in 0..30000u64 {
         let due = sim.step();
         if due.laser {
             sim.scan(&mut ranges);
             c.set_scan(sim.laser.angle_min(), sim.laser.increment(), &ranges);
         }
         c.set_pose(sim.body.odometry().0);
-        if step % 2 == 0 {
+        if step.is_multiple_of(2) {
             let v = c.tick(sim.now, sim.now);
             c.command(Command::Heartbeat, sim.now);
             sim.drive(Twist {

@@ -77,7 +77,7 @@ impl Loop {
                 );
             }
             self.ctl.set_pose(self.sim.body.odometry().0);
-            if self.sim.steps % 2 == 0 {
+            if self.sim.steps.is_multiple_of(2) {
                 self.ctl.command(Command::Heartbeat, self.sim.now);
                 let before = ALLOCATIONS.load(Ordering::Relaxed);
                 COUNTING.store(true, Ordering::Relaxed);
