@@ -14,10 +14,12 @@
 //! repeat from one selection to the next.
 //!
 //! [`avoid`] is Algorithm 1, the reactive obstacle avoidance with the panic reactions;
-//! [`control`] the goal-pose controller, deadman and cost estimates the process runs.
+//! [`control`] the goal-pose controller, deadman and cost estimates the process runs, through a
+//! [`driver::BaseDriver`] (the simulator's, or hardware's).
 
 pub mod avoid;
 pub mod control;
+pub mod driver;
 mod roadmap;
 
 pub use roadmap::{Path, PlanError, Planner, Roadmap, WallMap};

@@ -8,7 +8,10 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::bail;
-use base_control::control::{Command, ControlConfig, Controller, Cost, GoalStatus as Status, Mode};
+use base_control::control::{
+    Command, ControlConfig, Controller, Cost, GoalStatus as Status, Mode, Twist,
+};
+use base_control::driver::{BaseDriver, Sensed};
 use clap::Parser;
 use iceoryx2::prelude::*;
 use ipc_types::base::{
@@ -48,28 +51,29 @@ fn main() -> ExitCode {
     shell::exit("base-control", run(Args::parse()))
 }
 
-/// The latest state of the world the controller reads at each tick.
-struct Inputs {
+/// The simulator as the base's hardware: odometry, laser and clock in, velocity out.
+struct SimDriver {
     body: Receiver<BodyState>,
     laser: Receiver<LaserScan>,
     clock: Receiver<SimClock>,
-    snapshot: SliceReceiver<WmSnapshotHeader, WmObject>,
-    /// World-model objects' positions, by id (for goals and costs given as objects).
-    objects: Vec<(u64, [f64; 2])>,
-    now: Option<Stamp>,
-    velocity: Twist2,
-    bumper: bool,
+    drive: Sender<DriveCommand>,
+    seq: u64,
+    last: Sensed,
 }
 
-impl Inputs {
-    fn refresh(&mut self, c: &mut Controller) -> anyhow::Result<()> {
+impl BaseDriver for SimDriver {
+    fn sense(&mut self, c: &mut Controller) -> anyhow::Result<Sensed> {
         let mut body = None;
         self.body.drain(|b| body = Some(*b))?;
         if let Some(b) = body {
             let p = b.odometry.pose;
             c.set_pose([p.x, p.y, p.theta]);
-            self.velocity = b.velocity;
-            self.bumper = b.bumper;
+            self.last.velocity = Twist {
+                vx: b.velocity.vx,
+                vy: b.velocity.vy,
+                w: b.velocity.omega,
+            };
+            self.last.bumper = b.bumper;
         }
         self.laser.drain(|s| {
             c.set_scan(
@@ -78,17 +82,44 @@ impl Inputs {
                 &s.ranges,
             );
         })?;
-        self.clock.drain(|t| self.now = Some(t.now))?;
+        self.clock
+            .drain(|t| self.last.now = Some(t.now.as_secs_f64()))?;
+        Ok(self.last)
+    }
+
+    fn drive(&mut self, now: f64, v: Twist) -> anyhow::Result<()> {
+        self.seq += 1;
+        self.drive.send(DriveCommand {
+            stamp: Stamp::from_secs_f64(now),
+            seq: self.seq,
+            velocity: Twist2 {
+                vx: v.vx,
+                vy: v.vy,
+                omega: v.w,
+            },
+        })?;
+        Ok(())
+    }
+}
+
+/// World-model objects' positions, by id (for goals and costs given as objects).
+struct Objects {
+    snapshot: SliceReceiver<WmSnapshotHeader, WmObject>,
+    at: Vec<(u64, [f64; 2])>,
+}
+
+impl Objects {
+    fn refresh(&mut self) -> anyhow::Result<()> {
         self.snapshot.drain(|_, objects| {
-            self.objects.clear();
-            self.objects
+            self.at.clear();
+            self.at
                 .extend(objects.iter().map(|o| (o.id, [o.place[0], o.place[1]])));
         })?;
         Ok(())
     }
 
-    fn object(&self, id: u64) -> Option<[f64; 2]> {
-        self.objects.iter().find(|(i, _)| *i == id).map(|(_, p)| *p)
+    fn get(&self, id: u64) -> Option<[f64; 2]> {
+        self.at.iter().find(|(i, _)| *i == id).map(|(_, p)| *p)
     }
 }
 
@@ -117,16 +148,17 @@ fn run(a: Args) -> anyhow::Result<()> {
     let cost_replies: SliceSender<CostReplyHeader, CostEstimate> =
         SliceSender::open(&node, &names.cost_reply(Resource::Base), 1024)?;
     let state: Sender<BaseState> = Sender::open(&node, &names.base_state())?;
-    let drive: Sender<DriveCommand> = Sender::open(&node, &names.drive())?;
-    let mut inputs = Inputs {
+    let mut driver = SimDriver {
         body: Receiver::open(&node, &names.body())?,
         laser: Receiver::open(&node, &names.laser())?,
         clock: Receiver::open(&node, &names.clock())?,
+        drive: Sender::open(&node, &names.drive())?,
+        seq: 0,
+        last: Sensed::default(),
+    };
+    let mut objects = Objects {
         snapshot: SliceReceiver::open(&node, &names.wm_snapshot())?,
-        objects: Vec::new(),
-        now: None,
-        velocity: Twist2::default(),
-        bumper: false,
+        at: Vec::new(),
     };
 
     let period = ctl.config.period;
@@ -142,7 +174,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         a.time_scale
     );
 
-    let mut seq = 0u64;
+    let mut sensed = Sensed::default();
     let mut last_tick: Option<f64> = None;
     let mut jitter = Jitter::default();
     let mut last_published = (
@@ -158,11 +190,12 @@ fn run(a: Args) -> anyhow::Result<()> {
 
     shell::serve(&waitset, |id| {
         if id.has_event_from(&g_commands) {
-            inputs.refresh(&mut ctl)?;
+            sensed = driver.sense(&mut ctl)?;
+            objects.refresh()?;
             let mut got = Vec::new();
             commands.drain(|c| got.push(*c))?;
             for c in got {
-                match decode(&c, &inputs) {
+                match decode(&c, &objects) {
                     Some(cmd) => ctl.command(cmd, wall()),
                     None => ctl.refuse(
                         c.id,
@@ -173,7 +206,8 @@ fn run(a: Args) -> anyhow::Result<()> {
             }
         }
         if id.has_event_from(&g_costs) {
-            inputs.refresh(&mut ctl)?;
+            sensed = driver.sense(&mut ctl)?;
+            objects.refresh()?;
             let p = ctl.pose();
             let mut asked: Vec<(CostRequestHeader, Vec<CostTarget>)> = Vec::new();
             cost_requests.drain(|h, t| asked.push((*h, t.to_vec())))?;
@@ -181,7 +215,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 targets.clear();
                 targets.extend(t.iter().map(|t| {
                     if t.object != 0 {
-                        inputs.object(t.object).unwrap_or([f64::NAN; 2])
+                        objects.get(t.object).unwrap_or([f64::NAN; 2])
                     } else {
                         [t.target.x, t.target.y]
                     }
@@ -209,7 +243,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 cost_replies.send(
                     CostReplyHeader {
                         id: h.id,
-                        stamp: inputs.now.unwrap_or_default(),
+                        stamp: Stamp::from_secs_f64(sensed.now.unwrap_or_default()),
                     },
                     &estimates,
                 )?;
@@ -221,26 +255,16 @@ fn run(a: Args) -> anyhow::Result<()> {
                 jitter.add(w, ((w - t) - wall_period).abs());
             }
             last_tick = Some(w);
-            inputs.refresh(&mut ctl)?;
-            let now = inputs.now.map_or(w * a.time_scale, |s| s.as_secs_f64());
+            sensed = driver.sense(&mut ctl)?;
+            let now = sensed.now.unwrap_or(w * a.time_scale);
             let v = ctl.tick(now, w);
-            seq += 1;
+            driver.drive(now, v)?;
             let stamp = Stamp::from_secs_f64(now);
-            drive.send(DriveCommand {
-                stamp,
-                seq,
-                velocity: Twist2 {
-                    vx: v.vx,
-                    vy: v.vy,
-                    omega: v.w,
-                },
-            })?;
             let mode = wire_mode(ctl.mode());
             let (goal_id, goal, status) = ctl.goal();
             let (goal_status, text) = wire_status(status);
-            let moving =
-                inputs.velocity.vx.abs() + inputs.velocity.vy.abs() + inputs.velocity.omega.abs()
-                    > 1e-4;
+            let sv = sensed.velocity;
+            let moving = sv.vx.abs() + sv.vy.abs() + sv.w.abs() > 1e-4;
             let changed = (mode, goal_status, goal_id)
                 != (last_published.1, last_published.2, last_published.3);
             // Publish while moving or on a change; at rest once a second is enough.
@@ -259,10 +283,14 @@ fn run(a: Args) -> anyhow::Result<()> {
                         },
                         covariance: [0.0; 9],
                     },
-                    velocity: inputs.velocity,
+                    velocity: Twist2 {
+                        vx: sv.vx,
+                        vy: sv.vy,
+                        omega: sv.w,
+                    },
                     mode,
                     armed: ctl.armed(),
-                    bumper: inputs.bumper,
+                    bumper: sensed.bumper,
                     stress: ctl.stress() as f32,
                     goal_id,
                     goal: Pose2 {
@@ -280,13 +308,13 @@ fn run(a: Args) -> anyhow::Result<()> {
         Ok(())
     })?;
     // Leave the base standing still.
-    drive.send(DriveCommand::default())?;
+    driver.drive(0.0, Twist::default())?;
     eprintln!("base-control: stopped");
     Ok(())
 }
 
 /// The command for the controller; `None` for a goal object the world model does not know.
-fn decode(c: &BaseCommand, inputs: &Inputs) -> Option<Command> {
+fn decode(c: &BaseCommand, objects: &Objects) -> Option<Command> {
     Some(match c.kind {
         BaseCommandKind::Heartbeat => Command::Heartbeat,
         BaseCommandKind::Stop => Command::Stop,
@@ -294,7 +322,7 @@ fn decode(c: &BaseCommand, inputs: &Inputs) -> Option<Command> {
         BaseCommandKind::Disarm => Command::Disarm,
         BaseCommandKind::Goto => {
             let (target, heading) = if c.object != 0 {
-                let p = inputs.object(c.object)?;
+                let p = objects.get(c.object)?;
                 ([p[0], p[1], 0.0], None)
             } else {
                 let t = c.target;
