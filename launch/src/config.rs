@@ -122,6 +122,27 @@ pub const PROGRAMS: &[&str] = &[
 #[error("{}", .0.join("\n"))]
 pub struct ConfigError(pub Vec<String>);
 
+/// Sets `key.path=value` in `table`.
+fn set(table: &mut toml::Table, o: &str) -> Result<(), String> {
+    let (key, raw) = o.split_once('=').ok_or("not KEY=VALUE")?;
+    let value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.to_string()));
+    let mut parts: Vec<&str> = key.trim().split('.').collect();
+    let last = parts.pop().ok_or("empty key")?;
+    let mut t = table;
+    for p in parts {
+        t = t
+            .entry(p)
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or_else(|| format!("`{p}` is not a table"))?;
+    }
+    t.insert(last.to_string(), value);
+    Ok(())
+}
+
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let head = &text[..offset.min(text.len())];
     let line = head.matches('\n').count() + 1;
@@ -137,10 +158,28 @@ fn service_pos(text: &str, index: usize) -> (usize, usize) {
 }
 
 impl Robot {
-    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+    /// Loads `path` with `overrides` (`key.path=value`, the value in TOML syntax or a bare
+    /// string) applied first, e.g. `time_scale=10` or `domain.root=/tmp/run`.
+    pub fn load_with(path: &Path, overrides: &[String]) -> Result<Self, ConfigError> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| ConfigError(vec![format!("{}: {e}", path.display())]))?;
-        Self::parse(&text, path)
+        if overrides.is_empty() {
+            return Self::parse(&text, path);
+        }
+        let file = path.display();
+        let mut table: toml::Table = toml::from_str(&text).map_err(|e| {
+            let (line, col) = e.span().map_or((1, 1), |s| line_col(&text, s.start));
+            ConfigError(vec![format!("{file}:{line}:{col}: {}", e.message())])
+        })?;
+        for o in overrides {
+            set(&mut table, o).map_err(|m| ConfigError(vec![format!("--set {o}: {m}")]))?;
+        }
+        let robot: Robot = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| {
+                ConfigError(vec![format!("{file} with --set: {}", e.message())])
+            })?;
+        robot.check(&text, path)
     }
 
     pub fn parse(text: &str, path: &Path) -> Result<Self, ConfigError> {
@@ -149,6 +188,30 @@ impl Robot {
             let (line, col) = e.span().map_or((1, 1), |s| line_col(text, s.start));
             ConfigError(vec![format!("{file}:{line}:{col}: {}", e.message())])
         })?;
+        robot.check(text, path)
+    }
+
+    /// The checks after reading; `${root}` in paths and arguments becomes the domain's root.
+    fn check(mut self, text: &str, path: &Path) -> Result<Self, ConfigError> {
+        let file = path.display();
+        let root = self.domain.root.to_string_lossy().into_owned();
+        let expand = |p: &mut PathBuf| {
+            let s = p.to_string_lossy();
+            if s.contains("${root}") {
+                *p = PathBuf::from(s.replace("${root}", &root));
+            }
+        };
+        expand(&mut self.paths.state);
+        self.paths.library.iter_mut().for_each(expand);
+        if let Some(w) = &mut self.world {
+            expand(w);
+        }
+        for s in &mut self.services {
+            for a in &mut s.args {
+                *a = a.replace("${root}", &root);
+            }
+        }
+        let robot = self;
         let mut problems = Vec::new();
         if ipc_types::services::ServiceNames::new(&robot.robot).is_err() {
             problems.push(format!(
@@ -310,8 +373,30 @@ restart = "always"
             let path = Path::new(env!("CARGO_MANIFEST_DIR"))
                 .join("robots")
                 .join(format!("{robot}.toml"));
-            let r = Robot::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            let r = Robot::load_with(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
             assert_eq!(r.robot, robot);
         }
+    }
+
+    #[test]
+    fn overrides_apply_before_the_checks_and_root_follows_the_domain() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/rolloottori.toml");
+        let r = Robot::load_with(
+            &path,
+            &["time_scale=10".into(), "domain.root=/tmp/run-7".into()],
+        )
+        .expect("valid");
+        assert_eq!(r.time_scale, 10.0);
+        assert_eq!(r.paths.state, PathBuf::from("/tmp/run-7/state"));
+        let wm = r
+            .services
+            .iter()
+            .find(|s| s.name == "world-model")
+            .expect("wm");
+        assert_eq!(wm.args, ["--db", "/tmp/run-7/world.db"]);
+        let e = Robot::load_with(&path, &["time_scale=-1".into()]).expect_err("refused");
+        assert!(e.to_string().contains("time_scale"), "{e}");
+        let e = Robot::load_with(&path, &["nonsense=1".into()]).expect_err("refused");
+        assert!(e.to_string().contains("nonsense"), "{e}");
     }
 }

@@ -38,6 +38,10 @@ struct Args {
     /// Only check the configuration.
     #[arg(long)]
     check: bool,
+    /// Override a configuration value: KEY=VALUE (repeatable), e.g. `time_scale=10`,
+    /// `domain.root=/tmp/run1` (paths written `${root}/…` follow it).
+    #[arg(long = "set")]
+    overrides: Vec<String>,
 }
 
 fn main() -> ExitCode {
@@ -265,7 +269,7 @@ fn janitor(domain: &OwnedDomain) {
 }
 
 fn run(a: Args) -> anyhow::Result<()> {
-    let robot = Robot::load(&a.config)?;
+    let robot = Robot::load_with(&a.config, &a.overrides)?;
     // The world file is read before anything starts: its problems are the configuration's.
     if let Some(w) = &robot.world {
         sim::world::World::load(w)?;
