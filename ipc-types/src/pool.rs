@@ -116,7 +116,8 @@ pub struct PoolReply {
     pub id: CorrelationId,
     pub sender: Name,
     pub status: ReplyStatus,
-    /// The Tasks created (one per instance), or the Task acted on.
+    /// The ids the command created — its Tasks (one per instance), or, for AddAction, the
+    /// Action — or the one it acted on.
     pub task_ids: StaticVec<u64, MAX_INSTANCES>,
     pub action_id: u64,
     pub message: Message,

@@ -58,9 +58,13 @@ fn the_robot_reaches_every_named_place_of_the_office_without_touching_a_wall() {
         assert_eq!(
             drive.status,
             GoalStatus::Reached,
-            "{}: {}\n{}",
+            "{}: {} (truly at ({:.2}, {:.2}) after {:.1} s; modes {:?})\n{}",
             place.name,
             drive.message,
+            t.x,
+            t.y,
+            drive.took_s,
+            drive.modes,
             report.join("\n")
         );
         assert!(off < 0.3, "{}: truly {off:.2} m away", place.name);

@@ -2,25 +2,28 @@
 //! both drive types, the deadman, arming, and a control tick that allocates nothing.
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use base_control::control::{Command, ControlConfig, Controller, GoalStatus, Mode};
 use sim::body::{BodyModel, Twist};
 use sim::sim::Sim;
 use sim::world::World;
 
-/// Counts allocations while `COUNTING` is on (this test binary only).
+/// Counts the allocations of a thread while its `COUNTING` is on (this test binary only; the
+/// tests run in parallel threads, so the count is per thread).
 struct Counting;
-static COUNTING: AtomicBool = AtomicBool::new(false);
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
 
 // SAFETY: forwards every call unchanged to the system allocator; only counts.
 #[allow(unsafe_code)]
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        if COUNTING.with(Cell::get) {
+            ALLOCATIONS.with(|n| n.set(n.get() + 1));
         }
         // SAFETY: the caller's contract is passed on as it is.
         unsafe { System.alloc(layout) }
@@ -79,11 +82,11 @@ impl Loop {
             self.ctl.set_pose(self.sim.body.odometry().0);
             if self.sim.steps.is_multiple_of(2) {
                 self.ctl.command(Command::Heartbeat, self.sim.now);
-                let before = ALLOCATIONS.load(Ordering::Relaxed);
-                COUNTING.store(true, Ordering::Relaxed);
+                let before = ALLOCATIONS.with(Cell::get);
+                COUNTING.with(|c| c.set(true));
                 let v = self.ctl.tick(self.sim.now, self.sim.now);
-                COUNTING.store(false, Ordering::Relaxed);
-                self.tick_allocations += ALLOCATIONS.load(Ordering::Relaxed) - before;
+                COUNTING.with(|c| c.set(false));
+                self.tick_allocations += ALLOCATIONS.with(Cell::get) - before;
                 self.sim.drive(Twist {
                     vx: v.vx,
                     vy: v.vy,

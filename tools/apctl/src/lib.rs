@@ -4,7 +4,9 @@
 pub mod command;
 pub mod connect;
 pub mod el;
+pub mod experiment;
 pub mod hal;
 pub mod pool;
+pub mod timeline;
 pub mod validate;
 pub mod world;

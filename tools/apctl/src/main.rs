@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-use apctl::{command, connect, el, hal, pool, validate, world};
+use apctl::{command, connect, el, experiment, hal, pool, timeline, validate, world};
 use ipc_types::Resource;
 use ipc_types::pool::PoolCommandKind;
 
@@ -43,6 +43,16 @@ enum Cmd {
     /// Point the PTU and take pictures by hand (point, snapshot, state).
     #[command(subcommand)]
     Ptu(hal::PtuCmd),
+    /// Run one of the thesis's experiments on the simulated robot and write its artefacts.
+    Experiment(experiment::Args),
+    /// Draw a run's timing diagram and pool contents (status.jsonl → SVG).
+    Timeline {
+        /// A run directory (with status.jsonl) or the status.jsonl itself.
+        run: std::path::PathBuf,
+        /// Where to write the SVG; default: timeline.svg beside the status file.
+        #[arg(long)]
+        out: Option<std::path::PathBuf>,
+    },
     /// Pause or resume the whole robot (every pool).
     #[command(subcommand)]
     Robot(RobotCmd),
@@ -77,6 +87,21 @@ fn run() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match &cli.cmd {
         Cmd::Validate(args) => validate::run(args),
+        Cmd::Experiment(args) => experiment::run(args).map(exit),
+        Cmd::Timeline { run, out } => {
+            let file = if run.is_dir() {
+                run.join("status.jsonl")
+            } else {
+                run.clone()
+            };
+            let records = timeline::read(&file)?;
+            let out = out
+                .clone()
+                .unwrap_or_else(|| file.with_file_name("timeline.svg"));
+            std::fs::write(&out, timeline::svg(&records, &run.display().to_string()))?;
+            println!("{}", out.display());
+            Ok(ExitCode::SUCCESS)
+        }
         Cmd::Base(cmd) => hal::base(&cli.robot, cmd).map(exit),
         Cmd::Ptu(cmd) => hal::ptu(&cli.robot, cmd).map(exit),
         Cmd::Pool(cmd) => pool::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),

@@ -1,0 +1,49 @@
+//! The thesis's experiments (Table 7.1) on the simulated robot, as a user runs them with
+//! `apctl experiment`: the whole process graph launched by `ap-launch` in a domain of its own.
+
+use e2e::run;
+
+fn ok_run(args: &[&str]) -> (bool, String, String) {
+    let out = run("apctl", args);
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn experiment_3_pose_reservation_ends_every_action_at_its_place_without_touching_a_wall() {
+    let out = tempfile::tempdir().expect("tmp");
+    let dir = out.path().to_str().expect("utf-8").to_string();
+    let (passed, stdout, stderr) = ok_run(&[
+        "experiment",
+        "pose-reservation",
+        "--seed",
+        "2",
+        "--actions",
+        "6",
+        "--out",
+        &dir,
+    ]);
+    assert!(passed, "{stdout}{stderr}");
+    let run_dir = out.path().join("pose-reservation-seed2");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(run_dir.join("summary.json")).expect("summary.json"),
+    )
+    .expect("JSON");
+    assert_eq!(summary["passed"], true);
+    assert_eq!(summary["wall_contacts"], 0);
+    let visits = summary["visits"].as_array().expect("visits");
+    assert_eq!(visits.len(), 6);
+    for v in visits {
+        let off = v["off_m"].as_f64().expect("ended");
+        assert!(off <= 0.25, "{v}");
+    }
+    let svg = std::fs::read_to_string(run_dir.join("timeline.svg")).expect("timeline.svg");
+    assert!(svg.starts_with("<svg") && svg.contains("base pool"));
+    // The timeline can be drawn again from the recorded status stream.
+    let (ok, printed, err) = ok_run(&["timeline", run_dir.to_str().expect("utf-8")]);
+    assert!(ok, "{err}");
+    assert!(printed.trim().ends_with("timeline.svg"));
+}
