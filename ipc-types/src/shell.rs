@@ -27,6 +27,11 @@ pub struct Endpoint {
 }
 
 impl Endpoint {
+    /// The domain's iceoryx2 configuration.
+    pub fn config(&self) -> anyhow::Result<iceoryx2::config::Config> {
+        Ok(crate::domain::config(&self.domain, &self.domain_root)?)
+    }
+
     /// Opens this process's node, named `node`, and the robot's service names.
     pub fn open(&self, node: &str) -> anyhow::Result<(Node<Ipc>, ServiceNames)> {
         let config = crate::domain::config(&self.domain, &self.domain_root)?;
@@ -75,4 +80,82 @@ pub fn serve(
             Err(e) => anyhow::bail!("WaitSet: {e:?}"),
         }
     }
+}
+
+/// The robot's clock as a process follows it: the simulator's published time when it runs
+/// (interpolated between its samples at the configured time scale), else the wall clock times the
+/// scale. Read when the process wakes; never waited on (it ticks hundreds of times a second).
+pub struct RobotClock {
+    rx: crate::channel::Receiver<crate::sim::SimClock>,
+    scale: f64,
+    started: std::time::Instant,
+    last: std::cell::Cell<Option<(f64, std::time::Instant)>>,
+    latest: std::cell::Cell<f64>,
+}
+
+impl std::fmt::Debug for RobotClock {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "RobotClock(×{}, {:.3} s)", self.scale, self.latest.get())
+    }
+}
+
+impl RobotClock {
+    pub fn open(node: &Node<Ipc>, names: &ServiceNames, scale: f64) -> anyhow::Result<Self> {
+        if scale.is_nan() || scale <= 0.0 {
+            anyhow::bail!("--time-scale must be positive, not {scale}");
+        }
+        Ok(Self {
+            rx: crate::channel::Receiver::open(node, &names.clock())?,
+            scale,
+            started: std::time::Instant::now(),
+            last: std::cell::Cell::new(None),
+            latest: std::cell::Cell::new(0.0),
+        })
+    }
+
+    pub fn scale(&self) -> f64 {
+        self.scale
+    }
+
+    /// Robot time now [s]; never goes backwards. (Should the clock's channel fail, the time goes
+    /// on from its last sample at the time scale.)
+    pub fn now(&self) -> f64 {
+        let mut sample = None;
+        let _ = self.rx.drain(|c| sample = Some(c.now.as_secs_f64()));
+        if let Some(t) = sample {
+            self.last.set(Some((t, std::time::Instant::now())));
+        }
+        let t = match self.last.get() {
+            Some((t, at)) => t + at.elapsed().as_secs_f64() * self.scale,
+            None => self.started.elapsed().as_secs_f64() * self.scale,
+        };
+        let t = self.latest.get().max(t);
+        self.latest.set(t);
+        t
+    }
+
+    /// Wall time until robot time `t`.
+    pub fn until(&self, t: f64) -> std::time::Duration {
+        std::time::Duration::from_secs_f64(((t - self.now()) / self.scale).max(0.0))
+    }
+}
+
+/// Whether a node named `name` is alive in the domain of `config` (a process holds it).
+pub fn node_alive(config: &iceoryx2::config::Config, name: &str) -> anyhow::Result<bool> {
+    use iceoryx2::node::{NodeState, NodeView};
+    let mut alive = false;
+    Node::<Ipc>::list(config, |state| {
+        if let NodeState::Alive(view) = state
+            && view
+                .details()
+                .as_ref()
+                .is_some_and(|d| d.name().as_str() == name)
+        {
+            alive = true;
+            return CallbackProgression::Stop;
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| anyhow::anyhow!("listing nodes: {e:?}"))?;
+    Ok(alive)
 }

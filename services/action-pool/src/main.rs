@@ -40,6 +40,9 @@ struct Args {
     /// Seconds ELstart / ELfinal wait for the event-listener.
     #[arg(long, default_value_t = 5.0)]
     el_timeout: f64,
+    /// Robot-clock seconds per wall-clock second (as the simulator runs).
+    #[arg(long, default_value_t = 1.0)]
+    time_scale: f64,
 }
 
 fn parse_resource(s: &str) -> Result<Resource, String> {
@@ -69,6 +72,7 @@ fn main() -> ExitCode {
         state_dir: a.state_dir,
         library: a.library,
         el_timeout: Duration::from_secs_f64(a.el_timeout.max(0.0)),
+        time_scale: a.time_scale,
     };
     match shell::run(settings, registry) {
         Ok(()) => ExitCode::SUCCESS,

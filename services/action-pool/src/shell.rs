@@ -37,6 +37,9 @@ pub struct Settings {
     pub config: PoolConfig,
     /// How long ELstart / ELfinal wait for the event-listener's replies.
     pub el_timeout: Duration,
+    /// Robot-clock seconds per wall-clock second: the pool's times (execution statistics,
+    /// aging, explanations) are robot time, like the HAL's cost estimates.
+    pub time_scale: f64,
 }
 
 /// The ports a WaitSet listens on (borrowed by the WaitSet's guards, so apart from the rest).
@@ -67,7 +70,7 @@ struct Core {
     pool: ActionPool,
     store: Store,
     registry: Registry,
-    started: Instant,
+    clock: ipc_types::shell::RobotClock,
     next_id: u64,
     replies: Sender<PoolReply>,
     status: Sender<PoolStatus>,
@@ -100,13 +103,11 @@ fn text<const N: usize>(s: &str) -> ipc_types::Text<N> {
 
 impl Core {
     fn now(&self) -> f64 {
-        self.started.elapsed().as_secs_f64()
+        self.clock.now()
     }
 
     fn stamp(&self) -> Stamp {
-        Stamp {
-            nanos: u64::try_from(self.started.elapsed().as_nanos()).unwrap_or(u64::MAX),
-        }
+        Stamp::from_secs_f64(self.clock.now())
     }
 
     fn id(&mut self) -> u64 {
@@ -912,7 +913,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         pool,
         store,
         registry,
-        started: Instant::now(),
+        clock: ipc_types::shell::RobotClock::open(&node, &names, settings.time_scale)?,
         next_id: 0,
         replies: Sender::open(&node, &names.pool_reply(r))?,
         status: Sender::open(&node, &names.pool_status(r))?,

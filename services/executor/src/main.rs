@@ -1,11 +1,12 @@
 //! `executor --resource base|ptu`: runs the aPlans of one Resource's pool (thesis §6.2.2) as its
 //! own process, reaching the hardware only through the real-time services' protocols.
 
+use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, bail};
+use anyhow::bail;
 use clap::Parser;
 use executor::interp::Severity as InterpSeverity;
 use executor::runtime::{
@@ -15,27 +16,33 @@ use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 use iceoryx2_bb_container::vector::Vector;
 use ipc_types::base::{BaseCommand, BaseCommandKind, BaseState, GoalStatus};
-use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver};
+use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
 use ipc_types::executor::{
     Control, ControlKind, Outcome, Progress, RunHeader, RunResult, Severity,
 };
 use ipc_types::pool::ParamArg;
-use ipc_types::ptu::{PtuCommand, PtuCommandKind, PtuState, PtuStatus};
-use ipc_types::services::ServiceNames;
-use ipc_types::{Message, Name, Pose2, Resource, Stamp};
+use ipc_types::ptu::{ImageHeader, PtuCommand, PtuCommandKind, PtuState, PtuStatus};
+use ipc_types::shell::{self, Endpoint, RobotClock};
+use ipc_types::world::TextureHeader;
+use ipc_types::{Message, Name, Point3, Pose2, Resource, Stamp};
 use tasks::model::Document;
 
 #[derive(Debug, Parser)]
 #[command(name = "executor", version, about)]
 struct Args {
-    #[arg(long, default_value = "rolloottori")]
-    robot: String,
+    #[command(flatten)]
+    endpoint: Endpoint,
     #[arg(long, value_parser = parse_resource)]
     resource: Resource,
-    #[arg(long, default_value = "actionpool")]
-    domain: String,
-    #[arg(long, default_value = "/tmp/actionpool")]
-    domain_root: PathBuf,
+    /// Robot-clock seconds per wall-clock second (as the simulator runs).
+    #[arg(long, default_value_t = 1.0)]
+    time_scale: f64,
+    /// The world file whose named places `random_goto` chooses from.
+    #[arg(long)]
+    world: Option<PathBuf>,
+    /// Seed of the executor's random choices.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
 }
 
 fn parse_resource(s: &str) -> Result<Resource, String> {
@@ -43,13 +50,7 @@ fn parse_resource(s: &str) -> Result<Resource, String> {
 }
 
 fn main() -> ExitCode {
-    match run(Args::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("executor: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    shell::exit("executor", run(Args::parse()))
 }
 
 struct Ports {
@@ -57,17 +58,31 @@ struct Ports {
     results: Sender<RunResult>,
     base: Option<Sender<BaseCommand>>,
     ptu: Option<Sender<PtuCommand>>,
+    textures: SliceSender<TextureHeader>,
+    /// The last pictures ptu-control delivered, by command id.
+    pictures: VecDeque<(ImageHeader, Vec<u8>)>,
 }
 
+/// Pictures kept for a `take_picture` that stores its texture.
+const PICTURES_KEPT: usize = 4;
+
+/// How often a running plan checks that its pool is still alive.
+const POOL_CHECK: Duration = Duration::from_secs(1);
+
 fn run(a: Args) -> anyhow::Result<()> {
-    let config = ipc_types::domain::config(&a.domain, &a.domain_root)?;
-    let names = ServiceNames::new(&a.robot)?;
     let r = a.resource;
-    let node = NodeBuilder::new()
-        .name(&NodeName::new(&format!("executor-{}", r.as_str())).context("node name")?)
-        .config(&config)
-        .create::<Ipc>()
-        .context("creating the iceoryx2 node")?;
+    let config = a.endpoint.config()?;
+    let (node, names) = a.endpoint.open(&format!("executor-{}", r.as_str()))?;
+    let pool_node = format!("action-pool-{}", r.as_str());
+    let places = match &a.world {
+        Some(w) => sim::world::World::load(&sim::world::resolve(w))?
+            .places
+            .into_iter()
+            .map(|p| (p.name, p.pose))
+            .collect(),
+        None => Vec::new(),
+    };
+    let clock = RobotClock::open(&node, &names, a.time_scale)?;
     let runs: SliceReceiver<RunHeader> = SliceReceiver::open(&node, &names.exec_run(r))?;
     let controls: Receiver<Control> = Receiver::open(&node, &names.exec_control(r))?;
     let base_state: Option<Receiver<BaseState>> = match r {
@@ -78,7 +93,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         Resource::Ptu => Some(Receiver::open(&node, &names.ptu_state())?),
         Resource::Base => None,
     };
-    let ports = Ports {
+    let mut ports = Ports {
         progress: Sender::open(&node, &names.exec_progress(r))?,
         results: Sender::open(&node, &names.exec_result(r))?,
         base: match r {
@@ -89,6 +104,12 @@ fn run(a: Args) -> anyhow::Result<()> {
             Resource::Ptu => Some(Sender::open(&node, &names.ptu_command())?),
             Resource::Base => None,
         },
+        textures: SliceSender::open(&node, &names.wm_texture(), 320 * 240 * 3)?,
+        pictures: VecDeque::new(),
+    };
+    let images: Option<SliceReceiver<ImageHeader>> = match r {
+        Resource::Ptu => Some(SliceReceiver::open(&node, &names.ptu_image())?),
+        Resource::Base => None,
     };
     let mut registry = tasks::Registry::new();
     executor::register_utasks(&mut registry);
@@ -97,10 +118,10 @@ fn run(a: Args) -> anyhow::Result<()> {
         event_listener::register_el_kinds(&mut reg);
         reg
     };
-    let mut exec = Executor::new(registry);
+    let mut exec = Executor::new(registry).with_places(places, a.seed);
     let started = Instant::now();
-    let now = || started.elapsed().as_secs_f64();
     let mut wake: Option<f64> = None;
+    let mut pool_checked = Instant::now();
 
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let g_runs = waitset.attach_notification(runs.listener())?;
@@ -116,10 +137,15 @@ fn run(a: Args) -> anyhow::Result<()> {
     eprintln!("executor {}: ready", r.as_str());
 
     loop {
-        // The WaitSet's own deadline: until the next uTask timer, or until an event.
-        let timeout = wake.map_or(Duration::MAX, |t| {
-            Duration::from_secs_f64((t - now()).max(0.0))
-        });
+        // The WaitSet's own deadline: until the next uTask timer (robot time), or an event; while
+        // a plan runs, at least every POOL_CHECK to see that its pool lives.
+        let mut timeout = match wake {
+            Some(t) => clock.until(t),
+            None => Duration::MAX,
+        };
+        if exec.running().is_some() {
+            timeout = timeout.min(POOL_CHECK);
+        }
         let mut events = Vec::new();
         let result = waitset.wait_and_process_once_with_timeout(
             |id| {
@@ -163,6 +189,15 @@ fn run(a: Args) -> anyhow::Result<()> {
                     if let (Some(g), Some(rx)) = (&g_ptu, &ptu_state)
                         && id.has_event_from(g)
                     {
+                        // A picture arrives before the state that says it was taken.
+                        if let Some(images) = &images {
+                            images.drain(|h, px| {
+                                if ports.pictures.len() == PICTURES_KEPT {
+                                    ports.pictures.pop_front();
+                                }
+                                ports.pictures.push_back((*h, px.to_vec()));
+                            })?;
+                        }
                         rx.drain(|s| match s.status {
                             PtuStatus::OnTarget | PtuStatus::Tracking => {
                                 events.push(Event::Command {
@@ -191,13 +226,24 @@ fn run(a: Args) -> anyhow::Result<()> {
             Ok(_) => {}
             Err(e) => bail!("WaitSet: {e:?}"),
         }
-        if wake.is_some_and(|t| now() >= t) {
+        let now = clock.now();
+        if wake.is_some_and(|t| now >= t) {
             wake = None;
             events.push(Event::Tick);
         }
+        if exec.running().is_some() && pool_checked.elapsed() >= POOL_CHECK {
+            pool_checked = Instant::now();
+            if !shell::node_alive(&config, &pool_node)? {
+                eprintln!(
+                    "executor {}: the pool is gone; winding the plan down",
+                    r.as_str()
+                );
+                events.push(Event::PoolGone);
+            }
+        }
         for e in events {
-            for o in exec.step(e, now()) {
-                carry_out(o, &ports, &mut wake, started)?;
+            for o in exec.step(e, now) {
+                carry_out(o, &mut ports, &mut wake, started)?;
             }
         }
     }
@@ -233,7 +279,12 @@ fn stamp(started: Instant) -> Stamp {
     }
 }
 
-fn carry_out(o: Output, p: &Ports, wake: &mut Option<f64>, started: Instant) -> anyhow::Result<()> {
+fn carry_out(
+    o: Output,
+    p: &mut Ports,
+    wake: &mut Option<f64>,
+    started: Instant,
+) -> anyhow::Result<()> {
     match o {
         Output::Progress {
             run,
@@ -369,6 +420,17 @@ fn carry_out(o: Output, p: &Ports, wake: &mut Option<f64>, started: Instant) -> 
                     object,
                     ..Default::default()
                 },
+                PtuRequest::PointAt { id, x, y, z } => PtuCommand {
+                    id,
+                    kind: PtuCommandKind::PointAt,
+                    point: Point3 { x, y, z },
+                    ..Default::default()
+                },
+                PtuRequest::Picture { id } => PtuCommand {
+                    id,
+                    kind: PtuCommandKind::TakePicture,
+                    ..Default::default()
+                },
                 PtuRequest::Stop { id } => PtuCommand {
                     id,
                     kind: PtuCommandKind::Stop,
@@ -380,6 +442,23 @@ fn carry_out(o: Output, p: &Ports, wake: &mut Option<f64>, started: Instant) -> 
             }
         }
         Output::Say(phrase) => say(&phrase),
+        Output::StoreTexture { picture, object } => {
+            let Some((h, px)) = p.pictures.iter().find(|(h, _)| h.command_id == picture) else {
+                eprintln!("executor: picture {picture} is not here; no texture stored");
+                return Ok(());
+            };
+            p.textures.send(
+                TextureHeader {
+                    id: picture,
+                    object,
+                    face: 0,
+                    width: h.width,
+                    height: h.height,
+                    format: h.format,
+                },
+                px,
+            )?;
+        }
         Output::WakeAt(t) => *wake = Some(wake.map_or(t, |w| w.min(t))),
     }
     Ok(())

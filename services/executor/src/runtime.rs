@@ -66,6 +66,17 @@ pub enum PtuRequest {
         id: u64,
         object: u64,
     },
+    /// Point at a world point.
+    PointAt {
+        id: u64,
+        x: f64,
+        y: f64,
+        z: f64,
+    },
+    /// Take a picture where the PTU points.
+    Picture {
+        id: u64,
+    },
     Stop {
         id: u64,
     },
@@ -129,6 +140,11 @@ pub enum Output {
     Ptu(PtuRequest),
     /// A phrase to say (greet): published, and spoken where a speech synthesiser is installed.
     Say(String),
+    /// Store the picture taken by PTU command `picture` as world-model object `object`'s texture.
+    StoreTexture {
+        picture: u64,
+        object: u64,
+    },
     /// When the next tick is needed (a sleeping uTask's end), pool time [s].
     WakeAt(f64),
 }
@@ -138,11 +154,14 @@ pub enum Output {
 enum Active {
     /// Sleeping until `until`; when paused, `left` seconds remain.
     Sleep { until: f64, left: Option<f64> },
-    /// Waiting for command `id` (a reservation-like motion); `request` resent on continue.
+    /// Waiting for command `id` (a reservation-like motion); `request` resent on continue. On
+    /// success the uTask returns `returns` and the executor carries out `then`.
     Motion {
         id: u64,
         base: Option<BaseRequest>,
         ptu: Option<PtuRequest>,
+        returns: BTreeMap<String, String>,
+        then: Option<Output>,
     },
 }
 
@@ -163,6 +182,9 @@ pub struct Executor {
     registry: Registry,
     current: Option<RunState>,
     next_command: u64,
+    /// The world's named free places (random goto), x, y, θ.
+    places: Vec<(String, [f64; 3])>,
+    rng: u64,
 }
 
 fn num(params: &BTreeMap<String, String>, name: &str) -> Result<Option<f64>, String> {
@@ -185,7 +207,25 @@ impl Executor {
             registry,
             current: None,
             next_command: 1,
+            places: Vec::new(),
+            rng: 0x853C_49E6_748F_EA9B,
         }
+    }
+
+    /// The named free places `random_goto` chooses from, and the seed of its choices.
+    pub fn with_places(mut self, places: Vec<(String, [f64; 3])>, seed: u64) -> Self {
+        self.places = places;
+        self.rng ^= seed.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        self
+    }
+
+    /// Uniform in [0, 1) (SplitMix64 over the executor's state: reproducible for a seed).
+    fn uniform(&mut self) -> f64 {
+        self.rng = self.rng.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.rng;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
     }
 
     /// The run in progress, if any.
@@ -390,11 +430,7 @@ impl Executor {
                     tolerance: num(p, "tolerance").map_err(bad)?.unwrap_or(0.1),
                 };
                 out.push(Output::Base(req));
-                Ok(Some(Active::Motion {
-                    id,
-                    base: Some(req),
-                    ptu: None,
-                }))
+                Ok(Some(motion(id, Some(req), None)))
             }
             "goto_object" => {
                 let id = self.command_id();
@@ -404,11 +440,7 @@ impl Executor {
                     distance: num(p, "distance").map_err(bad)?.unwrap_or(0.5),
                 };
                 out.push(Output::Base(req));
-                Ok(Some(Active::Motion {
-                    id,
-                    base: Some(req),
-                    ptu: None,
-                }))
+                Ok(Some(motion(id, Some(req), None)))
             }
             "base_stop" => {
                 let id = self.command_id();
@@ -424,11 +456,7 @@ impl Executor {
                     zoom: num(p, "zoom").map_err(bad)?.unwrap_or(1.0),
                 };
                 out.push(Output::Ptu(req));
-                Ok(Some(Active::Motion {
-                    id,
-                    base: None,
-                    ptu: Some(req),
-                }))
+                Ok(Some(motion(id, None, Some(req))))
             }
             "ptu_point_object" | "ptu_track" => {
                 let id = self.command_id();
@@ -444,11 +472,91 @@ impl Executor {
                     PtuRequest::PointObject { id, object: target }
                 };
                 out.push(Output::Ptu(req));
-                Ok(Some(Active::Motion {
+                Ok(Some(motion(id, None, Some(req))))
+            }
+            "random_goto" => {
+                let wanted: Vec<&str> = p
+                    .get("places")
+                    .map(|s| {
+                        s.split(',')
+                            .map(str::trim)
+                            .filter(|s| !s.is_empty())
+                            .collect()
+                    })
+                    .unwrap_or_default();
+                let choices: Vec<(String, [f64; 3])> = self
+                    .places
+                    .iter()
+                    .filter(|(n, _)| wanted.is_empty() || wanted.contains(&n.as_str()))
+                    .cloned()
+                    .collect();
+                if choices.is_empty() {
+                    return Err(bad(if self.places.is_empty() {
+                        "no named places: start the executor with --world".into()
+                    } else {
+                        format!("none of the places `{}` is in the world", wanted.join(", "))
+                    }));
+                }
+                let (name, at) = choices
+                    [(self.uniform() * choices.len() as f64) as usize % choices.len()]
+                .clone();
+                let id = self.command_id();
+                let req = BaseRequest::Goto {
                     id,
-                    base: None,
-                    ptu: Some(req),
-                }))
+                    x: at[0],
+                    y: at[1],
+                    theta: Some(at[2]),
+                    tolerance: 0.2,
+                };
+                out.push(Output::Base(req));
+                let mut m = motion(id, Some(req), None);
+                if let Active::Motion { returns, .. } = &mut m {
+                    returns.insert("place".into(), name);
+                }
+                Ok(Some(m))
+            }
+            "ptu_point_at" => {
+                let id = self.command_id();
+                let req = PtuRequest::PointAt {
+                    id,
+                    x: need(p, "x").map_err(bad)?,
+                    y: need(p, "y").map_err(bad)?,
+                    z: num(p, "z").map_err(bad)?.unwrap_or(1.2),
+                };
+                out.push(Output::Ptu(req));
+                Ok(Some(motion(id, None, Some(req))))
+            }
+            "ptu_point_random" => {
+                let max = num(p, "max_pan").map_err(bad)?.unwrap_or(1.5).abs();
+                let id = self.command_id();
+                let pan = (self.uniform() * 2.0 - 1.0) * max;
+                let req = PtuRequest::Point {
+                    id,
+                    pan,
+                    tilt: 0.0,
+                    zoom: 1.0,
+                };
+                out.push(Output::Ptu(req));
+                Ok(Some(motion(id, None, Some(req))))
+            }
+            "take_picture" => {
+                let id = self.command_id();
+                let req = PtuRequest::Picture { id };
+                out.push(Output::Ptu(req));
+                let texture_of = match num(p, "texture_of").map_err(bad)? {
+                    Some(o) if o > 0.0 => Some(o as u64),
+                    Some(_) => object,
+                    None => None,
+                };
+                let mut m = motion(id, None, Some(req));
+                if let Active::Motion { returns, then, .. } = &mut m {
+                    returns.insert("image".into(), id.to_string());
+                    *then = texture_of.map(|object| Output::StoreTexture {
+                        picture: id,
+                        object,
+                    });
+                }
+                Ok(Some(m))
             }
             other => Err((
                 format!("uTask `{other}` cannot run in this executor yet"),
@@ -486,15 +594,23 @@ impl Executor {
     }
 
     fn on_command(&mut self, id: u64, status: CommandStatus, now: f64, out: &mut Vec<Output>) {
-        let mine = matches!(
-            self.current.as_ref().and_then(|r| r.active.as_ref()),
-            Some(Active::Motion { id: a, .. }) if *a == id
-        );
-        if !mine || self.current.as_ref().is_some_and(|r| r.paused) {
+        let (returns, then) = match self.current.as_ref().and_then(|r| r.active.as_ref()) {
+            Some(Active::Motion {
+                id: a,
+                returns,
+                then,
+                ..
+            }) if *a == id => (returns.clone(), then.clone()),
+            _ => return,
+        };
+        if self.current.as_ref().is_some_and(|r| r.paused) {
             return;
         }
         let outcome = match status {
-            CommandStatus::Reached => UTaskOutcome::Succeeded(BTreeMap::new()),
+            CommandStatus::Reached => {
+                out.extend(then);
+                UTaskOutcome::Succeeded(returns)
+            }
             CommandStatus::Failed(message) => UTaskOutcome::Failed {
                 message,
                 severity: Severity::Unrecoverable,
@@ -595,6 +711,17 @@ impl Executor {
         }
         let step = r.interp.abort();
         self.follow(step, now, out);
+    }
+}
+
+/// A uTask waiting for base or PTU command `id`.
+fn motion(id: u64, base: Option<BaseRequest>, ptu: Option<PtuRequest>) -> Active {
+    Active::Motion {
+        id,
+        base,
+        ptu,
+        returns: BTreeMap::new(),
+        then: None,
     }
 }
 

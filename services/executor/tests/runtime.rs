@@ -281,3 +281,195 @@ fn point_at_object_uses_the_actions_object_when_none_is_given() {
         "{out:?}"
     );
 }
+
+fn places() -> Vec<(String, [f64; 3])> {
+    vec![
+        ("desk".into(), [1.0, 2.0, 0.5]),
+        ("door".into(), [5.0, 1.0, 0.0]),
+        ("window".into(), [3.0, 4.0, -1.0]),
+    ]
+}
+
+fn base_goal(out: &[Output]) -> Option<(u64, f64, f64, Option<f64>)> {
+    out.iter().find_map(|o| match o {
+        Output::Base(BaseRequest::Goto {
+            id, x, y, theta, ..
+        }) => Some((*id, *x, *y, *theta)),
+        _ => None,
+    })
+}
+
+#[test]
+fn random_goto_drives_to_one_of_the_named_places_and_returns_its_name() {
+    let mut e = Executor::new(registry()).with_places(places(), 3);
+    let a = action(
+        node(
+            1,
+            "random_goto",
+            &[("places", ParamType::String, "door, window")],
+        ),
+        None,
+    );
+    let out = run(&mut e, a, 0.0);
+    let (id, x, y, theta) = base_goal(&out).expect("a goal");
+    let chosen = places()
+        .into_iter()
+        .find(|(_, p)| p[0] == x && p[1] == y)
+        .expect("a named place");
+    assert_ne!(chosen.0, "desk", "only the places asked for");
+    assert_eq!(theta, Some(chosen.1[2]));
+    let out = e.step(
+        Event::Command {
+            id,
+            status: CommandStatus::Reached,
+        },
+        5.0,
+    );
+    assert!(
+        matches!(result(&out), Some(RunEnd::Succeeded(_))),
+        "{out:?}"
+    );
+    // Different seeds choose differently over a few runs; the same seed the same.
+    let picks = |seed| {
+        let mut e = Executor::new(registry()).with_places(places(), seed);
+        (0..8)
+            .map(|_| {
+                let out = run(&mut e, action(node(1, "random_goto", &[]), None), 0.0);
+                let (id, x, _, _) = base_goal(&out).expect("goal");
+                e.step(
+                    Event::Command {
+                        id,
+                        status: CommandStatus::Reached,
+                    },
+                    1.0,
+                );
+                x
+            })
+            .collect::<Vec<f64>>()
+    };
+    assert_eq!(picks(5), picks(5));
+    assert_ne!(picks(5), picks(6));
+}
+
+#[test]
+fn random_goto_without_places_is_a_recoverable_error_naming_the_fix() {
+    let mut e = Executor::new(registry());
+    let out = run(&mut e, action(node(1, "random_goto", &[]), None), 0.0);
+    let Some(RunEnd::Failed { message, severity }) = result(&out) else {
+        panic!("{out:?}")
+    };
+    assert_eq!(*severity, executor::interp::Severity::Recoverable);
+    assert!(message.contains("--world"), "{message}");
+}
+
+#[test]
+fn take_picture_waits_for_the_ptu_and_stores_the_texture_of_the_actions_object() {
+    let mut e = Executor::new(registry());
+    let out = run(
+        &mut e,
+        action(
+            node(
+                1,
+                "take_picture",
+                &[("texture_of", ParamType::Integer, "0")],
+            ),
+            None,
+        ),
+        0.0,
+    );
+    let id = out
+        .iter()
+        .find_map(|o| match o {
+            Output::Ptu(PtuRequest::Picture { id }) => Some(*id),
+            _ => None,
+        })
+        .expect("a picture asked");
+    assert!(result(&out).is_none(), "waits for the picture");
+    let out = e.step(
+        Event::Command {
+            id,
+            status: CommandStatus::Reached,
+        },
+        1.0,
+    );
+    assert!(out.contains(&Output::StoreTexture {
+        picture: id,
+        object: 42
+    }));
+    assert!(
+        matches!(result(&out), Some(RunEnd::Succeeded(_))),
+        "{out:?}"
+    );
+}
+
+#[test]
+fn aborting_a_picture_stops_the_ptu_and_stores_nothing() {
+    let mut e = Executor::new(registry());
+    run(
+        &mut e,
+        action(
+            node(
+                1,
+                "take_picture",
+                &[("texture_of", ParamType::Integer, "7")],
+            ),
+            Some(node(
+                10,
+                "ptu_point",
+                &[
+                    ("pan", ParamType::Double, "0"),
+                    ("tilt", ParamType::Double, "0"),
+                ],
+            )),
+        ),
+        0.0,
+    );
+    let out = e.step(Event::Abort { run: 1 }, 0.5);
+    assert!(
+        out.iter()
+            .any(|o| matches!(o, Output::Ptu(PtuRequest::Stop { .. }))),
+        "{out:?}"
+    );
+    assert!(!out.iter().any(|o| matches!(o, Output::StoreTexture { .. })));
+}
+
+#[test]
+fn point_at_a_world_point_and_at_random_send_ptu_commands() {
+    let mut e = Executor::new(registry());
+    let out = run(
+        &mut e,
+        action(
+            node(
+                1,
+                "ptu_point_at",
+                &[
+                    ("x", ParamType::Double, "3"),
+                    ("y", ParamType::Double, "-1"),
+                ],
+            ),
+            None,
+        ),
+        0.0,
+    );
+    assert!(out.iter().any(|o| matches!(
+        o,
+        Output::Ptu(PtuRequest::PointAt { x, y, .. }) if *x == 3.0 && *y == -1.0
+    )));
+    let mut e = Executor::new(registry());
+    let out = run(
+        &mut e,
+        action(
+            node(
+                1,
+                "ptu_point_random",
+                &[("max_pan", ParamType::Double, "0.5")],
+            ),
+            None,
+        ),
+        0.0,
+    );
+    assert!(out.iter().any(|o| matches!(
+        o,
+        Output::Ptu(PtuRequest::Point { pan, .. }) if pan.abs() <= 0.5
+    )));
+}

@@ -153,6 +153,10 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
     let tag = format!("{}_{}", std::process::id(), a.seed);
     let root = PathBuf::from(format!("/tmp/actionpool/experiment-{tag}"));
     let prefix = format!("apx{tag}");
+    // A fresh robot: no state or world database left by an earlier run with this tag.
+    if root.exists() {
+        std::fs::remove_dir_all(&root).with_context(|| format!("clearing {}", root.display()))?;
+    }
     eprintln!(
         "experiment {slug}: robot `{}` in `{}`, ×{} real time, seed {}",
         config.robot, world.name, a.time_scale, a.seed
@@ -188,7 +192,7 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
     let robot = Robot::connect(&RobotArgs {
         robot: config.robot.clone(),
         domain: prefix,
-        domain_root: root,
+        domain_root: root.clone(),
     })?;
     let status: Receiver<PoolStatus> =
         Receiver::open(&robot.node, &robot.names.pool_status(Resource::Base))?;
@@ -293,6 +297,8 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
     }
     truth.drain(|t| last_truth = *t)?;
     drop(launched);
+    drop(robot);
+    let _ = std::fs::remove_dir_all(&root);
 
     let mut problems = Vec::new();
     for v in &visits {
