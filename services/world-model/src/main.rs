@@ -10,15 +10,16 @@ use anyhow::{Context, bail};
 use clap::Parser;
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
-use ipc_types::channel::{Ipc, Receiver, Sender, SliceSender};
+use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
 use ipc_types::services::ServiceNames;
 use ipc_types::world::{
-    WmChange, WmChangeKind, WmCommand, WmObject, WmObservation, WmReply, WmSnapshotHeader,
+    TextureHeader, WmChange, WmChangeKind, WmCommand, WmCommandKind, WmObject, WmObservation,
+    WmReply, WmSnapshotHeader,
 };
 use ipc_types::{Message, ReplyStatus, Stamp};
 use world_model::answers::Answers;
 use world_model::model::{Change, WorldModel};
-use world_model::store::Store;
+use world_model::store::{Store, Texture};
 
 #[derive(Debug, Parser)]
 #[command(name = "world-model", version, about)]
@@ -69,6 +70,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     let commands: Receiver<WmCommand> = Receiver::open(&node, &names.wm_command())?;
     let replies: Sender<WmReply> = Sender::open(&node, &names.wm_reply())?;
     let changes: Sender<WmChange> = Sender::open(&node, &names.wm_change())?;
+    let textures: SliceReceiver<TextureHeader> = SliceReceiver::open(&node, &names.wm_texture())?;
     let snapshot: SliceSender<WmSnapshotHeader, WmObject> =
         SliceSender::open(&node, &names.wm_snapshot(), 256)?;
     let started = Instant::now();
@@ -93,9 +95,11 @@ fn run(a: Args) -> anyhow::Result<()> {
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let g_obs = waitset.attach_notification(observations.listener())?;
     let g_cmd = waitset.attach_notification(commands.listener())?;
+    let g_tex = waitset.attach_notification(textures.listener())?;
     loop {
         let mut obs = Vec::new();
         let mut cmds = Vec::new();
+        let mut texs: Vec<(TextureHeader, Vec<u8>)> = Vec::new();
         let result = waitset.wait_and_process_once_with_timeout(
             |id| {
                 if id.has_event_from(&g_obs) {
@@ -103,6 +107,9 @@ fn run(a: Args) -> anyhow::Result<()> {
                 }
                 if id.has_event_from(&g_cmd) {
                     let _ = commands.drain(|c| cmds.push(*c));
+                }
+                if id.has_event_from(&g_tex) {
+                    let _ = textures.drain(|h, px| texs.push((*h, px.to_vec())));
                 }
                 CallbackProgression::Continue
             },
@@ -138,6 +145,46 @@ fn run(a: Args) -> anyhow::Result<()> {
             };
             answers.record(reply);
             replies.send(reply)?;
+        }
+        // A texture (a picture of an object, §7.2.2): stored, and named by the object's
+        // pic_front (face 0) or pic_back (face 1).
+        for (h, px) in &texs {
+            let Some(mut o) = model.get(h.object).copied() else {
+                eprintln!(
+                    "world-model: texture for unknown object {} dropped",
+                    h.object
+                );
+                continue;
+            };
+            let format = match h.format {
+                ipc_types::ptu::PixelFormat::Rgb8 => "rgb8",
+                ipc_types::ptu::PixelFormat::Gray8 => "gray8",
+            };
+            let texture = Texture {
+                id: 0,
+                object: h.object,
+                face: h.face,
+                width: h.width,
+                height: h.height,
+                format: format.into(),
+                pixels: px.clone(),
+            };
+            let id = store.save_texture(&texture, stamp())?;
+            if h.face == 0 {
+                o.texture_front = id;
+            } else {
+                o.texture_back = id;
+            }
+            let cmd = WmCommand {
+                id: 0,
+                kind: WmCommandKind::Set,
+                fields: ipc_types::world::fields::TEXTURES,
+                object: o,
+            };
+            match model.edit(&cmd, stamp()) {
+                Ok(change) => changed.push(change),
+                Err(e) => eprintln!("world-model: texture {id} not attached: {e}"),
+            }
         }
         for c in &changed {
             match (c.kind, model.get(c.object)) {

@@ -23,7 +23,30 @@ const SCHEMA: &str = "CREATE TABLE IF NOT EXISTS objects (
     association1 TEXT, association2 TEXT, association3 TEXT, association4 TEXT, association5 TEXT,
     pic_front INTEGER, pic_back INTEGER,
     existence REAL
+);
+CREATE TABLE IF NOT EXISTS textures (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    object INTEGER NOT NULL,
+    face INTEGER NOT NULL,
+    width INTEGER NOT NULL,
+    height INTEGER NOT NULL,
+    format TEXT NOT NULL,
+    pixels BLOB NOT NULL,
+    time REAL
 )";
+
+/// A stored texture (Table A.2's pic_front / pic_back name one by id).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Texture {
+    pub id: u64,
+    pub object: u64,
+    pub face: u32,
+    pub width: u32,
+    pub height: u32,
+    /// `rgb8` or `gray8`.
+    pub format: String,
+    pub pixels: Vec<u8>,
+}
 
 #[derive(Debug, thiserror::Error)]
 #[error("world model store {path}: {source}")]
@@ -108,6 +131,47 @@ impl Store {
             .map_err(|e| self.err(e))
     }
 
+    /// Stores a texture (its `id` is ignored: the store numbers them); returns its id.
+    pub fn save_texture(&self, t: &Texture, time: Stamp) -> Result<u64, StoreError> {
+        self.db
+            .execute(
+                "INSERT INTO textures (object, face, width, height, format, pixels, time)
+                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+                params![
+                    t.object as i64,
+                    t.face,
+                    t.width,
+                    t.height,
+                    t.format,
+                    t.pixels,
+                    time.as_secs_f64()
+                ],
+            )
+            .map_err(|e| self.err(e))?;
+        Ok(self.db.last_insert_rowid() as u64)
+    }
+
+    pub fn texture(&self, id: u64) -> Result<Option<Texture>, StoreError> {
+        let mut q = self
+            .db
+            .prepare("SELECT id, object, face, width, height, format, pixels FROM textures WHERE id = ?1")
+            .map_err(|e| self.err(e))?;
+        let mut rows = q
+            .query_map(params![id as i64], |r| {
+                Ok(Texture {
+                    id: r.get::<_, i64>(0)? as u64,
+                    object: r.get::<_, i64>(1)? as u64,
+                    face: r.get(2)?,
+                    width: r.get(3)?,
+                    height: r.get(4)?,
+                    format: r.get(5)?,
+                    pixels: r.get(6)?,
+                })
+            })
+            .map_err(|e| self.err(e))?;
+        rows.next().transpose().map_err(|e| self.err(e))
+    }
+
     pub fn remove(&self, id: u64) -> Result<(), StoreError> {
         self.db
             .execute("DELETE FROM objects WHERE id = ?1", params![id as i64])
@@ -188,5 +252,29 @@ mod tests {
         }
         let s = Store::open(&path).expect("reopen");
         assert_eq!(s.load().expect("load"), vec![o]);
+    }
+
+    #[test]
+    fn a_texture_is_kept_with_its_size_and_pixels() {
+        let dir = tempfile::tempdir().expect("tmp");
+        let path = dir.path().join("w.db");
+        let px: Vec<u8> = (0..2 * 3 * 3).map(|i| i as u8).collect();
+        let id = {
+            let s = Store::open(&path).expect("open");
+            let t = Texture {
+                id: 0,
+                object: 5,
+                face: 0,
+                width: 2,
+                height: 3,
+                format: "rgb8".into(),
+                pixels: px.clone(),
+            };
+            s.save_texture(&t, Stamp::default()).expect("save")
+        };
+        let s = Store::open(&path).expect("reopen");
+        let t = s.texture(id).expect("read").expect("there");
+        assert_eq!((t.object, t.width, t.height, t.pixels), (5, 2, 3, px));
+        assert_eq!(s.texture(id + 1).expect("read"), None);
     }
 }
