@@ -128,6 +128,7 @@ pub fn run(args: &RobotArgs, cmd: &WorldCmd) -> anyhow::Result<()> {
                             "id": o.id, "name": o.name.as_str(), "kind": o.kind.as_str(), "parent": o.parent,
                             "place": o.place, "place_var": o.place_var, "speed": o.speed,
                             "existence": o.existence, "time_s": o.time.as_secs_f64(),
+                            "texture_front": o.texture_front, "texture_back": o.texture_back,
                         })
                     })
                     .collect();

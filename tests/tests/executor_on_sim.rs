@@ -1,0 +1,154 @@
+//! The executor on the simulated robot, through the real processes: an aPlan that points the PTU
+//! at a textured wall and takes a picture ends with the picture stored as the object's texture in
+//! the world model (thesis §6.2.2; §7.2.2's picture-taking Action). The test plays the pool.
+
+use std::time::{Duration, Instant};
+
+use e2e::simulated::*;
+use e2e::standin::*;
+use ipc_types::Resource;
+use ipc_types::channel::{Receiver, SliceSender};
+use ipc_types::domain::OwnedDomain;
+use ipc_types::executor::{Outcome, RunHeader, RunResult};
+
+const WALL: &str = r#"
+name = "textured"
+start = [2.0, 1.5, 0.0]
+[[wall]]
+points = [[0.0, 0.0], [5.0, 0.0], [5.0, 3.0], [0.0, 3.0], [0.0, 0.0]]
+[[segment]]
+name = "target"
+from = [5.0, 2.5]
+to = [5.0, 0.5]
+bottom = 0.6
+top = 1.8
+seed = 42
+"#;
+
+const PICTURE: &str = r#"<Action name="Picture of the wall" lambda="0.2" time="1, 0.5">
+  <Plan>
+    <SingleTask name="STARTSTATE" category="FlowControl" id="0"/>
+    <SingleTask name="ptu_point_at" category="ptu" id="1">
+      <Parameter type="Double" value="5" name="x"/>
+      <Parameter type="Double" value="1.5" name="y"/>
+      <Parameter type="Double" value="1.15" name="z"/>
+    </SingleTask>
+    <SingleTask name="take_picture" category="ptu" id="2">
+      <Parameter type="Integer" value="0" name="texture_of"/>
+    </SingleTask>
+    <SingleTask name="FINALSTATE" category="FlowControl" id="3"/>
+    <Connections>
+      <Connect From="0" FromPos="3" To="1" ToPos="1"/>
+      <Connect From="1" FromPos="3" To="2" ToPos="1"/>
+      <Connect From="2" FromPos="3" To="3" ToPos="1"/>
+    </Connections>
+  </Plan>
+</Action>
+"#;
+
+#[test]
+fn a_picture_taking_plan_stores_the_wall_as_the_objects_texture() {
+    let root = tempfile::tempdir().expect("tmp");
+    let world_path = root.path().join("textured.toml");
+    std::fs::write(&world_path, WALL).expect("world");
+    let segment = sim::world::World::load(&world_path)
+        .expect("world")
+        .segment("target")
+        .expect("segment")
+        .clone();
+    let d = OwnedDomain::unique("exec-sim", root.path()).expect("domain");
+    let (node, _services, names) = robot_services(&d);
+    let db = root.path().join("world.db");
+    let _wm = spawn_world_model(&d, &db);
+    let _sim = spawn_sim(&d, &world_path, "rolloottori", 1);
+    let _base = spawn_base_control(&d, &world_path, "rolloottori");
+    let _ptu = spawn_ptu_control(&d, "rolloottori");
+    let _exec = spawn_service(
+        &d,
+        "executor",
+        &[
+            "--resource".as_ref(),
+            "ptu".as_ref(),
+            "--time-scale".as_ref(),
+            TIME_SCALE.to_string().as_ref(),
+        ],
+    );
+    Body::open(&node, &names).wait_ready();
+
+    // The wall segment as a world-model object (id 2: 0 and 1 are the world and the robot).
+    let mut added = false;
+    for _ in 0..40 {
+        let out = apctl_in(
+            &d,
+            &[
+                "world", "add", "--name", "target", "--kind", "segment", "--x", "5", "--y", "1.5",
+            ],
+        );
+        if out.status.success() {
+            added = true;
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(250));
+    }
+    assert!(added, "the world model takes the segment");
+
+    let runs: SliceSender<RunHeader> =
+        SliceSender::open(&node, &names.exec_run(Resource::Ptu), 4096).expect("runs");
+    let results: Receiver<RunResult> =
+        Receiver::open(&node, &names.exec_result(Resource::Ptu)).expect("results");
+    let header = RunHeader {
+        run_id: 7,
+        object: 2,
+        action_file: "Picture.xml".into(),
+        ..Default::default()
+    };
+    // Until the executor listens, nobody receives the run.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while runs.send(header.clone(), PICTURE.as_bytes()).expect("run") == 0 {
+        assert!(Instant::now() < deadline, "the executor listens");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let mut result = None;
+    assert!(
+        results
+            .wait_until(Duration::from_secs(30), |r| {
+                result = Some(r.clone());
+                r.run_id == 7
+            })
+            .expect("results"),
+        "the plan ends"
+    );
+    let r = result.expect("result");
+    assert_eq!(r.outcome, Outcome::Succeeded, "{}", r.message.as_str());
+
+    // The world model names the stored texture; the texture is the wall as the camera saw it.
+    let mut texture = 0;
+    for _ in 0..40 {
+        let out = apctl_in(&d, &["world", "list", "--json"]);
+        let list: serde_json::Value = serde_json::from_slice(&out.stdout).expect("world list JSON");
+        texture = list
+            .as_array()
+            .and_then(|a| a.iter().find(|o| o["id"] == 2))
+            .and_then(|o| o["texture_front"].as_u64())
+            .unwrap_or(0);
+        if texture != 0 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(250));
+    }
+    assert_ne!(texture, 0, "the object has a texture");
+    let store = world_model::store::Store::open(&db).expect("db");
+    let t = store.texture(texture).expect("read").expect("stored");
+    assert_eq!((t.width, t.height, t.format.as_str()), (320, 240, "rgb8"));
+    // The picture's centre is the wall's point (5, 1.5) at the camera's height: that cell's colour.
+    let truth = segment.texture(1.0, 1.15 - segment.bottom).expect("inside");
+    let near = |i: usize| (0..3).all(|k| t.pixels[i + k].abs_diff(truth[k]) <= 2);
+    let centre = (120 * 320 + 160) * 3;
+    assert!(
+        [centre, centre - 3, centre - 320 * 3, centre - 320 * 3 - 3]
+            .into_iter()
+            .any(near),
+        "centre {:?} truth {truth:?}",
+        &t.pixels[centre..centre + 3]
+    );
+}
