@@ -46,8 +46,24 @@ const PICTURE: &str = r#"<Action name="Picture of the wall" lambda="0.2" time="1
 </Action>
 "#;
 
+const EDIT: &str = r#"<Action name="Mark the wall" lambda="0.2" time="1, 0.5">
+  <Plan>
+    <SingleTask name="STARTSTATE" category="FlowControl" id="0"/>
+    <SingleTask name="wm_write" category="any" id="1">
+      <Parameter type="String" value="existence" name="attribute"/>
+      <Parameter type="Unknown" value="0.9" name="value"/>
+    </SingleTask>
+    <SingleTask name="FINALSTATE" category="FlowControl" id="2"/>
+    <Connections>
+      <Connect From="0" FromPos="3" To="1" ToPos="1"/>
+      <Connect From="1" FromPos="3" To="2" ToPos="1"/>
+    </Connections>
+  </Plan>
+</Action>
+"#;
+
 #[test]
-fn a_picture_taking_plan_stores_the_wall_as_the_objects_texture() {
+fn a_picture_taking_plan_stores_the_wall_as_the_objects_texture_and_an_edit_lands() {
     let root = tempfile::tempdir().expect("tmp");
     let world_path = root.path().join("textured.toml");
     std::fs::write(&world_path, WALL).expect("world");
@@ -151,4 +167,31 @@ fn a_picture_taking_plan_stores_the_wall_as_the_objects_texture() {
         "centre {:?} truth {truth:?}",
         &t.pixels[centre..centre + 3]
     );
+
+    // A plan that edits the object: the world model applies it and answers the executor.
+    let edit = RunHeader {
+        run_id: 8,
+        object: 2,
+        action_file: "Mark.xml".into(),
+        ..Default::default()
+    };
+    runs.send(edit, EDIT.as_bytes()).expect("run");
+    let mut result = None;
+    assert!(
+        results
+            .wait_until(Duration::from_secs(30), |r| {
+                result = Some(r.clone());
+                r.run_id == 8
+            })
+            .expect("results")
+    );
+    let r = result.expect("result");
+    assert_eq!(r.outcome, Outcome::Succeeded, "{}", r.message.as_str());
+    let out = apctl_in(&d, &["world", "list", "--json"]);
+    let list: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let wall = list
+        .as_array()
+        .and_then(|a| a.iter().find(|o| o["id"] == 2))
+        .expect("object 2");
+    assert_eq!(wall["existence"], 0.9, "{wall}");
 }

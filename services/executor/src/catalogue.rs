@@ -154,7 +154,11 @@ pub const UTASKS: &[UTaskSpec] = &[
         resource: "any",
         description: "read an attribute of a world-model object",
         params: &[
-            P::required("object", Integer, "world-model id"),
+            P::optional(
+                "object",
+                Integer,
+                "world-model id; absent: the Action's object",
+            ),
             P::required("attribute", String, "Table A.2 column"),
         ],
         returns: &[P::optional("value", Unknown, "the attribute's value")],
@@ -164,7 +168,11 @@ pub const UTASKS: &[UTaskSpec] = &[
         resource: "any",
         description: "write an attribute of a world-model object",
         params: &[
-            P::required("object", Integer, "world-model id"),
+            P::optional(
+                "object",
+                Integer,
+                "world-model id; absent: the Action's object",
+            ),
             P::required("attribute", String, "Table A.2 column"),
             P::required("value", Unknown, "the new value"),
         ],

@@ -5,13 +5,16 @@
 //!   `SingleTask` against it ([`register_utasks`]), so a plan naming a kind the executor does not
 //!   know, or passing it a parameter it does not take, is refused before it reaches a pool.
 //! - [`interp`]: the aPlan interpreter, a state machine with no IO.
+//! - [`runtime`]: the executor state machine that drives each uTask by the events that concern it
+//!   (no IO); `main.rs` is the `executor` process around it.
 //! - [`texture`]: the image-taking poses of a wall segment (Fig. 7.13).
-//!
-//! The uTasks' runtime and the `executor` process come next.
+//! - [`world`]: world-model attributes by their Table A.2 names, and queries (wm_read, wm_write,
+//!   wm_query).
 
 pub mod catalogue;
 pub mod interp;
 pub mod runtime;
 pub mod texture;
+pub mod world;
 
 pub use catalogue::{UTASKS, register_utasks};

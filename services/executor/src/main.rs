@@ -23,7 +23,9 @@ use ipc_types::executor::{
 use ipc_types::pool::ParamArg;
 use ipc_types::ptu::{ImageHeader, PtuCommand, PtuCommandKind, PtuState, PtuStatus};
 use ipc_types::shell::{self, Endpoint, RobotClock};
-use ipc_types::world::TextureHeader;
+use ipc_types::world::{
+    TextureHeader, WmCommand, WmCommandKind, WmObject, WmReply, WmSnapshotHeader,
+};
 use ipc_types::{Message, Name, Point3, Pose2, Resource, Stamp};
 use tasks::model::Document;
 
@@ -59,9 +61,23 @@ struct Ports {
     base: Option<Sender<BaseCommand>>,
     ptu: Option<Sender<PtuCommand>>,
     textures: SliceSender<TextureHeader>,
+    world_edits: Sender<WmCommand>,
+    edit_tag: u64,
     /// The last pictures ptu-control delivered, by command id.
     pictures: VecDeque<(ImageHeader, Vec<u8>)>,
 }
+
+/// Marks the world-model edits of this executor process: replies are matched by id, and the world
+/// model answers a repeated id with its first answer, so ids differ between executors (the
+/// Resource) and between runs of one (a start-time nonce). Bits 56–63 tag, 32–55 nonce, 0–31 the
+/// executor's own command number.
+fn edit_tag(r: Resource) -> u64 {
+    let nonce = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| (d.as_micros() as u64) & 0xFF_FFFF);
+    (1 << 62) | ((r as u64 + 1) << 56) | (nonce << 32)
+}
+const EDIT_TAG_MASK: u64 = !0xFFFF_FFFF;
 
 /// Pictures kept for a `take_picture` that stores its texture.
 const PICTURES_KEPT: usize = 4;
@@ -105,8 +121,13 @@ fn run(a: Args) -> anyhow::Result<()> {
             Resource::Base => None,
         },
         textures: SliceSender::open(&node, &names.wm_texture(), 320 * 240 * 3)?,
+        world_edits: Sender::open(&node, &names.wm_command())?,
+        edit_tag: edit_tag(r),
         pictures: VecDeque::new(),
     };
+    let snapshot: SliceReceiver<WmSnapshotHeader, WmObject> =
+        SliceReceiver::open(&node, &names.wm_snapshot())?;
+    let world_replies: Receiver<WmReply> = Receiver::open(&node, &names.wm_reply())?;
     let images: Option<SliceReceiver<ImageHeader>> = match r {
         Resource::Ptu => Some(SliceReceiver::open(&node, &names.ptu_image())?),
         Resource::Base => None,
@@ -126,6 +147,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let g_runs = waitset.attach_notification(runs.listener())?;
     let g_controls = waitset.attach_notification(controls.listener())?;
+    let g_world = waitset.attach_notification(world_replies.listener())?;
     let g_base = base_state
         .as_ref()
         .map(|s| waitset.attach_notification(s.listener()))
@@ -160,6 +182,22 @@ fn run(a: Args) -> anyhow::Result<()> {
                                     message,
                                 });
                             }
+                        })?;
+                    }
+                    if id.has_event_from(&g_world) {
+                        world_replies.drain(|w| {
+                            if w.id & EDIT_TAG_MASK != ports.edit_tag {
+                                return;
+                            }
+                            events.push(Event::WorldReply {
+                                id: w.id & !EDIT_TAG_MASK,
+                                result: match w.status {
+                                    ipc_types::ReplyStatus::Rejected => {
+                                        Err(w.message.as_str().to_string())
+                                    }
+                                    _ => Ok(()),
+                                },
+                            })
                         })?;
                     }
                     if id.has_event_from(&g_controls) {
@@ -227,6 +265,12 @@ fn run(a: Args) -> anyhow::Result<()> {
             Err(e) => bail!("WaitSet: {e:?}"),
         }
         let now = clock.now();
+        // The world model as it is now, for the world-model uTasks.
+        let mut latest: Option<Vec<WmObject>> = None;
+        snapshot.drain(|_, objects| latest = Some(objects.to_vec()))?;
+        if let Some(objects) = latest {
+            exec.set_world(&objects);
+        }
         if wake.is_some_and(|t| now >= t) {
             wake = None;
             events.push(Event::Tick);
@@ -442,6 +486,15 @@ fn carry_out(
             }
         }
         Output::Say(phrase) => say(&phrase),
+        Output::WorldEdit { id, object, fields } => {
+            // The executor's edit ids are small; the high bit keeps them apart from apctl's.
+            p.world_edits.send(WmCommand {
+                id: (id & 0xFFFF_FFFF) | p.edit_tag,
+                kind: WmCommandKind::Set,
+                fields,
+                object: *object,
+            })?;
+        }
         Output::StoreTexture { picture, object } => {
             let Some((h, px)) = p.pictures.iter().find(|(h, _)| h.command_id == picture) else {
                 eprintln!("executor: picture {picture} is not here; no texture stored");

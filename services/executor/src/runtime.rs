@@ -8,6 +8,8 @@ use std::collections::BTreeMap;
 use tasks::model::Action;
 use tasks::registry::Registry;
 
+use ipc_types::world::WmObject;
+
 use crate::interp::{Call, Interpreter, Severity, Step, UTaskOutcome};
 
 /// What happened to one uTask, as progress reports say.
@@ -118,6 +120,11 @@ pub enum Event {
         run: u64,
         message: String,
     },
+    /// The world model answered edit `id`.
+    WorldReply {
+        id: u64,
+        result: Result<(), String>,
+    },
     /// The pool is gone: wind the plan down (§5.1.1: it will find the Action undone).
     PoolGone,
     Tick,
@@ -145,6 +152,12 @@ pub enum Output {
         picture: u64,
         object: u64,
     },
+    /// Edit a world-model object (`fields` say which attributes of `object` to take).
+    WorldEdit {
+        id: u64,
+        object: Box<WmObject>,
+        fields: u64,
+    },
     /// When the next tick is needed (a sleeping uTask's end), pool time [s].
     WakeAt(f64),
 }
@@ -162,6 +175,12 @@ enum Active {
         ptu: Option<PtuRequest>,
         returns: BTreeMap<String, String>,
         then: Option<Output>,
+    },
+    /// Waiting for the world model to answer edit `id`; an answer that came while paused waits
+    /// in `done` for the continue.
+    Edit {
+        id: u64,
+        done: Option<Result<(), String>>,
     },
 }
 
@@ -185,6 +204,10 @@ pub struct Executor {
     /// The world's named free places (random goto), x, y, θ.
     places: Vec<(String, [f64; 3])>,
     rng: u64,
+    /// The world model's latest snapshot (wm_read, wm_query, wm_write).
+    world: Vec<WmObject>,
+    /// What a uTask that ended at once returned.
+    immediate: Option<BTreeMap<String, String>>,
 }
 
 fn num(params: &BTreeMap<String, String>, name: &str) -> Result<Option<f64>, String> {
@@ -209,7 +232,15 @@ impl Executor {
             next_command: 1,
             places: Vec::new(),
             rng: 0x853C_49E6_748F_EA9B,
+            world: Vec::new(),
+            immediate: None,
         }
+    }
+
+    /// The world model as it is now (the shell passes each snapshot).
+    pub fn set_world(&mut self, objects: &[WmObject]) {
+        self.world.clear();
+        self.world.extend_from_slice(objects);
     }
 
     /// The named free places `random_goto` chooses from, and the seed of its choices.
@@ -263,6 +294,22 @@ impl Executor {
                 }
             }
             Event::Command { id, status } => self.on_command(id, status, now, &mut out),
+            Event::WorldReply { id, result } => {
+                let Some(r) = self.current.as_mut() else {
+                    return out;
+                };
+                let paused = r.paused;
+                match &mut r.active {
+                    Some(Active::Edit { id: a, done }) if *a == id => {
+                        if paused {
+                            *done = Some(result);
+                        } else {
+                            self.complete_active(edit_outcome(result), now, &mut out);
+                        }
+                    }
+                    _ => {}
+                }
+            }
             Event::Tick => self.on_tick(now, &mut out),
         }
         out
@@ -341,7 +388,10 @@ impl Executor {
                         }
                         Ok(None) => {
                             // Done at once (template, greet, …).
-                            let returns = immediate_returns(&call);
+                            let returns = self
+                                .immediate
+                                .take()
+                                .unwrap_or_else(|| immediate_returns(&call));
                             let Some(r) = &mut self.current else { return };
                             out.push(Output::Progress {
                                 run: r.run,
@@ -558,6 +608,52 @@ impl Executor {
                 }
                 Ok(Some(m))
             }
+            "wm_read" | "wm_write" => {
+                let target = match num(p, "object").map_err(bad)? {
+                    Some(o) if o > 0.0 => o as u64,
+                    _ => object.ok_or_else(|| bad("no object: give `object`".into()))?,
+                };
+                let attribute = p.get("attribute").map(String::as_str).unwrap_or("");
+                let Some(mut o) = self.world.iter().find(|o| o.id == target).copied() else {
+                    return Err(bad(format!("object {target} is not in the world model")));
+                };
+                if call.kind == "wm_read" {
+                    let value = crate::world::read(&o, attribute).map_err(bad)?;
+                    self.immediate = Some(BTreeMap::from([("value".to_string(), value)]));
+                    return Ok(None);
+                }
+                let value = p.get("value").map(String::as_str).unwrap_or("");
+                let fields = crate::world::write(&mut o, attribute, value).map_err(bad)?;
+                let id = self.command_id();
+                out.push(Output::WorldEdit {
+                    id,
+                    object: Box::new(o),
+                    fields,
+                });
+                Ok(Some(Active::Edit { id, done: None }))
+            }
+            "wm_query" => {
+                let text = |k: &str| p.get(k).filter(|v| !v.trim().is_empty()).cloned();
+                let near = match (num(p, "x"), num(p, "y"), num(p, "radius")) {
+                    (Ok(Some(x)), Ok(Some(y)), Ok(r)) => Some((x, y, r.unwrap_or(f64::INFINITY))),
+                    (Err(e), ..) | (_, Err(e), _) | (.., Err(e)) => return Err(bad(e)),
+                    _ => None,
+                };
+                let q = crate::world::Query {
+                    kind: text("kind"),
+                    name: text("name"),
+                    near,
+                };
+                let hits = crate::world::query(self.world.iter(), &q);
+                self.immediate = Some(BTreeMap::from([
+                    (
+                        "object".to_string(),
+                        hits.first().copied().unwrap_or(0).to_string(),
+                    ),
+                    ("count".to_string(), hits.len().to_string()),
+                ]));
+                Ok(None)
+            }
             other => Err((
                 format!("uTask `{other}` cannot run in this executor yet"),
                 Severity::Unrecoverable,
@@ -636,7 +732,8 @@ impl Executor {
                     out.push(Output::Ptu(PtuRequest::Stop { id: 0 }));
                 }
             }
-            None => {}
+            // An edit cannot be taken back; its answer waits for the continue.
+            Some(Active::Edit { .. }) | None => {}
         }
         if let Some(call) = &r.call {
             out.push(Output::Progress {
@@ -670,8 +767,12 @@ impl Executor {
                     out.push(Output::Ptu(*p));
                 }
             }
-            None => {}
+            Some(Active::Edit { .. }) | None => {}
         }
+        let answered = match &mut r.active {
+            Some(Active::Edit { done, .. }) => done.take(),
+            _ => None,
+        };
         if let Some(call) = &r.call {
             out.push(Output::Progress {
                 run,
@@ -679,6 +780,10 @@ impl Executor {
                 kind: call.kind.clone(),
                 event: UTaskEvent::Continued,
             });
+        }
+        if let Some(result) = answered {
+            self.complete_active(edit_outcome(result), now, out);
+            return;
         }
         self.on_tick(now, out);
     }
@@ -698,7 +803,7 @@ impl Executor {
                     out.push(Output::Ptu(PtuRequest::Stop { id }));
                 }
             }
-            Some(Active::Sleep { .. }) | None => {}
+            Some(Active::Sleep { .. } | Active::Edit { .. }) | None => {}
         }
         let Some(r) = &mut self.current else { return };
         if let Some(call) = r.call.take() {
@@ -711,6 +816,16 @@ impl Executor {
         }
         let step = r.interp.abort();
         self.follow(step, now, out);
+    }
+}
+
+fn edit_outcome(result: Result<(), String>) -> UTaskOutcome {
+    match result {
+        Ok(()) => UTaskOutcome::Succeeded(BTreeMap::new()),
+        Err(message) => UTaskOutcome::Failed {
+            message,
+            severity: Severity::Recoverable,
+        },
     }
 }
 

@@ -282,6 +282,22 @@ fn point_at_object_uses_the_actions_object_when_none_is_given() {
     );
 }
 
+/// Runs a plan of the one uTask `kind` at time 0.
+fn one(e: &mut Executor, kind: &str, params: &[(&str, ParamType, &str)]) -> Vec<Output> {
+    run(e, action(node(1, kind, params), None), 0.0)
+}
+
+/// Reports base or PTU command `id` reached at `now`.
+fn reached(e: &mut Executor, id: u64, now: f64) -> Vec<Output> {
+    e.step(
+        Event::Command {
+            id,
+            status: CommandStatus::Reached,
+        },
+        now,
+    )
+}
+
 fn places() -> Vec<(String, [f64; 3])> {
     vec![
         ("desk".into(), [1.0, 2.0, 0.5]),
@@ -318,13 +334,7 @@ fn random_goto_drives_to_one_of_the_named_places_and_returns_its_name() {
         .expect("a named place");
     assert_ne!(chosen.0, "desk", "only the places asked for");
     assert_eq!(theta, Some(chosen.1[2]));
-    let out = e.step(
-        Event::Command {
-            id,
-            status: CommandStatus::Reached,
-        },
-        5.0,
-    );
+    let out = reached(&mut e, id, 5.0);
     assert!(
         matches!(result(&out), Some(RunEnd::Succeeded(_))),
         "{out:?}"
@@ -334,15 +344,9 @@ fn random_goto_drives_to_one_of_the_named_places_and_returns_its_name() {
         let mut e = Executor::new(registry()).with_places(places(), seed);
         (0..8)
             .map(|_| {
-                let out = run(&mut e, action(node(1, "random_goto", &[]), None), 0.0);
+                let out = one(&mut e, "random_goto", &[]);
                 let (id, x, _, _) = base_goal(&out).expect("goal");
-                e.step(
-                    Event::Command {
-                        id,
-                        status: CommandStatus::Reached,
-                    },
-                    1.0,
-                );
+                reached(&mut e, id, 1.0);
                 x
             })
             .collect::<Vec<f64>>()
@@ -354,7 +358,7 @@ fn random_goto_drives_to_one_of_the_named_places_and_returns_its_name() {
 #[test]
 fn random_goto_without_places_is_a_recoverable_error_naming_the_fix() {
     let mut e = Executor::new(registry());
-    let out = run(&mut e, action(node(1, "random_goto", &[]), None), 0.0);
+    let out = one(&mut e, "random_goto", &[]);
     let Some(RunEnd::Failed { message, severity }) = result(&out) else {
         panic!("{out:?}")
     };
@@ -365,17 +369,10 @@ fn random_goto_without_places_is_a_recoverable_error_naming_the_fix() {
 #[test]
 fn take_picture_waits_for_the_ptu_and_stores_the_texture_of_the_actions_object() {
     let mut e = Executor::new(registry());
-    let out = run(
+    let out = one(
         &mut e,
-        action(
-            node(
-                1,
-                "take_picture",
-                &[("texture_of", ParamType::Integer, "0")],
-            ),
-            None,
-        ),
-        0.0,
+        "take_picture",
+        &[("texture_of", ParamType::Integer, "0")],
     );
     let id = out
         .iter()
@@ -385,13 +382,7 @@ fn take_picture_waits_for_the_ptu_and_stores_the_texture_of_the_actions_object()
         })
         .expect("a picture asked");
     assert!(result(&out).is_none(), "waits for the picture");
-    let out = e.step(
-        Event::Command {
-            id,
-            status: CommandStatus::Reached,
-        },
-        1.0,
-    );
+    let out = reached(&mut e, id, 1.0);
     assert!(out.contains(&Output::StoreTexture {
         picture: id,
         object: 42
@@ -436,40 +427,202 @@ fn aborting_a_picture_stops_the_ptu_and_stores_nothing() {
 #[test]
 fn point_at_a_world_point_and_at_random_send_ptu_commands() {
     let mut e = Executor::new(registry());
-    let out = run(
+    let out = one(
         &mut e,
-        action(
-            node(
-                1,
-                "ptu_point_at",
-                &[
-                    ("x", ParamType::Double, "3"),
-                    ("y", ParamType::Double, "-1"),
-                ],
-            ),
-            None,
-        ),
-        0.0,
+        "ptu_point_at",
+        &[
+            ("x", ParamType::Double, "3"),
+            ("y", ParamType::Double, "-1"),
+        ],
     );
     assert!(out.iter().any(|o| matches!(
         o,
         Output::Ptu(PtuRequest::PointAt { x, y, .. }) if *x == 3.0 && *y == -1.0
     )));
     let mut e = Executor::new(registry());
-    let out = run(
+    let out = one(
         &mut e,
-        action(
-            node(
-                1,
-                "ptu_point_random",
-                &[("max_pan", ParamType::Double, "0.5")],
-            ),
-            None,
-        ),
-        0.0,
+        "ptu_point_random",
+        &[("max_pan", ParamType::Double, "0.5")],
     );
     assert!(out.iter().any(|o| matches!(
         o,
         Output::Ptu(PtuRequest::Point { pan, .. }) if pan.abs() <= 0.5
     )));
+}
+
+fn world() -> Vec<ipc_types::world::WmObject> {
+    let o = |id: u64, kind: &str, x: f64| ipc_types::world::WmObject {
+        id,
+        name: ipc_types::Name::new(&format!("o{id}")),
+        kind: ipc_types::Name::new(kind),
+        place: [x, 0.0, 0.0, 0.0, 0.0, 0.0],
+        existence: 0.5,
+        ..Default::default()
+    };
+    vec![o(1, "robot", 0.0), o(42, "human", 2.0), o(43, "human", 1.0)]
+}
+
+#[test]
+fn world_model_reads_and_queries_end_at_once_with_their_values() {
+    let mut e = Executor::new(registry());
+    e.set_world(&world());
+    let out = one(
+        &mut e,
+        "wm_query",
+        &[
+            ("kind", ParamType::String, "human"),
+            ("x", ParamType::Double, "0"),
+            ("y", ParamType::Double, "0"),
+        ],
+    );
+    assert!(
+        matches!(result(&out), Some(RunEnd::Succeeded(_))),
+        "{out:?}"
+    );
+    let out = one(
+        &mut e,
+        "wm_read",
+        &[("attribute", ParamType::String, "placeX")],
+    );
+    assert!(
+        matches!(result(&out), Some(RunEnd::Succeeded(_))),
+        "{out:?}"
+    );
+    let out = one(
+        &mut e,
+        "wm_read",
+        &[
+            ("object", ParamType::Integer, "7"),
+            ("attribute", ParamType::String, "placeX"),
+        ],
+    );
+    let Some(RunEnd::Failed { message, .. }) = result(&out) else {
+        panic!("{out:?}")
+    };
+    assert!(
+        message.contains("object 7 is not in the world model"),
+        "{message}"
+    );
+}
+
+#[test]
+fn a_world_model_write_waits_for_the_answer_even_across_a_pause() {
+    let mut e = Executor::new(registry());
+    e.set_world(&world());
+    let out = one(
+        &mut e,
+        "wm_write",
+        &[
+            ("attribute", ParamType::String, "existence"),
+            ("value", ParamType::String, "0.9"),
+        ],
+    );
+    let (id, object, fields) = out
+        .iter()
+        .find_map(|o| match o {
+            Output::WorldEdit { id, object, fields } => Some((*id, object.clone(), *fields)),
+            _ => None,
+        })
+        .expect("an edit");
+    assert_eq!((object.id, object.existence), (42, 0.9));
+    assert_eq!(fields, ipc_types::world::fields::EXISTENCE);
+    e.step(Event::Pause { run: 1 }, 0.1);
+    let out = e.step(Event::WorldReply { id, result: Ok(()) }, 0.2);
+    assert!(result(&out).is_none(), "paused: the plan does not go on");
+    let out = e.step(Event::Continue { run: 1 }, 0.3);
+    assert!(
+        matches!(result(&out), Some(RunEnd::Succeeded(_))),
+        "{out:?}"
+    );
+    // A refused edit is a recoverable error with the world model's reason.
+    run(
+        &mut e,
+        action(
+            node(
+                1,
+                "wm_write",
+                &[
+                    ("attribute", ParamType::String, "existence"),
+                    ("value", ParamType::String, "0.2"),
+                ],
+            ),
+            None,
+        ),
+        1.0,
+    );
+    let out = e.step(
+        Event::WorldReply {
+            id: id + 1,
+            result: Err("no such object".into()),
+        },
+        1.1,
+    );
+    let Some(RunEnd::Failed { message, severity }) = result(&out) else {
+        panic!("{out:?}")
+    };
+    assert_eq!(
+        (message.as_str(), *severity),
+        ("no such object", executor::interp::Severity::Recoverable)
+    );
+}
+
+/// `a` with plan return variable `var`, bound to the middle uTask's return value `ret`.
+fn returning(mut a: Action, ret: &str, var: &str) -> Action {
+    let plan = a.plan.as_mut().expect("plan");
+    plan.return_values.push(Parameter {
+        name: var.into(),
+        ty: ParamType::String,
+        value: String::new(),
+        description: None,
+    });
+    for n in &mut plan.graph.nodes {
+        if n.id == 1 {
+            n.return_values.push(Parameter {
+                name: ret.into(),
+                ty: ParamType::String,
+                value: var.into(),
+                description: None,
+            });
+        }
+    }
+    a
+}
+
+#[test]
+fn a_query_returns_the_nearest_match_and_random_goto_the_place_through_the_plan() {
+    let mut e = Executor::new(registry()).with_places(places(), 1);
+    e.set_world(&world());
+    let q = node(
+        1,
+        "wm_query",
+        &[
+            ("kind", ParamType::String, "human"),
+            ("x", ParamType::Double, "0"),
+            ("y", ParamType::Double, "0"),
+        ],
+    );
+    let out = run(&mut e, returning(action(q, None), "object", "found"), 0.0);
+    let Some(RunEnd::Succeeded(returns)) = result(&out) else {
+        panic!("{out:?}")
+    };
+    assert_eq!(
+        returns.get("found").map(String::as_str),
+        Some("43"),
+        "the nearer human"
+    );
+
+    let a = returning(action(node(1, "random_goto", &[]), None), "place", "where");
+    let out = run(&mut e, a, 0.0);
+    let (id, x, y, _) = base_goal(&out).expect("goal");
+    let out = reached(&mut e, id, 3.0);
+    let Some(RunEnd::Succeeded(returns)) = result(&out) else {
+        panic!("{out:?}")
+    };
+    let name = &places()
+        .into_iter()
+        .find(|(_, p)| p[0] == x && p[1] == y)
+        .expect("place")
+        .0;
+    assert_eq!(returns.get("where"), Some(name));
 }
