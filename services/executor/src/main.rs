@@ -20,7 +20,10 @@ use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
 use ipc_types::executor::{
     Control, ControlKind, Outcome, Progress, RunHeader, RunResult, Severity,
 };
-use ipc_types::pool::ParamArg;
+use ipc_types::listing::PoolListing;
+use ipc_types::pool::{
+    ParamArg, PoolCommand, PoolCommandKind, PoolListingHeader, PoolReply, PoolStatus,
+};
 use ipc_types::ptu::{ImageHeader, PtuCommand, PtuCommandKind, PtuState, PtuStatus};
 use ipc_types::shell::{self, Endpoint, RobotClock};
 use ipc_types::world::{
@@ -63,6 +66,9 @@ struct Ports {
     textures: SliceSender<TextureHeader>,
     world_edits: Sender<WmCommand>,
     edit_tag: u64,
+    /// The other pools' command ports (remote Actions), and our name as their sender.
+    pools: Vec<(Resource, Sender<PoolCommand>)>,
+    sender: String,
     /// The last pictures ptu-control delivered, by command id.
     pictures: VecDeque<(ImageHeader, Vec<u8>)>,
 }
@@ -123,6 +129,8 @@ fn run(a: Args) -> anyhow::Result<()> {
         textures: SliceSender::open(&node, &names.wm_texture(), 320 * 240 * 3)?,
         world_edits: Sender::open(&node, &names.wm_command())?,
         edit_tag: edit_tag(r),
+        pools: Vec::new(),
+        sender: format!("executor-{}", r.as_str()),
         pictures: VecDeque::new(),
     };
     let snapshot: SliceReceiver<WmSnapshotHeader, WmObject> =
@@ -132,6 +140,24 @@ fn run(a: Args) -> anyhow::Result<()> {
         Resource::Ptu => Some(SliceReceiver::open(&node, &names.ptu_image())?),
         Resource::Base => None,
     };
+    // The other pools, for remote Actions: their answers, running Actions and listings.
+    let remotes: Vec<RemotePool> = Resource::ALL
+        .into_iter()
+        .filter(|p| *p != r)
+        .map(|p| -> anyhow::Result<RemotePool> {
+            Ok(RemotePool {
+                pool: p,
+                replies: Receiver::open(&node, &names.pool_reply(p))?,
+                status: Receiver::open(&node, &names.pool_status(p))?,
+                listing: SliceReceiver::open(&node, &names.pool_listing(p))?,
+            })
+        })
+        .collect::<anyhow::Result<_>>()?;
+    for p in &remotes {
+        ports
+            .pools
+            .push((p.pool, Sender::open(&node, &names.pool_command(p.pool))?));
+    }
     let mut registry = tasks::Registry::new();
     executor::register_utasks(&mut registry);
     let registry_for_xml = {
@@ -139,7 +165,9 @@ fn run(a: Args) -> anyhow::Result<()> {
         event_listener::register_el_kinds(&mut reg);
         reg
     };
-    let mut exec = Executor::new(registry).with_places(places, a.seed);
+    let mut exec = Executor::new(registry)
+        .with_places(places, a.seed)
+        .with_pool(r.as_str());
     let started = Instant::now();
     let mut wake: Option<f64> = None;
     let mut pool_checked = Instant::now();
@@ -148,6 +176,16 @@ fn run(a: Args) -> anyhow::Result<()> {
     let g_runs = waitset.attach_notification(runs.listener())?;
     let g_controls = waitset.attach_notification(controls.listener())?;
     let g_world = waitset.attach_notification(world_replies.listener())?;
+    let g_remotes = remotes
+        .iter()
+        .map(|p| {
+            Ok([
+                waitset.attach_notification(p.replies.listener())?,
+                waitset.attach_notification(p.status.listener())?,
+                waitset.attach_notification(p.listing.listener())?,
+            ])
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let g_base = base_state
         .as_ref()
         .map(|s| waitset.attach_notification(s.listener()))
@@ -180,6 +218,42 @@ fn run(a: Args) -> anyhow::Result<()> {
                                 events.push(Event::Refuse {
                                     run: h.run_id,
                                     message,
+                                });
+                            }
+                        })?;
+                    }
+                    for (p, guards) in remotes.iter().zip(&g_remotes) {
+                        if !guards.iter().any(|g| id.has_event_from(g)) {
+                            continue;
+                        }
+                        let pool = p.pool.as_str().to_string();
+                        p.replies.drain(|rep| {
+                            if rep.id & EDIT_TAG_MASK != ports.edit_tag
+                                || rep.sender.as_str() != ports.sender
+                            {
+                                return;
+                            }
+                            events.push(Event::PoolReply {
+                                id: rep.id & !EDIT_TAG_MASK,
+                                result: match rep.status {
+                                    ipc_types::ReplyStatus::Rejected => {
+                                        Err(rep.message.as_str().to_string())
+                                    }
+                                    _ => Ok(rep.task_ids.first().copied().unwrap_or(0)),
+                                },
+                            });
+                        })?;
+                        p.status.drain(|st| {
+                            events.push(Event::PoolRunning {
+                                pool: pool.clone(),
+                                action: st.running_action,
+                            })
+                        })?;
+                        p.listing.drain(|_, bytes| {
+                            if let Ok(l) = ipc_types::codec::decode::<PoolListing>(bytes) {
+                                events.push(Event::PoolActions {
+                                    pool: pool.clone(),
+                                    actions: l.actions.iter().map(|a| a.id).collect(),
                                 });
                             }
                         })?;
@@ -486,6 +560,32 @@ fn carry_out(
             }
         }
         Output::Say(phrase) => say(&phrase),
+        Output::AddRemote {
+            id,
+            pool,
+            file,
+            object,
+        } => {
+            let cmd = PoolCommand {
+                id: (id & 0xFFFF_FFFF) | p.edit_tag,
+                sender: Name::new(&p.sender),
+                kind: PoolCommandKind::AddAction,
+                file: file.as_str().into(),
+                event_object: object,
+                ..Default::default()
+            };
+            pool_port(p, &pool)?.send(cmd)?;
+        }
+        Output::RemoveRemote { pool, action } => {
+            let cmd = PoolCommand {
+                id: (action & 0xFFFF) | (1 << 31) | p.edit_tag,
+                sender: Name::new(&p.sender),
+                kind: PoolCommandKind::RemoveAction,
+                action_id: action,
+                ..Default::default()
+            };
+            pool_port(p, &pool)?.send(cmd)?;
+        }
         Output::WorldEdit { id, object, fields } => {
             // The executor's edit ids are small; the high bit keeps them apart from apctl's.
             p.world_edits.send(WmCommand {
@@ -515,6 +615,23 @@ fn carry_out(
         Output::WakeAt(t) => *wake = Some(wake.map_or(t, |w| w.min(t))),
     }
     Ok(())
+}
+
+/// The command port of pool `name` (another Resource's).
+fn pool_port<'a>(p: &'a Ports, name: &str) -> anyhow::Result<&'a Sender<PoolCommand>> {
+    p.pools
+        .iter()
+        .find(|(r, _)| r.as_str() == name)
+        .map(|(_, s)| s)
+        .ok_or_else(|| anyhow::anyhow!("no pool `{name}` to send a remote Action to"))
+}
+
+/// Another pool's answers and notices.
+struct RemotePool {
+    pool: Resource,
+    replies: Receiver<PoolReply>,
+    status: Receiver<PoolStatus>,
+    listing: SliceReceiver<PoolListingHeader>,
 }
 
 /// Greets aloud where espeak-ng is installed; the phrase is logged either way.

@@ -125,6 +125,21 @@ pub enum Event {
         id: u64,
         result: Result<(), String>,
     },
+    /// A pool answered command `id`: the Action it added, or why not.
+    PoolReply {
+        id: u64,
+        result: Result<u64, String>,
+    },
+    /// A pool's running Action (0: none) changed.
+    PoolRunning {
+        pool: String,
+        action: u64,
+    },
+    /// A pool's Actions now (from its listing).
+    PoolActions {
+        pool: String,
+        actions: Vec<u64>,
+    },
     /// The pool is gone: wind the plan down (§5.1.1: it will find the Action undone).
     PoolGone,
     Tick,
@@ -152,6 +167,19 @@ pub enum Output {
         picture: u64,
         object: u64,
     },
+    /// Add Action file `file` to pool `pool` (a remote Action, §5.6.1), at world-model object
+    /// `object` (0: none).
+    AddRemote {
+        id: u64,
+        pool: String,
+        file: String,
+        object: u64,
+    },
+    /// Remove Action `action` from pool `pool` (the remote Action of an aborted uTask).
+    RemoveRemote {
+        pool: String,
+        action: u64,
+    },
     /// Edit a world-model object (`fields` say which attributes of `object` to take).
     WorldEdit {
         id: u64,
@@ -175,6 +203,17 @@ enum Active {
         ptu: Option<PtuRequest>,
         returns: BTreeMap<String, String>,
         then: Option<Output>,
+    },
+    /// A remote Action sent with command `id`: waiting for the pool's answer, then (monitored,
+    /// mutual) until it ran.
+    Remote {
+        id: u64,
+        pool: String,
+        monitored: bool,
+        action: Option<u64>,
+        ran: bool,
+        /// It left its pool (seen while paused: the outcome waits for the continue).
+        gone: bool,
     },
     /// Waiting for the world model to answer edit `id`; an answer that came while paused waits
     /// in `done` for the continue.
@@ -208,6 +247,8 @@ pub struct Executor {
     world: Vec<WmObject>,
     /// What a uTask that ended at once returned.
     immediate: Option<BTreeMap<String, String>>,
+    /// This executor's own pool (a remote Action goes to another).
+    own_pool: Option<String>,
 }
 
 fn num(params: &BTreeMap<String, String>, name: &str) -> Result<Option<f64>, String> {
@@ -234,7 +275,14 @@ impl Executor {
             rng: 0x853C_49E6_748F_EA9B,
             world: Vec::new(),
             immediate: None,
+            own_pool: None,
         }
+    }
+
+    /// The pool this executor serves.
+    pub fn with_pool(mut self, pool: &str) -> Self {
+        self.own_pool = Some(pool.to_string());
+        self
     }
 
     /// The world model as it is now (the shell passes each snapshot).
@@ -294,6 +342,15 @@ impl Executor {
                 }
             }
             Event::Command { id, status } => self.on_command(id, status, now, &mut out),
+            Event::PoolReply { id, result } => {
+                self.on_remote(Some((id, result)), None, now, &mut out)
+            }
+            Event::PoolRunning { pool, action } => {
+                self.on_remote(None, Some((pool, Some(action), None)), now, &mut out)
+            }
+            Event::PoolActions { pool, actions } => {
+                self.on_remote(None, Some((pool, None, Some(actions))), now, &mut out)
+            }
             Event::WorldReply { id, result } => {
                 let Some(r) = self.current.as_mut() else {
                     return out;
@@ -608,6 +665,52 @@ impl Executor {
                 }
                 Ok(Some(m))
             }
+            "send_remote_action" => {
+                let pool = p
+                    .get("pool")
+                    .map(|s| s.trim().to_string())
+                    .unwrap_or_default();
+                if !matches!(pool.as_str(), "base" | "ptu") {
+                    return Err(bad(format!("`{pool}` is no pool (base, ptu)")));
+                }
+                if self.own_pool.as_deref() == Some(pool.as_str()) {
+                    return Err(bad(format!(
+                        "a remote Action goes to another pool, not this one (`{pool}`)"
+                    )));
+                }
+                let file = p.get("filename").cloned().unwrap_or_default();
+                if file.trim().is_empty() {
+                    return Err(bad("missing parameter `filename`".into()));
+                }
+                let monitored = match p.get("mode").map(|m| m.trim()).unwrap_or("monitored") {
+                    "" | "monitored" | "mutual" => true,
+                    "unmonitored" => false,
+                    other => {
+                        return Err(bad(format!(
+                            "mode `{other}` is none of unmonitored, monitored, mutual"
+                        )));
+                    }
+                };
+                let target = match num(p, "object").map_err(bad)? {
+                    Some(o) if o > 0.0 => o as u64,
+                    _ => object.unwrap_or(0),
+                };
+                let id = self.command_id();
+                out.push(Output::AddRemote {
+                    id,
+                    pool: pool.clone(),
+                    file,
+                    object: target,
+                });
+                Ok(Some(Active::Remote {
+                    id,
+                    pool,
+                    monitored,
+                    action: None,
+                    ran: false,
+                    gone: false,
+                }))
+            }
             "wm_read" | "wm_write" => {
                 let target = match num(p, "object").map_err(bad)? {
                     Some(o) if o > 0.0 => o as u64,
@@ -715,6 +818,74 @@ impl Executor {
         self.complete_active(outcome, now, out);
     }
 
+    /// A pool's answer, running Action or Action list, for a waiting remote Action.
+    #[allow(clippy::type_complexity)]
+    fn on_remote(
+        &mut self,
+        reply: Option<(u64, Result<u64, String>)>,
+        seen: Option<(String, Option<u64>, Option<Vec<u64>>)>,
+        now: f64,
+        out: &mut Vec<Output>,
+    ) {
+        let Some(r) = self.current.as_mut() else {
+            return;
+        };
+        let Some(Active::Remote {
+            id,
+            pool,
+            monitored,
+            action,
+            ran,
+            gone,
+        }) = &mut r.active
+        else {
+            return;
+        };
+        let mut end: Option<UTaskOutcome> = None;
+        if let Some((reply_id, result)) = reply {
+            if reply_id != *id || action.is_some() {
+                return;
+            }
+            match result {
+                Err(message) => {
+                    end = Some(UTaskOutcome::Failed {
+                        message: format!("the {pool} pool refused the Action: {message}"),
+                        severity: Severity::Unrecoverable,
+                    })
+                }
+                Ok(a) => {
+                    *action = Some(a);
+                    if !*monitored {
+                        end = Some(UTaskOutcome::Succeeded(BTreeMap::from([(
+                            "action".to_string(),
+                            a.to_string(),
+                        )])));
+                    }
+                }
+            }
+        }
+        if let (Some((p, running, present)), Some(a)) = (seen, *action)
+            && p == *pool
+        {
+            if running == Some(a) {
+                *ran = true;
+            }
+            if let Some(list) = present
+                && !list.contains(&a)
+            {
+                *gone = true;
+                end = Some(remote_outcome(pool, a, *ran));
+            }
+        }
+        if r.paused {
+            // Seen while paused: `gone` keeps it for the continue.
+            return;
+        }
+        if let Some(outcome) = end {
+            self.complete_active(outcome, now, out);
+        }
+    }
+
     fn pause(&mut self, run: u64, now: f64, out: &mut Vec<Output>) {
         let Some(r) = &mut self.current else { return };
         if r.run != run || r.paused {
@@ -732,8 +903,9 @@ impl Executor {
                     out.push(Output::Ptu(PtuRequest::Stop { id: 0 }));
                 }
             }
-            // An edit cannot be taken back; its answer waits for the continue.
-            Some(Active::Edit { .. }) | None => {}
+            // An edit cannot be taken back; its answer waits for the continue. A remote Action
+            // goes on in its own pool.
+            Some(Active::Edit { .. } | Active::Remote { .. }) | None => {}
         }
         if let Some(call) = &r.call {
             out.push(Output::Progress {
@@ -767,10 +939,17 @@ impl Executor {
                     out.push(Output::Ptu(*p));
                 }
             }
-            Some(Active::Edit { .. }) | None => {}
+            Some(Active::Edit { .. } | Active::Remote { .. }) | None => {}
         }
         let answered = match &mut r.active {
-            Some(Active::Edit { done, .. }) => done.take(),
+            Some(Active::Edit { done, .. }) => done.take().map(edit_outcome),
+            Some(Active::Remote {
+                pool,
+                action: Some(a),
+                ran,
+                gone: true,
+                ..
+            }) => Some(remote_outcome(pool, *a, *ran)),
             _ => None,
         };
         if let Some(call) = &r.call {
@@ -781,8 +960,8 @@ impl Executor {
                 event: UTaskEvent::Continued,
             });
         }
-        if let Some(result) = answered {
-            self.complete_active(edit_outcome(result), now, out);
+        if let Some(outcome) = answered {
+            self.complete_active(outcome, now, out);
             return;
         }
         self.on_tick(now, out);
@@ -803,7 +982,16 @@ impl Executor {
                     out.push(Output::Ptu(PtuRequest::Stop { id }));
                 }
             }
-            Some(Active::Sleep { .. } | Active::Edit { .. }) | None => {}
+            Some(Active::Remote {
+                pool,
+                monitored: true,
+                action: Some(action),
+                ..
+            }) => {
+                // Removing the waiting uTask removes the remote Action it waits for (§5.6.1).
+                out.push(Output::RemoveRemote { pool, action });
+            }
+            Some(Active::Sleep { .. } | Active::Edit { .. } | Active::Remote { .. }) | None => {}
         }
         let Some(r) = &mut self.current else { return };
         if let Some(call) = r.call.take() {
@@ -816,6 +1004,18 @@ impl Executor {
         }
         let step = r.interp.abort();
         self.follow(step, now, out);
+    }
+}
+
+/// How a monitored remote Action that left its pool ended for the uTask waiting on it.
+fn remote_outcome(pool: &str, action: u64, ran: bool) -> UTaskOutcome {
+    if ran {
+        UTaskOutcome::Succeeded(BTreeMap::from([("action".to_string(), action.to_string())]))
+    } else {
+        UTaskOutcome::Failed {
+            message: format!("remote Action {action} left the {pool} pool without running"),
+            severity: Severity::Unrecoverable,
+        }
     }
 }
 

@@ -626,3 +626,145 @@ fn a_query_returns_the_nearest_match_and_random_goto_the_place_through_the_plan(
         .0;
     assert_eq!(returns.get("where"), Some(name));
 }
+
+fn remote_sent(out: &[Output]) -> u64 {
+    out.iter()
+        .find_map(|o| match o {
+            Output::AddRemote {
+                id,
+                pool,
+                file,
+                object,
+            } => {
+                assert_eq!(
+                    (pool.as_str(), file.as_str(), *object),
+                    ("ptu", "WallPicture.xml", 42)
+                );
+                Some(*id)
+            }
+            _ => None,
+        })
+        .expect("a remote Action sent")
+}
+
+fn send_remote(mode: &str) -> UTaskNode {
+    node(
+        1,
+        "send_remote_action",
+        &[
+            ("pool", ParamType::String, "ptu"),
+            ("filename", ParamType::String, "WallPicture.xml"),
+            ("mode", ParamType::String, mode),
+        ],
+    )
+}
+
+#[test]
+fn an_unmonitored_remote_action_ends_the_utask_once_the_pool_took_it() {
+    let mut e = Executor::new(registry()).with_pool("base");
+    let out = run(&mut e, action(send_remote("unmonitored"), None), 0.0);
+    let id = remote_sent(&out);
+    assert!(result(&out).is_none());
+    let out = e.step(Event::PoolReply { id, result: Ok(9) }, 0.1);
+    assert!(
+        matches!(result(&out), Some(RunEnd::Succeeded(_))),
+        "{out:?}"
+    );
+}
+
+#[test]
+fn a_monitored_remote_action_waits_until_it_ran_in_the_other_pool() {
+    let mut e = Executor::new(registry()).with_pool("base");
+    let id = remote_sent(&run(&mut e, action(send_remote("monitored"), None), 0.0));
+    let pool = || "ptu".to_string();
+    assert!(result(&e.step(Event::PoolReply { id, result: Ok(9) }, 0.1)).is_none());
+    assert!(
+        result(&e.step(
+            Event::PoolActions {
+                pool: pool(),
+                actions: vec![3, 9]
+            },
+            0.2
+        ))
+        .is_none()
+    );
+    assert!(
+        result(&e.step(
+            Event::PoolRunning {
+                pool: pool(),
+                action: 9
+            },
+            0.3
+        ))
+        .is_none()
+    );
+    // Another pool's notices are not about it.
+    assert!(
+        result(&e.step(
+            Event::PoolActions {
+                pool: "base".into(),
+                actions: vec![]
+            },
+            0.4
+        ))
+        .is_none()
+    );
+    let out = e.step(
+        Event::PoolActions {
+            pool: pool(),
+            actions: vec![3],
+        },
+        0.5,
+    );
+    assert!(
+        matches!(result(&out), Some(RunEnd::Succeeded(_))),
+        "{out:?}"
+    );
+}
+
+#[test]
+fn a_remote_action_removed_before_it_ran_fails_and_aborting_removes_it() {
+    let mut e = Executor::new(registry()).with_pool("base");
+    let id = remote_sent(&run(&mut e, action(send_remote("mutual"), None), 0.0));
+    e.step(Event::PoolReply { id, result: Ok(9) }, 0.1);
+    let out = e.step(
+        Event::PoolActions {
+            pool: "ptu".into(),
+            actions: vec![],
+        },
+        0.2,
+    );
+    let Some(RunEnd::Failed { message, .. }) = result(&out) else {
+        panic!("{out:?}")
+    };
+    assert!(message.contains("without running"), "{message}");
+
+    let id = remote_sent(&run(&mut e, action(send_remote("monitored"), None), 1.0));
+    e.step(Event::PoolReply { id, result: Ok(10) }, 1.1);
+    let out = e.step(Event::Abort { run: 1 }, 1.2);
+    assert!(
+        out.contains(&Output::RemoveRemote {
+            pool: "ptu".into(),
+            action: 10
+        }),
+        "{out:?}"
+    );
+
+    // A pool's refusal is the uTask's error; the own pool is no remote.
+    let id = remote_sent(&run(&mut e, action(send_remote("monitored"), None), 2.0));
+    let out = e.step(
+        Event::PoolReply {
+            id,
+            result: Err("no such file".into()),
+        },
+        2.1,
+    );
+    assert!(
+        matches!(result(&out), Some(RunEnd::Failed { message, .. }) if message.contains("no such file"))
+    );
+    let mut own = Executor::new(registry()).with_pool("ptu");
+    let out = run(&mut own, action(send_remote("monitored"), None), 0.0);
+    assert!(
+        matches!(result(&out), Some(RunEnd::Failed { message, .. }) if message.contains("another pool"))
+    );
+}
