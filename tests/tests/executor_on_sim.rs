@@ -195,3 +195,113 @@ fn a_picture_taking_plan_stores_the_wall_as_the_objects_texture_and_an_edit_land
         .expect("object 2");
     assert_eq!(wall["existence"], 0.9, "{wall}");
 }
+
+/// A PTU Action: reserve = point the camera (pan 0.5 rad), plan = take a picture.
+const PEEK: &str = r#"<Action name="Peek" location="0.5, 0, 1" sigma="0.0001, 0.0001, 0.01" lambda="0.2" time="1, 0.5">
+  <Plan>
+    <SingleTask name="STARTSTATE" category="FlowControl" id="0"/>
+    <SingleTask name="take_picture" category="ptu" id="1"/>
+    <SingleTask name="FINALSTATE" category="FlowControl" id="2"/>
+    <Connections>
+      <Connect From="0" FromPos="3" To="1" ToPos="1"/>
+      <Connect From="1" FromPos="3" To="2" ToPos="1"/>
+    </Connections>
+  </Plan>
+</Action>
+"#;
+
+/// A base Action whose plan sends Peek to the PTU pool and waits until it ran (§7.2.2's
+/// "Take wall image").
+const ASK_PTU: &str = r#"<Action name="Ask the PTU" lambda="0.2" time="1, 0.5">
+  <Plan>
+    <SingleTask name="STARTSTATE" category="FlowControl" id="0"/>
+    <SingleTask name="send_remote_action" category="any" id="1">
+      <Parameter type="String" value="ptu" name="pool"/>
+      <Parameter type="String" value="Peek.xml" name="filename"/>
+      <Parameter type="String" value="monitored" name="mode"/>
+    </SingleTask>
+    <SingleTask name="FINALSTATE" category="FlowControl" id="2"/>
+    <Connections>
+      <Connect From="0" FromPos="3" To="1" ToPos="1"/>
+      <Connect From="1" FromPos="3" To="2" ToPos="1"/>
+    </Connections>
+  </Plan>
+</Action>
+"#;
+
+#[test]
+fn a_base_plan_sends_a_remote_action_and_waits_until_the_ptu_pool_ran_it() {
+    let root = tempfile::tempdir().expect("tmp");
+    let world_path = root.path().join("textured.toml");
+    std::fs::write(&world_path, WALL).expect("world");
+    let lib = root.path().join("lib");
+    std::fs::create_dir_all(&lib).expect("lib");
+    std::fs::write(lib.join("Peek.xml"), PEEK).expect("write");
+    let d = OwnedDomain::unique("remote", root.path()).expect("domain");
+    let (node, _services, names) = robot_services(&d);
+    let scale = TIME_SCALE.to_string();
+    let _sim = spawn_sim(&d, &world_path, "rolloottori", 1);
+    let _ptu = spawn_ptu_control(&d, "rolloottori");
+    let _el = spawn_event_listener(&d, &lib);
+    let executor = |r: &str| {
+        spawn_service(
+            &d,
+            "executor",
+            &[
+                "--resource".as_ref(),
+                r.as_ref(),
+                "--time-scale".as_ref(),
+                scale.as_ref(),
+            ],
+        )
+    };
+    let _exec_ptu = executor("ptu");
+    let _exec_base = executor("base");
+    let state = root.path().join("state");
+    let _pool_ptu = spawn_service(
+        &d,
+        "action-pool",
+        &[
+            "--resource".as_ref(),
+            "ptu".as_ref(),
+            "--state-dir".as_ref(),
+            state.as_ref(),
+            "--library".as_ref(),
+            lib.as_ref(),
+            "--time-scale".as_ref(),
+            scale.as_ref(),
+        ],
+    );
+    let body = Body::open(&node, &names);
+    body.truth_now();
+
+    let runs: SliceSender<RunHeader> =
+        SliceSender::open(&node, &names.exec_run(Resource::Base), 4096).expect("runs");
+    let results: Receiver<RunResult> =
+        Receiver::open(&node, &names.exec_result(Resource::Base)).expect("results");
+    let header = RunHeader {
+        run_id: 11,
+        action_file: "AskPtu.xml".into(),
+        ..Default::default()
+    };
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while runs.send(header.clone(), ASK_PTU.as_bytes()).expect("run") == 0 {
+        assert!(Instant::now() < deadline, "the base executor listens");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let mut result = None;
+    assert!(
+        results
+            .wait_until(Duration::from_secs(60), |r| {
+                result = Some(r.clone());
+                r.run_id == 11
+            })
+            .expect("results"),
+        "the base plan ends"
+    );
+    let r = result.expect("result");
+    assert_eq!(r.outcome, Outcome::Succeeded, "{}", r.message.as_str());
+    // The PTU pool reserved its Resource for the remote Action: the camera points where it said.
+    let t = body.truth_now();
+    assert!((t.ptu[0] - 0.5).abs() < 0.02, "pan {:.3}", t.ptu[0]);
+}
