@@ -327,7 +327,9 @@ impl Controller {
         let Some(goal) = self.goal.as_mut() else {
             return Twist::default();
         };
-        let clearance = self.config.avoid.very_very_close * 0.6;
+        // Skipping ahead needs the planner's own clearance: with less, a shortcut past a door
+        // frame clips it (the robot was found wedged on the office's D door with 0.19 m).
+        let clearance = self.config.avoid.very_very_close;
         let dist = (goal.target[0] - x).hypot(goal.target[1] - y);
         if dist <= goal.tolerance {
             let dth = goal.heading.map_or(0.0, |h| wrap(h - th));
