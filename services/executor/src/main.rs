@@ -576,9 +576,9 @@ fn carry_out(
             };
             pool_port(p, &pool)?.send(cmd)?;
         }
-        Output::RemoveRemote { pool, action } => {
+        Output::RemoveRemote { id, pool, action } => {
             let cmd = PoolCommand {
-                id: (action & 0xFFFF) | (1 << 31) | p.edit_tag,
+                id: (id & 0xFFFF_FFFF) | p.edit_tag,
                 sender: Name::new(&p.sender),
                 kind: PoolCommandKind::RemoveAction,
                 action_id: action,

@@ -177,6 +177,7 @@ pub enum Output {
     },
     /// Remove Action `action` from pool `pool` (the remote Action of an aborted uTask).
     RemoveRemote {
+        id: u64,
         pool: String,
         action: u64,
     },
@@ -989,7 +990,8 @@ impl Executor {
                 ..
             }) => {
                 // Removing the waiting uTask removes the remote Action it waits for (§5.6.1).
-                out.push(Output::RemoveRemote { pool, action });
+                let id = self.command_id();
+                out.push(Output::RemoveRemote { id, pool, action });
             }
             Some(Active::Sleep { .. } | Active::Edit { .. } | Active::Remote { .. }) | None => {}
         }

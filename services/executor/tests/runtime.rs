@@ -743,10 +743,8 @@ fn a_remote_action_removed_before_it_ran_fails_and_aborting_removes_it() {
     e.step(Event::PoolReply { id, result: Ok(10) }, 1.1);
     let out = e.step(Event::Abort { run: 1 }, 1.2);
     assert!(
-        out.contains(&Output::RemoveRemote {
-            pool: "ptu".into(),
-            action: 10
-        }),
+        out.iter()
+            .any(|o| matches!(o, Output::RemoveRemote { pool, action: 10, .. } if pool == "ptu")),
         "{out:?}"
     );
 

@@ -89,8 +89,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let period = Duration::from_secs_f64(a.step / a.time_scale);
     let g_tick = waitset.attach_interval(period)?;
-    // Buffers made once: a step allocates nothing but the picture's sample.
-    let mut scan = LaserScan::default();
+    // The picture buffer is made once: a step allocates nothing but the picture's sample.
     let mut image = vec![0u8; (cw * ch * 3) as usize];
     let mut scan_seq = 0u64;
     eprintln!(
@@ -100,127 +99,123 @@ fn run(a: Args) -> anyhow::Result<()> {
 
     let mut joints_moving = true;
     let mut joints_at = f64::NEG_INFINITY;
-    let mut on_tick = |sim: &mut Sim,
-                       scan: &mut LaserScan,
-                       image: &mut Vec<u8>,
-                       scan_seq: &mut u64|
-     -> anyhow::Result<()> {
-        let (joints_moving, joints_at) = (&mut joints_moving, &mut joints_at);
-        drive.drain(|c| {
-            sim.drive(Twist {
-                vx: c.velocity.vx,
-                vy: c.velocity.vy,
-                w: c.velocity.omega,
-            })
-        })?;
-        ptu_commands.drain(|c| sim.ptu([c.pan, c.tilt, c.zoom], c.capture_id))?;
-        let due = sim.step();
-        let now = stamp(sim.now);
-        clock.send(SimClock {
-            now,
-            time_scale: a.time_scale,
-            step: sim.steps,
-            seed: sim.seed,
-        })?;
-        let (odo, var) = sim.body.odometry();
-        let mut covariance = [0.0; 9];
-        covariance[0] = var[0];
-        covariance[4] = var[1];
-        covariance[8] = var[2];
-        let odometry = PoseWithCovariance {
-            pose: pose(odo),
-            covariance,
-        };
-        let v = sim.body.velocity;
-        let velocity = Twist2 {
-            vx: v.vx,
-            vy: v.vy,
-            omega: v.w,
-        };
-        body.send(BodyState {
-            stamp: now,
-            odometry,
-            velocity,
-            bumper: sim.body.bumper,
-        })?;
-        if due.laser {
-            *scan_seq += 1;
-            let mut ranges = [0f32; ipc_types::sim::LASER_BEAMS];
-            sim.scan(&mut ranges);
-            *scan = LaserScan {
-                stamp: now,
-                seq: *scan_seq,
-                sensor_pose: odometry,
-                angle_min: sim.laser.angle_min() as f32,
-                angle_increment: sim.laser.increment() as f32,
-                range_min: sim.laser.range_min as f32,
-                range_max: sim.laser.range_max as f32,
-                ranges,
-            };
-            laser.send(*scan)?;
-        }
-        let j = sim.joints.now;
-        let moving = sim.joints.moving();
-        // Joint states while moving and when they stop; at rest once a simulated second.
-        if moving || *joints_moving || sim.now - *joints_at >= 1.0 {
-            joints.send(PtuJointState {
-                stamp: now,
-                pan: j[0],
-                tilt: j[1],
-                zoom: j[2],
-                moving,
+    let mut on_tick =
+        |sim: &mut Sim, image: &mut Vec<u8>, scan_seq: &mut u64| -> anyhow::Result<()> {
+            let (joints_moving, joints_at) = (&mut joints_moving, &mut joints_at);
+            drive.drain(|c| {
+                sim.drive(Twist {
+                    vx: c.velocity.vx,
+                    vy: c.velocity.vy,
+                    w: c.velocity.omega,
+                })
             })?;
-            *joints_at = sim.now;
-        }
-        *joints_moving = moving;
-        if let Some(id) = due.capture {
-            let view = sim.picture(cw, ch, image);
-            camera.send(
-                ImageHeader {
+            ptu_commands.drain(|c| sim.ptu([c.pan, c.tilt, c.zoom], c.capture_id))?;
+            let due = sim.step();
+            let now = stamp(sim.now);
+            clock.send(SimClock {
+                now,
+                time_scale: a.time_scale,
+                step: sim.steps,
+                seed: sim.seed,
+            })?;
+            let (odo, var) = sim.body.odometry();
+            let mut covariance = [0.0; 9];
+            covariance[0] = var[0];
+            covariance[4] = var[1];
+            covariance[8] = var[2];
+            let odometry = PoseWithCovariance {
+                pose: pose(odo),
+                covariance,
+            };
+            let v = sim.body.velocity;
+            let velocity = Twist2 {
+                vx: v.vx,
+                vy: v.vy,
+                omega: v.w,
+            };
+            body.send(BodyState {
+                stamp: now,
+                odometry,
+                velocity,
+                bumper: sim.body.bumper,
+            })?;
+            if due.laser {
+                *scan_seq += 1;
+                let mut ranges = [0f32; ipc_types::sim::LASER_BEAMS];
+                sim.scan(&mut ranges);
+                laser.send(LaserScan {
                     stamp: now,
-                    id,
-                    command_id: id,
-                    robot_pose: pose(odo),
+                    seq: *scan_seq,
+                    sensor_pose: odometry,
+                    angle_min: sim.laser.angle_min() as f32,
+                    angle_increment: sim.laser.increment() as f32,
+                    range_min: sim.laser.range_min as f32,
+                    range_max: sim.laser.range_max as f32,
+                    ranges,
+                })?;
+            }
+            let j = sim.joints.now;
+            let moving = sim.joints.moving();
+            // Joint states while moving and when they stop; at rest once a simulated second.
+            if moving || *joints_moving || sim.now - *joints_at >= 1.0 {
+                joints.send(PtuJointState {
+                    stamp: now,
                     pan: j[0],
                     tilt: j[1],
                     zoom: j[2],
-                    hfov: view.hfov,
-                    width: cw,
-                    height: ch,
-                    format: PixelFormat::Rgb8,
-                },
-                image,
-            )?;
-        }
-        let mut t = SimTruth {
-            stamp: now,
-            robot: pose(sim.body.pose),
-            velocity,
-            wall_contacts: sim.body.wall_contacts,
-            other_contacts: sim.body.other_contacts,
-            ptu: j,
-            ..Default::default()
-        };
-        for (slot, p) in t.people.iter_mut().zip(&sim.people).take(MAX_PEOPLE) {
-            *slot = PersonTruth {
-                name: Name::new(&p.spec.name),
-                pose: Pose2 {
-                    x: p.x,
-                    y: p.y,
-                    theta: p.heading,
-                },
-                speed: p.speed,
-                present: p.present(sim.now),
+                    moving,
+                })?;
+                *joints_at = sim.now;
+            }
+            *joints_moving = moving;
+            if let Some(id) = due.capture {
+                let view = sim.picture(cw, ch, image);
+                camera.send(
+                    ImageHeader {
+                        stamp: now,
+                        id,
+                        command_id: id,
+                        robot_pose: pose(odo),
+                        pan: j[0],
+                        tilt: j[1],
+                        zoom: j[2],
+                        hfov: view.hfov,
+                        width: cw,
+                        height: ch,
+                        format: PixelFormat::Rgb8,
+                    },
+                    image,
+                )?;
+            }
+            let mut t = SimTruth {
+                stamp: now,
+                robot: pose(sim.body.pose),
+                velocity,
+                wall_contacts: sim.body.wall_contacts,
+                other_contacts: sim.body.other_contacts,
+                ptu: j,
+                ..Default::default()
             };
-        }
-        t.people_len = sim.people.len().min(MAX_PEOPLE) as u32;
-        truth.send(t)?;
-        Ok(())
-    };
+            for (slot, p) in t.people.iter_mut().zip(&sim.people).take(MAX_PEOPLE) {
+                *slot = PersonTruth {
+                    name: Name::new(&p.spec.name),
+                    pose: Pose2 {
+                        x: p.x,
+                        y: p.y,
+                        theta: p.heading,
+                    },
+                    speed: p.speed,
+                    present: p.present(sim.now),
+                };
+            }
+            t.people_len = sim.people.len().min(MAX_PEOPLE) as u32;
+            truth.send(t)?;
+            Ok(())
+        };
 
     shell::serve(&waitset, |id| {
         if id.has_event_from(&g_tick) {
-            on_tick(&mut sim, &mut scan, &mut image, &mut scan_seq)?;
+            on_tick(&mut sim, &mut image, &mut scan_seq)?;
         }
         Ok(())
     })?;
