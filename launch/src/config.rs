@@ -115,6 +115,8 @@ pub const PROGRAMS: &[&str] = &[
     "sim",
     "base-control",
     "ptu-control",
+    "leg-detector",
+    "pose-forwarder",
 ];
 
 /// Every problem of a configuration, as `file:line:col: message`.

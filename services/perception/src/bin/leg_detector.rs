@@ -1,0 +1,102 @@
+//! `leg-detector`: the laser human detector (thesis Algorithm 3) as a perception agent. Each scan
+//! wakes it; every human believed (likelihood ≥ `--threshold`) is posted to the world model as an
+//! observation of kind `human` with its pose, velocity and likelihood; a human forgotten is posted
+//! once more with likelihood 0.
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use iceoryx2::prelude::*;
+use ipc_types::channel::{Ipc, Receiver, Sender};
+use ipc_types::shell::{self, Endpoint};
+use ipc_types::sim::LaserScan;
+use ipc_types::world::{Gaussian, WmObservation};
+use ipc_types::{Name, Stamp};
+use perception::legs::{Detector, LegConfig, Scan};
+
+#[derive(Debug, Parser)]
+#[command(name = "leg-detector", version, about)]
+struct Args {
+    #[command(flatten)]
+    endpoint: Endpoint,
+    /// Likelihood from which a human is posted.
+    #[arg(long, default_value_t = 0.5)]
+    threshold: f64,
+}
+
+fn main() -> ExitCode {
+    shell::exit("leg-detector", run(Args::parse()))
+}
+
+fn run(a: Args) -> anyhow::Result<()> {
+    let (node, names) = a.endpoint.open("leg-detector")?;
+    let scans: Receiver<LaserScan> = Receiver::open(&node, &names.laser())?;
+    let observations: Sender<WmObservation> = Sender::open(&node, &names.wm_observation())?;
+    let waitset = WaitSetBuilder::new().create::<Ipc>()?;
+    let g_scan = waitset.attach_notification(scans.listener())?;
+    let mut det = Detector::new(LegConfig::default());
+    let mut posted: Vec<u64> = Vec::new();
+    eprintln!("leg-detector: ready");
+    shell::serve(&waitset, |id| {
+        if !id.has_event_from(&g_scan) {
+            return Ok(());
+        }
+        let mut latest = None;
+        scans.drain(|s| latest = Some(*s))?;
+        let Some(s) = latest else { return Ok(()) };
+        let p = s.sensor_pose.pose;
+        let now = s.stamp.as_secs_f64();
+        let scan = Scan {
+            pose: [p.x, p.y, p.theta],
+            angle_min: f64::from(s.angle_min),
+            increment: f64::from(s.angle_increment),
+            range_max: f64::from(s.range_max),
+            ranges: &s.ranges,
+        };
+        let humans = det.step(now, &scan);
+        let mut now_posted = Vec::new();
+        for h in humans.iter().filter(|h| h.existence() >= a.threshold) {
+            now_posted.push(h.id);
+            observations.send(observation(
+                s.stamp,
+                h.id,
+                [h.x, h.y],
+                [h.vx, h.vy],
+                h.existence(),
+            ))?;
+        }
+        // Forgotten or no longer believed: said once, so the world model lets go of it.
+        for gone in posted.iter().filter(|id| !now_posted.contains(id)) {
+            observations.send(observation(s.stamp, *gone, [0.0, 0.0], [0.0, 0.0], 0.0))?;
+        }
+        posted = now_posted;
+        Ok(())
+    })?;
+    eprintln!("leg-detector: stopped");
+    Ok(())
+}
+
+fn observation(
+    stamp: Stamp,
+    track: u64,
+    at: [f64; 2],
+    v: [f64; 2],
+    existence: f64,
+) -> WmObservation {
+    WmObservation {
+        stamp,
+        source: Name::new("leg-detector"),
+        object: 0,
+        kind: Name::new("human"),
+        name: Name::new(&format!("human-{track}")),
+        parent: ipc_types::world::WORLD,
+        place: [at[0], at[1], 0.0, 0.0, 0.0, v[1].atan2(v[0])],
+        place_var: [0.01, 0.01, 0.0, 0.0, 0.0, 0.1],
+        speed: [v[0], v[1], 0.0],
+        size: Gaussian {
+            mean: 0.5,
+            var: 0.01,
+        },
+        existence,
+    }
+}

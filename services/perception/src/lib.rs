@@ -1,0 +1,7 @@
+//! Perception agents (thesis §5.5: the only writers of observations into the world model).
+//!
+//! - [`legs`]: the laser leg-based human detector, Algorithm 3 of §7.1.2 with its heuristics and a
+//!   Bayesian existence estimate (no IO; `leg-detector` is its process).
+//! - `pose-forwarder` (a process only): the base's pose → the robot object (id 1).
+
+pub mod legs;
