@@ -297,7 +297,8 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
     }
     truth.drain(|t| last_truth = *t)?;
     drop(launched);
-    drop(robot);
+    // Our ports and node go before the domain's directory does.
+    drop((status, base, truth, robot));
     let _ = std::fs::remove_dir_all(&root);
 
     let mut problems = Vec::new();
