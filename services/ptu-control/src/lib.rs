@@ -68,7 +68,10 @@ pub struct Ptu {
     joints: [f64; 3],
     moving: bool,
     target: [f64; 3],
-    robot: [f64; 3],
+    /// The robot's pose, once base-control has told it.
+    robot: Option<[f64; 3]>,
+    /// A command that needs the robot's pose, waiting for the first one.
+    pending: Option<(u64, Command)>,
     command_id: u64,
     status: Status,
     message: String,
@@ -85,7 +88,8 @@ impl Ptu {
             joints: [0.0, 0.0, 1.0],
             moving: false,
             target: [0.0, 0.0, 1.0],
-            robot: [0.0; 3],
+            robot: None,
+            pending: None,
             command_id: 0,
             status: Status::Idle,
             message: String::new(),
@@ -105,7 +109,19 @@ impl Ptu {
     }
 
     pub fn set_robot(&mut self, pose: [f64; 3]) {
-        self.robot = pose;
+        self.robot = Some(pose);
+    }
+
+    /// The command that waited for the robot's first pose, carried out now that it is known.
+    pub fn take_pending(
+        &mut self,
+        object: impl Fn(u64) -> Option<[f64; 3]>,
+    ) -> Option<JointCommand> {
+        if self.robot.is_none() {
+            return None;
+        }
+        let (id, c) = self.pending.take()?;
+        self.command(id, c, object)
     }
 
     /// Expected time and variance to reach `target` (angles) from where the joints are now.
@@ -114,10 +130,11 @@ impl Ptu {
         (t, (0.1 * t).powi(2) + 0.01)
     }
 
-    /// Angles to point at `point` from the robot's pose, keeping the zoom.
-    pub fn angles_to(&self, point: [f64; 3]) -> [f64; 3] {
-        let (pan, tilt) = aim(self.robot, self.camera_height, point);
-        [pan, tilt, self.target[2]]
+    /// Angles to point at `point` from the robot's pose, keeping the zoom (`None` before the
+    /// robot's pose is known).
+    pub fn angles_to(&self, point: [f64; 3]) -> Option<[f64; 3]> {
+        let (pan, tilt) = aim(self.robot?, self.camera_height, point);
+        Some([pan, tilt, self.target[2]])
     }
 
     fn fail(&mut self, message: String) {
@@ -138,19 +155,26 @@ impl Ptu {
         self.command_id = id;
         self.message.clear();
         self.tracking = None;
+        self.pending = None;
+        if self.robot.is_none() && matches!(c, Command::At(_) | Command::Object { .. }) {
+            // Aiming needs the robot's pose: the command waits for base-control's first state.
+            self.pending = Some((id, c));
+            self.status = Status::Slewing;
+            return None;
+        }
         let target = match c {
             Command::Stop => {
                 self.status = Status::Idle;
                 self.joints
             }
             Command::Angles(a) => a,
-            Command::At(p) => self.angles_to(p),
+            Command::At(p) => self.angles_to(p)?,
             Command::Object { id: o, track } => match object(o) {
                 Some(p) => {
                     if track {
                         self.tracking = Some(o);
                     }
-                    self.angles_to(p)
+                    self.angles_to(p)?
                 }
                 None => {
                     self.fail(format!("object {o} is not in the world model"));
@@ -238,7 +262,7 @@ impl Ptu {
             self.fail(format!("tracked object {o} left the world model"));
             return None;
         };
-        let a = self.model.clamp(self.angles_to(p));
+        let a = self.model.clamp(self.angles_to(p)?);
         if (0..2).all(|i| (a[i] - self.target[i]).abs() < 0.005) {
             return None;
         }
@@ -283,6 +307,17 @@ mod tests {
     }
 
     #[test]
+    fn aiming_waits_for_the_robots_first_pose() {
+        let mut p = Ptu::new(PtuModel::default(), 1.0);
+        assert_eq!(p.command(4, Command::At([0.0, 2.0, 1.0]), none), None);
+        assert_eq!(p.take_pending(none), None, "still no pose");
+        p.set_robot([0.0, 0.0, 0.0]);
+        let j = p.take_pending(none).expect("aimed now");
+        assert!((j.joints[0] - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+        assert_eq!(p.status().0, 4);
+    }
+
+    #[test]
     fn a_point_outside_the_range_fails_and_moves_nothing() {
         let mut p = Ptu::new(PtuModel::default(), 1.2);
         p.set_robot([0.0, 0.0, 0.0]);
@@ -294,6 +329,7 @@ mod tests {
     #[test]
     fn on_target_when_the_joints_arrive_and_tracking_follows_the_object() {
         let mut p = Ptu::new(PtuModel::default(), 1.0);
+        p.set_robot([0.0, 0.0, 0.0]);
         let at = std::cell::Cell::new([2.0, 0.0, 1.0]);
         let obj = |_: u64| Some(at.get());
         let j = p

@@ -166,7 +166,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 estimates.clear();
                 estimates.extend(targets.iter().map(|c| {
                     let angles = if c.object != 0 {
-                        object(c.object).map(|p| ptu.angles_to(p))
+                        object(c.object).and_then(|p| ptu.angles_to(p))
                     } else {
                         Some([c.target.x, c.target.y, c.target.theta.max(1.0)])
                     };
