@@ -117,9 +117,7 @@ impl Ptu {
         &mut self,
         object: impl Fn(u64) -> Option<[f64; 3]>,
     ) -> Option<JointCommand> {
-        if self.robot.is_none() {
-            return None;
-        }
+        self.robot?;
         let (id, c) = self.pending.take()?;
         self.command(id, c, object)
     }
