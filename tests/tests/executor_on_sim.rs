@@ -62,6 +62,45 @@ const EDIT: &str = r#"<Action name="Mark the wall" lambda="0.2" time="1, 0.5">
 </Action>
 "#;
 
+/// Plays the pool of `pool`: sends `xml` as run `run_id` (at `object`) until an executor
+/// listens, and returns the run's result.
+fn run_plan(
+    node: &iceoryx2::prelude::Node<ipc_types::channel::Ipc>,
+    names: &ipc_types::services::ServiceNames,
+    pool: Resource,
+    run_id: u64,
+    object: u64,
+    xml: &str,
+) -> RunResult {
+    let runs: SliceSender<RunHeader> =
+        SliceSender::open(node, &names.exec_run(pool), 4096).expect("runs");
+    let results: Receiver<RunResult> =
+        Receiver::open(node, &names.exec_result(pool)).expect("results");
+    let header = RunHeader {
+        run_id,
+        object,
+        action_file: format!("run{run_id}.xml").as_str().into(),
+        ..Default::default()
+    };
+    // Until the executor listens, nobody receives the run.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while runs.send(header.clone(), xml.as_bytes()).expect("run") == 0 {
+        assert!(Instant::now() < deadline, "the executor listens");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let mut result = None;
+    assert!(
+        results
+            .wait_until(Duration::from_secs(60), |r| {
+                result = Some(r.clone());
+                r.run_id == run_id
+            })
+            .expect("results"),
+        "run {run_id} ends"
+    );
+    result.expect("result")
+}
+
 #[test]
 fn a_picture_taking_plan_stores_the_wall_as_the_objects_texture_and_an_edit_lands() {
     let root = tempfile::tempdir().expect("tmp");
@@ -108,33 +147,7 @@ fn a_picture_taking_plan_stores_the_wall_as_the_objects_texture_and_an_edit_land
     }
     assert!(added, "the world model takes the segment");
 
-    let runs: SliceSender<RunHeader> =
-        SliceSender::open(&node, &names.exec_run(Resource::Ptu), 4096).expect("runs");
-    let results: Receiver<RunResult> =
-        Receiver::open(&node, &names.exec_result(Resource::Ptu)).expect("results");
-    let header = RunHeader {
-        run_id: 7,
-        object: 2,
-        action_file: "Picture.xml".into(),
-        ..Default::default()
-    };
-    // Until the executor listens, nobody receives the run.
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while runs.send(header.clone(), PICTURE.as_bytes()).expect("run") == 0 {
-        assert!(Instant::now() < deadline, "the executor listens");
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    let mut result = None;
-    assert!(
-        results
-            .wait_until(Duration::from_secs(30), |r| {
-                result = Some(r.clone());
-                r.run_id == 7
-            })
-            .expect("results"),
-        "the plan ends"
-    );
-    let r = result.expect("result");
+    let r = run_plan(&node, &names, Resource::Ptu, 7, 2, PICTURE);
     assert_eq!(r.outcome, Outcome::Succeeded, "{}", r.message.as_str());
 
     // The world model names the stored texture; the texture is the wall as the camera saw it.
@@ -169,23 +182,7 @@ fn a_picture_taking_plan_stores_the_wall_as_the_objects_texture_and_an_edit_land
     );
 
     // A plan that edits the object: the world model applies it and answers the executor.
-    let edit = RunHeader {
-        run_id: 8,
-        object: 2,
-        action_file: "Mark.xml".into(),
-        ..Default::default()
-    };
-    runs.send(edit, EDIT.as_bytes()).expect("run");
-    let mut result = None;
-    assert!(
-        results
-            .wait_until(Duration::from_secs(30), |r| {
-                result = Some(r.clone());
-                r.run_id == 8
-            })
-            .expect("results")
-    );
-    let r = result.expect("result");
+    let r = run_plan(&node, &names, Resource::Ptu, 8, 2, EDIT);
     assert_eq!(r.outcome, Outcome::Succeeded, "{}", r.message.as_str());
     let out = apctl_in(&d, &["world", "list", "--json"]);
     let list: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
@@ -275,31 +272,7 @@ fn a_base_plan_sends_a_remote_action_and_waits_until_the_ptu_pool_ran_it() {
     let body = Body::open(&node, &names);
     body.truth_now();
 
-    let runs: SliceSender<RunHeader> =
-        SliceSender::open(&node, &names.exec_run(Resource::Base), 4096).expect("runs");
-    let results: Receiver<RunResult> =
-        Receiver::open(&node, &names.exec_result(Resource::Base)).expect("results");
-    let header = RunHeader {
-        run_id: 11,
-        action_file: "AskPtu.xml".into(),
-        ..Default::default()
-    };
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while runs.send(header.clone(), ASK_PTU.as_bytes()).expect("run") == 0 {
-        assert!(Instant::now() < deadline, "the base executor listens");
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    let mut result = None;
-    assert!(
-        results
-            .wait_until(Duration::from_secs(60), |r| {
-                result = Some(r.clone());
-                r.run_id == 11
-            })
-            .expect("results"),
-        "the base plan ends"
-    );
-    let r = result.expect("result");
+    let r = run_plan(&node, &names, Resource::Base, 11, 0, ASK_PTU);
     assert_eq!(r.outcome, Outcome::Succeeded, "{}", r.message.as_str());
     // The PTU pool reserved its Resource for the remote Action: the camera points where it said.
     let t = body.truth_now();
