@@ -37,3 +37,34 @@ pub fn run(name: &str, args: &[&str]) -> Output {
 
 pub mod simulated;
 pub mod standin;
+
+/// The elements of a well-formed XML file, in order, with their attributes (panics, naming the
+/// position, if it is not well-formed: quick-xml checks that every end tag matches).
+pub fn xml_elements(path: &Path) -> Vec<(String, Vec<(String, String)>)> {
+    use quick_xml::events::Event;
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut reader = quick_xml::Reader::from_str(&text);
+    let mut out = Vec::new();
+    loop {
+        match reader.read_event() {
+            Ok(Event::Start(e) | Event::Empty(e)) => {
+                let name = e.name().as_ref().to_string();
+                let attrs = e
+                    .attributes()
+                    .map(|a| {
+                        let a = a.expect("attribute");
+                        (
+                            a.key.as_ref().to_string(),
+                            a.value.as_ref().to_string(),
+                        )
+                    })
+                    .collect();
+                out.push((name, attrs));
+            }
+            Ok(Event::Eof) => break,
+            Ok(_) => {}
+            Err(e) => panic!("{} at {}: {e}", path.display(), reader.buffer_position()),
+        }
+    }
+    out
+}

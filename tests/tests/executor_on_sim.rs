@@ -181,6 +181,37 @@ fn a_picture_taking_plan_stores_the_wall_as_the_objects_texture_and_an_edit_land
         &t.pixels[centre..centre + 3]
     );
 
+    // The X3D snapshot carries the texture, written beside it as a PNG.
+    let x3d = root.path().join("scene.x3d");
+    let out = apctl_in(
+        &d,
+        &[
+            "world",
+            "x3d",
+            x3d.to_str().expect("utf-8"),
+            "--db",
+            db.to_str().expect("utf-8"),
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let textures: Vec<String> = e2e::xml_elements(&x3d)
+        .into_iter()
+        .filter(|(n, _)| n == "ImageTexture")
+        .filter_map(|(_, a)| a.into_iter().find(|(k, _)| k == "url").map(|(_, v)| v))
+        .collect();
+    assert_eq!(textures.len(), 1, "{textures:?}");
+    let png = root.path().join(textures[0].trim_matches('"'));
+    let reader = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(&png).expect("texture PNG"),
+    ))
+    .read_info()
+    .expect("a PNG");
+    assert_eq!((reader.info().width, reader.info().height), (320, 240));
+
     // A plan that edits the object: the world model applies it and answers the executor.
     let r = run_plan(&node, &names, Resource::Ptu, 8, 2, EDIT);
     assert_eq!(r.outcome, Outcome::Succeeded, "{}", r.message.as_str());

@@ -100,3 +100,51 @@ fn a_person_edits_the_world_model_and_it_survives_a_restart() {
     ok(&apctl_in(&d, &["world", "rm", "2"]));
     assert_eq!(list(&d).as_array().map(Vec::len), Some(2));
 }
+
+#[test]
+fn the_x3d_snapshot_is_well_formed_xml_with_a_node_per_object() {
+    let root = tempfile::tempdir().expect("tmp");
+    let d = OwnedDomain::unique("x3d", root.path()).expect("domain");
+    let (_node, _services, _names) = robot_services(&d);
+    let _wm = spawn_world_model(&d, &root.path().join("world.db"));
+    let mut added = 0;
+    for (name, kind, x) in [
+        ("cup", "object", "1"),
+        ("anna", "human", "2"),
+        ("a & b", "chair", "3"),
+    ] {
+        for _ in 0..40 {
+            let out = apctl_in(
+                &d,
+                &["world", "add", "--name", name, "--kind", kind, "--x", x],
+            );
+            if out.status.success() {
+                added += 1;
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(250));
+        }
+    }
+    assert_eq!(added, 3);
+    let x3d = root.path().join("world.x3d");
+    let out = ok(&apctl_in(
+        &d,
+        &["world", "x3d", x3d.to_str().expect("utf-8")],
+    ));
+    let objects = list(&d)
+        .as_array()
+        .expect("list")
+        .iter()
+        .filter(|o| o["id"] != 0)
+        .count();
+    assert!(out.contains(&format!("{objects} object(s)")), "{out}");
+    let elements = e2e::xml_elements(&x3d);
+    assert_eq!(elements.first().map(|e| e.0.as_str()), Some("X3D"));
+    let nodes: Vec<&String> = elements
+        .iter()
+        .filter(|(n, _)| n == "Transform")
+        .filter_map(|(_, a)| a.iter().find(|(k, _)| k == "DEF").map(|(_, v)| v))
+        .collect();
+    assert_eq!(nodes.len(), objects, "a node per object: {nodes:?}");
+    assert!(nodes.iter().all(|n| n.starts_with("obj")));
+}

@@ -27,6 +27,13 @@ pub enum WorldCmd {
     },
     /// Remove an object.
     Rm { id: u64 },
+    /// Write the world model as an X3D scene (thesis Fig. 5.4): a node per object, its stored
+    /// texture as a PNG beside the scene when `--db` names the world model's database.
+    X3d {
+        out: std::path::PathBuf,
+        #[arg(long)]
+        db: Option<std::path::PathBuf>,
+    },
 }
 
 #[derive(Debug, clap::Args)]
@@ -66,6 +73,84 @@ fn snapshot(robot: &Robot) -> anyhow::Result<Vec<WmObject>> {
             robot.not_running("the world model")
         )
     })
+}
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+        .replace('\'', "&apos;")
+}
+
+/// The X3D scene of `objects` (z up: the scene is turned so); `textures` names the PNG of an
+/// object's front texture.
+pub fn x3d(objects: &[WmObject], textures: &dyn Fn(&WmObject) -> Option<String>) -> String {
+    use ipc_types::world::Shape;
+    use std::fmt::Write as _;
+    let mut s = String::from(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<X3D profile=\"Interchange\" version=\"3.3\">\n<Scene>\n<WorldInfo title=\"ActionPool world model\"/>\n<Transform rotation=\"1 0 0 -1.5708\">\n",
+    );
+    for o in objects.iter().filter(|o| o.id != ipc_types::world::WORLD) {
+        let kind = o.kind.as_str();
+        let size = if o.size.mean > 0.0 { o.size.mean } else { 0.3 };
+        let (geometry, lift, colour) = match (kind, o.shape) {
+            ("human", _) => (
+                "<Cylinder radius=\"0.22\" height=\"1.75\"/>".to_string(),
+                0.875,
+                "0.8 0.3 0.3",
+            ),
+            ("robot", _) => (
+                "<Cylinder radius=\"0.21\" height=\"0.6\"/>".to_string(),
+                0.3,
+                "0.3 0.3 0.8",
+            ),
+            (_, Shape::Ball) => (
+                format!("<Sphere radius=\"{}\"/>", size / 2.0),
+                size / 2.0,
+                "0.6 0.6 0.2",
+            ),
+            (_, Shape::Cylinder | Shape::Cone) => (
+                format!("<Cylinder radius=\"{}\" height=\"{size}\"/>", size / 2.0),
+                size / 2.0,
+                "0.5 0.5 0.5",
+            ),
+            (_, Shape::Plane) => (
+                format!("<Box size=\"{size} 0.02 {size}\"/>"),
+                size / 2.0,
+                "0.7 0.7 0.7",
+            ),
+            _ => (
+                format!("<Box size=\"{size} {size} {size}\"/>"),
+                size / 2.0,
+                "0.6 0.5 0.4",
+            ),
+        };
+        let texture = textures(o)
+            .map(|url| format!("<ImageTexture url='\"{}\"'/>", xml_escape(&url)))
+            .unwrap_or_default();
+        // A cylinder's axis is X3D's y: turn it upright in the z-up frame.
+        let upright = if geometry.starts_with("<Cylinder") {
+            " rotation=\"1 0 0 1.5708\""
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            s,
+            "<Transform DEF=\"obj{id}\" translation=\"{x} {y} {z}\" rotation=\"0 0 1 {yaw}\">\n  <MetadataString name=\"object\" value='\"{id}\" \"{name}\" \"{kind}\" \"existence {e:.2}\"'/>\n  <Transform{upright}><Shape><Appearance><Material diffuseColor=\"{colour}\" transparency=\"{t:.2}\"/>{texture}</Appearance>{geometry}</Shape></Transform>\n</Transform>",
+            id = o.id,
+            x = o.place[0],
+            y = o.place[1],
+            z = o.place[2] + lift,
+            yaw = o.place[5],
+            name = xml_escape(o.name.as_str()),
+            kind = xml_escape(kind),
+            e = o.existence,
+            t = (1.0 - o.existence).clamp(0.0, 0.8),
+        );
+    }
+    s.push_str("</Transform>\n</Scene>\n</X3D>\n");
+    s
 }
 
 fn edit(robot: &Robot, mut cmd: WmCommand) -> anyhow::Result<WmReply> {
@@ -118,6 +203,45 @@ fn apply(f: &Fields, o: &mut WmObject) -> u64 {
 pub fn run(args: &RobotArgs, cmd: &WorldCmd) -> anyhow::Result<()> {
     let robot = Robot::connect(args)?;
     match cmd {
+        WorldCmd::X3d { out, db } => {
+            let objects = snapshot(&robot)?;
+            let store = db
+                .as_ref()
+                .map(|p| world_model::store::Store::open(p))
+                .transpose()?;
+            let stem = out
+                .file_stem()
+                .map_or("world".into(), |s| s.to_string_lossy().into_owned());
+            let dir = out.parent().unwrap_or(std::path::Path::new("."));
+            let textures = |o: &WmObject| -> Option<String> {
+                let store = store.as_ref()?;
+                if o.texture_front == 0 {
+                    return None;
+                }
+                let t = store.texture(o.texture_front).ok()??;
+                let file = format!("{stem}-texture{}.png", t.id);
+                let header = ipc_types::ptu::ImageHeader {
+                    width: t.width,
+                    height: t.height,
+                    format: if t.format == "gray8" {
+                        ipc_types::ptu::PixelFormat::Gray8
+                    } else {
+                        ipc_types::ptu::PixelFormat::Rgb8
+                    },
+                    ..Default::default()
+                };
+                crate::hal::write_png(&dir.join(&file), &header, &t.pixels).ok()?;
+                Some(file)
+            };
+            let scene = x3d(&objects, &textures);
+            let textured = scene.matches("<ImageTexture").count();
+            std::fs::write(out, scene)?;
+            println!(
+                "{}: {} object(s), {textured} texture(s)",
+                out.display(),
+                objects.iter().filter(|o| o.id != 0).count()
+            );
+        }
         WorldCmd::List { json } => {
             let objects = snapshot(&robot)?;
             if *json {
