@@ -53,10 +53,7 @@ pub fn xml_elements(path: &Path) -> Vec<(String, Vec<(String, String)>)> {
                     .attributes()
                     .map(|a| {
                         let a = a.expect("attribute");
-                        (
-                            a.key.as_ref().to_string(),
-                            a.value.as_ref().to_string(),
-                        )
+                        (a.key.as_ref().to_string(), a.value.as_ref().to_string())
                     })
                     .collect();
                 out.push((name, attrs));

@@ -13,7 +13,8 @@ fn ok_run(args: &[&str]) -> (bool, String, String) {
 }
 
 #[test]
-fn experiment_3_pose_reservation_ends_every_action_at_its_place_without_touching_a_wall() {
+fn experiment_3_pose_reservation_on_rolloottori_ends_every_action_at_its_place_without_touching_a_wall()
+ {
     let out = tempfile::tempdir().expect("tmp");
     let dir = out.path().to_str().expect("utf-8").to_string();
     let (passed, stdout, stderr) = ok_run(&[
@@ -46,4 +47,30 @@ fn experiment_3_pose_reservation_ends_every_action_at_its_place_without_touching
     let (ok, printed, err) = ok_run(&["timeline", run_dir.to_str().expect("utf-8")]);
     assert!(ok, "{err}");
     assert!(printed.trim().ends_with("timeline.svg"));
+}
+
+#[test]
+fn experiment_1_pose_reservation_on_mary_the_omni_directional_base() {
+    let out = tempfile::tempdir().expect("tmp");
+    let dir = out.path().to_str().expect("utf-8").to_string();
+    let (passed, stdout, stderr) = ok_run(&[
+        "experiment",
+        "pose-reservation",
+        "--config",
+        "launch/robots/mary.toml",
+        "--seed",
+        "3",
+        "--actions",
+        "5",
+        "--out",
+        &dir,
+    ]);
+    assert!(passed, "{stdout}{stderr}");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.path().join("pose-reservation-seed3/summary.json"))
+            .expect("summary.json"),
+    )
+    .expect("JSON");
+    assert_eq!(summary["passed"], true);
+    assert_eq!(summary["visits"].as_array().map(Vec::len), Some(5));
 }
