@@ -168,7 +168,6 @@ fn run(a: Args) -> anyhow::Result<()> {
     let mut exec = Executor::new(registry)
         .with_places(places, a.seed)
         .with_pool(r.as_str());
-    let started = Instant::now();
     let mut wake: Option<f64> = None;
     let mut pool_checked = Instant::now();
 
@@ -361,7 +360,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         }
         for e in events {
             for o in exec.step(e, now) {
-                carry_out(o, &mut ports, &mut wake, started)?;
+                carry_out(o, &mut ports, &mut wake, now)?;
             }
         }
     }
@@ -391,18 +390,9 @@ fn decode_run(h: &RunHeader, xml: &[u8], registry: &tasks::Registry) -> Result<E
     })
 }
 
-fn stamp(started: Instant) -> Stamp {
-    Stamp {
-        nanos: u64::try_from(started.elapsed().as_nanos()).unwrap_or(u64::MAX),
-    }
-}
-
-fn carry_out(
-    o: Output,
-    p: &mut Ports,
-    wake: &mut Option<f64>,
-    started: Instant,
-) -> anyhow::Result<()> {
+fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyhow::Result<()> {
+    // Progress and results are stamped with the robot's time, like everything the pools see.
+    let stamp = Stamp::from_secs_f64(now);
     match o {
         Output::Progress {
             run,
@@ -411,7 +401,7 @@ fn carry_out(
             event,
         } => {
             p.progress.send(Progress {
-                stamp: stamp(started),
+                stamp,
                 run_id: run,
                 utask_id: node,
                 utask: Name::new(&kind),
@@ -431,7 +421,7 @@ fn carry_out(
             elapsed_s,
         } => {
             let mut r = RunResult {
-                stamp: stamp(started),
+                stamp,
                 run_id: run,
                 elapsed_s,
                 ..Default::default()

@@ -243,7 +243,7 @@ pub struct Executor {
     next_command: u64,
     /// The world's named free places (random goto), x, y, θ.
     places: Vec<(String, [f64; 3])>,
-    rng: u64,
+    rng: sim::rng::Rng,
     /// The world model's latest snapshot (wm_read, wm_query, wm_write).
     world: Vec<WmObject>,
     /// What a uTask that ended at once returned.
@@ -273,7 +273,7 @@ impl Executor {
             current: None,
             next_command: 1,
             places: Vec::new(),
-            rng: 0x853C_49E6_748F_EA9B,
+            rng: sim::rng::Rng::new(0),
             world: Vec::new(),
             immediate: None,
             own_pool: None,
@@ -295,17 +295,8 @@ impl Executor {
     /// The named free places `random_goto` chooses from, and the seed of its choices.
     pub fn with_places(mut self, places: Vec<(String, [f64; 3])>, seed: u64) -> Self {
         self.places = places;
-        self.rng ^= seed.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        self.rng = sim::rng::Rng::new(seed);
         self
-    }
-
-    /// Uniform in [0, 1) (SplitMix64 over the executor's state: reproducible for a seed).
-    fn uniform(&mut self) -> f64 {
-        self.rng = self.rng.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.rng;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
     }
 
     /// The run in progress, if any.
@@ -605,9 +596,7 @@ impl Executor {
                         format!("none of the places `{}` is in the world", wanted.join(", "))
                     }));
                 }
-                let (name, at) = choices
-                    [(self.uniform() * choices.len() as f64) as usize % choices.len()]
-                .clone();
+                let (name, at) = choices[self.rng.below(choices.len())].clone();
                 let id = self.command_id();
                 let req = BaseRequest::Goto {
                     id,
@@ -637,7 +626,7 @@ impl Executor {
             "ptu_point_random" => {
                 let max = num(p, "max_pan").map_err(bad)?.unwrap_or(1.5).abs();
                 let id = self.command_id();
-                let pan = (self.uniform() * 2.0 - 1.0) * max;
+                let pan = (self.rng.uniform() * 2.0 - 1.0) * max;
                 let req = PtuRequest::Point {
                     id,
                     pan,

@@ -53,6 +53,8 @@ enum Cmd {
         #[arg(long)]
         out: Option<std::path::PathBuf>,
     },
+    /// Print a shell completion script: `apctl completions bash > /etc/bash_completion.d/apctl`.
+    Completions { shell: clap_complete::Shell },
     /// Pause or resume the whole robot (every pool).
     #[command(subcommand)]
     Robot(RobotCmd),
@@ -88,6 +90,14 @@ fn run() -> anyhow::Result<ExitCode> {
     match &cli.cmd {
         Cmd::Validate(args) => validate::run(args),
         Cmd::Experiment(args) => experiment::run(args).map(exit),
+        Cmd::Completions { shell } => {
+            let mut cmd = <Cli as clap::CommandFactory>::command();
+            let mut script = Vec::new();
+            clap_complete::generate(*shell, &mut cmd, "apctl", &mut script);
+            // A reader that stops early (`| head`) is no error.
+            let _ = std::io::Write::write_all(&mut std::io::stdout(), &script);
+            Ok(ExitCode::SUCCESS)
+        }
         Cmd::Timeline { run, out } => {
             let file = if run.is_dir() {
                 run.join("status.jsonl")
