@@ -27,6 +27,39 @@ pub enum EditError {
     Exists(u64),
     #[error("parent {0} does not exist")]
     NoParent(u64),
+    #[error("object {0} cannot be placed in {1}: {1} is inside {0} (frames form a tree)")]
+    Cycle(u64, u64),
+    #[error("object {0} is the frame of {1} (and maybe others): move or remove those first")]
+    HasChildren(u64, u64),
+}
+
+/// The pose of object `id` in the world frame: its place (x, y, z, yaw) composed through its
+/// parents' (the tree of frames of §5.4; 0 is the world). `None` for an unknown id or a broken
+/// chain.
+pub fn world_pose(objects: &[WmObject], id: u64) -> Option<[f64; 4]> {
+    let get = |i: u64| objects.iter().find(|o| o.id == i);
+    let mut chain = Vec::new();
+    let mut at = id;
+    while at != WORLD {
+        let o = get(at)?;
+        if chain.len() > objects.len() {
+            return None; // a cycle cannot be stored, but a snapshot is not trusted blindly
+        }
+        chain.push(o);
+        at = o.parent;
+    }
+    let mut pose = [0.0f64; 4];
+    for o in chain.iter().rev() {
+        let (s, c) = pose[3].sin_cos();
+        let (x, y) = (o.place[0], o.place[1]);
+        pose = [
+            pose[0] + c * x - s * y,
+            pose[1] + s * x + c * y,
+            pose[2] + o.place[2],
+            pose[3] + o.place[5],
+        ];
+    }
+    Some(pose)
 }
 
 /// One change, for the change notices.
@@ -171,8 +204,18 @@ impl WorldModel {
                 Ok(self.changed(id, WmChangeKind::Added))
             }
             WmCommandKind::Set => {
-                if cmd.fields & fields::PARENT != 0 && !self.objects.contains_key(&o.parent) {
-                    return Err(EditError::NoParent(o.parent));
+                if cmd.fields & fields::PARENT != 0 {
+                    if !self.objects.contains_key(&o.parent) {
+                        return Err(EditError::NoParent(o.parent));
+                    }
+                    // The new parent may not be the object itself or inside it.
+                    let mut at = o.parent;
+                    while at != WORLD {
+                        if at == o.id {
+                            return Err(EditError::Cycle(o.id, o.parent));
+                        }
+                        at = self.objects.get(&at).map_or(WORLD, |p| p.parent);
+                    }
                 }
                 let cur = self
                     .objects
@@ -227,6 +270,9 @@ impl WorldModel {
             WmCommandKind::Remove => {
                 if o.id == WORLD || o.id == ROBOT {
                     return Err(EditError::Reserved(o.id));
+                }
+                if let Some(child) = self.objects.values().find(|c| c.parent == o.id) {
+                    return Err(EditError::HasChildren(o.id, child.id));
                 }
                 if self.objects.remove(&o.id).is_none() {
                     return Err(EditError::NoSuchObject(o.id));
@@ -394,5 +440,50 @@ mod tests {
         let p = existence_update(0.9, 0.2);
         assert!(p < 0.9);
         assert!((existence_update(0.5, 0.5) - 0.5).abs() < 1e-12);
+    }
+
+    fn placed(id: u64, parent: u64, x: f64, y: f64, yaw: f64) -> WmCommand {
+        let mut o = blank(id, &format!("o{id}"), "thing", parent);
+        o.place = [x, y, 0.5, 0.0, 0.0, yaw];
+        WmCommand {
+            id,
+            kind: WmCommandKind::Add,
+            fields: fields::ALL,
+            object: o,
+        }
+    }
+
+    /// §5.4: each pose is relative to its parent's frame; the world pose composes them.
+    #[test]
+    fn frames_form_a_tree_whose_poses_compose() {
+        let mut m = WorldModel::new();
+        let now = Stamp::default();
+        m.edit(
+            &placed(10, WORLD, 2.0, 0.0, std::f64::consts::FRAC_PI_2),
+            now,
+        )
+        .expect("table");
+        m.edit(&placed(11, 10, 1.0, 0.0, 0.0), now)
+            .expect("cup on the table");
+        let all: Vec<WmObject> = m.objects().copied().collect();
+        let p = world_pose(&all, 11).expect("pose");
+        assert!(
+            (p[0] - 2.0).abs() < 1e-9 && (p[1] - 1.0).abs() < 1e-9,
+            "{p:?}"
+        );
+        assert!((p[2] - 1.0).abs() < 1e-9, "heights add: {p:?}");
+        // No cycles: the table cannot be put on the cup.
+        let mut up = placed(10, 11, 0.0, 0.0, 0.0);
+        up.kind = WmCommandKind::Set;
+        up.fields = fields::PARENT;
+        assert_eq!(m.edit(&up, now), Err(EditError::Cycle(10, 11)));
+        // A frame with something in it stays until that is moved.
+        let rm = WmCommand {
+            id: 9,
+            kind: WmCommandKind::Remove,
+            fields: 0,
+            object: blank(10, "", "", WORLD),
+        };
+        assert_eq!(m.edit(&rm, now), Err(EditError::HasChildren(10, 11)));
     }
 }

@@ -126,6 +126,9 @@ pub fn x3d(objects: &[WmObject], textures: &dyn Fn(&WmObject) -> Option<String>)
                 "0.6 0.5 0.4",
             ),
         };
+        // Placed in the world frame: each object's place composed through its parents.
+        let at = world_model::model::world_pose(objects, o.id)
+            .unwrap_or([o.place[0], o.place[1], o.place[2], o.place[5]]);
         let texture = textures(o)
             .map(|url| format!("<ImageTexture url='\"{}\"'/>", xml_escape(&url)))
             .unwrap_or_default();
@@ -139,10 +142,10 @@ pub fn x3d(objects: &[WmObject], textures: &dyn Fn(&WmObject) -> Option<String>)
             s,
             "<Transform DEF=\"obj{id}\" translation=\"{x} {y} {z}\" rotation=\"0 0 1 {yaw}\">\n  <MetadataString name=\"object\" value='\"{id}\" \"{name}\" \"{kind}\" \"existence {e:.2}\"'/>\n  <Transform{upright}><Shape><Appearance><Material diffuseColor=\"{colour}\" transparency=\"{t:.2}\"/>{texture}</Appearance>{geometry}</Shape></Transform>\n</Transform>",
             id = o.id,
-            x = o.place[0],
-            y = o.place[1],
-            z = o.place[2] + lift,
-            yaw = o.place[5],
+            x = at[0],
+            y = at[1],
+            z = at[2] + lift,
+            yaw = at[3],
             name = xml_escape(o.name.as_str()),
             kind = xml_escape(kind),
             e = o.existence,
@@ -253,6 +256,7 @@ pub fn run(args: &RobotArgs, cmd: &WorldCmd) -> anyhow::Result<()> {
                             "place": o.place, "place_var": o.place_var, "speed": o.speed,
                             "existence": o.existence, "time_s": o.time.as_secs_f64(),
                             "texture_front": o.texture_front, "texture_back": o.texture_back,
+                            "world_place": world_model::model::world_pose(&objects, o.id),
                         })
                     })
                     .collect();
