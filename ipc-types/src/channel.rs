@@ -479,7 +479,7 @@ pub fn create_robot(
     n: &crate::services::ServiceNames,
 ) -> Result<Created, ChannelError> {
     let mut keep = Created::default();
-    use crate::{base::*, el::*, executor::*, pool::*, ptu::*, sim::*, world::*};
+    use crate::{base::*, el::*, executor::*, launch::*, pool::*, ptu::*, sim::*, world::*};
     let (c, s) = (ChannelOptions::COMMANDS, ChannelOptions::STATE);
     create::<SimClock>(node, &n.clock(), s, &mut keep)?;
     create::<LaserScan>(node, &n.laser(), s, &mut keep)?;
@@ -505,6 +505,9 @@ pub fn create_robot(
     create_slice::<WmSnapshotHeader, WmObject>(node, &n.wm_snapshot(), s, &mut keep)?;
     create_slice::<TextureHeader, u8>(node, &n.wm_texture(), c, &mut keep)?;
     create::<RemoteEvent>(node, &n.remote_event(), c, &mut keep)?;
+    create::<LaunchCommand>(node, &n.launch_command(), c, &mut keep)?;
+    create::<LaunchReply>(node, &n.launch_reply(), c, &mut keep)?;
+    create_slice::<PoolListingHeader, u8>(node, &n.launch_status(), s, &mut keep)?;
     for r in crate::Resource::ALL {
         create_slice::<CostRequestHeader, CostTarget>(node, &n.cost_request(r), c, &mut keep)?;
         create_slice::<CostReplyHeader, CostEstimate>(node, &n.cost_reply(r), c, &mut keep)?;

@@ -17,6 +17,7 @@ pub mod common;
 pub mod domain;
 pub mod el;
 pub mod executor;
+pub mod launch;
 pub mod listing;
 pub mod pool;
 pub mod ptu;
@@ -29,7 +30,7 @@ pub use common::*;
 
 /// Version of the whole protocol; every process checks it on connecting (the launcher passes it in
 /// service attributes). Bump it when any payload's layout or meaning changes.
-pub const PROTOCOL_VERSION: u32 = 3;
+pub const PROTOCOL_VERSION: u32 = 4;
 
 #[cfg(test)]
 mod layout_tests;

@@ -92,6 +92,11 @@ names! {
     wm_change => "world/change": "WmChange",
     wm_snapshot => "world/snapshot": "WmSnapshotHeader + [WmObject]",
     wm_texture => "world/texture": "TextureHeader + [u8]",
+    /// Commands to the launcher (restart, stop, start a service) and its answers.
+    launch_command => "launch/command": "LaunchCommand",
+    launch_reply => "launch/reply": "LaunchReply",
+    /// Every supervised service with its state, encoded by the codec (`launch::ServiceListing`).
+    launch_status => "launch/status": "PoolListingHeader + [u8]",
     /// Notices about remote Actions, from the pool running one to the pool it came from.
     remote_event => "pools/remote": "RemoteEvent",
 }
@@ -157,7 +162,7 @@ mod tests {
         let n = names.len();
         names.dedup();
         assert_eq!(names.len(), n);
-        assert_eq!(n, 24 + 10 * Resource::ALL.len());
+        assert_eq!(n, 27 + 10 * Resource::ALL.len());
     }
 
     #[test]

@@ -15,7 +15,12 @@ use anyhow::{Context, bail};
 use clap::Parser;
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
+use ipc_types::channel::{Receiver, Sender, SliceSender};
 use ipc_types::domain::OwnedDomain;
+use ipc_types::launch::{
+    LaunchCommand, LaunchCommandKind, LaunchReply, ServiceListing, ServiceRow,
+};
+use ipc_types::pool::PoolListingHeader;
 use ipc_types::services::ServiceNames;
 use nix::sys::signal::{Signal, killpg};
 use nix::unistd::Pid;
@@ -62,12 +67,23 @@ enum State {
     Failed,
 }
 
+/// What a person asked of a running service (`apctl service restart | stop`), carried out when it
+/// has exited.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Asked {
+    /// Nothing: its restart policy decides.
+    Policy,
+    Restart,
+    Stop,
+}
+
 #[derive(Debug)]
 struct Supervised {
     spec: Service,
     state: State,
     restarts: VecDeque<Instant>,
     backoff: Duration,
+    asked: Asked,
 }
 
 /// A child's exit, from its waiter thread.
@@ -172,13 +188,23 @@ impl Launcher {
             _ => Duration::ZERO,
         };
         let failed = !status.success();
+        let asked = std::mem::replace(&mut sup.asked, Asked::Policy);
+        eprintln!("[ap-launch] {} exited ({status})", sup.spec.name);
+        if asked == Asked::Restart && !stopping {
+            // Asked for: started again at once, outside the restart intensity's count.
+            sup.state = State::Backoff {
+                until: Instant::now(),
+            };
+            status_line(sup);
+            return;
+        }
         let again = !stopping
+            && asked == Asked::Policy
             && match sup.spec.restart {
                 Restart::Never => false,
                 Restart::OnFailure => failed,
                 Restart::Always => true,
             };
-        eprintln!("[ap-launch] {} exited ({status})", sup.spec.name);
         if !again {
             sup.state = State::Stopped;
             status_line(sup);
@@ -211,6 +237,77 @@ impl Launcher {
             until: now + sup.backoff,
         };
         status_line(sup);
+    }
+
+    /// Carries out a person's command; the answer's message.
+    fn command(&mut self, c: &LaunchCommand) -> Result<String, String> {
+        if c.kind == LaunchCommandKind::List {
+            return Ok(format!("{} service(s)", self.services.len()));
+        }
+        let name = c.service.as_str();
+        let i = self
+            .services
+            .iter()
+            .position(|s| s.spec.name == name)
+            .ok_or_else(|| {
+                let known: Vec<&str> = self.services.iter().map(|s| s.spec.name.as_str()).collect();
+                format!("no service `{name}` (known: {})", known.join(", "))
+            })?;
+        let sup = &mut self.services[i];
+        match (c.kind, sup.state) {
+            (LaunchCommandKind::Restart | LaunchCommandKind::Stop, State::Running { pid, .. }) => {
+                sup.asked = if c.kind == LaunchCommandKind::Restart {
+                    Asked::Restart
+                } else {
+                    Asked::Stop
+                };
+                let group = Pid::from_raw(i32::try_from(pid).unwrap_or(i32::MAX));
+                killpg(group, Signal::SIGTERM).map_err(|e| format!("signalling {name}: {e}"))?;
+                Ok(format!("{name}: stopping (pid {pid})"))
+            }
+            (LaunchCommandKind::Stop, _) => {
+                sup.state = State::Stopped;
+                status_line(sup);
+                Ok(format!("{name}: stopped"))
+            }
+            (LaunchCommandKind::Start, State::Running { pid, .. }) => {
+                Ok(format!("{name}: already running (pid {pid})"))
+            }
+            (LaunchCommandKind::Restart | LaunchCommandKind::Start, _) => {
+                sup.restarts.clear();
+                janitor(&self.domain);
+                self.start(i).map_err(|e| format!("{e:#}"))?;
+                Ok(format!("{name}: started"))
+            }
+            (LaunchCommandKind::List, _) => Ok(String::new()),
+        }
+    }
+
+    /// The services as `apctl service list` shows them.
+    fn listing(&self) -> ServiceListing {
+        ServiceListing {
+            robot: self.robot.robot.clone(),
+            services: self
+                .services
+                .iter()
+                .map(|s| ServiceRow {
+                    name: s.spec.name.clone(),
+                    program: s.spec.program.clone(),
+                    state: match s.state {
+                        State::Running { .. } => "running",
+                        State::Backoff { .. } => "restarting",
+                        State::Stopped => "stopped",
+                        State::Failed => "failed",
+                    }
+                    .into(),
+                    pid: match s.state {
+                        State::Running { pid, .. } => Some(pid),
+                        _ => None,
+                    },
+                    restarts: s.restarts.len() as u32,
+                })
+                .collect(),
+        }
     }
 
     fn next_deadline(&self) -> Option<Instant> {
@@ -331,6 +428,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 state: State::Stopped,
                 restarts: VecDeque::new(),
                 backoff: Duration::ZERO,
+                asked: Asked::Policy,
             })
             .collect(),
         robot,
@@ -349,6 +447,46 @@ fn run(a: Args) -> anyhow::Result<()> {
     for &i in &order {
         l.start(i)?;
     }
+
+    // A person's commands (apctl service …) arrive on a thread of their own, which wakes the main
+    // loop like a child's exit does; answers and the listing go out from here.
+    let (commands_tx, commands_rx) = mpsc::channel::<LaunchCommand>();
+    {
+        let config = l.domain.config.clone();
+        let name = names.launch_command();
+        let notifier = l
+            .notifier_factory
+            .notifier_builder()
+            .create()
+            .map_err(|e| anyhow::anyhow!("command notifier: {e:?}"))?;
+        std::thread::spawn(move || {
+            let listen = || -> anyhow::Result<()> {
+                let node = NodeBuilder::new()
+                    .config(&config)
+                    .create::<ipc::Service>()?;
+                let rx: Receiver<LaunchCommand> = Receiver::open(&node, &name)?;
+                let waitset = WaitSetBuilder::new().create::<ipc::Service>()?;
+                let guard = waitset.attach_notification(rx.listener())?;
+                ipc_types::shell::serve(&waitset, |id| {
+                    if id.has_event_from(&guard) {
+                        rx.drain(|c| {
+                            let _ = commands_tx.send(*c);
+                        })?;
+                        let _ = notifier.notify();
+                    }
+                    Ok(())
+                })
+            };
+            if let Err(e) = listen() {
+                eprintln!("[ap-launch] commands: {e:#}");
+            }
+        });
+    }
+    let replies: Sender<LaunchReply> = Sender::open(&node, &names.launch_reply())?;
+    let status: SliceSender<PoolListingHeader> =
+        SliceSender::open(&node, &names.launch_status(), 4096)?;
+    let mut published: Option<ServiceListing> = None;
+    let mut seq = 0u64;
 
     let waitset = WaitSetBuilder::new().create::<ipc_threadsafe::Service>()?;
     let guard = waitset.attach_notification(&listener)?;
@@ -374,6 +512,33 @@ fn run(a: Args) -> anyhow::Result<()> {
             Err(e) => bail!("WaitSet: {e:?}"),
         }
         l.restart_due()?;
+        let mut listed = false;
+        while let Ok(c) = commands_rx.try_recv() {
+            let (status, message) = match l.command(&c) {
+                Ok(m) => (ipc_types::ReplyStatus::Ok, m),
+                Err(m) => (ipc_types::ReplyStatus::Rejected, m),
+            };
+            listed |= c.kind == LaunchCommandKind::List;
+            replies.send(LaunchReply {
+                id: c.id,
+                status,
+                message: ipc_types::Message::new(&message),
+            })?;
+        }
+        let now = l.listing();
+        if listed || published.as_ref() != Some(&now) {
+            seq += 1;
+            let bytes = ipc_types::codec::encode(&now);
+            status.send(
+                PoolListingHeader {
+                    seq,
+                    len: bytes.len() as u64,
+                    ..Default::default()
+                },
+                &bytes,
+            )?;
+            published = Some(now);
+        }
     }
 
     // Stop in reverse order: SIGTERM, then SIGKILL after the grace time.

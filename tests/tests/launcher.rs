@@ -175,3 +175,85 @@ fn a_launcher_killed_with_sigkill_takes_its_services_with_it() {
     let _ = ipc_types::domain::remove_leftovers(&prefix);
     assert!(closed && alive.is_empty(), "still running: {alive:?}");
 }
+
+fn services(robot: &Launched) -> Vec<serde_json::Value> {
+    let out = robot.apctl(&["service", "list", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice::<serde_json::Value>(&out.stdout)
+        .expect("JSON")
+        .as_array()
+        .cloned()
+        .expect("rows")
+}
+
+fn pid_of(rows: &[serde_json::Value], name: &str) -> Option<u64> {
+    rows.iter()
+        .find(|r| r["name"] == name)
+        .and_then(|r| r["pid"].as_u64())
+}
+
+#[test]
+fn a_person_restarts_stops_and_starts_one_service_while_the_rest_runs() {
+    let root = tempfile::tempdir().expect("tmp");
+    let lib = root.path().join("lib");
+    write_visit_library(&lib);
+    let robot = Launched::start(root.path(), &lib, "svc");
+    robot.line_with("pool-base          running");
+    let before = services(&robot);
+    assert_eq!(before.len(), 2);
+    assert!(before.iter().all(|r| r["state"] == "running"), "{before:?}");
+    let (pool, exec) = (
+        pid_of(&before, "pool-base"),
+        pid_of(&before, "executor-base"),
+    );
+
+    let out = robot.apctl(&["service", "restart", "pool-base"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    robot.line_with("pool-base exited");
+    robot.line_with("pool-base          running");
+    let after = services(&robot);
+    assert_ne!(pid_of(&after, "pool-base"), pool, "a new pool process");
+    assert_eq!(
+        pid_of(&after, "executor-base"),
+        exec,
+        "the executor kept running"
+    );
+
+    // Stopped, it stays stopped though its policy is `always`; started, it runs again.
+    assert!(
+        robot
+            .apctl(&["service", "stop", "pool-base"])
+            .status
+            .success()
+    );
+    robot.line_with("pool-base exited");
+    let stopped = services(&robot);
+    let row = stopped
+        .iter()
+        .find(|r| r["name"] == "pool-base")
+        .expect("row");
+    assert_eq!(row["state"], "stopped", "{row}");
+    assert!(
+        robot
+            .apctl(&["service", "start", "pool-base"])
+            .status
+            .success()
+    );
+    robot.line_with("pool-base          running");
+
+    let out = robot.apctl(&["service", "restart", "no-such"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("no service `no-such`") && err.contains("pool-base"),
+        "{err}"
+    );
+}

@@ -122,12 +122,56 @@ where
     C: ZeroCopySend + Debug + Clone + 'static,
     R: ZeroCopySend + Debug + Clone + 'static,
 {
+    exchange_with(robot, tx, rx, cmd, what, is_reply, RESENDS, RESEND_AFTER)
+}
+
+/// Like [`exchange`], for a service that does not recognise repeats: sent once, answered within
+/// 10 s.
+pub fn exchange_once<C, R>(
+    robot: &Robot,
+    tx: &Sender<C>,
+    rx: &Receiver<R>,
+    cmd: &C,
+    what: &str,
+    is_reply: impl Fn(&R) -> bool,
+) -> anyhow::Result<R>
+where
+    C: ZeroCopySend + Debug + Clone + 'static,
+    R: ZeroCopySend + Debug + Clone + 'static,
+{
+    exchange_with(
+        robot,
+        tx,
+        rx,
+        cmd,
+        what,
+        is_reply,
+        1,
+        Duration::from_secs(10),
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn exchange_with<C, R>(
+    robot: &Robot,
+    tx: &Sender<C>,
+    rx: &Receiver<R>,
+    cmd: &C,
+    what: &str,
+    is_reply: impl Fn(&R) -> bool,
+    sends: u32,
+    wait: Duration,
+) -> anyhow::Result<R>
+where
+    C: ZeroCopySend + Debug + Clone + 'static,
+    R: ZeroCopySend + Debug + Clone + 'static,
+{
     let mut reply = None;
-    for _ in 0..RESENDS {
+    for _ in 0..sends {
         if tx.send(cmd.clone())? == 0 {
             bail!("{} (nobody receives its commands)", robot.not_running(what));
         }
-        rx.wait_until(RESEND_AFTER, |r| {
+        rx.wait_until(wait, |r| {
             if is_reply(r) {
                 reply = Some(r.clone());
             }
@@ -139,7 +183,7 @@ where
     }
     bail!(
         "{what} did not answer within {} s",
-        (RESEND_AFTER * RESENDS).as_secs()
+        (wait * sends).as_secs()
     )
 }
 

@@ -7,6 +7,7 @@ pub mod el;
 pub mod experiment;
 pub mod hal;
 pub mod pool;
+pub mod service;
 pub mod timeline;
 pub mod validate;
 pub mod world;

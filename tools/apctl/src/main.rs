@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-use apctl::{command, connect, el, experiment, hal, pool, timeline, validate, world};
+use apctl::{command, connect, el, experiment, hal, pool, service, timeline, validate, world};
 use ipc_types::Resource;
 use ipc_types::pool::PoolCommandKind;
 
@@ -53,6 +53,9 @@ enum Cmd {
         #[arg(long)]
         out: Option<std::path::PathBuf>,
     },
+    /// The launcher's services: list, restart, stop, start (while the robot runs).
+    #[command(subcommand)]
+    Service(service::ServiceCmd),
     /// Print a shell completion script: `apctl completions bash > /etc/bash_completion.d/apctl`.
     Completions { shell: clap_complete::Shell },
     /// Pause or resume the whole robot (every pool).
@@ -90,6 +93,7 @@ fn run() -> anyhow::Result<ExitCode> {
     match &cli.cmd {
         Cmd::Validate(args) => validate::run(args),
         Cmd::Experiment(args) => experiment::run(args).map(exit),
+        Cmd::Service(cmd) => service::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
         Cmd::Completions { shell } => {
             let mut cmd = <Cli as clap::CommandFactory>::command();
             let mut script = Vec::new();
