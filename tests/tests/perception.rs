@@ -73,18 +73,31 @@ fn the_robot_and_a_walking_person_appear_in_the_world_model_where_they_are() {
         (robot["place"][1].as_f64().expect("y") - 4.0).abs() < 0.1,
         "{robot}"
     );
-    let person = truth.people[0].pose;
+    // Where the script had the person when each human was last observed (its `time_s`): down
+    // the line x = 4 from y = 6.5 to 1.5 at 0.5 m/s, and back.
+    let scripted = |t: f64| {
+        let along = (0.5 * t) % 10.0;
+        (
+            4.0,
+            if along <= 5.0 {
+                6.5 - along
+            } else {
+                1.5 + (along - 5.0)
+            },
+        )
+    };
     let nearest = humans
         .iter()
         .map(|h| {
-            (h["place"][0].as_f64().unwrap_or(f64::NAN) - person.x)
-                .hypot(h["place"][1].as_f64().unwrap_or(f64::NAN) - person.y)
+            let (x, y) = scripted(h["time_s"].as_f64().unwrap_or(f64::NAN));
+            (h["place"][0].as_f64().unwrap_or(f64::NAN) - x)
+                .hypot(h["place"][1].as_f64().unwrap_or(f64::NAN) - y)
         })
         .fold(f64::INFINITY, f64::min);
-    // The list was read a moment before the truth: the person walks 0.5 m/s.
     assert!(
-        nearest < 0.8,
-        "nearest human {nearest:.2} m from the person: {humans:?}"
+        nearest < 0.5,
+        "nearest human {nearest:.2} m from where the person was then: {humans:?} (truth now {:?})",
+        truth.people[0].pose
     );
     assert!(
         humans.iter().all(|h| {

@@ -69,6 +69,9 @@ pub struct Change {
     pub kind: WmChangeKind,
 }
 
+/// How fast an object's place grows uncertain without evidence [m² (or rad²) per second].
+pub const PROCESS_NOISE: f64 = 0.05;
+
 /// Fuses two estimates of one quantity (inverse-variance weighting).
 pub fn fuse(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
     let (ma, va) = (a.0, a.1.max(1e-12));
@@ -306,11 +309,15 @@ impl WorldModel {
                         kind: WmChangeKind::Updated,
                     };
                 };
+                // Predict first: the object moved at its speed since its last evidence, and its
+                // place is that much less certain (without this a walking person's estimate
+                // grew so sure that it lagged 0.6 m behind them).
+                let dt = (obs.stamp.as_secs_f64() - cur.time.as_secs_f64()).max(0.0);
+                cur.place[0] += cur.speed[0] * dt;
+                cur.place[1] += cur.speed[1] * dt;
                 for i in 0..6 {
-                    let (m, v) = fuse(
-                        (cur.place[i], cur.place_var[i]),
-                        (obs.place[i], obs.place_var[i]),
-                    );
+                    let predicted = cur.place_var[i] + PROCESS_NOISE * dt;
+                    let (m, v) = fuse((cur.place[i], predicted), (obs.place[i], obs.place_var[i]));
                     cur.place[i] = m;
                     cur.place_var[i] = v;
                 }
@@ -485,5 +492,26 @@ mod tests {
             object: blank(10, "", "", WORLD),
         };
         assert_eq!(m.edit(&rm, now), Err(EditError::HasChildren(10, 11)));
+    }
+
+    /// A walking person observed every 0.1 s: the estimate follows them instead of growing so
+    /// sure of an old place that it lags behind.
+    #[test]
+    fn a_moving_objects_estimate_follows_it() {
+        let mut m = WorldModel::new();
+        let mut id = 0;
+        for k in 0..30 {
+            let t = f64::from(k) * 0.1;
+            let mut o = obs("human", 0.5 * t, 0.01, 0.9);
+            o.speed = [0.5, 0.0, 0.0];
+            o.stamp = Stamp::from_secs_f64(t);
+            id = m.observe(&o).object;
+        }
+        let h = m.get(id).expect("human");
+        assert!(
+            (h.place[0] - 0.5 * 2.9).abs() < 0.05,
+            "estimate {:.3} at 1.45",
+            h.place[0]
+        );
     }
 }
