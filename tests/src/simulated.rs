@@ -18,11 +18,22 @@ use crate::standin::{Pool, spawn_service};
 /// Simulated seconds per wall-clock second in these tests.
 pub const TIME_SCALE: f64 = 10.0;
 
+/// Starts `program` with `args` and `--time-scale TIME_SCALE`: every process of a simulated
+/// robot follows the simulator's pace.
+pub fn spawn_scaled(d: &OwnedDomain, program: &str, args: &[&std::ffi::OsStr]) -> Pool {
+    let scale = TIME_SCALE.to_string();
+    let mut all = args.to_vec();
+    all.extend([
+        std::ffi::OsStr::new("--time-scale"),
+        std::ffi::OsStr::new(&scale),
+    ]);
+    spawn_service(d, program, &all)
+}
+
 /// Starts `sim` on `world` (a path), `TIME_SCALE` times faster than real time.
 pub fn spawn_sim(d: &OwnedDomain, world: &Path, model: &str, seed: u64) -> Pool {
-    let scale = TIME_SCALE.to_string();
     let seed = seed.to_string();
-    spawn_service(
+    spawn_scaled(
         d,
         "sim",
         &[
@@ -32,16 +43,13 @@ pub fn spawn_sim(d: &OwnedDomain, world: &Path, model: &str, seed: u64) -> Pool 
             model.as_ref(),
             "--seed".as_ref(),
             seed.as_ref(),
-            "--time-scale".as_ref(),
-            scale.as_ref(),
         ],
     )
 }
 
 /// Starts `base-control`, armed, on the same map.
 pub fn spawn_base_control(d: &OwnedDomain, world: &Path, model: &str) -> Pool {
-    let scale = TIME_SCALE.to_string();
-    spawn_service(
+    spawn_scaled(
         d,
         "base-control",
         &[
@@ -49,25 +57,18 @@ pub fn spawn_base_control(d: &OwnedDomain, world: &Path, model: &str) -> Pool {
             world.as_ref(),
             "--model".as_ref(),
             model.as_ref(),
-            "--time-scale".as_ref(),
-            scale.as_ref(),
             "--auto-arm".as_ref(),
         ],
     )
 }
 
 pub fn spawn_ptu_control(d: &OwnedDomain, model: &str) -> Pool {
-    let scale = TIME_SCALE.to_string();
-    spawn_service(
-        d,
-        "ptu-control",
-        &[
-            "--model".as_ref(),
-            model.as_ref(),
-            "--time-scale".as_ref(),
-            scale.as_ref(),
-        ],
-    )
+    spawn_scaled(d, "ptu-control", &["--model".as_ref(), model.as_ref()])
+}
+
+/// Starts an `executor` for `resource` at the simulator's pace.
+pub fn spawn_scaled_executor(d: &OwnedDomain, resource: &str) -> Pool {
+    spawn_scaled(d, "executor", &["--resource".as_ref(), resource.as_ref()])
 }
 
 /// What happened during a drive to a goal.

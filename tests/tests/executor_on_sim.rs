@@ -118,16 +118,7 @@ fn a_picture_taking_plan_stores_the_wall_as_the_objects_texture_and_an_edit_land
     let _sim = spawn_sim(&d, &world_path, "rolloottori", 1);
     let _base = spawn_base_control(&d, &world_path, "rolloottori");
     let _ptu = spawn_ptu_control(&d, "rolloottori");
-    let _exec = spawn_service(
-        &d,
-        "executor",
-        &[
-            "--resource".as_ref(),
-            "ptu".as_ref(),
-            "--time-scale".as_ref(),
-            TIME_SCALE.to_string().as_ref(),
-        ],
-    );
+    let _exec = spawn_scaled_executor(&d, "ptu");
     Body::open(&node, &names).wait_ready();
 
     // The wall segment as a world-model object (id 2: 0 and 1 are the world and the robot).
@@ -267,26 +258,13 @@ fn a_base_plan_sends_a_remote_action_and_waits_until_the_ptu_pool_ran_it() {
     std::fs::write(lib.join("Peek.xml"), PEEK).expect("write");
     let d = OwnedDomain::unique("remote", root.path()).expect("domain");
     let (node, _services, names) = robot_services(&d);
-    let scale = TIME_SCALE.to_string();
     let _sim = spawn_sim(&d, &world_path, "rolloottori", 1);
     let _ptu = spawn_ptu_control(&d, "rolloottori");
     let _el = spawn_event_listener(&d, &lib);
-    let executor = |r: &str| {
-        spawn_service(
-            &d,
-            "executor",
-            &[
-                "--resource".as_ref(),
-                r.as_ref(),
-                "--time-scale".as_ref(),
-                scale.as_ref(),
-            ],
-        )
-    };
-    let _exec_ptu = executor("ptu");
-    let _exec_base = executor("base");
+    let _exec_ptu = spawn_scaled_executor(&d, "ptu");
+    let _exec_base = spawn_scaled_executor(&d, "base");
     let state = root.path().join("state");
-    let _pool_ptu = spawn_service(
+    let _pool_ptu = spawn_scaled(
         &d,
         "action-pool",
         &[
@@ -296,8 +274,6 @@ fn a_base_plan_sends_a_remote_action_and_waits_until_the_ptu_pool_ran_it() {
             state.as_ref(),
             "--library".as_ref(),
             lib.as_ref(),
-            "--time-scale".as_ref(),
-            scale.as_ref(),
         ],
     );
     let body = Body::open(&node, &names);
