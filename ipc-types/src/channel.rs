@@ -504,6 +504,14 @@ pub fn create_robot(
     create::<WmChange>(node, &n.wm_change(), c, &mut keep)?;
     create_slice::<WmSnapshotHeader, WmObject>(node, &n.wm_snapshot(), s, &mut keep)?;
     create_slice::<TextureHeader, u8>(node, &n.wm_texture(), c, &mut keep)?;
+    // A segment's pictures go back in one burst: room for all of them at once (Fig. 7.13 asks
+    // a dozen; 48 is four times that), for the one or two stitchers there are.
+    let pictures = ChannelOptions {
+        max_subscribers: 2,
+        buffer: 48,
+        ..c
+    };
+    create_slice::<TextureHeader, u8>(node, &n.wm_picture(), pictures, &mut keep)?;
     create::<RemoteEvent>(node, &n.remote_event(), c, &mut keep)?;
     create::<LaunchCommand>(node, &n.launch_command(), c, &mut keep)?;
     create::<LaunchReply>(node, &n.launch_reply(), c, &mut keep)?;

@@ -53,7 +53,7 @@ fn payload_layouts_are_pinned() {
         CostEstimate => (32, 8),
         PtuCommand => (72, 8),
         PtuState => (320, 8),
-        ImageHeader => (96, 8),
+        ImageHeader => (104, 8),
         ParamArg => (176, 4),
         TargetArg => (56, 8),
         RemoteOrigin => (32, 8),
@@ -75,7 +75,7 @@ fn payload_layouts_are_pinned() {
         WmReply => (288, 8),
         WmChange => (32, 8),
         WmSnapshotHeader => (24, 8),
-        TextureHeader => (32, 8),
+        TextureHeader => (144, 8),
     }
 }
 

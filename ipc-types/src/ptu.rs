@@ -85,6 +85,9 @@ pub struct ImageHeader {
     pub zoom: f64,
     /// Horizontal field of view at this zoom [rad].
     pub hfov: f64,
+    /// Height of the camera's centre above the floor [m] (with pan, tilt and the robot's pose:
+    /// where the picture was taken from, so it can be projected back onto the world).
+    pub camera_height: f64,
     pub width: u32,
     pub height: u32,
     pub format: PixelFormat,

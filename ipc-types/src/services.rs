@@ -92,6 +92,8 @@ names! {
     wm_change => "world/change": "WmChange",
     wm_snapshot => "world/snapshot": "WmSnapshotHeader + [WmObject]",
     wm_texture => "world/texture": "TextureHeader + [u8]",
+    /// Pictures kept for stitching, sent back on `SendPictures`.
+    wm_picture => "world/picture": "TextureHeader + [u8]",
     /// Commands to the launcher (restart, stop, start a service) and its answers.
     launch_command => "launch/command": "LaunchCommand",
     launch_reply => "launch/reply": "LaunchReply",
@@ -162,7 +164,7 @@ mod tests {
         let n = names.len();
         names.dedup();
         assert_eq!(names.len(), n);
-        assert_eq!(n, 27 + 10 * Resource::ALL.len());
+        assert_eq!(n, 28 + 10 * Resource::ALL.len());
     }
 
     #[test]

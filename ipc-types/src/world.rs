@@ -95,6 +95,9 @@ pub enum WmCommandKind {
     /// Overwrite the fields of `object` named by `fields`.
     Set,
     Remove,
+    /// Publish every picture kept of `object.id` on `world/picture` (with this command's id),
+    /// then reply; the reply's `object` is their number.
+    SendPictures,
 }
 
 /// Bits of [`WmCommand::fields`], one per group of Table A.2 columns.
@@ -163,15 +166,122 @@ pub struct WmSnapshotHeader {
     pub count: u64,
 }
 
-/// Header of a texture; the payload is its pixels (see [`crate::ptu::ImageHeader`] for formats).
+/// Header of a texture or of a picture kept for stitching; the payload is its pixels (see
+/// [`crate::ptu::ImageHeader`] for formats).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct TextureHeader {
     pub id: CorrelationId,
     pub object: u64,
-    /// 0: front (`pic_front`), 1: back (`pic_back`).
+    /// [`FACE_FRONT`] (`pic_front`), [`FACE_BACK`] (`pic_back`) or [`FACE_PICTURE`].
     pub face: u32,
+    /// For [`FACE_PICTURE`]: the picture's place in the object's grid (a later one with the same
+    /// index replaces it).
+    pub index: u32,
     pub width: u32,
     pub height: u32,
     pub format: crate::ptu::PixelFormat,
+    /// For [`FACE_PICTURE`]: the picture's header as the camera gave it — where it was taken from.
+    pub view: crate::ptu::ImageHeader,
+}
+
+/// The object's front texture.
+pub const FACE_FRONT: u32 = 0;
+/// The object's back texture.
+pub const FACE_BACK: u32 = 1;
+/// A picture of the object kept for stitching its texture (§7.2.2), with the view it was taken
+/// from; [`WmCommandKind::SendPictures`] sends them back.
+pub const FACE_PICTURE: u32 = 2;
+
+/// The kind of a wall segment to texture (§7.2.2).
+pub const WALL_SEGMENT: &str = "wall_segment";
+
+/// A wall segment's geometry, as a `wall_segment` object holds it: its base line on the floor
+/// runs from `from` to `to`, left to right as seen from the room (the side the robot stands on
+/// is on the right of `from` → `to`); its lower edge is `bottom` above the floor.
+///
+/// In the object: `place` = the base line's midpoint (x, y), `bottom` (z) and the line's
+/// direction as yaw (G); `size` = its length; `shape` = plane; `shape_ratio` = height / length.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WallGeometry {
+    pub from: [f64; 2],
+    pub to: [f64; 2],
+    pub bottom: f64,
+    pub height: f64,
+}
+
+impl WallGeometry {
+    pub fn length(&self) -> f64 {
+        (self.to[0] - self.from[0]).hypot(self.to[1] - self.from[1])
+    }
+
+    /// The object that holds it (id 0: the world model numbers it), placed in the world frame.
+    pub fn to_object(&self, name: &str) -> WmObject {
+        let w = self.length();
+        WmObject {
+            name: Name::new(name),
+            kind: Name::new(WALL_SEGMENT),
+            parent: WORLD,
+            place: [
+                (self.from[0] + self.to[0]) / 2.0,
+                (self.from[1] + self.to[1]) / 2.0,
+                self.bottom,
+                0.0,
+                0.0,
+                (self.to[1] - self.from[1]).atan2(self.to[0] - self.from[0]),
+            ],
+            place_var: [1e-4; 6],
+            shape: Shape::Plane,
+            shape_ratio: if w > 0.0 { self.height / w } else { 0.0 },
+            size: Gaussian { mean: w, var: 1e-4 },
+            existence: 1.0,
+            ..Default::default()
+        }
+    }
+
+    /// The geometry of a `wall_segment` object placed in the world frame; `None` for another
+    /// kind or one without a length.
+    pub fn of(o: &WmObject) -> Option<Self> {
+        if o.kind.as_str() != WALL_SEGMENT || o.size.mean <= 0.0 {
+            return None;
+        }
+        let (w, yaw) = (o.size.mean, o.place[5]);
+        let (hx, hy) = (yaw.cos() * w / 2.0, yaw.sin() * w / 2.0);
+        Some(Self {
+            from: [o.place[0] - hx, o.place[1] - hy],
+            to: [o.place[0] + hx, o.place[1] + hy],
+            bottom: o.place[2],
+            height: o.shape_ratio * w,
+        })
+    }
+}
+
+#[cfg(test)]
+mod wall_tests {
+    use super::*;
+
+    #[test]
+    fn a_wall_segment_survives_the_trip_through_its_object() {
+        let g = WallGeometry {
+            from: [11.5, 0.0],
+            to: [8.5, 0.0],
+            bottom: 0.6,
+            height: 1.2,
+        };
+        let o = g.to_object("B-south");
+        let back = WallGeometry::of(&o).expect("a wall segment");
+        for (a, b) in [
+            (back.from[0], 11.5),
+            (back.from[1], 0.0),
+            (back.to[0], 8.5),
+            (back.to[1], 0.0),
+            (back.bottom, 0.6),
+            (back.height, 1.2),
+        ] {
+            assert!((a - b).abs() < 1e-9, "{back:?}");
+        }
+        let mut chair = o;
+        chair.kind = Name::new("chair");
+        assert_eq!(WallGeometry::of(&chair), None);
+    }
 }

@@ -148,3 +148,162 @@ fn the_x3d_snapshot_is_well_formed_xml_with_a_node_per_object() {
     assert_eq!(nodes.len(), objects, "a node per object: {nodes:?}");
     assert!(nodes.iter().all(|n| n.starts_with("obj")));
 }
+
+/// The world file's wall segments become `wall_segment` objects (the map, §7.2.2 reads segment
+/// sizes from the DB); pictures kept for stitching come back on request, a retake replacing the
+/// picture at its index, and they survive a restart.
+#[test]
+fn wall_segments_are_seeded_and_their_pictures_kept_and_sent_back() {
+    use ipc_types::channel::{Receiver, Sender, SliceReceiver, SliceSender};
+    use ipc_types::ptu::{ImageHeader, PixelFormat};
+    use ipc_types::world::{
+        FACE_PICTURE, TextureHeader, WallGeometry, WmCommand, WmCommandKind, WmObject, WmReply,
+    };
+    use std::time::Duration;
+
+    let root = tempfile::tempdir().expect("tmp");
+    let d = OwnedDomain::unique("wmpics", root.path()).expect("domain");
+    let (node, _services, names) = robot_services(&d);
+    let db = root.path().join("world.db");
+    let world = e2e::repo().join("launch/worlds/office.toml");
+    let args = |w: bool| -> Vec<std::ffi::OsString> {
+        let mut v = vec!["--db".into(), db.clone().into_os_string()];
+        if w {
+            v.push("--world".into());
+            v.push(world.clone().into_os_string());
+        }
+        v
+    };
+    let spawn = |w: bool| {
+        let a = args(w);
+        let refs: Vec<&std::ffi::OsStr> = a.iter().map(|s| s.as_os_str()).collect();
+        e2e::standin::spawn_service(&d, "world-model", &refs)
+    };
+    let segments = || -> Vec<serde_json::Value> {
+        for _ in 0..40 {
+            let out = apctl_in(&d, &["world", "list", "--json"]);
+            if out.status.success() {
+                let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+                return v
+                    .as_array()
+                    .expect("list")
+                    .iter()
+                    .filter(|o| o["kind"] == "wall_segment")
+                    .cloned()
+                    .collect();
+            }
+            std::thread::sleep(Duration::from_millis(250));
+        }
+        panic!("no world model");
+    };
+
+    let wm = spawn(true);
+    let segs = segments();
+    let names_of: Vec<&str> = segs.iter().filter_map(|s| s["name"].as_str()).collect();
+    assert_eq!(names_of, ["E-north", "B-south", "D-west"]);
+    let e_north = segs[0]["id"].as_u64().expect("id");
+    let place: Vec<f64> = segs[0]["place"]
+        .as_array()
+        .expect("place")
+        .iter()
+        .filter_map(|v| v.as_f64())
+        .collect();
+    let geometry = WallGeometry::of(&WmObject {
+        kind: ipc_types::Name::new("wall_segment"),
+        place: [place[0], place[1], place[2], place[3], place[4], place[5]],
+        size: ipc_types::world::Gaussian {
+            mean: 3.0,
+            var: 0.0,
+        },
+        shape_ratio: 0.4,
+        ..Default::default()
+    })
+    .expect("geometry");
+    assert_eq!(
+        (geometry.from, geometry.to, geometry.bottom),
+        ([8.5, 12.0], [11.5, 12.0], 0.6)
+    );
+
+    let pictures: SliceSender<TextureHeader> =
+        SliceSender::open(&node, &names.wm_texture(), 64).expect("texture port");
+    let picture = |index: u32, pan: f64, value: u8| {
+        let view = ImageHeader {
+            pan,
+            hfov: 0.85,
+            camera_height: 1.15,
+            width: 4,
+            height: 2,
+            format: PixelFormat::Rgb8,
+            ..Default::default()
+        };
+        pictures
+            .send(
+                TextureHeader {
+                    object: e_north,
+                    face: FACE_PICTURE,
+                    index,
+                    width: 4,
+                    height: 2,
+                    format: PixelFormat::Rgb8,
+                    view,
+                    ..Default::default()
+                },
+                &[value; 24],
+            )
+            .expect("send");
+    };
+    picture(0, 0.1, 10);
+    picture(1, 0.2, 20);
+    picture(1, 0.3, 30);
+
+    let commands: Sender<WmCommand> = Sender::open(&node, &names.wm_command()).expect("cmd");
+    let replies: Receiver<WmReply> = Receiver::open(&node, &names.wm_reply()).expect("reply");
+    let back: SliceReceiver<TextureHeader> =
+        SliceReceiver::open(&node, &names.wm_picture()).expect("pictures");
+    let ask = |id: u64| -> Vec<(u32, f64, u8)> {
+        let mut got = Vec::new();
+        let mut count = None;
+        for _ in 0..20 {
+            commands
+                .send(WmCommand {
+                    id,
+                    kind: WmCommandKind::SendPictures,
+                    fields: 0,
+                    object: WmObject {
+                        id: e_north,
+                        ..Default::default()
+                    },
+                })
+                .expect("ask");
+            replies
+                .wait_until(Duration::from_millis(500), |r| {
+                    if r.id == id {
+                        count = Some(r.object as usize);
+                    }
+                    r.id == id
+                })
+                .expect("reply");
+            if count.is_some_and(|n| n > 0) {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(200));
+        }
+        // A repeated request is answered afresh: the same pictures again.
+        let mut by_index = std::collections::BTreeMap::new();
+        back.drain(|h, px| {
+            if h.id == id {
+                by_index.insert(h.index, (h.view.pan, px[0]));
+            }
+        })
+        .expect("drain");
+        got.extend(by_index.into_iter().map(|(i, (pan, v))| (i, pan, v)));
+        assert_eq!(Some(got.len()), count, "the reply counts the pictures sent");
+        got
+    };
+    assert_eq!(ask(1001), [(0, 0.1, 10), (1, 0.3, 30)]);
+    drop(wm);
+    // Restarted without the world file: the segments and their pictures are still there.
+    let _wm = spawn(false);
+    assert_eq!(segments().len(), 3);
+    assert_eq!(ask(1002), [(0, 0.1, 10), (1, 0.3, 30)]);
+}

@@ -180,6 +180,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                         tilt: j[1],
                         zoom: j[2],
                         hfov: view.hfov,
+                        camera_height: view.height,
                         width: cw,
                         height: ch,
                         format: PixelFormat::Rgb8,

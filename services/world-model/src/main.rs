@@ -13,13 +13,13 @@ use iceoryx2::waitset::WaitSetRunResult;
 use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
 use ipc_types::services::ServiceNames;
 use ipc_types::world::{
-    TextureHeader, WmChange, WmChangeKind, WmCommand, WmCommandKind, WmObject, WmObservation,
-    WmReply, WmSnapshotHeader,
+    FACE_FRONT, FACE_PICTURE, TextureHeader, WALL_SEGMENT, WallGeometry, WmChange, WmChangeKind,
+    WmCommand, WmCommandKind, WmObject, WmObservation, WmReply, WmSnapshotHeader,
 };
 use ipc_types::{Message, ReplyStatus, Stamp};
 use world_model::answers::Answers;
 use world_model::model::{Change, WorldModel};
-use world_model::store::{Store, Texture};
+use world_model::store::{Picture, Store, Texture};
 
 #[derive(Debug, Parser)]
 #[command(name = "world-model", version, about)]
@@ -33,6 +33,10 @@ struct Args {
     /// The SQLite database (created if missing).
     #[arg(long, default_value = "/tmp/actionpool/world.db")]
     db: PathBuf,
+    /// A world file (TOML): its wall segments are added as `wall_segment` objects when the model
+    /// has none of that name (the map given to the robot, §7.2.2 reads segment sizes from it).
+    #[arg(long)]
+    world: Option<PathBuf>,
 }
 
 /// Late readers get the latest snapshot at least this often.
@@ -59,6 +63,10 @@ fn run(a: Args) -> anyhow::Result<()> {
     if let Some(dir) = a.db.parent() {
         std::fs::create_dir_all(dir)?;
     }
+    let started = Instant::now();
+    let stamp = || Stamp {
+        nanos: u64::try_from(started.elapsed().as_nanos()).unwrap_or(u64::MAX),
+    };
     let store = Store::open(&a.db)?;
     let mut model = WorldModel::from_objects(store.load()?);
     eprintln!(
@@ -66,17 +74,21 @@ fn run(a: Args) -> anyhow::Result<()> {
         model.objects().count(),
         a.db.display()
     );
+    if let Some(path) = &a.world {
+        let world = sim::world::World::load(path).map_err(|e| anyhow::anyhow!("{e}"))?;
+        for c in seed_segments(&mut model, &world, stamp())? {
+            store.save(model.get(c.object).context("a seeded segment")?)?;
+        }
+    }
     let observations: Receiver<WmObservation> = Receiver::open(&node, &names.wm_observation())?;
     let commands: Receiver<WmCommand> = Receiver::open(&node, &names.wm_command())?;
     let replies: Sender<WmReply> = Sender::open(&node, &names.wm_reply())?;
     let changes: Sender<WmChange> = Sender::open(&node, &names.wm_change())?;
     let textures: SliceReceiver<TextureHeader> = SliceReceiver::open(&node, &names.wm_texture())?;
+    let pictures: SliceSender<TextureHeader> =
+        SliceSender::open(&node, &names.wm_picture(), 320 * 240 * 3)?;
     let snapshot: SliceSender<WmSnapshotHeader, WmObject> =
         SliceSender::open(&node, &names.wm_snapshot(), 256)?;
-    let started = Instant::now();
-    let stamp = || Stamp {
-        nanos: u64::try_from(started.elapsed().as_nanos()).unwrap_or(u64::MAX),
-    };
     let publish = |model: &WorldModel| -> anyhow::Result<()> {
         let objects: Vec<WmObject> = model.objects().copied().collect();
         snapshot.send(
@@ -122,6 +134,12 @@ fn run(a: Args) -> anyhow::Result<()> {
         }
         let mut changed: Vec<Change> = obs.iter().map(|o| model.observe(o)).collect();
         for c in &cmds {
+            // Reading the pictures changes nothing: a repeat is answered afresh.
+            if c.kind == WmCommandKind::SendPictures {
+                let reply = send_pictures(&store, &pictures, c)?;
+                replies.send(reply)?;
+                continue;
+            }
             if let Some(before) = answers.get(c.id) {
                 replies.send(before)?;
                 continue;
@@ -147,7 +165,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             replies.send(reply)?;
         }
         // A texture (a picture of an object, §7.2.2): stored, and named by the object's
-        // pic_front (face 0) or pic_back (face 1).
+        // pic_front (face 0) or pic_back (face 1); a picture for stitching is kept beside it.
         for (h, px) in &texs {
             let Some(mut o) = model.get(h.object).copied() else {
                 eprintln!(
@@ -156,6 +174,16 @@ fn run(a: Args) -> anyhow::Result<()> {
                 );
                 continue;
             };
+            if h.face == FACE_PICTURE {
+                let picture = Picture {
+                    object: h.object,
+                    index: h.index,
+                    view: h.view,
+                    pixels: px.clone(),
+                };
+                store.save_picture(&picture, stamp())?;
+                continue;
+            }
             let format = match h.format {
                 ipc_types::ptu::PixelFormat::Rgb8 => "rgb8",
                 ipc_types::ptu::PixelFormat::Gray8 => "gray8",
@@ -170,7 +198,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 pixels: px.clone(),
             };
             let id = store.save_texture(&texture, stamp())?;
-            if h.face == 0 {
+            if h.face == FACE_FRONT {
                 o.texture_front = id;
             } else {
                 o.texture_back = id;
@@ -206,4 +234,72 @@ fn run(a: Args) -> anyhow::Result<()> {
     }
     eprintln!("world-model: stopped");
     Ok(())
+}
+
+/// Publishes the pictures kept of `c.object.id` with the command's id; the reply, sent after
+/// them, counts them (so a reader that has the reply has every picture in its queue).
+fn send_pictures(
+    store: &Store,
+    out: &SliceSender<TextureHeader>,
+    c: &WmCommand,
+) -> anyhow::Result<WmReply> {
+    let pictures = store.pictures(c.object.id)?;
+    for p in &pictures {
+        out.send(
+            TextureHeader {
+                id: c.id,
+                object: p.object,
+                face: FACE_PICTURE,
+                index: p.index,
+                width: p.view.width,
+                height: p.view.height,
+                format: p.view.format,
+                view: p.view,
+            },
+            &p.pixels,
+        )?;
+    }
+    Ok(WmReply {
+        id: c.id,
+        status: ReplyStatus::Ok,
+        object: pictures.len() as u64,
+        message: Message::new(&format!("{} picture(s)", pictures.len())),
+    })
+}
+
+/// Adds the world's wall segments the model does not have yet (by name).
+fn seed_segments(
+    model: &mut WorldModel,
+    world: &sim::world::World,
+    now: Stamp,
+) -> anyhow::Result<Vec<Change>> {
+    let mut added = Vec::new();
+    for s in &world.segments {
+        let known = model
+            .objects()
+            .any(|o| o.kind.as_str() == WALL_SEGMENT && o.name.as_str() == s.name);
+        if known {
+            continue;
+        }
+        let geometry = WallGeometry {
+            from: s.from,
+            to: s.to,
+            bottom: s.bottom,
+            height: s.top - s.bottom,
+        };
+        let cmd = WmCommand {
+            id: 0,
+            kind: WmCommandKind::Add,
+            fields: ipc_types::world::fields::ALL,
+            object: geometry.to_object(&s.name),
+        };
+        added.push(model.edit(&cmd, now)?);
+    }
+    if !added.is_empty() {
+        eprintln!(
+            "world-model: {} wall segment(s) from the world file",
+            added.len()
+        );
+    }
+    Ok(added)
 }

@@ -31,6 +31,8 @@ pub enum EditError {
     Cycle(u64, u64),
     #[error("object {0} is the frame of {1} (and maybe others): move or remove those first")]
     HasChildren(u64, u64),
+    #[error("this command is not an edit of the model")]
+    NotAnEdit,
 }
 
 /// The pose of object `id` in the world frame: its place (x, y, z, yaw) composed through its
@@ -186,6 +188,7 @@ impl WorldModel {
     pub fn edit(&mut self, cmd: &WmCommand, now: Stamp) -> Result<Change, EditError> {
         let o = cmd.object;
         match cmd.kind {
+            WmCommandKind::SendPictures => Err(EditError::NotAnEdit),
             WmCommandKind::Add => {
                 let id = if o.id == 0 { self.next_id } else { o.id };
                 if self.objects.contains_key(&id) {

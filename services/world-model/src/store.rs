@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use ipc_types::ptu::{ImageHeader, PixelFormat};
 use ipc_types::world::{Gaussian, Shape, WmObject};
 use ipc_types::{Name, Stamp};
 use rusqlite::{Connection, params};
@@ -33,6 +34,18 @@ CREATE TABLE IF NOT EXISTS textures (
     format TEXT NOT NULL,
     pixels BLOB NOT NULL,
     time REAL
+);
+CREATE TABLE IF NOT EXISTS pictures (
+    object INTEGER NOT NULL,
+    idx INTEGER NOT NULL,
+    robotX REAL, robotY REAL, robotG REAL,
+    pan REAL, tilt REAL, zoom REAL, hfov REAL, camera_height REAL,
+    width INTEGER NOT NULL,
+    height INTEGER NOT NULL,
+    format TEXT NOT NULL,
+    pixels BLOB NOT NULL,
+    time REAL,
+    PRIMARY KEY (object, idx)
 )";
 
 /// A stored texture (Table A.2's pic_front / pic_back name one by id).
@@ -46,6 +59,31 @@ pub struct Texture {
     /// `rgb8` or `gray8`.
     pub format: String,
     pub pixels: Vec<u8>,
+}
+
+/// A picture kept for stitching an object's texture (§7.2.2): `view` says where it was taken
+/// from (robot pose, pan, tilt, zoom, field of view, camera height), `index` its place in the grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Picture {
+    pub object: u64,
+    pub index: u32,
+    pub view: ImageHeader,
+    pub pixels: Vec<u8>,
+}
+
+fn format_name(f: PixelFormat) -> &'static str {
+    match f {
+        PixelFormat::Rgb8 => "rgb8",
+        PixelFormat::Gray8 => "gray8",
+    }
+}
+
+fn format_of(s: &str) -> PixelFormat {
+    if s == "gray8" {
+        PixelFormat::Gray8
+    } else {
+        PixelFormat::Rgb8
+    }
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -172,9 +210,70 @@ impl Store {
         rows.next().transpose().map_err(|e| self.err(e))
     }
 
+    /// Keeps a picture of `p.object` for stitching; one with the same index is replaced.
+    pub fn save_picture(&self, p: &Picture, time: Stamp) -> Result<(), StoreError> {
+        let v = &p.view;
+        self.db
+            .execute(
+                "INSERT OR REPLACE INTO pictures VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)",
+                params![
+                    p.object as i64,
+                    p.index,
+                    v.robot_pose.x, v.robot_pose.y, v.robot_pose.theta,
+                    v.pan, v.tilt, v.zoom, v.hfov, v.camera_height,
+                    v.width, v.height, format_name(v.format),
+                    p.pixels,
+                    time.as_secs_f64()
+                ],
+            )
+            .map(|_| ())
+            .map_err(|e| self.err(e))
+    }
+
+    /// Every picture kept of `object`, by index.
+    pub fn pictures(&self, object: u64) -> Result<Vec<Picture>, StoreError> {
+        let mut q = self
+            .db
+            .prepare("SELECT * FROM pictures WHERE object = ?1 ORDER BY idx")
+            .map_err(|e| self.err(e))?;
+        let rows = q
+            .query_map(params![object as i64], |r| {
+                let f = |i: usize| r.get::<_, f64>(i);
+                let format: String = r.get(12)?;
+                Ok(Picture {
+                    object: r.get::<_, i64>(0)? as u64,
+                    index: r.get(1)?,
+                    view: ImageHeader {
+                        robot_pose: ipc_types::Pose2 {
+                            x: f(2)?,
+                            y: f(3)?,
+                            theta: f(4)?,
+                        },
+                        pan: f(5)?,
+                        tilt: f(6)?,
+                        zoom: f(7)?,
+                        hfov: f(8)?,
+                        camera_height: f(9)?,
+                        width: r.get(10)?,
+                        height: r.get(11)?,
+                        format: format_of(&format),
+                        ..Default::default()
+                    },
+                    pixels: r.get(13)?,
+                })
+            })
+            .map_err(|e| self.err(e))?;
+        rows.collect::<Result<Vec<_>, _>>().map_err(|e| self.err(e))
+    }
+
+    /// Removes the object and the pictures kept of it.
     pub fn remove(&self, id: u64) -> Result<(), StoreError> {
         self.db
             .execute("DELETE FROM objects WHERE id = ?1", params![id as i64])
+            .map(|_| ())
+            .map_err(|e| self.err(e))?;
+        self.db
+            .execute("DELETE FROM pictures WHERE object = ?1", params![id as i64])
             .map(|_| ())
             .map_err(|e| self.err(e))
     }
@@ -252,6 +351,48 @@ mod tests {
         }
         let s = Store::open(&path).expect("reopen");
         assert_eq!(s.load().expect("load"), vec![o]);
+    }
+
+    #[test]
+    fn pictures_are_kept_per_object_by_index_and_a_retake_replaces() {
+        let dir = tempfile::tempdir().expect("tmp");
+        let s = Store::open(&dir.path().join("w.db")).expect("open");
+        let pic = |object, index, pan, px: u8| Picture {
+            object,
+            index,
+            view: ImageHeader {
+                robot_pose: ipc_types::Pose2 {
+                    x: 1.0,
+                    y: 2.0,
+                    theta: 0.5,
+                },
+                pan,
+                tilt: -0.1,
+                zoom: 1.0,
+                hfov: 0.8,
+                camera_height: 1.15,
+                width: 2,
+                height: 1,
+                format: PixelFormat::Rgb8,
+                ..Default::default()
+            },
+            pixels: vec![px; 6],
+        };
+        for p in [
+            pic(5, 1, 0.1, 1),
+            pic(5, 0, 0.2, 2),
+            pic(6, 0, 0.3, 3),
+            pic(5, 1, 0.4, 4),
+        ] {
+            s.save_picture(&p, Stamp::default()).expect("save");
+        }
+        assert_eq!(
+            s.pictures(5).expect("read"),
+            vec![pic(5, 0, 0.2, 2), pic(5, 1, 0.4, 4)]
+        );
+        s.remove(5).expect("remove");
+        assert!(s.pictures(5).expect("read").is_empty());
+        assert_eq!(s.pictures(6).expect("read").len(), 1);
     }
 
     #[test]
