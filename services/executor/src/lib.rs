@@ -8,12 +8,14 @@
 //! - [`runtime`]: the executor state machine that drives each uTask by the events that concern it
 //!   (no IO); `main.rs` is the `executor` process around it.
 //! - [`texture`]: the image-taking poses of a wall segment (Fig. 7.13).
+//! - [`stitch`]: a segment's pictures projected back onto it and blended into its texture (§7.2.2).
 //! - [`world`]: world-model attributes by their Table A.2 names, and queries (wm_read, wm_write,
 //!   wm_query).
 
 pub mod catalogue;
 pub mod interp;
 pub mod runtime;
+pub mod stitch;
 pub mod texture;
 pub mod world;
 

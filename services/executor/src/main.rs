@@ -24,10 +24,10 @@ use ipc_types::listing::PoolListing;
 use ipc_types::pool::{
     ParamArg, PoolCommand, PoolCommandKind, PoolListingHeader, PoolReply, PoolStatus,
 };
-use ipc_types::ptu::{ImageHeader, PtuCommand, PtuCommandKind, PtuState, PtuStatus};
+use ipc_types::ptu::{ImageHeader, PixelFormat, PtuCommand, PtuCommandKind, PtuState, PtuStatus};
 use ipc_types::shell::{self, Endpoint, RobotClock};
 use ipc_types::world::{
-    TextureHeader, WmCommand, WmCommandKind, WmObject, WmReply, WmSnapshotHeader,
+    FACE_FRONT, TextureHeader, WmCommand, WmCommandKind, WmObject, WmReply, WmSnapshotHeader,
 };
 use ipc_types::{Message, Name, Point3, Pose2, Resource, Stamp};
 use tasks::model::Document;
@@ -69,8 +69,14 @@ struct Ports {
     /// The other pools' command ports (remote Actions), and our name as their sender.
     pools: Vec<(Resource, Sender<PoolCommand>)>,
     sender: String,
+    /// The pool this executor serves.
+    own: String,
     /// The last pictures ptu-control delivered, by command id.
     pictures: VecDeque<(ImageHeader, Vec<u8>)>,
+    /// Picture requests to the world model not answered yet (our ids, untagged), and the
+    /// pictures received for them.
+    fetching: Vec<u64>,
+    fetched: Vec<(TextureHeader, Vec<u8>)>,
 }
 
 /// Marks the world-model edits of this executor process: replies are matched by id, and the world
@@ -131,8 +137,13 @@ fn run(a: Args) -> anyhow::Result<()> {
         edit_tag: edit_tag(r),
         pools: Vec::new(),
         sender: format!("executor-{}", r.as_str()),
+        own: r.as_str().to_string(),
         pictures: VecDeque::new(),
+        fetching: Vec::new(),
+        fetched: Vec::new(),
     };
+    let kept_pictures: SliceReceiver<TextureHeader> =
+        SliceReceiver::open(&node, &names.wm_picture())?;
     let snapshot: SliceReceiver<WmSnapshotHeader, WmObject> =
         SliceReceiver::open(&node, &names.wm_snapshot())?;
     let world_replies: Receiver<WmReply> = Receiver::open(&node, &names.wm_reply())?;
@@ -140,10 +151,10 @@ fn run(a: Args) -> anyhow::Result<()> {
         Resource::Ptu => Some(SliceReceiver::open(&node, &names.ptu_image())?),
         Resource::Base => None,
     };
-    // The other pools, for remote Actions: their answers, running Actions and listings.
+    // Every pool, for remote Actions (the others) and added Actions (our own): their answers,
+    // running Actions and listings.
     let remotes: Vec<RemotePool> = Resource::ALL
         .into_iter()
-        .filter(|p| *p != r)
         .map(|p| -> anyhow::Result<RemotePool> {
             Ok(RemotePool {
                 pool: p,
@@ -175,6 +186,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     let g_runs = waitset.attach_notification(runs.listener())?;
     let g_controls = waitset.attach_notification(controls.listener())?;
     let g_world = waitset.attach_notification(world_replies.listener())?;
+    let g_kept = waitset.attach_notification(kept_pictures.listener())?;
     let g_remotes = remotes
         .iter()
         .map(|p| {
@@ -257,9 +269,32 @@ fn run(a: Args) -> anyhow::Result<()> {
                             }
                         })?;
                     }
-                    if id.has_event_from(&g_world) {
+                    if id.has_event_from(&g_world) || id.has_event_from(&g_kept) {
+                        // Pictures come before the reply that counts them: take them first.
+                        kept_pictures.drain(|h, px| {
+                            if h.id & EDIT_TAG_MASK == ports.edit_tag {
+                                ports.fetched.push((*h, px.to_vec()));
+                            }
+                        })?;
                         world_replies.drain(|w| {
                             if w.id & EDIT_TAG_MASK != ports.edit_tag {
+                                return;
+                            }
+                            let own = w.id & !EDIT_TAG_MASK;
+                            if let Some(at) = ports.fetching.iter().position(|f| *f == own) {
+                                ports.fetching.remove(at);
+                                let (mine, rest): (Vec<_>, Vec<_>) =
+                                    std::mem::take(&mut ports.fetched)
+                                        .into_iter()
+                                        .partition(|(h, _)| h.id == w.id);
+                                ports.fetched = rest;
+                                events.push(Event::Pictures {
+                                    id: own,
+                                    pictures: mine
+                                        .into_iter()
+                                        .map(|(h, px)| (h.view, px))
+                                        .collect(),
+                                });
                                 return;
                             }
                             events.push(Event::WorldReply {
@@ -387,6 +422,7 @@ fn decode_run(h: &RunHeader, xml: &[u8], registry: &tasks::Registry) -> Result<E
         action: Box::new(action),
         params,
         object: (h.object != 0).then_some(h.object),
+        task: h.task_id,
     })
 }
 
@@ -555,16 +591,72 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
             pool,
             file,
             object,
+            location,
+            params,
         } => {
-            let cmd = PoolCommand {
-                id: (id & 0xFFFF_FFFF) | p.edit_tag,
-                sender: Name::new(&p.sender),
-                kind: PoolCommandKind::AddAction,
-                file: file.as_str().into(),
-                event_object: object,
-                ..Default::default()
-            };
+            let mut cmd = add_action(p, id, &file);
+            cmd.event_object = object;
+            if let Some(l) = location {
+                cmd.has_location = true;
+                cmd.location = Pose2 {
+                    x: l[0],
+                    y: l[1],
+                    theta: l[2],
+                };
+            }
+            push_params(&mut cmd, &params)?;
             pool_port(p, &pool)?.send(cmd)?;
+        }
+        Output::AddOwn {
+            id,
+            task,
+            file,
+            location,
+            params,
+        } => {
+            let mut cmd = PoolCommand {
+                task_id: task,
+                join_set: true,
+                has_location: true,
+                location: Pose2 {
+                    x: location[0],
+                    y: location[1],
+                    theta: location[2],
+                },
+                ..add_action(p, id, &file)
+            };
+            push_params(&mut cmd, &params)?;
+            pool_port(p, p.own.as_str())?.send(cmd)?;
+        }
+        Output::FetchPictures { id, object } => {
+            p.fetching.push(id);
+            p.world_edits.send(WmCommand {
+                id: (id & 0xFFFF_FFFF) | p.edit_tag,
+                kind: WmCommandKind::SendPictures,
+                fields: 0,
+                object: WmObject {
+                    id: object,
+                    ..Default::default()
+                },
+            })?;
+        }
+        Output::SaveTexture {
+            object,
+            width,
+            height,
+            pixels,
+        } => {
+            p.textures.send(
+                TextureHeader {
+                    object,
+                    face: FACE_FRONT,
+                    width,
+                    height,
+                    format: PixelFormat::Rgb8,
+                    ..Default::default()
+                },
+                &pixels,
+            )?;
         }
         Output::RemoveRemote { id, pool, action } => {
             let cmd = PoolCommand {
@@ -585,7 +677,12 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
                 object: *object,
             })?;
         }
-        Output::StoreTexture { picture, object } => {
+        Output::StoreTexture {
+            picture,
+            object,
+            face,
+            index,
+        } => {
             let Some((h, px)) = p.pictures.iter().find(|(h, _)| h.command_id == picture) else {
                 eprintln!("executor: picture {picture} is not here; no texture stored");
                 return Ok(());
@@ -594,10 +691,12 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
                 TextureHeader {
                     id: picture,
                     object,
-                    face: 0,
+                    face,
+                    index,
                     width: h.width,
                     height: h.height,
                     format: h.format,
+                    view: *h,
                 },
                 px,
             )?;
@@ -607,7 +706,35 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
     Ok(())
 }
 
-/// The command port of pool `name` (another Resource's).
+/// An AddAction of `file` from this executor, with its tagged id.
+fn add_action(p: &Ports, id: u64, file: &str) -> PoolCommand {
+    PoolCommand {
+        id: (id & 0xFFFF_FFFF) | p.edit_tag,
+        sender: Name::new(&p.sender),
+        kind: PoolCommandKind::AddAction,
+        file: file.into(),
+        ..Default::default()
+    }
+}
+
+/// Fills a pool command's parameter overrides (at most `MAX_PARAMS`).
+fn push_params(cmd: &mut PoolCommand, params: &[(String, String)]) -> anyhow::Result<()> {
+    for (name, value) in params {
+        let arg = ParamArg {
+            name: Name::new(name),
+            value: value.as_str().into(),
+        };
+        if cmd.params.push(arg).is_err() {
+            bail!(
+                "more than {} parameters for one Action",
+                cmd.params.capacity()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The command port of pool `name`.
 fn pool_port<'a>(p: &'a Ports, name: &str) -> anyhow::Result<&'a Sender<PoolCommand>> {
     p.pools
         .iter()

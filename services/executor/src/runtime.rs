@@ -8,7 +8,8 @@ use std::collections::BTreeMap;
 use tasks::model::Action;
 use tasks::registry::Registry;
 
-use ipc_types::world::WmObject;
+use ipc_types::ptu::ImageHeader;
+use ipc_types::world::{FACE_FRONT, FACE_PICTURE, WallGeometry, WmObject};
 
 use crate::interp::{Call, Interpreter, Severity, Step, UTaskOutcome};
 
@@ -99,6 +100,8 @@ pub enum Event {
         action: Box<Action>,
         params: Vec<(String, String)>,
         object: Option<u64>,
+        /// The Task the Action belongs to (Actions a uTask adds join it).
+        task: u64,
     },
     Pause {
         run: u64,
@@ -140,6 +143,11 @@ pub enum Event {
         pool: String,
         actions: Vec<u64>,
     },
+    /// The world model's answer to [`Output::FetchPictures`] `id`: every picture it keeps.
+    Pictures {
+        id: u64,
+        pictures: Vec<(ImageHeader, Vec<u8>)>,
+    },
     /// The pool is gone: wind the plan down (§5.1.1: it will find the Action undone).
     PoolGone,
     Tick,
@@ -162,18 +170,45 @@ pub enum Output {
     Ptu(PtuRequest),
     /// A phrase to say (greet): published, and spoken where a speech synthesiser is installed.
     Say(String),
-    /// Store the picture taken by PTU command `picture` as world-model object `object`'s texture.
+    /// Store the picture taken by PTU command `picture` with world-model object `object`: as its
+    /// texture (`face` front or back), or kept for stitching (`FACE_PICTURE`, at `index`).
     StoreTexture {
         picture: u64,
         object: u64,
+        face: u32,
+        index: u32,
     },
     /// Add Action file `file` to pool `pool` (a remote Action, §5.6.1), at world-model object
-    /// `object` (0: none).
+    /// `object` (0: none) or at `location`, with `params` overriding its values.
     AddRemote {
         id: u64,
         pool: String,
         file: String,
         object: u64,
+        location: Option<[f64; 3]>,
+        params: Vec<(String, String)>,
+    },
+    /// Add Action file `file` to this executor's own pool, into Task `task`'s current set (so the
+    /// set waits for it), reserving at `location` (the picture Actions of §7.2.2).
+    AddOwn {
+        id: u64,
+        task: u64,
+        file: String,
+        location: [f64; 3],
+        params: Vec<(String, String)>,
+    },
+    /// Ask the world model for the pictures it keeps of `object` (answered by
+    /// [`Event::Pictures`]).
+    FetchPictures {
+        id: u64,
+        object: u64,
+    },
+    /// Store a stitched texture (RGB8) as `object`'s front texture.
+    SaveTexture {
+        object: u64,
+        width: u32,
+        height: u32,
+        pixels: Vec<u8>,
     },
     /// Remove Action `action` from pool `pool` (the remote Action of an aborted uTask).
     RemoveRemote {
@@ -222,6 +257,22 @@ enum Active {
         id: u64,
         done: Option<Result<(), String>>,
     },
+    /// Waiting for this executor's own pool to take the Actions added with `ids`; `count` were
+    /// added in all, `refused` says why one was not.
+    Adding {
+        ids: Vec<u64>,
+        count: usize,
+        refused: Option<String>,
+    },
+    /// Waiting for the pictures of a wall segment (request `id`) to stitch into a `size` texture;
+    /// pictures that came while paused wait in `got`.
+    Stitch {
+        id: u64,
+        segment: u64,
+        wall: WallGeometry,
+        size: (u32, u32),
+        got: Option<Vec<(ImageHeader, Vec<u8>)>>,
+    },
 }
 
 #[derive(Debug, Clone)]
@@ -233,6 +284,7 @@ struct RunState {
     started: f64,
     paused: bool,
     object: Option<u64>,
+    task: u64,
 }
 
 /// The executor of one Resource.
@@ -312,7 +364,8 @@ impl Executor {
                 action,
                 params,
                 object,
-            } => self.start(run, &action, &params, object, now, &mut out),
+                task,
+            } => self.start(run, &action, &params, object, task, now, &mut out),
             Event::Pause { run } => self.pause(run, now, &mut out),
             Event::Continue { run } => self.resume(run, now, &mut out),
             Event::Abort { run } => {
@@ -335,8 +388,11 @@ impl Executor {
             }
             Event::Command { id, status } => self.on_command(id, status, now, &mut out),
             Event::PoolReply { id, result } => {
-                self.on_remote(Some((id, result)), None, now, &mut out)
+                if !self.on_added(id, &result, now, &mut out) {
+                    self.on_remote(Some((id, result)), None, now, &mut out)
+                }
             }
+            Event::Pictures { id, pictures } => self.on_pictures(id, pictures, now, &mut out),
             Event::PoolRunning { pool, action } => {
                 self.on_remote(None, Some((pool, Some(action), None)), now, &mut out)
             }
@@ -364,12 +420,14 @@ impl Executor {
         out
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn start(
         &mut self,
         run: u64,
         action: &Action,
         params: &[(String, String)],
         object: Option<u64>,
+        task: u64,
         now: f64,
         out: &mut Vec<Output>,
     ) {
@@ -408,6 +466,7 @@ impl Executor {
             started: now,
             paused: false,
             object,
+            task,
         });
         let step = self.current.as_mut().map(|r| r.interp.start());
         if let Some(step) = step {
@@ -645,12 +704,22 @@ impl Executor {
                     Some(_) => object,
                     None => None,
                 };
+                // A picture of a wall segment is kept for stitching, at its place in the grid.
+                let keep = match num(p, "segment").map_err(bad)? {
+                    Some(s) if s > 0.0 => {
+                        let index = num(p, "index").map_err(bad)?.unwrap_or(0.0);
+                        Some((s as u64, FACE_PICTURE, index.max(0.0) as u32))
+                    }
+                    _ => texture_of.map(|o| (o, FACE_FRONT, 0)),
+                };
                 let mut m = motion(id, None, Some(req));
                 if let Active::Motion { returns, then, .. } = &mut m {
                     returns.insert("image".into(), id.to_string());
-                    *then = texture_of.map(|object| Output::StoreTexture {
+                    *then = keep.map(|(object, face, index)| Output::StoreTexture {
                         picture: id,
                         object,
+                        face,
+                        index,
                     });
                 }
                 Ok(Some(m))
@@ -685,12 +754,22 @@ impl Executor {
                     Some(o) if o > 0.0 => o as u64,
                     _ => object.unwrap_or(0),
                 };
+                let location = match p.get("location").map(|l| l.trim()) {
+                    None | Some("") => None,
+                    Some(l) => Some(triple(l).map_err(bad)?),
+                };
+                let params = match p.get("params") {
+                    Some(list) => pairs(list).map_err(bad)?,
+                    None => Vec::new(),
+                };
                 let id = self.command_id();
                 out.push(Output::AddRemote {
                     id,
                     pool: pool.clone(),
                     file,
                     object: target,
+                    location,
+                    params,
                 });
                 Ok(Some(Active::Remote {
                     id,
@@ -747,11 +826,228 @@ impl Executor {
                 ]));
                 Ok(None)
             }
+            "texture_image_poses" => self.begin_image_poses(p, out),
+            "texture_stitch" => {
+                let segment = need(p, "segment").map_err(bad)? as u64;
+                let wall = self.wall(segment).map_err(bad)?;
+                let px_per_m = num(p, "px_per_m").map_err(bad)?.unwrap_or(100.0);
+                if px_per_m <= 0.0 {
+                    return Err(bad(format!("px_per_m must be above 0, not {px_per_m}")));
+                }
+                let size = crate::stitch::texture_size(&segment_of(&wall), px_per_m, MAX_TEXTURE);
+                let id = self.command_id();
+                out.push(Output::FetchPictures {
+                    id,
+                    object: segment,
+                });
+                Ok(Some(Active::Stitch {
+                    id,
+                    segment,
+                    wall,
+                    size,
+                    got: None,
+                }))
+            }
             other => Err((
                 format!("uTask `{other}` cannot run in this executor yet"),
                 Severity::Unrecoverable,
             )),
         }
+    }
+
+    /// The geometry of wall segment `id` as the world model has it.
+    fn wall(&self, id: u64) -> Result<WallGeometry, String> {
+        let o = self
+            .world
+            .iter()
+            .find(|o| o.id == id)
+            .ok_or_else(|| format!("object {id} is not in the world model"))?;
+        WallGeometry::of(o).ok_or_else(|| {
+            format!(
+                "object {id} (`{}`, {}) is no wall segment",
+                o.name.as_str(),
+                o.kind.as_str()
+            )
+        })
+    }
+
+    /// `texture_image_poses` (Fig. 7.13): the image-taking poses of a wall segment, each added
+    /// to this pool as a base Action at its location that sends the picture Action to the PTU.
+    fn begin_image_poses(
+        &mut self,
+        p: &BTreeMap<String, String>,
+        out: &mut Vec<Output>,
+    ) -> Result<Option<Active>, (String, Severity)> {
+        let bad = |m: String| (m, Severity::Recoverable);
+        let segment = need(p, "segment").map_err(bad)? as u64;
+        let wall = self.wall(segment).map_err(bad)?;
+        let get = |k: &str, d: f64| num(p, k).map(|v| v.unwrap_or(d));
+        let hfov = get("hfov", 48.8f64.to_radians()).map_err(bad)?;
+        let aspect = get("aspect", 0.75).map_err(bad)?;
+        let camera = crate::texture::Camera {
+            hfov,
+            vfov: 2.0 * ((hfov / 2.0).tan() * aspect).atan(),
+            height: get("camera_height", 1.15).map_err(bad)?,
+        };
+        let zoom = get("zoom", 1.0).map_err(bad)?;
+        let poses = crate::texture::image_poses(
+            &segment_of(&wall),
+            &camera,
+            get("overlap_i", 0.2).map_err(bad)?,
+            get("overlap_j", 0.2).map_err(bad)?,
+            get("distance", 1.5).map_err(bad)?,
+        )
+        .map_err(|e| bad(e.to_string()))?;
+        let file = |k: &str, d: &str| {
+            p.get(k)
+                .map(|v| v.trim())
+                .filter(|v| !v.is_empty())
+                .unwrap_or(d)
+                .to_string()
+        };
+        let take = file("take_action", "TakeWallImage.xml");
+        let picture = file("picture_action", "WallPicture.xml");
+        let task = self.current.as_ref().map_or(0, |r| r.task);
+        let mut ids = Vec::with_capacity(poses.len());
+        for (k, pose) in poses.iter().enumerate() {
+            let id = self.command_id();
+            ids.push(id);
+            let (x, y, z) = pose.centre;
+            out.push(Output::AddOwn {
+                id,
+                task,
+                file: take.clone(),
+                location: [pose.robot.0, pose.robot.1, pose.robot.2],
+                params: vec![
+                    ("segment".into(), segment.to_string()),
+                    ("var_picture".into(), picture.clone()),
+                    (
+                        "var_remote_params".into(),
+                        format!(
+                            "segment={segment}; var_index={k}; var_x={x:.4}; var_y={y:.4}; var_z={z:.4}"
+                        ),
+                    ),
+                    (
+                        "var_remote_location".into(),
+                        format!("{:.4}, {:.4}, {zoom}", pose.pan, pose.tilt),
+                    ),
+                ],
+            });
+        }
+        Ok(Some(Active::Adding {
+            count: ids.len(),
+            ids,
+            refused: None,
+        }))
+    }
+
+    /// Own-pool answers for Actions a uTask added; `false` when `id` is not one of them.
+    fn on_added(
+        &mut self,
+        id: u64,
+        result: &Result<u64, String>,
+        now: f64,
+        out: &mut Vec<Output>,
+    ) -> bool {
+        let Some(r) = self.current.as_mut() else {
+            return false;
+        };
+        let Some(Active::Adding {
+            ids,
+            count,
+            refused,
+        }) = &mut r.active
+        else {
+            return false;
+        };
+        let Some(at) = ids.iter().position(|i| *i == id) else {
+            return false;
+        };
+        ids.remove(at);
+        if let Err(e) = result {
+            refused.get_or_insert_with(|| e.clone());
+        }
+        if !ids.is_empty() {
+            return true;
+        }
+        let outcome = match refused.take() {
+            Some(message) => UTaskOutcome::Failed {
+                message: format!("the pool refused an added Action: {message}"),
+                severity: Severity::Recoverable,
+            },
+            None => {
+                UTaskOutcome::Succeeded(BTreeMap::from([("count".to_string(), count.to_string())]))
+            }
+        };
+        self.complete_active(outcome, now, out);
+        true
+    }
+
+    fn on_pictures(
+        &mut self,
+        id: u64,
+        pictures: Vec<(ImageHeader, Vec<u8>)>,
+        now: f64,
+        out: &mut Vec<Output>,
+    ) {
+        let Some(r) = self.current.as_mut() else {
+            return;
+        };
+        let paused = r.paused;
+        let Some(Active::Stitch { id: want, got, .. }) = &mut r.active else {
+            return;
+        };
+        if *want != id {
+            return;
+        }
+        *got = Some(pictures);
+        if !paused {
+            self.finish_stitch(now, out);
+        }
+    }
+
+    /// Stitches the pictures a `texture_stitch` received and stores the texture.
+    fn finish_stitch(&mut self, now: f64, out: &mut Vec<Output>) {
+        let Some(r) = self.current.as_mut() else {
+            return;
+        };
+        let Some(Active::Stitch {
+            segment,
+            wall,
+            size,
+            got,
+            ..
+        }) = &mut r.active
+        else {
+            return;
+        };
+        let Some(pictures) = got.take() else { return };
+        let (segment, seg, (w, h)) = (*segment, segment_of(wall), *size);
+        if pictures.is_empty() {
+            let outcome = UTaskOutcome::Failed {
+                message: format!("no pictures of wall segment {segment} to stitch"),
+                severity: Severity::Recoverable,
+            };
+            return self.complete_active(outcome, now, out);
+        }
+        let list: Vec<crate::stitch::Picture> = pictures
+            .iter()
+            .map(|(view, pixels)| crate::stitch::Picture { view, pixels })
+            .collect();
+        let t = crate::stitch::stitch(&seg, &list, w, h);
+        let returns = BTreeMap::from([
+            ("pictures".to_string(), pictures.len().to_string()),
+            ("covered".to_string(), format!("{:.4}", t.covered)),
+            ("width".to_string(), t.width.to_string()),
+            ("height".to_string(), t.height.to_string()),
+        ]);
+        out.push(Output::SaveTexture {
+            object: segment,
+            width: t.width,
+            height: t.height,
+            pixels: t.pixels,
+        });
+        self.complete_active(UTaskOutcome::Succeeded(returns), now, out);
     }
 
     fn complete_active(&mut self, outcome: UTaskOutcome, now: f64, out: &mut Vec<Output>) {
@@ -894,8 +1190,14 @@ impl Executor {
                 }
             }
             // An edit cannot be taken back; its answer waits for the continue. A remote Action
-            // goes on in its own pool.
-            Some(Active::Edit { .. } | Active::Remote { .. }) | None => {}
+            // goes on in its own pool; so do added Actions and the world model's pictures.
+            Some(
+                Active::Edit { .. }
+                | Active::Remote { .. }
+                | Active::Adding { .. }
+                | Active::Stitch { .. },
+            )
+            | None => {}
         }
         if let Some(call) = &r.call {
             out.push(Output::Progress {
@@ -929,8 +1231,15 @@ impl Executor {
                     out.push(Output::Ptu(*p));
                 }
             }
-            Some(Active::Edit { .. } | Active::Remote { .. }) | None => {}
+            Some(
+                Active::Edit { .. }
+                | Active::Remote { .. }
+                | Active::Adding { .. }
+                | Active::Stitch { .. },
+            )
+            | None => {}
         }
+        let stitch_ready = matches!(&r.active, Some(Active::Stitch { got: Some(_), .. }));
         let answered = match &mut r.active {
             Some(Active::Edit { done, .. }) => done.take().map(edit_outcome),
             Some(Active::Remote {
@@ -953,6 +1262,9 @@ impl Executor {
         if let Some(outcome) = answered {
             self.complete_active(outcome, now, out);
             return;
+        }
+        if stitch_ready {
+            return self.finish_stitch(now, out);
         }
         self.on_tick(now, out);
     }
@@ -982,7 +1294,15 @@ impl Executor {
                 let id = self.command_id();
                 out.push(Output::RemoveRemote { id, pool, action });
             }
-            Some(Active::Sleep { .. } | Active::Edit { .. } | Active::Remote { .. }) | None => {}
+            // Actions already added stay in the pool, in the Task (its own removal takes them).
+            Some(
+                Active::Sleep { .. }
+                | Active::Edit { .. }
+                | Active::Remote { .. }
+                | Active::Adding { .. }
+                | Active::Stitch { .. },
+            )
+            | None => {}
         }
         let Some(r) = &mut self.current else { return };
         if let Some(call) = r.call.take() {
@@ -996,6 +1316,43 @@ impl Executor {
         let step = r.interp.abort();
         self.follow(step, now, out);
     }
+}
+
+/// Largest stitched texture [bytes]: what the world model's texture channel carries unsplit.
+const MAX_TEXTURE: usize = 320 * 240 * 3;
+
+/// The wall as the image-pose and stitching code takes it.
+fn segment_of(w: &WallGeometry) -> crate::texture::WallSegment {
+    crate::texture::WallSegment {
+        start: (w.from[0], w.from[1]),
+        end: (w.to[0], w.to[1]),
+        bottom: w.bottom,
+        height: w.height,
+    }
+}
+
+/// Three numbers "a, b, c" (a location).
+fn triple(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("location `{s}` is not three numbers \"a, b, c\""))?;
+    <[f64; 3]>::try_from(v).map_err(|_| format!("location `{s}` is not three numbers \"a, b, c\""))
+}
+
+/// Parameter overrides "name=value; name=value" for a remote Action.
+fn pairs(s: &str) -> Result<Vec<(String, String)>, String> {
+    s.split(';')
+        .map(str::trim)
+        .filter(|kv| !kv.is_empty())
+        .map(|kv| {
+            kv.split_once('=')
+                .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+                .filter(|(k, _)| !k.is_empty())
+                .ok_or_else(|| format!("`{kv}` in params is not name=value"))
+        })
+        .collect()
 }
 
 /// How a monitored remote Action that left its pool ended for the uTask waiting on it.

@@ -7,8 +7,9 @@
 //! columns are the locations L1…LN in front of the wall, in order along it; at each, M pictures are
 //! taken from the bottom up. The illustrated case is four locations of three pictures, 12 in all.
 
-/// A wall segment: its base line on the floor from `start` to `end`, its bottom and height. The
-/// robot stands on the left of start → end (looking from start to end).
+/// A wall segment: its base line on the floor from `start` to `end`, its bottom and height.
+/// `start` → `end` runs left to right as seen from where the robot stands (the robot is on the
+/// right of start → end), as world files and `wall_segment` objects give them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WallSegment {
     pub start: (f64, f64),
@@ -101,8 +102,8 @@ pub fn image_poses(
         return Err(TextureError::Degenerate);
     }
     let (ux, uy) = (dx / w, dy / w);
-    // The left normal points to where the robot stands.
-    let (nx, ny) = (-uy, ux);
+    // The right normal points to where the robot stands.
+    let (nx, ny) = (uy, -ux);
     let img_w = 2.0 * distance * (camera.hfov / 2.0).tan();
     let img_h = 2.0 * distance * (camera.vfov / 2.0).tan();
     let columns = centres(w, img_w, overlap_i);
@@ -159,8 +160,8 @@ mod tests {
         // Bottom up at each location, the robot 1.5 m in front of the wall facing it.
         for p in &poses[..3] {
             assert!(
-                (p.robot.1 - 1.5).abs() < 1e-9
-                    && (p.robot.2 + std::f64::consts::FRAC_PI_2).abs() < 1e-9
+                (p.robot.1 + 1.5).abs() < 1e-9
+                    && (p.robot.2 - std::f64::consts::FRAC_PI_2).abs() < 1e-9
             );
         }
         assert!(poses[0].centre.2 < poses[1].centre.2 && poses[1].centre.2 < poses[2].centre.2);
@@ -254,12 +255,12 @@ mod tests {
             if h > img_h {
                 covers(&rows, h, img_h, j).map_err(TestCaseError::fail)?;
             }
-            // Every robot pose is d from the wall line, on its left.
+            // Every robot pose is d from the wall line, on its right.
             for p in &poses {
                 let (ux, uy) = ((seg.end.0 - seg.start.0) / w, (seg.end.1 - seg.start.1) / w);
                 let (rx, ry) = (p.robot.0 - seg.start.0, p.robot.1 - seg.start.1);
                 let cross = ux * ry - uy * rx;
-                prop_assert!((cross - d).abs() < 1e-6, "robot {} from the wall, not {}", cross, d);
+                prop_assert!((cross + d).abs() < 1e-6, "robot {} from the wall, not {}", -cross, d);
             }
         }
     }

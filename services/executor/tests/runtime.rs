@@ -101,6 +101,7 @@ fn run(e: &mut Executor, a: Action, now: f64) -> Vec<Output> {
             action: Box::new(a),
             params: vec![],
             object: Some(42),
+            task: 7,
         },
         now,
     )
@@ -385,7 +386,9 @@ fn take_picture_waits_for_the_ptu_and_stores_the_texture_of_the_actions_object()
     let out = reached(&mut e, id, 1.0);
     assert!(out.contains(&Output::StoreTexture {
         picture: id,
-        object: 42
+        object: 42,
+        face: ipc_types::world::FACE_FRONT,
+        index: 0,
     }));
     assert!(
         matches!(result(&out), Some(RunEnd::Succeeded(_))),
@@ -635,6 +638,7 @@ fn remote_sent(out: &[Output]) -> u64 {
                 pool,
                 file,
                 object,
+                ..
             } => {
                 assert_eq!(
                     (pool.as_str(), file.as_str(), *object),
@@ -764,5 +768,316 @@ fn a_remote_action_removed_before_it_ran_fails_and_aborting_removes_it() {
     let out = run(&mut own, action(send_remote("monitored"), None), 0.0);
     assert!(
         matches!(result(&out), Some(RunEnd::Failed { message, .. }) if message.contains("another pool"))
+    );
+}
+
+/// The office's `E-north` segment as the world model seeds it: 3 m × 1.2 m, 0.6 m up.
+fn wall_world() -> Vec<ipc_types::world::WmObject> {
+    let mut seg = ipc_types::world::WallGeometry {
+        from: [8.5, 12.0],
+        to: [11.5, 12.0],
+        bottom: 0.6,
+        height: 1.2,
+    }
+    .to_object("E-north");
+    seg.id = 20;
+    let mut v = world();
+    v.push(seg);
+    v
+}
+
+fn image_poses_node() -> UTaskNode {
+    node(
+        1,
+        "texture_image_poses",
+        &[
+            ("segment", ParamType::Integer, "20"),
+            ("distance", ParamType::Double, "1.5"),
+        ],
+    )
+}
+
+#[test]
+fn image_poses_add_a_picture_action_per_pose_to_the_own_task_and_wait_for_the_pool() {
+    let mut e = Executor::new(registry()).with_pool("base");
+    e.set_world(&wall_world());
+    let out = run(&mut e, action(image_poses_node(), None), 0.0);
+    type Added = (u64, [f64; 3], Vec<(String, String)>);
+    let added: Vec<Added> = out
+        .iter()
+        .filter_map(|o| match o {
+            Output::AddOwn {
+                id,
+                task,
+                file,
+                location,
+                params,
+            } => {
+                assert_eq!((*task, file.as_str()), (7, "TakeWallImage.xml"));
+                Some((*id, *location, params.clone()))
+            }
+            _ => None,
+        })
+        .collect();
+    // 3 m wide at 1.5 m with a 48.8° camera: three locations of two pictures (1.2 m high).
+    assert_eq!(added.len(), 6, "{out:?}");
+    for (_, at, params) in &added {
+        // In the room, 1.5 m in front of the wall, facing it (+y).
+        assert!((at[1] - 10.5).abs() < 1e-9 && (at[2] - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+        assert!((8.5..=11.5).contains(&at[0]), "{at:?}");
+        let remote = &params
+            .iter()
+            .find(|(k, _)| k == "var_remote_params")
+            .expect("remote")
+            .1;
+        assert!(remote.starts_with("segment=20; var_index="), "{remote}");
+    }
+    assert!(result(&out).is_none(), "waits until the pool took them");
+    let mut last = Vec::new();
+    for (id, _, _) in &added {
+        last = e.step(
+            Event::PoolReply {
+                id: *id,
+                result: Ok(100 + id),
+            },
+            0.1,
+        );
+    }
+    assert!(
+        matches!(result(&last), Some(RunEnd::Succeeded(_))),
+        "{last:?}"
+    );
+}
+
+#[test]
+fn image_poses_of_an_object_that_is_no_wall_segment_fail_recoverably() {
+    let mut e = Executor::new(registry()).with_pool("base");
+    e.set_world(&wall_world());
+    let a = action(
+        node(
+            1,
+            "texture_image_poses",
+            &[("segment", ParamType::Integer, "42")],
+        ),
+        None,
+    );
+    let out = run(&mut e, a, 0.0);
+    match result(&out) {
+        Some(RunEnd::Failed { message, severity }) => {
+            assert!(message.contains("no wall segment"), "{message}");
+            assert_eq!(*severity, executor::interp::Severity::Recoverable);
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn a_refused_picture_action_fails_the_image_poses() {
+    let mut e = Executor::new(registry()).with_pool("base");
+    e.set_world(&wall_world());
+    let out = run(&mut e, action(image_poses_node(), None), 0.0);
+    let ids: Vec<u64> = out
+        .iter()
+        .filter_map(|o| match o {
+            Output::AddOwn { id, .. } => Some(*id),
+            _ => None,
+        })
+        .collect();
+    let mut last = e.step(
+        Event::PoolReply {
+            id: ids[0],
+            result: Err("no such file".into()),
+        },
+        0.1,
+    );
+    for id in &ids[1..] {
+        last = e.step(
+            Event::PoolReply {
+                id: *id,
+                result: Ok(1),
+            },
+            0.1,
+        );
+    }
+    assert!(
+        matches!(result(&last), Some(RunEnd::Failed { message, .. }) if message.contains("no such file")),
+        "{last:?}"
+    );
+}
+
+#[test]
+fn a_wall_picture_is_kept_for_stitching_at_its_index() {
+    let mut e = Executor::new(registry());
+    let out = one(
+        &mut e,
+        "take_picture",
+        &[
+            ("segment", ParamType::Integer, "20"),
+            ("index", ParamType::Integer, "3"),
+        ],
+    );
+    let id = out
+        .iter()
+        .find_map(|o| match o {
+            Output::Ptu(PtuRequest::Picture { id }) => Some(*id),
+            _ => None,
+        })
+        .expect("a picture asked");
+    let out = reached(&mut e, id, 1.0);
+    assert!(
+        out.contains(&Output::StoreTexture {
+            picture: id,
+            object: 20,
+            face: ipc_types::world::FACE_PICTURE,
+            index: 3,
+        }),
+        "{out:?}"
+    );
+}
+
+#[test]
+fn a_remote_action_carries_its_location_and_parameter_values() {
+    let mut e = Executor::new(registry()).with_pool("base");
+    let a = action(
+        node(
+            1,
+            "send_remote_action",
+            &[
+                ("pool", ParamType::String, "ptu"),
+                ("filename", ParamType::String, "WallPicture.xml"),
+                ("location", ParamType::String, "0, -0.25, 1"),
+                ("params", ParamType::String, "segment=20; var_index=2"),
+            ],
+        ),
+        None,
+    );
+    let out = run(&mut e, a, 0.0);
+    let sent = out.iter().find_map(|o| match o {
+        Output::AddRemote {
+            location, params, ..
+        } => Some((*location, params.clone())),
+        _ => None,
+    });
+    assert_eq!(
+        sent,
+        Some((
+            Some([0.0, -0.25, 1.0]),
+            vec![
+                ("segment".into(), "20".into()),
+                ("var_index".into(), "2".into())
+            ]
+        ))
+    );
+    let bad = action(
+        node(
+            1,
+            "send_remote_action",
+            &[
+                ("pool", ParamType::String, "ptu"),
+                ("filename", ParamType::String, "WallPicture.xml"),
+                ("location", ParamType::String, "left"),
+            ],
+        ),
+        None,
+    );
+    let out = run(&mut Executor::new(registry()).with_pool("base"), bad, 0.0);
+    assert!(
+        matches!(result(&out), Some(RunEnd::Failed { message, .. }) if message.contains("three numbers")),
+        "{out:?}"
+    );
+}
+
+fn stitch_node() -> UTaskNode {
+    node(
+        1,
+        "texture_stitch",
+        &[
+            ("segment", ParamType::Integer, "20"),
+            ("px_per_m", ParamType::Double, "50"),
+        ],
+    )
+}
+
+fn fetch_id(out: &[Output]) -> u64 {
+    out.iter()
+        .find_map(|o| match o {
+            Output::FetchPictures { id, object: 20 } => Some(*id),
+            _ => None,
+        })
+        .expect("pictures asked of the world model")
+}
+
+#[test]
+fn stitching_asks_for_the_pictures_and_stores_a_texture_of_the_segments_size() {
+    let mut e = Executor::new(registry()).with_pool("base");
+    e.set_world(&wall_world());
+    let out = run(&mut e, action(stitch_node(), None), 0.0);
+    let id = fetch_id(&out);
+    // A pause while the world model answers: the pictures wait for the continue.
+    e.step(Event::Pause { run: 1 }, 0.1);
+    // One picture straight at the segment's middle from 1.5 m.
+    let view = ipc_types::ptu::ImageHeader {
+        robot_pose: ipc_types::Pose2 {
+            x: 10.0,
+            y: 10.5,
+            theta: std::f64::consts::FRAC_PI_2,
+        },
+        tilt: (1.2f64 - 1.15).atan2(1.5),
+        hfov: 48.8f64.to_radians(),
+        camera_height: 1.15,
+        width: 32,
+        height: 24,
+        ..Default::default()
+    };
+    let out = e.step(
+        Event::Pictures {
+            id,
+            pictures: vec![(view, vec![200; 32 * 24 * 3])],
+        },
+        0.2,
+    );
+    assert!(
+        !out.iter().any(|o| matches!(o, Output::SaveTexture { .. })),
+        "{out:?}"
+    );
+    let out = e.step(Event::Continue { run: 1 }, 0.3);
+    let saved = out.iter().find_map(|o| match o {
+        Output::SaveTexture {
+            object,
+            width,
+            height,
+            pixels,
+        } => Some((*object, *width, *height, pixels.clone())),
+        _ => None,
+    });
+    let (object, w, h, px) = saved.expect("a texture stored");
+    assert_eq!((object, w, h), (20, 150, 60));
+    // The middle of the segment was seen (the picture's colour), its ends were not (grey).
+    let at = |c: u32, r: u32| px[((r * w + c) * 3) as usize];
+    assert_eq!(at(75, 30), 200);
+    assert_eq!(at(0, 30), 128);
+    assert!(
+        matches!(result(&out), Some(RunEnd::Succeeded(_))),
+        "{out:?}"
+    );
+}
+
+#[test]
+fn stitching_without_pictures_fails_and_stores_nothing() {
+    let mut e = Executor::new(registry()).with_pool("base");
+    e.set_world(&wall_world());
+    let out = run(&mut e, action(stitch_node(), None), 0.0);
+    let id = fetch_id(&out);
+    let out = e.step(
+        Event::Pictures {
+            id,
+            pictures: vec![],
+        },
+        0.2,
+    );
+    assert!(!out.iter().any(|o| matches!(o, Output::SaveTexture { .. })));
+    assert!(
+        matches!(result(&out), Some(RunEnd::Failed { message, .. }) if message.contains("no pictures")),
+        "{out:?}"
     );
 }
