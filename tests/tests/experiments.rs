@@ -74,3 +74,51 @@ fn experiment_1_pose_reservation_on_mary_the_omni_directional_base() {
     assert_eq!(summary["passed"], true);
     assert_eq!(summary["visits"].as_array().map(Vec::len), Some(5));
 }
+
+/// Experiment 4 (§7.2.2): the "texture wall segment" Task computes the image poses (Fig. 7.13),
+/// the base pool drives to each, the PTU pool takes each picture, the stitch Action makes the
+/// texture, and it matches what the simulator painted on the wall.
+#[test]
+fn experiment_4_texture_mapping_a_wall_segment_matches_the_simulators_ground_truth() {
+    let out = tempfile::tempdir().expect("tmp");
+    let dir = out.path().to_str().expect("utf-8").to_string();
+    let (passed, stdout, stderr) = ok_run(&[
+        "experiment",
+        "texture-segment",
+        "--segment",
+        "E-north",
+        "--out",
+        &dir,
+    ]);
+    assert!(passed, "{stdout}{stderr}");
+    let run_dir = out.path().join("texture-segment-seed1");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(run_dir.join("summary.json")).expect("summary.json"),
+    )
+    .expect("JSON");
+    let t = &summary["texture"];
+    // 3 m × 1.2 m from 1.5 m: three locations, two pictures at each.
+    assert_eq!(t["pictures"], 6, "{summary}");
+    assert_eq!(
+        (t["width"].as_u64(), t["height"].as_u64()),
+        (Some(300), Some(120))
+    );
+    assert!(
+        t["within_24"].as_f64().expect("a share") >= 0.8,
+        "{summary}"
+    );
+    assert!(t["unseen"].as_f64().expect("a share") < 0.02, "{summary}");
+    assert_eq!(summary["wall_contacts"], 0);
+    // The texture is in the X3D snapshot, on the segment.
+    let x3d = std::fs::read_to_string(run_dir.join("world.x3d")).expect("world.x3d");
+    let segment = x3d
+        .split("<Transform DEF=")
+        .find(|part| part.contains("\"E-north\""))
+        .expect("the segment in the scene");
+    assert!(segment.contains("<ImageTexture"), "{segment}");
+    for f in ["texture.png", "truth.png", "timeline.svg"] {
+        assert!(run_dir.join(f).is_file(), "{f}");
+    }
+    let svg = std::fs::read_to_string(run_dir.join("timeline.svg")).expect("timeline.svg");
+    assert!(svg.contains("ptu pool"), "both pools on the timeline");
+}

@@ -8,6 +8,13 @@
 //!   places as its location and no aPlan, added by hand to the base pool (σ 0.15 m, 0.1 rad); the pool picks by cost,
 //!   the reservation is the drive. Passes when every Action ran, the robot ended each at its place
 //!   and touched no wall.
+//! - `texture-segment` (no. 4, §7.2.2, Figs. 7.12–7.13): the "texture wall segment" Task for one
+//!   of the world's segments (`--segment`, the world model has them from the world file). Its first
+//!   Action computes the image poses and adds a base Action per picture; each drives there and
+//!   sends a picture Action to the PTU pool; the stitch Action projects the pictures back onto the
+//!   wall. Passes when the segment got a texture that matches the simulator's (80 % of texels
+//!   within 24 of 255 on every channel) and no wall was touched. Artefacts add `texture.png`,
+//!   `truth.png` and `world.x3d`.
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -16,6 +23,7 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, anyhow, bail};
+use iceoryx2_bb_container::vector::Vector;
 use ipc_types::base::BaseState;
 use ipc_types::channel::Receiver;
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolStatus};
@@ -28,8 +36,19 @@ use crate::timeline::{self, Record};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Name {
-    /// Experiment 3: Random goto Actions time-share the base pose (§7.2.1).
+    /// Experiments 1 and 3: Random goto Actions time-share the base pose (§7.2.1).
     PoseReservation,
+    /// Experiment 4: texture map a wall segment with the base and the PTU (§7.2.2).
+    TextureSegment,
+}
+
+impl Name {
+    pub fn slug(self) -> &'static str {
+        match self {
+            Name::PoseReservation => "pose-reservation",
+            Name::TextureSegment => "texture-segment",
+        }
+    }
 }
 
 #[derive(Debug, clap::Args)]
@@ -47,6 +66,9 @@ pub struct Args {
     /// How many Random goto Actions to add.
     #[arg(long, default_value_t = 10)]
     pub actions: usize,
+    /// The wall segment to texture (texture-segment).
+    #[arg(long, default_value = "E-north")]
+    pub segment: String,
     /// Where the run's artefacts go (a directory per run inside).
     #[arg(long, default_value = "target/experiments")]
     pub out: PathBuf,
@@ -81,13 +103,45 @@ pub struct Summary {
     pub experiment: String,
     pub seed: u64,
     pub time_scale: f64,
+    /// One line on how it went.
+    pub headline: String,
     pub visits: Vec<Visit>,
+    pub texture: Option<TextureReport>,
     pub wall_contacts: u32,
     pub other_contacts: u32,
     pub robot_time_s: f64,
     pub wall_time_s: f64,
     pub passed: bool,
     pub problems: Vec<String>,
+}
+
+impl Summary {
+    /// A run's summary from what every experiment checks: a wall touched is a problem.
+    fn new(
+        a: &Args,
+        headline: String,
+        truth: &SimTruth,
+        wall_time_s: f64,
+        mut problems: Vec<String>,
+    ) -> Self {
+        if truth.wall_contacts > 0 {
+            problems.push(format!("{} wall contact(s)", truth.wall_contacts));
+        }
+        Self {
+            experiment: a.name.slug().into(),
+            seed: a.seed,
+            time_scale: a.time_scale,
+            headline,
+            visits: Vec::new(),
+            texture: None,
+            wall_contacts: truth.wall_contacts,
+            other_contacts: truth.other_contacts,
+            robot_time_s: truth.stamp.as_secs_f64(),
+            wall_time_s,
+            passed: problems.is_empty(),
+            problems,
+        }
+    }
 }
 
 /// The launched graph; stopped (SIGTERM, then SIGKILL after 15 s) when dropped.
@@ -128,27 +182,94 @@ fn sibling(program: &str) -> anyhow::Result<PathBuf> {
     Ok(path)
 }
 
-pub fn run(a: &Args) -> anyhow::Result<bool> {
-    let text = std::fs::read_to_string(&a.config)
-        .with_context(|| format!("reading {}", a.config.display()))?;
-    let config: Config =
-        toml::from_str(&text).map_err(|e| anyhow!("{}: {e}", a.config.display()))?;
-    let world_path = config
-        .world
-        .clone()
-        .ok_or_else(|| anyhow!("{} names no world file", a.config.display()))?;
-    let world = sim::world::World::load(&world_path)?;
-    if world.places.is_empty() {
-        bail!("{} has no named places", world_path.display());
+/// The launched graph of one run, and where its artefacts go.
+struct Graph {
+    launched: Launched,
+    robot: Robot,
+    root: PathBuf,
+    log_path: PathBuf,
+    started: Instant,
+}
+
+impl Graph {
+    /// Stops the graph and removes its domain directory. Our node goes first: left until after
+    /// the launcher removed the services, it would find them gone and warn of corruption.
+    fn stop(self) {
+        let Graph {
+            launched,
+            robot,
+            root,
+            ..
+        } = self;
+        drop(robot);
+        drop(launched);
+        let _ = std::fs::remove_dir_all(&root);
     }
-    let slug = match a.name {
-        Name::PoseReservation => "pose-reservation",
-    };
-    let dir = a.out.join(format!("{slug}-seed{}", a.seed));
-    if dir.exists() {
-        std::fs::remove_dir_all(&dir).with_context(|| format!("clearing {}", dir.display()))?;
+}
+
+/// Follows the pools' status streams and the simulator's ground truth, recording the timeline.
+struct Follow {
+    status: Vec<(Resource, Receiver<PoolStatus>)>,
+    truth: Receiver<SimTruth>,
+    records: Vec<Record>,
+    last_truth: SimTruth,
+}
+
+impl Follow {
+    fn open(robot: &Robot) -> anyhow::Result<Self> {
+        let status = Resource::ALL
+            .into_iter()
+            .map(|r| Ok((r, Receiver::open(&robot.node, &robot.names.pool_status(r))?)))
+            .collect::<anyhow::Result<_>>()?;
+        Ok(Self {
+            status,
+            truth: Receiver::open(&robot.node, &robot.names.truth())?,
+            records: Vec::new(),
+            last_truth: SimTruth::default(),
+        })
     }
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+
+    /// Waits up to `timeout` for a change of the base pool's status, then takes every pool's
+    /// statuses that came; returns them in order, each with its pool.
+    fn step(&mut self, timeout: Duration) -> anyhow::Result<Vec<(Resource, PoolStatus)>> {
+        let mut seen = Vec::new();
+        self.status[0].1.wait_until(timeout, |s| {
+            seen.push((Resource::Base, *s));
+            true
+        })?;
+        for (r, rx) in &self.status[1..] {
+            rx.drain(|s| seen.push((*r, *s)))?;
+        }
+        self.status[0]
+            .1
+            .drain(|s| seen.push((Resource::Base, *s)))?;
+        self.truth.drain(|t| self.last_truth = *t)?;
+        let now = self.now();
+        for (r, s) in &seen {
+            self.records.push(Record {
+                t: now,
+                pool: r.as_str().into(),
+                action: s.running_action,
+                name: s.running_name.as_str().to_string(),
+                stage: format!("{:?}", s.stage),
+                actions: s.actions,
+            });
+        }
+        Ok(seen)
+    }
+
+    fn now(&self) -> f64 {
+        self.last_truth.stamp.as_secs_f64()
+    }
+
+    /// The timeline and the last ground truth; the ports close here (before the graph stops).
+    fn finish(self) -> (Vec<Record>, SimTruth) {
+        (self.records, self.last_truth)
+    }
+}
+
+/// Launches the robot of `a.config` in a domain of its own and waits until it is up.
+fn launch(a: &Args, config: &Config, dir: &Path, world: &str) -> anyhow::Result<Graph> {
     let started = Instant::now();
     let tag = format!("{}_{}", std::process::id(), a.seed);
     let root = PathBuf::from(format!("/tmp/actionpool/experiment-{tag}"));
@@ -158,10 +279,12 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
         std::fs::remove_dir_all(&root).with_context(|| format!("clearing {}", root.display()))?;
     }
     eprintln!(
-        "experiment {slug}: robot `{}` in `{}`, ×{} real time, seed {}",
-        config.robot, world.name, a.time_scale, a.seed
+        "experiment {}: robot `{}` in `{world}`, ×{} real time, seed {}",
+        a.name.slug(),
+        config.robot,
+        a.time_scale,
+        a.seed
     );
-
     let mut child = Command::new(sibling("ap-launch")?)
         .arg(&a.config)
         .args(["--set", &format!("time_scale={}", a.time_scale)])
@@ -188,26 +311,93 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
     up_rx
         .recv_timeout(Duration::from_secs(60))
         .map_err(|_| anyhow!("the launcher did not come up; see {}", log_path.display()))?;
-
     let robot = Robot::connect(&RobotArgs {
         robot: config.robot.clone(),
         domain: prefix,
         domain_root: root.clone(),
     })?;
-    let status: Receiver<PoolStatus> =
-        Receiver::open(&robot.node, &robot.names.pool_status(Resource::Base))?;
-    let base: Receiver<BaseState> = Receiver::open(&robot.node, &robot.names.base_state())?;
-    let truth: Receiver<SimTruth> = Receiver::open(&robot.node, &robot.names.truth())?;
+    let graph = Graph {
+        launched,
+        robot,
+        root,
+        log_path,
+        started,
+    };
     let up = Duration::from_secs(60);
+    let base: Receiver<BaseState> =
+        Receiver::open(&graph.robot.node, &graph.robot.names.base_state())?;
     if !base.wait_until(up, |s| s.armed)? {
         bail!(
             "base-control did not come up armed; see {}",
-            log_path.display()
+            graph.log_path.display()
         );
     }
-    if !status.wait_until(up, |_| true)? {
-        bail!("the base pool did not come up; see {}", log_path.display());
+    for r in Resource::ALL {
+        let status: Receiver<PoolStatus> =
+            Receiver::open(&graph.robot.node, &graph.robot.names.pool_status(r))?;
+        if !status.wait_until(up, |_| true)? {
+            bail!(
+                "the {} pool did not come up; see {}",
+                r.as_str(),
+                graph.log_path.display()
+            );
+        }
     }
+    Ok(graph)
+}
+
+pub fn run(a: &Args) -> anyhow::Result<bool> {
+    let text = std::fs::read_to_string(&a.config)
+        .with_context(|| format!("reading {}", a.config.display()))?;
+    let config: Config =
+        toml::from_str(&text).map_err(|e| anyhow!("{}: {e}", a.config.display()))?;
+    let world_path = config
+        .world
+        .clone()
+        .ok_or_else(|| anyhow!("{} names no world file", a.config.display()))?;
+    let world = sim::world::World::load(&world_path)?;
+    let slug = a.name.slug();
+    let dir = a.out.join(format!("{slug}-seed{}", a.seed));
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir).with_context(|| format!("clearing {}", dir.display()))?;
+    }
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let summary = match a.name {
+        Name::PoseReservation => pose_reservation(a, &config, &world, &dir)?,
+        Name::TextureSegment => texture_segment(a, &config, &world, &dir)?,
+    };
+    if summary.passed {
+        eprintln!("experiment {slug}: PASSED — {}", summary.headline);
+    } else {
+        eprintln!("experiment {slug}: FAILED");
+        for p in &summary.problems {
+            eprintln!("  {p}");
+        }
+    }
+    println!("artefacts in {}:", dir.display());
+    let mut files: Vec<String> = std::fs::read_dir(&dir)?
+        .filter_map(|e| e.ok().map(|e| e.path().display().to_string()))
+        .collect();
+    files.sort();
+    for f in files {
+        println!("  {f}");
+    }
+    Ok(summary.passed)
+}
+
+/// Experiment 3 (or 1 on MARY): Random goto Actions time-share the base pose (§7.2.1).
+fn pose_reservation(
+    a: &Args,
+    config: &Config,
+    world: &sim::world::World,
+    dir: &Path,
+) -> anyhow::Result<Summary> {
+    if world.places.is_empty() {
+        bail!("world `{}` has no named places", world.name);
+    }
+    let graph = launch(a, config, dir, &world.name)?;
+    let robot = &graph.robot;
+    let mut follow = Follow::open(robot)?;
 
     // "Random goto": each Action's location is one of the free places, chosen at random.
     let mut rng = sim::rng::Rng::new(a.seed);
@@ -215,7 +405,7 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
     for _ in 0..a.actions {
         let place = &world.places[rng.below(world.places.len())];
         let reply = crate::command::send(
-            &robot,
+            robot,
             Resource::Base,
             PoolCommand {
                 kind: PoolCommandKind::AddAction,
@@ -246,32 +436,16 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
         });
     }
 
-    let mut records: Vec<Record> = Vec::new();
-    let mut last_truth = SimTruth::default();
     let mut running = 0u64;
-    let deadline = started + Duration::from_secs_f64(a.timeout);
+    let deadline = graph.started + Duration::from_secs_f64(a.timeout);
     let done = |v: &[Visit]| v.iter().all(|v| v.ended_s.is_some());
     while !done(&visits) && Instant::now() < deadline {
-        let mut seen = None;
-        status.wait_until(Duration::from_millis(500), |s| {
-            seen = Some(*s);
-            true
-        })?;
-        truth.drain(|t| last_truth = *t)?;
-        let now = last_truth.stamp.as_secs_f64();
-        if let Some(s) = seen {
-            records.push(Record {
-                t: now,
-                pool: "base".into(),
-                action: s.running_action,
-                name: s.running_name.as_str().to_string(),
-                stage: format!("{:?}", s.stage),
-                actions: s.actions,
-            });
-            if s.running_action == running {
+        for (pool, s) in follow.step(Duration::from_millis(500))? {
+            if pool != Resource::Base || s.running_action == running {
                 continue;
             }
-            let r = last_truth.robot;
+            let now = follow.now();
+            let r = follow.last_truth.robot;
             if let Some(v) = visits.iter_mut().find(|v| v.action == running) {
                 let off = (r.x - v.target[0]).hypot(r.y - v.target[1]);
                 v.ended_s = Some(now);
@@ -295,11 +469,14 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
             }
         }
     }
-    truth.drain(|t| last_truth = *t)?;
-    drop(launched);
-    // Our ports and node go before the domain's directory does.
-    drop((status, base, truth, robot));
-    let _ = std::fs::remove_dir_all(&root);
+    follow.step(Duration::ZERO)?;
+    let objects = crate::world::snapshot(robot).unwrap_or_default();
+    let store = world_model::store::Store::open(&graph.root.join("world.db")).ok();
+    crate::world::write_x3d(&objects, store.as_ref(), &dir.join("world.x3d"))?;
+    drop(store);
+    let wall_time = graph.started.elapsed().as_secs_f64();
+    let (records, truth) = follow.finish();
+    graph.stop();
 
     let mut problems = Vec::new();
     for v in &visits {
@@ -312,40 +489,217 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
             Some(_) => {}
         }
     }
-    if last_truth.wall_contacts > 0 {
-        problems.push(format!("{} wall contact(s)", last_truth.wall_contacts));
-    }
+    let headline = format!(
+        "{} Actions at their places, no wall touched, {:.0} s robot time in {wall_time:.0} s",
+        visits.len(),
+        truth.stamp.as_secs_f64()
+    );
     let summary = Summary {
-        experiment: slug.into(),
-        seed: a.seed,
-        time_scale: a.time_scale,
         visits,
-        wall_contacts: last_truth.wall_contacts,
-        other_contacts: last_truth.other_contacts,
-        robot_time_s: last_truth.stamp.as_secs_f64(),
-        wall_time_s: started.elapsed().as_secs_f64(),
-        passed: problems.is_empty(),
-        problems,
+        ..Summary::new(a, headline, &truth, wall_time, problems)
     };
-    write_artefacts(&dir, &summary, &records, slug)?;
-    if summary.passed {
-        eprintln!(
-            "experiment {slug}: PASSED — {} Actions at their places, no wall touched, {:.0} s robot time in {:.0} s",
-            summary.visits.len(),
-            summary.robot_time_s,
-            summary.wall_time_s
-        );
-    } else {
-        eprintln!("experiment {slug}: FAILED");
-        for p in &summary.problems {
-            eprintln!("  {p}");
+    write_artefacts(dir, &summary, &records, a.name.slug())?;
+    Ok(summary)
+}
+
+/// How the stitched texture of a segment compares with the simulator's ground truth.
+#[derive(Debug, Clone, Serialize)]
+pub struct TextureReport {
+    pub segment: String,
+    pub object: u64,
+    pub width: u32,
+    pub height: u32,
+    /// Pictures taken and Actions that took them.
+    pub pictures: usize,
+    /// Mean absolute difference per channel (0–255), and the share of texels within 24 of it.
+    pub mean_abs_error: f64,
+    pub within_24: f64,
+    /// Share of texels no picture saw (mid grey).
+    pub unseen: f64,
+    /// Robot time the Task was added and the texture stored [s].
+    pub added_s: f64,
+    pub textured_s: Option<f64>,
+}
+
+/// Experiment 4 (§7.2.2, Figs. 7.12–7.13): texture map one wall segment with the base and the PTU.
+fn texture_segment(
+    a: &Args,
+    config: &Config,
+    world: &sim::world::World,
+    dir: &Path,
+) -> anyhow::Result<Summary> {
+    let seg = world.segment(&a.segment).ok_or_else(|| {
+        anyhow!(
+            "world `{}` has no segment `{}` (it has: {})",
+            world.name,
+            a.segment,
+            world
+                .segments
+                .iter()
+                .map(|s| s.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    })?;
+    let graph = launch(a, config, dir, &world.name)?;
+    let robot = &graph.robot;
+    let mut follow = Follow::open(robot)?;
+    let find = |objects: &[ipc_types::world::WmObject]| {
+        objects
+            .iter()
+            .find(|o| {
+                o.kind.as_str() == ipc_types::world::WALL_SEGMENT && o.name.as_str() == seg.name
+            })
+            .copied()
+    };
+    let objects = crate::world::snapshot(robot)?;
+    let object = find(&objects)
+        .ok_or_else(|| anyhow!("the world model has no wall segment `{}`", seg.name))?;
+    let mut cmd = PoolCommand {
+        kind: PoolCommandKind::AddTask,
+        file: "TextureWallSegment.xml".into(),
+        instances: 1,
+        ..Default::default()
+    };
+    let _ = cmd.targets.push(ipc_types::pool::TargetArg {
+        name: ipc_types::Name::new("segment"),
+        object: object.id,
+    });
+    let reply = crate::command::send(robot, Resource::Base, cmd)?;
+    if reply.status != ipc_types::ReplyStatus::Ok {
+        bail!("the pool refused the Task: {}", reply.message.as_str());
+    }
+    follow.step(Duration::ZERO)?;
+    let added_s = follow.now();
+    eprintln!(
+        "  [{added_s:7.1} s] Task \"texture wall segment\" added for `{}` (object {})",
+        seg.name, object.id
+    );
+    let snapshots: ipc_types::channel::SliceReceiver<
+        ipc_types::world::WmSnapshotHeader,
+        ipc_types::world::WmObject,
+    > = ipc_types::channel::SliceReceiver::open(&robot.node, &robot.names.wm_snapshot())?;
+    let deadline = graph.started + Duration::from_secs_f64(a.timeout);
+    let mut textured: Option<(f64, u64)> = None;
+    let mut pictures = 0usize;
+    let mut running = [0u64; 2];
+    while textured.is_none() && Instant::now() < deadline {
+        for (pool, s) in follow.step(Duration::from_millis(500))? {
+            let k = pool as usize;
+            if s.running_action != running[k] {
+                running[k] = s.running_action;
+                if s.running_action != 0 {
+                    if pool == Resource::Ptu {
+                        pictures += 1;
+                    }
+                    eprintln!(
+                        "  [{:7.1} s] {} pool runs {} \"{}\" ({} Actions in it)",
+                        follow.now(),
+                        pool.as_str(),
+                        s.running_action,
+                        s.running_name.as_str(),
+                        s.actions
+                    );
+                }
+            }
+        }
+        snapshots.drain(|_, objects| {
+            if let Some(o) = find(objects).filter(|o| o.texture_front != 0) {
+                textured = Some((follow.now(), o.texture_front));
+            }
+        })?;
+    }
+    follow.step(Duration::ZERO)?;
+    let mut problems = Vec::new();
+    let store = world_model::store::Store::open(&graph.root.join("world.db"))?;
+    let mut report = TextureReport {
+        segment: seg.name.clone(),
+        object: object.id,
+        width: 0,
+        height: 0,
+        pictures,
+        mean_abs_error: f64::NAN,
+        within_24: 0.0,
+        unseen: 1.0,
+        added_s,
+        textured_s: textured.map(|t| t.0),
+    };
+    match textured {
+        None => problems.push(format!(
+            "`{}` got no texture within {:.0} s",
+            seg.name, a.timeout
+        )),
+        Some((t, id)) => {
+            let tex = store
+                .texture(id)?
+                .ok_or_else(|| anyhow!("texture {id} is not in the world database"))?;
+            let (w, h, truth) = seg.texture_image(f64::from(tex.width) / seg.length());
+            if (w, h) != (tex.width, tex.height) {
+                problems.push(format!(
+                    "texture is {}×{}, the segment at its resolution {w}×{h}",
+                    tex.width, tex.height
+                ));
+            }
+            let (mae, close) = executor::stitch::compare(&tex.pixels, &truth, 24);
+            let unseen = tex
+                .pixels
+                .chunks_exact(3)
+                .filter(|p| *p == [128, 128, 128])
+                .count() as f64
+                / f64::from((tex.width * tex.height).max(1));
+            report.width = tex.width;
+            report.height = tex.height;
+            report.mean_abs_error = mae;
+            report.within_24 = close;
+            report.unseen = unseen;
+            let header = |w, h| ipc_types::ptu::ImageHeader {
+                width: w,
+                height: h,
+                format: ipc_types::ptu::PixelFormat::Rgb8,
+                ..Default::default()
+            };
+            crate::hal::write_png(
+                &dir.join("texture.png"),
+                &header(tex.width, tex.height),
+                &tex.pixels,
+            )?;
+            crate::hal::write_png(&dir.join("truth.png"), &header(w, h), &truth)?;
+            eprintln!(
+                "  [{t:7.1} s] `{}` textured: {}×{} px from {pictures} pictures; mean abs error {mae:.1}/255, {:.1} % of texels within 24, {:.1} % unseen",
+                seg.name,
+                tex.width,
+                tex.height,
+                close * 100.0,
+                unseen * 100.0
+            );
+            if close < 0.8 {
+                problems.push(format!(
+                    "only {:.1} % of the texture matches the truth (within 24 of 255)",
+                    close * 100.0
+                ));
+            }
         }
     }
-    println!("artefacts in {}:", dir.display());
-    for f in ["summary.json", "timeline.svg", "status.jsonl", "launch.log"] {
-        println!("  {}", dir.join(f).display());
-    }
-    Ok(summary.passed)
+    let objects = crate::world::snapshot(robot).unwrap_or_default();
+    crate::world::write_x3d(&objects, Some(&store), &dir.join("world.x3d"))?;
+    drop(store);
+    let wall_time = graph.started.elapsed().as_secs_f64();
+    drop(snapshots);
+    let (records, truth) = follow.finish();
+    graph.stop();
+    let headline = format!(
+        "`{}` textured from {} pictures, {:.1} % within 24/255 of the truth, {:.0} s robot time in {wall_time:.0} s",
+        seg.name,
+        report.pictures,
+        report.within_24 * 100.0,
+        truth.stamp.as_secs_f64()
+    );
+    let summary = Summary {
+        texture: Some(report),
+        ..Summary::new(a, headline, &truth, wall_time, problems)
+    };
+    write_artefacts(dir, &summary, &records, a.name.slug())?;
+    Ok(summary)
 }
 
 fn write_artefacts(

@@ -58,7 +58,7 @@ pub struct Fields {
     pub existence: Option<f64>,
 }
 
-fn snapshot(robot: &Robot) -> anyhow::Result<Vec<WmObject>> {
+pub fn snapshot(robot: &Robot) -> anyhow::Result<Vec<WmObject>> {
     let rx: SliceReceiver<WmSnapshotHeader, WmObject> =
         SliceReceiver::open(&robot.node, &robot.names.wm_snapshot())
             .map_err(|e| anyhow!("{}: {e}", robot.not_running("the world model")))?;
@@ -115,6 +115,15 @@ pub fn x3d(objects: &[WmObject], textures: &dyn Fn(&WmObject) -> Option<String>)
                 size / 2.0,
                 "0.5 0.5 0.5",
             ),
+            // A wall segment: its base line's length by its height, standing on its lower edge.
+            ("wall_segment", _) => {
+                let h = o.shape_ratio * size;
+                (
+                    format!("<Box size=\"{size} 0.02 {h}\"/>"),
+                    h / 2.0,
+                    "0.85 0.85 0.8",
+                )
+            }
             (_, Shape::Plane) => (
                 format!("<Box size=\"{size} 0.02 {size}\"/>"),
                 size / 2.0,
@@ -203,6 +212,43 @@ fn apply(f: &Fields, o: &mut WmObject) -> u64 {
     set
 }
 
+/// Writes the X3D scene of `objects` to `out`, each front texture `store` has as a PNG beside it;
+/// returns how many objects and textures it holds.
+pub fn write_x3d(
+    objects: &[WmObject],
+    store: Option<&world_model::store::Store>,
+    out: &std::path::Path,
+) -> anyhow::Result<(usize, usize)> {
+    let stem = out
+        .file_stem()
+        .map_or("world".into(), |s| s.to_string_lossy().into_owned());
+    let dir = out.parent().unwrap_or(std::path::Path::new("."));
+    let textures = |o: &WmObject| -> Option<String> {
+        let store = store?;
+        if o.texture_front == 0 {
+            return None;
+        }
+        let t = store.texture(o.texture_front).ok()??;
+        let file = format!("{stem}-texture{}.png", t.id);
+        let header = ipc_types::ptu::ImageHeader {
+            width: t.width,
+            height: t.height,
+            format: if t.format == "gray8" {
+                ipc_types::ptu::PixelFormat::Gray8
+            } else {
+                ipc_types::ptu::PixelFormat::Rgb8
+            },
+            ..Default::default()
+        };
+        crate::hal::write_png(&dir.join(&file), &header, &t.pixels).ok()?;
+        Some(file)
+    };
+    let scene = x3d(objects, &textures);
+    let textured = scene.matches("<ImageTexture").count();
+    std::fs::write(out, scene)?;
+    Ok((objects.iter().filter(|o| o.id != 0).count(), textured))
+}
+
 pub fn run(args: &RobotArgs, cmd: &WorldCmd) -> anyhow::Result<()> {
     let robot = Robot::connect(args)?;
     match cmd {
@@ -212,37 +258,10 @@ pub fn run(args: &RobotArgs, cmd: &WorldCmd) -> anyhow::Result<()> {
                 .as_ref()
                 .map(|p| world_model::store::Store::open(p))
                 .transpose()?;
-            let stem = out
-                .file_stem()
-                .map_or("world".into(), |s| s.to_string_lossy().into_owned());
-            let dir = out.parent().unwrap_or(std::path::Path::new("."));
-            let textures = |o: &WmObject| -> Option<String> {
-                let store = store.as_ref()?;
-                if o.texture_front == 0 {
-                    return None;
-                }
-                let t = store.texture(o.texture_front).ok()??;
-                let file = format!("{stem}-texture{}.png", t.id);
-                let header = ipc_types::ptu::ImageHeader {
-                    width: t.width,
-                    height: t.height,
-                    format: if t.format == "gray8" {
-                        ipc_types::ptu::PixelFormat::Gray8
-                    } else {
-                        ipc_types::ptu::PixelFormat::Rgb8
-                    },
-                    ..Default::default()
-                };
-                crate::hal::write_png(&dir.join(&file), &header, &t.pixels).ok()?;
-                Some(file)
-            };
-            let scene = x3d(&objects, &textures);
-            let textured = scene.matches("<ImageTexture").count();
-            std::fs::write(out, scene)?;
+            let (count, textured) = write_x3d(&objects, store.as_ref(), out)?;
             println!(
-                "{}: {} object(s), {textured} texture(s)",
-                out.display(),
-                objects.iter().filter(|o| o.id != 0).count()
+                "{}: {count} object(s), {textured} texture(s)",
+                out.display()
             );
         }
         WorldCmd::List { json } => {
