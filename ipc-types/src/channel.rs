@@ -513,6 +513,7 @@ pub fn create_robot(
     };
     create_slice::<TextureHeader, u8>(node, &n.wm_picture(), pictures, &mut keep)?;
     create::<RemoteEvent>(node, &n.remote_event(), c, &mut keep)?;
+    create::<Utterance>(node, &n.speech(), c, &mut keep)?;
     create::<LaunchCommand>(node, &n.launch_command(), c, &mut keep)?;
     create::<LaunchReply>(node, &n.launch_reply(), c, &mut keep)?;
     create_slice::<PoolListingHeader, u8>(node, &n.launch_status(), s, &mut keep)?;

@@ -7,6 +7,18 @@ use iceoryx2::prelude::ZeroCopySend;
 use crate::common::{CorrelationId, FileRef, Message, Name, Pose2, Stamp, StaticVec};
 use crate::pool::ParamArg;
 
+/// A phrase the robot said (the `greet` uTask, §7.2.4): published whether or not a speech
+/// synthesiser spoke it, so a person or a test can see that a greeting happened.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct Utterance {
+    /// Robot time it was said.
+    pub stamp: Stamp,
+    /// The world-model object it was said to (0: nobody in particular).
+    pub person: u64,
+    pub phrase: Message,
+}
+
 /// Header of a run request; the payload is the Action's XML.
 #[derive(Debug, Clone, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]

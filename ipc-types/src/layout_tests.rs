@@ -66,6 +66,7 @@ fn payload_layouts_are_pinned() {
         Control => (16, 8),
         Progress => (72, 8),
         RunResult => (1712, 8),
+        Utterance => (280, 8),
         ElCommandHeader => (184, 8),
         ElReply => (272, 8),
         ElEvent => (360, 8),

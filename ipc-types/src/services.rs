@@ -99,6 +99,8 @@ names! {
     launch_reply => "launch/reply": "LaunchReply",
     /// Every supervised service with its state, encoded by the codec (`launch::ServiceListing`).
     launch_status => "launch/status": "PoolListingHeader + [u8]",
+    /// What the robot said (`greet`), to whom.
+    speech => "robot/speech": "Utterance",
     /// Notices about remote Actions, from the pool running one to the pool it came from.
     remote_event => "pools/remote": "RemoteEvent",
 }
@@ -164,7 +166,7 @@ mod tests {
         let n = names.len();
         names.dedup();
         assert_eq!(names.len(), n);
-        assert_eq!(n, 28 + 10 * Resource::ALL.len());
+        assert_eq!(n, 29 + 10 * Resource::ALL.len());
     }
 
     #[test]

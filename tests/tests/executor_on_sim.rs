@@ -213,7 +213,36 @@ fn a_picture_taking_plan_stores_the_wall_as_the_objects_texture_and_an_edit_land
         .and_then(|a| a.iter().find(|o| o["id"] == 2))
         .expect("object 2");
     assert_eq!(wall["existence"], 0.9, "{wall}");
+
+    // A greeting is published (and spoken where espeak-ng is installed), to the Action's object.
+    let speech: Receiver<ipc_types::executor::Utterance> =
+        Receiver::open(&node, &names.speech()).expect("speech");
+    let r = run_plan(&node, &names, Resource::Ptu, 9, 2, GREET);
+    assert_eq!(r.outcome, Outcome::Succeeded, "{}", r.message.as_str());
+    let mut heard = None;
+    speech
+        .wait_until(Duration::from_secs(5), |u| {
+            heard = Some((u.person, u.phrase.as_str().to_string()));
+            true
+        })
+        .expect("speech");
+    assert_eq!(heard, Some((2, "Good morning!".to_string())));
 }
+
+const GREET: &str = r#"<Action name="Greet" lambda="0.2" time="1, 0.5">
+  <Plan>
+    <SingleTask name="STARTSTATE" category="FlowControl" id="0"/>
+    <SingleTask name="greet" category="any" id="1">
+      <Parameter type="String" value="Good morning!" name="phrase"/>
+    </SingleTask>
+    <SingleTask name="FINALSTATE" category="FlowControl" id="2"/>
+    <Connections>
+      <Connect From="0" FromPos="3" To="1" ToPos="1"/>
+      <Connect From="1" FromPos="3" To="2" ToPos="1"/>
+    </Connections>
+  </Plan>
+</Action>
+"#;
 
 /// A PTU Action: reserve = point the camera (pan 0.5 rad), plan = take a picture.
 const PEEK: &str = r#"<Action name="Peek" location="0.5, 0, 1" sigma="0.0001, 0.0001, 0.01" lambda="0.2" time="1, 0.5">

@@ -18,7 +18,7 @@ use iceoryx2_bb_container::vector::Vector;
 use ipc_types::base::{BaseCommand, BaseCommandKind, BaseState, GoalStatus};
 use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
 use ipc_types::executor::{
-    Control, ControlKind, Outcome, Progress, RunHeader, RunResult, Severity,
+    Control, ControlKind, Outcome, Progress, RunHeader, RunResult, Severity, Utterance,
 };
 use ipc_types::listing::PoolListing;
 use ipc_types::pool::{
@@ -71,6 +71,7 @@ struct Ports {
     sender: String,
     /// The pool this executor serves.
     own: String,
+    speech: Sender<Utterance>,
     /// The last pictures ptu-control delivered, by command id.
     pictures: VecDeque<(ImageHeader, Vec<u8>)>,
     /// Picture requests to the world model not answered yet (our ids, untagged), and the
@@ -138,6 +139,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         pools: Vec::new(),
         sender: format!("executor-{}", r.as_str()),
         own: r.as_str().to_string(),
+        speech: Sender::open(&node, &names.speech())?,
         pictures: VecDeque::new(),
         fetching: Vec::new(),
         fetched: Vec::new(),
@@ -585,7 +587,14 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
                 s.send(cmd)?;
             }
         }
-        Output::Say(phrase) => say(&phrase),
+        Output::Say { phrase, person } => {
+            p.speech.send(Utterance {
+                stamp,
+                person,
+                phrase: Message::new(&phrase),
+            })?;
+            say(&phrase);
+        }
         Output::AddRemote {
             id,
             pool,

@@ -168,8 +168,12 @@ pub enum Output {
     },
     Base(BaseRequest),
     Ptu(PtuRequest),
-    /// A phrase to say (greet): published, and spoken where a speech synthesiser is installed.
-    Say(String),
+    /// A phrase to say (greet) to world-model object `person` (0: nobody in particular):
+    /// published, and spoken where a speech synthesiser is installed.
+    Say {
+        phrase: String,
+        person: u64,
+    },
     /// Store the picture taken by PTU command `picture` with world-model object `object`: as its
     /// texture (`face` front or back), or kept for stitching (`FACE_PICTURE`, at `index`).
     StoreTexture {
@@ -575,7 +579,11 @@ impl Executor {
                     .cloned()
                     .filter(|s| !s.is_empty())
                     .unwrap_or_else(|| "Hello!".to_string());
-                out.push(Output::Say(phrase));
+                let person = match num(p, "person").map_err(bad)? {
+                    Some(o) if o > 0.0 => o as u64,
+                    _ => object.unwrap_or(0),
+                };
+                out.push(Output::Say { phrase, person });
                 Ok(None)
             }
             "goto_pose" => {

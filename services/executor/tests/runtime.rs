@@ -181,7 +181,10 @@ fn aborting_a_motion_stops_the_resource_and_runs_the_cancel_routine() {
         "the base is stopped"
     );
     assert!(
-        out.contains(&Output::Say("sorry".into())),
+        out.contains(&Output::Say {
+            phrase: "sorry".into(),
+            person: 42
+        }),
         "the cancel routine ran"
     );
     assert_eq!(result(&out), Some(&RunEnd::Aborted));
