@@ -82,10 +82,18 @@ pub fn fuse(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
     (v * (ma / va + mb / vb), v)
 }
 
-/// Bayes' rule for existence: prior `p`, an observation saying `e`.
+/// How sure the model lets itself be that an object exists, or does not. Agents such as the leg
+/// detector post their own filtered likelihood with every scan; fused again and again without a
+/// bound it climbed to 1 − 10⁻⁶, and a detector's final "gone" (0) then only brought it back to
+/// 0.5 — the person stayed in the model. Bounded, one "gone" takes it to about 10⁻⁴.
+pub const EXISTENCE_BOUND: f64 = 0.01;
+
+/// Bayes' rule for existence: prior `p`, an observation saying `e`; the posterior stays within
+/// [`EXISTENCE_BOUND`] of 0 and 1.
 pub fn existence_update(p: f64, e: f64) -> f64 {
     let (p, e) = (p.clamp(1e-6, 1.0 - 1e-6), e.clamp(1e-6, 1.0 - 1e-6));
-    p * e / (p * e + (1.0 - p) * (1.0 - e))
+    let post = p * e / (p * e + (1.0 - p) * (1.0 - e));
+    post.clamp(EXISTENCE_BOUND, 1.0 - EXISTENCE_BOUND)
 }
 
 /// The default object of Table A.2.
@@ -288,11 +296,25 @@ impl WorldModel {
         }
     }
 
-    /// Fuses an observation into the object it is of: the one it names, else the nearest of its
-    /// kind within the gate, else a new object.
+    /// Fuses an observation into the object it is of: the one it names by id, else the one of its
+    /// kind and name (an agent's track), else the nearest of its kind within the gate, else a new
+    /// object. An observation of existence 0 says the agent no longer sees it: only the existence
+    /// is updated.
     pub fn observe(&mut self, obs: &WmObservation) -> Change {
+        let by_name = || {
+            (!obs.name.is_empty())
+                .then(|| {
+                    self.objects.values().find(|o| {
+                        o.kind.as_str() == obs.kind.as_str() && o.name.as_str() == obs.name.as_str()
+                    })
+                })
+                .flatten()
+                .map(|o| o.id)
+        };
         let target = if obs.object != 0 && self.objects.contains_key(&obs.object) {
             Some(obs.object)
+        } else if let Some(id) = by_name() {
+            Some(id)
         } else {
             self.near(
                 Some(obs.kind.as_str()),
@@ -312,6 +334,12 @@ impl WorldModel {
                         kind: WmChangeKind::Updated,
                     };
                 };
+                if obs.existence <= 0.0 {
+                    cur.existence = existence_update(cur.existence, 0.0);
+                    cur.speed = [0.0; 3];
+                    cur.time = obs.stamp;
+                    return self.changed(id, WmChangeKind::Updated);
+                }
                 // Predict first: the object moved at its speed since its last evidence, and its
                 // place is that much less certain (without this a walking person's estimate
                 // grew so sure that it lagged 0.6 m behind them).
@@ -355,7 +383,7 @@ impl WorldModel {
                 o.place_var = obs.place_var;
                 o.speed = obs.speed;
                 o.size = obs.size;
-                o.existence = obs.existence;
+                o.existence = obs.existence.clamp(EXISTENCE_BOUND, 1.0 - EXISTENCE_BOUND);
                 o.time = obs.stamp;
                 self.objects.insert(id, o);
                 self.changed(id, WmChangeKind::Added)
@@ -450,6 +478,36 @@ mod tests {
         let p = existence_update(0.9, 0.2);
         assert!(p < 0.9);
         assert!((existence_update(0.5, 0.5) - 0.5).abs() < 1e-12);
+    }
+
+    /// A detector posting its own likelihood (0.997) every scan for a minute, then "gone" (0):
+    /// the person leaves the model's humans at once.
+    #[test]
+    fn a_track_seen_for_long_is_let_go_by_one_gone() {
+        let mut m = WorldModel::new();
+        let mut o = obs("human", 2.0, 0.01, 0.997);
+        o.name = Name::new("human-7");
+        for k in 0..600 {
+            o.stamp = Stamp::from_secs_f64(f64::from(k) * 0.1);
+            m.observe(&o);
+        }
+        let id = m.near(Some("human"), 2.0, 0.0, 0.5)[0].id;
+        assert!(m.get(id).expect("there").existence <= 1.0 - EXISTENCE_BOUND + 1e-12);
+        // "gone" is posted where it was last seen, but by name it finds its track anyway.
+        let mut gone = obs("human", 9.0, 0.01, 0.0);
+        gone.name = Name::new("human-7");
+        m.observe(&gone);
+        let h = m.get(id).expect("kept, not believed");
+        assert!(h.existence <= EXISTENCE_BOUND, "{}", h.existence);
+        assert!(
+            (h.place[0] - 2.0).abs() < 1e-6,
+            "a gone leaves the place alone"
+        );
+        assert_eq!(
+            m.near(Some("human"), 9.0, 0.0, 0.5).len(),
+            0,
+            "no new human"
+        );
     }
 
     fn placed(id: u64, parent: u64, x: f64, y: f64, yaw: f64) -> WmCommand {

@@ -35,7 +35,8 @@ fn run(a: Args) -> anyhow::Result<()> {
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let g_scan = waitset.attach_notification(scans.listener())?;
     let mut det = Detector::new(LegConfig::default());
-    let mut posted: Vec<u64> = Vec::new();
+    // Tracks posted last time, with where they were.
+    let mut posted: Vec<(u64, [f64; 2])> = Vec::new();
     eprintln!("leg-detector: ready");
     shell::serve(&waitset, |id| {
         if !id.has_event_from(&g_scan) {
@@ -56,7 +57,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         let humans = det.step(now, &scan);
         let mut now_posted = Vec::new();
         for h in humans.iter().filter(|h| h.existence() >= a.threshold) {
-            now_posted.push(h.id);
+            now_posted.push((h.id, [h.x, h.y]));
             observations.send(observation(
                 s.stamp,
                 h.id,
@@ -65,9 +66,13 @@ fn run(a: Args) -> anyhow::Result<()> {
                 h.existence(),
             ))?;
         }
-        // Forgotten or no longer believed: said once, so the world model lets go of it.
-        for gone in posted.iter().filter(|id| !now_posted.contains(id)) {
-            observations.send(observation(s.stamp, *gone, [0.0, 0.0], [0.0, 0.0], 0.0))?;
+        // Forgotten or no longer believed: said once, where it was last, so the world model
+        // lets go of it.
+        for (gone, at) in posted
+            .iter()
+            .filter(|(id, _)| !now_posted.iter().any(|(n, _)| n == id))
+        {
+            observations.send(observation(s.stamp, *gone, *at, [0.0, 0.0], 0.0))?;
         }
         posted = now_posted;
         Ok(())
