@@ -110,3 +110,116 @@ fn the_robot_and_a_walking_person_appear_in_the_world_model_where_they_are() {
         "the chair is no human: {humans:?}"
     );
 }
+
+const CORRIDOR: &str = r#"
+name = "corridor"
+start = [1.0, 4.0, 0.0]
+[[wall]]
+points = [[0.0, 0.0], [9.0, 0.0], [9.0, 8.0], [0.0, 8.0], [0.0, 0.0]]
+[[person]]
+name = "visitor"
+path = [[6.5, 4.3], [2.0, 4.3]]
+repeat = true
+speed = 0.6
+"#;
+
+const TOO_CLOSE: &str = r#"<ELheader name="Human too close" threshold="2.0" exeFilename="human_too_close" frequency="10">
+  <RESPONSE command="addAction" filename="Noted.xml" pool="ptu"/>
+</ELheader>"#;
+const TOO_FAR: &str = r#"<ELheader name="Human too far" threshold="3.0" exeFilename="human_too_far" frequency="10">
+  <RESPONSE command="addAction" filename="Noted.xml" pool="ptu"/>
+</ELheader>"#;
+const NOTED: &str = r#"<Action name="Noted" lambda="0.2" time="1, 0.5"></Action>"#;
+
+/// §7.1.2 and §7.2.3 through the real processes: a person walks up to the robot and away, again
+/// and again; the leg detector puts them in the world model, and the event listener's "human too
+/// close" (2 m) fires once per approach and "human too far" (3 m) once per leaving.
+#[test]
+fn a_person_approaching_fires_too_close_once_per_approach_and_too_far_when_leaving() {
+    use ipc_types::channel::{Receiver, SliceSender};
+    use ipc_types::el::{ElCommandHeader, ElCommandKind, ElEvent, ElEventKind};
+
+    let root = tempfile::tempdir().expect("tmp");
+    let world = root.path().join("corridor.toml");
+    std::fs::write(&world, CORRIDOR).expect("world");
+    let lib = root.path().join("lib");
+    std::fs::create_dir_all(&lib).expect("lib");
+    std::fs::write(lib.join("Noted.xml"), NOTED).expect("write");
+    let d = OwnedDomain::unique("approach", root.path()).expect("domain");
+    let (node, _services, names) = robot_services(&d);
+    let events: Receiver<ElEvent> = Receiver::open(&node, &names.el_event()).expect("events");
+    let _wm = spawn_world_model(&d, &root.path().join("world.db"));
+    let _sim = spawn_sim(&d, &world, "rolloottori", 1);
+    let _base = spawn_base_control(&d, &world, "rolloottori");
+    let _pose = spawn_service(&d, "pose-forwarder", &[]);
+    let _legs = spawn_service(&d, "leg-detector", &[]);
+    let _els = spawn_scaled(&d, "event-listener", &["--library".as_ref(), lib.as_ref()]);
+    let body = Body::open(&node, &names);
+    body.wait_ready();
+
+    // Started as a pool's ELstart would: owned by Task 1, watching everyone (no object).
+    let commands: SliceSender<ElCommandHeader> =
+        SliceSender::open(&node, &names.el_command(), 1024).expect("el commands");
+    for (el_id, xml) in [(1u64, TOO_CLOSE), (2, TOO_FAR)] {
+        let header = ElCommandHeader {
+            id: el_id,
+            kind: ElCommandKind::Start,
+            pool: ipc_types::Resource::Ptu,
+            task_id: 1,
+            el_id,
+            file: format!("el{el_id}.xml").as_str().into(),
+            ..Default::default()
+        };
+        let deadline = std::time::Instant::now() + Duration::from_secs(20);
+        while commands.send(header, xml.as_bytes()).expect("send") == 0 {
+            assert!(
+                std::time::Instant::now() < deadline,
+                "the event listener listens"
+            );
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+
+    // Three approaches: 4.5 m each way at 0.6 m/s is 15 s of robot time a round.
+    let mut fired: Vec<(String, f64, f64)> = Vec::new();
+    let start = body.truth_now().stamp.as_secs_f64();
+    loop {
+        let mut now_fired = Vec::new();
+        events
+            .wait_until(Duration::from_millis(20), |e| {
+                if e.event == ElEventKind::Fired {
+                    now_fired.push(e.kind_name.as_str().to_string());
+                }
+                false
+            })
+            .expect("events");
+        // The truth just after the event (20 ms of wall time is 0.2 s of robot time here).
+        let truth = body.truth_now();
+        let t = truth.stamp.as_secs_f64();
+        let p = truth.people[0].pose;
+        let distance = (p.x - truth.robot.x).hypot(p.y - truth.robot.y);
+        fired.extend(now_fired.into_iter().map(|k| (k, t, distance)));
+        if t - start > 46.0 {
+            break;
+        }
+    }
+    eprintln!("fired: {fired:?}");
+    let kinds: Vec<&str> = fired.iter().map(|f| f.0.as_str()).collect();
+    let closes = kinds.iter().filter(|k| **k == "human_too_close").count();
+    assert_eq!(closes, 3, "once per approach: {fired:?}");
+    // Far when first seen (6.5 m), then after each approach: alternating with close.
+    assert_eq!(kinds.first(), Some(&"human_too_far"), "{fired:?}");
+    for pair in kinds.windows(2) {
+        assert_ne!(
+            pair[0], pair[1],
+            "each fires once until the other did: {fired:?}"
+        );
+    }
+    // Fired where the person really was (the detector and the EL loop lag a little).
+    for (kind, _, distance) in &fired {
+        match kind.as_str() {
+            "human_too_close" => assert!(*distance < 2.4, "{fired:?}"),
+            _ => assert!(*distance > 2.6, "{fired:?}"),
+        }
+    }
+}

@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use anyhow::{Context, bail};
 use clap::Parser;
@@ -18,6 +18,7 @@ use ipc_types::el::{ElCommandHeader, ElCommandKind, ElEvent, ElEventKind, ElRepl
 use ipc_types::listing::{ElListing, ElRow};
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolListingHeader};
 use ipc_types::services::ServiceNames;
+use ipc_types::shell::RobotClock;
 use ipc_types::world::{ROBOT, WmObject, WmSnapshotHeader};
 use ipc_types::{Message, Name, ReplyStatus, Resource, Stamp};
 use tasks::model::{Document, ElDef, ResponseCommand};
@@ -38,6 +39,10 @@ struct Args {
     /// Seed of the random test EL.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Robot-clock seconds per wall-clock second: EL frequencies, timers and "stopped for"
+    /// thresholds are robot time, as the simulator runs it.
+    #[arg(long, default_value_t = 1.0)]
+    time_scale: f64,
 }
 
 fn main() -> ExitCode {
@@ -59,7 +64,8 @@ struct Shell {
     /// The pool each instance answers to.
     owners: HashMap<ElKey, Resource>,
     kinds: HashMap<ElKey, String>,
-    started: Instant,
+    /// Robot time of the latest step [s], for the stamps of events.
+    now: f64,
     next_id: u64,
     listing: SliceSender<PoolListingHeader>,
     listing_dirty: bool,
@@ -103,9 +109,7 @@ impl Shell {
     }
 
     fn stamp(&self) -> Stamp {
-        Stamp {
-            nanos: u64::try_from(self.started.elapsed().as_nanos()).unwrap_or(u64::MAX),
-        }
+        Stamp::from_secs_f64(self.now)
     }
 
     fn load_el(&self, file: &str, body: &[u8]) -> Result<ElDef, String> {
@@ -351,23 +355,22 @@ fn run(a: Args) -> anyhow::Result<()> {
             .collect::<anyhow::Result<_>>()?,
         owners: HashMap::new(),
         kinds: HashMap::new(),
-        started: Instant::now(),
+        now: 0.0,
         next_id: 0,
         listing: SliceSender::open(&node, &names.el_listing(), 4096)?,
         listing_dirty: true,
     };
     let mut host = ElHost::new(a.seed);
-    let started = Instant::now();
-    let now = || started.elapsed().as_secs_f64();
+    let clock = RobotClock::open(&node, &names, a.time_scale)?;
 
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let g_commands = waitset.attach_notification(commands.listener())?;
     let g_world = waitset.attach_notification(snapshots.listener())?;
     eprintln!("event-listener: ready");
     loop {
-        let timeout = host.next_due().map_or(REFRESH, |t| {
-            Duration::from_secs_f64((t - now()).max(0.0)).min(REFRESH)
-        });
+        let timeout = host
+            .next_due()
+            .map_or(REFRESH, |t| clock.until(t).min(REFRESH));
         let mut cmds: Vec<(ElCommandHeader, Vec<u8>)> = Vec::new();
         let mut latest: Option<Vec<WmObject>> = None;
         let result = waitset.wait_and_process_once_with_timeout(
@@ -391,7 +394,8 @@ fn run(a: Args) -> anyhow::Result<()> {
             Ok(_) => {}
             Err(e) => bail!("WaitSet: {e:?}"),
         }
-        let t = now();
+        let t = clock.now();
+        shell.now = t;
         for (h, body) in cmds {
             shell.on_command(&mut host, &h, &body, t)?;
         }
