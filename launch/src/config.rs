@@ -117,6 +117,7 @@ pub const PROGRAMS: &[&str] = &[
     "ptu-control",
     "leg-detector",
     "pose-forwarder",
+    "object-search",
 ];
 
 /// Every problem of a configuration, as `file:line:col: message`.

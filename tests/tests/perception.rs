@@ -223,3 +223,89 @@ fn a_person_approaching_fires_too_close_once_per_approach_and_too_far_when_leavi
         }
     }
 }
+
+const LAB: &str = r#"
+name = "lab"
+start = [1.0, 1.0, 0.0]
+[[wall]]
+points = [[0.0, 0.0], [10.0, 0.0], [10.0, 8.0], [0.0, 8.0], [0.0, 0.0]]
+[[object]]
+name = "blue-ball"
+kind = "ball"
+shape = "disc"
+at = [6.0, 3.0]
+size = [0.3, 0.3]
+height = 0.3
+colour = [30, 60, 220]
+"#;
+
+/// §7.1.2's "search for an object" through the real processes: the PTU looks somewhere and takes
+/// a picture; the object search finds the known ball in it and the world model places it where
+/// the simulator has it. A picture of somewhere else finds nothing.
+#[test]
+fn the_object_search_puts_the_ball_it_sees_in_the_world_model_where_it_is() {
+    let root = tempfile::tempdir().expect("tmp");
+    let world = root.path().join("lab.toml");
+    std::fs::write(&world, LAB).expect("world");
+    let d = OwnedDomain::unique("search", root.path()).expect("domain");
+    let (node, _services, names) = robot_services(&d);
+    let _wm = spawn_world_model(&d, &root.path().join("world.db"));
+    let _sim = spawn_sim(&d, &world, "mary", 1);
+    let _base = spawn_base_control(&d, &world, "mary");
+    let _ptu = spawn_ptu_control(&d, "mary");
+    let catalogue = e2e::repo().join("launch/objects/known.toml");
+    let _search = spawn_service(
+        &d,
+        "object-search",
+        &["--objects".as_ref(), catalogue.as_ref()],
+    );
+    Body::open(&node, &names).wait_ready();
+    let png = root.path().join("shot.png");
+    let snapshot = |pan: &str| {
+        let out = apctl_in(&d, &["ptu", "point", pan, "-12"]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stdout)
+        );
+        let out = apctl_in(&d, &["ptu", "snapshot", png.to_str().expect("utf-8")]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    let balls = || -> Vec<serde_json::Value> {
+        world_list(&d)
+            .into_iter()
+            .filter(|o| o["name"] == "blue-ball")
+            .collect()
+    };
+
+    // Away from the ball: nothing found.
+    snapshot("-60");
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(balls().is_empty(), "{:?}", balls());
+
+    // Towards it (21.8° from (1, 1)): found, placed near (6, 3); a second look fuses into it.
+    snapshot("20");
+    snapshot("24");
+    let mut found = Vec::new();
+    for _ in 0..20 {
+        found = balls();
+        if !found.is_empty() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(250));
+    }
+    assert_eq!(found.len(), 1, "one ball, both looks fused: {found:?}");
+    let b = &found[0];
+    let (x, y) = (
+        b["place"][0].as_f64().expect("x"),
+        b["place"][1].as_f64().expect("y"),
+    );
+    let off = (x - 6.0).hypot(y - 3.0);
+    eprintln!("ball placed at ({x:.2}, {y:.2}), {off:.2} m from where it is");
+    assert!(off < 0.4, "{b}");
+    assert_eq!(b["kind"], "ball");
+}

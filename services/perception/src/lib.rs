@@ -3,5 +3,8 @@
 //! - [`legs`]: the laser leg-based human detector, Algorithm 3 of §7.1.2 with its heuristics and a
 //!   Bayesian existence estimate (no IO; `leg-detector` is its process).
 //! - `pose-forwarder` (a process only): the base's pose → the robot object (id 1).
+//! - [`search`]: known objects found in the PTU's pictures, with distance and bearing (no IO;
+//!   `object-search` is its process).
 
 pub mod legs;
+pub mod search;
