@@ -261,6 +261,15 @@ enum Active {
         id: u64,
         done: Option<Result<(), String>>,
     },
+    /// Keeping the camera on an object (command `id`, sent again on continue) until `until`
+    /// (robot time; `None`: until aborted); when paused, `left` seconds remain. The PTU saying it
+    /// tracks is no end: tracking is what this uTask does.
+    Track {
+        id: u64,
+        request: PtuRequest,
+        until: Option<f64>,
+        left: Option<f64>,
+    },
     /// Waiting for this executor's own pool to take the Actions added with `ids`; `count` were
     /// added in all, `refused` says why one was not.
     Adding {
@@ -632,11 +641,24 @@ impl Executor {
                         object.ok_or_else(|| bad("no object to point at: give `object`".into()))?
                     }
                 };
-                let req = if call.kind == "ptu_track" {
-                    PtuRequest::Track { id, object: target }
-                } else {
-                    PtuRequest::PointObject { id, object: target }
-                };
+                if call.kind == "ptu_track" {
+                    let request = PtuRequest::Track { id, object: target };
+                    out.push(Output::Ptu(request));
+                    let until = num(p, "duration")
+                        .map_err(bad)?
+                        .filter(|d| *d > 0.0)
+                        .map(|d| now + d);
+                    if let Some(t) = until {
+                        out.push(Output::WakeAt(t));
+                    }
+                    return Ok(Some(Active::Track {
+                        id,
+                        request,
+                        until,
+                        left: None,
+                    }));
+                }
+                let req = PtuRequest::PointObject { id, object: target };
                 out.push(Output::Ptu(req));
                 Ok(Some(motion(id, None, Some(req))))
             }
@@ -1080,6 +1102,9 @@ impl Executor {
         let due = matches!(
             self.current.as_ref().and_then(|r| if r.paused { None } else { r.active.as_ref() }),
             Some(Active::Sleep { until, left: None }) if now >= *until
+        ) || matches!(
+            self.current.as_ref().and_then(|r| if r.paused { None } else { r.active.as_ref() }),
+            Some(Active::Track { until: Some(until), left: None, .. }) if now >= *until
         );
         if due {
             self.complete_active(UTaskOutcome::Succeeded(BTreeMap::new()), now, out);
@@ -1087,6 +1112,22 @@ impl Executor {
     }
 
     fn on_command(&mut self, id: u64, status: CommandStatus, now: f64, out: &mut Vec<Output>) {
+        if let Some(Active::Track { id: a, .. }) =
+            self.current.as_ref().and_then(|r| r.active.as_ref())
+        {
+            // On target or tracking: go on. Lost or out of reach: the uTask fails.
+            if *a == id
+                && let CommandStatus::Failed(message) = status
+                && !self.current.as_ref().is_some_and(|r| r.paused)
+            {
+                let outcome = UTaskOutcome::Failed {
+                    message,
+                    severity: Severity::Recoverable,
+                };
+                self.complete_active(outcome, now, out);
+            }
+            return;
+        }
         let (returns, then) = match self.current.as_ref().and_then(|r| r.active.as_ref()) {
             Some(Active::Motion {
                 id: a,
@@ -1197,6 +1238,10 @@ impl Executor {
                     out.push(Output::Ptu(PtuRequest::Stop { id: 0 }));
                 }
             }
+            Some(Active::Track { until, left, .. }) => {
+                *left = until.map(|t| (t - now).max(0.0));
+                out.push(Output::Ptu(PtuRequest::Stop { id: 0 }));
+            }
             // An edit cannot be taken back; its answer waits for the continue. A remote Action
             // goes on in its own pool; so do added Actions and the world model's pictures.
             Some(
@@ -1237,6 +1282,18 @@ impl Executor {
                 }
                 if let Some(p) = ptu {
                     out.push(Output::Ptu(*p));
+                }
+            }
+            Some(Active::Track {
+                request,
+                until,
+                left,
+                ..
+            }) => {
+                out.push(Output::Ptu(*request));
+                if let Some(rest) = left.take() {
+                    *until = Some(now + rest);
+                    out.push(Output::WakeAt(now + rest));
                 }
             }
             Some(
@@ -1291,6 +1348,10 @@ impl Executor {
                     let id = self.command_id();
                     out.push(Output::Ptu(PtuRequest::Stop { id }));
                 }
+            }
+            Some(Active::Track { .. }) => {
+                let id = self.command_id();
+                out.push(Output::Ptu(PtuRequest::Stop { id }));
             }
             Some(Active::Remote {
                 pool,

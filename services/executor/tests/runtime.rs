@@ -1084,3 +1084,61 @@ fn stitching_without_pictures_fails_and_stores_nothing() {
         "{out:?}"
     );
 }
+
+fn track_id(out: &[Output]) -> u64 {
+    out.iter()
+        .find_map(|o| match o {
+            Output::Ptu(PtuRequest::Track { id, object: 42 }) => Some(*id),
+            _ => None,
+        })
+        .expect("tracking asked")
+}
+
+/// §7.2.5 step 4: "Track human" keeps the camera on the person until "human too far" removes
+/// the Action; the PTU saying it tracks is not the end of the uTask.
+#[test]
+fn tracking_goes_on_until_aborted_and_the_abort_stops_the_ptu() {
+    let mut e = Executor::new(registry());
+    let out = one(&mut e, "ptu_track", &[]);
+    let id = track_id(&out);
+    let out = reached(&mut e, id, 1.0);
+    assert!(result(&out).is_none(), "still tracking: {out:?}");
+    let out = e.step(Event::Tick, 30.0);
+    assert!(result(&out).is_none(), "no duration: until aborted");
+    let out = e.step(Event::Abort { run: 1 }, 31.0);
+    assert!(
+        out.iter()
+            .any(|o| matches!(o, Output::Ptu(PtuRequest::Stop { .. }))),
+        "{out:?}"
+    );
+    assert_eq!(result(&out), Some(&RunEnd::Aborted));
+}
+
+#[test]
+fn tracking_for_a_duration_ends_then_and_a_lost_object_fails_it() {
+    let mut e = Executor::new(registry());
+    let out = one(&mut e, "ptu_track", &[("duration", ParamType::Double, "5")]);
+    let id = track_id(&out);
+    assert!(out.contains(&Output::WakeAt(5.0)), "{out:?}");
+    reached(&mut e, id, 1.0);
+    assert!(result(&e.step(Event::Tick, 4.0)).is_none());
+    let out = e.step(Event::Tick, 5.0);
+    assert!(
+        matches!(result(&out), Some(RunEnd::Succeeded(_))),
+        "{out:?}"
+    );
+
+    let mut e = Executor::new(registry());
+    let id = track_id(&one(&mut e, "ptu_track", &[]));
+    let out = e.step(
+        Event::Command {
+            id,
+            status: CommandStatus::Failed("object 42 is out of reach".into()),
+        },
+        2.0,
+    );
+    assert!(
+        matches!(result(&out), Some(RunEnd::Failed { message, .. }) if message.contains("out of reach")),
+        "{out:?}"
+    );
+}
