@@ -1,4 +1,4 @@
-<Action name="Track human" objectID="event" priority="0.9" lambda="0.2" time="10, 25" description="Keeps the camera on the person until &quot;human too far&quot; removes this Action (§7.2.5 step 4)" version="1">
+<Action name="Track human" objectID="event" priority="1.5" lambda="0.2" time="2, 1" description="Keeps the camera on the person until &quot;human too far&quot; removes this Action (§7.2.5 step 4). An exception: its priority is above 1, so it outranks any ordinary Action whatever their times (the time term of eq. 5.1 is at most 1)" version="1">
   <ELstart>
     <ADD EL_ID="2" filename="HumanTooFar.xml"/>
   </ELstart>

@@ -357,7 +357,11 @@ fn condition(inst: &mut Instance, world: &World, now: f64) -> Vec<Option<u64>> {
         }
         "human_too_far" => {
             let candidates: Vec<&Obj> = match watched_human {
-                Some(id) => world.object(id).into_iter().collect(),
+                Some(id) => world
+                    .object(id)
+                    .filter(|o| o.existence >= HUMAN_EXISTENCE)
+                    .into_iter()
+                    .collect(),
                 None => world.humans().collect(),
             };
             for h in candidates {
@@ -370,9 +374,12 @@ fn condition(inst: &mut Instance, world: &World, now: f64) -> Vec<Option<u64>> {
                     m.fired.remove(&h.id);
                 }
             }
-            // The watched human vanished from the model: as far as anyone can be.
+            // The watched human vanished from the model, or is no longer believed in (the detector
+            // lost them): as far as anyone can be.
             if let Some(id) = watched_human
-                && world.object(id).is_none()
+                && world
+                    .object(id)
+                    .is_none_or(|o| o.existence < HUMAN_EXISTENCE)
                 && m.fired.insert(id)
             {
                 fired.push(Some(id));

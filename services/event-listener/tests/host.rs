@@ -150,6 +150,40 @@ fn human_too_far_fires_when_the_watched_human_leaves_and_removes_its_action() {
     );
 }
 
+/// A person the detector lost stays in the model, no longer believed in, where they were last
+/// seen (maybe close by): for the EL watching them they are gone, as far as anyone can be.
+#[test]
+fn human_too_far_fires_when_the_watched_human_is_no_longer_believed_in() {
+    let mut host = ElHost::new(1);
+    start(
+        &mut host,
+        el(
+            "human_too_far",
+            3.0,
+            vec![response(ResponseCommand::RemoveAction, None)],
+        ),
+        Some(42),
+    );
+    let close = human(42, 1.0, 0.0);
+    let out = host.step(Event::World(world(vec![close.clone()])), 1.0);
+    assert!(!out.iter().any(|o| matches!(o, Output::Fired { .. })));
+    let lost = Obj {
+        existence: 0.01,
+        ..close
+    };
+    let out = host.step(Event::World(world(vec![lost])), 2.0);
+    assert!(
+        out.iter().any(|o| matches!(
+            o,
+            Output::Fired {
+                object: Some(42),
+                ..
+            }
+        )),
+        "{out:?}"
+    );
+}
+
 #[test]
 fn human_entered_fires_once_per_human() {
     let mut host = ElHost::new(1);

@@ -95,9 +95,10 @@ pub fn x3d(objects: &[WmObject], textures: &dyn Fn(&WmObject) -> Option<String>)
         let kind = o.kind.as_str();
         let size = if o.size.mean > 0.0 { o.size.mean } else { 0.3 };
         let (geometry, lift, colour) = match (kind, o.shape) {
+            // A person's place is at their centre (the leg detector's) or on the floor.
             ("human", _) => (
                 "<Cylinder radius=\"0.22\" height=\"1.75\"/>".to_string(),
-                0.875,
+                (0.875 - o.place[2]).max(0.0),
                 "0.8 0.3 0.3",
             ),
             ("robot", _) => (

@@ -81,6 +81,9 @@ fn run(a: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Height of a person's centre of gravity [m].
+const PERSON_CENTRE: f64 = 0.9;
+
 fn observation(
     stamp: Stamp,
     track: u64,
@@ -95,7 +98,10 @@ fn observation(
         kind: Name::new("human"),
         name: Name::new(&format!("human-{track}")),
         parent: ipc_types::world::WORLD,
-        place: [at[0], at[1], 0.0, 0.0, 0.0, v[1].atan2(v[0])],
+        // At the height of a person's centre of gravity, not on the floor: what the PTU aims at
+        // when it tracks or photographs them (the floor point right in front of the robot is
+        // beyond the PTU's tilt).
+        place: [at[0], at[1], PERSON_CENTRE, 0.0, 0.0, v[1].atan2(v[0])],
         place_var: [0.01, 0.01, 0.0, 0.0, 0.0, 0.1],
         speed: [v[0], v[1], 0.0],
         size: Gaussian {
