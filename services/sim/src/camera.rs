@@ -95,7 +95,8 @@ pub struct View {
 const FLOOR: [u8; 3] = [90, 80, 70];
 const CEILING: [u8; 3] = [235, 235, 230];
 const WALL: [u8; 3] = [200, 200, 195];
-const SKIN: [u8; 3] = [225, 180, 150];
+/// A person's face and hands as the camera paints them.
+pub const SKIN: [u8; 3] = [225, 180, 150];
 /// Above this height a person is their face (a second colour, so a picture of one is plain).
 const SHOULDER: f64 = 1.45;
 

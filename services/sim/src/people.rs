@@ -77,7 +77,12 @@ impl Walker {
             self.x = target[0];
             self.y = target[1];
             self.walked += d;
-            self.pause_until = now + self.spec.pause_s;
+            let pause = if self.spec.random {
+                None
+            } else {
+                self.spec.pauses.get(self.next).copied()
+            };
+            self.pause_until = now + pause.unwrap_or(self.spec.pause_s);
             self.advance(roadmap);
         } else {
             self.x += dx / d * step;
@@ -125,5 +130,37 @@ impl Walker {
                 self.y + s * fwd + c * side * LEG_HALF_SPACING,
             )
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A person told to stop at one point of their path stands there that long, and only there.
+    #[test]
+    fn pauses_hold_a_walker_at_their_points() {
+        let spec: Person = toml::from_str(
+            "name = \"p\"\npath = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]\nspeed = 1.0\npauses = [0.0, 5.0]\n",
+        )
+        .expect("person");
+        let roadmap = RoadmapSpec::default();
+        let mut w = Walker::new(spec, &roadmap, Rng::new(1));
+        let mut t = 0.0;
+        let mut at = Vec::new();
+        while t < 8.0 {
+            w.step(t, 0.1, &roadmap);
+            t += 0.1;
+            at.push((t, w.x));
+        }
+        let x_at = |when: f64| {
+            at.iter()
+                .find(|(t, _)| *t >= when)
+                .map_or(f64::NAN, |a| a.1)
+        };
+        assert!((x_at(1.5) - 1.0).abs() < 1e-9, "stands at x = 1 after 1 s");
+        assert!((x_at(5.5) - 1.0).abs() < 1e-9, "still there after 5 s");
+        assert!(x_at(7.5) > 1.5, "walks on after the pause");
+        assert!((x_at(7.9) - 2.0).abs() < 0.3);
     }
 }

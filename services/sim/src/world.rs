@@ -120,7 +120,8 @@ fn default_colour() -> [u8; 3] {
 }
 
 /// A person: walks the `path` waypoints (looping when `repeat`), or, with `random`, from roadmap
-/// node to a neighbouring node at random; appears at `start_s` and pauses `pause_s` at each point.
+/// node to a neighbouring node at random; appears at `start_s` and pauses `pause_s` at each point
+/// (or `pauses[i]` at path point i).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Person {
@@ -137,6 +138,10 @@ pub struct Person {
     pub leave_s: Option<f64>,
     #[serde(default)]
     pub pause_s: f64,
+    /// Pauses at the points of `path` in turn [s], where they differ from `pause_s` (a person
+    /// who stops to look at a wall, say); points beyond the list pause `pause_s`.
+    #[serde(default)]
+    pub pauses: Vec<f64>,
     #[serde(default)]
     pub repeat: bool,
     #[serde(default = "default_shirt")]
@@ -272,6 +277,16 @@ impl World {
                     "person",
                     i,
                     format!("person `{}`: speed must be positive", p.name),
+                );
+            }
+            if p.pauses.len() > p.path.len() || p.pauses.iter().any(|t| t.is_nan() || *t < 0.0) {
+                at(
+                    "person",
+                    i,
+                    format!(
+                        "person `{}`: `pauses` gives at most one time of 0 s or more per point of `path`",
+                        p.name
+                    ),
                 );
             }
         }
