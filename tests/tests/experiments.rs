@@ -122,3 +122,58 @@ fn experiment_4_texture_mapping_a_wall_segment_matches_the_simulators_ground_tru
     let svg = std::fs::read_to_string(run_dir.join("timeline.svg")).expect("timeline.svg");
     assert!(svg.contains("ptu pool"), "both pools on the timeline");
 }
+
+/// Runs `apctl experiment texture-exception` (with `extra` arguments) and returns its summary.
+fn texture_exception(extra: &[&str]) -> (serde_json::Value, std::path::PathBuf, tempfile::TempDir) {
+    let out = tempfile::tempdir().expect("tmp");
+    let dir = out.path().to_str().expect("utf-8").to_string();
+    let mut args = vec!["experiment", "texture-exception", "--out", &dir];
+    args.extend_from_slice(extra);
+    let (passed, stdout, stderr) = ok_run(&args);
+    assert!(passed, "{stdout}{stderr}");
+    let name = if extra.contains(&"--no-exception") {
+        "texture-exception-without-seed1"
+    } else {
+        "texture-exception-seed1"
+    };
+    let run_dir = out.path().join(name);
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(run_dir.join("summary.json")).expect("summary.json"),
+    )
+    .expect("JSON");
+    (summary, run_dir, out)
+}
+
+/// Experiment 5 (§7.2.3, §7.2.5 steps 1–6): a visitor stands between the robot and E-north while
+/// it takes its pictures. With the "human too close" EL the picture Action is pre-empted by
+/// "Track human", "human too far" removes that when the visitor goes, the picture is retaken —
+/// and nobody is in the texture.
+#[test]
+fn experiment_5_with_the_human_too_close_exception_no_person_is_in_the_texture() {
+    let (summary, run_dir, _keep) = texture_exception(&[]);
+    let t = &summary["texture"];
+    assert!(t["tracks"].as_u64().expect("tracks") >= 1, "{summary}");
+    assert!(
+        t["person_share"].as_f64().expect("share") <= 0.002,
+        "{summary}"
+    );
+    assert!(t["within_24"].as_f64().expect("share") >= 0.8, "{summary}");
+    // The timeline has the EL firings and both pools.
+    let svg = std::fs::read_to_string(run_dir.join("timeline.svg")).expect("timeline.svg");
+    assert!(svg.contains("ptu pool") && svg.contains("base pool"));
+    let status = std::fs::read_to_string(run_dir.join("status.jsonl")).expect("status.jsonl");
+    assert!(status.contains(r#""name":"human_too_close","stage":"Fired""#));
+    assert!(status.contains(r#""name":"human_too_far","stage":"Fired""#));
+}
+
+/// ... and without it, on the same seed, the visitor is in the texture.
+#[test]
+fn experiment_5_without_the_exception_the_visitor_is_in_the_texture() {
+    let (summary, _run_dir, _keep) = texture_exception(&["--no-exception"]);
+    let t = &summary["texture"];
+    assert_eq!(t["tracks"], 0, "{summary}");
+    assert!(
+        t["person_share"].as_f64().expect("share") > 0.01,
+        "{summary}"
+    );
+}

@@ -15,6 +15,16 @@
 //!   wall. Passes when the segment got a texture that matches the simulator's (80 % of texels
 //!   within 24 of 255 on every channel) and no wall was touched. Artefacts add `texture.png`,
 //!   `truth.png` and `world.x3d`.
+//! - `texture-exception` (no. 5, §7.2.3, §7.2.5 steps 1–6): the same with "texture wall segment
+//!   with exception" while a visitor (`launch/worlds/extras/e-visitor.toml`, appended to the
+//!   robot's world; `--people` for others) stands between the robot and the wall. The picture
+//!   Action's "human too close" EL adds "Track human", which pre-empts it; "human too far" removes
+//!   that when the visitor goes; the picture is retaken. Passes when the texture matches and
+//!   shows no person, and the exception ran. `--no-exception` runs the plain Task on the same seed
+//!   for comparison (the visitor is then in the texture).
+//!
+//! Each run records both pools' statuses and the EL events (`status.jsonl`), draws them
+//! (`timeline.svg`) and leaves an X3D snapshot of the world model (`world.x3d`).
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -40,6 +50,9 @@ pub enum Name {
     PoseReservation,
     /// Experiment 4: texture map a wall segment with the base and the PTU (§7.2.2).
     TextureSegment,
+    /// Experiment 5: the same with the "human too close" exception, a visitor walking by
+    /// (§7.2.3, §7.2.5 steps 1–6).
+    TextureException,
 }
 
 impl Name {
@@ -47,6 +60,7 @@ impl Name {
         match self {
             Name::PoseReservation => "pose-reservation",
             Name::TextureSegment => "texture-segment",
+            Name::TextureException => "texture-exception",
         }
     }
 }
@@ -66,9 +80,17 @@ pub struct Args {
     /// How many Random goto Actions to add.
     #[arg(long, default_value_t = 10)]
     pub actions: usize,
-    /// The wall segment to texture (texture-segment).
+    /// The wall segment to texture (texture-segment, texture-exception).
     #[arg(long, default_value = "E-north")]
     pub segment: String,
+    /// texture-exception without its exception: the plain Task of experiment 4 on the same
+    /// world and seed, to see what the "human too close" EL keeps out of the texture.
+    #[arg(long)]
+    pub no_exception: bool,
+    /// People (TOML `[[person]]` tables) added to the robot's world for this run;
+    /// texture-exception adds `launch/worlds/extras/e-visitor.toml` when none is given.
+    #[arg(long)]
+    pub people: Option<PathBuf>,
     /// Where the run's artefacts go (a directory per run inside).
     #[arg(long, default_value = "target/experiments")]
     pub out: PathBuf,
@@ -211,6 +233,7 @@ impl Graph {
 struct Follow {
     status: Vec<(Resource, Receiver<PoolStatus>)>,
     truth: Receiver<SimTruth>,
+    els: Receiver<ipc_types::el::ElEvent>,
     records: Vec<Record>,
     last_truth: SimTruth,
 }
@@ -224,6 +247,7 @@ impl Follow {
         Ok(Self {
             status,
             truth: Receiver::open(&robot.node, &robot.names.truth())?,
+            els: Receiver::open(&robot.node, &robot.names.el_event())?,
             records: Vec::new(),
             last_truth: SimTruth::default(),
         })
@@ -245,9 +269,29 @@ impl Follow {
             .drain(|s| seen.push((Resource::Base, *s)))?;
         self.truth.drain(|t| self.last_truth = *t)?;
         let now = self.now();
-        for (r, s) in &seen {
+        // EL events on the timeline too (Fig. 7.21 marks the firings): pool `el`, the EL's kind,
+        // what happened, the object it fired for.
+        let mut els = Vec::new();
+        self.els.drain(|e| els.push(*e))?;
+        for e in els {
             self.records.push(Record {
-                t: now,
+                t: e.stamp.as_secs_f64(),
+                pool: "el".into(),
+                action: e.object,
+                name: e.kind_name.as_str().to_string(),
+                stage: format!("{:?}", e.event),
+                actions: e.el_id as u32,
+            });
+        }
+        for (r, s) in &seen {
+            // The pool's own stamp (robot time) says when; a status read late keeps its time.
+            let t = if s.stamp.nanos > 0 {
+                s.stamp.as_secs_f64()
+            } else {
+                now
+            };
+            self.records.push(Record {
+                t,
                 pool: r.as_str().into(),
                 action: s.running_action,
                 name: s.running_name.as_str().to_string(),
@@ -262,14 +306,22 @@ impl Follow {
         self.last_truth.stamp.as_secs_f64()
     }
 
-    /// The timeline and the last ground truth; the ports close here (before the graph stops).
-    fn finish(self) -> (Vec<Record>, SimTruth) {
+    /// The timeline in time order and the last ground truth; the ports close here (before the
+    /// graph stops).
+    fn finish(mut self) -> (Vec<Record>, SimTruth) {
+        self.records.sort_by(|a, b| a.t.total_cmp(&b.t));
         (self.records, self.last_truth)
     }
 }
 
 /// Launches the robot of `a.config` in a domain of its own and waits until it is up.
-fn launch(a: &Args, config: &Config, dir: &Path, world: &str) -> anyhow::Result<Graph> {
+fn launch(
+    a: &Args,
+    config: &Config,
+    dir: &Path,
+    world: &str,
+    world_file: Option<&Path>,
+) -> anyhow::Result<Graph> {
     let started = Instant::now();
     let tag = format!("{}_{}", std::process::id(), a.seed);
     let root = PathBuf::from(format!("/tmp/actionpool/experiment-{tag}"));
@@ -285,7 +337,11 @@ fn launch(a: &Args, config: &Config, dir: &Path, world: &str) -> anyhow::Result<
         a.time_scale,
         a.seed
     );
-    let mut child = Command::new(sibling("ap-launch")?)
+    let mut launcher = Command::new(sibling("ap-launch")?);
+    if let Some(w) = world_file {
+        launcher.args(["--set", &format!("world={:?}", w.display().to_string())]);
+    }
+    let mut child = launcher
         .arg(&a.config)
         .args(["--set", &format!("time_scale={}", a.time_scale)])
         .args(["--set", &format!("domain.prefix=\"{prefix}\"")])
@@ -355,16 +411,53 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
         .world
         .clone()
         .ok_or_else(|| anyhow!("{} names no world file", a.config.display()))?;
-    let world = sim::world::World::load(&world_path)?;
     let slug = a.name.slug();
-    let dir = a.out.join(format!("{slug}-seed{}", a.seed));
+    let variant = if a.no_exception { "-without" } else { "" };
+    let dir = a.out.join(format!("{slug}{variant}-seed{}", a.seed));
     if dir.exists() {
         std::fs::remove_dir_all(&dir).with_context(|| format!("clearing {}", dir.display()))?;
     }
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    // People added for this run: the robot's world with their tables appended, in the run's
+    // directory (an artefact too: what the simulator ran).
+    let people = match (&a.people, a.name) {
+        (Some(p), _) => Some(p.clone()),
+        (None, Name::TextureException) => {
+            Some(PathBuf::from("launch/worlds/extras/e-visitor.toml"))
+        }
+        (None, _) => None,
+    };
+    let world_file = match &people {
+        Some(p) => {
+            let mut text = std::fs::read_to_string(&world_path)
+                .with_context(|| format!("reading {}", world_path.display()))?;
+            text.push_str("\n# added for this run from ");
+            text.push_str(&p.display().to_string());
+            text.push('\n');
+            text.push_str(
+                &std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
+            );
+            let file = std::path::absolute(dir.join("world.toml"))?;
+            std::fs::write(&file, text)?;
+            Some(file)
+        }
+        None => None,
+    };
+    let world = sim::world::World::load(world_file.as_ref().unwrap_or(&world_path))?;
+    let w = world_file.as_deref();
     let summary = match a.name {
-        Name::PoseReservation => pose_reservation(a, &config, &world, &dir)?,
-        Name::TextureSegment => texture_segment(a, &config, &world, &dir)?,
+        Name::PoseReservation => pose_reservation(a, &config, &world, &dir, w)?,
+        Name::TextureSegment => {
+            texture_segment(a, &config, &world, &dir, w, "TextureWallSegment.xml")?
+        }
+        Name::TextureException => {
+            let task = if a.no_exception {
+                "TextureWallSegment.xml"
+            } else {
+                "TextureWallSegmentWithException.xml"
+            };
+            texture_segment(a, &config, &world, &dir, w, task)?
+        }
     };
     if summary.passed {
         eprintln!("experiment {slug}: PASSED — {}", summary.headline);
@@ -391,11 +484,12 @@ fn pose_reservation(
     config: &Config,
     world: &sim::world::World,
     dir: &Path,
+    world_file: Option<&Path>,
 ) -> anyhow::Result<Summary> {
     if world.places.is_empty() {
         bail!("world `{}` has no named places", world.name);
     }
-    let graph = launch(a, config, dir, &world.name)?;
+    let graph = launch(a, config, dir, &world.name, world_file)?;
     let robot = &graph.robot;
     let mut follow = Follow::open(robot)?;
 
@@ -509,8 +603,14 @@ pub struct TextureReport {
     pub object: u64,
     pub width: u32,
     pub height: u32,
-    /// Pictures taken and Actions that took them.
+    /// Picture Actions the PTU pool ran, and how often one started (an interrupted one starts
+    /// again).
     pub pictures: usize,
+    pub picture_runs: usize,
+    /// Times the PTU pool ran "Track human" (the exception of experiment 5).
+    pub tracks: usize,
+    /// Share of texels that show a person (a shirt's or skin colour where the wall is another).
+    pub person_share: f64,
     /// Mean absolute difference per channel (0–255), and the share of texels within 24 of it.
     pub mean_abs_error: f64,
     pub within_24: f64,
@@ -521,12 +621,48 @@ pub struct TextureReport {
     pub textured_s: Option<f64>,
 }
 
-/// Experiment 4 (§7.2.2, Figs. 7.12–7.13): texture map one wall segment with the base and the PTU.
+/// Robot time the texture Task is added at [s] (later, if the graph took longer to start).
+const TASK_AT_S: f64 = 20.0;
+
+/// Above this share of person texels, a person is in the texture.
+const PERSON_SHARE_MAX: f64 = 0.002;
+
+/// The share of texels that show a person: within 30 of a shirt colour of one of the world's
+/// people, or of skin, where the truth is more than 60 away from it — and so is every texel
+/// within two of it. A wall cell whose colour happens to be near a shirt's blurs into a thin
+/// seam where it meets the next; a person is a patch some tens of texels across.
+fn person_share(texture: &[u8], truth: &[u8], width: u32, world: &sim::world::World) -> f64 {
+    let mut colours: Vec<[u8; 3]> = world.people.iter().map(|p| p.colour).collect();
+    colours.push(sim::camera::SKIN);
+    let near = |a: &[u8], c: &[u8; 3], d: u8| a.iter().zip(c).all(|(x, y)| x.abs_diff(*y) <= d);
+    let n = texture.len().min(truth.len()) / 3;
+    let mask: Vec<bool> = texture
+        .chunks_exact(3)
+        .zip(truth.chunks_exact(3))
+        .map(|(t, w)| colours.iter().any(|c| near(t, c, 30) && !near(w, c, 60)))
+        .collect();
+    let w = width.max(1) as usize;
+    let h = n / w;
+    let solid = |x: usize, y: usize| {
+        (y.saturating_sub(2)..(y + 3).min(h))
+            .all(|yy| (x.saturating_sub(2)..(x + 3).min(w)).all(|xx| mask[yy * w + xx]))
+    };
+    let hits = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .filter(|&(x, y)| mask[y * w + x] && solid(x, y))
+        .count();
+    hits as f64 / n.max(1) as f64
+}
+
+/// Experiments 4 and 5 (§7.2.2–7.2.3, Figs. 7.12–7.14): texture map one wall segment with the base
+/// and the PTU, `task` with or without the "human too close" exception.
 fn texture_segment(
     a: &Args,
     config: &Config,
     world: &sim::world::World,
     dir: &Path,
+    world_file: Option<&Path>,
+    task: &str,
 ) -> anyhow::Result<Summary> {
     let seg = world.segment(&a.segment).ok_or_else(|| {
         anyhow!(
@@ -541,7 +677,7 @@ fn texture_segment(
                 .join(", ")
         )
     })?;
-    let graph = launch(a, config, dir, &world.name)?;
+    let graph = launch(a, config, dir, &world.name, world_file)?;
     let robot = &graph.robot;
     let mut follow = Follow::open(robot)?;
     let find = |objects: &[ipc_types::world::WmObject]| {
@@ -555,9 +691,14 @@ fn texture_segment(
     let objects = crate::world::snapshot(robot)?;
     let object = find(&objects)
         .ok_or_else(|| anyhow!("the world model has no wall segment `{}`", seg.name))?;
+    // People walk on the simulator's clock: the Task starts at a set robot time, so where they
+    // are while the pictures are taken does not depend on how long the graph took to start.
+    while follow.now() < TASK_AT_S && Instant::now() < graph.started + Duration::from_secs(60) {
+        follow.step(Duration::from_millis(50))?;
+    }
     let mut cmd = PoolCommand {
         kind: PoolCommandKind::AddTask,
-        file: "TextureWallSegment.xml".into(),
+        file: task.into(),
         instances: 1,
         ..Default::default()
     };
@@ -581,7 +722,8 @@ fn texture_segment(
     > = ipc_types::channel::SliceReceiver::open(&robot.node, &robot.names.wm_snapshot())?;
     let deadline = graph.started + Duration::from_secs_f64(a.timeout);
     let mut textured: Option<(f64, u64)> = None;
-    let mut pictures = 0usize;
+    let mut pictures: Vec<u64> = Vec::new();
+    let (mut picture_runs, mut tracks) = (0usize, 0usize);
     let mut running = [0u64; 2];
     while textured.is_none() && Instant::now() < deadline {
         for (pool, s) in follow.step(Duration::from_millis(500))? {
@@ -590,7 +732,16 @@ fn texture_segment(
                 running[k] = s.running_action;
                 if s.running_action != 0 {
                     if pool == Resource::Ptu {
-                        pictures += 1;
+                        match s.running_name.as_str() {
+                            "Take image" => {
+                                picture_runs += 1;
+                                if !pictures.contains(&s.running_action) {
+                                    pictures.push(s.running_action);
+                                }
+                            }
+                            "Track human" => tracks += 1,
+                            _ => {}
+                        }
                     }
                     eprintln!(
                         "  [{:7.1} s] {} pool runs {} \"{}\" ({} Actions in it)",
@@ -617,7 +768,10 @@ fn texture_segment(
         object: object.id,
         width: 0,
         height: 0,
-        pictures,
+        pictures: pictures.len(),
+        picture_runs,
+        tracks,
+        person_share: 0.0,
         mean_abs_error: f64::NAN,
         within_24: 0.0,
         unseen: 1.0,
@@ -647,6 +801,7 @@ fn texture_segment(
                 .filter(|p| *p == [128, 128, 128])
                 .count() as f64
                 / f64::from((tex.width * tex.height).max(1));
+            report.person_share = person_share(&tex.pixels, &truth, tex.width, world);
             report.width = tex.width;
             report.height = tex.height;
             report.mean_abs_error = mae;
@@ -664,15 +819,37 @@ fn texture_segment(
                 &tex.pixels,
             )?;
             crate::hal::write_png(&dir.join("truth.png"), &header(w, h), &truth)?;
+            // The pictures it was stitched from, as taken.
+            for p in store.pictures(object.id)? {
+                let name = format!("picture-{:02}.png", p.index);
+                crate::hal::write_png(&dir.join(name), &p.view, &p.pixels)?;
+            }
             eprintln!(
-                "  [{t:7.1} s] `{}` textured: {}×{} px from {pictures} pictures; mean abs error {mae:.1}/255, {:.1} % of texels within 24, {:.1} % unseen",
+                "  [{t:7.1} s] `{}` textured: {}×{} px from {} pictures; mean abs error {mae:.1}/255, {:.1} % of texels within 24, {:.1} % unseen, {:.2} % a person",
                 seg.name,
                 tex.width,
                 tex.height,
+                report.pictures,
                 close * 100.0,
-                unseen * 100.0
+                unseen * 100.0,
+                report.person_share * 100.0
             );
-            if close < 0.8 {
+            let exception = a.name == Name::TextureException && !a.no_exception;
+            if exception {
+                if report.person_share > PERSON_SHARE_MAX {
+                    problems.push(format!(
+                        "a person is in the texture ({:.2} % of it) despite \"human too close\"",
+                        report.person_share * 100.0
+                    ));
+                }
+                if tracks == 0 {
+                    problems.push(
+                        "nobody came too close while a picture was taken: the exception never ran"
+                            .into(),
+                    );
+                }
+            }
+            if close < 0.8 && (a.name == Name::TextureSegment || exception) {
                 problems.push(format!(
                     "only {:.1} % of the texture matches the truth (within 24 of 255)",
                     close * 100.0
@@ -688,10 +865,13 @@ fn texture_segment(
     let (records, truth) = follow.finish();
     graph.stop();
     let headline = format!(
-        "`{}` textured from {} pictures, {:.1} % within 24/255 of the truth, {:.0} s robot time in {wall_time:.0} s",
+        "`{}` textured from {} pictures ({} runs, {} \"Track human\"), {:.1} % within 24/255 of the truth, {:.2} % a person, {:.0} s robot time in {wall_time:.0} s",
         seg.name,
         report.pictures,
+        report.picture_runs,
+        report.tracks,
         report.within_24 * 100.0,
+        report.person_share * 100.0,
         truth.stamp.as_secs_f64()
     );
     let summary = Summary {

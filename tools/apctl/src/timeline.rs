@@ -83,19 +83,69 @@ fn escape(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
+/// The records of EL events: pool `el`, the EL's kind as the name, the event as the stage, the
+/// object it fired for as the action and its EL id as `actions`.
+pub const EL_LANE: &str = "el";
+
+/// One EL instance on the timeline: its label, its lives (started → stopped [s]) and its firings
+/// (when [s], for which object).
+type ElRow = (String, Vec<(f64, f64)>, Vec<(f64, u64)>);
+
+/// Each EL instance's lives and firings, one row per instance.
+fn el_rows(records: &[Record], end: f64) -> Vec<ElRow> {
+    let mut rows: Vec<ElRow> = Vec::new();
+    let mut open: BTreeMap<(String, u32), f64> = BTreeMap::new();
+    for r in records.iter().filter(|r| r.pool == EL_LANE) {
+        let key = (r.name.clone(), r.actions);
+        let label = format!("{} #{}", r.name, r.actions);
+        let row = match rows.iter().position(|(l, ..)| *l == label) {
+            Some(i) => i,
+            None => {
+                rows.push((label, Vec::new(), Vec::new()));
+                rows.len() - 1
+            }
+        };
+        match r.stage.as_str() {
+            "Started" => {
+                open.insert(key, r.t);
+            }
+            "Stopped" => {
+                let from = open.remove(&key).unwrap_or(r.t);
+                rows[row].1.push((from, r.t));
+            }
+            "Fired" => rows[row].2.push((r.t, r.action)),
+            _ => {}
+        }
+    }
+    for ((name, id), from) in open {
+        let label = format!("{name} #{id}");
+        if let Some(row) = rows.iter_mut().find(|(l, ..)| *l == label) {
+            row.1.push((from, end));
+        }
+    }
+    rows
+}
+
 /// The SVG of a run.
 pub fn svg(records: &[Record], title: &str) -> String {
     let end = records.iter().map(|r| r.t).fold(1.0, f64::max);
     let pools: Vec<String> = {
-        let mut p: Vec<String> = records.iter().map(|r| r.pool.clone()).collect();
+        let mut p: Vec<String> = records
+            .iter()
+            .filter(|r| r.pool != EL_LANE)
+            .map(|r| r.pool.clone())
+            .collect();
         p.sort();
         p.dedup();
         p
     };
+    let els = el_rows(records, end);
     let (left, width, lane, gap) = (90.0, 900.0, 36.0, 14.0);
     let x = |t: f64| left + t / end * width;
     let chart_top = 40.0;
-    let contents_top = chart_top + pools.len() as f64 * (lane + gap) + 40.0;
+    let el_top = chart_top + pools.len() as f64 * (lane + gap);
+    let el_row = 14.0;
+    let contents_top = el_top + els.len() as f64 * el_row + 40.0;
     let contents_h = 120.0;
     let height = contents_top + contents_h + 50.0;
     let max_actions = records.iter().map(|r| r.actions).max().unwrap_or(1).max(1);
@@ -147,6 +197,35 @@ pub fn svg(records: &[Record], title: &str) -> String {
                 x0 + 2.0,
                 y + lane / 2.0 + 4.0,
                 b.action
+            );
+        }
+    }
+    // The ELs: a thin bar while each lives, a red mark where it fired (Fig. 7.21).
+    for (i, (label, lives, fired)) in els.iter().enumerate() {
+        let y = el_top + i as f64 * el_row;
+        let _ = writeln!(
+            s,
+            r#"<text x="8" y="{}" font-size="9">{}</text>"#,
+            y + 9.0,
+            escape(label)
+        );
+        for (from, to) in lives {
+            let _ = writeln!(
+                s,
+                r##"<rect x="{:.1}" y="{}" width="{:.1}" height="6" fill="#bdbdbd"><title>{} {from:.1}–{to:.1} s</title></rect>"##,
+                x(*from),
+                y + 3.0,
+                (x(*to) - x(*from)).max(0.5),
+                escape(label)
+            );
+        }
+        for (t, object) in fired {
+            let _ = writeln!(
+                s,
+                r##"<path d="M{0:.1},{1} l4,5 l-4,5 l-4,-5 z" fill="#de2d26"><title>{2} fired for object {object} at {t:.1} s</title></path>"##,
+                x(*t),
+                y + 1.0,
+                escape(label)
             );
         }
     }
@@ -253,5 +332,34 @@ mod tests {
             2 + 3,
             "two lanes and three bars"
         );
+    }
+
+    #[test]
+    fn el_events_are_a_lane_of_their_own_with_lives_and_firings() {
+        let el = |t: f64, name: &str, stage: &str, object: u64, id: u32| Record {
+            t,
+            pool: EL_LANE.into(),
+            action: object,
+            name: name.into(),
+            stage: stage.into(),
+            actions: id,
+        };
+        let r = vec![
+            rec(0.0, "ptu", 3, "Plan", 1),
+            el(1.0, "human_too_close", "Started", 0, 1),
+            el(2.0, "human_too_close", "Fired", 42, 1),
+            el(2.1, "human_too_close", "Stopped", 0, 1),
+            el(2.5, "human_too_far", "Started", 0, 2),
+            el(5.0, "human_too_far", "Fired", 42, 2),
+            rec(8.0, "ptu", 0, "Idle", 0),
+        ];
+        let rows = el_rows(&r, 8.0);
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[0].1, [(1.0, 2.1)]);
+        assert_eq!(rows[0].2, [(2.0, 42)]);
+        assert_eq!(rows[1].1, [(2.5, 8.0)], "still alive at the end");
+        let svg = svg(&r, "els");
+        assert!(!svg.contains("el pool"), "ELs are no pool");
+        assert_eq!(svg.matches("fired for object 42").count(), 2);
     }
 }
