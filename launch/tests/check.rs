@@ -19,7 +19,7 @@ fn the_shipped_robots_check() {
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
-        assert!(String::from_utf8_lossy(&out.stdout).contains("valid, 11 service(s)"));
+        assert!(String::from_utf8_lossy(&out.stdout).contains("valid, 12 service(s)"));
     }
 }
 
