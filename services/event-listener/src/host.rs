@@ -5,6 +5,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
+use ipc_types::Resource;
 use tasks::model::{ElDef, ObjectRef, ResponseCommand};
 
 /// Loop frequency of an EL that gives none [Hz].
@@ -18,12 +19,32 @@ pub const ROBOT_ID: u64 = 1;
 /// Speed under which a human counts as standing still [m/s].
 pub const STILL_SPEED: f64 = 0.15;
 
-/// Who owns an EL instance: its Task, its Action (0: independent of it) and its id in the Task.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+/// Who owns an EL instance: the pool whose Task it is (Task ids are each pool's own), its Task,
+/// its Action (0: independent of it) and its id in the Task.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ElKey {
+    pub pool: Resource,
     pub task: u64,
     pub action: u64,
     pub el_id: u64,
+}
+
+impl ElKey {
+    fn order(&self) -> (u8, u64, u64, u64) {
+        (self.pool as u8, self.task, self.action, self.el_id)
+    }
+}
+
+impl PartialOrd for ElKey {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for ElKey {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.order().cmp(&other.order())
+    }
 }
 
 /// One world-model object, as ELs see it.
@@ -68,6 +89,8 @@ pub struct PoolOrder {
     pub file: Option<String>,
     pub task: u64,
     pub action: u64,
+    /// The pool whose Task `task` is (the EL's own): a Task id means something only there.
+    pub owner: Resource,
     /// The object whose event fired the EL (the added Action's `event` Target).
     pub event_object: Option<u64>,
 }
@@ -77,13 +100,17 @@ pub enum Event {
     Start {
         key: ElKey,
         pool: String,
-        def: ElDef,
+        def: Box<ElDef>,
         /// The object of the Action that starts it, used when the EL names none.
         object: Option<u64>,
         file: String,
     },
     Stop(ElKey),
-    StopTask(u64),
+    /// Stop every EL of Task `task` of `pool`.
+    StopTask {
+        pool: Resource,
+        task: u64,
+    },
     World(World),
     Tick,
 }
@@ -204,7 +231,7 @@ impl ElHost {
                     Instance {
                         key,
                         pool,
-                        def,
+                        def: *def,
                         file,
                         object,
                         started: now,
@@ -224,11 +251,11 @@ impl ElHost {
                     out.push(Output::Stopped(key));
                 }
             }
-            Event::StopTask(task) => {
+            Event::StopTask { pool, task } => {
                 let keys: Vec<ElKey> = self
                     .instances
                     .keys()
-                    .filter(|k| k.task == task)
+                    .filter(|k| k.pool == pool && k.task == task)
                     .copied()
                     .collect();
                 for k in keys {
@@ -281,10 +308,12 @@ impl ElHost {
                     task,
                     action,
                     file,
+                    owner,
                     ..
                 }) => {
                     let el_id = file.and_then(|f| f.parse().ok()).unwrap_or(0);
                     let key = ElKey {
+                        pool: owner,
                         task,
                         action,
                         el_id,
@@ -292,7 +321,9 @@ impl ElHost {
                     // Either this exact instance, or the Task's EL of that id.
                     self.instances
                         .keys()
-                        .find(|k| **k == key || (k.task == task && k.el_id == el_id))
+                        .find(|k| {
+                            **k == key || (k.pool == owner && k.task == task && k.el_id == el_id)
+                        })
                         .copied()
                 }
                 other => {
@@ -460,6 +491,7 @@ fn respond(inst: &Instance, object: Option<u64>, out: &mut Vec<Output>) {
                 if let Some(file) = &r.filename {
                     out.push(Output::StartFromFile {
                         key: ElKey {
+                            pool: inst.key.pool,
                             task,
                             action: inst.key.action,
                             el_id: r.el_id.unwrap_or(0),
@@ -477,6 +509,7 @@ fn respond(inst: &Instance, object: Option<u64>, out: &mut Vec<Output>) {
                 file: Some(r.el_id.unwrap_or(inst.key.el_id).to_string()),
                 task,
                 action: inst.key.action,
+                owner: inst.key.pool,
                 event_object: object,
             })),
             command => out.push(Output::Order(PoolOrder {
@@ -485,6 +518,7 @@ fn respond(inst: &Instance, object: Option<u64>, out: &mut Vec<Output>) {
                 file: r.filename.clone(),
                 task,
                 action,
+                owner: inst.key.pool,
                 event_object: object,
             })),
         }

@@ -61,8 +61,6 @@ struct Shell {
     replies: Sender<ElReply>,
     events: Sender<ElEvent>,
     pools: HashMap<Resource, Sender<PoolCommand>>,
-    /// The pool each instance answers to.
-    owners: HashMap<ElKey, Resource>,
     kinds: HashMap<ElKey, String>,
     /// Robot time of the latest step [s], for the stamps of events.
     now: f64,
@@ -144,7 +142,7 @@ impl Shell {
         object: Option<u64>,
         message: &str,
     ) -> anyhow::Result<()> {
-        let pool = self.owners.get(&key).copied().unwrap_or(Resource::Base);
+        let pool = key.pool;
         self.events.send(ElEvent {
             stamp: self.stamp(),
             pool,
@@ -213,7 +211,6 @@ impl Shell {
                     Output::Started(k) => self.event(k, ElEventKind::Started, None, "")?,
                     Output::Stopped(k) => {
                         self.event(k, ElEventKind::Stopped, None, "")?;
-                        self.owners.remove(&k);
                         self.kinds.remove(&k);
                     }
                     Output::Fired { key, object } => {
@@ -224,12 +221,7 @@ impl Shell {
                     }
                     Output::Order(order) => {
                         // The pool of the EL's own Task: its Task id means something there.
-                        let origin = self
-                            .owners
-                            .iter()
-                            .find(|(k, _)| k.task == order.task)
-                            .map(|(_, r)| *r);
-                        self.order(&order, origin)?;
+                        self.order(&order, Some(order.owner))?;
                     }
                     Output::StartFromFile {
                         key,
@@ -238,15 +230,12 @@ impl Shell {
                         object,
                     } => match self.load_el(&file, &[]) {
                         Ok(def) => {
-                            if let Some(r) = Resource::parse(&pool) {
-                                self.owners.insert(key, r);
-                            }
                             self.kinds.insert(key, def.kind.clone());
                             more.extend(host.step(
                                 Event::Start {
                                     key,
                                     pool,
-                                    def,
+                                    def: Box::new(def),
                                     object,
                                     file,
                                 },
@@ -270,6 +259,7 @@ impl Shell {
         now: f64,
     ) -> anyhow::Result<()> {
         let key = ElKey {
+            pool: h.pool,
             task: h.task_id,
             action: h.action_id,
             el_id: h.el_id,
@@ -277,14 +267,13 @@ impl Shell {
         let outputs = match h.kind {
             ElCommandKind::Start => match self.load_el(h.file.as_str(), body) {
                 Ok(def) => {
-                    self.owners.insert(key, h.pool);
                     self.kinds.insert(key, def.kind.clone());
                     self.reply(h.id, ReplyStatus::Ok, "")?;
                     host.step(
                         Event::Start {
                             key,
                             pool: h.pool.as_str().to_string(),
-                            def,
+                            def: Box::new(def),
                             object: (h.object != 0).then_some(h.object),
                             file: h.file.as_str().to_string(),
                         },
@@ -302,7 +291,13 @@ impl Shell {
             }
             ElCommandKind::StopTask => {
                 self.reply(h.id, ReplyStatus::Ok, "")?;
-                host.step(Event::StopTask(h.task_id), now)
+                host.step(
+                    Event::StopTask {
+                        pool: h.pool,
+                        task: h.task_id,
+                    },
+                    now,
+                )
             }
         };
         self.carry_out(host, outputs, now)
@@ -353,7 +348,6 @@ fn run(a: Args) -> anyhow::Result<()> {
             .iter()
             .map(|r| Ok((*r, Sender::open(&node, &names.pool_command(*r))?)))
             .collect::<anyhow::Result<_>>()?,
-        owners: HashMap::new(),
         kinds: HashMap::new(),
         now: 0.0,
         next_id: 0,

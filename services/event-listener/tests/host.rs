@@ -1,6 +1,7 @@
 //! The EL host's kinds and responses (thesis §5.3, §7.2.3–7.2.5), driven by world snapshots.
 
 use event_listener::host::*;
+use ipc_types::Resource;
 use tasks::model::{ElDef, ObjectRef, Response, ResponseCommand};
 
 fn el(kind: &str, threshold: f64, responses: Vec<Response>) -> ElDef {
@@ -46,6 +47,7 @@ fn world(objects: Vec<Obj>) -> World {
 }
 
 const KEY: ElKey = ElKey {
+    pool: Resource::Ptu,
     task: 3,
     action: 7,
     el_id: 1,
@@ -56,7 +58,7 @@ fn start(host: &mut ElHost, def: ElDef, object: Option<u64>) {
         Event::Start {
             key: KEY,
             pool: "ptu".into(),
-            def,
+            def: Box::new(def),
             object,
             file: "E.xml".into(),
         },
@@ -283,6 +285,7 @@ fn responses_add_and_remove_els_of_the_same_task() {
     let out = host.step(Event::World(world(vec![human(9, 1.0, 0.0)])), 1.0);
     assert!(out.contains(&Output::StartFromFile {
         key: ElKey {
+            pool: Resource::Ptu,
             task: 3,
             action: 7,
             el_id: 11
@@ -296,29 +299,44 @@ fn responses_add_and_remove_els_of_the_same_task() {
 }
 
 #[test]
-fn removing_a_task_stops_every_el_its_actions_started() {
+fn removing_a_task_stops_every_el_its_actions_started_and_no_other_pools() {
     let mut host = ElHost::new(1);
     start(&mut host, el("timer", 1.0, vec![]), None);
-    host.step(
-        Event::Start {
-            key: ElKey {
-                task: 3,
-                action: 0,
-                el_id: 2,
-            },
-            pool: "base".into(),
-            def: el("timer", 1.0, vec![]),
-            object: None,
-            file: String::new(),
+    let other = |pool: Resource, el_id: u64| Event::Start {
+        key: ElKey {
+            pool,
+            task: 3,
+            action: 0,
+            el_id,
         },
-        0.0,
+        pool: pool.as_str().into(),
+        def: Box::new(el("timer", 1.0, vec![])),
+        object: None,
+        file: String::new(),
+    };
+    host.step(other(Resource::Ptu, 2), 0.0);
+    // Task 3 of the base pool is another Task: ids are each pool's own.
+    host.step(other(Resource::Base, 2), 0.0);
+    let out = host.step(
+        Event::StopTask {
+            pool: Resource::Ptu,
+            task: 3,
+        },
+        1.0,
     );
-    let out = host.step(Event::StopTask(3), 1.0);
+    let stopped: Vec<ElKey> = out
+        .iter()
+        .filter_map(|o| match o {
+            Output::Stopped(k) => Some(*k),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(stopped.len(), 2, "{stopped:?}");
+    assert!(stopped.iter().all(|k| k.pool == Resource::Ptu));
     assert_eq!(
-        out.iter()
-            .filter(|o| matches!(o, Output::Stopped(_)))
-            .count(),
-        2
+        host.instances().count(),
+        1,
+        "the base pool's Task 3 keeps its EL"
     );
 }
 
