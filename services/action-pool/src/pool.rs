@@ -493,6 +493,9 @@ pub struct ActionPool {
     status_changed: bool,
     pub(crate) selections: u64,
     ended: Vec<(TaskId, TaskOutcome)>,
+    /// Placeholder Actions just added whose ELstart is due: a placeholder is never selected, so
+    /// its ELs start when it enters the pool (a Task "on hold" watching, §5.2, Fig. 7.15).
+    placeholder_els: Vec<ActionId>,
 }
 
 impl ActionPool {
@@ -529,6 +532,7 @@ impl ActionPool {
             status_changed: false,
             selections: 0,
             ended: Vec::new(),
+            placeholder_els: Vec::new(),
         }
     }
 
@@ -705,6 +709,17 @@ impl ActionPool {
             } => self.on_plan_result(run, outcome, elapsed_s, now, &mut out),
             Event::Remote { action, notice } => self.on_remote(action, notice, now, &mut out),
             Event::Tick => {}
+        }
+        for id in std::mem::take(&mut self.placeholder_els) {
+            if let Some(a) = self.actions.get(&id) {
+                let ops = self.resolve_el_ops(id, &a.def.el_start);
+                out.push(Output::ElOps {
+                    action: id,
+                    task: a.task,
+                    phase: ElPhase::Start,
+                    ops,
+                });
+            }
         }
         // A selection can end an Action at once (nothing to reserve, no aPlan), which wants the
         // next selection: keep going while each round consumes the request.
@@ -1150,6 +1165,14 @@ impl ActionPool {
             },
         );
         self.refresh_action_cache(id);
+        if placeholder_def
+            && self
+                .actions
+                .get(&id)
+                .is_some_and(|a| !a.def.el_start.is_empty())
+        {
+            self.placeholder_els.push(id);
+        }
         Ok(id)
     }
 

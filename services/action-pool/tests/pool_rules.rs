@@ -255,6 +255,33 @@ fn s5_2_placeholder_actions_are_never_selected_and_end_only_by_removal() {
     assert!(h.pool.action(id).is_none());
 }
 
+/// Fig. 7.15: "greet humans" holds its Task open with a placeholder whose ELs watch for people.
+/// A placeholder is never selected, so its ELstart runs when it enters the pool.
+#[test]
+fn s5_2_a_placeholder_starts_its_els_when_it_enters_the_pool() {
+    let mut h = H::new();
+    let id = h.add_action(Action {
+        placeholder: true,
+        plan: None,
+        el_start: vec![el_add(10)],
+        ..action("Watch")
+    });
+    assert_eq!(h.running(), None);
+    let started = h.log.iter().any(|o| {
+        matches!(o, Output::ElOps { action, phase: ElPhase::Start, ops, .. }
+            if *action == id && ops.len() == 1)
+    });
+    assert!(started, "{:?}", h.log);
+    // Once: a later event does not start them again.
+    let mark = h.log.len();
+    h.ev(Event::Tick);
+    assert!(
+        !h.log[mark..]
+            .iter()
+            .any(|o| matches!(o, Output::ElOps { .. }))
+    );
+}
+
 // ------------------------------------------------------------------------- §5.6 Tasks
 
 #[test]
