@@ -210,7 +210,8 @@ impl Store {
         rows.next().transpose().map_err(|e| self.err(e))
     }
 
-    /// Keeps a picture of `p.object` for stitching; one with the same index is replaced.
+    /// Keeps a picture of `p.object` for stitching, stamped with its own time (else `time`);
+    /// one with the same index is replaced.
     pub fn save_picture(&self, p: &Picture, time: Stamp) -> Result<(), StoreError> {
         let v = &p.view;
         self.db
@@ -223,7 +224,8 @@ impl Store {
                     v.pan, v.tilt, v.zoom, v.hfov, v.camera_height,
                     v.width, v.height, format_name(v.format),
                     p.pixels,
-                    time.as_secs_f64()
+                    // The picture's own stamp (robot time) when it has one.
+                    if v.stamp.nanos > 0 { v.stamp } else { time }.as_secs_f64()
                 ],
             )
             .map(|_| ())
@@ -257,6 +259,7 @@ impl Store {
                         width: r.get(10)?,
                         height: r.get(11)?,
                         format: format_of(&format),
+                        stamp: Stamp::from_secs_f64(f(14)?),
                         ..Default::default()
                     },
                     pixels: r.get(13)?,
