@@ -96,7 +96,7 @@ fn experiment_4_texture_mapping_a_wall_segment_matches_the_simulators_ground_tru
         &std::fs::read_to_string(run_dir.join("summary.json")).expect("summary.json"),
     )
     .expect("JSON");
-    let t = &summary["texture"];
+    let t = &summary["textures"][0];
     // 3 m × 1.2 m from 1.5 m: three locations, two pictures at each.
     assert_eq!(t["pictures"], 6, "{summary}");
     assert_eq!(
@@ -116,7 +116,13 @@ fn experiment_4_texture_mapping_a_wall_segment_matches_the_simulators_ground_tru
         .find(|part| part.contains("\"E-north\""))
         .expect("the segment in the scene");
     assert!(segment.contains("<ImageTexture"), "{segment}");
-    for f in ["texture.png", "truth.png", "timeline.svg"] {
+    for f in [
+        "texture-E-north.png",
+        "truth-E-north.png",
+        "picture-E-north-00.png",
+        "pictures-E-north.json",
+        "timeline.svg",
+    ] {
         assert!(run_dir.join(f).is_file(), "{f}");
     }
     let svg = std::fs::read_to_string(run_dir.join("timeline.svg")).expect("timeline.svg");
@@ -151,8 +157,11 @@ fn texture_exception(extra: &[&str]) -> (serde_json::Value, std::path::PathBuf, 
 #[test]
 fn experiment_5_with_the_human_too_close_exception_no_person_is_in_the_texture() {
     let (summary, run_dir, _keep) = texture_exception(&[]);
-    let t = &summary["texture"];
-    assert!(t["tracks"].as_u64().expect("tracks") >= 1, "{summary}");
+    let t = &summary["textures"][0];
+    assert!(
+        summary["ptu"]["tracks"].as_u64().expect("tracks") >= 1,
+        "{summary}"
+    );
     assert!(
         t["person_share"].as_f64().expect("share") <= 0.002,
         "{summary}"
@@ -170,10 +179,47 @@ fn experiment_5_with_the_human_too_close_exception_no_person_is_in_the_texture()
 #[test]
 fn experiment_5_without_the_exception_the_visitor_is_in_the_texture() {
     let (summary, _run_dir, _keep) = texture_exception(&["--no-exception"]);
-    let t = &summary["texture"];
-    assert_eq!(t["tracks"], 0, "{summary}");
+    let t = &summary["textures"][0];
+    assert_eq!(summary["ptu"]["tracks"], 0, "{summary}");
     assert!(
         t["person_share"].as_f64().expect("share") > 0.01,
+        "{summary}"
+    );
+}
+
+/// Experiment 6 (§7.2.4, Fig. 7.22): every wall segment with the exception, and "greet humans"
+/// sharing the PTU. A greeter stands by the way into room D: they are greeted while the base pool
+/// works (driving to an image location), and every segment ends textured, nobody in its texture.
+#[test]
+fn experiment_6_segments_and_greeting_a_greeting_while_the_base_works_and_every_segment_textured() {
+    let out = tempfile::tempdir().expect("tmp");
+    let dir = out.path().to_str().expect("utf-8").to_string();
+    let (passed, stdout, stderr) = ok_run(&["experiment", "texture-segments", "--out", &dir]);
+    assert!(passed, "{stdout}{stderr}");
+    let run_dir = out.path().join("texture-segments-seed1");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(run_dir.join("summary.json")).expect("summary.json"),
+    )
+    .expect("JSON");
+    let greetings = summary["greetings"].as_array().expect("greetings");
+    assert!(
+        greetings.iter().any(|g| g["base_running"] != ""),
+        "a greeting while the base pool ran an Action: {summary}"
+    );
+    let textures = summary["textures"].as_array().expect("textures");
+    let names: Vec<&str> = textures
+        .iter()
+        .filter_map(|t| t["segment"].as_str())
+        .collect();
+    assert_eq!(names, ["E-north", "B-south", "D-west"]);
+    for t in textures {
+        assert!(t["textured_s"].as_f64().is_some(), "{t}");
+        assert!(t["person_share"].as_f64().expect("share") <= 0.002, "{t}");
+    }
+    assert_eq!(summary["wall_contacts"], 0);
+    // The greeting is on the timeline: the PTU pool ran "Greet human".
+    assert!(
+        summary["ptu"]["greets"].as_u64().expect("greets") >= 1,
         "{summary}"
     );
 }

@@ -7,13 +7,13 @@ fn readme_main_command_runs_an_experiment_the_tests_also_run() {
     let readme = std::fs::read_to_string(repo().join("README.md")).expect("README.md");
     assert!(
         readme.contains(
-            "cargo build --release --workspace && target/release/apctl experiment pose-reservation"
+            "cargo build --release --workspace && target/release/apctl experiment texture-segments"
         ),
         "the README's main command changed; update this test with it"
     );
     // tests/experiments.rs runs that experiment; here, that apctl knows it.
     let out = run("apctl", &["experiment", "--help"]);
-    assert!(String::from_utf8_lossy(&out.stdout).contains("pose-reservation"));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("texture-segments"));
 }
 
 #[test]

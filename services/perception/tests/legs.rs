@@ -171,3 +171,57 @@ fn furniture_alone_is_never_a_human() {
         }
     }
 }
+
+/// A visitor walks up to the robot and stands 1.2 m in front of it for half a minute (the
+/// "greet humans" case of §7.2.4): they stay believed a human all the while, and the track's
+/// speed falls below what "human stopped" calls still.
+#[test]
+fn a_person_standing_by_the_robot_stays_a_human_and_is_still() {
+    const VISIT: &str = r#"
+name = "hall"
+start = [1.0, 4.0, 0.0]
+[[wall]]
+points = [[0.0, 0.0], [9.0, 0.0], [9.0, 8.0], [0.0, 8.0], [0.0, 0.0]]
+[[person]]
+name = "visitor"
+path = [[6.0, 4.2], [2.2, 4.2], [6.0, 4.2]]
+pauses = [0.0, 30.0]
+speed = 0.6
+"#;
+    let world = World::parse(VISIT, Path::new("hall.toml")).expect("world");
+    let mut sim = Sim::new(world, BodyModel::rolloottori(), 4, 0.02);
+    let mut det = Detector::new(LegConfig::default());
+    let mut ranges = vec![0f32; sim.laser.beams];
+    let (mut believed, mut standing, mut still, mut fastest) = (0, 0, 0, 0.0f64);
+    while sim.now < 45.0 {
+        if !sim.step().laser {
+            continue;
+        }
+        sim.scan(&mut ranges);
+        let scan = Scan {
+            pose: sim.body.odometry().0,
+            angle_min: sim.laser.angle_min(),
+            increment: sim.laser.increment(),
+            range_max: sim.laser.range_max,
+            ranges: &ranges,
+        };
+        let humans = det.step(sim.now, &scan).to_vec();
+        // Standing: from arriving (6.3 s) to leaving (36.3 s), a second's margin either side.
+        if (7.5..35.0).contains(&sim.now) {
+            standing += 1;
+            if let Some(h) = humans.iter().find(|h| h.existence() >= 0.5) {
+                believed += 1;
+                let speed = h.vx.hypot(h.vy);
+                fastest = fastest.max(speed);
+                if speed < 0.15 {
+                    still += 1;
+                }
+            }
+        }
+    }
+    eprintln!(
+        "standing visitor: believed in {believed} of {standing} scans, still in {still}, fastest {fastest:.3} m/s"
+    );
+    assert_eq!(believed, standing, "believed all the while");
+    assert!(still * 10 >= standing * 9, "still in {still} of {standing}");
+}

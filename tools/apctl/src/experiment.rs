@@ -33,7 +33,6 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, anyhow, bail};
-use iceoryx2_bb_container::vector::Vector;
 use ipc_types::base::BaseState;
 use ipc_types::channel::Receiver;
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolStatus};
@@ -42,7 +41,10 @@ use ipc_types::{Pose2, Resource};
 use serde::{Deserialize, Serialize};
 
 use crate::connect::{Robot, RobotArgs};
+
+mod textures;
 use crate::timeline::{self, Record};
+pub use textures::{Greeting, PtuReport, TextureReport};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Name {
@@ -53,6 +55,9 @@ pub enum Name {
     /// Experiment 5: the same with the "human too close" exception, a visitor walking by
     /// (§7.2.3, §7.2.5 steps 1–6).
     TextureException,
+    /// Experiment 6: every wall segment, each with the exception, and "greet humans" sharing
+    /// the PTU (§7.2.4).
+    TextureSegments,
 }
 
 impl Name {
@@ -61,6 +66,7 @@ impl Name {
             Name::PoseReservation => "pose-reservation",
             Name::TextureSegment => "texture-segment",
             Name::TextureException => "texture-exception",
+            Name::TextureSegments => "texture-segments",
         }
     }
 }
@@ -87,10 +93,11 @@ pub struct Args {
     /// world and seed, to see what the "human too close" EL keeps out of the texture.
     #[arg(long)]
     pub no_exception: bool,
-    /// People (TOML `[[person]]` tables) added to the robot's world for this run;
-    /// texture-exception adds `launch/worlds/extras/e-visitor.toml` when none is given.
+    /// People (files of TOML `[[person]]` tables) added to the robot's world for this run
+    /// (repeatable). Without it texture-exception adds `launch/worlds/extras/e-visitor.toml`,
+    /// texture-segments that and `d-greeter.toml`.
     #[arg(long)]
-    pub people: Option<PathBuf>,
+    pub people: Vec<PathBuf>,
     /// Where the run's artefacts go (a directory per run inside).
     #[arg(long, default_value = "target/experiments")]
     pub out: PathBuf,
@@ -128,7 +135,11 @@ pub struct Summary {
     /// One line on how it went.
     pub headline: String,
     pub visits: Vec<Visit>,
-    pub texture: Option<TextureReport>,
+    /// Each wall segment's texture against the truth (experiments 4–6).
+    pub textures: Vec<TextureReport>,
+    pub ptu: Option<PtuReport>,
+    /// What the robot said, when, to whom (experiment 6).
+    pub greetings: Vec<Greeting>,
     pub wall_contacts: u32,
     pub other_contacts: u32,
     pub robot_time_s: f64,
@@ -155,7 +166,9 @@ impl Summary {
             time_scale: a.time_scale,
             headline,
             visits: Vec::new(),
-            texture: None,
+            textures: Vec::new(),
+            ptu: None,
+            greetings: Vec::new(),
             wall_contacts: truth.wall_contacts,
             other_contacts: truth.other_contacts,
             robot_time_s: truth.stamp.as_secs_f64(),
@@ -236,6 +249,8 @@ struct Follow {
     els: Receiver<ipc_types::el::ElEvent>,
     records: Vec<Record>,
     last_truth: SimTruth,
+    /// The robot's true pose over time (robot time, x, y, θ), for judging what it believed.
+    truth_log: Vec<(f64, [f64; 3])>,
 }
 
 impl Follow {
@@ -250,6 +265,7 @@ impl Follow {
             els: Receiver::open(&robot.node, &robot.names.el_event())?,
             records: Vec::new(),
             last_truth: SimTruth::default(),
+            truth_log: Vec::new(),
         })
     }
 
@@ -267,7 +283,12 @@ impl Follow {
         self.status[0]
             .1
             .drain(|s| seen.push((Resource::Base, *s)))?;
-        self.truth.drain(|t| self.last_truth = *t)?;
+        let log = &mut self.truth_log;
+        self.truth.drain(|t| {
+            self.last_truth = *t;
+            let r = t.robot;
+            log.push((t.stamp.as_secs_f64(), [r.x, r.y, r.theta]));
+        })?;
         let now = self.now();
         // EL events on the timeline too (Fig. 7.21 marks the firings): pool `el`, the EL's kind,
         // what happened, the object it fired for.
@@ -304,6 +325,17 @@ impl Follow {
 
     fn now(&self) -> f64 {
         self.last_truth.stamp.as_secs_f64()
+    }
+
+    /// Where the robot truly was at robot time `t` (the nearest sample).
+    fn true_pose(&self, t: f64) -> Option<[f64; 3]> {
+        let i = self.truth_log.partition_point(|(s, _)| *s < t);
+        [i.checked_sub(1), Some(i)]
+            .into_iter()
+            .flatten()
+            .filter_map(|k| self.truth_log.get(k))
+            .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
+            .map(|(_, p)| *p)
     }
 
     /// The timeline in time order and the last ground truth; the ports close here (before the
@@ -420,43 +452,72 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     // People added for this run: the robot's world with their tables appended, in the run's
     // directory (an artefact too: what the simulator ran).
-    let people = match (&a.people, a.name) {
-        (Some(p), _) => Some(p.clone()),
-        (None, Name::TextureException) => {
-            Some(PathBuf::from("launch/worlds/extras/e-visitor.toml"))
-        }
-        (None, _) => None,
+    let extras = |names: &[&str]| -> Vec<PathBuf> {
+        names
+            .iter()
+            .map(|n| PathBuf::from("launch/worlds/extras").join(n))
+            .collect()
     };
-    let world_file = match &people {
-        Some(p) => {
-            let mut text = std::fs::read_to_string(&world_path)
-                .with_context(|| format!("reading {}", world_path.display()))?;
+    let people = match (a.people.is_empty(), a.name) {
+        (false, _) => a.people.clone(),
+        (true, Name::TextureException) => extras(&["e-visitor.toml"]),
+        (true, Name::TextureSegments) => extras(&["e-visitor.toml", "d-greeter.toml"]),
+        (true, _) => Vec::new(),
+    };
+    let world_file = if people.is_empty() {
+        None
+    } else {
+        let mut text = std::fs::read_to_string(&world_path)
+            .with_context(|| format!("reading {}", world_path.display()))?;
+        for p in &people {
             text.push_str("\n# added for this run from ");
             text.push_str(&p.display().to_string());
             text.push('\n');
             text.push_str(
                 &std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
             );
-            let file = std::path::absolute(dir.join("world.toml"))?;
-            std::fs::write(&file, text)?;
-            Some(file)
         }
-        None => None,
+        let file = std::path::absolute(dir.join("world.toml"))?;
+        std::fs::write(&file, text)?;
+        Some(file)
     };
     let world = sim::world::World::load(world_file.as_ref().unwrap_or(&world_path))?;
     let w = world_file.as_deref();
+    let named = || {
+        world.segment(&a.segment).ok_or_else(|| {
+            anyhow!(
+                "world `{}` has no segment `{}` (it has: {})",
+                world.name,
+                a.segment,
+                world
+                    .segments
+                    .iter()
+                    .map(|s| s.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
+    };
+    let (plain, guarded) = (
+        "TextureWallSegment.xml",
+        "TextureWallSegmentWithException.xml",
+    );
     let summary = match a.name {
         Name::PoseReservation => pose_reservation(a, &config, &world, &dir, w)?,
         Name::TextureSegment => {
-            texture_segment(a, &config, &world, &dir, w, "TextureWallSegment.xml")?
+            textures::run(a, &config, &world, &dir, w, plain, &[named()?], false)?
         }
         Name::TextureException => {
-            let task = if a.no_exception {
-                "TextureWallSegment.xml"
-            } else {
-                "TextureWallSegmentWithException.xml"
-            };
-            texture_segment(a, &config, &world, &dir, w, task)?
+            let task = if a.no_exception { plain } else { guarded };
+            textures::run(a, &config, &world, &dir, w, task, &[named()?], false)?
+        }
+        Name::TextureSegments => {
+            if world.segments.is_empty() {
+                bail!("world `{}` has no wall segments", world.name);
+            }
+            let all: Vec<&sim::world::Segment> = world.segments.iter().collect();
+            let task = if a.no_exception { plain } else { guarded };
+            textures::run(a, &config, &world, &dir, w, task, &all, true)?
         }
     };
     if summary.passed {
@@ -590,292 +651,6 @@ fn pose_reservation(
     );
     let summary = Summary {
         visits,
-        ..Summary::new(a, headline, &truth, wall_time, problems)
-    };
-    write_artefacts(dir, &summary, &records, a.name.slug())?;
-    Ok(summary)
-}
-
-/// How the stitched texture of a segment compares with the simulator's ground truth.
-#[derive(Debug, Clone, Serialize)]
-pub struct TextureReport {
-    pub segment: String,
-    pub object: u64,
-    pub width: u32,
-    pub height: u32,
-    /// Picture Actions the PTU pool ran, and how often one started (an interrupted one starts
-    /// again).
-    pub pictures: usize,
-    pub picture_runs: usize,
-    /// Times the PTU pool ran "Track human" (the exception of experiment 5).
-    pub tracks: usize,
-    /// Share of texels that show a person (a shirt's or skin colour where the wall is another).
-    pub person_share: f64,
-    /// Mean absolute difference per channel (0–255), and the share of texels within 24 of it.
-    pub mean_abs_error: f64,
-    pub within_24: f64,
-    /// Share of texels no picture saw (mid grey).
-    pub unseen: f64,
-    /// Robot time the Task was added and the texture stored [s].
-    pub added_s: f64,
-    pub textured_s: Option<f64>,
-}
-
-/// Robot time the texture Task is added at [s] (later, if the graph took longer to start).
-const TASK_AT_S: f64 = 20.0;
-
-/// Above this share of person texels, a person is in the texture.
-const PERSON_SHARE_MAX: f64 = 0.002;
-
-/// The share of texels that show a person: within 30 of a shirt colour of one of the world's
-/// people, or of skin, where the truth is more than 60 away from it — and so is every texel
-/// within two of it. A wall cell whose colour happens to be near a shirt's blurs into a thin
-/// seam where it meets the next; a person is a patch some tens of texels across.
-fn person_share(texture: &[u8], truth: &[u8], width: u32, world: &sim::world::World) -> f64 {
-    let mut colours: Vec<[u8; 3]> = world.people.iter().map(|p| p.colour).collect();
-    colours.push(sim::camera::SKIN);
-    let near = |a: &[u8], c: &[u8; 3], d: u8| a.iter().zip(c).all(|(x, y)| x.abs_diff(*y) <= d);
-    let n = texture.len().min(truth.len()) / 3;
-    let mask: Vec<bool> = texture
-        .chunks_exact(3)
-        .zip(truth.chunks_exact(3))
-        .map(|(t, w)| colours.iter().any(|c| near(t, c, 30) && !near(w, c, 60)))
-        .collect();
-    let w = width.max(1) as usize;
-    let h = n / w;
-    let solid = |x: usize, y: usize| {
-        (y.saturating_sub(2)..(y + 3).min(h))
-            .all(|yy| (x.saturating_sub(2)..(x + 3).min(w)).all(|xx| mask[yy * w + xx]))
-    };
-    let hits = (0..h)
-        .flat_map(|y| (0..w).map(move |x| (x, y)))
-        .filter(|&(x, y)| mask[y * w + x] && solid(x, y))
-        .count();
-    hits as f64 / n.max(1) as f64
-}
-
-/// Experiments 4 and 5 (§7.2.2–7.2.3, Figs. 7.12–7.14): texture map one wall segment with the base
-/// and the PTU, `task` with or without the "human too close" exception.
-fn texture_segment(
-    a: &Args,
-    config: &Config,
-    world: &sim::world::World,
-    dir: &Path,
-    world_file: Option<&Path>,
-    task: &str,
-) -> anyhow::Result<Summary> {
-    let seg = world.segment(&a.segment).ok_or_else(|| {
-        anyhow!(
-            "world `{}` has no segment `{}` (it has: {})",
-            world.name,
-            a.segment,
-            world
-                .segments
-                .iter()
-                .map(|s| s.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        )
-    })?;
-    let graph = launch(a, config, dir, &world.name, world_file)?;
-    let robot = &graph.robot;
-    let mut follow = Follow::open(robot)?;
-    let find = |objects: &[ipc_types::world::WmObject]| {
-        objects
-            .iter()
-            .find(|o| {
-                o.kind.as_str() == ipc_types::world::WALL_SEGMENT && o.name.as_str() == seg.name
-            })
-            .copied()
-    };
-    let objects = crate::world::snapshot(robot)?;
-    let object = find(&objects)
-        .ok_or_else(|| anyhow!("the world model has no wall segment `{}`", seg.name))?;
-    // People walk on the simulator's clock: the Task starts at a set robot time, so where they
-    // are while the pictures are taken does not depend on how long the graph took to start.
-    while follow.now() < TASK_AT_S && Instant::now() < graph.started + Duration::from_secs(60) {
-        follow.step(Duration::from_millis(50))?;
-    }
-    let mut cmd = PoolCommand {
-        kind: PoolCommandKind::AddTask,
-        file: task.into(),
-        instances: 1,
-        ..Default::default()
-    };
-    let _ = cmd.targets.push(ipc_types::pool::TargetArg {
-        name: ipc_types::Name::new("segment"),
-        object: object.id,
-    });
-    let reply = crate::command::send(robot, Resource::Base, cmd)?;
-    if reply.status != ipc_types::ReplyStatus::Ok {
-        bail!("the pool refused the Task: {}", reply.message.as_str());
-    }
-    follow.step(Duration::ZERO)?;
-    let added_s = follow.now();
-    eprintln!(
-        "  [{added_s:7.1} s] Task \"texture wall segment\" added for `{}` (object {})",
-        seg.name, object.id
-    );
-    let snapshots: ipc_types::channel::SliceReceiver<
-        ipc_types::world::WmSnapshotHeader,
-        ipc_types::world::WmObject,
-    > = ipc_types::channel::SliceReceiver::open(&robot.node, &robot.names.wm_snapshot())?;
-    let deadline = graph.started + Duration::from_secs_f64(a.timeout);
-    let mut textured: Option<(f64, u64)> = None;
-    let mut pictures: Vec<u64> = Vec::new();
-    let (mut picture_runs, mut tracks) = (0usize, 0usize);
-    let mut running = [0u64; 2];
-    while textured.is_none() && Instant::now() < deadline {
-        for (pool, s) in follow.step(Duration::from_millis(500))? {
-            let k = pool as usize;
-            if s.running_action != running[k] {
-                running[k] = s.running_action;
-                if s.running_action != 0 {
-                    if pool == Resource::Ptu {
-                        match s.running_name.as_str() {
-                            "Take image" => {
-                                picture_runs += 1;
-                                if !pictures.contains(&s.running_action) {
-                                    pictures.push(s.running_action);
-                                }
-                            }
-                            "Track human" => tracks += 1,
-                            _ => {}
-                        }
-                    }
-                    eprintln!(
-                        "  [{:7.1} s] {} pool runs {} \"{}\" ({} Actions in it)",
-                        follow.now(),
-                        pool.as_str(),
-                        s.running_action,
-                        s.running_name.as_str(),
-                        s.actions
-                    );
-                }
-            }
-        }
-        snapshots.drain(|_, objects| {
-            if let Some(o) = find(objects).filter(|o| o.texture_front != 0) {
-                textured = Some((follow.now(), o.texture_front));
-            }
-        })?;
-    }
-    follow.step(Duration::ZERO)?;
-    let mut problems = Vec::new();
-    let store = world_model::store::Store::open(&graph.root.join("world.db"))?;
-    let mut report = TextureReport {
-        segment: seg.name.clone(),
-        object: object.id,
-        width: 0,
-        height: 0,
-        pictures: pictures.len(),
-        picture_runs,
-        tracks,
-        person_share: 0.0,
-        mean_abs_error: f64::NAN,
-        within_24: 0.0,
-        unseen: 1.0,
-        added_s,
-        textured_s: textured.map(|t| t.0),
-    };
-    match textured {
-        None => problems.push(format!(
-            "`{}` got no texture within {:.0} s",
-            seg.name, a.timeout
-        )),
-        Some((t, id)) => {
-            let tex = store
-                .texture(id)?
-                .ok_or_else(|| anyhow!("texture {id} is not in the world database"))?;
-            let (w, h, truth) = seg.texture_image(f64::from(tex.width) / seg.length());
-            if (w, h) != (tex.width, tex.height) {
-                problems.push(format!(
-                    "texture is {}×{}, the segment at its resolution {w}×{h}",
-                    tex.width, tex.height
-                ));
-            }
-            let (mae, close) = executor::stitch::compare(&tex.pixels, &truth, 24);
-            let unseen = tex
-                .pixels
-                .chunks_exact(3)
-                .filter(|p| *p == [128, 128, 128])
-                .count() as f64
-                / f64::from((tex.width * tex.height).max(1));
-            report.person_share = person_share(&tex.pixels, &truth, tex.width, world);
-            report.width = tex.width;
-            report.height = tex.height;
-            report.mean_abs_error = mae;
-            report.within_24 = close;
-            report.unseen = unseen;
-            let header = |w, h| ipc_types::ptu::ImageHeader {
-                width: w,
-                height: h,
-                format: ipc_types::ptu::PixelFormat::Rgb8,
-                ..Default::default()
-            };
-            crate::hal::write_png(
-                &dir.join("texture.png"),
-                &header(tex.width, tex.height),
-                &tex.pixels,
-            )?;
-            crate::hal::write_png(&dir.join("truth.png"), &header(w, h), &truth)?;
-            // The pictures it was stitched from, as taken.
-            for p in store.pictures(object.id)? {
-                let name = format!("picture-{:02}.png", p.index);
-                crate::hal::write_png(&dir.join(name), &p.view, &p.pixels)?;
-            }
-            eprintln!(
-                "  [{t:7.1} s] `{}` textured: {}×{} px from {} pictures; mean abs error {mae:.1}/255, {:.1} % of texels within 24, {:.1} % unseen, {:.2} % a person",
-                seg.name,
-                tex.width,
-                tex.height,
-                report.pictures,
-                close * 100.0,
-                unseen * 100.0,
-                report.person_share * 100.0
-            );
-            let exception = a.name == Name::TextureException && !a.no_exception;
-            if exception {
-                if report.person_share > PERSON_SHARE_MAX {
-                    problems.push(format!(
-                        "a person is in the texture ({:.2} % of it) despite \"human too close\"",
-                        report.person_share * 100.0
-                    ));
-                }
-                if tracks == 0 {
-                    problems.push(
-                        "nobody came too close while a picture was taken: the exception never ran"
-                            .into(),
-                    );
-                }
-            }
-            if close < 0.8 && (a.name == Name::TextureSegment || exception) {
-                problems.push(format!(
-                    "only {:.1} % of the texture matches the truth (within 24 of 255)",
-                    close * 100.0
-                ));
-            }
-        }
-    }
-    let objects = crate::world::snapshot(robot).unwrap_or_default();
-    crate::world::write_x3d(&objects, Some(&store), &dir.join("world.x3d"))?;
-    drop(store);
-    let wall_time = graph.started.elapsed().as_secs_f64();
-    drop(snapshots);
-    let (records, truth) = follow.finish();
-    graph.stop();
-    let headline = format!(
-        "`{}` textured from {} pictures ({} runs, {} \"Track human\"), {:.1} % within 24/255 of the truth, {:.2} % a person, {:.0} s robot time in {wall_time:.0} s",
-        seg.name,
-        report.pictures,
-        report.picture_runs,
-        report.tracks,
-        report.within_24 * 100.0,
-        report.person_share * 100.0,
-        truth.stamp.as_secs_f64()
-    );
-    let summary = Summary {
-        texture: Some(report),
         ..Summary::new(a, headline, &truth, wall_time, problems)
     };
     write_artefacts(dir, &summary, &records, a.name.slug())?;
