@@ -125,6 +125,10 @@ struct Blob {
     bottom: usize,
 }
 
+/// How far (as a share of the distance) the size's distance may differ from where the object's
+/// lowest pixel meets the floor.
+const FLOOR_AGREEMENT: f64 = 0.25;
+
 /// Blobs smaller than this are noise, not an object.
 const MIN_PIXELS: usize = 12;
 
@@ -209,6 +213,16 @@ pub fn search(h: &ImageHeader, px: &[u8], known: &[Known]) -> Vec<Found> {
         let row = (b.top + b.bottom) as f64 / 2.0 + 0.5;
         let elevation = h.tilt + (f64::from(h.height) / 2.0 - row).atan2(f);
         let plan = distance * elevation.cos();
+        // A check the size cannot give: the object stands on the floor, so the ray to its lowest
+        // pixel meets the floor about where it is. A blob partly hidden (by a table leg, say)
+        // looks narrower and so farther; the two then disagree and the sighting is dropped.
+        let down = -(h.tilt + (f64::from(h.height) / 2.0 - (b.bottom as f64 + 1.0)).atan2(f));
+        if down > 0.0 {
+            let floor = h.camera_height / down.tan();
+            if (plan - floor).abs() > FLOOR_AGREEMENT * floor.max(0.5) {
+                continue;
+            }
+        }
         out.push(Found {
             name: k.name.clone(),
             kind: k.kind.clone(),
@@ -327,6 +341,30 @@ height = 0.3
     fn a_picture_without_the_object_finds_nothing_and_other_colours_are_not_it() {
         // Turned away from the ball, towards the crate (another colour).
         let (h, px) = picture([1.0, 1.0, 0.0], 1.2, -0.15);
+        assert!(search(&h, &px, &catalogue()).is_empty());
+    }
+
+    /// Half the ball hidden behind a post: it looks half as wide, so twice as far — but its
+    /// lowest pixel is where it is, and the two disagree: no sighting rather than a wrong one.
+    #[test]
+    fn a_partly_hidden_object_is_not_placed_where_its_size_says() {
+        let (h, mut px) = picture([1.0, 1.0, 0.0], 0.38, -0.2);
+        let found = search(&h, &px, &catalogue());
+        assert_eq!(found.len(), 1);
+        // Paint the blob's left half grey (the post in front of it).
+        let ball = [30u8, 60, 220];
+        let cols: Vec<usize> = (0..320)
+            .filter(|c| (0..240).any(|r| px[(r * 320 + c) * 3..][..3] == ball))
+            .collect();
+        let mid = (cols[0] + cols[cols.len() - 1]) / 2;
+        for r in 0..240 {
+            for c in cols[0]..mid {
+                let i = (r * 320 + c) * 3;
+                if px[i..i + 3] == ball {
+                    px[i..i + 3].copy_from_slice(&[90, 90, 90]);
+                }
+            }
+        }
         assert!(search(&h, &px, &catalogue()).is_empty());
     }
 
