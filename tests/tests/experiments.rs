@@ -223,3 +223,45 @@ fn experiment_6_segments_and_greeting_a_greeting_while_the_base_works_and_every_
         "{summary}"
     );
 }
+
+/// Experiment 2 (§7.1.2): on MARY, "photograph a human" and the permanent, lower-priority "search
+/// for an object" share the PTU: the person who walks through the lab is photographed (their
+/// texture shows them) and the ball is found and placed in the world model where it is.
+#[test]
+fn experiment_2_photograph_a_human_and_search_for_an_object_share_the_ptu() {
+    let out = tempfile::tempdir().expect("tmp");
+    let dir = out.path().to_str().expect("utf-8").to_string();
+    let (passed, stdout, stderr) = ok_run(&[
+        "experiment",
+        "photograph-search",
+        "--duration",
+        "80",
+        "--out",
+        &dir,
+    ]);
+    assert!(passed, "{stdout}{stderr}");
+    let run_dir = out.path().join("photograph-search-seed1");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(run_dir.join("summary.json")).expect("summary.json"),
+    )
+    .expect("JSON");
+    let p = &summary["photo"];
+    assert!(p["searches"].as_u64().expect("searches") > 0, "{summary}");
+    assert!(
+        p["photographs"].as_u64().expect("photographs") > 0,
+        "{summary}"
+    );
+    let shown = p["photographed"]
+        .as_array()
+        .expect("photographed")
+        .iter()
+        .filter(|x| x["person_share"].as_f64().unwrap_or(0.0) >= 0.05)
+        .count();
+    assert!(shown >= 1, "someone's texture shows them: {summary}");
+    let found = p["found"].as_array().expect("found");
+    assert_eq!(found.len(), 1, "{summary}");
+    assert_eq!(found[0][0], "blue-ball");
+    assert!(found[0][2].as_f64().expect("off") <= 0.5, "{summary}");
+    let x3d = std::fs::read_to_string(run_dir.join("world.x3d")).expect("world.x3d");
+    assert!(x3d.contains("blue-ball"), "the ball is in the snapshot");
+}

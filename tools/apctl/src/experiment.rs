@@ -23,6 +23,12 @@
 //!   shows no person, and the exception ran. `--no-exception` runs the plain Task on the same seed
 //!   for comparison (the visitor is then in the texture).
 //!
+//! - `photograph-search` (no. 2, §7.1.2, on MARY by default): "search for an object" (permanent,
+//!   priority 0.2: random looks, each picture searched by `object-search`) and "photograph a
+//!   human" (priority 0.8: its "human entered" EL adds "Update texture" for each person who
+//!   appears) share the PTU for `--duration` robot seconds. Passes when both ran, someone's
+//!   texture shows them and the known object was placed within 0.5 m of where it is.
+//!
 //! Each run records both pools' statuses and the EL events (`status.jsonl`), draws them
 //! (`timeline.svg`) and leaves an X3D snapshot of the world model (`world.x3d`).
 
@@ -42,14 +48,19 @@ use serde::{Deserialize, Serialize};
 
 use crate::connect::{Robot, RobotArgs};
 
+mod photo;
 mod textures;
 use crate::timeline::{self, Record};
+pub use photo::PhotoReport;
 pub use textures::{Greeting, PtuReport, TextureReport};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Name {
     /// Experiments 1 and 3: Random goto Actions time-share the base pose (§7.2.1).
     PoseReservation,
+    /// Experiment 2: "photograph a human" and a permanent, lower-priority "search for an
+    /// object" time-share MARY's PTU (§7.1.2).
+    PhotographSearch,
     /// Experiment 4: texture map a wall segment with the base and the PTU (§7.2.2).
     TextureSegment,
     /// Experiment 5: the same with the "human too close" exception, a visitor walking by
@@ -64,6 +75,7 @@ impl Name {
     pub fn slug(self) -> &'static str {
         match self {
             Name::PoseReservation => "pose-reservation",
+            Name::PhotographSearch => "photograph-search",
             Name::TextureSegment => "texture-segment",
             Name::TextureException => "texture-exception",
             Name::TextureSegments => "texture-segments",
@@ -74,9 +86,13 @@ impl Name {
 #[derive(Debug, clap::Args)]
 pub struct Args {
     pub name: Name,
-    /// The robot configuration to launch.
-    #[arg(long, default_value = "launch/robots/rolloottori.toml")]
-    pub config: PathBuf,
+    /// The robot configuration to launch (default: `launch/robots/mary.toml` for
+    /// photograph-search, as in the thesis, else `launch/robots/rolloottori.toml`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// How long photograph-search runs [robot s] (its Tasks are permanent).
+    #[arg(long, default_value_t = 150.0)]
+    pub duration: f64,
     /// Simulated seconds per wall-clock second.
     #[arg(long, default_value_t = 10.0)]
     pub time_scale: f64,
@@ -140,6 +156,8 @@ pub struct Summary {
     pub ptu: Option<PtuReport>,
     /// What the robot said, when, to whom (experiment 6).
     pub greetings: Vec<Greeting>,
+    /// Who was photographed and what was found (experiment 2).
+    pub photo: Option<PhotoReport>,
     pub wall_contacts: u32,
     pub other_contacts: u32,
     pub robot_time_s: f64,
@@ -169,6 +187,7 @@ impl Summary {
             textures: Vec::new(),
             ptu: None,
             greetings: Vec::new(),
+            photo: None,
             wall_contacts: truth.wall_contacts,
             other_contacts: truth.other_contacts,
             robot_time_s: truth.stamp.as_secs_f64(),
@@ -346,6 +365,18 @@ impl Follow {
     }
 }
 
+impl Args {
+    /// The robot configuration this run launches.
+    pub fn config_path(&self) -> PathBuf {
+        self.config.clone().unwrap_or_else(|| {
+            PathBuf::from(match self.name {
+                Name::PhotographSearch => "launch/robots/mary.toml",
+                _ => "launch/robots/rolloottori.toml",
+            })
+        })
+    }
+}
+
 /// Launches the robot of `a.config` in a domain of its own and waits until it is up.
 fn launch(
     a: &Args,
@@ -374,7 +405,7 @@ fn launch(
         launcher.args(["--set", &format!("world={:?}", w.display().to_string())]);
     }
     let mut child = launcher
-        .arg(&a.config)
+        .arg(a.config_path())
         .args(["--set", &format!("time_scale={}", a.time_scale)])
         .args(["--set", &format!("domain.prefix=\"{prefix}\"")])
         .args(["--set", &format!("domain.root=\"{}\"", root.display())])
@@ -435,14 +466,15 @@ fn launch(
 }
 
 pub fn run(a: &Args) -> anyhow::Result<bool> {
-    let text = std::fs::read_to_string(&a.config)
-        .with_context(|| format!("reading {}", a.config.display()))?;
+    let config_path = a.config_path();
+    let text = std::fs::read_to_string(&config_path)
+        .with_context(|| format!("reading {}", config_path.display()))?;
     let config: Config =
-        toml::from_str(&text).map_err(|e| anyhow!("{}: {e}", a.config.display()))?;
+        toml::from_str(&text).map_err(|e| anyhow!("{}: {e}", config_path.display()))?;
     let world_path = config
         .world
         .clone()
-        .ok_or_else(|| anyhow!("{} names no world file", a.config.display()))?;
+        .ok_or_else(|| anyhow!("{} names no world file", config_path.display()))?;
     let slug = a.name.slug();
     let variant = if a.no_exception { "-without" } else { "" };
     let dir = a.out.join(format!("{slug}{variant}-seed{}", a.seed));
@@ -504,6 +536,7 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
     );
     let summary = match a.name {
         Name::PoseReservation => pose_reservation(a, &config, &world, &dir, w)?,
+        Name::PhotographSearch => photo::run(a, &config, &world, &dir, w)?,
         Name::TextureSegment => {
             textures::run(a, &config, &world, &dir, w, plain, &[named()?], false)?
         }
