@@ -151,6 +151,28 @@ where
     )
 }
 
+/// How long a command waits for its service's receiver to be there (a service just started
+/// opens its ports a moment after it says it runs).
+const RECEIVER_GRACE: Duration = Duration::from_secs(2);
+
+/// Sends `cmd`; when nobody receives it yet, looks again for a while. False: still nobody.
+fn send_when_heard<C: ZeroCopySend + Debug + Clone + 'static>(
+    tx: &Sender<C>,
+    cmd: &C,
+) -> anyhow::Result<bool> {
+    let deadline = std::time::Instant::now() + RECEIVER_GRACE;
+    loop {
+        if tx.send(cmd.clone())? > 0 {
+            return Ok(true);
+        }
+        if std::time::Instant::now() >= deadline {
+            return Ok(false);
+        }
+        std::thread::sleep(Duration::from_millis(50));
+        tx.refresh()?;
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn exchange_with<C, R>(
     robot: &Robot,
@@ -168,7 +190,7 @@ where
 {
     let mut reply = None;
     for _ in 0..sends {
-        if tx.send(cmd.clone())? == 0 {
+        if !send_when_heard(tx, cmd)? {
             bail!("{} (nobody receives its commands)", robot.not_running(what));
         }
         rx.wait_until(wait, |r| {
