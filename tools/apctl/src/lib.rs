@@ -3,6 +3,7 @@
 
 pub mod command;
 pub mod connect;
+pub mod diagram;
 pub mod el;
 pub mod experiment;
 pub mod hal;

@@ -4,7 +4,9 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-use apctl::{command, connect, el, experiment, hal, pool, service, timeline, validate, world};
+use apctl::{
+    command, connect, diagram, el, experiment, hal, pool, service, timeline, validate, world,
+};
 use ipc_types::Resource;
 use ipc_types::pool::PoolCommandKind;
 
@@ -52,6 +54,20 @@ enum Cmd {
         /// Where to write the SVG; default: timeline.svg beside the status file.
         #[arg(long)]
         out: Option<std::path::PathBuf>,
+    },
+    /// Draw a Task as the swimlane graph of §5.6.2 (Figs. 5.6, 5.7) in SVG.
+    Diagram {
+        /// The Task file; the Actions and ELs it names resolve beside it and in `--library`.
+        task: std::path::PathBuf,
+        /// The pool the Task is assigned to (its initial state's lane).
+        #[arg(long, default_value = "base")]
+        pool: String,
+        /// Where to write the SVG; default: the Task file with `.svg`.
+        #[arg(long)]
+        out: Option<std::path::PathBuf>,
+        /// More library directories.
+        #[arg(long = "library", short = 'L')]
+        library: Vec<std::path::PathBuf>,
     },
     /// The launcher's services: list, restart, stop, start (while the robot runs).
     #[command(subcommand)]
@@ -102,6 +118,12 @@ fn run() -> anyhow::Result<ExitCode> {
             let _ = std::io::Write::write_all(&mut std::io::stdout(), &script);
             Ok(ExitCode::SUCCESS)
         }
+        Cmd::Diagram {
+            task,
+            pool,
+            out,
+            library,
+        } => diagram::run(task, pool, out.as_deref(), library.clone()).map(|()| ExitCode::SUCCESS),
         Cmd::Timeline { run, out } => {
             let file = if run.is_dir() {
                 run.join("status.jsonl")
