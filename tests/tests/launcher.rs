@@ -257,3 +257,57 @@ fn a_person_restarts_stops_and_starts_one_service_while_the_rest_runs() {
         "{err}"
     );
 }
+
+/// `apctl monitor --once`: the frame the live monitor draws, as text — each pool with its
+/// Actions and the terms of eq. 5.1, its Tasks, the ELs; a pool that is not running says so.
+#[test]
+fn the_monitor_shows_each_pools_actions_with_their_terms_and_tasks() {
+    let root = tempfile::tempdir().expect("tmp");
+    let lib = root.path().join("lib");
+    write_visit_library(&lib);
+    let robot = Launched::start(root.path(), &lib, "mon");
+    robot.line_with("pool-base          running");
+    let mut added = false;
+    for _ in 0..40 {
+        if robot.apctl(&["task", "add", "Visit.xml"]).status.success() {
+            added = true;
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(250));
+    }
+    assert!(added, "the pool takes the Task");
+    let mut frame = String::new();
+    for _ in 0..20 {
+        let out = robot.apctl(&["monitor", "--once"]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        frame = String::from_utf8_lossy(&out.stdout).into_owned();
+        if frame.contains("Visit") {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(250));
+    }
+    eprintln!("{frame}");
+    assert!(
+        frame.contains("ActionPool monitor — robot `test`"),
+        "{frame}"
+    );
+    assert!(frame.contains("base pool — running"), "{frame}");
+    assert!(frame.contains("ptu pool — no listing"), "{frame}");
+    for column in [
+        "Action",
+        "t_p",
+        "t_r",
+        "t_w",
+        "λ",
+        "Task",
+        "Event Listeners",
+    ] {
+        assert!(frame.contains(column), "{column}: {frame}");
+    }
+    assert!(frame.contains("Go"), "the Visit Task's Actions: {frame}");
+    assert!(frame.contains("Visit"), "the Task: {frame}");
+}

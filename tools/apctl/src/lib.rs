@@ -7,6 +7,7 @@ pub mod diagram;
 pub mod el;
 pub mod experiment;
 pub mod hal;
+pub mod monitor;
 pub mod pool;
 pub mod service;
 pub mod timeline;

@@ -5,7 +5,8 @@ use std::process::ExitCode;
 use clap::Parser;
 
 use apctl::{
-    command, connect, diagram, el, experiment, hal, pool, service, timeline, validate, world,
+    command, connect, diagram, el, experiment, hal, monitor, pool, service, timeline, validate,
+    world,
 };
 use ipc_types::Resource;
 use ipc_types::pool::PoolCommandKind;
@@ -54,6 +55,13 @@ enum Cmd {
         /// Where to write the SVG; default: timeline.svg beside the status file.
         #[arg(long)]
         out: Option<std::path::PathBuf>,
+    },
+    /// Watch the robot live: pools with eq. 5.1's terms, Tasks, ELs, the pose; keys to pause,
+    /// resume and remove (Figs. 6.10–6.12).
+    Monitor {
+        /// Print one frame as text and exit.
+        #[arg(long)]
+        once: bool,
     },
     /// Draw a Task as the swimlane graph of §5.6.2 (Figs. 5.6, 5.7) in SVG.
     Diagram {
@@ -118,6 +126,7 @@ fn run() -> anyhow::Result<ExitCode> {
             let _ = std::io::Write::write_all(&mut std::io::stdout(), &script);
             Ok(ExitCode::SUCCESS)
         }
+        Cmd::Monitor { once } => monitor::run(&cli.robot, *once).map(|()| ExitCode::SUCCESS),
         Cmd::Diagram {
             task,
             pool,

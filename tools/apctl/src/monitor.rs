@@ -1,0 +1,457 @@
+//! `apctl monitor`: the robot live in a terminal — what the thesis's three GUIs showed (Figs.
+//! 6.10–6.12): each pool's Actions with the terms of eq. 5.1 from its latest selection and the
+//! running one marked, each pool's Tasks with their state, the ELs with the Task and Action that
+//! own them, and the robot's pose. Keys: Tab / ←→ choose a pool, ↑↓ an Action; `p` pauses and `r`
+//! resumes the chosen Action's Task, `x` removes the Action, `P` / `R` pause and resume the pool,
+//! `q` quits.
+//!
+//! It waits in an iceoryx2 WaitSet on the pools' and the event-listener's notifications, waking
+//! at least every 200 ms for the keyboard. `--once` prints one frame as text and exits (for
+//! scripts, and for the tests).
+
+use std::time::Duration;
+
+use iceoryx2::prelude::*;
+use ipc_types::Resource;
+use ipc_types::base::BaseState;
+use ipc_types::channel::{Ipc, Receiver, SliceReceiver};
+use ipc_types::listing::{ElListing, PoolListing};
+use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolListingHeader, PoolStatus};
+use ratatui::Frame;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Modifier, Style};
+use ratatui::text::Line;
+use ratatui::widgets::{Block, Paragraph, Row, Table};
+
+use crate::connect::{Robot, RobotArgs};
+
+/// What the monitor shows.
+#[derive(Debug, Clone, Default)]
+pub struct View {
+    pub robot: String,
+    pub pose: Option<BaseState>,
+    pub pools: Vec<(Resource, Option<PoolListing>)>,
+    pub els: Option<ElListing>,
+    /// The chosen pool and Action row.
+    pub pool: usize,
+    pub row: usize,
+    /// The last key's outcome.
+    pub message: String,
+}
+
+impl View {
+    /// The chosen Action: its pool, id and Task.
+    fn chosen(&self) -> Option<(Resource, u64, u64)> {
+        let (r, listing) = self.pools.get(self.pool)?;
+        let a = listing.as_ref()?.actions.get(self.row)?;
+        Some((*r, a.id, a.task))
+    }
+}
+
+fn f(v: f64) -> String {
+    format!("{v:.2}")
+}
+
+/// One pool's block: its Actions with eq. 5.1's terms, its Tasks.
+fn draw_pool(frame: &mut Frame, area: Rect, view: &View, k: usize) {
+    let (r, listing) = &view.pools[k];
+    let chosen = k == view.pool;
+    let title = match listing {
+        Some(l) => format!(
+            " {} pool — {}, t_ave {:.1} s, {} selection(s) ",
+            r.as_str(),
+            l.state,
+            l.t_ave_s,
+            l.selections
+        ),
+        None => format!(" {} pool — no listing (not running?) ", r.as_str()),
+    };
+    let block = Block::bordered().title(title).border_style(if chosen {
+        Style::default().add_modifier(Modifier::BOLD)
+    } else {
+        Style::default()
+    });
+    let Some(l) = listing else {
+        frame.render_widget(block, area);
+        return;
+    };
+    let inner = block.inner(area);
+    frame.render_widget(block, area);
+    let [actions_area, tasks_area] =
+        Layout::horizontal([Constraint::Percentage(68), Constraint::Percentage(32)]).areas(inner);
+    // λ terms from the latest selection's candidates.
+    let latest = l.explanations.last();
+    let term = |id: u64| latest.and_then(|e| e.candidates.iter().find(|c| c.action == id));
+    let rows: Vec<Row> = l
+        .actions
+        .iter()
+        .enumerate()
+        .map(|(i, a)| {
+            let c = term(a.id);
+            let mark = match (&a.running, chosen && i == view.row) {
+                (Some(_), true) => "▶>",
+                (Some(_), false) => "▶ ",
+                (None, true) => " >",
+                (None, false) => "  ",
+            };
+            let state = a
+                .running
+                .clone()
+                .or_else(|| a.paused.as_ref().map(|_| "paused".to_string()))
+                .or_else(|| a.placeholder.then(|| "placeholder".to_string()))
+                .unwrap_or_default();
+            Row::new(vec![
+                mark.to_string(),
+                a.id.to_string(),
+                a.name.clone(),
+                a.task.to_string(),
+                state,
+                f(c.map_or(a.priority, |c| c.p)),
+                f(c.map_or(a.t_p, |c| c.t_p)),
+                c.map(|c| f(c.t_r))
+                    .or(a.t_r.map(f))
+                    .unwrap_or_else(|| "-".into()),
+                c.map(|c| f(c.t_w)).unwrap_or_else(|| "-".into()),
+                c.map(|c| f(c.lambda)).unwrap_or_else(|| "-".into()),
+            ])
+        })
+        .collect();
+    let table = Table::new(
+        rows,
+        [
+            Constraint::Length(2),
+            Constraint::Length(4),
+            Constraint::Min(16),
+            Constraint::Length(4),
+            Constraint::Length(11),
+            Constraint::Length(5),
+            Constraint::Length(6),
+            Constraint::Length(6),
+            Constraint::Length(6),
+            Constraint::Length(6),
+        ],
+    )
+    .header(
+        Row::new([
+            "", "id", "Action", "task", "stage", "p", "t_p", "t_r", "t_w", "λ",
+        ])
+        .style(Style::default().add_modifier(Modifier::UNDERLINED)),
+    );
+    frame.render_widget(table, actions_area);
+    let tasks: Vec<Row> = l
+        .tasks
+        .iter()
+        .map(|t| {
+            Row::new(vec![
+                t.id.to_string(),
+                t.name.clone(),
+                t.state.clone(),
+                format!("{}/{}", (t.set + 1).min(t.sets.max(1)), t.sets),
+                f(t.priority),
+            ])
+        })
+        .collect();
+    let tasks = Table::new(
+        tasks,
+        [
+            Constraint::Length(4),
+            Constraint::Min(12),
+            Constraint::Length(8),
+            Constraint::Length(5),
+            Constraint::Length(5),
+        ],
+    )
+    .header(
+        Row::new(["id", "Task", "state", "set", "p"])
+            .style(Style::default().add_modifier(Modifier::UNDERLINED)),
+    );
+    frame.render_widget(tasks, tasks_area);
+}
+
+/// The whole screen.
+pub fn draw(frame: &mut Frame, view: &View) {
+    let n = view.pools.len() as u32;
+    let mut constraints = vec![Constraint::Length(1)];
+    constraints.extend((0..n).map(|_| Constraint::Ratio(2, 3 * n.max(1))));
+    constraints.push(Constraint::Ratio(1, 3));
+    constraints.push(Constraint::Length(1));
+    let areas = Layout::vertical(constraints).split(frame.area());
+    let pose = match &view.pose {
+        Some(s) => {
+            let p = s.pose.pose;
+            format!(
+                "pose ({:.2}, {:.2}, {:.0}°) {:?}{}",
+                p.x,
+                p.y,
+                p.theta.to_degrees(),
+                s.mode,
+                if s.armed { "" } else { ", disarmed" }
+            )
+        }
+        None => "pose: no base state".into(),
+    };
+    frame.render_widget(
+        Paragraph::new(Line::from(format!(
+            "ActionPool monitor — robot `{}` — {pose}",
+            view.robot
+        ))),
+        areas[0],
+    );
+    for k in 0..view.pools.len() {
+        draw_pool(frame, areas[1 + k], view, k);
+    }
+    let els: Vec<Row> = view
+        .els
+        .as_ref()
+        .map(|l| {
+            l.els
+                .iter()
+                .map(|e| {
+                    Row::new(vec![
+                        e.el_id.to_string(),
+                        e.name.clone(),
+                        e.kind.clone(),
+                        e.threshold.map(f).unwrap_or_default(),
+                        format!("{} pool", e.pool),
+                        e.task.to_string(),
+                        if e.action == 0 {
+                            "-".into()
+                        } else {
+                            e.action.to_string()
+                        },
+                        e.object.map(|o| o.to_string()).unwrap_or_default(),
+                        e.fired.to_string(),
+                    ])
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let els = Table::new(
+        els,
+        [
+            Constraint::Length(4),
+            Constraint::Min(16),
+            Constraint::Length(16),
+            Constraint::Length(6),
+            Constraint::Length(9),
+            Constraint::Length(5),
+            Constraint::Length(7),
+            Constraint::Length(7),
+            Constraint::Length(6),
+        ],
+    )
+    .header(
+        Row::new([
+            "EL", "name", "kind", "thr", "owner", "task", "action", "object", "fired",
+        ])
+        .style(Style::default().add_modifier(Modifier::UNDERLINED)),
+    )
+    .block(Block::bordered().title(" Event Listeners "));
+    frame.render_widget(els, areas[1 + view.pools.len()]);
+    let help = if view.message.is_empty() {
+        "Tab/←→ pool  ↑↓ Action  p/r pause/resume its Task  x remove it  P/R pool  q quit".into()
+    } else {
+        view.message.clone()
+    };
+    frame.render_widget(Paragraph::new(help), areas[2 + view.pools.len()]);
+}
+
+/// The robot's ports the monitor reads.
+struct Ports {
+    listings: Vec<(Resource, SliceReceiver<PoolListingHeader>)>,
+    statuses: Vec<Receiver<PoolStatus>>,
+    els: SliceReceiver<PoolListingHeader>,
+    base: Receiver<BaseState>,
+}
+
+impl Ports {
+    fn open(robot: &Robot) -> anyhow::Result<Self> {
+        Ok(Self {
+            listings: Resource::ALL
+                .into_iter()
+                .map(|r| {
+                    Ok((
+                        r,
+                        SliceReceiver::open(&robot.node, &robot.names.pool_listing(r))?,
+                    ))
+                })
+                .collect::<anyhow::Result<_>>()?,
+            statuses: Resource::ALL
+                .into_iter()
+                .map(|r| Ok(Receiver::open(&robot.node, &robot.names.pool_status(r))?))
+                .collect::<anyhow::Result<_>>()?,
+            els: SliceReceiver::open(&robot.node, &robot.names.el_listing())?,
+            base: Receiver::open(&robot.node, &robot.names.base_state())?,
+        })
+    }
+
+    /// Takes whatever came since the last look.
+    fn update(&self, view: &mut View) -> anyhow::Result<()> {
+        for (k, (_, rx)) in self.listings.iter().enumerate() {
+            rx.drain(|_, body| {
+                if let Ok(l) = ipc_types::codec::decode::<PoolListing>(body) {
+                    view.pools[k].1 = Some(l);
+                }
+            })?;
+        }
+        for rx in &self.statuses {
+            rx.drain(|_| {})?;
+        }
+        self.els.drain(|_, body| {
+            if let Ok(l) = ipc_types::codec::decode::<ElListing>(body) {
+                view.els = Some(l);
+            }
+        })?;
+        self.base.drain(|s| view.pose = Some(*s))?;
+        if let Some((_, Some(l))) = view.pools.get(view.pool) {
+            view.row = view.row.min(l.actions.len().saturating_sub(1));
+        }
+        Ok(())
+    }
+}
+
+/// Carries out a key; false: quit.
+fn key(robot: &Robot, view: &mut View, code: ratatui::crossterm::event::KeyCode) -> bool {
+    use ratatui::crossterm::event::KeyCode;
+    let n = view.pools.len().max(1);
+    let order = |kind: PoolCommandKind, pool: Resource, task: u64, action: u64, what: &str| {
+        let cmd = PoolCommand {
+            kind,
+            task_id: task,
+            action_id: action,
+            ..Default::default()
+        };
+        match crate::command::send(robot, pool, cmd) {
+            Ok(r) if r.status == ipc_types::ReplyStatus::Ok => format!("{what}: done"),
+            Ok(r) => format!("{what}: refused: {}", r.message.as_str()),
+            Err(e) => format!("{what}: {e:#}"),
+        }
+    };
+    match code {
+        KeyCode::Char('q') | KeyCode::Esc => return false,
+        KeyCode::Tab | KeyCode::Right => view.pool = (view.pool + 1) % n,
+        KeyCode::Left => view.pool = (view.pool + n - 1) % n,
+        KeyCode::Down => view.row += 1,
+        KeyCode::Up => view.row = view.row.saturating_sub(1),
+        KeyCode::Char(c @ ('p' | 'r' | 'x')) => match view.chosen() {
+            Some((pool, action, task)) => {
+                view.message = match c {
+                    'p' => order(
+                        PoolCommandKind::PauseTask,
+                        pool,
+                        task,
+                        0,
+                        &format!("pause Task {task}"),
+                    ),
+                    'r' => order(
+                        PoolCommandKind::ResumeTask,
+                        pool,
+                        task,
+                        0,
+                        &format!("resume Task {task}"),
+                    ),
+                    _ => order(
+                        PoolCommandKind::RemoveAction,
+                        pool,
+                        0,
+                        action,
+                        &format!("remove Action {action}"),
+                    ),
+                }
+            }
+            None => view.message = "no Action chosen".into(),
+        },
+        KeyCode::Char(c @ ('P' | 'R')) => {
+            let pool = view.pools[view.pool % n].0;
+            let (kind, what) = if c == 'P' {
+                (PoolCommandKind::PausePool, "pause the pool")
+            } else {
+                (PoolCommandKind::ResumePool, "resume the pool")
+            };
+            view.message = order(kind, pool, 0, 0, what);
+        }
+        _ => {}
+    }
+    true
+}
+
+/// The frame as text lines (for `--once`).
+pub fn render_text(view: &View, width: u16, height: u16) -> anyhow::Result<String> {
+    let backend = ratatui::backend::TestBackend::new(width, height);
+    let mut terminal = ratatui::Terminal::new(backend)?;
+    terminal.draw(|f| draw(f, view))?;
+    let buffer = terminal.backend().buffer();
+    let mut out = String::new();
+    for y in 0..buffer.area.height {
+        let line: String = (0..buffer.area.width)
+            .map(|x| buffer[(x, y)].symbol().to_string())
+            .collect();
+        out.push_str(line.trim_end());
+        out.push('\n');
+    }
+    Ok(out)
+}
+
+pub fn run(args: &RobotArgs, once: bool) -> anyhow::Result<()> {
+    let robot = Robot::connect(args)?;
+    let ports = Ports::open(&robot)?;
+    let mut view = View {
+        robot: args.robot.clone(),
+        pools: Resource::ALL.into_iter().map(|r| (r, None)).collect(),
+        ..Default::default()
+    };
+    if once {
+        // The listings keep their latest for late readers: wait for them a moment.
+        let deadline = std::time::Instant::now() + Duration::from_secs(3);
+        while std::time::Instant::now() < deadline {
+            ports.update(&mut view)?;
+            if view.pools.iter().all(|(_, l)| l.is_some())
+                && view.els.is_some()
+                && view.pose.is_some()
+            {
+                break;
+            }
+            // A bounded wait in a one-shot tool (draining a receiver here would lose its sample).
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        print!("{}", render_text(&view, 140, 44)?);
+        return Ok(());
+    }
+    let waitset = WaitSetBuilder::new().create::<Ipc>()?;
+    let mut guards = Vec::new();
+    for (_, rx) in &ports.listings {
+        guards.push(waitset.attach_notification(rx.listener())?);
+    }
+    for rx in &ports.statuses {
+        guards.push(waitset.attach_notification(rx.listener())?);
+    }
+    guards.push(waitset.attach_notification(ports.els.listener())?);
+    let mut terminal = ratatui::init();
+    let result = (|| -> anyhow::Result<()> {
+        loop {
+            ports.update(&mut view)?;
+            terminal.draw(|f| draw(f, &view))?;
+            // Keys first (never waiting), then the robot's notifications or 200 ms.
+            use ratatui::crossterm::event::{self, Event, KeyEventKind};
+            while event::poll(Duration::ZERO)? {
+                if let Event::Key(k) = event::read()?
+                    && k.kind == KeyEventKind::Press
+                    && !key(&robot, &mut view, k.code)
+                {
+                    return Ok(());
+                }
+            }
+            match waitset.wait_and_process_once_with_timeout(
+                |_| CallbackProgression::Continue,
+                Duration::from_millis(200),
+            ) {
+                Ok(iceoryx2::waitset::WaitSetRunResult::TerminationRequest) => return Ok(()),
+                Ok(_) => {}
+                Err(e) => anyhow::bail!("WaitSet: {e:?}"),
+            }
+        }
+    })();
+    ratatui::restore();
+    drop(guards);
+    result
+}
