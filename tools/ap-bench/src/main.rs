@@ -18,6 +18,7 @@ use ipc_types::channel::Ipc;
 use ipc_types::domain::OwnedDomain;
 
 mod idle;
+mod reaction;
 mod transport;
 
 use transport::{Case, Hop, Ours, PAYLOADS, Raw, Stream, Waiter};
@@ -31,7 +32,7 @@ const WARMUP: u64 = 300;
 #[command(name = "ap-bench", version, about)]
 struct Args {
     #[command(subcommand)]
-    echo: Option<Echo>,
+    echo: Option<Sub>,
     /// Rounds over every case (interleaved); the spread of p50 across them is reported.
     #[arg(long, default_value_t = 3)]
     repeats: usize,
@@ -45,7 +46,7 @@ struct Args {
 
 /// The echo side, run by the benchmark itself in a second process; and the idle-CPU measurement.
 #[derive(Debug, clap::Subcommand)]
-enum Echo {
+enum Sub {
     /// CPU used by an idle, fully launched robot: `ap-bench idle launch/robots/rolloottori.toml`.
     Idle {
         config: PathBuf,
@@ -54,6 +55,15 @@ enum Echo {
         /// Seconds to let the graph start before measuring.
         #[arg(long, default_value_t = 3.0)]
         settle: f64,
+    },
+    /// The reaction chain through a launched robot (person → perception → world model → EL →
+    /// pool pre-empts → executor aborts → PTU command), against raw iceoryx2 event hops:
+    /// `ap-bench reaction launch/robots/rolloottori.toml`.
+    Reaction {
+        config: PathBuf,
+        /// How many times the person steps up.
+        #[arg(long, default_value_t = 12)]
+        chains: usize,
     },
     #[command(hide = true)]
     Echo {
@@ -88,7 +98,7 @@ fn main() -> std::process::ExitCode {
 
 fn run() -> anyhow::Result<()> {
     let args = Args::parse();
-    if let Some(Echo::Idle {
+    if let Some(Sub::Idle {
         config,
         seconds,
         settle,
@@ -96,7 +106,12 @@ fn run() -> anyhow::Result<()> {
     {
         return idle::run(config, *seconds, *settle);
     }
-    if let Some(Echo::Echo {
+    if let Some(Sub::Reaction { config, chains }) = &args.echo {
+        // The raw event hop in the same run, before the graph starts (two cores are all there is).
+        let raw = summarize(&run_case(Case::RawEvent, 64, args.samples, 0)?).p50;
+        return reaction::run(config, *chains, raw);
+    }
+    if let Some(Sub::Echo {
         case,
         payload,
         count,
