@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 
 /// Clock ticks per second of /proc/<pid>/stat times (Linux's USER_HZ).
 const TICKS_PER_S: f64 = 100.0;
@@ -47,17 +47,7 @@ fn graph(launcher: u32) -> Vec<u32> {
 }
 
 pub fn run(config: &Path, seconds: f64, settle: f64) -> anyhow::Result<()> {
-    let exe = std::env::current_exe()?;
-    let launch = exe
-        .parent()
-        .context("benchmark's directory")?
-        .join("ap-launch");
-    if !launch.is_file() {
-        bail!(
-            "{} is not built (cargo build --release --workspace)",
-            launch.display()
-        );
-    }
+    let launch = crate::launcher()?;
     let mut child = Command::new(&launch)
         .arg(config)
         .stderr(Stdio::null())

@@ -127,6 +127,22 @@ fn run() -> anyhow::Result<()> {
     bench(&args)
 }
 
+/// The `ap-launch` built beside this benchmark.
+fn launcher() -> anyhow::Result<PathBuf> {
+    let exe = std::env::current_exe()?;
+    let launch = exe
+        .parent()
+        .context("benchmark's directory")?
+        .join("ap-launch");
+    if !launch.is_file() {
+        bail!(
+            "{} is not built (cargo build --release --workspace)",
+            launch.display()
+        );
+    }
+    Ok(launch)
+}
+
 /// The echo process: answers `count` payloads, then exits.
 #[allow(clippy::too_many_arguments)]
 fn echo(

@@ -107,17 +107,7 @@ struct Chain {
 }
 
 pub fn run(config: &Path, chains: usize, raw_p50_ns: f64) -> anyhow::Result<()> {
-    let exe = std::env::current_exe()?;
-    let launch = exe
-        .parent()
-        .context("benchmark's directory")?
-        .join("ap-launch");
-    if !launch.is_file() {
-        bail!(
-            "{} is not built (cargo build --release --workspace)",
-            launch.display()
-        );
-    }
+    let launch = crate::launcher()?;
     let dir = tempfile::tempdir()?;
     let lib = dir.path().join("lib");
     std::fs::create_dir_all(&lib)?;
