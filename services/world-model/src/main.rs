@@ -214,12 +214,13 @@ fn run(a: Args) -> anyhow::Result<()> {
                 Err(e) => eprintln!("world-model: texture {id} not attached: {e}"),
             }
         }
+        // Announced first, then stored, in one transaction: whoever reacts (an EL, a uTask) need
+        // not wait for the disk. (Edits' replies went out above; a crash now loses at most this
+        // batch of sensor updates.)
+        if !changed.is_empty() {
+            publish(&model)?;
+        }
         for c in &changed {
-            match (c.kind, model.get(c.object)) {
-                (WmChangeKind::Removed, _) => store.remove(c.object)?,
-                (_, Some(o)) => store.save(o)?,
-                (_, None) => {}
-            }
             changes.send(WmChange {
                 stamp: stamp(),
                 seq: model.seq(),
@@ -227,8 +228,21 @@ fn run(a: Args) -> anyhow::Result<()> {
                 kind: c.kind,
             })?;
         }
-        if !changed.is_empty() {
-            publish(&model)?;
+        let removed: Vec<u64> = changed
+            .iter()
+            .filter(|c| c.kind == WmChangeKind::Removed)
+            .map(|c| c.object)
+            .collect();
+        let mut ids: Vec<u64> = changed
+            .iter()
+            .filter(|c| c.kind != WmChangeKind::Removed)
+            .map(|c| c.object)
+            .collect();
+        ids.sort_unstable();
+        ids.dedup();
+        let saved: Vec<&WmObject> = ids.iter().filter_map(|id| model.get(*id)).collect();
+        if !saved.is_empty() || !removed.is_empty() {
+            store.save_batch(&saved, &removed)?;
         }
         snapshot.refresh()?;
     }

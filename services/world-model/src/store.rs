@@ -131,6 +131,10 @@ impl Store {
             source,
         };
         let db = Connection::open(path).map_err(wrap)?;
+        // A write-ahead log: readers (`sqlite3`, `apctl world x3d`) never block the model, and a
+        // batch of changes costs one sync, not one per row.
+        db.execute_batch("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;")
+            .map_err(wrap)?;
         db.execute_batch(SCHEMA).map_err(wrap)?;
         Ok(Self { db, path: p })
     }
@@ -140,6 +144,18 @@ impl Store {
             path: self.path.clone(),
             source,
         }
+    }
+
+    /// Stores a batch of changes in one transaction: `saved` written, `removed` deleted.
+    pub fn save_batch(&self, saved: &[&WmObject], removed: &[u64]) -> Result<(), StoreError> {
+        let tx = self.db.unchecked_transaction().map_err(|e| self.err(e))?;
+        for o in saved {
+            self.save(o)?;
+        }
+        for id in removed {
+            self.remove(*id)?;
+        }
+        tx.commit().map_err(|e| self.err(e))
     }
 
     pub fn save(&self, o: &WmObject) -> Result<(), StoreError> {
