@@ -209,7 +209,7 @@ pub fn run(config: &Path, chains: usize, raw_p50_ns: f64) -> anyhow::Result<()> 
     eprintln!("reaction: robot up; a person steps up to 1.2 m in front of it, {chains} times");
 
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
-    let guards = [
+    let _guards = [
         waitset.attach_notification(ports.observations.listener())?,
         waitset.attach_notification(ports.changes.listener())?,
         waitset.attach_notification(ports.els.listener())?,
@@ -225,77 +225,60 @@ pub fn run(config: &Path, chains: usize, raw_p50_ns: f64) -> anyhow::Result<()> 
     while done.len() < chains && Instant::now() < end {
         waitset
             .wait_and_process_once_with_timeout(
-                |id| {
-                    let now = Instant::now();
-                    let hit = |k: usize, c: &mut Chain| {
-                        if c.at[k].is_none() && c.at[k - 1].is_some() {
-                            c.at[k] = Some(now);
-                        }
-                    };
-                    if id.has_event_from(&guards[0]) {
-                        let _ = ports
-                            .base
-                            .drain(|s| robot_at = (s.pose.pose.x, s.pose.pose.y));
-                        let _ = ports.observations.drain(|o| {
-                            if o.kind.as_str() != "human" || o.existence <= 0.0 {
-                                return;
-                            }
-                            let d = (o.place[0] - robot_at.0).hypot(o.place[1] - robot_at.1);
-                            if armed && d < THRESHOLD && current.at[0].is_none() {
-                                current.at[0] = Some(now);
-                            }
-                            if d > 3.0 {
-                                armed = true;
-                            }
-                        });
-                    }
-                    if id.has_event_from(&guards[1]) {
-                        // The robot's own pose changes many times a second: not this chain's.
-                        let _ = ports.changes.drain(|c| {
-                            if c.object != ipc_types::world::ROBOT {
-                                hit(1, &mut current);
-                            }
-                        });
-                    }
-                    if id.has_event_from(&guards[2]) {
-                        let _ = ports.els.drain(|e| {
-                            if e.event == ElEventKind::Fired
-                                && e.kind_name.as_str() == "human_too_close"
-                            {
-                                current.person = Some(e.object);
-                                hit(2, &mut current);
-                            }
-                        });
-                    }
-                    if id.has_event_from(&guards[3]) {
-                        let _ = ports.pool.drain(|c| {
-                            if c.kind == PoolCommandKind::AddAction
-                                && c.sender.as_str() == "event-listener"
-                            {
-                                hit(3, &mut current);
-                            }
-                        });
-                    }
-                    if id.has_event_from(&guards[4]) {
-                        let _ = ports.control.drain(|c| {
-                            if c.kind == ControlKind::Abort {
-                                hit(4, &mut current);
-                            }
-                        });
-                    }
-                    if id.has_event_from(&guards[5]) {
-                        let _ = ports.ptu.drain(|c| {
-                            if matches!(c.kind, PtuCommandKind::PointObject | PtuCommandKind::Track)
-                            {
-                                hit(5, &mut current);
-                            }
-                        });
-                    }
-                    CallbackProgression::Continue
-                },
+                |_| CallbackProgression::Continue,
                 Duration::from_millis(500),
             )
             .map_err(|e| anyhow::anyhow!("WaitSet: {e:?}"))?;
+        // Everything that came in this wake-up gets one stamp, taken in hop order: messages
+        // delivered together cannot be ordered by when this process looked at them.
+        let now = Instant::now();
+        let hit = |k: usize, c: &mut Chain| {
+            if c.at[k].is_none() && c.at[k - 1].is_some() {
+                c.at[k] = Some(now);
+            }
+        };
+        ports
+            .base
+            .drain(|s| robot_at = (s.pose.pose.x, s.pose.pose.y))?;
+        ports.observations.drain(|o| {
+            if o.kind.as_str() != "human" || o.existence <= 0.0 {
+                return;
+            }
+            let d = (o.place[0] - robot_at.0).hypot(o.place[1] - robot_at.1);
+            if armed && d < THRESHOLD && current.at[0].is_none() {
+                current.at[0] = Some(now);
+            }
+            if d > 3.0 {
+                armed = true;
+            }
+        })?;
+        // The robot's own pose changes many times a second: not this chain's.
+        ports.changes.drain(|c| {
+            if c.object != ipc_types::world::ROBOT {
+                hit(1, &mut current);
+            }
+        })?;
+        ports.els.drain(|e| {
+            if e.event == ElEventKind::Fired && e.kind_name.as_str() == "human_too_close" {
+                current.person = Some(e.object);
+                hit(2, &mut current);
+            }
+        })?;
+        ports.pool.drain(|c| {
+            if c.kind == PoolCommandKind::AddAction && c.sender.as_str() == "event-listener" {
+                hit(3, &mut current);
+            }
+        })?;
+        ports.control.drain(|c| {
+            if c.kind == ControlKind::Abort {
+                hit(4, &mut current);
+            }
+        })?;
+        ports.ptu.drain(|c| {
+            if matches!(c.kind, PtuCommandKind::PointObject | PtuCommandKind::Track) {
+                hit(5, &mut current);
+            }
+        })?;
         if current.at[5].is_some() {
             armed = false;
             done.push(std::mem::take(&mut current));
@@ -308,7 +291,6 @@ pub fn run(config: &Path, chains: usize, raw_p50_ns: f64) -> anyhow::Result<()> 
             current = Chain::default();
         }
     }
-    drop(guards);
     if done.is_empty() {
         bail!("no reaction chain completed");
     }
