@@ -86,6 +86,8 @@ pub fn run(
             follow.now()
         );
     }
+    // The known objects in this world, read once (the catalogue is a file).
+    let known = known_objects(world);
     let deadline = graph.started + Duration::from_secs_f64(a.timeout);
     let mut report = PhotoReport {
         searches: 0,
@@ -136,7 +138,7 @@ pub fn run(
                     o.texture_front
                 );
             }
-            if let Some(k) = known_objects(world).iter().find(|k| k.0 == o.name.as_str())
+            if let Some(k) = known.iter().find(|k| k.0 == o.name.as_str())
                 && !report.found.iter().any(|f| f.0 == k.0)
             {
                 let off = (o.place[0] - k.1[0]).hypot(o.place[1] - k.1[1]);
@@ -158,27 +160,24 @@ pub fn run(
     for f in &mut report.found {
         if let (Some(o), Some(k)) = (
             latest.iter().find(|o| o.name.as_str() == f.0),
-            known_objects(world).iter().find(|k| k.0 == f.0),
+            known.iter().find(|k| k.0 == f.0),
         ) {
             f.1 = [o.place[0], o.place[1]];
             f.2 = (o.place[0] - k.1[0]).hypot(o.place[1] - k.1[1]);
         }
     }
     let store = world_model::store::Store::open(&graph.root.join("world.db"))?;
-    let mut colours: Vec<[u8; 3]> = world.people.iter().map(|p| p.colour).collect();
-    colours.push(sim::camera::SKIN);
+    let colours = super::textures::person_colours(world);
     for (object, texture) in &textured {
         let Some(t) = store.texture(*texture)? else {
             continue;
         };
         let file = format!("person-{object}-texture{texture}.png");
-        let header = ipc_types::ptu::ImageHeader {
-            width: t.width,
-            height: t.height,
-            format: ipc_types::ptu::PixelFormat::Rgb8,
-            ..Default::default()
-        };
-        crate::hal::write_png(&dir.join(&file), &header, &t.pixels)?;
+        crate::hal::write_png(
+            &dir.join(&file),
+            &super::textures::rgb(t.width, t.height),
+            &t.pixels,
+        )?;
         report.photographed.push(Photographed {
             object: *object,
             texture: *texture,
@@ -205,8 +204,8 @@ pub fn run(
     if with_person == 0 {
         problems.push("nobody was photographed (no human's texture shows a person)".into());
     }
-    for (name, _) in known_objects(world) {
-        match report.found.iter().find(|f| f.0 == name) {
+    for (name, _) in &known {
+        match report.found.iter().find(|f| f.0 == *name) {
             None => problems.push(format!("`{name}` was never found")),
             Some(f) if f.2 > 0.5 => {
                 problems.push(format!("`{name}` was placed {:.2} m from where it is", f.2))

@@ -74,8 +74,7 @@ const WITHIN_24_MIN: f64 = 0.8;
 /// within two of it. A wall cell whose colour happens to be near a shirt's blurs into a thin
 /// seam where it meets the next; a person is a patch some tens of texels across.
 fn person_share(texture: &[u8], truth: &[u8], width: u32, world: &sim::world::World) -> f64 {
-    let mut colours: Vec<[u8; 3]> = world.people.iter().map(|p| p.colour).collect();
-    colours.push(sim::camera::SKIN);
+    let colours = person_colours(world);
     let near = |a: &[u8], c: &[u8; 3], d: u8| a.iter().zip(c).all(|(x, y)| x.abs_diff(*y) <= d);
     let n = texture.len().min(truth.len()) / 3;
     let mask: Vec<bool> = texture
@@ -96,7 +95,15 @@ fn person_share(texture: &[u8], truth: &[u8], width: u32, world: &sim::world::Wo
     hits as f64 / n.max(1) as f64
 }
 
-fn rgb(width: u32, height: u32) -> ipc_types::ptu::ImageHeader {
+/// The colours a person shows the camera: each of the world's people's shirts, and skin.
+pub(super) fn person_colours(world: &sim::world::World) -> Vec<[u8; 3]> {
+    let mut colours: Vec<[u8; 3]> = world.people.iter().map(|p| p.colour).collect();
+    colours.push(sim::camera::SKIN);
+    colours
+}
+
+/// The header `hal::write_png` needs for an RGB8 picture of `width × height`.
+pub(super) fn rgb(width: u32, height: u32) -> ipc_types::ptu::ImageHeader {
     ipc_types::ptu::ImageHeader {
         width,
         height,
