@@ -69,6 +69,11 @@ impl<'r> Loader<'r> {
         &self.diags
     }
 
+    /// Every file read so far (the ones loaded and the ones they refer to), canonical paths.
+    pub fn files(&self) -> impl Iterator<Item = &Path> {
+        self.cache.keys().map(PathBuf::as_path)
+    }
+
     pub fn into_diagnostics(self) -> Diagnostics {
         self.diags
     }
@@ -159,5 +164,91 @@ pub fn load(
     match loader.load_file(path) {
         Some(doc) if loader.diagnostics().is_empty() => Ok(doc),
         _ => Err(loader.into_diagnostics()),
+    }
+}
+
+/// What identifies one version of a file: a rewrite changes its modification time or length, a
+/// replacement (a new file renamed over it) its inode.
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct FileVersion {
+    modified: Option<std::time::SystemTime>,
+    len: u64,
+    inode: u64,
+}
+
+fn version(path: &Path) -> Option<FileVersion> {
+    use std::os::unix::fs::MetadataExt;
+    let m = std::fs::metadata(path).ok()?;
+    Some(FileVersion {
+        modified: m.modified().ok(),
+        len: m.len(),
+        inode: m.ino(),
+    })
+}
+
+/// Documents loaded and validated before, kept for a process that loads the same files again and
+/// again (a pool handed the same Action by an EL at every event): one reused while no file it was
+/// read from changed, else loaded again. Only documents without problems are kept.
+#[derive(Debug, Default)]
+pub struct LoadCache {
+    entries: HashMap<PathBuf, Kept>,
+}
+
+/// One kept document and the version of every file it was read from.
+#[derive(Debug)]
+struct Kept {
+    files: Vec<(PathBuf, Option<FileVersion>)>,
+    doc: Rc<Document>,
+}
+
+impl LoadCache {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The document at `path`, loaded by a loader `make` builds when it is not kept or one of
+    /// its files changed; the loader's problems, in one message, when it has any.
+    pub fn load<'r>(
+        &mut self,
+        path: &Path,
+        make: impl FnOnce() -> Loader<'r>,
+    ) -> Result<Rc<Document>, String> {
+        let key = path.to_path_buf();
+        if let Some(kept) = self.entries.get(&key)
+            && kept.files.iter().all(|(f, v)| version(f) == *v)
+        {
+            return Ok(kept.doc.clone());
+        }
+        // Versions taken before reading: a change while it loads is seen next time.
+        let mut loader = make();
+        let before = version(&key);
+        let canonical = key.canonicalize().unwrap_or_else(|_| key.clone());
+        match loader.load_file(&key) {
+            Some(doc) if loader.diagnostics().is_empty() => {
+                let files = loader
+                    .files()
+                    .map(|f| {
+                        let v = if f == canonical {
+                            before.clone()
+                        } else {
+                            version(f)
+                        };
+                        (f.to_path_buf(), v)
+                    })
+                    .collect();
+                self.entries.insert(
+                    key,
+                    Kept {
+                        files,
+                        doc: doc.clone(),
+                    },
+                );
+                Ok(doc)
+            }
+            _ => {
+                self.entries.remove(&key);
+                Err(loader.diagnostics().to_string().trim().to_string())
+            }
+        }
     }
 }

@@ -1,0 +1,49 @@
+//! Files loaded again are reused until one of them changes, the referenced ones included.
+
+use std::rc::Rc;
+
+use tasks::load::LoadCache;
+use tasks::model::Document;
+use tasks::{Library, Loader, Registry};
+
+const ACTION: &str = r#"<Action name="Wait" time="1, 0.5">
+  <Plan>
+    <SingleTask name="STARTSTATE" category="FlowControl" id="0"/>
+    <SingleTask name="FINALSTATE" category="FlowControl" id="1"/>
+    <Connections><Connect From="0" FromPos="3" To="1" ToPos="1"/></Connections>
+  </Plan>
+</Action>"#;
+
+const TASK: &str = r#"<Task name="Errand" priority="0.5" permanent="0" replay="1">
+  <Action filename="Wait.xml" order="0" wall="0" last="1"/>
+</Task>"#;
+
+#[test]
+fn a_document_is_reused_until_it_or_a_file_it_refers_to_changes() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    std::fs::write(dir.path().join("Wait.xml"), ACTION).expect("write");
+    std::fs::write(dir.path().join("Errand.xml"), TASK).expect("write");
+    let registry = Registry::new();
+    let library = Library::new([dir.path().to_path_buf()]);
+    let path = dir.path().join("Errand.xml");
+    let mut cache = LoadCache::new();
+    let mut load = || cache.load(&path, || Loader::new(library.clone(), &registry));
+
+    let first = load().expect("loads");
+    assert!(matches!(*first, Document::Task(_)));
+    let again = load().expect("loads");
+    assert!(
+        Rc::ptr_eq(&first, &again),
+        "nothing changed: the same document"
+    );
+
+    // The referenced Action breaks (longer, so even a coarse file clock cannot hide it).
+    let broken = ACTION.replace(r#"time="1, 0.5""#, r#"time="1, 0.5" bogus="1""#);
+    std::fs::write(dir.path().join("Wait.xml"), broken).expect("write");
+    let e = load().expect_err("the Action it refers to is broken now");
+    assert!(e.contains("Wait.xml"), "{e}");
+
+    std::fs::write(dir.path().join("Wait.xml"), ACTION).expect("write");
+    let fixed = load().expect("loads again");
+    assert!(!Rc::ptr_eq(&first, &fixed), "read again after the change");
+}
