@@ -1,7 +1,13 @@
 //! The EL host (thesis §5.3, Fig. 5.3) as a state machine with no IO: it holds the EL instances
-//! the pools start and stop, evaluates each against the world model when the model changes — at
-//! most at the EL's loop frequency — with hysteresis so one event fires once, and turns a firing
-//! into the EL's RESPONSE commands for any pool.
+//! the pools start and stop, evaluates each against the world model, with hysteresis so one event
+//! fires once, and turns a firing into the EL's RESPONSE commands for any pool.
+//!
+//! The thesis's ELs are processes that poll the world model at their loop frequency. Here the
+//! world model announces its changes, so an EL that watches the world looks at every change the
+//! moment it arrives (a person crossing a threshold is noticed in microseconds, not in up to one
+//! period); its frequency is how often it looks when nothing changes, which matters to the kinds
+//! that depend on time passing ("human stopped" for a threshold of seconds, timers, the random
+//! test EL, which look only at their frequency).
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -244,7 +250,7 @@ impl ElHost {
                     },
                 );
                 out.push(Output::Started(key));
-                self.evaluate(now, &mut out);
+                self.evaluate(now, false, &mut out);
             }
             Event::Stop(key) => {
                 if self.instances.remove(&key).is_some() {
@@ -265,38 +271,38 @@ impl ElHost {
             }
             Event::World(w) => {
                 self.world = Some(w);
-                self.evaluate(now, &mut out);
+                self.evaluate(now, true, &mut out);
             }
-            Event::Tick => self.evaluate(now, &mut out),
+            Event::Tick => self.evaluate(now, false, &mut out),
         }
         out
     }
 
-    fn evaluate(&mut self, now: f64, out: &mut Vec<Output>) {
-        let keys: Vec<ElKey> = self.instances.keys().copied().collect();
-        for key in keys {
-            let Some(inst) = self.instances.get_mut(&key) else {
-                continue;
-            };
-            if inst
+    /// Evaluates the instances that are due, and with `world_changed` every one that watches the
+    /// world.
+    fn evaluate(&mut self, now: f64, world_changed: bool, out: &mut Vec<Output>) {
+        let empty = World::default();
+        for (key, inst) in self.instances.iter_mut() {
+            let key = *key;
+            let due = inst
                 .last_eval
-                .is_some_and(|t| now - t < inst.period() - 1e-9)
-            {
+                .is_none_or(|t| now - t >= inst.period() - 1e-9);
+            let looks = due || (world_changed && needs_world(&inst.def));
+            if !looks {
                 continue;
             }
             // Kinds that watch the world wait for its first snapshot (an empty model is not news).
             let world = match (&self.world, needs_world(&inst.def)) {
-                (Some(w), _) => w.clone(),
-                (None, false) => World::default(),
+                (Some(w), _) => w,
+                (None, false) => &empty,
                 (None, true) => continue,
             };
             inst.last_eval = Some(now);
-            let fired = condition(inst, &world, now);
+            let fired = condition(inst, world, now);
             for object in fired {
                 inst.fired += 1;
                 out.push(Output::Fired { key, object });
-                let inst = inst.clone();
-                respond(&inst, object, out);
+                respond(inst, object, out);
             }
         }
         // Responses that stop ELs (rmEL) act here at once, not in a pool.

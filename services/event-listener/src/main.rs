@@ -58,6 +58,7 @@ fn main() -> ExitCode {
 struct Shell {
     library: Library,
     registry: Registry,
+    loaded: std::cell::RefCell<tasks::load::LoadCache>,
     replies: Sender<ElReply>,
     events: Sender<ElEvent>,
     pools: HashMap<Resource, Sender<PoolCommand>>,
@@ -111,15 +112,18 @@ impl Shell {
     }
 
     fn load_el(&self, file: &str, body: &[u8]) -> Result<ElDef, String> {
-        let mut loader =
-            Loader::new(self.library.clone(), &self.registry).without_following_references();
-        let doc = if body.is_empty() {
+        let make =
+            || Loader::new(self.library.clone(), &self.registry).without_following_references();
+        if body.is_empty() {
+            // A file started before is reused while it is unchanged.
             let path = self.library.resolve(file).map_err(|e| e.to_string())?;
-            loader.load_file(&path).map(|d| (*d).clone())
-        } else {
-            loader.load_bytes(std::path::Path::new("inline EL"), body)
-        };
-        match doc {
+            return match &*self.loaded.borrow_mut().load(&path, make)? {
+                Document::El(def) => Ok(def.clone()),
+                _ => Err(format!("`{file}` is not an EL")),
+            };
+        }
+        let mut loader = make();
+        match loader.load_bytes(std::path::Path::new("inline EL"), body) {
             Some(Document::El(def)) if loader.diagnostics().is_empty() => Ok(def),
             Some(_) if loader.diagnostics().is_empty() => Err(format!("`{file}` is not an EL")),
             _ => Err(loader.diagnostics().to_string().trim().to_string()),
@@ -342,6 +346,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     let mut shell = Shell {
         library: Library::new(a.library.iter().cloned()),
         registry,
+        loaded: Default::default(),
         replies: Sender::open(&node, &names.el_reply())?,
         events: Sender::open(&node, &names.el_event())?,
         pools: Resource::ALL

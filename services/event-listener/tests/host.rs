@@ -254,20 +254,31 @@ fn human_stopped_fires_after_standing_still_for_its_threshold() {
 }
 
 #[test]
-fn an_el_is_evaluated_at_most_at_its_frequency() {
+fn a_world_change_is_looked_at_when_it_arrives_and_time_at_the_frequency() {
     let mut host = ElHost::new(1);
     let mut def = el("human_too_close", 2.0, vec![]);
     def.frequency = Some(2.0);
     start(&mut host, def, None);
     assert!(host.step(Event::World(world(vec![])), 0.0).is_empty());
-    // Too close at 0.1 s, but the EL loops every 0.5 s: it notices at 0.5 s.
-    assert!(
-        host.step(Event::World(world(vec![human(1, 1.0, 0.0)])), 0.1)
-            .is_empty()
-    );
-    let out = host.step(Event::World(world(vec![human(1, 1.0, 0.0)])), 0.5);
+    // Too close at 0.1 s, well inside the EL's 0.5 s loop: noticed with the change itself.
+    let out = host.step(Event::World(world(vec![human(1, 1.0, 0.0)])), 0.1);
     assert!(out.iter().any(|o| matches!(o, Output::Fired { .. })));
-    assert_eq!(host.next_due(), Some(1.0));
+    assert_eq!(host.next_due(), Some(0.6));
+
+    // A kind that depends on time only (the timer) keeps to its frequency, changes or not.
+    let mut host = ElHost::new(1);
+    let mut timer = el("timer", 0.2, vec![]);
+    timer.frequency = Some(2.0);
+    start(&mut host, timer, None);
+    let fired_at: Vec<f64> = [0.1, 0.3, 0.45, 0.5, 0.7, 1.0]
+        .into_iter()
+        .filter(|t| {
+            host.step(Event::World(world(vec![])), *t)
+                .iter()
+                .any(|o| matches!(o, Output::Fired { .. }))
+        })
+        .collect();
+    assert_eq!(fired_at, [0.5, 1.0]);
 }
 
 #[test]
