@@ -134,6 +134,12 @@ impl ServiceNames {
         })
     }
 
+    /// An event service inside one pool process: its state writer thread tells its main thread
+    /// that a generation is on disk. The pool creates it itself; nothing else opens it.
+    pub fn pool_persisted(&self, r: Resource) -> String {
+        format!("{}/{}/pool/persisted", self.prefix, r.as_str())
+    }
+
     /// Every service of the robot: what the launcher creates before it spawns anything.
     pub fn all(&self) -> Vec<ServiceSpec> {
         let mut out = self.robot_services();

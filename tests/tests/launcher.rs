@@ -92,7 +92,10 @@ fn the_launcher_starts_restarts_and_stops_the_robot() {
     .expect("term");
     let pool_stop = robot.line_with("pool-base exited");
     let exec_stop = robot.line_with("executor-base exited");
-    assert!(pool_stop.contains("exit status: 0") && exec_stop.contains("exit status: 0"));
+    assert!(
+        pool_stop.contains("exit status: 0") && exec_stop.contains("exit status: 0"),
+        "{pool_stop} / {exec_stop}"
+    );
     robot.line_with("[ap-launch] stopped");
     drop(robot);
     drop((commands, replies, status, node));

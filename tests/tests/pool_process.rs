@@ -22,9 +22,11 @@ fn a_pool_killed_with_sigkill_resumes_its_tasks_with_the_running_action_undone()
     let reply = robot.add_task(1);
     assert_eq!(reply.status, ReplyStatus::Ok, "{}", reply.message);
     let task = reply.task_ids[0];
+    // The state is written on a thread of its own; the reply waits for it.
+    let saved = std::fs::read_to_string(state.join("base.state.xml")).expect("state on disk");
     assert!(
-        state.join("base.state.xml").exists(),
-        "on disk before it was acknowledged"
+        saved.contains(&format!("<PoolTask id=\"{task}\"")),
+        "the Task was on disk before it was acknowledged"
     );
 
     // Both Actions are costed in one request; the nearer one is reserved and run.

@@ -1,7 +1,9 @@
 //! Times one Action selection (eq. 5.1, §5.2) with 10, 100, 1,000 and 10,000 Actions in the pool:
 //! the pool's whole side of it — building the one cost request for every candidate, then, with the
 //! Resource's answer, evaluating every candidate, choosing and recording the explanation.
-//! Prints p50 and p99 per pool size. Run with `cargo bench -p action-pool`.
+//! Prints p50 and p99 per pool size. Then the time to turn the same pools' state into the XML the
+//! pool writes after every change (`persist::to_xml`, on the pool's own thread; the write itself
+//! is the state writer thread's). Run with `cargo bench -p action-pool`.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -184,5 +186,32 @@ fn main() {
         );
         let last = pool.explanations().last().expect("explained");
         assert_eq!(last.candidates.len(), n + 1, "every candidate evaluated");
+    }
+    println!();
+    println!("the state as XML (persist::to_xml), release build");
+    println!(
+        "{:>8} {:>8} {:>12} {:>12} {:>12}",
+        "actions", "samples", "p50 [µs]", "p99 [µs]", "bytes"
+    );
+    for &n in &[0usize, 10, 100, 1_000] {
+        let (pool, _) = pool(n);
+        let samples = if n >= 1_000 { 200 } else { 2_000 };
+        let mut times = Vec::with_capacity(samples);
+        let mut bytes = 0;
+        for _ in 0..samples + 20 {
+            let start = Instant::now();
+            let text = action_pool::persist::to_xml(black_box(&pool));
+            times.push(start.elapsed().as_secs_f64() * 1e6);
+            bytes = text.len();
+        }
+        let mut times = times.split_off(20);
+        times.sort_by(f64::total_cmp);
+        println!(
+            "{:>8} {:>8} {:>12.1} {:>12.1} {bytes:>12}",
+            n + 1,
+            times.len(),
+            percentile(&times, 0.5),
+            percentile(&times, 0.99)
+        );
     }
 }

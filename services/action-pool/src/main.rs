@@ -10,6 +10,7 @@ use clap::Parser;
 use ipc_types::Resource;
 
 mod shell;
+mod writer;
 
 /// The Action pool of one Resource.
 #[derive(Debug, Parser)]

@@ -5,6 +5,8 @@
 //! Written durably before a command is acknowledged (DESIGN.md §6): a temporary file, fsync,
 //! the previous generation kept as `.prev`, rename, fsync of the directory. The last line holds a
 //! checksum that is checked on load; a damaged file falls back to the previous generation.
+//! A definition's XML is made once and kept beside it ([`crate::pool::TextCache`]), so a change
+//! costs the pool's own attributes, not every definition written out again.
 //! An Action found running is undone on load (§5.1.1) and selected again from its reservation.
 
 use std::collections::BTreeMap;
@@ -23,7 +25,10 @@ use crate::stats::{Estimate, KindStats};
 /// Version of this file format.
 pub const FORMAT_VERSION: u32 = 1;
 
-const CHECKSUM_PREFIX: &str = "<!-- checksum fnv1a64 ";
+/// The checksum written: [`wordmix64`].
+const CHECKSUM_PREFIX: &str = "<!-- checksum wordmix64 ";
+/// The checksum of files written before: [`fnv1a64`], still read.
+const OLD_CHECKSUM_PREFIX: &str = "<!-- checksum fnv1a64 ";
 const CHECKSUM_SUFFIX: &str = " -->";
 
 /// Limits for reading a saved state: it is ours, but may hold ten thousand Actions.
@@ -51,6 +56,24 @@ pub enum PersistError {
         col: u32,
         message: String,
     },
+}
+
+/// A checksum that reads eight bytes at a step (FNV-1a's one byte per multiply took 1.5 ms of
+/// the 3.7 ms a state of a thousand Actions took to write): each word is mixed in by a rotate,
+/// an xor and a multiply by an odd constant, and the length last, so a cut-short file differs.
+fn wordmix64(bytes: &[u8]) -> u64 {
+    const K: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut words = bytes.chunks_exact(8);
+    for w in &mut words {
+        let w = u64::from_le_bytes([w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7]]);
+        h = (h.rotate_left(5) ^ w).wrapping_mul(K);
+    }
+    let mut tail = [0u8; 8];
+    tail[..words.remainder().len()].copy_from_slice(words.remainder());
+    h = (h.rotate_left(5) ^ u64::from_le_bytes(tail)).wrapping_mul(K);
+    h = (h.rotate_left(5) ^ bytes.len() as u64).wrapping_mul(K);
+    h ^ (h >> 32)
 }
 
 fn fnv1a64(bytes: &[u8]) -> u64 {
@@ -138,15 +161,18 @@ pub fn to_xml(pool: &ActionPool) -> String {
         for (name, id) in &t.targets {
             let _ = writeln!(out, "    <TargetId name=\"{}\" id=\"{id}\"/>", esc(name));
         }
-        out.push_str(&indent(&definition(&Document::Task(t.def.clone())), "    "));
-        for (file, def) in &t.actions {
-            let _ = writeln!(out, "    <ActionFile filename=\"{}\">", esc(file));
-            out.push_str(&indent(
-                &definition(&Document::Action(def.clone())),
-                "      ",
-            ));
-            out.push_str("    </ActionFile>\n");
-        }
+        out.push_str(t.definitions_xml.get_or_init(|| {
+            let mut d = indent(&definition(&Document::Task(t.def.clone())), "    ");
+            for (file, def) in &t.actions {
+                let _ = writeln!(d, "    <ActionFile filename=\"{}\">", esc(file));
+                d.push_str(&indent(
+                    &definition(&Document::Action(def.clone())),
+                    "      ",
+                ));
+                d.push_str("    </ActionFile>\n");
+            }
+            d
+        }));
         out.push_str("  </PoolTask>\n");
     }
     for a in pool.actions.values() {
@@ -184,10 +210,11 @@ pub fn to_xml(pool: &ActionPool) -> String {
         }
         out.push_str(">\n");
         params(&mut out, &a.info.params, "    ");
-        out.push_str(&indent(
-            &definition(&Document::Action((*a.def).clone())),
-            "    ",
-        ));
+        out.push_str(
+            a.info
+                .definition_xml
+                .get_or_init(|| indent(&definition(&Document::Action((*a.def).clone())), "    ")),
+        );
         out.push_str("  </PoolAction>\n");
     }
     for (file, s) in pool.all_kind_stats() {
@@ -218,7 +245,7 @@ pub fn to_xml(pool: &ActionPool) -> String {
         );
     }
     out.push_str("</ActionPool>\n");
-    let sum = fnv1a64(out.as_bytes());
+    let sum = wordmix64(out.as_bytes());
     let _ = writeln!(out, "{CHECKSUM_PREFIX}{sum:016x}{CHECKSUM_SUFFIX}");
     out
 }
@@ -249,12 +276,13 @@ fn verify_checksum(text: &str) -> Option<&str> {
     let trimmed = text.strip_suffix('\n')?;
     let start = trimmed.rfind('\n').map_or(0, |i| i + 1);
     let line = &trimmed[start..];
-    let hex = line
-        .strip_prefix(CHECKSUM_PREFIX)?
-        .strip_suffix(CHECKSUM_SUFFIX)?;
-    let want = u64::from_str_radix(hex, 16).ok()?;
+    let (hex, sum): (&str, fn(&[u8]) -> u64) = match line.strip_prefix(CHECKSUM_PREFIX) {
+        Some(rest) => (rest, wordmix64),
+        None => (line.strip_prefix(OLD_CHECKSUM_PREFIX)?, fnv1a64),
+    };
+    let want = u64::from_str_radix(hex.strip_suffix(CHECKSUM_SUFFIX)?, 16).ok()?;
     let body = &text[..start];
-    (fnv1a64(body.as_bytes()) == want).then_some(body)
+    (sum(body.as_bytes()) == want).then_some(body)
 }
 
 struct Reader<'a> {
@@ -455,6 +483,7 @@ impl Reader<'_> {
             targets,
             placeholder: self.flag(el, "placeholder")?,
             failed: self.parse(el, "failed")?,
+            definitions_xml: Default::default(),
         })
     }
 
@@ -495,6 +524,7 @@ impl Reader<'_> {
                 params: self.params(el)?,
                 event_object,
                 origin,
+                definition_xml: Default::default(),
             }),
             group,
             added_at: self.parse(el, "added")?,
@@ -503,6 +533,7 @@ impl Reader<'_> {
             undone: self.parse(el, "undone")?,
             target,
             cost: None,
+            cost_at: f64::NEG_INFINITY,
             kind: 0,
             inherited_p: 0.0,
             task_paused: false,
@@ -545,7 +576,11 @@ impl Store {
 
     /// Writes the state durably: when this returns, it survives a crash or power loss.
     pub fn save(&self, pool: &ActionPool) -> Result<(), PersistError> {
-        let text = to_xml(pool);
+        self.write(&to_xml(pool))
+    }
+
+    /// Writes a state already turned into text ([`to_xml`]) durably.
+    pub fn write(&self, text: &str) -> Result<(), PersistError> {
         let mut f = OpenOptions::new()
             .write(true)
             .create(true)

@@ -4,7 +4,8 @@
 //! reservation, of EL interactions or of an aPlan, a notice about a remote Action, a tick — and
 //! returns the [`Output`]s the shell carries out: reserve the Resource, start or stop ELs, run,
 //! pause or abort an aPlan, send remote Actions, reply, persist. When the state changed, the first
-//! output is [`Output::Persist`], so the shell writes the new state before any reply goes out.
+//! output is [`Output::Persist`]: the shell writes the new state before any reply goes out (it
+//! may send commands to other processes first; see the shell's group commit).
 //!
 //! An Action goes through the stages of §5.7.2: the reservation (the context switch, §5.1.1), the
 //! EL interactions before the aPlan (ELstart), the aPlan, the EL interactions after it (ELfinal).
@@ -51,6 +52,11 @@ pub struct PoolConfig {
     pub explanation_terms: usize,
     /// Command ids remembered to ignore duplicates.
     pub remembered_commands: usize,
+    /// A selection uses the costs it has when every candidate's is at most this old [s of robot
+    /// time], instead of asking the Resource again: a Resource moves for at most that long in
+    /// between, so the estimate is off by at most about that. A pre-emption then reserves the
+    /// new Action as soon as the old one is undone, without a second round trip. 0: always ask.
+    pub cost_reuse_s: f64,
 }
 
 impl Default for PoolConfig {
@@ -68,6 +74,7 @@ impl Default for PoolConfig {
             default_time: (1.0, 1.0),
             explanations: 64,
             explanation_terms: 50_000,
+            cost_reuse_s: 0.1,
             remembered_commands: 1024,
         }
     }
@@ -187,6 +194,33 @@ pub struct Running {
     abort: Option<AbortThen>,
 }
 
+/// Text made once from data that never changes (a definition as the XML the state file holds),
+/// kept beside it. Never part of a comparison: two states are equal whether or not it was made.
+#[derive(Clone, Default)]
+pub struct TextCache(std::sync::OnceLock<std::sync::Arc<str>>);
+
+impl TextCache {
+    pub fn get_or_init(&self, make: impl FnOnce() -> String) -> &str {
+        self.0.get_or_init(|| make().into())
+    }
+}
+
+impl PartialEq for TextCache {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for TextCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.get().is_some() {
+            "TextCache(made)"
+        } else {
+            "TextCache"
+        })
+    }
+}
+
 /// One Task in the pool.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TaskState {
@@ -206,6 +240,8 @@ pub struct TaskState {
     /// A lone Action's placeholder Task (§5.7.1).
     pub placeholder: bool,
     pub failed: u32,
+    /// `def` and `actions` as the state file holds them (neither changes once in the pool).
+    pub definitions_xml: TextCache,
 }
 
 /// One Action in the pool.
@@ -229,6 +265,8 @@ pub struct ActionState {
     pub undone: u32,
     /// Its last reservation cost estimate.
     pub cost: Option<Cost>,
+    /// When that estimate was asked for [s].
+    pub(crate) cost_at: f64,
     /// Index of its kind in the pool's statistics.
     pub(crate) kind: usize,
     /// Its priority before aging: its own or its Task's, with the Task's focus raise (§5.2).
@@ -249,6 +287,8 @@ pub struct ActionInfo {
     pub event_object: Option<u64>,
     /// Where it came from, when it is a remote Action (§5.6.1).
     pub origin: Option<Origin>,
+    /// Its `def` as the state file holds it (a definition does not change once in the pool).
+    pub definition_xml: TextCache,
 }
 
 impl ActionState {
@@ -481,6 +521,8 @@ pub struct ActionPool {
     /// reply) gets the same answer.
     answers: HashMap<CommandMeta, Vec<u64>>,
     pending_costs: Option<(u64, String)>,
+    /// When the costs last asked for were asked [s].
+    costs_asked_at: f64,
     /// Candidates' terms held by the explanations, bounded by the configuration.
     explanation_terms: usize,
     /// Costs just answered, merged into the Actions by the next selection's one pass.
@@ -523,6 +565,7 @@ impl ActionPool {
             seen_set: HashSet::new(),
             answers: HashMap::new(),
             pending_costs: None,
+            costs_asked_at: f64::NEG_INFINITY,
             explanation_terms: 0,
             spare_terms: Vec::new(),
             incoming_costs: Vec::new(),
@@ -695,7 +738,13 @@ impl ActionPool {
         match event {
             Event::Command(meta, cmd) => self.on_command(meta, cmd, now, &mut out),
             Event::Costs { request, costs } => self.on_costs(request, costs, now, &mut out),
-            Event::ResourceMoved => self.want_selection("Resource moved"),
+            Event::ResourceMoved => {
+                // Every estimate was from where the Resource was.
+                for a in self.actions.values_mut() {
+                    a.cost_at = f64::NEG_INFINITY;
+                }
+                self.want_selection("Resource moved")
+            }
             Event::Reserved {
                 action,
                 ok,
@@ -1029,6 +1078,7 @@ impl ActionPool {
                     targets: resolved.clone(),
                     placeholder: false,
                     failed: 0,
+                    definitions_xml: TextCache::default(),
                 },
             );
             self.add_set(id, now);
@@ -1080,6 +1130,7 @@ impl ActionPool {
                 targets: BTreeMap::new(),
                 placeholder: true,
                 failed: 0,
+                definitions_xml: TextCache::default(),
             },
         );
         id
@@ -1148,6 +1199,7 @@ impl ActionPool {
                     params,
                     event_object,
                     origin,
+                    definition_xml: TextCache::default(),
                 }),
                 def: Box::new(def),
                 placeholder_def,
@@ -1159,6 +1211,7 @@ impl ActionPool {
                 remote_sent: false,
                 undone: 0,
                 cost: None,
+                cost_at: f64::NEG_INFINITY,
                 kind,
                 inherited_p: 0.0,
                 task_paused: false,
@@ -1417,12 +1470,19 @@ impl ActionPool {
             .filter(|a| (running == Some(a.id) || Self::selectable(a)) && !a.target.is_irrelevant())
             .map(|a| (a.id, a.target))
             .collect();
-        if targets.is_empty() {
+        let reuse = self.config.cost_reuse_s;
+        let fresh = |id: &ActionId| {
+            self.actions
+                .get(id)
+                .is_some_and(|a| a.cost.is_some() && now - a.cost_at <= reuse)
+        };
+        if targets.is_empty() || (reuse > 0.0 && targets.iter().all(|(id, _)| fresh(id))) {
             self.decide(&why, now, out);
         } else {
             let request = self.next_request;
             self.next_request += 1;
             self.pending_costs = Some((request, why));
+            self.costs_asked_at = now;
             out.push(Output::RequestCosts { request, targets });
         }
         true
@@ -1465,6 +1525,7 @@ impl ActionPool {
             costs.sort_by_key(|c| c.action);
         }
         let mut ci = 0;
+        let asked_at = self.costs_asked_at;
         let stats = &self.stats;
         for a in self.actions.values_mut() {
             while ci < costs.len() && costs[ci].action < a.id {
@@ -1472,6 +1533,7 @@ impl ActionPool {
             }
             if ci < costs.len() && costs[ci].action == a.id {
                 a.cost = Some(costs[ci]);
+                a.cost_at = asked_at;
                 ci += 1;
             }
             let is_running = running == Some(a.id);
@@ -2072,6 +2134,18 @@ impl ActionPool {
 
     /// After a restart: the Action found running is undone (§5.1.1) and selected again from its
     /// reservation; a pending cost request is forgotten.
+    /// What a restart adds to the next aPlan run id. The pool tells the executor of a run before
+    /// the state that counts it is on disk (its group commit), so a crash can lose the count of
+    /// up to one wake-up's runs; a restart skips past them, and the shell writes that at once,
+    /// before it sends anything, so runs of two lives never share an id (a stale run's result
+    /// must not pass for a new one's).
+    pub const RESTART_RUN_GAP: u64 = 1 << 20;
+
+    /// A process starts with this state: run ids skip past any its previous life may have used.
+    pub fn begin_life(&mut self) {
+        self.next_run = self.next_run.saturating_add(Self::RESTART_RUN_GAP);
+    }
+
     pub fn resume_after_restart(&mut self) {
         if let Some(r) = self.running.take()
             && let Some(a) = self.actions.get_mut(&r.action)

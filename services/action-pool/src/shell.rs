@@ -1,17 +1,27 @@
 //! The iceoryx2 shell of one pool: turns samples into [`Event`]s and [`Output`]s into samples, loads
 //! the files commands name, and writes the state before any reply goes out. Every wait is the
 //! WaitSet's: command, cost, Resource, executor, EL and remote notices, and a slow interval tick.
+//!
+//! Group commit (DESIGN.md §6, "acknowledge only after the new state is on disk"): within one
+//! wake-up, commands to other processes (cost requests, aborts, reservations, aPlans) go out as
+//! the pool decides them; the state is written once at the end of the wake-up, and only then go
+//! the replies. A crash between the two leaves the previous state on disk and nobody told of the
+//! new one; an Action that state shows running is undone on restart (§5.1.1) and the executor's
+//! stale run is pre-empted by the next, exactly as after any crash. So a pre-emption does not
+//! wait for a file sync, and several changes in one wake-up cost one sync.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+use crate::writer::StateWriter;
 use action_pool::persist::Store;
 use action_pool::pool::{
     ActionId, ActionPool, Command, CommandMeta, Cost, ElPhase, Event, Origin, Output, PlanOutcome,
     PoolConfig, RemoteNotice, Stage, Target,
 };
 use anyhow::{Context, bail};
+use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
 use iceoryx2_bb_container::vector::Vector;
 use ipc_types::base::*;
@@ -51,6 +61,8 @@ struct Inputs {
     exec_results: Receiver<RunResult>,
     el_replies: Receiver<ElReply>,
     remote: Receiver<RemoteEvent>,
+    /// Woken by the state writer thread when a generation is on disk.
+    persisted: Listener<Ipc>,
 }
 
 /// A batch of EL interactions waiting for the event-listener's replies.
@@ -68,8 +80,9 @@ struct Core {
     node: Node<Ipc>,
     names: ServiceNames,
     pool: ActionPool,
-    store: Store,
+    writer: StateWriter,
     registry: Registry,
+    loaded: std::cell::RefCell<tasks::load::LoadCache>,
     clock: ipc_types::shell::RobotClock,
     next_id: u64,
     replies: Sender<PoolReply>,
@@ -91,6 +104,12 @@ struct Core {
     cost_requests_open: HashMap<u64, u64>,
     el_batches: Vec<ElBatch>,
     status_seq: u64,
+    /// The state changed since it was last written.
+    persist_due: bool,
+    /// Replies of this wake-up, not yet tagged with the generation they acknowledge.
+    new_replies: Vec<PoolReply>,
+    /// Replies held until the generation they acknowledge is on disk, oldest first.
+    held_replies: VecDeque<(u64, PoolReply)>,
 }
 
 /// Selections, and candidates per selection, the published listing carries.
@@ -119,15 +138,16 @@ impl Core {
         Library::new(self.settings.library.iter().cloned())
     }
 
-    /// Loads a library file the way validation does; every problem in one message.
+    /// Loads a library file the way validation does; every problem in one message. A file loaded
+    /// before is reused while neither it nor a file it refers to changed.
     fn load(&self, file: &str) -> Result<Document, String> {
         let library = self.library();
         let path = library.resolve(file).map_err(|e| e.to_string())?;
-        let mut loader = Loader::new(library, &self.registry);
-        match loader.load_file(&path) {
-            Some(doc) if loader.diagnostics().is_empty() => Ok((*doc).clone()),
-            _ => Err(loader.diagnostics().to_string().trim().to_string()),
-        }
+        let doc = self
+            .loaded
+            .borrow_mut()
+            .load(&path, || Loader::new(library, &self.registry))?;
+        Ok((*doc).clone())
     }
 
     fn step(&mut self, event: Event) -> anyhow::Result<()> {
@@ -358,12 +378,8 @@ impl Core {
     fn carry_out(&mut self, outputs: Vec<Output>) -> anyhow::Result<()> {
         for o in outputs {
             match o {
-                // Durability before acknowledgement: a failed write ends the process, so the
-                // supervisor restarts it from the last state that is on disk.
-                Output::Persist => self
-                    .store
-                    .save(&self.pool)
-                    .context("saving the pool state")?,
+                // Written once at the end of the wake-up, before any reply ([`Core::flush`]).
+                Output::Persist => self.persist_due = true,
                 Output::Reply {
                     meta,
                     result,
@@ -517,9 +533,40 @@ impl Core {
                 break;
             }
         }
-        if let Err(e) = self.replies.send(r) {
-            eprintln!("action-pool: reply not sent: {e}");
+        self.new_replies.push(r);
+    }
+
+    /// Ends a wake-up: hands the state to the writer if it changed, then sends the replies
+    /// whose state is on disk.
+    fn flush(&mut self) -> anyhow::Result<()> {
+        if std::mem::take(&mut self.persist_due) {
+            self.writer
+                .submit(action_pool::persist::to_xml(&self.pool))?;
         }
+        // A reply acknowledges the newest state handed over, even one that did not change it
+        // (a duplicate's answer may rest on a state still being written).
+        let generation = self.writer.submitted();
+        self.held_replies
+            .extend(self.new_replies.drain(..).map(|r| (generation, r)));
+        self.release_replies()
+    }
+
+    /// Sends the replies whose state is on disk. A failed write is an error: the process ends,
+    /// the supervisor restarts it from the last state on disk, and those replies are never sent.
+    fn release_replies(&mut self) -> anyhow::Result<()> {
+        let durable = self.writer.durable()?;
+        while self
+            .held_replies
+            .front()
+            .is_some_and(|(g, _)| *g <= durable)
+        {
+            if let Some((_, r)) = self.held_replies.pop_front()
+                && let Err(e) = self.replies.send(r)
+            {
+                eprintln!("action-pool: reply not sent: {e}");
+            }
+        }
+        Ok(())
     }
 
     fn request_costs(
@@ -907,14 +954,21 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         exec_results: Receiver::open(&node, &names.exec_result(r))?,
         el_replies: Receiver::open(&node, &names.el_reply())?,
         remote: Receiver::open(&node, &names.remote_event())?,
+        persisted: crate::writer::listener(&node, &names.pool_persisted(r))?,
     };
+    let writer = StateWriter::start(store, config.clone(), names.pool_persisted(r))?;
     let mut core = Core {
         names: names.clone(),
         pool,
-        store,
+        writer,
         registry,
+        loaded: Default::default(),
         clock: ipc_types::shell::RobotClock::open(&node, &names, settings.time_scale)?,
-        next_id: 0,
+        // Ids of this life's requests (costs, reservations, EL commands) start from the wall
+        // clock in nanoseconds, so a reply meant for a life before a restart never matches one.
+        next_id: std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(0)),
         replies: Sender::open(&node, &names.pool_reply(r))?,
         status: Sender::open(&node, &names.pool_status(r))?,
         listing: SliceSender::open(&node, &names.pool_listing(r), 64 * 1024)?,
@@ -937,12 +991,21 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         cost_requests_open: HashMap::new(),
         el_batches: Vec::new(),
         status_seq: 0,
+        persist_due: false,
+        new_replies: Vec::new(),
+        held_replies: VecDeque::new(),
         settings,
         node,
     };
-    // §5.1.1: whatever was running is undone; select again.
+    // §5.1.1: whatever was running is undone; select again. Written before anything is sent,
+    // so this life's run ids are on disk as used (`RESTART_RUN_GAP`).
     core.pool.resume_after_restart();
+    core.pool.begin_life();
+    Store::new(&core.settings.state_dir, r.as_str())
+        .save(&core.pool)
+        .context("saving the pool state")?;
     core.step(Event::Tick)?;
+    core.flush()?;
     core.publish_status()?;
     core.publish_listing()?;
 
@@ -965,6 +1028,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     let g_el = waitset.attach_notification(inputs.el_replies.listener())?;
     let g_remote = waitset.attach_notification(inputs.remote.listener())?;
     let g_tick = waitset.attach_interval(Duration::from_millis(500))?;
+    let g_persisted = waitset.attach_notification(&inputs.persisted)?;
 
     let mut failure: Option<anyhow::Error> = None;
     let result = waitset.wait_and_process(|id| {
@@ -1024,6 +1088,12 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
                     core.on_remote(&e)?;
                 }
             }
+            if id.has_event_from(&g_persisted) {
+                inputs
+                    .persisted
+                    .try_wait(|_| {})
+                    .map_err(|e| anyhow::anyhow!("state writer's event: {e:?}"))?;
+            }
             if id.has_event_from(&g_tick) {
                 core.heartbeat()?;
                 core.finish_el_batches(true)?;
@@ -1033,7 +1103,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
                 core.status.refresh()?;
                 core.listing.refresh()?;
             }
-            Ok(())
+            core.flush()
         };
         match handle() {
             Ok(()) => CallbackProgression::Continue,
@@ -1049,6 +1119,9 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     if let Err(e) = result {
         bail!("WaitSet: {e:?}");
     }
+    // Stopping: what was decided is written, then acknowledged.
+    core.writer.finish()?;
+    core.release_replies()?;
     eprintln!("action-pool {}: stopped", r.as_str());
     Ok(())
 }

@@ -15,6 +15,7 @@ use iceoryx2::config::Config;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
 use ipc_types::channel::Ipc;
+use nix::sys::signal::{SigSet, SigmaskHow, Signal, pthread_sigmask};
 
 use action_pool::persist::Store;
 
@@ -44,10 +45,29 @@ impl StateWriter {
     pub fn start(store: Store, config: Config, service: String) -> anyhow::Result<Self> {
         let (jobs, inbox) = mpsc::channel::<(u64, String)>();
         let (report, done) = mpsc::channel::<Result<u64, String>>();
+        // Started with the stop signals blocked (a thread inherits its creator's mask), so a
+        // SIGTERM always reaches the main thread, whose WaitSet it ends; never this one.
+        let stop_signals: SigSet = [
+            Signal::SIGTERM,
+            Signal::SIGINT,
+            Signal::SIGHUP,
+            Signal::SIGQUIT,
+        ]
+        .into_iter()
+        .collect();
+        let mut before = SigSet::empty();
+        pthread_sigmask(
+            SigmaskHow::SIG_BLOCK,
+            Some(&stop_signals),
+            Some(&mut before),
+        )
+        .context("blocking signals for the state writer")?;
         let thread = std::thread::Builder::new()
             .name("state-writer".into())
-            .spawn(move || write_loop(&store, &config, &service, &inbox, &report))
-            .context("starting the state writer thread")?;
+            .spawn(move || write_loop(&store, &config, &service, &inbox, &report));
+        pthread_sigmask(SigmaskHow::SIG_SETMASK, Some(&before), None)
+            .context("restoring the signal mask")?;
+        let thread = thread.context("starting the state writer thread")?;
         // The thread says it is ready (or why not) before anything is handed to it.
         match done.recv() {
             Ok(Ok(_)) => {}
@@ -93,7 +113,8 @@ impl StateWriter {
     pub fn finish(&mut self) -> anyhow::Result<u64> {
         self.jobs = None;
         if let Some(t) = self.thread.take() {
-            t.join().map_err(|_| anyhow!("state writer thread panicked"))?;
+            t.join()
+                .map_err(|_| anyhow!("state writer thread panicked"))?;
         }
         self.durable()
     }

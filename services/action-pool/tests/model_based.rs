@@ -141,8 +141,14 @@ impl Sut {
         let task_of = |pool: &ActionPool, a: u64| pool.action(a).map(|x| x.task);
         match o {
             Output::Reserve { action, .. } | Output::RunPlan { action, .. } => {
+                // The holder may have let go earlier in this same step (its aPlan ended and the
+                // next selection used costs it already had): then it runs no more and no aPlan
+                // of it is open.
+                let let_go = self.holder.is_some_and(|h| {
+                    self.open_run.is_none() && self.pool.running().is_none_or(|r| r.action != h)
+                });
                 prop_assert!(
-                    self.holder.is_none() || self.holder == Some(*action),
+                    self.holder.is_none() || self.holder == Some(*action) || let_go,
                     "{action} given the Resource while {:?} holds it",
                     self.holder
                 );

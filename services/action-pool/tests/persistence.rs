@@ -114,7 +114,7 @@ fn the_saved_file_is_the_thesis_format_with_a_checksum() {
         xml.lines()
             .last()
             .expect("lines")
-            .starts_with("<!-- checksum fnv1a64 ")
+            .starts_with("<!-- checksum wordmix64 ")
     );
 }
 
@@ -158,6 +158,38 @@ fn a_damaged_file_is_refused_by_its_checksum() {
         )
         .is_err()
     );
+}
+
+#[test]
+fn a_file_with_the_earlier_checksum_still_loads() {
+    let h = busy_pool();
+    let xml = to_xml(&h.pool);
+    let body = &xml[..xml.trim_end().rfind('\n').expect("a checksum line") + 1];
+    // FNV-1a over every byte: what states were written with before.
+    let mut sum: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in body.bytes() {
+        sum = (sum ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+    }
+    let old = format!("{body}<!-- checksum fnv1a64 {sum:016x} -->\n");
+    let config = h.pool.config().clone();
+    let loaded = from_xml(
+        &old,
+        std::path::Path::new("s.xml"),
+        config.clone(),
+        &Registry::new(),
+    )
+    .expect("loads");
+    assert_eq!(loaded.tasks().count(), h.pool.tasks().count());
+    let damaged = old.replacen("priority=\"0.", "priority=\"9.", 1);
+    assert!(matches!(
+        from_xml(
+            &damaged,
+            std::path::Path::new("s.xml"),
+            config,
+            &Registry::new()
+        ),
+        Err(PersistError::Checksum { .. })
+    ));
 }
 
 #[test]

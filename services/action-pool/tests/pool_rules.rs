@@ -1031,6 +1031,42 @@ fn s7_2_5_a_more_important_action_preempts_and_the_interrupted_one_is_retaken() 
     assert_eq!(take.undone, 1);
 }
 
+/// Pre-empts "Take image" with "Track human"; the abort takes `abort_s` of robot time. Returns
+/// whether the pool asked for costs again between the abort and reserving "Track human".
+fn asks_again_after_a_preemption(abort_s: f64) -> bool {
+    let mut h = H::new();
+    h.add_action(action_at("Take image", 2.0));
+    let run = h.run_id();
+    let urgent = h.add_action(Action {
+        priority: Some(0.9),
+        ..action_at("Track human", 3.0)
+    });
+    assert!(h.log.contains(&Output::AbortPlan { run }));
+    let mark = h.log.len();
+    h.finish_plan(PlanOutcome::Aborted, abort_s);
+    assert_eq!(h.running().map(|r| r.0), Some(urgent));
+    let since = h.outputs_since(mark);
+    let reserve = since
+        .iter()
+        .position(|o| matches!(o, Output::Reserve { action, .. } if *action == urgent))
+        .expect("Track human reserved");
+    since[..reserve]
+        .iter()
+        .any(|o| matches!(o, Output::RequestCosts { .. }))
+}
+
+#[test]
+fn s7_2_5_a_preemption_reserves_with_the_costs_it_was_decided_on_while_they_are_fresh() {
+    assert!(
+        !asks_again_after_a_preemption(0.002),
+        "an abort of 2 ms: the costs the pre-emption was decided on are used"
+    );
+    assert!(
+        asks_again_after_a_preemption(0.5),
+        "an abort of 0.5 s: the Resource may have moved, costs are asked again"
+    );
+}
+
 #[test]
 fn actions_reserving_at_the_robot_itself_need_no_costs() {
     let mut h = H::new();
