@@ -46,6 +46,15 @@ impl Endpoint {
 }
 
 /// The process's exit: success, or the error with its causes on stderr, prefixed by `program`.
+/// Catches SIGINT and SIGTERM from now on. iceoryx2 installs its handler at a process's first
+/// wait; until then a stop signal kills with the default action, so a service stopped while it
+/// starts (loading its state, opening ports) died by signal instead of ending its loop (seen: a
+/// pool stopped just after a restart exited "signal: 15"). Caught, the first wait returns
+/// "termination requested" and the service stops cleanly. Every service calls it first.
+pub fn catch_stop_signals() {
+    let _ = iceoryx2_bb_posix::signal::SignalHandler::termination_requested();
+}
+
 pub fn exit(program: &str, result: anyhow::Result<()>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -124,6 +124,7 @@ impl Objects {
 }
 
 fn run(a: Args) -> anyhow::Result<()> {
+    ipc_types::shell::catch_stop_signals();
     let mut config = match a.model.as_str() {
         "rolloottori" => ControlConfig::rolloottori(),
         "mary" => ControlConfig::mary(),

@@ -204,7 +204,11 @@ impl Shell {
         outputs: Vec<Output>,
         now: f64,
     ) -> anyhow::Result<()> {
-        let mut queue = outputs;
+        // Pool commands first: they are what a pool reacts to; the events are for onlookers.
+        let (mut queue, rest): (Vec<Output>, Vec<Output>) = outputs
+            .into_iter()
+            .partition(|o| matches!(o, Output::Order(_)));
+        queue.extend(rest);
         while !queue.is_empty() {
             let mut more = Vec::new();
             for o in queue {
@@ -331,6 +335,7 @@ fn world(objects: &[WmObject]) -> World {
 }
 
 fn run(a: Args) -> anyhow::Result<()> {
+    ipc_types::shell::catch_stop_signals();
     let config = ipc_types::domain::config(&a.domain, &a.domain_root)?;
     let names = ServiceNames::new(&a.robot)?;
     let node = NodeBuilder::new()

@@ -99,6 +99,7 @@ const PICTURES_KEPT: usize = 4;
 const POOL_CHECK: Duration = Duration::from_secs(1);
 
 fn run(a: Args) -> anyhow::Result<()> {
+    ipc_types::shell::catch_stop_signals();
     let r = a.resource;
     let config = a.endpoint.config()?;
     let (node, names) = a.endpoint.open(&format!("executor-{}", r.as_str()))?;

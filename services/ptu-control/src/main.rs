@@ -61,6 +61,7 @@ fn decode(c: &PtuCommand) -> Command {
 }
 
 fn run(a: Args) -> anyhow::Result<()> {
+    ipc_types::shell::catch_stop_signals();
     let Some(body) = sim::body::BodyModel::by_name(&a.model) else {
         bail!("`{}` is no robot model (rolloottori, mary)", a.model);
     };

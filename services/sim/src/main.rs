@@ -64,6 +64,7 @@ fn pose(p: [f64; 3]) -> Pose2 {
 }
 
 fn run(a: Args) -> anyhow::Result<()> {
+    ipc_types::shell::catch_stop_signals();
     let Some(model) = BodyModel::by_name(&a.model) else {
         bail!("`{}` is no body model (rolloottori, mary)", a.model);
     };

@@ -53,6 +53,7 @@ fn main() -> ExitCode {
 }
 
 fn run(a: Args) -> anyhow::Result<()> {
+    ipc_types::shell::catch_stop_signals();
     let config = ipc_types::domain::config(&a.domain, &a.domain_root)?;
     let names = ServiceNames::new(&a.robot)?;
     let node = NodeBuilder::new()

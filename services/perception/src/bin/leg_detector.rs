@@ -29,6 +29,7 @@ fn main() -> ExitCode {
 }
 
 fn run(a: Args) -> anyhow::Result<()> {
+    ipc_types::shell::catch_stop_signals();
     let (node, names) = a.endpoint.open("leg-detector")?;
     let scans: Receiver<LaserScan> = Receiver::open(&node, &names.laser())?;
     let observations: Sender<WmObservation> = Sender::open(&node, &names.wm_observation())?;

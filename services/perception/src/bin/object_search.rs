@@ -30,6 +30,7 @@ fn main() -> ExitCode {
 }
 
 fn run(a: Args) -> anyhow::Result<()> {
+    ipc_types::shell::catch_stop_signals();
     let known = load(&a.objects)?;
     let (node, names) = a.endpoint.open("object-search")?;
     let pictures: SliceReceiver<ImageHeader> = SliceReceiver::open(&node, &names.ptu_image())?;

@@ -24,6 +24,7 @@ fn main() -> ExitCode {
 }
 
 fn run(a: Args) -> anyhow::Result<()> {
+    ipc_types::shell::catch_stop_signals();
     let (node, names) = a.endpoint.open("pose-forwarder")?;
     let states: Receiver<BaseState> = Receiver::open(&node, &names.base_state())?;
     let observations: Sender<WmObservation> = Sender::open(&node, &names.wm_observation())?;
