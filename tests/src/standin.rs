@@ -263,18 +263,23 @@ impl Robot {
         run.expect("a run")
     }
 
+    /// The first status (from the receiver's queue on) for which `f` holds.
     pub fn status_where(&self, f: impl Fn(&PoolStatus) -> bool) -> PoolStatus {
         let mut last = None;
+        let mut found = None;
         assert!(
             self.status
                 .wait_until(WAIT, |s| {
                     last = Some(*s);
-                    f(s)
+                    if found.is_none() && f(s) {
+                        found = Some(*s);
+                    }
+                    found.is_some()
                 })
                 .expect("status"),
             "status never matched; last {last:?}"
         );
-        last.expect("a status")
+        found.expect("a status")
     }
 }
 

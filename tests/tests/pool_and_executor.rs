@@ -32,7 +32,8 @@ fn a_task_runs_to_its_end_through_the_pool_and_the_executor() {
         goals.push(robot.reach_goal().target.x);
     }
     assert_eq!(goals, [2.0, 9.0], "the nearer first");
-    let done = robot.status_where(|s| s.tasks == 0 && s.actions == 0);
+    // Not the empty pool it started as: the one that selected both and ended the Task.
+    let done = robot.status_where(|s| s.tasks == 0 && s.actions == 0 && s.selections >= 3);
     assert_eq!(done.running_action, 0);
 
     // The executor reported each sleep's start and success.

@@ -194,6 +194,13 @@ pub struct Running {
     abort: Option<AbortThen>,
 }
 
+impl Running {
+    /// It is being undone (pre-empted, removed, …): the executor's report is awaited.
+    pub fn aborting(&self) -> bool {
+        self.abort.is_some()
+    }
+}
+
 /// Text made once from data that never changes (a definition as the XML the state file holds),
 /// kept beside it. Never part of a comparison: two states are equal whether or not it was made.
 #[derive(Clone, Default)]

@@ -23,6 +23,7 @@ use action_pool::pool::{
 use anyhow::{Context, bail};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
+use iceoryx2::waitset::WaitSetRunResult;
 use iceoryx2_bb_container::vector::Vector;
 use ipc_types::base::*;
 use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
@@ -106,11 +107,19 @@ struct Core {
     status_seq: u64,
     /// The state changed since it was last written.
     persist_due: bool,
+    /// The status changed since it was last published.
+    status_due: bool,
     /// Replies of this wake-up, not yet tagged with the generation they acknowledge.
     new_replies: Vec<PoolReply>,
     /// Replies held until the generation they acknowledge is on disk, oldest first.
     held_replies: VecDeque<(u64, PoolReply)>,
 }
+
+/// How long a wake-up's bookkeeping (status, state, replies) may wait for an answer the next
+/// decision needs ([`Core::awaiting_answer`]).
+const BOOKKEEPING_DELAY: Duration = Duration::from_millis(2);
+/// The WaitSet's timeout with nothing deferred (its 500 ms tick wakes it anyway).
+const IDLE_WAIT: Duration = Duration::from_secs(60);
 
 /// Selections, and candidates per selection, the published listing carries.
 const LISTED_EXPLANATIONS: usize = 16;
@@ -512,7 +521,7 @@ impl Core {
                     );
                 }
                 Output::Status => {
-                    self.publish_status()?;
+                    self.status_due = true;
                     self.listing_dirty = true;
                 }
             }
@@ -536,9 +545,20 @@ impl Core {
         self.new_replies.push(r);
     }
 
-    /// Ends a wake-up: hands the state to the writer if it changed, then sends the replies
-    /// whose state is on disk.
+    /// Whether an answer the pool's next decision needs is due any moment: the Resource's costs,
+    /// or the executor's report that the pre-empted aPlan is undone. The bookkeeping of a
+    /// wake-up waits for it (at most [`BOOKKEEPING_DELAY`]), so it does not take the CPU the
+    /// answering process and the decision need; on two cores it would.
+    fn awaiting_answer(&self) -> bool {
+        !self.cost_requests_open.is_empty() || self.pool.running().is_some_and(|r| r.aborting())
+    }
+
+    /// The bookkeeping after a wake-up: the status if it changed, the state handed to the
+    /// writer if it changed, then the replies whose state is on disk.
     fn flush(&mut self) -> anyhow::Result<()> {
+        if std::mem::take(&mut self.status_due) {
+            self.publish_status()?;
+        }
         if std::mem::take(&mut self.persist_due) {
             self.writer
                 .submit(action_pool::persist::to_xml(&self.pool))?;
@@ -911,6 +931,7 @@ fn origin_from_wire(o: &RemoteOrigin) -> Origin {
 
 /// Opens everything, resumes the saved state and waits in the WaitSet until told to stop.
 pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
+    ipc_types::shell::catch_stop_signals();
     let config = ipc_types::domain::config(&settings.domain, &settings.domain_root)?;
     let names = ServiceNames::new(&settings.robot)?;
     let r = settings.resource;
@@ -992,6 +1013,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         el_batches: Vec::new(),
         status_seq: 0,
         persist_due: false,
+        status_due: false,
         new_replies: Vec::new(),
         held_replies: VecDeque::new(),
         settings,
@@ -1031,95 +1053,111 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     let g_persisted = waitset.attach_notification(&inputs.persisted)?;
 
     let mut failure: Option<anyhow::Error> = None;
-    let result = waitset.wait_and_process(|id| {
-        let mut handle = || -> anyhow::Result<()> {
-            if id.has_event_from(&g_commands) {
-                let mut cmds = Vec::new();
-                inputs.commands.drain(|c| cmds.push(c.clone()))?;
-                for c in cmds {
-                    core.on_command(&c)?;
+    // Bookkeeping waiting for an answer since then.
+    let mut deferred: Option<Instant> = None;
+    loop {
+        let timeout = deferred.map_or(IDLE_WAIT, |t| BOOKKEEPING_DELAY.saturating_sub(t.elapsed()));
+        let result = waitset.wait_and_process_once_with_timeout(
+            |id| {
+                let mut handle = || -> anyhow::Result<()> {
+                    if id.has_event_from(&g_commands) {
+                        let mut cmds = Vec::new();
+                        inputs.commands.drain(|c| cmds.push(c.clone()))?;
+                        for c in cmds {
+                            core.on_command(&c)?;
+                        }
+                    }
+                    if id.has_event_from(&g_costs) {
+                        let mut replies = Vec::new();
+                        inputs.costs.drain(|h, e| replies.push((*h, e.to_vec())))?;
+                        for (h, e) in replies {
+                            core.on_costs(&h, &e)?;
+                        }
+                    }
+                    if let Some(g) = &g_base
+                        && id.has_event_from(g)
+                        && let Some(rx) = &inputs.base_state
+                    {
+                        let mut states = Vec::new();
+                        rx.drain(|s| states.push(*s))?;
+                        for s in states {
+                            core.on_base_state(&s)?;
+                        }
+                    }
+                    if let Some(g) = &g_ptu
+                        && id.has_event_from(g)
+                        && let Some(rx) = &inputs.ptu_state
+                    {
+                        let mut states = Vec::new();
+                        rx.drain(|s| states.push(*s))?;
+                        for s in states {
+                            core.on_ptu_state(&s)?;
+                        }
+                    }
+                    if id.has_event_from(&g_results) {
+                        let mut results = Vec::new();
+                        inputs.exec_results.drain(|r| results.push(r.clone()))?;
+                        for r in results {
+                            core.on_result(&r)?;
+                        }
+                    }
+                    if id.has_event_from(&g_el) {
+                        let mut replies = Vec::new();
+                        inputs.el_replies.drain(|r| replies.push(*r))?;
+                        for r in replies {
+                            core.on_el_reply(&r)?;
+                        }
+                    }
+                    if id.has_event_from(&g_remote) {
+                        let mut events = Vec::new();
+                        inputs.remote.drain(|e| events.push(*e))?;
+                        for e in events {
+                            core.on_remote(&e)?;
+                        }
+                    }
+                    if id.has_event_from(&g_persisted) {
+                        inputs
+                            .persisted
+                            .try_wait(|_| {})
+                            .map_err(|e| anyhow::anyhow!("state writer's event: {e:?}"))?;
+                    }
+                    if id.has_event_from(&g_tick) {
+                        core.heartbeat()?;
+                        core.finish_el_batches(true)?;
+                        core.step(Event::Tick)?;
+                        core.publish_listing()?;
+                        // Late readers (apctl, the monitor) get the latest status and listing.
+                        core.status.refresh()?;
+                        core.listing.refresh()?;
+                    }
+                    Ok(())
+                };
+                match handle() {
+                    Ok(()) => CallbackProgression::Continue,
+                    Err(e) => {
+                        failure = Some(e);
+                        CallbackProgression::Stop
+                    }
                 }
-            }
-            if id.has_event_from(&g_costs) {
-                let mut replies = Vec::new();
-                inputs.costs.drain(|h, e| replies.push((*h, e.to_vec())))?;
-                for (h, e) in replies {
-                    core.on_costs(&h, &e)?;
-                }
-            }
-            if let Some(g) = &g_base
-                && id.has_event_from(g)
-                && let Some(rx) = &inputs.base_state
-            {
-                let mut states = Vec::new();
-                rx.drain(|s| states.push(*s))?;
-                for s in states {
-                    core.on_base_state(&s)?;
-                }
-            }
-            if let Some(g) = &g_ptu
-                && id.has_event_from(g)
-                && let Some(rx) = &inputs.ptu_state
-            {
-                let mut states = Vec::new();
-                rx.drain(|s| states.push(*s))?;
-                for s in states {
-                    core.on_ptu_state(&s)?;
-                }
-            }
-            if id.has_event_from(&g_results) {
-                let mut results = Vec::new();
-                inputs.exec_results.drain(|r| results.push(r.clone()))?;
-                for r in results {
-                    core.on_result(&r)?;
-                }
-            }
-            if id.has_event_from(&g_el) {
-                let mut replies = Vec::new();
-                inputs.el_replies.drain(|r| replies.push(*r))?;
-                for r in replies {
-                    core.on_el_reply(&r)?;
-                }
-            }
-            if id.has_event_from(&g_remote) {
-                let mut events = Vec::new();
-                inputs.remote.drain(|e| events.push(*e))?;
-                for e in events {
-                    core.on_remote(&e)?;
-                }
-            }
-            if id.has_event_from(&g_persisted) {
-                inputs
-                    .persisted
-                    .try_wait(|_| {})
-                    .map_err(|e| anyhow::anyhow!("state writer's event: {e:?}"))?;
-            }
-            if id.has_event_from(&g_tick) {
-                core.heartbeat()?;
-                core.finish_el_batches(true)?;
-                core.step(Event::Tick)?;
-                core.publish_listing()?;
-                // Late readers (apctl, the monitor) get the latest status and listing.
-                core.status.refresh()?;
-                core.listing.refresh()?;
-            }
-            core.flush()
-        };
-        match handle() {
-            Ok(()) => CallbackProgression::Continue,
-            Err(e) => {
-                failure = Some(e);
-                CallbackProgression::Stop
-            }
+            },
+            timeout,
+        );
+        if let Some(e) = failure {
+            return Err(e);
         }
-    });
-    if let Some(e) = failure {
-        return Err(e);
-    }
-    if let Err(e) = result {
-        bail!("WaitSet: {e:?}");
+        match result {
+            Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => break,
+            Ok(_) => {}
+            Err(e) => bail!("WaitSet: {e:?}"),
+        }
+        let since = *deferred.get_or_insert_with(Instant::now);
+        if !core.awaiting_answer() || since.elapsed() >= BOOKKEEPING_DELAY {
+            core.flush()?;
+            deferred = None;
+        }
     }
     // Stopping: what was decided is written, then acknowledged.
+    core.flush()?;
     core.writer.finish()?;
     core.release_replies()?;
     eprintln!("action-pool {}: stopped", r.as_str());
