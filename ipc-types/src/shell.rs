@@ -149,22 +149,94 @@ impl RobotClock {
     }
 }
 
-/// Whether a node named `name` is alive in the domain of `config` (a process holds it).
+/// Whether a node named `name` is alive in the domain of `config` (a process holds it), and the
+/// process that holds it.
 pub fn node_alive(config: &iceoryx2::config::Config, name: &str) -> anyhow::Result<bool> {
+    Ok(alive_node_process(config, name)?.is_some())
+}
+
+fn alive_node_process(
+    config: &iceoryx2::config::Config,
+    name: &str,
+) -> anyhow::Result<Option<i32>> {
     use iceoryx2::node::{NodeState, NodeView};
-    let mut alive = false;
+    let mut pid = None;
     Node::<Ipc>::list(config, |state| {
         if let NodeState::Alive(view) = state
-            && view
-                .details()
-                .as_ref()
-                .is_some_and(|d| d.name().as_str() == name)
+            && let Some(d) = view.details().as_ref()
+            && d.name().as_str() == name
         {
-            alive = true;
+            pid = Some(d.process_id().value());
             return CallbackProgression::Stop;
         }
         CallbackProgression::Continue
     })
     .map_err(|e| anyhow::anyhow!("listing nodes: {e:?}"))?;
-    Ok(alive)
+    Ok(pid)
+}
+
+/// Watches whether a node of a name lives, cheaply enough to ask every second. Listing the
+/// domain's nodes reads every node's files (2 ms with a robot's dozen nodes on this machine, and
+/// an executor did it each second while a plan ran, deaf to its pool meanwhile); so the node's
+/// process is found once that way, and then only that process's `/proc` entry is read (its start
+/// time tells it from a later process given the same id). When that process is gone, the nodes
+/// are listed again: another process holding a node of that name counts, as before.
+#[derive(Debug)]
+pub struct NodeWatch {
+    name: String,
+    /// The process holding it: its id and its start time (clock ticks since boot).
+    holder: Option<(i32, u64)>,
+}
+
+impl NodeWatch {
+    pub fn new(name: &str) -> Self {
+        Self {
+            name: name.to_string(),
+            holder: None,
+        }
+    }
+
+    pub fn alive(&mut self, config: &iceoryx2::config::Config) -> anyhow::Result<bool> {
+        if let Some((pid, started)) = self.holder {
+            if process_start(pid) == Some(started) {
+                return Ok(true);
+            }
+            self.holder = None;
+        }
+        let Some(pid) = alive_node_process(config, &self.name)? else {
+            return Ok(false);
+        };
+        self.holder = process_start(pid).map(|started| (pid, started));
+        Ok(true)
+    }
+}
+
+/// When process `pid` started (field 22 of `/proc/<pid>/stat`), if it runs and is no zombie.
+fn process_start(pid: i32) -> Option<u64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // The command name (field 2) is in parentheses and may hold spaces: count after its end.
+    let rest = &stat[stat.rfind(')')? + 1..];
+    let mut fields = rest.split_whitespace();
+    let state = fields.next()?;
+    if state == "Z" || state == "X" {
+        return None;
+    }
+    // Fields 4..=21 come next; the start time is field 22.
+    fields.nth(18)?.parse().ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::process_start;
+
+    #[test]
+    fn a_process_start_is_known_while_it_runs_and_not_after() {
+        let me = i32::try_from(std::process::id()).expect("pid");
+        assert!(process_start(me).is_some());
+        assert_eq!(process_start(me), process_start(me), "the same each time");
+        let mut child = std::process::Command::new("true").spawn().expect("spawn");
+        let pid = i32::try_from(child.id()).expect("pid");
+        child.wait().expect("reaped");
+        assert_eq!(process_start(pid), None, "gone once reaped");
+    }
 }

@@ -54,3 +54,37 @@ fn a_task_runs_to_its_end_through_the_pool_and_the_executor() {
         ]
     );
 }
+
+#[test]
+fn an_executor_whose_pool_dies_winds_its_plan_down() {
+    let root = tempfile::tempdir().expect("tmp");
+    let d = OwnedDomain::unique("orphan", root.path()).expect("domain");
+    let lib = root.path().join("lib");
+    write_visit_library(&lib);
+    // The first Action sleeps a minute instead of a second.
+    let long = action("Go", 2.0).replace(
+        r#"value="1" name="sleepTime""#,
+        r#"value="60" name="sleepTime""#,
+    );
+    std::fs::write(lib.join("Go.xml"), long).expect("write");
+    let (node, _services, names) = robot_services(&d);
+    let robot = Robot::open(&node, &names);
+    let progress: Receiver<Progress> =
+        Receiver::open(&node, &names.exec_progress(Resource::Base)).expect("progress");
+    let _executor = spawn_executor(&d);
+    let mut pool = spawn_pool(&d, &root.path().join("state"), &lib);
+    assert_eq!(robot.add_task(1).status, ReplyStatus::Ok);
+    robot.answer_costs();
+    robot.reach_goal();
+    let saw = |event: UTaskEvent| {
+        progress
+            .wait_until(WAIT, |p| p.utask.as_str() == "sleep" && p.event == event)
+            .expect("progress")
+    };
+    assert!(saw(UTaskEvent::Started), "the minute's sleep began");
+
+    pool.0.kill().expect("SIGKILL");
+    pool.0.wait().expect("reaped");
+    // Aborted (not ended: the sleep had most of a minute to go) once the executor noticed.
+    assert!(saw(UTaskEvent::Aborted), "the plan was wound down");
+}

@@ -103,7 +103,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     let r = a.resource;
     let config = a.endpoint.config()?;
     let (node, names) = a.endpoint.open(&format!("executor-{}", r.as_str()))?;
-    let pool_node = format!("action-pool-{}", r.as_str());
+    let mut pool_watch = shell::NodeWatch::new(&format!("action-pool-{}", r.as_str()));
     let places = match &a.world {
         Some(w) => sim::world::World::load(&sim::world::resolve(w))?
             .places
@@ -388,7 +388,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         }
         if exec.running().is_some() && pool_checked.elapsed() >= POOL_CHECK {
             pool_checked = Instant::now();
-            if !shell::node_alive(&config, &pool_node)? {
+            if !pool_watch.alive(&config)? {
                 eprintln!(
                     "executor {}: the pool is gone; winding the plan down",
                     r.as_str()
