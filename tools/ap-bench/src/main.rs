@@ -64,6 +64,10 @@ enum Sub {
         /// How many times the person steps up.
         #[arg(long, default_value_t = 12)]
         chains: usize,
+        /// Listen only at the chain's two ends (and the snapshot that starts it): end to end
+        /// without this process waking at every hop in between, on two cores that matters.
+        #[arg(long)]
+        ends_only: bool,
     },
     #[command(hide = true)]
     Echo {
@@ -106,10 +110,15 @@ fn run() -> anyhow::Result<()> {
     {
         return idle::run(config, *seconds, *settle);
     }
-    if let Some(Sub::Reaction { config, chains }) = &args.echo {
+    if let Some(Sub::Reaction {
+        config,
+        chains,
+        ends_only,
+    }) = &args.echo
+    {
         // The raw event hop in the same run, before the graph starts (two cores are all there is).
         let raw = summarize(&run_case(Case::RawEvent, 64, args.samples, 0)?).p50;
-        return reaction::run(config, *chains, raw);
+        return reaction::run(config, *chains, *ends_only, raw);
     }
     if let Some(Sub::Echo {
         case,

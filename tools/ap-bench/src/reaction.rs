@@ -1,14 +1,19 @@
 //! The reaction chain through the real processes (issue 8 part 4, DESIGN.md §9): a person steps
-//! in front of the simulated robot → the leg detector's observation → the world model's change →
-//! the "human too close" EL fires → its addAction reaches the PTU pool → the pool pre-empts the
-//! running Action (the executor is told to abort) → the PTU command of the new Action's
-//! reservation. An observer process (this one) subscribes to each hop's channel and stamps the
-//! first message of each hop with one monotonic clock; the chain starts at the first observation
-//! that puts a person within the EL's threshold. Against it: the sum of raw iceoryx2 event hops,
-//! measured in the same run (`raw-event`, 64 B).
+//! in front of the simulated robot → the leg detector's observation → the world model's snapshot
+//! in which a believed person is within the EL's threshold → the "human too close" EL fires → its
+//! addAction reaches the PTU pool → the pool asks ptu-control what reserving costs → the answer →
+//! the pool pre-empts the running Action (the executor is told to abort) → the executor's result →
+//! the PTU command of the new Action's reservation. An observer process (this one) subscribes to
+//! each hop's channel and stamps the first message of each hop with one monotonic clock. The
+//! chain starts at the last observation before the snapshot that makes the EL's condition true
+//! (a person is believed once the detector has seen them a few times, so the first observation
+//! within 2 m is not the one the EL can react to). Against it: the sum of raw iceoryx2 event hops,
+//! measured in the same run (`raw-event`, 64 B), for the eight process-to-process messages the
+//! chain needs and for the five stages the issue names.
 //!
-//! The EL used here runs at 1 kHz (the shipped one at 10 Hz, which alone would add up to 100 ms);
-//! the person walks up to 1.2 m in front of the robot and back, again and again.
+//! The EL is the shipped one's condition at its shipped 10 Hz: an EL looks at every world-model
+//! change when it arrives. The person walks up to 1.2 m in front of the robot and back, again and
+//! again.
 
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
@@ -17,14 +22,14 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 use iceoryx2::prelude::*;
 use ipc_types::Resource;
-use ipc_types::base::BaseState;
-use ipc_types::channel::{Ipc, Receiver};
+use ipc_types::base::{CostEstimate, CostReplyHeader, CostRequestHeader, CostTarget};
+use ipc_types::channel::{Ipc, Receiver, SliceReceiver};
 use ipc_types::el::{ElEvent, ElEventKind};
-use ipc_types::executor::{Control, ControlKind};
+use ipc_types::executor::{Control, ControlKind, Outcome, RunResult};
 use ipc_types::pool::{PoolCommand, PoolCommandKind};
 use ipc_types::ptu::{PtuCommand, PtuCommandKind};
 use ipc_types::services::ServiceNames;
-use ipc_types::world::{WmChange, WmObservation};
+use ipc_types::world::{WmObject, WmObservation, WmSnapshotHeader};
 
 use crate::{fmt_ns, summarize};
 
@@ -61,21 +66,32 @@ const PATROL: &str = r#"<Action name="Patrol" location="0, 0, 1" lambda="0.2" ti
     </Connections>
   </Plan>
 </Action>"#;
-const TOO_CLOSE: &str = r#"<ELheader name="Human too close" threshold="2.0" exeFilename="human_too_close" frequency="1000">
+const TOO_CLOSE: &str = r#"<ELheader name="Human too close" threshold="2.0" exeFilename="human_too_close" frequency="10">
   <RESPONSE command="addAction" filename="TrackHuman.xml" pool="ptu"/>
 </ELheader>"#;
 
-/// The EL's threshold [m]: the chain starts when an observation puts a person nearer.
+/// The EL's threshold [m]: the chain starts when a believed person is nearer.
 const THRESHOLD: f64 = 2.0;
+/// Existence from which the EL takes an object for a person (`event_listener::host`).
+const BELIEVED: f64 = 0.5;
 
-const HOPS: [&str; 6] = [
-    "observation → world-model change",
-    "change → EL fired",
+/// The stamps of one chain, in order.
+const STAGES: usize = 9;
+const HOPS: [&str; STAGES - 1] = [
+    "observation → world-model snapshot",
+    "snapshot → EL fired",
     "EL fired → addAction at the pool",
-    "addAction → executor told to abort",
-    "abort → PTU command",
-    "end to end",
+    "addAction → cost request",
+    "cost request → cost reply",
+    "cost reply → executor told to abort",
+    "abort → executor's result",
+    "result → PTU command",
 ];
+/// Process-to-process messages on the chain: leg-detector → world model → event-listener →
+/// pool → ptu-control → pool → executor → pool → ptu-control.
+const MESSAGES: f64 = 8.0;
+/// The stages the issue names: perception → world model → EL → pool → executor → PTU command.
+const STAGE_HOPS: f64 = 5.0;
 
 struct Launched(Child);
 
@@ -102,11 +118,10 @@ impl Drop for Launched {
 /// One chain's stamps: when each hop's first message arrived.
 #[derive(Debug, Default, Clone)]
 struct Chain {
-    person: Option<u64>,
-    at: [Option<Instant>; 6],
+    at: [Option<Instant>; STAGES],
 }
 
-pub fn run(config: &Path, chains: usize, raw_p50_ns: f64) -> anyhow::Result<()> {
+pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> anyhow::Result<()> {
     let launch = crate::launcher()?;
     let dir = tempfile::tempdir()?;
     let lib = dir.path().join("lib");
@@ -209,17 +224,32 @@ pub fn run(config: &Path, chains: usize, raw_p50_ns: f64) -> anyhow::Result<()> 
     eprintln!("reaction: robot up; a person steps up to 1.2 m in front of it, {chains} times");
 
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
-    let _guards = [
-        waitset.attach_notification(ports.observations.listener())?,
-        waitset.attach_notification(ports.changes.listener())?,
-        waitset.attach_notification(ports.els.listener())?,
-        waitset.attach_notification(ports.pool.listener())?,
-        waitset.attach_notification(ports.control.listener())?,
-        waitset.attach_notification(ports.ptu.listener())?,
+    let ends = [
+        ports.observations.listener(),
+        ports.snapshots.listener(),
+        ports.ptu.listener(),
     ];
-    let mut robot_at = (2.0, 4.0);
+    let between = [
+        ports.els.listener(),
+        ports.pool.listener(),
+        ports.cost_requests.listener(),
+        ports.cost_replies.listener(),
+        ports.control.listener(),
+        ports.results.listener(),
+    ];
+    let mut _guards = Vec::new();
+    for l in ends
+        .into_iter()
+        .chain(between.into_iter().filter(|_| !ends_only))
+    {
+        _guards.push(waitset.attach_notification(l)?);
+    }
+    // With the ends only, the hops between are not stamped: the last one counts from the first.
+    let hit_from = |k: usize, c: &Chain| if ends_only { c.at[1] } else { c.at[k - 1] };
     let mut current = Chain::default();
     let mut done: Vec<Chain> = Vec::new();
+    // The latest observation of a person within the threshold, not yet followed by a snapshot.
+    let mut last_near_observation: Option<Instant> = None;
     let mut armed = true;
     let end = Instant::now() + Duration::from_secs(30 + 8 * chains as u64);
     while done.len() < chains && Instant::now() < end {
@@ -233,34 +263,38 @@ pub fn run(config: &Path, chains: usize, raw_p50_ns: f64) -> anyhow::Result<()> 
         // delivered together cannot be ordered by when this process looked at them.
         let now = Instant::now();
         let hit = |k: usize, c: &mut Chain| {
-            if c.at[k].is_none() && c.at[k - 1].is_some() {
+            if c.at[k].is_none() && hit_from(k, c).is_some() {
                 c.at[k] = Some(now);
             }
         };
-        ports
-            .base
-            .drain(|s| robot_at = (s.pose.pose.x, s.pose.pose.y))?;
         ports.observations.drain(|o| {
-            if o.kind.as_str() != "human" || o.existence <= 0.0 {
-                return;
-            }
-            let d = (o.place[0] - robot_at.0).hypot(o.place[1] - robot_at.1);
-            if armed && d < THRESHOLD && current.at[0].is_none() {
-                current.at[0] = Some(now);
-            }
-            if d > 3.0 {
-                armed = true;
+            if o.kind.as_str() == "human" && o.existence > 0.0 {
+                last_near_observation = Some(now);
             }
         })?;
-        // The robot's own pose changes many times a second: not this chain's.
-        ports.changes.drain(|c| {
-            if c.object != ipc_types::world::ROBOT {
-                hit(1, &mut current);
+        // The EL's condition, as it sees the world: a believed person nearer than the threshold.
+        ports.snapshots.drain(|_, objects| {
+            let robot = objects
+                .iter()
+                .find(|o| o.id == ipc_types::world::ROBOT)
+                .map_or((0.0, 0.0), |r| (r.place[0], r.place[1]));
+            let nearest = objects
+                .iter()
+                .filter(|o| o.kind.as_str() == "human" && o.existence >= BELIEVED)
+                .map(|o| (o.place[0] - robot.0).hypot(o.place[1] - robot.1))
+                .fold(f64::INFINITY, f64::min);
+            if armed && nearest < THRESHOLD && current.at[1].is_none() {
+                current.at[0] = last_near_observation.or(Some(now));
+                current.at[1] = Some(now);
             }
+            // "Too close" clears at 1.2 times its threshold: then it can fire again.
+            if nearest > THRESHOLD * 1.3 {
+                armed = true;
+            }
+            last_near_observation = None;
         })?;
         ports.els.drain(|e| {
             if e.event == ElEventKind::Fired && e.kind_name.as_str() == "human_too_close" {
-                current.person = Some(e.object);
                 hit(2, &mut current);
             }
         })?;
@@ -269,17 +303,24 @@ pub fn run(config: &Path, chains: usize, raw_p50_ns: f64) -> anyhow::Result<()> 
                 hit(3, &mut current);
             }
         })?;
+        ports.cost_requests.drain(|_, _| hit(4, &mut current))?;
+        ports.cost_replies.drain(|_, _| hit(5, &mut current))?;
         ports.control.drain(|c| {
             if c.kind == ControlKind::Abort {
-                hit(4, &mut current);
+                hit(6, &mut current);
+            }
+        })?;
+        ports.results.drain(|r| {
+            if r.outcome == Outcome::Aborted {
+                hit(7, &mut current);
             }
         })?;
         ports.ptu.drain(|c| {
             if matches!(c.kind, PtuCommandKind::PointObject | PtuCommandKind::Track) {
-                hit(5, &mut current);
+                hit(8, &mut current);
             }
         })?;
-        if current.at[5].is_some() {
+        if current.at[STAGES - 1].is_some() {
             armed = false;
             done.push(std::mem::take(&mut current));
             eprintln!("reaction: chain {} of {chains}", done.len());
@@ -288,48 +329,61 @@ pub fn run(config: &Path, chains: usize, raw_p50_ns: f64) -> anyhow::Result<()> 
             eprintln!("reaction: a person came close but the chain stopped (hops seen: {got:?})");
             // A person within the threshold that did not set the chain off (the EL had fired for
             // them already, or Patrol was not running): start again with the next one.
+            armed = false;
             current = Chain::default();
         }
     }
     if done.is_empty() {
         bail!("no reaction chain completed");
     }
-    let hop = |k: usize| -> Vec<f64> {
-        done.iter()
-            .filter_map(|c| {
-                let (a, b) = if k == 5 {
-                    (c.at[0]?, c.at[5]?)
-                } else {
-                    (c.at[k]?, c.at[k + 1]?)
-                };
-                Some(b.saturating_duration_since(a).as_nanos() as f64)
-            })
-            .collect()
+    let span = |c: &Chain, a: usize, b: usize| -> Option<f64> {
+        Some(c.at[b]?.saturating_duration_since(c.at[a]?).as_nanos() as f64)
     };
-    let raw_sum = 5.0 * raw_p50_ns;
     println!();
     println!(
         "reaction chain through the processes ({} chains; observer-stamped, one monotonic clock):",
         done.len()
     );
     println!("{:<40} {:>10} {:>10} {:>10}", "hop", "p50", "p99", "max");
-    for (k, name) in HOPS.iter().enumerate() {
-        let s = summarize(&hop(k));
+    let row = |name: &str, v: Vec<f64>| {
+        let s = summarize(&v);
         println!(
             "{name:<40} {:>10} {:>10} {:>10}",
             fmt_ns(s.p50),
             fmt_ns(s.p99),
             fmt_ns(s.max)
         );
+    };
+    if ends_only {
+        row(HOPS[0], done.iter().filter_map(|c| span(c, 0, 1)).collect());
+        row(
+            "snapshot → PTU command",
+            done.iter().filter_map(|c| span(c, 1, STAGES - 1)).collect(),
+        );
+    } else {
+        for (k, name) in HOPS.iter().enumerate() {
+            row(
+                name,
+                done.iter().filter_map(|c| span(c, k, k + 1)).collect(),
+            );
+        }
     }
-    let e2e = summarize(&hop(5));
-    println!(
-        "raw iceoryx2 event hop p50 {} × 5 hops = {}; end to end p50 / that = {:.1} (aim ≤ 1.5), p99 {} (aim < 2 ms)",
-        fmt_ns(raw_p50_ns),
-        fmt_ns(raw_sum),
-        e2e.p50 / raw_sum.max(1.0),
-        fmt_ns(e2e.p99)
-    );
+    let e2e: Vec<f64> = done.iter().filter_map(|c| span(c, 0, STAGES - 1)).collect();
+    row("end to end", e2e.clone());
+    let e2e = summarize(&e2e);
+    for (hops, what) in [
+        (MESSAGES, "messages on the chain"),
+        (STAGE_HOPS, "stages named"),
+    ] {
+        let raw = hops * raw_p50_ns;
+        println!(
+            "raw iceoryx2 event hop p50 {} × {hops} {what} = {}; end to end p50 / that = {:.1} (aim ≤ 1.5)",
+            fmt_ns(raw_p50_ns),
+            fmt_ns(raw),
+            e2e.p50 / raw.max(1.0),
+        );
+    }
+    println!("end to end p99 {} (aim < 2 ms)", fmt_ns(e2e.p99));
     Ok(())
 }
 
@@ -346,23 +400,28 @@ fn toml_robot(config: &Path) -> anyhow::Result<String> {
 
 struct Ports {
     observations: Receiver<WmObservation>,
-    base: Receiver<BaseState>,
-    changes: Receiver<WmChange>,
+    snapshots: SliceReceiver<WmSnapshotHeader, WmObject>,
     els: Receiver<ElEvent>,
     pool: Receiver<PoolCommand>,
+    cost_requests: SliceReceiver<CostRequestHeader, CostTarget>,
+    cost_replies: SliceReceiver<CostReplyHeader, CostEstimate>,
     control: Receiver<Control>,
+    results: Receiver<RunResult>,
     ptu: Receiver<PtuCommand>,
 }
 
 impl Ports {
     fn open(node: &Node<Ipc>, n: &ServiceNames) -> anyhow::Result<Self> {
+        let ptu = Resource::Ptu;
         Ok(Self {
             observations: Receiver::open(node, &n.wm_observation())?,
-            base: Receiver::open(node, &n.base_state())?,
-            changes: Receiver::open(node, &n.wm_change())?,
+            snapshots: SliceReceiver::open(node, &n.wm_snapshot())?,
             els: Receiver::open(node, &n.el_event())?,
-            pool: Receiver::open(node, &n.pool_command(Resource::Ptu))?,
-            control: Receiver::open(node, &n.exec_control(Resource::Ptu))?,
+            pool: Receiver::open(node, &n.pool_command(ptu))?,
+            cost_requests: SliceReceiver::open(node, &n.cost_request(ptu))?,
+            cost_replies: SliceReceiver::open(node, &n.cost_reply(ptu))?,
+            control: Receiver::open(node, &n.exec_control(ptu))?,
+            results: Receiver::open(node, &n.exec_result(ptu))?,
             ptu: Receiver::open(node, &n.ptu_command())?,
         })
     }
