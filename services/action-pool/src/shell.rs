@@ -4,11 +4,14 @@
 //!
 //! Group commit (DESIGN.md §6, "acknowledge only after the new state is on disk"): within one
 //! wake-up, commands to other processes (cost requests, aborts, reservations, aPlans) go out as
-//! the pool decides them; the state is written once at the end of the wake-up, and only then go
-//! the replies. A crash between the two leaves the previous state on disk and nobody told of the
-//! new one; an Action that state shows running is undone on restart (§5.1.1) and the executor's
-//! stale run is pre-empted by the next, exactly as after any crash. So a pre-emption does not
-//! wait for a file sync, and several changes in one wake-up cost one sync.
+//! the pool decides them; at the end of the wake-up the state is handed to the writer thread
+//! ([`crate::writer`]), and the replies go only once it is on disk. A crash in between leaves the
+//! previous state on disk and nobody told of the new one; an Action that state shows running is
+//! undone on restart (§5.1.1) and the executor's stale run is pre-empted by the next, as after
+//! any crash (run ids of a new life skip ahead, so no two lives share one). So a pre-emption never
+//! waits for a file sync, and several changes in one wake-up cost one. That bookkeeping (status,
+//! state, replies) also waits, at most [`BOOKKEEPING_DELAY`], while an answer the next decision
+//! needs is due (costs, the executor's abort).
 
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::path::PathBuf;
@@ -1027,8 +1030,8 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         .save(&core.pool)
         .context("saving the pool state")?;
     core.step(Event::Tick)?;
+    core.status_due = true;
     core.flush()?;
-    core.publish_status()?;
     core.publish_listing()?;
 
     let waitset = WaitSetBuilder::new()
