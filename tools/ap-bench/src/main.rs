@@ -19,6 +19,7 @@ use ipc_types::domain::OwnedDomain;
 
 mod idle;
 mod reaction;
+mod relay;
 mod transport;
 
 use transport::{Case, Hop, Ours, PAYLOADS, Raw, Stream, Waiter};
@@ -70,6 +71,17 @@ enum Sub {
         ends_only: bool,
     },
     #[command(hide = true)]
+    Relay {
+        #[arg(long)]
+        domain: String,
+        #[arg(long)]
+        root: PathBuf,
+        #[arg(long)]
+        run: String,
+        #[arg(long)]
+        index: usize,
+    },
+    #[command(hide = true)]
     Echo {
         #[arg(long)]
         case: String,
@@ -119,6 +131,15 @@ fn run() -> anyhow::Result<()> {
         // The raw event hop in the same run, before the graph starts (two cores are all there is).
         let raw = summarize(&run_case(Case::RawEvent, 64, args.samples, 0)?).p50;
         return reaction::run(config, *chains, *ends_only, raw);
+    }
+    if let Some(Sub::Relay {
+        domain,
+        root,
+        run,
+        index,
+    }) = &args.echo
+    {
+        return relay::relay(domain, root, run, *index);
     }
     if let Some(Sub::Echo {
         case,

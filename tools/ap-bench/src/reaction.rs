@@ -90,6 +90,8 @@ const HOPS: [&str; STAGES - 1] = [
 /// Process-to-process messages on the chain: leg-detector → world model → event-listener →
 /// pool → ptu-control → pool → executor → pool → ptu-control.
 const MESSAGES: f64 = 8.0;
+/// Messages relayed through forward-only processes, for the chain's floor beside the robot.
+const RELAY_SAMPLES: usize = 150;
 /// The stages the issue names: perception → world model → EL → pool → executor → PTU command.
 const STAGE_HOPS: f64 = 5.0;
 
@@ -336,6 +338,16 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
     if done.is_empty() {
         bail!("no reaction chain completed");
     }
+    // The same eight hops with no service's work in them, beside the running robot; and five.
+    let relay = |hops: f64| -> anyhow::Result<crate::Summary> {
+        Ok(summarize(&crate::relay::measure(
+            hops as usize,
+            RELAY_SAMPLES,
+            Duration::from_millis(20),
+        )?))
+    };
+    let relayed = relay(MESSAGES)?;
+    let relayed_stages = relay(STAGE_HOPS)?;
     let span = |c: &Chain, a: usize, b: usize| -> Option<f64> {
         Some(c.at[b]?.saturating_duration_since(c.at[a]?).as_nanos() as f64)
     };
@@ -381,6 +393,15 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
             fmt_ns(raw_p50_ns),
             fmt_ns(raw),
             e2e.p50 / raw.max(1.0),
+        );
+    }
+    for (hops, r) in [(MESSAGES, &relayed), (STAGE_HOPS, &relayed_stages)] {
+        println!(
+            "{hops} hops relayed through processes that only forward, beside the running robot ({RELAY_SAMPLES} messages): p50 {} ({:.1} × the raw hops), p99 {}; end to end p50 / that = {:.1}",
+            fmt_ns(r.p50),
+            r.p50 / (hops * raw_p50_ns).max(1.0),
+            fmt_ns(r.p99),
+            e2e.p50 / r.p50.max(1.0)
         );
     }
     println!("end to end p99 {} (aim < 2 ms)", fmt_ns(e2e.p99));
