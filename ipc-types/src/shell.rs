@@ -149,12 +149,7 @@ impl RobotClock {
     }
 }
 
-/// Whether a node named `name` is alive in the domain of `config` (a process holds it), and the
-/// process that holds it.
-pub fn node_alive(config: &iceoryx2::config::Config, name: &str) -> anyhow::Result<bool> {
-    Ok(alive_node_process(config, name)?.is_some())
-}
-
+/// The process holding a live node named `name` in the domain of `config`, if one does.
 fn alive_node_process(
     config: &iceoryx2::config::Config,
     name: &str,

@@ -213,12 +213,12 @@ impl LoadCache {
         path: &Path,
         make: impl FnOnce() -> Loader<'r>,
     ) -> Result<Rc<Document>, String> {
-        let key = path.to_path_buf();
-        if let Some(kept) = self.entries.get(&key)
+        if let Some(kept) = self.entries.get(path)
             && kept.files.iter().all(|(f, v)| version(f) == *v)
         {
             return Ok(kept.doc.clone());
         }
+        let key = path.to_path_buf();
         // Versions taken before reading: a change while it loads is seen next time.
         let mut loader = make();
         let before = version(&key);

@@ -1471,19 +1471,17 @@ impl ActionPool {
         }
         self.select_wanted = None;
         let running = self.running.as_ref().map(|r| r.action);
+        let reuse = self.config.cost_reuse_s;
+        // In the same pass: whether every candidate's cost is fresh enough to decide on.
+        let mut all_fresh = reuse > 0.0;
         let targets: Vec<(ActionId, Target)> = self
             .actions
             .values()
             .filter(|a| (running == Some(a.id) || Self::selectable(a)) && !a.target.is_irrelevant())
+            .inspect(|a| all_fresh &= a.cost.is_some() && now - a.cost_at <= reuse)
             .map(|a| (a.id, a.target))
             .collect();
-        let reuse = self.config.cost_reuse_s;
-        let fresh = |id: &ActionId| {
-            self.actions
-                .get(id)
-                .is_some_and(|a| a.cost.is_some() && now - a.cost_at <= reuse)
-        };
-        if targets.is_empty() || (reuse > 0.0 && targets.iter().all(|(id, _)| fresh(id))) {
+        if targets.is_empty() || all_fresh {
             self.decide(&why, now, out);
         } else {
             let request = self.next_request;

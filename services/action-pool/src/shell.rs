@@ -947,7 +947,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     std::fs::create_dir_all(&settings.state_dir)
         .with_context(|| format!("creating {}", settings.state_dir.display()))?;
     let store = Store::new(&settings.state_dir, r.as_str());
-    let pool = match store.load(&settings.config, &registry)? {
+    let mut pool = match store.load(&settings.config, &registry)? {
         Some((pool, problem)) => {
             if let Some(p) = problem {
                 eprintln!("action-pool: {p}; resumed from the previous generation");
@@ -963,6 +963,11 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         }
         None => ActionPool::new(settings.config.clone()),
     };
+    // §5.1.1: whatever was running is undone; it is selected again. Written before anything is
+    // sent, so this life's run ids are on disk as used (`RESTART_RUN_GAP`).
+    pool.resume_after_restart();
+    pool.begin_life();
+    store.save(&pool).context("saving the pool state")?;
 
     let inputs = Inputs {
         commands: Receiver::open(&node, &names.pool_command(r))?,
@@ -1022,13 +1027,6 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         settings,
         node,
     };
-    // §5.1.1: whatever was running is undone; select again. Written before anything is sent,
-    // so this life's run ids are on disk as used (`RESTART_RUN_GAP`).
-    core.pool.resume_after_restart();
-    core.pool.begin_life();
-    Store::new(&core.settings.state_dir, r.as_str())
-        .save(&core.pool)
-        .context("saving the pool state")?;
     core.step(Event::Tick)?;
     core.status_due = true;
     core.flush()?;
