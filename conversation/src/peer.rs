@@ -88,7 +88,11 @@ mod tests {
         let mut p = Peer::new();
         p.observe(A);
         assert_eq!(p.observe(B), Seen::New { restarted: true });
-        assert_eq!(p.observe(A), Seen::Stale, "a late message of the ended life");
+        assert_eq!(
+            p.observe(A),
+            Seen::Stale,
+            "a late message of the ended life"
+        );
         assert_eq!(p.observe(B), Seen::Known);
     }
 

@@ -255,7 +255,11 @@ mod tests {
             }]
         );
         assert!(p.is_empty());
-        assert_eq!(p.answered(5), None, "an answer after the deadline is ignored");
+        assert_eq!(
+            p.answered(5),
+            None,
+            "an answer after the deadline is ignored"
+        );
         assert_eq!(p.poll_timeout(), None);
     }
 

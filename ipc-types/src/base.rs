@@ -28,6 +28,8 @@ pub enum BaseCommandKind {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct BaseCommand {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub id: CorrelationId,
     pub kind: BaseCommandKind,
     pub target: Pose2,
@@ -69,6 +71,8 @@ pub enum GoalStatus {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct BaseState {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub stamp: Stamp,
     pub pose: PoseWithCovariance,
     pub velocity: Twist2,
@@ -89,6 +93,8 @@ pub struct BaseState {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct CostRequestHeader {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub id: CorrelationId,
     /// From where; usually the Resource's current state.
     pub from: Pose2,
@@ -110,6 +116,8 @@ pub struct CostTarget {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct CostReplyHeader {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub id: CorrelationId,
     pub stamp: Stamp,
 }

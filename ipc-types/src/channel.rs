@@ -66,7 +66,9 @@ impl ChannelOptions {
     /// Commands and replies: several senders, nothing dropped under normal load.
     pub const COMMANDS: ChannelOptions = ChannelOptions {
         max_publishers: 8,
-        max_subscribers: 4,
+        // The replies of a pool have the most listeners: apctl, both executors, the
+        // event-listener, an onlooker (a chaos run, a recorder) and room to spare.
+        max_subscribers: 8,
         buffer: 32,
         history: 0,
         max_slice_len: 0,
@@ -512,7 +514,16 @@ pub fn create_robot(
         ..c
     };
     create_slice::<TextureHeader, u8>(node, &n.wm_picture(), pictures, &mut keep)?;
-    create::<RemoteEvent>(node, &n.remote_event(), c, &mut keep)?;
+    // Every process of the robot publishes its presence, and most listen to it (a kept sample
+    // per publisher: a late subscriber learns every live peer's life).
+    let presence = ChannelOptions {
+        max_publishers: 32,
+        max_subscribers: 32,
+        buffer: 16,
+        history: 1,
+        max_slice_len: 0,
+    };
+    create::<crate::common::Presence>(node, &n.presence(), presence, &mut keep)?;
     create::<Utterance>(node, &n.speech(), c, &mut keep)?;
     create::<LaunchCommand>(node, &n.launch_command(), c, &mut keep)?;
     create::<LaunchReply>(node, &n.launch_reply(), c, &mut keep)?;
@@ -528,6 +539,7 @@ pub fn create_robot(
         create::<Control>(node, &n.exec_control(r), c, &mut keep)?;
         create::<Progress>(node, &n.exec_progress(r), c, &mut keep)?;
         create::<RunResult>(node, &n.exec_result(r), c, &mut keep)?;
+        create::<ExecStatus>(node, &n.exec_status(r), s, &mut keep)?;
     }
     Ok(keep)
 }

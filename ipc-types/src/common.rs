@@ -13,6 +13,40 @@ pub type Message = Text<256>;
 /// Correlates a request with its reply: unique per sender, never reused within a run.
 pub type CorrelationId = u64;
 
+/// [`Presence::state`]: the process is ready: it has opened its ports and answers.
+pub const PRESENCE_READY: u32 = 1;
+/// The process is stopping (asked to: SIGTERM, SIGINT).
+pub const PRESENCE_STOPPING: u32 = 2;
+
+/// A process's announcement of itself on the robot's presence channel: published once it is ready
+/// (and when it stops), so its peers learn its new life at once and resynchronise with it, and an
+/// onlooker can time a restart (ARCHITECTURE.md, "Conversations").
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct Presence {
+    pub life: u64,
+    /// Its node's name (`action-pool-base`, `executor-ptu`, `sim`, …).
+    pub node: Name,
+    pub pid: u32,
+    /// `PRESENCE_READY` or `PRESENCE_STOPPING` (checked on receipt).
+    pub state: u32,
+    /// Wall-clock time of the announcement [ns since the Unix epoch], so an onlooker on the same
+    /// host can time the announcement against its own clock.
+    pub unix_ns: u64,
+}
+
+impl Presence {
+    /// `Some(true)` for ready, `Some(false)` for stopping, `None` for a state no process sends
+    /// (any process of the domain can write any bytes: checked, not trusted).
+    pub fn ready(&self) -> Option<bool> {
+        match self.state {
+            PRESENCE_READY => Some(true),
+            PRESENCE_STOPPING => Some(false),
+            _ => None,
+        }
+    }
+}
+
 /// Fixed-capacity UTF-8 text for payloads (iceoryx2's `StaticString` holds ASCII only, and names of
 /// people and places are not always ASCII).
 #[derive(Clone, Copy, ZeroCopySend)]

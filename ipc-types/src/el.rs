@@ -17,12 +17,18 @@ pub enum ElCommandKind {
     Stop,
     /// Stop every EL Task `task_id`'s Actions started (§5.7.3).
     StopTask,
+    /// The whole set of ELs pool `pool` wants running, as the payload (a codec-encoded
+    /// `listing::WantedEls`): the event-listener makes its instances of that pool equal to it
+    /// (ARCHITECTURE.md, "Conversations": sent when either side has a new life).
+    Sync,
 }
 
 /// Header of an EL command; for `Start` the payload is the EL's XML (an `<ELheader>`).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct ElCommandHeader {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub id: CorrelationId,
     pub kind: ElCommandKind,
     /// The pool whose Action starts it: responses without a `pool` go there.
@@ -42,6 +48,10 @@ pub struct ElCommandHeader {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct ElReply {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
+    /// The pool whose command it answers (every pool hears every reply).
+    pub pool: Resource,
     pub id: CorrelationId,
     pub status: ReplyStatus,
     pub message: Message,
@@ -64,6 +74,8 @@ pub enum ElEventKind {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct ElEvent {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub stamp: Stamp,
     pub pool: Resource,
     pub task_id: u64,

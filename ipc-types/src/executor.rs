@@ -12,6 +12,8 @@ use crate::pool::ParamArg;
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct Utterance {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     /// Robot time it was said.
     pub stamp: Stamp,
     /// The world-model object it was said to (0: nobody in particular).
@@ -23,6 +25,8 @@ pub struct Utterance {
 #[derive(Debug, Clone, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct RunHeader {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub run_id: CorrelationId,
     pub task_id: u64,
     pub action_id: u64,
@@ -49,6 +53,8 @@ pub enum ControlKind {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct Control {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub run_id: CorrelationId,
     pub kind: ControlKind,
 }
@@ -70,6 +76,8 @@ pub enum UTaskEvent {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct Progress {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub stamp: Stamp,
     pub run_id: CorrelationId,
     pub utask_id: u32,
@@ -103,6 +111,8 @@ pub enum Outcome {
 #[derive(Debug, Clone, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct RunResult {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub stamp: Stamp,
     pub run_id: CorrelationId,
     pub outcome: Outcome,
@@ -114,4 +124,27 @@ pub struct RunResult {
     pub returns: StaticVec<ParamArg, 8>,
     /// How long the aPlan ran [s], for the execution-time statistics.
     pub elapsed_s: f64,
+}
+
+/// [`ExecStatus::state`]: no aPlan runs.
+pub const EXEC_IDLE: u32 = 0;
+/// An aPlan runs (`run_id`).
+pub const EXEC_RUNNING: u32 = 1;
+/// The aPlan `run_id` is paused.
+pub const EXEC_PAUSED: u32 = 2;
+
+/// What the executor runs, published on every change (a state topic): how its pool learns that a
+/// run it asked for was taken, and, from `life`, that the executor it was given to has gone.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct ExecStatus {
+    /// The executor's life (ARCHITECTURE.md, "Conversations").
+    pub life: u64,
+    pub stamp: Stamp,
+    /// The run in progress (0: none).
+    pub run_id: CorrelationId,
+    /// The life of the pool that asked for it.
+    pub pool_life: u64,
+    /// `EXEC_IDLE`, `EXEC_RUNNING` or `EXEC_PAUSED` (checked on receipt).
+    pub state: u32,
 }

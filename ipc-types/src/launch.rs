@@ -23,6 +23,8 @@ pub enum LaunchCommandKind {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct LaunchCommand {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub id: CorrelationId,
     pub kind: LaunchCommandKind,
     /// The service's name in the robot configuration.
@@ -32,6 +34,8 @@ pub struct LaunchCommand {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct LaunchReply {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub id: CorrelationId,
     pub status: ReplyStatus,
     pub message: Message,

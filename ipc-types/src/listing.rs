@@ -15,6 +15,38 @@ pub struct PoolListing {
     pub actions: Vec<ActionRow>,
     /// The latest selections, oldest first.
     pub explanations: Vec<ExplanationRow>,
+    /// Tasks that ended, the latest last (as many as the pool keeps on disk): with `tasks`, every
+    /// Task the pool ever acknowledged is in one of the two.
+    pub ended: Vec<EndedRow>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct EndedRow {
+    pub task: u64,
+    /// `completed` (with `failed` Actions that ended in errors) or `removed`.
+    pub outcome: String,
+    pub failed: u32,
+}
+
+/// The ELs one pool wants running (the payload of an `ElCommandKind::Sync`): the event-listener
+/// makes its instances of that pool equal to this set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct WantedEls {
+    pub els: Vec<WantedEl>,
+}
+
+/// One EL a pool's Action started (ELstart or a placeholder's) and has not stopped.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct WantedEl {
+    pub task: u64,
+    /// 0: independent of its Action.
+    pub action: u64,
+    pub el_id: u64,
+    /// The library file it was started from, or "" for an inline one (then `inline` holds its XML).
+    pub file: String,
+    pub inline: Option<String>,
+    /// The object it watches when it names none (its Action's), 0: none.
+    pub object: u64,
 }
 
 /// Every EL instance the event-listener hosts (§5.3; the thesis's third GUI, Fig. 6.12).

@@ -43,7 +43,16 @@ pub enum PoolCommandKind {
     AddRemoteAction,
     /// The origin of a remote Action removed it (monitored placeholder or mutual origin removed).
     RemoveRemoteAction,
+    /// What happened to a remote Action (`notice`, one of the `NOTICE_` values), told by the pool
+    /// that runs it to the pool it came from (`origin`); answered once the origin has taken it in.
+    RemoteNotice,
 }
+
+/// [`PoolCommand::notice`] of a [`PoolCommandKind::RemoteNotice`] (checked on receipt).
+pub const NOTICE_STARTED: u32 = 1;
+pub const NOTICE_INTERRUPTED: u32 = 2;
+pub const NOTICE_DONE: u32 = 3;
+pub const NOTICE_REMOVED: u32 = 4;
 
 /// A parameter value given with a command; overrides the Action files' values.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
@@ -81,11 +90,19 @@ pub struct RemoteOrigin {
     pub mode: RemoteMode,
 }
 
-/// A command to one pool. `id` is unique per sender; a repeated id is not applied twice.
+/// A command to one pool. `id` is unique across the sender's lives (`conversation::RequestIds`);
+/// a repeated id is not applied twice. A sender that has no answer sends the same command again
+/// with the same id and a higher `attempt`.
 #[derive(Debug, Clone, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct PoolCommand {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub id: CorrelationId,
+    /// 0 for the first send, then 1, 2, … for each resend of the same command.
+    pub attempt: u32,
+    /// For [`PoolCommandKind::RemoteNotice`]: one of the `NOTICE_` values.
+    pub notice: u32,
     /// Who sent it (`apctl`, `event-listener`, `pool/base`), for the reply's routing and the log.
     pub sender: Name,
     pub kind: PoolCommandKind,
@@ -113,12 +130,19 @@ pub struct PoolCommand {
 #[derive(Debug, Clone, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct PoolReply {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub id: CorrelationId,
     pub sender: Name,
+    /// The command's kind and the attempt answered, echoed (an onlooker counts the duplicates of
+    /// commands that were no resends).
+    pub kind: PoolCommandKind,
+    pub attempt: u32,
     pub status: ReplyStatus,
-    /// The ids the command created — its Tasks (one per instance), or, for AddAction, the
-    /// Action — or the one it acted on.
+    /// The Tasks the command created (one per instance; for AddAction the Task the Action is in),
+    /// or the one it acted on.
     pub task_ids: StaticVec<u64, MAX_INSTANCES>,
+    /// For AddAction, the Action it created.
     pub action_id: u64,
     pub message: Message,
 }
@@ -152,6 +176,8 @@ pub enum ActionStage {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct PoolStatus {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub stamp: Stamp,
     pub seq: u64,
     pub resource: Resource,
@@ -162,6 +188,8 @@ pub struct PoolStatus {
     pub running_action: u64,
     pub running_name: Name,
     pub stage: ActionStage,
+    /// Robot time the running Action entered its stage.
+    pub stage_since: Stamp,
     /// Selections made since start, and how long the last one took [µs].
     pub selections: u64,
     pub last_selection_us: f32,
@@ -173,32 +201,10 @@ pub struct PoolStatus {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct PoolListingHeader {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub stamp: Stamp,
     pub seq: u64,
     pub resource: Resource,
     pub len: u64,
-}
-
-/// What happened to a remote Action, told to its origin pool (§5.6.1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum RemoteEventKind {
-    #[default]
-    Accepted,
-    Started,
-    Interrupted,
-    Done,
-    Removed,
-}
-
-/// A notice from the pool running a remote Action to the pool it came from.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[repr(C)]
-pub struct RemoteEvent {
-    pub stamp: Stamp,
-    pub from: Resource,
-    pub origin: RemoteOrigin,
-    /// The remote Action's id in the sending pool.
-    pub remote_action_id: u64,
-    pub kind: RemoteEventKind,
 }

@@ -26,6 +26,8 @@ pub enum PtuCommandKind {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct PtuCommand {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub id: CorrelationId,
     pub kind: PtuCommandKind,
     pub pan: f64,
@@ -51,6 +53,8 @@ pub enum PtuStatus {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct PtuState {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub stamp: Stamp,
     pub pan: f64,
     pub tilt: f64,
@@ -74,6 +78,8 @@ pub enum PixelFormat {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct ImageHeader {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub stamp: Stamp,
     /// Unique per camera within a run; the `TakePicture` command's id when it asked for it.
     pub id: u64,

@@ -101,8 +101,8 @@ names! {
     launch_status => "launch/status": "PoolListingHeader + [u8]",
     /// What the robot said (`greet`), to whom.
     speech => "robot/speech": "Utterance",
-    /// Notices about remote Actions, from the pool running one to the pool it came from.
-    remote_event => "pools/remote": "RemoteEvent",
+    /// Every process announces its life here when it is ready (and when it stops).
+    presence => "robot/presence": "Presence",
 }
 
 resource_names! {
@@ -117,6 +117,8 @@ resource_names! {
     exec_control => "exec/control": "Control",
     exec_progress => "exec/progress": "Progress",
     exec_result => "exec/result": "RunResult",
+    /// The executor's run in progress and its life (a state topic).
+    exec_status => "exec/status": "ExecStatus",
 }
 
 impl ServiceNames {
@@ -172,7 +174,7 @@ mod tests {
         let n = names.len();
         names.dedup();
         assert_eq!(names.len(), n);
-        assert_eq!(n, 29 + 10 * Resource::ALL.len());
+        assert_eq!(n, 29 + 11 * Resource::ALL.len());
     }
 
     #[test]

@@ -55,6 +55,12 @@ pub fn catch_stop_signals() {
     let _ = iceoryx2_bb_posix::signal::SignalHandler::termination_requested();
 }
 
+/// Whether SIGINT or SIGTERM came since [`catch_stop_signals`] (for tools that wait in loops of
+/// their own).
+pub fn stop_requested() -> bool {
+    iceoryx2_bb_posix::signal::SignalHandler::termination_requested()
+}
+
 pub fn exit(program: &str, result: anyhow::Result<()>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -146,6 +152,97 @@ impl RobotClock {
     /// Wall time until robot time `t`.
     pub fn until(&self, t: f64) -> std::time::Duration {
         std::time::Duration::from_secs_f64(((t - self.now()) / self.scale).max(0.0))
+    }
+}
+
+/// This process's announcements on the robot's presence channel (ARCHITECTURE.md,
+/// "Conversations"): its life once it is ready, so peers resynchronise with it at once and an
+/// onlooker can time a restart; and that it stops.
+pub struct Presence {
+    tx: crate::channel::Sender<crate::common::Presence>,
+    node: crate::common::Name,
+    life: u64,
+}
+
+impl std::fmt::Debug for Presence {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Presence({} {:016x})", self.node, self.life)
+    }
+}
+
+impl Presence {
+    /// Opens the channel for node `node` of life `life`; announces nothing yet.
+    pub fn open(
+        iox: &Node<Ipc>,
+        names: &ServiceNames,
+        node: &str,
+        life: u64,
+    ) -> anyhow::Result<Self> {
+        Ok(Self {
+            tx: crate::channel::Sender::open(iox, &names.presence())?,
+            node: crate::common::Name::new(node),
+            life,
+        })
+    }
+
+    fn announce(&self, state: u32) -> anyhow::Result<()> {
+        let unix_ns = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX));
+        self.tx.send(crate::common::Presence {
+            life: self.life,
+            node: self.node,
+            pid: std::process::id(),
+            state,
+            unix_ns,
+        })?;
+        Ok(())
+    }
+
+    /// The process is ready: its ports are open and it answers.
+    pub fn ready(&self) -> anyhow::Result<()> {
+        self.announce(crate::common::PRESENCE_READY)
+    }
+
+    /// The process is stopping.
+    pub fn stopping(&self) -> anyhow::Result<()> {
+        self.announce(crate::common::PRESENCE_STOPPING)
+    }
+
+    /// Hands the announcement to subscribers that came since (call it now and then).
+    pub fn refresh(&self) {
+        let _ = self.tx.refresh();
+    }
+}
+
+/// Watches several peers' nodes and reports each death once (as it is seen: the next look after
+/// the node's process is gone). Cheap enough to ask every tick (see [`NodeWatch`]).
+#[derive(Debug)]
+pub struct PeerWatch {
+    peers: Vec<(NodeWatch, bool)>,
+}
+
+impl PeerWatch {
+    pub fn new<S: AsRef<str>>(nodes: &[S]) -> Self {
+        Self {
+            peers: nodes
+                .iter()
+                .map(|n| (NodeWatch::new(n.as_ref()), false))
+                .collect(),
+        }
+    }
+
+    /// The peers whose node has died since the last look.
+    pub fn dead(&mut self, config: &iceoryx2::config::Config) -> anyhow::Result<Vec<String>> {
+        let mut out = Vec::new();
+        for (w, was) in &mut self.peers {
+            let alive = w.alive(config)?;
+            if *was && !alive {
+                out.push(w.name.clone());
+            }
+            *was = alive;
+        }
+        Ok(out)
     }
 }
 

@@ -13,6 +13,8 @@ pub const LASER_BEAMS: usize = 682;
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct SimClock {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub now: Stamp,
     /// Simulated seconds per wall-clock second (1 = real time, 10 = ten times faster).
     pub time_scale: f64,
@@ -25,6 +27,8 @@ pub struct SimClock {
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
 pub struct LaserScan {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub stamp: Stamp,
     pub seq: u64,
     /// Where the sensor was in the world when it scanned (odometry estimate).
@@ -40,6 +44,7 @@ pub struct LaserScan {
 impl Default for LaserScan {
     fn default() -> Self {
         Self {
+            life: 0,
             stamp: Stamp::default(),
             seq: 0,
             sensor_pose: PoseWithCovariance::default(),
@@ -56,6 +61,8 @@ impl Default for LaserScan {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct BodyState {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub stamp: Stamp,
     /// Pose by odometry, with noise, and its covariance.
     pub odometry: PoseWithCovariance,
@@ -69,6 +76,8 @@ pub struct BodyState {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct DriveCommand {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub stamp: Stamp,
     pub seq: u64,
     pub velocity: Twist2,
@@ -78,6 +87,8 @@ pub struct DriveCommand {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct PtuJointCommand {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub stamp: Stamp,
     pub seq: u64,
     pub pan: f64,
@@ -91,6 +102,8 @@ pub struct PtuJointCommand {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct PtuJointState {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub stamp: Stamp,
     pub pan: f64,
     pub tilt: f64,
@@ -117,6 +130,8 @@ pub struct PersonTruth {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct SimTruth {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub stamp: Stamp,
     /// The robot's true pose (odometry has noise).
     pub robot: crate::common::Pose2,

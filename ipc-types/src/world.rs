@@ -69,6 +69,8 @@ pub struct WmObject {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct WmObservation {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub stamp: Stamp,
     /// The agent that saw it.
     pub source: Name,
@@ -121,6 +123,8 @@ pub mod fields {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct WmCommand {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub id: CorrelationId,
     pub kind: WmCommandKind,
     pub fields: u64,
@@ -130,6 +134,8 @@ pub struct WmCommand {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct WmReply {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub id: CorrelationId,
     pub status: ReplyStatus,
     pub object: u64,
@@ -150,6 +156,8 @@ pub enum WmChangeKind {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct WmChange {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub stamp: Stamp,
     pub seq: u64,
     pub object: u64,
@@ -160,6 +168,8 @@ pub struct WmChange {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct WmSnapshotHeader {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub stamp: Stamp,
     /// The last change included.
     pub seq: u64,
@@ -171,7 +181,13 @@ pub struct WmSnapshotHeader {
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct TextureHeader {
+    /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
+    pub life: u64,
     pub id: CorrelationId,
+    /// A texture or picture sent to be stored: the sender's request id, answered by a [`WmReply`]
+    /// with this id once it is on disk (0: no answer wanted). A repeat is stored again (a later
+    /// picture of an index replaces the earlier one), so a sender that has no answer resends.
+    pub request: CorrelationId,
     pub object: u64,
     /// [`FACE_FRONT`] (`pic_front`), [`FACE_BACK`] (`pic_back`) or [`FACE_PICTURE`].
     pub face: u32,

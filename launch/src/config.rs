@@ -36,7 +36,7 @@ pub struct Paths {
 
 /// Restarts allowed within a window before a service is given up as failed.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct Intensity {
     pub restarts: u32,
     pub seconds: f64,
@@ -47,6 +47,26 @@ impl Default for Intensity {
         Self {
             restarts: 5,
             seconds: 30.0,
+        }
+    }
+}
+
+/// How long a service that exited waits before it starts again: `first_s`, doubled at each
+/// restart up to `cap_s`; a service that ran `healthy_after_s` starts again from `first_s`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Backoff {
+    pub first_s: f64,
+    pub cap_s: f64,
+    pub healthy_after_s: f64,
+}
+
+impl Default for Backoff {
+    fn default() -> Self {
+        Self {
+            first_s: 0.25,
+            cap_s: 8.0,
+            healthy_after_s: 10.0,
         }
     }
 }
@@ -91,6 +111,8 @@ pub struct Robot {
     pub time_scale: f64,
     #[serde(default)]
     pub intensity: Intensity,
+    #[serde(default)]
+    pub backoff: Backoff,
     /// Seconds a service has between SIGTERM and SIGKILL.
     #[serde(default = "default_grace")]
     pub stop_grace_s: f64,
@@ -255,6 +277,21 @@ impl Robot {
         }
         if robot.time_scale.is_nan() || robot.time_scale <= 0.0 {
             problems.push(format!("{file}:1:1: `time_scale` must be positive"));
+        }
+        let b = robot.backoff;
+        if [b.first_s, b.cap_s, b.healthy_after_s]
+            .iter()
+            .any(|x| x.is_nan() || *x < 0.0)
+            || b.cap_s < b.first_s
+        {
+            problems.push(format!(
+                "{file}:1:1: `[backoff]` times must be non-negative, with `cap_s` ≥ `first_s`"
+            ));
+        }
+        if robot.intensity.seconds.is_nan() || robot.intensity.seconds < 0.0 {
+            problems.push(format!(
+                "{file}:1:1: `intensity.seconds` must be non-negative"
+            ));
         }
         if robot.start_order().is_none() {
             problems.push(format!(

@@ -29,12 +29,6 @@ mod config;
 
 use config::{Restart, Robot, Service};
 
-/// First wait before a restart, doubled each time up to the cap.
-const BACKOFF_FIRST: Duration = Duration::from_millis(250);
-const BACKOFF_CAP: Duration = Duration::from_secs(8);
-/// A service that ran this long has recovered: its backoff starts again from the first.
-const HEALTHY_AFTER: Duration = Duration::from_secs(10);
-
 #[derive(Debug, Parser)]
 #[command(name = "ap-launch", version, about)]
 struct Args {
@@ -44,9 +38,13 @@ struct Args {
     #[arg(long)]
     check: bool,
     /// Override a configuration value: KEY=VALUE (repeatable), e.g. `time_scale=10`,
-    /// `domain.root=/tmp/run1` (paths written `${root}/…` follow it).
+    /// `domain.root=/tmp/run1` (paths written `${root}/…` follow it), `backoff.first_s=0.1`.
     #[arg(long = "set")]
     overrides: Vec<String>,
+    /// Stop the robot (as on SIGTERM) when process PID, the one that started the launcher, ends
+    /// however it ends — even by SIGKILL (for tools such as `apctl experiment`).
+    #[arg(long, value_name = "PID")]
+    parent: Option<u32>,
 }
 
 fn main() -> ExitCode {
@@ -228,10 +226,13 @@ impl Launcher {
             sup.state = State::Failed;
             return;
         }
-        sup.backoff = if ran >= HEALTHY_AFTER {
-            BACKOFF_FIRST
+        let b = self.robot.backoff;
+        let first = Duration::from_secs_f64(b.first_s);
+        let cap = Duration::from_secs_f64(b.cap_s.max(b.first_s));
+        sup.backoff = if ran >= Duration::from_secs_f64(b.healthy_after_s) {
+            first
         } else {
-            (sup.backoff * 2).clamp(BACKOFF_FIRST, BACKOFF_CAP)
+            (sup.backoff * 2).clamp(first, cap)
         };
         sup.state = State::Backoff {
             until: now + sup.backoff,
@@ -366,6 +367,13 @@ fn janitor(domain: &OwnedDomain) {
 }
 
 fn run(a: Args) -> anyhow::Result<()> {
+    if let Some(parent) = a.parent {
+        // The kernel sends SIGTERM when the parent ends; it may have ended already.
+        nix::sys::prctl::set_pdeathsig(Signal::SIGTERM).context("asking for the parent's end")?;
+        if nix::unistd::getppid().as_raw() as u32 != parent {
+            bail!("process {parent}, which started the launcher, is gone");
+        }
+    }
     let robot = Robot::load_with(&a.config, &a.overrides)?;
     // The world file is read before anything starts: its problems are the configuration's.
     if let Some(w) = &robot.world {
@@ -380,6 +388,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         return Ok(());
     }
     let order = robot.start_order().context("dependency cycle")?;
+    let life = conversation::Life::random().get();
     std::fs::create_dir_all(&robot.domain.root)
         .with_context(|| format!("creating {}", robot.domain.root.display()))?;
     let root = robot.domain.root.canonicalize()?;
@@ -520,6 +529,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             };
             listed |= c.kind == LaunchCommandKind::List;
             replies.send(LaunchReply {
+                life,
                 id: c.id,
                 status,
                 message: ipc_types::Message::new(&message),

@@ -174,6 +174,7 @@ impl Body {
         let start = self.truth_now();
         self.base
             .send(BaseCommand {
+                life: 0,
                 id,
                 kind: BaseCommandKind::Goto,
                 target,
@@ -201,6 +202,7 @@ impl Body {
                 beat = Instant::now();
                 self.base
                     .send(BaseCommand {
+                        life: 0,
                         kind: BaseCommandKind::Heartbeat,
                         ..Default::default()
                     })
@@ -274,6 +276,7 @@ fn ask_costs(
     for _ in 0..10 {
         tx.send(
             CostRequestHeader {
+                life: 0,
                 id,
                 from: Pose2::default(),
             },

@@ -536,3 +536,100 @@ fn a_person_drives_the_base_and_the_ptu_with_apctl() {
     let reader = decoder.read_info().expect("a PNG");
     assert_eq!((reader.info().width, reader.info().height), (320, 240));
 }
+
+/// A restarted simulator goes on with the world where it was (DESIGN.md §6; ARCHITECTURE.md,
+/// "Conversations"): killed while the robot drives, the next life starts where the robot and the
+/// people were, and its clock does not go back.
+#[test]
+fn a_simulator_killed_while_the_robot_drives_goes_on_where_the_world_was() {
+    let root = tempfile::tempdir().expect("tmp");
+    let d = OwnedDomain::unique("simrestart", root.path()).expect("domain");
+    let (node, _services, names) = robot_services(&d);
+    let state = root.path().join("state");
+    let sim_args = |seed: &str| -> Vec<std::ffi::OsString> {
+        [
+            "--world".into(),
+            office().into_os_string(),
+            "--model".into(),
+            "rolloottori".into(),
+            "--seed".into(),
+            seed.into(),
+            "--state-dir".into(),
+            state.clone().into_os_string(),
+        ]
+        .into()
+    };
+    let args = sim_args("4");
+    let refs: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_os_str()).collect();
+    let mut sim = spawn_scaled(&d, "sim", &refs);
+    let _base = spawn_base_control(&d, &office(), "rolloottori");
+    let body = Body::open(&node, &names);
+    body.wait_ready();
+    // Drive away from the start; part of the way there, the simulator is killed.
+    let id = body.id();
+    body.base
+        .send(ipc_types::base::BaseCommand {
+            id,
+            kind: ipc_types::base::BaseCommandKind::Goto,
+            target: pose([6.0, 2.0, 0.0]),
+            tolerance: pose([0.1, 0.1, -1.0]),
+            ..Default::default()
+        })
+        .expect("goto");
+    let start = body.truth_now();
+    let mut before = start;
+    assert!(
+        body.truth
+            .wait_until(Duration::from_secs(30), |t| {
+                before = *t;
+                (t.robot.x - start.robot.x).hypot(t.robot.y - start.robot.y) > 0.5
+            })
+            .expect("truth"),
+        "the robot drives: {before:?}"
+    );
+    sim.0.kill().expect("kill -9");
+    sim.0.wait().expect("reaped");
+    body.truth.drain(|t| before = *t).expect("truth");
+    let old_life = before.life;
+    let mut sim = spawn_scaled(&d, "sim", &refs);
+    let mut after = None;
+    assert!(
+        body.truth
+            .wait_until(Duration::from_secs(30), |t| {
+                after = Some(*t);
+                t.life != old_life
+            })
+            .expect("truth"),
+        "the simulator's new life publishes"
+    );
+    let after = after.expect("a sample");
+    assert!(
+        after.stamp >= before.stamp,
+        "the clock goes on: {:.2} s after {:.2} s",
+        after.stamp.as_secs_f64(),
+        before.stamp.as_secs_f64()
+    );
+    // Where the robot was when the state was last written (every 0.2 s of robot time).
+    let moved = (after.robot.x - before.robot.x).hypot(after.robot.y - before.robot.y);
+    assert!(
+        moved < 0.25,
+        "the robot goes on from where it was, not its start: {:?} then {:?}",
+        before.robot,
+        after.robot
+    );
+    assert_eq!(after.people_len, before.people_len);
+    for (a, b) in after
+        .people
+        .iter()
+        .zip(&before.people)
+        .take(after.people_len as usize)
+    {
+        let d = (a.pose.x - b.pose.x).hypot(a.pose.y - b.pose.y);
+        assert!(
+            d < 0.5,
+            "{} goes on from where they were ({d:.2} m)",
+            a.name
+        );
+    }
+    let _ = sim.0.kill();
+}

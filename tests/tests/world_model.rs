@@ -266,6 +266,7 @@ fn wall_segments_are_seeded_and_their_pictures_kept_and_sent_back() {
         for _ in 0..20 {
             commands
                 .send(WmCommand {
+                    life: 0,
                     id,
                     kind: WmCommandKind::SendPictures,
                     fields: 0,

@@ -2,8 +2,13 @@
 //!
 //! [`pool::ActionPool`] is the state machine with no IO: selection by eq. 5.1 ([`select`]),
 //! execution-time statistics ([`stats`]), Tasks and their tPlan sets, remote Actions, pausing,
-//! removal and error handling. The `action-pool` binary is its iceoryx2 shell.
+//! removal and error handling. [`links::Links`] is the pool's side of its conversations with the
+//! other processes (deadlines, resynchronisation after a peer's restart), [`driver::Driver`] the
+//! two joined with the group commit's held replies: the whole process with no IO. The
+//! `action-pool` binary is its iceoryx2 shell.
 
+pub mod driver;
+pub mod links;
 pub mod listing;
 pub mod persist;
 pub mod pool;

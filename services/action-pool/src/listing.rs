@@ -1,9 +1,9 @@
 //! The pool's full listing for `apctl` and the monitor (§5.7): Tasks, Actions and the
 //! explanations of the latest selections, as the plain rows of [`ipc_types::listing`].
 
-use ipc_types::listing::{ActionRow, CandidateRow, ExplanationRow, PoolListing, TaskRow};
+use ipc_types::listing::{ActionRow, CandidateRow, EndedRow, ExplanationRow, PoolListing, TaskRow};
 
-use crate::pool::ActionPool;
+use crate::pool::{ActionPool, TaskOutcome};
 use crate::select::Explanation;
 
 impl ActionPool {
@@ -126,6 +126,22 @@ impl ActionPool {
                     .map(|e| self.explanation_row(e, max_candidates))
                     .collect()
             },
+            ended: self
+                .ended_tasks()
+                .iter()
+                .map(|(task, outcome)| match outcome {
+                    TaskOutcome::Completed { failed } => EndedRow {
+                        task: *task,
+                        outcome: "completed".into(),
+                        failed: *failed,
+                    },
+                    TaskOutcome::Removed => EndedRow {
+                        task: *task,
+                        outcome: "removed".into(),
+                        failed: 0,
+                    },
+                })
+                .collect(),
         }
     }
 }

@@ -3,8 +3,9 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Duration;
 
+use action_pool::links::LinkConfig;
+use action_pool::pool::Deadlines;
 use action_pool::{Policy, PoolConfig};
 use clap::Parser;
 use ipc_types::Resource;
@@ -38,8 +39,9 @@ struct Args {
     policy: Policy,
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Seconds ELstart / ELfinal wait for the event-listener.
-    #[arg(long, default_value_t = 5.0)]
+    /// Robot seconds ELstart / ELfinal wait for the event-listener to confirm their ELs (past
+    /// it, ELstart's Action is paused with the reason; ELfinal's is done anyway).
+    #[arg(long, default_value_t = 30.0)]
     el_timeout: f64,
     /// Robot-clock seconds per wall-clock second (as the simulator runs).
     #[arg(long, default_value_t = 1.0)]
@@ -64,15 +66,19 @@ fn main() -> ExitCode {
             resource: a.resource.as_str().to_string(),
             policy: a.policy,
             seed: a.seed,
+            deadlines: Deadlines {
+                el_s: a.el_timeout.max(0.0),
+                ..Deadlines::default()
+            },
             ..PoolConfig::default()
         },
+        links: LinkConfig::default(),
         robot: a.robot,
         resource: a.resource,
         domain: a.domain,
         domain_root: a.domain_root,
         state_dir: a.state_dir,
         library: a.library,
-        el_timeout: Duration::from_secs_f64(a.el_timeout.max(0.0)),
         time_scale: a.time_scale,
     };
     match shell::run(settings, registry) {

@@ -15,11 +15,14 @@ use std::fs::{File, OpenOptions};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use tasks::model::{Action, Document, RemoteMode};
+use tasks::model::{Action, Document, ElSource, RemoteMode};
 use tasks::xml::{Element, Limits};
 use tasks::{Library, Loader, Registry};
 
-use crate::pool::{ActionPool, ActionState, CommandMeta, Origin, PoolConfig, TaskState};
+use crate::pool::{
+    ActionPool, ActionState, CommandMeta, Origin, Outgoing, PoolConfig, RemoteNotice, TaskOutcome,
+    TaskState, WantedEl,
+};
 use crate::stats::{Estimate, KindStats};
 
 /// Version of this file format.
@@ -244,6 +247,72 @@ pub fn to_xml(pool: &ActionPool) -> String {
             r.stage.as_str()
         );
     }
+    for w in pool.wanted_els.values() {
+        let _ = write!(
+            out,
+            "  <WantedEL task=\"{}\" action=\"{}\" el=\"{}\"",
+            w.task, w.action, w.el_id
+        );
+        if let Some(o) = w.object {
+            let _ = write!(out, " object=\"{o}\"");
+        }
+        match &w.source {
+            ElSource::File(f) => {
+                let _ = writeln!(out, " file=\"{}\"/>", esc(f));
+            }
+            ElSource::Inline(def) => {
+                out.push_str(">\n");
+                out.push_str(&indent(&definition(&Document::El(def.clone())), "    "));
+                out.push_str("  </WantedEL>\n");
+            }
+        }
+    }
+    for (id, m) in &pool.outbox {
+        let (kind, origin) = match m {
+            Outgoing::AddRemote { origin, .. } => ("addRemote", origin),
+            Outgoing::RemoveRemote { origin, .. } => ("removeRemote", origin),
+            Outgoing::Notice { origin, .. } => ("notice", origin),
+        };
+        let _ = write!(
+            out,
+            "  <Outgoing id=\"{id}\" kind=\"{kind}\" to=\"{}\" originPool=\"{}\" originTask=\"{}\" originAction=\"{}\" originMode=\"{}\"",
+            esc(m.pool()),
+            esc(&origin.pool),
+            origin.task,
+            origin.action,
+            mode(origin.mode)
+        );
+        match m {
+            Outgoing::AddRemote {
+                file,
+                params: p,
+                event_object,
+                ..
+            } => {
+                let _ = write!(out, " file=\"{}\"", esc(file));
+                if let Some(o) = event_object {
+                    let _ = write!(out, " eventObject=\"{o}\"");
+                }
+                out.push_str(">\n");
+                params(&mut out, p, "    ");
+                out.push_str("  </Outgoing>\n");
+            }
+            Outgoing::RemoveRemote { .. } => out.push_str("/>\n"),
+            Outgoing::Notice { notice, .. } => {
+                let _ = writeln!(out, " notice=\"{}\"/>", notice.as_str());
+            }
+        }
+    }
+    for (task, outcome) in pool.ended_tasks() {
+        let (o, failed) = match outcome {
+            TaskOutcome::Completed { failed } => ("completed", *failed),
+            TaskOutcome::Removed => ("removed", 0),
+        };
+        let _ = writeln!(
+            out,
+            "  <Ended task=\"{task}\" outcome=\"{o}\" failed=\"{failed}\"/>"
+        );
+    }
     out.push_str("</ActionPool>\n");
     let sum = wordmix64(out.as_bytes());
     let _ = writeln!(out, "{CHECKSUM_PREFIX}{sum:016x}{CHECKSUM_SUFFIX}");
@@ -430,6 +499,28 @@ impl Reader<'_> {
                     id: self.parse(el, "id")?,
                 }),
                 "Running" => running = Some(self.parse::<u64>(el, "action")?),
+                "WantedEL" => {
+                    let w = self.wanted(el)?;
+                    pool.wanted_els.insert((w.task, w.action, w.el_id), w);
+                }
+                "Outgoing" => {
+                    let id = self.parse(el, "id")?;
+                    let m = self.outgoing(el)?;
+                    pool.outbox.insert(id, m);
+                }
+                "Ended" => {
+                    let task = self.parse(el, "task")?;
+                    let outcome = match self.attr(el, "outcome")? {
+                        "completed" => TaskOutcome::Completed {
+                            failed: self.parse(el, "failed")?,
+                        },
+                        "removed" => TaskOutcome::Removed,
+                        other => {
+                            return Err(self.invalid(el, format!("unknown outcome `{other}`")));
+                        }
+                    };
+                    pool.restore_ended(task, outcome);
+                }
                 other => return Err(self.invalid(el, format!("unknown element <{other}>"))),
             }
         }
@@ -451,6 +542,66 @@ impl Reader<'_> {
         }
         pool.resume_after_restart();
         Ok(pool)
+    }
+
+    fn origin(&self, el: &Element) -> Result<Origin, PersistError> {
+        Ok(Origin {
+            pool: self.attr(el, "originPool")?.to_string(),
+            task: self.parse(el, "originTask")?,
+            action: self.parse(el, "originAction")?,
+            mode: RemoteMode::parse(self.attr(el, "originMode")?)
+                .ok_or_else(|| self.invalid(el, "unknown originMode"))?,
+        })
+    }
+
+    fn wanted(&self, el: &Element) -> Result<WantedEl, PersistError> {
+        let source = match self.opt(el, "file") {
+            Some(f) => ElSource::File(f.to_string()),
+            None => {
+                let child = el
+                    .children
+                    .first()
+                    .ok_or_else(|| self.invalid(el, "<WantedEL> has neither `file` nor an EL"))?;
+                match self.definition(child)? {
+                    Document::El(def) => ElSource::Inline(def),
+                    _ => return Err(self.invalid(child, "not an EL")),
+                }
+            }
+        };
+        Ok(WantedEl {
+            task: self.parse(el, "task")?,
+            action: self.parse(el, "action")?,
+            el_id: self.parse(el, "el")?,
+            source,
+            object: match self.opt(el, "object") {
+                None => None,
+                Some(_) => Some(self.parse(el, "object")?),
+            },
+        })
+    }
+
+    fn outgoing(&self, el: &Element) -> Result<Outgoing, PersistError> {
+        let origin = self.origin(el)?;
+        let to = self.attr(el, "to")?.to_string();
+        Ok(match self.attr(el, "kind")? {
+            "addRemote" => Outgoing::AddRemote {
+                pool: to,
+                file: self.attr(el, "file")?.to_string(),
+                origin,
+                params: self.params(el)?,
+                event_object: match self.opt(el, "eventObject") {
+                    None => None,
+                    Some(_) => Some(self.parse(el, "eventObject")?),
+                },
+            },
+            "removeRemote" => Outgoing::RemoveRemote { pool: to, origin },
+            "notice" => Outgoing::Notice {
+                origin,
+                notice: RemoteNotice::parse(self.attr(el, "notice")?)
+                    .ok_or_else(|| self.invalid(el, "unknown notice"))?,
+            },
+            other => return Err(self.invalid(el, format!("unknown kind `{other}`"))),
+        })
     }
 
     fn task(&self, el: &Element) -> Result<TaskState, PersistError> {

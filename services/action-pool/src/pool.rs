@@ -13,7 +13,10 @@
 
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet, VecDeque};
 
-use tasks::model::{Action, EVENT_TARGET, ElOp, ElRemove, ObjectRef, RemoteMode, Task, TaskEntry};
+use conversation::{Life, RequestIds};
+use tasks::model::{
+    Action, EVENT_TARGET, ElOp, ElRemove, ElSource, ObjectRef, RemoteMode, Task, TaskEntry,
+};
 
 use crate::select::{Explanation, Policy, Rng, Terms, choose};
 use crate::stats::{Estimate, KindStats};
@@ -57,7 +60,36 @@ pub struct PoolConfig {
     /// between, so the estimate is off by at most about that. A pre-emption then reserves the
     /// new Action as soon as the old one is undone, without a second round trip. 0: always ask.
     pub cost_reuse_s: f64,
+    /// How long the stages that wait on another process may take.
+    pub deadlines: Deadlines,
 }
+
+/// How long a stage that waits on another process may take before the pool stops waiting
+/// [s of robot time] (ARCHITECTURE.md, "Conversations"). Each expiry is the Action's recoverable
+/// error (§5.7.4): it is paused with the reason, for a person to resume.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Deadlines {
+    /// A reservation may take the larger of this and `reserve_factor` times its cost estimate.
+    pub reserve_min_s: f64,
+    pub reserve_factor: f64,
+    /// ELstart waits this long for the event-listener to confirm its ELs; ELfinal this long
+    /// before the Action is done anyway (the ELs it stops are no longer wanted either way, and
+    /// the next resynchronisation stops them).
+    pub el_s: f64,
+}
+
+impl Default for Deadlines {
+    fn default() -> Self {
+        Self {
+            reserve_min_s: 120.0,
+            reserve_factor: 5.0,
+            el_s: 30.0,
+        }
+    }
+}
+
+/// Tasks that ended that the pool keeps (on disk too), newest last.
+pub const ENDED_KEPT: usize = 4096;
 
 impl Default for PoolConfig {
     fn default() -> Self {
@@ -76,6 +108,7 @@ impl Default for PoolConfig {
             explanation_terms: 50_000,
             cost_reuse_s: 0.1,
             remembered_commands: 1024,
+            deadlines: Deadlines::default(),
         }
     }
 }
@@ -140,6 +173,67 @@ pub enum RemoteNotice {
     Interrupted,
     Done,
     Removed,
+}
+
+impl RemoteNotice {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Started => "started",
+            Self::Interrupted => "interrupted",
+            Self::Done => "done",
+            Self::Removed => "removed",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Self> {
+        [Self::Started, Self::Interrupted, Self::Done, Self::Removed]
+            .into_iter()
+            .find(|n| n.as_str() == s)
+    }
+}
+
+/// A message to another pool about a remote Action (§5.6.1). Each is kept, on disk too, until the
+/// other pool has answered it ([`Event::Delivered`]), so neither side's restart loses it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outgoing {
+    /// Add the remote Action `file` to `pool` for `origin`.
+    AddRemote {
+        pool: String,
+        file: String,
+        origin: Origin,
+        params: Vec<(String, String)>,
+        event_object: Option<u64>,
+    },
+    /// The origin removed it (a monitored placeholder, a mutual origin).
+    RemoveRemote { pool: String, origin: Origin },
+    /// Tell `origin`'s pool what happened to the remote Action that came from it.
+    Notice {
+        origin: Origin,
+        notice: RemoteNotice,
+    },
+}
+
+impl Outgoing {
+    /// The pool it goes to.
+    pub fn pool(&self) -> &str {
+        match self {
+            Self::AddRemote { pool, .. } | Self::RemoveRemote { pool, .. } => pool,
+            Self::Notice { origin, .. } => &origin.pool,
+        }
+    }
+}
+
+/// An EL an Action of this pool started (ELstart, or a placeholder's on entering) and has not
+/// stopped: the pool wants it running, and tells every new life of the event-listener so.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WantedEl {
+    pub task: TaskId,
+    /// 0: independent of its Action (it outlives it).
+    pub action: ActionId,
+    pub el_id: u64,
+    pub source: ElSource,
+    /// The object it watches when it names none: its Action's.
+    pub object: Option<u64>,
 }
 
 /// Where an Action is in its execution (§5.7.2).
@@ -355,6 +449,11 @@ pub enum Command {
     RemoveRemoteAction {
         origin: Origin,
     },
+    /// What happened to the remote Action this pool's `origin.action` sent (from its pool).
+    RemoteNotice {
+        origin: Origin,
+        notice: RemoteNotice,
+    },
     RemoveTask(TaskId),
     PauseTask(TaskId),
     ResumeTask(TaskId),
@@ -400,6 +499,12 @@ pub enum Event {
         action: ActionId,
         notice: RemoteNotice,
     },
+    /// The other pool answered outgoing message `id` (`Err`: it refused it).
+    Delivered {
+        id: u64,
+        result: Result<(), String>,
+    },
+    /// Time passed: the stages' deadlines are checked.
     Tick,
 }
 
@@ -444,11 +549,13 @@ pub enum Output {
         action: ActionId,
     },
     /// EL interactions, with the empty ids filled: task / action id 0 means independent.
+    /// `object`: what an EL that names no object watches (the Action's).
     ElOps {
         action: ActionId,
         task: TaskId,
         phase: ElPhase,
         ops: Vec<ElOp>,
+        object: Option<u64>,
     },
     /// Stop every EL the Task's Actions started (§5.7.3).
     StopTaskEls {
@@ -473,22 +580,30 @@ pub enum Output {
     AbortPlan {
         run: u64,
     },
+    /// Outgoing message `id` ([`Outgoing::AddRemote`]): kept until [`Event::Delivered`].
     SendRemote {
+        id: u64,
         pool: String,
         file: String,
         origin: Origin,
         params: Vec<(String, String)>,
         event_object: Option<u64>,
     },
+    /// Outgoing message `id` ([`Outgoing::RemoveRemote`]).
     RemoveRemote {
+        id: u64,
         pool: String,
         origin: Origin,
     },
-    /// Tell the pool a remote Action came from what happened to it.
+    /// Tell the pool a remote Action came from what happened to it: outgoing message `id`
+    /// ([`Outgoing::Notice`]).
     NotifyOrigin {
+        id: u64,
         origin: Origin,
         notice: RemoteNotice,
     },
+    /// Something a person chasing a problem wants to read (a deadline that passed, …).
+    Log(String),
     TaskEnded {
         task: TaskId,
         outcome: TaskOutcome,
@@ -510,8 +625,15 @@ pub struct ActionPool {
     pub(crate) actions: BTreeMap<ActionId, ActionState>,
     pub(crate) next_task: TaskId,
     pub(crate) next_action: ActionId,
+    /// aPlan runs asked for in all (the state file's `nextRun`; runs' ids are `ids`').
     pub(crate) next_run: u64,
     pub(crate) next_request: u64,
+    /// Ids of aPlan runs and of outgoing messages: unique across the pool's lives.
+    pub(crate) ids: RequestIds,
+    /// The ELs the pool's Actions started and have not stopped, by (Task, Action, EL id).
+    pub(crate) wanted_els: BTreeMap<(TaskId, ActionId, u64), WantedEl>,
+    /// Messages to other pools not answered yet, by id.
+    pub(crate) outbox: BTreeMap<u64, Outgoing>,
     pub(crate) running: Option<Running>,
     pub(crate) user_paused: bool,
     pub(crate) robot_paused: bool,
@@ -559,6 +681,9 @@ impl ActionPool {
             next_action: 1,
             next_run: 1,
             next_request: 1,
+            ids: RequestIds::sequential(),
+            wanted_els: BTreeMap::new(),
+            outbox: BTreeMap::new(),
             running: None,
             user_paused: false,
             robot_paused: false,
@@ -722,9 +847,20 @@ impl ActionPool {
         self.selections
     }
 
-    /// Tasks that ended, with their outcomes, since the pool started (oldest first).
+    /// Tasks that ended, with their outcomes, the latest [`ENDED_KEPT`] (oldest first; kept
+    /// on disk too).
     pub fn ended_tasks(&self) -> &[(TaskId, TaskOutcome)] {
         &self.ended
+    }
+
+    /// The ELs this pool wants running (what a new event-listener life is told).
+    pub fn wanted_els(&self) -> impl Iterator<Item = &WantedEl> {
+        self.wanted_els.values()
+    }
+
+    /// Messages to other pools that wait for their answers, by id.
+    pub fn outbox(&self) -> impl Iterator<Item = (u64, &Outgoing)> {
+        self.outbox.iter().map(|(id, m)| (*id, m))
     }
 
     /// The priority selection uses for an Action now (§5.2: inherited, focus-raised, aged). An
@@ -764,17 +900,14 @@ impl ActionPool {
                 elapsed_s,
             } => self.on_plan_result(run, outcome, elapsed_s, now, &mut out),
             Event::Remote { action, notice } => self.on_remote(action, notice, now, &mut out),
-            Event::Tick => {}
+            Event::Delivered { id, result } => self.on_delivered(id, result, now, &mut out),
+            Event::Tick => self.check_deadlines(now, &mut out),
         }
         for id in std::mem::take(&mut self.placeholder_els) {
             if let Some(a) = self.actions.get(&id) {
                 let ops = self.resolve_el_ops(id, &a.def.el_start);
-                out.push(Output::ElOps {
-                    action: id,
-                    task: a.task,
-                    phase: ElPhase::Start,
-                    ops,
-                });
+                let task = a.task;
+                self.emit_el_ops(id, task, ElPhase::Start, ops, &mut out);
             }
         }
         // A selection can end an Action at once (nothing to reserve, no aPlan), which wants the
@@ -844,6 +977,13 @@ impl ActionPool {
         self.seen.push_back(meta);
     }
 
+    pub(crate) fn restore_ended(&mut self, task: TaskId, outcome: TaskOutcome) {
+        if self.ended.len() >= ENDED_KEPT {
+            self.ended.remove(0);
+        }
+        self.ended.push((task, outcome));
+    }
+
     pub(crate) fn restore_seen(&mut self, seen: Vec<CommandMeta>) {
         for m in seen {
             self.remember(m);
@@ -890,7 +1030,7 @@ impl ActionPool {
                 } else {
                     None
                 };
-                let id = self.insert_action(
+                let id = match self.insert_action(
                     task_id,
                     file,
                     action,
@@ -899,9 +1039,19 @@ impl ActionPool {
                     event_object,
                     None,
                     now,
-                )?;
+                ) {
+                    Ok(id) => id,
+                    Err(e) => {
+                        // A refused command changes nothing: not even a placeholder is left.
+                        if task.is_none() {
+                            self.tasks.remove(&task_id);
+                            self.next_task = task_id;
+                        }
+                        return Err(e);
+                    }
+                };
                 self.want_selection("Action added");
-                Ok(vec![id])
+                Ok(vec![id, task_id])
             }
             Command::AddRemoteAction {
                 file,
@@ -911,7 +1061,7 @@ impl ActionPool {
                 event_object,
             } => {
                 let task_id = self.placeholder_task(&file, &action);
-                let id = self.insert_action(
+                let id = match self.insert_action(
                     task_id,
                     file,
                     action,
@@ -920,9 +1070,20 @@ impl ActionPool {
                     event_object,
                     Some(origin),
                     now,
-                )?;
+                ) {
+                    Ok(id) => id,
+                    Err(e) => {
+                        self.tasks.remove(&task_id);
+                        self.next_task = task_id;
+                        return Err(e);
+                    }
+                };
                 self.want_selection("remote Action added");
-                Ok(vec![id])
+                Ok(vec![id, task_id])
+            }
+            Command::RemoteNotice { origin, notice } => {
+                self.on_remote(origin.action, notice, now, out);
+                Ok(vec![])
             }
             Command::RemoveRemoteAction { origin } => {
                 let ids: Vec<ActionId> = self
@@ -1273,6 +1434,137 @@ impl ActionPool {
         })
     }
 
+    /// Sends a message to another pool; it is kept (and written to disk) until answered.
+    fn send_to_pool(&mut self, msg: Outgoing, out: &mut Vec<Output>) {
+        let id = self.ids.next_id();
+        out.push(match &msg {
+            Outgoing::AddRemote {
+                pool,
+                file,
+                origin,
+                params,
+                event_object,
+            } => Output::SendRemote {
+                id,
+                pool: pool.clone(),
+                file: file.clone(),
+                origin: origin.clone(),
+                params: params.clone(),
+                event_object: *event_object,
+            },
+            Outgoing::RemoveRemote { pool, origin } => Output::RemoveRemote {
+                id,
+                pool: pool.clone(),
+                origin: origin.clone(),
+            },
+            Outgoing::Notice { origin, notice } => Output::NotifyOrigin {
+                id,
+                origin: origin.clone(),
+                notice: *notice,
+            },
+        });
+        self.outbox.insert(id, msg);
+        self.changed();
+    }
+
+    /// The other pool answered message `id`. A refused remote Action fails the Action that sent
+    /// it (§5.7.4, unrecoverable: the other pool cannot take it).
+    fn on_delivered(
+        &mut self,
+        id: u64,
+        result: Result<(), String>,
+        now: f64,
+        out: &mut Vec<Output>,
+    ) {
+        let Some(msg) = self.outbox.remove(&id) else {
+            return;
+        };
+        self.changed();
+        let (Outgoing::AddRemote { origin, pool, .. }, Err(why)) = (msg, result) else {
+            return;
+        };
+        out.push(Output::Log(format!(
+            "the {pool} pool refused the remote Action of Action {}: {why}",
+            origin.action
+        )));
+        let action = origin.action;
+        if self.running.as_ref().is_some_and(|r| r.action == action) {
+            if let Some(a) = self.actions.get_mut(&action) {
+                a.remote_sent = false;
+            }
+            self.finish_abort(AbortThen::Fail, now, out);
+        } else if self.actions.get(&action).is_some_and(|a| a.remote_sent) {
+            if let Some(a) = self.actions.get_mut(&action) {
+                a.remote_sent = false;
+            }
+            if let Some(t) = self
+                .actions
+                .get(&action)
+                .map(|a| a.task)
+                .and_then(|t| self.tasks.get_mut(&t))
+            {
+                t.failed += 1;
+            }
+            self.drop_action(action, false, now, out);
+            self.want_selection("remote Action refused");
+        }
+    }
+
+    /// The stages that wait on another process, past their deadlines (§5.7.4: the Action's
+    /// recoverable error; it is paused with the reason).
+    fn check_deadlines(&mut self, now: f64, out: &mut Vec<Output>) {
+        let Some(r) = &self.running else { return };
+        if r.abort.is_some() {
+            return;
+        }
+        let d = self.config.deadlines;
+        let waited = now - r.stage_since;
+        let action = r.action;
+        match r.stage {
+            Stage::Reserving => {
+                let expected = self
+                    .actions
+                    .get(&action)
+                    .and_then(|a| a.cost)
+                    .map_or(0.0, |c| c.mean);
+                let limit = d.reserve_min_s.max(d.reserve_factor * expected);
+                if waited > limit {
+                    out.push(Output::HaltReservation { action });
+                    self.finish_abort(
+                        AbortThen::Pause(format!("the reservation took longer than {limit:.0} s")),
+                        now,
+                        out,
+                    );
+                }
+            }
+            Stage::ElStart if !r.el_start_done && waited > d.el_s => {
+                // The ELs may run or not: none is wanted any more.
+                if let Some(task) = self.actions.get(&action).map(|a| a.task) {
+                    let undo = self.el_start_undone(action, "ELstart was not confirmed");
+                    if !undo.is_empty() {
+                        self.emit_el_ops(action, task, ElPhase::Reverse, undo, out);
+                    }
+                }
+                self.finish_abort(
+                    AbortThen::Pause(format!(
+                        "the event-listener did not confirm ELstart within {:.0} s",
+                        d.el_s
+                    )),
+                    now,
+                    out,
+                );
+            }
+            Stage::ElFinal if waited > d.el_s => {
+                out.push(Output::Log(format!(
+                    "the event-listener did not confirm ELfinal of Action {action} within {:.0} s; the Action is done",
+                    d.el_s
+                )));
+                self.finish_executed(now, out);
+            }
+            _ => {}
+        }
+    }
+
     // ------------------------------------------------------------------------------ removal
 
     /// Removes an Action; when it is running, it is aborted first (its aPlan winds down).
@@ -1308,21 +1600,27 @@ impl ActionPool {
             && remote.mode != RemoteMode::Unmonitored
         {
             // §5.6.1: removing a monitored placeholder or a mutual origin removes the remote Action.
-            out.push(Output::RemoveRemote {
-                pool: remote.pool.clone(),
-                origin: Origin {
-                    pool: self.config.resource.clone(),
-                    task: a.task,
-                    action: a.id,
-                    mode: remote.mode,
+            self.send_to_pool(
+                Outgoing::RemoveRemote {
+                    pool: remote.pool.clone(),
+                    origin: Origin {
+                        pool: self.config.resource.clone(),
+                        task: a.task,
+                        action: a.id,
+                        mode: remote.mode,
+                    },
                 },
-            });
+                out,
+            );
         }
         if notify_remote && let Some(origin) = &a.info.origin {
-            out.push(Output::NotifyOrigin {
-                origin: origin.clone(),
-                notice: RemoteNotice::Removed,
-            });
+            self.send_to_pool(
+                Outgoing::Notice {
+                    origin: origin.clone(),
+                    notice: RemoteNotice::Removed,
+                },
+                out,
+            );
         }
         self.after_action_left(&a, now, out);
     }
@@ -1385,15 +1683,22 @@ impl ActionPool {
             if let Some(a) = self.actions.remove(&id)
                 && let Some(origin) = &a.info.origin
             {
-                out.push(Output::NotifyOrigin {
-                    origin: origin.clone(),
-                    notice: RemoteNotice::Removed,
-                });
+                self.send_to_pool(
+                    Outgoing::Notice {
+                        origin: origin.clone(),
+                        notice: RemoteNotice::Removed,
+                    },
+                    out,
+                );
             }
         }
         if self.tasks.remove(&task).is_some() {
+            self.wanted_els.retain(|k, _| k.0 != task);
             out.push(Output::StopTaskEls { task });
             out.push(Output::TaskEnded { task, outcome });
+            if self.ended.len() >= ENDED_KEPT {
+                self.ended.remove(0);
+            }
             self.ended.push((task, outcome));
             self.changed();
         }
@@ -1422,21 +1727,27 @@ impl ActionPool {
                     && a.remote_sent
                     && remote.mode != RemoteMode::Unmonitored
                 {
-                    out.push(Output::RemoveRemote {
-                        pool: remote.pool.clone(),
-                        origin: Origin {
-                            pool: self.config.resource.clone(),
-                            task,
-                            action: a.id,
-                            mode: remote.mode,
+                    self.send_to_pool(
+                        Outgoing::RemoveRemote {
+                            pool: remote.pool.clone(),
+                            origin: Origin {
+                                pool: self.config.resource.clone(),
+                                task,
+                                action: a.id,
+                                mode: remote.mode,
+                            },
                         },
-                    });
+                        out,
+                    );
                 }
                 if let Some(origin) = &a.info.origin {
-                    out.push(Output::NotifyOrigin {
-                        origin: origin.clone(),
-                        notice: RemoteNotice::Removed,
-                    });
+                    self.send_to_pool(
+                        Outgoing::Notice {
+                            origin: origin.clone(),
+                            notice: RemoteNotice::Removed,
+                        },
+                        out,
+                    );
                 }
                 self.actions.remove(id);
             }
@@ -1625,10 +1936,13 @@ impl ActionPool {
         if let Some(origin) = origin
             && origin.mode != RemoteMode::Unmonitored
         {
-            out.push(Output::NotifyOrigin {
-                origin,
-                notice: RemoteNotice::Started,
-            });
+            self.send_to_pool(
+                Outgoing::Notice {
+                    origin,
+                    notice: RemoteNotice::Started,
+                },
+                out,
+            );
         }
         self.running = Some(Running {
             action: id,
@@ -1729,13 +2043,60 @@ impl ActionPool {
             return false;
         }
         let ops = self.resolve_el_ops(id, ops);
+        let task = a.task;
+        self.emit_el_ops(id, task, phase, ops, out);
+        true
+    }
+
+    /// Sends EL interactions of Action `action`, and keeps the set of wanted ELs in step with
+    /// them: an ADD wants its EL running, an RM (or a reversal) no longer.
+    fn emit_el_ops(
+        &mut self,
+        action: ActionId,
+        task: TaskId,
+        phase: ElPhase,
+        ops: Vec<ElOp>,
+        out: &mut Vec<Output>,
+    ) {
+        // An EL that names no object watches its Action's (e.g. the human "Track human" follows).
+        let object = self
+            .actions
+            .get(&action)
+            .and_then(|a| a.target.object.or(a.info.event_object));
+        for op in &ops {
+            match op {
+                ElOp::Add(add) => {
+                    let key = (
+                        add.task_id.unwrap_or(task),
+                        add.action_id.unwrap_or(action),
+                        add.el_id.unwrap_or(0),
+                    );
+                    self.wanted_els.insert(
+                        key,
+                        WantedEl {
+                            task: key.0,
+                            action: key.1,
+                            el_id: key.2,
+                            source: add.source.clone(),
+                            object,
+                        },
+                    );
+                }
+                ElOp::Remove(rm) => {
+                    // As the event-listener does: this exact instance, or the Task's EL of that id.
+                    let (t, el) = (rm.task_id.unwrap_or(task), rm.el_id.unwrap_or(0));
+                    self.wanted_els.retain(|k, _| !(k.0 == t && k.2 == el));
+                }
+            }
+        }
+        self.changed();
         out.push(Output::ElOps {
-            action: id,
-            task: a.task,
+            action,
+            task,
             phase,
             ops,
+            object,
         });
-        true
     }
 
     fn enter_el_start(&mut self, now: f64, out: &mut Vec<Output>) {
@@ -1788,13 +2149,16 @@ impl ActionPool {
                 mode: remote.mode,
             };
             if !a.remote_sent {
-                out.push(Output::SendRemote {
-                    pool: remote.pool.clone(),
-                    file: remote.filename.clone(),
-                    origin,
-                    params: self.merged_params(&a),
-                    event_object: a.info.event_object,
-                });
+                self.send_to_pool(
+                    Outgoing::AddRemote {
+                        pool: remote.pool.clone(),
+                        file: remote.filename.clone(),
+                        origin,
+                        params: self.merged_params(&a),
+                        event_object: a.info.event_object,
+                    },
+                    out,
+                );
                 if let Some(x) = self.actions.get_mut(&id) {
                     x.remote_sent = remote.mode != RemoteMode::Unmonitored;
                 }
@@ -1815,7 +2179,7 @@ impl ActionPool {
             self.enter_el_final(now, out);
             return;
         };
-        let run = self.next_run;
+        let run = self.ids.next_id();
         self.next_run += 1;
         if let Some(r) = &mut self.running {
             r.run = Some(run);
@@ -1917,10 +2281,13 @@ impl ActionPool {
         if let Some(origin) = &a.info.origin
             && origin.mode != RemoteMode::Unmonitored
         {
-            out.push(Output::NotifyOrigin {
-                origin: origin.clone(),
-                notice: RemoteNotice::Done,
-            });
+            self.send_to_pool(
+                Outgoing::Notice {
+                    origin: origin.clone(),
+                    notice: RemoteNotice::Done,
+                },
+                out,
+            );
         }
         if let Some(order) = a.group.filter(|o| *o != u32::MAX) {
             let alternatives: Vec<ActionId> = self
@@ -1943,30 +2310,32 @@ impl ActionPool {
             return;
         }
         let id = r.action;
-        let Some(a) = self.actions.get(&id) else {
+        let Some(task) = self.actions.get(&id).map(|a| a.task) else {
             return;
         };
-        let reversed: Vec<ElOp> = self
-            .resolve_el_ops(id, &a.def.el_start)
+        let reversed = self.el_start_undone(id, "reversing ELstart of an interrupted Action");
+        if !reversed.is_empty() {
+            self.emit_el_ops(id, task, ElPhase::Reverse, reversed, out);
+        }
+    }
+
+    /// The removals that undo Action `id`'s ELstart (its ADDs), saying `why`.
+    fn el_start_undone(&self, id: ActionId, why: &str) -> Vec<ElOp> {
+        let Some(a) = self.actions.get(&id) else {
+            return Vec::new();
+        };
+        self.resolve_el_ops(id, &a.def.el_start)
             .into_iter()
             .filter_map(|op| match op {
                 ElOp::Add(add) => Some(ElOp::Remove(ElRemove {
                     task_id: add.task_id,
                     action_id: add.action_id,
                     el_id: add.el_id,
-                    comment: Some("reversing ELstart of an interrupted Action".into()),
+                    comment: Some(why.into()),
                 })),
                 ElOp::Remove(_) => None,
             })
-            .collect();
-        if !reversed.is_empty() {
-            out.push(Output::ElOps {
-                action: id,
-                task: a.task,
-                phase: ElPhase::Reverse,
-                ops: reversed,
-            });
-        }
+            .collect()
     }
 
     /// Interrupts the running Action according to its stage (§5.7.2).
@@ -2021,6 +2390,7 @@ impl ActionPool {
         let id = r.action;
         match then {
             AbortThen::Requeue | AbortThen::Pause(_) => {
+                let mut tell = None;
                 if let Some(a) = self.actions.get_mut(&id) {
                     a.undone += 1;
                     if let AbortThen::Pause(msg) = then {
@@ -2029,11 +2399,17 @@ impl ActionPool {
                     if let Some(origin) = &a.info.origin
                         && origin.mode != RemoteMode::Unmonitored
                     {
-                        out.push(Output::NotifyOrigin {
-                            origin: origin.clone(),
-                            notice: RemoteNotice::Interrupted,
-                        });
+                        tell = Some(origin.clone());
                     }
+                }
+                if let Some(origin) = tell {
+                    self.send_to_pool(
+                        Outgoing::Notice {
+                            origin,
+                            notice: RemoteNotice::Interrupted,
+                        },
+                        out,
+                    );
                 }
             }
             AbortThen::Remove => self.drop_action(id, true, now, out),
@@ -2137,20 +2513,14 @@ impl ActionPool {
         self.status_changed = true;
     }
 
-    /// After a restart: the Action found running is undone (§5.1.1) and selected again from its
-    /// reservation; a pending cost request is forgotten.
-    /// What a restart adds to the next aPlan run id. The pool tells the executor of a run before
-    /// the state that counts it is on disk (its group commit), so a crash can lose the count of
-    /// up to one wake-up's runs; a restart skips past them, and the shell writes that at once,
-    /// before it sends anything, so runs of two lives never share an id (a stale run's result
-    /// must not pass for a new one's).
-    pub const RESTART_RUN_GAP: u64 = 1 << 20;
-
-    /// A process starts with this state: run ids skip past any its previous life may have used.
-    pub fn begin_life(&mut self) {
-        self.next_run = self.next_run.saturating_add(Self::RESTART_RUN_GAP);
+    /// A process starts with this state in life `life`: its aPlan runs and outgoing messages get
+    /// ids of this life ([`RequestIds`]), so a stale run's result never passes for a new one's.
+    pub fn begin_life(&mut self, life: Life) {
+        self.ids = RequestIds::new(life);
     }
 
+    /// After a restart: the Action found running is undone (§5.1.1) and selected again from its
+    /// reservation; a pending cost request is forgotten.
     pub fn resume_after_restart(&mut self) {
         if let Some(r) = self.running.take()
             && let Some(a) = self.actions.get_mut(&r.action)

@@ -1,30 +1,36 @@
-//! The iceoryx2 shell of one pool: turns samples into [`Event`]s and [`Output`]s into samples, loads
-//! the files commands name, and writes the state before any reply goes out. Every wait is the
-//! WaitSet's: command, cost, Resource, executor, EL and remote notices, and a slow interval tick.
+//! The iceoryx2 shell of one pool: it turns samples into calls of the [`Driver`] and what those
+//! return into samples, loads the files commands name, and hands the state to the writer thread.
+//! Nothing else: what the pool decides is the pool's ([`action_pool::pool`]), what it says to
+//! whom, with which deadline, is its conversations' ([`action_pool::links`]), and when a reply may
+//! go is the driver's. Every wait is the WaitSet's: commands, costs, the Resource's state, the
+//! executor, the event-listener, the other pools, presence announcements, the writer, a slow
+//! interval tick, and the earliest deadline.
 //!
 //! Group commit (DESIGN.md §6, "acknowledge only after the new state is on disk"): within one
 //! wake-up, commands to other processes (cost requests, aborts, reservations, aPlans) go out as
 //! the pool decides them; at the end of the wake-up the state is handed to the writer thread
 //! ([`crate::writer`]), and the replies go only once it is on disk. A crash in between leaves the
 //! previous state on disk and nobody told of the new one; an Action that state shows running is
-//! undone on restart (§5.1.1) and the executor's stale run is pre-empted by the next, as after
-//! any crash (run ids of a new life skip ahead, so no two lives share one). So a pre-emption never
-//! waits for a file sync, and several changes in one wake-up cost one. That bookkeeping (status,
-//! state, replies) also waits, at most [`BOOKKEEPING_DELAY`], while an answer the next decision
-//! needs is due (costs, the executor's abort).
+//! undone on restart (§5.1.1) and the executor's stale run is pre-empted by the next. That
+//! bookkeeping (status, state, replies) also waits, at most [`BOOKKEEPING_DELAY`], while an
+//! answer the next decision needs is due (costs, the executor's abort).
 
-use std::collections::{BTreeMap, HashMap, VecDeque};
+use std::collections::{BTreeMap, HashMap};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use crate::writer::StateWriter;
+use action_pool::driver::{Driver, Out, Reply};
+use action_pool::links::{
+    Control as LinkControl, ElCommand, HalPhase, In, LinkConfig, Links, PeerNames, Wire,
+};
 use action_pool::persist::Store;
 use action_pool::pool::{
-    ActionId, ActionPool, Command, CommandMeta, Cost, ElPhase, Event, Origin, Output, PlanOutcome,
-    PoolConfig, RemoteNotice, Stage, Target,
+    ActionPool, Command, CommandMeta, Cost, Origin, Outgoing, PlanOutcome, PoolConfig,
+    RemoteNotice, Stage, Target,
 };
 use anyhow::{Context, bail};
-use iceoryx2::port::listener::Listener;
+use conversation::Life;
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 use iceoryx2_bb_container::vector::Vector;
@@ -36,7 +42,7 @@ use ipc_types::pool::*;
 use ipc_types::ptu::*;
 use ipc_types::services::ServiceNames;
 use ipc_types::{Message, Name, Pose2, ReplyStatus, Resource, Stamp, StaticVec};
-use tasks::model::{Document, ElOp, ElSource, RemoteMode};
+use tasks::model::{Document, ElSource, RemoteMode};
 use tasks::{Library, Loader, Registry};
 
 /// Everything the process is started with.
@@ -49,10 +55,9 @@ pub struct Settings {
     pub state_dir: PathBuf,
     pub library: Vec<PathBuf>,
     pub config: PoolConfig,
-    /// How long ELstart / ELfinal wait for the event-listener's replies.
-    pub el_timeout: Duration,
+    pub links: LinkConfig,
     /// Robot-clock seconds per wall-clock second: the pool's times (execution statistics,
-    /// aging, explanations) are robot time, like the HAL's cost estimates.
+    /// aging, explanations, deadlines) are robot time, like the HAL's cost estimates.
     pub time_scale: f64,
 }
 
@@ -63,32 +68,26 @@ struct Inputs {
     base_state: Option<Receiver<BaseState>>,
     ptu_state: Option<Receiver<PtuState>>,
     exec_results: Receiver<RunResult>,
+    exec_status: Receiver<ExecStatus>,
+    exec_progress: Receiver<Progress>,
     el_replies: Receiver<ElReply>,
-    remote: Receiver<RemoteEvent>,
+    /// The other pools' replies (to this pool's remote-Action messages).
+    other_replies: Vec<(Resource, Receiver<PoolReply>)>,
+    presence: Receiver<ipc_types::Presence>,
     /// Woken by the state writer thread when a generation is on disk.
-    persisted: Listener<Ipc>,
-}
-
-/// A batch of EL interactions waiting for the event-listener's replies.
-#[derive(Debug)]
-struct ElBatch {
-    action: ActionId,
-    waiting: Vec<u64>,
-    deadline: Instant,
-    /// Whether the pool waits on this batch (ELstart and ELfinal do, a reversal does not).
-    blocking: bool,
+    persisted: iceoryx2::port::listener::Listener<Ipc>,
 }
 
 struct Core {
     settings: Settings,
-    node: Node<Ipc>,
-    names: ServiceNames,
-    pool: ActionPool,
+    driver: Driver,
     writer: StateWriter,
     registry: Registry,
     loaded: std::cell::RefCell<tasks::load::LoadCache>,
     clock: ipc_types::shell::RobotClock,
-    next_id: u64,
+    life: u64,
+    /// This pool as the sender of its messages to other pools.
+    sender: String,
     replies: Sender<PoolReply>,
     status: Sender<PoolStatus>,
     listing: SliceSender<PoolListingHeader>,
@@ -100,29 +99,15 @@ struct Core {
     exec_run: SliceSender<RunHeader>,
     exec_control: Sender<Control>,
     el_commands: SliceSender<ElCommandHeader>,
-    remote_out: Sender<RemoteEvent>,
-    other_pools: HashMap<String, Sender<PoolCommand>>,
-    /// The reservation in progress: command id → Action.
-    reservation: Option<(u64, ActionId)>,
-    /// Cost request ids: ours on the wire → the pool's.
-    cost_requests_open: HashMap<u64, u64>,
-    el_batches: Vec<ElBatch>,
+    other_pools: HashMap<Resource, Sender<PoolCommand>>,
     status_seq: u64,
-    /// The state changed since it was last written.
-    persist_due: bool,
-    /// The status changed since it was last published.
-    status_due: bool,
-    /// Replies of this wake-up, not yet tagged with the generation they acknowledge.
-    new_replies: Vec<PoolReply>,
-    /// Replies held until the generation they acknowledge is on disk, oldest first.
-    held_replies: VecDeque<(u64, PoolReply)>,
 }
 
 /// How long a wake-up's bookkeeping (status, state, replies) may wait for an answer the next
-/// decision needs ([`Core::awaiting_answer`]).
+/// decision needs ([`Driver::awaiting_answer`]).
 const BOOKKEEPING_DELAY: Duration = Duration::from_millis(2);
-/// The WaitSet's timeout with nothing deferred (its 500 ms tick wakes it anyway).
-const IDLE_WAIT: Duration = Duration::from_secs(60);
+/// The slow tick: deadlines, the deadman's heartbeat, peers' deaths, late readers.
+const TICK: Duration = Duration::from_millis(500);
 
 /// Selections, and candidates per selection, the published listing carries.
 const LISTED_EXPLANATIONS: usize = 16;
@@ -141,11 +126,6 @@ impl Core {
         Stamp::from_secs_f64(self.clock.now())
     }
 
-    fn id(&mut self) -> u64 {
-        self.next_id += 1;
-        self.next_id
-    }
-
     fn library(&self) -> Library {
         Library::new(self.settings.library.iter().cloned())
     }
@@ -162,12 +142,6 @@ impl Core {
         Ok((*doc).clone())
     }
 
-    fn step(&mut self, event: Event) -> anyhow::Result<()> {
-        let now = self.now();
-        let outputs = self.pool.step(event, now);
-        self.carry_out(outputs)
-    }
-
     // ---------------------------------------------------------------------------- inputs
 
     fn on_command(&mut self, c: &PoolCommand) -> anyhow::Result<()> {
@@ -175,14 +149,10 @@ impl Core {
             sender: c.sender.as_str().to_string(),
             id: c.id,
         };
-        match self.decode(c) {
-            Ok(cmd) => self.step(Event::Command(meta, cmd)),
-            Err(message) => {
-                // Refused before it reached the pool: nothing changed.
-                self.reply(&meta, ReplyStatus::Rejected, &[], &message);
-                Ok(())
-            }
-        }
+        let decoded = self.decode(c);
+        let now = self.now();
+        let outs = self.driver.command(meta, c.kind, c.attempt, decoded, now);
+        self.carry_out(outs)
     }
 
     fn decode(&self, c: &PoolCommand) -> Result<Command, String> {
@@ -262,13 +232,26 @@ impl Core {
             PoolCommandKind::RemoveRemoteAction => Command::RemoveRemoteAction {
                 origin: origin_from_wire(&c.origin),
             },
+            PoolCommandKind::RemoteNotice => Command::RemoteNotice {
+                origin: origin_from_wire(&c.origin),
+                notice: match c.notice {
+                    NOTICE_STARTED => RemoteNotice::Started,
+                    NOTICE_INTERRUPTED => RemoteNotice::Interrupted,
+                    NOTICE_DONE => RemoteNotice::Done,
+                    NOTICE_REMOVED => RemoteNotice::Removed,
+                    other => return Err(format!("no remote notice {other}")),
+                },
+            },
         })
     }
 
+    fn input(&mut self, input: In) -> anyhow::Result<()> {
+        let now = self.now();
+        let outs = self.driver.input(input, now);
+        self.carry_out(outs)
+    }
+
     fn on_costs(&mut self, h: &CostReplyHeader, estimates: &[CostEstimate]) -> anyhow::Result<()> {
-        let Some(request) = self.cost_requests_open.remove(&h.id) else {
-            return Ok(());
-        };
         let costs = estimates
             .iter()
             .map(|e| Cost {
@@ -278,42 +261,41 @@ impl Core {
                 reachable: e.reachable,
             })
             .collect();
-        self.step(Event::Costs { request, costs })
+        self.input(In::CostReply {
+            life: Life::from_raw(h.life),
+            id: h.id,
+            costs,
+        })
     }
 
     fn on_base_state(&mut self, s: &BaseState) -> anyhow::Result<()> {
-        if let Some((id, action)) = self.reservation
-            && s.goal_id == id
-            && matches!(s.goal_status, GoalStatus::Reached | GoalStatus::Failed)
-        {
-            self.reservation = None;
-            let ok = s.goal_status == GoalStatus::Reached;
-            return self.step(Event::Reserved {
-                action,
-                ok,
-                message: s.message.as_str().to_string(),
-            });
-        }
-        Ok(())
+        let phase = match s.goal_status {
+            GoalStatus::Active => HalPhase::Active,
+            GoalStatus::Reached => HalPhase::Reached,
+            GoalStatus::Failed => HalPhase::Failed,
+            GoalStatus::None => HalPhase::Other,
+        };
+        self.input(In::HalState {
+            life: Life::from_raw(s.life),
+            command: s.goal_id,
+            phase,
+            message: s.message.as_str().to_string(),
+        })
     }
 
     fn on_ptu_state(&mut self, s: &PtuState) -> anyhow::Result<()> {
-        if let Some((id, action)) = self.reservation
-            && s.command_id == id
-            && matches!(
-                s.status,
-                PtuStatus::OnTarget | PtuStatus::Tracking | PtuStatus::Failed
-            )
-        {
-            self.reservation = None;
-            let ok = s.status != PtuStatus::Failed;
-            return self.step(Event::Reserved {
-                action,
-                ok,
-                message: s.message.as_str().to_string(),
-            });
-        }
-        Ok(())
+        let phase = match s.status {
+            PtuStatus::OnTarget | PtuStatus::Tracking => HalPhase::Reached,
+            PtuStatus::Failed => HalPhase::Failed,
+            PtuStatus::Slewing => HalPhase::Active,
+            PtuStatus::Idle => HalPhase::Other,
+        };
+        self.input(In::HalState {
+            life: Life::from_raw(s.life),
+            command: s.command_id,
+            phase,
+            message: s.message.as_str().to_string(),
+        })
     }
 
     fn on_result(&mut self, r: &RunResult) -> anyhow::Result<()> {
@@ -325,7 +307,8 @@ impl Core {
                 message: r.message.as_str().to_string(),
             },
         };
-        self.step(Event::PlanResult {
+        self.input(In::RunResult {
+            life: Life::from_raw(r.life),
             run: r.run_id,
             outcome,
             elapsed_s: r.elapsed_s,
@@ -333,308 +316,232 @@ impl Core {
     }
 
     fn on_el_reply(&mut self, r: &ElReply) -> anyhow::Result<()> {
-        if r.status == ReplyStatus::Rejected {
-            eprintln!("action-pool: EL command {} refused: {}", r.id, r.message);
-        }
-        for b in &mut self.el_batches {
-            b.waiting.retain(|id| *id != r.id);
-        }
-        self.finish_el_batches(false)
-    }
-
-    fn finish_el_batches(&mut self, timed_out: bool) -> anyhow::Result<()> {
-        let now = Instant::now();
-        let mut done = Vec::new();
-        self.el_batches.retain(|b| {
-            let expired = timed_out && now >= b.deadline;
-            if b.waiting.is_empty() || expired {
-                if expired {
-                    eprintln!(
-                        "action-pool: no reply from the event-listener for Action {}; going on",
-                        b.action
-                    );
-                }
-                if b.blocking {
-                    done.push(b.action);
-                }
-                false
-            } else {
-                true
-            }
-        });
-        for action in done {
-            self.step(Event::ElOpsDone { action })?;
-        }
-        Ok(())
-    }
-
-    fn on_remote(&mut self, e: &RemoteEvent) -> anyhow::Result<()> {
-        if e.origin.pool != self.settings.resource {
-            return Ok(());
-        }
-        let notice = match e.kind {
-            RemoteEventKind::Accepted => return Ok(()),
-            RemoteEventKind::Started => RemoteNotice::Started,
-            RemoteEventKind::Interrupted => RemoteNotice::Interrupted,
-            RemoteEventKind::Done => RemoteNotice::Done,
-            RemoteEventKind::Removed => RemoteNotice::Removed,
-        };
-        self.step(Event::Remote {
-            action: e.origin.action_id,
-            notice,
+        self.input(In::ElReply {
+            life: Life::from_raw(r.life),
+            id: r.id,
+            ok: r.status != ReplyStatus::Rejected,
+            message: r.message.as_str().to_string(),
         })
+    }
+
+    fn on_presence(&mut self, p: &ipc_types::Presence) -> anyhow::Result<()> {
+        let node = p.node.as_str().to_string();
+        match p.ready() {
+            Some(true) => self.input(In::Presence {
+                node,
+                life: Life::from_raw(p.life),
+            }),
+            Some(false) => self.input(In::Gone { node }),
+            None => {
+                eprintln!(
+                    "action-pool: presence of `{node}` with no such state ({}) dropped",
+                    p.state
+                );
+                Ok(())
+            }
+        }
     }
 
     // ---------------------------------------------------------------------------- outputs
 
-    fn carry_out(&mut self, outputs: Vec<Output>) -> anyhow::Result<()> {
-        for o in outputs {
+    fn carry_out(&mut self, outs: Vec<Out>) -> anyhow::Result<()> {
+        for o in outs {
             match o {
-                // Written once at the end of the wake-up, before any reply ([`Core::flush`]).
-                Output::Persist => self.persist_due = true,
-                Output::Reply {
-                    meta,
-                    result,
-                    duplicate,
-                } => match result {
-                    Ok(ids) => {
-                        let status = if duplicate {
-                            ReplyStatus::Duplicate
-                        } else {
-                            ReplyStatus::Ok
-                        };
-                        self.reply(&meta, status, &ids, "");
-                    }
-                    Err(message) => self.reply(&meta, ReplyStatus::Rejected, &[], &message),
-                },
-                Output::RequestCosts { request, targets } => {
-                    self.request_costs(request, &targets)?
-                }
-                Output::Reserve { action, target } => self.reserve(action, target)?,
-                Output::HaltReservation { .. } => self.halt()?,
-                Output::ElOps {
-                    action,
-                    task,
-                    phase,
-                    ops,
-                } => self.el_ops(action, task, phase, &ops)?,
-                Output::StopTaskEls { task } => {
-                    let header = ElCommandHeader {
-                        id: self.id(),
-                        kind: ElCommandKind::StopTask,
-                        pool: self.settings.resource,
-                        task_id: task,
-                        ..Default::default()
-                    };
-                    self.el_commands.send(header, &[])?;
-                }
-                Output::RunPlan {
-                    run,
-                    action,
-                    task,
-                    file,
-                    def,
-                    params,
-                    object,
-                    target,
-                } => {
-                    let xml = tasks::write::to_xml(&Document::Action(*def))
-                        .context("writing the aPlan for the executor")?;
-                    let mut header = RunHeader {
-                        run_id: run,
-                        task_id: task,
-                        action_id: action,
-                        object: object.unwrap_or(0),
-                        location: pose(target.location),
-                        action_file: text(&file),
-                        ..Default::default()
-                    };
-                    push_params(&mut header.params, &params);
-                    if self.exec_run.send(header, xml.as_bytes())? == 0 {
-                        // No executor runs: the aPlan cannot, and may once one is back.
-                        self.step(Event::PlanResult {
-                            run,
-                            outcome: PlanOutcome::Failed {
-                                recoverable: true,
-                                message: "no executor is running for this Resource".into(),
-                            },
-                            elapsed_s: 0.0,
-                        })?;
-                    }
-                }
-                Output::PausePlan { run } => self.control(run, ControlKind::Pause)?,
-                Output::ContinuePlan { run } => self.control(run, ControlKind::Continue)?,
-                Output::AbortPlan { run } => self.control(run, ControlKind::Abort)?,
-                Output::SendRemote {
-                    pool,
-                    file,
-                    origin,
-                    params,
-                    event_object,
-                } => {
-                    let mut cmd = PoolCommand {
-                        id: self.id(),
-                        sender: text(&format!("pool/{}", self.settings.resource.as_str())),
-                        kind: PoolCommandKind::AddRemoteAction,
-                        file: text(&file),
-                        event_object: event_object.unwrap_or(0),
-                        origin: origin_to_wire(&origin, self.settings.resource),
-                        ..Default::default()
-                    };
-                    push_params(&mut cmd.params, &params);
-                    self.send_to_pool(&pool, cmd)?;
-                }
-                Output::RemoveRemote { pool, origin } => {
-                    let cmd = PoolCommand {
-                        id: self.id(),
-                        sender: text(&format!("pool/{}", self.settings.resource.as_str())),
-                        kind: PoolCommandKind::RemoveRemoteAction,
-                        origin: origin_to_wire(&origin, self.settings.resource),
-                        ..Default::default()
-                    };
-                    self.send_to_pool(&pool, cmd)?;
-                }
-                Output::NotifyOrigin { origin, notice } => {
-                    let Some(origin_pool) = Resource::parse(&origin.pool) else {
-                        continue;
-                    };
-                    let e = RemoteEvent {
-                        stamp: self.stamp(),
-                        from: self.settings.resource,
-                        origin: RemoteOrigin {
-                            pool: origin_pool,
-                            task_id: origin.task,
-                            action_id: origin.action,
-                            mode: mode_to_wire(origin.mode),
-                        },
-                        remote_action_id: 0,
-                        kind: match notice {
-                            RemoteNotice::Started => RemoteEventKind::Started,
-                            RemoteNotice::Interrupted => RemoteEventKind::Interrupted,
-                            RemoteNotice::Done => RemoteEventKind::Done,
-                            RemoteNotice::Removed => RemoteEventKind::Removed,
-                        },
-                    };
-                    self.remote_out.send(e)?;
-                }
-                Output::TaskEnded { task, outcome } => {
-                    eprintln!(
-                        "action-pool {}: Task {task} ended: {outcome:?}",
-                        self.settings.resource.as_str()
-                    );
-                }
-                Output::Status => {
-                    self.status_due = true;
-                    self.listing_dirty = true;
-                }
+                Out::Send(w) => self.send(w)?,
+                Out::Status => self.listing_dirty = true,
+                Out::Log(m) => eprintln!("action-pool {}: {m}", self.settings.resource.as_str()),
             }
         }
         Ok(())
     }
 
-    fn reply(&mut self, meta: &CommandMeta, status: ReplyStatus, ids: &[u64], message: &str) {
-        let mut r = PoolReply {
-            id: meta.id,
-            sender: text(&meta.sender),
-            status,
-            message: Message::new(message),
+    fn send(&mut self, w: Wire) -> anyhow::Result<()> {
+        match w {
+            Wire::Costs { id, targets } => {
+                let body: Vec<CostTarget> = targets
+                    .iter()
+                    .map(|(action, t)| CostTarget {
+                        action_id: *action,
+                        target: pose(t.location),
+                        object: t.object.unwrap_or(0),
+                    })
+                    .collect();
+                let header = CostRequestHeader {
+                    life: self.life,
+                    id,
+                    from: Pose2::default(),
+                };
+                self.cost_requests.send(header, &body)?;
+            }
+            Wire::Reserve { id, target } => self.reserve(id, target)?,
+            Wire::Halt { id } => self.halt(id)?,
+            Wire::Run { run, request } => {
+                let xml = tasks::write::to_xml(&Document::Action((*request.def).clone()))
+                    .context("writing the aPlan for the executor")?;
+                let mut header = RunHeader {
+                    life: self.life,
+                    run_id: run,
+                    task_id: request.task,
+                    action_id: request.action,
+                    object: request.object.unwrap_or(0),
+                    location: pose(request.target.location),
+                    action_file: text(&request.file),
+                    ..Default::default()
+                };
+                push_params(&mut header.params, &request.params);
+                self.exec_run.send(header, xml.as_bytes())?;
+            }
+            Wire::Control { run, control } => {
+                self.exec_control.send(Control {
+                    life: self.life,
+                    run_id: run,
+                    kind: match control {
+                        LinkControl::Pause => ControlKind::Pause,
+                        LinkControl::Continue => ControlKind::Continue,
+                        LinkControl::Abort => ControlKind::Abort,
+                    },
+                })?;
+            }
+            Wire::El { id, command } => self.el(id, command)?,
+            Wire::ToPool {
+                id,
+                attempt,
+                message,
+            } => self.send_to_pool(id, attempt, message)?,
+        }
+        Ok(())
+    }
+
+    fn el(&mut self, id: u64, command: ElCommand) -> anyhow::Result<()> {
+        let mut header = ElCommandHeader {
+            life: self.life,
+            id,
+            pool: self.settings.resource,
             ..Default::default()
         };
-        for id in ids {
-            if r.task_ids.push(*id).is_err() {
-                break;
+        let body = match command {
+            ElCommand::Start {
+                task,
+                action,
+                el_id,
+                source,
+                object,
+            } => {
+                header.kind = ElCommandKind::Start;
+                header.task_id = task;
+                header.action_id = action;
+                header.el_id = el_id;
+                header.object = object.unwrap_or(0);
+                match source {
+                    ElSource::File(f) => {
+                        header.file = text(&f);
+                        Vec::new()
+                    }
+                    ElSource::Inline(def) => tasks::write::to_xml(&Document::El(def))
+                        .context("writing an inline EL")?
+                        .into_bytes(),
+                }
             }
-        }
-        self.new_replies.push(r);
-    }
-
-    /// Whether an answer the pool's next decision needs is due any moment: the Resource's costs,
-    /// or the executor's report that the pre-empted aPlan is undone. The bookkeeping of a
-    /// wake-up waits for it (at most [`BOOKKEEPING_DELAY`]), so it does not take the CPU the
-    /// answering process and the decision need; on two cores it would.
-    fn awaiting_answer(&self) -> bool {
-        !self.cost_requests_open.is_empty() || self.pool.running().is_some_and(|r| r.aborting())
-    }
-
-    /// The bookkeeping after a wake-up: the status if it changed, the state handed to the
-    /// writer if it changed, then the replies whose state is on disk.
-    fn flush(&mut self) -> anyhow::Result<()> {
-        if std::mem::take(&mut self.status_due) {
-            self.publish_status()?;
-        }
-        if std::mem::take(&mut self.persist_due) {
-            self.writer
-                .submit(action_pool::persist::to_xml(&self.pool))?;
-        }
-        // A reply acknowledges the newest state handed over, even one that did not change it
-        // (a duplicate's answer may rest on a state still being written).
-        let generation = self.writer.submitted();
-        self.held_replies
-            .extend(self.new_replies.drain(..).map(|r| (generation, r)));
-        self.release_replies()
-    }
-
-    /// Sends the replies whose state is on disk. A failed write is an error: the process ends,
-    /// the supervisor restarts it from the last state on disk, and those replies are never sent.
-    fn release_replies(&mut self) -> anyhow::Result<()> {
-        let durable = self.writer.durable()?;
-        while self
-            .held_replies
-            .front()
-            .is_some_and(|(g, _)| *g <= durable)
-        {
-            if let Some((_, r)) = self.held_replies.pop_front()
-                && let Err(e) = self.replies.send(r)
-            {
-                eprintln!("action-pool: reply not sent: {e}");
+            ElCommand::Stop {
+                task,
+                action,
+                el_id,
+            } => {
+                header.kind = ElCommandKind::Stop;
+                header.task_id = task;
+                header.action_id = action;
+                header.el_id = el_id;
+                Vec::new()
             }
-        }
-        Ok(())
-    }
-
-    fn request_costs(
-        &mut self,
-        request: u64,
-        targets: &[(ActionId, Target)],
-    ) -> anyhow::Result<()> {
-        let id = self.id();
-        let body: Vec<CostTarget> = targets
-            .iter()
-            .map(|(action, t)| CostTarget {
-                action_id: *action,
-                target: pose(t.location),
-                object: t.object.unwrap_or(0),
-            })
-            .collect();
-        self.cost_requests_open.insert(id, request);
-        let header = CostRequestHeader {
-            id,
-            from: Pose2::default(),
+            ElCommand::StopTask { task } => {
+                header.kind = ElCommandKind::StopTask;
+                header.task_id = task;
+                Vec::new()
+            }
+            ElCommand::Sync { wanted } => {
+                header.kind = ElCommandKind::Sync;
+                let mut els = Vec::with_capacity(wanted.len());
+                for w in wanted {
+                    let (file, inline) = match w.source {
+                        ElSource::File(f) => (f, None),
+                        ElSource::Inline(def) => (
+                            String::new(),
+                            Some(
+                                tasks::write::to_xml(&Document::El(def))
+                                    .context("writing an inline EL")?,
+                            ),
+                        ),
+                    };
+                    els.push(ipc_types::listing::WantedEl {
+                        task: w.task,
+                        action: w.action,
+                        el_id: w.el_id,
+                        file,
+                        inline,
+                        object: w.object.unwrap_or(0),
+                    });
+                }
+                ipc_types::codec::encode(&ipc_types::listing::WantedEls { els })
+            }
         };
-        if self.cost_requests.send(header, &body)? == 0 {
-            // Nothing estimates for this Resource: no Action that needs it can be chosen.
-            self.cost_requests_open.remove(&id);
-            let costs = targets
-                .iter()
-                .map(|(action, _)| Cost {
-                    action: *action,
-                    mean: 0.0,
-                    variance: 0.0,
-                    reachable: false,
-                })
-                .collect();
-            self.step(Event::Costs { request, costs })?;
+        self.el_commands.send(header, &body)?;
+        Ok(())
+    }
+
+    fn send_to_pool(&mut self, id: u64, attempt: u32, message: Outgoing) -> anyhow::Result<()> {
+        let mut cmd = PoolCommand {
+            life: self.life,
+            id,
+            attempt,
+            sender: text(&self.sender),
+            ..Default::default()
+        };
+        let pool = message.pool().to_string();
+        match message {
+            Outgoing::AddRemote {
+                file,
+                origin,
+                params,
+                event_object,
+                ..
+            } => {
+                cmd.kind = PoolCommandKind::AddRemoteAction;
+                cmd.file = text(&file);
+                cmd.event_object = event_object.unwrap_or(0);
+                cmd.origin = origin_to_wire(&origin, self.settings.resource);
+                push_params(&mut cmd.params, &params);
+            }
+            Outgoing::RemoveRemote { origin, .. } => {
+                cmd.kind = PoolCommandKind::RemoveRemoteAction;
+                cmd.origin = origin_to_wire(&origin, self.settings.resource);
+            }
+            Outgoing::Notice { origin, notice } => {
+                cmd.kind = PoolCommandKind::RemoteNotice;
+                cmd.origin = origin_to_wire(&origin, self.settings.resource);
+                cmd.notice = match notice {
+                    RemoteNotice::Started => NOTICE_STARTED,
+                    RemoteNotice::Interrupted => NOTICE_INTERRUPTED,
+                    RemoteNotice::Done => NOTICE_DONE,
+                    RemoteNotice::Removed => NOTICE_REMOVED,
+                };
+            }
+        }
+        let Some(resource) = Resource::parse(&pool) else {
+            eprintln!("action-pool: message for unknown pool `{pool}` dropped");
+            return Ok(());
+        };
+        if let Some(s) = self.other_pools.get(&resource) {
+            s.send(cmd)?;
         }
         Ok(())
     }
 
-    fn reserve(&mut self, action: ActionId, target: Target) -> anyhow::Result<()> {
-        let id = self.id();
-        self.reservation = Some((id, action));
-        let sent = match self.settings.resource {
+    fn reserve(&mut self, id: u64, target: Target) -> anyhow::Result<()> {
+        match self.settings.resource {
             Resource::Base => {
                 let sigma = target.sigma.unwrap_or([0.1, 0.1, -1.0]);
                 let cmd = BaseCommand {
+                    life: self.life,
                     id,
                     kind: BaseCommandKind::Goto,
                     target: pose(target.location),
@@ -649,14 +556,14 @@ impl Core {
                         },
                     },
                 };
-                self.base_commands
-                    .as_ref()
-                    .map(|s| s.send(cmd))
-                    .transpose()?
+                if let Some(s) = &self.base_commands {
+                    s.send(cmd)?;
+                }
             }
             Resource::Ptu => {
                 let l = target.location.unwrap_or([0.0, 0.0, 1.0]);
                 let cmd = PtuCommand {
+                    life: self.life,
                     id,
                     kind: if target.object.is_some() {
                         PtuCommandKind::PointObject
@@ -669,43 +576,20 @@ impl Core {
                     object: target.object.unwrap_or(0),
                     ..Default::default()
                 };
-                self.ptu_commands
-                    .as_ref()
-                    .map(|s| s.send(cmd))
-                    .transpose()?
+                if let Some(s) = &self.ptu_commands {
+                    s.send(cmd)?;
+                }
             }
-        };
-        if sent.unwrap_or(0) == 0 {
-            self.reservation = None;
-            self.step(Event::Reserved {
-                action,
-                ok: false,
-                message: format!("{}-control is not running", self.settings.resource.as_str()),
-            })?;
         }
         Ok(())
     }
 
-    /// Keeps base-control's deadman fed while this pool holds the base (reserving or running an
-    /// Action): should the pool die, the base stops on its own.
-    fn heartbeat(&mut self) -> anyhow::Result<()> {
-        let holding = self.reservation.is_some() || self.pool.running().is_some();
-        if let (true, Some(s)) = (holding, &self.base_commands) {
-            s.send(BaseCommand {
-                kind: BaseCommandKind::Heartbeat,
-                ..Default::default()
-            })?;
-        }
-        Ok(())
-    }
-
-    fn halt(&mut self) -> anyhow::Result<()> {
-        self.reservation = None;
-        let id = self.id();
+    fn halt(&mut self, id: u64) -> anyhow::Result<()> {
         match self.settings.resource {
             Resource::Base => {
                 if let Some(s) = &self.base_commands {
                     s.send(BaseCommand {
+                        life: self.life,
                         id,
                         kind: BaseCommandKind::Stop,
                         ..Default::default()
@@ -715,6 +599,7 @@ impl Core {
             Resource::Ptu => {
                 if let Some(s) = &self.ptu_commands {
                     s.send(PtuCommand {
+                        life: self.life,
                         id,
                         kind: PtuCommandKind::Stop,
                         ..Default::default()
@@ -725,100 +610,77 @@ impl Core {
         Ok(())
     }
 
-    fn el_ops(
-        &mut self,
-        action: ActionId,
-        task: u64,
-        phase: ElPhase,
-        ops: &[ElOp],
-    ) -> anyhow::Result<()> {
-        let mut waiting = Vec::new();
-        // An EL that names no object watches its Action's (e.g. the human a Track human Action follows).
-        let object = self
-            .pool
-            .action(action)
-            .and_then(|a| a.target.object.or(a.info.event_object))
-            .unwrap_or(0);
-        for op in ops {
-            let id = self.id();
-            let (header, body) = match op {
-                ElOp::Add(add) => {
-                    let (file, body) = match &add.source {
-                        ElSource::File(f) => (f.clone(), Vec::new()),
-                        ElSource::Inline(def) => (
-                            String::new(),
-                            tasks::write::to_xml(&Document::El(def.clone()))
-                                .context("writing an inline EL")?
-                                .into_bytes(),
-                        ),
-                    };
-                    (
-                        ElCommandHeader {
-                            id,
-                            kind: ElCommandKind::Start,
-                            pool: self.settings.resource,
-                            task_id: add.task_id.unwrap_or(task),
-                            action_id: add.action_id.unwrap_or(action),
-                            el_id: add.el_id.unwrap_or(0),
-                            object,
-                            file: text(&file),
-                        },
-                        body,
-                    )
-                }
-                ElOp::Remove(rm) => (
-                    ElCommandHeader {
-                        id,
-                        kind: ElCommandKind::Stop,
-                        pool: self.settings.resource,
-                        task_id: rm.task_id.unwrap_or(task),
-                        action_id: rm.action_id.unwrap_or(action),
-                        el_id: rm.el_id.unwrap_or(0),
-                        ..Default::default()
-                    },
-                    Vec::new(),
-                ),
-            };
-            if self.el_commands.send(header, &body)? > 0 {
-                waiting.push(id);
-            }
-        }
-        let blocking = phase != ElPhase::Reverse;
-        self.el_batches.push(ElBatch {
-            action,
-            waiting,
-            deadline: Instant::now() + self.settings.el_timeout,
-            blocking,
-        });
-        self.finish_el_batches(false)
-    }
-
-    fn control(&mut self, run: u64, kind: ControlKind) -> anyhow::Result<()> {
-        if self.exec_control.send(Control { run_id: run, kind })? == 0 && kind == ControlKind::Abort
-        {
-            // No executor to wind down: the run is over as far as anyone can tell.
-            self.step(Event::PlanResult {
-                run,
-                outcome: PlanOutcome::Aborted,
-                elapsed_s: 0.0,
+    /// Keeps base-control's deadman fed while this pool holds the base (reserving or running an
+    /// Action): should the pool die, the base stops on its own.
+    fn heartbeat(&mut self) -> anyhow::Result<()> {
+        if let (true, Some(s)) = (self.driver.holding(), &self.base_commands) {
+            s.send(BaseCommand {
+                life: self.life,
+                kind: BaseCommandKind::Heartbeat,
+                ..Default::default()
             })?;
         }
         Ok(())
     }
 
-    fn send_to_pool(&mut self, pool: &str, cmd: PoolCommand) -> anyhow::Result<()> {
-        let Some(resource) = Resource::parse(pool) else {
-            eprintln!("action-pool: remote Action for unknown pool `{pool}` dropped");
-            return Ok(());
-        };
-        if !self.other_pools.contains_key(pool) {
-            let sender = Sender::open(&self.node, &self.names.pool_command(resource))?;
-            self.other_pools.insert(pool.to_string(), sender);
+    fn tick(&mut self) -> anyhow::Result<()> {
+        let now = self.now();
+        let outs = self.driver.tick(now);
+        self.carry_out(outs)
+    }
+
+    /// The bookkeeping after a wake-up: the status if it changed, the state handed to the
+    /// writer if it changed, then the replies whose state is on disk.
+    fn flush(&mut self) -> anyhow::Result<()> {
+        let f = self.driver.flush();
+        if f.status {
+            self.publish_status()?;
         }
-        if let Some(s) = self.other_pools.get(pool) {
-            s.send(cmd)?;
+        let generation = match f.state {
+            Some(xml) => self.writer.submit(xml)?,
+            None => self.writer.submitted(),
+        };
+        self.driver.submitted(generation);
+        self.release_replies()
+    }
+
+    /// Sends the replies whose state is on disk. A failed write is an error: the process ends,
+    /// the supervisor restarts it from the last state on disk, and those replies are never sent.
+    fn release_replies(&mut self) -> anyhow::Result<()> {
+        let durable = self.writer.durable()?;
+        for r in self.driver.durable(durable) {
+            if let Err(e) = self.replies.send(self.wire_reply(&r)) {
+                eprintln!("action-pool: reply not sent: {e}");
+            }
         }
         Ok(())
+    }
+
+    fn wire_reply(&self, r: &Reply) -> PoolReply {
+        let mut w = PoolReply {
+            life: self.life,
+            id: r.meta.id,
+            sender: text(&r.meta.sender),
+            kind: r.kind,
+            attempt: r.attempt,
+            status: r.status,
+            message: Message::new(&r.message),
+            ..Default::default()
+        };
+        let ids: &[u64] = match r.kind {
+            // The Action it made, then the Task it is in.
+            PoolCommandKind::AddAction | PoolCommandKind::AddRemoteAction if !r.ids.is_empty() => {
+                w.action_id = r.ids[0];
+                &r.ids[1..]
+            }
+            _ => &r.ids,
+        };
+        for id in ids {
+            if w.task_ids.push(*id).is_err() {
+                break;
+            }
+        }
+        w
     }
 
     /// Publishes the full listing when it changed (at most every tick: it can be large).
@@ -827,11 +689,13 @@ impl Core {
             return Ok(());
         }
         self.listing_dirty = false;
-        let listing = self
-            .pool
-            .listing(self.now(), LISTED_EXPLANATIONS, LISTED_CANDIDATES);
+        let listing =
+            self.driver
+                .pool()
+                .listing(self.now(), LISTED_EXPLANATIONS, LISTED_CANDIDATES);
         let body = ipc_types::codec::encode(&listing);
         let header = PoolListingHeader {
+            life: self.life,
             stamp: self.stamp(),
             seq: self.status_seq,
             resource: self.settings.resource,
@@ -843,22 +707,24 @@ impl Core {
 
     fn publish_status(&mut self) -> anyhow::Result<()> {
         self.status_seq += 1;
-        let running = self.pool.running();
+        let pool = self.driver.pool();
+        let running = pool.running();
         let running_action = running.map_or(0, |r| r.action);
-        let running_def = running.and_then(|r| self.pool.action(r.action));
+        let running_def = running.and_then(|r| pool.action(r.action));
         let status = PoolStatus {
+            life: self.life,
             stamp: self.stamp(),
             seq: self.status_seq,
             resource: self.settings.resource,
-            state: if self.pool.is_robot_paused() {
+            state: if pool.is_robot_paused() {
                 PoolRunState::RobotPaused
-            } else if self.pool.is_paused() {
+            } else if pool.is_paused() {
                 PoolRunState::Paused
             } else {
                 PoolRunState::Running
             },
-            tasks: u32::try_from(self.pool.tasks().count()).unwrap_or(u32::MAX),
-            actions: u32::try_from(self.pool.actions().count()).unwrap_or(u32::MAX),
+            tasks: u32::try_from(pool.tasks().count()).unwrap_or(u32::MAX),
+            actions: u32::try_from(pool.actions().count()).unwrap_or(u32::MAX),
             running_task: running_def.map_or(0, |a| a.task),
             running_action,
             running_name: Name::new(running_def.map_or("", |a| a.def.name.as_str())),
@@ -869,9 +735,10 @@ impl Core {
                 Some(Stage::Plan | Stage::MutualHold) => ActionStage::Plan,
                 Some(Stage::ElFinal) => ActionStage::ElFinal,
             },
-            selections: self.pool.selections(),
+            stage_since: Stamp::from_secs_f64(running.map_or(0.0, |r| r.stage_since.max(0.0))),
+            selections: pool.selections(),
             last_selection_us: 0.0,
-            t_ave_s: self.pool.t_ave(),
+            t_ave_s: pool.t_ave(),
         };
         self.status.send(status)?;
         Ok(())
@@ -932,17 +799,28 @@ fn origin_from_wire(o: &RemoteOrigin) -> Origin {
     }
 }
 
+/// Drains a receiver into a vector (the samples are handled after the borrow ends).
+fn take<T: Clone + std::fmt::Debug + iceoryx2::prelude::ZeroCopySend>(
+    rx: &Receiver<T>,
+) -> anyhow::Result<Vec<T>> {
+    let mut v = Vec::new();
+    rx.drain(|x| v.push(x.clone()))?;
+    Ok(v)
+}
+
 /// Opens everything, resumes the saved state and waits in the WaitSet until told to stop.
 pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     ipc_types::shell::catch_stop_signals();
     let config = ipc_types::domain::config(&settings.domain, &settings.domain_root)?;
     let names = ServiceNames::new(&settings.robot)?;
     let r = settings.resource;
+    let node_name = format!("action-pool-{}", r.as_str());
     let node = NodeBuilder::new()
-        .name(&NodeName::new(&format!("action-pool-{}", r.as_str())).context("node name")?)
+        .name(&NodeName::new(&node_name).context("node name")?)
         .config(&config)
         .create::<Ipc>()
         .context("creating the iceoryx2 node")?;
+    let life = Life::random();
 
     std::fs::create_dir_all(&settings.state_dir)
         .with_context(|| format!("creating {}", settings.state_dir.display()))?;
@@ -963,11 +841,21 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         }
         None => ActionPool::new(settings.config.clone()),
     };
-    // §5.1.1: whatever was running is undone; it is selected again. Written before anything is
-    // sent, so this life's run ids are on disk as used (`RESTART_RUN_GAP`).
+    // §5.1.1: whatever was running is undone; it is selected again.
     pool.resume_after_restart();
-    pool.begin_life();
-    store.save(&pool).context("saving the pool state")?;
+    pool.begin_life(life);
+
+    let others: Vec<Resource> = Resource::ALL.into_iter().filter(|o| *o != r).collect();
+    let other_names: Vec<&str> = others.iter().map(|o| o.as_str()).collect();
+    let peers = PeerNames::of(r.as_str(), &other_names);
+    let mut watch_names = vec![
+        peers.hal.clone(),
+        peers.executor.clone(),
+        peers.event_listener.clone(),
+    ];
+    watch_names.extend(peers.pools.values().cloned());
+    let mut watch = ipc_types::shell::PeerWatch::new(&watch_names);
+    let links = Links::new(life, peers, settings.links);
 
     let inputs = Inputs {
         commands: Receiver::open(&node, &names.pool_command(r))?,
@@ -981,23 +869,25 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
             Resource::Base => None,
         },
         exec_results: Receiver::open(&node, &names.exec_result(r))?,
+        exec_status: Receiver::open(&node, &names.exec_status(r))?,
+        exec_progress: Receiver::open(&node, &names.exec_progress(r))?,
         el_replies: Receiver::open(&node, &names.el_reply())?,
-        remote: Receiver::open(&node, &names.remote_event())?,
+        other_replies: others
+            .iter()
+            .map(|o| Ok((*o, Receiver::open(&node, &names.pool_reply(*o))?)))
+            .collect::<anyhow::Result<_>>()?,
+        presence: Receiver::open(&node, &names.presence())?,
         persisted: crate::writer::listener(&node, &names.pool_persisted(r))?,
     };
     let writer = StateWriter::start(store, config.clone(), names.pool_persisted(r))?;
     let mut core = Core {
-        names: names.clone(),
-        pool,
+        driver: Driver::new(pool, links),
         writer,
         registry,
         loaded: Default::default(),
         clock: ipc_types::shell::RobotClock::open(&node, &names, settings.time_scale)?,
-        // Ids of this life's requests (costs, reservations, EL commands) start from the wall
-        // clock in nanoseconds, so a reply meant for a life before a restart never matches one.
-        next_id: std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(0)),
+        life: life.get(),
+        sender: format!("pool/{}", r.as_str()),
         replies: Sender::open(&node, &names.pool_reply(r))?,
         status: Sender::open(&node, &names.pool_status(r))?,
         listing: SliceSender::open(&node, &names.pool_listing(r), 64 * 1024)?,
@@ -1014,21 +904,17 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         exec_run: SliceSender::open(&node, &names.exec_run(r), 16 * 1024)?,
         exec_control: Sender::open(&node, &names.exec_control(r))?,
         el_commands: SliceSender::open(&node, &names.el_command(), 4096)?,
-        remote_out: Sender::open(&node, &names.remote_event())?,
-        other_pools: HashMap::new(),
-        reservation: None,
-        cost_requests_open: HashMap::new(),
-        el_batches: Vec::new(),
+        other_pools: others
+            .iter()
+            .map(|o| Ok((*o, Sender::open(&node, &names.pool_command(*o))?)))
+            .collect::<anyhow::Result<_>>()?,
         status_seq: 0,
-        persist_due: false,
-        status_due: false,
-        new_replies: Vec::new(),
-        held_replies: VecDeque::new(),
         settings,
-        node,
     };
-    core.step(Event::Tick)?;
-    core.status_due = true;
+    let presence = ipc_types::shell::Presence::open(&node, &names, &node_name, life.get())?;
+    let now = core.now();
+    let outs = core.driver.start(now);
+    core.carry_out(outs)?;
     core.flush()?;
     core.publish_listing()?;
 
@@ -1048,23 +934,41 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         .map(|s| waitset.attach_notification(s.listener()))
         .transpose()?;
     let g_results = waitset.attach_notification(inputs.exec_results.listener())?;
+    let g_exec_status = waitset.attach_notification(inputs.exec_status.listener())?;
+    let g_progress = waitset.attach_notification(inputs.exec_progress.listener())?;
     let g_el = waitset.attach_notification(inputs.el_replies.listener())?;
-    let g_remote = waitset.attach_notification(inputs.remote.listener())?;
-    let g_tick = waitset.attach_interval(Duration::from_millis(500))?;
+    let g_others = inputs
+        .other_replies
+        .iter()
+        .map(|(_, rx)| waitset.attach_notification(rx.listener()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let g_presence = waitset.attach_notification(inputs.presence.listener())?;
+    let g_tick = waitset.attach_interval(TICK)?;
     let g_persisted = waitset.attach_notification(&inputs.persisted)?;
+    presence.ready()?;
+    eprintln!("action-pool {}: ready (life {life})", r.as_str());
 
     let mut failure: Option<anyhow::Error> = None;
     // Bookkeeping waiting for an answer since then.
     let mut deferred: Option<Instant> = None;
     loop {
-        let timeout = deferred.map_or(IDLE_WAIT, |t| BOOKKEEPING_DELAY.saturating_sub(t.elapsed()));
+        let mut timeout = deferred.map_or(Duration::MAX, |t| {
+            BOOKKEEPING_DELAY.saturating_sub(t.elapsed())
+        });
+        if let Some(t) = core.driver.poll_timeout() {
+            timeout = timeout.min(core.clock.until(t));
+        }
+        let mut deadline_due = false;
         let result = waitset.wait_and_process_once_with_timeout(
             |id| {
                 let mut handle = || -> anyhow::Result<()> {
+                    if id.has_event_from(&g_presence) {
+                        for p in take(&inputs.presence)? {
+                            core.on_presence(&p)?;
+                        }
+                    }
                     if id.has_event_from(&g_commands) {
-                        let mut cmds = Vec::new();
-                        inputs.commands.drain(|c| cmds.push(c.clone()))?;
-                        for c in cmds {
+                        for c in take(&inputs.commands)? {
                             core.on_command(&c)?;
                         }
                     }
@@ -1079,9 +983,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
                         && id.has_event_from(g)
                         && let Some(rx) = &inputs.base_state
                     {
-                        let mut states = Vec::new();
-                        rx.drain(|s| states.push(*s))?;
-                        for s in states {
+                        for s in take(rx)? {
                             core.on_base_state(&s)?;
                         }
                     }
@@ -1089,31 +991,54 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
                         && id.has_event_from(g)
                         && let Some(rx) = &inputs.ptu_state
                     {
-                        let mut states = Vec::new();
-                        rx.drain(|s| states.push(*s))?;
-                        for s in states {
+                        for s in take(rx)? {
                             core.on_ptu_state(&s)?;
                         }
                     }
+                    if id.has_event_from(&g_exec_status) {
+                        for s in take(&inputs.exec_status)? {
+                            core.input(In::ExecStatus {
+                                life: Life::from_raw(s.life),
+                                run: s.run_id,
+                            })?;
+                        }
+                    }
+                    if id.has_event_from(&g_progress) {
+                        for p in take(&inputs.exec_progress)? {
+                            core.input(In::Progress {
+                                life: Life::from_raw(p.life),
+                                run: p.run_id,
+                            })?;
+                        }
+                    }
                     if id.has_event_from(&g_results) {
-                        let mut results = Vec::new();
-                        inputs.exec_results.drain(|r| results.push(r.clone()))?;
-                        for r in results {
+                        for r in take(&inputs.exec_results)? {
                             core.on_result(&r)?;
                         }
                     }
                     if id.has_event_from(&g_el) {
-                        let mut replies = Vec::new();
-                        inputs.el_replies.drain(|r| replies.push(*r))?;
-                        for r in replies {
-                            core.on_el_reply(&r)?;
+                        for r in take(&inputs.el_replies)? {
+                            // Every pool hears every reply of the event-listener.
+                            if r.pool == core.settings.resource {
+                                core.on_el_reply(&r)?;
+                            }
                         }
                     }
-                    if id.has_event_from(&g_remote) {
-                        let mut events = Vec::new();
-                        inputs.remote.drain(|e| events.push(*e))?;
-                        for e in events {
-                            core.on_remote(&e)?;
+                    for ((pool, rx), g) in inputs.other_replies.iter().zip(&g_others) {
+                        if !id.has_event_from(g) {
+                            continue;
+                        }
+                        for rep in take(rx)? {
+                            if rep.sender.as_str() != core.sender {
+                                continue;
+                            }
+                            core.input(In::PoolReply {
+                                pool: pool.as_str().to_string(),
+                                life: Life::from_raw(rep.life),
+                                id: rep.id,
+                                ok: rep.status != ReplyStatus::Rejected,
+                                message: rep.message.as_str().to_string(),
+                            })?;
                         }
                     }
                     if id.has_event_from(&g_persisted) {
@@ -1124,12 +1049,15 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
                     }
                     if id.has_event_from(&g_tick) {
                         core.heartbeat()?;
-                        core.finish_el_batches(true)?;
-                        core.step(Event::Tick)?;
+                        for node in watch.dead(&config)? {
+                            core.input(In::Gone { node })?;
+                        }
+                        core.tick()?;
                         core.publish_listing()?;
                         // Late readers (apctl, the monitor) get the latest status and listing.
                         core.status.refresh()?;
                         core.listing.refresh()?;
+                        presence.refresh();
                     }
                     Ok(())
                 };
@@ -1151,13 +1079,20 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
             Ok(_) => {}
             Err(e) => bail!("WaitSet: {e:?}"),
         }
+        if core.driver.poll_timeout().is_some_and(|t| core.now() >= t) {
+            deadline_due = true;
+        }
+        if deadline_due {
+            core.tick()?;
+        }
         let since = *deferred.get_or_insert_with(Instant::now);
-        if !core.awaiting_answer() || since.elapsed() >= BOOKKEEPING_DELAY {
+        if !core.driver.awaiting_answer() || since.elapsed() >= BOOKKEEPING_DELAY {
             core.flush()?;
             deferred = None;
         }
     }
     // Stopping: what was decided is written, then acknowledged.
+    let _ = presence.stopping();
     core.flush()?;
     core.writer.finish()?;
     core.release_replies()?;

@@ -476,7 +476,8 @@ fn s5_7_a_repeated_command_id_is_not_applied_twice() {
         })
     };
     // A sender retrying after a lost reply gets the same answer, and nothing is applied twice.
-    assert!(ids(&first, false).is_some_and(|v| v.len() == 1));
+    // The Action made, and the placeholder Task it is in.
+    assert!(ids(&first, false).is_some_and(|v| v.len() == 2));
     assert_eq!(ids(&out, true), ids(&first, false));
     assert_eq!(h.pool.actions().count(), 1);
 }
@@ -590,10 +591,7 @@ fn s5_6_1_removing_a_monitored_placeholder_removes_the_remote_action() {
     let origin = sent_origin(&h);
     h.cmd(Command::RemoveAction(origin.action))
         .expect("removed");
-    assert!(h.log.contains(&Output::RemoveRemote {
-        pool: "ptu".into(),
-        origin
-    }));
+    assert!(removed_remote(&h.log, "ptu", &origin));
 }
 
 #[test]
@@ -650,10 +648,7 @@ fn s5_6_1_removing_a_mutual_origin_removes_the_remote_action() {
     );
     let origin = sent_origin(&h);
     h.cmd(Command::RemoveTask(ids[0])).expect("removed");
-    assert!(h.log.contains(&Output::RemoveRemote {
-        pool: "ptu".into(),
-        origin
-    }));
+    assert!(removed_remote(&h.log, "ptu", &origin));
     assert_eq!(h.running(), None);
 }
 
@@ -674,26 +669,17 @@ fn s5_6_1_the_remote_pool_reports_start_interruption_and_end_to_the_origin() {
         event_object: None,
     })
     .expect("accepted");
-    assert!(h.log.contains(&Output::NotifyOrigin {
-        origin: origin.clone(),
-        notice: RemoteNotice::Started
-    }));
+    assert!(notified(&h.log, &origin, RemoteNotice::Started));
     // A more important Action pre-empts it: interrupted, treated like any other Action here.
     h.add_action(Action {
         priority: Some(5.0),
         ..action("Urgent")
     });
     h.finish_plan(PlanOutcome::Aborted, 0.1);
-    assert!(h.log.contains(&Output::NotifyOrigin {
-        origin: origin.clone(),
-        notice: RemoteNotice::Interrupted
-    }));
+    assert!(notified(&h.log, &origin, RemoteNotice::Interrupted));
     assert_eq!(h.complete(), "Urgent");
     assert_eq!(h.complete(), "Shoot");
-    assert!(h.log.contains(&Output::NotifyOrigin {
-        origin,
-        notice: RemoteNotice::Done
-    }));
+    assert!(notified(&h.log, &origin, RemoteNotice::Done));
 }
 
 #[test]
@@ -1104,4 +1090,18 @@ fn an_action_of_an_event_reserves_at_the_events_object() {
             .iter()
             .any(|o| matches!(o, Output::Reserve { target, .. } if target.object == Some(42)))
     );
+}
+
+/// Whether the pool sent `origin`'s pool `notice` about the remote Action that came from it.
+fn notified(log: &[Output], origin: &Origin, notice: RemoteNotice) -> bool {
+    log.iter().any(|o| {
+        matches!(o, Output::NotifyOrigin { origin: got, notice: n, .. } if got == origin && *n == notice)
+    })
+}
+
+/// Whether the pool told `pool` to remove the remote Action of `origin`.
+fn removed_remote(log: &[Output], pool: &str, origin: &Origin) -> bool {
+    log.iter().any(|o| {
+        matches!(o, Output::RemoveRemote { pool: p, origin: got, .. } if p == pool && got == origin)
+    })
 }

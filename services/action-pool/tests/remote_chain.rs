@@ -94,6 +94,7 @@ impl Net {
                         },
                     )),
                     Output::SendRemote {
+                        id,
                         pool,
                         file,
                         origin,
@@ -102,6 +103,7 @@ impl Net {
                     } => {
                         let action = self.library[&file].clone();
                         let meta = self.meta(&at);
+                        queue.push_back((at.clone(), Event::Delivered { id, result: Ok(()) }));
                         queue.push_back((
                             pool,
                             Event::Command(
@@ -116,15 +118,19 @@ impl Net {
                             ),
                         ));
                     }
-                    Output::NotifyOrigin { origin, notice } => queue.push_back((
-                        origin.pool.clone(),
-                        Event::Remote {
-                            action: origin.action,
-                            notice,
-                        },
-                    )),
-                    Output::RemoveRemote { pool, origin } => {
+                    Output::NotifyOrigin { id, origin, notice } => {
+                        queue.push_back((
+                            origin.pool.clone(),
+                            Event::Remote {
+                                action: origin.action,
+                                notice,
+                            },
+                        ));
+                        queue.push_back((at.clone(), Event::Delivered { id, result: Ok(()) }));
+                    }
+                    Output::RemoveRemote { id, pool, origin } => {
                         let meta = self.meta(&at);
+                        queue.push_back((at.clone(), Event::Delivered { id, result: Ok(()) }));
                         queue.push_back((
                             pool,
                             Event::Command(meta, Command::RemoveRemoteAction { origin }),

@@ -53,6 +53,7 @@ fn main() -> ExitCode {
 
 /// The simulator as the base's hardware: odometry, laser and clock in, velocity out.
 struct SimDriver {
+    life: u64,
     body: Receiver<BodyState>,
     laser: Receiver<LaserScan>,
     clock: Receiver<SimClock>,
@@ -90,6 +91,7 @@ impl BaseDriver for SimDriver {
     fn drive(&mut self, now: f64, v: Twist) -> anyhow::Result<()> {
         self.seq += 1;
         self.drive.send(DriveCommand {
+            life: self.life,
             stamp: Stamp::from_secs_f64(now),
             seq: self.seq,
             velocity: Twist2 {
@@ -143,6 +145,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     ctl.set_pose(world.start);
 
     let (node, names) = a.endpoint.open("base-control")?;
+    let life = conversation::Life::random();
     let commands: Receiver<BaseCommand> = Receiver::open(&node, &names.base_command())?;
     let cost_requests: SliceReceiver<CostRequestHeader, CostTarget> =
         SliceReceiver::open(&node, &names.cost_request(Resource::Base))?;
@@ -150,6 +153,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         SliceSender::open(&node, &names.cost_reply(Resource::Base), 1024)?;
     let state: Sender<BaseState> = Sender::open(&node, &names.base_state())?;
     let mut driver = SimDriver {
+        life: life.get(),
         body: Receiver::open(&node, &names.body())?,
         laser: Receiver::open(&node, &names.laser())?,
         clock: Receiver::open(&node, &names.clock())?,
@@ -168,8 +172,10 @@ fn run(a: Args) -> anyhow::Result<()> {
     let g_tick = waitset.attach_interval(Duration::from_secs_f64(wall_period))?;
     let g_commands = waitset.attach_notification(commands.listener())?;
     let g_costs = waitset.attach_notification(cost_requests.listener())?;
+    let presence = shell::Presence::open(&node, &names, "base-control", life.get())?;
+    presence.ready()?;
     eprintln!(
-        "base-control: {} drive, {} (period {period} s, ×{} real time)",
+        "base-control: {} drive, {} (period {period} s, ×{} real time, life {life})",
         a.model,
         if ctl.armed() { "armed" } else { "disarmed" },
         a.time_scale
@@ -243,6 +249,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 );
                 cost_replies.send(
                     CostReplyHeader {
+                        life: life.get(),
                         id: h.id,
                         stamp: Stamp::from_secs_f64(sensed.now.unwrap_or_default()),
                     },
@@ -275,6 +282,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 }
                 let p = ctl.pose();
                 state.send(BaseState {
+                    life: life.get(),
                     stamp,
                     pose: PoseWithCovariance {
                         pose: Pose2 {
@@ -304,11 +312,13 @@ fn run(a: Args) -> anyhow::Result<()> {
                     message: goal_message,
                 })?;
                 last_published = (w, mode, goal_status, goal_id);
+                presence.refresh();
             }
         }
         Ok(())
     })?;
     // Leave the base standing still.
+    let _ = presence.stopping();
     driver.drive(0.0, Twist::default())?;
     eprintln!("base-control: stopped");
     Ok(())

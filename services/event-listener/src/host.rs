@@ -8,6 +8,12 @@
 //! period); its frequency is how often it looks when nothing changes, which matters to the kinds
 //! that depend on time passing ("human stopped" for a threshold of seconds, timers, the random
 //! test EL, which look only at their frequency).
+//!
+//! An EL a pool starts is a *root*; ELs that its responses start (`addEL`) belong to its lineage.
+//! A pool that cannot be sure what runs (its own restart, the event-listener's) sends the whole
+//! set of roots it wants ([`Event::Sync`]): lineages of other roots stop, wanted roots with no
+//! lineage left start — so a restarted event-listener is rebuilt in one round trip, and a
+//! restarted pool disturbs nothing that runs as it should (ARCHITECTURE.md, "Conversations").
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -101,6 +107,15 @@ pub struct PoolOrder {
     pub event_object: Option<u64>,
 }
 
+/// One EL a pool wants running, for [`Event::Sync`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Wanted {
+    pub key: ElKey,
+    pub def: ElDef,
+    pub object: Option<u64>,
+    pub file: String,
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub enum Event {
     Start {
@@ -110,6 +125,14 @@ pub enum Event {
         /// The object of the Action that starts it, used when the EL names none.
         object: Option<u64>,
         file: String,
+        /// The root of its lineage when another EL's response starts it; `None` when a pool
+        /// does (it is a root).
+        root: Option<ElKey>,
+    },
+    /// Every EL pool `pool` wants running (the roots): the pool's instances are made equal to it.
+    Sync {
+        pool: Resource,
+        wanted: Vec<Wanted>,
     },
     Stop(ElKey),
     /// Stop every EL of Task `task` of `pool`.
@@ -130,12 +153,14 @@ pub enum Output {
         object: Option<u64>,
     },
     Order(PoolOrder),
-    /// An EL that another's response adds: the shell loads the file and starts it.
+    /// An EL that another's response adds: the shell loads the file and starts it (in the
+    /// lineage of `root`).
     StartFromFile {
         key: ElKey,
         pool: String,
         file: String,
         object: Option<u64>,
+        root: ElKey,
     },
     Error {
         key: ElKey,
@@ -160,6 +185,8 @@ struct Memory {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Instance {
     pub key: ElKey,
+    /// The EL a pool started that this one descends from (itself, for such an EL).
+    pub root: ElKey,
     pub pool: String,
     pub def: ElDef,
     pub file: String,
@@ -188,6 +215,9 @@ impl Instance {
 #[derive(Debug, Clone, Default)]
 pub struct ElHost {
     instances: BTreeMap<ElKey, Instance>,
+    /// Roots whose lineage ended by the ELs' own responses (no instance left): a sync does not
+    /// start them again; a pool's start of that key does.
+    retired: BTreeSet<ElKey>,
     /// The latest world-model snapshot; none until the first arrives.
     world: Option<World>,
     seed: u64,
@@ -229,35 +259,59 @@ impl ElHost {
                 def,
                 object,
                 file,
+                root,
             } => {
-                let rng =
-                    self.seed ^ key.task.rotate_left(17) ^ key.el_id.rotate_left(41) ^ 0x9E37_79B9;
-                self.instances.insert(
-                    key,
-                    Instance {
-                        key,
-                        pool,
-                        def: *def,
-                        file,
-                        object,
-                        started: now,
-                        fired: 0,
-                        last_eval: None,
-                        memory: Memory {
-                            rng,
-                            ..Memory::default()
-                        },
-                    },
-                );
+                if root.is_none() {
+                    self.retired.remove(&key);
+                }
+                // A repeat of a start (a pool that had no answer sends it again) changes nothing:
+                // the instance keeps what it remembers, so it does not fire a second time.
+                if let Some(i) = self.instances.get(&key)
+                    && i.def == *def
+                    && i.object == object
+                {
+                    return out;
+                }
+                self.insert(key, root.unwrap_or(key), pool, *def, object, file, now);
                 out.push(Output::Started(key));
                 self.evaluate(now, false, &mut out);
             }
+            Event::Sync { pool, wanted } => {
+                let roots: BTreeSet<ElKey> = wanted.iter().map(|w| w.key).collect();
+                let unwanted: Vec<ElKey> = self
+                    .instances
+                    .values()
+                    .filter(|i| i.key.pool == pool && !roots.contains(&i.root))
+                    .map(|i| i.key)
+                    .collect();
+                for k in unwanted {
+                    self.instances.remove(&k);
+                    out.push(Output::Stopped(k));
+                }
+                self.retired.retain(|k| k.pool != pool || roots.contains(k));
+                let mut started = false;
+                for w in wanted {
+                    let living = self.instances.values().any(|i| i.root == w.key);
+                    if living || self.retired.contains(&w.key) {
+                        continue;
+                    }
+                    let pool_name = pool.as_str().to_string();
+                    self.insert(w.key, w.key, pool_name, w.def, w.object, w.file, now);
+                    out.push(Output::Started(w.key));
+                    started = true;
+                }
+                if started {
+                    self.evaluate(now, false, &mut out);
+                }
+            }
             Event::Stop(key) => {
+                self.retired.remove(&key);
                 if self.instances.remove(&key).is_some() {
                     out.push(Output::Stopped(key));
                 }
             }
             Event::StopTask { pool, task } => {
+                self.retired.retain(|k| !(k.pool == pool && k.task == task));
                 let keys: Vec<ElKey> = self
                     .instances
                     .keys()
@@ -276,6 +330,38 @@ impl ElHost {
             Event::Tick => self.evaluate(now, false, &mut out),
         }
         out
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn insert(
+        &mut self,
+        key: ElKey,
+        root: ElKey,
+        pool: String,
+        def: ElDef,
+        object: Option<u64>,
+        file: String,
+        now: f64,
+    ) {
+        let rng = self.seed ^ key.task.rotate_left(17) ^ key.el_id.rotate_left(41) ^ 0x9E37_79B9;
+        self.instances.insert(
+            key,
+            Instance {
+                key,
+                root,
+                pool,
+                def,
+                file,
+                object,
+                started: now,
+                fired: 0,
+                last_eval: None,
+                memory: Memory {
+                    rng,
+                    ..Memory::default()
+                },
+            },
+        );
     }
 
     /// Evaluates the instances that are due, and with `world_changed` every one that watches the
@@ -338,9 +424,22 @@ impl ElHost {
                 }
             })
             .collect();
+        // A lineage whose last instance an EL's own response stopped, with no successor being
+        // started, is over: its root is retired.
+        let continuing: BTreeSet<ElKey> = out
+            .iter()
+            .filter_map(|o| match o {
+                Output::StartFromFile { root, .. } => Some(*root),
+                _ => None,
+            })
+            .collect();
         for k in removals {
-            if self.instances.remove(&k).is_some() {
+            if let Some(gone) = self.instances.remove(&k) {
                 out.push(Output::Stopped(k));
+                let root = gone.root;
+                if !continuing.contains(&root) && !self.instances.values().any(|i| i.root == root) {
+                    self.retired.insert(root);
+                }
             }
         }
     }
@@ -505,6 +604,7 @@ fn respond(inst: &Instance, object: Option<u64>, out: &mut Vec<Output>) {
                         pool,
                         file: file.clone(),
                         object: object.or(inst.object),
+                        root: inst.root,
                     });
                 }
             }

@@ -1,22 +1,26 @@
 //! `event-listener`: hosts the EL instances of one robot (thesis §5.3) as its own process. Pools
 //! start and stop ELs (ELstart / ELfinal); the world model's snapshots drive them; their responses
-//! go to any pool as ordinary pool commands.
+//! go to any pool as ordinary pool commands, each sent again until that pool has answered it
+//! (ARCHITECTURE.md, "Conversations": ids unique across lives, a deadline on every request). A
+//! pool that cannot be sure what runs sends the whole set it wants (`Sync`); a restarted
+//! event-listener is rebuilt that way.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, VecDeque};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
 use anyhow::{Context, bail};
 use clap::Parser;
-use event_listener::host::{ElHost, ElKey, Event, Obj, Output, PoolOrder, World};
+use conversation::{Due, Life, Peer, Pending, RequestIds, Retry, Seen};
+use event_listener::host::{ElHost, ElKey, Event, Obj, Output, PoolOrder, Wanted, World};
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 use ipc_types::channel::SliceSender;
-use ipc_types::channel::{Ipc, Sender, SliceReceiver};
+use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver};
 use ipc_types::el::{ElCommandHeader, ElCommandKind, ElEvent, ElEventKind, ElReply};
-use ipc_types::listing::{ElListing, ElRow};
-use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolListingHeader};
+use ipc_types::listing::{ElListing, ElRow, WantedEls};
+use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolListingHeader, PoolReply};
 use ipc_types::services::ServiceNames;
 use ipc_types::shell::RobotClock;
 use ipc_types::world::{ROBOT, WmObject, WmSnapshotHeader};
@@ -59,19 +63,32 @@ struct Shell {
     library: Library,
     registry: Registry,
     loaded: std::cell::RefCell<tasks::load::LoadCache>,
+    life: u64,
     replies: Sender<ElReply>,
     events: Sender<ElEvent>,
     pools: HashMap<Resource, Sender<PoolCommand>>,
     kinds: HashMap<ElKey, String>,
     /// Robot time of the latest step [s], for the stamps of events.
     now: f64,
-    next_id: u64,
+    ids: RequestIds,
+    /// Pool commands (the ELs' responses) not answered yet, sent again until they are.
+    outbox: Pending<u64, (Resource, PoolCommand)>,
+    /// The pools' lives, to send what they have not answered again at once to a new one.
+    pool_lives: HashMap<Resource, Peer>,
+    /// The latest EL commands answered: a repeat (a pool that had no answer) gets the same
+    /// answer, and is not carried out twice.
+    answered: VecDeque<(u64, ReplyStatus, String)>,
     listing: SliceSender<PoolListingHeader>,
     listing_dirty: bool,
 }
 
 /// Late readers of the listing get its latest at least this often.
 const REFRESH: Duration = Duration::from_secs(1);
+/// Pool commands are sent again until answered [robot s]: after 2 s, doubling to 16 s, given up
+/// after two minutes (the pool is gone for good, or refuses to answer).
+const ORDER_RETRY: Retry = Retry::backoff(2.0, 16.0).giving_up(120.0);
+/// EL commands whose answers are kept for repeats.
+const ANSWERS_KEPT: usize = 256;
 
 impl Shell {
     /// Publishes every instance with its owners, when something changed.
@@ -130,8 +147,31 @@ impl Shell {
         }
     }
 
-    fn reply(&self, id: u64, status: ReplyStatus, message: &str) -> anyhow::Result<()> {
+    /// Answers command `id` of `pool`, and keeps the answer for a repeat.
+    fn reply(
+        &mut self,
+        pool: Resource,
+        id: u64,
+        status: ReplyStatus,
+        message: &str,
+    ) -> anyhow::Result<()> {
+        if self.answered.len() == ANSWERS_KEPT {
+            self.answered.pop_front();
+        }
+        self.answered.push_back((id, status, message.to_string()));
+        self.send_reply(pool, id, status, message)
+    }
+
+    fn send_reply(
+        &self,
+        pool: Resource,
+        id: u64,
+        status: ReplyStatus,
+        message: &str,
+    ) -> anyhow::Result<()> {
         self.replies.send(ElReply {
+            life: self.life,
+            pool,
             id,
             status,
             message: Message::new(message),
@@ -148,6 +188,7 @@ impl Shell {
     ) -> anyhow::Result<()> {
         let pool = key.pool;
         self.events.send(ElEvent {
+            life: self.life,
             stamp: self.stamp(),
             pool,
             task_id: key.task,
@@ -169,7 +210,6 @@ impl Shell {
             );
             return Ok(());
         };
-        self.next_id += 1;
         let kind = match o.command {
             ResponseCommand::AddAction => PoolCommandKind::AddAction,
             ResponseCommand::RemoveAction => PoolCommandKind::RemoveAction,
@@ -181,9 +221,11 @@ impl Shell {
         };
         // A Task id means something only in the pool that holds the Task.
         let same_pool = from == Some(pool);
+        let id = self.ids.next_id();
         let cmd = PoolCommand {
-            id: self.next_id,
-            sender: Name::new("event-listener"),
+            life: self.life,
+            id,
+            sender: Name::new(SENDER),
             kind,
             file: o.file.as_deref().unwrap_or("").into(),
             task_id: if same_pool { o.task } else { 0 },
@@ -193,7 +235,95 @@ impl Shell {
             ..Default::default()
         };
         if let Some(s) = self.pools.get(&pool) {
-            s.send(cmd)?;
+            s.send(cmd.clone())?;
+        }
+        self.outbox.sent(id, (pool, cmd), self.now, ORDER_RETRY);
+        Ok(())
+    }
+
+    /// A pool answered one of the ELs' commands.
+    fn on_pool_reply(&mut self, r: &PoolReply) {
+        if r.sender.as_str() != SENDER {
+            return;
+        }
+        match self.outbox.answered(r.id) {
+            Some((pool, _)) if r.status == ReplyStatus::Rejected => eprintln!(
+                "event-listener: the {} pool refused command {}: {}",
+                pool.as_str(),
+                r.id,
+                r.message
+            ),
+            Some(_) => {}
+            None => {}
+        }
+    }
+
+    /// Sends again what a pool has not answered: every pending command of `pool` now (it has a
+    /// new life), or those past their deadlines.
+    fn resend(&mut self, pool: Option<Resource>) -> anyhow::Result<()> {
+        let mut again: Vec<(u64, u32)> = Vec::new();
+        match pool {
+            Some(p) => {
+                let keys: Vec<u64> = self
+                    .outbox
+                    .iter()
+                    .filter(|(_, (r, _))| *r == p)
+                    .map(|(k, _)| k)
+                    .collect();
+                for k in keys {
+                    let attempt = self.outbox.attempts(k).unwrap_or(1);
+                    if let Some(v) = self.outbox.remove(k) {
+                        self.outbox.sent(k, v, self.now, ORDER_RETRY);
+                    }
+                    again.push((k, attempt));
+                }
+            }
+            None => {
+                for due in self.outbox.due(self.now) {
+                    match due {
+                        Due::Resend { key, attempt } => again.push((key, attempt)),
+                        Due::GaveUp {
+                            key,
+                            value: (pool, _),
+                            waited,
+                        } => eprintln!(
+                            "event-listener: the {} pool did not answer command {key} in {waited:.0} s; given up",
+                            pool.as_str()
+                        ),
+                    }
+                }
+            }
+        }
+        for (key, attempt) in again {
+            if let Some((pool, cmd)) = self.outbox.get(key) {
+                let mut cmd = cmd.clone();
+                cmd.attempt = attempt;
+                if let Some(s) = self.pools.get(pool) {
+                    s.send(cmd)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// A presence announcement: a pool's new life is sent what it has not answered.
+    fn on_presence(&mut self, p: &ipc_types::Presence) -> anyhow::Result<()> {
+        let Some(pool) = Resource::ALL
+            .into_iter()
+            .find(|r| p.node.as_str() == format!("action-pool-{}", r.as_str()))
+        else {
+            return Ok(());
+        };
+        if p.ready() != Some(true) {
+            return Ok(());
+        }
+        let seen = self
+            .pool_lives
+            .entry(pool)
+            .or_default()
+            .observe(Life::from_raw(p.life));
+        if seen == (Seen::New { restarted: true }) {
+            self.resend(Some(pool))?;
         }
         Ok(())
     }
@@ -236,6 +366,7 @@ impl Shell {
                         pool,
                         file,
                         object,
+                        root,
                     } => match self.load_el(&file, &[]) {
                         Ok(def) => {
                             self.kinds.insert(key, def.kind.clone());
@@ -246,6 +377,7 @@ impl Shell {
                                     def: Box::new(def),
                                     object,
                                     file,
+                                    root: Some(root),
                                 },
                                 now,
                             ));
@@ -272,11 +404,17 @@ impl Shell {
             action: h.action_id,
             el_id: h.el_id,
         };
+        // A repeat: the same answer, nothing carried out again.
+        if let Some((_, status, message)) =
+            self.answered.iter().find(|(id, _, _)| *id == h.id).cloned()
+        {
+            return self.send_reply(h.pool, h.id, status, &message);
+        }
         let outputs = match h.kind {
             ElCommandKind::Start => match self.load_el(h.file.as_str(), body) {
                 Ok(def) => {
                     self.kinds.insert(key, def.kind.clone());
-                    self.reply(h.id, ReplyStatus::Ok, "")?;
+                    self.reply(h.pool, h.id, ReplyStatus::Ok, "")?;
                     host.step(
                         Event::Start {
                             key,
@@ -284,21 +422,22 @@ impl Shell {
                             def: Box::new(def),
                             object: (h.object != 0).then_some(h.object),
                             file: h.file.as_str().to_string(),
+                            root: None,
                         },
                         now,
                     )
                 }
                 Err(message) => {
-                    self.reply(h.id, ReplyStatus::Rejected, &message)?;
+                    self.reply(h.pool, h.id, ReplyStatus::Rejected, &message)?;
                     return Ok(());
                 }
             },
             ElCommandKind::Stop => {
-                self.reply(h.id, ReplyStatus::Ok, "")?;
+                self.reply(h.pool, h.id, ReplyStatus::Ok, "")?;
                 host.step(Event::Stop(key), now)
             }
             ElCommandKind::StopTask => {
-                self.reply(h.id, ReplyStatus::Ok, "")?;
+                self.reply(h.pool, h.id, ReplyStatus::Ok, "")?;
                 host.step(
                     Event::StopTask {
                         pool: h.pool,
@@ -307,10 +446,64 @@ impl Shell {
                     now,
                 )
             }
+            ElCommandKind::Sync => {
+                let wanted = match self.wanted(h.pool, body) {
+                    Ok(w) => w,
+                    Err(message) => {
+                        self.reply(h.pool, h.id, ReplyStatus::Rejected, &message)?;
+                        return Ok(());
+                    }
+                };
+                for w in &wanted {
+                    self.kinds.insert(w.key, w.def.kind.clone());
+                }
+                self.reply(h.pool, h.id, ReplyStatus::Ok, "")?;
+                host.step(
+                    Event::Sync {
+                        pool: h.pool,
+                        wanted,
+                    },
+                    now,
+                )
+            }
         };
         self.carry_out(host, outputs, now)
     }
 }
+
+impl Shell {
+    /// The ELs a `Sync` names, each loaded as a start would load it. One that cannot be loaded
+    /// (its file changed and is wrong now) is left out and reported as the EL's error.
+    fn wanted(&self, pool: Resource, body: &[u8]) -> Result<Vec<Wanted>, String> {
+        let list: WantedEls = ipc_types::codec::decode(body)
+            .map_err(|e| format!("the set of wanted ELs does not decode: {e}"))?;
+        let mut out = Vec::with_capacity(list.els.len());
+        for w in list.els {
+            let key = ElKey {
+                pool,
+                task: w.task,
+                action: w.action,
+                el_id: w.el_id,
+            };
+            let inline = w.inline.unwrap_or_default();
+            match self.load_el(&w.file, inline.as_bytes()) {
+                Ok(def) => out.push(Wanted {
+                    key,
+                    def,
+                    object: (w.object != 0).then_some(w.object),
+                    file: w.file,
+                }),
+                Err(message) => {
+                    let _ = self.event(key, ElEventKind::Error, None, &message);
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Who the ELs' pool commands come from.
+const SENDER: &str = "event-listener";
 
 /// The world model's snapshot as ELs see it.
 fn world(objects: &[WmObject]) -> World {
@@ -343,15 +536,22 @@ fn run(a: Args) -> anyhow::Result<()> {
         .config(&config)
         .create::<Ipc>()
         .context("creating the iceoryx2 node")?;
+    let life = Life::random();
     let commands: SliceReceiver<ElCommandHeader> = SliceReceiver::open(&node, &names.el_command())?;
     let snapshots: SliceReceiver<WmSnapshotHeader, WmObject> =
         SliceReceiver::open(&node, &names.wm_snapshot())?;
+    let pool_replies: Vec<Receiver<PoolReply>> = Resource::ALL
+        .iter()
+        .map(|r| Receiver::open(&node, &names.pool_reply(*r)))
+        .collect::<Result<_, _>>()?;
+    let presences: Receiver<ipc_types::Presence> = Receiver::open(&node, &names.presence())?;
     let mut registry = Registry::new();
     event_listener::register_el_kinds(&mut registry);
     let mut shell = Shell {
         library: Library::new(a.library.iter().cloned()),
         registry,
         loaded: Default::default(),
+        life: life.get(),
         replies: Sender::open(&node, &names.el_reply())?,
         events: Sender::open(&node, &names.el_event())?,
         pools: Resource::ALL
@@ -360,23 +560,38 @@ fn run(a: Args) -> anyhow::Result<()> {
             .collect::<anyhow::Result<_>>()?,
         kinds: HashMap::new(),
         now: 0.0,
-        next_id: 0,
+        ids: RequestIds::new(life),
+        outbox: Pending::new(),
+        pool_lives: HashMap::new(),
+        answered: VecDeque::new(),
         listing: SliceSender::open(&node, &names.el_listing(), 4096)?,
         listing_dirty: true,
     };
     let mut host = ElHost::new(a.seed);
     let clock = RobotClock::open(&node, &names, a.time_scale)?;
+    let presence = ipc_types::shell::Presence::open(&node, &names, "event-listener", life.get())?;
 
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let g_commands = waitset.attach_notification(commands.listener())?;
     let g_world = waitset.attach_notification(snapshots.listener())?;
-    eprintln!("event-listener: ready");
+    let g_replies = pool_replies
+        .iter()
+        .map(|r| waitset.attach_notification(r.listener()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let g_presence = waitset.attach_notification(presences.listener())?;
+    presence.ready()?;
+    eprintln!("event-listener: ready (life {life})");
     loop {
-        let timeout = host
+        let mut timeout = host
             .next_due()
             .map_or(REFRESH, |t| clock.until(t).min(REFRESH));
+        if let Some(t) = shell.outbox.poll_timeout() {
+            timeout = timeout.min(clock.until(t));
+        }
         let mut cmds: Vec<(ElCommandHeader, Vec<u8>)> = Vec::new();
         let mut latest: Option<Vec<WmObject>> = None;
+        let mut replies: Vec<PoolReply> = Vec::new();
+        let mut announced: Vec<ipc_types::Presence> = Vec::new();
         let result = waitset.wait_and_process_once_with_timeout(
             |id| {
                 if id.has_event_from(&g_commands)
@@ -386,6 +601,18 @@ fn run(a: Args) -> anyhow::Result<()> {
                 }
                 if id.has_event_from(&g_world)
                     && let Err(e) = snapshots.drain(|_, objects| latest = Some(objects.to_vec()))
+                {
+                    eprintln!("event-listener: {e}");
+                }
+                for (rx, g) in pool_replies.iter().zip(&g_replies) {
+                    if id.has_event_from(g)
+                        && let Err(e) = rx.drain(|r| replies.push(r.clone()))
+                    {
+                        eprintln!("event-listener: {e}");
+                    }
+                }
+                if id.has_event_from(&g_presence)
+                    && let Err(e) = presences.drain(|p| announced.push(*p))
                 {
                     eprintln!("event-listener: {e}");
                 }
@@ -400,6 +627,12 @@ fn run(a: Args) -> anyhow::Result<()> {
         }
         let t = clock.now();
         shell.now = t;
+        for r in &replies {
+            shell.on_pool_reply(r);
+        }
+        for p in &announced {
+            shell.on_presence(p)?;
+        }
         for (h, body) in cmds {
             shell.on_command(&mut host, &h, &body, t)?;
         }
@@ -408,8 +641,11 @@ fn run(a: Args) -> anyhow::Result<()> {
             None => host.step(Event::Tick, t),
         };
         shell.carry_out(&mut host, outputs, t)?;
+        shell.resend(None)?;
         shell.publish_listing(&host)?;
+        presence.refresh();
     }
+    let _ = presence.stopping();
     eprintln!("event-listener: stopped");
     Ok(())
 }

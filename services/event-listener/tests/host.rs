@@ -61,6 +61,7 @@ fn start(host: &mut ElHost, def: ElDef, object: Option<u64>) {
             def: Box::new(def),
             object,
             file: "E.xml".into(),
+            root: None,
         },
         0.0,
     );
@@ -304,6 +305,7 @@ fn responses_add_and_remove_els_of_the_same_task() {
         pool: "ptu".into(),
         file: "GreetTooFar.xml".into(),
         object: Some(9),
+        root: KEY,
     }));
     assert!(out.contains(&Output::Stopped(KEY)), "it removed itself");
     assert_eq!(host.instances().count(), 0);
@@ -324,6 +326,7 @@ fn removing_a_task_stops_every_el_its_actions_started_and_no_other_pools() {
         def: Box::new(el("timer", 1.0, vec![])),
         object: None,
         file: String::new(),
+        root: None,
     };
     host.step(other(Resource::Ptu, 2), 0.0);
     // Task 3 of the base pool is another Task: ids are each pool's own.
@@ -411,4 +414,218 @@ fn state_violated_protects_a_causal_link() {
     assert!(orders(&host.step(Event::World(world(vec![there.clone()])), 1.0)).is_empty());
     let out = host.step(Event::World(world(vec![])), 2.0);
     assert_eq!(orders(&out)[0].file.as_deref(), Some("Redo.xml"));
+}
+
+// ------------------------------------------------------------- resynchronisation (ARCHITECTURE.md)
+
+fn key(el_id: u64) -> ElKey {
+    ElKey { el_id, ..KEY }
+}
+
+fn wanted(el_id: u64, def: ElDef) -> Wanted {
+    Wanted {
+        key: key(el_id),
+        def,
+        object: None,
+        file: format!("E{el_id}.xml"),
+    }
+}
+
+fn started(out: &[Output]) -> Vec<u64> {
+    out.iter()
+        .filter_map(|o| match o {
+            Output::Started(k) => Some(k.el_id),
+            _ => None,
+        })
+        .collect()
+}
+
+fn stopped(out: &[Output]) -> Vec<u64> {
+    out.iter()
+        .filter_map(|o| match o {
+            Output::Stopped(k) => Some(k.el_id),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn a_new_host_is_rebuilt_by_a_sync_and_a_pools_unwanted_els_stop() {
+    let mut host = ElHost::new(1);
+    // Another pool's EL, and one of this pool the pool no longer wants (its stop was lost).
+    let other = ElKey {
+        pool: Resource::Base,
+        ..key(5)
+    };
+    for (k, file) in [(other, "O.xml"), (key(9), "E9.xml")] {
+        host.step(
+            Event::Start {
+                key: k,
+                pool: k.pool.as_str().into(),
+                def: Box::new(el("timer", 5.0, vec![])),
+                object: None,
+                file: file.into(),
+                root: None,
+            },
+            0.0,
+        );
+    }
+    let out = host.step(
+        Event::Sync {
+            pool: Resource::Ptu,
+            wanted: vec![
+                wanted(1, el("timer", 5.0, vec![])),
+                wanted(2, el("timer", 5.0, vec![])),
+            ],
+        },
+        1.0,
+    );
+    assert_eq!(started(&out), [1, 2]);
+    assert_eq!(stopped(&out), [9]);
+    let mut keys: Vec<ElKey> = host.instances().map(|i| i.key).collect();
+    keys.sort();
+    assert_eq!(
+        keys,
+        [other, key(1), key(2)],
+        "the other pool's EL untouched"
+    );
+    // The same sync again (a repeat, or a restarted pool's) changes nothing.
+    let out = host.step(
+        Event::Sync {
+            pool: Resource::Ptu,
+            wanted: vec![
+                wanted(1, el("timer", 5.0, vec![])),
+                wanted(2, el("timer", 5.0, vec![])),
+            ],
+        },
+        2.0,
+    );
+    assert!(
+        started(&out).is_empty() && stopped(&out).is_empty(),
+        "{out:?}"
+    );
+}
+
+#[test]
+fn a_sync_leaves_alone_the_els_that_a_wanted_els_responses_started() {
+    // "Human too close" hands over to EL 11 and removes itself (the greeting of §7.2.5).
+    let mut host = ElHost::new(1);
+    let mut add = response(ResponseCommand::AddEl, Some("GreetTooFar.xml"));
+    add.el_id = Some(11);
+    let mut rm_self = response(ResponseCommand::RemoveEl, None);
+    rm_self.el_id = None;
+    let root = el("human_too_close", 1.5, vec![add, rm_self]);
+    start(&mut host, root.clone(), None);
+    let out = host.step(Event::World(world(vec![human(9, 1.0, 0.0)])), 1.0);
+    let Some(Output::StartFromFile {
+        key: k, root: r, ..
+    }) = out
+        .iter()
+        .find(|o| matches!(o, Output::StartFromFile { .. }))
+        .cloned()
+    else {
+        panic!("{out:?}")
+    };
+    assert_eq!(r, KEY, "EL 11 descends from EL 1");
+    host.step(
+        Event::Start {
+            key: k,
+            pool: "ptu".into(),
+            def: Box::new(el("human_too_far", 3.0, vec![])),
+            object: Some(9),
+            file: "GreetTooFar.xml".into(),
+            root: Some(r),
+        },
+        1.0,
+    );
+    // The pool (restarted, say) wants EL 1: its lineage lives on in EL 11, so nothing changes.
+    let out = host.step(
+        Event::Sync {
+            pool: Resource::Ptu,
+            wanted: vec![wanted(1, root)],
+        },
+        2.0,
+    );
+    assert!(
+        started(&out).is_empty() && stopped(&out).is_empty(),
+        "{out:?}"
+    );
+    assert_eq!(
+        host.instances().map(|i| i.key.el_id).collect::<Vec<_>>(),
+        [11]
+    );
+    // Not wanted any more: the whole lineage stops.
+    let out = host.step(
+        Event::Sync {
+            pool: Resource::Ptu,
+            wanted: vec![],
+        },
+        3.0,
+    );
+    assert_eq!(stopped(&out), [11]);
+}
+
+#[test]
+fn an_el_that_ended_by_its_own_response_is_not_started_again_by_a_sync() {
+    let mut host = ElHost::new(1);
+    let mut rm_self = response(ResponseCommand::RemoveEl, None);
+    rm_self.el_id = None;
+    let once = el("human_too_close", 1.5, vec![rm_self]);
+    start(&mut host, once.clone(), None);
+    let out = host.step(Event::World(world(vec![human(9, 1.0, 0.0)])), 1.0);
+    assert_eq!(stopped(&out), [1], "it removed itself");
+    let out = host.step(
+        Event::Sync {
+            pool: Resource::Ptu,
+            wanted: vec![wanted(1, once.clone())],
+        },
+        2.0,
+    );
+    assert!(started(&out).is_empty(), "its lineage ended: {out:?}");
+    // The pool starting it again (its Action's ELstart) does (and, the person still close, it
+    // fires again at once).
+    let out = host.step(
+        Event::Start {
+            key: KEY,
+            pool: "ptu".into(),
+            def: Box::new(once),
+            object: None,
+            file: "E.xml".into(),
+            root: None,
+        },
+        3.0,
+    );
+    assert_eq!(started(&out), [1]);
+    assert!(out.iter().any(|o| matches!(o, Output::Fired { .. })));
+}
+
+#[test]
+fn a_repeated_start_changes_nothing_so_the_el_does_not_fire_twice() {
+    let mut host = ElHost::new(1);
+    let def = el(
+        "human_too_close",
+        2.0,
+        vec![response(ResponseCommand::AddAction, Some("TrackHuman.xml"))],
+    );
+    start(&mut host, def.clone(), None);
+    let out = host.step(Event::World(world(vec![human(9, 1.0, 0.0)])), 1.0);
+    assert_eq!(orders(&out).len(), 1);
+    // A pool that had no answer sends the same start again.
+    let out = host.step(
+        Event::Start {
+            key: KEY,
+            pool: "ptu".into(),
+            def: Box::new(def),
+            object: None,
+            file: "E.xml".into(),
+            root: None,
+        },
+        1.1,
+    );
+    assert!(out.is_empty(), "{out:?}");
+    let out = host.step(Event::World(world(vec![human(9, 1.0, 0.0)])), 1.2);
+    assert!(
+        orders(&out).is_empty(),
+        "the person it fired for is still close: no new firing"
+    );
 }

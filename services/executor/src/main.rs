@@ -8,9 +8,11 @@ use std::time::{Duration, Instant};
 
 use anyhow::bail;
 use clap::Parser;
+use conversation::{Life, Peer, Seen};
 use executor::interp::Severity as InterpSeverity;
 use executor::runtime::{
-    BaseRequest, CommandStatus, Event, Executor, Output, PtuRequest, RunEnd, UTaskEvent,
+    BaseRequest, CommandStatus, Event, Executor, Output, Peer as RuntimePeer, PtuRequest, RunEnd,
+    UTaskEvent,
 };
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
@@ -18,7 +20,8 @@ use iceoryx2_bb_container::vector::Vector;
 use ipc_types::base::{BaseCommand, BaseCommandKind, BaseState, GoalStatus};
 use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
 use ipc_types::executor::{
-    Control, ControlKind, Outcome, Progress, RunHeader, RunResult, Severity, Utterance,
+    Control, ControlKind, EXEC_IDLE, EXEC_PAUSED, EXEC_RUNNING, ExecStatus, Outcome, Progress,
+    RunHeader, RunResult, Severity, Utterance,
 };
 use ipc_types::listing::PoolListing;
 use ipc_types::pool::{
@@ -59,13 +62,14 @@ fn main() -> ExitCode {
 }
 
 struct Ports {
+    life: u64,
     progress: Sender<Progress>,
     results: Sender<RunResult>,
+    status: Sender<ExecStatus>,
     base: Option<Sender<BaseCommand>>,
     ptu: Option<Sender<PtuCommand>>,
     textures: SliceSender<TextureHeader>,
     world_edits: Sender<WmCommand>,
-    edit_tag: u64,
     /// The other pools' command ports (remote Actions), and our name as their sender.
     pools: Vec<(Resource, Sender<PoolCommand>)>,
     sender: String,
@@ -78,19 +82,19 @@ struct Ports {
     /// pictures received for them.
     fetching: Vec<u64>,
     fetched: Vec<(TextureHeader, Vec<u8>)>,
+    /// Speech synthesisers started and not yet reaped.
+    speaking: Vec<std::process::Child>,
+    /// Answers the shell gives the executor itself (a picture to store that never came).
+    early: Vec<Event>,
 }
 
-/// Marks the world-model edits of this executor process: replies are matched by id, and the world
-/// model answers a repeated id with its first answer, so ids differ between executors (the
-/// Resource) and between runs of one (a start-time nonce). Bits 56–63 tag, 32–55 nonce, 0–31 the
-/// executor's own command number.
-fn edit_tag(r: Resource) -> u64 {
-    let nonce = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| (d.as_micros() as u64) & 0xFF_FFFF);
-    (1 << 62) | ((r as u64 + 1) << 56) | (nonce << 32)
+impl Ports {
+    /// Reaps the speech synthesisers that have ended (none is left a zombie).
+    fn reap(&mut self) {
+        self.speaking
+            .retain_mut(|c| !matches!(c.try_wait(), Ok(Some(_)) | Err(_)));
+    }
 }
-const EDIT_TAG_MASK: u64 = !0xFFFF_FFFF;
 
 /// Pictures kept for a `take_picture` that stores its texture.
 const PICTURES_KEPT: usize = 4;
@@ -102,7 +106,9 @@ fn run(a: Args) -> anyhow::Result<()> {
     ipc_types::shell::catch_stop_signals();
     let r = a.resource;
     let config = a.endpoint.config()?;
-    let (node, names) = a.endpoint.open(&format!("executor-{}", r.as_str()))?;
+    let node_name = format!("executor-{}", r.as_str());
+    let (node, names) = a.endpoint.open(&node_name)?;
+    let life = Life::random();
     let mut pool_watch = shell::NodeWatch::new(&format!("action-pool-{}", r.as_str()));
     let places = match &a.world {
         Some(w) => sim::world::World::load(&sim::world::resolve(w))?
@@ -123,9 +129,12 @@ fn run(a: Args) -> anyhow::Result<()> {
         Resource::Ptu => Some(Receiver::open(&node, &names.ptu_state())?),
         Resource::Base => None,
     };
+    let presences: Receiver<ipc_types::Presence> = Receiver::open(&node, &names.presence())?;
     let mut ports = Ports {
+        life: life.get(),
         progress: Sender::open(&node, &names.exec_progress(r))?,
         results: Sender::open(&node, &names.exec_result(r))?,
+        status: Sender::open(&node, &names.exec_status(r))?,
         base: match r {
             Resource::Base => Some(Sender::open(&node, &names.base_command())?),
             Resource::Ptu => None,
@@ -136,14 +145,15 @@ fn run(a: Args) -> anyhow::Result<()> {
         },
         textures: SliceSender::open(&node, &names.wm_texture(), 320 * 240 * 3)?,
         world_edits: Sender::open(&node, &names.wm_command())?,
-        edit_tag: edit_tag(r),
         pools: Vec::new(),
-        sender: format!("executor-{}", r.as_str()),
+        sender: node_name.clone(),
         own: r.as_str().to_string(),
         speech: Sender::open(&node, &names.speech())?,
         pictures: VecDeque::new(),
         fetching: Vec::new(),
         fetched: Vec::new(),
+        speaking: Vec::new(),
+        early: Vec::new(),
     };
     let kept_pictures: SliceReceiver<TextureHeader> =
         SliceReceiver::open(&node, &names.wm_picture())?;
@@ -181,15 +191,21 @@ fn run(a: Args) -> anyhow::Result<()> {
     };
     let mut exec = Executor::new(registry)
         .with_places(places, a.seed)
-        .with_pool(r.as_str());
+        .with_pool(r.as_str())
+        .with_life(life);
+    let mut lives = Lives::new(r);
     let mut wake: Option<f64> = None;
     let mut pool_checked = Instant::now();
+    // What the status last said: the run, its pool's life, paused.
+    let mut told: Option<(u64, u64, bool)> = None;
+    let mut run_pool_life = 0u64;
 
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let g_runs = waitset.attach_notification(runs.listener())?;
     let g_controls = waitset.attach_notification(controls.listener())?;
     let g_world = waitset.attach_notification(world_replies.listener())?;
     let g_kept = waitset.attach_notification(kept_pictures.listener())?;
+    let g_presence = waitset.attach_notification(presences.listener())?;
     let g_remotes = remotes
         .iter()
         .map(|p| {
@@ -208,25 +224,43 @@ fn run(a: Args) -> anyhow::Result<()> {
         .as_ref()
         .map(|s| waitset.attach_notification(s.listener()))
         .transpose()?;
-    eprintln!("executor {}: ready", r.as_str());
+    let presence = shell::Presence::open(&node, &names, &node_name, life.get())?;
+    publish_status(&ports, &exec, 0, clock.now(), &mut told)?;
+    presence.ready()?;
+    eprintln!("executor {}: ready (life {life})", r.as_str());
 
     loop {
-        // The WaitSet's own deadline: until the next uTask timer (robot time), or an event; while
-        // a plan runs, at least every POOL_CHECK to see that its pool lives.
-        let mut timeout = match wake {
+        // The WaitSet's own deadline: until the next uTask timer or request deadline (robot time),
+        // or an event; while a plan runs, at least every POOL_CHECK to see that its pool lives.
+        let due = [wake, exec.poll_timeout()]
+            .into_iter()
+            .flatten()
+            .reduce(f64::min);
+        let mut timeout = match due {
             Some(t) => clock.until(t),
             None => Duration::MAX,
         };
-        if exec.running().is_some() {
+        if exec.running().is_some() || !ports.speaking.is_empty() {
             timeout = timeout.min(POOL_CHECK);
         }
         let mut events = Vec::new();
+        let mut runs_seen: Vec<(u64, u64)> = Vec::new();
         let result = waitset.wait_and_process_once_with_timeout(
             |id| {
                 let mut collect = || -> anyhow::Result<()> {
+                    if id.has_event_from(&g_presence) {
+                        presences.drain(|p| {
+                            if p.ready() == Some(true) {
+                                lives.seen(p.node.as_str(), p.life, &mut events);
+                            }
+                        })?;
+                    }
                     if id.has_event_from(&g_runs) {
                         runs.drain(|h, xml| match decode_run(h, xml, &registry_for_xml) {
-                            Ok(e) => events.push(e),
+                            Ok(e) => {
+                                runs_seen.push((h.run_id, h.life));
+                                events.push(e);
+                            }
                             Err(message) => {
                                 eprintln!("executor: run {} refused: {message}", h.run_id);
                                 events.push(Event::Refuse {
@@ -241,29 +275,37 @@ fn run(a: Args) -> anyhow::Result<()> {
                             continue;
                         }
                         let pool = p.pool.as_str().to_string();
+                        let node = format!("action-pool-{pool}");
                         p.replies.drain(|rep| {
-                            if rep.id & EDIT_TAG_MASK != ports.edit_tag
-                                || rep.sender.as_str() != ports.sender
-                            {
+                            if rep.sender.as_str() != ports.sender {
+                                return;
+                            }
+                            if !lives.seen(&node, rep.life, &mut events) {
                                 return;
                             }
                             events.push(Event::PoolReply {
-                                id: rep.id & !EDIT_TAG_MASK,
+                                id: rep.id,
                                 result: match rep.status {
                                     ipc_types::ReplyStatus::Rejected => {
                                         Err(rep.message.as_str().to_string())
                                     }
-                                    _ => Ok(rep.task_ids.first().copied().unwrap_or(0)),
+                                    _ => Ok(rep.action_id),
                                 },
                             });
                         })?;
                         p.status.drain(|st| {
+                            if !lives.seen(&node, st.life, &mut events) {
+                                return;
+                            }
                             events.push(Event::PoolRunning {
                                 pool: pool.clone(),
                                 action: st.running_action,
                             })
                         })?;
-                        p.listing.drain(|_, bytes| {
+                        p.listing.drain(|h, bytes| {
+                            if !lives.seen(&node, h.life, &mut events) {
+                                return;
+                            }
                             if let Ok(l) = ipc_types::codec::decode::<PoolListing>(bytes) {
                                 events.push(Event::PoolActions {
                                     pool: pool.clone(),
@@ -275,16 +317,15 @@ fn run(a: Args) -> anyhow::Result<()> {
                     if id.has_event_from(&g_world) || id.has_event_from(&g_kept) {
                         // Pictures come before the reply that counts them: take them first.
                         kept_pictures.drain(|h, px| {
-                            if h.id & EDIT_TAG_MASK == ports.edit_tag {
+                            if ports.fetching.contains(&h.id) {
                                 ports.fetched.push((*h, px.to_vec()));
                             }
                         })?;
                         world_replies.drain(|w| {
-                            if w.id & EDIT_TAG_MASK != ports.edit_tag {
+                            if !lives.seen("world-model", w.life, &mut events) {
                                 return;
                             }
-                            let own = w.id & !EDIT_TAG_MASK;
-                            if let Some(at) = ports.fetching.iter().position(|f| *f == own) {
+                            if let Some(at) = ports.fetching.iter().position(|f| *f == w.id) {
                                 ports.fetching.remove(at);
                                 let (mine, rest): (Vec<_>, Vec<_>) =
                                     std::mem::take(&mut ports.fetched)
@@ -292,7 +333,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                                         .partition(|(h, _)| h.id == w.id);
                                 ports.fetched = rest;
                                 events.push(Event::Pictures {
-                                    id: own,
+                                    id: w.id,
                                     pictures: mine
                                         .into_iter()
                                         .map(|(h, px)| (h.view, px))
@@ -301,7 +342,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                                 return;
                             }
                             events.push(Event::WorldReply {
-                                id: w.id & !EDIT_TAG_MASK,
+                                id: w.id,
                                 result: match w.status {
                                     ipc_types::ReplyStatus::Rejected => {
                                         Err(w.message.as_str().to_string())
@@ -323,16 +364,22 @@ fn run(a: Args) -> anyhow::Result<()> {
                     if let (Some(g), Some(rx)) = (&g_base, &base_state)
                         && id.has_event_from(g)
                     {
-                        rx.drain(|s| match s.goal_status {
-                            GoalStatus::Reached => events.push(Event::Command {
-                                id: s.goal_id,
-                                status: CommandStatus::Reached,
-                            }),
-                            GoalStatus::Failed => events.push(Event::Command {
-                                id: s.goal_id,
-                                status: CommandStatus::Failed(s.message.as_str().to_string()),
-                            }),
-                            _ => {}
+                        rx.drain(|s| {
+                            if !lives.seen("base-control", s.life, &mut events) {
+                                return;
+                            }
+                            events.push(Event::HalState { command: s.goal_id });
+                            match s.goal_status {
+                                GoalStatus::Reached => events.push(Event::Command {
+                                    id: s.goal_id,
+                                    status: CommandStatus::Reached,
+                                }),
+                                GoalStatus::Failed => events.push(Event::Command {
+                                    id: s.goal_id,
+                                    status: CommandStatus::Failed(s.message.as_str().to_string()),
+                                }),
+                                _ => {}
+                            }
                         })?;
                     }
                     if let (Some(g), Some(rx)) = (&g_ptu, &ptu_state)
@@ -347,18 +394,26 @@ fn run(a: Args) -> anyhow::Result<()> {
                                 ports.pictures.push_back((*h, px.to_vec()));
                             })?;
                         }
-                        rx.drain(|s| match s.status {
-                            PtuStatus::OnTarget | PtuStatus::Tracking => {
-                                events.push(Event::Command {
-                                    id: s.command_id,
-                                    status: CommandStatus::Reached,
-                                })
+                        rx.drain(|s| {
+                            if !lives.seen("ptu-control", s.life, &mut events) {
+                                return;
                             }
-                            PtuStatus::Failed => events.push(Event::Command {
-                                id: s.command_id,
-                                status: CommandStatus::Failed(s.message.as_str().to_string()),
-                            }),
-                            _ => {}
+                            events.push(Event::HalState {
+                                command: s.command_id,
+                            });
+                            match s.status {
+                                PtuStatus::OnTarget | PtuStatus::Tracking => {
+                                    events.push(Event::Command {
+                                        id: s.command_id,
+                                        status: CommandStatus::Reached,
+                                    })
+                                }
+                                PtuStatus::Failed => events.push(Event::Command {
+                                    id: s.command_id,
+                                    status: CommandStatus::Failed(s.message.as_str().to_string()),
+                                }),
+                                _ => {}
+                            }
                         })?;
                     }
                     Ok(())
@@ -382,8 +437,10 @@ fn run(a: Args) -> anyhow::Result<()> {
         if let Some(objects) = latest {
             exec.set_world(&objects);
         }
-        if wake.is_some_and(|t| now >= t) {
-            wake = None;
+        if wake.is_some_and(|t| now >= t) || exec.poll_timeout().is_some_and(|t| now >= t) {
+            if wake.is_some_and(|t| now >= t) {
+                wake = None;
+            }
             events.push(Event::Tick);
         }
         if exec.running().is_some() && pool_checked.elapsed() >= POOL_CHECK {
@@ -397,13 +454,113 @@ fn run(a: Args) -> anyhow::Result<()> {
             }
         }
         for e in events {
+            if let Event::Run { run, .. } = &e
+                && exec.running() != Some(*run)
+                && let Some((_, l)) = runs_seen.iter().find(|(id, _)| id == run)
+            {
+                run_pool_life = *l;
+            }
             for o in exec.step(e, now) {
                 carry_out(o, &mut ports, &mut wake, now)?;
             }
+            // Answers the shell gave itself (a picture that is not here).
+            for e in std::mem::take(&mut ports.early) {
+                for o in exec.step(e, now) {
+                    carry_out(o, &mut ports, &mut wake, now)?;
+                }
+            }
         }
+        publish_status(&ports, &exec, run_pool_life, now, &mut told)?;
+        ports.reap();
+        presence.refresh();
+    }
+    let _ = presence.stopping();
+    for mut child in ports.speaking.drain(..) {
+        let _ = child.wait();
     }
     eprintln!("executor {}: stopped", r.as_str());
     Ok(())
+}
+
+/// Publishes what runs when it changed (a state topic: the pool learns from it that the run it
+/// asked for was taken).
+fn publish_status(
+    p: &Ports,
+    exec: &Executor,
+    pool_life: u64,
+    now: f64,
+    told: &mut Option<(u64, u64, bool)>,
+) -> anyhow::Result<()> {
+    let now_state = (exec.running().unwrap_or(0), pool_life, exec.paused());
+    if *told == Some(now_state) {
+        let _ = p.status.refresh();
+        return Ok(());
+    }
+    *told = Some(now_state);
+    p.status.send(ExecStatus {
+        life: p.life,
+        stamp: Stamp::from_secs_f64(now),
+        run_id: now_state.0,
+        pool_life: if now_state.0 == 0 { 0 } else { pool_life },
+        state: match (now_state.0, now_state.2) {
+            (0, _) => EXEC_IDLE,
+            (_, true) => EXEC_PAUSED,
+            (_, false) => EXEC_RUNNING,
+        },
+    })?;
+    Ok(())
+}
+
+/// The lives of the executor's peers, from their messages and presence announcements.
+struct Lives {
+    own_pool: String,
+    peers: std::collections::HashMap<String, Peer>,
+}
+
+impl Lives {
+    fn new(r: Resource) -> Self {
+        Self {
+            own_pool: format!("action-pool-{}", r.as_str()),
+            peers: Default::default(),
+        }
+    }
+
+    /// Takes in a message's or an announcement's life from `node`; false when the message is from
+    /// a life that ended (ignored). A peer's new life has what it was asked asked again; the own
+    /// pool's new life winds the plan down (the pool undoes the Action: §5.1.1).
+    fn seen(&mut self, node: &str, life: u64, events: &mut Vec<Event>) -> bool {
+        let hal = matches!(node, "base-control" | "ptu-control");
+        let pool = node.strip_prefix("action-pool-");
+        if !hal && pool.is_none() && node != "world-model" {
+            return true;
+        }
+        match self
+            .peers
+            .entry(node.to_string())
+            .or_default()
+            .observe(Life::from_raw(life))
+        {
+            Seen::Known | Seen::New { restarted: false } => true,
+            Seen::Stale => {
+                eprintln!("executor: a message from an ended life of {node} ignored");
+                false
+            }
+            Seen::New { restarted: true } => {
+                eprintln!("executor: {node} has a new life ({life:016x})");
+                if hal {
+                    events.push(Event::PeerRestarted(RuntimePeer::Hal));
+                } else if let Some(p) = pool {
+                    if node == self.own_pool {
+                        events.push(Event::PoolGone);
+                    }
+                    events.push(Event::PeerRestarted(RuntimePeer::Pool(p.to_string())));
+                } else {
+                    events.push(Event::PeerRestarted(RuntimePeer::World));
+                }
+                true
+            }
+        }
+    }
 }
 
 /// The run request as an event: the Action's XML read with the same validation pools use.
@@ -440,6 +597,7 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
             event,
         } => {
             p.progress.send(Progress {
+                life: p.life,
                 stamp,
                 run_id: run,
                 utask_id: node,
@@ -460,6 +618,7 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
             elapsed_s,
         } => {
             let mut r = RunResult {
+                life: p.life,
                 stamp,
                 run_id: run,
                 elapsed_s,
@@ -501,6 +660,7 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
                     theta,
                     tolerance,
                 } => BaseCommand {
+                    life: p.life,
                     id,
                     kind: BaseCommandKind::Goto,
                     target: Pose2 {
@@ -520,6 +680,7 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
                     object,
                     distance,
                 } => BaseCommand {
+                    life: p.life,
                     id,
                     kind: BaseCommandKind::Goto,
                     object,
@@ -531,6 +692,7 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
                     ..Default::default()
                 },
                 BaseRequest::Stop { id } => BaseCommand {
+                    life: p.life,
                     id,
                     kind: BaseCommandKind::Stop,
                     ..Default::default()
@@ -548,6 +710,7 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
                     tilt,
                     zoom,
                 } => PtuCommand {
+                    life: p.life,
                     id,
                     kind: PtuCommandKind::PointAngles,
                     pan,
@@ -556,29 +719,34 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
                     ..Default::default()
                 },
                 PtuRequest::PointObject { id, object } => PtuCommand {
+                    life: p.life,
                     id,
                     kind: PtuCommandKind::PointObject,
                     object,
                     ..Default::default()
                 },
                 PtuRequest::Track { id, object } => PtuCommand {
+                    life: p.life,
                     id,
                     kind: PtuCommandKind::Track,
                     object,
                     ..Default::default()
                 },
                 PtuRequest::PointAt { id, x, y, z } => PtuCommand {
+                    life: p.life,
                     id,
                     kind: PtuCommandKind::PointAt,
                     point: Point3 { x, y, z },
                     ..Default::default()
                 },
                 PtuRequest::Picture { id } => PtuCommand {
+                    life: p.life,
                     id,
                     kind: PtuCommandKind::TakePicture,
                     ..Default::default()
                 },
                 PtuRequest::Stop { id } => PtuCommand {
+                    life: p.life,
                     id,
                     kind: PtuCommandKind::Stop,
                     ..Default::default()
@@ -590,21 +758,25 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
         }
         Output::Say { phrase, person } => {
             p.speech.send(Utterance {
+                life: p.life,
                 stamp,
                 person,
                 phrase: Message::new(&phrase),
             })?;
-            say(&phrase);
+            if let Some(child) = say(&phrase) {
+                p.speaking.push(child);
+            }
         }
         Output::AddRemote {
             id,
+            attempt,
             pool,
             file,
             object,
             location,
             params,
         } => {
-            let mut cmd = add_action(p, id, &file);
+            let mut cmd = add_action(p, id, attempt, &file);
             cmd.event_object = object;
             if let Some(l) = location {
                 cmd.has_location = true;
@@ -619,6 +791,7 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
         }
         Output::AddOwn {
             id,
+            attempt,
             task,
             file,
             location,
@@ -633,15 +806,18 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
                     y: location[1],
                     theta: location[2],
                 },
-                ..add_action(p, id, &file)
+                ..add_action(p, id, attempt, &file)
             };
             push_params(&mut cmd, &params)?;
             pool_port(p, p.own.as_str())?.send(cmd)?;
         }
         Output::FetchPictures { id, object } => {
-            p.fetching.push(id);
+            if !p.fetching.contains(&id) {
+                p.fetching.push(id);
+            }
             p.world_edits.send(WmCommand {
-                id: (id & 0xFFFF_FFFF) | p.edit_tag,
+                life: p.life,
+                id,
                 kind: WmCommandKind::SendPictures,
                 fields: 0,
                 object: WmObject {
@@ -651,6 +827,7 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
             })?;
         }
         Output::SaveTexture {
+            id,
             object,
             width,
             height,
@@ -658,6 +835,8 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
         } => {
             p.textures.send(
                 TextureHeader {
+                    life: p.life,
+                    request: id,
                     object,
                     face: FACE_FRONT,
                     width,
@@ -668,9 +847,16 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
                 &pixels,
             )?;
         }
-        Output::RemoveRemote { id, pool, action } => {
+        Output::RemoveRemote {
+            id,
+            attempt,
+            pool,
+            action,
+        } => {
             let cmd = PoolCommand {
-                id: (id & 0xFFFF_FFFF) | p.edit_tag,
+                life: p.life,
+                id,
+                attempt,
                 sender: Name::new(&p.sender),
                 kind: PoolCommandKind::RemoveAction,
                 action_id: action,
@@ -679,26 +865,32 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
             pool_port(p, &pool)?.send(cmd)?;
         }
         Output::WorldEdit { id, object, fields } => {
-            // The executor's edit ids are small; the high bit keeps them apart from apctl's.
             p.world_edits.send(WmCommand {
-                id: (id & 0xFFFF_FFFF) | p.edit_tag,
+                life: p.life,
+                id,
                 kind: WmCommandKind::Set,
                 fields,
                 object: *object,
             })?;
         }
         Output::StoreTexture {
+            id,
             picture,
             object,
             face,
             index,
         } => {
             let Some((h, px)) = p.pictures.iter().find(|(h, _)| h.command_id == picture) else {
-                eprintln!("executor: picture {picture} is not here; no texture stored");
+                p.early.push(Event::WorldReply {
+                    id,
+                    result: Err(format!("picture {picture} never came from the PTU")),
+                });
                 return Ok(());
             };
             p.textures.send(
                 TextureHeader {
+                    life: p.life,
+                    request: id,
                     id: picture,
                     object,
                     face,
@@ -712,14 +904,17 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
             )?;
         }
         Output::WakeAt(t) => *wake = Some(wake.map_or(t, |w| w.min(t))),
+        Output::Log(m) => eprintln!("executor {}: {m}", p.own),
     }
     Ok(())
 }
 
-/// An AddAction of `file` from this executor, with its tagged id.
-fn add_action(p: &Ports, id: u64, file: &str) -> PoolCommand {
+/// An AddAction of `file` from this executor.
+fn add_action(p: &Ports, id: u64, attempt: u32, file: &str) -> PoolCommand {
     PoolCommand {
-        id: (id & 0xFFFF_FFFF) | p.edit_tag,
+        life: p.life,
+        id,
+        attempt,
         sender: Name::new(&p.sender),
         kind: PoolCommandKind::AddAction,
         file: file.into(),
@@ -761,13 +956,15 @@ struct RemotePool {
     listing: SliceReceiver<PoolListingHeader>,
 }
 
-/// Greets aloud where espeak-ng is installed; the phrase is logged either way.
-fn say(phrase: &str) {
+/// Greets aloud where espeak-ng is installed (the child is reaped later); the phrase is logged
+/// either way.
+fn say(phrase: &str) -> Option<std::process::Child> {
     eprintln!("executor: says \"{phrase}\"");
-    let _ = std::process::Command::new("espeak-ng")
+    std::process::Command::new("espeak-ng")
         .arg(phrase)
         .stdin(std::process::Stdio::null())
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
-        .spawn();
+        .spawn()
+        .ok()
 }

@@ -2,8 +2,16 @@
 //! its pool sends through the [`Interpreter`], drives each uTask by the events that concern it,
 //! reports progress and the result, and pauses, continues and aborts on command. It reaches the
 //! hardware only through the real-time services' protocols ([`Output::Base`], [`Output::Ptu`]).
+//!
+//! Its conversations outlive their peers (ARCHITECTURE.md, "Conversations"): request ids are
+//! unique across lives ([`RequestIds`]); what it asks the world model and the pools is sent again
+//! until answered (the same id: the receiver sees a repeat), and given up — the waiting uTask's
+//! recoverable error — when no answer comes; a motion the HAL has not taken up is sent again, and
+//! so is the one in progress when the HAL has a new life; a run the pool asks for twice runs once.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
+
+use conversation::{Due, Life, Pending, RequestIds, Retry};
 
 use tasks::model::Action;
 use tasks::registry::Registry;
@@ -150,8 +158,33 @@ pub enum Event {
     },
     /// The pool is gone: wind the plan down (§5.1.1: it will find the Action undone).
     PoolGone,
+    /// The HAL's current command (from its published state): a motion it shows has been taken up.
+    HalState {
+        command: u64,
+    },
+    /// A peer has a new life: what it was asked and has not answered is asked again.
+    PeerRestarted(Peer),
     Tick,
 }
+
+/// Who the executor asks things.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Peer {
+    /// Its Resource's HAL (base-control, ptu-control).
+    Hal,
+    World,
+    /// A pool, by name.
+    Pool(String),
+}
+
+/// How long a motion may go without the HAL showing it taken up before it is sent again [robot s].
+pub const MOTION_ACK_S: f64 = 2.0;
+/// Requests to the world model: sent again after 2 s, doubling to 16 s, given up after a minute.
+pub const WORLD_RETRY: Retry = Retry::backoff(2.0, 16.0).giving_up(60.0);
+/// Commands to pools: the same, given up after two minutes.
+pub const POOL_RETRY: Retry = Retry::backoff(2.0, 16.0).giving_up(120.0);
+/// Runs that ended whose results a repeated run request gets again.
+const FINISHED_KEPT: usize = 16;
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum Output {
@@ -176,7 +209,9 @@ pub enum Output {
     },
     /// Store the picture taken by PTU command `picture` with world-model object `object`: as its
     /// texture (`face` front or back), or kept for stitching (`FACE_PICTURE`, at `index`).
+    /// Request `id`: answered by [`Event::WorldReply`] once stored.
     StoreTexture {
+        id: u64,
         picture: u64,
         object: u64,
         face: u32,
@@ -186,6 +221,8 @@ pub enum Output {
     /// `object` (0: none) or at `location`, with `params` overriding its values.
     AddRemote {
         id: u64,
+        /// 0 the first time, then 1, 2, … for the sends again.
+        attempt: u32,
         pool: String,
         file: String,
         object: u64,
@@ -196,6 +233,7 @@ pub enum Output {
     /// set waits for it), reserving at `location` (the picture Actions of §7.2.2).
     AddOwn {
         id: u64,
+        attempt: u32,
         task: u64,
         file: String,
         location: [f64; 3],
@@ -207,8 +245,10 @@ pub enum Output {
         id: u64,
         object: u64,
     },
-    /// Store a stitched texture (RGB8) as `object`'s front texture.
+    /// Store a stitched texture (RGB8) as `object`'s front texture; request `id`, answered by
+    /// [`Event::WorldReply`] once stored.
     SaveTexture {
+        id: u64,
         object: u64,
         width: u32,
         height: u32,
@@ -217,6 +257,7 @@ pub enum Output {
     /// Remove Action `action` from pool `pool` (the remote Action of an aborted uTask).
     RemoveRemote {
         id: u64,
+        attempt: u32,
         pool: String,
         action: u64,
     },
@@ -228,6 +269,8 @@ pub enum Output {
     },
     /// When the next tick is needed (a sleeping uTask's end), pool time [s].
     WakeAt(f64),
+    /// For a person reading the log (a request given up, …).
+    Log(String),
 }
 
 /// A uTask in progress.
@@ -236,13 +279,23 @@ enum Active {
     /// Sleeping until `until`; when paused, `left` seconds remain.
     Sleep { until: f64, left: Option<f64> },
     /// Waiting for command `id` (a reservation-like motion); `request` resent on continue. On
-    /// success the uTask returns `returns` and the executor carries out `then`.
+    /// success the uTask returns `returns`, after the store `then` asks for (if any) is answered.
+    /// `acked`: the HAL showed it taken up; until then it is sent again every [`MOTION_ACK_S`].
     Motion {
         id: u64,
         base: Option<BaseRequest>,
         ptu: Option<PtuRequest>,
         returns: BTreeMap<String, String>,
         then: Option<Output>,
+        acked: bool,
+        sent_at: f64,
+    },
+    /// Waiting for the world model to answer store `id` (a picture, a texture), then returns
+    /// `returns`; an answer that came while paused waits in `done`.
+    Storing {
+        id: u64,
+        returns: BTreeMap<String, String>,
+        done: Option<Result<(), String>>,
     },
     /// A remote Action sent with command `id`: waiting for the pool's answer, then (monitored,
     /// mutual) until it ran.
@@ -305,7 +358,11 @@ struct RunState {
 pub struct Executor {
     registry: Registry,
     current: Option<RunState>,
-    next_command: u64,
+    ids: RequestIds,
+    /// What the world model and the pools were asked and have not answered, by id.
+    requests: Pending<u64, Output>,
+    /// The latest runs that ended, with their results (a repeated run request gets it again).
+    finished: VecDeque<(u64, Output)>,
     /// The world's named free places (random goto), x, y, θ.
     places: Vec<(String, [f64; 3])>,
     rng: sim::rng::Rng,
@@ -336,13 +393,42 @@ impl Executor {
         Self {
             registry,
             current: None,
-            next_command: 1,
+            ids: RequestIds::sequential(),
+            requests: Pending::new(),
+            finished: VecDeque::new(),
             places: Vec::new(),
             rng: sim::rng::Rng::new(0),
             world: Vec::new(),
             immediate: None,
             own_pool: None,
         }
+    }
+
+    /// Request ids of life `life` (unique across the executor's lives).
+    pub fn with_life(mut self, life: Life) -> Self {
+        self.ids = RequestIds::new(life);
+        self
+    }
+
+    /// Whether the run in progress is paused.
+    pub fn paused(&self) -> bool {
+        self.current.as_ref().is_some_and(|r| r.paused)
+    }
+
+    /// When the executor wants a [`Event::Tick`] for its requests' deadlines [robot s].
+    pub fn poll_timeout(&self) -> Option<f64> {
+        let motion = match self.current.as_ref().and_then(|r| r.active.as_ref()) {
+            Some(Active::Motion {
+                acked: false,
+                sent_at,
+                ..
+            }) if !self.paused() => Some(sent_at + MOTION_ACK_S),
+            _ => None,
+        };
+        [self.requests.poll_timeout(), motion]
+            .into_iter()
+            .flatten()
+            .reduce(f64::min)
     }
 
     /// The pool this executor serves.
@@ -370,6 +456,29 @@ impl Executor {
     }
 
     pub fn step(&mut self, event: Event, now: f64) -> Vec<Output> {
+        let mut out = self.step_inner(event, now);
+        for o in &mut out {
+            if let Output::Result { run, .. } = o
+                && self.finished_result(*run).is_none()
+            {
+                if self.finished.len() == FINISHED_KEPT {
+                    self.finished.pop_front();
+                }
+                self.finished.push_back((*run, o.clone()));
+            }
+        }
+        out
+    }
+
+    /// The result of run `run`, when it ended lately.
+    fn finished_result(&self, run: u64) -> Option<Output> {
+        self.finished
+            .iter()
+            .find(|(r, _)| *r == run)
+            .map(|(_, o)| o.clone())
+    }
+
+    fn step_inner(&mut self, event: Event, now: f64) -> Vec<Output> {
         let mut out = Vec::new();
         match event {
             Event::Run {
@@ -378,12 +487,25 @@ impl Executor {
                 params,
                 object,
                 task,
-            } => self.start(run, &action, &params, object, task, now, &mut out),
+            } => {
+                // A repeat (the pool had no sign the run was taken): it runs once; one that ended
+                // is answered with its result again.
+                if self.running() == Some(run) {
+                    return out;
+                }
+                if let Some(r) = self.finished_result(run) {
+                    return vec![r];
+                }
+                self.start(run, &action, &params, object, task, now, &mut out)
+            }
             Event::Pause { run } => self.pause(run, now, &mut out),
             Event::Continue { run } => self.resume(run, now, &mut out),
             Event::Abort { run } => {
                 if self.running() == Some(run) {
                     self.abort(now, &mut out);
+                } else if let Some(r) = self.finished_result(run) {
+                    // It ended before the abort came (or its result was lost): the result again.
+                    return vec![r];
                 }
             }
             Event::Refuse { run, message } => out.push(Output::Result {
@@ -401,11 +523,19 @@ impl Executor {
             }
             Event::Command { id, status } => self.on_command(id, status, now, &mut out),
             Event::PoolReply { id, result } => {
+                // A second answer (to a repeat), or one to a request given up: nothing waits on it.
+                if self.requests.answered(id).is_none() {
+                    return out;
+                }
                 if !self.on_added(id, &result, now, &mut out) {
                     self.on_remote(Some((id, result)), None, now, &mut out)
                 }
             }
-            Event::Pictures { id, pictures } => self.on_pictures(id, pictures, now, &mut out),
+            Event::Pictures { id, pictures } => {
+                if self.requests.answered(id).is_some() {
+                    self.on_pictures(id, pictures, now, &mut out)
+                }
+            }
             Event::PoolRunning { pool, action } => {
                 self.on_remote(None, Some((pool, Some(action), None)), now, &mut out)
             }
@@ -413,6 +543,9 @@ impl Executor {
                 self.on_remote(None, Some((pool, None, Some(actions))), now, &mut out)
             }
             Event::WorldReply { id, result } => {
+                if self.requests.answered(id).is_none() {
+                    return out;
+                }
                 let Some(r) = self.current.as_mut() else {
                     return out;
                 };
@@ -425,12 +558,136 @@ impl Executor {
                             self.complete_active(edit_outcome(result), now, &mut out);
                         }
                     }
+                    Some(Active::Storing {
+                        id: a,
+                        done,
+                        returns,
+                    }) if *a == id => {
+                        if paused {
+                            *done = Some(result);
+                        } else {
+                            let outcome = store_outcome(result, returns.clone());
+                            self.complete_active(outcome, now, &mut out);
+                        }
+                    }
                     _ => {}
                 }
             }
-            Event::Tick => self.on_tick(now, &mut out),
+            Event::HalState { command } => {
+                if let Some(Active::Motion { id, acked, .. }) =
+                    self.current.as_mut().and_then(|r| r.active.as_mut())
+                    && *id == command
+                {
+                    *acked = true;
+                }
+            }
+            Event::PeerRestarted(peer) => self.peer_restarted(peer, now, &mut out),
+            Event::Tick => {
+                self.on_tick(now, &mut out);
+                self.deadlines(now, &mut out);
+            }
         }
         out
+    }
+
+    /// A peer has a new life: the requests it had not answered are sent again now, and for the
+    /// HAL the motion in progress (the new life knows nothing of it).
+    fn peer_restarted(&mut self, peer: Peer, now: f64, out: &mut Vec<Output>) {
+        if peer == Peer::Hal {
+            let paused = self.paused();
+            match self.current.as_mut().and_then(|r| r.active.as_mut()) {
+                Some(Active::Motion {
+                    base,
+                    ptu,
+                    acked,
+                    sent_at,
+                    ..
+                }) if !paused => {
+                    *acked = false;
+                    *sent_at = now;
+                    out.extend(base.map(Output::Base));
+                    out.extend(ptu.map(Output::Ptu));
+                    out.push(Output::WakeAt(now + MOTION_ACK_S));
+                }
+                Some(Active::Track { request, .. }) if !paused => {
+                    out.push(Output::Ptu(*request));
+                }
+                _ => {}
+            }
+            return;
+        }
+        let keys: Vec<u64> = self
+            .requests
+            .iter()
+            .filter(|(_, o)| peer_of(o, &self.own_pool).as_ref() == Some(&peer))
+            .map(|(k, _)| k)
+            .collect();
+        for k in keys {
+            if let Some(attempt) = self.requests.again(k, now)
+                && let Some(o) = self.requests.get(k)
+            {
+                out.push(with_attempt(o.clone(), attempt));
+            }
+        }
+    }
+
+    /// The requests' deadlines: sent again, or given up (the waiting uTask's recoverable error);
+    /// a motion the HAL has not taken up is sent again.
+    fn deadlines(&mut self, now: f64, out: &mut Vec<Output>) {
+        for due in self.requests.due(now) {
+            match due {
+                Due::Resend { key, attempt } => {
+                    if let Some(o) = self.requests.get(key) {
+                        out.push(with_attempt(o.clone(), attempt));
+                    }
+                }
+                Due::GaveUp { key, value, waited } => {
+                    let who = match peer_of(&value, &self.own_pool) {
+                        Some(Peer::Pool(p)) => format!("the {p} pool"),
+                        _ => "the world model".to_string(),
+                    };
+                    let message = format!("{who} did not answer request {key} in {waited:.0} s");
+                    out.push(Output::Log(message.clone()));
+                    if self.waits_on(key) {
+                        let outcome = UTaskOutcome::Failed {
+                            message,
+                            severity: Severity::Recoverable,
+                        };
+                        self.complete_active(outcome, now, out);
+                    }
+                }
+            }
+        }
+        let paused = self.paused();
+        if let Some(Active::Motion {
+            base,
+            ptu,
+            acked: false,
+            sent_at,
+            ..
+        }) = self.current.as_mut().and_then(|r| r.active.as_mut())
+            && !paused
+            && now - *sent_at >= MOTION_ACK_S
+        {
+            *sent_at = now;
+            out.extend(base.map(Output::Base));
+            out.extend(ptu.map(Output::Ptu));
+            out.push(Output::WakeAt(now + MOTION_ACK_S));
+        }
+    }
+
+    /// Whether the uTask in progress waits on the answer to request `id`.
+    fn waits_on(&self, id: u64) -> bool {
+        match self.current.as_ref().and_then(|r| r.active.as_ref()) {
+            Some(
+                Active::Edit { id: a, .. }
+                | Active::Storing { id: a, .. }
+                | Active::Stitch { id: a, .. }
+                | Active::Remote { id: a, .. },
+            ) => *a == id,
+            Some(Active::Adding { ids, .. }) => ids.contains(&id),
+            _ => false,
+        }
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -548,6 +805,10 @@ impl Executor {
     }
 
     fn finish(&mut self, end: RunEnd, now: f64, out: &mut Vec<Output>) {
+        // Actions it was adding belong to the run that ended: not asked for again. (What it stores
+        // and removes still goes.)
+        self.requests
+            .retain(|_, o| !matches!(o, Output::AddOwn { .. } | Output::AddRemote { .. }));
         if let Some(r) = self.current.take() {
             out.push(Output::Result {
                 run: r.run,
@@ -558,8 +819,26 @@ impl Executor {
     }
 
     fn command_id(&mut self) -> u64 {
-        self.next_command += 1;
-        self.next_command
+        self.ids.next_id()
+    }
+
+    /// Sends `o`, a request to the world model or a pool, and keeps it until it is answered.
+    fn request(&mut self, o: Output, now: f64, out: &mut Vec<Output>) {
+        let (id, retry) = match &o {
+            Output::WorldEdit { id, .. }
+            | Output::FetchPictures { id, .. }
+            | Output::StoreTexture { id, .. }
+            | Output::SaveTexture { id, .. } => (*id, WORLD_RETRY),
+            Output::AddRemote { id, .. }
+            | Output::AddOwn { id, .. }
+            | Output::RemoveRemote { id, .. } => (*id, POOL_RETRY),
+            _ => {
+                out.push(o);
+                return;
+            }
+        };
+        self.requests.sent(id, o.clone(), now, retry);
+        out.push(o);
     }
 
     /// Starts a uTask: `Ok(None)` when it is already done.
@@ -605,7 +884,7 @@ impl Executor {
                     tolerance: num(p, "tolerance").map_err(bad)?.unwrap_or(0.1),
                 };
                 out.push(Output::Base(req));
-                Ok(Some(motion(id, Some(req), None)))
+                Ok(Some(motion(id, Some(req), None, now)))
             }
             "goto_object" => {
                 let id = self.command_id();
@@ -615,7 +894,7 @@ impl Executor {
                     distance: num(p, "distance").map_err(bad)?.unwrap_or(0.5),
                 };
                 out.push(Output::Base(req));
-                Ok(Some(motion(id, Some(req), None)))
+                Ok(Some(motion(id, Some(req), None, now)))
             }
             "base_stop" => {
                 let id = self.command_id();
@@ -631,7 +910,7 @@ impl Executor {
                     zoom: num(p, "zoom").map_err(bad)?.unwrap_or(1.0),
                 };
                 out.push(Output::Ptu(req));
-                Ok(Some(motion(id, None, Some(req))))
+                Ok(Some(motion(id, None, Some(req), now)))
             }
             "ptu_point_object" | "ptu_track" => {
                 let id = self.command_id();
@@ -660,7 +939,7 @@ impl Executor {
                 }
                 let req = PtuRequest::PointObject { id, object: target };
                 out.push(Output::Ptu(req));
-                Ok(Some(motion(id, None, Some(req))))
+                Ok(Some(motion(id, None, Some(req), now)))
             }
             "random_goto" => {
                 let wanted: Vec<&str> = p
@@ -695,7 +974,7 @@ impl Executor {
                     tolerance: 0.2,
                 };
                 out.push(Output::Base(req));
-                let mut m = motion(id, Some(req), None);
+                let mut m = motion(id, Some(req), None, now);
                 if let Active::Motion { returns, .. } = &mut m {
                     returns.insert("place".into(), name);
                 }
@@ -710,7 +989,7 @@ impl Executor {
                     z: num(p, "z").map_err(bad)?.unwrap_or(1.2),
                 };
                 out.push(Output::Ptu(req));
-                Ok(Some(motion(id, None, Some(req))))
+                Ok(Some(motion(id, None, Some(req), now)))
             }
             "ptu_point_random" => {
                 let max = num(p, "max_pan").map_err(bad)?.unwrap_or(1.5).abs();
@@ -723,7 +1002,7 @@ impl Executor {
                     zoom: 1.0,
                 };
                 out.push(Output::Ptu(req));
-                Ok(Some(motion(id, None, Some(req))))
+                Ok(Some(motion(id, None, Some(req), now)))
             }
             "take_picture" => {
                 let id = self.command_id();
@@ -742,10 +1021,12 @@ impl Executor {
                     }
                     _ => texture_of.map(|o| (o, FACE_FRONT, 0)),
                 };
-                let mut m = motion(id, None, Some(req));
+                let mut m = motion(id, None, Some(req), now);
                 if let Active::Motion { returns, then, .. } = &mut m {
                     returns.insert("image".into(), id.to_string());
                     *then = keep.map(|(object, face, index)| Output::StoreTexture {
+                        // Given when the picture is there.
+                        id: 0,
                         picture: id,
                         object,
                         face,
@@ -793,14 +1074,19 @@ impl Executor {
                     None => Vec::new(),
                 };
                 let id = self.command_id();
-                out.push(Output::AddRemote {
-                    id,
-                    pool: pool.clone(),
-                    file,
-                    object: target,
-                    location,
-                    params,
-                });
+                self.request(
+                    Output::AddRemote {
+                        id,
+                        attempt: 0,
+                        pool: pool.clone(),
+                        file,
+                        object: target,
+                        location,
+                        params,
+                    },
+                    now,
+                    out,
+                );
                 Ok(Some(Active::Remote {
                     id,
                     pool,
@@ -827,11 +1113,15 @@ impl Executor {
                 let value = p.get("value").map(String::as_str).unwrap_or("");
                 let fields = crate::world::write(&mut o, attribute, value).map_err(bad)?;
                 let id = self.command_id();
-                out.push(Output::WorldEdit {
-                    id,
-                    object: Box::new(o),
-                    fields,
-                });
+                self.request(
+                    Output::WorldEdit {
+                        id,
+                        object: Box::new(o),
+                        fields,
+                    },
+                    now,
+                    out,
+                );
                 Ok(Some(Active::Edit { id, done: None }))
             }
             "wm_query" => {
@@ -856,7 +1146,7 @@ impl Executor {
                 ]));
                 Ok(None)
             }
-            "texture_image_poses" => self.begin_image_poses(p, out),
+            "texture_image_poses" => self.begin_image_poses(p, now, out),
             "texture_stitch" => {
                 let segment = need(p, "segment").map_err(bad)? as u64;
                 let wall = self.wall(segment).map_err(bad)?;
@@ -866,10 +1156,14 @@ impl Executor {
                 }
                 let size = crate::stitch::texture_size(&segment_of(&wall), px_per_m, MAX_TEXTURE);
                 let id = self.command_id();
-                out.push(Output::FetchPictures {
-                    id,
-                    object: segment,
-                });
+                self.request(
+                    Output::FetchPictures {
+                        id,
+                        object: segment,
+                    },
+                    now,
+                    out,
+                );
                 Ok(Some(Active::Stitch {
                     id,
                     segment,
@@ -906,6 +1200,7 @@ impl Executor {
     fn begin_image_poses(
         &mut self,
         p: &BTreeMap<String, String>,
+        now: f64,
         out: &mut Vec<Output>,
     ) -> Result<Option<Active>, (String, Severity)> {
         let bad = |m: String| (m, Severity::Recoverable);
@@ -943,8 +1238,10 @@ impl Executor {
             let id = self.command_id();
             ids.push(id);
             let (x, y, z) = pose.centre;
-            out.push(Output::AddOwn {
+            self.request(
+                Output::AddOwn {
                 id,
+                attempt: 0,
                 task,
                 file: take.clone(),
                 location: [pose.robot.0, pose.robot.1, pose.robot.2],
@@ -962,7 +1259,10 @@ impl Executor {
                         format!("{:.4}, {:.4}, {zoom}", pose.pan, pose.tilt),
                     ),
                 ],
-            });
+                },
+                now,
+                out,
+            );
         }
         Ok(Some(Active::Adding {
             count: ids.len(),
@@ -1071,13 +1371,26 @@ impl Executor {
             ("width".to_string(), t.width.to_string()),
             ("height".to_string(), t.height.to_string()),
         ]);
-        out.push(Output::SaveTexture {
-            object: segment,
-            width: t.width,
-            height: t.height,
-            pixels: t.pixels,
-        });
-        self.complete_active(UTaskOutcome::Succeeded(returns), now, out);
+        let id = self.command_id();
+        self.request(
+            Output::SaveTexture {
+                id,
+                object: segment,
+                width: t.width,
+                height: t.height,
+                pixels: t.pixels,
+            },
+            now,
+            out,
+        );
+        // Done once the texture is stored.
+        if let Some(r) = self.current.as_mut() {
+            r.active = Some(Active::Storing {
+                id,
+                returns,
+                done: None,
+            });
+        }
     }
 
     fn complete_active(&mut self, outcome: UTaskOutcome, now: f64, out: &mut Vec<Output>) {
@@ -1142,7 +1455,22 @@ impl Executor {
         }
         let outcome = match status {
             CommandStatus::Reached => {
-                out.extend(then);
+                if let Some(mut store) = then {
+                    // The uTask's effect is the stored picture: done once the world model has it.
+                    let id = self.command_id();
+                    if let Output::StoreTexture { id: s, .. } = &mut store {
+                        *s = id;
+                    }
+                    self.request(store, now, out);
+                    if let Some(r) = self.current.as_mut() {
+                        r.active = Some(Active::Storing {
+                            id,
+                            returns,
+                            done: None,
+                        });
+                    }
+                    return;
+                }
                 UTaskOutcome::Succeeded(returns)
             }
             CommandStatus::Failed(message) => UTaskOutcome::Failed {
@@ -1246,6 +1574,7 @@ impl Executor {
             // goes on in its own pool; so do added Actions and the world model's pictures.
             Some(
                 Active::Edit { .. }
+                | Active::Storing { .. }
                 | Active::Remote { .. }
                 | Active::Adding { .. }
                 | Active::Stitch { .. },
@@ -1298,6 +1627,7 @@ impl Executor {
             }
             Some(
                 Active::Edit { .. }
+                | Active::Storing { .. }
                 | Active::Remote { .. }
                 | Active::Adding { .. }
                 | Active::Stitch { .. },
@@ -1307,6 +1637,10 @@ impl Executor {
         let stitch_ready = matches!(&r.active, Some(Active::Stitch { got: Some(_), .. }));
         let answered = match &mut r.active {
             Some(Active::Edit { done, .. }) => done.take().map(edit_outcome),
+            Some(Active::Storing { done, returns, .. }) => {
+                let returns = returns.clone();
+                done.take().map(|d| store_outcome(d, returns))
+            }
             Some(Active::Remote {
                 pool,
                 action: Some(a),
@@ -1361,11 +1695,22 @@ impl Executor {
             }) => {
                 // Removing the waiting uTask removes the remote Action it waits for (§5.6.1).
                 let id = self.command_id();
-                out.push(Output::RemoveRemote { id, pool, action });
+                self.request(
+                    Output::RemoveRemote {
+                        id,
+                        attempt: 0,
+                        pool,
+                        action,
+                    },
+                    now,
+                    out,
+                );
             }
-            // Actions already added stay in the pool, in the Task (its own removal takes them).
+            // Actions already added stay in the pool, in the Task (its own removal takes them); a
+            // store asked for goes on.
             Some(
                 Active::Sleep { .. }
+                | Active::Storing { .. }
                 | Active::Edit { .. }
                 | Active::Remote { .. }
                 | Active::Adding { .. }
@@ -1446,14 +1791,52 @@ fn edit_outcome(result: Result<(), String>) -> UTaskOutcome {
     }
 }
 
+/// Who a request goes to.
+fn peer_of(o: &Output, own: &Option<String>) -> Option<Peer> {
+    match o {
+        Output::WorldEdit { .. }
+        | Output::FetchPictures { .. }
+        | Output::StoreTexture { .. }
+        | Output::SaveTexture { .. } => Some(Peer::World),
+        Output::AddRemote { pool, .. } | Output::RemoveRemote { pool, .. } => {
+            Some(Peer::Pool(pool.clone()))
+        }
+        Output::AddOwn { .. } => own.clone().map(Peer::Pool),
+        _ => None,
+    }
+}
+
+/// A request as sent again: pool commands carry the attempt.
+fn with_attempt(mut o: Output, n: u32) -> Output {
+    if let Output::AddRemote { attempt, .. }
+    | Output::AddOwn { attempt, .. }
+    | Output::RemoveRemote { attempt, .. } = &mut o
+    {
+        *attempt = n;
+    }
+    o
+}
+
+fn store_outcome(result: Result<(), String>, returns: BTreeMap<String, String>) -> UTaskOutcome {
+    match result {
+        Ok(()) => UTaskOutcome::Succeeded(returns),
+        Err(message) => UTaskOutcome::Failed {
+            message: format!("the world model did not store it: {message}"),
+            severity: Severity::Recoverable,
+        },
+    }
+}
+
 /// A uTask waiting for base or PTU command `id`.
-fn motion(id: u64, base: Option<BaseRequest>, ptu: Option<PtuRequest>) -> Active {
+fn motion(id: u64, base: Option<BaseRequest>, ptu: Option<PtuRequest>, now: f64) -> Active {
     Active::Motion {
         id,
         base,
         ptu,
         returns: BTreeMap::new(),
         then: None,
+        acked: false,
+        sent_at: now,
     }
 }
 

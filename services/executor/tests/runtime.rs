@@ -94,10 +94,20 @@ fn action(middle: UTaskNode, cancel: Option<UTaskNode>) -> Action {
     }
 }
 
+thread_local! {
+    /// Runs started in this test (each test has a thread of its own): a pool never asks for
+    /// the same run twice, so each run gets the next id, the first 1.
+    static RUNS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
 fn run(e: &mut Executor, a: Action, now: f64) -> Vec<Output> {
+    let id = RUNS.with(|r| {
+        r.set(r.get() + 1);
+        r.get()
+    });
     e.step(
         Event::Run {
-            run: 1,
+            run: id,
             action: Box::new(a),
             params: vec![],
             object: Some(42),
@@ -387,15 +397,79 @@ fn take_picture_waits_for_the_ptu_and_stores_the_texture_of_the_actions_object()
         .expect("a picture asked");
     assert!(result(&out).is_none(), "waits for the picture");
     let out = reached(&mut e, id, 1.0);
-    assert!(out.contains(&Output::StoreTexture {
-        picture: id,
-        object: 42,
-        face: ipc_types::world::FACE_FRONT,
-        index: 0,
-    }));
+    let store = out
+        .iter()
+        .find_map(|o| match o {
+            Output::StoreTexture {
+                id: store,
+                picture,
+                object: 42,
+                face: ipc_types::world::FACE_FRONT,
+                index: 0,
+            } if *picture == id => Some(*store),
+            _ => None,
+        })
+        .expect("the picture stored as the object's texture");
+    assert!(result(&out).is_none(), "done once it is stored: {out:?}");
+    let out = e.step(
+        Event::WorldReply {
+            id: store,
+            result: Ok(()),
+        },
+        1.1,
+    );
     assert!(
         matches!(result(&out), Some(RunEnd::Succeeded(_))),
         "{out:?}"
+    );
+}
+
+#[test]
+fn a_store_the_world_model_does_not_answer_is_sent_again_and_then_given_up() {
+    let mut e = Executor::new(registry());
+    let out = one(
+        &mut e,
+        "take_picture",
+        &[("texture_of", ParamType::Integer, "0")],
+    );
+    let id = out
+        .iter()
+        .find_map(|o| match o {
+            Output::Ptu(PtuRequest::Picture { id }) => Some(*id),
+            _ => None,
+        })
+        .expect("a picture asked");
+    let out = reached(&mut e, id, 1.0);
+    let stores = |out: &[Output]| {
+        out.iter()
+            .filter(|o| matches!(o, Output::StoreTexture { .. }))
+            .count()
+    };
+    assert_eq!(stores(&out), 1);
+    assert_eq!(e.poll_timeout(), Some(3.0), "its first deadline");
+    let out = e.step(Event::Tick, 3.0);
+    assert_eq!(stores(&out), 1, "sent again: {out:?}");
+    // A world model that never answers: the uTask's recoverable error after a minute.
+    let mut t = 3.0;
+    let mut last = Vec::new();
+    while t < 62.0 {
+        t = e.poll_timeout().expect("a deadline");
+        last = e.step(Event::Tick, t);
+    }
+    assert!(
+        matches!(result(&last), Some(RunEnd::Failed { severity: executor::interp::Severity::Recoverable, message }) if message.contains("did not answer")),
+        "{last:?}"
+    );
+    // Its answer coming after that changes nothing.
+    assert!(
+        e.step(
+            Event::WorldReply {
+                id: 999,
+                result: Ok(())
+            },
+            t + 1.0
+        )
+        .is_empty()
     );
 }
 
@@ -748,7 +822,7 @@ fn a_remote_action_removed_before_it_ran_fails_and_aborting_removes_it() {
 
     let id = remote_sent(&run(&mut e, action(send_remote("monitored"), None), 1.0));
     e.step(Event::PoolReply { id, result: Ok(10) }, 1.1);
-    let out = e.step(Event::Abort { run: 1 }, 1.2);
+    let out = e.step(Event::Abort { run: 2 }, 1.2);
     assert!(
         out.iter()
             .any(|o| matches!(o, Output::RemoveRemote { pool, action: 10, .. } if pool == "ptu")),
@@ -815,6 +889,7 @@ fn image_poses_add_a_picture_action_per_pose_to_the_own_task_and_wait_for_the_po
                 file,
                 location,
                 params,
+                ..
             } => {
                 assert_eq!((*task, file.as_str()), (7, "TakeWallImage.xml"));
                 Some((*id, *location, params.clone()))
@@ -928,12 +1003,13 @@ fn a_wall_picture_is_kept_for_stitching_at_its_index() {
         .expect("a picture asked");
     let out = reached(&mut e, id, 1.0);
     assert!(
-        out.contains(&Output::StoreTexture {
-            picture: id,
+        out.iter().any(|o| matches!(o, Output::StoreTexture {
+            picture,
             object: 20,
             face: ipc_types::world::FACE_PICTURE,
             index: 3,
-        }),
+            ..
+        } if *picture == id)),
         "{out:?}"
     );
 }
@@ -1046,19 +1122,28 @@ fn stitching_asks_for_the_pictures_and_stores_a_texture_of_the_segments_size() {
     let out = e.step(Event::Continue { run: 1 }, 0.3);
     let saved = out.iter().find_map(|o| match o {
         Output::SaveTexture {
+            id,
             object,
             width,
             height,
             pixels,
-        } => Some((*object, *width, *height, pixels.clone())),
+        } => Some((*id, *object, *width, *height, pixels.clone())),
         _ => None,
     });
-    let (object, w, h, px) = saved.expect("a texture stored");
+    let (store, object, w, h, px) = saved.expect("a texture stored");
     assert_eq!((object, w, h), (20, 150, 60));
     // The middle of the segment was seen (the picture's colour), its ends were not (grey).
     let at = |c: u32, r: u32| px[((r * w + c) * 3) as usize];
     assert_eq!(at(75, 30), 200);
     assert_eq!(at(0, 30), 128);
+    assert!(result(&out).is_none(), "done once stored: {out:?}");
+    let out = e.step(
+        Event::WorldReply {
+            id: store,
+            result: Ok(()),
+        },
+        0.4,
+    );
     assert!(
         matches!(result(&out), Some(RunEnd::Succeeded(_))),
         "{out:?}"
@@ -1140,5 +1225,114 @@ fn tracking_for_a_duration_ends_then_and_a_lost_object_fails_it() {
     assert!(
         matches!(result(&out), Some(RunEnd::Failed { message, .. }) if message.contains("out of reach")),
         "{out:?}"
+    );
+}
+
+// ------------------------------------------------------------- conversations (ARCHITECTURE.md)
+
+fn goto_node() -> UTaskNode {
+    node(
+        1,
+        "goto_pose",
+        &[("x", ParamType::Double, "1"), ("y", ParamType::Double, "2")],
+    )
+}
+
+fn gotos(out: &[Output]) -> Vec<u64> {
+    out.iter()
+        .filter_map(|o| match o {
+            Output::Base(BaseRequest::Goto { id, .. }) => Some(*id),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn a_motion_the_hal_has_not_taken_up_is_sent_again_and_a_new_hal_life_gets_it_again() {
+    let mut e = Executor::new(registry());
+    let out = run(&mut e, action(goto_node(), None), 0.0);
+    let id = gotos(&out)[0];
+    assert_eq!(e.poll_timeout(), Some(executor::runtime::MOTION_ACK_S));
+    assert_eq!(
+        gotos(&e.step(Event::Tick, 2.0)),
+        [id],
+        "the same goal again"
+    );
+    // base-control shows it took it up: no more resends …
+    e.step(Event::HalState { command: id }, 2.1);
+    assert!(gotos(&e.step(Event::Tick, 10.0)).is_empty());
+    // … until base-control has a new life, which knows nothing of the goal.
+    let out = e.step(Event::PeerRestarted(Peer::Hal), 11.0);
+    assert_eq!(gotos(&out), [id]);
+    assert!(result(&reached(&mut e, id, 12.0)).is_some());
+}
+
+#[test]
+fn a_run_asked_for_twice_runs_once_and_a_finished_runs_repeat_gets_its_result() {
+    let mut e = Executor::new(registry());
+    let a = action(goto_node(), None);
+    let run_event = |a: &Action| Event::Run {
+        run: 77,
+        action: Box::new(a.clone()),
+        params: vec![],
+        object: None,
+        task: 7,
+    };
+    let out = e.step(run_event(&a), 0.0);
+    let id = gotos(&out)[0];
+    assert!(
+        e.step(run_event(&a), 0.5).is_empty(),
+        "the run in progress goes on"
+    );
+    let done = reached(&mut e, id, 1.0);
+    assert!(matches!(result(&done), Some(RunEnd::Succeeded(_))));
+    // The pool had no sign of it and asks again: the result again, nothing run twice.
+    let again = e.step(run_event(&a), 2.0);
+    assert!(gotos(&again).is_empty());
+    assert!(
+        matches!(result(&again), Some(RunEnd::Succeeded(_))),
+        "{again:?}"
+    );
+    // So does an abort that comes after the end.
+    let late = e.step(Event::Abort { run: 77 }, 2.5);
+    assert!(
+        matches!(result(&late), Some(RunEnd::Succeeded(_))),
+        "{late:?}"
+    );
+}
+
+#[test]
+fn a_remote_action_is_asked_for_again_until_the_pool_answers_and_at_once_of_its_new_life() {
+    let mut e = Executor::new(registry()).with_pool("base");
+    let out = run(&mut e, action(send_remote("monitored"), None), 0.0);
+    let id = remote_sent(&out);
+    let attempts = |out: &[Output]| -> Vec<(u64, u32)> {
+        out.iter()
+            .filter_map(|o| match o {
+                Output::AddRemote { id, attempt, .. } => Some((*id, *attempt)),
+                _ => None,
+            })
+            .collect()
+    };
+    assert_eq!(attempts(&out), [(id, 0)]);
+    assert_eq!(
+        attempts(&e.step(Event::Tick, 2.0)),
+        [(id, 1)],
+        "the same command again, marked as a repeat"
+    );
+    assert_eq!(
+        attempts(&e.step(Event::PeerRestarted(Peer::Pool("ptu".into())), 2.5)),
+        [(id, 2)]
+    );
+    assert!(attempts(&e.step(Event::PeerRestarted(Peer::Pool("base".into())), 2.6)).is_empty());
+    e.step(Event::PoolReply { id, result: Ok(9) }, 3.0);
+    assert!(
+        attempts(&e.step(Event::Tick, 10.0)).is_empty(),
+        "answered: no more"
+    );
+    // A second answer to it changes nothing.
+    assert!(
+        e.step(Event::PoolReply { id, result: Ok(9) }, 11.0)
+            .is_empty()
     );
 }

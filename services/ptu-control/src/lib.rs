@@ -208,6 +208,15 @@ impl Ptu {
         })
     }
 
+    /// What the joints were last told, with the picture still waited for: sent again to a new
+    /// life of the joints' driver (a restarted simulator knows nothing of it).
+    pub fn reassert(&self) -> JointCommand {
+        JointCommand {
+            joints: self.target,
+            capture: self.picture.map_or(0, |(id, _)| id),
+        }
+    }
+
     /// The joints reported where they are.
     pub fn joint_state(&mut self, joints: [f64; 3], moving: bool, now: f64) {
         self.joints = joints;

@@ -70,6 +70,9 @@ fn run(a: Args) -> anyhow::Result<()> {
     }
     let mut ptu = Ptu::new(PtuModel::default(), body.camera_height);
     let (node, names) = a.endpoint.open("ptu-control")?;
+    let life = conversation::Life::random();
+    // The simulator's (or the driver's) life: a new one is told the joints' target again.
+    let mut sim = conversation::Peer::new();
     let commands: Receiver<PtuCommand> = Receiver::open(&node, &names.ptu_command())?;
     let cost_requests: SliceReceiver<CostRequestHeader, CostTarget> =
         SliceReceiver::open(&node, &names.cost_request(Resource::Ptu))?;
@@ -92,7 +95,12 @@ fn run(a: Args) -> anyhow::Result<()> {
     let g_joints = waitset.attach_notification(joints.listener())?;
     let g_camera = waitset.attach_notification(camera.listener())?;
     let g_tick = waitset.attach_interval(Duration::from_secs_f64(0.1 / a.time_scale))?;
-    eprintln!("ptu-control: ready (camera at {} m)", body.camera_height);
+    let presence = shell::Presence::open(&node, &names, "ptu-control", life.get())?;
+    presence.ready()?;
+    eprintln!(
+        "ptu-control: ready (camera at {} m, life {life})",
+        body.camera_height
+    );
 
     let started = Instant::now();
     let mut objects: Vec<(u64, [f64; 3])> = Vec::new();
@@ -114,7 +122,12 @@ fn run(a: Args) -> anyhow::Result<()> {
                     .map(|o| (o.id, [o.place[0], o.place[1], o.place[2]])),
             );
         })?;
-        clock.drain(|c| now = Some(c.now))?;
+        let mut sim_restarted = false;
+        clock.drain(|c| {
+            now = Some(c.now);
+            sim_restarted |= sim.observe(conversation::Life::from_raw(c.life))
+                == (conversation::Seen::New { restarted: true });
+        })?;
         let t = now.map_or_else(
             || started.elapsed().as_secs_f64() * a.time_scale,
             |s| s.as_secs_f64(),
@@ -123,6 +136,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         let mut send = |j: JointCommand| -> anyhow::Result<()> {
             seq += 1;
             joint_commands.send(PtuJointCommand {
+                life: life.get(),
                 stamp: Stamp::from_secs_f64(t),
                 seq,
                 pan: j.joints[0],
@@ -132,6 +146,10 @@ fn run(a: Args) -> anyhow::Result<()> {
             })?;
             Ok(())
         };
+        if sim_restarted {
+            eprintln!("ptu-control: the joints' driver has a new life: their target sent again");
+            send(ptu.reassert())?;
+        }
         if id.has_event_from(&g_commands) {
             let mut got = Vec::new();
             commands.drain(|c| got.push(*c))?;
@@ -151,7 +169,8 @@ fn run(a: Args) -> anyhow::Result<()> {
                     taken.push((*h, px.to_vec()));
                 }
             })?;
-            for (h, px) in taken {
+            for (mut h, px) in taken {
+                h.life = life.get();
                 images.send(h, &px)?;
             }
         }
@@ -194,6 +213,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 }));
                 cost_replies.send(
                     CostReplyHeader {
+                        life: life.get(),
                         id: h.id,
                         stamp: Stamp::from_secs_f64(t),
                     },
@@ -207,6 +227,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         if (cid, status) != (published.1, published.2) || w - published.0 >= 1.0 {
             let j = ptu.joints();
             state.send(PtuState {
+                life: life.get(),
                 stamp: Stamp::from_secs_f64(t),
                 pan: j[0],
                 tilt: j[1],
@@ -217,9 +238,11 @@ fn run(a: Args) -> anyhow::Result<()> {
                 message: Message::new(message),
             })?;
             published = (w, cid, status);
+            presence.refresh();
         }
         Ok(())
     })?;
+    let _ = presence.stopping();
     eprintln!("ptu-control: stopped");
     Ok(())
 }

@@ -101,6 +101,57 @@ pub struct Body {
     touching: (bool, bool),
 }
 
+/// What a [`Body`] is at an instant (a checkpoint; the model comes from the world file).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BodyState {
+    pub pose: [f64; 3],
+    pub velocity: [f64; 3],
+    pub command: [f64; 3],
+    pub command_at: f64,
+    pub error: [f64; 3],
+    pub rng: u64,
+    pub bumper: bool,
+    pub wall_contacts: u32,
+    pub other_contacts: u32,
+    pub touching: (bool, bool),
+}
+
+impl Body {
+    pub fn checkpoint(&self) -> BodyState {
+        let t = |t: &Twist| [t.vx, t.vy, t.w];
+        BodyState {
+            pose: self.pose,
+            velocity: t(&self.velocity),
+            command: t(&self.command),
+            command_at: self.command_at,
+            error: self.error,
+            rng: self.rng.state(),
+            bumper: self.bumper,
+            wall_contacts: self.wall_contacts,
+            other_contacts: self.other_contacts,
+            touching: self.touching,
+        }
+    }
+
+    pub fn restore(&mut self, s: &BodyState) {
+        let t = |v: [f64; 3]| Twist {
+            vx: v[0],
+            vy: v[1],
+            w: v[2],
+        };
+        self.pose = s.pose;
+        self.velocity = t(s.velocity);
+        self.command = t(s.command);
+        self.command_at = s.command_at;
+        self.error = s.error;
+        self.rng = Rng::resume(s.rng);
+        self.bumper = s.bumper;
+        self.wall_contacts = s.wall_contacts;
+        self.other_contacts = s.other_contacts;
+        self.touching = s.touching;
+    }
+}
+
 /// Correlation time of the odometry error [s].
 const ERROR_TAU: f64 = 5.0;
 

@@ -1,8 +1,13 @@
 //! `sim --world FILE --model rolloottori|mary`: the simulated world and robot body as a process.
 //! Steps at a fixed simulated period, paced by a WaitSet interval of `period / time_scale` wall
 //! time; publishes the clock and body every step, the laser at 10 Hz, pictures when asked.
+//!
+//! With `--state-dir` it writes the world's state there every `--checkpoint-s` of simulated time
+//! (a small file, replaced atomically), and a restarted simulator goes on from it: the robot where
+//! it was, the people too, the clock never going back (DESIGN.md §6: a real robot does not
+//! teleport when its driver restarts).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -18,7 +23,7 @@ use ipc_types::sim::{
 };
 use ipc_types::{Name, Pose2, PoseWithCovariance, Stamp, Twist2};
 use sim::body::{BodyModel, Twist};
-use sim::sim::Sim;
+use sim::sim::{Sim, SimState};
 use sim::world::{self, World};
 
 #[derive(Debug, Parser)]
@@ -45,6 +50,67 @@ struct Args {
     camera_width: u32,
     #[arg(long, default_value_t = 240)]
     camera_height: u32,
+    /// Where the world's state is kept so a restart goes on from it (`sim.state`).
+    #[arg(long)]
+    state_dir: Option<PathBuf>,
+    /// How often the state is written [simulated s].
+    #[arg(long, default_value_t = 0.2)]
+    checkpoint_s: f64,
+}
+
+/// A checkpoint as the file holds it: the state and when it was written.
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+struct Saved {
+    format: u32,
+    unix_ns: u64,
+    state: SimState,
+}
+
+const CHECKPOINT_FORMAT: u32 = 1;
+
+fn unix_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
+}
+
+/// Writes the state atomically (a temporary file renamed over the last one). A kill loses
+/// nothing written; only the machine's crash could, and then the world starts again anyway.
+fn save(path: &Path, state: SimState) -> anyhow::Result<()> {
+    let bytes = ipc_types::codec::encode(&Saved {
+        format: CHECKPOINT_FORMAT,
+        unix_ns: unix_ns(),
+        state,
+    });
+    let tmp = path.with_extension("state.tmp");
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, path)?;
+    Ok(())
+}
+
+/// Takes up the checkpoint at `path`, if there is one of this world; time went on at
+/// `time_scale` while the simulator was down.
+fn resume(sim: &mut Sim, path: &Path, time_scale: f64) -> Option<f64> {
+    let bytes = std::fs::read(path).ok()?;
+    let saved: Saved = match ipc_types::codec::decode(&bytes) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("sim: {} not taken up: {e}", path.display());
+            return None;
+        }
+    };
+    if saved.format != CHECKPOINT_FORMAT {
+        eprintln!("sim: {} is of another format; not taken up", path.display());
+        return None;
+    }
+    let down = unix_ns().saturating_sub(saved.unix_ns) as f64 * 1e-9;
+    match sim.restore(&saved.state, saved.state.now + down * time_scale) {
+        Ok(()) => Some(saved.state.now),
+        Err(e) => {
+            eprintln!("sim: {} not taken up: {e}", path.display());
+            None
+        }
+    }
 }
 
 fn main() -> ExitCode {
@@ -73,8 +139,27 @@ fn run(a: Args) -> anyhow::Result<()> {
     }
     let world = World::load(&world::resolve(&a.world))?;
     let mut sim = Sim::new(world, model, a.seed, a.step);
+    let checkpoint = match &a.state_dir {
+        Some(dir) => {
+            std::fs::create_dir_all(dir)?;
+            Some(dir.join("sim.state"))
+        }
+        None => None,
+    };
+    if let Some(path) = &checkpoint
+        && let Some(was) = resume(&mut sim, path, a.time_scale)
+    {
+        eprintln!(
+            "sim: went on from {} (t = {was:.2} s, now {:.2} s)",
+            path.display(),
+            sim.now
+        );
+    }
+    let mut saved_at = sim.now;
+    let checkpoint_s = a.checkpoint_s.max(sim.dt);
 
     let (node, names) = a.endpoint.open("sim")?;
+    let life = conversation::Life::random().get();
     let clock: Sender<SimClock> = Sender::open(&node, &names.clock())?;
     let body: Sender<BodyState> = Sender::open(&node, &names.body())?;
     let truth: Sender<SimTruth> = Sender::open(&node, &names.truth())?;
@@ -114,6 +199,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             let due = sim.step();
             let now = stamp(sim.now);
             clock.send(SimClock {
+                life,
                 now,
                 time_scale: a.time_scale,
                 step: sim.steps,
@@ -135,6 +221,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 omega: v.w,
             };
             body.send(BodyState {
+                life,
                 stamp: now,
                 odometry,
                 velocity,
@@ -145,6 +232,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 let mut ranges = [0f32; ipc_types::sim::LASER_BEAMS];
                 sim.scan(&mut ranges);
                 laser.send(LaserScan {
+                    life,
                     stamp: now,
                     seq: *scan_seq,
                     sensor_pose: odometry,
@@ -160,6 +248,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             // Joint states while moving and when they stop; at rest once a simulated second.
             if moving || *joints_moving || sim.now - *joints_at >= 1.0 {
                 joints.send(PtuJointState {
+                    life,
                     stamp: now,
                     pan: j[0],
                     tilt: j[1],
@@ -173,6 +262,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 let view = sim.picture(cw, ch, image);
                 camera.send(
                     ImageHeader {
+                        life,
                         stamp: now,
                         id,
                         command_id: id,
@@ -190,6 +280,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 )?;
             }
             let mut t = SimTruth {
+                life,
                 stamp: now,
                 robot: pose(sim.body.pose),
                 velocity,
@@ -215,12 +306,25 @@ fn run(a: Args) -> anyhow::Result<()> {
             Ok(())
         };
 
+    let presence = shell::Presence::open(&node, &names, "sim", life)?;
+    presence.ready()?;
     shell::serve(&waitset, |id| {
         if id.has_event_from(&g_tick) {
             on_tick(&mut sim, &mut image, &mut scan_seq)?;
+            if let Some(path) = &checkpoint
+                && sim.now - saved_at >= checkpoint_s
+            {
+                saved_at = sim.now;
+                save(path, sim.checkpoint())?;
+                presence.refresh();
+            }
         }
         Ok(())
     })?;
+    let _ = presence.stopping();
+    if let Some(path) = &checkpoint {
+        save(path, sim.checkpoint())?;
+    }
     eprintln!("sim: stopped at t = {:.2} s", sim.now);
     Ok(())
 }

@@ -29,6 +29,48 @@ pub struct Walker {
     done: bool,
 }
 
+/// What a [`Walker`] is at an instant (a checkpoint; who they are comes from the world file).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct WalkerState {
+    pub x: f64,
+    pub y: f64,
+    pub heading: f64,
+    pub speed: f64,
+    pub walked: f64,
+    pub next: usize,
+    pub pause_until: f64,
+    pub rng: u64,
+    pub done: bool,
+}
+
+impl Walker {
+    pub fn checkpoint(&self) -> WalkerState {
+        WalkerState {
+            x: self.x,
+            y: self.y,
+            heading: self.heading,
+            speed: self.speed,
+            walked: self.walked,
+            next: self.next,
+            pause_until: self.pause_until,
+            rng: self.rng.state(),
+            done: self.done,
+        }
+    }
+
+    pub fn restore(&mut self, s: &WalkerState) {
+        self.x = s.x;
+        self.y = s.y;
+        self.heading = s.heading;
+        self.speed = s.speed;
+        self.walked = s.walked;
+        self.next = s.next;
+        self.pause_until = s.pause_until;
+        self.rng = Rng::resume(s.rng);
+        self.done = s.done;
+    }
+}
+
 impl Walker {
     pub fn new(spec: Person, roadmap: &RoadmapSpec, mut rng: Rng) -> Self {
         let (x, y, next) = if spec.random {

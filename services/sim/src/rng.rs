@@ -8,6 +8,15 @@ impl Rng {
         Self(seed ^ 0x5DEE_CE66_D1CE_4E5B)
     }
 
+    /// Where the stream is (for a checkpoint); [`Self::resume`] goes on from it.
+    pub fn state(&self) -> u64 {
+        self.0
+    }
+
+    pub fn resume(state: u64) -> Self {
+        Self(state)
+    }
+
     /// An independent stream for part `k` of the world (each person, each sensor).
     pub fn fork(&mut self, k: u64) -> Self {
         Self(self.next_u64() ^ k.wrapping_mul(0x9E37_79B9_7F4A_7C15))

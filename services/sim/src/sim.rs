@@ -67,7 +67,84 @@ pub struct Sim {
     capture: Option<u64>,
 }
 
+/// Everything of a running simulation that changes, at one instant: written now and then by the
+/// process, so that a restarted simulator goes on with the world where it was (robot pose, people,
+/// clock) as real hardware does when its driver restarts. The world file, the body model and the
+/// seed give the rest.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SimState {
+    /// The world's name and the seed it ran with: a checkpoint of another world is not taken.
+    pub world: String,
+    pub seed: u64,
+    pub now: f64,
+    pub steps: u64,
+    pub body: crate::body::BodyState,
+    pub people: Vec<crate::people::WalkerState>,
+    pub joints: [f64; 3],
+    pub joints_target: [f64; 3],
+    pub laser_rng: u64,
+    pub next_laser: f64,
+    pub capture: Option<u64>,
+}
+
+/// Why a checkpoint cannot be taken up.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum RestoreError {
+    #[error(
+        "the checkpoint is of world `{0}` with seed {1}, this simulation is `{2}` with seed {3}"
+    )]
+    OtherWorld(String, u64, String, u64),
+    #[error("the checkpoint has {0} people, the world {1}")]
+    People(usize, usize),
+}
+
 impl Sim {
+    /// The simulation's state now.
+    pub fn checkpoint(&self) -> SimState {
+        SimState {
+            world: self.world.name.clone(),
+            seed: self.seed,
+            now: self.now,
+            steps: self.steps,
+            body: self.body.checkpoint(),
+            people: self.people.iter().map(|p| p.checkpoint()).collect(),
+            joints: self.joints.now,
+            joints_target: self.joints.target,
+            laser_rng: self.laser_rng.state(),
+            next_laser: self.next_laser,
+            capture: self.capture,
+        }
+    }
+
+    /// Goes on from `s`, which must be of this world and seed; the clock then reads at least
+    /// `not_before` (time went on while the simulator was down).
+    pub fn restore(&mut self, s: &SimState, not_before: f64) -> Result<(), RestoreError> {
+        if s.world != self.world.name || s.seed != self.seed {
+            return Err(RestoreError::OtherWorld(
+                s.world.clone(),
+                s.seed,
+                self.world.name.clone(),
+                self.seed,
+            ));
+        }
+        if s.people.len() != self.people.len() {
+            return Err(RestoreError::People(s.people.len(), self.people.len()));
+        }
+        self.body.restore(&s.body);
+        for (p, st) in self.people.iter_mut().zip(&s.people) {
+            p.restore(st);
+        }
+        self.joints.now = s.joints;
+        self.joints.target = s.joints_target;
+        self.laser_rng = Rng::resume(s.laser_rng);
+        self.capture = s.capture;
+        let skipped = (not_before - s.now).max(0.0);
+        self.now = s.now + skipped;
+        self.steps = s.steps + (skipped / self.dt).round() as u64;
+        self.next_laser = s.next_laser + skipped;
+        Ok(())
+    }
+
     pub fn new(world: World, model: BodyModel, seed: u64, dt: f64) -> Self {
         let mut rng = Rng::new(seed);
         let scene = Scene::new(&world);

@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use anyhow::{Context, bail};
 use clap::Parser;
@@ -37,6 +37,10 @@ struct Args {
     /// has none of that name (the map given to the robot, §7.2.2 reads segment sizes from it).
     #[arg(long)]
     world: Option<PathBuf>,
+    /// Robot-clock seconds per wall-clock second: the model's own stamps (edits, snapshots) are
+    /// robot time, so they go on where they were when the model restarts.
+    #[arg(long, default_value_t = 1.0)]
+    time_scale: f64,
 }
 
 /// Late readers get the latest snapshot at least this often.
@@ -64,10 +68,9 @@ fn run(a: Args) -> anyhow::Result<()> {
     if let Some(dir) = a.db.parent() {
         std::fs::create_dir_all(dir)?;
     }
-    let started = Instant::now();
-    let stamp = || Stamp {
-        nanos: u64::try_from(started.elapsed().as_nanos()).unwrap_or(u64::MAX),
-    };
+    let life = conversation::Life::random();
+    let clock = ipc_types::shell::RobotClock::open(&node, &names, a.time_scale)?;
+    let stamp = || Stamp::from_secs_f64(clock.now());
     let store = Store::open(&a.db)?;
     let mut model = WorldModel::from_objects(store.load()?);
     eprintln!(
@@ -94,6 +97,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         let objects: Vec<WmObject> = model.objects().copied().collect();
         snapshot.send(
             WmSnapshotHeader {
+                life: life.get(),
                 stamp: stamp(),
                 seq: model.seq(),
                 count: objects.len() as u64,
@@ -109,6 +113,9 @@ fn run(a: Args) -> anyhow::Result<()> {
     let g_obs = waitset.attach_notification(observations.listener())?;
     let g_cmd = waitset.attach_notification(commands.listener())?;
     let g_tex = waitset.attach_notification(textures.listener())?;
+    let presence = ipc_types::shell::Presence::open(&node, &names, "world-model", life.get())?;
+    presence.ready()?;
+    eprintln!("world-model: ready (life {life})");
     loop {
         let mut obs = Vec::new();
         let mut cmds = Vec::new();
@@ -137,7 +144,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         for c in &cmds {
             // Reading the pictures changes nothing: a repeat is answered afresh.
             if c.kind == WmCommandKind::SendPictures {
-                let reply = send_pictures(&store, &pictures, c)?;
+                let reply = send_pictures(&store, &pictures, c, life.get())?;
                 replies.send(reply)?;
                 continue;
             }
@@ -149,6 +156,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 Ok(change) => {
                     changed.push(change);
                     WmReply {
+                        life: life.get(),
                         id: c.id,
                         status: ReplyStatus::Ok,
                         object: change.object,
@@ -156,6 +164,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                     }
                 }
                 Err(e) => WmReply {
+                    life: life.get(),
                     id: c.id,
                     status: ReplyStatus::Rejected,
                     object: c.object.id,
@@ -167,14 +176,34 @@ fn run(a: Args) -> anyhow::Result<()> {
         }
         // A texture (a picture of an object, §7.2.2): stored, and named by the object's
         // pic_front (face 0) or pic_back (face 1); a picture for stitching is kept beside it.
+        // Each is answered (when its sender asked, `request`) once it is on disk.
+        let mut stored: Vec<WmReply> = Vec::new();
         for (h, px) in &texs {
             let Some(mut o) = model.get(h.object).copied() else {
                 eprintln!(
                     "world-model: texture for unknown object {} dropped",
                     h.object
                 );
+                if h.request != 0 {
+                    stored.push(WmReply {
+                        life: life.get(),
+                        id: h.request,
+                        status: ReplyStatus::Rejected,
+                        object: h.object,
+                        message: Message::new(&format!("no object {} in the model", h.object)),
+                    });
+                }
                 continue;
             };
+            if h.request != 0 {
+                stored.push(WmReply {
+                    life: life.get(),
+                    id: h.request,
+                    status: ReplyStatus::Ok,
+                    object: h.object,
+                    ..Default::default()
+                });
+            }
             if h.face == FACE_PICTURE {
                 let picture = Picture {
                     object: h.object,
@@ -205,6 +234,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 o.texture_back = id;
             }
             let cmd = WmCommand {
+                life: life.get(),
                 id: 0,
                 kind: WmCommandKind::Set,
                 fields: ipc_types::world::fields::TEXTURES,
@@ -223,6 +253,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         }
         for c in &changed {
             changes.send(WmChange {
+                life: life.get(),
                 stamp: stamp(),
                 seq: model.seq(),
                 object: c.object,
@@ -245,8 +276,13 @@ fn run(a: Args) -> anyhow::Result<()> {
         if !saved.is_empty() || !removed.is_empty() {
             store.save_batch(&saved, &removed)?;
         }
+        for r in stored {
+            replies.send(r)?;
+        }
         snapshot.refresh()?;
+        presence.refresh();
     }
+    let _ = presence.stopping();
     eprintln!("world-model: stopped");
     Ok(())
 }
@@ -257,12 +293,15 @@ fn send_pictures(
     store: &Store,
     out: &SliceSender<TextureHeader>,
     c: &WmCommand,
+    life: u64,
 ) -> anyhow::Result<WmReply> {
     let pictures = store.pictures(c.object.id)?;
     for p in &pictures {
         out.send(
             TextureHeader {
+                life,
                 id: c.id,
+                request: 0,
                 object: p.object,
                 face: FACE_PICTURE,
                 index: p.index,
@@ -275,6 +314,7 @@ fn send_pictures(
         )?;
     }
     Ok(WmReply {
+        life,
         id: c.id,
         status: ReplyStatus::Ok,
         object: pictures.len() as u64,
@@ -303,6 +343,7 @@ fn seed_segments(
             height: s.top - s.bottom,
         };
         let cmd = WmCommand {
+            life: 0,
             id: 0,
             kind: WmCommandKind::Add,
             fields: ipc_types::world::fields::ALL,

@@ -514,6 +514,7 @@ mod tests {
         let mut o = blank(id, &format!("o{id}"), "thing", parent);
         o.place = [x, y, 0.5, 0.0, 0.0, yaw];
         WmCommand {
+            life: 0,
             id,
             kind: WmCommandKind::Add,
             fields: fields::ALL,
@@ -547,6 +548,7 @@ mod tests {
         assert_eq!(m.edit(&up, now), Err(EditError::Cycle(10, 11)));
         // A frame with something in it stays until that is moved.
         let rm = WmCommand {
+            life: 0,
             id: 9,
             kind: WmCommandKind::Remove,
             fields: 0,

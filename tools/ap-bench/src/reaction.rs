@@ -188,8 +188,10 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
         }
     };
     // The Watch Task on the PTU pool: Patrol runs, watched by the 1 kHz EL.
-    let add = PoolCommand {
-        id: 1,
+    let life = conversation::Life::random();
+    let mut add = PoolCommand {
+        life: life.get(),
+        id: conversation::RequestIds::new(life).next_id(),
         sender: ipc_types::Name::new("ap-bench"),
         kind: PoolCommandKind::AddTask,
         file: "Watch.xml".into(),
@@ -213,6 +215,8 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
                 }
                 answer.is_some()
             })?;
+            // Sent again (the same id) until answered: marked as the repeat it is.
+            add.attempt += 1;
         } else {
             std::thread::sleep(Duration::from_millis(200));
         }

@@ -99,12 +99,18 @@ pub fn send(robot: &Robot, pool: Resource, mut cmd: PoolCommand) -> anyhow::Resu
         .map_err(|e| anyhow!("{}: {e}", robot.not_running(&what)))?;
     let sender = format!("apctl-{}", std::process::id());
     cmd.sender = Name::new(&sender);
-    cmd.id = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(1, |d| d.as_nanos() as u64);
-    exchange(robot, &tx, &rx, &cmd, &what, |r: &PoolReply| {
-        r.id == cmd.id && r.sender.as_str() == sender
-    })
+    cmd.life = robot.life;
+    cmd.id = robot.next_id();
+    let id = cmd.id;
+    exchange_marked(
+        robot,
+        &tx,
+        &rx,
+        &cmd,
+        &what,
+        |r: &PoolReply| r.id == id && r.sender.as_str() == sender,
+        |c: &mut PoolCommand, n| c.attempt = n,
+    )
 }
 
 /// Sends `cmd` and waits for the reply `is_reply` recognises. A reply can be lost while a service
@@ -122,7 +128,35 @@ where
     C: ZeroCopySend + Debug + Clone + 'static,
     R: ZeroCopySend + Debug + Clone + 'static,
 {
-    exchange_with(robot, tx, rx, cmd, what, is_reply, RESENDS, RESEND_AFTER)
+    exchange_marked(robot, tx, rx, cmd, what, is_reply, |_, _| {})
+}
+
+/// Like [`exchange`], marking each send of the command with its attempt (0, 1, …), so a receiver
+/// can tell a repeat from a fresh command that happens to share an id.
+pub fn exchange_marked<C, R>(
+    robot: &Robot,
+    tx: &Sender<C>,
+    rx: &Receiver<R>,
+    cmd: &C,
+    what: &str,
+    is_reply: impl Fn(&R) -> bool,
+    mark: impl Fn(&mut C, u32),
+) -> anyhow::Result<R>
+where
+    C: ZeroCopySend + Debug + Clone + 'static,
+    R: ZeroCopySend + Debug + Clone + 'static,
+{
+    exchange_with(
+        robot,
+        tx,
+        rx,
+        cmd,
+        what,
+        is_reply,
+        mark,
+        RESENDS,
+        RESEND_AFTER,
+    )
 }
 
 /// Like [`exchange`], for a service that does not recognise repeats: sent once, answered within
@@ -146,6 +180,7 @@ where
         cmd,
         what,
         is_reply,
+        |_, _| {},
         1,
         Duration::from_secs(10),
     )
@@ -181,6 +216,7 @@ fn exchange_with<C, R>(
     cmd: &C,
     what: &str,
     is_reply: impl Fn(&R) -> bool,
+    mark: impl Fn(&mut C, u32),
     sends: u32,
     wait: Duration,
 ) -> anyhow::Result<R>
@@ -189,8 +225,10 @@ where
     R: ZeroCopySend + Debug + Clone + 'static,
 {
     let mut reply = None;
-    for _ in 0..sends {
-        if !send_when_heard(tx, cmd)? {
+    for attempt in 0..sends {
+        let mut cmd = cmd.clone();
+        mark(&mut cmd, attempt);
+        if !send_when_heard(tx, &cmd)? {
             bail!("{} (nobody receives its commands)", robot.not_running(what));
         }
         rx.wait_until(wait, |r| {
@@ -238,7 +276,9 @@ fn report(r: &PoolReply, done: &str) -> anyhow::Result<()> {
     match r.status {
         ReplyStatus::Ok | ReplyStatus::Duplicate => {
             let ids: Vec<String> = r.task_ids.iter().map(u64::to_string).collect();
-            if ids.is_empty() {
+            if r.action_id != 0 {
+                println!("{done}: {} (in Task {})", r.action_id, ids.join(", "));
+            } else if ids.is_empty() {
                 println!("{done}");
             } else {
                 println!("{done}: {}", ids.join(", "));

@@ -28,6 +28,10 @@ pub struct Robot {
     pub node: Node<Ipc>,
     pub names: ServiceNames,
     pub args: RobotArgs,
+    /// This process's life (every message it sends carries it) and its request ids, unique
+    /// across lives (ARCHITECTURE.md, "Conversations").
+    pub life: u64,
+    ids: std::cell::RefCell<conversation::RequestIds>,
 }
 
 impl Robot {
@@ -37,11 +41,19 @@ impl Robot {
             .config(&config)
             .create::<Ipc>()
             .context("creating an iceoryx2 node")?;
+        let life = conversation::Life::random();
         Ok(Self {
             node,
             names: ServiceNames::new(&args.robot)?,
             args: args.clone(),
+            life: life.get(),
+            ids: std::cell::RefCell::new(conversation::RequestIds::new(life)),
         })
+    }
+
+    /// A request id no other request of any life has.
+    pub fn next_id(&self) -> u64 {
+        self.ids.borrow_mut().next_id()
     }
 
     /// Explains a failure to open a service: usually the robot is not running in that domain.

@@ -72,12 +72,6 @@ pub enum PtuCmd {
     },
 }
 
-fn fresh_id() -> CorrelationId {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(1, |d| d.as_nanos() as u64)
-}
-
 /// The latest sample of a state topic (its history), or an error naming the service.
 fn latest<T: iceoryx2::prelude::ZeroCopySend + std::fmt::Debug + Copy + 'static>(
     robot: &Robot,
@@ -117,8 +111,9 @@ pub fn base(args: &RobotArgs, cmd: &BaseCmd) -> anyhow::Result<bool> {
     let rx: Receiver<BaseState> = Receiver::open(&robot.node, &robot.names.base_state())
         .map_err(|e| anyhow!("{}: {e}", robot.not_running(what)))?;
     let send = |kind, target, tolerance| -> anyhow::Result<CorrelationId> {
-        let id = fresh_id();
+        let id = robot.next_id();
         if tx.send(BaseCommand {
+            life: robot.life,
             id,
             kind,
             target,
@@ -249,7 +244,8 @@ pub fn ptu(args: &RobotArgs, cmd: &PtuCmd) -> anyhow::Result<bool> {
     let rx: Receiver<PtuState> = Receiver::open(&robot.node, &robot.names.ptu_state())
         .map_err(|e| anyhow!("{}: {e}", robot.not_running(what)))?;
     let send = |mut c: PtuCommand| -> anyhow::Result<CorrelationId> {
-        c.id = fresh_id();
+        c.id = robot.next_id();
+        c.life = robot.life;
         if tx.send(c)? == 0 {
             bail!("{} (nobody receives its commands)", robot.not_running(what));
         }

@@ -27,7 +27,7 @@ pub enum ServiceCmd {
 }
 
 /// Asks the launcher to publish its listing (a new reader gets it on the next publish) and reads it.
-fn listing(robot: &Robot) -> anyhow::Result<ServiceListing> {
+pub(crate) fn listing(robot: &Robot) -> anyhow::Result<ServiceListing> {
     let rx: SliceReceiver<PoolListingHeader> =
         SliceReceiver::open(&robot.node, &robot.names.launch_status())
             .map_err(|e| anyhow!("{}: {e}", robot.not_running("the launcher")))?;
@@ -84,9 +84,8 @@ fn send(robot: &Robot, kind: LaunchCommandKind, name: &str) -> anyhow::Result<St
         .map_err(|e| anyhow!("{}: {e}", robot.not_running("the launcher")))?;
     let rx: Receiver<LaunchReply> = Receiver::open(&robot.node, &robot.names.launch_reply())?;
     let cmd = LaunchCommand {
-        id: std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(1, |d| d.as_nanos() as u64),
+        life: robot.life,
+        id: robot.next_id(),
         kind,
         service: Name::new(name),
     };

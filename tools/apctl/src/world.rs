@@ -170,9 +170,8 @@ fn edit(robot: &Robot, mut cmd: WmCommand) -> anyhow::Result<WmReply> {
     let tx: Sender<WmCommand> = Sender::open(&robot.node, &robot.names.wm_command())
         .map_err(|e| anyhow!("{}: {e}", robot.not_running("the world model")))?;
     let rx: Receiver<WmReply> = Receiver::open(&robot.node, &robot.names.wm_reply())?;
-    cmd.id = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(1, |d| d.as_nanos() as u64);
+    cmd.life = robot.life;
+    cmd.id = robot.next_id();
     let r = crate::command::exchange(robot, &tx, &rx, &cmd, "the world model", |r: &WmReply| {
         r.id == cmd.id
     })?;

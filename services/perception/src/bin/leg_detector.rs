@@ -31,6 +31,8 @@ fn main() -> ExitCode {
 fn run(a: Args) -> anyhow::Result<()> {
     ipc_types::shell::catch_stop_signals();
     let (node, names) = a.endpoint.open("leg-detector")?;
+    let life = conversation::Life::random().get();
+    let presence = shell::Presence::open(&node, &names, "leg-detector", life)?;
     let scans: Receiver<LaserScan> = Receiver::open(&node, &names.laser())?;
     let observations: Sender<WmObservation> = Sender::open(&node, &names.wm_observation())?;
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
@@ -39,6 +41,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     // Tracks posted last time, with where they were.
     let mut posted: Vec<(u64, [f64; 2])> = Vec::new();
     eprintln!("leg-detector: ready");
+    presence.ready()?;
     shell::serve(&waitset, |id| {
         if !id.has_event_from(&g_scan) {
             return Ok(());
@@ -59,12 +62,9 @@ fn run(a: Args) -> anyhow::Result<()> {
         let mut now_posted = Vec::new();
         for h in humans.iter().filter(|h| h.existence() >= a.threshold) {
             now_posted.push((h.id, [h.x, h.y]));
-            observations.send(observation(
-                s.stamp,
-                h.id,
-                [h.x, h.y],
-                [h.vx, h.vy],
-                h.existence(),
+            observations.send(with_life(
+                life,
+                observation(s.stamp, h.id, [h.x, h.y], [h.vx, h.vy], h.existence()),
             ))?;
         }
         // Forgotten or no longer believed: said once, where it was last, so the world model
@@ -73,11 +73,15 @@ fn run(a: Args) -> anyhow::Result<()> {
             .iter()
             .filter(|(id, _)| !now_posted.iter().any(|(n, _)| n == id))
         {
-            observations.send(observation(s.stamp, *gone, *at, [0.0, 0.0], 0.0))?;
+            observations.send(with_life(
+                life,
+                observation(s.stamp, *gone, *at, [0.0, 0.0], 0.0),
+            ))?;
         }
         posted = now_posted;
         Ok(())
     })?;
+    let _ = presence.stopping();
     eprintln!("leg-detector: stopped");
     Ok(())
 }
@@ -93,6 +97,7 @@ fn observation(
     existence: f64,
 ) -> WmObservation {
     WmObservation {
+        life: 0,
         stamp,
         source: Name::new("leg-detector"),
         object: 0,
@@ -111,4 +116,9 @@ fn observation(
         },
         existence,
     }
+}
+
+/// An observation as this life of the agent sends it.
+fn with_life(life: u64, o: WmObservation) -> WmObservation {
+    WmObservation { life, ..o }
 }

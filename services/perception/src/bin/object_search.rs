@@ -33,6 +33,8 @@ fn run(a: Args) -> anyhow::Result<()> {
     ipc_types::shell::catch_stop_signals();
     let known = load(&a.objects)?;
     let (node, names) = a.endpoint.open("object-search")?;
+    let life = conversation::Life::random().get();
+    let presence = shell::Presence::open(&node, &names, "object-search", life)?;
     let pictures: SliceReceiver<ImageHeader> = SliceReceiver::open(&node, &names.ptu_image())?;
     let observations: Sender<WmObservation> = Sender::open(&node, &names.wm_observation())?;
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
@@ -45,6 +47,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             .collect::<Vec<_>>()
             .join(", ")
     );
+    presence.ready()?;
     shell::serve(&waitset, |id| {
         if !id.has_event_from(&g_picture) {
             return Ok(());
@@ -64,10 +67,11 @@ fn run(a: Args) -> anyhow::Result<()> {
                 "object-search: {} at ({:.2}, {:.2}), {:.2} m away",
                 f.name, f.x, f.y, f.distance
             );
-            observations.send(observation(stamp, &f, height))?;
+            observations.send(with_life(life, observation(stamp, &f, height)))?;
         }
         Ok(())
     })?;
+    let _ = presence.stopping();
     eprintln!("object-search: stopped");
     Ok(())
 }
@@ -76,6 +80,7 @@ fn observation(stamp: Stamp, f: &Found, height: f64) -> WmObservation {
     // A pixel of width error is a few per cent of the distance; the bearing is better known.
     let along = (0.05 * f.distance).powi(2) + 0.01;
     WmObservation {
+        life: 0,
         stamp,
         source: Name::new("object-search"),
         object: 0,
@@ -91,4 +96,9 @@ fn observation(stamp: Stamp, f: &Found, height: f64) -> WmObservation {
         },
         existence: 0.9,
     }
+}
+
+/// An observation as this life of the agent sends it.
+fn with_life(life: u64, o: WmObservation) -> WmObservation {
+    WmObservation { life, ..o }
 }

@@ -26,11 +26,14 @@ fn main() -> ExitCode {
 fn run(a: Args) -> anyhow::Result<()> {
     ipc_types::shell::catch_stop_signals();
     let (node, names) = a.endpoint.open("pose-forwarder")?;
+    let life = conversation::Life::random().get();
+    let presence = shell::Presence::open(&node, &names, "pose-forwarder", life)?;
     let states: Receiver<BaseState> = Receiver::open(&node, &names.base_state())?;
     let observations: Sender<WmObservation> = Sender::open(&node, &names.wm_observation())?;
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let g_state = waitset.attach_notification(states.listener())?;
     let mut last: Option<([f64; 3], f64)> = None;
+    presence.ready()?;
     eprintln!("pose-forwarder: ready");
     shell::serve(&waitset, |id| {
         if !id.has_event_from(&g_state) {
@@ -53,6 +56,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         last = Some((pose, t));
         let c = s.pose.covariance;
         observations.send(WmObservation {
+            life,
             stamp: s.stamp,
             source: Name::new("pose-forwarder"),
             object: ROBOT,
@@ -77,6 +81,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         })?;
         Ok(())
     })?;
+    let _ = presence.stopping();
     eprintln!("pose-forwarder: stopped");
     Ok(())
 }
