@@ -265,3 +265,134 @@ fn experiment_2_photograph_a_human_and_search_for_an_object_share_the_ptu() {
     let x3d = std::fs::read_to_string(run_dir.join("world.x3d")).expect("world.x3d");
     assert!(x3d.contains("blue-ball"), "the ball is in the snapshot");
 }
+
+/// The processes whose command line names `needle` (the services of one launched robot name its
+/// domain), zombies left out.
+fn processes_naming(needle: &str) -> Vec<u32> {
+    let Ok(dir) = std::fs::read_dir("/proc") else {
+        return Vec::new();
+    };
+    dir.filter_map(|e| e.ok()?.file_name().to_str()?.parse::<u32>().ok())
+        .filter(|pid| {
+            std::fs::read(format!("/proc/{pid}/cmdline"))
+                .is_ok_and(|c| String::from_utf8_lossy(&c).contains(needle))
+        })
+        .collect()
+}
+
+/// Looks every 100 ms, for at most `limit`, until `done` holds (a watchdog, not a measure).
+fn eventually(limit: std::time::Duration, mut done: impl FnMut() -> bool) -> bool {
+    let until = std::time::Instant::now() + limit;
+    while std::time::Instant::now() < until {
+        if done() {
+            return true;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    done()
+}
+
+/// However `apctl experiment` ends — asked to stop, or killed outright — the robot it launched
+/// stops with it: no launcher, no service is left running.
+#[test]
+fn an_experiment_stopped_by_a_signal_takes_its_robot_with_it() {
+    use nix::sys::signal::{Signal, kill};
+    for signal in [Signal::SIGTERM, Signal::SIGKILL] {
+        let out = tempfile::tempdir().expect("tmp");
+        let mut apctl = std::process::Command::new(e2e::binary("apctl"))
+            .args(["experiment", "pose-reservation", "--actions", "3", "--out"])
+            .arg(out.path())
+            .current_dir(e2e::repo())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("apctl");
+        let domain = format!("apx{}_1", apctl.id());
+        assert!(
+            eventually(std::time::Duration::from_secs(60), || {
+                processes_naming(&domain).len() >= 10
+            }),
+            "the robot comes up: {:?}",
+            processes_naming(&domain)
+        );
+        // Well into the run: apctl is waiting on the robot when the signal comes.
+        std::thread::sleep(std::time::Duration::from_secs(3));
+        let pid = nix::unistd::Pid::from_raw(i32::try_from(apctl.id()).expect("pid"));
+        kill(pid, signal).expect("signal");
+        apctl.wait().expect("apctl ends");
+        assert!(
+            eventually(std::time::Duration::from_secs(30), || {
+                processes_naming(&domain).is_empty()
+            }),
+            "after {signal:?} to apctl these still run: {:?}",
+            processes_naming(&domain)
+        );
+    }
+}
+
+/// Experiment 6 while every kind of service is killed with SIGKILL, one each second, the launcher
+/// restarting each (ARCHITECTURE.md, "Conversations"): it still passes — every segment textured
+/// with nobody in it, a greeting while the base works — no acknowledged Task vanished, and no
+/// fresh command was taken for a duplicate.
+#[test]
+fn experiment_6_passes_while_every_service_is_killed_in_turn() {
+    let out = tempfile::tempdir().expect("tmp");
+    let dir = out.path().to_str().expect("utf-8").to_string();
+    let (passed, stdout, stderr) = ok_run(&[
+        "experiment",
+        "texture-segments",
+        "--chaos",
+        "1",
+        "--chaos-order",
+        "each",
+        "--out",
+        &dir,
+    ]);
+    assert!(passed, "{stdout}{stderr}");
+    let run_dir = out.path().join("texture-segments-seed1");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(run_dir.join("summary.json")).expect("summary.json"),
+    )
+    .expect("JSON");
+    let chaos = &summary["chaos"];
+    let killed: Vec<&str> = chaos["per_service"]
+        .as_array()
+        .expect("per service")
+        .iter()
+        .filter_map(|s| s["service"].as_str())
+        .collect();
+    for service in [
+        "world-model",
+        "event-listener",
+        "sim",
+        "base-control",
+        "ptu-control",
+        "pose-forwarder",
+        "leg-detector",
+        "object-search",
+        "executor-base",
+        "executor-ptu",
+        "pool-base",
+        "pool-ptu",
+    ] {
+        assert!(killed.contains(&service), "{service} was killed: {chaos}");
+    }
+    assert_eq!(chaos["vanished"], 0, "{chaos}");
+    assert_eq!(chaos["fresh_duplicates"], 0, "{chaos}");
+    assert!(
+        chaos["tasks"].as_array().is_some_and(|t| t.len() >= 4),
+        "the Tasks added are followed: {chaos}"
+    );
+    for t in summary["textures"].as_array().expect("textures") {
+        assert!(t["textured_s"].as_f64().is_some(), "{t}");
+        assert!(t["person_share"].as_f64().expect("share") <= 0.002, "{t}");
+    }
+    assert!(
+        summary["greetings"]
+            .as_array()
+            .expect("greetings")
+            .iter()
+            .any(|g| g["base_running"] != ""),
+        "{summary}"
+    );
+}

@@ -31,6 +31,11 @@
 //!
 //! Each run records both pools' statuses and the EL events (`status.jsonl`), draws them
 //! (`timeline.svg`) and leaves an X3D snapshot of the world model (`world.x3d`).
+//!
+//! `--chaos SECONDS` kills one service of the robot with SIGKILL every SECONDS of wall time while
+//! the experiment runs (see [`chaos`]); the launcher restarts it, and `summary.json` says how the
+//! robot took it. However `apctl experiment` itself ends — even by SIGKILL — its launcher stops
+//! the robot (`ap-launch --parent`).
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -48,6 +53,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::connect::{Robot, RobotArgs};
 
+pub mod chaos;
 mod photo;
 mod textures;
 use crate::timeline::{self, Record};
@@ -120,6 +126,15 @@ pub struct Args {
     /// Give up after this many seconds of wall time.
     #[arg(long, default_value_t = 600.0)]
     pub timeout: f64,
+    /// Kill (SIGKILL) one service of the robot every this many seconds of wall time while the
+    /// experiment runs; the launcher restarts it. The report is in `summary.json` (`chaos`).
+    #[arg(long, value_name = "SECONDS")]
+    pub chaos: Option<f64>,
+    /// Which service --chaos kills next: `random` (seeded by --chaos-seed) or `each` in turn.
+    #[arg(long, value_enum, default_value = "random")]
+    pub chaos_order: chaos::Order,
+    #[arg(long, default_value_t = 1)]
+    pub chaos_seed: u64,
 }
 
 /// The part of a robot configuration the runner reads.
@@ -162,6 +177,8 @@ pub struct Summary {
     pub other_contacts: u32,
     pub robot_time_s: f64,
     pub wall_time_s: f64,
+    /// How the robot took `--chaos`.
+    pub chaos: Option<chaos::ChaosReport>,
     pub passed: bool,
     pub problems: Vec<String>,
 }
@@ -192,9 +209,20 @@ impl Summary {
             other_contacts: truth.other_contacts,
             robot_time_s: truth.stamp.as_secs_f64(),
             wall_time_s,
+            chaos: None,
             passed: problems.is_empty(),
             problems,
         }
+    }
+
+    /// Adds the chaos report and what it counts as problems.
+    pub fn with_chaos(mut self, report: Option<chaos::ChaosReport>) -> Self {
+        if let Some(r) = &report {
+            self.problems.extend(r.problems());
+            self.passed = self.problems.is_empty();
+        }
+        self.chaos = report;
+        self
     }
 }
 
@@ -270,6 +298,8 @@ struct Follow {
     last_truth: SimTruth,
     /// The robot's true pose over time (robot time, x, y, θ), for judging what it believed.
     truth_log: Vec<(f64, [f64; 3])>,
+    /// `--chaos`: killing services while the run goes on.
+    chaos: Option<chaos::Chaos>,
 }
 
 impl Follow {
@@ -285,12 +315,45 @@ impl Follow {
             records: Vec::new(),
             last_truth: SimTruth::default(),
             truth_log: Vec::new(),
+            chaos: None,
         })
+    }
+
+    /// Starts `--chaos` (when asked for) against the launched robot.
+    fn start_chaos(&mut self, a: &Args, robot: &Robot) -> anyhow::Result<()> {
+        if let Some(s) = a.chaos {
+            eprintln!(
+                "  chaos: a service killed every {s} s ({:?}, seed {})",
+                a.chaos_order, a.chaos_seed
+            );
+            self.chaos = Some(chaos::Chaos::start(robot, s, a.chaos_order, a.chaos_seed)?);
+        }
+        Ok(())
+    }
+
+    /// Ends the chaos: the last killed services get a few seconds to come back, then the report
+    /// (printed too), judged against the pools' listings now.
+    fn end_chaos(&mut self, robot: &Robot) -> anyhow::Result<Option<chaos::ChaosReport>> {
+        let Some(c) = self.chaos.take() else {
+            return Ok(None);
+        };
+        let mut listings = Vec::new();
+        for r in Resource::ALL {
+            if let Ok(l) = crate::pool::fetch(robot, r, Duration::from_secs(5)) {
+                listings.push((r, l));
+            }
+        }
+        let report = c.finish(Duration::from_secs(5), &listings)?;
+        report.print();
+        Ok(Some(report))
     }
 
     /// Waits up to `timeout` for a change of the base pool's status, then takes every pool's
     /// statuses that came; returns them in order, each with its pool.
     fn step(&mut self, timeout: Duration) -> anyhow::Result<Vec<(Resource, PoolStatus)>> {
+        if ipc_types::shell::stop_requested() {
+            bail!("stopped by a signal; the robot is stopped too");
+        }
         let mut seen = Vec::new();
         self.status[0].1.wait_until(timeout, |s| {
             seen.push((Resource::Base, *s));
@@ -322,6 +385,9 @@ impl Follow {
                 stage: format!("{:?}", e.event),
                 actions: e.el_id as u32,
             });
+        }
+        if let Some(c) = &mut self.chaos {
+            c.tick(&seen)?;
         }
         for (r, s) in &seen {
             // The pool's own stamp (robot time) says when; a status read late keeps its time.
@@ -377,6 +443,24 @@ impl Args {
     }
 }
 
+/// Waits up to `limit` for a sample `f` accepts, in short slices so a stop signal is heard.
+fn wait_or_stop<T: iceoryx2::prelude::ZeroCopySend + std::fmt::Debug + 'static>(
+    rx: &Receiver<T>,
+    limit: Duration,
+    mut f: impl FnMut(&T) -> bool,
+) -> anyhow::Result<bool> {
+    let until = Instant::now() + limit;
+    while Instant::now() < until {
+        if rx.wait_until(Duration::from_millis(200), &mut f)? {
+            return Ok(true);
+        }
+        if ipc_types::shell::stop_requested() {
+            bail!("stopped by a signal; the robot is stopped too");
+        }
+    }
+    Ok(false)
+}
+
 /// Launches the robot of `a.config` in a domain of its own and waits until it is up.
 fn launch(
     a: &Args,
@@ -404,8 +488,15 @@ fn launch(
     if let Some(w) = world_file {
         launcher.args(["--set", &format!("world={:?}", w.display().to_string())]);
     }
+    if a.chaos.is_some() {
+        for o in chaos::LAUNCH_OVERRIDES {
+            launcher.args(["--set", o]);
+        }
+    }
     let mut child = launcher
         .arg(a.config_path())
+        // However this process ends, its robot stops.
+        .args(["--parent", &std::process::id().to_string()])
         .args(["--set", &format!("time_scale={}", a.time_scale)])
         .args(["--set", &format!("domain.prefix=\"{prefix}\"")])
         .args(["--set", &format!("domain.root=\"{}\"", root.display())])
@@ -427,9 +518,18 @@ fn launch(
             }
         }
     });
-    up_rx
-        .recv_timeout(Duration::from_secs(60))
-        .map_err(|_| anyhow!("the launcher did not come up; see {}", log_path.display()))?;
+    let until = Instant::now() + Duration::from_secs(60);
+    loop {
+        if up_rx.recv_timeout(Duration::from_millis(200)).is_ok() {
+            break;
+        }
+        if ipc_types::shell::stop_requested() {
+            bail!("stopped by a signal; the robot is stopped too");
+        }
+        if Instant::now() >= until {
+            bail!("the launcher did not come up; see {}", log_path.display());
+        }
+    }
     let robot = Robot::connect(&RobotArgs {
         robot: config.robot.clone(),
         domain: prefix,
@@ -445,7 +545,7 @@ fn launch(
     let up = Duration::from_secs(60);
     let base: Receiver<BaseState> =
         Receiver::open(&graph.robot.node, &graph.robot.names.base_state())?;
-    if !base.wait_until(up, |s| s.armed)? {
+    if !wait_or_stop(&base, up, |s| s.armed)? {
         bail!(
             "base-control did not come up armed; see {}",
             graph.log_path.display()
@@ -454,7 +554,7 @@ fn launch(
     for r in Resource::ALL {
         let status: Receiver<PoolStatus> =
             Receiver::open(&graph.robot.node, &graph.robot.names.pool_status(r))?;
-        if !status.wait_until(up, |_| true)? {
+        if !wait_or_stop(&status, up, |_| true)? {
             bail!(
                 "the {} pool did not come up; see {}",
                 r.as_str(),
@@ -466,6 +566,9 @@ fn launch(
 }
 
 pub fn run(a: &Args) -> anyhow::Result<bool> {
+    // SIGINT and SIGTERM end the run cleanly (its loops look); SIGKILL ends it at once, and the
+    // launcher, started with `--parent`, stops the robot either way.
+    ipc_types::shell::catch_stop_signals();
     let config_path = a.config_path();
     let text = std::fs::read_to_string(&config_path)
         .with_context(|| format!("reading {}", config_path.display()))?;
@@ -586,6 +689,7 @@ fn pose_reservation(
     let graph = launch(a, config, dir, &world.name, world_file)?;
     let robot = &graph.robot;
     let mut follow = Follow::open(robot)?;
+    follow.start_chaos(a, robot)?;
 
     // "Random goto": each Action's location is one of the free places, chosen at random.
     let mut rng = sim::rng::Rng::new(a.seed);
@@ -611,7 +715,7 @@ fn pose_reservation(
             bail!("the pool refused an Action: {}", reply.message.as_str());
         }
         // The pool answers the ids it made: for AddAction, the Action's.
-        let action = reply.task_ids.first().copied().unwrap_or(0);
+        let action = reply.action_id;
         eprintln!("  added Action {action} → {}", place.name);
         visits.push(Visit {
             action,
@@ -658,6 +762,7 @@ fn pose_reservation(
         }
     }
     follow.step(Duration::ZERO)?;
+    let chaos = follow.end_chaos(robot)?;
     let objects = crate::world::snapshot(robot).unwrap_or_default();
     let store = world_model::store::Store::open(&graph.root.join("world.db")).ok();
     crate::world::write_x3d(&objects, store.as_ref(), &dir.join("world.x3d"))?;
@@ -685,7 +790,8 @@ fn pose_reservation(
     let summary = Summary {
         visits,
         ..Summary::new(a, headline, &truth, wall_time, problems)
-    };
+    }
+    .with_chaos(chaos);
     write_artefacts(dir, &summary, &records, a.name.slug())?;
     Ok(summary)
 }

@@ -65,6 +65,7 @@ pub fn run(
     let graph = launch(a, config, dir, &world.name, world_file)?;
     let robot = &graph.robot;
     let mut follow = Follow::open(robot)?;
+    follow.start_chaos(a, robot)?;
     let snapshots: SliceReceiver<WmSnapshotHeader, WmObject> =
         SliceReceiver::open(&robot.node, &robot.names.wm_snapshot())?;
     for (file, what) in [
@@ -156,6 +157,7 @@ pub fn run(
         }
     }
     follow.step(Duration::ZERO)?;
+    let chaos = follow.end_chaos(robot)?;
     // Where the object is now (the search fuses every look into it).
     for f in &mut report.found {
         if let (Some(o), Some(k)) = (
@@ -228,7 +230,8 @@ pub fn run(
     let summary = Summary {
         photo: Some(report),
         ..Summary::new(a, headline, &truth, wall_time, problems)
-    };
+    }
+    .with_chaos(chaos);
     write_artefacts(dir, &summary, &records, a.name.slug())?;
     Ok(summary)
 }

@@ -221,6 +221,7 @@ pub fn run(
     let graph = launch(a, config, dir, &world.name, world_file)?;
     let robot = &graph.robot;
     let mut follow = Follow::open(robot)?;
+    follow.start_chaos(a, robot)?;
     let snapshots: SliceReceiver<WmSnapshotHeader, WmObject> =
         SliceReceiver::open(&robot.node, &robot.names.wm_snapshot())?;
     let speech: Receiver<Utterance> = Receiver::open(&robot.node, &robot.names.speech())?;
@@ -356,6 +357,7 @@ pub fn run(
     }
     ptu.pictures = picture_ids.len();
     follow.step(Duration::ZERO)?;
+    let chaos = follow.end_chaos(robot)?;
 
     let store = world_model::store::Store::open(&graph.root.join("world.db"))?;
     let mut problems = Vec::new();
@@ -443,7 +445,8 @@ pub fn run(
         ptu: Some(ptu),
         greetings,
         ..Summary::new(a, headline, &truth, wall_time, problems)
-    };
+    }
+    .with_chaos(chaos);
     write_artefacts(dir, &summary, &records, a.name.slug())?;
     Ok(summary)
 }
