@@ -4,9 +4,11 @@
 //!   checks every `ELheader exeFilename` against it, so an EL names a kind that runs, never a
 //!   program path.
 //! - [`host`]: the EL host as a state machine with no IO — instances, evaluation against the world
-//!   model with hysteresis, responses to pools.
+//!   model with hysteresis, responses to pools, lineages and resynchronisation.
+//! - [`orders`]: the responses' pool commands, each sent again until its pool answers it.
 
 pub mod catalogue;
 pub mod host;
+pub mod orders;
 
 pub use catalogue::{EL_KINDS, register_el_kinds};

@@ -12,8 +12,9 @@ use std::time::Duration;
 
 use anyhow::{Context, bail};
 use clap::Parser;
-use conversation::{Due, Life, Peer, Pending, RequestIds, Retry, Seen};
+use conversation::Life;
 use event_listener::host::{ElHost, ElKey, Event, Obj, Output, PoolOrder, Wanted, World};
+use event_listener::orders::{Note, Orders};
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 use ipc_types::channel::SliceSender;
@@ -70,11 +71,8 @@ struct Shell {
     kinds: HashMap<ElKey, String>,
     /// Robot time of the latest step [s], for the stamps of events.
     now: f64,
-    ids: RequestIds,
     /// Pool commands (the ELs' responses) not answered yet, sent again until they are.
-    outbox: Pending<u64, (Resource, PoolCommand)>,
-    /// The pools' lives, to send what they have not answered again at once to a new one.
-    pool_lives: HashMap<Resource, Peer>,
+    orders: Orders,
     /// The latest EL commands answered: a repeat (a pool that had no answer) gets the same
     /// answer, and is not carried out twice.
     answered: VecDeque<(u64, ReplyStatus, String)>,
@@ -84,9 +82,6 @@ struct Shell {
 
 /// Late readers of the listing get its latest at least this often.
 const REFRESH: Duration = Duration::from_secs(1);
-/// Pool commands are sent again until answered [robot s]: after 2 s, doubling to 16 s, given up
-/// after two minutes (the pool is gone for good, or refuses to answer).
-const ORDER_RETRY: Retry = Retry::backoff(2.0, 16.0).giving_up(120.0);
 /// EL commands whose answers are kept for repeats.
 const ANSWERS_KEPT: usize = 256;
 
@@ -221,87 +216,55 @@ impl Shell {
         };
         // A Task id means something only in the pool that holds the Task.
         let same_pool = from == Some(pool);
-        let id = self.ids.next_id();
-        let cmd = PoolCommand {
-            life: self.life,
-            id,
-            sender: Name::new(SENDER),
-            kind,
-            file: o.file.as_deref().unwrap_or("").into(),
-            task_id: if same_pool { o.task } else { 0 },
-            action_id: o.action,
-            instances: 1,
-            event_object: o.event_object.unwrap_or(0),
-            ..Default::default()
-        };
+        let cmd = self.orders.order(
+            pool,
+            PoolCommand {
+                kind,
+                file: o.file.as_deref().unwrap_or("").into(),
+                task_id: if same_pool { o.task } else { 0 },
+                action_id: o.action,
+                instances: 1,
+                event_object: o.event_object.unwrap_or(0),
+                ..Default::default()
+            },
+            self.now,
+        );
+        self.send_order(pool, cmd)
+    }
+
+    fn send_order(&self, pool: Resource, cmd: PoolCommand) -> anyhow::Result<()> {
         if let Some(s) = self.pools.get(&pool) {
-            s.send(cmd.clone())?;
+            s.send(cmd)?;
         }
-        self.outbox.sent(id, (pool, cmd), self.now, ORDER_RETRY);
         Ok(())
+    }
+
+    fn note(n: &Note) {
+        match n {
+            Note::Refused { pool, id, why } => eprintln!(
+                "event-listener: the {} pool refused command {id}: {why}",
+                pool.as_str()
+            ),
+            Note::GaveUp { pool, id, waited } => eprintln!(
+                "event-listener: the {} pool did not answer command {id} in {waited:.0} s; given up",
+                pool.as_str()
+            ),
+        }
     }
 
     /// A pool answered one of the ELs' commands.
     fn on_pool_reply(&mut self, r: &PoolReply) {
-        if r.sender.as_str() != SENDER {
-            return;
-        }
-        match self.outbox.answered(r.id) {
-            Some((pool, _)) if r.status == ReplyStatus::Rejected => eprintln!(
-                "event-listener: the {} pool refused command {}: {}",
-                pool.as_str(),
-                r.id,
-                r.message
-            ),
-            Some(_) => {}
-            None => {}
+        if let Some(n) = self.orders.answered(r) {
+            Self::note(&n);
         }
     }
 
-    /// Sends again what a pool has not answered: every pending command of `pool` now (it has a
-    /// new life), or those past their deadlines.
-    fn resend(&mut self, pool: Option<Resource>) -> anyhow::Result<()> {
-        let mut again: Vec<(u64, u32)> = Vec::new();
-        match pool {
-            Some(p) => {
-                let keys: Vec<u64> = self
-                    .outbox
-                    .iter()
-                    .filter(|(_, (r, _))| *r == p)
-                    .map(|(k, _)| k)
-                    .collect();
-                for k in keys {
-                    let attempt = self.outbox.attempts(k).unwrap_or(1);
-                    if let Some(v) = self.outbox.remove(k) {
-                        self.outbox.sent(k, v, self.now, ORDER_RETRY);
-                    }
-                    again.push((k, attempt));
-                }
-            }
-            None => {
-                for due in self.outbox.due(self.now) {
-                    match due {
-                        Due::Resend { key, attempt } => again.push((key, attempt)),
-                        Due::GaveUp {
-                            key,
-                            value: (pool, _),
-                            waited,
-                        } => eprintln!(
-                            "event-listener: the {} pool did not answer command {key} in {waited:.0} s; given up",
-                            pool.as_str()
-                        ),
-                    }
-                }
-            }
-        }
-        for (key, attempt) in again {
-            if let Some((pool, cmd)) = self.outbox.get(key) {
-                let mut cmd = cmd.clone();
-                cmd.attempt = attempt;
-                if let Some(s) = self.pools.get(pool) {
-                    s.send(cmd)?;
-                }
-            }
+    /// Sends again what the pools have not answered by their deadlines.
+    fn resend_due(&mut self) -> anyhow::Result<()> {
+        let (again, notes) = self.orders.due(self.now);
+        notes.iter().for_each(Self::note);
+        for (pool, cmd) in again {
+            self.send_order(pool, cmd)?;
         }
         Ok(())
     }
@@ -317,13 +280,8 @@ impl Shell {
         if p.ready() != Some(true) {
             return Ok(());
         }
-        let seen = self
-            .pool_lives
-            .entry(pool)
-            .or_default()
-            .observe(Life::from_raw(p.life));
-        if seen == (Seen::New { restarted: true }) {
-            self.resend(Some(pool))?;
+        for (pool, cmd) in self.orders.presence(pool, Life::from_raw(p.life), self.now) {
+            self.send_order(pool, cmd)?;
         }
         Ok(())
     }
@@ -502,9 +460,6 @@ impl Shell {
     }
 }
 
-/// Who the ELs' pool commands come from.
-const SENDER: &str = "event-listener";
-
 /// The world model's snapshot as ELs see it.
 fn world(objects: &[WmObject]) -> World {
     let robot = objects
@@ -560,9 +515,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             .collect::<anyhow::Result<_>>()?,
         kinds: HashMap::new(),
         now: 0.0,
-        ids: RequestIds::new(life),
-        outbox: Pending::new(),
-        pool_lives: HashMap::new(),
+        orders: Orders::new(life),
         answered: VecDeque::new(),
         listing: SliceSender::open(&node, &names.el_listing(), 4096)?,
         listing_dirty: true,
@@ -585,7 +538,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         let mut timeout = host
             .next_due()
             .map_or(REFRESH, |t| clock.until(t).min(REFRESH));
-        if let Some(t) = shell.outbox.poll_timeout() {
+        if let Some(t) = shell.orders.poll_timeout() {
             timeout = timeout.min(clock.until(t));
         }
         let mut cmds: Vec<(ElCommandHeader, Vec<u8>)> = Vec::new();
@@ -641,7 +594,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             None => host.step(Event::Tick, t),
         };
         shell.carry_out(&mut host, outputs, t)?;
-        shell.resend(None)?;
+        shell.resend_due()?;
         shell.publish_listing(&host)?;
         presence.refresh();
     }

@@ -5,6 +5,7 @@
 //!   `SingleTask` against it ([`register_utasks`]), so a plan naming a kind the executor does not
 //!   know, or passing it a parameter it does not take, is refused before it reaches a pool.
 //! - [`interp`]: the aPlan interpreter, a state machine with no IO.
+//! - [`peers`]: the lives of the executor's peers, and what a new one asks of the runtime.
 //! - [`runtime`]: the executor state machine that drives each uTask by the events that concern it
 //!   (no IO); `main.rs` is the `executor` process around it.
 //! - [`texture`]: the image-taking poses of a wall segment (Fig. 7.13).
@@ -14,6 +15,7 @@
 
 pub mod catalogue;
 pub mod interp;
+pub mod peers;
 pub mod runtime;
 pub mod stitch;
 pub mod texture;

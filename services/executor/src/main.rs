@@ -8,11 +8,11 @@ use std::time::{Duration, Instant};
 
 use anyhow::bail;
 use clap::Parser;
-use conversation::{Life, Peer, Seen};
+use conversation::Life;
 use executor::interp::Severity as InterpSeverity;
+use executor::peers::{Heard, Peers};
 use executor::runtime::{
-    BaseRequest, CommandStatus, Event, Executor, Output, Peer as RuntimePeer, PtuRequest, RunEnd,
-    UTaskEvent,
+    BaseRequest, CommandStatus, Event, Executor, Output, PtuRequest, RunEnd, UTaskEvent,
 };
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
@@ -512,51 +512,24 @@ fn publish_status(
 }
 
 /// The lives of the executor's peers, from their messages and presence announcements.
-struct Lives {
-    own_pool: String,
-    peers: std::collections::HashMap<String, Peer>,
-}
+struct Lives(Peers);
 
 impl Lives {
     fn new(r: Resource) -> Self {
-        Self {
-            own_pool: format!("action-pool-{}", r.as_str()),
-            peers: Default::default(),
-        }
+        Self(Peers::new(r.as_str()))
     }
 
-    /// Takes in a message's or an announcement's life from `node`; false when the message is from
-    /// a life that ended (ignored). A peer's new life has what it was asked asked again; the own
-    /// pool's new life winds the plan down (the pool undoes the Action: §5.1.1).
+    /// False when the message is from a life that ended (ignored); a new life's events are queued.
     fn seen(&mut self, node: &str, life: u64, events: &mut Vec<Event>) -> bool {
-        let hal = matches!(node, "base-control" | "ptu-control");
-        let pool = node.strip_prefix("action-pool-");
-        if !hal && pool.is_none() && node != "world-model" {
-            return true;
-        }
-        match self
-            .peers
-            .entry(node.to_string())
-            .or_default()
-            .observe(Life::from_raw(life))
-        {
-            Seen::Known | Seen::New { restarted: false } => true,
-            Seen::Stale => {
+        match self.0.heard(node, life) {
+            Heard::Current => true,
+            Heard::Stale => {
                 eprintln!("executor: a message from an ended life of {node} ignored");
                 false
             }
-            Seen::New { restarted: true } => {
+            Heard::Restarted(e) => {
                 eprintln!("executor: {node} has a new life ({life:016x})");
-                if hal {
-                    events.push(Event::PeerRestarted(RuntimePeer::Hal));
-                } else if let Some(p) = pool {
-                    if node == self.own_pool {
-                        events.push(Event::PoolGone);
-                    }
-                    events.push(Event::PeerRestarted(RuntimePeer::Pool(p.to_string())));
-                } else {
-                    events.push(Event::PeerRestarted(RuntimePeer::World));
-                }
+                events.extend(e);
                 true
             }
         }
