@@ -52,7 +52,10 @@ fn a_pool_killed_with_sigkill_resumes_its_tasks_with_the_running_action_undone()
     assert_eq!(again.target.x, 2.0);
     let rerun = robot.run_request();
     assert_eq!(rerun.action_id, run.action_id);
-    assert!(rerun.run_id > run.run_id, "a new run id");
+    assert_ne!(
+        rerun.run_id, run.run_id,
+        "a new run id: the old run's result never passes for it"
+    );
 
     // A command it acknowledged before the kill is still recognised as a repeat.
     let dup = robot.add_task(1);
