@@ -108,14 +108,18 @@ impl BaseDriver for SimDriver {
 struct Objects {
     snapshot: SliceReceiver<WmSnapshotHeader, WmObject>,
     at: Vec<(u64, [f64; 2])>,
+    /// A snapshot came: until then an object's absence proves nothing (a restarted base-control
+    /// has not heard from the world model yet), so what names an object waits.
+    known: bool,
 }
 
 impl Objects {
     fn refresh(&mut self) -> anyhow::Result<()> {
+        let (at, known) = (&mut self.at, &mut self.known);
         self.snapshot.drain(|_, objects| {
-            self.at.clear();
-            self.at
-                .extend(objects.iter().map(|o| (o.id, [o.place[0], o.place[1]])));
+            *known = true;
+            at.clear();
+            at.extend(objects.iter().map(|o| (o.id, [o.place[0], o.place[1]])));
         })?;
         Ok(())
     }
@@ -164,6 +168,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     let mut objects = Objects {
         snapshot: SliceReceiver::open(&node, &names.wm_snapshot())?,
         at: Vec::new(),
+        known: false,
     };
 
     let period = ctl.config.period;
@@ -194,14 +199,28 @@ fn run(a: Args) -> anyhow::Result<()> {
     let mut estimates: Vec<CostEstimate> = Vec::new();
     let mut goal_message = Message::default();
     let mut targets: Vec<[f64; 2]> = Vec::new();
+    // Commands and cost requests that name an object, waiting for the world model's first
+    // snapshot (in order: a later command never overtakes an earlier one).
+    let mut held: std::collections::VecDeque<BaseCommand> = Default::default();
+    let mut held_costs: Vec<(CostRequestHeader, Vec<CostTarget>)> = Vec::new();
 
     shell::serve(&waitset, |id| {
-        if id.has_event_from(&g_commands) {
+        if id.has_event_from(&g_commands) || !held.is_empty() {
             sensed = driver.sense(&mut ctl)?;
             objects.refresh()?;
-            let mut got = Vec::new();
-            commands.drain(|c| got.push(*c))?;
-            for c in got {
+            commands.drain(|c| {
+                if c.kind == BaseCommandKind::Heartbeat {
+                    // Only feeds the deadman: never held.
+                    ctl.command(Command::Heartbeat, wall());
+                } else {
+                    held.push_back(*c);
+                }
+            })?;
+            while let Some(c) = held.front().copied() {
+                if c.kind == BaseCommandKind::Goto && c.object != 0 && !objects.known {
+                    break;
+                }
+                held.pop_front();
                 match decode(&c, &objects) {
                     Some(cmd) => ctl.command(cmd, wall()),
                     None => ctl.refuse(
@@ -212,13 +231,18 @@ fn run(a: Args) -> anyhow::Result<()> {
                 }
             }
         }
-        if id.has_event_from(&g_costs) {
+        if id.has_event_from(&g_costs) || !held_costs.is_empty() {
             sensed = driver.sense(&mut ctl)?;
             objects.refresh()?;
             let p = ctl.pose();
-            let mut asked: Vec<(CostRequestHeader, Vec<CostTarget>)> = Vec::new();
+            let mut asked: Vec<(CostRequestHeader, Vec<CostTarget>)> =
+                std::mem::take(&mut held_costs);
             cost_requests.drain(|h, t| asked.push((*h, t.to_vec())))?;
             for (h, t) in asked {
+                if !objects.known && t.iter().any(|t| t.object != 0) {
+                    held_costs.push((h, t));
+                    continue;
+                }
                 targets.clear();
                 targets.extend(t.iter().map(|t| {
                     if t.object != 0 {

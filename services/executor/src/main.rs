@@ -436,6 +436,9 @@ fn run(a: Args) -> anyhow::Result<()> {
         snapshot.drain(|_, objects| latest = Some(objects.to_vec()))?;
         if let Some(objects) = latest {
             exec.set_world(&objects);
+            if exec.waits_for_world() {
+                events.push(Event::Tick);
+            }
         }
         if wake.is_some_and(|t| now >= t) || exec.poll_timeout().is_some_and(|t| now >= t) {
             if wake.is_some_and(|t| now >= t) {

@@ -185,6 +185,17 @@ pub const WORLD_RETRY: Retry = Retry::backoff(2.0, 16.0).giving_up(60.0);
 pub const POOL_RETRY: Retry = Retry::backoff(2.0, 16.0).giving_up(120.0);
 /// Runs that ended whose results a repeated run request gets again.
 const FINISHED_KEPT: usize = 16;
+/// How long a uTask that reads the world model waits for its first snapshot (a restarted
+/// executor has not heard from the world model yet) before it runs anyway [robot s].
+pub const WORLD_WAIT_S: f64 = 30.0;
+
+/// The uTask kinds that read the world model's snapshot themselves.
+fn reads_world(kind: &str) -> bool {
+    matches!(
+        kind,
+        "wm_read" | "wm_write" | "wm_query" | "texture_image_poses" | "texture_stitch"
+    )
+}
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum Output {
@@ -290,6 +301,9 @@ enum Active {
         acked: bool,
         sent_at: f64,
     },
+    /// A uTask that reads the world model, waiting (since `since`) for the executor's first
+    /// snapshot of it: an object missing from no snapshot at all proves nothing.
+    WaitWorld { since: f64 },
     /// Waiting for the world model to answer store `id` (a picture, a texture), then returns
     /// `returns`; an answer that came while paused waits in `done`.
     Storing {
@@ -351,6 +365,8 @@ struct RunState {
     paused: bool,
     object: Option<u64>,
     task: u64,
+    /// It waited [`WORLD_WAIT_S`] for the world model's first snapshot in vain: no more waiting.
+    world_waited: bool,
 }
 
 /// The executor of one Resource.
@@ -368,6 +384,8 @@ pub struct Executor {
     rng: sim::rng::Rng,
     /// The world model's latest snapshot (wm_read, wm_query, wm_write).
     world: Vec<WmObject>,
+    /// Whether a snapshot came at all (in this life).
+    world_known: bool,
     /// What a uTask that ended at once returned.
     immediate: Option<BTreeMap<String, String>>,
     /// This executor's own pool (a remote Action goes to another).
@@ -399,6 +417,7 @@ impl Executor {
             places: Vec::new(),
             rng: sim::rng::Rng::new(0),
             world: Vec::new(),
+            world_known: false,
             immediate: None,
             own_pool: None,
         }
@@ -441,6 +460,16 @@ impl Executor {
     pub fn set_world(&mut self, objects: &[WmObject]) {
         self.world.clear();
         self.world.extend_from_slice(objects);
+        self.world_known = true;
+    }
+
+    /// Whether a uTask waits for the world model's first snapshot (the shell then ticks the
+    /// executor when one comes).
+    pub fn waits_for_world(&self) -> bool {
+        matches!(
+            self.current.as_ref().and_then(|r| r.active.as_ref()),
+            Some(Active::WaitWorld { .. })
+        )
     }
 
     /// The named free places `random_goto` chooses from, and the seed of its choices.
@@ -737,6 +766,7 @@ impl Executor {
             paused: false,
             object,
             task,
+            world_waited: false,
         });
         let step = self.current.as_mut().map(|r| r.interp.start());
         if let Some(step) = step {
@@ -757,6 +787,11 @@ impl Executor {
                         event: UTaskEvent::Started,
                     });
                     r.call = Some(call.clone());
+                    if reads_world(&call.kind) && !self.world_known && !r.world_waited {
+                        r.active = Some(Active::WaitWorld { since: now });
+                        out.push(Output::WakeAt(now + WORLD_WAIT_S));
+                        return;
+                    }
                     match self.begin(&call, now, out) {
                         Ok(Some(active)) => {
                             if let Some(r) = &mut self.current {
@@ -1412,6 +1447,18 @@ impl Executor {
     }
 
     fn on_tick(&mut self, now: f64, out: &mut Vec<Output>) {
+        let paused = self.paused();
+        if let Some(r) = &mut self.current
+            && let Some(Active::WaitWorld { since }) = r.active
+            && !paused
+            && (self.world_known || now - since >= WORLD_WAIT_S)
+            && let Some(call) = r.call.take()
+        {
+            // The world model's snapshot is here (or will not come): the uTask starts.
+            r.active = None;
+            r.world_waited = !self.world_known;
+            return self.follow(Step::Run(call), now, out);
+        }
         let due = matches!(
             self.current.as_ref().and_then(|r| if r.paused { None } else { r.active.as_ref() }),
             Some(Active::Sleep { until, left: None }) if now >= *until
@@ -1575,6 +1622,7 @@ impl Executor {
             Some(
                 Active::Edit { .. }
                 | Active::Storing { .. }
+                | Active::WaitWorld { .. }
                 | Active::Remote { .. }
                 | Active::Adding { .. }
                 | Active::Stitch { .. },
@@ -1628,6 +1676,7 @@ impl Executor {
             Some(
                 Active::Edit { .. }
                 | Active::Storing { .. }
+                | Active::WaitWorld { .. }
                 | Active::Remote { .. }
                 | Active::Adding { .. }
                 | Active::Stitch { .. },
@@ -1711,6 +1760,7 @@ impl Executor {
             Some(
                 Active::Sleep { .. }
                 | Active::Storing { .. }
+                | Active::WaitWorld { .. }
                 | Active::Edit { .. }
                 | Active::Remote { .. }
                 | Active::Adding { .. }

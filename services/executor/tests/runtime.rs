@@ -1336,3 +1336,25 @@ fn a_remote_action_is_asked_for_again_until_the_pool_answers_and_at_once_of_its_
             .is_empty()
     );
 }
+
+#[test]
+fn a_restarted_executor_waits_for_the_world_models_snapshot_before_it_judges_a_wall() {
+    // A new life of the executor is given a stitch before any snapshot came: the segment is not
+    // missing, it is not known yet.
+    let mut e = Executor::new(registry()).with_pool("base");
+    let out = run(&mut e, action(stitch_node(), None), 0.0);
+    assert!(result(&out).is_none(), "waits: {out:?}");
+    assert!(e.waits_for_world());
+    e.set_world(&wall_world());
+    let out = e.step(Event::Tick, 0.5);
+    let id = fetch_id(&out);
+    assert!(id > 0);
+    // With no world model at all, it runs after WORLD_WAIT_S and fails for what it is.
+    let mut e = Executor::new(registry()).with_pool("base");
+    run(&mut e, action(stitch_node(), None), 0.0);
+    let out = e.step(Event::Tick, executor::runtime::WORLD_WAIT_S);
+    assert!(
+        matches!(result(&out), Some(RunEnd::Failed { message, .. }) if message.contains("not in the world model")),
+        "{out:?}"
+    );
+}

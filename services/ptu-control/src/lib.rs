@@ -70,7 +70,10 @@ pub struct Ptu {
     target: [f64; 3],
     /// The robot's pose, once base-control has told it.
     robot: Option<[f64; 3]>,
-    /// A command that needs the robot's pose, waiting for the first one.
+    /// Whether the world model's objects are known (its first snapshot came): until then an
+    /// object's absence proves nothing (a restarted ptu-control has not heard yet).
+    world: bool,
+    /// A command that needs the robot's pose or the objects, waiting for them.
     pending: Option<(u64, Command)>,
     command_id: u64,
     status: Status,
@@ -89,6 +92,7 @@ impl Ptu {
             moving: false,
             target: [0.0, 0.0, 1.0],
             robot: None,
+            world: false,
             pending: None,
             command_id: 0,
             status: Status::Idle,
@@ -112,12 +116,29 @@ impl Ptu {
         self.robot = Some(pose);
     }
 
-    /// The command that waited for the robot's first pose, carried out now that it is known.
+    /// The world model's objects are known (a snapshot came).
+    pub fn set_world_known(&mut self) {
+        self.world = true;
+    }
+
+    /// Whether `c` can be carried out with what is known.
+    fn can(&self, c: &Command) -> bool {
+        match c {
+            Command::At(_) => self.robot.is_some(),
+            Command::Object { .. } => self.robot.is_some() && self.world,
+            _ => true,
+        }
+    }
+
+    /// The command that waited for the robot's first pose (or the objects), carried out once
+    /// they are known.
     pub fn take_pending(
         &mut self,
         object: impl Fn(u64) -> Option<[f64; 3]>,
     ) -> Option<JointCommand> {
-        self.robot?;
+        if !self.pending.as_ref().is_some_and(|(_, c)| self.can(c)) {
+            return None;
+        }
         let (id, c) = self.pending.take()?;
         self.command(id, c, object)
     }
@@ -154,8 +175,9 @@ impl Ptu {
         self.message.clear();
         self.tracking = None;
         self.pending = None;
-        if self.robot.is_none() && matches!(c, Command::At(_) | Command::Object { .. }) {
-            // Aiming needs the robot's pose: the command waits for base-control's first state.
+        if !self.can(&c) {
+            // Aiming needs the robot's pose (and an object, the world model's objects): the
+            // command waits for base-control's first state and the model's first snapshot.
             self.pending = Some((id, c));
             self.status = Status::Slewing;
             return None;
@@ -209,8 +231,12 @@ impl Ptu {
     }
 
     /// What the joints were last told, with the picture still waited for: sent again to a new
-    /// life of the joints' driver (a restarted simulator knows nothing of it).
-    pub fn reassert(&self) -> JointCommand {
+    /// life of the joints' driver (a restarted simulator knows nothing of it). The picture's
+    /// timeout starts again: it is asked for anew.
+    pub fn reassert(&mut self) -> JointCommand {
+        if let Some((_, stopped)) = &mut self.picture {
+            *stopped = None;
+        }
         JointCommand {
             joints: self.target,
             capture: self.picture.map_or(0, |(id, _)| id),
@@ -325,6 +351,31 @@ mod tests {
     }
 
     #[test]
+    fn pointing_at_an_object_waits_for_the_world_models_first_snapshot() {
+        let mut p = Ptu::new(PtuModel::default(), 1.0);
+        p.set_robot([0.0, 0.0, 0.0]);
+        let obj = |_: u64| Some([2.0, 0.0, 1.0]);
+        let none_yet = |_: u64| None;
+        // A restarted ptu-control: the object is unknown only because nothing was heard yet.
+        assert_eq!(
+            p.command(
+                6,
+                Command::Object {
+                    id: 9,
+                    track: false
+                },
+                none_yet
+            ),
+            None
+        );
+        assert_eq!(p.status().1, Status::Slewing, "waiting, not failed");
+        assert_eq!(p.take_pending(obj), None, "no snapshot yet");
+        p.set_world_known();
+        assert!(p.take_pending(obj).is_some());
+        assert_eq!(p.status().0, 6);
+    }
+
+    #[test]
     fn a_point_outside_the_range_fails_and_moves_nothing() {
         let mut p = Ptu::new(PtuModel::default(), 1.2);
         p.set_robot([0.0, 0.0, 0.0]);
@@ -337,6 +388,7 @@ mod tests {
     fn on_target_when_the_joints_arrive_and_tracking_follows_the_object() {
         let mut p = Ptu::new(PtuModel::default(), 1.0);
         p.set_robot([0.0, 0.0, 0.0]);
+        p.set_world_known();
         let at = std::cell::Cell::new([2.0, 0.0, 1.0]);
         let obj = |_: u64| Some(at.get());
         let j = p

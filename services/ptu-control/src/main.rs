@@ -108,20 +108,29 @@ fn run(a: Args) -> anyhow::Result<()> {
     let mut seq = 0u64;
     let mut published: (f64, u64, PtuStatus) = (f64::NEG_INFINITY, 0, PtuStatus::Idle);
     let mut estimates: Vec<CostEstimate> = Vec::new();
+    let mut held_costs: Vec<(CostRequestHeader, Vec<CostTarget>)> = Vec::new();
+    let (mut robot_known, mut world_known) = (false, false);
 
     shell::serve(&waitset, |id| {
         // The latest robot pose, objects and time, for whatever woke us.
         base.drain(|b| {
             let p = b.pose.pose;
             ptu.set_robot([p.x, p.y, p.theta]);
+            robot_known = true;
         })?;
+        let mut known = false;
         snapshot.drain(|_, o| {
+            known = true;
             objects.clear();
             objects.extend(
                 o.iter()
                     .map(|o| (o.id, [o.place[0], o.place[1], o.place[2]])),
             );
         })?;
+        if known {
+            world_known = true;
+            ptu.set_world_known();
+        }
         let mut sim_restarted = false;
         clock.drain(|c| {
             now = Some(c.now);
@@ -146,6 +155,10 @@ fn run(a: Args) -> anyhow::Result<()> {
             })?;
             Ok(())
         };
+        // A command that waited for the robot's pose or the objects goes now, if it can.
+        if let Some(j) = ptu.take_pending(object) {
+            send(j)?;
+        }
         if sim_restarted {
             eprintln!("ptu-control: the joints' driver has a new life: their target sent again");
             send(ptu.reassert())?;
@@ -179,10 +192,17 @@ fn run(a: Args) -> anyhow::Result<()> {
         {
             send(j)?;
         }
-        if id.has_event_from(&g_costs) {
-            let mut asked: Vec<(CostRequestHeader, Vec<CostTarget>)> = Vec::new();
+        if id.has_event_from(&g_costs) || !held_costs.is_empty() {
+            let mut asked: Vec<(CostRequestHeader, Vec<CostTarget>)> =
+                std::mem::take(&mut held_costs);
             cost_requests.drain(|h, t| asked.push((*h, t.to_vec())))?;
             for (h, targets) in asked {
+                // An object's angles need the robot's pose and the world model's objects: a
+                // restarted ptu-control answers once it has heard both.
+                if targets.iter().any(|t| t.object != 0) && !(robot_known && world_known) {
+                    held_costs.push((h, targets));
+                    continue;
+                }
                 estimates.clear();
                 estimates.extend(targets.iter().map(|c| {
                     let angles = if c.object != 0 {
