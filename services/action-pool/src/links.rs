@@ -881,6 +881,10 @@ impl Links {
             && now - r.sent_at >= self.config.ack_s
         {
             r.sent_at = now;
+            out.push(Step::Log(format!(
+                "reservation {} of Action {} not taken up by {}: sent again",
+                r.id, r.action, self.names.hal
+            )));
             out.push(Step::Send(Wire::Reserve {
                 id: r.id,
                 target: r.target,

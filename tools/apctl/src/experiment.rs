@@ -135,6 +135,9 @@ pub struct Args {
     pub chaos_order: chaos::Order,
     #[arg(long, default_value_t = 1)]
     pub chaos_seed: u64,
+    /// Only these services (configuration names, comma-separated) are killed; all by default.
+    #[arg(long, value_delimiter = ',')]
+    pub chaos_services: Vec<String>,
 }
 
 /// The part of a robot configuration the runner reads.
@@ -326,7 +329,13 @@ impl Follow {
                 "  chaos: a service killed every {s} s ({:?}, seed {})",
                 a.chaos_order, a.chaos_seed
             );
-            self.chaos = Some(chaos::Chaos::start(robot, s, a.chaos_order, a.chaos_seed)?);
+            self.chaos = Some(chaos::Chaos::start(
+                robot,
+                s,
+                a.chaos_order,
+                a.chaos_seed,
+                &a.chaos_services,
+            )?);
         }
         Ok(())
     }

@@ -102,6 +102,8 @@ pub struct Chaos {
     interval: Duration,
     order: Order,
     seed: u64,
+    /// The services that may be killed (empty: all).
+    only: Vec<String>,
     rng: sim::rng::Rng,
     turn: usize,
     started: Instant,
@@ -154,14 +156,34 @@ fn stage_name(s: ActionStage) -> &'static str {
 
 impl Chaos {
     /// Starts the chaos against the launched robot: the first kill comes one interval from now.
-    pub fn start(robot: &Robot, interval_s: f64, order: Order, seed: u64) -> anyhow::Result<Self> {
+    pub fn start(
+        robot: &Robot,
+        interval_s: f64,
+        order: Order,
+        seed: u64,
+        only: &[String],
+    ) -> anyhow::Result<Self> {
         let listing = crate::service::listing(robot)?;
+        for o in only {
+            if !listing.services.iter().any(|s| &s.name == o) {
+                anyhow::bail!(
+                    "--chaos-services: the robot has no service `{o}` (it has: {})",
+                    listing
+                        .services
+                        .iter()
+                        .map(|s| s.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+            }
+        }
         let interval = Duration::from_secs_f64(interval_s.max(0.05));
         let now = Instant::now();
         Ok(Self {
             interval,
             order,
             seed,
+            only: only.to_vec(),
             rng: sim::rng::Rng::new(seed ^ 0xC4A0_5EED),
             turn: usize::try_from(seed).unwrap_or(0) % listing.services.len().max(1),
             started: now,
@@ -274,12 +296,15 @@ impl Chaos {
         Ok(())
     }
 
+    /// Whether `s` may be killed now.
+    fn eligible(&self, s: &ServiceRow) -> bool {
+        s.state == "running"
+            && s.pid.is_some()
+            && (self.only.is_empty() || self.only.contains(&s.name))
+    }
+
     fn kill_one(&mut self) {
-        let running: Vec<&ServiceRow> = self
-            .services
-            .iter()
-            .filter(|s| s.state == "running" && s.pid.is_some())
-            .collect();
+        let running: Vec<&ServiceRow> = self.services.iter().filter(|s| self.eligible(s)).collect();
         if running.is_empty() {
             return;
         }
@@ -291,7 +316,7 @@ impl Chaos {
                 let mut pick = None;
                 for k in 0..n {
                     let s = &self.services[(self.turn + k) % n];
-                    if s.state == "running" && s.pid.is_some() {
+                    if self.eligible(s) {
                         self.turn = (self.turn + k + 1) % n;
                         pick = Some(s.clone());
                         break;
