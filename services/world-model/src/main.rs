@@ -141,6 +141,8 @@ fn run(a: Args) -> anyhow::Result<()> {
             Err(e) => bail!("WaitSet: {e:?}"),
         }
         let mut changed: Vec<Change> = obs.iter().map(|o| model.observe(o)).collect();
+        // People whose evidence stopped coming are let go (a lost "gone" heals itself).
+        changed.extend(model.expire(stamp()));
         for c in &cmds {
             // Reading the pictures changes nothing: a repeat is answered afresh.
             if c.kind == WmCommandKind::SendPictures {

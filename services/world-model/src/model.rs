@@ -96,6 +96,13 @@ pub fn existence_update(p: f64, e: f64) -> f64 {
     post.clamp(EXISTENCE_BOUND, 1.0 - EXISTENCE_BOUND)
 }
 
+/// How long a person stays believed in with no new evidence [robot s]. A detector posts every
+/// person it tracks with every scan (10 Hz) and says once when it lost one; that once can be lost
+/// (the detector or the model killed at that moment, a restarted detector knowing nothing of its
+/// old life's tracks), so belief in a person is a lease the evidence renews, not a flag a message
+/// clears: past it, the person is let go as if the detector had said so.
+pub const HUMAN_LEASE_S: f64 = 3.0;
+
 /// The default object of Table A.2.
 pub fn blank(id: u64, name: &str, kind: &str, parent: u64) -> WmObject {
     WmObject {
@@ -296,6 +303,31 @@ impl WorldModel {
         }
     }
 
+    /// Lets go of the people with no evidence for [`HUMAN_LEASE_S`] by `now` (their existence
+    /// falls as a "gone" observation makes it fall); returns the changes.
+    pub fn expire(&mut self, now: Stamp) -> Vec<Change> {
+        let stale: Vec<u64> = self
+            .objects
+            .values()
+            .filter(|o| {
+                o.kind.as_str() == "human"
+                    && o.existence > EXISTENCE_BOUND
+                    && now.as_secs_f64() - o.time.as_secs_f64() > HUMAN_LEASE_S
+            })
+            .map(|o| o.id)
+            .collect();
+        stale
+            .into_iter()
+            .map(|id| {
+                if let Some(o) = self.objects.get_mut(&id) {
+                    o.existence = existence_update(o.existence, 0.0);
+                    o.speed = [0.0; 3];
+                }
+                self.changed(id, WmChangeKind::Updated)
+            })
+            .collect()
+    }
+
     /// Fuses an observation into the object it is of: the one it names by id, else the one of its
     /// kind and name (an agent's track), else the nearest of its kind within the gate, else a new
     /// object. An observation of existence 0 says the agent no longer sees it: only the existence
@@ -471,6 +503,33 @@ mod tests {
             .map(|o| o.place[0])
             .collect();
         assert_eq!(near, [1.0, 3.0]);
+    }
+
+    #[test]
+    fn a_person_with_no_evidence_for_the_lease_is_let_go_and_others_stay() {
+        let mut m = WorldModel::default();
+        let mut seen = obs("human", 1.0, 0.01, 0.9);
+        seen.stamp = Stamp::from_secs_f64(10.0);
+        let person = m.observe(&seen).object;
+        let mut ball = obs("object", 4.0, 0.01, 0.9);
+        ball.stamp = Stamp::from_secs_f64(10.0);
+        let ball = m.observe(&ball).object;
+        assert!(
+            m.expire(Stamp::from_secs_f64(12.0)).is_empty(),
+            "within the lease"
+        );
+        let gone = m.expire(Stamp::from_secs_f64(13.5));
+        assert_eq!(gone.len(), 1);
+        assert_eq!(gone[0].object, person);
+        assert!(m.get(person).expect("kept").existence <= EXISTENCE_BOUND + 1e-12);
+        assert!(
+            m.get(ball).expect("kept").existence > 0.5,
+            "things do not walk away"
+        );
+        assert!(
+            m.expire(Stamp::from_secs_f64(20.0)).is_empty(),
+            "let go once"
+        );
     }
 
     #[test]

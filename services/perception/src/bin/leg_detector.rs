@@ -64,7 +64,13 @@ fn run(a: Args) -> anyhow::Result<()> {
             now_posted.push((h.id, [h.x, h.y]));
             observations.send(with_life(
                 life,
-                observation(s.stamp, h.id, [h.x, h.y], [h.vx, h.vy], h.existence()),
+                observation(
+                    s.stamp,
+                    (life, h.id),
+                    [h.x, h.y],
+                    [h.vx, h.vy],
+                    h.existence(),
+                ),
             ))?;
         }
         // Forgotten or no longer believed: said once, where it was last, so the world model
@@ -75,7 +81,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         {
             observations.send(with_life(
                 life,
-                observation(s.stamp, *gone, *at, [0.0, 0.0], 0.0),
+                observation(s.stamp, (life, *gone), *at, [0.0, 0.0], 0.0),
             ))?;
         }
         posted = now_posted;
@@ -91,7 +97,7 @@ const PERSON_CENTRE: f64 = 0.9;
 
 fn observation(
     stamp: Stamp,
-    track: u64,
+    track: (u64, u64),
     at: [f64; 2],
     v: [f64; 2],
     existence: f64,
@@ -102,7 +108,9 @@ fn observation(
         source: Name::new("leg-detector"),
         object: 0,
         kind: Name::new("human"),
-        name: Name::new(&format!("human-{track}")),
+        // Track numbers start again in each life of the detector: the life's first hex digits
+        // keep a new life's "human-1" from being taken for the old one's.
+        name: Name::new(&format!("human-{:04x}-{}", track.0 >> 48, track.1)),
         parent: ipc_types::world::WORLD,
         // At the height of a person's centre of gravity, not on the floor: what the PTU aims at
         // when it tracks or photographs them (the floor point right in front of the robot is
