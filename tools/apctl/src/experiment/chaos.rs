@@ -361,8 +361,14 @@ impl Chaos {
     ) -> anyhow::Result<ChaosReport> {
         let until = Instant::now() + settle;
         while self.kills.iter().any(|(k, _)| k.ready_ms.is_none()) && Instant::now() < until {
-            self.presence
-                .wait_until(Duration::from_millis(100), |_| true)?;
+            // What comes while waiting counts (the wait hands it over, not to `observe`).
+            let ready = &mut self.ready;
+            self.presence.wait_until(Duration::from_millis(100), |p| {
+                if p.ready() == Some(true) {
+                    ready.entry(p.pid).or_insert(p.unix_ns);
+                }
+                true
+            })?;
             self.observe(&[])?;
         }
         let mut per: BTreeMap<String, Vec<&Kill>> = BTreeMap::new();
