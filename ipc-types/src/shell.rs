@@ -72,7 +72,8 @@ pub fn exit(program: &str, result: anyhow::Result<()>) -> ExitCode {
 }
 
 /// Waits in `waitset` and hands each wake-up's attachment to `on` until a termination request
-/// (SIGTERM, SIGINT) or the first error.
+/// (SIGTERM, SIGINT) or the first error. A wait some other signal cut short (the process stopped
+/// and continued, a debugger attached) is waited again: only a stop signal ends a service.
 pub fn serve(
     waitset: &WaitSet<Ipc>,
     mut on: impl FnMut(WaitSetAttachmentId<Ipc>) -> anyhow::Result<()>,
@@ -90,7 +91,7 @@ pub fn serve(
             return Err(e);
         }
         match result {
-            Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => return Ok(()),
+            Ok(WaitSetRunResult::TerminationRequest) => return Ok(()),
             Ok(_) => {}
             Err(e) => anyhow::bail!("WaitSet: {e:?}"),
         }

@@ -474,7 +474,11 @@ fn run(a: Args) -> anyhow::Result<()> {
                     .config(&config)
                     .create::<ipc::Service>()?;
                 let rx: Receiver<LaunchCommand> = Receiver::open(&node, &name)?;
-                let waitset = WaitSetBuilder::new().create::<ipc::Service>()?;
+                // Leaves SIGINT and SIGTERM to the main loop: a stop signal is taken by the
+                // first wait that looks, and this thread lives as long as the launcher anyway.
+                let waitset = WaitSetBuilder::new()
+                    .signal_handling_mode(SignalHandlingMode::Disabled)
+                    .create::<ipc::Service>()?;
                 let guard = waitset.attach_notification(rx.listener())?;
                 ipc_types::shell::serve(&waitset, |id| {
                     if id.has_event_from(&guard) {
@@ -516,7 +520,9 @@ fn run(a: Args) -> anyhow::Result<()> {
             l.on_exit(exit, false);
         }
         match result {
-            Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => break,
+            // `Interrupt` is any signal's EINTR (a stop and continue, a debugger attaching): the
+            // next wait reports SIGINT or SIGTERM as a termination request.
+            Ok(WaitSetRunResult::TerminationRequest) => break,
             Ok(_) => {}
             Err(e) => bail!("WaitSet: {e:?}"),
         }

@@ -261,6 +261,57 @@ fn a_person_restarts_stops_and_starts_one_service_while_the_rest_runs() {
     );
 }
 
+/// Ctrl-Z and `fg` in the launcher's terminal, a debugger attaching: every process stopped and
+/// continued. That is no death: nothing is restarted and the robot goes on taking commands.
+#[test]
+fn a_robot_stopped_and_continued_goes_on_without_a_restart() {
+    use nix::sys::signal::{Signal, kill};
+    use nix::unistd::Pid;
+    let root = tempfile::tempdir().expect("tmp");
+    let lib = root.path().join("lib");
+    write_visit_library(&lib);
+    let robot = Launched::start(root.path(), &lib, "stopcont");
+    robot.line_with("pool-base          running");
+    robot.line_with("action-pool base: ready");
+    let before = services(&robot);
+    let mut pids: Vec<Pid> = before
+        .iter()
+        .filter_map(|r| r["pid"].as_u64())
+        .map(|p| Pid::from_raw(i32::try_from(p).expect("pid")))
+        .collect();
+    assert_eq!(pids.len(), 2, "{before:?}");
+    pids.push(Pid::from_raw(i32::try_from(robot.child.id()).expect("pid")));
+
+    for round in 0..3 {
+        for p in &pids {
+            kill(*p, Signal::SIGSTOP).expect("SIGSTOP");
+        }
+        std::thread::sleep(Duration::from_millis(200));
+        for p in &pids {
+            kill(*p, Signal::SIGCONT).expect("SIGCONT");
+        }
+        // A task added right after: the pool and the launcher's command thread both answer.
+        let out = robot.apctl(&["task", "add", "Visit.xml"]);
+        assert!(
+            out.status.success(),
+            "round {round}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let after = services(&robot);
+    for (b, a) in before.iter().zip(&after) {
+        assert_eq!(a["state"], "running", "{a}");
+        assert_eq!(a["pid"], b["pid"], "the same process: {a}");
+        assert_eq!(a["restarts"], 0, "{a}");
+    }
+    let exited: Vec<String> = robot
+        .lines
+        .try_iter()
+        .filter(|l| l.contains("exited") || l.contains("stopped"))
+        .collect();
+    assert!(exited.is_empty(), "{exited:?}");
+}
+
 /// `apctl monitor --once`: the frame the live monitor draws, as text — each pool with its
 /// Actions and the terms of eq. 5.1, its Tasks, the ELs; a pool that is not running says so.
 #[test]

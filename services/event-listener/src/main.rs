@@ -574,7 +574,9 @@ fn run(a: Args) -> anyhow::Result<()> {
             timeout,
         );
         match result {
-            Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => break,
+            // `Interrupt` is any signal's EINTR (a stop and continue, a debugger attaching): the
+            // next wait reports SIGINT or SIGTERM as a termination request.
+            Ok(WaitSetRunResult::TerminationRequest) => break,
             Ok(_) => {}
             Err(e) => bail!("WaitSet: {e:?}"),
         }

@@ -39,7 +39,6 @@ pub fn relay(domain: &str, root: &Path, run: &str, index: usize) -> anyhow::Resu
         if matches!(
             result,
             iceoryx2::waitset::WaitSetRunResult::TerminationRequest
-                | iceoryx2::waitset::WaitSetRunResult::Interrupt
         ) {
             return Ok(());
         }
