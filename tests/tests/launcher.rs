@@ -261,8 +261,9 @@ fn a_person_restarts_stops_and_starts_one_service_while_the_rest_runs() {
     );
 }
 
-/// Ctrl-Z and `fg` in the launcher's terminal, a debugger attaching: every process stopped and
-/// continued. That is no death: nothing is restarted and the robot goes on taking commands.
+/// A debugger or `strace` attaching, a person's `kill -STOP` and `kill -CONT`: every process
+/// stopped and continued. That is no death: nothing is restarted and the robot goes on taking
+/// commands.
 #[test]
 fn a_robot_stopped_and_continued_goes_on_without_a_restart() {
     use nix::sys::signal::{Signal, kill};
@@ -289,6 +290,8 @@ fn a_robot_stopped_and_continued_goes_on_without_a_restart() {
         std::thread::sleep(Duration::from_millis(200));
         for p in &pids {
             kill(*p, Signal::SIGCONT).expect("SIGCONT");
+            // A terminal's Ctrl-Z: caught, it suspends nothing and ends nothing.
+            kill(*p, Signal::SIGTSTP).expect("SIGTSTP");
         }
         // A task added right after: the pool and the launcher's command thread both answer.
         let out = robot.apctl(&["task", "add", "Visit.xml"]);
