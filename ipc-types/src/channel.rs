@@ -276,12 +276,14 @@ impl<T: ZeroCopySend + Debug + 'static> Receiver<T> {
             .publish_subscribe::<T>()
             .open()
             .map_err(|e| err(name, e))?;
-        let subscriber = service
-            .subscriber_builder()
-            .create()
-            .map_err(|e| err(name, e))?;
+        // The listener first: a sample that reaches the subscriber is then never one whose
+        // notification went to nobody (apctl sends a launcher command once).
         let listener = open_event(node, name)?
             .listener_builder()
+            .create()
+            .map_err(|e| err(name, e))?;
+        let subscriber = service
+            .subscriber_builder()
             .create()
             .map_err(|e| err(name, e))?;
         Ok(Self {
@@ -419,12 +421,14 @@ impl<H: ZeroCopySend + Debug + 'static, E: ZeroCopySend + Debug + 'static> Slice
             .user_header::<H>()
             .open()
             .map_err(|e| err(name, e))?;
-        let subscriber = service
-            .subscriber_builder()
-            .create()
-            .map_err(|e| err(name, e))?;
+        // The listener first: a sample that reaches the subscriber is then never one whose
+        // notification went to nobody (apctl sends a launcher command once).
         let listener = open_event(node, name)?
             .listener_builder()
+            .create()
+            .map_err(|e| err(name, e))?;
+        let subscriber = service
+            .subscriber_builder()
             .create()
             .map_err(|e| err(name, e))?;
         Ok(Self {

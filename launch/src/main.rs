@@ -480,12 +480,19 @@ fn run(a: Args) -> anyhow::Result<()> {
                     .signal_handling_mode(SignalHandlingMode::Disabled)
                     .create::<ipc::Service>()?;
                 let guard = waitset.attach_notification(rx.listener())?;
+                let take = || -> anyhow::Result<()> {
+                    rx.drain(|c| {
+                        let _ = commands_tx.send(*c);
+                    })?;
+                    let _ = notifier.notify();
+                    Ok(())
+                };
+                // A command that came before the WaitSet was attached is taken now (apctl
+                // sends a launcher command once).
+                take()?;
                 ipc_types::shell::serve(&waitset, |id| {
                     if id.has_event_from(&guard) {
-                        rx.drain(|c| {
-                            let _ = commands_tx.send(*c);
-                        })?;
-                        let _ = notifier.notify();
+                        take()?;
                     }
                     Ok(())
                 })
