@@ -121,6 +121,19 @@ impl Checker<'_> {
         }
     }
 
+    /// A `priority` attribute: a finite number inside [`crate::model::PRIORITY_MIN`] ..=
+    /// [`crate::model::PRIORITY_MAX`], or empty.
+    fn priority_opt(&mut self, v: &Option<Val>) -> Option<f64> {
+        let p = self.f64_opt(v, "priority")?;
+        let Some(why) = crate::model::priority_problem(p) else {
+            return Some(p);
+        };
+        if let Some(v) = v {
+            self.err(v.pos(), format!("`priority`: {why}"));
+        }
+        None
+    }
+
     fn bool_opt(&mut self, v: &Option<Val>, attr: &str) -> bool {
         let Some(v) = v else { return false };
         match v.text.trim() {
@@ -291,7 +304,7 @@ fn build_task(raw: &RawTask, cx: &mut Checker<'_>) -> Task {
         .required(&raw.name, raw.at, "Task", "name")
         .unwrap_or_default();
     let id = cx.u64_opt(&raw.id, "id");
-    let priority = cx.f64_opt(&raw.priority, "priority").unwrap_or(0.0);
+    let priority = cx.priority_opt(&raw.priority).unwrap_or(0.0);
     let permanent = cx.bool_opt(&raw.permanent, "permanent");
     let replay = cx.bool_opt(&raw.replay, "replay");
     if permanent && replay {
@@ -569,7 +582,7 @@ fn build_action(raw: &RawAction, cx: &mut Checker<'_>) -> Action {
         object: cx.object_ref(&raw.object_id, "objectID"),
         id: cx.u64_opt(&raw.id, "id"),
         task_id: cx.u64_opt(&raw.task_id, "taskID"),
-        priority: cx.f64_opt(&raw.priority, "priority"),
+        priority: cx.priority_opt(&raw.priority),
         location,
         sigma,
         lambda,

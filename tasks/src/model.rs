@@ -97,6 +97,25 @@ impl fmt::Display for ObjectRef {
 // ---------------------------------------------------------------------------------------------
 // Task and tPlan
 
+/// The priorities a Task or an Action may have (§5.2). Eq. 5.1 adds the priority p to a time
+/// term exp(−t/t_ave) that lies in (0, 1], so one unit of priority outweighs any difference in
+/// expected time; the thesis's Tasks use values such as 0.123, 0.5 and 1.5. ±100 leaves room for
+/// safety-critical Actions that must overrule everything, and keeps every sum exact to far below
+/// the time term's resolution; what lies outside (or is not a finite number) is refused.
+pub const PRIORITY_MIN: f64 = -100.0;
+pub const PRIORITY_MAX: f64 = 100.0;
+
+/// Why `p` cannot be a priority, or `None` when it can.
+pub fn priority_problem(p: f64) -> Option<String> {
+    if p.is_finite() && (PRIORITY_MIN..=PRIORITY_MAX).contains(&p) {
+        None
+    } else {
+        Some(format!(
+            "a priority must lie between {PRIORITY_MIN} and {PRIORITY_MAX}, not {p}"
+        ))
+    }
+}
+
 /// A Task (Table 6.2): metadata and a tPlan of Action entries.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Task {

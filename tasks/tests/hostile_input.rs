@@ -183,3 +183,36 @@ fn loader_reports_hostile_files_as_file_line_col() {
     );
     assert!(Path::new(&path).exists());
 }
+
+/// §5.2 priorities have a range (`tasks::model::PRIORITY_MIN..=PRIORITY_MAX`): one far outside
+/// it is refused where it stands, as is one that is not finite; its ends are accepted.
+#[test]
+fn s5_2_a_priority_outside_its_range_is_refused_at_its_attribute() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let registry = tasks::Registry::new();
+    for (value, ok) in [
+        ("1e308", false),
+        ("-100.5", false),
+        ("inf", false),
+        ("100", true),
+        ("-100", true),
+        ("1.5", true),
+    ] {
+        let path = dir.path().join("p.xml");
+        std::fs::write(
+            &path,
+            format!("<Action name=\"A\"\n        priority=\"{value}\"/>\n"),
+        )
+        .expect("write");
+        let got = tasks::load(&path, tasks::Library::default(), &registry);
+        if ok {
+            got.unwrap_or_else(|e| panic!("{value}: {e}"));
+            continue;
+        }
+        let line = got.expect_err(value).to_string();
+        assert!(
+            line.starts_with(&format!("{}:2:9: ", path.display())) && line.contains("priority"),
+            "{value}: {line}"
+        );
+    }
+}

@@ -106,6 +106,17 @@ fn number() -> impl Strategy<Value = f64> {
     ]
 }
 
+/// Priorities inside their range (`tasks::model::PRIORITY_MIN..=PRIORITY_MAX`), ends included.
+fn priority() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        Just(0.0),
+        Just(tasks::model::PRIORITY_MIN),
+        Just(tasks::model::PRIORITY_MAX),
+        tasks::model::PRIORITY_MIN..=tasks::model::PRIORITY_MAX,
+        prop::num::f64::SUBNORMAL
+    ]
+}
+
 fn unit() -> impl Strategy<Value = f64> {
     0.0f64..=1.0
 }
@@ -448,7 +459,7 @@ fn action() -> impl Strategy<Value = Action> {
             }),
     );
     (
-        (text(), object_ref(), ids(), prop::option::of(number())),
+        (text(), object_ref(), ids(), prop::option::of(priority())),
         (
             prop::option::of(location),
             prop::option::of(unit()),
@@ -515,7 +526,7 @@ fn task() -> impl Strategy<Value = Task> {
         (
             text(),
             prop::option::of(any::<u64>()),
-            number(),
+            priority(),
             0u8..3,
             opt_text(),
         ),

@@ -73,7 +73,10 @@ fn apctl_pool_explain_shows_every_candidates_terms_and_the_winner() {
     let _pool = spawn_pool(&d, &root.path().join("state"), &lib);
     assert_eq!(robot.add_task(1).status, ReplyStatus::Ok);
     robot.answer_costs();
-    robot.status_where(|s| s.running_action != 0);
+    // The status says how long that selection took (it is measured, never 0 once one was made).
+    let status = robot.status_where(|s| s.running_action != 0);
+    assert!(status.selections >= 1, "{status:?}");
+    assert!(status.last_selection_us > 0.0, "{status:?}");
 
     let domain_root = d.root.to_str().expect("utf-8 path").to_string();
     let apctl = |args: &[&str]| {

@@ -54,6 +54,9 @@ pub struct Driver {
     current: Option<(PoolCommandKind, u32)>,
     new_replies: Vec<Reply>,
     held: VecDeque<(u64, Reply)>,
+    /// How long the pool's latest step that selected took [µs of wall time]: the one measured
+    /// figure here, for the status (§5.2's selection cost as the pool grows).
+    last_selection_us: f64,
 }
 
 impl Driver {
@@ -66,6 +69,7 @@ impl Driver {
             current: None,
             new_replies: Vec::new(),
             held: VecDeque::new(),
+            last_selection_us: 0.0,
         }
     }
 
@@ -75,6 +79,11 @@ impl Driver {
 
     pub fn links(&self) -> &Links {
         &self.links
+    }
+
+    /// Wall time of the latest step that made a selection [µs]; 0 before the first.
+    pub fn last_selection_us(&self) -> f64 {
+        self.last_selection_us
     }
 
     /// The process started: its peers are told what it wants, and it selects.
@@ -225,7 +234,13 @@ impl Driver {
     fn apply(&mut self, event: Event, now: f64, out: &mut Vec<Out>) {
         let mut events = VecDeque::from([event]);
         while let Some(e) = events.pop_front() {
+            let selections = self.pool.selections();
+            let began = std::time::Instant::now();
             let outputs = self.pool.step(e, now);
+            if self.pool.selections() != selections {
+                // At least 0.001 µs, so a selection always shows as measured.
+                self.last_selection_us = (began.elapsed().as_secs_f64() * 1e6).max(1e-3);
+            }
             let mut steps = Vec::new();
             for o in outputs {
                 self.carry(o, now, &mut steps, out);

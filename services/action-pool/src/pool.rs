@@ -991,6 +991,16 @@ impl ActionPool {
     }
 
     fn apply(&mut self, cmd: Command, now: f64, out: &mut Vec<Output>) -> Result<Vec<u64>, String> {
+        if let Command::AddTask {
+            priority: Some(p), ..
+        }
+        | Command::AddAction {
+            priority: Some(p), ..
+        } = &cmd
+            && let Some(why) = tasks::model::priority_problem(*p)
+        {
+            return reject(why);
+        }
         match cmd {
             Command::AddTask {
                 file,

@@ -737,7 +737,7 @@ impl Core {
             },
             stage_since: Stamp::from_secs_f64(running.map_or(0.0, |r| r.stage_since.max(0.0))),
             selections: pool.selections(),
-            last_selection_us: 0.0,
+            last_selection_us: self.driver.last_selection_us() as f32,
             t_ave_s: pool.t_ave(),
         };
         self.status.send(status)?;

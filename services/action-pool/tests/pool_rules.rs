@@ -56,6 +56,55 @@ fn s5_2_removing_the_running_action_selects_the_next() {
     assert_eq!(h.names_in_pool(), vec!["B"]);
 }
 
+/// §5.2: a priority given with a command has the range the Task files have; one outside it is
+/// refused with the range named, and the pool is left as it was.
+#[test]
+fn s5_2_a_commands_priority_outside_its_range_is_refused_and_changes_nothing() {
+    let mut h = H::new();
+    for p in [1e308, -101.0, f64::NAN, f64::INFINITY] {
+        let why = h
+            .cmd(Command::AddAction {
+                file: "A.xml".into(),
+                action: action_at("A", 1.0),
+                task: None,
+                join_set: false,
+                priority: Some(p),
+                params: vec![],
+                event_object: None,
+                location: None,
+            })
+            .expect_err("refused");
+        assert!(why.contains("between -100 and 100"), "{p}: {why}");
+        let t = task("T", 0.5, vec![entry("A.xml", 0, false, false)]);
+        let why = h
+            .cmd(Command::AddTask {
+                file: "T.xml".into(),
+                task: t,
+                actions: [("A.xml".to_string(), action_at("A", 1.0))].into(),
+                instances: 1,
+                priority: Some(p),
+                params: vec![],
+                targets: vec![],
+            })
+            .expect_err("refused");
+        assert!(why.contains("between -100 and 100"), "{p}: {why}");
+    }
+    assert_eq!(h.pool.tasks().count(), 0);
+    assert_eq!(h.pool.actions().count(), 0);
+    // The ends of the range are priorities.
+    let t = task("T", 0.5, vec![entry("A.xml", 0, false, false)]);
+    h.cmd(Command::AddTask {
+        file: "T.xml".into(),
+        task: t,
+        actions: [("A.xml".to_string(), action_at("A", 1.0))].into(),
+        instances: 1,
+        priority: Some(100.0),
+        params: vec![],
+        targets: vec![],
+    })
+    .expect("accepted");
+}
+
 fn last_cost_request(h: &H) -> (u64, Vec<(u64, action_pool::pool::Target)>) {
     h.log
         .iter()
