@@ -270,6 +270,8 @@ enum AbortThen {
     Pause(String),
     /// Failed unrecoverably (§5.7.4): removed, counted against its Task.
     Fail,
+    /// Its remote Action ran while it was not yet holding (§5.6.1): it is executed.
+    Executed,
 }
 
 /// The Action the Resource is given to.
@@ -2280,7 +2282,7 @@ impl ActionPool {
         }
     }
 
-    /// The Action was executed: it leaves the pool with its alternatives (§5.6 or-groups).
+    /// The running Action's ELfinal is done: it was executed.
     fn finish_executed(&mut self, now: f64, out: &mut Vec<Output>) {
         let Some(r) = self.running.take() else { return };
         self.changed();
@@ -2288,6 +2290,32 @@ impl ActionPool {
             self.want_selection("Action executed");
             return;
         };
+        self.executed(a, now, out);
+    }
+
+    /// The remote Action that Action `id` sent ran while `id` is not running here (a monitored
+    /// placeholder; a mutual origin interrupted meanwhile): `id` is executed too (§5.6.1, Table
+    /// 5.1). Its ELfinal is carried out without waiting for it, as the Resource is not held.
+    fn remote_executed(&mut self, id: ActionId, now: f64, out: &mut Vec<Output>) {
+        let Some(a) = self.actions.get(&id) else {
+            return;
+        };
+        if !a.def.el_final.is_empty() {
+            let ops = self.resolve_el_ops(id, &a.def.el_final);
+            let task = a.task;
+            self.emit_el_ops(id, task, ElPhase::Final, ops, out);
+        }
+        let Some(mut a) = self.actions.remove(&id) else {
+            return;
+        };
+        a.remote_sent = false;
+        self.changed();
+        self.executed(a, now, out);
+    }
+
+    /// Action `a`, executed and out of the pool: whoever sent it is told, its or-alternatives
+    /// leave with it (§5.6), and its Task moves on.
+    fn executed(&mut self, a: ActionState, now: f64, out: &mut Vec<Output>) {
         if let Some(origin) = &a.info.origin
             && origin.mode != RemoteMode::Unmonitored
         {
@@ -2353,7 +2381,10 @@ impl ActionPool {
         let Some(r) = &mut self.running else { return };
         if r.abort.is_some() {
             // Already winding down: the stronger outcome wins.
-            if matches!(then, AbortThen::Remove | AbortThen::Fail) {
+            let weaker = matches!(r.abort, Some(AbortThen::Requeue | AbortThen::Pause(_)));
+            if matches!(then, AbortThen::Remove | AbortThen::Fail)
+                || (weaker && matches!(then, AbortThen::Executed))
+            {
                 r.abort = Some(then);
             }
             return;
@@ -2387,10 +2418,45 @@ impl ActionPool {
                 }
             }
             Stage::MutualHold => {
+                // §5.6.1: a mutual Action needs both Resources at once; once this one is let go
+                // (paused, pre-empted, restarted, removed), the remote one may not run without it.
+                // Selected again, the origin sends it anew.
+                let action = r.action;
+                if !matches!(then, AbortThen::Executed) {
+                    self.withdraw_remote(action, out);
+                }
                 self.finish_abort(then, now, out);
             }
         }
         self.changed();
+    }
+
+    /// Removes the monitored or mutual remote Action that Action `id` sent from the other pool.
+    fn withdraw_remote(&mut self, id: ActionId, out: &mut Vec<Output>) {
+        let Some(a) = self.actions.get_mut(&id) else {
+            return;
+        };
+        let Some(remote) = a.def.remote.clone() else {
+            return;
+        };
+        if !a.remote_sent || remote.mode == RemoteMode::Unmonitored {
+            return;
+        }
+        a.remote_sent = false;
+        let origin = Origin {
+            pool: self.config.resource.clone(),
+            task: a.task,
+            action: a.id,
+            mode: remote.mode,
+        };
+        self.changed();
+        self.send_to_pool(
+            Outgoing::RemoveRemote {
+                pool: remote.pool,
+                origin,
+            },
+            out,
+        );
     }
 
     /// The interrupted Action has wound down: requeue it undone, pause it or drop it.
@@ -2431,6 +2497,7 @@ impl ActionPool {
                 }
                 self.drop_action(id, true, now, out);
             }
+            AbortThen::Executed => self.remote_executed(id, now, out),
         }
         self.want_selection("Action interrupted");
     }
@@ -2449,7 +2516,9 @@ impl ActionPool {
                     out.push(Output::PausePlan { run });
                 }
             }
-            Stage::ElFinal | Stage::MutualHold => {}
+            // Holding for a mutual Action: let go, and the remote Action with it (§5.6.1).
+            Stage::MutualHold => self.abort_running(AbortThen::Requeue, now, out),
+            Stage::ElFinal => {}
         }
     }
 
@@ -2487,30 +2556,42 @@ impl ActionPool {
         let Some(remote) = a.def.remote.clone() else {
             return;
         };
-        let is_running = self.running.as_ref().is_some_and(|r| r.action == action);
+        let sent = a.remote_sent;
+        let stage = self
+            .running
+            .as_ref()
+            .filter(|r| r.action == action)
+            .map(|r| r.stage);
         match (remote.mode, notice) {
             (_, RemoteNotice::Started) => {}
             (RemoteMode::Monitored, RemoteNotice::Done) => {
-                // The remote Action ran: the placeholder is executed.
-                if let Some(x) = self.actions.get_mut(&action) {
-                    x.remote_sent = false;
-                }
-                let Some(a) = self.actions.remove(&action) else {
-                    return;
-                };
-                self.changed();
-                self.after_action_left(&a, now, out);
+                // The remote Action ran: the placeholder is executed, its ELfinal included.
+                self.remote_executed(action, now, out);
                 self.want_selection("monitored remote Action done");
             }
-            (RemoteMode::Mutual, RemoteNotice::Done) if is_running => {
-                if let Some(x) = self.actions.get_mut(&action) {
-                    x.remote_sent = false;
-                }
-                self.enter_el_final(now, out);
+            (RemoteMode::Mutual, RemoteNotice::Done) if !sent => {
+                // Withdrawn since (the origin was let go): the origin sends it again when it holds.
+                self.status_changed = true;
+                return;
             }
-            (RemoteMode::Mutual, RemoteNotice::Interrupted) if is_running => {
-                // §5.6.1: an interrupted mutual Action restarts its origin.
-                self.abort_running(AbortThen::Requeue, now, out);
+            (RemoteMode::Mutual, RemoteNotice::Done) => match stage {
+                Some(Stage::MutualHold) => {
+                    if let Some(x) = self.actions.get_mut(&action) {
+                        x.remote_sent = false;
+                    }
+                    self.enter_el_final(now, out);
+                }
+                // Selected again after an interruption, on its way back to holding.
+                Some(_) => self.abort_running(AbortThen::Executed, now, out),
+                None => {
+                    self.remote_executed(action, now, out);
+                    self.want_selection("mutual remote Action done");
+                }
+            },
+            (RemoteMode::Mutual, RemoteNotice::Interrupted) if stage == Some(Stage::MutualHold) => {
+                // §5.6.1: an interrupted mutual Action restarts its origin; the remote one stays
+                // in its pool, treated like any other Action there.
+                self.finish_abort(AbortThen::Requeue, now, out);
             }
             (_, RemoteNotice::Removed) => {
                 if let Some(x) = self.actions.get_mut(&action) {

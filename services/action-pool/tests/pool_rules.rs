@@ -754,6 +754,234 @@ fn s5_6_1_the_origin_removing_its_remote_action_removes_it_here() {
     assert_eq!(h.pool.actions().count(), 0);
 }
 
+fn sends(h: &H) -> usize {
+    h.log
+        .iter()
+        .filter(|o| matches!(o, Output::SendRemote { .. }))
+        .count()
+}
+
+fn el_final_of(log: &[Output], action: u64) -> bool {
+    log.iter().any(
+        |o| matches!(o, Output::ElOps { action: a, phase: ElPhase::Final, .. } if *a == action),
+    )
+}
+
+/// §5.6.1: a mutual Action interrupted over there restarts its origin here; when a more
+/// important Action takes the Resource meanwhile and the remote one then runs to its end, the
+/// origin is executed — it does not wait in the pool to hold for an answer that already came.
+#[test]
+fn s5_6_1_a_mutual_remote_done_while_its_origin_waits_executes_the_origin() {
+    let mut h = H::new();
+    let ids = h.add_task(
+        task("t", 0.5, vec![entry("Ask.xml", 0, false, true)]),
+        &[(
+            "Ask.xml",
+            Action {
+                el_final: vec![el_add(9)],
+                ..remote(RemoteMode::Mutual)
+            },
+        )],
+    );
+    let origin = sent_origin(&h);
+    h.add_action(Action {
+        priority: Some(5.0),
+        ..action("Urgent")
+    });
+    h.ev(Event::Remote {
+        action: origin.action,
+        notice: RemoteNotice::Interrupted,
+    });
+    assert_eq!(h.running_name().as_deref(), Some("Urgent"));
+    let mark = h.log.len();
+    h.ev(Event::Remote {
+        action: origin.action,
+        notice: RemoteNotice::Done,
+    });
+    assert!(
+        h.pool.action(origin.action).is_none(),
+        "the origin is executed"
+    );
+    assert!(
+        el_final_of(h.outputs_since(mark), origin.action),
+        "with its ELfinal"
+    );
+    assert!(h.pool.task(ids[0]).is_none(), "and its Task ended");
+    assert_eq!(h.complete(), "Urgent");
+    assert_eq!(h.running(), None, "nothing holds for an answer that came");
+    assert_eq!(sends(&h), 1);
+}
+
+/// §5.6.1: the remote Action's Done can also come while the origin, selected again after an
+/// interruption, is still on its way back to holding (here: reserving): it is executed then.
+#[test]
+fn s5_6_1_a_mutual_remote_done_while_its_origin_reserves_again_executes_the_origin() {
+    let mut h = H::new();
+    h.add_task(
+        task("t", 0.5, vec![entry("Ask.xml", 0, false, true)]),
+        &[(
+            "Ask.xml",
+            Action {
+                location: Some(vec![3.0, 0.0, 0.0]),
+                ..remote(RemoteMode::Mutual)
+            },
+        )],
+    );
+    let origin = sent_origin(&h);
+    h.auto_resource = false;
+    h.at = 0.0;
+    h.ev(Event::Remote {
+        action: origin.action,
+        notice: RemoteNotice::Interrupted,
+    });
+    let request = h
+        .log
+        .iter()
+        .rev()
+        .find_map(|o| match o {
+            Output::RequestCosts { request, .. } => Some(*request),
+            _ => None,
+        })
+        .expect("costs asked");
+    h.ev(Event::Costs {
+        request,
+        costs: vec![Cost {
+            action: origin.action,
+            mean: 3.0,
+            variance: 0.0,
+            reachable: true,
+        }],
+    });
+    assert_eq!(h.running(), Some((origin.action, Stage::Reserving)));
+    let mark = h.log.len();
+    h.ev(Event::Remote {
+        action: origin.action,
+        notice: RemoteNotice::Done,
+    });
+    assert!(
+        h.outputs_since(mark)
+            .iter()
+            .any(|o| matches!(o, Output::HaltReservation { action } if *action == origin.action)),
+        "the reservation is halted"
+    );
+    assert!(
+        h.pool.action(origin.action).is_none(),
+        "the origin is executed"
+    );
+    assert_eq!(h.running(), None);
+}
+
+/// §5.6.1, §5.7.2: a mutual Action uses both Resources at once, so pausing its origin's Task
+/// or its pool while the origin holds lets the Resource go and removes the remote Action; a Done
+/// for the withdrawn Action changes nothing, and on resuming the origin sends it anew.
+#[test]
+fn s5_6_1_pausing_a_holding_mutual_origin_withdraws_the_remote_action() {
+    for pause_pool in [false, true] {
+        let mut h = H::new();
+        let ids = h.add_task(
+            task("t", 0.5, vec![entry("Ask.xml", 0, false, true)]),
+            &[("Ask.xml", remote(RemoteMode::Mutual))],
+        );
+        let origin = sent_origin(&h);
+        assert_eq!(h.running(), Some((origin.action, Stage::MutualHold)));
+        let (pause, resume) = if pause_pool {
+            (Command::PausePool, Command::ResumePool)
+        } else {
+            (Command::PauseTask(ids[0]), Command::ResumeTask(ids[0]))
+        };
+        h.cmd(pause).expect("paused");
+        assert!(
+            removed_remote(&h.log, "ptu", &origin),
+            "pool paused: {pause_pool}"
+        );
+        assert_eq!(h.running(), None, "pool paused: {pause_pool}");
+        h.ev(Event::Remote {
+            action: origin.action,
+            notice: RemoteNotice::Done,
+        });
+        assert!(
+            h.pool.action(origin.action).is_some(),
+            "a stale Done is ignored"
+        );
+        h.cmd(resume).expect("resumed");
+        assert_eq!(h.running(), Some((origin.action, Stage::MutualHold)));
+        assert_eq!(sends(&h), 2, "sent anew; pool paused: {pause_pool}");
+    }
+}
+
+/// Table 5.1, §5.6: a monitored remote Action that ran executes its placeholder like any other
+/// Action: the placeholder's ELfinal is carried out and its or-alternatives leave with it.
+#[test]
+fn s5_6_1_a_monitored_remote_action_done_runs_elfinal_and_removes_the_alternatives() {
+    let mut h = H::new();
+    h.auto_resource = false;
+    let ids = h.add_task(
+        task(
+            "t",
+            0.5,
+            vec![
+                entry("Ask.xml", 0, false, false),
+                entry("Alt.xml", 0, true, false),
+                entry("Next.xml", 1, false, true),
+            ],
+        ),
+        &[
+            (
+                "Ask.xml",
+                Action {
+                    el_final: vec![el_add(4)],
+                    ..remote(RemoteMode::Monitored)
+                },
+            ),
+            ("Alt.xml", action_at("Alt", 10.0)),
+            ("Next.xml", action("Next")),
+        ],
+    );
+    // Only the alternative needs the Resource; it cannot get there now, so the placeholder wins.
+    let request = h
+        .log
+        .iter()
+        .find_map(|o| match o {
+            Output::RequestCosts { request, .. } => Some(*request),
+            _ => None,
+        })
+        .expect("costs asked");
+    let alt = h
+        .pool
+        .actions()
+        .find(|a| a.def.name == "Alt")
+        .expect("Alt")
+        .id;
+    h.ev(Event::Costs {
+        request,
+        costs: vec![Cost {
+            action: alt,
+            mean: 0.0,
+            variance: 0.0,
+            reachable: false,
+        }],
+    });
+    let origin = sent_origin(&h);
+    assert_eq!(h.running(), None);
+    let mark = h.log.len();
+    h.ev(Event::Remote {
+        action: origin.action,
+        notice: RemoteNotice::Done,
+    });
+    assert!(
+        el_final_of(h.outputs_since(mark), origin.action),
+        "ELfinal ran"
+    );
+    assert!(
+        h.pool
+            .wanted_els()
+            .any(|e| e.el_id == 4 && e.task == ids[0]),
+        "the EL its ELfinal adds is wanted"
+    );
+    assert!(h.pool.action(alt).is_none(), "the alternative left with it");
+    assert_eq!(h.names_in_pool(), vec!["Next"], "the Task moved on");
+}
+
 // ------------------------------------------------------------------------- §5.7.2 pausing
 
 fn busy_task(h: &mut H, action: Action) -> u64 {
