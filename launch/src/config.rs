@@ -71,6 +71,62 @@ impl Default for Backoff {
     }
 }
 
+/// How an Action pool weighs its candidates (thesis §5.2, eq. 5.1): the `[service.selection]`
+/// table of an `action-pool` service. What is left out keeps the pool's default.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Selection {
+    /// Added to a Task's priority when its first Action executes, to keep the focus on it
+    /// (default 0.05).
+    pub focus_raise: Option<f64>,
+    /// Added to an Action's priority per second of robot time it has waited, so that waiting
+    /// Actions are done in the end (default 0: off).
+    pub aging_per_s: Option<f64>,
+    /// The static estimate of the running Action's wind-up, `[t_w, v_w]` in s and s² (default
+    /// `[1.0, 0.25]`): what pre-empting it would cost, so an equal candidate does not swap in.
+    pub wind_up: Option<[f64; 2]>,
+}
+
+impl Selection {
+    /// The `action-pool` arguments that carry these values.
+    pub fn args(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if let Some(f) = self.focus_raise {
+            out.extend(["--focus-raise".to_string(), f.to_string()]);
+        }
+        if let Some(a) = self.aging_per_s {
+            out.extend(["--aging-per-s".to_string(), a.to_string()]);
+        }
+        if let Some([t, v]) = self.wind_up {
+            out.extend(["--wind-up".to_string(), format!("{t},{v}")]);
+        }
+        out
+    }
+
+    /// What is wrong with these values, if anything.
+    fn problems(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut check = |name: &str, v: f64, max: f64| {
+            if !(v.is_finite() && (0.0..=max).contains(&v)) {
+                out.push(format!(
+                    "`selection.{name}` must lie between 0 and {max}, not {v}"
+                ));
+            }
+        };
+        if let Some(f) = self.focus_raise {
+            check("focus_raise", f, 100.0);
+        }
+        if let Some(a) = self.aging_per_s {
+            check("aging_per_s", a, 100.0);
+        }
+        if let Some([t, v]) = self.wind_up {
+            check("wind_up[0]", t, 1e6);
+            check("wind_up[1]", v, 1e12);
+        }
+        out
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Service {
@@ -95,6 +151,9 @@ pub struct Service {
     /// Whether the service takes `--time-scale` (it follows the simulator's pace).
     #[serde(default)]
     pub time_scale: bool,
+    /// An Action pool's selection tunables (`[service.selection]`; `action-pool` only).
+    #[serde(default)]
+    pub selection: Option<Selection>,
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -261,6 +320,17 @@ impl Robot {
                     PROGRAMS.join(", ")
                 ));
             }
+            if let Some(sel) = &s.selection {
+                if s.program != "action-pool" {
+                    problems.push(format!(
+                        "{file}:{line}:{col}: `{}` has a `selection`, which only an `action-pool` takes",
+                        s.name
+                    ));
+                }
+                for p in sel.problems() {
+                    problems.push(format!("{file}:{line}:{col}: `{}`: {p}", s.name));
+                }
+            }
             for dep in &s.after {
                 if !names.contains(&dep.as_str()) {
                     problems.push(format!(
@@ -395,6 +465,61 @@ restart = "always"
         assert!(
             e.0.iter()
                 .any(|m| m.starts_with("r.toml:10:1:") && m.contains("`nothing`"))
+        );
+    }
+
+    /// §5.2: a pool's focus raise, aging and wind-up estimate come from its robot's
+    /// configuration, as the pool's arguments.
+    #[test]
+    fn a_pools_selection_tunables_become_its_arguments() {
+        let with = GOOD.replace(
+            "after = [\"executor-base\"]\n",
+            "after = [\"executor-base\"]\n[service.selection]\nfocus_raise = 0.2\naging_per_s = 0.01\nwind_up = [2.0, 0.5]\n",
+        );
+        let r = Robot::parse(&with, Path::new("r.toml")).expect("valid");
+        let sel = r.services[0].selection.expect("a selection");
+        assert_eq!(
+            sel.args(),
+            [
+                "--focus-raise",
+                "0.2",
+                "--aging-per-s",
+                "0.01",
+                "--wind-up",
+                "2,0.5"
+            ]
+        );
+        assert_eq!(r.services[1].selection, None);
+        assert!(Selection::default().args().is_empty());
+    }
+
+    #[test]
+    fn bad_selection_tunables_are_refused_at_their_service() {
+        let bad = GOOD.replace(
+            "after = [\"executor-base\"]\n",
+            "after = [\"executor-base\"]\n[service.selection]\naging_per_s = -1\n",
+        );
+        let e = Robot::parse(&bad, Path::new("r.toml")).expect_err("refused");
+        assert!(
+            e.0[0].starts_with(
+                "r.toml:10:1: `pool-base`: `selection.aging_per_s` must lie between 0 and 100"
+            ),
+            "{e}"
+        );
+        let misplaced = GOOD.replace(
+            "restart = \"always\"",
+            "restart = \"always\"\n[service.selection]\nfocus_raise = 0.1",
+        );
+        let e = Robot::parse(&misplaced, Path::new("r.toml")).expect_err("refused");
+        assert!(e.0[0].contains("only an `action-pool` takes"), "{e}");
+        let unknown = GOOD.replace(
+            "after = [\"executor-base\"]\n",
+            "after = [\"executor-base\"]\n[service.selection]\nfocus = 0.1\n",
+        );
+        let e = Robot::parse(&unknown, Path::new("r.toml")).expect_err("refused");
+        assert!(
+            e.0[0].starts_with("r.toml:16:1: unknown field `focus`"),
+            "{e}"
         );
     }
 

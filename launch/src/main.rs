@@ -144,6 +144,9 @@ impl Launcher {
         if let (true, Some(w)) = (s.world, &self.robot.world) {
             cmd.arg("--world").arg(w);
         }
+        if let Some(sel) = &s.selection {
+            cmd.args(sel.args());
+        }
         if s.time_scale {
             cmd.arg("--time-scale")
                 .arg(self.robot.time_scale.to_string());

@@ -342,7 +342,8 @@ impl Launched {
             "robot = \"test\"\n[domain]\nprefix = \"{prefix}\"\nroot = \"{}\"\n[paths]\nlibrary = [\"{}\"]\nstate = \"{}\"\n\n\
              [[service]]\nname = \"executor-base\"\nprogram = \"executor\"\nargs = [\"--resource\", \"base\"]\nrestart = \"always\"\n\n\
              [[service]]\nname = \"pool-base\"\nprogram = \"action-pool\"\nargs = [\"--resource\", \"base\"]\nafter = [\"executor-base\"]\n\
-             restart = \"always\"\nlibrary = true\nstate = true\n",
+             restart = \"always\"\nlibrary = true\nstate = true\n\
+             [service.selection]\nfocus_raise = 0.07\naging_per_s = 0.001\nwind_up = [2.0, 0.5]\n",
             domain_root.display(),
             lib.display(),
             root.join("state").display()

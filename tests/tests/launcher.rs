@@ -213,6 +213,25 @@ fn a_person_restarts_stops_and_starts_one_service_while_the_rest_runs() {
         pid_of(&before, "pool-base"),
         pid_of(&before, "executor-base"),
     );
+    // The pool was started with its configuration's `[service.selection]` (§5.2).
+    let cmdline = std::fs::read(format!("/proc/{}/cmdline", pool.expect("a pool pid")))
+        .expect("the pool's command line");
+    let args: Vec<String> = cmdline
+        .split(|b| *b == 0)
+        .map(|a| String::from_utf8_lossy(a).into_owned())
+        .collect();
+    for (flag, value) in [
+        ("--focus-raise", "0.07"),
+        ("--aging-per-s", "0.001"),
+        ("--wind-up", "2,0.5"),
+    ] {
+        let at = args.iter().position(|a| a == flag);
+        assert_eq!(
+            at.and_then(|i| args.get(i + 1)).map(String::as_str),
+            Some(value),
+            "{args:?}"
+        );
+    }
 
     let out = robot.apctl(&["service", "restart", "pool-base"]);
     assert!(

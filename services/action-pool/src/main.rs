@@ -43,6 +43,15 @@ struct Args {
     /// it, ELstart's Action is paused with the reason; ELfinal's is done anyway).
     #[arg(long, default_value_t = 30.0)]
     el_timeout: f64,
+    /// Added to a Task's priority when its first Action executes (§5.2 focus), 0 to 100.
+    #[arg(long, default_value_t = PoolConfig::default().focus_raise, value_parser = unit_range(100.0))]
+    focus_raise: f64,
+    /// Added to an Action's priority per robot second it waits (§5.2 aging; 0: off), 0 to 100.
+    #[arg(long, default_value_t = PoolConfig::default().aging_per_s, value_parser = unit_range(100.0))]
+    aging_per_s: f64,
+    /// The running Action's wind-up estimate `t_w,v_w` [s, s²] (§5.2, eq. 5.1).
+    #[arg(long, default_value = "1,0.25", value_parser = parse_wind_up)]
+    wind_up: (f64, f64),
     /// Robot-clock seconds per wall-clock second (as the simulator runs).
     #[arg(long, default_value_t = 1.0)]
     time_scale: f64,
@@ -50,6 +59,43 @@ struct Args {
 
 fn parse_resource(s: &str) -> Result<Resource, String> {
     Resource::parse(s).ok_or_else(|| format!("`{s}` is no Resource (base, ptu)"))
+}
+
+/// A parser of numbers from 0 to `max`.
+fn unit_range(max: f64) -> impl Fn(&str) -> Result<f64, String> + Clone {
+    move |s: &str| match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && (0.0..=max).contains(&v) => Ok(v),
+        _ => Err(format!("`{s}` is not a number from 0 to {max}")),
+    }
+}
+
+fn parse_wind_up(s: &str) -> Result<(f64, f64), String> {
+    let bad = || format!("`{s}` is not `t_w,v_w` (two non-negative numbers)");
+    let (t, v) = s.split_once(',').ok_or_else(bad)?;
+    let num = |x: &str| {
+        x.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite() && *v >= 0.0)
+    };
+    Ok((num(t).ok_or_else(bad)?, num(v).ok_or_else(bad)?))
+}
+
+/// The pool's tunables from its arguments.
+fn config(a: &Args) -> PoolConfig {
+    PoolConfig {
+        resource: a.resource.as_str().to_string(),
+        policy: a.policy,
+        seed: a.seed,
+        focus_raise: a.focus_raise,
+        aging_per_s: a.aging_per_s,
+        wind_up: a.wind_up,
+        deadlines: Deadlines {
+            el_s: a.el_timeout.max(0.0),
+            ..Deadlines::default()
+        },
+        ..PoolConfig::default()
+    }
 }
 
 fn parse_policy(s: &str) -> Result<Policy, String> {
@@ -62,16 +108,7 @@ fn main() -> ExitCode {
     executor::register_utasks(&mut registry);
     event_listener::register_el_kinds(&mut registry);
     let settings = shell::Settings {
-        config: PoolConfig {
-            resource: a.resource.as_str().to_string(),
-            policy: a.policy,
-            seed: a.seed,
-            deadlines: Deadlines {
-                el_s: a.el_timeout.max(0.0),
-                ..Deadlines::default()
-            },
-            ..PoolConfig::default()
-        },
+        config: config(&a),
         links: LinkConfig::default(),
         robot: a.robot,
         resource: a.resource,
@@ -86,6 +123,56 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("action-pool: {e:#}");
             ExitCode::FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(extra: &[&str]) -> Result<Args, clap::Error> {
+        let mut all = vec!["action-pool", "--resource", "ptu"];
+        all.extend_from_slice(extra);
+        Args::try_parse_from(all)
+    }
+
+    #[test]
+    fn selection_tunables_reach_the_pool_and_default_to_its_own() {
+        let c = config(&args(&[]).expect("valid"));
+        let d = PoolConfig::default();
+        assert_eq!(
+            (c.focus_raise, c.aging_per_s, c.wind_up),
+            (d.focus_raise, d.aging_per_s, d.wind_up)
+        );
+        let c = config(
+            &args(&[
+                "--focus-raise",
+                "0.3",
+                "--aging-per-s",
+                "0.02",
+                "--wind-up",
+                "2,0.5",
+            ])
+            .expect("valid"),
+        );
+        assert_eq!(
+            (c.focus_raise, c.aging_per_s, c.wind_up),
+            (0.3, 0.02, (2.0, 0.5))
+        );
+        assert_eq!(c.resource, "ptu");
+    }
+
+    #[test]
+    fn bad_tunables_are_refused() {
+        for bad in [
+            ["--focus-raise", "-1"],
+            ["--aging-per-s", "NaN"],
+            ["--wind-up", "2"],
+            ["--wind-up", "1,-3"],
+        ] {
+            let e = args(&bad).expect_err("refused").to_string();
+            assert!(e.contains(bad[1]), "{e}");
         }
     }
 }

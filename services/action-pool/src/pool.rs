@@ -1674,6 +1674,12 @@ impl ActionPool {
         // The last set is done (§5.6): episodic ends, permanent stays, replayed starts over.
         if t.def.replay {
             t.set = 0;
+            // §5.2: the focus was on this round; the next one earns it again when it executes.
+            if t.focus_raised {
+                t.focus_raised = false;
+                t.priority -= self.config.focus_raise;
+            }
+            self.refresh_task_cache(task);
             self.add_set(task, now);
             self.want_selection("Task replayed");
         } else if t.def.permanent {

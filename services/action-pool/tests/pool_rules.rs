@@ -275,6 +275,31 @@ fn s5_2_actions_inherit_their_tasks_priority_and_the_first_executed_raises_it() 
     assert!((h.pool.task(ids[0]).expect("task").priority - task.priority).abs() < 1e-12);
 }
 
+/// §5.2: a periodic Task's focus raise belongs to one round: when it replays, its priority is
+/// its own again until its first Action of the new round executes, which raises it once more.
+#[test]
+fn s5_2_a_replayed_task_loses_its_focus_raise_until_it_executes_again() {
+    let mut h = H::with(PoolConfig {
+        focus_raise: 0.3,
+        ..PoolConfig::default()
+    });
+    let mut t = task("again", 0.2, vec![entry("A.xml", 0, false, true)]);
+    t.replay = true;
+    let ids = h.add_task(t, &[("A.xml", action("A"))]);
+    let p = |h: &H| h.pool.task(ids[0]).expect("task").priority;
+    assert!((p(&h) - 0.5).abs() < 1e-12, "raised: {}", p(&h));
+    h.cmd(Command::PausePool).expect("paused");
+    assert_eq!(h.complete(), "A");
+    assert_eq!(h.running(), None, "the pool is paused");
+    assert!(!h.pool.task(ids[0]).expect("task").focus_raised);
+    assert!((p(&h) - 0.2).abs() < 1e-12, "its own again: {}", p(&h));
+    let waiting = h.pool.actions().next().expect("A again").clone();
+    assert!((h.pool.effective_priority(&waiting, h.now) - 0.2).abs() < 1e-12);
+    h.cmd(Command::ResumePool).expect("resumed");
+    assert_eq!(h.running_name().as_deref(), Some("A"));
+    assert!((p(&h) - 0.5).abs() < 1e-12, "raised once more: {}", p(&h));
+}
+
 #[test]
 fn s5_2_waiting_raises_priority_when_aging_is_on() {
     let mut h = H::with(PoolConfig {
