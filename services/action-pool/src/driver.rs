@@ -11,6 +11,7 @@ use ipc_types::ReplyStatus;
 use ipc_types::pool::PoolCommandKind;
 
 use crate::links::{Control, In, Links, RunRequest, Step, Wire};
+use crate::moved::{MoveWatch, Part};
 use crate::pool::{ActionPool, Command, CommandMeta, Event, Outgoing, Output, WantedEl};
 
 /// A reply to a command, held until the state it acknowledges is on disk.
@@ -57,6 +58,7 @@ pub struct Driver {
     /// How long the pool's latest step that selected took [µs of wall time]: the one measured
     /// figure here, for the status (§5.2's selection cost as the pool grows).
     last_selection_us: f64,
+    moves: MoveWatch,
 }
 
 impl Driver {
@@ -70,6 +72,7 @@ impl Driver {
             new_replies: Vec::new(),
             held: VecDeque::new(),
             last_selection_us: 0.0,
+            moves: MoveWatch::default(),
         }
     }
 
@@ -145,6 +148,18 @@ impl Driver {
         );
         let mut out = Vec::new();
         self.steps(steps, now, &mut out);
+        out
+    }
+
+    /// A part this pool's costs depend on is at `pose` (from its HAL's published state; for the
+    /// PTU pool the base's too). Once it has moved far enough, an idle pool selects again with
+    /// fresh costs (§5.1, [`crate::moved`]); a pool running an Action selects when it ends, with
+    /// fresh costs anyway.
+    pub fn resource_at(&mut self, part: Part, pose: [f64; 3], now: f64) -> Vec<Out> {
+        let mut out = Vec::new();
+        if self.moves.observe(part, pose) && self.pool.running().is_none() {
+            self.apply(Event::ResourceMoved, now, &mut out);
+        }
         out
     }
 

@@ -10,6 +10,7 @@
 pub mod driver;
 pub mod links;
 pub mod listing;
+pub mod moved;
 pub mod persist;
 pub mod pool;
 pub mod select;

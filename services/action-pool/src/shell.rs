@@ -24,6 +24,7 @@ use action_pool::driver::{Driver, Out, Reply};
 use action_pool::links::{
     Control as LinkControl, ElCommand, HalPhase, In, LinkConfig, Links, PeerNames, Wire,
 };
+use action_pool::moved::Part;
 use action_pool::persist::Store;
 use action_pool::pool::{
     ActionPool, Command, CommandMeta, Cost, Origin, Outgoing, PlanOutcome, PoolConfig,
@@ -269,6 +270,16 @@ impl Core {
     }
 
     fn on_base_state(&mut self, s: &BaseState) -> anyhow::Result<()> {
+        let now = self.now();
+        let p = s.pose.pose;
+        let outs = self
+            .driver
+            .resource_at(Part::Base, [p.x, p.y, p.theta], now);
+        self.carry_out(outs)?;
+        if self.settings.resource != Resource::Base {
+            // The PTU pool hears the base only for where it is (its costs depend on it).
+            return Ok(());
+        }
         let phase = match s.goal_status {
             GoalStatus::Active => HalPhase::Active,
             GoalStatus::Reached => HalPhase::Reached,
@@ -284,6 +295,11 @@ impl Core {
     }
 
     fn on_ptu_state(&mut self, s: &PtuState) -> anyhow::Result<()> {
+        let now = self.now();
+        let outs = self
+            .driver
+            .resource_at(Part::Ptu, [s.pan, s.tilt, s.zoom], now);
+        self.carry_out(outs)?;
         let phase = match s.status {
             PtuStatus::OnTarget | PtuStatus::Tracking => HalPhase::Reached,
             PtuStatus::Failed => HalPhase::Failed,
@@ -860,10 +876,8 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     let inputs = Inputs {
         commands: Receiver::open(&node, &names.pool_command(r))?,
         costs: SliceReceiver::open(&node, &names.cost_reply(r))?,
-        base_state: match r {
-            Resource::Base => Some(Receiver::open(&node, &names.base_state())?),
-            Resource::Ptu => None,
-        },
+        // Every pool's costs depend on the base's pose (the root of the Resource tree, §5.1).
+        base_state: Some(Receiver::open(&node, &names.base_state())?),
         ptu_state: match r {
             Resource::Ptu => Some(Receiver::open(&node, &names.ptu_state())?),
             Resource::Base => None,

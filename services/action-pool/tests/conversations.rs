@@ -43,8 +43,12 @@ impl T {
             PeerNames::of("base", &["ptu"]),
             LinkConfig::default(),
         );
+        Self::with_driver(Driver::new(pool, links))
+    }
+
+    fn with_driver(d: Driver) -> Self {
         let mut t = Self {
-            d: Driver::new(pool, links),
+            d,
             now: 0.0,
             next_cmd: 1,
             sent: Vec::new(),
@@ -643,4 +647,84 @@ fn a_reply_leaves_only_once_its_state_is_on_disk() {
     assert_eq!(replies[0].kind, PoolCommandKind::AddAction);
     // The Action and the placeholder Task it is in.
     assert_eq!(replies[0].ids.len(), 2);
+}
+
+/// §5.1, §5.2: an Action its Resource cannot reach from where it is waits; once the base has
+/// moved (here: pushed, or driven by another pool's Action), the idle pool asks its costs again
+/// and the Action starts. Moves below the threshold, or while an Action runs, ask nothing.
+#[test]
+fn s5_2_an_unreachable_action_starts_once_the_base_moves() {
+    use action_pool::moved::Part;
+    let mut t = T::new();
+    let out = t.add(action_at("Behind a door", 3.0));
+    let (id, actions) = costs_asked(&out).pop().expect("costs asked");
+    let unreachable = vec![Cost {
+        action: actions[0],
+        mean: 0.0,
+        variance: 0.0,
+        reachable: false,
+    }];
+    t.input(In::CostReply {
+        life: HAL_1,
+        id,
+        costs: unreachable,
+    });
+    assert_eq!(t.running(), None, "unreachable from here");
+    let outs = t.d.resource_at(Part::Base, [0.0, 0.0, 0.0], t.now);
+    assert!(costs_asked(&t.take(outs)).is_empty(), "where it starts");
+    let outs = t.d.resource_at(Part::Base, [0.1, 0.0, 0.0], t.now);
+    assert!(costs_asked(&t.take(outs)).is_empty(), "a small move");
+    t.now = 1.0;
+    let outs = t.d.resource_at(Part::Base, [1.0, 0.0, 0.0], t.now);
+    let (again, asked) = costs_asked(&t.take(outs)).pop().expect("asked again");
+    assert_eq!(asked, actions);
+    let out = t.input(In::CostReply {
+        life: HAL_1,
+        id: again,
+        costs: reachable(&asked),
+    });
+    assert_eq!(reservations(&out).len(), 1, "it starts");
+    assert_eq!(t.running(), Some((actions[0], Stage::Reserving)));
+    // Driving there is no reason to ask again.
+    let outs = t.d.resource_at(Part::Base, [2.0, 0.0, 0.0], t.now);
+    assert!(costs_asked(&t.take(outs)).is_empty(), "busy");
+}
+
+/// §5.1: the PTU is mounted on the base, so the PTU pool's costs depend on the base's pose too:
+/// the PTU pool selects again when the base moves, as when the PTU itself does.
+#[test]
+fn s5_1_the_ptu_pool_hears_the_base_move() {
+    use action_pool::moved::Part;
+    let links = Links::new(
+        Life::from_raw(0xAB),
+        PeerNames::of("ptu", &["base"]),
+        LinkConfig::default(),
+    );
+    let mut t = T::with_driver(Driver::new(
+        ActionPool::new(PoolConfig {
+            resource: "ptu".into(),
+            ..PoolConfig::default()
+        }),
+        links,
+    ));
+    let out = t.add(action_at("Look", 1.0));
+    let (id, actions) = costs_asked(&out).pop().expect("costs asked");
+    t.input(In::CostReply {
+        life: HAL_1,
+        id,
+        costs: vec![Cost {
+            action: actions[0],
+            mean: 0.0,
+            variance: 0.0,
+            reachable: false,
+        }],
+    });
+    for part in [Part::Base, Part::Ptu] {
+        let outs = t.d.resource_at(part, [0.0, 0.0, 1.0], t.now);
+        assert!(costs_asked(&t.take(outs)).is_empty());
+    }
+    let outs = t.d.resource_at(Part::Base, [0.0, 0.0, 1.0], t.now);
+    assert!(costs_asked(&t.take(outs)).is_empty(), "standing still");
+    let outs = t.d.resource_at(Part::Base, [0.0, 0.0, 0.5], t.now);
+    assert_eq!(costs_asked(&t.take(outs)).len(), 1, "the base turned");
 }
