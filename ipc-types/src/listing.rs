@@ -83,6 +83,10 @@ pub struct TaskRow {
     pub placeholder: bool,
     pub permanent: bool,
     pub replay: bool,
+    /// The Task of another pool whose EL added this placeholder's Action (`base/7`), which it is
+    /// paused, resumed and removed with (§5.7.2); empty for none.
+    #[serde(default)]
+    pub follows: String,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]

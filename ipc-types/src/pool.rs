@@ -46,6 +46,9 @@ pub enum PoolCommandKind {
     /// What happened to a remote Action (`notice`, one of the `NOTICE_` values), told by the pool
     /// that runs it to the pool it came from (`origin`); answered once the origin has taken it in.
     RemoteNotice,
+    /// Task `origin.task_id` of pool `origin.pool` was paused, resumed or removed (`notice`, one
+    /// of the `TASK_` values): the Actions its ELs added to this pool follow it (§5.7.2).
+    TaskNotice,
 }
 
 /// [`PoolCommand::notice`] of a [`PoolCommandKind::RemoteNotice`] (checked on receipt).
@@ -53,6 +56,11 @@ pub const NOTICE_STARTED: u32 = 1;
 pub const NOTICE_INTERRUPTED: u32 = 2;
 pub const NOTICE_DONE: u32 = 3;
 pub const NOTICE_REMOVED: u32 = 4;
+
+/// [`PoolCommand::notice`] of a [`PoolCommandKind::TaskNotice`] (checked on receipt).
+pub const TASK_PAUSED: u32 = 1;
+pub const TASK_RESUMED: u32 = 2;
+pub const TASK_REMOVED: u32 = 3;
 
 /// A parameter value given with a command; overrides the Action files' values.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
@@ -101,7 +109,8 @@ pub struct PoolCommand {
     pub id: CorrelationId,
     /// 0 for the first send, then 1, 2, … for each resend of the same command.
     pub attempt: u32,
-    /// For [`PoolCommandKind::RemoteNotice`]: one of the `NOTICE_` values.
+    /// For [`PoolCommandKind::RemoteNotice`]: one of the `NOTICE_` values; for
+    /// [`PoolCommandKind::TaskNotice`], one of the `TASK_` values.
     pub notice: u32,
     /// Who sent it (`apctl`, `event-listener`, `pool/base`), for the reply's routing and the log.
     pub sender: Name,

@@ -163,3 +163,120 @@ fn a_person_coming_too_close_makes_the_event_listener_add_a_track_action() {
     assert_eq!(el["action"], started.action_id);
     assert_eq!(el["fired"], 1);
 }
+
+const WATCH_FOR_PTU: &str = r#"<ELheader name="Human too close" threshold="2.0" exeFilename="human_too_close" frequency="20">
+  <RESPONSE command="addAction" filename="Look.xml" pool="ptu"/>
+</ELheader>
+"#;
+
+const LOOK: &str = r#"<Action name="Look at human" objectID="event" priority="0.9"/>
+"#;
+
+/// §5.7.2 across pools: the base pool's Task is paused, its EL keeps watching (the world does not
+/// pause) and adds an Action to the PTU pool — which waits paused with the Task it came from,
+/// shown as following it, until that Task is resumed.
+#[test]
+fn an_action_an_el_of_a_paused_task_adds_to_another_pool_waits_until_the_task_resumes() {
+    let root = tempfile::tempdir().expect("tmp");
+    let d = OwnedDomain::unique("elpause", root.path()).expect("domain");
+    let lib = root.path().join("lib");
+    std::fs::create_dir_all(&lib).expect("lib");
+    for (f, text) in [
+        ("Visit.xml", WATCH),
+        ("Watch.xml", WATCH_ACTION),
+        ("TooClose.xml", WATCH_FOR_PTU),
+        ("Look.xml", LOOK),
+    ] {
+        std::fs::write(lib.join(f), text).expect("write");
+    }
+    let (node, _services, names) = robot_services(&d);
+    let robot = Robot::open(&node, &names);
+    let el_events: Receiver<ElEvent> = Receiver::open(&node, &names.el_event()).expect("el events");
+    let world: SliceSender<WmSnapshotHeader, WmObject> =
+        SliceSender::open(&node, &names.wm_snapshot(), 16).expect("world");
+    let _listener = spawn_event_listener(&d, &lib);
+    let _pool = spawn_pool(&d, &root.path().join("state"), &lib);
+    let state = root.path().join("state");
+    let _ptu_pool = e2e::standin::spawn_service(
+        &d,
+        "action-pool",
+        &[
+            "--resource".as_ref(),
+            "ptu".as_ref(),
+            "--state-dir".as_ref(),
+            state.as_ref(),
+            "--library".as_ref(),
+            lib.as_ref(),
+        ],
+    );
+
+    let reply = robot.add_task(1);
+    assert_eq!(reply.status, ReplyStatus::Ok, "{}", reply.message);
+    let task = reply.task_ids[0];
+    assert!(
+        el_events
+            .wait_until(WAIT, |e| e.event == ElEventKind::Started)
+            .expect("events"),
+        "the EL starts"
+    );
+    let t = task.to_string();
+    let out = apctl_in(&d, &["task", "pause", &t, "--pool", "base"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+
+    // A person walks up; the paused Task's EL still fires.
+    let mut fired = false;
+    for x in [5.0, 1.5, 1.4, 1.3] {
+        let objects = [object(ROBOT, "robot", 0.0), object(42, "human", x)];
+        world
+            .send(
+                WmSnapshotHeader {
+                    count: 2,
+                    ..Default::default()
+                },
+                &objects,
+            )
+            .expect("snapshot");
+        el_events
+            .wait_until(Duration::from_millis(300), |e| {
+                fired |= e.event == ElEventKind::Fired;
+                fired
+            })
+            .expect("events");
+    }
+    assert!(fired, "the EL of a paused Task keeps watching");
+
+    let ptu_tasks = |want: &str| -> serde_json::Value {
+        let mut last = serde_json::Value::Null;
+        for _ in 0..40 {
+            let out = apctl_in(&d, &["task", "list", "--pool", "ptu", "--json"]);
+            if out.status.success() {
+                last = serde_json::from_slice(&out.stdout).expect("JSON");
+                let state = last["tasks"][0]["state"].as_str().unwrap_or("");
+                if state == want {
+                    return last;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(250));
+        }
+        panic!("the ptu pool's Task never became {want}: {last}");
+    };
+    let listed = ptu_tasks("paused");
+    assert_eq!(
+        listed["tasks"][0]["follows"],
+        format!("base/{task}"),
+        "{listed}"
+    );
+    assert_eq!(listed["actions"][0]["name"], "Look at human", "{listed}");
+
+    let out = apctl_in(&d, &["task", "resume", &t, "--pool", "base"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    ptu_tasks("active");
+}

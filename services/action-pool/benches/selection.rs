@@ -50,6 +50,7 @@ fn pool(n: usize) -> (ActionPool, Vec<u64>) {
                     params: vec![],
                     event_object: None,
                     location: None,
+                    from_task: None,
                 },
             ),
             t,

@@ -358,6 +358,12 @@ impl Driver {
             Output::NotifyOrigin { id, origin, notice } => {
                 l.to_pool(id, Outgoing::Notice { origin, notice }, now, steps)
             }
+            Output::TellPool {
+                id,
+                pool,
+                task,
+                notice,
+            } => l.to_pool(id, Outgoing::TaskNotice { pool, task, notice }, now, steps),
             Output::TaskEnded { task, outcome } => {
                 out.push(Out::Log(format!("Task {task} ended: {outcome:?}")))
             }

@@ -94,6 +94,10 @@ impl ActionPool {
                     placeholder: t.placeholder,
                     permanent: t.def.permanent,
                     replay: t.def.replay,
+                    follows: t
+                        .origin
+                        .as_ref()
+                        .map_or(String::new(), |(pool, task)| format!("{pool}/{task}")),
                 })
                 .collect(),
             actions: self

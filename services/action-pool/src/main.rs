@@ -94,6 +94,11 @@ fn config(a: &Args) -> PoolConfig {
             el_s: a.el_timeout.max(0.0),
             ..Deadlines::default()
         },
+        other_pools: Resource::ALL
+            .iter()
+            .filter(|r| **r != a.resource)
+            .map(|r| r.as_str().to_string())
+            .collect(),
         ..PoolConfig::default()
     }
 }
@@ -161,6 +166,7 @@ mod tests {
             (0.3, 0.02, (2.0, 0.5))
         );
         assert_eq!(c.resource, "ptu");
+        assert_eq!(c.other_pools, ["base"], "told of its Tasks' pauses");
     }
 
     #[test]

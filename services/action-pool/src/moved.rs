@@ -68,30 +68,29 @@ impl MoveWatch {
             return false;
         }
         let t = self.thresholds;
-        let (slot, moved): (
-            &mut Option<[f64; 3]>,
-            fn(&MoveThresholds, [f64; 3], [f64; 3]) -> bool,
-        ) = match part {
-            Part::Base => (&mut self.base, |t, a, b| {
-                (a[0] - b[0]).hypot(a[1] - b[1]) >= t.base_m || angle(a[2], b[2]) >= t.base_rad
-            }),
-            Part::Ptu => (&mut self.ptu, |t, a, b| {
-                angle(a[0], b[0]) >= t.ptu_rad
-                    || angle(a[1], b[1]) >= t.ptu_rad
-                    || (a[2] - b[2]).abs() >= t.ptu_zoom
-            }),
+        let slot = match part {
+            Part::Base => &mut self.base,
+            Part::Ptu => &mut self.ptu,
         };
-        match slot {
-            None => {
-                *slot = Some(pose);
-                false
+        let Some(at) = *slot else {
+            *slot = Some(pose);
+            return false;
+        };
+        let moved = match part {
+            Part::Base => {
+                (at[0] - pose[0]).hypot(at[1] - pose[1]) >= t.base_m
+                    || angle(at[2], pose[2]) >= t.base_rad
             }
-            Some(at) if moved(&t, *at, pose) => {
-                *slot = Some(pose);
-                true
+            Part::Ptu => {
+                angle(at[0], pose[0]) >= t.ptu_rad
+                    || angle(at[1], pose[1]) >= t.ptu_rad
+                    || (at[2] - pose[2]).abs() >= t.ptu_zoom
             }
-            Some(_) => false,
+        };
+        if moved {
+            *slot = Some(pose);
         }
+        moved
     }
 }
 

@@ -20,8 +20,8 @@ use tasks::xml::{Element, Limits};
 use tasks::{Library, Loader, Registry};
 
 use crate::pool::{
-    ActionPool, ActionState, CommandMeta, Origin, Outgoing, PoolConfig, RemoteNotice, TaskOutcome,
-    TaskState, WantedEl,
+    ActionPool, ActionState, CommandMeta, Origin, Outgoing, PoolConfig, RemoteNotice, TaskNotice,
+    TaskOutcome, TaskState, WantedEl,
 };
 use crate::stats::{Estimate, KindStats};
 
@@ -160,6 +160,14 @@ pub fn to_xml(pool: &ActionPool) -> String {
             u8::from(t.placeholder),
             t.failed
         );
+        if let Some((from_pool, from_task)) = &t.origin {
+            // §5.7.2: the Task of another pool whose EL added it, whose pauses it follows.
+            let _ = writeln!(
+                out,
+                "    <FollowsTask pool=\"{}\" task=\"{from_task}\"/>",
+                esc(from_pool)
+            );
+        }
         params(&mut out, &t.params, "    ");
         for (name, id) in &t.targets {
             let _ = writeln!(out, "    <TargetId name=\"{}\" id=\"{id}\"/>", esc(name));
@@ -272,6 +280,15 @@ pub fn to_xml(pool: &ActionPool) -> String {
             Outgoing::AddRemote { origin, .. } => ("addRemote", origin),
             Outgoing::RemoveRemote { origin, .. } => ("removeRemote", origin),
             Outgoing::Notice { origin, .. } => ("notice", origin),
+            Outgoing::TaskNotice { pool, task, notice } => {
+                let _ = writeln!(
+                    out,
+                    "  <Outgoing id=\"{id}\" kind=\"taskNotice\" to=\"{}\" task=\"{task}\" notice=\"{}\"/>",
+                    esc(pool),
+                    notice.as_str()
+                );
+                continue;
+            }
         };
         let _ = write!(
             out,
@@ -301,7 +318,15 @@ pub fn to_xml(pool: &ActionPool) -> String {
             Outgoing::Notice { notice, .. } => {
                 let _ = writeln!(out, " notice=\"{}\"/>", notice.as_str());
             }
+            Outgoing::TaskNotice { .. } => {}
         }
+    }
+    for (pool_name, task) in &pool.paused_origins {
+        let _ = writeln!(
+            out,
+            "  <PausedOrigin pool=\"{}\" task=\"{task}\"/>",
+            esc(pool_name)
+        );
     }
     for (task, outcome) in pool.ended_tasks() {
         let (o, failed) = match outcome {
@@ -508,6 +533,10 @@ impl Reader<'_> {
                     let m = self.outgoing(el)?;
                     pool.outbox.insert(id, m);
                 }
+                "PausedOrigin" => {
+                    pool.paused_origins
+                        .insert((self.attr(el, "pool")?.to_string(), self.parse(el, "task")?));
+                }
                 "Ended" => {
                     let task = self.parse(el, "task")?;
                     let outcome = match self.attr(el, "outcome")? {
@@ -581,8 +610,16 @@ impl Reader<'_> {
     }
 
     fn outgoing(&self, el: &Element) -> Result<Outgoing, PersistError> {
-        let origin = self.origin(el)?;
         let to = self.attr(el, "to")?.to_string();
+        if self.attr(el, "kind")? == "taskNotice" {
+            return Ok(Outgoing::TaskNotice {
+                pool: to,
+                task: self.parse(el, "task")?,
+                notice: TaskNotice::parse(self.attr(el, "notice")?)
+                    .ok_or_else(|| self.invalid(el, "unknown notice"))?,
+            });
+        }
+        let origin = self.origin(el)?;
         Ok(match self.attr(el, "kind")? {
             "addRemote" => Outgoing::AddRemote {
                 pool: to,
@@ -633,6 +670,10 @@ impl Reader<'_> {
             params: self.params(el)?,
             targets,
             placeholder: self.flag(el, "placeholder")?,
+            origin: match el.children.iter().find(|c| c.name == "FollowsTask") {
+                None => None,
+                Some(f) => Some((self.attr(f, "pool")?.to_string(), self.parse(f, "task")?)),
+            },
             failed: self.parse(el, "failed")?,
             definitions_xml: Default::default(),
         })

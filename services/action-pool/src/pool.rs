@@ -62,6 +62,9 @@ pub struct PoolConfig {
     pub cost_reuse_s: f64,
     /// How long the stages that wait on another process may take.
     pub deadlines: Deadlines,
+    /// The robot's other pools: told when a Task of this pool is paused, resumed or removed, as
+    /// its ELs may have added Actions there (§5.7.2).
+    pub other_pools: Vec<String>,
 }
 
 /// How long a stage that waits on another process may take before the pool stops waiting
@@ -109,6 +112,7 @@ impl Default for PoolConfig {
             cost_reuse_s: 0.1,
             remembered_commands: 1024,
             deadlines: Deadlines::default(),
+            other_pools: Vec::new(),
         }
     }
 }
@@ -211,14 +215,50 @@ pub enum Outgoing {
         origin: Origin,
         notice: RemoteNotice,
     },
+    /// Tell `pool` what happened to this pool's Task `task`: the Actions its ELs added there
+    /// follow it (§5.7.2: "if the ELs add some Actions to the pool, they are also omitted").
+    TaskNotice {
+        pool: String,
+        task: TaskId,
+        notice: TaskNotice,
+    },
 }
 
 impl Outgoing {
     /// The pool it goes to.
     pub fn pool(&self) -> &str {
         match self {
-            Self::AddRemote { pool, .. } | Self::RemoveRemote { pool, .. } => pool,
+            Self::AddRemote { pool, .. }
+            | Self::RemoveRemote { pool, .. }
+            | Self::TaskNotice { pool, .. } => pool,
             Self::Notice { origin, .. } => &origin.pool,
+        }
+    }
+}
+
+/// What happened to a Task whose ELs may have added Actions to another pool (§5.7.2, §5.7.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TaskNotice {
+    Paused,
+    Resumed,
+    Removed,
+}
+
+impl TaskNotice {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Paused => "paused",
+            Self::Resumed => "resumed",
+            Self::Removed => "removed",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "paused" => Some(Self::Paused),
+            "resumed" => Some(Self::Resumed),
+            "removed" => Some(Self::Removed),
+            _ => None,
         }
     }
 }
@@ -342,6 +382,9 @@ pub struct TaskState {
     pub targets: BTreeMap<String, u64>,
     /// A lone Action's placeholder Task (§5.7.1).
     pub placeholder: bool,
+    /// The placeholder of an Action that an EL of Task `.1` of pool `.0` added here: it is
+    /// paused, resumed and removed with that Task (§5.7.2).
+    pub origin: Option<(String, TaskId)>,
     pub failed: u32,
     /// `def` and `actions` as the state file holds them (neither changes once in the pool).
     pub definitions_xml: TextCache,
@@ -440,6 +483,9 @@ pub enum Command {
         params: Vec<(String, String)>,
         event_object: Option<u64>,
         location: Option<Vec<f64>>,
+        /// Added by an EL of Task `.1` of pool `.0` (another pool): its placeholder Task
+        /// follows that Task's pauses and removal (§5.7.2).
+        from_task: Option<(String, TaskId)>,
     },
     AddRemoteAction {
         file: String,
@@ -455,6 +501,12 @@ pub enum Command {
     RemoteNotice {
         origin: Origin,
         notice: RemoteNotice,
+    },
+    /// What happened to Task `task` of pool `pool`, whose ELs may have added Actions here.
+    OriginTask {
+        pool: String,
+        task: TaskId,
+        notice: TaskNotice,
     },
     RemoveTask(TaskId),
     PauseTask(TaskId),
@@ -604,6 +656,14 @@ pub enum Output {
         origin: Origin,
         notice: RemoteNotice,
     },
+    /// Tell another pool what happened to a Task here: outgoing message `id`
+    /// ([`Outgoing::TaskNotice`]).
+    TellPool {
+        id: u64,
+        pool: String,
+        task: TaskId,
+        notice: TaskNotice,
+    },
     /// Something a person chasing a problem wants to read (a deadline that passed, …).
     Log(String),
     TaskEnded {
@@ -636,6 +696,9 @@ pub struct ActionPool {
     pub(crate) wanted_els: BTreeMap<(TaskId, ActionId, u64), WantedEl>,
     /// Messages to other pools not answered yet, by id.
     pub(crate) outbox: BTreeMap<u64, Outgoing>,
+    /// Tasks of other pools that are paused, as their [`TaskNotice`]s said: an Action their ELs
+    /// add here waits paused until the Task is resumed (§5.7.2).
+    pub(crate) paused_origins: BTreeSet<(String, TaskId)>,
     pub(crate) running: Option<Running>,
     pub(crate) user_paused: bool,
     pub(crate) robot_paused: bool,
@@ -686,6 +749,7 @@ impl ActionPool {
             ids: RequestIds::sequential(),
             wanted_els: BTreeMap::new(),
             outbox: BTreeMap::new(),
+            paused_origins: BTreeSet::new(),
             running: None,
             user_paused: false,
             robot_paused: false,
@@ -1024,6 +1088,7 @@ impl ActionPool {
                 params,
                 event_object,
                 location,
+                from_task,
             } => {
                 let mut action = action;
                 if priority.is_some() {
@@ -1035,7 +1100,15 @@ impl ActionPool {
                 let task_id = match task {
                     Some(t) if self.tasks.contains_key(&t) => t,
                     Some(t) => return reject(format!("no Task {t} in this pool")),
-                    None => self.placeholder_task(&file, &action),
+                    None => {
+                        let id = self.placeholder_task(&file, &action);
+                        if let (Some(from), Some(t)) = (from_task, self.tasks.get_mut(&id)) {
+                            // §5.7.2: added while its Task is paused, it waits paused too.
+                            t.paused = self.paused_origins.contains(&from);
+                            t.origin = Some(from);
+                        }
+                        id
+                    }
                 };
                 let group = if join_set || task.is_none() {
                     Some(u32::MAX)
@@ -1114,32 +1187,50 @@ impl ActionPool {
                     return reject(format!("no Task {t} in this pool"));
                 }
                 self.remove_task(t, TaskOutcome::Removed, now, out);
+                self.tell_other_pools(t, TaskNotice::Removed, out);
                 Ok(vec![t])
             }
             Command::PauseTask(t) => {
-                let Some(task) = self.tasks.get_mut(&t) else {
+                if !self.tasks.contains_key(&t) {
                     return reject(format!("no Task {t} in this pool"));
-                };
-                task.paused = true;
-                self.refresh_task_cache(t);
-                if let Some(r) = &self.running
-                    && self.actions.get(&r.action).is_some_and(|a| a.task == t)
-                {
-                    self.abort_running(AbortThen::Requeue, now, out);
                 }
+                self.pause_task(t, now, out);
+                self.tell_other_pools(t, TaskNotice::Paused, out);
                 Ok(vec![t])
             }
             Command::ResumeTask(t) => {
-                let Some(task) = self.tasks.get_mut(&t) else {
+                if !self.tasks.contains_key(&t) {
                     return reject(format!("no Task {t} in this pool"));
-                };
-                task.paused = false;
-                for a in self.actions.values_mut().filter(|a| a.task == t) {
-                    a.paused = None;
                 }
-                self.refresh_task_cache(t);
-                self.want_selection("Task resumed");
+                self.resume_task(t);
+                self.tell_other_pools(t, TaskNotice::Resumed, out);
                 Ok(vec![t])
+            }
+            Command::OriginTask { pool, task, notice } => {
+                let key = (pool, task);
+                match notice {
+                    TaskNotice::Paused => {
+                        self.paused_origins.insert(key.clone());
+                    }
+                    TaskNotice::Resumed | TaskNotice::Removed => {
+                        self.paused_origins.remove(&key);
+                    }
+                }
+                self.changed();
+                let followers: Vec<TaskId> = self
+                    .tasks
+                    .values()
+                    .filter(|t| t.origin.as_ref() == Some(&key))
+                    .map(|t| t.id)
+                    .collect();
+                for t in &followers {
+                    match notice {
+                        TaskNotice::Paused => self.pause_task(*t, now, out),
+                        TaskNotice::Resumed => self.resume_task(*t),
+                        TaskNotice::Removed => self.remove_task(*t, TaskOutcome::Removed, now, out),
+                    }
+                }
+                Ok(followers)
             }
             Command::RemoveAction(a) => {
                 if !self.actions.contains_key(&a) {
@@ -1257,6 +1348,7 @@ impl ActionPool {
                     params: params.clone(),
                     targets: resolved.clone(),
                     placeholder: false,
+                    origin: None,
                     failed: 0,
                     definitions_xml: TextCache::default(),
                 },
@@ -1309,6 +1401,7 @@ impl ActionPool {
                 params: vec![],
                 targets: BTreeMap::new(),
                 placeholder: true,
+                origin: None,
                 failed: 0,
                 definitions_xml: TextCache::default(),
             },
@@ -1472,6 +1565,12 @@ impl ActionPool {
             Outgoing::Notice { origin, notice } => Output::NotifyOrigin {
                 id,
                 origin: origin.clone(),
+                notice: *notice,
+            },
+            Outgoing::TaskNotice { pool, task, notice } => Output::TellPool {
+                id,
+                pool: pool.clone(),
+                task: *task,
                 notice: *notice,
             },
         });
@@ -1719,6 +1818,42 @@ impl ActionPool {
             }
             self.ended.push((task, outcome));
             self.changed();
+        }
+    }
+
+    /// §5.7.2: a paused Task's Actions are left out of selection; its running one is aborted
+    /// and put back undone. Its ELs go on (the world does not pause).
+    fn pause_task(&mut self, t: TaskId, now: f64, out: &mut Vec<Output>) {
+        let Some(task) = self.tasks.get_mut(&t) else {
+            return;
+        };
+        task.paused = true;
+        self.refresh_task_cache(t);
+        self.changed();
+        if let Some(r) = &self.running
+            && self.actions.get(&r.action).is_some_and(|a| a.task == t)
+        {
+            self.abort_running(AbortThen::Requeue, now, out);
+        }
+    }
+
+    fn resume_task(&mut self, t: TaskId) {
+        let Some(task) = self.tasks.get_mut(&t) else {
+            return;
+        };
+        task.paused = false;
+        for a in self.actions.values_mut().filter(|a| a.task == t) {
+            a.paused = None;
+        }
+        self.refresh_task_cache(t);
+        self.changed();
+        self.want_selection("Task resumed");
+    }
+
+    /// The other pools hear what happened to Task `task`, for the Actions its ELs added there.
+    fn tell_other_pools(&mut self, task: TaskId, notice: TaskNotice, out: &mut Vec<Output>) {
+        for pool in self.config.other_pools.clone() {
+            self.send_to_pool(Outgoing::TaskNotice { pool, task, notice }, out);
         }
     }
 

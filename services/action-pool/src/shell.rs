@@ -28,7 +28,7 @@ use action_pool::moved::Part;
 use action_pool::persist::Store;
 use action_pool::pool::{
     ActionPool, Command, CommandMeta, Cost, Origin, Outgoing, PlanOutcome, PoolConfig,
-    RemoteNotice, Stage, Target,
+    RemoteNotice, Stage, Target, TaskNotice,
 };
 use anyhow::{Context, bail};
 use conversation::Life;
@@ -218,6 +218,11 @@ impl Core {
                         location: c
                             .has_location
                             .then(|| vec![c.location.x, c.location.y, c.location.theta]),
+                        // An EL of another pool's Task names it as the origin (§5.7.2).
+                        from_task: (c.task_id == 0
+                            && c.origin.task_id != 0
+                            && c.origin.pool != self.settings.resource)
+                            .then(|| (c.origin.pool.as_str().to_string(), c.origin.task_id)),
                     }
                 }
             }
@@ -241,6 +246,16 @@ impl Core {
                     NOTICE_DONE => RemoteNotice::Done,
                     NOTICE_REMOVED => RemoteNotice::Removed,
                     other => return Err(format!("no remote notice {other}")),
+                },
+            },
+            PoolCommandKind::TaskNotice => Command::OriginTask {
+                pool: c.origin.pool.as_str().to_string(),
+                task: c.origin.task_id,
+                notice: match c.notice {
+                    TASK_PAUSED => TaskNotice::Paused,
+                    TASK_RESUMED => TaskNotice::Resumed,
+                    TASK_REMOVED => TaskNotice::Removed,
+                    other => return Err(format!("no Task notice {other}")),
                 },
             },
         })
@@ -530,6 +545,19 @@ impl Core {
             Outgoing::RemoveRemote { origin, .. } => {
                 cmd.kind = PoolCommandKind::RemoveRemoteAction;
                 cmd.origin = origin_to_wire(&origin, self.settings.resource);
+            }
+            Outgoing::TaskNotice { task, notice, .. } => {
+                cmd.kind = PoolCommandKind::TaskNotice;
+                cmd.origin = RemoteOrigin {
+                    pool: self.settings.resource,
+                    task_id: task,
+                    ..Default::default()
+                };
+                cmd.notice = match notice {
+                    TaskNotice::Paused => TASK_PAUSED,
+                    TaskNotice::Resumed => TASK_RESUMED,
+                    TaskNotice::Removed => TASK_REMOVED,
+                };
             }
             Outgoing::Notice { origin, notice } => {
                 cmd.kind = PoolCommandKind::RemoteNotice;

@@ -102,6 +102,7 @@ impl T {
                 params: vec![],
                 event_object: None,
                 location: None,
+                from_task: None,
             }),
             self.now,
         );
@@ -555,6 +556,7 @@ fn a_restarted_pool_tells_the_event_listener_the_els_it_wants_from_its_state() {
                 params: vec![],
                 event_object: None,
                 location: None,
+                from_task: None,
             },
         ),
         0.0,

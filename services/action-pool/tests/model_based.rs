@@ -263,6 +263,7 @@ impl Sut {
                     params: vec![],
                     event_object: None,
                     location: None,
+                    from_task: None,
                 })?;
                 let id = r.map_err(TestCaseError::fail)?[0];
                 let task = self.pool.action(id).map(|a| a.task);

@@ -14,7 +14,10 @@ fn busy_pool() -> H {
 }
 
 fn filled_pool(paused: bool) -> H {
-    let mut h = H::new();
+    let mut h = H::with(PoolConfig {
+        other_pools: vec!["ptu".into()],
+        ..PoolConfig::default()
+    });
     if paused {
         h.cmd(Command::PausePool).expect("paused");
     }
@@ -71,6 +74,29 @@ fn filled_pool(paused: bool) -> H {
         event_object: Some(55),
     })
     .expect("accepted");
+    // §5.7.2: an Action an EL of the ptu pool's Task 4 added, a paused Task over there, and a
+    // notice of a pause here not answered yet.
+    h.cmd(Command::AddAction {
+        file: "Look.xml".into(),
+        action: action("Look"),
+        task: None,
+        join_set: false,
+        priority: None,
+        params: vec![],
+        event_object: None,
+        location: None,
+        from_task: Some(("ptu".into(), 4)),
+    })
+    .expect("accepted");
+    h.cmd(Command::OriginTask {
+        pool: "ptu".into(),
+        task: 5,
+        notice: TaskNotice::Paused,
+    })
+    .expect("taken");
+    let first = h.pool.tasks().next().expect("a Task").id;
+    h.cmd(Command::PauseTask(first)).expect("paused");
+    h.cmd(Command::ResumeTask(first)).expect("resumed");
     h
 }
 
@@ -101,6 +127,23 @@ fn the_whole_state_reads_back_as_it_was_written() {
         vec![("var_overlap".to_string(), "0.25\nline two".to_string())]
     );
     assert!(again.is_paused());
+    let follower = again
+        .tasks()
+        .find(|t| t.origin.is_some())
+        .expect("the EL-added Action's Task");
+    assert_eq!(follower.origin, Some(("ptu".to_string(), 4)));
+    assert_eq!(
+        again
+            .outbox()
+            .filter(|(_, m)| matches!(m, Outgoing::TaskNotice { .. }))
+            .count(),
+        2,
+        "the pause and resume notices wait for their answers"
+    );
+    assert!(
+        before.contains("<PausedOrigin pool=\"ptu\" task=\"5\"/>"),
+        "{before}"
+    );
 }
 
 #[test]

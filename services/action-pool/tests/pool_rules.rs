@@ -72,6 +72,7 @@ fn s5_2_a_commands_priority_outside_its_range_is_refused_and_changes_nothing() {
                 params: vec![],
                 event_object: None,
                 location: None,
+                from_task: None,
             })
             .expect_err("refused");
         assert!(why.contains("between -100 and 100"), "{p}: {why}");
@@ -536,6 +537,7 @@ fn s5_7_a_repeated_command_id_is_not_applied_twice() {
         params: vec![],
         event_object: None,
         location: None,
+        from_task: None,
     };
     let first = h.ev(Event::Command(meta.clone(), add.clone()));
     let out = h.ev(Event::Command(meta, add));
@@ -1009,6 +1011,116 @@ fn s5_6_1_a_monitored_remote_action_done_runs_elfinal_and_removes_the_alternativ
 
 // ------------------------------------------------------------------------- §5.7.2 pausing
 
+fn el_added(h: &mut H, name: &str, from: (&str, u64)) -> (u64, u64) {
+    let ids = h
+        .cmd(Command::AddAction {
+            file: format!("{name}.xml"),
+            action: action(name),
+            task: None,
+            join_set: false,
+            priority: None,
+            params: vec![],
+            event_object: Some(42),
+            location: None,
+            from_task: Some((from.0.to_string(), from.1)),
+        })
+        .expect("accepted");
+    (ids[0], ids[1])
+}
+
+fn origin_task(h: &mut H, task: u64, notice: TaskNotice) -> Vec<u64> {
+    h.cmd(Command::OriginTask {
+        pool: "base".into(),
+        task,
+        notice,
+    })
+    .expect("taken")
+}
+
+/// §5.7.2: "If the ELs add some Actions to the pool, they are also omitted in the selection" —
+/// also when the EL's Task is in another pool: an Action an EL of a paused Task adds here waits
+/// paused, and runs once that Task is resumed.
+#[test]
+fn s5_7_2_an_action_an_el_of_a_paused_task_adds_to_another_pool_waits_for_its_resume() {
+    let mut h = H::with(PoolConfig {
+        resource: "ptu".into(),
+        ..PoolConfig::default()
+    });
+    origin_task(&mut h, 7, TaskNotice::Paused);
+    let (a, t) = el_added(&mut h, "Track", ("base", 7));
+    assert_eq!(h.running(), None, "its Task is paused");
+    let task = h.pool.task(t).expect("its placeholder Task");
+    assert!(task.paused);
+    assert_eq!(task.origin, Some(("base".to_string(), 7)));
+    // Another Task's pause is not this one's.
+    origin_task(&mut h, 8, TaskNotice::Resumed);
+    assert_eq!(h.running(), None);
+    assert_eq!(origin_task(&mut h, 7, TaskNotice::Resumed), vec![t]);
+    assert_eq!(h.running(), Some((a, Stage::Plan)));
+}
+
+/// §5.7.2, §5.7.3: an Action an EL added here before its Task was paused is paused with it
+/// (aborted when running, put back undone) and resumed with it; removing the Task removes it.
+#[test]
+fn s5_7_2_actions_an_el_added_follow_their_tasks_pause_resume_and_removal() {
+    let mut h = H::with(PoolConfig {
+        resource: "ptu".into(),
+        ..PoolConfig::default()
+    });
+    let (a, t) = el_added(&mut h, "Track", ("base", 7));
+    assert_eq!(h.running(), Some((a, Stage::Plan)));
+    origin_task(&mut h, 7, TaskNotice::Paused);
+    h.finish_plan(PlanOutcome::Aborted, 0.1);
+    assert_eq!(h.running(), None, "paused with its Task");
+    assert_eq!(h.pool.action(a).expect("still here").undone, 1);
+    origin_task(&mut h, 7, TaskNotice::Resumed);
+    assert_eq!(h.running(), Some((a, Stage::Plan)));
+    assert_eq!(origin_task(&mut h, 7, TaskNotice::Removed), vec![t]);
+    h.finish_plan(PlanOutcome::Aborted, 0.1);
+    assert!(h.pool.task(t).is_none());
+    assert_eq!(h.pool.actions().count(), 0);
+}
+
+/// The origin's side: pausing, resuming or removing a Task tells every other pool, reliably
+/// (kept in the outbox, so in the state file, until the other pool answers).
+#[test]
+fn s5_7_2_a_pool_tells_the_others_when_it_pauses_resumes_or_removes_a_task() {
+    let mut h = H::with(PoolConfig {
+        other_pools: vec!["ptu".into()],
+        ..PoolConfig::default()
+    });
+    h.cmd(Command::PausePool).expect("paused");
+    let ids = h.add_task(
+        task("t", 0.5, vec![entry("A.xml", 0, false, true)]),
+        &[("A.xml", action("A"))],
+    );
+    let told = |h: &H| -> Vec<(String, u64, TaskNotice)> {
+        h.log
+            .iter()
+            .filter_map(|o| match o {
+                Output::TellPool {
+                    pool, task, notice, ..
+                } => Some((pool.clone(), *task, *notice)),
+                _ => None,
+            })
+            .collect()
+    };
+    assert!(told(&h).is_empty(), "adding tells nobody");
+    h.cmd(Command::PauseTask(ids[0])).expect("paused");
+    h.cmd(Command::ResumeTask(ids[0])).expect("resumed");
+    h.cmd(Command::RemoveTask(ids[0])).expect("removed");
+    let ptu = |n| ("ptu".to_string(), ids[0], n);
+    assert_eq!(
+        told(&h),
+        vec![
+            ptu(TaskNotice::Paused),
+            ptu(TaskNotice::Resumed),
+            ptu(TaskNotice::Removed)
+        ]
+    );
+    assert_eq!(h.pool.outbox().count(), 3, "until the ptu pool answers");
+}
+
 fn busy_task(h: &mut H, action: Action) -> u64 {
     h.add_task(
         task("busy", 0.5, vec![entry("A.xml", 0, false, true)]),
@@ -1184,6 +1296,7 @@ fn s5_7_2_els_of_a_paused_task_keep_running_and_what_they_add_waits() {
         params: vec![],
         event_object: None,
         location: None,
+        from_task: None,
     })
     .expect("accepted");
     assert_eq!(h.running(), None);
@@ -1385,6 +1498,7 @@ fn an_action_of_an_event_reserves_at_the_events_object() {
         params: vec![],
         event_object: Some(42),
         location: None,
+        from_task: None,
     })
     .expect("accepted");
     assert!(

@@ -267,6 +267,7 @@ fn s5_6_1_an_interruption_at_the_end_of_the_chain_restarts_its_origin() {
                 params: vec![],
                 event_object: None,
                 location: None,
+                from_task: None,
             },
         ),
     );

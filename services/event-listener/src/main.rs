@@ -21,7 +21,7 @@ use ipc_types::channel::SliceSender;
 use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver};
 use ipc_types::el::{ElCommandHeader, ElCommandKind, ElEvent, ElEventKind, ElReply};
 use ipc_types::listing::{ElListing, ElRow, WantedEls};
-use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolListingHeader, PoolReply};
+use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolListingHeader, PoolReply, RemoteOrigin};
 use ipc_types::services::ServiceNames;
 use ipc_types::shell::RobotClock;
 use ipc_types::world::{ROBOT, WmObject, WmSnapshotHeader};
@@ -214,8 +214,20 @@ impl Shell {
             ResponseCommand::RestartAction => PoolCommandKind::RestartAction,
             ResponseCommand::AddEl | ResponseCommand::RemoveEl => return Ok(()),
         };
-        // A Task id means something only in the pool that holds the Task.
+        // A Task id means something only in the pool that holds the Task; an Action added to
+        // another pool names its EL's Task as its origin, whose pauses it follows (§5.7.2).
         let same_pool = from == Some(pool);
+        let origin = match (from, kind) {
+            (Some(owner), PoolCommandKind::AddAction) if !same_pool && o.task != 0 => {
+                RemoteOrigin {
+                    pool: owner,
+                    task_id: o.task,
+                    action_id: o.action,
+                    ..Default::default()
+                }
+            }
+            _ => RemoteOrigin::default(),
+        };
         let cmd = self.orders.order(
             pool,
             PoolCommand {
@@ -225,6 +237,7 @@ impl Shell {
                 action_id: o.action,
                 instances: 1,
                 event_object: o.event_object.unwrap_or(0),
+                origin,
                 ..Default::default()
             },
             self.now,

@@ -34,8 +34,13 @@ pub enum TaskCmd {
         #[arg(long)]
         json: bool,
     },
+    /// Pause a Task (§5.7.2): its running Action is aborted and put back undone, its Actions are
+    /// left out of selection, its ELs keep watching; what they add waits, in any pool.
     Pause(Id),
+    /// Resume a paused Task: its Actions are selectable again.
     Resume(Id),
+    /// Remove a Task (§5.7.3): its running Action is aborted, its Actions and ELs go, and so do
+    /// the Actions its ELs added to other pools.
     Remove(Id),
 }
 
@@ -49,6 +54,7 @@ pub enum ActionCmd {
         #[arg(long)]
         task: Option<u64>,
     },
+    /// Remove an Action from its pool (aborted first when it runs).
     Remove(Id),
 }
 
@@ -66,7 +72,9 @@ pub struct AddOpts {
 
 #[derive(Debug, clap::Args)]
 pub struct Id {
+    /// The Task's or Action's id in its pool (`apctl pool status` lists them).
     pub id: u64,
+    /// The pool that holds it: base or ptu.
     #[arg(long, default_value = "base", value_parser = parse_resource)]
     pub pool: Resource,
 }

@@ -24,6 +24,8 @@ pub enum PoolCmd {
     },
     /// Stop selecting and pause the running Action's aPlan (§5.7.2).
     Pause(Which),
+    /// Select again and continue the paused aPlan (a robot-wide pause stays until the robot is
+    /// resumed).
     Resume(Which),
 }
 
@@ -107,7 +109,7 @@ pub fn run(args: &RobotArgs, cmd: &PoolCmd) -> anyhow::Result<()> {
             );
             for t in &l.tasks {
                 println!(
-                    "  task {:>5} {:<32} p {:>6.3}  {:<8} set {}/{}{}{}",
+                    "  task {:>5} {:<32} p {:>6.3}  {:<8} set {}/{}{}{}{}",
                     t.id,
                     t.name,
                     t.priority,
@@ -115,7 +117,12 @@ pub fn run(args: &RobotArgs, cmd: &PoolCmd) -> anyhow::Result<()> {
                     t.set + 1,
                     t.sets,
                     if t.permanent { " permanent" } else { "" },
-                    if t.replay { " replay" } else { "" }
+                    if t.replay { " replay" } else { "" },
+                    if t.follows.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" follows Task {}", t.follows)
+                    }
                 );
             }
             for a in &l.actions {

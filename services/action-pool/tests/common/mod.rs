@@ -242,6 +242,7 @@ impl H {
             params: vec![],
             event_object: None,
             location: None,
+            from_task: None,
         })
         .expect("action accepted")[0]
     }
