@@ -49,6 +49,9 @@ pub enum PoolCommandKind {
     /// Task `origin.task_id` of pool `origin.pool` was paused, resumed or removed (`notice`, one
     /// of the `TASK_` values): the Actions its ELs added to this pool follow it (§5.7.2).
     TaskNotice,
+    /// An EL noticed an error of Action `action_id` (§5.7.4): `notice` is its severity, one of
+    /// the `ERROR_` values, `message` its error string.
+    ActionError,
 }
 
 /// [`PoolCommand::notice`] of a [`PoolCommandKind::RemoteNotice`] (checked on receipt).
@@ -61,6 +64,11 @@ pub const NOTICE_REMOVED: u32 = 4;
 pub const TASK_PAUSED: u32 = 1;
 pub const TASK_RESUMED: u32 = 2;
 pub const TASK_REMOVED: u32 = 3;
+
+/// [`PoolCommand::notice`] of a [`PoolCommandKind::ActionError`] (checked on receipt): the
+/// Action is paused with the error string, or aborted and removed as failed.
+pub const ERROR_RECOVERABLE: u32 = 1;
+pub const ERROR_SERIOUS: u32 = 2;
 
 /// A parameter value given with a command; overrides the Action files' values.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
@@ -110,7 +118,8 @@ pub struct PoolCommand {
     /// 0 for the first send, then 1, 2, … for each resend of the same command.
     pub attempt: u32,
     /// For [`PoolCommandKind::RemoteNotice`]: one of the `NOTICE_` values; for
-    /// [`PoolCommandKind::TaskNotice`], one of the `TASK_` values.
+    /// [`PoolCommandKind::TaskNotice`], one of the `TASK_` values; for
+    /// [`PoolCommandKind::ActionError`], one of the `ERROR_` values.
     pub notice: u32,
     /// Who sent it (`apctl`, `event-listener`, `pool/base`), for the reply's routing and the log.
     pub sender: Name,
@@ -133,6 +142,8 @@ pub struct PoolCommand {
     pub params: StaticVec<ParamArg, MAX_PARAMS>,
     pub targets: StaticVec<TargetArg, MAX_TARGETS>,
     pub origin: RemoteOrigin,
+    /// For [`PoolCommandKind::ActionError`]: the error string.
+    pub message: Message,
 }
 
 /// The reply to one [`PoolCommand`], sent only once the new state is on disk.

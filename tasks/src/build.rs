@@ -785,6 +785,32 @@ fn build_response(raw: &RawResponse, cx: &mut Checker<'_>) -> Option<Response> {
             format!("`pool` must name a pool, not `{}`", p.text),
         );
     }
+    let severity = match raw.severity.as_ref().filter(|s| !s.text.trim().is_empty()) {
+        None => None,
+        Some(v) if command != ResponseCommand::Error => {
+            cx.err(
+                v.pos(),
+                format!(
+                    "RESPONSE `{}` raises no error, so `severity` has no use",
+                    command.as_str()
+                ),
+            );
+            None
+        }
+        Some(v) => {
+            let s = ErrorSeverity::parse(v.text.trim());
+            if s.is_none() {
+                cx.err(
+                    v.pos(),
+                    format!(
+                        "`severity` must be `recoverable` or `serious`, not `{}`",
+                        v.text
+                    ),
+                );
+            }
+            s
+        }
+    };
     Some(Response {
         command,
         filename,
@@ -793,6 +819,7 @@ fn build_response(raw: &RawResponse, cx: &mut Checker<'_>) -> Option<Response> {
         task_id: cx.u64_opt(&raw.task_id, "taskID"),
         el_id: cx.u64_opt(&raw.el_id, "EL_ID"),
         comment: text(&raw.comment),
+        severity,
     })
 }
 

@@ -401,7 +401,38 @@ pub struct Response {
     pub action_id: Option<u64>,
     pub task_id: Option<u64>,
     pub el_id: Option<u64>,
+    /// For `error`: the error string (§5.7.4); otherwise documentation.
     pub comment: Option<String>,
+    /// For `error`: how bad it is (absent: recoverable).
+    pub severity: Option<ErrorSeverity>,
+}
+
+/// How bad an error an EL raises is (§5.7.4): "a serious error from which there is no apparent
+/// recovery … causes abortion of the Action. If there is a chance for the Action to be
+/// recovered … the Action can be paused."
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ErrorSeverity {
+    /// The Action is paused with the error string, until it is resumed or restarted.
+    Recoverable,
+    /// The Action is aborted and removed, counted as failed in its Task.
+    Serious,
+}
+
+impl ErrorSeverity {
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "recoverable" => Some(Self::Recoverable),
+            "serious" => Some(Self::Serious),
+            _ => None,
+        }
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Recoverable => "recoverable",
+            Self::Serious => "serious",
+        }
+    }
 }
 
 /// RESPONSE commands (§5.3, DESIGN.md §4).
@@ -415,10 +446,12 @@ pub enum ResponseCommand {
     RemoveTask,
     PauseTask,
     RestartAction,
+    /// The EL's Action (or `actionID`) has an error (§5.7.4), of a `severity`.
+    Error,
 }
 
 impl ResponseCommand {
-    pub const ALL: [ResponseCommand; 8] = [
+    pub const ALL: [ResponseCommand; 9] = [
         Self::AddAction,
         Self::RemoveAction,
         Self::AddEl,
@@ -427,6 +460,7 @@ impl ResponseCommand {
         Self::RemoveTask,
         Self::PauseTask,
         Self::RestartAction,
+        Self::Error,
     ];
 
     pub fn parse(s: &str) -> Option<Self> {
@@ -439,6 +473,7 @@ impl ResponseCommand {
             "rmTask" | "removeTask" => Some(Self::RemoveTask),
             "pauseTask" => Some(Self::PauseTask),
             "restartAction" => Some(Self::RestartAction),
+            "error" => Some(Self::Error),
             _ => None,
         }
     }
@@ -453,6 +488,7 @@ impl ResponseCommand {
             Self::RemoveTask => "rmTask",
             Self::PauseTask => "pauseTask",
             Self::RestartAction => "restartAction",
+            Self::Error => "error",
         }
     }
 

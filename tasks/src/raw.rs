@@ -358,6 +358,8 @@ raw_element! {
             /// Extension: the EL an `rmEL` removes (empty: the EL itself).
             el_id = "@EL_ID",
             comment = "@comment",
+            /// Extension: for `error`, `recoverable` (the default) or `serious` (§5.7.4).
+            severity = "@severity",
         }
         children {}
     }

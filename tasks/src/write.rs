@@ -164,6 +164,7 @@ pub fn el_to_raw(e: &ElDef) -> RawElHeader {
                 task_id: id(r.task_id),
                 el_id: id(r.el_id),
                 comment: opt(&r.comment),
+                severity: r.severity.map(|s| Val::new(s.as_str())),
                 ..Default::default()
             })
             .collect(),

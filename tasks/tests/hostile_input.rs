@@ -216,3 +216,53 @@ fn s5_2_a_priority_outside_its_range_is_refused_at_its_attribute() {
         );
     }
 }
+
+/// §5.7.4: an EL's `error` RESPONSE carries a `severity`, `recoverable` or `serious`; another
+/// word, or a severity on a command that raises no error, is refused where it stands.
+#[test]
+fn s5_7_4_an_error_responses_severity_is_checked_where_it_stands() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let registry = {
+        let mut r = tasks::Registry::new();
+        r.register_el_kind(tasks::registry::ElKindSpec {
+            name: "timer",
+            description: "",
+            needs_object: false,
+        });
+        r
+    };
+    let path = dir.path().join("e.xml");
+    for (response, problem) in [
+        (
+            r#"<RESPONSE command="error" severity="serious" comment="x"/>"#,
+            None,
+        ),
+        (r#"<RESPONSE command="error"/>"#, None),
+        (
+            r#"<RESPONSE command="error" severity="grave"/>"#,
+            Some("2:29: `severity` must be `recoverable` or `serious`"),
+        ),
+        (
+            r#"<RESPONSE command="rmAction" severity="serious"/>"#,
+            Some("2:32: RESPONSE `rmAction` raises no error"),
+        ),
+    ] {
+        std::fs::write(
+            &path,
+            format!(
+                "<ELheader exeFilename=\"timer\" threshold=\"1\">\n  {response}\n</ELheader>\n"
+            ),
+        )
+        .expect("write");
+        let got = tasks::load(&path, tasks::Library::default(), &registry);
+        match problem {
+            None => {
+                got.unwrap_or_else(|e| panic!("{response}: {e}"));
+            }
+            Some(p) => {
+                let e = got.expect_err(response).to_string();
+                assert!(e.contains(&format!("{}:{p}", path.display())), "{e}");
+            }
+        }
+    }
+}

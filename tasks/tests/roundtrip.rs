@@ -376,6 +376,13 @@ fn response() -> impl Strategy<Value = Response> {
             action_id: a,
             task_id: t,
             el_id: e,
+            severity: (command == ResponseCommand::Error).then(|| {
+                if e.is_some_and(|e| e % 2 == 0) {
+                    ErrorSeverity::Serious
+                } else {
+                    ErrorSeverity::Recoverable
+                }
+            }),
             comment,
         })
 }

@@ -280,3 +280,83 @@ fn an_action_an_el_of_a_paused_task_adds_to_another_pool_waits_until_the_task_re
     );
     ptu_tasks("active");
 }
+
+const TOO_CLOSE_IS_AN_ERROR: &str = r#"<ELheader name="Human too close" threshold="2.0" exeFilename="human_too_close" frequency="20">
+  <RESPONSE command="error" severity="recoverable" comment="someone stands too close to work"/>
+</ELheader>
+"#;
+
+/// §5.7.4 through the processes: an EL that notices an error outside the control process
+/// raises it for its Action; the pool pauses the Action with the EL's error string, which a
+/// person reads in `apctl pool status`, and the EL's event says so.
+#[test]
+fn an_el_raises_a_recoverable_error_and_the_pool_pauses_its_action_with_the_reason() {
+    let root = tempfile::tempdir().expect("tmp");
+    let d = OwnedDomain::unique("elerror", root.path()).expect("domain");
+    let lib = root.path().join("lib");
+    std::fs::create_dir_all(&lib).expect("lib");
+    for (f, text) in [
+        ("Visit.xml", WATCH),
+        ("Watch.xml", WATCH_ACTION),
+        ("TooClose.xml", TOO_CLOSE_IS_AN_ERROR),
+    ] {
+        std::fs::write(lib.join(f), text).expect("write");
+    }
+    let (node, _services, names) = robot_services(&d);
+    let robot = Robot::open(&node, &names);
+    let el_events: Receiver<ElEvent> = Receiver::open(&node, &names.el_event()).expect("el events");
+    let world: SliceSender<WmSnapshotHeader, WmObject> =
+        SliceSender::open(&node, &names.wm_snapshot(), 16).expect("world");
+    let _listener = spawn_event_listener(&d, &lib);
+    // The executor runs Watch's aPlan, and confirms its abort.
+    let _executor = spawn_executor(&d);
+    let _pool = spawn_pool(&d, &root.path().join("state"), &lib);
+    assert_eq!(robot.add_task(1).status, ReplyStatus::Ok);
+    assert!(
+        el_events
+            .wait_until(WAIT, |e| e.event == ElEventKind::Started)
+            .expect("events"),
+        "the EL starts"
+    );
+    let mut error = None;
+    for x in [5.0, 1.5, 1.4, 1.3] {
+        let objects = [object(ROBOT, "robot", 0.0), object(42, "human", x)];
+        world
+            .send(
+                WmSnapshotHeader {
+                    count: 2,
+                    ..Default::default()
+                },
+                &objects,
+            )
+            .expect("snapshot");
+        el_events
+            .wait_until(Duration::from_millis(300), |e| {
+                if e.event == ElEventKind::Error {
+                    error = Some(*e);
+                }
+                error.is_some()
+            })
+            .expect("events");
+    }
+    let error = error.expect("the EL announced its error");
+    assert!(
+        error.message.as_str().contains("someone stands too close"),
+        "{error:?}"
+    );
+    let mut listed = serde_json::Value::Null;
+    for _ in 0..40 {
+        let out = apctl_in(&d, &["pool", "status", "--pool", "base", "--json"]);
+        if out.status.success() {
+            listed = serde_json::from_slice(&out.stdout).expect("JSON");
+            if listed["actions"][0]["paused"].is_string() {
+                break;
+            }
+        }
+        std::thread::sleep(Duration::from_millis(250));
+    }
+    assert_eq!(
+        listed["actions"][0]["paused"], "someone stands too close to work",
+        "{listed}"
+    );
+}

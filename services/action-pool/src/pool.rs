@@ -513,6 +513,14 @@ pub enum Command {
     ResumeTask(TaskId),
     RemoveAction(ActionId),
     RestartAction(ActionId),
+    /// An EL noticed an error of the Action (§5.7.4): recoverable, it is paused with `message`
+    /// (aborted and put back undone when it runs) until resumed or restarted; serious, it is
+    /// aborted and removed, counted as failed in its Task.
+    ActionError {
+        action: ActionId,
+        serious: bool,
+        message: String,
+    },
     PausePool,
     ResumePool,
     PauseRobot,
@@ -1250,6 +1258,44 @@ impl ActionPool {
                     self.want_selection("Action restarted");
                 }
                 Ok(vec![a])
+            }
+            Command::ActionError {
+                action,
+                serious,
+                message,
+            } => {
+                if !self.actions.contains_key(&action) {
+                    return reject(format!("no Action {action} in this pool"));
+                }
+                out.push(Output::Log(format!(
+                    "Action {action}: {} error raised by an EL: {message}",
+                    if serious { "serious" } else { "recoverable" }
+                )));
+                let then = if serious {
+                    AbortThen::Fail
+                } else {
+                    AbortThen::Pause(message)
+                };
+                if self.running.as_ref().is_some_and(|r| r.action == action) {
+                    self.abort_running(then, now, out);
+                } else if let AbortThen::Pause(message) = then {
+                    if let Some(a) = self.actions.get_mut(&action) {
+                        a.paused = Some(message);
+                    }
+                    self.changed();
+                } else {
+                    if let Some(t) = self
+                        .actions
+                        .get(&action)
+                        .map(|a| a.task)
+                        .and_then(|t| self.tasks.get_mut(&t))
+                    {
+                        t.failed += 1;
+                    }
+                    self.drop_action(action, true, now, out);
+                    self.want_selection("Action failed");
+                }
+                Ok(vec![action])
             }
             Command::PausePool => {
                 self.user_paused = true;

@@ -248,6 +248,15 @@ impl Core {
                     other => return Err(format!("no remote notice {other}")),
                 },
             },
+            PoolCommandKind::ActionError => Command::ActionError {
+                action: c.action_id,
+                serious: match c.notice {
+                    ERROR_RECOVERABLE => false,
+                    ERROR_SERIOUS => true,
+                    other => return Err(format!("no error severity {other}")),
+                },
+                message: c.message.as_str().to_string(),
+            },
             PoolCommandKind::TaskNotice => Command::OriginTask {
                 pool: c.origin.pool.as_str().to_string(),
                 task: c.origin.task_id,

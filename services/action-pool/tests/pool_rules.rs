@@ -1521,3 +1521,56 @@ fn removed_remote(log: &[Output], pool: &str, origin: &Origin) -> bool {
         matches!(o, Output::RemoveRemote { pool: p, origin: got, .. } if p == pool && got == origin)
     })
 }
+
+/// §5.7.4 for an error an EL raises: recoverable, the Action is paused with the error string
+/// (the running one aborted and put back undone) until it is restarted; serious, it is aborted
+/// and removed, counted as failed in its Task — which then ends.
+#[test]
+fn s5_7_4_an_el_raised_error_pauses_a_recoverable_action_and_fails_a_serious_one() {
+    let mut h = H::new();
+    let a = h.add_action(action("Look"));
+    assert_eq!(h.running(), Some((a, Stage::Plan)));
+    h.cmd(Command::ActionError {
+        action: a,
+        serious: false,
+        message: "the lens is fogged".into(),
+    })
+    .expect("taken");
+    h.finish_plan(PlanOutcome::Aborted, 0.1);
+    assert_eq!(h.running(), None);
+    let paused = h.pool.action(a).expect("still in the pool");
+    assert_eq!(paused.paused.as_deref(), Some("the lens is fogged"));
+    assert_eq!(paused.undone, 1);
+    h.cmd(Command::RestartAction(a)).expect("restarted");
+    assert_eq!(h.running(), Some((a, Stage::Plan)));
+
+    let ids = h.add_task(
+        task("t", 0.1, vec![entry("B.xml", 0, false, true)]),
+        &[("B.xml", action("B"))],
+    );
+    let b = h.pool.actions().find(|x| x.task == ids[0]).expect("B").id;
+    h.cmd(Command::ActionError {
+        action: b,
+        serious: true,
+        message: "the object is broken".into(),
+    })
+    .expect("taken");
+    assert!(h.pool.action(b).is_none(), "removed");
+    assert!(
+        h.pool
+            .ended_tasks()
+            .iter()
+            .any(|(t, o)| *t == ids[0] && *o == TaskOutcome::Completed { failed: 1 }),
+        "{:?}",
+        h.pool.ended_tasks()
+    );
+    assert!(
+        h.cmd(Command::ActionError {
+            action: 999,
+            serious: true,
+            message: String::new(),
+        })
+        .is_err(),
+        "no such Action"
+    );
+}

@@ -18,7 +18,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 
 use ipc_types::Resource;
-use tasks::model::{ElDef, ObjectRef, ResponseCommand};
+use tasks::model::{ElDef, ErrorSeverity, ObjectRef, ResponseCommand};
 
 /// Loop frequency of an EL that gives none [Hz].
 pub const DEFAULT_FREQUENCY: f64 = 10.0;
@@ -105,6 +105,8 @@ pub struct PoolOrder {
     pub owner: Resource,
     /// The object whose event fired the EL (the added Action's `event` Target).
     pub event_object: Option<u64>,
+    /// For `error`: how bad, and the error string (§5.7.4).
+    pub error: Option<(ErrorSeverity, String)>,
 }
 
 /// One EL a pool wants running, for [`Event::Sync`].
@@ -617,7 +619,35 @@ fn respond(inst: &Instance, object: Option<u64>, out: &mut Vec<Output>) {
                 action: inst.key.action,
                 owner: inst.key.pool,
                 event_object: object,
+                error: None,
             })),
+            ResponseCommand::Error => {
+                // §5.7.4: an error noticed outside the control process, raised for the EL's
+                // Action (or the one `actionID` names) in the pool that holds it.
+                let severity = r.severity.unwrap_or(ErrorSeverity::Recoverable);
+                let message = r.comment.clone().unwrap_or_else(|| {
+                    format!(
+                        "EL `{}` fired",
+                        inst.def.name.as_deref().unwrap_or(&inst.file)
+                    )
+                });
+                out.push(Output::Error {
+                    key: inst.key,
+                    message: format!("{} error: {message}", severity.as_str()),
+                });
+                if action != 0 {
+                    out.push(Output::Order(PoolOrder {
+                        pool: inst.key.pool.as_str().to_string(),
+                        command: ResponseCommand::Error,
+                        file: None,
+                        task,
+                        action,
+                        owner: inst.key.pool,
+                        event_object: object,
+                        error: Some((severity, message)),
+                    }));
+                }
+            }
             command => out.push(Output::Order(PoolOrder {
                 pool,
                 command,
@@ -626,6 +656,7 @@ fn respond(inst: &Instance, object: Option<u64>, out: &mut Vec<Output>) {
                 action,
                 owner: inst.key.pool,
                 event_object: object,
+                error: None,
             })),
         }
     }

@@ -21,12 +21,15 @@ use ipc_types::channel::SliceSender;
 use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver};
 use ipc_types::el::{ElCommandHeader, ElCommandKind, ElEvent, ElEventKind, ElReply};
 use ipc_types::listing::{ElListing, ElRow, WantedEls};
-use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolListingHeader, PoolReply, RemoteOrigin};
+use ipc_types::pool::{
+    ERROR_RECOVERABLE, ERROR_SERIOUS, PoolCommand, PoolCommandKind, PoolListingHeader, PoolReply,
+    RemoteOrigin,
+};
 use ipc_types::services::ServiceNames;
 use ipc_types::shell::RobotClock;
 use ipc_types::world::{ROBOT, WmObject, WmSnapshotHeader};
 use ipc_types::{Message, Name, ReplyStatus, Resource, Stamp};
-use tasks::model::{Document, ElDef, ResponseCommand};
+use tasks::model::{Document, ElDef, ErrorSeverity, ResponseCommand};
 use tasks::{Library, Loader, Registry};
 
 #[derive(Debug, Parser)]
@@ -212,6 +215,7 @@ impl Shell {
             ResponseCommand::RemoveTask => PoolCommandKind::RemoveTask,
             ResponseCommand::PauseTask => PoolCommandKind::PauseTask,
             ResponseCommand::RestartAction => PoolCommandKind::RestartAction,
+            ResponseCommand::Error => PoolCommandKind::ActionError,
             ResponseCommand::AddEl | ResponseCommand::RemoveEl => return Ok(()),
         };
         // A Task id means something only in the pool that holds the Task; an Action added to
@@ -238,6 +242,12 @@ impl Shell {
                 instances: 1,
                 event_object: o.event_object.unwrap_or(0),
                 origin,
+                notice: match &o.error {
+                    Some((ErrorSeverity::Serious, _)) => ERROR_SERIOUS,
+                    Some((ErrorSeverity::Recoverable, _)) => ERROR_RECOVERABLE,
+                    None => 0,
+                },
+                message: Message::new(o.error.as_ref().map_or("", |e| e.1.as_str())),
                 ..Default::default()
             },
             self.now,

@@ -2,7 +2,7 @@
 
 use event_listener::host::*;
 use ipc_types::Resource;
-use tasks::model::{ElDef, ObjectRef, Response, ResponseCommand};
+use tasks::model::{ElDef, ErrorSeverity, ObjectRef, Response, ResponseCommand};
 
 fn el(kind: &str, threshold: f64, responses: Vec<Response>) -> ElDef {
     ElDef {
@@ -25,6 +25,7 @@ fn response(command: ResponseCommand, file: Option<&str>) -> Response {
         task_id: None,
         el_id: None,
         comment: None,
+        severity: None,
     }
 }
 
@@ -628,4 +629,49 @@ fn a_repeated_start_changes_nothing_so_the_el_does_not_fire_twice() {
         orders(&out).is_empty(),
         "the person it fired for is still close: no new firing"
     );
+}
+
+/// §5.7.4: "error conditions can also be initiated by causes external to the control process.
+/// Then the error is handled by the EL": an `error` RESPONSE raises one for the EL's Action, in
+/// the pool that holds it, with its severity and error string, and the error is announced.
+#[test]
+fn s5_7_4_an_el_raises_an_error_for_its_action_with_its_severity() {
+    for (severity, expected) in [
+        (None, ErrorSeverity::Recoverable),
+        (Some(ErrorSeverity::Serious), ErrorSeverity::Serious),
+    ] {
+        let mut host = ElHost::new(1);
+        start(
+            &mut host,
+            el(
+                "human_too_close",
+                2.0,
+                vec![Response {
+                    comment: Some("someone stands in the way".into()),
+                    severity,
+                    // A pool named elsewhere does not move the error: it is the Action's.
+                    pool: Some("base".into()),
+                    ..response(ResponseCommand::Error, None)
+                }],
+            ),
+            None,
+        );
+        let out = host.step(Event::World(world(vec![human(42, 1.0, 0.0)])), 1.0);
+        let o = orders(&out);
+        assert_eq!(o.len(), 1, "{out:?}");
+        assert_eq!(
+            (o[0].command, o[0].pool.as_str(), o[0].task, o[0].action),
+            (ResponseCommand::Error, "ptu", KEY.task, KEY.action)
+        );
+        assert_eq!(
+            o[0].error,
+            Some((expected, "someone stands in the way".to_string()))
+        );
+        assert!(
+            out.iter()
+                .any(|x| matches!(x, Output::Error { key, message }
+                if *key == KEY && message.contains("someone stands in the way"))),
+            "{out:?}"
+        );
+    }
 }

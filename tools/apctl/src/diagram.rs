@@ -267,6 +267,7 @@ impl<'a> Graph<'a> {
                     }
                 }
                 ResponseCommand::RemoveAction => self.arrow(b, owner, true, "rmAction"),
+                ResponseCommand::Error => self.arrow(b, owner, true, "error"),
                 ResponseCommand::AddEl => {
                     let Some(f) = &r.filename else { continue };
                     let Ok(Document::El(d)) = load(self.library, self.registry, f) else {
