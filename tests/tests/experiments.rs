@@ -49,6 +49,39 @@ fn experiment_3_pose_reservation_on_rolloottori_ends_every_action_at_its_place_w
     assert!(printed.trim().ends_with("timeline.svg"));
 }
 
+/// §5.6.1 through the processes, with the shipped `LookThreeWays.xml` and Action-level
+/// `<Remote>`s: the PTU pool runs each remote Action once; during the mutual one the base pool
+/// holds its Resource, during the monitored one the base is free but the Task waits, and the
+/// unmonitored one does not hold the Task back.
+#[test]
+fn remote_modes_mutual_holds_the_base_monitored_holds_the_task_unmonitored_holds_nothing() {
+    let out = tempfile::tempdir().expect("tmp");
+    let dir = out.path().to_str().expect("utf-8").to_string();
+    let (passed, stdout, stderr) = ok_run(&["experiment", "remote-modes", "--out", &dir]);
+    assert!(passed, "{stdout}{stderr}");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.path().join("remote-modes-seed1").join("summary.json"))
+            .expect("summary.json"),
+    )
+    .expect("JSON");
+    let runs = summary["remote"]["runs"].as_array().expect("runs");
+    let modes: Vec<&str> = runs.iter().filter_map(|r| r["mode"].as_str()).collect();
+    assert_eq!(modes, ["mutual", "monitored", "unmonitored"], "{summary}");
+    assert!(
+        runs[0]["base_at_start"]
+            .as_str()
+            .is_some_and(|b| b.starts_with("Look together")),
+        "{summary}"
+    );
+    assert_eq!(runs[1]["base_at_end"], "", "{summary}");
+    assert_eq!(runs[1]["base_tasks_at_end"], 1, "{summary}");
+    assert!(
+        summary["remote"]["task_ended_s"].as_f64().expect("ended")
+            <= runs[2]["ended_s"].as_f64().expect("ended"),
+        "{summary}"
+    );
+}
+
 #[test]
 fn experiment_1_pose_reservation_on_mary_the_omni_directional_base() {
     let out = tempfile::tempdir().expect("tmp");

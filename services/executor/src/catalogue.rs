@@ -204,7 +204,7 @@ pub const UTASKS: &[UTaskSpec] = &[
             P::optional(
                 "mode",
                 String,
-                "unmonitored, monitored or mutual; absent: monitored",
+                "unmonitored (go on at once), monitored or mutual (both: wait, this Resource held by the aPlan, until it ran); absent: monitored; an Action's own <Remote> is §5.6.1's mutual Action",
             ),
             P::optional("object", Integer, "object the remote Action reserves at"),
             P::optional(

@@ -55,9 +55,11 @@ use crate::connect::{Robot, RobotArgs};
 
 pub mod chaos;
 mod photo;
+mod remote;
 mod textures;
 use crate::timeline::{self, Record};
 pub use photo::PhotoReport;
+pub use remote::RemoteReport;
 pub use textures::{Greeting, PtuReport, TextureReport};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -75,6 +77,9 @@ pub enum Name {
     /// Experiment 6: every wall segment, each with the exception, and "greet humans" sharing
     /// the PTU (§7.2.4).
     TextureSegments,
+    /// The three kinds of remote Action between the base and PTU pools — mutual, monitored,
+    /// unmonitored (§5.6.1) — as the shipped Task `LookThreeWays.xml` sends them.
+    RemoteModes,
 }
 
 impl Name {
@@ -85,6 +90,7 @@ impl Name {
             Name::TextureSegment => "texture-segment",
             Name::TextureException => "texture-exception",
             Name::TextureSegments => "texture-segments",
+            Name::RemoteModes => "remote-modes",
         }
     }
 }
@@ -176,6 +182,8 @@ pub struct Summary {
     pub greetings: Vec<Greeting>,
     /// Who was photographed and what was found (experiment 2).
     pub photo: Option<PhotoReport>,
+    /// What the base pool did while the PTU ran each remote Action (remote-modes).
+    pub remote: Option<RemoteReport>,
     pub wall_contacts: u32,
     pub other_contacts: u32,
     pub robot_time_s: f64,
@@ -208,6 +216,7 @@ impl Summary {
             ptu: None,
             greetings: Vec::new(),
             photo: None,
+            remote: None,
             wall_contacts: truth.wall_contacts,
             other_contacts: truth.other_contacts,
             robot_time_s: truth.stamp.as_secs_f64(),
@@ -649,6 +658,7 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
     let summary = match a.name {
         Name::PoseReservation => pose_reservation(a, &config, &world, &dir, w)?,
         Name::PhotographSearch => photo::run(a, &config, &world, &dir, w)?,
+        Name::RemoteModes => remote::run(a, &config, &world, &dir, w)?,
         Name::TextureSegment => {
             textures::run(a, &config, &world, &dir, w, plain, &[named()?], false)?
         }
