@@ -57,7 +57,7 @@ fn payload_layouts_are_pinned() {
         ParamArg => (176, 4),
         TargetArg => (56, 8),
         RemoteOrigin => (32, 8),
-        PoolCommand => (3856, 8),
+        PoolCommand => (3864, 8),
         PoolReply => (480, 8),
         PoolStatus => (136, 8),
         PoolListingHeader => (40, 8),

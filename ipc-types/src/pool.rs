@@ -52,6 +52,10 @@ pub enum PoolCommandKind {
     /// An EL noticed an error of Action `action_id` (§5.7.4): `notice` is its severity, one of
     /// the `ERROR_` values, `message` its error string.
     ActionError,
+    /// Start the EL in `file` as EL `el_id` of Task `task_id` (a person's command).
+    AddEl,
+    /// Stop EL `el_id` of Task `task_id` (a person's command).
+    RemoveEl,
 }
 
 /// [`PoolCommand::notice`] of a [`PoolCommandKind::RemoteNotice`] (checked on receipt).
@@ -144,6 +148,8 @@ pub struct PoolCommand {
     pub origin: RemoteOrigin,
     /// For [`PoolCommandKind::ActionError`]: the error string.
     pub message: Message,
+    /// For [`PoolCommandKind::AddEl`] and [`PoolCommandKind::RemoveEl`]: the EL's id in its Task.
+    pub el_id: u64,
 }
 
 /// The reply to one [`PoolCommand`], sent only once the new state is on disk.

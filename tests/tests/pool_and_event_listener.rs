@@ -360,3 +360,80 @@ fn an_el_raises_a_recoverable_error_and_the_pool_pauses_its_action_with_the_reas
         "{listed}"
     );
 }
+
+/// The monitor's command line (the thesis's GUIs, Figs. 6.10–6.12): a person adds a Task from
+/// the library, adds an EL to it and removes it, and removes the Task — each seen in the
+/// event-listener's and the pool's listings.
+#[test]
+fn the_monitors_command_line_adds_and_removes_tasks_and_els() {
+    let root = tempfile::tempdir().expect("tmp");
+    let d = OwnedDomain::unique("moncmd", root.path()).expect("domain");
+    let lib = root.path().join("lib");
+    std::fs::create_dir_all(&lib).expect("lib");
+    for (f, text) in [
+        ("Visit.xml", WATCH),
+        ("Watch.xml", WATCH_ACTION),
+        ("TooClose.xml", TOO_CLOSE),
+        ("Track.xml", TRACK),
+    ] {
+        std::fs::write(lib.join(f), text).expect("write");
+    }
+    let (_node, _services, _names) = robot_services(&d);
+    let _listener = spawn_event_listener(&d, &lib);
+    let _pool = spawn_pool(&d, &root.path().join("state"), &lib);
+    let monitor = |command: &str| -> String {
+        let mut last = String::new();
+        for _ in 0..40 {
+            let out = apctl_in(&d, &["monitor", "--once", "--command", command]);
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            last = String::from_utf8_lossy(&out.stdout).into_owned();
+            if last.lines().next().is_some_and(|l| l.contains(": done")) {
+                return last;
+            }
+            std::thread::sleep(Duration::from_millis(250));
+        }
+        panic!("`{command}` never done: {last}");
+    };
+    let frame = monitor("task add Visit.xml base");
+    let task: u64 = frame
+        .lines()
+        .next()
+        .and_then(|l| l.rsplit('(').next())
+        .and_then(|s| s.trim_end_matches(')').split(',').next())
+        .and_then(|s| s.trim().parse().ok())
+        .unwrap_or_else(|| panic!("a Task id: {frame}"));
+    let els = |want: usize| -> serde_json::Value {
+        let mut last = serde_json::Value::Null;
+        for _ in 0..40 {
+            let out = apctl_in(&d, &["el", "list", "--json"]);
+            if out.status.success() {
+                last = serde_json::from_slice(&out.stdout).expect("JSON");
+                if last["els"].as_array().is_some_and(|a| a.len() == want) {
+                    return last;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(250));
+        }
+        panic!("never {want} EL(s): {last}");
+    };
+    // Watch's ELstart starts EL 1; the person's EL is 2, independent of any Action.
+    els(1);
+    monitor(&format!("el add TooClose.xml {task} base"));
+    let listed = els(2);
+    let mine = listed["els"]
+        .as_array()
+        .and_then(|a| a.iter().find(|e| e["el_id"] == 2))
+        .unwrap_or_else(|| panic!("the added EL: {listed}"));
+    assert_eq!(
+        (mine["task"].as_u64(), mine["action"].as_u64()),
+        (Some(task), Some(0))
+    );
+    monitor(&format!("el rm {task} 2 base"));
+    els(1);
+    monitor(&format!("task rm {task} base"));
+    els(0);
+}

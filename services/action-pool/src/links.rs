@@ -443,7 +443,7 @@ impl Links {
             };
             waiting.insert(self.send_el(command, now, out));
         }
-        let blocking = phase != ElPhase::Reverse;
+        let blocking = !matches!(phase, ElPhase::Reverse | ElPhase::Command);
         if waiting.is_empty() {
             if blocking {
                 out.push(Step::Pool(Event::ElOpsDone { action }));

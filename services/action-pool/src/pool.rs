@@ -502,6 +502,18 @@ pub enum Command {
         origin: Origin,
         notice: RemoteNotice,
     },
+    /// A person starts EL `file` as EL `el_id` of Task `task`, independent of its Actions (the
+    /// thesis's EL GUI, Fig. 6.12); the pool wants it running from then on.
+    AddEl {
+        task: TaskId,
+        file: String,
+        el_id: u64,
+    },
+    /// A person stops EL `el_id` of Task `task`.
+    RemoveEl {
+        task: TaskId,
+        el_id: u64,
+    },
     /// What happened to Task `task` of pool `pool`, whose ELs may have added Actions here.
     OriginTask {
         pool: String,
@@ -586,6 +598,9 @@ pub enum ElPhase {
     Final,
     /// Undoing ELstart's ADDs of an interrupted Action (§5.7.2 stage 2).
     Reverse,
+    /// An EL a person adds to a Task or removes (`apctl el add|remove`, the monitor); nothing
+    /// waits for it.
+    Command,
 }
 
 /// What the shell must do.
@@ -1213,6 +1228,39 @@ impl ActionPool {
                 self.resume_task(t);
                 self.tell_other_pools(t, TaskNotice::Resumed, out);
                 Ok(vec![t])
+            }
+            Command::AddEl { task, file, el_id } => {
+                if !self.tasks.contains_key(&task) {
+                    return reject(format!("no Task {task} in this pool"));
+                }
+                if el_id == 0 {
+                    return reject("an EL a person adds needs an id other than 0");
+                }
+                if self.wanted_els.keys().any(|k| k.0 == task && k.2 == el_id) {
+                    return reject(format!("Task {task} already has an EL {el_id}"));
+                }
+                let op = ElOp::Add(tasks::model::ElAdd {
+                    task_id: Some(task),
+                    action_id: Some(0),
+                    el_id: Some(el_id),
+                    comment: None,
+                    source: ElSource::File(file),
+                });
+                self.emit_el_ops(0, task, ElPhase::Command, vec![op], out);
+                Ok(vec![task, el_id])
+            }
+            Command::RemoveEl { task, el_id } => {
+                if !self.wanted_els.keys().any(|k| k.0 == task && k.2 == el_id) {
+                    return reject(format!("Task {task} has no EL {el_id} running"));
+                }
+                let op = ElOp::Remove(ElRemove {
+                    task_id: Some(task),
+                    action_id: None,
+                    el_id: Some(el_id),
+                    comment: None,
+                });
+                self.emit_el_ops(0, task, ElPhase::Command, vec![op], out);
+                Ok(vec![task, el_id])
             }
             Command::OriginTask { pool, task, notice } => {
                 let key = (pool, task);
@@ -2236,7 +2284,7 @@ impl ActionPool {
         let ops = match phase {
             ElPhase::Start => &a.def.el_start,
             ElPhase::Final => &a.def.el_final,
-            ElPhase::Reverse => return false,
+            ElPhase::Reverse | ElPhase::Command => return false,
         };
         if ops.is_empty() {
             return false;

@@ -248,6 +248,20 @@ impl Core {
                     other => return Err(format!("no remote notice {other}")),
                 },
             },
+            PoolCommandKind::AddEl => {
+                let Document::El(_) = self.load(&file)? else {
+                    return Err(format!("`{file}` is not an EL (ELheader)"));
+                };
+                Command::AddEl {
+                    task: c.task_id,
+                    file,
+                    el_id: c.el_id,
+                }
+            }
+            PoolCommandKind::RemoveEl => Command::RemoveEl {
+                task: c.task_id,
+                el_id: c.el_id,
+            },
             PoolCommandKind::ActionError => Command::ActionError {
                 action: c.action_id,
                 serious: match c.notice {

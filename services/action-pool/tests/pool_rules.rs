@@ -1574,3 +1574,54 @@ fn s5_7_4_an_el_raised_error_pauses_a_recoverable_action_and_fails_a_serious_one
         "no such Action"
     );
 }
+
+/// §5.3, Fig. 6.12: a person adds an EL to a Task and removes it again; the pool wants it
+/// running meanwhile (so a restarted event-listener is told of it), nothing waits for it, and
+/// what cannot be is refused.
+#[test]
+fn s5_3_a_person_adds_an_el_to_a_task_and_removes_it() {
+    let mut h = H::new();
+    h.cmd(Command::PausePool).expect("paused");
+    let ids = h.add_task(
+        task("t", 0.5, vec![entry("A.xml", 0, false, true)]),
+        &[("A.xml", action("A"))],
+    );
+    let t = ids[0];
+    let mark = h.log.len();
+    h.cmd(Command::AddEl {
+        task: t,
+        file: "Watch.xml".into(),
+        el_id: 5,
+    })
+    .expect("added");
+    assert!(h.outputs_since(mark).iter().any(|o| matches!(o,
+        Output::ElOps { phase: ElPhase::Command, ops, task, .. }
+            if *task == t && matches!(&ops[..], [ElOp::Add(a)] if a.el_id == Some(5) && a.action_id == Some(0)))));
+    assert!(
+        h.pool
+            .wanted_els()
+            .any(|w| (w.task, w.action, w.el_id) == (t, 0, 5))
+    );
+    for (task, el_id, why) in [
+        (t, 5, "already has an EL 5"),
+        (99, 6, "no Task 99"),
+        (t, 0, "other than 0"),
+    ] {
+        let e = h
+            .cmd(Command::AddEl {
+                task,
+                file: "Watch.xml".into(),
+                el_id,
+            })
+            .expect_err("refused");
+        assert!(e.contains(why), "{e}");
+    }
+    h.cmd(Command::RemoveEl { task: t, el_id: 5 })
+        .expect("removed");
+    assert!(!h.pool.wanted_els().any(|w| w.task == t));
+    assert!(
+        h.cmd(Command::RemoveEl { task: t, el_id: 5 })
+            .expect_err("gone")
+            .contains("no EL 5")
+    );
+}

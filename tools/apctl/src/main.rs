@@ -62,6 +62,10 @@ enum Cmd {
         /// Print one frame as text and exit.
         #[arg(long)]
         once: bool,
+        /// Run a command line first, as typed after `:` in the monitor (repeatable), e.g.
+        /// `--command "task add Visit.xml"`.
+        #[arg(long = "command")]
+        commands: Vec<String>,
     },
     /// Draw a Task as the swimlane graph of §5.6.2 (Figs. 5.6, 5.7) in SVG.
     Diagram {
@@ -126,7 +130,9 @@ fn run() -> anyhow::Result<ExitCode> {
             let _ = std::io::Write::write_all(&mut std::io::stdout(), &script);
             Ok(ExitCode::SUCCESS)
         }
-        Cmd::Monitor { once } => monitor::run(&cli.robot, *once).map(|()| ExitCode::SUCCESS),
+        Cmd::Monitor { once, commands } => {
+            monitor::run(&cli.robot, *once, commands).map(|()| ExitCode::SUCCESS)
+        }
         Cmd::Diagram {
             task,
             pool,

@@ -2,8 +2,9 @@
 //! 6.10–6.12): each pool's Actions with the terms of eq. 5.1 from its latest selection and the
 //! running one marked, each pool's Tasks with their state, the ELs with the Task and Action that
 //! own them, and the robot's pose. Keys: Tab / ←→ choose a pool, ↑↓ an Action; `p` pauses and `r`
-//! resumes the chosen Action's Task, `x` removes the Action, `P` / `R` pause and resume the pool,
-//! `q` quits.
+//! resumes the chosen Action's Task, `x` removes the Action, `X` its Task, `P` / `R` pause and
+//! resume the pool, `:` opens a command line (what the GUIs' buttons did: add a Task from the
+//! library, remove one, add or remove an EL; see [`COMMANDS`]), `q` quits.
 //!
 //! It waits in an iceoryx2 WaitSet on the pools' and the event-listener's notifications, waking
 //! at least every 200 ms for the keyboard. `--once` prints one frame as text and exits (for
@@ -37,6 +38,100 @@ pub struct View {
     pub row: usize,
     /// The last key's outcome.
     pub message: String,
+    /// The command line being typed after `:`.
+    pub input: Option<String>,
+}
+
+/// The monitor's command line; `POOL` (base, ptu) defaults to the chosen pool.
+pub const COMMANDS: &str = "task add FILE [POOL] · task rm ID [POOL] · action add FILE [POOL] · \
+el add FILE TASK [EL_ID] [POOL] · el rm TASK EL_ID [POOL]";
+
+/// A command line as the pool command it sends, to which pool, and what it is called.
+pub fn parse_command(line: &str, view: &View) -> Result<(Resource, PoolCommand, String), String> {
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let chosen = view.pools.get(view.pool).map_or(Resource::Base, |p| p.0);
+    // A trailing pool name, if any, and the words before it.
+    let (words, pool) = match words.split_last() {
+        Some((last, rest)) => match Resource::parse(last) {
+            Some(r) if rest.len() >= 2 => (rest.to_vec(), r),
+            _ => (words.clone(), chosen),
+        },
+        None => (words.clone(), chosen),
+    };
+    let id = |w: &str, what: &str| -> Result<u64, String> {
+        w.parse()
+            .map_err(|_| format!("{what} must be a number, not `{w}`"))
+    };
+    let usage = || format!("commands: {COMMANDS}");
+    let p = pool.as_str();
+    let cmd = |kind| PoolCommand {
+        kind,
+        instances: 1,
+        ..Default::default()
+    };
+    match words.as_slice() {
+        ["task", "add", file] => Ok((
+            pool,
+            PoolCommand {
+                file: (*file).into(),
+                ..cmd(PoolCommandKind::AddTask)
+            },
+            format!("add Task {file} to the {p} pool"),
+        )),
+        ["task", "rm" | "remove", t] => Ok((
+            pool,
+            PoolCommand {
+                task_id: id(t, "a Task id")?,
+                ..cmd(PoolCommandKind::RemoveTask)
+            },
+            format!("remove Task {t} of the {p} pool"),
+        )),
+        ["action", "add", file] => Ok((
+            pool,
+            PoolCommand {
+                file: (*file).into(),
+                ..cmd(PoolCommandKind::AddAction)
+            },
+            format!("add Action {file} to the {p} pool"),
+        )),
+        ["el", "add", file, t, rest @ ..] if rest.len() <= 1 => {
+            let task = id(t, "a Task id")?;
+            let el = match rest.first() {
+                Some(e) => id(e, "an EL id")?,
+                None => crate::el::next_el_id(view.els.as_ref(), pool, task),
+            };
+            Ok((
+                pool,
+                crate::el::add_command(file, task, el),
+                format!("add EL {el} ({file}) to Task {task} of the {p} pool"),
+            ))
+        }
+        ["el", "rm" | "remove", t, e] => {
+            let (task, el) = (id(t, "a Task id")?, id(e, "an EL id")?);
+            Ok((
+                pool,
+                crate::el::remove_command(task, el),
+                format!("remove EL {el} of Task {task} of the {p} pool"),
+            ))
+        }
+        [] => Err(usage()),
+        _ => Err(format!("`{line}`? {}", usage())),
+    }
+}
+
+/// Runs a command line; what happened, for the message line.
+pub fn run_command(robot: &Robot, view: &View, line: &str) -> String {
+    match parse_command(line, view) {
+        Err(e) => e,
+        Ok((pool, cmd, what)) => match crate::command::send(robot, pool, cmd) {
+            Ok(r) if r.status == ipc_types::ReplyStatus::Ok => {
+                let ids: Vec<String> = r.task_ids.iter().map(u64::to_string).collect();
+                format!("{what}: done ({})", ids.join(", "))
+            }
+            Ok(r) => format!("{what}: refused: {}", r.message.as_str()),
+            Err(e) => format!("{what}: {e:#}"),
+        },
+    }
 }
 
 impl View {
@@ -248,10 +343,10 @@ pub fn draw(frame: &mut Frame, view: &View) {
     )
     .block(Block::bordered().title(" Event Listeners "));
     frame.render_widget(els, areas[1 + view.pools.len()]);
-    let help = if view.message.is_empty() {
-        "Tab/←→ pool  ↑↓ Action  p/r pause/resume its Task  x remove it  P/R pool  q quit".into()
-    } else {
-        view.message.clone()
+    let help = match (&view.input, view.message.is_empty()) {
+        (Some(line), _) => format!(":{line}▏  (Enter runs, Esc cancels; {COMMANDS})"),
+        (None, true) => "Tab/←→ pool  ↑↓ Action  p/r pause/resume its Task  x remove it  X its Task  P/R pool  : command  q quit".into(),
+        (None, false) => view.message.clone(),
     };
     frame.render_widget(Paragraph::new(help), areas[2 + view.pools.len()]);
 }
@@ -314,6 +409,22 @@ impl Ports {
 fn key(robot: &Robot, view: &mut View, code: ratatui::crossterm::event::KeyCode) -> bool {
     use ratatui::crossterm::event::KeyCode;
     let n = view.pools.len().max(1);
+    if let Some(line) = &mut view.input {
+        match code {
+            KeyCode::Esc => view.input = None,
+            KeyCode::Enter => {
+                let line = std::mem::take(line);
+                view.input = None;
+                view.message = run_command(robot, view, &line);
+            }
+            KeyCode::Backspace => {
+                line.pop();
+            }
+            KeyCode::Char(c) => line.push(c),
+            _ => {}
+        }
+        return true;
+    }
     let order = |kind: PoolCommandKind, pool: Resource, task: u64, action: u64, what: &str| {
         let cmd = PoolCommand {
             kind,
@@ -333,7 +444,8 @@ fn key(robot: &Robot, view: &mut View, code: ratatui::crossterm::event::KeyCode)
         KeyCode::Left => view.pool = (view.pool + n - 1) % n,
         KeyCode::Down => view.row += 1,
         KeyCode::Up => view.row = view.row.saturating_sub(1),
-        KeyCode::Char(c @ ('p' | 'r' | 'x')) => match view.chosen() {
+        KeyCode::Char(':') => view.input = Some(String::new()),
+        KeyCode::Char(c @ ('p' | 'r' | 'x' | 'X')) => match view.chosen() {
             Some((pool, action, task)) => {
                 view.message = match c {
                     'p' => order(
@@ -349,6 +461,13 @@ fn key(robot: &Robot, view: &mut View, code: ratatui::crossterm::event::KeyCode)
                         task,
                         0,
                         &format!("resume Task {task}"),
+                    ),
+                    'X' => order(
+                        PoolCommandKind::RemoveTask,
+                        pool,
+                        task,
+                        0,
+                        &format!("remove Task {task}"),
                     ),
                     _ => order(
                         PoolCommandKind::RemoveAction,
@@ -392,7 +511,8 @@ pub fn render_text(view: &View, width: u16, height: u16) -> anyhow::Result<Strin
     Ok(out)
 }
 
-pub fn run(args: &RobotArgs, once: bool) -> anyhow::Result<()> {
+/// `commands`: command lines run first, as typed after `:` (with `once`, for scripts and tests).
+pub fn run(args: &RobotArgs, once: bool, commands: &[String]) -> anyhow::Result<()> {
     let robot = Robot::connect(args)?;
     let ports = Ports::open(&robot)?;
     let mut view = View {
@@ -400,6 +520,13 @@ pub fn run(args: &RobotArgs, once: bool) -> anyhow::Result<()> {
         pools: Resource::ALL.into_iter().map(|r| (r, None)).collect(),
         ..Default::default()
     };
+    for c in commands {
+        ports.update(&mut view)?;
+        view.message = run_command(&robot, &view, c);
+        if once {
+            println!("{}", view.message);
+        }
+    }
     if once {
         // The listings keep their latest for late readers: wait for them a moment.
         let deadline = std::time::Instant::now() + Duration::from_secs(3);
@@ -454,4 +581,64 @@ pub fn run(args: &RobotArgs, once: bool) -> anyhow::Result<()> {
     ratatui::restore();
     drop(guards);
     result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ipc_types::listing::{ElListing, ElRow};
+
+    fn view() -> View {
+        View {
+            pools: Resource::ALL.into_iter().map(|r| (r, None)).collect(),
+            pool: 1,
+            els: Some(ElListing {
+                els: vec![ElRow {
+                    pool: "ptu".into(),
+                    task: 3,
+                    el_id: 10,
+                    ..Default::default()
+                }],
+            }),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn the_command_line_says_what_the_guis_buttons_did() {
+        let v = view();
+        let (pool, c, what) = parse_command("task add Visit.xml", &v).expect("valid");
+        assert_eq!(
+            (pool, c.kind, c.file.as_str()),
+            (Resource::Ptu, PoolCommandKind::AddTask, "Visit.xml")
+        );
+        assert_eq!(what, "add Task Visit.xml to the ptu pool");
+        let (pool, c, _) = parse_command("task rm 7 base", &v).expect("valid");
+        assert_eq!(
+            (pool, c.kind, c.task_id),
+            (Resource::Base, PoolCommandKind::RemoveTask, 7)
+        );
+        // An EL's id defaults to one more than the Task's largest.
+        let (_, c, _) = parse_command("el add Watch.xml 3", &v).expect("valid");
+        assert_eq!(
+            (c.kind, c.task_id, c.el_id, c.file.as_str()),
+            (PoolCommandKind::AddEl, 3, 11, "Watch.xml")
+        );
+        let (_, c, _) = parse_command("el rm 3 10", &v).expect("valid");
+        assert_eq!(
+            (c.kind, c.task_id, c.el_id),
+            (PoolCommandKind::RemoveEl, 3, 10)
+        );
+        assert!(
+            parse_command("task rm seven", &v)
+                .expect_err("refused")
+                .contains("must be a number, not `seven`")
+        );
+        assert!(
+            parse_command("fly away", &v)
+                .expect_err("refused")
+                .contains("task add FILE")
+        );
+        assert!(parse_command("", &v).is_err());
+    }
 }
