@@ -1,6 +1,6 @@
-//! Typed channels: the one way services talk (DESIGN.md §5). A channel is a publish-subscribe
-//! service plus an event service of the same name; a [`Sender`] writes the payload into shared
-//! memory and notifies, a [`Receiver`]'s listener wakes the owner's WaitSet and
+//! Typed channels: the one way services talk (docs/rules.md, "IPC"). A channel is a
+//! publish-subscribe service plus an event service of the same name; a [`Sender`] writes the
+//! payload into shared memory and notifies, a [`Receiver`]'s listener wakes the owner's WaitSet and
 //! [`Receiver::drain`] hands every waiting sample over. Slice channels carry a fixed header and a
 //! `[u8]` body (XML, pictures).
 //!

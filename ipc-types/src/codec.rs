@@ -1,5 +1,5 @@
-//! The one codec for messages whose structure varies (DESIGN.md §5): a pool's full listing, the
-//! recorded run log. Serde types, encoded with bincode 2 into a `[u8]` sample or a file; kept
+//! The one codec for messages whose structure varies (docs/rules.md, "IPC"): a pool's full listing,
+//! the recorded run log. Serde types, encoded with bincode 2 into a `[u8]` sample or a file; kept
 //! behind these two functions so the encoding can be swapped.
 
 use serde::Serialize;

@@ -1,5 +1,5 @@
-//! iceoryx2 domains: every launched robot and every test gets its own (DESIGN.md §5), so their
-//! shared memory never mixes. A domain is a prefix for every shared-memory object and a root
+//! iceoryx2 domains: every launched robot and every test gets its own (docs/rules.md, "IPC"), so
+//! their shared memory never mixes. A domain is a prefix for every shared-memory object and a root
 //! directory for iceoryx2's bookkeeping files.
 
 use std::path::Path;

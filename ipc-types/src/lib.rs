@@ -1,4 +1,5 @@
-//! The ActionPool wire protocol: every payload that crosses a process boundary (DESIGN.md §2, §5).
+//! The ActionPool wire protocol: every payload that crosses a process boundary (ARCHITECTURE.md;
+//! docs/rules.md, "IPC").
 //!
 //! Payloads are `#[repr(C)]` + [`ZeroCopySend`](iceoryx2::prelude::ZeroCopySend), fixed size, so
 //! they are written straight into shared memory with no serialisation. Variable-size data — a

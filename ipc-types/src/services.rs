@@ -1,4 +1,4 @@
-//! The names of every iceoryx2 service of one robot, defined once here (DESIGN.md §5).
+//! The names of every iceoryx2 service of one robot, defined once here (docs/rules.md, "IPC").
 //!
 //! Each name carries a publish-subscribe service with the payload listed in [`ServiceNames::all`]
 //! and an event service of the same name that wakes its subscribers' WaitSets. Names are

@@ -1,6 +1,7 @@
-//! Simulator ↔ HAL and sensors (thesis §6.2.3; DESIGN.md §7): the clock every process follows, the
-//! laser scan, odometry and bumper of the simulated body, and the drive commands the HAL sends it.
-//! A hardware driver publishes the same sensor payloads, so nothing above the HAL knows which runs.
+//! Simulator ↔ HAL and sensors (thesis §6.2.3; docs/rules.md, "The simulator"): the clock every
+//! process follows, the laser scan, odometry and bumper of the simulated body, and the drive
+//! commands the HAL sends it. A hardware driver publishes the same sensor payloads, so nothing
+//! above the HAL knows which runs.
 
 use iceoryx2::prelude::ZeroCopySend;
 

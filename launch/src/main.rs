@@ -2,7 +2,7 @@
 //! in dependency order, each in its own process group, and supervises them: a restart policy per
 //! service with exponential backoff and an intensity window, a janitor for dead nodes' resources,
 //! and on SIGINT/SIGTERM a stop in reverse order — SIGTERM, then SIGKILL after the grace time
-//! (DESIGN.md §2, §6).
+//! (ARCHITECTURE.md; docs/rules.md, "Reliability").
 
 use std::collections::VecDeque;
 use std::os::unix::process::CommandExt;
@@ -403,7 +403,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         .config(&domain.config)
         .create::<ipc::Service>()
         .context("creating the launcher's node")?;
-    // Every service first: children only open them (DESIGN.md §5).
+    // Every service first: children only open them (docs/rules.md, "IPC").
     let _services = ipc_types::channel::create_robot(&node, &names)
         .context("creating the robot's services (is another launcher running this robot?)")?;
 

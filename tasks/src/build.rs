@@ -1,5 +1,5 @@
 //! The second input stage: raw types → the validated model, reporting *every* problem with its
-//! position (DESIGN.md §6 "Bad input").
+//! position (docs/rules.md, "Bad input and security").
 //!
 //! Checks: attribute values of the right form; uTask and EL kinds known to the [`Registry`]; aPlan
 //! graphs whose connections name existing ids, with one STARTSTATE, one FINALSTATE, a path between

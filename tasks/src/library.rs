@@ -2,7 +2,7 @@
 //!
 //! A reference (`filename="Sleep.xml"`) is a relative path with no `..` and no root; it resolves in the
 //! first configured directory that holds it, and the resolved file must stay inside that directory
-//! even through symbolic links (DESIGN.md §6).
+//! even through symbolic links (docs/rules.md, "Bad input and security").
 
 use std::path::{Component, Path, PathBuf};
 

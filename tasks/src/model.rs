@@ -435,7 +435,7 @@ impl ErrorSeverity {
     }
 }
 
-/// RESPONSE commands (§5.3, DESIGN.md §4).
+/// RESPONSE commands (§5.3; README, "Writing a Task").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ResponseCommand {
     AddAction,

@@ -1,9 +1,10 @@
 //! The registry of built-in uTask and EL kinds.
 //!
-//! uTask names (`SingleTask name`) and EL kinds (`ELheader exeFilename`) are keys into this registry,
-//! never paths to run (DESIGN.md §6). This crate owns the flow-control kinds of the aPlan
-//! (STARTSTATE, FINALSTATE, IF: Table 6.4, appendix B); the executor registers its uTasks and the
-//! event-listener its EL kinds, so validation checks every name against what really runs.
+//! uTask names (`SingleTask name`) and EL kinds (`ELheader exeFilename`) are keys into this
+//! registry, never paths to run (docs/rules.md, "Bad input and security"). This crate owns the
+//! flow-control kinds of the aPlan (STARTSTATE, FINALSTATE, IF: Table 6.4, appendix B); the
+//! executor registers its uTasks and the event-listener its EL kinds, so validation checks every
+//! name against what really runs.
 
 use std::collections::BTreeMap;
 

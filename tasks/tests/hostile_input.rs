@@ -1,4 +1,4 @@
-//! Hostile input gets a typed error, never a panic (DESIGN.md §6 "Bad input").
+//! Hostile input gets a typed error, never a panic (docs/rules.md, "Bad input and security").
 
 use std::path::Path;
 

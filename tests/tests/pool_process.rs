@@ -1,7 +1,7 @@
 //! The `action-pool` process through iceoryx2, with this test standing in for the launcher, the
 //! base HAL and the executor: it takes commands, reserves, runs aPlans, and after a SIGKILL it
-//! resumes its Tasks from disk with the running Action undone (§5.1.1, DESIGN.md §6). And
-//! `apctl pool explain` shows why it chose what it runs.
+//! resumes its Tasks from disk with the running Action undone (§5.1.1; docs/rules.md,
+//! "Reliability"). And `apctl pool explain` shows why it chose what it runs.
 
 use e2e::standin::*;
 use ipc_types::ReplyStatus;

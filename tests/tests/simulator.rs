@@ -537,9 +537,9 @@ fn a_person_drives_the_base_and_the_ptu_with_apctl() {
     assert_eq!((reader.info().width, reader.info().height), (320, 240));
 }
 
-/// A restarted simulator goes on with the world where it was (DESIGN.md §6; ARCHITECTURE.md,
-/// "Conversations"): killed while the robot drives, the next life starts where the robot and the
-/// people were, and its clock does not go back.
+/// A restarted simulator goes on with the world where it was (docs/rules.md, "The simulator";
+/// ARCHITECTURE.md, "Conversations"): killed while the robot drives, the next life starts where the
+/// robot and the people were, and its clock does not go back.
 #[test]
 fn a_simulator_killed_while_the_robot_drives_goes_on_where_the_world_was() {
     let root = tempfile::tempdir().expect("tmp");

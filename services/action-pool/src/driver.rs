@@ -1,7 +1,7 @@
 //! One pool process's logic with no IO: the pool's state machine ([`crate::pool`]), its
-//! conversations ([`crate::links`]) and the group commit's held replies (DESIGN.md §6: a reply
-//! leaves only once the state it acknowledges is on disk). The shell turns samples into calls of
-//! this and what they return into samples — and does nothing else.
+//! conversations ([`crate::links`]) and the group commit's held replies (docs/rules.md,
+//! "Reliability": a reply leaves only once the state it acknowledges is on disk). The shell turns
+//! samples into calls of this and what they return into samples — and does nothing else.
 //!
 //! Time is the pool's (robot time, seconds), passed in with every call.
 

@@ -2,12 +2,12 @@
 //! used to save and resume the state of the AP"): every Task and Action definition with the ids the
 //! pool gave them, wrapped in elements that carry the pool's own state (sets, pauses, statistics).
 //!
-//! Written durably before a command is acknowledged (DESIGN.md §6): a temporary file, fsync,
-//! the previous generation kept as `.prev`, rename, fsync of the directory. The last line holds a
-//! checksum that is checked on load; a damaged file falls back to the previous generation.
-//! A definition's XML is made once and kept beside it ([`crate::pool::TextCache`]), so a change
-//! costs the pool's own attributes, not every definition written out again.
-//! An Action found running is undone on load (§5.1.1) and selected again from its reservation.
+//! Written durably before a command is acknowledged (docs/rules.md, "Reliability"): a temporary
+//! file, fsync, the previous generation kept as `.prev`, rename, fsync of the directory. The last
+//! line holds a checksum that is checked on load; a damaged file falls back to the previous
+//! generation. A definition's XML is made once and kept beside it ([`crate::pool::TextCache`]), so
+//! a change costs the pool's own attributes, not every definition written out again. An Action
+//! found running is undone on load (§5.1.1) and selected again from its reservation.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;

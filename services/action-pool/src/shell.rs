@@ -6,7 +6,7 @@
 //! executor, the event-listener, the other pools, presence announcements, the writer, a slow
 //! interval tick, and the earliest deadline.
 //!
-//! Group commit (DESIGN.md §6, "acknowledge only after the new state is on disk"): within one
+//! Group commit (docs/rules.md, "Reliability": no reply before its change is on disk): within one
 //! wake-up, commands to other processes (cost requests, aborts, reservations, aPlans) go out as
 //! the pool decides them; at the end of the wake-up the state is handed to the writer thread
 //! ([`crate::writer`]), and the replies go only once it is on disk. A crash in between leaves the

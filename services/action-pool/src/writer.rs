@@ -1,4 +1,5 @@
-//! The pool's state written on a thread of its own (DESIGN.md §6 durability, as a group commit).
+//! The pool's state written on a thread of its own (docs/rules.md, "Reliability": durability, as a
+//! group commit).
 //!
 //! The main thread turns the state into text and hands it over with a generation number; the
 //! thread writes it durably ([`Store::write`]: temporary file, fsync, rename, fsync of the

@@ -1,5 +1,6 @@
-//! The pool's state survives a restart (§6.2.1, DESIGN.md §6 durability): written in the thesis's
-//! XML format, checked on load, the previous generation kept, the running Action undone (§5.1.1).
+//! The pool's state survives a restart (§6.2.1; docs/rules.md, "Reliability"): written in the
+//! thesis's XML format, checked on load, the previous generation kept, the running Action undone
+//! (§5.1.1).
 
 mod common;
 

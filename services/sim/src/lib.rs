@@ -1,8 +1,9 @@
-//! The simulator (DESIGN.md §7; the role Stage/Player played for the thesis's robots, §6.1,
-//! §7.1.1): a world file, Rolloottori's and MARY's bodies, people walking on two legs, a Hokuyo
-//! URG-04LX-like laser ray-cast with parry2d, a PTU camera that renders what it sees, a bumper,
-//! and noisy odometry. Deterministic for a seed; stepped at a fixed simulated period so it can run
-//! faster than real time. The library has no IO; `main.rs` is the process shell.
+//! The simulator (docs/rules.md, "The simulator"; the role Stage/Player played for the thesis's
+//! robots, §6.1, §7.1.1): a world file, Rolloottori's and MARY's bodies, people walking on two
+//! legs, a Hokuyo URG-04LX-like laser ray-cast with parry2d, a PTU camera that renders what it
+//! sees, a bumper, and noisy odometry. Deterministic for a seed; stepped at a fixed simulated
+//! period so it can run faster than real time. The library has no IO; `main.rs` is the process
+//! shell.
 
 pub mod body;
 pub mod camera;

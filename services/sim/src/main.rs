@@ -2,10 +2,10 @@
 //! Steps at a fixed simulated period, paced by a WaitSet interval of `period / time_scale` wall
 //! time; publishes the clock and body every step, the laser at 10 Hz, pictures when asked.
 //!
-//! With `--state-dir` it writes the world's state there every `--checkpoint-s` of simulated time
-//! (a small file, replaced atomically), and a restarted simulator goes on from it: the robot where
-//! it was, the people too, the clock never going back (DESIGN.md §6: a real robot does not
-//! teleport when its driver restarts).
+//! With `--state-dir` it writes the world's state there every `--checkpoint-s` of simulated time (a
+//! small file, replaced atomically), and a restarted simulator goes on from it: the robot where it
+//! was, the people too, the clock never going back (docs/rules.md, "The simulator": a real robot
+//! does not teleport when its driver restarts).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

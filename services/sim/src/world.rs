@@ -1,6 +1,7 @@
-//! The world file (DESIGN.md §7): the wall line map (the thesis's "line vector map", Fig. 6.9),
-//! the roadmap of Algorithm 2, wall segments with their size and texture (§7.2.4), objects, named
-//! places (the "predefined free places" of §7.2.1) and people with scripted or random walks.
+//! The world file (docs/rules.md, "The simulator"): the wall line map (the thesis's "line vector
+//! map", Fig. 6.9), the roadmap of Algorithm 2, wall segments with their size and texture (§7.2.4),
+//! objects, named places (the "predefined free places" of §7.2.1) and people with scripted or
+//! random walks.
 //!
 //! TOML, read in two stages like the robot configuration: serde with unknown keys refused (the
 //! error names file, line and column), then checks that report every problem at once.

@@ -3,7 +3,7 @@
 //! and WaitSet), our typed channels (the code the services use) in both modes, a Unix socket and
 //! TCP loopback (what the thesis used). Measured by ping-pong, half the round trip, in chunks so the
 //! clock's cost stays small; every case repeated, interleaved, with the spread reported, and the
-//! clock's cost and the machine's steal time during the run (DESIGN.md §9, issue 8).
+//! clock's cost and the machine's steal time during the run (docs/rules.md, "Performance").
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

@@ -1,4 +1,4 @@
-//! The reaction chain through the real processes (issue 8 part 4, DESIGN.md §9): a person steps
+//! The reaction chain through the real processes (docs/rules.md, "Performance"): a person steps
 //! in front of the simulated robot → the leg detector's observation → the world model's snapshot
 //! in which a believed person is within the EL's threshold → the "human too close" EL fires → its
 //! addAction reaches the PTU pool → the pool asks ptu-control what reserving costs → the answer →

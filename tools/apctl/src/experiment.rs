@@ -1,7 +1,7 @@
-//! `apctl experiment <name>`: runs one of the thesis's experiments (Table 7.1; DESIGN.md §8) on
-//! the simulated robot and checks what a user would check. It launches the robot's whole process
-//! graph with `ap-launch` in a domain and directory of its own, faster than real time, commands it
-//! as a person would, follows it, writes artefacts, and stops the graph.
+//! `apctl experiment <name>`: runs one of the thesis's experiments (Table 7.1; docs/rules.md, "The
+//! experiments") on the simulated robot and checks what a user would check. It launches the robot's
+//! whole process graph with `ap-launch` in a domain and directory of its own, faster than real
+//! time, commands it as a person would, follows it, writes artefacts, and stops the graph.
 //!
 //! Experiments so far:
 //! - `pose-reservation` (no. 3, §7.2.1): "Random goto" Actions, each with one of the world's free
