@@ -16,7 +16,7 @@ impl Life {
         if let Ok(t) = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH) {
             h.write_u128(t.as_nanos());
         }
-        let x = splitmix64(h.finish());
+        let x = numbers::mix(h.finish());
         Self(if x == 0 { 1 } else { x })
     }
 
@@ -50,7 +50,7 @@ impl RequestIds {
     /// lives' ranges overlap only if their starts fall within a few million of each other
     /// (a chance of about 2⁻⁴⁰ per pair of lives).
     pub fn new(life: Life) -> Self {
-        let start = splitmix64(life.0 ^ 0x5EED_1D5E_ED1D_5EED);
+        let start = numbers::mix(life.0 ^ 0x5EED_1D5E_ED1D_5EED);
         Self {
             next: if start == 0 { 1 } else { start },
         }
@@ -75,14 +75,6 @@ impl RequestIds {
     pub fn peek(&self) -> u64 {
         self.next
     }
-}
-
-/// SplitMix64's finaliser: a bijection on u64 that scatters nearby inputs.
-fn splitmix64(x: u64) -> u64 {
-    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
 }
 
 #[cfg(test)]

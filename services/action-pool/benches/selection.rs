@@ -95,9 +95,9 @@ fn pool(n: usize) -> (ActionPool, Vec<u64>) {
     for i in 0..n {
         let a = action(
             format!("A{i}"),
-            rng.next_f64() * 50.0,
-            rng.next_f64() * 30.0,
-            rng.next_f64(),
+            rng.uniform() * 50.0,
+            rng.uniform() * 30.0,
+            rng.uniform(),
         );
         let out = add(&mut pool, a, i as u64 + 1);
         // Each addition asks costs; answer so the pool is settled before the next.
@@ -127,9 +127,8 @@ fn pool(n: usize) -> (ActionPool, Vec<u64>) {
     (pool, ids)
 }
 
-fn percentile(sorted: &[f64], p: f64) -> f64 {
-    let i = ((sorted.len() as f64 - 1.0) * p).round() as usize;
-    sorted[i]
+fn percentile(sorted: &[f64], q: f64) -> f64 {
+    numbers::percentile(sorted, q).unwrap_or(f64::NAN)
 }
 
 fn main() {
@@ -156,8 +155,8 @@ fn main() {
                 .iter()
                 .map(|id| Cost {
                     action: *id,
-                    mean: rng.next_f64() * 60.0,
-                    variance: rng.next_f64(),
+                    mean: rng.uniform() * 60.0,
+                    variance: rng.uniform(),
                     reachable: true,
                 })
                 .collect();

@@ -107,32 +107,8 @@ impl Terms {
     }
 }
 
-/// A small seeded generator (SplitMix64): selection is reproducible for a seed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Rng(u64);
-
-impl Rng {
-    pub fn new(seed: u64) -> Self {
-        Self(seed)
-    }
-
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    pub fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    pub fn state(&self) -> u64 {
-        self.0
-    }
-}
+/// The seeded generator selection draws from (SplitMix64): selection is reproducible for a seed.
+pub type Rng = numbers::SplitMix64;
 
 /// Picks the winner's index among `candidates` (in the pool's order: oldest first).
 pub fn choose(candidates: &[Terms], policy: Policy, rng: &mut Rng) -> Option<usize> {
@@ -161,7 +137,7 @@ pub fn choose(candidates: &[Terms], policy: Policy, rng: &mut Rng) -> Option<usi
                 .map(|c| c.score - floor.min(0.0) + 1e-9)
                 .collect();
             let total: f64 = weights.iter().sum();
-            let mut x = rng.next_f64() * total;
+            let mut x = rng.uniform() * total;
             for (i, w) in weights.iter().enumerate() {
                 if x < *w {
                     return Some(i);

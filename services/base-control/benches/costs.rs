@@ -75,7 +75,7 @@ fn office() -> (WallMap, Roadmap) {
 }
 
 fn percentile(sorted: &[f64], q: f64) -> f64 {
-    sorted[((sorted.len() as f64 - 1.0) * q).round() as usize]
+    numbers::percentile(sorted, q).unwrap_or(f64::NAN)
 }
 
 fn main() {

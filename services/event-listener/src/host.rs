@@ -573,11 +573,9 @@ fn condition(inst: &mut Instance, world: &World, now: f64) -> Vec<Option<u64>> {
             }
         }
         "random_test" => {
-            m.rng = m.rng.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = m.rng;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            let x = ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64;
+            let mut g = numbers::SplitMix64::new(m.rng);
+            let x = g.uniform();
+            m.rng = g.state();
             if x >= threshold {
                 fired.push(watched);
             }

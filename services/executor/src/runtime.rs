@@ -415,7 +415,7 @@ impl Executor {
             requests: Pending::new(),
             finished: VecDeque::new(),
             places: Vec::new(),
-            rng: sim::rng::Rng::new(0),
+            rng: sim::rng::Rng::seeded(0),
             world: Vec::new(),
             world_known: false,
             immediate: None,
@@ -475,7 +475,7 @@ impl Executor {
     /// The named free places `random_goto` chooses from, and the seed of its choices.
     pub fn with_places(mut self, places: Vec<(String, [f64; 3])>, seed: u64) -> Self {
         self.places = places;
-        self.rng = sim::rng::Rng::new(seed);
+        self.rng = sim::rng::Rng::seeded(seed);
         self
     }
 

@@ -144,7 +144,7 @@ impl Body {
         self.command = t(s.command);
         self.command_at = s.command_at;
         self.error = s.error;
-        self.rng = Rng::resume(s.rng);
+        self.rng = Rng::new(s.rng);
         self.bumper = s.bumper;
         self.wall_contacts = s.wall_contacts;
         self.other_contacts = s.other_contacts;

@@ -66,7 +66,7 @@ impl Walker {
         self.walked = s.walked;
         self.next = s.next;
         self.pause_until = s.pause_until;
-        self.rng = Rng::resume(s.rng);
+        self.rng = Rng::new(s.rng);
         self.done = s.done;
     }
 }
@@ -187,7 +187,7 @@ mod tests {
         )
         .expect("person");
         let roadmap = RoadmapSpec::default();
-        let mut w = Walker::new(spec, &roadmap, Rng::new(1));
+        let mut w = Walker::new(spec, &roadmap, Rng::seeded(1));
         let mut t = 0.0;
         let mut at = Vec::new();
         while t < 8.0 {

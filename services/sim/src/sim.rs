@@ -136,7 +136,7 @@ impl Sim {
         }
         self.joints.now = s.joints;
         self.joints.target = s.joints_target;
-        self.laser_rng = Rng::resume(s.laser_rng);
+        self.laser_rng = Rng::new(s.laser_rng);
         self.capture = s.capture;
         let skipped = (not_before - s.now).max(0.0);
         self.now = s.now + skipped;
@@ -146,7 +146,7 @@ impl Sim {
     }
 
     pub fn new(world: World, model: BodyModel, seed: u64, dt: f64) -> Self {
-        let mut rng = Rng::new(seed);
+        let mut rng = Rng::seeded(seed);
         let scene = Scene::new(&world);
         let people = world
             .people

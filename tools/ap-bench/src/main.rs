@@ -419,7 +419,7 @@ struct Summary {
 fn summarize(v: &[f64]) -> Summary {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
-    let at = |p: f64| s[(((s.len() - 1) as f64) * p).round() as usize];
+    let at = |p: f64| numbers::percentile(&s, p).unwrap_or(0.0);
     Summary {
         p50: at(0.5),
         p99: at(0.99),

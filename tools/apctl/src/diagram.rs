@@ -287,13 +287,6 @@ impl<'a> Graph<'a> {
     }
 }
 
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
 /// The SVG of Task `task` (loaded from `file`), assigned to `pool`.
 pub fn svg(library: &Library, registry: &Registry, task: &Task, pool: &str) -> String {
     let mut g = Graph {
@@ -373,7 +366,7 @@ pub fn svg(library: &Library, registry: &Registry, task: &Task, pool: &str) -> S
     let _ = writeln!(
         s,
         r#"<text x="8" y="18" font-size="14">{} (priority {}{}{})</text>"#,
-        escape(&task.name),
+        crate::xml_text(&task.name),
         task.priority,
         if task.permanent { ", permanent" } else { "" },
         if task.replay { ", replay" } else { "" }
@@ -387,7 +380,7 @@ pub fn svg(library: &Library, registry: &Registry, task: &Task, pool: &str) -> S
             lane_w[l],
             height - 36.0,
             lane_x[l] + lane_w[l] / 2.0,
-            escape(name)
+            crate::xml_text(name)
         );
     }
     // Initial state, walls between the sets, final state: in the Task's lane.
@@ -439,7 +432,7 @@ pub fn svg(library: &Library, registry: &Registry, task: &Task, pool: &str) -> S
     );
     for b in &g.blocks {
         let (x, y) = (centre(b).0 - bw / 2.0, row_y(b.row));
-        let title = escape(&b.title);
+        let title = crate::xml_text(&b.title);
         match b.kind {
             BlockKind::Action => {
                 let _ = writeln!(
@@ -449,7 +442,7 @@ pub fn svg(library: &Library, registry: &Registry, task: &Task, pool: &str) -> S
                     bw - 12.0,
                     x + bw / 2.0,
                     y + 11.0,
-                    escape(&b.before.join(", ")),
+                    crate::xml_text(&b.before.join(", ")),
                     x + bw / 2.0,
                     y + bh / 2.0 + 4.0,
                     x + 6.0,
@@ -457,7 +450,7 @@ pub fn svg(library: &Library, registry: &Registry, task: &Task, pool: &str) -> S
                     bw - 12.0,
                     x + bw / 2.0,
                     y + bh - 5.0,
-                    escape(&b.after.join(", ")),
+                    crate::xml_text(&b.after.join(", ")),
                 );
             }
             BlockKind::El => {
@@ -470,7 +463,7 @@ pub fn svg(library: &Library, registry: &Registry, task: &Task, pool: &str) -> S
                     y + bh / 2.0,
                     x + bw / 2.0,
                     y + bh / 2.0 + 12.0,
-                    escape(&b.before.join(", ")),
+                    crate::xml_text(&b.before.join(", ")),
                 );
             }
         }
@@ -507,7 +500,7 @@ pub fn svg(library: &Library, registry: &Registry, task: &Task, pool: &str) -> S
             a1.0,
             a1.1,
             if a.remove { "removes" } else { "adds" },
-            escape(&a.label)
+            crate::xml_text(&a.label)
         );
         if !a.label.is_empty() {
             let _ = writeln!(
@@ -515,7 +508,7 @@ pub fn svg(library: &Library, registry: &Registry, task: &Task, pool: &str) -> S
                 r#"<text x="{:.1}" y="{:.1}" font-size="8" text-anchor="middle">{}</text>"#,
                 (a0.0 + a1.0) / 2.0,
                 (a0.1 + a1.1) / 2.0 - 3.0,
-                escape(&a.label)
+                crate::xml_text(&a.label)
             );
         }
     }
@@ -592,7 +585,7 @@ mod tests {
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
         let lanes: Vec<&str> = ["base", "base (added)", "ptu (added)", "ELs"]
             .into_iter()
-            .filter(|l| svg.contains(&format!(">{}</text>", escape(l))))
+            .filter(|l| svg.contains(&format!(">{}</text>", crate::xml_text(l))))
             .collect();
         assert_eq!(lanes.len(), 4, "{svg}");
         assert_eq!(

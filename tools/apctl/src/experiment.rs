@@ -711,7 +711,7 @@ fn pose_reservation(
     follow.start_chaos(a, robot)?;
 
     // "Random goto": each Action's location is one of the free places, chosen at random.
-    let mut rng = sim::rng::Rng::new(a.seed);
+    let mut rng = sim::rng::Rng::seeded(a.seed);
     let mut visits = Vec::new();
     for _ in 0..a.actions {
         let place = &world.places[rng.below(world.places.len())];

@@ -13,3 +13,9 @@ pub mod service;
 pub mod timeline;
 pub mod validate;
 pub mod world;
+
+/// Text or an attribute value escaped for XML, SVG and X3D (quick-xml's escaper: `&`, `<`, `>`,
+/// `"` and `'`).
+pub fn xml_text(s: &str) -> std::borrow::Cow<'_, str> {
+    quick_xml::escape::escape(s)
+}

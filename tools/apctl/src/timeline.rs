@@ -77,12 +77,6 @@ fn bars(records: &[Record], end: f64) -> Vec<Bar> {
     out
 }
 
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
-
 /// The records of EL events: pool `el`, the EL's kind as the name, the event as the stage, the
 /// object it fired for as the action and its EL id as `actions`.
 pub const EL_LANE: &str = "el";
@@ -158,7 +152,7 @@ pub fn svg(records: &[Record], title: &str) -> String {
     let _ = writeln!(
         s,
         r#"<text x="{left}" y="20" font-size="14">{}</text>"#,
-        escape(title)
+        crate::xml_text(title)
     );
     for (i, p) in pools.iter().enumerate() {
         let y = chart_top + i as f64 * (lane + gap);
@@ -166,7 +160,7 @@ pub fn svg(records: &[Record], title: &str) -> String {
             s,
             r##"<text x="8" y="{}">{} pool</text><rect x="{left}" y="{y}" width="{width}" height="{lane}" fill="#f4f4f4"/>"##,
             y + lane / 2.0 + 4.0,
-            escape(p)
+            crate::xml_text(p)
         );
     }
     for b in bars(records, end) {
@@ -185,7 +179,7 @@ pub fn svg(records: &[Record], title: &str) -> String {
             r#"<rect x="{x0:.1}" y="{y}" width="{:.1}" height="{lane}" fill="{colour}" stroke="white"><title>{} {} ({}) {:.1}–{:.1} s</title></rect>"#,
             (x1 - x0).max(0.5),
             b.action,
-            escape(&b.name),
+            crate::xml_text(&b.name),
             b.stage,
             b.from,
             b.to
@@ -207,7 +201,7 @@ pub fn svg(records: &[Record], title: &str) -> String {
             s,
             r#"<text x="8" y="{}" font-size="9">{}</text>"#,
             y + 9.0,
-            escape(label)
+            crate::xml_text(label)
         );
         for (from, to) in lives {
             let _ = writeln!(
@@ -216,7 +210,7 @@ pub fn svg(records: &[Record], title: &str) -> String {
                 x(*from),
                 y + 3.0,
                 (x(*to) - x(*from)).max(0.5),
-                escape(label)
+                crate::xml_text(label)
             );
         }
         for (t, object) in fired {
@@ -225,7 +219,7 @@ pub fn svg(records: &[Record], title: &str) -> String {
                 r##"<path d="M{0:.1},{1} l4,5 l-4,5 l-4,-5 z" fill="#de2d26"><title>{2} fired for object {object} at {t:.1} s</title></path>"##,
                 x(*t),
                 y + 1.0,
-                escape(label)
+                crate::xml_text(label)
             );
         }
     }
@@ -258,7 +252,7 @@ pub fn svg(records: &[Record], title: &str) -> String {
             s,
             r#"<path d="{path}" fill="none" stroke="{}" stroke-width="2"><title>{} pool</title></path>"#,
             colours[i % colours.len()],
-            escape(p)
+            crate::xml_text(p)
         );
     }
     let axis_y = contents_top + contents_h + 15.0;

@@ -75,14 +75,6 @@ pub fn snapshot(robot: &Robot) -> anyhow::Result<Vec<WmObject>> {
     })
 }
 
-fn xml_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-        .replace('\'', "&apos;")
-}
-
 /// The X3D scene of `objects` (z up: the scene is turned so); `textures` names the PNG of an
 /// object's front texture.
 pub fn x3d(objects: &[WmObject], textures: &dyn Fn(&WmObject) -> Option<String>) -> String {
@@ -140,7 +132,7 @@ pub fn x3d(objects: &[WmObject], textures: &dyn Fn(&WmObject) -> Option<String>)
         let at = world_model::model::world_pose(objects, o.id)
             .unwrap_or([o.place[0], o.place[1], o.place[2], o.place[5]]);
         let texture = textures(o)
-            .map(|url| format!("<ImageTexture url='\"{}\"'/>", xml_escape(&url)))
+            .map(|url| format!("<ImageTexture url='\"{}\"'/>", crate::xml_text(&url)))
             .unwrap_or_default();
         // A cylinder's axis is X3D's y: turn it upright in the z-up frame.
         let upright = if geometry.starts_with("<Cylinder") {
@@ -156,8 +148,8 @@ pub fn x3d(objects: &[WmObject], textures: &dyn Fn(&WmObject) -> Option<String>)
             y = at[1],
             z = at[2] + lift,
             yaw = at[3],
-            name = xml_escape(o.name.as_str()),
-            kind = xml_escape(kind),
+            name = crate::xml_text(o.name.as_str()),
+            kind = crate::xml_text(kind),
             e = o.existence,
             t = (1.0 - o.existence).clamp(0.0, 0.8),
         );

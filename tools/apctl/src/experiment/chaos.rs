@@ -140,8 +140,7 @@ fn percentile(v: &mut [f64], p: f64) -> Option<f64> {
         return None;
     }
     v.sort_by(f64::total_cmp);
-    let rank = ((p / 100.0) * v.len() as f64).ceil().max(1.0) as usize;
-    Some(v[rank.min(v.len()) - 1])
+    numbers::percentile(v, p / 100.0)
 }
 
 fn stage_name(s: ActionStage) -> &'static str {
@@ -184,7 +183,7 @@ impl Chaos {
             order,
             seed,
             only: only.to_vec(),
-            rng: sim::rng::Rng::new(seed ^ 0xC4A0_5EED),
+            rng: sim::rng::Rng::seeded(seed ^ 0xC4A0_5EED),
             turn: usize::try_from(seed).unwrap_or(0) % listing.services.len().max(1),
             started: now,
             next: now + interval,
