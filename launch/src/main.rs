@@ -380,7 +380,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     let robot = Robot::load_with(&a.config, &a.overrides)?;
     // The world file is read before anything starts: its problems are the configuration's.
     if let Some(w) = &robot.world {
-        sim::world::World::load(w)?;
+        robot::world::World::load(w)?;
     }
     if a.check {
         println!(

@@ -11,7 +11,7 @@
 //! when avoidance has lost sight of the next waypoint, does.
 
 use nalgebra::Point2;
-use sim::body::wrap;
+use robot::models::wrap;
 
 use crate::avoid::{AvoidConfig, Avoider, Mode as AvoidMode, Scan};
 use crate::{PlanError, Planner};

@@ -23,7 +23,7 @@ use ipc_types::shell::{self, Endpoint};
 use ipc_types::sim::{BodyState, DriveCommand, LaserScan, SimClock};
 use ipc_types::world::{WmObject, WmSnapshotHeader};
 use ipc_types::{Message, Pose2, PoseWithCovariance, Resource, Stamp, Twist2};
-use sim::world::{self, World};
+use robot::world::{self, World};
 
 #[derive(Debug, Parser)]
 #[command(name = "base-control", version, about)]

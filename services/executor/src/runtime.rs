@@ -381,7 +381,7 @@ pub struct Executor {
     finished: VecDeque<(u64, Output)>,
     /// The world's named free places (random goto), x, y, θ.
     places: Vec<(String, [f64; 3])>,
-    rng: sim::rng::Rng,
+    rng: numbers::SplitMix64,
     /// The world model's latest snapshot (wm_read, wm_query, wm_write).
     world: Vec<WmObject>,
     /// Whether a snapshot came at all (in this life).
@@ -415,7 +415,7 @@ impl Executor {
             requests: Pending::new(),
             finished: VecDeque::new(),
             places: Vec::new(),
-            rng: sim::rng::Rng::seeded(0),
+            rng: numbers::SplitMix64::seeded(0),
             world: Vec::new(),
             world_known: false,
             immediate: None,
@@ -475,7 +475,7 @@ impl Executor {
     /// The named free places `random_goto` chooses from, and the seed of its choices.
     pub fn with_places(mut self, places: Vec<(String, [f64; 3])>, seed: u64) -> Self {
         self.places = places;
-        self.rng = sim::rng::Rng::seeded(seed);
+        self.rng = numbers::SplitMix64::seeded(seed);
         self
     }
 

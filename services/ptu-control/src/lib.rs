@@ -4,8 +4,8 @@
 //! limits) — and taking pictures. No IO: the process shell feeds it commands, joint states, the
 //! robot's pose and object positions, and sends the joint commands it returns.
 
-use sim::body::wrap;
-pub use sim::camera::PtuModel;
+pub use robot::models::PtuModel;
+use robot::models::wrap;
 
 /// Extra time a cost estimate allows for settling and the command's round trip [s].
 pub const SETTLE_S: f64 = 0.1;

@@ -62,7 +62,7 @@ fn decode(c: &PtuCommand) -> Command {
 
 fn run(a: Args) -> anyhow::Result<()> {
     ipc_types::shell::catch_stop_signals();
-    let Some(body) = sim::body::BodyModel::by_name(&a.model) else {
+    let Some(body) = robot::models::BodyModel::by_name(&a.model) else {
         bail!("`{}` is no robot model (rolloottori, mary)", a.model);
     };
     if a.time_scale.is_nan() || a.time_scale <= 0.0 {

@@ -1,79 +1,11 @@
 //! The robots' bodies (thesis §6.1): Rolloottori's differential drive and MARY's omni-directional
 //! base, with speed and acceleration limits, a drive watchdog, a bumper and noisy odometry.
 
+pub use robot::models::{BodyModel, Drive, wrap};
+
 use crate::people::Walker;
 use crate::rng::Rng;
 use crate::scene::Scene;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Drive {
-    /// Forward speed and turning only (vy is ignored).
-    Differential,
-    /// Forward, sideways and turning.
-    Omni,
-}
-
-/// A body's fixed properties.
-#[derive(Debug, Clone, PartialEq)]
-pub struct BodyModel {
-    pub name: &'static str,
-    pub drive: Drive,
-    /// Half the width [m]: the bumper's disc.
-    pub radius: f64,
-    pub max_v: f64,
-    pub max_w: f64,
-    /// Linear [m/s²] and angular [rad/s²] acceleration limits.
-    pub acc_v: f64,
-    pub acc_w: f64,
-    /// Height of the camera's optical centre [m].
-    pub camera_height: f64,
-    /// Stationary standard deviation of the odometry error: position [m], heading [rad].
-    pub odometry_sigma: (f64, f64),
-    /// The drive stops when no velocity command arrives for this long [s].
-    pub watchdog_s: f64,
-}
-
-impl BodyModel {
-    /// Rolloottori: about 0.42 m wide, differential drive (Table 6.1).
-    pub fn rolloottori() -> Self {
-        Self {
-            name: "rolloottori",
-            drive: Drive::Differential,
-            radius: 0.21,
-            max_v: 0.6,
-            max_w: 1.6,
-            acc_v: 1.0,
-            acc_w: 4.0,
-            camera_height: 1.15,
-            odometry_sigma: (0.01, 0.005),
-            watchdog_s: 1.0,
-        }
-    }
-
-    /// MARY: omni-directional base.
-    pub fn mary() -> Self {
-        Self {
-            name: "mary",
-            drive: Drive::Omni,
-            radius: 0.28,
-            max_v: 0.5,
-            max_w: 1.2,
-            acc_v: 0.8,
-            acc_w: 3.0,
-            camera_height: 1.35,
-            odometry_sigma: (0.01, 0.005),
-            watchdog_s: 1.0,
-        }
-    }
-
-    pub fn by_name(name: &str) -> Option<Self> {
-        match name {
-            "rolloottori" => Some(Self::rolloottori()),
-            "mary" => Some(Self::mary()),
-            _ => None,
-        }
-    }
-}
 
 /// Velocity in the robot frame.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -265,11 +197,4 @@ impl Body {
             [sp * sp, sp * sp, sh * sh],
         )
     }
-}
-
-/// An angle in (−π, π].
-pub fn wrap(a: f64) -> f64 {
-    let t = std::f64::consts::TAU;
-    let r = a.rem_euclid(t);
-    if r > std::f64::consts::PI { r - t } else { r }
 }

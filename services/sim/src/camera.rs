@@ -2,48 +2,11 @@
 //! rate limits, and a renderer that casts one ray per pixel into the world and colours it by what
 //! it meets — a wall segment's texture, a plain wall, a person, an object, the floor or ceiling.
 
+pub use robot::models::PtuModel;
+
 use crate::people::{BODY_HEIGHT, Walker};
 use crate::scene::{Hit, PeopleAs, Scene};
 use crate::world::World;
-
-/// Joint limits and rates of the PTU.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PtuModel {
-    pub pan: (f64, f64),
-    pub tilt: (f64, f64),
-    pub zoom: (f64, f64),
-    /// Slew rates [rad/s, rad/s, zoom steps/s].
-    pub rates: [f64; 3],
-    /// Horizontal field of view at zoom 1 [rad]; it narrows as 1/zoom.
-    pub hfov_wide: f64,
-}
-
-impl Default for PtuModel {
-    fn default() -> Self {
-        Self {
-            pan: (-100f64.to_radians(), 100f64.to_radians()),
-            tilt: (-25f64.to_radians(), 25f64.to_radians()),
-            zoom: (1.0, 10.0),
-            rates: [80f64.to_radians(), 50f64.to_radians(), 3.0],
-            hfov_wide: 48.8f64.to_radians(),
-        }
-    }
-}
-
-impl PtuModel {
-    /// Clamps (pan, tilt, zoom) into the joints' ranges.
-    pub fn clamp(&self, j: [f64; 3]) -> [f64; 3] {
-        [
-            j[0].clamp(self.pan.0, self.pan.1),
-            j[1].clamp(self.tilt.0, self.tilt.1),
-            j[2].clamp(self.zoom.0, self.zoom.1),
-        ]
-    }
-
-    pub fn hfov(&self, zoom: f64) -> f64 {
-        self.hfov_wide / zoom.max(1.0)
-    }
-}
 
 /// Joint positions moving towards their targets.
 #[derive(Debug, Clone)]

@@ -11,4 +11,5 @@ pub mod people;
 pub mod rng;
 pub mod scene;
 pub mod sim;
-pub mod world;
+/// The world file, shared with every layer (the `robot` crate).
+pub use robot::world;

@@ -79,7 +79,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         a.db.display()
     );
     if let Some(path) = &a.world {
-        let world = sim::world::World::load(path).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let world = robot::world::World::load(path).map_err(|e| anyhow::anyhow!("{e}"))?;
         for c in seed_segments(&mut model, &world, stamp())? {
             store.save(model.get(c.object).context("a seeded segment")?)?;
         }
@@ -329,7 +329,7 @@ fn send_pictures(
 /// Adds the world's wall segments the model does not have yet (by name).
 fn seed_segments(
     model: &mut WorldModel,
-    world: &sim::world::World,
+    world: &robot::world::World,
     now: Stamp,
 ) -> anyhow::Result<Vec<Change>> {
     let mut added = Vec::new();
