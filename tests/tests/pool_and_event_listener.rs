@@ -164,6 +164,129 @@ fn a_person_coming_too_close_makes_the_event_listener_add_a_track_action() {
     assert_eq!(el["fired"], 1);
 }
 
+/// A base pool and the event-listener on a library of `files`, with a sender of world-model
+/// snapshots and a reader of EL events; `ptu` adds a PTU pool, `executor` the base's executor.
+/// Fields drop in order: the processes first, the domain last.
+struct Rig {
+    _procs: Vec<Pool>,
+    robot: Robot,
+    el_events: Receiver<ElEvent>,
+    world: SliceSender<WmSnapshotHeader, WmObject>,
+    _node: iceoryx2::prelude::Node<ipc_types::channel::Ipc>,
+    _services: ipc_types::channel::Created,
+    d: OwnedDomain,
+    _root: tempfile::TempDir,
+}
+
+impl Rig {
+    fn start(tag: &str, files: &[(&str, &str)], ptu: bool, executor: bool) -> Self {
+        let root = tempfile::tempdir().expect("tmp");
+        let d = OwnedDomain::unique(tag, root.path()).expect("domain");
+        let lib = root.path().join("lib");
+        std::fs::create_dir_all(&lib).expect("lib");
+        for (f, text) in files {
+            std::fs::write(lib.join(f), text).expect("write");
+        }
+        let (node, services, names) = robot_services(&d);
+        let robot = Robot::open(&node, &names);
+        let el_events = Receiver::open(&node, &names.el_event()).expect("el events");
+        let world = SliceSender::open(&node, &names.wm_snapshot(), 16).expect("world");
+        let state = root.path().join("state");
+        let mut procs = vec![spawn_event_listener(&d, &lib)];
+        if executor {
+            procs.push(spawn_executor(&d));
+        }
+        procs.push(spawn_pool(&d, &state, &lib));
+        if ptu {
+            procs.push(spawn_service(
+                &d,
+                "action-pool",
+                &[
+                    "--resource".as_ref(),
+                    "ptu".as_ref(),
+                    "--state-dir".as_ref(),
+                    state.as_ref(),
+                    "--library".as_ref(),
+                    lib.as_ref(),
+                ],
+            ));
+        }
+        Self {
+            _procs: procs,
+            robot,
+            el_events,
+            world,
+            _node: node,
+            _services: services,
+            d,
+            _root: root,
+        }
+    }
+
+    /// Adds the Visit Task and waits for its Watch Action's EL to start; the Task's id.
+    fn watching(&self) -> u64 {
+        let reply = self.robot.add_task(1);
+        assert_eq!(reply.status, ReplyStatus::Ok, "{}", reply.message);
+        assert!(
+            self.el_events
+                .wait_until(WAIT, |e| e.event == ElEventKind::Started)
+                .expect("events"),
+            "the EL starts"
+        );
+        reply.task_ids[0]
+    }
+
+    /// A person walks up to the robot; the first EL event `wanted` accepts.
+    fn person_walks_up(&self, wanted: impl Fn(&ElEvent) -> bool) -> Option<ElEvent> {
+        let mut seen = None;
+        for x in [5.0, 1.5, 1.4, 1.3] {
+            let objects = [object(ROBOT, "robot", 0.0), object(42, "human", x)];
+            self.world
+                .send(
+                    WmSnapshotHeader {
+                        count: 2,
+                        ..Default::default()
+                    },
+                    &objects,
+                )
+                .expect("snapshot");
+            self.el_events
+                .wait_until(Duration::from_millis(300), |e| {
+                    if seen.is_none() && wanted(e) {
+                        seen = Some(*e);
+                    }
+                    seen.is_some()
+                })
+                .expect("events");
+        }
+        seen
+    }
+
+    fn apctl(&self, args: &[&str]) -> std::process::Output {
+        apctl_in(&self.d, args)
+    }
+
+    /// `apctl … --json` of `args` again until `done` accepts it.
+    fn json_until(
+        &self,
+        args: &[&str],
+        done: impl Fn(&serde_json::Value) -> bool,
+    ) -> serde_json::Value {
+        let mut last = serde_json::Value::Null;
+        for _ in 0..40 {
+            let out = self.apctl(args);
+            if out.status.success() {
+                last = serde_json::from_slice(&out.stdout).expect("JSON");
+                if done(&last) {
+                    return last;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(250));
+        }
+        panic!("`apctl {}` never as wanted: {last}", args.join(" "));
+    }
+}
+
 const WATCH_FOR_PTU: &str = r#"<ELheader name="Human too close" threshold="2.0" exeFilename="human_too_close" frequency="20">
   <RESPONSE command="addAction" filename="Look.xml" pool="ptu"/>
 </ELheader>
@@ -177,108 +300,45 @@ const LOOK: &str = r#"<Action name="Look at human" objectID="event" priority="0.
 /// shown as following it, until that Task is resumed.
 #[test]
 fn an_action_an_el_of_a_paused_task_adds_to_another_pool_waits_until_the_task_resumes() {
-    let root = tempfile::tempdir().expect("tmp");
-    let d = OwnedDomain::unique("elpause", root.path()).expect("domain");
-    let lib = root.path().join("lib");
-    std::fs::create_dir_all(&lib).expect("lib");
-    for (f, text) in [
-        ("Visit.xml", WATCH),
-        ("Watch.xml", WATCH_ACTION),
-        ("TooClose.xml", WATCH_FOR_PTU),
-        ("Look.xml", LOOK),
-    ] {
-        std::fs::write(lib.join(f), text).expect("write");
-    }
-    let (node, _services, names) = robot_services(&d);
-    let robot = Robot::open(&node, &names);
-    let el_events: Receiver<ElEvent> = Receiver::open(&node, &names.el_event()).expect("el events");
-    let world: SliceSender<WmSnapshotHeader, WmObject> =
-        SliceSender::open(&node, &names.wm_snapshot(), 16).expect("world");
-    let _listener = spawn_event_listener(&d, &lib);
-    let _pool = spawn_pool(&d, &root.path().join("state"), &lib);
-    let state = root.path().join("state");
-    let _ptu_pool = e2e::standin::spawn_service(
-        &d,
-        "action-pool",
+    let rig = Rig::start(
+        "elpause",
         &[
-            "--resource".as_ref(),
-            "ptu".as_ref(),
-            "--state-dir".as_ref(),
-            state.as_ref(),
-            "--library".as_ref(),
-            lib.as_ref(),
+            ("Visit.xml", WATCH),
+            ("Watch.xml", WATCH_ACTION),
+            ("TooClose.xml", WATCH_FOR_PTU),
+            ("Look.xml", LOOK),
         ],
+        true,
+        false,
     );
-
-    let reply = robot.add_task(1);
-    assert_eq!(reply.status, ReplyStatus::Ok, "{}", reply.message);
-    let task = reply.task_ids[0];
-    assert!(
-        el_events
-            .wait_until(WAIT, |e| e.event == ElEventKind::Started)
-            .expect("events"),
-        "the EL starts"
-    );
+    let task = rig.watching();
     let t = task.to_string();
-    let out = apctl_in(&d, &["task", "pause", &t, "--pool", "base"]);
+    let out = rig.apctl(&["task", "pause", &t, "--pool", "base"]);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-
-    // A person walks up; the paused Task's EL still fires.
-    let mut fired = false;
-    for x in [5.0, 1.5, 1.4, 1.3] {
-        let objects = [object(ROBOT, "robot", 0.0), object(42, "human", x)];
-        world
-            .send(
-                WmSnapshotHeader {
-                    count: 2,
-                    ..Default::default()
-                },
-                &objects,
-            )
-            .expect("snapshot");
-        el_events
-            .wait_until(Duration::from_millis(300), |e| {
-                fired |= e.event == ElEventKind::Fired;
-                fired
-            })
-            .expect("events");
-    }
-    assert!(fired, "the EL of a paused Task keeps watching");
-
-    let ptu_tasks = |want: &str| -> serde_json::Value {
-        let mut last = serde_json::Value::Null;
-        for _ in 0..40 {
-            let out = apctl_in(&d, &["task", "list", "--pool", "ptu", "--json"]);
-            if out.status.success() {
-                last = serde_json::from_slice(&out.stdout).expect("JSON");
-                let state = last["tasks"][0]["state"].as_str().unwrap_or("");
-                if state == want {
-                    return last;
-                }
-            }
-            std::thread::sleep(Duration::from_millis(250));
-        }
-        panic!("the ptu pool's Task never became {want}: {last}");
-    };
-    let listed = ptu_tasks("paused");
+    assert!(
+        rig.person_walks_up(|e| e.event == ElEventKind::Fired)
+            .is_some(),
+        "the EL of a paused Task keeps watching"
+    );
+    let ptu_tasks = ["task", "list", "--pool", "ptu", "--json"];
+    let listed = rig.json_until(&ptu_tasks, |l| l["tasks"][0]["state"] == "paused");
     assert_eq!(
         listed["tasks"][0]["follows"],
         format!("base/{task}"),
         "{listed}"
     );
     assert_eq!(listed["actions"][0]["name"], "Look at human", "{listed}");
-
-    let out = apctl_in(&d, &["task", "resume", &t, "--pool", "base"]);
+    let out = rig.apctl(&["task", "resume", &t, "--pool", "base"]);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    ptu_tasks("active");
+    rig.json_until(&ptu_tasks, |l| l["tasks"][0]["state"] == "active");
 }
 
 const TOO_CLOSE_IS_AN_ERROR: &str = r#"<ELheader name="Human too close" threshold="2.0" exeFilename="human_too_close" frequency="20">
@@ -288,73 +348,31 @@ const TOO_CLOSE_IS_AN_ERROR: &str = r#"<ELheader name="Human too close" threshol
 
 /// §5.7.4 through the processes: an EL that notices an error outside the control process
 /// raises it for its Action; the pool pauses the Action with the EL's error string, which a
-/// person reads in `apctl pool status`, and the EL's event says so.
+/// person reads in `apctl pool status`, and the EL's event says so. (The executor runs Watch's
+/// aPlan and confirms its abort.)
 #[test]
 fn an_el_raises_a_recoverable_error_and_the_pool_pauses_its_action_with_the_reason() {
-    let root = tempfile::tempdir().expect("tmp");
-    let d = OwnedDomain::unique("elerror", root.path()).expect("domain");
-    let lib = root.path().join("lib");
-    std::fs::create_dir_all(&lib).expect("lib");
-    for (f, text) in [
-        ("Visit.xml", WATCH),
-        ("Watch.xml", WATCH_ACTION),
-        ("TooClose.xml", TOO_CLOSE_IS_AN_ERROR),
-    ] {
-        std::fs::write(lib.join(f), text).expect("write");
-    }
-    let (node, _services, names) = robot_services(&d);
-    let robot = Robot::open(&node, &names);
-    let el_events: Receiver<ElEvent> = Receiver::open(&node, &names.el_event()).expect("el events");
-    let world: SliceSender<WmSnapshotHeader, WmObject> =
-        SliceSender::open(&node, &names.wm_snapshot(), 16).expect("world");
-    let _listener = spawn_event_listener(&d, &lib);
-    // The executor runs Watch's aPlan, and confirms its abort.
-    let _executor = spawn_executor(&d);
-    let _pool = spawn_pool(&d, &root.path().join("state"), &lib);
-    assert_eq!(robot.add_task(1).status, ReplyStatus::Ok);
-    assert!(
-        el_events
-            .wait_until(WAIT, |e| e.event == ElEventKind::Started)
-            .expect("events"),
-        "the EL starts"
+    let rig = Rig::start(
+        "elerror",
+        &[
+            ("Visit.xml", WATCH),
+            ("Watch.xml", WATCH_ACTION),
+            ("TooClose.xml", TOO_CLOSE_IS_AN_ERROR),
+        ],
+        false,
+        true,
     );
-    let mut error = None;
-    for x in [5.0, 1.5, 1.4, 1.3] {
-        let objects = [object(ROBOT, "robot", 0.0), object(42, "human", x)];
-        world
-            .send(
-                WmSnapshotHeader {
-                    count: 2,
-                    ..Default::default()
-                },
-                &objects,
-            )
-            .expect("snapshot");
-        el_events
-            .wait_until(Duration::from_millis(300), |e| {
-                if e.event == ElEventKind::Error {
-                    error = Some(*e);
-                }
-                error.is_some()
-            })
-            .expect("events");
-    }
-    let error = error.expect("the EL announced its error");
+    rig.watching();
+    let error = rig
+        .person_walks_up(|e| e.event == ElEventKind::Error)
+        .expect("the EL announced its error");
     assert!(
         error.message.as_str().contains("someone stands too close"),
         "{error:?}"
     );
-    let mut listed = serde_json::Value::Null;
-    for _ in 0..40 {
-        let out = apctl_in(&d, &["pool", "status", "--pool", "base", "--json"]);
-        if out.status.success() {
-            listed = serde_json::from_slice(&out.stdout).expect("JSON");
-            if listed["actions"][0]["paused"].is_string() {
-                break;
-            }
-        }
-        std::thread::sleep(Duration::from_millis(250));
-    }
+    let listed = rig.json_until(&["pool", "status", "--pool", "base", "--json"], |l| {
+        l["actions"][0]["paused"].is_string()
+    });
     assert_eq!(
         listed["actions"][0]["paused"], "someone stands too close to work",
         "{listed}"
@@ -366,25 +384,21 @@ fn an_el_raises_a_recoverable_error_and_the_pool_pauses_its_action_with_the_reas
 /// event-listener's and the pool's listings.
 #[test]
 fn the_monitors_command_line_adds_and_removes_tasks_and_els() {
-    let root = tempfile::tempdir().expect("tmp");
-    let d = OwnedDomain::unique("moncmd", root.path()).expect("domain");
-    let lib = root.path().join("lib");
-    std::fs::create_dir_all(&lib).expect("lib");
-    for (f, text) in [
-        ("Visit.xml", WATCH),
-        ("Watch.xml", WATCH_ACTION),
-        ("TooClose.xml", TOO_CLOSE),
-        ("Track.xml", TRACK),
-    ] {
-        std::fs::write(lib.join(f), text).expect("write");
-    }
-    let (_node, _services, _names) = robot_services(&d);
-    let _listener = spawn_event_listener(&d, &lib);
-    let _pool = spawn_pool(&d, &root.path().join("state"), &lib);
+    let rig = Rig::start(
+        "moncmd",
+        &[
+            ("Visit.xml", WATCH),
+            ("Watch.xml", WATCH_ACTION),
+            ("TooClose.xml", TOO_CLOSE),
+            ("Track.xml", TRACK),
+        ],
+        false,
+        false,
+    );
     let monitor = |command: &str| -> String {
         let mut last = String::new();
         for _ in 0..40 {
-            let out = apctl_in(&d, &["monitor", "--once", "--command", command]);
+            let out = rig.apctl(&["monitor", "--once", "--command", command]);
             assert!(
                 out.status.success(),
                 "{}",
@@ -406,19 +420,10 @@ fn the_monitors_command_line_adds_and_removes_tasks_and_els() {
         .and_then(|s| s.trim_end_matches(')').split(',').next())
         .and_then(|s| s.trim().parse().ok())
         .unwrap_or_else(|| panic!("a Task id: {frame}"));
-    let els = |want: usize| -> serde_json::Value {
-        let mut last = serde_json::Value::Null;
-        for _ in 0..40 {
-            let out = apctl_in(&d, &["el", "list", "--json"]);
-            if out.status.success() {
-                last = serde_json::from_slice(&out.stdout).expect("JSON");
-                if last["els"].as_array().is_some_and(|a| a.len() == want) {
-                    return last;
-                }
-            }
-            std::thread::sleep(Duration::from_millis(250));
-        }
-        panic!("never {want} EL(s): {last}");
+    let els = |n: usize| {
+        rig.json_until(&["el", "list", "--json"], |l| {
+            l["els"].as_array().is_some_and(|a| a.len() == n)
+        })
     };
     // Watch's ELstart starts EL 1; the person's EL is 2, independent of any Action.
     els(1);
