@@ -21,4 +21,4 @@ pub mod stitch;
 pub mod texture;
 pub mod world;
 
-pub use catalogue::{UTASKS, register_utasks};
+pub use catalogue::{register_utasks, utasks};

@@ -1,0 +1,34 @@
+//! The `ptu_point_random` uTask: turn the PTU to a random direction (the search of §7.1.2).
+
+use super::*;
+
+pub(crate) const KIND: UTaskKind = UTaskKind {
+    spec: UTaskSpec {
+        name: "ptu_point_random",
+        resource: "ptu",
+        description: "turn the PTU to a random direction (the search of §7.1.2)",
+        params: &[P::optional(
+            "max_pan",
+            T::Double,
+            "[rad] largest pan either way",
+        )],
+        returns: &[],
+    },
+    begin,
+};
+
+fn begin(x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begun {
+    let p = &call.params;
+    let bad = |m: String| (m, Severity::Recoverable);
+    let max = num(p, "max_pan").map_err(bad)?.unwrap_or(1.5).abs();
+    let id = x.command_id();
+    let pan = (x.rng.uniform() * 2.0 - 1.0) * max;
+    let req = PtuRequest::Point {
+        id,
+        pan,
+        tilt: 0.0,
+        zoom: 1.0,
+    };
+    out.push(Output::Ptu(req));
+    Ok(Some(motion(id, None, Some(req), now)))
+}
