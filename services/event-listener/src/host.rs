@@ -15,6 +15,10 @@
 //! lineage left start — so a restarted event-listener is rebuilt in one round trip, and a
 //! restarted pool disturbs nothing that runs as it should (ARCHITECTURE.md, "Conversations").
 
+pub(crate) mod kind;
+
+use self::kind::Look;
+
 use std::collections::{BTreeMap, BTreeSet};
 
 use ipc_types::Resource;
@@ -172,7 +176,7 @@ pub enum Output {
 
 /// What each kind remembers between loops, for hysteresis.
 #[derive(Debug, Clone, PartialEq, Default)]
-struct Memory {
+pub struct Memory {
     /// Objects it has fired for and that have not cleared yet.
     fired: BTreeSet<u64>,
     /// Since when each object has been still [s].
@@ -448,12 +452,15 @@ impl ElHost {
 }
 
 fn needs_world(def: &ElDef) -> bool {
-    !matches!(kind(def), "timer" | "random_test")
+    crate::catalogue::kind(kind(def)).is_none_or(|k| k.watches_world)
 }
 
-/// The objects (or `None` for object-less kinds) for which the EL fires now.
+/// The objects (or `None` for object-less kinds) for which the EL fires now: its kind's
+/// condition (`host/kind/`).
 fn condition(inst: &mut Instance, world: &World, now: f64) -> Vec<Option<u64>> {
-    let threshold = inst.def.threshold.unwrap_or(0.0);
+    let Some(k) = crate::catalogue::kind(kind(&inst.def)) else {
+        return Vec::new();
+    };
     let watched = inst.watched();
     // Human kinds watch one person only when the watched object is one (an Action reserving at
     // the robot itself, or at a wall, leaves them watching everyone). A person the model has lost
@@ -461,128 +468,15 @@ fn condition(inst: &mut Instance, world: &World, now: f64) -> Vec<Option<u64>> {
     let watched_human = watched.filter(|id| {
         world.object(*id).is_none_or(|o| o.kind == "human") && *id != crate::host::ROBOT_ID
     });
-    let m = &mut inst.memory;
-    let mut fired = Vec::new();
-    match kind(&inst.def) {
-        "human_entered" => {
-            let present: BTreeSet<u64> = world
-                .humans()
-                .filter(|h| h.existence >= threshold.max(HUMAN_EXISTENCE))
-                .map(|h| h.id)
-                .collect();
-            for id in &present {
-                if m.fired.insert(*id) {
-                    fired.push(Some(*id));
-                }
-            }
-            // A human who left can enter again.
-            m.fired.retain(|id| present.contains(id));
-        }
-        "human_too_close" => {
-            for h in world
-                .humans()
-                .filter(|h| watched_human.is_none_or(|w| w == h.id))
-            {
-                let d = world.distance(h);
-                if d < threshold {
-                    if m.fired.insert(h.id) {
-                        fired.push(Some(h.id));
-                    }
-                } else if d > threshold * HYSTERESIS {
-                    m.fired.remove(&h.id);
-                }
-            }
-        }
-        "human_too_far" => {
-            let candidates: Vec<&Obj> = match watched_human {
-                Some(id) => world
-                    .object(id)
-                    .filter(|o| o.existence >= HUMAN_EXISTENCE)
-                    .into_iter()
-                    .collect(),
-                None => world.humans().collect(),
-            };
-            for h in candidates {
-                let d = world.distance(h);
-                if d > threshold {
-                    if m.fired.insert(h.id) {
-                        fired.push(Some(h.id));
-                    }
-                } else if d < threshold / HYSTERESIS {
-                    m.fired.remove(&h.id);
-                }
-            }
-            // The watched human vanished from the model, or is no longer believed in (the detector
-            // lost them): as far as anyone can be.
-            if let Some(id) = watched_human
-                && world
-                    .object(id)
-                    .is_none_or(|o| o.existence < HUMAN_EXISTENCE)
-                && m.fired.insert(id)
-            {
-                fired.push(Some(id));
-            }
-        }
-        "human_stopped" => {
-            for h in world
-                .humans()
-                .filter(|h| watched_human.is_none_or(|w| w == h.id))
-            {
-                if h.speed < STILL_SPEED {
-                    let since = *m.still_since.entry(h.id).or_insert(now);
-                    if now - since >= threshold && m.fired.insert(h.id) {
-                        fired.push(Some(h.id));
-                    }
-                } else if h.speed > STILL_SPEED * HYSTERESIS {
-                    m.still_since.remove(&h.id);
-                    m.fired.remove(&h.id);
-                }
-            }
-        }
-        "object_moved" => {
-            if let Some(o) = watched.and_then(|id| world.object(id)) {
-                let first = *m.first_seen.get_or_insert((o.x, o.y));
-                let moved = (o.x - first.0).hypot(o.y - first.1);
-                if moved > threshold {
-                    if m.fired.insert(o.id) {
-                        fired.push(Some(o.id));
-                    }
-                } else if moved < threshold / HYSTERESIS {
-                    m.fired.remove(&o.id);
-                }
-            }
-        }
-        "state_violated" => {
-            if let Some(id) = watched {
-                let existence = world.object(id).map_or(0.0, |o| o.existence);
-                if existence < threshold {
-                    if m.fired.insert(id) {
-                        fired.push(Some(id));
-                    }
-                } else {
-                    m.fired.remove(&id);
-                }
-            }
-        }
-        "timer" => {
-            let period = threshold.max(1e-3);
-            let since = m.last_fire.unwrap_or(inst.started);
-            if now - since >= period {
-                m.last_fire = Some(now);
-                fired.push(watched);
-            }
-        }
-        "random_test" => {
-            let mut g = numbers::SplitMix64::new(m.rng);
-            let x = g.uniform();
-            m.rng = g.state();
-            if x >= threshold {
-                fired.push(watched);
-            }
-        }
-        _ => {}
-    }
-    fired
+    let look = Look {
+        threshold: inst.def.threshold.unwrap_or(0.0),
+        watched,
+        watched_human,
+        world,
+        now,
+        started: inst.started,
+    };
+    (k.fires)(&look, &mut inst.memory)
 }
 
 /// The EL's RESPONSE commands for one firing.

@@ -11,4 +11,4 @@ pub mod catalogue;
 pub mod host;
 pub mod orders;
 
-pub use catalogue::{EL_KINDS, register_el_kinds};
+pub use catalogue::{el_kinds, register_el_kinds};
