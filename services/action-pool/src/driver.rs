@@ -157,7 +157,12 @@ impl Driver {
     /// fresh costs anyway.
     pub fn resource_at(&mut self, part: Part, pose: [f64; 3], now: f64) -> Vec<Out> {
         let mut out = Vec::new();
-        if self.moves.observe(part, pose) && self.pool.running().is_none() {
+        // Only an idle pool with something to choose gains from new costs; the others would only
+        // publish a status that says nothing new (and crowd out the ones that do).
+        if self.moves.observe(part, pose)
+            && self.pool.running().is_none()
+            && self.pool.has_candidates()
+        {
             self.apply(Event::ResourceMoved, now, &mut out);
         }
         out

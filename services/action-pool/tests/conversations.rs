@@ -730,3 +730,21 @@ fn s5_1_the_ptu_pool_hears_the_base_move() {
     let outs = t.d.resource_at(Part::Base, [0.0, 0.0, 0.5], t.now);
     assert_eq!(costs_asked(&t.take(outs)).len(), 1, "the base turned");
 }
+
+/// A pool with nothing to choose from (only a placeholder holding its Task open, as "greet
+/// humans" does) hears the base move without selecting or saying anything.
+#[test]
+fn a_pool_with_nothing_to_choose_ignores_the_resource_moving() {
+    use action_pool::moved::Part;
+    let mut t = T::new();
+    t.add(Action {
+        placeholder: true,
+        plan: None,
+        ..action("Hold")
+    });
+    let selections = t.d.pool().selections();
+    t.d.resource_at(Part::Base, [0.0, 0.0, 0.0], t.now);
+    let outs = t.d.resource_at(Part::Base, [3.0, 0.0, 0.0], t.now);
+    assert!(outs.is_empty(), "{outs:?}");
+    assert_eq!(t.d.pool().selections(), selections);
+}

@@ -968,6 +968,11 @@ impl ActionPool {
         !(a.is_placeholder() || a.paused.is_some() || a.task_paused)
     }
 
+    /// Whether any Action waits that selection could choose (not a placeholder, not paused).
+    pub fn has_candidates(&self) -> bool {
+        self.actions.values().any(Self::selectable)
+    }
+
     // ------------------------------------------------------------------------------ step
 
     /// Applies one event at pool time `now` [s]; returns what the shell must do, in order.
