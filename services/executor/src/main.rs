@@ -182,6 +182,17 @@ fn run(a: Args) -> anyhow::Result<()> {
             .pools
             .push((p.pool, Sender::open(&node, &names.pool_command(p.pool))?));
     }
+    let inputs = Inputs {
+        runs,
+        controls,
+        base_state,
+        ptu_state,
+        presences,
+        kept_pictures,
+        world_replies,
+        images,
+        remotes,
+    };
     let mut registry = tasks::Registry::new();
     executor::register_utasks(&mut registry);
     let registry_for_xml = {
@@ -201,29 +212,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     let mut run_pool_life = 0u64;
 
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
-    let g_runs = waitset.attach_notification(runs.listener())?;
-    let g_controls = waitset.attach_notification(controls.listener())?;
-    let g_world = waitset.attach_notification(world_replies.listener())?;
-    let g_kept = waitset.attach_notification(kept_pictures.listener())?;
-    let g_presence = waitset.attach_notification(presences.listener())?;
-    let g_remotes = remotes
-        .iter()
-        .map(|p| {
-            Ok([
-                waitset.attach_notification(p.replies.listener())?,
-                waitset.attach_notification(p.status.listener())?,
-                waitset.attach_notification(p.listing.listener())?,
-            ])
-        })
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    let g_base = base_state
-        .as_ref()
-        .map(|s| waitset.attach_notification(s.listener()))
-        .transpose()?;
-    let g_ptu = ptu_state
-        .as_ref()
-        .map(|s| waitset.attach_notification(s.listener()))
-        .transpose()?;
+    let _guards = inputs.attach(&waitset)?;
     let presence = shell::Presence::open(&node, &names, &node_name, life.get())?;
     publish_status(&ports, &exec, 0, clock.now(), &mut told)?;
     presence.ready()?;
@@ -245,192 +234,24 @@ fn run(a: Args) -> anyhow::Result<()> {
         }
         let mut events = Vec::new();
         let mut runs_seen: Vec<(u64, u64)> = Vec::new();
-        let result = waitset.wait_and_process_once_with_timeout(
-            |id| {
-                let mut collect = || -> anyhow::Result<()> {
-                    if id.has_event_from(&g_presence) {
-                        presences.drain(|p| {
-                            if p.ready() == Some(true) {
-                                lives.seen(p.node.as_str(), p.life, &mut events);
-                            }
-                        })?;
-                    }
-                    if id.has_event_from(&g_runs) {
-                        runs.drain(|h, xml| match decode_run(h, xml, &registry_for_xml) {
-                            Ok(e) => {
-                                runs_seen.push((h.run_id, h.life));
-                                events.push(e);
-                            }
-                            Err(message) => {
-                                eprintln!("executor: run {} refused: {message}", h.run_id);
-                                events.push(Event::Refuse {
-                                    run: h.run_id,
-                                    message,
-                                });
-                            }
-                        })?;
-                    }
-                    for (p, guards) in remotes.iter().zip(&g_remotes) {
-                        if !guards.iter().any(|g| id.has_event_from(g)) {
-                            continue;
-                        }
-                        let pool = p.pool.as_str().to_string();
-                        let node = format!("action-pool-{pool}");
-                        p.replies.drain(|rep| {
-                            if rep.sender.as_str() != ports.sender {
-                                return;
-                            }
-                            if !lives.seen(&node, rep.life, &mut events) {
-                                return;
-                            }
-                            events.push(Event::PoolReply {
-                                id: rep.id,
-                                result: match rep.status {
-                                    ipc_types::ReplyStatus::Rejected => {
-                                        Err(rep.message.as_str().to_string())
-                                    }
-                                    _ => Ok(rep.action_id),
-                                },
-                            });
-                        })?;
-                        p.status.drain(|st| {
-                            if !lives.seen(&node, st.life, &mut events) {
-                                return;
-                            }
-                            events.push(Event::PoolRunning {
-                                pool: pool.clone(),
-                                action: st.running_action,
-                            })
-                        })?;
-                        p.listing.drain(|h, bytes| {
-                            if !lives.seen(&node, h.life, &mut events) {
-                                return;
-                            }
-                            if let Ok(l) = ipc_types::codec::decode::<PoolListing>(bytes) {
-                                events.push(Event::PoolActions {
-                                    pool: pool.clone(),
-                                    actions: l.actions.iter().map(|a| a.id).collect(),
-                                });
-                            }
-                        })?;
-                    }
-                    if id.has_event_from(&g_world) || id.has_event_from(&g_kept) {
-                        // Pictures come before the reply that counts them: take them first.
-                        kept_pictures.drain(|h, px| {
-                            if ports.fetching.contains(&h.id) {
-                                ports.fetched.push((*h, px.to_vec()));
-                            }
-                        })?;
-                        world_replies.drain(|w| {
-                            if !lives.seen("world-model", w.life, &mut events) {
-                                return;
-                            }
-                            if let Some(at) = ports.fetching.iter().position(|f| *f == w.id) {
-                                ports.fetching.remove(at);
-                                let (mine, rest): (Vec<_>, Vec<_>) =
-                                    std::mem::take(&mut ports.fetched)
-                                        .into_iter()
-                                        .partition(|(h, _)| h.id == w.id);
-                                ports.fetched = rest;
-                                events.push(Event::Pictures {
-                                    id: w.id,
-                                    pictures: mine
-                                        .into_iter()
-                                        .map(|(h, px)| (h.view, px))
-                                        .collect(),
-                                });
-                                return;
-                            }
-                            events.push(Event::WorldReply {
-                                id: w.id,
-                                result: match w.status {
-                                    ipc_types::ReplyStatus::Rejected => {
-                                        Err(w.message.as_str().to_string())
-                                    }
-                                    _ => Ok(()),
-                                },
-                            })
-                        })?;
-                    }
-                    if id.has_event_from(&g_controls) {
-                        controls.drain(|c| {
-                            events.push(match c.kind {
-                                ControlKind::Pause => Event::Pause { run: c.run_id },
-                                ControlKind::Continue => Event::Continue { run: c.run_id },
-                                ControlKind::Abort => Event::Abort { run: c.run_id },
-                            })
-                        })?;
-                    }
-                    if let (Some(g), Some(rx)) = (&g_base, &base_state)
-                        && id.has_event_from(g)
-                    {
-                        rx.drain(|s| {
-                            if !lives.seen("base-control", s.life, &mut events) {
-                                return;
-                            }
-                            events.push(Event::HalState { command: s.goal_id });
-                            match s.goal_status {
-                                GoalStatus::Reached => events.push(Event::Command {
-                                    id: s.goal_id,
-                                    status: CommandStatus::Reached,
-                                }),
-                                GoalStatus::Failed => events.push(Event::Command {
-                                    id: s.goal_id,
-                                    status: CommandStatus::Failed(s.message.as_str().to_string()),
-                                }),
-                                _ => {}
-                            }
-                        })?;
-                    }
-                    if let (Some(g), Some(rx)) = (&g_ptu, &ptu_state)
-                        && id.has_event_from(g)
-                    {
-                        // A picture arrives before the state that says it was taken.
-                        if let Some(images) = &images {
-                            images.drain(|h, px| {
-                                if ports.pictures.len() == PICTURES_KEPT {
-                                    ports.pictures.pop_front();
-                                }
-                                ports.pictures.push_back((*h, px.to_vec()));
-                            })?;
-                        }
-                        rx.drain(|s| {
-                            if !lives.seen("ptu-control", s.life, &mut events) {
-                                return;
-                            }
-                            events.push(Event::HalState {
-                                command: s.command_id,
-                            });
-                            match s.status {
-                                PtuStatus::OnTarget | PtuStatus::Tracking => {
-                                    events.push(Event::Command {
-                                        id: s.command_id,
-                                        status: CommandStatus::Reached,
-                                    })
-                                }
-                                PtuStatus::Failed => events.push(Event::Command {
-                                    id: s.command_id,
-                                    status: CommandStatus::Failed(s.message.as_str().to_string()),
-                                }),
-                                _ => {}
-                            }
-                        })?;
-                    }
-                    Ok(())
-                };
-                if let Err(e) = collect() {
-                    eprintln!("executor: {e:#}");
-                }
-                CallbackProgression::Continue
-            },
-            timeout,
-        );
+        let result =
+            waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout);
         match result {
             // `Interrupt` is any signal's EINTR (a stop and continue, a debugger attaching): the
             // next wait reports SIGINT or SIGTERM as a termination request.
             Ok(WaitSetRunResult::TerminationRequest) => break,
             Ok(_) => {}
             Err(e) => bail!("WaitSet: {e:?}"),
+        }
+        // Whatever came, from every input (draining one with nothing in it costs a receive).
+        if let Err(e) = inputs.collect(
+            &mut lives,
+            &mut ports,
+            &registry_for_xml,
+            &mut runs_seen,
+            &mut events,
+        ) {
+            eprintln!("executor: {e:#}");
         }
         let now = clock.now();
         // The world model as it is now, for the world-model uTasks.
@@ -924,6 +745,214 @@ fn pool_port<'a>(p: &'a Ports, name: &str) -> anyhow::Result<&'a Sender<PoolComm
         .find(|(r, _)| r.as_str() == name)
         .map(|(_, s)| s)
         .ok_or_else(|| anyhow::anyhow!("no pool `{name}` to send a remote Action to"))
+}
+
+/// Every input of the executor but the world model's snapshot (read after the others, so the
+/// uTasks see the latest world).
+struct Inputs {
+    runs: SliceReceiver<RunHeader>,
+    controls: Receiver<Control>,
+    base_state: Option<Receiver<BaseState>>,
+    ptu_state: Option<Receiver<PtuState>>,
+    presences: Receiver<ipc_types::Presence>,
+    kept_pictures: SliceReceiver<TextureHeader>,
+    world_replies: Receiver<WmReply>,
+    images: Option<SliceReceiver<ImageHeader>>,
+    remotes: Vec<RemotePool>,
+}
+
+impl Inputs {
+    /// Attaches every input's notification to `waitset`; the guards keep them attached.
+    fn attach<'w>(
+        &'w self,
+        waitset: &'w WaitSet<Ipc>,
+    ) -> anyhow::Result<Vec<WaitSetGuard<'w, 'w, Ipc>>> {
+        let mut listeners = vec![
+            self.runs.listener(),
+            self.controls.listener(),
+            self.presences.listener(),
+            self.kept_pictures.listener(),
+            self.world_replies.listener(),
+        ];
+        listeners.extend(self.base_state.as_ref().map(|r| r.listener()));
+        listeners.extend(self.ptu_state.as_ref().map(|r| r.listener()));
+        for p in &self.remotes {
+            listeners.extend([
+                p.replies.listener(),
+                p.status.listener(),
+                p.listing.listener(),
+            ]);
+        }
+        listeners
+            .into_iter()
+            .map(|l| Ok(waitset.attach_notification(l)?))
+            .collect()
+    }
+
+    /// What came since the last look, as the runtime's events: peers' lives, runs, the pools'
+    /// answers and state, the world model's replies (pictures first), controls, the HAL's state.
+    fn collect(
+        &self,
+        lives: &mut Lives,
+        ports: &mut Ports,
+        registry: &tasks::Registry,
+        runs_seen: &mut Vec<(u64, u64)>,
+        events: &mut Vec<Event>,
+    ) -> anyhow::Result<()> {
+        {
+            self.presences.drain(|p| {
+                if p.ready() == Some(true) {
+                    lives.seen(p.node.as_str(), p.life, events);
+                }
+            })?;
+        }
+        {
+            self.runs
+                .drain(|h, xml| match decode_run(h, xml, registry) {
+                    Ok(e) => {
+                        runs_seen.push((h.run_id, h.life));
+                        events.push(e);
+                    }
+                    Err(message) => {
+                        eprintln!("executor: run {} refused: {message}", h.run_id);
+                        events.push(Event::Refuse {
+                            run: h.run_id,
+                            message,
+                        });
+                    }
+                })?;
+        }
+        for p in &self.remotes {
+            let pool = p.pool.as_str().to_string();
+            let node = format!("action-pool-{pool}");
+            p.replies.drain(|rep| {
+                if rep.sender.as_str() != ports.sender {
+                    return;
+                }
+                if !lives.seen(&node, rep.life, events) {
+                    return;
+                }
+                events.push(Event::PoolReply {
+                    id: rep.id,
+                    result: match rep.status {
+                        ipc_types::ReplyStatus::Rejected => Err(rep.message.as_str().to_string()),
+                        _ => Ok(rep.action_id),
+                    },
+                });
+            })?;
+            p.status.drain(|st| {
+                if !lives.seen(&node, st.life, events) {
+                    return;
+                }
+                events.push(Event::PoolRunning {
+                    pool: pool.clone(),
+                    action: st.running_action,
+                })
+            })?;
+            p.listing.drain(|h, bytes| {
+                if !lives.seen(&node, h.life, events) {
+                    return;
+                }
+                if let Ok(l) = ipc_types::codec::decode::<PoolListing>(bytes) {
+                    events.push(Event::PoolActions {
+                        pool: pool.clone(),
+                        actions: l.actions.iter().map(|a| a.id).collect(),
+                    });
+                }
+            })?;
+        }
+        {
+            // Pictures come before the reply that counts them: take them first.
+            self.kept_pictures.drain(|h, px| {
+                if ports.fetching.contains(&h.id) {
+                    ports.fetched.push((*h, px.to_vec()));
+                }
+            })?;
+            self.world_replies.drain(|w| {
+                if !lives.seen("world-model", w.life, events) {
+                    return;
+                }
+                if let Some(at) = ports.fetching.iter().position(|f| *f == w.id) {
+                    ports.fetching.remove(at);
+                    let (mine, rest): (Vec<_>, Vec<_>) = std::mem::take(&mut ports.fetched)
+                        .into_iter()
+                        .partition(|(h, _)| h.id == w.id);
+                    ports.fetched = rest;
+                    events.push(Event::Pictures {
+                        id: w.id,
+                        pictures: mine.into_iter().map(|(h, px)| (h.view, px)).collect(),
+                    });
+                    return;
+                }
+                events.push(Event::WorldReply {
+                    id: w.id,
+                    result: match w.status {
+                        ipc_types::ReplyStatus::Rejected => Err(w.message.as_str().to_string()),
+                        _ => Ok(()),
+                    },
+                })
+            })?;
+        }
+        {
+            self.controls.drain(|c| {
+                events.push(match c.kind {
+                    ControlKind::Pause => Event::Pause { run: c.run_id },
+                    ControlKind::Continue => Event::Continue { run: c.run_id },
+                    ControlKind::Abort => Event::Abort { run: c.run_id },
+                })
+            })?;
+        }
+        if let Some(rx) = &self.base_state {
+            rx.drain(|s| {
+                if !lives.seen("base-control", s.life, events) {
+                    return;
+                }
+                events.push(Event::HalState { command: s.goal_id });
+                match s.goal_status {
+                    GoalStatus::Reached => events.push(Event::Command {
+                        id: s.goal_id,
+                        status: CommandStatus::Reached,
+                    }),
+                    GoalStatus::Failed => events.push(Event::Command {
+                        id: s.goal_id,
+                        status: CommandStatus::Failed(s.message.as_str().to_string()),
+                    }),
+                    _ => {}
+                }
+            })?;
+        }
+        if let Some(rx) = &self.ptu_state {
+            // A picture arrives before the state that says it was taken.
+            if let Some(images) = &self.images {
+                images.drain(|h, px| {
+                    if ports.pictures.len() == PICTURES_KEPT {
+                        ports.pictures.pop_front();
+                    }
+                    ports.pictures.push_back((*h, px.to_vec()));
+                })?;
+            }
+            rx.drain(|s| {
+                if !lives.seen("ptu-control", s.life, events) {
+                    return;
+                }
+                events.push(Event::HalState {
+                    command: s.command_id,
+                });
+                match s.status {
+                    PtuStatus::OnTarget | PtuStatus::Tracking => events.push(Event::Command {
+                        id: s.command_id,
+                        status: CommandStatus::Reached,
+                    }),
+                    PtuStatus::Failed => events.push(Event::Command {
+                        id: s.command_id,
+                        status: CommandStatus::Failed(s.message.as_str().to_string()),
+                    }),
+                    _ => {}
+                }
+            })?;
+        }
+        Ok(())
+    }
 }
 
 /// Another pool's answers and notices.
