@@ -74,9 +74,9 @@ impl ActionPool {
                 Ok(vec![])
             }
             Command::RemoveRemoteAction { origin } => self.remove_remote_action(&origin, now, out),
-            c @ (Command::RemoveTask(_) | Command::PauseTask(_) | Command::ResumeTask(_)) => {
-                self.task_command(c, now, out)
-            }
+            Command::RemoveTask(t) => self.task_command(t, TaskNotice::Removed, now, out),
+            Command::PauseTask(t) => self.task_command(t, TaskNotice::Paused, now, out),
+            Command::ResumeTask(t) => self.task_command(t, TaskNotice::Resumed, now, out),
             Command::AddEl { task, file, el_id } => self.add_el(task, file, el_id, out),
             Command::RemoveEl { task, el_id } => self.remove_el(task, el_id, out),
             Command::OriginTask { pool, task, notice } => {
@@ -226,34 +226,23 @@ impl ActionPool {
         Ok(ids)
     }
 
-    /// §5.7.2, §5.7.3: a Task paused, resumed or removed; the other pools are told.
+    /// §5.7.2, §5.7.3: Task `t` paused, resumed or removed (`what`); the other pools are told.
     fn task_command(
         &mut self,
-        cmd: Command,
+        t: TaskId,
+        what: TaskNotice,
         now: f64,
         out: &mut Vec<Output>,
     ) -> Result<Vec<u64>, String> {
-        let (Command::RemoveTask(t) | Command::PauseTask(t) | Command::ResumeTask(t)) = cmd else {
-            return reject("not a Task command");
-        };
         if !self.tasks.contains_key(&t) {
             return reject(format!("no Task {t} in this pool"));
         }
-        let notice = match cmd {
-            Command::RemoveTask(_) => {
-                self.remove_task(t, TaskOutcome::Removed, now, out);
-                TaskNotice::Removed
-            }
-            Command::PauseTask(_) => {
-                self.pause_task(t, now, out);
-                TaskNotice::Paused
-            }
-            _ => {
-                self.resume_task(t);
-                TaskNotice::Resumed
-            }
-        };
-        self.tell_other_pools(t, notice, out);
+        match what {
+            TaskNotice::Removed => self.remove_task(t, TaskOutcome::Removed, now, out),
+            TaskNotice::Paused => self.pause_task(t, now, out),
+            TaskNotice::Resumed => self.resume_task(t),
+        }
+        self.tell_other_pools(t, what, out);
         Ok(vec![t])
     }
 
