@@ -803,10 +803,7 @@ impl Executor {
                         }
                         Ok(None) => {
                             // Done at once (template, greet, …).
-                            let returns = self
-                                .immediate
-                                .take()
-                                .unwrap_or_else(|| immediate_returns(&call));
+                            let returns = self.immediate.take().unwrap_or_default();
                             let Some(r) = &mut self.current else { return };
                             out.push(Output::Progress {
                                 run: r.run,
@@ -1568,18 +1565,5 @@ fn motion(id: u64, base: Option<BaseRequest>, ptu: Option<PtuRequest>, now: f64)
         then: None,
         acked: false,
         sent_at: now,
-    }
-}
-
-/// What a uTask that ends at once returns.
-fn immediate_returns(call: &Call) -> BTreeMap<String, String> {
-    match call.kind.as_str() {
-        // appendix B's template returns varName2 as retName1.
-        "template" => call
-            .params
-            .get("varName2")
-            .map(|v| BTreeMap::from([("retName1".to_string(), v.clone())]))
-            .unwrap_or_default(),
-        _ => BTreeMap::new(),
     }
 }

@@ -18,13 +18,12 @@ pub(crate) const KIND: UTaskKind = UTaskKind {
 
 fn begin(x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begun {
     let p = &call.params;
-    let bad = |m: String| (m, Severity::Recoverable);
-    let id = x.command_id();
-    let req = BaseRequest::GotoObject {
+    let object = need(p, "object").map_err(bad)? as u64;
+    let distance = num(p, "distance").map_err(bad)?.unwrap_or(0.5);
+    let goto = |id| BaseRequest::GotoObject {
         id,
-        object: need(p, "object").map_err(bad)? as u64,
-        distance: num(p, "distance").map_err(bad)?.unwrap_or(0.5),
+        object,
+        distance,
     };
-    out.push(Output::Base(req));
-    Ok(Some(motion(id, Some(req), None, now)))
+    Ok(Some(drive(x, goto, now, out)))
 }

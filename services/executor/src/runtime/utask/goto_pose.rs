@@ -20,15 +20,15 @@ pub(crate) const KIND: UTaskKind = UTaskKind {
 
 fn begin(x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begun {
     let p = &call.params;
-    let bad = |m: String| (m, Severity::Recoverable);
-    let id = x.command_id();
-    let req = BaseRequest::Goto {
+    let (gx, gy) = (need(p, "x").map_err(bad)?, need(p, "y").map_err(bad)?);
+    let theta = num(p, "theta").map_err(bad)?;
+    let tolerance = num(p, "tolerance").map_err(bad)?.unwrap_or(0.1);
+    let goto = |id| BaseRequest::Goto {
         id,
-        x: need(p, "x").map_err(bad)?,
-        y: need(p, "y").map_err(bad)?,
-        theta: num(p, "theta").map_err(bad)?,
-        tolerance: num(p, "tolerance").map_err(bad)?.unwrap_or(0.1),
+        x: gx,
+        y: gy,
+        theta,
+        tolerance,
     };
-    out.push(Output::Base(req));
-    Ok(Some(motion(id, Some(req), None, now)))
+    Ok(Some(drive(x, goto, now, out)))
 }

@@ -23,17 +23,12 @@ pub(crate) const KIND: UTaskKind = UTaskKind {
 
 fn begin(x: &mut Executor, call: &Call, _now: f64, out: &mut Vec<Output>) -> Begun {
     let p = &call.params;
-    let bad = |m: String| (m, Severity::Recoverable);
-    let object = x.current.as_ref().and_then(|r| r.object);
     let phrase = p
         .get("phrase")
         .cloned()
         .filter(|s| !s.is_empty())
         .unwrap_or_else(|| "Hello!".to_string());
-    let person = match num(p, "person").map_err(bad)? {
-        Some(o) if o > 0.0 => o as u64,
-        _ => object.unwrap_or(0),
-    };
+    let person = object_or_actions(x, p, "person")?.unwrap_or(0);
     out.push(Output::Say { phrase, person });
     Ok(None)
 }

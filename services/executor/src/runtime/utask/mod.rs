@@ -13,6 +13,50 @@ pub(crate) use tasks::registry::{ParamSpec as P, UTaskSpec};
 /// the error (§5.7.4) with its severity.
 pub(crate) type Begun = Result<Option<Active>, (String, Severity)>;
 
+/// A parameter's problem as a uTask's error: recoverable (§5.7.4; given the missing value, the
+/// Action can go on).
+pub(crate) fn bad(message: String) -> (String, Severity) {
+    (message, Severity::Recoverable)
+}
+
+/// The object parameter `name` when it names one (above 0), else the running Action's object.
+pub(crate) fn object_or_actions(
+    x: &Executor,
+    p: &BTreeMap<String, String>,
+    name: &str,
+) -> Result<Option<u64>, (String, Severity)> {
+    Ok(match num(p, name).map_err(bad)? {
+        Some(o) if o > 0.0 => Some(o as u64),
+        _ => x.current.as_ref().and_then(|r| r.object),
+    })
+}
+
+/// Sends the base request `make` builds (with a new command id) and waits for it as a motion.
+pub(crate) fn drive(
+    x: &mut Executor,
+    make: impl FnOnce(u64) -> BaseRequest,
+    now: f64,
+    out: &mut Vec<Output>,
+) -> Active {
+    let id = x.command_id();
+    let req = make(id);
+    out.push(Output::Base(req));
+    motion(id, Some(req), None, now)
+}
+
+/// Sends the PTU request `make` builds (with a new command id) and waits for it as a motion.
+pub(crate) fn point(
+    x: &mut Executor,
+    make: impl FnOnce(u64) -> PtuRequest,
+    now: f64,
+    out: &mut Vec<Output>,
+) -> Active {
+    let id = x.command_id();
+    let req = make(id);
+    out.push(Output::Ptu(req));
+    motion(id, None, Some(req), now)
+}
+
 /// A uTask kind: its catalogue entry and how it begins.
 #[derive(Debug)]
 pub struct UTaskKind {

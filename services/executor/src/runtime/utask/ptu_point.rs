@@ -19,14 +19,13 @@ pub(crate) const KIND: UTaskKind = UTaskKind {
 
 fn begin(x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begun {
     let p = &call.params;
-    let bad = |m: String| (m, Severity::Recoverable);
-    let id = x.command_id();
-    let req = PtuRequest::Point {
+    let (pan, tilt) = (need(p, "pan").map_err(bad)?, need(p, "tilt").map_err(bad)?);
+    let zoom = num(p, "zoom").map_err(bad)?.unwrap_or(1.0);
+    let to = |id| PtuRequest::Point {
         id,
-        pan: need(p, "pan").map_err(bad)?,
-        tilt: need(p, "tilt").map_err(bad)?,
-        zoom: num(p, "zoom").map_err(bad)?.unwrap_or(1.0),
+        pan,
+        tilt,
+        zoom,
     };
-    out.push(Output::Ptu(req));
-    Ok(Some(motion(id, None, Some(req), now)))
+    Ok(Some(point(x, to, now, out)))
 }

@@ -19,14 +19,13 @@ pub(crate) const KIND: UTaskKind = UTaskKind {
 
 fn begin(x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begun {
     let p = &call.params;
-    let bad = |m: String| (m, Severity::Recoverable);
-    let id = x.command_id();
-    let req = PtuRequest::PointAt {
+    let (px, py) = (need(p, "x").map_err(bad)?, need(p, "y").map_err(bad)?);
+    let z = num(p, "z").map_err(bad)?.unwrap_or(1.2);
+    let at = |id| PtuRequest::PointAt {
         id,
-        x: need(p, "x").map_err(bad)?,
-        y: need(p, "y").map_err(bad)?,
-        z: num(p, "z").map_err(bad)?.unwrap_or(1.2),
+        x: px,
+        y: py,
+        z,
     };
-    out.push(Output::Ptu(req));
-    Ok(Some(motion(id, None, Some(req), now)))
+    Ok(Some(point(x, at, now, out)))
 }

@@ -38,13 +38,9 @@ pub(crate) const PTU_TRACK: UTaskKind = UTaskKind {
 
 fn begin(x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begun {
     let p = &call.params;
-    let bad = |m: String| (m, Severity::Recoverable);
-    let object = x.current.as_ref().and_then(|r| r.object);
     let id = x.command_id();
-    let target = match num(p, "object").map_err(bad)? {
-        Some(o) if o > 0.0 => o as u64,
-        _ => object.ok_or_else(|| bad("no object to point at: give `object`".into()))?,
-    };
+    let target = object_or_actions(x, p, "object")?
+        .ok_or_else(|| bad("no object to point at: give `object`".into()))?;
     if call.kind == "ptu_track" {
         let request = PtuRequest::Track { id, object: target };
         out.push(Output::Ptu(request));

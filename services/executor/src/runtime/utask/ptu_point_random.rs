@@ -18,17 +18,16 @@ pub(crate) const KIND: UTaskKind = UTaskKind {
 };
 
 fn begin(x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begun {
-    let p = &call.params;
-    let bad = |m: String| (m, Severity::Recoverable);
-    let max = num(p, "max_pan").map_err(bad)?.unwrap_or(1.5).abs();
-    let id = x.command_id();
+    let max = num(&call.params, "max_pan")
+        .map_err(bad)?
+        .unwrap_or(1.5)
+        .abs();
     let pan = (x.rng.uniform() * 2.0 - 1.0) * max;
-    let req = PtuRequest::Point {
+    let to = |id| PtuRequest::Point {
         id,
         pan,
         tilt: 0.0,
         zoom: 1.0,
     };
-    out.push(Output::Ptu(req));
-    Ok(Some(motion(id, None, Some(req), now)))
+    Ok(Some(point(x, to, now, out)))
 }

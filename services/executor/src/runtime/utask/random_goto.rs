@@ -20,7 +20,6 @@ pub(crate) const KIND: UTaskKind = UTaskKind {
 
 fn begin(x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begun {
     let p = &call.params;
-    let bad = |m: String| (m, Severity::Recoverable);
     let wanted: Vec<&str> = p
         .get("places")
         .map(|s| {
@@ -44,16 +43,14 @@ fn begin(x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begu
         }));
     }
     let (name, at) = choices[x.rng.below(choices.len())].clone();
-    let id = x.command_id();
-    let req = BaseRequest::Goto {
+    let goto = |id| BaseRequest::Goto {
         id,
         x: at[0],
         y: at[1],
         theta: Some(at[2]),
         tolerance: 0.2,
     };
-    out.push(Output::Base(req));
-    let mut m = motion(id, Some(req), None, now);
+    let mut m = drive(x, goto, now, out);
     if let Active::Motion { returns, .. } = &mut m {
         returns.insert("place".into(), name);
     }

@@ -35,8 +35,6 @@ pub(crate) const KIND: UTaskKind = UTaskKind {
 
 fn begin(x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begun {
     let p = &call.params;
-    let bad = |m: String| (m, Severity::Recoverable);
-    let object = x.current.as_ref().and_then(|r| r.object);
     let pool = p
         .get("pool")
         .map(|s| s.trim().to_string())
@@ -62,10 +60,7 @@ fn begin(x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begu
             )));
         }
     };
-    let target = match num(p, "object").map_err(bad)? {
-        Some(o) if o > 0.0 => o as u64,
-        _ => object.unwrap_or(0),
-    };
+    let target = object_or_actions(x, p, "object")?.unwrap_or(0);
     let location = match p.get("location").map(|l| l.trim()) {
         None | Some("") => None,
         Some(l) => Some(triple(l).map_err(bad)?),

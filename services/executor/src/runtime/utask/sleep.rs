@@ -15,7 +15,6 @@ pub(crate) const KIND: UTaskKind = UTaskKind {
 
 fn begin(_x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begun {
     let p = &call.params;
-    let bad = |m: String| (m, Severity::Recoverable);
     let t = need(p, "sleepTime").map_err(bad)?;
     out.push(Output::WakeAt(now + t.max(0.0)));
     Ok(Some(Active::Sleep {

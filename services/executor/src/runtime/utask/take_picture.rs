@@ -31,7 +31,6 @@ pub(crate) const KIND: UTaskKind = UTaskKind {
 
 fn begin(x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begun {
     let p = &call.params;
-    let bad = |m: String| (m, Severity::Recoverable);
     let object = x.current.as_ref().and_then(|r| r.object);
     let id = x.command_id();
     let req = PtuRequest::Picture { id };

@@ -21,6 +21,10 @@ pub(crate) const KIND: UTaskKind = UTaskKind {
     begin,
 };
 
-fn begin(_x: &mut Executor, _call: &Call, _now: f64, _out: &mut Vec<Output>) -> Begun {
+fn begin(x: &mut Executor, call: &Call, _now: f64, _out: &mut Vec<Output>) -> Begun {
+    // Appendix B's template returns varName2 as retName1.
+    if let Some(v) = call.params.get("varName2") {
+        x.immediate = Some(BTreeMap::from([("retName1".to_string(), v.clone())]));
+    }
     Ok(None)
 }

@@ -32,7 +32,6 @@ pub(crate) const KIND: UTaskKind = UTaskKind {
 
 fn begin(x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begun {
     let p = &call.params;
-    let bad = |m: String| (m, Severity::Recoverable);
     let segment = need(p, "segment").map_err(bad)? as u64;
     let wall = x.wall(segment).map_err(bad)?;
     let px_per_m = num(p, "px_per_m").map_err(bad)?.unwrap_or(100.0);

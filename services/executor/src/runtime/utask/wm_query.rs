@@ -24,7 +24,6 @@ pub(crate) const KIND: UTaskKind = UTaskKind {
 
 fn begin(x: &mut Executor, call: &Call, _now: f64, _out: &mut Vec<Output>) -> Begun {
     let p = &call.params;
-    let bad = |m: String| (m, Severity::Recoverable);
     let text = |k: &str| p.get(k).filter(|v| !v.trim().is_empty()).cloned();
     let near = match (num(p, "x"), num(p, "y"), num(p, "radius")) {
         (Ok(Some(x)), Ok(Some(y)), Ok(r)) => Some((x, y, r.unwrap_or(f64::INFINITY))),

@@ -42,12 +42,8 @@ pub(crate) const WM_WRITE: UTaskKind = UTaskKind {
 
 fn begin(x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begun {
     let p = &call.params;
-    let bad = |m: String| (m, Severity::Recoverable);
-    let object = x.current.as_ref().and_then(|r| r.object);
-    let target = match num(p, "object").map_err(bad)? {
-        Some(o) if o > 0.0 => o as u64,
-        _ => object.ok_or_else(|| bad("no object: give `object`".into()))?,
-    };
+    let target =
+        object_or_actions(x, p, "object")?.ok_or_else(|| bad("no object: give `object`".into()))?;
     let attribute = p.get("attribute").map(String::as_str).unwrap_or("");
     let Some(mut o) = x.world.iter().find(|o| o.id == target).copied() else {
         return Err(bad(format!("object {target} is not in the world model")));
