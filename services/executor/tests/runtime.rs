@@ -1358,3 +1358,15 @@ fn a_restarted_executor_waits_for_the_world_models_snapshot_before_it_judges_a_w
         "{out:?}"
     );
 }
+
+/// Appendix B's template returns its `varName2` as `retName1`, through the plan's variables.
+#[test]
+fn the_template_returns_var_name_2_as_ret_name_1() {
+    let mut e = Executor::new(registry());
+    let t = node(1, "template", &[("varName2", ParamType::Integer, "7")]);
+    let out = run(&mut e, returning(action(t, None), "retName1", "got"), 0.0);
+    let Some(RunEnd::Succeeded(returns)) = result(&out) else {
+        panic!("{out:?}")
+    };
+    assert_eq!(returns.get("got").map(String::as_str), Some("7"));
+}
