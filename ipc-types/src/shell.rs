@@ -2,14 +2,16 @@
 //! from the command line, open its node, wait in one WaitSet until asked to stop, and turn an
 //! error into a message and a failing exit code.
 
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Duration;
 
 use anyhow::Context;
 use iceoryx2::node::{Node, NodeBuilder};
 use iceoryx2::prelude::CallbackProgression;
 use iceoryx2::prelude::NodeName;
-use iceoryx2::waitset::{WaitSet, WaitSetAttachmentId, WaitSetRunResult};
+use iceoryx2::waitset::{WaitSet, WaitSetAttachmentId, WaitSetGuard, WaitSetRunResult};
 
 use crate::channel::Ipc;
 use crate::services::ServiceNames;
@@ -71,31 +73,71 @@ pub fn exit(program: &str, result: anyhow::Result<()>) -> ExitCode {
     }
 }
 
-/// Waits in `waitset` and hands each wake-up's attachment to `on` until a termination request
-/// (SIGTERM, SIGINT) or the first error. A wait some other signal cut short (the process stopped
-/// and continued, a debugger attached) is waited again: only a stop signal ends a service.
-pub fn serve(
-    waitset: &WaitSet<Ipc>,
-    mut on: impl FnMut(WaitSetAttachmentId<Ipc>) -> anyhow::Result<()>,
+/// What woke a process in [`serve_until`]: the attachments that had something to say. None when
+/// the deadline passed, when a signal that does not stop the process cut the wait short, and on
+/// the first call, before any wait.
+#[derive(Debug)]
+pub struct Woke<'a, S: iceoryx2::service::Service>(&'a [WaitSetAttachmentId<S>]);
+
+impl<S: iceoryx2::service::Service> Woke<'_, S> {
+    /// Whether `guard`'s attachment (a notification or an interval) is among them.
+    pub fn by(&self, guard: &WaitSetGuard<S>) -> bool {
+        self.0.iter().any(|id| id.has_event_from(guard))
+    }
+
+    /// The attachments, in the order the WaitSet reported them.
+    pub fn ids(&self) -> impl Iterator<Item = &WaitSetAttachmentId<S>> {
+        self.0.iter()
+    }
+}
+
+/// The one wait loop of every process. `wake` is called once before the first wait and then after
+/// every wake-up, with what woke it; it does the process's work and says how long the next wait may
+/// last at most (`Continue(Duration::MAX)`: no deadline, only events) or that the process is done
+/// (`Break`). Ends with `Ok` at a termination request (SIGTERM, SIGINT) or a `Break`, with the
+/// first error otherwise. A wait some other signal cut short (the process stopped and continued, a
+/// debugger attached) is reported as a wake-up with nothing: only a stop signal ends a service.
+pub fn serve_until<S: iceoryx2::service::Service>(
+    waitset: &WaitSet<S>,
+    mut wake: impl FnMut(Woke<'_, S>) -> anyhow::Result<ControlFlow<(), Duration>>,
 ) -> anyhow::Result<()> {
+    let mut ids: Vec<WaitSetAttachmentId<S>> = Vec::new();
+    let mut timeout = match wake(Woke(&ids))? {
+        ControlFlow::Continue(t) => t,
+        ControlFlow::Break(()) => return Ok(()),
+    };
     loop {
-        let mut failure = None;
-        let result = waitset.wait_and_process_once(|id| match on(id) {
-            Ok(()) => CallbackProgression::Continue,
-            Err(e) => {
-                failure = Some(e);
-                CallbackProgression::Stop
-            }
-        });
-        if let Some(e) = failure {
-            return Err(e);
-        }
+        ids.clear();
+        let result = waitset.wait_and_process_once_with_timeout(
+            |id| {
+                ids.push(id);
+                CallbackProgression::Continue
+            },
+            timeout,
+        );
         match result {
             Ok(WaitSetRunResult::TerminationRequest) => return Ok(()),
             Ok(_) => {}
             Err(e) => anyhow::bail!("WaitSet: {e:?}"),
         }
+        timeout = match wake(Woke(&ids))? {
+            ControlFlow::Continue(t) => t,
+            ControlFlow::Break(()) => return Ok(()),
+        };
     }
+}
+
+/// [`serve_until`] without a deadline: each attachment that woke the process goes to `on`.
+pub fn serve(
+    waitset: &WaitSet<Ipc>,
+    mut on: impl FnMut(&WaitSetAttachmentId<Ipc>) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    serve_until(waitset, |woke| {
+        for id in woke.ids() {
+            on(id)?;
+        }
+        Ok(ControlFlow::Continue(Duration::MAX))
+    })
 }
 
 /// The robot's clock as a process follows it: the simulator's published time when it runs

@@ -5,6 +5,7 @@
 //! (ARCHITECTURE.md; docs/rules.md, "Reliability").
 
 use std::collections::VecDeque;
+use std::ops::ControlFlow;
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode, ExitStatus, Stdio};
@@ -14,7 +15,6 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 use clap::Parser;
 use iceoryx2::prelude::*;
-use iceoryx2::waitset::WaitSetRunResult;
 use ipc_types::channel::{Receiver, Sender, SliceSender};
 use ipc_types::domain::OwnedDomain;
 use ipc_types::launch::{
@@ -513,28 +513,12 @@ fn run(a: Args) -> anyhow::Result<()> {
 
     let waitset = WaitSetBuilder::new().create::<ipc_threadsafe::Service>()?;
     let guard = waitset.attach_notification(&listener)?;
-    loop {
-        let timeout = l.next_deadline().map_or(Duration::MAX, |t| {
-            t.saturating_duration_since(Instant::now())
-        });
-        let result = waitset.wait_and_process_once_with_timeout(
-            |id| {
-                if id.has_event_from(&guard) {
-                    let _ = listener.try_wait(|_| {});
-                }
-                CallbackProgression::Continue
-            },
-            timeout,
-        );
+    ipc_types::shell::serve_until(&waitset, |woke| {
+        if woke.by(&guard) {
+            let _ = listener.try_wait(|_| {});
+        }
         while let Ok(exit) = exits_rx.try_recv() {
             l.on_exit(exit, false);
-        }
-        match result {
-            // `Interrupt` is any signal's EINTR (a stop and continue, a debugger attaching): the
-            // next wait reports SIGINT or SIGTERM as a termination request.
-            Ok(WaitSetRunResult::TerminationRequest) => break,
-            Ok(_) => {}
-            Err(e) => bail!("WaitSet: {e:?}"),
         }
         l.restart_due()?;
         let mut listed = false;
@@ -565,7 +549,11 @@ fn run(a: Args) -> anyhow::Result<()> {
             )?;
             published = Some(now);
         }
-    }
+        let timeout = l.next_deadline().map_or(Duration::MAX, |t| {
+            t.saturating_duration_since(Instant::now())
+        });
+        Ok(ControlFlow::Continue(timeout))
+    })?;
 
     // Stop in reverse order: SIGTERM, then SIGKILL after the grace time.
     eprintln!("[ap-launch] stopping");

@@ -6,17 +6,17 @@
 //! event-listener is rebuilt that way.
 
 use std::collections::{HashMap, VecDeque};
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 use clap::Parser;
 use conversation::Life;
 use event_listener::host::{ElHost, ElKey, Event, Obj, Output, PoolOrder, Wanted, World};
 use event_listener::orders::{Note, Orders};
 use iceoryx2::prelude::*;
-use iceoryx2::waitset::WaitSetRunResult;
 use ipc_types::channel::SliceSender;
 use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver};
 use ipc_types::el::{ElCommandHeader, ElCommandKind, ElEvent, ElEventKind, ElReply};
@@ -557,51 +557,32 @@ fn run(a: Args) -> anyhow::Result<()> {
     let g_presence = waitset.attach_notification(presences.listener())?;
     presence.ready()?;
     eprintln!("event-listener: ready (life {life})");
-    loop {
-        let mut timeout = host
-            .next_due()
-            .map_or(REFRESH, |t| clock.until(t).min(REFRESH));
-        if let Some(t) = shell.orders.poll_timeout() {
-            timeout = timeout.min(clock.until(t));
-        }
+    ipc_types::shell::serve_until(&waitset, |woke| {
         let mut cmds: Vec<(ElCommandHeader, Vec<u8>)> = Vec::new();
         let mut latest: Option<Vec<WmObject>> = None;
         let mut replies: Vec<PoolReply> = Vec::new();
         let mut announced: Vec<ipc_types::Presence> = Vec::new();
-        let result = waitset.wait_and_process_once_with_timeout(
-            |id| {
-                if id.has_event_from(&g_commands)
-                    && let Err(e) = commands.drain(|h, b| cmds.push((*h, b.to_vec())))
-                {
-                    eprintln!("event-listener: {e}");
-                }
-                if id.has_event_from(&g_world)
-                    && let Err(e) = snapshots.drain(|_, objects| latest = Some(objects.to_vec()))
-                {
-                    eprintln!("event-listener: {e}");
-                }
-                for (rx, g) in pool_replies.iter().zip(&g_replies) {
-                    if id.has_event_from(g)
-                        && let Err(e) = rx.drain(|r| replies.push(r.clone()))
-                    {
-                        eprintln!("event-listener: {e}");
-                    }
-                }
-                if id.has_event_from(&g_presence)
-                    && let Err(e) = presences.drain(|p| announced.push(*p))
-                {
-                    eprintln!("event-listener: {e}");
-                }
-                CallbackProgression::Continue
-            },
-            timeout,
-        );
-        match result {
-            // `Interrupt` is any signal's EINTR (a stop and continue, a debugger attaching): the
-            // next wait reports SIGINT or SIGTERM as a termination request.
-            Ok(WaitSetRunResult::TerminationRequest) => break,
-            Ok(_) => {}
-            Err(e) => bail!("WaitSet: {e:?}"),
+        if woke.by(&g_commands)
+            && let Err(e) = commands.drain(|h, b| cmds.push((*h, b.to_vec())))
+        {
+            eprintln!("event-listener: {e}");
+        }
+        if woke.by(&g_world)
+            && let Err(e) = snapshots.drain(|_, objects| latest = Some(objects.to_vec()))
+        {
+            eprintln!("event-listener: {e}");
+        }
+        for (rx, g) in pool_replies.iter().zip(&g_replies) {
+            if woke.by(g)
+                && let Err(e) = rx.drain(|r| replies.push(r.clone()))
+            {
+                eprintln!("event-listener: {e}");
+            }
+        }
+        if woke.by(&g_presence)
+            && let Err(e) = presences.drain(|p| announced.push(*p))
+        {
+            eprintln!("event-listener: {e}");
         }
         let t = clock.now();
         shell.now = t;
@@ -622,7 +603,15 @@ fn run(a: Args) -> anyhow::Result<()> {
         shell.resend_due()?;
         shell.publish_listing(&host)?;
         presence.refresh();
-    }
+        // Until the next EL's evaluation or request deadline (robot time), at most REFRESH.
+        let mut timeout = host
+            .next_due()
+            .map_or(REFRESH, |t| clock.until(t).min(REFRESH));
+        if let Some(t) = shell.orders.poll_timeout() {
+            timeout = timeout.min(clock.until(t));
+        }
+        Ok(ControlFlow::Continue(timeout))
+    })?;
     let _ = presence.stopping();
     eprintln!("event-listener: stopped");
     Ok(())

@@ -2,14 +2,14 @@
 //! observations, people and uTasks edit; every change is stored in SQLite, announced, and the
 //! whole model published in shared memory as a `[WmObject]` slice.
 
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 use clap::Parser;
 use iceoryx2::prelude::*;
-use iceoryx2::waitset::WaitSetRunResult;
 use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
 use ipc_types::services::ServiceNames;
 use ipc_types::world::{
@@ -116,31 +116,18 @@ fn run(a: Args) -> anyhow::Result<()> {
     let presence = ipc_types::shell::Presence::open(&node, &names, "world-model", life.get())?;
     presence.ready()?;
     eprintln!("world-model: ready (life {life})");
-    loop {
+    ipc_types::shell::serve_until(&waitset, |woke| {
         let mut obs = Vec::new();
         let mut cmds = Vec::new();
         let mut texs: Vec<(TextureHeader, Vec<u8>)> = Vec::new();
-        let result = waitset.wait_and_process_once_with_timeout(
-            |id| {
-                if id.has_event_from(&g_obs) {
-                    let _ = observations.drain(|o| obs.push(*o));
-                }
-                if id.has_event_from(&g_cmd) {
-                    let _ = commands.drain(|c| cmds.push(*c));
-                }
-                if id.has_event_from(&g_tex) {
-                    let _ = textures.drain(|h, px| texs.push((*h, px.to_vec())));
-                }
-                CallbackProgression::Continue
-            },
-            REFRESH,
-        );
-        match result {
-            // `Interrupt` is any signal's EINTR (a stop and continue, a debugger attaching): the
-            // next wait reports SIGINT or SIGTERM as a termination request.
-            Ok(WaitSetRunResult::TerminationRequest) => break,
-            Ok(_) => {}
-            Err(e) => bail!("WaitSet: {e:?}"),
+        if woke.by(&g_obs) {
+            let _ = observations.drain(|o| obs.push(*o));
+        }
+        if woke.by(&g_cmd) {
+            let _ = commands.drain(|c| cmds.push(*c));
+        }
+        if woke.by(&g_tex) {
+            let _ = textures.drain(|h, px| texs.push((*h, px.to_vec())));
         }
         let mut changed: Vec<Change> = obs.iter().map(|o| model.observe(o)).collect();
         // People whose evidence stopped coming are let go (a lost "gone" heals itself).
@@ -285,7 +272,8 @@ fn run(a: Args) -> anyhow::Result<()> {
         }
         snapshot.refresh()?;
         presence.refresh();
-    }
+        Ok(ControlFlow::Continue(REFRESH))
+    })?;
     let _ = presence.stopping();
     eprintln!("world-model: stopped");
     Ok(())

@@ -554,30 +554,21 @@ pub fn run(args: &RobotArgs, once: bool, commands: &[String]) -> anyhow::Result<
     }
     guards.push(waitset.attach_notification(ports.els.listener())?);
     let mut terminal = ratatui::init();
-    let result = (|| -> anyhow::Result<()> {
-        loop {
-            ports.update(&mut view)?;
-            terminal.draw(|f| draw(f, &view))?;
-            // Keys first (never waiting), then the robot's notifications or 200 ms.
-            use ratatui::crossterm::event::{self, Event, KeyEventKind};
-            while event::poll(Duration::ZERO)? {
-                if let Event::Key(k) = event::read()?
-                    && k.kind == KeyEventKind::Press
-                    && !key(&robot, &mut view, k.code)
-                {
-                    return Ok(());
-                }
-            }
-            match waitset.wait_and_process_once_with_timeout(
-                |_| CallbackProgression::Continue,
-                Duration::from_millis(200),
-            ) {
-                Ok(iceoryx2::waitset::WaitSetRunResult::TerminationRequest) => return Ok(()),
-                Ok(_) => {}
-                Err(e) => anyhow::bail!("WaitSet: {e:?}"),
+    // Keys first (never waiting), then the robot's notifications or 200 ms.
+    let result = ipc_types::shell::serve_until(&waitset, |_| {
+        use ratatui::crossterm::event::{self, Event, KeyEventKind};
+        ports.update(&mut view)?;
+        terminal.draw(|f| draw(f, &view))?;
+        while event::poll(Duration::ZERO)? {
+            if let Event::Key(k) = event::read()?
+                && k.kind == KeyEventKind::Press
+                && !key(&robot, &mut view, k.code)
+            {
+                return Ok(std::ops::ControlFlow::Break(()));
             }
         }
-    })();
+        Ok(std::ops::ControlFlow::Continue(Duration::from_millis(200)))
+    });
     ratatui::restore();
     drop(guards);
     result
