@@ -90,15 +90,11 @@ pub struct TargetArg {
     pub object: u64,
 }
 
-/// How a remote Action is tied to its origin (§5.6.1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum RemoteMode {
-    #[default]
-    Unmonitored,
-    Monitored,
-    Mutual,
-}
+/// How a remote Action is tied to its origin (§5.6.1), as [`RemoteOrigin::mode`] carries it: an
+/// integer, checked on receipt (the model's `tasks::model::RemoteMode` is the one enum).
+pub const MODE_UNMONITORED: u32 = 0;
+pub const MODE_MONITORED: u32 = 1;
+pub const MODE_MUTUAL: u32 = 2;
 
 /// Where a remote Action comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
@@ -107,7 +103,8 @@ pub struct RemoteOrigin {
     pub pool: Resource,
     pub task_id: u64,
     pub action_id: u64,
-    pub mode: RemoteMode,
+    /// One of the `MODE_` values.
+    pub mode: u32,
 }
 
 /// A command to one pool. `id` is unique across the sender's lives (`conversation::RequestIds`);

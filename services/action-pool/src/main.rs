@@ -10,6 +10,7 @@ use action_pool::{Policy, PoolConfig};
 use clap::Parser;
 use ipc_types::Resource;
 
+mod hal;
 mod shell;
 mod writer;
 

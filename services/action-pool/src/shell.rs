@@ -16,9 +16,11 @@
 //! answer the next decision needs is due (costs, the executor's abort).
 
 use std::collections::{BTreeMap, HashMap};
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+use crate::hal::{HalPort, pose};
 use crate::writer::StateWriter;
 use action_pool::driver::{Driver, Out, Reply};
 use action_pool::links::{
@@ -28,12 +30,12 @@ use action_pool::moved::Part;
 use action_pool::persist::Store;
 use action_pool::pool::{
     ActionPool, Command, CommandMeta, Cost, Origin, Outgoing, PlanOutcome, PoolConfig,
-    RemoteNotice, Stage, Target, TaskNotice,
+    RemoteNotice, Stage, TaskNotice,
 };
-use anyhow::{Context, bail};
+use anyhow::Context;
 use conversation::Life;
 use iceoryx2::prelude::*;
-use iceoryx2::waitset::WaitSetRunResult;
+use iceoryx2::waitset::{WaitSet, WaitSetGuard};
 use iceoryx2_bb_container::vector::Vector;
 use ipc_types::base::*;
 use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
@@ -42,6 +44,7 @@ use ipc_types::executor::*;
 use ipc_types::pool::*;
 use ipc_types::ptu::*;
 use ipc_types::services::ServiceNames;
+use ipc_types::shell::Woke;
 use ipc_types::{Message, Name, Pose2, ReplyStatus, Resource, Stamp, StaticVec};
 use tasks::model::{Document, ElSource, RemoteMode};
 use tasks::{Library, Loader, Registry};
@@ -79,6 +82,48 @@ struct Inputs {
     persisted: iceoryx2::port::listener::Listener<Ipc>,
 }
 
+/// The WaitSet's attachments, one per input of [`Inputs`], and the slow tick.
+struct Guards<'w> {
+    commands: WaitSetGuard<'w, 'w, Ipc>,
+    costs: WaitSetGuard<'w, 'w, Ipc>,
+    base_state: Option<WaitSetGuard<'w, 'w, Ipc>>,
+    ptu_state: Option<WaitSetGuard<'w, 'w, Ipc>>,
+    exec_results: WaitSetGuard<'w, 'w, Ipc>,
+    exec_status: WaitSetGuard<'w, 'w, Ipc>,
+    exec_progress: WaitSetGuard<'w, 'w, Ipc>,
+    el_replies: WaitSetGuard<'w, 'w, Ipc>,
+    other_replies: Vec<WaitSetGuard<'w, 'w, Ipc>>,
+    presence: WaitSetGuard<'w, 'w, Ipc>,
+    persisted: WaitSetGuard<'w, 'w, Ipc>,
+    tick: WaitSetGuard<'w, 'static, Ipc>,
+}
+
+impl Inputs {
+    fn attach<'w>(&'w self, waitset: &'w WaitSet<Ipc>) -> anyhow::Result<Guards<'w>> {
+        let optional = |rx: Option<&'w iceoryx2::port::listener::Listener<Ipc>>| {
+            rx.map(|l| waitset.attach_notification(l)).transpose()
+        };
+        Ok(Guards {
+            commands: waitset.attach_notification(self.commands.listener())?,
+            costs: waitset.attach_notification(self.costs.listener())?,
+            base_state: optional(self.base_state.as_ref().map(|s| s.listener()))?,
+            ptu_state: optional(self.ptu_state.as_ref().map(|s| s.listener()))?,
+            exec_results: waitset.attach_notification(self.exec_results.listener())?,
+            exec_status: waitset.attach_notification(self.exec_status.listener())?,
+            exec_progress: waitset.attach_notification(self.exec_progress.listener())?,
+            el_replies: waitset.attach_notification(self.el_replies.listener())?,
+            other_replies: self
+                .other_replies
+                .iter()
+                .map(|(_, rx)| waitset.attach_notification(rx.listener()))
+                .collect::<Result<Vec<_>, _>>()?,
+            presence: waitset.attach_notification(self.presence.listener())?,
+            persisted: waitset.attach_notification(&self.persisted)?,
+            tick: waitset.attach_interval(TICK)?,
+        })
+    }
+}
+
 struct Core {
     settings: Settings,
     driver: Driver,
@@ -95,8 +140,8 @@ struct Core {
     /// The listing changed since it was last published.
     listing_dirty: bool,
     cost_requests: SliceSender<CostRequestHeader, CostTarget>,
-    base_commands: Option<Sender<BaseCommand>>,
-    ptu_commands: Option<Sender<PtuCommand>>,
+    /// The Resource's HAL: base-control or ptu-control.
+    hal: HalPort,
     exec_run: SliceSender<RunHeader>,
     exec_control: Sender<Control>,
     el_commands: SliceSender<ElCommandHeader>,
@@ -202,7 +247,7 @@ impl Core {
                     Command::AddRemoteAction {
                         file,
                         action,
-                        origin: origin_from_wire(&c.origin),
+                        origin: origin_from_wire(&c.origin)?,
                         params,
                         event_object,
                     }
@@ -236,10 +281,10 @@ impl Core {
             PoolCommandKind::PauseRobot => Command::PauseRobot,
             PoolCommandKind::ResumeRobot => Command::ResumeRobot,
             PoolCommandKind::RemoveRemoteAction => Command::RemoveRemoteAction {
-                origin: origin_from_wire(&c.origin),
+                origin: origin_from_wire(&c.origin)?,
             },
             PoolCommandKind::RemoteNotice => Command::RemoteNotice {
-                origin: origin_from_wire(&c.origin),
+                origin: origin_from_wire(&c.origin)?,
                 notice: match c.notice {
                     NOTICE_STARTED => RemoteNotice::Started,
                     NOTICE_INTERRUPTED => RemoteNotice::Interrupted,
@@ -396,6 +441,99 @@ impl Core {
         }
     }
 
+    /// Every input that woke the process, in a fixed order: presence first (a peer's new life
+    /// before its messages), then commands, costs, the Resources' states, the executor, the
+    /// event-listener, the other pools, the writer.
+    fn on_inputs(&mut self, i: &Inputs, g: &Guards, woke: &Woke<'_, Ipc>) -> anyhow::Result<()> {
+        if woke.by(&g.presence) {
+            for p in take(&i.presence)? {
+                self.on_presence(&p)?;
+            }
+        }
+        if woke.by(&g.commands) {
+            for c in take(&i.commands)? {
+                self.on_command(&c)?;
+            }
+        }
+        if woke.by(&g.costs) {
+            let mut replies = Vec::new();
+            i.costs.drain(|h, e| replies.push((*h, e.to_vec())))?;
+            for (h, e) in replies {
+                self.on_costs(&h, &e)?;
+            }
+        }
+        if let (Some(g), Some(rx)) = (&g.base_state, &i.base_state)
+            && woke.by(g)
+        {
+            for s in take(rx)? {
+                self.on_base_state(&s)?;
+            }
+        }
+        if let (Some(g), Some(rx)) = (&g.ptu_state, &i.ptu_state)
+            && woke.by(g)
+        {
+            for s in take(rx)? {
+                self.on_ptu_state(&s)?;
+            }
+        }
+        if woke.by(&g.exec_status) {
+            for s in take(&i.exec_status)? {
+                self.input(In::ExecStatus {
+                    life: Life::from_raw(s.life),
+                    run: s.run_id,
+                })?;
+            }
+        }
+        if woke.by(&g.exec_progress) {
+            for p in take(&i.exec_progress)? {
+                self.input(In::Progress {
+                    life: Life::from_raw(p.life),
+                    run: p.run_id,
+                })?;
+            }
+        }
+        if woke.by(&g.exec_results) {
+            for r in take(&i.exec_results)? {
+                self.on_result(&r)?;
+            }
+        }
+        if woke.by(&g.el_replies) {
+            for r in take(&i.el_replies)? {
+                // Every pool hears every reply of the event-listener.
+                if r.pool == self.settings.resource {
+                    self.on_el_reply(&r)?;
+                }
+            }
+        }
+        for ((pool, rx), g) in i.other_replies.iter().zip(&g.other_replies) {
+            if woke.by(g) {
+                for rep in take(rx)? {
+                    self.on_pool_reply(*pool, &rep)?;
+                }
+            }
+        }
+        if woke.by(&g.persisted) {
+            i.persisted
+                .try_wait(|_| {})
+                .map_err(|e| anyhow::anyhow!("state writer's event: {e:?}"))?;
+        }
+        Ok(())
+    }
+
+    /// Another pool's reply: only those to this pool's own messages.
+    fn on_pool_reply(&mut self, pool: Resource, rep: &PoolReply) -> anyhow::Result<()> {
+        if rep.sender.as_str() != self.sender {
+            return Ok(());
+        }
+        self.input(In::PoolReply {
+            pool: pool.as_str().to_string(),
+            life: Life::from_raw(rep.life),
+            id: rep.id,
+            ok: rep.status != ReplyStatus::Rejected,
+            message: rep.message.as_str().to_string(),
+        })
+    }
+
     // ---------------------------------------------------------------------------- outputs
 
     fn carry_out(&mut self, outs: Vec<Out>) -> anyhow::Result<()> {
@@ -427,8 +565,8 @@ impl Core {
                 };
                 self.cost_requests.send(header, &body)?;
             }
-            Wire::Reserve { id, target } => self.reserve(id, target)?,
-            Wire::Halt { id } => self.halt(id)?,
+            Wire::Reserve { id, target } => self.hal.reserve(self.life, id, &target)?,
+            Wire::Halt { id } => self.hal.halt(self.life, id)?,
             Wire::Run { run, request } => {
                 let xml = tasks::write::to_xml(&Document::Action((*request.def).clone()))
                     .context("writing the aPlan for the executor")?;
@@ -603,89 +741,11 @@ impl Core {
         Ok(())
     }
 
-    fn reserve(&mut self, id: u64, target: Target) -> anyhow::Result<()> {
-        match self.settings.resource {
-            Resource::Base => {
-                let sigma = target.sigma.unwrap_or([0.1, 0.1, -1.0]);
-                let cmd = BaseCommand {
-                    life: self.life,
-                    id,
-                    kind: BaseCommandKind::Goto,
-                    target: pose(target.location),
-                    object: target.object.unwrap_or(0),
-                    tolerance: Pose2 {
-                        x: sigma[0].sqrt(),
-                        y: sigma[1].sqrt(),
-                        theta: if sigma[2] < 0.0 {
-                            -1.0
-                        } else {
-                            sigma[2].sqrt()
-                        },
-                    },
-                };
-                if let Some(s) = &self.base_commands {
-                    s.send(cmd)?;
-                }
-            }
-            Resource::Ptu => {
-                let l = target.location.unwrap_or([0.0, 0.0, 1.0]);
-                let cmd = PtuCommand {
-                    life: self.life,
-                    id,
-                    kind: if target.object.is_some() {
-                        PtuCommandKind::PointObject
-                    } else {
-                        PtuCommandKind::PointAngles
-                    },
-                    pan: l[0],
-                    tilt: l[1],
-                    zoom: l[2],
-                    object: target.object.unwrap_or(0),
-                    ..Default::default()
-                };
-                if let Some(s) = &self.ptu_commands {
-                    s.send(cmd)?;
-                }
-            }
-        }
-        Ok(())
-    }
-
-    fn halt(&mut self, id: u64) -> anyhow::Result<()> {
-        match self.settings.resource {
-            Resource::Base => {
-                if let Some(s) = &self.base_commands {
-                    s.send(BaseCommand {
-                        life: self.life,
-                        id,
-                        kind: BaseCommandKind::Stop,
-                        ..Default::default()
-                    })?;
-                }
-            }
-            Resource::Ptu => {
-                if let Some(s) = &self.ptu_commands {
-                    s.send(PtuCommand {
-                        life: self.life,
-                        id,
-                        kind: PtuCommandKind::Stop,
-                        ..Default::default()
-                    })?;
-                }
-            }
-        }
-        Ok(())
-    }
-
     /// Keeps base-control's deadman fed while this pool holds the base (reserving or running an
     /// Action): should the pool die, the base stops on its own.
     fn heartbeat(&mut self) -> anyhow::Result<()> {
-        if let (true, Some(s)) = (self.driver.holding(), &self.base_commands) {
-            s.send(BaseCommand {
-                life: self.life,
-                kind: BaseCommandKind::Heartbeat,
-                ..Default::default()
-            })?;
+        if self.driver.holding() {
+            self.hal.heartbeat(self.life)?;
         }
         Ok(())
     }
@@ -812,15 +872,6 @@ impl Core {
     }
 }
 
-fn pose(l: Option<[f64; 3]>) -> Pose2 {
-    let l = l.unwrap_or([0.0; 3]);
-    Pose2 {
-        x: l[0],
-        y: l[1],
-        theta: l[2],
-    }
-}
-
 fn push_params<const N: usize>(into: &mut StaticVec<ParamArg, N>, params: &[(String, String)]) {
     for (k, v) in params {
         if into
@@ -836,34 +887,36 @@ fn push_params<const N: usize>(into: &mut StaticVec<ParamArg, N>, params: &[(Str
     }
 }
 
-fn mode_to_wire(m: RemoteMode) -> ipc_types::pool::RemoteMode {
-    match m {
-        RemoteMode::Unmonitored => ipc_types::pool::RemoteMode::Unmonitored,
-        RemoteMode::Monitored => ipc_types::pool::RemoteMode::Monitored,
-        RemoteMode::Mutual => ipc_types::pool::RemoteMode::Mutual,
-    }
-}
+/// Each remote mode and its wire value (`MODE_`), one table read both ways.
+const MODES: [(RemoteMode, u32); 3] = [
+    (RemoteMode::Unmonitored, MODE_UNMONITORED),
+    (RemoteMode::Monitored, MODE_MONITORED),
+    (RemoteMode::Mutual, MODE_MUTUAL),
+];
 
 fn origin_to_wire(o: &Origin, me: Resource) -> RemoteOrigin {
     RemoteOrigin {
         pool: Resource::parse(&o.pool).unwrap_or(me),
         task_id: o.task,
         action_id: o.action,
-        mode: mode_to_wire(o.mode),
+        mode: MODES
+            .iter()
+            .find(|(m, _)| *m == o.mode)
+            .map_or(0, |(_, w)| *w),
     }
 }
 
-fn origin_from_wire(o: &RemoteOrigin) -> Origin {
-    Origin {
+/// A received origin; an unknown mode is refused (any process can write any bytes there).
+fn origin_from_wire(o: &RemoteOrigin) -> Result<Origin, String> {
+    let Some((mode, _)) = MODES.iter().find(|(_, w)| *w == o.mode) else {
+        return Err(format!("no remote mode {}", o.mode));
+    };
+    Ok(Origin {
         pool: o.pool.as_str().to_string(),
         task: o.task_id,
         action: o.action_id,
-        mode: match o.mode {
-            ipc_types::pool::RemoteMode::Unmonitored => RemoteMode::Unmonitored,
-            ipc_types::pool::RemoteMode::Monitored => RemoteMode::Monitored,
-            ipc_types::pool::RemoteMode::Mutual => RemoteMode::Mutual,
-        },
-    }
+        mode: *mode,
+    })
 }
 
 /// Drains a receiver into a vector (the samples are handled after the borrow ends).
@@ -958,14 +1011,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         listing: SliceSender::open(&node, &names.pool_listing(r), 64 * 1024)?,
         listing_dirty: true,
         cost_requests: SliceSender::open(&node, &names.cost_request(r), 64)?,
-        base_commands: match r {
-            Resource::Base => Some(Sender::open(&node, &names.base_command())?),
-            Resource::Ptu => None,
-        },
-        ptu_commands: match r {
-            Resource::Ptu => Some(Sender::open(&node, &names.ptu_command())?),
-            Resource::Base => None,
-        },
+        hal: HalPort::open(&node, &names, r)?,
         exec_run: SliceSender::open(&node, &names.exec_run(r), 16 * 1024)?,
         exec_control: Sender::open(&node, &names.exec_control(r))?,
         el_commands: SliceSender::open(&node, &names.el_command(), 4096)?,
@@ -986,170 +1032,27 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     let waitset = WaitSetBuilder::new()
         .create::<Ipc>()
         .context("creating the WaitSet")?;
-    let g_commands = waitset.attach_notification(inputs.commands.listener())?;
-    let g_costs = waitset.attach_notification(inputs.costs.listener())?;
-    let g_base = inputs
-        .base_state
-        .as_ref()
-        .map(|s| waitset.attach_notification(s.listener()))
-        .transpose()?;
-    let g_ptu = inputs
-        .ptu_state
-        .as_ref()
-        .map(|s| waitset.attach_notification(s.listener()))
-        .transpose()?;
-    let g_results = waitset.attach_notification(inputs.exec_results.listener())?;
-    let g_exec_status = waitset.attach_notification(inputs.exec_status.listener())?;
-    let g_progress = waitset.attach_notification(inputs.exec_progress.listener())?;
-    let g_el = waitset.attach_notification(inputs.el_replies.listener())?;
-    let g_others = inputs
-        .other_replies
-        .iter()
-        .map(|(_, rx)| waitset.attach_notification(rx.listener()))
-        .collect::<Result<Vec<_>, _>>()?;
-    let g_presence = waitset.attach_notification(inputs.presence.listener())?;
-    let g_tick = waitset.attach_interval(TICK)?;
-    let g_persisted = waitset.attach_notification(&inputs.persisted)?;
+    let guards = inputs.attach(&waitset)?;
     presence.ready()?;
     eprintln!("action-pool {}: ready (life {life})", r.as_str());
 
-    let mut failure: Option<anyhow::Error> = None;
     // Bookkeeping waiting for an answer since then.
     let mut deferred: Option<Instant> = None;
-    loop {
-        let mut timeout = deferred.map_or(Duration::MAX, |t| {
-            BOOKKEEPING_DELAY.saturating_sub(t.elapsed())
-        });
-        if let Some(t) = core.driver.poll_timeout() {
-            timeout = timeout.min(core.clock.until(t));
-        }
-        let mut deadline_due = false;
-        let result = waitset.wait_and_process_once_with_timeout(
-            |id| {
-                let mut handle = || -> anyhow::Result<()> {
-                    if id.has_event_from(&g_presence) {
-                        for p in take(&inputs.presence)? {
-                            core.on_presence(&p)?;
-                        }
-                    }
-                    if id.has_event_from(&g_commands) {
-                        for c in take(&inputs.commands)? {
-                            core.on_command(&c)?;
-                        }
-                    }
-                    if id.has_event_from(&g_costs) {
-                        let mut replies = Vec::new();
-                        inputs.costs.drain(|h, e| replies.push((*h, e.to_vec())))?;
-                        for (h, e) in replies {
-                            core.on_costs(&h, &e)?;
-                        }
-                    }
-                    if let Some(g) = &g_base
-                        && id.has_event_from(g)
-                        && let Some(rx) = &inputs.base_state
-                    {
-                        for s in take(rx)? {
-                            core.on_base_state(&s)?;
-                        }
-                    }
-                    if let Some(g) = &g_ptu
-                        && id.has_event_from(g)
-                        && let Some(rx) = &inputs.ptu_state
-                    {
-                        for s in take(rx)? {
-                            core.on_ptu_state(&s)?;
-                        }
-                    }
-                    if id.has_event_from(&g_exec_status) {
-                        for s in take(&inputs.exec_status)? {
-                            core.input(In::ExecStatus {
-                                life: Life::from_raw(s.life),
-                                run: s.run_id,
-                            })?;
-                        }
-                    }
-                    if id.has_event_from(&g_progress) {
-                        for p in take(&inputs.exec_progress)? {
-                            core.input(In::Progress {
-                                life: Life::from_raw(p.life),
-                                run: p.run_id,
-                            })?;
-                        }
-                    }
-                    if id.has_event_from(&g_results) {
-                        for r in take(&inputs.exec_results)? {
-                            core.on_result(&r)?;
-                        }
-                    }
-                    if id.has_event_from(&g_el) {
-                        for r in take(&inputs.el_replies)? {
-                            // Every pool hears every reply of the event-listener.
-                            if r.pool == core.settings.resource {
-                                core.on_el_reply(&r)?;
-                            }
-                        }
-                    }
-                    for ((pool, rx), g) in inputs.other_replies.iter().zip(&g_others) {
-                        if !id.has_event_from(g) {
-                            continue;
-                        }
-                        for rep in take(rx)? {
-                            if rep.sender.as_str() != core.sender {
-                                continue;
-                            }
-                            core.input(In::PoolReply {
-                                pool: pool.as_str().to_string(),
-                                life: Life::from_raw(rep.life),
-                                id: rep.id,
-                                ok: rep.status != ReplyStatus::Rejected,
-                                message: rep.message.as_str().to_string(),
-                            })?;
-                        }
-                    }
-                    if id.has_event_from(&g_persisted) {
-                        inputs
-                            .persisted
-                            .try_wait(|_| {})
-                            .map_err(|e| anyhow::anyhow!("state writer's event: {e:?}"))?;
-                    }
-                    if id.has_event_from(&g_tick) {
-                        core.heartbeat()?;
-                        for node in watch.dead(&config)? {
-                            core.input(In::Gone { node })?;
-                        }
-                        core.tick()?;
-                        core.publish_listing()?;
-                        // Late readers (apctl, the monitor) get the latest status and listing.
-                        core.status.refresh()?;
-                        core.listing.refresh()?;
-                        presence.refresh();
-                    }
-                    Ok(())
-                };
-                match handle() {
-                    Ok(()) => CallbackProgression::Continue,
-                    Err(e) => {
-                        failure = Some(e);
-                        CallbackProgression::Stop
-                    }
-                }
-            },
-            timeout,
-        );
-        if let Some(e) = failure {
-            return Err(e);
-        }
-        match result {
-            // `Interrupt` is any signal's EINTR (a stop and continue, a debugger attaching): the
-            // next wait reports SIGINT or SIGTERM as a termination request.
-            Ok(WaitSetRunResult::TerminationRequest) => break,
-            Ok(_) => {}
-            Err(e) => bail!("WaitSet: {e:?}"),
+    ipc_types::shell::serve_until(&waitset, |woke| {
+        core.on_inputs(&inputs, &guards, &woke)?;
+        if woke.by(&guards.tick) {
+            core.heartbeat()?;
+            for node in watch.dead(&config)? {
+                core.input(In::Gone { node })?;
+            }
+            core.tick()?;
+            core.publish_listing()?;
+            // Late readers (apctl, the monitor) get the latest status and listing.
+            core.status.refresh()?;
+            core.listing.refresh()?;
+            presence.refresh();
         }
         if core.driver.poll_timeout().is_some_and(|t| core.now() >= t) {
-            deadline_due = true;
-        }
-        if deadline_due {
             core.tick()?;
         }
         let since = *deferred.get_or_insert_with(Instant::now);
@@ -1157,7 +1060,14 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
             core.flush()?;
             deferred = None;
         }
-    }
+        let mut timeout = deferred.map_or(Duration::MAX, |t| {
+            BOOKKEEPING_DELAY.saturating_sub(t.elapsed())
+        });
+        if let Some(t) = core.driver.poll_timeout() {
+            timeout = timeout.min(core.clock.until(t));
+        }
+        Ok(ControlFlow::Continue(timeout))
+    })?;
     // Stopping: what was decided is written, then acknowledged.
     let _ = presence.stopping();
     core.flush()?;
@@ -1165,4 +1075,30 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     core.release_replies()?;
     eprintln!("action-pool {}: stopped", r.as_str());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_remote_mode_crosses_the_wire_and_an_unknown_one_is_refused() {
+        for (mode, _) in MODES {
+            let o = Origin {
+                pool: "ptu".into(),
+                task: 4,
+                action: 9,
+                mode,
+            };
+            let back = origin_from_wire(&origin_to_wire(&o, Resource::Base)).expect("known mode");
+            assert_eq!((back.pool.as_str(), back.task, back.action), ("ptu", 4, 9));
+            assert_eq!(back.mode, mode);
+        }
+        let hostile = RemoteOrigin {
+            mode: 7,
+            ..Default::default()
+        };
+        let e = origin_from_wire(&hostile).expect_err("mode 7 is no mode");
+        assert!(e.contains("no remote mode 7"), "{e}");
+    }
 }
