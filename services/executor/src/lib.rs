@@ -10,6 +10,7 @@
 //!   (no IO); `main.rs` is the `executor` process around it.
 //! - [`texture`]: the image-taking poses of a wall segment (Fig. 7.13).
 //! - [`stitch`]: a segment's pictures projected back onto it and blended into its texture (§7.2.2).
+//! - [`wire`]: the runtime's requests and reports as `ipc-types` payloads, each conversion once.
 //! - [`world`]: world-model attributes by their Table A.2 names, and queries (wm_read, wm_write,
 //!   wm_query).
 
@@ -19,6 +20,7 @@ pub mod peers;
 pub mod runtime;
 pub mod stitch;
 pub mod texture;
+pub mod wire;
 pub mod world;
 
 pub use catalogue::{register_utasks, utasks};

@@ -2,6 +2,7 @@
 //! own process, reaching the hardware only through the real-time services' protocols.
 
 use std::collections::VecDeque;
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -9,30 +10,27 @@ use std::time::{Duration, Instant};
 use anyhow::bail;
 use clap::Parser;
 use conversation::Life;
-use executor::interp::Severity as InterpSeverity;
 use executor::peers::{Heard, Peers};
-use executor::runtime::{
-    BaseRequest, CommandStatus, Event, Executor, Output, PtuRequest, RunEnd, UTaskEvent,
-};
+use executor::runtime::{CommandStatus, Event, Executor, Output};
+use executor::wire;
 use iceoryx2::prelude::*;
-use iceoryx2::waitset::WaitSetRunResult;
 use iceoryx2_bb_container::vector::Vector;
-use ipc_types::base::{BaseCommand, BaseCommandKind, BaseState, GoalStatus};
+use ipc_types::base::{BaseCommand, BaseState, GoalStatus};
 use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
 use ipc_types::executor::{
-    Control, ControlKind, EXEC_IDLE, EXEC_PAUSED, EXEC_RUNNING, ExecStatus, Outcome, Progress,
-    RunHeader, RunResult, Severity, Utterance,
+    Control, ControlKind, EXEC_IDLE, EXEC_PAUSED, EXEC_RUNNING, ExecStatus, Progress, RunHeader,
+    RunResult, Utterance,
 };
 use ipc_types::listing::PoolListing;
 use ipc_types::pool::{
     ParamArg, PoolCommand, PoolCommandKind, PoolListingHeader, PoolReply, PoolStatus,
 };
-use ipc_types::ptu::{ImageHeader, PixelFormat, PtuCommand, PtuCommandKind, PtuState, PtuStatus};
+use ipc_types::ptu::{ImageHeader, PixelFormat, PtuCommand, PtuState, PtuStatus};
 use ipc_types::shell::{self, Endpoint, RobotClock};
 use ipc_types::world::{
     FACE_FRONT, TextureHeader, WmCommand, WmCommandKind, WmObject, WmReply, WmSnapshotHeader,
 };
-use ipc_types::{Message, Name, Point3, Pose2, Resource, Stamp};
+use ipc_types::{Message, Name, Pose2, Resource, Stamp};
 use tasks::model::Document;
 
 #[derive(Debug, Parser)]
@@ -218,31 +216,9 @@ fn run(a: Args) -> anyhow::Result<()> {
     presence.ready()?;
     eprintln!("executor {}: ready (life {life})", r.as_str());
 
-    loop {
-        // The WaitSet's own deadline: until the next uTask timer or request deadline (robot time),
-        // or an event; while a plan runs, at least every POOL_CHECK to see that its pool lives.
-        let due = [wake, exec.poll_timeout()]
-            .into_iter()
-            .flatten()
-            .reduce(f64::min);
-        let mut timeout = match due {
-            Some(t) => clock.until(t),
-            None => Duration::MAX,
-        };
-        if exec.running().is_some() || !ports.speaking.is_empty() {
-            timeout = timeout.min(POOL_CHECK);
-        }
+    shell::serve_until(&waitset, |_woke| {
         let mut events = Vec::new();
         let mut runs_seen: Vec<(u64, u64)> = Vec::new();
-        let result =
-            waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout);
-        match result {
-            // `Interrupt` is any signal's EINTR (a stop and continue, a debugger attaching): the
-            // next wait reports SIGINT or SIGTERM as a termination request.
-            Ok(WaitSetRunResult::TerminationRequest) => break,
-            Ok(_) => {}
-            Err(e) => bail!("WaitSet: {e:?}"),
-        }
         // Whatever came, from every input (draining one with nothing in it costs a receive).
         if let Err(e) = inputs.collect(
             &mut lives,
@@ -299,7 +275,18 @@ fn run(a: Args) -> anyhow::Result<()> {
         publish_status(&ports, &exec, run_pool_life, now, &mut told)?;
         ports.reap();
         presence.refresh();
-    }
+        // The WaitSet's own deadline: until the next uTask timer or request deadline (robot time),
+        // or an event; while a plan runs, at least every POOL_CHECK to see that its pool lives.
+        let due = [wake, exec.poll_timeout()]
+            .into_iter()
+            .flatten()
+            .reduce(f64::min);
+        let mut timeout = due.map_or(Duration::MAX, |t| clock.until(t));
+        if exec.running().is_some() || !ports.speaking.is_empty() {
+            timeout = timeout.min(POOL_CHECK);
+        }
+        Ok(ControlFlow::Continue(timeout))
+    })?;
     let _ = presence.stopping();
     for mut child in ports.speaking.drain(..) {
         let _ = child.wait();
@@ -401,14 +388,7 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
                 run_id: run,
                 utask_id: node,
                 utask: Name::new(&kind),
-                event: match event {
-                    UTaskEvent::Started => ipc_types::executor::UTaskEvent::Started,
-                    UTaskEvent::Paused => ipc_types::executor::UTaskEvent::Paused,
-                    UTaskEvent::Continued => ipc_types::executor::UTaskEvent::Continued,
-                    UTaskEvent::Succeeded => ipc_types::executor::UTaskEvent::Succeeded,
-                    UTaskEvent::Failed => ipc_types::executor::UTaskEvent::Failed,
-                    UTaskEvent::Aborted => ipc_types::executor::UTaskEvent::Aborted,
-                },
+                event: event.into(),
             })?;
         }
         Output::Result {
@@ -416,143 +396,17 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
             end,
             elapsed_s,
         } => {
-            let mut r = RunResult {
-                life: p.life,
-                stamp,
-                run_id: run,
-                elapsed_s,
-                ..Default::default()
-            };
-            match end {
-                RunEnd::Succeeded(returns) => {
-                    r.outcome = Outcome::Succeeded;
-                    for (k, v) in returns {
-                        if r.returns
-                            .push(ParamArg {
-                                name: Name::new(&k),
-                                value: v.as_str().into(),
-                            })
-                            .is_err()
-                        {
-                            break;
-                        }
-                    }
-                }
-                RunEnd::Failed { message, severity } => {
-                    r.outcome = Outcome::Failed;
-                    r.message = Message::new(&message);
-                    r.severity = match severity {
-                        InterpSeverity::Recoverable => Severity::Recoverable,
-                        InterpSeverity::Unrecoverable => Severity::Unrecoverable,
-                    };
-                }
-                RunEnd::Aborted => r.outcome = Outcome::Aborted,
-            }
-            p.results.send(r)?;
+            p.results
+                .send(wire::run_result(p.life, stamp, run, end, elapsed_s))?;
         }
         Output::Base(req) => {
-            let cmd = match req {
-                BaseRequest::Goto {
-                    id,
-                    x,
-                    y,
-                    theta,
-                    tolerance,
-                } => BaseCommand {
-                    life: p.life,
-                    id,
-                    kind: BaseCommandKind::Goto,
-                    target: Pose2 {
-                        x,
-                        y,
-                        theta: theta.unwrap_or(0.0),
-                    },
-                    object: 0,
-                    tolerance: Pose2 {
-                        x: tolerance,
-                        y: tolerance,
-                        theta: if theta.is_some() { 0.1 } else { -1.0 },
-                    },
-                },
-                BaseRequest::GotoObject {
-                    id,
-                    object,
-                    distance,
-                } => BaseCommand {
-                    life: p.life,
-                    id,
-                    kind: BaseCommandKind::Goto,
-                    object,
-                    tolerance: Pose2 {
-                        x: distance,
-                        y: distance,
-                        theta: -1.0,
-                    },
-                    ..Default::default()
-                },
-                BaseRequest::Stop { id } => BaseCommand {
-                    life: p.life,
-                    id,
-                    kind: BaseCommandKind::Stop,
-                    ..Default::default()
-                },
-            };
             if let Some(s) = &p.base {
-                s.send(cmd)?;
+                s.send(wire::base_command(p.life, req))?;
             }
         }
         Output::Ptu(req) => {
-            let cmd = match req {
-                PtuRequest::Point {
-                    id,
-                    pan,
-                    tilt,
-                    zoom,
-                } => PtuCommand {
-                    life: p.life,
-                    id,
-                    kind: PtuCommandKind::PointAngles,
-                    pan,
-                    tilt,
-                    zoom,
-                    ..Default::default()
-                },
-                PtuRequest::PointObject { id, object } => PtuCommand {
-                    life: p.life,
-                    id,
-                    kind: PtuCommandKind::PointObject,
-                    object,
-                    ..Default::default()
-                },
-                PtuRequest::Track { id, object } => PtuCommand {
-                    life: p.life,
-                    id,
-                    kind: PtuCommandKind::Track,
-                    object,
-                    ..Default::default()
-                },
-                PtuRequest::PointAt { id, x, y, z } => PtuCommand {
-                    life: p.life,
-                    id,
-                    kind: PtuCommandKind::PointAt,
-                    point: Point3 { x, y, z },
-                    ..Default::default()
-                },
-                PtuRequest::Picture { id } => PtuCommand {
-                    life: p.life,
-                    id,
-                    kind: PtuCommandKind::TakePicture,
-                    ..Default::default()
-                },
-                PtuRequest::Stop { id } => PtuCommand {
-                    life: p.life,
-                    id,
-                    kind: PtuCommandKind::Stop,
-                    ..Default::default()
-                },
-            };
             if let Some(s) = &p.ptu {
-                s.send(cmd)?;
+                s.send(wire::ptu_command(p.life, req))?;
             }
         }
         Output::Say { phrase, person } => {
