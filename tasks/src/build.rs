@@ -1128,6 +1128,7 @@ fn check_graph_shape(
     }
     for node in &graph.nodes {
         let pos = node_pos[&node.id];
+        check_entries(node, connections, cx);
         let exits: Vec<&(Connection, Pos)> = connections
             .iter()
             .filter(|(c, _)| c.from == node.id)
@@ -1203,6 +1204,32 @@ fn check_graph_shape(
             cx.err(
                 node_pos[&fin.id],
                 format!("no path leads from STARTSTATE to FINALSTATE in this {owner}"),
+            );
+        }
+    }
+}
+
+/// Each connection entering `node` enters it at one of its entries ([`registry::ENTRIES`]).
+fn check_entries(node: &UTaskNode, connections: &[(Connection, Pos)], cx: &mut Checker<'_>) {
+    for (c, p) in connections.iter().filter(|(c, _)| c.to == node.id) {
+        let (entries, name): (&[u32], &str) = if node.name == registry::STARTSTATE {
+            cx.err(*p, "a connection enters STARTSTATE, where the plan begins");
+            continue;
+        } else if node.name == registry::IF {
+            (&[registry::IF_ENTRY], "IF")
+        } else {
+            (&registry::ENTRIES, node.name.as_str())
+        };
+        if !entries.contains(&c.to_pos) {
+            let list: Vec<String> = entries.iter().map(u32::to_string).collect();
+            cx.err(
+                *p,
+                format!(
+                    "`{name}` ({}) has no entry {} (ToPos; its entries: {})",
+                    node.id,
+                    c.to_pos,
+                    list.join(", ")
+                ),
             );
         }
     }

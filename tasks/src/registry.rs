@@ -26,6 +26,12 @@ pub const IF_TRUE_EXIT: u32 = 3;
 pub const IF_FALSE_EXIT: u32 = 2;
 /// FromPos of the single exit of every other element.
 pub const NEXT_EXIT: u32 = 3;
+/// ToPos of the entries of an element (Table 6.4): its top (1) and its side (2, where the editor
+/// draws a loop coming back, as appendix B's plan does). Either starts the element the same way;
+/// an IF, whose side is its false exit, is entered at its top only, and STARTSTATE not at all.
+pub const ENTRIES: [u32; 2] = [1, 2];
+/// The one entry of an IF.
+pub const IF_ENTRY: u32 = 1;
 
 /// One parameter or return value a kind declares.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -2,7 +2,9 @@
 //!
 //! It walks the plan's graph from STARTSTATE along its Connections: every element leaves by its
 //! exit 3, an IF by exit 3 when its IFINPUT is true and by exit 2 when it is false, a SingleTask of
-//! category WorkTask runs that workTask's own graph and comes back. Parameters and return values
+//! category WorkTask runs that workTask's own graph and comes back. A Connection's ToPos names the
+//! entry it reaches (1, the top, or 2, the side a loop comes back to; an IF only at its top): the
+//! reader refuses any other, and either entry starts the element the same way. Parameters and return values
 //! pass by name: a value that names a plan variable is that variable's current value, anything
 //! else is a literal; a uTask's ReturnValue stores into the variable its value names. Plan
 //! defaults are overridden by the Action's own Parameters, and those by the values the pool sends
