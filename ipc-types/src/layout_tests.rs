@@ -51,7 +51,7 @@ fn payload_layouts_are_pinned() {
         CostTarget => (40, 8),
         CostReplyHeader => (24, 8),
         CostEstimate => (32, 8),
-        PtuCommand => (80, 8),
+        PtuCommand => (104, 8),
         PtuState => (328, 8),
         ImageHeader => (112, 8),
         ParamArg => (176, 4),

@@ -35,6 +35,10 @@ pub struct PtuCommand {
     pub zoom: f64,
     pub point: Point3,
     pub object: u64,
+    /// For `PointAngles`: how near (pan, tilt, zoom) the joints must be, as standard deviations
+    /// (the Target's `sigma`, Table 6.3); joints already that near do not move. 0: exactly
+    /// there; negative: that axis is free.
+    pub tolerance: Point3,
 }
 
 /// Outcome of the current or last PTU command.

@@ -7,7 +7,7 @@ use ipc_types::base::{BaseCommand, BaseCommandKind};
 use ipc_types::channel::{Ipc, Sender};
 use ipc_types::ptu::{PtuCommand, PtuCommandKind};
 use ipc_types::services::ServiceNames;
-use ipc_types::{Pose2, Resource};
+use ipc_types::{Point3, Pose2, Resource};
 
 /// The command port of the Resource this pool holds.
 #[derive(Debug)]
@@ -103,9 +103,11 @@ pub fn base_goto(life: u64, id: u64, target: &Target) -> BaseCommand {
     }
 }
 
-/// The PTU's reservation: point at the Target's object, or at its (pan, tilt, zoom).
+/// The PTU's reservation: point at the Target's object, or at its (pan, tilt, zoom) within its
+/// `sigma` (without one, exactly there).
 pub fn ptu_point(life: u64, id: u64, target: &Target) -> PtuCommand {
     let l = target.location.unwrap_or([0.0, 0.0, 1.0]);
+    let t = tolerance(target.sigma, [0.0; 3]);
     PtuCommand {
         life,
         id,
@@ -118,6 +120,11 @@ pub fn ptu_point(life: u64, id: u64, target: &Target) -> PtuCommand {
         tilt: l[1],
         zoom: l[2],
         object: target.object.unwrap_or(0),
+        tolerance: Point3 {
+            x: t[0],
+            y: t[1],
+            z: t[2],
+        },
         ..Default::default()
     }
 }
@@ -168,5 +175,22 @@ mod tests {
         let c = ptu_point(1, 2, &at_angles);
         assert_eq!(c.kind, PtuCommandKind::PointAngles);
         assert_eq!((c.pan, c.tilt, c.zoom), (0.3, -0.2, 2.0));
+        assert_eq!(c.tolerance, Point3::default(), "no sigma: exactly there");
+    }
+
+    /// Table 6.3: the PTU pool reserves within the Target's `sigma` too, as the base does.
+    #[test]
+    fn table_6_3_the_ptu_reserves_within_the_targets_sigma() {
+        let t = Target {
+            object: None,
+            location: Some([0.3, -0.2, 2.0]),
+            sigma: Some([0.0025, 0.01, -1.0]),
+        };
+        let c = ptu_point(1, 2, &t);
+        assert!((c.tolerance.x - 0.05).abs() < 1e-12 && (c.tolerance.y - 0.1).abs() < 1e-12);
+        assert_eq!(
+            c.tolerance.z, -1.0,
+            "a negative variance leaves the zoom free"
+        );
     }
 }

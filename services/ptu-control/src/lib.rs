@@ -32,7 +32,12 @@ pub fn aim(robot: [f64; 3], height: f64, point: [f64; 3]) -> (f64, f64) {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Command {
     Stop,
-    Angles([f64; 3]),
+    /// Slew to (pan, tilt, zoom); joints already `within` of it (standard deviations per axis,
+    /// the Target's `sigma` of Table 6.3; negative: that axis is free) are there without moving.
+    Angles {
+        to: [f64; 3],
+        within: [f64; 3],
+    },
     /// A world point, keeping the zoom.
     At([f64; 3]),
     /// A world-model object, once (`track` false) or following it.
@@ -187,7 +192,17 @@ impl Ptu {
                 self.status = Status::Idle;
                 self.joints
             }
-            Command::Angles(a) => a,
+            Command::Angles { to, within } => {
+                let near =
+                    |i: usize| within[i] < 0.0 || (self.joints[i] - to[i]).abs() <= within[i];
+                if !self.moving && within.iter().any(|w| *w != 0.0) && (0..3).all(near) {
+                    // Within the reservation's tolerance (§5.1): on target where it stands.
+                    self.target = self.joints;
+                    self.status = Status::OnTarget;
+                    return None;
+                }
+                to
+            }
             Command::At(p) => self.angles_to(p)?,
             Command::Object { id: o, track } => match object(o) {
                 Some(p) => {
@@ -400,6 +415,45 @@ mod tests {
         at.set([0.0, 2.0, 1.0]);
         let j = p.tick(0.2, obj).expect("re-aimed");
         assert!((j.joints[0] - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+    }
+
+    /// Table 6.3's `sigma` for the PTU: joints already within it of the Target stay where they
+    /// are and are on target at once; outside it (or with no tolerance) the unit slews.
+    #[test]
+    fn table_6_3_joints_within_the_targets_sigma_are_on_target_without_moving() {
+        let mut p = Ptu::new(PtuModel::default(), 1.0);
+        p.joint_state([0.10, 0.0, 1.0], false, 0.0);
+        let near = [0.12, -0.01, 1.0];
+        let within = [0.05, 0.05, -1.0];
+        assert_eq!(
+            p.command(8, Command::Angles { to: near, within }, none),
+            None
+        );
+        assert_eq!(p.status(), (8, Status::OnTarget, ""));
+        assert_eq!(
+            p.reassert().joints,
+            [0.10, 0.0, 1.0],
+            "it holds where it stands"
+        );
+        let far = [0.30, 0.0, 1.0];
+        let j = p.command(9, Command::Angles { to: far, within }, none);
+        assert_eq!(j.map(|j| j.joints), Some(far));
+        assert_eq!(p.status().1, Status::Slewing);
+        p.joint_state([0.10, 0.0, 1.0], false, 1.0);
+        let exact = [0.0; 3];
+        let j = p.command(
+            10,
+            Command::Angles {
+                to: near,
+                within: exact,
+            },
+            none,
+        );
+        assert_eq!(
+            j.map(|j| j.joints),
+            Some(near),
+            "no tolerance: it slews exactly there"
+        );
     }
 
     #[test]

@@ -46,7 +46,10 @@ fn wire(s: Status) -> PtuStatus {
 fn decode(c: &PtuCommand) -> Command {
     match c.kind {
         PtuCommandKind::Stop => Command::Stop,
-        PtuCommandKind::PointAngles => Command::Angles([c.pan, c.tilt, c.zoom]),
+        PtuCommandKind::PointAngles => Command::Angles {
+            to: [c.pan, c.tilt, c.zoom],
+            within: [c.tolerance.x, c.tolerance.y, c.tolerance.z],
+        },
         PtuCommandKind::PointAt => Command::At([c.point.x, c.point.y, c.point.z]),
         PtuCommandKind::PointObject => Command::Object {
             id: c.object,
