@@ -530,6 +530,22 @@ impl APlan {
         self.work_task(Self::CANCEL_ROUTINE)
     }
 
+    /// Name of the workTask run when the aPlan is paused, after the running uTask has paused
+    /// (§5.7.2: "each aPlan has a pause procedure … to drive the process to a safe pause state").
+    pub const PAUSE_ROUTINE: &'static str = "pause";
+    /// Name of the workTask run when a paused aPlan continues, before its uTask goes on.
+    pub const CONTINUE_ROUTINE: &'static str = "continue";
+
+    /// The plan's own pause routine, if it has one beyond each uTask's own pause.
+    pub fn pause_routine(&self) -> Option<&WorkTask> {
+        self.work_task(Self::PAUSE_ROUTINE)
+    }
+
+    /// The plan's own continue routine (what undoes its pause routine), if it has one.
+    pub fn continue_routine(&self) -> Option<&WorkTask> {
+        self.work_task(Self::CONTINUE_ROUTINE)
+    }
+
     /// A plan variable (parameter or return value) by name.
     pub fn variable(&self, name: &str) -> Option<&Parameter> {
         self.parameters

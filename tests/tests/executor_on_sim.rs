@@ -9,7 +9,7 @@ use e2e::standin::*;
 use ipc_types::Resource;
 use ipc_types::channel::{Receiver, SliceSender};
 use ipc_types::domain::OwnedDomain;
-use ipc_types::executor::{Outcome, RunHeader, RunResult};
+use ipc_types::executor::{Control, ControlKind, Outcome, RunHeader, RunResult};
 
 const WALL: &str = r#"
 name = "textured"
@@ -313,4 +313,132 @@ fn a_base_plan_sends_a_remote_action_and_waits_until_the_ptu_pool_ran_it() {
     // The PTU pool reserved its Resource for the remote Action: the camera points where it said.
     let t = body.truth_now();
     assert!((t.ptu[0] - 0.5).abs() < 0.02, "pan {:.3}", t.ptu[0]);
+}
+
+/// A PTU survey with the pause procedure of `tasks/library/SurveyWithParking.xml`, and a sleep
+/// between its turns so that a pause finds it running.
+const SURVEY: &str = r#"<Action name="Survey with parking" lambda="0.2" time="6, 1">
+  <Plan>
+    <SingleTask name="STARTSTATE" category="FlowControl" id="0"/>
+    <SingleTask name="ptu_point" category="ptu" id="1">
+      <Parameter type="Double" value="0.8" name="pan"/>
+      <Parameter type="Double" value="0" name="tilt"/>
+    </SingleTask>
+    <SingleTask name="sleep" category="any" id="2">
+      <Parameter type="Double" value="30" name="sleepTime"/>
+    </SingleTask>
+    <SingleTask name="ptu_point" category="ptu" id="3">
+      <Parameter type="Double" value="-0.8" name="pan"/>
+      <Parameter type="Double" value="0" name="tilt"/>
+    </SingleTask>
+    <SingleTask name="FINALSTATE" category="FlowControl" id="4"/>
+    <Connections>
+      <Connect From="0" FromPos="3" To="1" ToPos="1"/>
+      <Connect From="1" FromPos="3" To="2" ToPos="1"/>
+      <Connect From="2" FromPos="3" To="3" ToPos="1"/>
+      <Connect From="3" FromPos="3" To="4" ToPos="1"/>
+    </Connections>
+    <workTasks>
+      <WorkTask name="pause">
+        <SingleTask name="STARTSTATE" category="FlowControl" id="0"/>
+        <SingleTask name="ptu_point" category="ptu" id="1">
+          <Parameter type="Double" value="0" name="pan"/>
+          <Parameter type="Double" value="-0.4" name="tilt"/>
+        </SingleTask>
+        <SingleTask name="FINALSTATE" category="FlowControl" id="2"/>
+        <Connections>
+          <Connect From="0" FromPos="3" To="1" ToPos="1"/>
+          <Connect From="1" FromPos="3" To="2" ToPos="1"/>
+        </Connections>
+      </WorkTask>
+    </workTasks>
+  </Plan>
+</Action>
+"#;
+
+/// §5.7.2 through the processes: the pool pauses a running PTU plan, and the camera goes where
+/// the plan's pause procedure parks it (looking down) instead of merely stopping; continued, the
+/// plan goes on from its sleep and ends looking right.
+#[test]
+fn s5_7_2_a_paused_plan_parks_the_camera_as_its_pause_routine_says() {
+    let root = tempfile::tempdir().expect("tmp");
+    let world_path = root.path().join("textured.toml");
+    std::fs::write(&world_path, WALL).expect("world");
+    let d = OwnedDomain::unique("pause-routine", root.path()).expect("domain");
+    let (node, _services, names) = robot_services(&d);
+    let _sim = spawn_sim(&d, &world_path, "rolloottori", 1);
+    let _ptu = spawn_ptu_control(&d, "rolloottori");
+    let _exec = spawn_scaled_executor(&d, "ptu");
+    let body = Body::open(&node, &names);
+    body.truth_now();
+    // The test plays the PTU's pool; the executor winds a plan down when its pool's node is gone.
+    let _pool = iceoryx2::prelude::NodeBuilder::new()
+        .name(&"action-pool-ptu".try_into().expect("node name"))
+        .config(&d.config)
+        .create::<ipc_types::channel::Ipc>()
+        .expect("the pool's node");
+
+    let runs: SliceSender<RunHeader> =
+        SliceSender::open(&node, &names.exec_run(Resource::Ptu), 8192).expect("runs");
+    let controls: ipc_types::channel::Sender<Control> =
+        ipc_types::channel::Sender::open(&node, &names.exec_control(Resource::Ptu))
+            .expect("controls");
+    let results: Receiver<RunResult> =
+        Receiver::open(&node, &names.exec_result(Resource::Ptu)).expect("results");
+    let header = RunHeader {
+        run_id: 21,
+        action_file: "Survey.xml".into(),
+        ..Default::default()
+    };
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while runs.send(header.clone(), SURVEY.as_bytes()).expect("run") == 0 {
+        assert!(Instant::now() < deadline, "the executor listens");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    // Polls the simulator's truth until the camera is at `pan`, `tilt`.
+    let camera_at = |pan: f64, tilt: f64| {
+        let deadline = Instant::now() + Duration::from_secs(30);
+        loop {
+            let t = body.truth_now();
+            if (t.ptu[0] - pan).abs() < 0.02 && (t.ptu[1] - tilt).abs() < 0.02 {
+                return;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "the camera never reached pan {pan} tilt {tilt}: {:?}",
+                t.ptu
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    };
+    camera_at(0.8, 0.0);
+    let control = |kind| {
+        controls
+            .send(Control {
+                life: 0,
+                run_id: 21,
+                kind,
+            })
+            .expect("control");
+    };
+    control(ControlKind::Pause);
+    camera_at(0.0, -0.4);
+    let mut ended = false;
+    results.drain(|r| ended |= r.run_id == 21).expect("results");
+    assert!(!ended, "a paused plan does not end");
+
+    control(ControlKind::Continue);
+    let mut result = None;
+    assert!(
+        results
+            .wait_until(Duration::from_secs(60), |r| {
+                result = Some(r.clone());
+                r.run_id == 21
+            })
+            .expect("results"),
+        "the run ends"
+    );
+    let r = result.expect("result");
+    assert_eq!(r.outcome, Outcome::Succeeded, "{}", r.message.as_str());
+    camera_at(-0.8, 0.0);
 }

@@ -12,7 +12,10 @@
 //!
 //! The interpreter stops at each uTask and hands it out as a [`Call`]; the executor runs it and
 //! reports back with [`Interpreter::complete`]. On [`Interpreter::abort`] the plan's cancel
-//! routine (the workTask named `cancel`, §5.1.1) runs before the plan ends as aborted.
+//! routine (the workTask named `cancel`, §5.1.1) runs before the plan ends as aborted. A plan's
+//! pause procedure (§5.7.2) is its workTask named `pause`, and what undoes it the one named
+//! `continue`: [`Interpreter::pause`] and [`Interpreter::resume`] run them while the plan's own
+//! place in its graph waits, and [`Step::RoutineDone`] says when one has ended.
 
 use std::collections::BTreeMap;
 
@@ -64,6 +67,30 @@ pub enum Step {
     },
     /// Aborted, after the cancel routine (if any) ran.
     Aborted,
+    /// The pause or continue routine reached its end (`failure`: the uTask that failed in it,
+    /// which ends the routine there); the plan is back at the uTask it paused.
+    RoutineDone {
+        routine: Routine,
+        failure: Option<String>,
+    },
+}
+
+/// The plan's own routines around a pause (§5.7.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Routine {
+    /// Drives the process to a safe pause state (the workTask `pause`).
+    Pause,
+    /// Brings it back from there before the plan goes on (the workTask `continue`).
+    Continue,
+}
+
+impl Routine {
+    pub fn work_task(self) -> &'static str {
+        match self {
+            Self::Pause => tasks::model::APlan::PAUSE_ROUTINE,
+            Self::Continue => tasks::model::APlan::CONTINUE_ROUTINE,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -76,6 +103,8 @@ struct Frame {
 enum Mode {
     Normal,
     Cancelling,
+    /// A pause or continue routine runs; the plan's own stack waits in `parked`.
+    Routine(Routine),
     Finished,
 }
 
@@ -87,6 +116,8 @@ pub struct Interpreter {
     vars: BTreeMap<String, (ParamType, String)>,
     /// The call stack: the innermost graph last, at the node being run.
     stack: Vec<Frame>,
+    /// The plan's own stack while a routine runs.
+    parked: Vec<Frame>,
     mode: Mode,
     /// Per-uTask progress, for reporting: (node, kind) of each call started, in order.
     pub trace: Vec<(u32, String)>,
@@ -136,6 +167,7 @@ impl Interpreter {
             registry: registry.clone(),
             vars,
             stack: Vec::new(),
+            parked: Vec::new(),
             mode: Mode::Normal,
             trace: Vec::new(),
         })
@@ -190,6 +222,14 @@ impl Interpreter {
                 self.advance_from_current(registry::NEXT_EXIT)
             }
             UTaskOutcome::Failed { message, severity } => {
+                if let Mode::Routine(routine) = self.mode {
+                    // The routine ends at its failure; the plan is back where it paused.
+                    self.end_routine();
+                    return Step::RoutineDone {
+                        routine,
+                        failure: Some(message),
+                    };
+                }
                 if self.mode == Mode::Cancelling {
                     // The cancel routine failed: the plan is aborted all the same.
                     self.mode = Mode::Finished;
@@ -201,8 +241,51 @@ impl Interpreter {
         }
     }
 
+    /// Pauses the plan (§5.7.2): `None` when it has no pause routine (each uTask's own pause is
+    /// all), else the routine's first step. Only a plan that runs normally pauses.
+    pub fn pause(&mut self) -> Option<Step> {
+        self.begin_routine(Routine::Pause)
+    }
+
+    /// Continues a paused plan: `None` when it has no continue routine (its uTask goes on at
+    /// once), else the routine's first step.
+    pub fn resume(&mut self) -> Option<Step> {
+        self.begin_routine(Routine::Continue)
+    }
+
+    /// Whether a pause or continue routine runs, and which.
+    pub fn routine(&self) -> Option<Routine> {
+        match self.mode {
+            Mode::Routine(r) => Some(r),
+            _ => None,
+        }
+    }
+
+    fn begin_routine(&mut self, routine: Routine) -> Option<Step> {
+        if self.mode != Mode::Normal {
+            return None;
+        }
+        let start = self.plan.work_task(routine.work_task())?.graph.start()?.id;
+        self.parked = std::mem::take(&mut self.stack);
+        self.stack = vec![Frame {
+            work_task: Some(routine.work_task().to_string()),
+            node: start,
+        }];
+        self.mode = Mode::Routine(routine);
+        Some(self.advance_from_current(registry::NEXT_EXIT))
+    }
+
+    fn end_routine(&mut self) {
+        self.stack = std::mem::take(&mut self.parked);
+        self.mode = Mode::Normal;
+    }
+
     /// Interrupts the plan: its cancel routine runs (from the next step), then it ends aborted.
+    /// A pause or continue routine in progress is given up first.
     pub fn abort(&mut self) -> Step {
+        if matches!(self.mode, Mode::Routine(_)) {
+            self.end_routine();
+        }
         if self.mode != Mode::Normal {
             self.mode = Mode::Finished;
             return Step::Aborted;
@@ -271,6 +354,13 @@ impl Interpreter {
                     self.stack.pop();
                     exit = registry::NEXT_EXIT;
                     continue;
+                }
+                if let Mode::Routine(routine) = self.mode {
+                    self.end_routine();
+                    return Step::RoutineDone {
+                        routine,
+                        failure: None,
+                    };
                 }
                 let cancelled = self.mode == Mode::Cancelling;
                 self.mode = Mode::Finished;

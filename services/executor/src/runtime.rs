@@ -21,7 +21,7 @@ use tasks::registry::Registry;
 use ipc_types::ptu::ImageHeader;
 use ipc_types::world::{FACE_FRONT, FACE_PICTURE, WallGeometry, WmObject};
 
-use crate::interp::{Call, Interpreter, Severity, Step, UTaskOutcome};
+use crate::interp::{Call, Interpreter, Routine, Severity, Step, UTaskOutcome};
 
 /// What happened to one uTask, as progress reports say.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -364,7 +364,13 @@ struct RunState {
     call: Option<Call>,
     active: Option<Active>,
     started: f64,
+    /// The uTask in `active` is paused.
     paused: bool,
+    /// While the plan's pause or continue routine runs (§5.7.2): the plan's own paused uTask,
+    /// set aside; `call` and `active` are the routine's.
+    parked: Option<(Option<Call>, Option<Active>)>,
+    /// A pause or continue asked for while the other routine ran, carried out at its end.
+    queued: Option<Routine>,
     object: Option<u64>,
     task: u64,
     /// It waited [`WORLD_WAIT_S`] for the world model's first snapshot in vain: no more waiting.
@@ -431,22 +437,42 @@ impl Executor {
         self
     }
 
-    /// Whether the run in progress is paused.
+    /// Whether the run in progress is paused (or on its way in or out of a pause: its pause or
+    /// continue routine runs).
     pub fn paused(&self) -> bool {
+        self.current
+            .as_ref()
+            .is_some_and(|r| r.paused || r.parked.is_some())
+    }
+
+    /// Whether the uTask in progress is paused (a routine's uTask runs while the plan is paused).
+    fn active_paused(&self) -> bool {
         self.current.as_ref().is_some_and(|r| r.paused)
     }
 
-    /// When the executor wants a [`Event::Tick`] for its requests' deadlines [robot s].
+    /// When the executor wants a [`Event::Tick`] [robot s]: its requests' deadlines, a motion's
+    /// acknowledgement, the end of the uTask's own time (a sleep, a bounded track). Read from the
+    /// state, so a time that moved (a sleep paused and continued) is never missed.
     pub fn poll_timeout(&self) -> Option<f64> {
-        let motion = match self.current.as_ref().and_then(|r| r.active.as_ref()) {
+        let paused = self.active_paused();
+        let own = match self.current.as_ref().and_then(|r| r.active.as_ref()) {
             Some(Active::Motion {
                 acked: false,
                 sent_at,
                 ..
-            }) if !self.paused() => Some(sent_at + MOTION_ACK_S),
+            }) if !paused => Some(sent_at + MOTION_ACK_S),
+            Some(
+                Active::Sleep { until, left: None }
+                | Active::Track {
+                    until: Some(until),
+                    left: None,
+                    ..
+                },
+            ) if !paused => Some(*until),
+            Some(Active::WaitWorld { since }) if !paused => Some(since + WORLD_WAIT_S),
             _ => None,
         };
-        [self.requests.poll_timeout(), motion]
+        [self.requests.poll_timeout(), own]
             .into_iter()
             .flatten()
             .reduce(f64::min)
@@ -511,6 +537,15 @@ impl Executor {
 
     fn step_inner(&mut self, event: Event, now: f64) -> Vec<Output> {
         let mut out = Vec::new();
+        if self.for_parked(&event) {
+            // An answer for the paused uTask set aside while a routine runs: kept for its
+            // continue, as any answer a paused uTask gets. (A pool's news may concern both.)
+            let both = matches!(event, Event::PoolRunning { .. } | Event::PoolActions { .. });
+            out = self.with_parked(|x| x.step_inner(event.clone(), now));
+            if !both {
+                return out;
+            }
+        }
         match event {
             Event::Run {
                 run,
@@ -625,7 +660,7 @@ impl Executor {
     /// HAL the motion in progress (the new life knows nothing of it).
     fn peer_restarted(&mut self, peer: Peer, now: f64, out: &mut Vec<Output>) {
         if peer == Peer::Hal {
-            let paused = self.paused();
+            let paused = self.active_paused();
             match self.current.as_mut().and_then(|r| r.active.as_mut()) {
                 Some(Active::Motion {
                     base,
@@ -689,7 +724,7 @@ impl Executor {
                 }
             }
         }
-        let paused = self.paused();
+        let paused = self.active_paused();
         if let Some(Active::Motion {
             base,
             ptu,
@@ -707,18 +742,47 @@ impl Executor {
         }
     }
 
-    /// Whether the uTask in progress waits on the answer to request `id`.
-    fn waits_on(&self, id: u64) -> bool {
-        match self.current.as_ref().and_then(|r| r.active.as_ref()) {
-            Some(
-                Active::Edit { id: a, .. }
-                | Active::Storing { id: a, .. }
-                | Active::Stitch { id: a, .. }
-                | Active::Remote { id: a, .. },
-            ) => *a == id,
-            Some(Active::Adding { ids, .. }) => ids.contains(&id),
+    /// Whether `event` is news for the paused uTask set aside while a routine runs.
+    fn for_parked(&self, event: &Event) -> bool {
+        let Some((_, Some(parked))) = self.current.as_ref().and_then(|r| r.parked.as_ref()) else {
+            return false;
+        };
+        match event {
+            Event::WorldReply { id, .. }
+            | Event::PoolReply { id, .. }
+            | Event::Pictures { id, .. } => waits_on(Some(parked), *id),
+            Event::PoolRunning { .. } | Event::PoolActions { .. } => {
+                matches!(parked, Active::Remote { .. })
+            }
             _ => false,
         }
+    }
+
+    /// Runs `f` with the set-aside uTask in progress again (paused, so what answers it waits for
+    /// its continue), then sets it aside again.
+    fn with_parked(&mut self, f: impl FnOnce(&mut Self) -> Vec<Output>) -> Vec<Output> {
+        let Some(r) = &mut self.current else {
+            return Vec::new();
+        };
+        let Some((call, active)) = r.parked.take() else {
+            return Vec::new();
+        };
+        let routine_call = std::mem::replace(&mut r.call, call);
+        let routine_active = std::mem::replace(&mut r.active, active);
+        r.paused = true;
+        let out = f(self);
+        if let Some(r) = &mut self.current {
+            let call = std::mem::replace(&mut r.call, routine_call);
+            let active = std::mem::replace(&mut r.active, routine_active);
+            r.parked = Some((call, active));
+            r.paused = false;
+        }
+        out
+    }
+
+    /// Whether the uTask in progress waits on the answer to request `id`.
+    fn waits_on(&self, id: u64) -> bool {
+        waits_on(self.current.as_ref().and_then(|r| r.active.as_ref()), id)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -766,6 +830,8 @@ impl Executor {
             active: None,
             started: now,
             paused: false,
+            parked: None,
+            queued: None,
             object,
             task,
             world_waited: false,
@@ -834,8 +900,61 @@ impl Executor {
                     return self.finish(RunEnd::Failed { message, severity }, now, out);
                 }
                 Step::Aborted => return self.finish(RunEnd::Aborted, now, out),
+                Step::RoutineDone { routine, failure } => {
+                    return self.routine_done(routine, failure, now, out);
+                }
             }
         }
+    }
+
+    /// The plan's pause or continue routine ended: its paused uTask is back, and goes on after a
+    /// continue routine (or stays paused when a pause was asked for meanwhile).
+    fn routine_done(
+        &mut self,
+        routine: Routine,
+        failure: Option<String>,
+        now: f64,
+        out: &mut Vec<Output>,
+    ) {
+        let Some(r) = &mut self.current else { return };
+        if let Some(f) = failure {
+            out.push(Output::Log(format!(
+                "run {}: the aPlan's {} routine failed: {f}",
+                r.run,
+                routine.work_task()
+            )));
+        }
+        let (call, active) = r.parked.take().unwrap_or_default();
+        r.call = call;
+        r.active = active;
+        r.paused = true;
+        let run = r.run;
+        match (routine, r.queued.take()) {
+            (Routine::Pause, Some(Routine::Continue)) => self.resume(run, now, out),
+            (Routine::Pause, _) => {}
+            (Routine::Continue, Some(Routine::Pause)) => {
+                // Paused again before it went on: the pause routine once more.
+                self.begin_routine(Routine::Pause, now, out);
+            }
+            (Routine::Continue, _) => self.resume_active(run, now, out),
+        }
+    }
+
+    /// Runs the plan's pause or continue routine with its paused uTask set aside; false when the
+    /// plan has no such routine.
+    fn begin_routine(&mut self, routine: Routine, now: f64, out: &mut Vec<Output>) -> bool {
+        let Some(r) = &mut self.current else {
+            return false;
+        };
+        let step = match routine {
+            Routine::Pause => r.interp.pause(),
+            Routine::Continue => r.interp.resume(),
+        };
+        let Some(step) = step else { return false };
+        r.parked = Some((r.call.take(), r.active.take()));
+        r.paused = false;
+        self.follow(step, now, out);
+        true
     }
 
     fn finish(&mut self, end: RunEnd, now: f64, out: &mut Vec<Output>) {
@@ -1125,7 +1244,7 @@ impl Executor {
     }
 
     fn on_tick(&mut self, now: f64, out: &mut Vec<Output>) {
-        let paused = self.paused();
+        let paused = self.active_paused();
         if let Some(r) = &mut self.current
             && let Some(Active::WaitWorld { since }) = r.active
             && !paused
@@ -1274,7 +1393,43 @@ impl Executor {
         }
     }
 
+    /// Pauses the run (§5.7.2): its uTask pauses safely, then the plan's pause routine runs.
     fn pause(&mut self, run: u64, now: f64, out: &mut Vec<Output>) {
+        let Some(r) = &mut self.current else { return };
+        if r.run != run {
+            return;
+        }
+        match r.interp.routine() {
+            // Pausing already; a continue asked for meanwhile is taken back.
+            Some(Routine::Pause) => return r.queued = None,
+            Some(Routine::Continue) => return r.queued = Some(Routine::Pause),
+            None if r.paused => return,
+            None => {}
+        }
+        self.pause_active(run, now, out);
+        self.begin_routine(Routine::Pause, now, out);
+    }
+
+    /// Continues the run: the plan's continue routine runs, then its uTask goes on.
+    fn resume(&mut self, run: u64, now: f64, out: &mut Vec<Output>) {
+        let Some(r) = &mut self.current else { return };
+        if r.run != run {
+            return;
+        }
+        match r.interp.routine() {
+            Some(Routine::Pause) => return r.queued = Some(Routine::Continue),
+            // Continuing already; a pause asked for meanwhile is taken back.
+            Some(Routine::Continue) => return r.queued = None,
+            None if !r.paused => return,
+            None => {}
+        }
+        if !self.begin_routine(Routine::Continue, now, out) {
+            self.resume_active(run, now, out);
+        }
+    }
+
+    /// The uTask in progress pauses, leaving its Resource safe.
+    fn pause_active(&mut self, run: u64, now: f64, out: &mut Vec<Output>) {
         let Some(r) = &mut self.current else { return };
         if r.run != run || r.paused {
             return;
@@ -1317,7 +1472,8 @@ impl Executor {
         }
     }
 
-    fn resume(&mut self, run: u64, now: f64, out: &mut Vec<Output>) {
+    /// The paused uTask goes on.
+    fn resume_active(&mut self, run: u64, now: f64, out: &mut Vec<Output>) {
         let Some(r) = &mut self.current else { return };
         if r.run != run || !r.paused {
             return;
@@ -1396,7 +1552,23 @@ impl Executor {
     }
 
     /// Interrupts the running uTask (leaving the Resource safe) and runs the plan's cancel routine.
+    /// A pause or continue routine in progress is interrupted first, then the uTask it set aside.
     fn abort(&mut self, now: f64, out: &mut Vec<Output>) {
+        self.interrupt_active(now, out);
+        let Some(r) = &mut self.current else { return };
+        r.queued = None;
+        if let Some((call, active)) = r.parked.take() {
+            r.call = call;
+            r.active = active;
+            self.interrupt_active(now, out);
+        }
+        let Some(r) = &mut self.current else { return };
+        let step = r.interp.abort();
+        self.follow(step, now, out);
+    }
+
+    /// Ends the uTask in `active` as aborted, leaving its Resource safe.
+    fn interrupt_active(&mut self, now: f64, out: &mut Vec<Output>) {
         let Some(r) = &mut self.current else { return };
         r.paused = false;
         match r.active.take() {
@@ -1455,8 +1627,20 @@ impl Executor {
                 event: UTaskEvent::Aborted,
             });
         }
-        let step = r.interp.abort();
-        self.follow(step, now, out);
+    }
+}
+
+/// Whether `active` waits on the answer to request `id`.
+fn waits_on(active: Option<&Active>, id: u64) -> bool {
+    match active {
+        Some(
+            Active::Edit { id: a, .. }
+            | Active::Storing { id: a, .. }
+            | Active::Stitch { id: a, .. }
+            | Active::Remote { id: a, .. },
+        ) => *a == id,
+        Some(Active::Adding { ids, .. }) => ids.contains(&id),
+        _ => false,
     }
 }
 

@@ -47,6 +47,7 @@ fn kind(step: &Step) -> &str {
         Step::Done(_) => "DONE",
         Step::Failed { .. } => "FAILED",
         Step::Aborted => "ABORTED",
+        Step::RoutineDone { .. } => "ROUTINE DONE",
     }
 }
 
@@ -341,4 +342,62 @@ fn if_inputs_are_true_when_non_zero_or_non_empty() {
     ] {
         assert_eq!(truthy(v), t, "{v:?}");
     }
+}
+
+/// §5.7.2 in the shipped library: `SurveyWithParking.xml` names its pause procedure (the workTask
+/// `pause`) and what undoes it (`continue`). Paused at its first uTask, the interpreter runs the
+/// pause routine's uTask and then reports it done; continued, the continue routine's; then the
+/// plan goes on from where it paused, and a routine never ends the plan.
+#[test]
+fn s5_7_2_a_plans_pause_and_continue_routines_run_around_its_own_place() {
+    let reg = registry();
+    let mut loader = Loader::new(Library::new([repo("tasks/library")]), &reg);
+    let doc = loader.load_file(&repo("tasks/library/SurveyWithParking.xml"));
+    assert!(loader.diagnostics().is_empty(), "{}", loader.diagnostics());
+    let Some(Document::Action(a)) = doc.as_deref() else {
+        panic!("not an Action")
+    };
+    let plan = a.plan.as_ref().expect("a plan");
+    let mut run = Interpreter::new(plan, &a.parameters, &[], &reg).expect("starts");
+    let Step::Run(left) = run.start() else {
+        panic!("the first uTask")
+    };
+    assert_eq!(
+        (left.work_task.as_deref(), left.params["pan"].as_str()),
+        (None, "0.8")
+    );
+
+    let Some(Step::Run(park)) = run.pause() else {
+        panic!("the pause routine")
+    };
+    assert_eq!(park.work_task.as_deref(), Some("pause"));
+    assert_eq!(park.params["tilt"], "-0.4");
+    assert_eq!(run.routine(), Some(Routine::Pause));
+    assert_eq!(run.pause(), None, "pausing already");
+    assert_eq!(
+        run.complete(returns(&[])),
+        Step::RoutineDone {
+            routine: Routine::Pause,
+            failure: None
+        }
+    );
+    assert_eq!(run.routine(), None);
+
+    let Some(Step::Run(ahead)) = run.resume() else {
+        panic!("the continue routine")
+    };
+    assert_eq!(ahead.work_task.as_deref(), Some("continue"));
+    assert!(matches!(
+        run.complete(returns(&[])),
+        Step::RoutineDone {
+            routine: Routine::Continue,
+            ..
+        }
+    ));
+    // Back where it paused: the first uTask ends, and the plan goes on to the second.
+    let Step::Run(right) = run.complete(returns(&[])) else {
+        panic!("the second uTask")
+    };
+    assert_eq!(right.params["pan"], "-0.8");
+    assert!(matches!(run.complete(returns(&[])), Step::Done(_)));
 }

@@ -159,6 +159,8 @@ fn a_paused_sleep_keeps_what_was_left_of_it() {
     assert!(result(&e.step(Event::Tick, 10.0)).is_none(), "paused");
     let out = e.step(Event::Continue { run: 1 }, 10.0);
     assert!(out.contains(&Output::WakeAt(10.5)), "{out:?}");
+    // The shell learns the new end from the state too: the first WakeAt (2.0) has passed.
+    assert_eq!(e.poll_timeout(), Some(10.5));
     assert!(matches!(
         result(&e.step(Event::Tick, 10.5)),
         Some(RunEnd::Succeeded(_))
@@ -1369,4 +1371,296 @@ fn the_template_returns_var_name_2_as_ret_name_1() {
         panic!("{out:?}")
     };
     assert_eq!(returns.get("got").map(String::as_str), Some("7"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// §5.7.2: an aPlan's own pause procedure
+
+/// `a` with a pause routine (the workTask `pause`) and a continue routine (`continue`) of one
+/// uTask each.
+fn with_routines(mut a: Action, pause: Option<UTaskNode>, resume: Option<UTaskNode>) -> Action {
+    let plan = a.plan.as_mut().expect("a plan");
+    for (name, n) in [("pause", pause), ("continue", resume)] {
+        let Some(n) = n else { continue };
+        let id = n.id;
+        plan.work_tasks.push(WorkTask {
+            name: name.into(),
+            description: None,
+            graph: Graph {
+                nodes: vec![node(0, "STARTSTATE", &[]), n, node(9, "FINALSTATE", &[])],
+                connections: vec![
+                    Connection {
+                        from: 0,
+                        from_pos: 3,
+                        to: id,
+                        to_pos: 1,
+                    },
+                    Connection {
+                        from: id,
+                        from_pos: 3,
+                        to: 9,
+                        to_pos: 1,
+                    },
+                ],
+            },
+        });
+    }
+    a
+}
+
+fn goto_1_2() -> UTaskNode {
+    node(
+        1,
+        "goto_pose",
+        &[("x", ParamType::Double, "1"), ("y", ParamType::Double, "2")],
+    )
+}
+
+fn park_ptu() -> UTaskNode {
+    node(
+        5,
+        "ptu_point",
+        &[
+            ("pan", ParamType::Double, "0"),
+            ("tilt", ParamType::Double, "-0.5"),
+        ],
+    )
+}
+
+fn base_goto_id(out: &[Output]) -> Option<u64> {
+    out.iter().find_map(|o| match o {
+        Output::Base(BaseRequest::Goto { id, .. }) => Some(*id),
+        _ => None,
+    })
+}
+
+fn ptu_park_id(out: &[Output]) -> Option<u64> {
+    out.iter().find_map(|o| match o {
+        Output::Ptu(PtuRequest::Point { id, tilt, .. }) if *tilt == -0.5 => Some(*id),
+        _ => None,
+    })
+}
+
+/// §5.7.2: "each aPlan has a pause procedure which is then called to drive the process to a safe
+/// pause state". Pausing stops the running motion, then runs the plan's `pause` workTask (here:
+/// park the camera); the run is paused until it and the continue are done. Continuing runs the
+/// `continue` workTask, then the motion goes on and the plan ends as it would have.
+#[test]
+fn s5_7_2_pausing_runs_the_plans_pause_routine_and_continuing_its_continue_routine() {
+    let mut e = Executor::new(registry());
+    let a = with_routines(
+        action(goto_1_2(), None),
+        Some(park_ptu()),
+        Some(node(
+            6,
+            "greet",
+            &[("phrase", ParamType::String, "back to work")],
+        )),
+    );
+    let out = run(&mut e, a, 0.0);
+    let goto = base_goto_id(&out).expect("the base drives");
+
+    let out = e.step(Event::Pause { run: 1 }, 1.0);
+    assert!(
+        out.iter()
+            .any(|o| matches!(o, Output::Base(BaseRequest::Stop { .. }))),
+        "the motion stops first: {out:?}"
+    );
+    let park = ptu_park_id(&out).expect("the pause routine parks the PTU");
+    assert!(e.paused());
+    // The base arriving now is not the plan's: it is paused.
+    assert!(result(&reached(&mut e, goto, 1.5)).is_none());
+    let out = reached(&mut e, park, 2.0);
+    assert!(result(&out).is_none() && e.paused(), "paused: {out:?}");
+
+    let out = e.step(Event::Continue { run: 1 }, 3.0);
+    let said = out
+        .iter()
+        .position(|o| matches!(o, Output::Say { phrase, .. } if phrase == "back to work"));
+    let again = out
+        .iter()
+        .position(|o| matches!(o, Output::Base(BaseRequest::Goto { .. })));
+    assert!(
+        matches!((said, again), (Some(s), Some(g)) if s < g),
+        "the continue routine, then the motion again: {out:?}"
+    );
+    assert!(!e.paused());
+    let again = base_goto_id(&out).expect("the goal again");
+    assert!(matches!(
+        result(&reached(&mut e, again, 4.0)),
+        Some(RunEnd::Succeeded(_))
+    ));
+}
+
+/// A plan without routines pauses and continues as before (each uTask's own pause); a plan whose
+/// pause routine fails is paused all the same, and says why.
+#[test]
+fn s5_7_2_without_routines_or_with_a_failing_one_the_run_still_pauses_and_goes_on() {
+    let mut e = Executor::new(registry());
+    let out = run(&mut e, action(goto_1_2(), None), 0.0);
+    assert!(base_goto_id(&out).is_some());
+    let out = e.step(Event::Pause { run: 1 }, 1.0);
+    assert!(ptu_park_id(&out).is_none() && e.paused());
+    let out = e.step(Event::Continue { run: 1 }, 2.0);
+    assert!(base_goto_id(&out).is_some() && !e.paused());
+
+    let mut e = Executor::new(registry());
+    let broken = node(5, "ptu_point", &[("pan", ParamType::Double, "left")]);
+    run(
+        &mut e,
+        with_routines(action(goto_1_2(), None), Some(broken), None),
+        0.0,
+    );
+    let out = e.step(Event::Pause { run: 2 }, 1.0);
+    assert!(
+        out.iter()
+            .any(|o| matches!(o, Output::Log(m) if m.contains("pause routine failed"))),
+        "{out:?}"
+    );
+    assert!(e.paused() && result(&out).is_none());
+    let out = e.step(Event::Continue { run: 2 }, 2.0);
+    assert!(base_goto_id(&out).is_some(), "{out:?}");
+}
+
+/// An answer for the paused uTask that comes while the pause routine runs is kept for the
+/// continue, as any answer a paused uTask gets.
+#[test]
+fn s5_7_2_an_answer_for_the_paused_utask_waits_while_the_pause_routine_runs() {
+    let mut e = Executor::new(registry());
+    e.set_world(&world());
+    let write = node(
+        1,
+        "wm_write",
+        &[
+            ("attribute", ParamType::String, "existence"),
+            ("value", ParamType::String, "0.9"),
+        ],
+    );
+    let nap = node(5, "sleep", &[("sleepTime", ParamType::Double, "1")]);
+    let out = run(
+        &mut e,
+        with_routines(action(write, None), Some(nap), None),
+        0.0,
+    );
+    let id = out
+        .iter()
+        .find_map(|o| match o {
+            Output::WorldEdit { id, .. } => Some(*id),
+            _ => None,
+        })
+        .expect("an edit");
+    let out = e.step(Event::Pause { run: 1 }, 0.1);
+    assert!(
+        out.contains(&Output::WakeAt(1.1)),
+        "the pause routine sleeps: {out:?}"
+    );
+    assert!(result(&e.step(Event::WorldReply { id, result: Ok(()) }, 0.5)).is_none());
+    assert!(
+        result(&e.step(Event::Tick, 1.1)).is_none(),
+        "paused after its routine"
+    );
+    let out = e.step(Event::Continue { run: 1 }, 2.0);
+    assert!(
+        matches!(result(&out), Some(RunEnd::Succeeded(_))),
+        "the kept answer ends the write: {out:?}"
+    );
+}
+
+/// Aborting while the pause routine runs stops the routine's motion, then runs the cancel
+/// routine; a continue asked for while pausing goes on once the pause routine is done.
+#[test]
+fn s5_7_2_aborting_or_continuing_while_the_pause_routine_runs() {
+    let mut e = Executor::new(registry());
+    let sorry = node(1, "greet", &[("phrase", ParamType::String, "sorry")]);
+    run(
+        &mut e,
+        with_routines(action(goto_1_2(), Some(sorry)), Some(park_ptu()), None),
+        0.0,
+    );
+    e.step(Event::Pause { run: 1 }, 1.0);
+    let out = e.step(Event::Abort { run: 1 }, 1.5);
+    assert!(
+        out.iter()
+            .any(|o| matches!(o, Output::Ptu(PtuRequest::Stop { .. }))),
+        "the routine's motion stops: {out:?}"
+    );
+    assert!(
+        out.iter()
+            .any(|o| matches!(o, Output::Say { phrase, .. } if phrase == "sorry"))
+    );
+    assert_eq!(result(&out), Some(&RunEnd::Aborted));
+
+    let mut e = Executor::new(registry());
+    run(
+        &mut e,
+        with_routines(action(goto_1_2(), None), Some(park_ptu()), None),
+        0.0,
+    );
+    let park = ptu_park_id(&e.step(Event::Pause { run: 2 }, 1.0)).expect("parking");
+    let out = e.step(Event::Continue { run: 2 }, 1.2);
+    assert!(
+        base_goto_id(&out).is_none() && e.paused(),
+        "not before the PTU is parked"
+    );
+    let out = reached(&mut e, park, 2.0);
+    assert!(
+        base_goto_id(&out).is_some() && !e.paused(),
+        "then at once: {out:?}"
+    );
+}
+
+/// A plan paused in its sleep between two turns of the camera: the pause routine parks the
+/// camera, and continued, the sleep's rest runs out and the second turn ends the plan.
+#[test]
+fn s5_7_2_a_sleep_paused_between_two_turns_goes_on_after_the_pause_routine() {
+    let mut e = Executor::new(registry());
+    let turn = |id: u32, pan: &str| {
+        node(
+            id,
+            "ptu_point",
+            &[
+                ("pan", ParamType::Double, pan),
+                ("tilt", ParamType::Double, "0"),
+            ],
+        )
+    };
+    let mut a = action(turn(1, "0.8"), None);
+    let plan = a.plan.as_mut().expect("plan");
+    plan.graph
+        .nodes
+        .push(node(2, "sleep", &[("sleepTime", ParamType::Double, "30")]));
+    plan.graph.nodes.push(turn(3, "-0.8"));
+    plan.graph.connections = [(0, 1), (1, 2), (2, 3), (3, 9)]
+        .into_iter()
+        .map(|(from, to)| Connection {
+            from,
+            from_pos: 3,
+            to,
+            to_pos: 1,
+        })
+        .collect();
+    let a = with_routines(a, Some(park_ptu()), None);
+    let point = |out: &[Output]| {
+        out.iter().find_map(|o| match o {
+            Output::Ptu(PtuRequest::Point { id, .. }) => Some(*id),
+            _ => None,
+        })
+    };
+    let first = point(&run(&mut e, a, 0.0)).expect("the first turn");
+    let out = reached(&mut e, first, 1.0);
+    assert!(out.contains(&Output::WakeAt(31.0)), "{out:?}");
+    let park = ptu_park_id(&e.step(Event::Pause { run: 1 }, 11.0)).expect("parking");
+    // The first turn's command is still the PTU's latest until the park is taken up.
+    reached(&mut e, first, 11.5);
+    reached(&mut e, park, 12.0);
+    let out = e.step(Event::Continue { run: 1 }, 20.0);
+    assert!(
+        out.contains(&Output::WakeAt(40.0)),
+        "the sleep's 20 s left: {out:?}"
+    );
+    let second = point(&e.step(Event::Tick, 40.0)).expect("the second turn");
+    assert!(matches!(
+        result(&reached(&mut e, second, 41.0)),
+        Some(RunEnd::Succeeded(_))
+    ));
 }
