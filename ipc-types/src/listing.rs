@@ -107,6 +107,10 @@ pub struct ActionRow {
     pub placeholder: bool,
     /// Its stage when it is the running Action.
     pub running: Option<String>,
+    /// The named place it reserves at (§7.2.1), once it settled on one.
+    pub place: Option<String>,
+    /// Where it reserves the Resource (x, y, θ; for the PTU pan, tilt, zoom), when it says.
+    pub location: Option<[f64; 3]>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]

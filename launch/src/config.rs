@@ -151,6 +151,10 @@ pub struct Service {
     /// Whether the service takes `--time-scale` (it follows the simulator's pace).
     #[serde(default)]
     pub time_scale: bool,
+    /// Whether the service takes `--seed` (the robot's `seed`: one number makes a whole run's
+    /// random choices, the simulated world's and the pools', again).
+    #[serde(default)]
+    pub seed: bool,
     /// An Action pool's selection tunables (`[service.selection]`; `action-pool` only).
     #[serde(default)]
     pub selection: Option<Selection>,
@@ -168,6 +172,9 @@ pub struct Robot {
     /// Simulated seconds per wall-clock second (1: real time).
     #[serde(default = "default_time_scale")]
     pub time_scale: f64,
+    /// The seed of the services marked `seed = true`.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
     #[serde(default)]
     pub intensity: Intensity,
     #[serde(default)]
@@ -185,6 +192,10 @@ fn default_grace() -> f64 {
 
 fn default_time_scale() -> f64 {
     1.0
+}
+
+fn default_seed() -> u64 {
+    1
 }
 
 /// Programs a configuration may start.
@@ -330,6 +341,12 @@ impl Robot {
                 for p in sel.problems() {
                     problems.push(format!("{file}:{line}:{col}: `{}`: {p}", s.name));
                 }
+            }
+            if s.seed && s.args.iter().any(|a| a == "--seed") {
+                problems.push(format!(
+                    "{file}:{line}:{col}: `{}` takes the robot's `seed`; give no `--seed` in its args",
+                    s.name
+                ));
             }
             for dep in &s.after {
                 if !names.contains(&dep.as_str()) {
@@ -530,6 +547,41 @@ restart = "always"
             "restart = \"always\"\nafter = [\"pool-base\"]",
         );
         assert!(Robot::parse(&bad, Path::new("r.toml")).is_err());
+    }
+
+    /// One `seed` for the robot reaches the services that take it; a service that takes it may
+    /// not give its own `--seed` as well.
+    #[test]
+    fn the_robots_seed_is_one_setting_and_its_services_take_no_seed_of_their_own() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/rolloottori.toml");
+        let r = Robot::load_with(&path, &["seed=7".into()]).expect("valid");
+        assert_eq!(r.seed, 7);
+        let seeded: Vec<&str> = r
+            .services
+            .iter()
+            .filter(|s| s.seed)
+            .map(|s| s.name.as_str())
+            .collect();
+        for name in [
+            "sim",
+            "pool-base",
+            "pool-ptu",
+            "executor-base",
+            "event-listener",
+        ] {
+            assert!(seeded.contains(&name), "{name} takes the seed: {seeded:?}");
+        }
+        let both = GOOD.replace(
+            "args = [\"--resource\", \"base\"]\nafter",
+            "args = [\"--resource\", \"base\", \"--seed\", \"3\"]\nseed = true\nafter",
+        );
+        assert_ne!(both, GOOD);
+        let e = Robot::parse(&both, Path::new("r.toml")).expect_err("two seeds");
+        assert!(
+            e.to_string()
+                .contains("r.toml:10:1: `pool-base` takes the robot's `seed`; give no `--seed`"),
+            "{e}"
+        );
     }
 
     #[test]

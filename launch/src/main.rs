@@ -151,6 +151,9 @@ impl Launcher {
             cmd.arg("--time-scale")
                 .arg(self.robot.time_scale.to_string());
         }
+        if s.seed {
+            cmd.arg("--seed").arg(self.robot.seed.to_string());
+        }
         let mut child = cmd.spawn().with_context(|| {
             format!(
                 "starting {} ({})",

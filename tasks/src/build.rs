@@ -468,6 +468,30 @@ fn check_targets_used(
 // ---------------------------------------------------------------------------------------------
 // Action and EL
 
+/// `place`: names separated by commas, or `*` alone; not beside an object to reserve at.
+fn build_place(raw: &RawAction, cx: &mut Checker<'_>) -> Option<Vec<String>> {
+    let v = raw.place.as_ref()?;
+    let names: Vec<String> = v.text.split(',').map(|n| n.trim().to_string()).collect();
+    if names.iter().any(String::is_empty) {
+        cx.err(
+            v.pos(),
+            "`place` names places separated by commas, or is `*`",
+        );
+        return None;
+    }
+    if names.len() > 1 && names.iter().any(|n| n == Action::ANY_PLACE) {
+        cx.err(v.pos(), "`*` (any place) stands alone in `place`");
+        return None;
+    }
+    if raw.object_id.is_some() {
+        cx.err(
+            v.pos(),
+            "an Action reserves at an object (`objectID`) or at a place, not both",
+        );
+    }
+    Some(names)
+}
+
 fn build_action(raw: &RawAction, cx: &mut Checker<'_>) -> Action {
     let name = cx
         .required(&raw.name, raw.at, "Action", "name")
@@ -493,6 +517,7 @@ fn build_action(raw: &RawAction, cx: &mut Checker<'_>) -> Action {
         let pos = raw.sigma.as_ref().map_or(raw.at.0, Val::pos);
         cx.err(pos, "`sigma` holds variances, which cannot be negative");
     }
+    let place = build_place(raw, cx);
     let lambda = cx.f64_opt(&raw.lambda, "lambda");
     if let Some(l) = lambda
         && !(0.0..=1.0).contains(&l)
@@ -585,6 +610,7 @@ fn build_action(raw: &RawAction, cx: &mut Checker<'_>) -> Action {
         priority: cx.priority_opt(&raw.priority),
         location,
         sigma,
+        place,
         lambda,
         time,
         description: text(&raw.description),

@@ -286,6 +286,11 @@ pub struct Action {
     pub location: Option<Vec<f64>>,
     /// Variances of the location coordinates: how closely it must be reached.
     pub sigma: Option<Vec<f64>>,
+    /// Where to reserve the Resource as named free places of the robot's world (§7.2.1, "Random
+    /// goto": one of ten predefined free locations): one name, several to choose from at random
+    /// when the Action enters a pool, or [`Action::ANY_PLACE`]. The pool writes the chosen one
+    /// back with its `location`; a `location` given beside it is that place's, and wins.
+    pub place: Option<Vec<String>>,
     /// Weight of the newest run in the execution-time statistics.
     pub lambda: Option<f64>,
     /// Expected execution time of the aPlan and its variance.
@@ -299,6 +304,11 @@ pub struct Action {
     pub el_final: Vec<ElOp>,
     pub remote: Option<RemoteSpec>,
     pub plan: Option<APlan>,
+}
+
+impl Action {
+    /// `place="*"`: any of the world's named free places.
+    pub const ANY_PLACE: &'static str = "*";
 }
 
 /// Expected time (s) and its variance (s²).

@@ -250,6 +250,8 @@ raw_element! {
             priority = "@priority",
             location = "@location",
             sigma = "@sigma",
+            /// Extension: reserve at a named free place of the robot's world (§7.2.1).
+            place = "@place",
             lambda = "@lambda",
             time = "@time",
             description = "@description",

@@ -90,6 +90,7 @@ pub fn action_to_raw(a: &Action) -> RawAction {
         priority: a.priority.map(|p| Val::new(num(p))),
         location: a.location.as_ref().map(|l| Val::new(nums(l))),
         sigma: a.sigma.as_ref().map(|s| Val::new(nums(s))),
+        place: a.place.as_ref().map(|p| Val::new(p.join(", "))),
         lambda: a.lambda.map(|l| Val::new(num(l))),
         time: a.time.map(|t| Val::new(nums(&[t.mean, t.variance]))),
         description: opt(&a.description),

@@ -497,6 +497,12 @@ fn action() -> impl Strategy<Value = Action> {
                             .collect()
                     })
                     .unwrap_or_default();
+                // A place (§7.2.1) only where no object is: names, or any place.
+                let place = match (object.is_none(), id.map(|i| i % 3)) {
+                    (true, Some(1)) => Some(vec!["desk".to_string(), "door 2".to_string()]),
+                    (true, Some(2)) => Some(vec![Action::ANY_PLACE.to_string()]),
+                    _ => None,
+                };
                 Action {
                     name,
                     object,
@@ -505,6 +511,7 @@ fn action() -> impl Strategy<Value = Action> {
                     priority,
                     location,
                     sigma,
+                    place,
                     lambda,
                     time: time.map(|(mean, variance)| TimeEstimate { mean, variance }),
                     description,

@@ -19,6 +19,7 @@ fn action(name: String, x: f64, y: f64, priority: f64) -> Action {
         priority: Some(priority),
         location: Some(vec![x, y, 0.0]),
         sigma: Some(vec![0.1, 0.1, 0.1]),
+        place: None,
         lambda: Some(0.1),
         time: Some(TimeEstimate {
             mean: 5.0,

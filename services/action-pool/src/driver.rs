@@ -283,11 +283,12 @@ impl Driver {
                 meta,
                 result,
                 duplicate,
+                note,
             } => {
                 let (kind, attempt) = self.current.unwrap_or((PoolCommandKind::Ping, 0));
                 let (status, ids, message) = match result {
-                    Ok(ids) if duplicate => (ReplyStatus::Duplicate, ids, String::new()),
-                    Ok(ids) => (ReplyStatus::Ok, ids, String::new()),
+                    Ok(ids) if duplicate => (ReplyStatus::Duplicate, ids, note),
+                    Ok(ids) => (ReplyStatus::Ok, ids, note),
                     Err(m) => (ReplyStatus::Rejected, Vec::new(), m),
                 };
                 self.new_replies.push(Reply {

@@ -119,6 +119,8 @@ impl ActionPool {
                         running: running
                             .filter(|r| r.action == a.id)
                             .map(|r| r.stage.as_str().to_string()),
+                        place: a.def.place.as_ref().map(|p| p.join(", ")),
+                        location: a.target.location,
                     }
                 })
                 .collect(),

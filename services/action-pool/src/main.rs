@@ -56,6 +56,16 @@ struct Args {
     /// Robot-clock seconds per wall-clock second (as the simulator runs).
     #[arg(long, default_value_t = 1.0)]
     time_scale: f64,
+    /// The robot's world file: its named free places are where an Action's `place` reserves the
+    /// Resource (§7.2.1).
+    #[arg(long)]
+    world: Option<PathBuf>,
+}
+
+/// The named free places of the world file `path`.
+fn places(path: &std::path::Path) -> anyhow::Result<Vec<(String, [f64; 3])>> {
+    let world = robot::world::World::load(&robot::world::resolve(path))?;
+    Ok(world.places.into_iter().map(|p| (p.name, p.pose)).collect())
 }
 
 fn parse_resource(s: &str) -> Result<Resource, String> {
@@ -113,8 +123,18 @@ fn main() -> ExitCode {
     let mut registry = tasks::Registry::new();
     executor::register_utasks(&mut registry);
     event_listener::register_el_kinds(&mut registry);
+    let mut config = config(&a);
+    if let Some(w) = &a.world {
+        match places(w) {
+            Ok(p) => config.places = p,
+            Err(e) => {
+                eprintln!("action-pool: {e:#}");
+                return ExitCode::FAILURE;
+            }
+        }
+    }
     let settings = shell::Settings {
-        config: config(&a),
+        config,
         links: LinkConfig::default(),
         robot: a.robot,
         resource: a.resource,

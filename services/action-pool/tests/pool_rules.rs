@@ -1625,3 +1625,142 @@ fn s5_3_a_person_adds_an_el_to_a_task_and_removes_it() {
             .contains("no EL 5")
     );
 }
+
+// ---------------------------------------------------------------------------------------------
+// §7.2.1: "Random goto" settles on one of the world's named free places
+
+fn with_places() -> H {
+    H::with(PoolConfig {
+        places: vec![
+            ("desk".into(), [1.0, 0.0, 0.0]),
+            ("door".into(), [5.0, 0.0, 0.0]),
+            ("window".into(), [9.0, 0.0, 0.0]),
+        ],
+        ..PoolConfig::default()
+    })
+}
+
+fn goto_place(spec: &[&str]) -> Action {
+    Action {
+        place: Some(spec.iter().map(|s| s.to_string()).collect()),
+        plan: None,
+        ..action("Random goto")
+    }
+}
+
+/// §7.2.1: the Action "selects one of ten predefined free locations … and considers that to be
+/// the target location". Entering the pool, an Action whose `place` is `*` or several names
+/// settles on one of them at random and reserves there; the reply names it, and the Action keeps
+/// it (its definition now names that one place, at its location).
+#[test]
+fn s7_2_1_an_action_settles_on_one_of_its_places_and_reserves_there() {
+    let mut h = with_places();
+    h.auto_resource = false;
+    let mut seen = std::collections::BTreeSet::new();
+    for _ in 0..12 {
+        let meta = CommandMeta {
+            sender: "test".into(),
+            id: 100 + seen.len() as u64 + h.pool.actions().count() as u64,
+        };
+        let out = h.ev(Event::Command(
+            meta.clone(),
+            Command::AddAction {
+                file: "GotoPlace.xml".into(),
+                action: goto_place(&["*"]),
+                task: None,
+                join_set: false,
+                priority: None,
+                params: vec![],
+                event_object: None,
+                location: None,
+                from_task: None,
+            },
+        ));
+        let (ids, note) = out
+            .iter()
+            .find_map(|o| match o {
+                Output::Reply {
+                    meta: m,
+                    result: Ok(ids),
+                    note,
+                    ..
+                } if *m == meta => Some((ids.clone(), note.clone())),
+                _ => None,
+            })
+            .expect("accepted");
+        let a = h.pool.action(ids[0]).expect("in the pool");
+        let place = a.def.place.clone().expect("a place");
+        assert_eq!(place.len(), 1, "settled on one: {place:?}");
+        let x = match place[0].as_str() {
+            "desk" => 1.0,
+            "door" => 5.0,
+            "window" => 9.0,
+            other => panic!("no place {other}"),
+        };
+        assert_eq!(a.target.location, Some([x, 0.0, 0.0]));
+        assert_eq!(note, format!("place {}", place[0]));
+        seen.insert(place[0].clone());
+    }
+    assert!(seen.len() >= 2, "chosen at random: {seen:?}");
+
+    // Among named ones only; a named place alone is that place.
+    let id = h.add_action(goto_place(&["door"]));
+    assert_eq!(
+        h.pool.action(id).and_then(|a| a.target.location),
+        Some([5.0, 0.0, 0.0])
+    );
+}
+
+/// A place the world does not have, or a pool that knows no places, refuses the Action (and a
+/// Task holding one) with the reason, and nothing is added.
+#[test]
+fn s7_2_1_an_unknown_place_is_refused_and_changes_nothing() {
+    let mut h = with_places();
+    let e = h
+        .cmd(Command::AddAction {
+            file: "GotoPlace.xml".into(),
+            action: goto_place(&["desk", "attic"]),
+            task: None,
+            join_set: false,
+            priority: None,
+            params: vec![],
+            event_object: None,
+            location: None,
+            from_task: None,
+        })
+        .expect_err("no attic");
+    assert!(
+        e.contains("no place `attic` (its places: desk, door, window)"),
+        "{e}"
+    );
+    let e = h
+        .cmd(Command::AddTask {
+            file: "Rounds.xml".into(),
+            task: task("Rounds", 0.5, vec![entry("GotoPlace.xml", 0, false, true)]),
+            actions: [("GotoPlace.xml".to_string(), goto_place(&["attic"]))].into(),
+            instances: 1,
+            priority: None,
+            params: vec![],
+            targets: vec![],
+        })
+        .expect_err("no attic");
+    assert!(e.contains("attic"), "{e}");
+    assert_eq!(h.pool.tasks().count(), 0);
+
+    let mut bare = H::new();
+    let e = bare
+        .cmd(Command::AddAction {
+            file: "GotoPlace.xml".into(),
+            action: goto_place(&["*"]),
+            task: None,
+            join_set: false,
+            priority: None,
+            params: vec![],
+            event_object: None,
+            location: None,
+            from_task: None,
+        })
+        .expect_err("no places known");
+    assert!(e.contains("start it with --world"), "{e}");
+    assert_eq!(bare.pool.actions().count(), 0);
+}

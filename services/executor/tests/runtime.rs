@@ -60,6 +60,7 @@ fn action(middle: UTaskNode, cancel: Option<UTaskNode>) -> Action {
         priority: None,
         location: None,
         sigma: None,
+        place: None,
         lambda: None,
         time: None,
         description: None,

@@ -4,9 +4,9 @@
 //! time, commands it as a person would, follows it, writes artefacts, and stops the graph.
 //!
 //! Experiments so far:
-//! - `pose-reservation` (no. 3, §7.2.1): "Random goto" Actions, each with one of the world's free
-//!   places as its location and no aPlan, added by hand to the base pool (σ 0.15 m, 0.1 rad); the pool picks by cost,
-//!   the reservation is the drive. Passes when every Action ran, the robot ended each at its place
+//! - `pose-reservation` (no. 3, §7.2.1): "Random goto" Actions (`GotoPlace.xml`, no aPlan) added by
+//!   hand to the base pool; each settles on one of the world's free places at random as it enters
+//!   the pool (σ 0.15 m, 0.1 rad), the pool picks by cost, the reservation is the drive. Passes when every Action ran, the robot ended each at its place
 //!   and touched no wall.
 //! - `texture-segment` (no. 4, §7.2.2, Figs. 7.12–7.13): the "texture wall segment" Task for one
 //!   of the world's segments (`--segment`, the world model has them from the world file). Its first
@@ -44,11 +44,11 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, anyhow, bail};
+use ipc_types::Resource;
 use ipc_types::base::BaseState;
 use ipc_types::channel::Receiver;
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolStatus};
 use ipc_types::sim::SimTruth;
-use ipc_types::{Pose2, Resource};
 use serde::{Deserialize, Serialize};
 
 use crate::connect::{Robot, RobotArgs};
@@ -108,7 +108,8 @@ pub struct Args {
     /// Simulated seconds per wall-clock second.
     #[arg(long, default_value_t = 10.0)]
     pub time_scale: f64,
-    /// Seed of the run (the places chosen, the simulator).
+    /// Seed of the run: the robot's `seed` (the simulated world, the places the pool chooses, the
+    /// executors' and the event-listener's random choices).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// How many Random goto Actions to add.
@@ -516,6 +517,7 @@ fn launch(
         // However this process ends, its robot stops.
         .args(["--parent", &std::process::id().to_string()])
         .args(["--set", &format!("time_scale={}", a.time_scale)])
+        .args(["--set", &format!("seed={}", a.seed)])
         .args(["--set", &format!("domain.prefix=\"{prefix}\"")])
         .args(["--set", &format!("domain.root=\"{}\"", root.display())])
         .stdin(Stdio::null())
@@ -710,29 +712,29 @@ fn pose_reservation(
     let mut follow = Follow::open(robot)?;
     follow.start_chaos(a, robot)?;
 
-    // "Random goto": each Action's location is one of the free places, chosen at random.
-    let mut rng = sim::rng::Rng::seeded(a.seed);
+    // "Random goto" (§7.2.1): each Action settles on one of the world's free places, at random,
+    // as it enters the pool; the pool's reply names the place.
     let mut visits = Vec::new();
     for _ in 0..a.actions {
-        let place = &world.places[rng.below(world.places.len())];
         let reply = crate::command::send(
             robot,
             Resource::Base,
             PoolCommand {
                 kind: PoolCommandKind::AddAction,
                 file: "GotoPlace.xml".into(),
-                location: Pose2 {
-                    x: place.pose[0],
-                    y: place.pose[1],
-                    theta: place.pose[2],
-                },
-                has_location: true,
                 ..Default::default()
             },
         )?;
         if reply.status != ipc_types::ReplyStatus::Ok {
             bail!("the pool refused an Action: {}", reply.message.as_str());
         }
+        let said = reply.message.as_str();
+        let Some(place) = said
+            .strip_prefix("place ")
+            .and_then(|name| world.places.iter().find(|p| p.name == name))
+        else {
+            bail!("the pool's reply names no place of the world: `{said}`");
+        };
         // The pool answers the ids it made: for AddAction, the Action's.
         let action = reply.action_id;
         eprintln!("  added Action {action} → {}", place.name);

@@ -71,6 +71,9 @@ pub struct PoolConfig {
     /// The robot's other pools: told when a Task of this pool is paused, resumed or removed, as
     /// its ELs may have added Actions there (§5.7.2).
     pub other_pools: Vec<String>,
+    /// The named free places of the robot's world (x, y, θ), where an Action's `place` reserves
+    /// the Resource (§7.2.1); empty: the pool knows none.
+    pub places: Vec<(String, [f64; 3])>,
 }
 
 /// How long a stage that waits on another process may take before the pool stops waiting
@@ -119,6 +122,7 @@ impl Default for PoolConfig {
             remembered_commands: 1024,
             deadlines: Deadlines::default(),
             other_pools: Vec::new(),
+            places: Vec::new(),
         }
     }
 }
@@ -618,6 +622,8 @@ pub enum Output {
         meta: CommandMeta,
         result: Result<Vec<u64>, String>,
         duplicate: bool,
+        /// What an accepted command's reply says besides its ids (an added Action's place).
+        note: String,
     },
     RequestCosts {
         request: u64,
@@ -737,6 +743,8 @@ pub struct ActionPool {
     pub(crate) kind_index: HashMap<String, usize>,
     pub(crate) t_ave: Estimate,
     pub(crate) rng: Rng,
+    /// The places Actions settle on (§7.2.1), apart from selection's draws.
+    place_rng: Rng,
     pub(crate) explanations: VecDeque<Explanation>,
     pub(crate) seen: VecDeque<CommandMeta>,
     seen_set: HashSet<CommandMeta>,
@@ -766,6 +774,7 @@ pub struct ActionPool {
 impl ActionPool {
     pub fn new(config: PoolConfig) -> Self {
         let rng = Rng::new(config.seed);
+        let place_rng = Rng::new(numbers::mix(config.seed ^ 0x721));
         let t_ave = Estimate::new(config.t_ave_initial, 0.0);
         Self {
             config,
@@ -787,6 +796,7 @@ impl ActionPool {
             kind_index: HashMap::new(),
             t_ave,
             rng,
+            place_rng,
             explanations: VecDeque::new(),
             seen: VecDeque::new(),
             seen_set: HashSet::new(),
@@ -1044,22 +1054,35 @@ impl ActionPool {
         if self.seen_set.contains(&meta) {
             let ids = self.answers.get(&meta).cloned().unwrap_or_default();
             out.push(Output::Reply {
+                note: String::new(),
                 meta,
                 result: Ok(ids),
                 duplicate: true,
             });
             return;
         }
+        let adds_action = matches!(cmd, Command::AddAction { .. });
         let result = self.apply(cmd, now, out);
+        let mut note = String::new();
         if let Ok(ids) = &result {
             self.remember(meta.clone());
             self.answers.insert(meta.clone(), ids.clone());
             self.changed();
+            // §7.2.1: the place the Action settled on, for whoever added it.
+            if adds_action
+                && let Some(p) = ids
+                    .first()
+                    .and_then(|id| self.actions.get(id))
+                    .and_then(|a| a.def.place.as_ref())
+            {
+                note = format!("place {}", p.join(", "));
+            }
         }
         out.push(Output::Reply {
             meta,
             result,
             duplicate: false,
+            note,
         });
     }
 

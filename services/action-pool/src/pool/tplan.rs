@@ -58,6 +58,9 @@ impl ActionPool {
         if task.tplan().sets.is_empty() {
             return reject(format!("Task `{}` has no Action to run", task.name));
         }
+        for def in actions.values() {
+            self.places_of(def)?;
+        }
         let mut ids = Vec::new();
         for _ in 0..instances.max(1) {
             let id = self.next_task;
@@ -184,10 +187,11 @@ impl ActionPool {
         origin: Option<Origin>,
         now: f64,
     ) -> Result<ActionId, String> {
+        let mut def = def;
+        self.settle_place(&mut def)?;
         let target = self.resolve_target(task, &def, event_object)?;
         let id = self.next_action;
         self.next_action += 1;
-        let mut def = def;
         def.id = Some(id);
         def.task_id = Some(task);
         let kind = self.kind(&file, &def);
@@ -230,6 +234,53 @@ impl ActionPool {
             self.placeholder_els.push(id);
         }
         Ok(id)
+    }
+
+    /// The world's places an Action's `place` names (§7.2.1), or why it names none the pool
+    /// knows. An Action without `place`, or with a `location` already, needs none.
+    pub(super) fn places_of(&self, def: &Action) -> Result<Vec<(String, [f64; 3])>, String> {
+        let Some(names) = def.place.as_ref().filter(|_| def.location.is_none()) else {
+            return Ok(Vec::new());
+        };
+        let known = &self.config.places;
+        if known.is_empty() {
+            return reject(format!(
+                "Action `{}` reserves at a place, but this pool knows no places (start it with \
+                 --world)",
+                def.name
+            ));
+        }
+        if names.len() == 1 && names[0] == Action::ANY_PLACE {
+            return Ok(known.clone());
+        }
+        names
+            .iter()
+            .map(|n| {
+                known.iter().find(|(k, _)| k == n).cloned().ok_or_else(|| {
+                    let all: Vec<&str> = known.iter().map(|(k, _)| k.as_str()).collect();
+                    format!(
+                        "Action `{}`: the world has no place `{n}` (its places: {})",
+                        def.name,
+                        all.join(", ")
+                    )
+                })
+            })
+            .collect()
+    }
+
+    /// §7.2.1: "the Random goto Action selects one of ten predefined free locations … and
+    /// considers that to be the target location". The Action entering the pool settles on one of
+    /// the places it names, at random, and keeps it: its `place` is that one name from now on and
+    /// its `location` that place's pose (so the state file and a restart keep the choice).
+    fn settle_place(&mut self, def: &mut Action) -> Result<(), String> {
+        let choices = self.places_of(def)?;
+        if choices.is_empty() {
+            return Ok(());
+        }
+        let (name, pose) = choices[self.place_rng.below(choices.len())].clone();
+        def.place = Some(vec![name]);
+        def.location = Some(pose.to_vec());
+        Ok(())
     }
 
     pub(super) fn resolve_target(

@@ -18,6 +18,7 @@ pub fn action(name: &str) -> Action {
         priority: None,
         location: None,
         sigma: None,
+        place: None,
         lambda: Some(0.5),
         time: Some(TimeEstimate {
             mean: 1.0,
