@@ -71,7 +71,7 @@ fn payload_layouts_are_pinned() {
         ElCommandHeader => (192, 8),
         ElReply => (288, 8),
         ElEvent => (368, 8),
-        WmObject => (568, 8),
+        WmObject => (608, 8),
         WmObservation => (312, 8),
         WmCommand => (600, 8),
         WmReply => (296, 8),

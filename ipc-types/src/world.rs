@@ -47,6 +47,12 @@ pub struct WmObject {
     pub place_var: [f64; 6],
     /// Covariances XY, XZ, YZ.
     pub place_cov: [f64; 3],
+    /// §5.4: "the pose is represented as a union of Gaussian distribution and uniform
+    /// distribution". The weight of the uniform part (0: the Gaussian above is all; 1: only
+    /// "somewhere in `place_region`"), and its region: x and y from, x and y to [m], in the
+    /// parent's frame. The Gaussian holds the rest, 1 − `place_uniform`.
+    pub place_uniform: f64,
+    pub place_region: [f64; 4],
     pub shape: Shape,
     pub shape_ratio: f64,
     pub size: Gaussian,
@@ -63,6 +69,51 @@ pub struct WmObject {
     /// Id of its front and back textures in the texture store (0: none).
     pub texture_front: u64,
     pub texture_back: u64,
+}
+
+impl WmObject {
+    /// The area of the uniform part's region [m²] (0 when it has none).
+    pub fn region_area(&self) -> f64 {
+        let r = self.place_region;
+        ((r[2] - r[0]).max(0.0)) * ((r[3] - r[1]).max(0.0))
+    }
+
+    /// The weight of the uniform part, 0 when it has no region (a belief needs somewhere to be
+    /// uniform over), and always within 0..1 (the payload is input: any bytes may be there).
+    pub fn uniform_weight(&self) -> f64 {
+        if self.region_area() > 0.0 && self.place_uniform.is_finite() {
+            self.place_uniform.clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// The place's x, y as one number each, and the variance around them: the mean and the
+    /// variances of the whole belief, Gaussian and uniform part together (§5.4). For a belief
+    /// with no uniform part, the Gaussian's mean and its variances.
+    pub fn place_xy(&self) -> ([f64; 2], [f64; 2]) {
+        let u = self.uniform_weight();
+        if u == 0.0 {
+            return (
+                [self.place[0], self.place[1]],
+                [self.place_var[0], self.place_var[1]],
+            );
+        }
+        let g = 1.0 - u;
+        let r = self.place_region;
+        let centre = [(r[0] + r[2]) / 2.0, (r[1] + r[3]) / 2.0];
+        // A uniform over [a, b] has variance (b − a)² / 12.
+        let spread = [(r[2] - r[0]).powi(2) / 12.0, (r[3] - r[1]).powi(2) / 12.0];
+        let mut mean = [0.0; 2];
+        let mut var = [0.0; 2];
+        for i in 0..2 {
+            mean[i] = g * self.place[i] + u * centre[i];
+            let second = g * (self.place_var[i] + self.place[i].powi(2))
+                + u * (spread[i] + centre[i].powi(2));
+            var[i] = (second - mean[i].powi(2)).max(0.0);
+        }
+        (mean, var)
+    }
 }
 
 /// An observation from a perception agent: fused with the object it is associated with.
@@ -299,5 +350,32 @@ mod wall_tests {
         let mut chair = o;
         chair.kind = Name::new("chair");
         assert_eq!(WallGeometry::of(&chair), None);
+    }
+
+    /// §5.4's belief read from a payload: the mean and variance of the Gaussian and uniform
+    /// parts together; a weight outside 0..1, not a number, or a region of no area (any bytes may
+    /// be in shared memory) reads as the Gaussian alone or clamped.
+    #[test]
+    fn s5_4_a_places_mean_and_spread_count_its_uniform_part() {
+        let mut o = WmObject {
+            place: [1.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+            place_var: [0.04; 6],
+            ..Default::default()
+        };
+        assert_eq!(o.place_xy(), ([1.0, 1.0], [0.04, 0.04]));
+        o.place_region = [2.0, 0.0, 6.0, 2.0];
+        o.place_uniform = 0.5;
+        let (mean, var) = o.place_xy();
+        assert_eq!(mean, [(1.0 + 4.0) / 2.0, (1.0 + 1.0) / 2.0]);
+        // x: half at 1 (±0.2), half uniform over 2..6: E[x²] − E[x]².
+        let second = 0.5 * (0.04 + 1.0) + 0.5 * (16.0 / 12.0 + 16.0);
+        assert!((var[0] - (second - 2.5f64.powi(2))).abs() < 1e-9, "{var:?}");
+        for hostile in [f64::NAN, 7.0, -3.0] {
+            o.place_uniform = hostile;
+            assert!((0.0..=1.0).contains(&o.uniform_weight()), "{hostile}");
+        }
+        o.place_uniform = 1.0;
+        o.place_region = [6.0, 0.0, 2.0, 2.0];
+        assert_eq!(o.uniform_weight(), 0.0, "a region of no area holds nothing");
     }
 }

@@ -72,6 +72,21 @@ fn a_person_edits_the_world_model_and_it_survives_a_restart() {
         ),
         (Some("cup"), Some(3.0), Some(-2.0))
     );
+    // §5.4: "somewhere in this room" — the uniform part of the place belief.
+    ok(&apctl_in(
+        &d,
+        &[
+            "world",
+            "set",
+            "2",
+            "--region",
+            "0,-4,4,0",
+            "--uniform",
+            "0.5",
+        ],
+    ));
+    let refused = apctl_in(&d, &["world", "set", "2", "--region", "4,0,0,4"]);
+    assert!(!refused.status.success(), "a region with x0 > x1");
 
     // The robot cannot be removed; a refusal says why.
     let refused = apctl_in(&d, &["world", "rm", "1"]);
@@ -97,6 +112,15 @@ fn a_person_edits_the_world_model_and_it_survives_a_restart() {
         .filter_map(|o| o["name"].as_str())
         .collect();
     assert_eq!(names, ["world", "robot", "cup"]);
+    let cup = &again.as_array().expect("objects")[2];
+    assert_eq!(
+        (
+            cup["place_uniform"].as_f64(),
+            cup["place_region"][2].as_f64()
+        ),
+        (Some(0.5), Some(4.0)),
+        "the uniform part survives the restart: {cup}"
+    );
     ok(&apctl_in(&d, &["world", "rm", "2"]));
     assert_eq!(list(&d).as_array().map(Vec::len), Some(2));
 }

@@ -104,10 +104,12 @@ impl BaseDriver for SimDriver {
     }
 }
 
-/// World-model objects' positions, by id (for goals and costs given as objects).
+/// World-model objects' positions, by id (for goals and costs given as objects): the mean of each
+/// place's whole belief, and the variance of that belief [m², x and y together] (§5.4: a
+/// Gaussian and a uniform part; "somewhere in this room" is the room's middle, give or take).
 struct Objects {
     snapshot: SliceReceiver<WmSnapshotHeader, WmObject>,
-    at: Vec<(u64, [f64; 2])>,
+    at: Vec<(u64, [f64; 2], f64)>,
     /// A snapshot came: until then an object's absence proves nothing (a restarted base-control
     /// has not heard from the world model yet), so what names an object waits.
     known: bool,
@@ -119,13 +121,30 @@ impl Objects {
         self.snapshot.drain(|_, objects| {
             *known = true;
             at.clear();
-            at.extend(objects.iter().map(|o| (o.id, [o.place[0], o.place[1]])));
+            at.extend(objects.iter().map(|o| {
+                let (mean, var) = o.place_xy();
+                let spread = if o.uniform_weight() > 0.0 {
+                    var[0] + var[1]
+                } else {
+                    0.0
+                };
+                (o.id, mean, spread)
+            }));
         })?;
         Ok(())
     }
 
     fn get(&self, id: u64) -> Option<[f64; 2]> {
-        self.at.iter().find(|(i, _)| *i == id).map(|(_, p)| *p)
+        self.at.iter().find(|(i, ..)| *i == id).map(|(_, p, _)| *p)
+    }
+
+    /// The variance of the object's place that a uniform part adds [m²] (0 for a Gaussian
+    /// belief: its own small variance is the HAL's to absorb, as before).
+    fn spread(&self, id: u64) -> f64 {
+        self.at
+            .iter()
+            .find(|(i, ..)| *i == id)
+            .map_or(0.0, |(_, _, v)| *v)
     }
 }
 
@@ -145,6 +164,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     let planner = base_control::planner(&world, config.avoid.very_very_close)?;
     let started = Instant::now();
     let wall = || started.elapsed().as_secs_f64();
+    let cost_speed = config.cost_speed.max(1e-3);
     let mut ctl = Controller::new(config, planner, ipc_types::sim::LASER_BEAMS, wall());
     ctl.set_pose(world.start);
 
@@ -261,7 +281,9 @@ fn run(a: Args) -> anyhow::Result<()> {
                             Some(c) if xy[0].is_finite() => CostEstimate {
                                 action_id: t.action_id,
                                 mean_s: c.mean,
-                                variance_s2: c.variance,
+                                // Where the object may be beyond its mean, at the cost's speed.
+                                variance_s2: c.variance
+                                    + objects.spread(t.object) / cost_speed.powi(2),
                                 reachable: true,
                             },
                             _ => CostEstimate {

@@ -32,6 +32,9 @@ pub const HYSTERESIS: f64 = 1.2;
 pub const HUMAN_EXISTENCE: f64 = 0.5;
 /// The world-model id of the robot itself (Table A.2).
 pub const ROBOT_ID: u64 = 1;
+/// Share of an object's place belief its Gaussian must hold for the ELs that measure from its
+/// place (distances, motion) to take (x, y) for where it is (§5.4).
+pub const LOCATED: f64 = 0.5;
 /// Speed under which a human counts as standing still [m/s].
 pub const STILL_SPEED: f64 = 0.15;
 
@@ -72,6 +75,9 @@ pub struct Obj {
     pub y: f64,
     pub speed: f64,
     pub existence: f64,
+    /// How much of the belief in its place is the Gaussian at (x, y) (§5.4: the rest is
+    /// "somewhere in a region"): below [`LOCATED`], (x, y) says too little to measure from.
+    pub located: f64,
 }
 
 /// The world model as of one snapshot: its objects and where the robot is.
@@ -86,6 +92,11 @@ impl World {
         self.objects
             .iter()
             .filter(|o| o.kind == "human" && o.existence >= HUMAN_EXISTENCE)
+    }
+
+    /// The humans whose place is known well enough to measure from (see [`LOCATED`]).
+    fn located_humans(&self) -> impl Iterator<Item = &Obj> {
+        self.humans().filter(|h| h.located >= LOCATED)
     }
 
     fn distance(&self, o: &Obj) -> f64 {

@@ -500,6 +500,7 @@ fn world(objects: &[WmObject]) -> World {
                 y: o.place[1],
                 speed: o.speed[0].hypot(o.speed[1]),
                 existence: o.existence,
+                located: 1.0 - o.uniform_weight(),
             })
             .collect(),
     }

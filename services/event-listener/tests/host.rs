@@ -37,6 +37,7 @@ fn human(id: u64, x: f64, speed: f64) -> Obj {
         y: 0.0,
         speed,
         existence: 0.9,
+        located: 1.0,
     }
 }
 
@@ -120,6 +121,37 @@ fn human_too_close_fires_once_per_approach_with_the_human_as_the_actions_object(
     assert_eq!(
         (o[0].pool.as_str(), o[0].task, o[0].event_object),
         ("ptu", 3, Some(42))
+    );
+}
+
+/// §5.4: a person believed only "somewhere in this room" (most of the place belief uniform) is
+/// at no distance one could measure: "too close" does not fire on the Gaussian's mean, and does
+/// once a sighting has located them there.
+#[test]
+fn s5_4_a_human_believed_only_somewhere_is_not_too_close() {
+    let mut host = ElHost::new(1);
+    start(
+        &mut host,
+        el(
+            "human_too_close",
+            2.0,
+            vec![response(ResponseCommand::AddAction, Some("TrackHuman.xml"))],
+        ),
+        None,
+    );
+    let somewhere = Obj {
+        located: 0.2,
+        ..human(42, 1.0, 0.0)
+    };
+    let out = host.step(Event::World(world(vec![somewhere])), 1.0);
+    assert!(
+        !out.iter().any(|o| matches!(o, Output::Fired { .. })),
+        "{out:?}"
+    );
+    let out = host.step(Event::World(world(vec![human(42, 1.0, 0.0)])), 2.0);
+    assert!(
+        out.iter().any(|o| matches!(o, Output::Fired { .. })),
+        "{out:?}"
     );
 }
 
@@ -411,6 +443,7 @@ fn state_violated_protects_a_causal_link() {
         y: 1.0,
         speed: 0.0,
         existence: 0.9,
+        located: 1.0,
     };
     assert!(orders(&host.step(Event::World(world(vec![there.clone()])), 1.0)).is_empty());
     let out = host.step(Event::World(world(vec![])), 2.0);

@@ -15,6 +15,11 @@ pub const ATTRIBUTES: &[&str] = &[
     "placeA",
     "placeB",
     "placeG",
+    "place_uniform",
+    "regionX0",
+    "regionY0",
+    "regionX1",
+    "regionY1",
     "size",
     "weight",
     "colour",
@@ -26,6 +31,9 @@ pub const ATTRIBUTES: &[&str] = &[
     "pic_back",
     "time",
 ];
+
+/// The uniform part's region (§5.4) by its corners' coordinates, in `place_region`'s order.
+const REGION: [&str; 4] = ["regionX0", "regionY0", "regionX1", "regionY1"];
 
 /// The value of `attribute` of `o`, as a plan variable holds it.
 pub fn read(o: &WmObject, attribute: &str) -> Result<String, String> {
@@ -39,6 +47,10 @@ pub fn read(o: &WmObject, attribute: &str) -> Result<String, String> {
         "placeA" => o.place[3].to_string(),
         "placeB" => o.place[4].to_string(),
         "placeG" => o.place[5].to_string(),
+        "place_uniform" => o.place_uniform.to_string(),
+        "regionX0" | "regionY0" | "regionX1" | "regionY1" => {
+            o.place_region[REGION.iter().position(|a| *a == attribute).unwrap_or(0)].to_string()
+        }
         "size" => o.size.mean.to_string(),
         "weight" => o.weight.mean.to_string(),
         "colour" => o.colour.mean.to_string(),
@@ -93,6 +105,19 @@ pub fn write(o: &mut WmObject, attribute: &str, value: &str) -> Result<u64, Stri
                 .position(|a| *a == attribute)
                 .unwrap_or(0);
             o.place[i] = num()?;
+            fields::PLACE
+        }
+        "place_uniform" => {
+            let w = num()?;
+            if !(0.0..=1.0).contains(&w) {
+                return Err(format!("place_uniform {w} is not a weight from 0 to 1"));
+            }
+            o.place_uniform = w;
+            fields::PLACE
+        }
+        "regionX0" | "regionY0" | "regionX1" | "regionY1" => {
+            let i = REGION.iter().position(|a| *a == attribute).unwrap_or(0);
+            o.place_region[i] = num()?;
             fields::PLACE
         }
         "size" => {

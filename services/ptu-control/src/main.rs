@@ -127,7 +127,11 @@ fn run(a: Args) -> anyhow::Result<()> {
             objects.clear();
             objects.extend(
                 o.iter()
-                    .map(|o| (o.id, [o.place[0], o.place[1], o.place[2]])),
+                    // The mean of the whole place belief, its uniform part too (§5.4).
+                    .map(|o| {
+                        let (xy, _) = o.place_xy();
+                        (o.id, [xy[0], xy[1], o.place[2]])
+                    }),
             );
         })?;
         if known {

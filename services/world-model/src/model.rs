@@ -82,6 +82,63 @@ pub fn fuse(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
     (v * (ma / va + mb / vb), v)
 }
 
+/// The chance that a detection came from something else (clutter, another object): what lets
+/// a belief keep part of its uniform "somewhere in this region" after one sighting (§5.4).
+pub const FALSE_DETECTION: f64 = 0.05;
+
+/// §5.4's pose belief, a Gaussian and a uniform part, updated in x and y by an observation
+/// (Bayes' rule on the mixture): the detection is the object's (with the observation's
+/// Gaussian noise) or, with [`FALSE_DETECTION`], anything anywhere in the region. Of the four
+/// parts that gives — the Gaussian corrected by the detection, the Gaussian as it was, the
+/// detection itself where the uniform part held the object, the uniform part as it was — the
+/// first three become one Gaussian (by their moments) and the last stays the uniform part, with
+/// its new weight. A detection outside the region is nothing the uniform part explains.
+pub fn fuse_with_uniform(cur: &mut WmObject, obs: &WmObservation, dt: f64) {
+    let u = cur.uniform_weight();
+    let g = 1.0 - u;
+    let area = cur.region_area();
+    let r = cur.place_region;
+    let z = [obs.place[0], obs.place[1]];
+    let inside = z[0] >= r[0] && z[0] <= r[2] && z[1] >= r[1] && z[1] <= r[3];
+    let mut corrected = [(0.0, 0.0); 2];
+    let mut prior = [(0.0, 0.0); 2];
+    let mut seen = [(0.0, 0.0); 2];
+    let mut likelihood = 1.0;
+    for i in 0..2 {
+        let pv = cur.place_var[i] + PROCESS_NOISE * dt;
+        let rv = obs.place_var[i].max(1e-12);
+        let sv = pv + rv;
+        likelihood *= (-(z[i] - cur.place[i]).powi(2) / (2.0 * sv)).exp()
+            / (2.0 * std::f64::consts::PI * sv).sqrt();
+        corrected[i] = fuse((cur.place[i], pv), (z[i], rv));
+        prior[i] = (cur.place[i], pv);
+        seen[i] = (z[i], rv);
+    }
+    let f = FALSE_DETECTION;
+    let parts = [
+        (g * (1.0 - f) * likelihood, corrected),
+        (g * f / area, prior),
+        (if inside { u * (1.0 - f) / area } else { 0.0 }, seen),
+    ];
+    let uniform = u * f / area;
+    let gaussian: f64 = parts.iter().map(|(w, _)| w).sum();
+    let total = gaussian + uniform;
+    if !(total.is_finite() && total > 0.0 && gaussian > 0.0) {
+        return;
+    }
+    for i in 0..2 {
+        let mean = parts.iter().map(|(w, p)| w * p[i].0).sum::<f64>() / gaussian;
+        let second = parts
+            .iter()
+            .map(|(w, p)| w * (p[i].1 + p[i].0.powi(2)))
+            .sum::<f64>()
+            / gaussian;
+        cur.place[i] = mean;
+        cur.place_var[i] = (second - mean.powi(2)).max(1e-12);
+    }
+    cur.place_uniform = uniform / total;
+}
+
 /// How sure the model lets itself be that an object exists, or does not. Agents such as the leg
 /// detector post their own filtered likelihood with every scan; fused again and again without a
 /// bound it climbed to 1 − 10⁻⁶, and a detector's final "gone" (0) then only brought it back to
@@ -257,6 +314,8 @@ impl WorldModel {
                     cur.place = o.place;
                     cur.place_var = o.place_var;
                     cur.place_cov = o.place_cov;
+                    cur.place_uniform = o.place_uniform;
+                    cur.place_region = o.place_region;
                 }
                 if set(fields::SHAPE) {
                     cur.shape = o.shape;
@@ -378,7 +437,13 @@ impl WorldModel {
                 let dt = (obs.stamp.as_secs_f64() - cur.time.as_secs_f64()).max(0.0);
                 cur.place[0] += cur.speed[0] * dt;
                 cur.place[1] += cur.speed[1] * dt;
-                for i in 0..6 {
+                let planar = if cur.uniform_weight() > 0.0 {
+                    fuse_with_uniform(cur, obs, dt);
+                    2
+                } else {
+                    0
+                };
+                for i in planar..6 {
                     let predicted = cur.place_var[i] + PROCESS_NOISE * dt;
                     let (m, v) = fuse((cur.place[i], predicted), (obs.place[i], obs.place_var[i]));
                     cur.place[i] = m;
@@ -437,6 +502,111 @@ mod tests {
         o.place[0] = x;
         o.place_var = [var; 6];
         o
+    }
+
+    /// A cup the user said is "somewhere in room B" (x 0..4, y 0..4): its place is all uniform.
+    fn cup_somewhere(m: &mut WorldModel) -> u64 {
+        let mut cup = blank(0, "cup", "object", WORLD);
+        cup.place_uniform = 1.0;
+        cup.place_region = [0.0, 0.0, 4.0, 4.0];
+        let cmd = WmCommand {
+            kind: WmCommandKind::Add,
+            fields: fields::ALL,
+            object: cup,
+            ..Default::default()
+        };
+        m.edit(&cmd, Stamp::default()).expect("added").object
+    }
+
+    fn seen_at(id: u64, x: f64, y: f64) -> WmObservation {
+        let mut o = obs("object", x, 0.01, 0.9);
+        o.object = id;
+        o.place[1] = y;
+        o
+    }
+
+    /// §5.4: "the pose is represented as a union of Gaussian distribution and uniform
+    /// distribution". Believed somewhere in the room, the cup is at the room's middle give or
+    /// take the room's spread; seen once inside it, the belief is a Gaussian at the sighting with
+    /// only the false-detection share left uniform; a second sighting leaves less.
+    #[test]
+    fn s5_4_a_belief_somewhere_in_a_room_becomes_a_gaussian_where_the_object_is_seen() {
+        let mut m = WorldModel::new();
+        let id = cup_somewhere(&mut m);
+        let (mean, var) = m.get(id).expect("cup").place_xy();
+        assert_eq!(mean, [2.0, 2.0], "the room's middle");
+        assert!(
+            (var[0] - 16.0 / 12.0).abs() < 1e-9,
+            "a uniform's variance: {var:?}"
+        );
+
+        m.observe(&seen_at(id, 1.0, 3.0));
+        let cup = *m.get(id).expect("cup");
+        assert!(
+            (cup.place_uniform - FALSE_DETECTION).abs() < 1e-9,
+            "{}",
+            cup.place_uniform
+        );
+        assert!((cup.place[0] - 1.0).abs() < 1e-9 && (cup.place[1] - 3.0).abs() < 1e-9);
+        assert!(
+            (cup.place_var[0] - 0.01).abs() < 1e-9,
+            "{}",
+            cup.place_var[0]
+        );
+        let (mean, _) = cup.place_xy();
+        assert!(
+            (mean[0] - (0.95 * 1.0 + 0.05 * 2.0)).abs() < 1e-9,
+            "{mean:?}"
+        );
+
+        m.observe(&seen_at(id, 1.05, 3.0));
+        let again = m.get(id).expect("cup");
+        assert!(
+            again.place_uniform < cup.place_uniform / 10.0,
+            "{}",
+            again.place_uniform
+        );
+        assert!(
+            again.place_var[0] < 0.01,
+            "two sightings agree: {}",
+            again.place_var[0]
+        );
+    }
+
+    /// A sighting outside the region is nothing the uniform part explains: a cup believed only
+    /// somewhere in room B is still believed there.
+    #[test]
+    fn s5_4_a_sighting_outside_the_region_leaves_a_uniform_belief_as_it_was() {
+        let mut m = WorldModel::new();
+        let id = cup_somewhere(&mut m);
+        m.observe(&seen_at(id, 9.0, 9.0));
+        let cup = m.get(id).expect("cup");
+        assert_eq!(cup.place_uniform, 1.0);
+        assert_eq!(cup.place_xy().0, [2.0, 2.0]);
+    }
+
+    /// A Gaussian belief with a little uniform part: a sighting near the Gaussian corrects it as
+    /// a Kalman update would, and the uniform share shrinks.
+    #[test]
+    fn s5_4_a_sighting_near_the_gaussian_corrects_it_and_shrinks_the_uniform_part() {
+        let mut m = WorldModel::new();
+        let id = cup_somewhere(&mut m);
+        let mut set = *m.get(id).expect("cup");
+        set.place = [2.0, 2.0, 0.0, 0.0, 0.0, 0.0];
+        set.place_var = [0.04; 6];
+        set.place_uniform = 0.2;
+        let cmd = WmCommand {
+            kind: WmCommandKind::Set,
+            fields: fields::PLACE,
+            object: set,
+            ..Default::default()
+        };
+        m.edit(&cmd, Stamp::default()).expect("set");
+        m.observe(&seen_at(id, 2.1, 2.0));
+        let cup = m.get(id).expect("cup");
+        assert!(cup.place_uniform < 0.01, "{}", cup.place_uniform);
+        assert!(cup.place[0] > 2.0 && cup.place[0] < 2.1, "{}", cup.place[0]);
+        assert!(cup.place_var[0] < 0.04, "{}", cup.place_var[0]);
     }
 
     /// §6.2.1: "the uncertainty of the numerical properties is modelled with the first and second

@@ -23,7 +23,9 @@ const SCHEMA: &str = "CREATE TABLE IF NOT EXISTS objects (
     time REAL,
     association1 TEXT, association2 TEXT, association3 TEXT, association4 TEXT, association5 TEXT,
     pic_front INTEGER, pic_back INTEGER,
-    existence REAL
+    existence REAL,
+    place_uniform REAL DEFAULT 0,
+    regionX0 REAL DEFAULT 0, regionY0 REAL DEFAULT 0, regionX1 REAL DEFAULT 0, regionY1 REAL DEFAULT 0
 );
 CREATE TABLE IF NOT EXISTS textures (
     id INTEGER PRIMARY KEY AUTOINCREMENT,
@@ -47,6 +49,13 @@ CREATE TABLE IF NOT EXISTS pictures (
     time REAL,
     PRIMARY KEY (object, idx)
 )";
+
+/// The columns of the uniform part of a place (§5.4), for a database from before them.
+const UNIFORM_COLUMNS: &str = "ALTER TABLE objects ADD COLUMN place_uniform REAL DEFAULT 0;
+ALTER TABLE objects ADD COLUMN regionX0 REAL DEFAULT 0;
+ALTER TABLE objects ADD COLUMN regionY0 REAL DEFAULT 0;
+ALTER TABLE objects ADD COLUMN regionX1 REAL DEFAULT 0;
+ALTER TABLE objects ADD COLUMN regionY1 REAL DEFAULT 0;";
 
 /// A stored texture (Table A.2's pic_front / pic_back name one by id).
 #[derive(Debug, Clone, PartialEq)]
@@ -136,6 +145,15 @@ impl Store {
         db.execute_batch("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;")
             .map_err(wrap)?;
         db.execute_batch(SCHEMA).map_err(wrap)?;
+        // A database written before the uniform part of a place (§5.4) existed gains its columns:
+        // every object's uniform part is then none.
+        let has_uniform: bool = db
+            .prepare("SELECT 1 FROM pragma_table_info('objects') WHERE name = 'place_uniform'")
+            .and_then(|mut q| q.exists([]))
+            .map_err(wrap)?;
+        if !has_uniform {
+            db.execute_batch(UNIFORM_COLUMNS).map_err(wrap)?;
+        }
         Ok(Self { db, path: p })
     }
 
@@ -163,7 +181,8 @@ impl Store {
         self.db
             .execute(
                 "INSERT OR REPLACE INTO objects VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16,
-                 ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27, ?28, ?29, ?30, ?31, ?32, ?33, ?34, ?35, ?36, ?37, ?38, ?39)",
+                 ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27, ?28, ?29, ?30, ?31, ?32, ?33, ?34, ?35, ?36, ?37, ?38, ?39,
+                 ?40, ?41, ?42, ?43, ?44)",
                 params![
                     o.id as i64,
                     o.name.as_str(),
@@ -179,6 +198,8 @@ impl Store {
                     a(0), a(1), a(2), a(3), a(4),
                     o.texture_front as i64, o.texture_back as i64,
                     o.existence,
+                    o.place_uniform,
+                    o.place_region[0], o.place_region[1], o.place_region[2], o.place_region[3],
                 ],
             )
             .map(|_| ())
@@ -340,6 +361,8 @@ impl Store {
                     texture_front: r.get::<_, i64>(36)? as u64,
                     texture_back: r.get::<_, i64>(37)? as u64,
                     existence: f(38)?,
+                    place_uniform: f(39)?,
+                    place_region: [f(40)?, f(41)?, f(42)?, f(43)?],
                 })
             })
             .map_err(|e| self.err(e))?;
@@ -361,6 +384,8 @@ mod tests {
         o.existence = 0.8;
         o.associations[0] = Name::new("door");
         o.shape = Shape::Cylinder;
+        o.place_uniform = 0.25;
+        o.place_region = [0.0, 1.0, 4.0, 3.5];
         {
             let s = Store::open(&path).expect("open");
             s.save(&o).expect("save");
@@ -370,6 +395,41 @@ mod tests {
         }
         let s = Store::open(&path).expect("reopen");
         assert_eq!(s.load().expect("load"), vec![o]);
+    }
+
+    /// A database from before §5.4's uniform part gains its columns on opening; its objects
+    /// load with no uniform part.
+    #[test]
+    fn a_database_without_the_uniform_columns_is_brought_up_to_date() {
+        let dir = tempfile::tempdir().expect("tmp");
+        let path = dir.path().join("old.db");
+        {
+            let db = Connection::open(&path).expect("sqlite");
+            let old = SCHEMA.replace(
+                ",\n    place_uniform REAL DEFAULT 0,\n    regionX0 REAL DEFAULT 0, regionY0 REAL DEFAULT 0, regionX1 REAL DEFAULT 0, regionY1 REAL DEFAULT 0\n",
+                "\n",
+            );
+            assert_ne!(old, SCHEMA, "the old schema lacks the columns");
+            db.execute_batch(&old).expect("old schema");
+            db.execute(
+                "INSERT INTO objects (id, name, kind, node, placeX, placeY, placeZ, placeA, placeB,
+                 placeG, placeX_var, placeY_var, placeZ_var, placeA_var, placeB_var, placeG_var,
+                 placeXY_var, placeXZ_var, placeYZ_var, shape, shape_ratio, size, size_var,
+                 weight, weight_var, colour, colour_var, speedX, speedY, speedG, time,
+                 association1, association2, association3, association4, association5,
+                 pic_front, pic_back, existence) VALUES (5, 'cup', 'object', 0, 1, 2, 0, 0, 0, 0,
+                 .1, .1, .1, .1, .1, .1, 0, 0, 0, 'ball', 0, 0.1, 0, 1, 1, .5, 1, 0, 0, 0, 0,
+                 '', '', '', '', '', 0, 0, 0.9)",
+                [],
+            )
+            .expect("an old row");
+        }
+        let s = Store::open(&path).expect("opens and adds the columns");
+        let cup = s.load().expect("load").pop().expect("the cup");
+        assert_eq!(
+            (cup.id, cup.place_uniform, cup.place_region),
+            (5, 0.0, [0.0; 4])
+        );
     }
 
     #[test]

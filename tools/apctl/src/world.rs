@@ -54,6 +54,13 @@ pub struct Fields {
     /// Variance of the place (all coordinates) [m²].
     #[arg(long)]
     pub var: Option<f64>,
+    /// "Somewhere in this region" (§5.4): the uniform part of the place belief, over x0,y0,x1,y1
+    /// [m] (with `--uniform 1` unless given).
+    #[arg(long, value_parser = parse_region, allow_hyphen_values = true)]
+    pub region: Option<[f64; 4]>,
+    /// How much of the place belief is the uniform part over `--region`, 0 to 1.
+    #[arg(long, value_parser = parse_weight)]
+    pub uniform: Option<f64>,
     #[arg(long)]
     pub existence: Option<f64>,
 }
@@ -197,11 +204,39 @@ fn apply(f: &Fields, o: &mut WmObject) -> u64 {
         }
         set |= fields::PLACE;
     }
+    if f.region.is_some() || f.uniform.is_some() {
+        if let Some(r) = f.region {
+            o.place_region = r;
+        }
+        o.place_uniform = f.uniform.unwrap_or(1.0);
+        set |= fields::PLACE;
+    }
     if let Some(e) = f.existence {
         o.existence = e;
         set |= fields::EXISTENCE;
     }
     set
+}
+
+/// `x0,y0,x1,y1` with x0 < x1 and y0 < y1.
+fn parse_region(s: &str) -> Result<[f64; 4], String> {
+    let bad = || format!("`{s}` is not a region x0,y0,x1,y1 [m] with x0 < x1 and y0 < y1");
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>().ok().filter(|v| v.is_finite()))
+        .collect::<Option<_>>()
+        .ok_or_else(bad)?;
+    match v.as_slice() {
+        [x0, y0, x1, y1] if x0 < x1 && y0 < y1 => Ok([*x0, *y0, *x1, *y1]),
+        _ => Err(bad()),
+    }
+}
+
+fn parse_weight(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(w) if (0.0..=1.0).contains(&w) => Ok(w),
+        _ => Err(format!("`{s}` is not a weight from 0 to 1")),
+    }
 }
 
 /// Writes the X3D scene of `objects` to `out`, each front texture `store` has as a PNG beside it;
@@ -265,6 +300,7 @@ pub fn run(args: &RobotArgs, cmd: &WorldCmd) -> anyhow::Result<()> {
                         serde_json::json!({
                             "id": o.id, "name": o.name.as_str(), "kind": o.kind.as_str(), "parent": o.parent,
                             "place": o.place, "place_var": o.place_var, "speed": o.speed,
+                            "place_uniform": o.uniform_weight(), "place_region": o.place_region,
                             "existence": o.existence, "time_s": o.time.as_secs_f64(),
                             "texture_front": o.texture_front, "texture_back": o.texture_back,
                             "world_place": world_model::model::world_pose(&objects, o.id),

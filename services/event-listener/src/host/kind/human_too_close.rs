@@ -19,7 +19,7 @@ fn fires(l: &Look<'_>, m: &mut Memory) -> Vec<Option<u64>> {
     let world = l.world;
     let mut fired = Vec::new();
     for h in world
-        .humans()
+        .located_humans()
         .filter(|h| watched_human.is_none_or(|w| w == h.id))
     {
         let d = world.distance(h);

@@ -21,10 +21,11 @@ fn fires(l: &Look<'_>, m: &mut Memory) -> Vec<Option<u64>> {
     let candidates: Vec<&Obj> = match watched_human {
         Some(id) => world
             .object(id)
-            .filter(|o| o.existence >= HUMAN_EXISTENCE)
+            // Believed only "somewhere" (§5.4): neither near nor far.
+            .filter(|o| o.existence >= HUMAN_EXISTENCE && o.located >= LOCATED)
             .into_iter()
             .collect(),
-        None => world.humans().collect(),
+        None => world.located_humans().collect(),
     };
     for h in candidates {
         let d = world.distance(h);

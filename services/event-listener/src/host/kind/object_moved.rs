@@ -18,7 +18,11 @@ fn fires(l: &Look<'_>, m: &mut Memory) -> Vec<Option<u64>> {
     let watched = l.watched;
     let world = l.world;
     let mut fired = Vec::new();
-    if let Some(o) = watched.and_then(|id| world.object(id)) {
+    // A place believed only "somewhere" (§5.4) says nothing of a move.
+    if let Some(o) = watched
+        .and_then(|id| world.object(id))
+        .filter(|o| o.located >= LOCATED)
+    {
         let first = *m.first_seen.get_or_insert((o.x, o.y));
         let moved = (o.x - first.0).hypot(o.y - first.1);
         if moved > threshold {
