@@ -73,7 +73,7 @@ fn payload_layouts_are_pinned() {
         ElEvent => (368, 8),
         WmObject => (608, 8),
         WmObservation => (312, 8),
-        WmCommand => (600, 8),
+        WmCommand => (640, 8),
         WmReply => (296, 8),
         WmChange => (40, 8),
         WmSnapshotHeader => (32, 8),
