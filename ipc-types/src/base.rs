@@ -5,23 +5,27 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
+use crate::wire::{Flag, Tag};
+
 use crate::common::{CorrelationId, Message, Pose2, PoseWithCovariance, Stamp, Twist2};
 
-/// What a [`BaseCommand`] asks.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum BaseCommandKind {
-    /// Keep the deadman fed; changes nothing.
-    #[default]
-    Heartbeat,
-    /// Drive to `target` within `tolerance` (the reservation, §5.1.1).
-    Goto,
-    /// Stop now and drop the goal.
-    Stop,
-    /// Allow motion (the base starts disarmed, and after every restart).
-    Arm,
-    /// Stop and refuse motion until armed again.
-    Disarm,
+crate::wire_enum! {
+    /// What a [`BaseCommand`] asks.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum BaseCommandKind {
+        /// Keep the deadman fed; changes nothing.
+        #[default]
+        Heartbeat,
+        /// Drive to `target` within `tolerance` (the reservation, §5.1.1).
+        Goto,
+        /// Stop now and drop the goal.
+        Stop,
+        /// Allow motion (the base starts disarmed, and after every restart).
+        Arm,
+        /// Stop and refuse motion until armed again.
+        Disarm,
+    }
 }
 
 /// A command to base-control. The deadman stops the base when none arrives within its deadline.
@@ -31,7 +35,7 @@ pub struct BaseCommand {
     /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
     pub life: u64,
     pub id: CorrelationId,
-    pub kind: BaseCommandKind,
+    pub kind: Tag<BaseCommandKind>,
     pub target: Pose2,
     /// A world-model object to drive to instead of `target` (0: none); resolved by base-control.
     pub object: u64,
@@ -39,32 +43,36 @@ pub struct BaseCommand {
     pub tolerance: Pose2,
 }
 
-/// State of the base controller.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum BaseMode {
-    #[default]
-    Disarmed,
-    Idle,
-    Driving,
-    /// Algorithm 1 is steering around an obstacle.
-    Avoiding,
-    /// One of the three panic reactions of §6.2.4 is running.
-    Panic,
-    /// The deadman fired: no command or heartbeat within the deadline.
-    Stopped,
+crate::wire_enum! {
+    /// State of the base controller.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum BaseMode {
+        #[default]
+        Disarmed,
+        Idle,
+        Driving,
+        /// Algorithm 1 is steering around an obstacle.
+        Avoiding,
+        /// One of the three panic reactions of §6.2.4 is running.
+        Panic,
+        /// The deadman fired: no command or heartbeat within the deadline.
+        Stopped,
+    }
 }
 
-/// Outcome of the current or last goal.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum GoalStatus {
-    #[default]
-    None,
-    Active,
-    Reached,
-    /// No path, or stopped, disarmed or pre-empted; `message` says which.
-    Failed,
+crate::wire_enum! {
+    /// Outcome of the current or last goal.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum GoalStatus {
+        #[default]
+        None,
+        Active,
+        Reached,
+        /// No path, or stopped, disarmed or pre-empted; `message` says which.
+        Failed,
+    }
 }
 
 /// The base's published state: pose, velocity, controller mode, current goal.
@@ -76,14 +84,14 @@ pub struct BaseState {
     pub stamp: Stamp,
     pub pose: PoseWithCovariance,
     pub velocity: Twist2,
-    pub mode: BaseMode,
-    pub armed: bool,
-    pub bumper: bool,
+    pub mode: Tag<BaseMode>,
+    pub armed: Flag,
+    pub bumper: Flag,
     /// The "stress level" of §6.2.4, 0 (free space) upwards.
     pub stress: f32,
     pub goal_id: CorrelationId,
     pub goal: Pose2,
-    pub goal_status: GoalStatus,
+    pub goal_status: Tag<GoalStatus>,
     /// Control-loop period jitter, worst in the last second [µs].
     pub jitter_us: f32,
     pub message: Message,
@@ -130,5 +138,13 @@ pub struct CostEstimate {
     pub mean_s: f64,
     pub variance_s2: f64,
     /// False when no path reaches the target; the estimate is then meaningless.
-    pub reachable: bool,
+    pub reachable: Flag,
 }
+
+// What each payload must hold to be believed on receipt (`crate::wire::Checked`).
+crate::checked!(BaseCommand; tag kind);
+crate::checked!(BaseState; tag mode; tag goal_status; flag armed; flag bumper);
+impl crate::wire::Checked for CostRequestHeader {}
+impl crate::wire::Checked for CostTarget {}
+impl crate::wire::Checked for CostReplyHeader {}
+crate::checked!(CostEstimate; flag reachable);

@@ -9,6 +9,7 @@
 
 use std::fmt::Debug;
 
+use crate::wire::Checked;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -267,9 +268,25 @@ pub struct Receiver<T: ZeroCopySend + Debug + 'static> {
     name: String,
     subscriber: Subscriber<Ipc, T, ()>,
     listener: Listener<Ipc>,
+    dropped: Dropped,
 }
 
-impl<T: ZeroCopySend + Debug + 'static> Receiver<T> {
+/// Counts the samples a receiver dropped because their bytes meant nothing, and says so in the
+/// log: the first ten, then every thousandth (a hostile writer must not flood the log).
+#[derive(Debug, Default)]
+struct Dropped(std::cell::Cell<u64>);
+
+impl Dropped {
+    fn note(&self, channel: &str, e: &crate::wire::Unknown) {
+        let n = self.0.get() + 1;
+        self.0.set(n);
+        if n <= 10 || n.is_multiple_of(1000) {
+            eprintln!("{channel}: a sample dropped ({n} so far): {e}");
+        }
+    }
+}
+
+impl<T: ZeroCopySend + Debug + Checked + 'static> Receiver<T> {
     pub fn open(node: &Node<Ipc>, name: &str) -> Result<Self, ChannelError> {
         let service = node
             .service_builder(&service_name(name)?)
@@ -290,6 +307,7 @@ impl<T: ZeroCopySend + Debug + 'static> Receiver<T> {
             name: name.to_string(),
             subscriber,
             listener,
+            dropped: Dropped::default(),
         })
     }
 
@@ -314,10 +332,14 @@ impl<T: ZeroCopySend + Debug + 'static> Receiver<T> {
 
     /// Hands the oldest waiting sample, if any, to `f` in place; no wake-ups are consumed (for
     /// receivers that poll).
+    /// A sample whose bytes mean nothing ([`Checked`]) counts as received but is not handed on.
     pub fn try_receive(&self, f: impl FnOnce(&T)) -> Result<bool, ChannelError> {
         match self.subscriber.receive().map_err(|e| err(&self.name, e))? {
             Some(sample) => {
-                f(sample.payload());
+                match sample.payload().check() {
+                    Ok(()) => f(sample.payload()),
+                    Err(e) => self.dropped.note(&self.name, &e),
+                }
                 Ok(true)
             }
             None => Ok(false),
@@ -331,8 +353,13 @@ impl<T: ZeroCopySend + Debug + 'static> Receiver<T> {
             .map_err(|e| err(&self.name, e))?;
         let mut n = 0;
         while let Some(sample) = self.subscriber.receive().map_err(|e| err(&self.name, e))? {
-            f(sample.payload());
-            n += 1;
+            match sample.payload().check() {
+                Ok(()) => {
+                    f(sample.payload());
+                    n += 1;
+                }
+                Err(e) => self.dropped.note(&self.name, &e),
+            }
         }
         Ok(n)
     }
@@ -411,9 +438,21 @@ pub struct SliceReceiver<H: ZeroCopySend + Debug + 'static, E: ZeroCopySend + De
     name: String,
     subscriber: Subscriber<Ipc, [E], H>,
     listener: Listener<Ipc>,
+    dropped: Dropped,
 }
 
-impl<H: ZeroCopySend + Debug + 'static, E: ZeroCopySend + Debug + 'static> SliceReceiver<H, E> {
+/// A slice sample is believed when its header and every element are ([`Checked`]).
+fn slice_check<H: Checked, E: Checked>(h: &H, body: &[E]) -> Result<(), crate::wire::Unknown> {
+    h.check()?;
+    if E::TRIVIAL {
+        return Ok(());
+    }
+    body.iter().try_for_each(Checked::check)
+}
+
+impl<H: ZeroCopySend + Debug + Checked + 'static, E: ZeroCopySend + Debug + Checked + 'static>
+    SliceReceiver<H, E>
+{
     pub fn open(node: &Node<Ipc>, name: &str) -> Result<Self, ChannelError> {
         let service = node
             .service_builder(&service_name(name)?)
@@ -435,6 +474,7 @@ impl<H: ZeroCopySend + Debug + 'static, E: ZeroCopySend + Debug + 'static> Slice
             name: name.to_string(),
             subscriber,
             listener,
+            dropped: Dropped::default(),
         })
     }
 
@@ -459,7 +499,10 @@ impl<H: ZeroCopySend + Debug + 'static, E: ZeroCopySend + Debug + 'static> Slice
     pub fn try_receive(&self, f: impl FnOnce(&H, &[E])) -> Result<bool, ChannelError> {
         match self.subscriber.receive().map_err(|e| err(&self.name, e))? {
             Some(sample) => {
-                f(sample.user_header(), sample.payload());
+                match slice_check(sample.user_header(), sample.payload()) {
+                    Ok(()) => f(sample.user_header(), sample.payload()),
+                    Err(e) => self.dropped.note(&self.name, &e),
+                }
                 Ok(true)
             }
             None => Ok(false),
@@ -472,8 +515,13 @@ impl<H: ZeroCopySend + Debug + 'static, E: ZeroCopySend + Debug + 'static> Slice
             .map_err(|e| err(&self.name, e))?;
         let mut n = 0;
         while let Some(sample) = self.subscriber.receive().map_err(|e| err(&self.name, e))? {
-            f(sample.user_header(), sample.payload());
-            n += 1;
+            match slice_check(sample.user_header(), sample.payload()) {
+                Ok(()) => {
+                    f(sample.user_header(), sample.payload());
+                    n += 1;
+                }
+                Err(e) => self.dropped.note(&self.name, &e),
+            }
         }
         Ok(n)
     }

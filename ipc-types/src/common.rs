@@ -1,7 +1,7 @@
 //! Types shared by several protocols: time stamps, poses with covariance, fixed-capacity text.
 
+pub use crate::wire::{Flag, List, Tag};
 use iceoryx2::prelude::ZeroCopySend;
-pub use iceoryx2_bb_container::vector::StaticVec;
 
 /// A short name: a Resource, a pool, a world-model object, a parameter.
 pub type Name = Text<40>;
@@ -85,6 +85,12 @@ impl<const N: usize> Text<N> {
 
     pub fn is_empty(&self) -> bool {
         self.len == 0
+    }
+
+    /// A text from its length word and bytes as they lie in a sample, any values at all: what a
+    /// test or a fuzzer writes to play a hostile process.
+    pub const fn from_raw(len: u32, bytes: [u8; N]) -> Self {
+        Self { len, bytes }
     }
 }
 
@@ -178,15 +184,24 @@ pub struct Point3 {
     pub z: f64,
 }
 
-/// A Resource of the robot (§5.1). The thesis's robots have two; an arm would be a third.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum Resource {
-    /// The mobile base's pose.
-    #[default]
-    Base,
-    /// The pan-tilt-zoom camera unit.
-    Ptu,
+crate::wire_enum! {
+    /// A Resource of the robot (§5.1). The thesis's robots have two; an arm would be a third.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum Resource {
+        /// The mobile base's pose.
+        #[default]
+        Base,
+        /// The pan-tilt-zoom camera unit.
+        Ptu,
+    }
+}
+
+impl Tag<Resource> {
+    /// The name of a checked Resource tag (`base`, `ptu`).
+    pub fn as_str(self) -> &'static str {
+        self.known().as_str()
+    }
 }
 
 impl Resource {
@@ -205,17 +220,28 @@ impl Resource {
     }
 }
 
-/// How an operation ended, as every reply reports it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum ReplyStatus {
-    #[default]
-    Ok,
-    /// Refused; nothing changed. The reply's message says why.
-    Rejected,
-    /// A command with this correlation id was already applied; it is not applied again.
-    Duplicate,
+crate::wire_enum! {
+    /// How an operation ended, as every reply reports it.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum ReplyStatus {
+        #[default]
+        Ok,
+        /// Refused; nothing changed. The reply's message says why.
+        Rejected,
+        /// A command with this correlation id was already applied; it is not applied again.
+        Duplicate,
+    }
 }
+
+// What each payload must hold to be believed on receipt (`crate::wire::Checked`).
+impl crate::wire::Checked for Presence {}
+impl<const N: usize> crate::wire::Checked for Text<N> {}
+impl crate::wire::Checked for Stamp {}
+impl crate::wire::Checked for Pose2 {}
+impl crate::wire::Checked for PoseWithCovariance {}
+impl crate::wire::Checked for Twist2 {}
+impl crate::wire::Checked for Point3 {}
 
 #[cfg(test)]
 mod tests {

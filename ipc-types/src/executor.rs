@@ -4,7 +4,9 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
-use crate::common::{CorrelationId, FileRef, Message, Name, Pose2, Stamp, StaticVec};
+use crate::wire::{List, Tag};
+
+use crate::common::{CorrelationId, FileRef, Message, Name, Pose2, Stamp};
 use crate::pool::ParamArg;
 
 /// A phrase the robot said (the `greet` uTask, §7.2.4): published whether or not a speech
@@ -35,19 +37,21 @@ pub struct RunHeader {
     /// The location it reserved at.
     pub location: Pose2,
     /// Values that override the plan's parameters (from the Task and the command that added it).
-    pub params: StaticVec<ParamArg, 16>,
+    pub params: List<ParamArg, 16>,
     pub action_file: FileRef,
 }
 
-/// What a [`Control`] asks.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum ControlKind {
-    #[default]
-    Pause,
-    Continue,
-    /// Run the plan's cancel routine and end (§5.1.1).
-    Abort,
+crate::wire_enum! {
+    /// What a [`Control`] asks.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum ControlKind {
+        #[default]
+        Pause,
+        Continue,
+        /// Run the plan's cancel routine and end (§5.1.1).
+        Abort,
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
@@ -56,20 +60,22 @@ pub struct Control {
     /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
     pub life: u64,
     pub run_id: CorrelationId,
-    pub kind: ControlKind,
+    pub kind: Tag<ControlKind>,
 }
 
-/// What happened to one uTask.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum UTaskEvent {
-    #[default]
-    Started,
-    Paused,
-    Continued,
-    Succeeded,
-    Failed,
-    Aborted,
+crate::wire_enum! {
+    /// What happened to one uTask.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum UTaskEvent {
+        #[default]
+        Started,
+        Paused,
+        Continued,
+        Succeeded,
+        Failed,
+        Aborted,
+    }
 }
 
 /// Progress of a run, one per uTask event.
@@ -82,29 +88,33 @@ pub struct Progress {
     pub run_id: CorrelationId,
     pub utask_id: u32,
     pub utask: Name,
-    pub event: UTaskEvent,
+    pub event: Tag<UTaskEvent>,
 }
 
-/// How serious an error is (§5.7.4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum Severity {
-    /// Could be repaired (e.g. a missing parameter): the pool pauses the Action.
-    #[default]
-    Recoverable,
-    /// No recovery: the pool aborts the Action.
-    Unrecoverable,
+crate::wire_enum! {
+    /// How serious an error is (§5.7.4).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum Severity {
+        /// Could be repaired (e.g. a missing parameter): the pool pauses the Action.
+        #[default]
+        Recoverable,
+        /// No recovery: the pool aborts the Action.
+        Unrecoverable,
+    }
 }
 
-/// How a run ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum Outcome {
-    #[default]
-    Succeeded,
-    Failed,
-    /// Ended by an abort, after the cancel routine ran.
-    Aborted,
+crate::wire_enum! {
+    /// How a run ended.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum Outcome {
+        #[default]
+        Succeeded,
+        Failed,
+        /// Ended by an abort, after the cancel routine ran.
+        Aborted,
+    }
 }
 
 /// The end of a run.
@@ -115,13 +125,13 @@ pub struct RunResult {
     pub life: u64,
     pub stamp: Stamp,
     pub run_id: CorrelationId,
-    pub outcome: Outcome,
-    pub severity: Severity,
+    pub outcome: Tag<Outcome>,
+    pub severity: Tag<Severity>,
     /// The error's string: its type, probable cause and source (§5.7.4).
     pub message: Message,
     pub failed_utask: u32,
     /// The plan's return values.
-    pub returns: StaticVec<ParamArg, 8>,
+    pub returns: List<ParamArg, 8>,
     /// How long the aPlan ran [s], for the execution-time statistics.
     pub elapsed_s: f64,
 }
@@ -148,3 +158,11 @@ pub struct ExecStatus {
     /// `EXEC_IDLE`, `EXEC_RUNNING` or `EXEC_PAUSED` (checked on receipt).
     pub state: u32,
 }
+
+// What each payload must hold to be believed on receipt (`crate::wire::Checked`).
+impl crate::wire::Checked for Utterance {}
+crate::checked!(RunHeader; list params);
+crate::checked!(Control; tag kind);
+crate::checked!(Progress; tag event);
+crate::checked!(RunResult; tag outcome; tag severity; list returns);
+impl crate::wire::Checked for ExecStatus {}

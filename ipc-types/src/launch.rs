@@ -2,22 +2,26 @@
 //! running (e.g. to swap in a rebuilt binary), and the services' states as a listing.
 
 use iceoryx2::prelude::ZeroCopySend;
+
+use crate::wire::Tag;
 use serde::{Deserialize, Serialize};
 
 use crate::common::{CorrelationId, Message, Name, ReplyStatus};
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum LaunchCommandKind {
-    /// Publish the listing now (it is also published on every change).
-    #[default]
-    List,
-    /// Stop the service (SIGTERM, then SIGKILL) and start it again at once.
-    Restart,
-    /// Stop it and keep it stopped, whatever its restart policy.
-    Stop,
-    /// Start a stopped or failed service.
-    Start,
+crate::wire_enum! {
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum LaunchCommandKind {
+        /// Publish the listing now (it is also published on every change).
+        #[default]
+        List,
+        /// Stop the service (SIGTERM, then SIGKILL) and start it again at once.
+        Restart,
+        /// Stop it and keep it stopped, whatever its restart policy.
+        Stop,
+        /// Start a stopped or failed service.
+        Start,
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
@@ -26,7 +30,7 @@ pub struct LaunchCommand {
     /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
     pub life: u64,
     pub id: CorrelationId,
-    pub kind: LaunchCommandKind,
+    pub kind: Tag<LaunchCommandKind>,
     /// The service's name in the robot configuration.
     pub service: Name,
 }
@@ -37,7 +41,7 @@ pub struct LaunchReply {
     /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
     pub life: u64,
     pub id: CorrelationId,
-    pub status: ReplyStatus,
+    pub status: Tag<ReplyStatus>,
     pub message: Message,
 }
 
@@ -59,3 +63,7 @@ pub struct ServiceListing {
     pub robot: String,
     pub services: Vec<ServiceRow>,
 }
+
+// What each payload must hold to be believed on receipt (`crate::wire::Checked`).
+crate::checked!(LaunchCommand; tag kind);
+crate::checked!(LaunchReply; tag status);

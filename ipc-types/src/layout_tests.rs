@@ -57,13 +57,13 @@ fn payload_layouts_are_pinned() {
         ParamArg => (176, 4),
         TargetArg => (56, 8),
         RemoteOrigin => (32, 8),
-        PoolCommand => (3864, 8),
+        PoolCommand => (3856, 8),
         PoolReply => (480, 8),
         PoolStatus => (136, 8),
         PoolListingHeader => (40, 8),
         Presence => (72, 8),
         ExecStatus => (40, 8),
-        RunHeader => (3024, 8),
+        RunHeader => (3016, 8),
         Control => (24, 8),
         Progress => (80, 8),
         RunResult => (1720, 8),
@@ -86,7 +86,7 @@ fn image_payload_length_follows_its_format() {
     let h = ImageHeader {
         width: 640,
         height: 480,
-        format: PixelFormat::Rgb8,
+        format: PixelFormat::Rgb8.into(),
         ..Default::default()
     };
     assert_eq!(h.payload_len(), 640 * 480 * 3);

@@ -25,6 +25,7 @@ pub mod ptu;
 pub mod services;
 pub mod shell;
 pub mod sim;
+pub mod wire;
 pub mod world;
 
 pub use common::*;

@@ -5,9 +5,9 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
-use crate::common::{
-    CorrelationId, FileRef, Message, Name, Pose2, ReplyStatus, Resource, Stamp, StaticVec,
-};
+use crate::wire::{Flag, List, Tag};
+
+use crate::common::{CorrelationId, FileRef, Message, Name, Pose2, ReplyStatus, Resource, Stamp};
 
 /// Most Task parameters one command carries.
 pub const MAX_PARAMS: usize = 16;
@@ -16,46 +16,48 @@ pub const MAX_TARGETS: usize = 8;
 /// Most instances one `AddTask` creates.
 pub const MAX_INSTANCES: usize = 16;
 
-/// What a [`PoolCommand`] asks (§5.7, and the RESPONSE commands of an EL, Table 6.3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum PoolCommandKind {
-    /// Nothing; answers with the status (a liveness probe).
-    #[default]
-    Ping,
-    /// Add `instances` instances of the Task in `file` (§5.7.1).
-    AddTask,
-    /// Add the Action in `file`: to Task `task_id`, or in a new placeholder Task (§5.7.1).
-    AddAction,
-    RemoveTask,
-    PauseTask,
-    ResumeTask,
-    /// Remove Action `action_id` (an EL's `rmAction`).
-    RemoveAction,
-    /// Abort Action `action_id` if it runs and put it back, undone (§5.3).
-    RestartAction,
-    PausePool,
-    ResumePool,
-    /// Pause every pool of the robot (each pool receives it).
-    PauseRobot,
-    ResumeRobot,
-    /// A remote Action sent by another pool (§5.6.1); `origin` says from where and how.
-    AddRemoteAction,
-    /// The origin of a remote Action removed it (monitored placeholder or mutual origin removed).
-    RemoveRemoteAction,
-    /// What happened to a remote Action (`notice`, one of the `NOTICE_` values), told by the pool
-    /// that runs it to the pool it came from (`origin`); answered once the origin has taken it in.
-    RemoteNotice,
-    /// Task `origin.task_id` of pool `origin.pool` was paused, resumed or removed (`notice`, one
-    /// of the `TASK_` values): the Actions its ELs added to this pool follow it (§5.7.2).
-    TaskNotice,
-    /// An EL noticed an error of Action `action_id` (§5.7.4): `notice` is its severity, one of
-    /// the `ERROR_` values, `message` its error string.
-    ActionError,
-    /// Start the EL in `file` as EL `el_id` of Task `task_id` (a person's command).
-    AddEl,
-    /// Stop EL `el_id` of Task `task_id` (a person's command).
-    RemoveEl,
+crate::wire_enum! {
+    /// What a [`PoolCommand`] asks (§5.7, and the RESPONSE commands of an EL, Table 6.3).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum PoolCommandKind {
+        /// Nothing; answers with the status (a liveness probe).
+        #[default]
+        Ping,
+        /// Add `instances` instances of the Task in `file` (§5.7.1).
+        AddTask,
+        /// Add the Action in `file`: to Task `task_id`, or in a new placeholder Task (§5.7.1).
+        AddAction,
+        RemoveTask,
+        PauseTask,
+        ResumeTask,
+        /// Remove Action `action_id` (an EL's `rmAction`).
+        RemoveAction,
+        /// Abort Action `action_id` if it runs and put it back, undone (§5.3).
+        RestartAction,
+        PausePool,
+        ResumePool,
+        /// Pause every pool of the robot (each pool receives it).
+        PauseRobot,
+        ResumeRobot,
+        /// A remote Action sent by another pool (§5.6.1); `origin` says from where and how.
+        AddRemoteAction,
+        /// The origin of a remote Action removed it (monitored placeholder or mutual origin removed).
+        RemoveRemoteAction,
+        /// What happened to a remote Action (`notice`, one of the `NOTICE_` values), told by the pool
+        /// that runs it to the pool it came from (`origin`); answered once the origin has taken it in.
+        RemoteNotice,
+        /// Task `origin.task_id` of pool `origin.pool` was paused, resumed or removed (`notice`, one
+        /// of the `TASK_` values): the Actions its ELs added to this pool follow it (§5.7.2).
+        TaskNotice,
+        /// An EL noticed an error of Action `action_id` (§5.7.4): `notice` is its severity, one of
+        /// the `ERROR_` values, `message` its error string.
+        ActionError,
+        /// Start the EL in `file` as EL `el_id` of Task `task_id` (a person's command).
+        AddEl,
+        /// Stop EL `el_id` of Task `task_id` (a person's command).
+        RemoveEl,
+    }
 }
 
 /// [`PoolCommand::notice`] of a [`PoolCommandKind::RemoteNotice`] (checked on receipt).
@@ -100,7 +102,7 @@ pub const MODE_MUTUAL: u32 = 2;
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct RemoteOrigin {
-    pub pool: Resource,
+    pub pool: Tag<Resource>,
     pub task_id: u64,
     pub action_id: u64,
     /// One of the `MODE_` values.
@@ -124,24 +126,24 @@ pub struct PoolCommand {
     pub notice: u32,
     /// Who sent it (`apctl`, `event-listener`, `pool/base`), for the reply's routing and the log.
     pub sender: Name,
-    pub kind: PoolCommandKind,
+    pub kind: Tag<PoolCommandKind>,
     /// A library file reference (Task or Action), for the adding commands.
     pub file: FileRef,
     pub task_id: u64,
     pub action_id: u64,
     /// Overrides the file's priority when `has_priority`.
     pub priority: f64,
-    pub has_priority: bool,
+    pub has_priority: Flag,
     pub instances: u32,
     /// The world-model object whose event added this (an EL's `event` Target), 0 for none.
     pub event_object: u64,
     /// An explicit reservation location, when `has_location` (e.g. a computed image pose).
     pub location: Pose2,
-    pub has_location: bool,
+    pub has_location: Flag,
     /// The added Action joins its Task's current set (added by the Task's own aPlan).
-    pub join_set: bool,
-    pub params: StaticVec<ParamArg, MAX_PARAMS>,
-    pub targets: StaticVec<TargetArg, MAX_TARGETS>,
+    pub join_set: Flag,
+    pub params: List<ParamArg, MAX_PARAMS>,
+    pub targets: List<TargetArg, MAX_TARGETS>,
     pub origin: RemoteOrigin,
     /// For [`PoolCommandKind::ActionError`]: the error string.
     pub message: Message,
@@ -159,40 +161,44 @@ pub struct PoolReply {
     pub sender: Name,
     /// The command's kind and the attempt answered, echoed (an onlooker counts the duplicates of
     /// commands that were no resends).
-    pub kind: PoolCommandKind,
+    pub kind: Tag<PoolCommandKind>,
     pub attempt: u32,
-    pub status: ReplyStatus,
+    pub status: Tag<ReplyStatus>,
     /// The Tasks the command created (one per instance; for AddAction the Task the Action is in),
     /// or the one it acted on.
-    pub task_ids: StaticVec<u64, MAX_INSTANCES>,
+    pub task_ids: List<u64, MAX_INSTANCES>,
     /// For AddAction, the Action it created.
     pub action_id: u64,
     pub message: Message,
 }
 
-/// Whether a pool selects and runs Actions.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum PoolRunState {
-    #[default]
-    Running,
-    /// Paused by a user or an error (§5.7.2).
-    Paused,
-    /// Paused because the whole robot is.
-    RobotPaused,
+crate::wire_enum! {
+    /// Whether a pool selects and runs Actions.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum PoolRunState {
+        #[default]
+        Running,
+        /// Paused by a user or an error (§5.7.2).
+        Paused,
+        /// Paused because the whole robot is.
+        RobotPaused,
+    }
 }
 
-/// The stage of the running Action (§5.7.2 names three abort stages after the reservation).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum ActionStage {
-    #[default]
-    Idle,
-    /// The context switch: the Resource moves to the Action's location.
-    Reserving,
-    ElStart,
-    Plan,
-    ElFinal,
+crate::wire_enum! {
+    /// The stage of the running Action (§5.7.2 names three abort stages after the reservation).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum ActionStage {
+        #[default]
+        Idle,
+        /// The context switch: the Resource moves to the Action's location.
+        Reserving,
+        ElStart,
+        Plan,
+        ElFinal,
+    }
 }
 
 /// A pool's summary, published on every change.
@@ -203,14 +209,14 @@ pub struct PoolStatus {
     pub life: u64,
     pub stamp: Stamp,
     pub seq: u64,
-    pub resource: Resource,
-    pub state: PoolRunState,
+    pub resource: Tag<Resource>,
+    pub state: Tag<PoolRunState>,
     pub tasks: u32,
     pub actions: u32,
     pub running_task: u64,
     pub running_action: u64,
     pub running_name: Name,
-    pub stage: ActionStage,
+    pub stage: Tag<ActionStage>,
     /// Robot time the running Action entered its stage.
     pub stage_since: Stamp,
     /// Selections made since start, and how long the last one took [µs].
@@ -228,6 +234,15 @@ pub struct PoolListingHeader {
     pub life: u64,
     pub stamp: Stamp,
     pub seq: u64,
-    pub resource: Resource,
+    pub resource: Tag<Resource>,
     pub len: u64,
 }
+
+// What each payload must hold to be believed on receipt (`crate::wire::Checked`).
+impl crate::wire::Checked for ParamArg {}
+impl crate::wire::Checked for TargetArg {}
+crate::checked!(RemoteOrigin; tag pool);
+crate::checked!(PoolCommand; tag kind; flag has_priority; flag has_location; flag join_set; list params; list targets; nested origin);
+crate::checked!(PoolReply; tag kind; tag status; list task_ids);
+crate::checked!(PoolStatus; tag resource; tag state; tag stage);
+crate::checked!(PoolListingHeader; tag resource);

@@ -3,24 +3,28 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
+use crate::wire::Tag;
+
 use crate::common::{CorrelationId, Message, Point3, Pose2, Stamp};
 
-/// What a [`PtuCommand`] asks.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum PtuCommandKind {
-    #[default]
-    Stop,
-    /// Slew to `pan`, `tilt`, `zoom`.
-    PointAngles,
-    /// Point at `point` in the world.
-    PointAt,
-    /// Point at world-model object `object`.
-    PointObject,
-    /// Keep pointing at world-model object `object` as it moves.
-    Track,
-    /// Take a picture where the PTU points now.
-    TakePicture,
+crate::wire_enum! {
+    /// What a [`PtuCommand`] asks.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum PtuCommandKind {
+        #[default]
+        Stop,
+        /// Slew to `pan`, `tilt`, `zoom`.
+        PointAngles,
+        /// Point at `point` in the world.
+        PointAt,
+        /// Point at world-model object `object`.
+        PointObject,
+        /// Keep pointing at world-model object `object` as it moves.
+        Track,
+        /// Take a picture where the PTU points now.
+        TakePicture,
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
@@ -29,7 +33,7 @@ pub struct PtuCommand {
     /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
     pub life: u64,
     pub id: CorrelationId,
-    pub kind: PtuCommandKind,
+    pub kind: Tag<PtuCommandKind>,
     pub pan: f64,
     pub tilt: f64,
     pub zoom: f64,
@@ -41,16 +45,18 @@ pub struct PtuCommand {
     pub tolerance: Point3,
 }
 
-/// Outcome of the current or last PTU command.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum PtuStatus {
-    #[default]
-    Idle,
-    Slewing,
-    OnTarget,
-    Tracking,
-    Failed,
+crate::wire_enum! {
+    /// Outcome of the current or last PTU command.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum PtuStatus {
+        #[default]
+        Idle,
+        Slewing,
+        OnTarget,
+        Tracking,
+        Failed,
+    }
 }
 
 /// The PTU's published state.
@@ -64,18 +70,20 @@ pub struct PtuState {
     pub tilt: f64,
     pub zoom: f64,
     pub command_id: CorrelationId,
-    pub status: PtuStatus,
+    pub status: Tag<PtuStatus>,
     pub tracking_object: u64,
     pub message: Message,
 }
 
-/// Pixel formats of a picture.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum PixelFormat {
-    #[default]
-    Rgb8,
-    Gray8,
+crate::wire_enum! {
+    /// Pixel formats of a picture.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum PixelFormat {
+        #[default]
+        Rgb8,
+        Gray8,
+    }
 }
 
 /// Header of a picture; the sample's payload is the `[u8]` pixels, row by row.
@@ -100,16 +108,21 @@ pub struct ImageHeader {
     pub camera_height: f64,
     pub width: u32,
     pub height: u32,
-    pub format: PixelFormat,
+    pub format: Tag<PixelFormat>,
 }
 
 impl ImageHeader {
     /// Bytes of pixel data the header describes.
     pub fn payload_len(&self) -> usize {
-        let bpp = match self.format {
+        let bpp = match self.format.known() {
             PixelFormat::Rgb8 => 3,
             PixelFormat::Gray8 => 1,
         };
         self.width as usize * self.height as usize * bpp
     }
 }
+
+// What each payload must hold to be believed on receipt (`crate::wire::Checked`).
+crate::checked!(PtuCommand; tag kind);
+crate::checked!(PtuState; tag status);
+crate::checked!(ImageHeader; tag format);

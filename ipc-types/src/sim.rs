@@ -5,6 +5,8 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
+use crate::wire::Flag;
+
 use crate::common::{PoseWithCovariance, Stamp, Twist2};
 
 /// Beams of a Hokuyo URG-04LX over its 240° field of view.
@@ -70,7 +72,7 @@ pub struct BodyState {
     /// Velocity the wheels achieved, robot frame.
     pub velocity: Twist2,
     /// A bumper segment is pressed.
-    pub bumper: bool,
+    pub bumper: Flag,
 }
 
 /// Velocity command to the (simulated) drive: the HAL's output. The body applies its actuator limits.
@@ -109,7 +111,7 @@ pub struct PtuJointState {
     pub pan: f64,
     pub tilt: f64,
     pub zoom: f64,
-    pub moving: bool,
+    pub moving: Flag,
 }
 
 /// People the simulator's ground truth reports at most.
@@ -123,7 +125,7 @@ pub struct PersonTruth {
     pub pose: crate::common::Pose2,
     pub speed: f64,
     /// In the world now (people come and go on their scripts).
-    pub present: bool,
+    pub present: Flag,
 }
 
 /// The simulator's ground truth, for tests, benchmarks and the precision/recall of perception.
@@ -144,4 +146,20 @@ pub struct SimTruth {
     pub ptu: [f64; 3],
     pub people_len: u32,
     pub people: [PersonTruth; MAX_PEOPLE],
+}
+
+// What each payload must hold to be believed on receipt (`crate::wire::Checked`).
+impl crate::wire::Checked for SimClock {}
+impl crate::wire::Checked for LaserScan {}
+crate::checked!(BodyState; flag bumper);
+impl crate::wire::Checked for DriveCommand {}
+impl crate::wire::Checked for PtuJointCommand {}
+crate::checked!(PtuJointState; flag moving);
+crate::checked!(PersonTruth; flag present);
+impl crate::wire::Checked for SimTruth {
+    const TRIVIAL: bool = false;
+
+    fn check(&self) -> Result<(), crate::wire::Unknown> {
+        self.people.iter().try_for_each(crate::wire::Checked::check)
+    }
 }

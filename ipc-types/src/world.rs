@@ -4,23 +4,27 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
+use crate::wire::Tag;
+
 use crate::common::{CorrelationId, Message, Name, ReplyStatus, Stamp};
 
 /// Reserved ids (Table A.2).
 pub const WORLD: u64 = 0;
 pub const ROBOT: u64 = 1;
 
-/// Basic shape of an object's bounding volume (Table A.1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum Shape {
-    #[default]
-    Ball,
-    Cube,
-    Box,
-    Cone,
-    Plane,
-    Cylinder,
+crate::wire_enum! {
+    /// Basic shape of an object's bounding volume (Table A.1).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum Shape {
+        #[default]
+        Ball,
+        Cube,
+        Box,
+        Cone,
+        Plane,
+        Cylinder,
+    }
 }
 
 /// A mean and its variance: every numeric attribute has both (§6.2.1).
@@ -53,7 +57,7 @@ pub struct WmObject {
     /// parent's frame. The Gaussian holds the rest, 1 − `place_uniform`.
     pub place_uniform: f64,
     pub place_region: [f64; 4],
-    pub shape: Shape,
+    pub shape: Tag<Shape>,
     pub shape_ratio: f64,
     pub size: Gaussian,
     pub weight: Gaussian,
@@ -138,19 +142,21 @@ pub struct WmObservation {
     pub existence: f64,
 }
 
-/// What a [`WmCommand`] asks.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum WmCommandKind {
-    /// Add `object` (id 0: the model assigns one).
-    #[default]
-    Add,
-    /// Overwrite the fields of `object` named by `fields`.
-    Set,
-    Remove,
-    /// Publish every picture kept of `object.id` on `world/picture` (with this command's id),
-    /// then reply; the reply's `object` is their number.
-    SendPictures,
+crate::wire_enum! {
+    /// What a [`WmCommand`] asks.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum WmCommandKind {
+        /// Add `object` (id 0: the model assigns one).
+        #[default]
+        Add,
+        /// Overwrite the fields of `object` named by `fields`.
+        Set,
+        Remove,
+        /// Publish every picture kept of `object.id` on `world/picture` (with this command's id),
+        /// then reply; the reply's `object` is their number.
+        SendPictures,
+    }
 }
 
 /// Bits of [`WmCommand::fields`], one per group of Table A.2 columns.
@@ -177,7 +183,7 @@ pub struct WmCommand {
     /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
     pub life: u64,
     pub id: CorrelationId,
-    pub kind: WmCommandKind,
+    pub kind: Tag<WmCommandKind>,
     pub fields: u64,
     pub object: WmObject,
 }
@@ -188,19 +194,21 @@ pub struct WmReply {
     /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
     pub life: u64,
     pub id: CorrelationId,
-    pub status: ReplyStatus,
+    pub status: Tag<ReplyStatus>,
     pub object: u64,
     pub message: Message,
 }
 
-/// What happened to an object.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
-#[repr(C)]
-pub enum WmChangeKind {
-    #[default]
-    Added,
-    Updated,
-    Removed,
+crate::wire_enum! {
+    /// What happened to an object.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+    #[repr(C)]
+    pub enum WmChangeKind {
+        #[default]
+        Added,
+        Updated,
+        Removed,
+    }
 }
 
 /// A change notice; the new state is in the next snapshot.
@@ -212,7 +220,7 @@ pub struct WmChange {
     pub stamp: Stamp,
     pub seq: u64,
     pub object: u64,
-    pub kind: WmChangeKind,
+    pub kind: Tag<WmChangeKind>,
 }
 
 /// Header of a snapshot; the payload is every object as a `[WmObject]` slice.
@@ -247,7 +255,7 @@ pub struct TextureHeader {
     pub index: u32,
     pub width: u32,
     pub height: u32,
-    pub format: crate::ptu::PixelFormat,
+    pub format: Tag<crate::ptu::PixelFormat>,
     /// For [`FACE_PICTURE`]: the picture's header as the camera gave it — where it was taken from.
     pub view: crate::ptu::ImageHeader,
 }
@@ -298,7 +306,7 @@ impl WallGeometry {
                 (self.to[1] - self.from[1]).atan2(self.to[0] - self.from[0]),
             ],
             place_var: [1e-4; 6],
-            shape: Shape::Plane,
+            shape: Shape::Plane.into(),
             shape_ratio: if w > 0.0 { self.height / w } else { 0.0 },
             size: Gaussian { mean: w, var: 1e-4 },
             existence: 1.0,
@@ -322,6 +330,16 @@ impl WallGeometry {
         })
     }
 }
+
+// What each payload must hold to be believed on receipt (`crate::wire::Checked`).
+impl crate::wire::Checked for Gaussian {}
+crate::checked!(WmObject; tag shape);
+impl crate::wire::Checked for WmObservation {}
+crate::checked!(WmCommand; tag kind; nested object);
+crate::checked!(WmReply; tag status);
+crate::checked!(WmChange; tag kind);
+impl crate::wire::Checked for WmSnapshotHeader {}
+crate::checked!(TextureHeader; tag format; nested view);
 
 #[cfg(test)]
 mod wall_tests {

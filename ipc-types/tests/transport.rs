@@ -2,7 +2,6 @@
 //! of its own that is gone when the test ends.
 
 use iceoryx2::prelude::*;
-use iceoryx2_bb_container::vector::Vector;
 use ipc_types::pool::{PoolCommand, PoolCommandKind, TargetArg};
 use ipc_types::ptu::{ImageHeader, PixelFormat};
 use ipc_types::{Name, domain};
@@ -48,7 +47,7 @@ fn a_pool_command_arrives_as_it_was_sent() {
     let mut cmd = PoolCommand {
         id: 42,
         sender: Name::new("apctl"),
-        kind: PoolCommandKind::AddTask,
+        kind: PoolCommandKind::AddTask.into(),
         file: "TextureWallSegment.xml".into(),
         instances: 3,
         ..Default::default()
@@ -104,7 +103,7 @@ fn a_picture_arrives_with_its_header() {
         id: 7,
         width: 64,
         height: 48,
-        format: PixelFormat::Rgb8,
+        format: PixelFormat::Rgb8.into(),
         ..Default::default()
     };
     let publisher = service

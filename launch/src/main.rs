@@ -25,7 +25,7 @@ use ipc_types::services::ServiceNames;
 use nix::sys::signal::{Signal, killpg};
 use nix::unistd::Pid;
 
-mod config;
+use launch::config;
 
 use config::{Restart, Robot, Service};
 
@@ -261,7 +261,7 @@ impl Launcher {
                 format!("no service `{name}` (known: {})", known.join(", "))
             })?;
         let sup = &mut self.services[i];
-        match (c.kind, sup.state) {
+        match (c.kind.known(), sup.state) {
             (LaunchCommandKind::Restart | LaunchCommandKind::Stop, State::Running { pid, .. }) => {
                 sup.asked = if c.kind == LaunchCommandKind::Restart {
                     Asked::Restart
@@ -534,7 +534,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             replies.send(LaunchReply {
                 life,
                 id: c.id,
-                status,
+                status: status.into(),
                 message: ipc_types::Message::new(&message),
             })?;
         }

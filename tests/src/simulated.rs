@@ -158,7 +158,7 @@ impl Body {
             self.state
                 .wait_until(Duration::from_secs(30), |b| {
                     s = Some(*b);
-                    b.armed
+                    b.armed.known()
                 })
                 .expect("state"),
             "base-control comes up armed; last {s:?}"
@@ -176,7 +176,7 @@ impl Body {
             .send(BaseCommand {
                 life: 0,
                 id,
-                kind: BaseCommandKind::Goto,
+                kind: BaseCommandKind::Goto.into(),
                 target,
                 tolerance: Pose2 {
                     x: tolerance,
@@ -203,7 +203,7 @@ impl Body {
                 self.base
                     .send(BaseCommand {
                         life: 0,
-                        kind: BaseCommandKind::Heartbeat,
+                        kind: BaseCommandKind::Heartbeat.into(),
                         ..Default::default()
                     })
                     .expect("heartbeat");
@@ -211,11 +211,14 @@ impl Body {
             self.state
                 .wait_until(Duration::from_millis(100), |s| {
                     if s.goal_id == id {
-                        if d.modes.last() != Some(&s.mode) {
-                            d.modes.push(s.mode);
+                        if d.modes.last() != Some(&s.mode.known()) {
+                            d.modes.push(s.mode.known());
                         }
-                        if matches!(s.goal_status, GoalStatus::Reached | GoalStatus::Failed) {
-                            d.status = s.goal_status;
+                        if matches!(
+                            s.goal_status.known(),
+                            GoalStatus::Reached | GoalStatus::Failed
+                        ) {
+                            d.status = s.goal_status.known();
                             d.message = s.message.as_str().to_string();
                         }
                     }
@@ -227,7 +230,7 @@ impl Body {
                     d.truth = *t;
                     d.track.push((t.robot.x, t.robot.y));
                     for p in t.people.iter().take(t.people_len as usize) {
-                        if p.present {
+                        if p.present.known() {
                             let r = (p.pose.x - t.robot.x).hypot(p.pose.y - t.robot.y);
                             d.closest_person = d.closest_person.min(r);
                         }

@@ -150,7 +150,7 @@ impl Robot {
         let cmd = PoolCommand {
             id,
             sender: Name::new("test"),
-            kind: PoolCommandKind::AddTask,
+            kind: PoolCommandKind::AddTask.into(),
             file: "Visit.xml".into(),
             instances: 1,
             ..Default::default()
@@ -179,7 +179,7 @@ impl Robot {
         let mut reply = reply.expect("the pool answers");
         // A repeat of our own resend is answered as a duplicate, with the first answer.
         if sent > 1 && reply.status == ipc_types::ReplyStatus::Duplicate {
-            reply.status = ipc_types::ReplyStatus::Ok;
+            reply.status = ipc_types::ReplyStatus::Ok.into();
         }
         reply
     }
@@ -204,7 +204,7 @@ impl Robot {
                 action_id: t.action_id,
                 mean_s: t.target.x.abs(),
                 variance_s2: 0.1,
-                reachable: true,
+                reachable: true.into(),
             })
             .collect();
         self.cost_replies
@@ -240,8 +240,8 @@ impl Robot {
             .send(BaseState {
                 goal_id: goto.id,
                 goal: goto.target,
-                goal_status: GoalStatus::Reached,
-                armed: true,
+                goal_status: GoalStatus::Reached.into(),
+                armed: true.into(),
                 ..Default::default()
             })
             .expect("state");

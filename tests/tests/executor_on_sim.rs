@@ -421,13 +421,13 @@ fn s5_7_2_a_paused_plan_parks_the_camera_as_its_pause_routine_says() {
             })
             .expect("control");
     };
-    control(ControlKind::Pause);
+    control(ControlKind::Pause.into());
     camera_at(0.0, -0.4);
     let mut ended = false;
     results.drain(|r| ended |= r.run_id == 21).expect("results");
     assert!(!ended, "a paused plan does not end");
 
-    control(ControlKind::Continue);
+    control(ControlKind::Continue.into());
     let mut result = None;
     assert!(
         results

@@ -46,7 +46,7 @@ fn the_launcher_starts_restarts_and_stops_the_robot() {
     let cmd = PoolCommand {
         id: 1,
         sender: Name::new("test"),
-        kind: PoolCommandKind::AddTask,
+        kind: PoolCommandKind::AddTask.into(),
         file: "Visit.xml".into(),
         instances: 1,
         ..Default::default()

@@ -163,8 +163,8 @@ fn a_person_approaching_fires_too_close_once_per_approach_and_too_far_when_leavi
     for (el_id, xml) in [(1u64, TOO_CLOSE), (2, TOO_FAR)] {
         let header = ElCommandHeader {
             id: el_id,
-            kind: ElCommandKind::Start,
-            pool: ipc_types::Resource::Ptu,
+            kind: ElCommandKind::Start.into(),
+            pool: ipc_types::Resource::Ptu.into(),
             task_id: 1,
             el_id,
             file: format!("el{el_id}.xml").as_str().into(),

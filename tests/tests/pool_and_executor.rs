@@ -40,7 +40,7 @@ fn a_task_runs_to_its_end_through_the_pool_and_the_executor() {
     let mut events = Vec::new();
     progress
         .wait_until(Duration::from_secs(2), |p| {
-            events.push((p.utask.as_str().to_string(), p.event));
+            events.push((p.utask.as_str().to_string(), p.event.known()));
             events.len() >= 4
         })
         .expect("progress");

@@ -242,7 +242,7 @@ fn cost_estimates_grow_with_path_length_and_agree_with_the_time_taken() {
         .collect();
     let estimates = body.costs(&targets);
     let means: Vec<f64> = estimates.iter().map(|e| e.mean_s).collect();
-    assert!(estimates.iter().all(|e| e.reachable));
+    assert!(estimates.iter().all(|e| e.reachable.known()));
     assert!(
         means.windows(2).all(|w| w[0] < w[1]),
         "estimates grow with the path: {means:?}"
@@ -326,7 +326,7 @@ fn the_ptu_reaches_its_target_within_the_estimated_slew_time() {
         body.ptu
             .send(PtuCommand {
                 id,
-                kind: PtuCommandKind::PointAngles,
+                kind: PtuCommandKind::PointAngles.into(),
                 pan,
                 tilt,
                 zoom,
@@ -397,7 +397,7 @@ fn a_picture_shows_the_wall_texture_where_the_geometry_says() {
     body.ptu
         .send(PtuCommand {
             id,
-            kind: PtuCommandKind::PointAt,
+            kind: PtuCommandKind::PointAt.into(),
             point: Point3 {
                 x: centre[0],
                 y: centre[1],
@@ -416,7 +416,7 @@ fn a_picture_shows_the_wall_texture_where_the_geometry_says() {
     body.ptu
         .send(PtuCommand {
             id: shot,
-            kind: PtuCommandKind::TakePicture,
+            kind: PtuCommandKind::TakePicture.into(),
             ..Default::default()
         })
         .expect("picture");
@@ -570,7 +570,7 @@ fn a_simulator_killed_while_the_robot_drives_goes_on_where_the_world_was() {
     body.base
         .send(ipc_types::base::BaseCommand {
             id,
-            kind: ipc_types::base::BaseCommandKind::Goto,
+            kind: ipc_types::base::BaseCommandKind::Goto.into(),
             target: pose([6.0, 2.0, 0.0]),
             tolerance: pose([0.1, 0.1, -1.0]),
             ..Default::default()

@@ -257,7 +257,7 @@ fn wall_segments_are_seeded_and_their_pictures_kept_and_sent_back() {
             camera_height: 1.15,
             width: 4,
             height: 2,
-            format: PixelFormat::Rgb8,
+            format: PixelFormat::Rgb8.into(),
             ..Default::default()
         };
         pictures
@@ -268,7 +268,7 @@ fn wall_segments_are_seeded_and_their_pictures_kept_and_sent_back() {
                     index,
                     width: 4,
                     height: 2,
-                    format: PixelFormat::Rgb8,
+                    format: PixelFormat::Rgb8.into(),
                     view,
                     ..Default::default()
                 },
@@ -292,7 +292,7 @@ fn wall_segments_are_seeded_and_their_pictures_kept_and_sent_back() {
                 .send(WmCommand {
                     life: 0,
                     id,
-                    kind: WmCommandKind::SendPictures,
+                    kind: WmCommandKind::SendPictures.into(),
                     fields: 0,
                     object: WmObject {
                         id: e_north,

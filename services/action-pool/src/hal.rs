@@ -48,7 +48,7 @@ impl HalPort {
                 s.send(BaseCommand {
                     life,
                     id,
-                    kind: BaseCommandKind::Stop,
+                    kind: BaseCommandKind::Stop.into(),
                     ..Default::default()
                 })?;
             }
@@ -56,7 +56,7 @@ impl HalPort {
                 s.send(PtuCommand {
                     life,
                     id,
-                    kind: PtuCommandKind::Stop,
+                    kind: PtuCommandKind::Stop.into(),
                     ..Default::default()
                 })?;
             }
@@ -70,7 +70,7 @@ impl HalPort {
         if let Self::Base(s) = self {
             s.send(BaseCommand {
                 life,
-                kind: BaseCommandKind::Heartbeat,
+                kind: BaseCommandKind::Heartbeat.into(),
                 ..Default::default()
             })?;
         }
@@ -92,7 +92,7 @@ pub fn base_goto(life: u64, id: u64, target: &Target) -> BaseCommand {
     BaseCommand {
         life,
         id,
-        kind: BaseCommandKind::Goto,
+        kind: BaseCommandKind::Goto.into(),
         target: pose(target.location),
         object: target.object.unwrap_or(0),
         tolerance: Pose2 {
@@ -112,9 +112,9 @@ pub fn ptu_point(life: u64, id: u64, target: &Target) -> PtuCommand {
         life,
         id,
         kind: if target.object.is_some() {
-            PtuCommandKind::PointObject
+            PtuCommandKind::PointObject.into()
         } else {
-            PtuCommandKind::PointAngles
+            PtuCommandKind::PointAngles.into()
         },
         pan: l[0],
         tilt: l[1],
@@ -166,7 +166,10 @@ mod tests {
             sigma: None,
         };
         let c = ptu_point(1, 2, &at_object);
-        assert_eq!((c.kind, c.object), (PtuCommandKind::PointObject, 42));
+        assert_eq!(
+            (c.kind.known(), c.object),
+            (PtuCommandKind::PointObject, 42)
+        );
         let at_angles = Target {
             object: None,
             location: Some([0.3, -0.2, 2.0]),

@@ -36,7 +36,6 @@ use anyhow::Context;
 use conversation::Life;
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::{WaitSet, WaitSetGuard};
-use iceoryx2_bb_container::vector::Vector;
 use ipc_types::base::*;
 use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
 use ipc_types::el::*;
@@ -45,7 +44,7 @@ use ipc_types::pool::*;
 use ipc_types::ptu::*;
 use ipc_types::services::ServiceNames;
 use ipc_types::shell::Woke;
-use ipc_types::{Message, Name, Pose2, ReplyStatus, Resource, Stamp, StaticVec};
+use ipc_types::{List, Message, Name, Pose2, ReplyStatus, Resource, Stamp};
 use tasks::model::{Document, ElSource, RemoteMode};
 use tasks::{Library, Loader, Registry};
 
@@ -197,7 +196,9 @@ impl Core {
         };
         let decoded = self.decode(c);
         let now = self.now();
-        let outs = self.driver.command(meta, c.kind, c.attempt, decoded, now);
+        let outs = self
+            .driver
+            .command(meta, c.kind.known(), c.attempt, decoded, now);
         self.carry_out(outs)
     }
 
@@ -210,7 +211,7 @@ impl Core {
         let file = c.file.as_str().to_string();
         let priority = c.has_priority.then_some(c.priority);
         let event_object = (c.event_object != 0).then_some(c.event_object);
-        Ok(match c.kind {
+        Ok(match c.kind.known() {
             PoolCommandKind::Ping => Command::Ping,
             PoolCommandKind::AddTask => {
                 let Document::Task(task) = self.load(&file)? else {
@@ -256,7 +257,7 @@ impl Core {
                         file,
                         action,
                         task: (c.task_id != 0).then_some(c.task_id),
-                        join_set: c.join_set,
+                        join_set: c.join_set.known(),
                         priority,
                         params,
                         event_object,
@@ -342,7 +343,7 @@ impl Core {
                 action: e.action_id,
                 mean: e.mean_s,
                 variance: e.variance_s2,
-                reachable: e.reachable,
+                reachable: e.reachable.known(),
             })
             .collect();
         self.input(In::CostReply {
@@ -363,7 +364,7 @@ impl Core {
             // The PTU pool hears the base only for where it is (its costs depend on it).
             return Ok(());
         }
-        let phase = match s.goal_status {
+        let phase = match s.goal_status.known() {
             GoalStatus::Active => HalPhase::Active,
             GoalStatus::Reached => HalPhase::Reached,
             GoalStatus::Failed => HalPhase::Failed,
@@ -383,7 +384,7 @@ impl Core {
             .driver
             .resource_at(Part::Ptu, [s.pan, s.tilt, s.zoom], now);
         self.carry_out(outs)?;
-        let phase = match s.status {
+        let phase = match s.status.known() {
             PtuStatus::OnTarget | PtuStatus::Tracking => HalPhase::Reached,
             PtuStatus::Failed => HalPhase::Failed,
             PtuStatus::Slewing => HalPhase::Active,
@@ -398,7 +399,7 @@ impl Core {
     }
 
     fn on_result(&mut self, r: &RunResult) -> anyhow::Result<()> {
-        let outcome = match r.outcome {
+        let outcome = match r.outcome.known() {
             Outcome::Succeeded => PlanOutcome::Succeeded,
             Outcome::Aborted => PlanOutcome::Aborted,
             Outcome::Failed => PlanOutcome::Failed {
@@ -588,9 +589,9 @@ impl Core {
                     life: self.life,
                     run_id: run,
                     kind: match control {
-                        LinkControl::Pause => ControlKind::Pause,
-                        LinkControl::Continue => ControlKind::Continue,
-                        LinkControl::Abort => ControlKind::Abort,
+                        LinkControl::Pause => ControlKind::Pause.into(),
+                        LinkControl::Continue => ControlKind::Continue.into(),
+                        LinkControl::Abort => ControlKind::Abort.into(),
                     },
                 })?;
             }
@@ -608,7 +609,7 @@ impl Core {
         let mut header = ElCommandHeader {
             life: self.life,
             id,
-            pool: self.settings.resource,
+            pool: self.settings.resource.into(),
             ..Default::default()
         };
         let body = match command {
@@ -619,7 +620,7 @@ impl Core {
                 source,
                 object,
             } => {
-                header.kind = ElCommandKind::Start;
+                header.kind = ElCommandKind::Start.into();
                 header.task_id = task;
                 header.action_id = action;
                 header.el_id = el_id;
@@ -639,19 +640,19 @@ impl Core {
                 action,
                 el_id,
             } => {
-                header.kind = ElCommandKind::Stop;
+                header.kind = ElCommandKind::Stop.into();
                 header.task_id = task;
                 header.action_id = action;
                 header.el_id = el_id;
                 Vec::new()
             }
             ElCommand::StopTask { task } => {
-                header.kind = ElCommandKind::StopTask;
+                header.kind = ElCommandKind::StopTask.into();
                 header.task_id = task;
                 Vec::new()
             }
             ElCommand::Sync { wanted } => {
-                header.kind = ElCommandKind::Sync;
+                header.kind = ElCommandKind::Sync.into();
                 let mut els = Vec::with_capacity(wanted.len());
                 for w in wanted {
                     let (file, inline) = match w.source {
@@ -697,20 +698,20 @@ impl Core {
                 event_object,
                 ..
             } => {
-                cmd.kind = PoolCommandKind::AddRemoteAction;
+                cmd.kind = PoolCommandKind::AddRemoteAction.into();
                 cmd.file = text(&file);
                 cmd.event_object = event_object.unwrap_or(0);
                 cmd.origin = origin_to_wire(&origin, self.settings.resource);
                 push_params(&mut cmd.params, &params);
             }
             Outgoing::RemoveRemote { origin, .. } => {
-                cmd.kind = PoolCommandKind::RemoveRemoteAction;
+                cmd.kind = PoolCommandKind::RemoveRemoteAction.into();
                 cmd.origin = origin_to_wire(&origin, self.settings.resource);
             }
             Outgoing::TaskNotice { task, notice, .. } => {
-                cmd.kind = PoolCommandKind::TaskNotice;
+                cmd.kind = PoolCommandKind::TaskNotice.into();
                 cmd.origin = RemoteOrigin {
-                    pool: self.settings.resource,
+                    pool: self.settings.resource.into(),
                     task_id: task,
                     ..Default::default()
                 };
@@ -721,7 +722,7 @@ impl Core {
                 };
             }
             Outgoing::Notice { origin, notice } => {
-                cmd.kind = PoolCommandKind::RemoteNotice;
+                cmd.kind = PoolCommandKind::RemoteNotice.into();
                 cmd.origin = origin_to_wire(&origin, self.settings.resource);
                 cmd.notice = match notice {
                     RemoteNotice::Started => NOTICE_STARTED,
@@ -788,9 +789,9 @@ impl Core {
             life: self.life,
             id: r.meta.id,
             sender: text(&r.meta.sender),
-            kind: r.kind,
+            kind: r.kind.into(),
             attempt: r.attempt,
-            status: r.status,
+            status: r.status.into(),
             message: Message::new(&r.message),
             ..Default::default()
         };
@@ -825,7 +826,7 @@ impl Core {
             life: self.life,
             stamp: self.stamp(),
             seq: self.status_seq,
-            resource: self.settings.resource,
+            resource: self.settings.resource.into(),
             len: body.len() as u64,
         };
         self.listing.send(header, &body)?;
@@ -842,13 +843,13 @@ impl Core {
             life: self.life,
             stamp: self.stamp(),
             seq: self.status_seq,
-            resource: self.settings.resource,
+            resource: self.settings.resource.into(),
             state: if pool.is_robot_paused() {
-                PoolRunState::RobotPaused
+                PoolRunState::RobotPaused.into()
             } else if pool.is_paused() {
-                PoolRunState::Paused
+                PoolRunState::Paused.into()
             } else {
-                PoolRunState::Running
+                PoolRunState::Running.into()
             },
             tasks: u32::try_from(pool.tasks().count()).unwrap_or(u32::MAX),
             actions: u32::try_from(pool.actions().count()).unwrap_or(u32::MAX),
@@ -856,11 +857,11 @@ impl Core {
             running_action,
             running_name: Name::new(running_def.map_or("", |a| a.def.name.as_str())),
             stage: match running.map(|r| r.stage) {
-                None => ActionStage::Idle,
-                Some(Stage::Reserving) => ActionStage::Reserving,
-                Some(Stage::ElStart) => ActionStage::ElStart,
-                Some(Stage::Plan | Stage::MutualHold) => ActionStage::Plan,
-                Some(Stage::ElFinal) => ActionStage::ElFinal,
+                None => ActionStage::Idle.into(),
+                Some(Stage::Reserving) => ActionStage::Reserving.into(),
+                Some(Stage::ElStart) => ActionStage::ElStart.into(),
+                Some(Stage::Plan | Stage::MutualHold) => ActionStage::Plan.into(),
+                Some(Stage::ElFinal) => ActionStage::ElFinal.into(),
             },
             stage_since: Stamp::from_secs_f64(running.map_or(0.0, |r| r.stage_since.max(0.0))),
             selections: pool.selections(),
@@ -872,7 +873,7 @@ impl Core {
     }
 }
 
-fn push_params<const N: usize>(into: &mut StaticVec<ParamArg, N>, params: &[(String, String)]) {
+fn push_params<const N: usize>(into: &mut List<ParamArg, N>, params: &[(String, String)]) {
     for (k, v) in params {
         if into
             .push(ParamArg {
@@ -896,7 +897,7 @@ const MODES: [(RemoteMode, u32); 3] = [
 
 fn origin_to_wire(o: &Origin, me: Resource) -> RemoteOrigin {
     RemoteOrigin {
-        pool: Resource::parse(&o.pool).unwrap_or(me),
+        pool: Resource::parse(&o.pool).unwrap_or(me).into(),
         task_id: o.task,
         action_id: o.action,
         mode: MODES
@@ -920,7 +921,7 @@ fn origin_from_wire(o: &RemoteOrigin) -> Result<Origin, String> {
 }
 
 /// Drains a receiver into a vector (the samples are handled after the borrow ends).
-fn take<T: Clone + std::fmt::Debug + iceoryx2::prelude::ZeroCopySend>(
+fn take<T: Clone + std::fmt::Debug + iceoryx2::prelude::ZeroCopySend + ipc_types::wire::Checked>(
     rx: &Receiver<T>,
 ) -> anyhow::Result<Vec<T>> {
     let mut v = Vec::new();

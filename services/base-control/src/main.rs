@@ -74,7 +74,7 @@ impl BaseDriver for SimDriver {
                 vy: b.velocity.vy,
                 w: b.velocity.omega,
             };
-            self.last.bumper = b.bumper;
+            self.last.bumper = b.bumper.known();
         }
         self.laser.drain(|s| {
             c.set_scan(
@@ -284,11 +284,11 @@ fn run(a: Args) -> anyhow::Result<()> {
                                 // Where the object may be beyond its mean, at the cost's speed.
                                 variance_s2: c.variance
                                     + objects.spread(t.object) / cost_speed.powi(2),
-                                reachable: true,
+                                reachable: true.into(),
                             },
                             _ => CostEstimate {
                                 action_id: t.action_id,
-                                reachable: false,
+                                reachable: false.into(),
                                 ..Default::default()
                             },
                         }),
@@ -343,9 +343,9 @@ fn run(a: Args) -> anyhow::Result<()> {
                         vy: sv.vy,
                         omega: sv.w,
                     },
-                    mode,
-                    armed: ctl.armed(),
-                    bumper: sensed.bumper,
+                    mode: mode.into(),
+                    armed: ctl.armed().into(),
+                    bumper: sensed.bumper.into(),
                     stress: ctl.stress() as f32,
                     goal_id,
                     goal: Pose2 {
@@ -353,7 +353,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                         y: goal[1],
                         theta: goal[2],
                     },
-                    goal_status,
+                    goal_status: goal_status.into(),
                     jitter_us: (jitter.worst(w) * 1e6) as f32,
                     message: goal_message,
                 })?;
@@ -372,7 +372,7 @@ fn run(a: Args) -> anyhow::Result<()> {
 
 /// The command for the controller; `None` for a goal object the world model does not know.
 fn decode(c: &BaseCommand, objects: &Objects) -> Option<Command> {
-    Some(match c.kind {
+    Some(match c.kind.known() {
         BaseCommandKind::Heartbeat => Command::Heartbeat,
         BaseCommandKind::Stop => Command::Stop,
         BaseCommandKind::Arm => Command::Arm,

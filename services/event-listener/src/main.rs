@@ -169,9 +169,9 @@ impl Shell {
     ) -> anyhow::Result<()> {
         self.replies.send(ElReply {
             life: self.life,
-            pool,
+            pool: pool.into(),
             id,
-            status,
+            status: status.into(),
             message: Message::new(message),
         })?;
         Ok(())
@@ -188,12 +188,12 @@ impl Shell {
         self.events.send(ElEvent {
             life: self.life,
             stamp: self.stamp(),
-            pool,
+            pool: pool.into(),
             task_id: key.task,
             action_id: key.action,
             el_id: key.el_id,
             kind_name: Name::new(self.kinds.get(&key).map_or("", String::as_str)),
-            event,
+            event: event.into(),
             object: object.unwrap_or(0),
             message: Message::new(message),
         })?;
@@ -224,7 +224,7 @@ impl Shell {
         let origin = match (from, kind) {
             (Some(owner), PoolCommandKind::AddAction) if !same_pool && o.task != 0 => {
                 RemoteOrigin {
-                    pool: owner,
+                    pool: owner.into(),
                     task_id: o.task,
                     action_id: o.action,
                     ..Default::default()
@@ -235,7 +235,7 @@ impl Shell {
         let cmd = self.orders.order(
             pool,
             PoolCommand {
-                kind,
+                kind: kind.into(),
                 file: o.file.as_deref().unwrap_or("").into(),
                 task_id: if same_pool { o.task } else { 0 },
                 action_id: o.action,
@@ -380,7 +380,7 @@ impl Shell {
         now: f64,
     ) -> anyhow::Result<()> {
         let key = ElKey {
-            pool: h.pool,
+            pool: h.pool.known(),
             task: h.task_id,
             action: h.action_id,
             el_id: h.el_id,
@@ -389,13 +389,13 @@ impl Shell {
         if let Some((_, status, message)) =
             self.answered.iter().find(|(id, _, _)| *id == h.id).cloned()
         {
-            return self.send_reply(h.pool, h.id, status, &message);
+            return self.send_reply(h.pool.known(), h.id, status, &message);
         }
-        let outputs = match h.kind {
+        let outputs = match h.kind.known() {
             ElCommandKind::Start => match self.load_el(h.file.as_str(), body) {
                 Ok(def) => {
                     self.kinds.insert(key, def.kind.clone());
-                    self.reply(h.pool, h.id, ReplyStatus::Ok, "")?;
+                    self.reply(h.pool.known(), h.id, ReplyStatus::Ok, "")?;
                     host.step(
                         Event::Start {
                             key,
@@ -409,39 +409,39 @@ impl Shell {
                     )
                 }
                 Err(message) => {
-                    self.reply(h.pool, h.id, ReplyStatus::Rejected, &message)?;
+                    self.reply(h.pool.known(), h.id, ReplyStatus::Rejected, &message)?;
                     return Ok(());
                 }
             },
             ElCommandKind::Stop => {
-                self.reply(h.pool, h.id, ReplyStatus::Ok, "")?;
+                self.reply(h.pool.known(), h.id, ReplyStatus::Ok, "")?;
                 host.step(Event::Stop(key), now)
             }
             ElCommandKind::StopTask => {
-                self.reply(h.pool, h.id, ReplyStatus::Ok, "")?;
+                self.reply(h.pool.known(), h.id, ReplyStatus::Ok, "")?;
                 host.step(
                     Event::StopTask {
-                        pool: h.pool,
+                        pool: h.pool.known(),
                         task: h.task_id,
                     },
                     now,
                 )
             }
             ElCommandKind::Sync => {
-                let wanted = match self.wanted(h.pool, body) {
+                let wanted = match self.wanted(h.pool.known(), body) {
                     Ok(w) => w,
                     Err(message) => {
-                        self.reply(h.pool, h.id, ReplyStatus::Rejected, &message)?;
+                        self.reply(h.pool.known(), h.id, ReplyStatus::Rejected, &message)?;
                         return Ok(());
                     }
                 };
                 for w in &wanted {
                     self.kinds.insert(w.key, w.def.kind.clone());
                 }
-                self.reply(h.pool, h.id, ReplyStatus::Ok, "")?;
+                self.reply(h.pool.known(), h.id, ReplyStatus::Ok, "")?;
                 host.step(
                     Event::Sync {
-                        pool: h.pool,
+                        pool: h.pool.known(),
                         wanted,
                     },
                     now,

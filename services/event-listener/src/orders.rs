@@ -141,7 +141,7 @@ mod tests {
 
     fn track() -> PoolCommand {
         PoolCommand {
-            kind: PoolCommandKind::AddAction,
+            kind: PoolCommandKind::AddAction.into(),
             file: "TrackHuman.xml".into(),
             ..Default::default()
         }
@@ -151,7 +151,7 @@ mod tests {
         PoolReply {
             id,
             sender: ipc_types::Name::new(SENDER),
-            status,
+            status: status.into(),
             ..Default::default()
         }
     }

@@ -14,7 +14,6 @@ use executor::peers::{Heard, Peers};
 use executor::runtime::{CommandStatus, Event, Executor, Output};
 use executor::wire;
 use iceoryx2::prelude::*;
-use iceoryx2_bb_container::vector::Vector;
 use ipc_types::base::{BaseCommand, BaseState, GoalStatus};
 use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
 use ipc_types::executor::{
@@ -388,7 +387,7 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
                 run_id: run,
                 utask_id: node,
                 utask: Name::new(&kind),
-                event: event.into(),
+                event: ipc_types::executor::UTaskEvent::from(event).into(),
             })?;
         }
         Output::Result {
@@ -432,7 +431,7 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
             let mut cmd = add_action(p, id, attempt, &file);
             cmd.event_object = object;
             if let Some(l) = location {
-                cmd.has_location = true;
+                cmd.has_location = true.into();
                 cmd.location = Pose2 {
                     x: l[0],
                     y: l[1],
@@ -452,8 +451,8 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
         } => {
             let mut cmd = PoolCommand {
                 task_id: task,
-                join_set: true,
-                has_location: true,
+                join_set: true.into(),
+                has_location: true.into(),
                 location: Pose2 {
                     x: location[0],
                     y: location[1],
@@ -471,7 +470,7 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
             p.world_edits.send(WmCommand {
                 life: p.life,
                 id,
-                kind: WmCommandKind::SendPictures,
+                kind: WmCommandKind::SendPictures.into(),
                 fields: 0,
                 object: WmObject {
                     id: object,
@@ -494,7 +493,7 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
                     face: FACE_FRONT,
                     width,
                     height,
-                    format: PixelFormat::Rgb8,
+                    format: PixelFormat::Rgb8.into(),
                     ..Default::default()
                 },
                 &pixels,
@@ -511,7 +510,7 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
                 id,
                 attempt,
                 sender: Name::new(&p.sender),
-                kind: PoolCommandKind::RemoveAction,
+                kind: PoolCommandKind::RemoveAction.into(),
                 action_id: action,
                 ..Default::default()
             };
@@ -521,7 +520,7 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
             p.world_edits.send(WmCommand {
                 life: p.life,
                 id,
-                kind: WmCommandKind::Set,
+                kind: WmCommandKind::Set.into(),
                 fields,
                 object: *object,
             })?;
@@ -569,7 +568,7 @@ fn add_action(p: &Ports, id: u64, attempt: u32, file: &str) -> PoolCommand {
         id,
         attempt,
         sender: Name::new(&p.sender),
-        kind: PoolCommandKind::AddAction,
+        kind: PoolCommandKind::AddAction.into(),
         file: file.into(),
         ..Default::default()
     }
@@ -688,7 +687,7 @@ impl Inputs {
                 }
                 events.push(Event::PoolReply {
                     id: rep.id,
-                    result: match rep.status {
+                    result: match rep.status.known() {
                         ipc_types::ReplyStatus::Rejected => Err(rep.message.as_str().to_string()),
                         _ => Ok(rep.action_id),
                     },
@@ -740,7 +739,7 @@ impl Inputs {
                 }
                 events.push(Event::WorldReply {
                     id: w.id,
-                    result: match w.status {
+                    result: match w.status.known() {
                         ipc_types::ReplyStatus::Rejected => Err(w.message.as_str().to_string()),
                         _ => Ok(()),
                     },
@@ -749,7 +748,7 @@ impl Inputs {
         }
         {
             self.controls.drain(|c| {
-                events.push(match c.kind {
+                events.push(match c.kind.known() {
                     ControlKind::Pause => Event::Pause { run: c.run_id },
                     ControlKind::Continue => Event::Continue { run: c.run_id },
                     ControlKind::Abort => Event::Abort { run: c.run_id },
@@ -762,7 +761,7 @@ impl Inputs {
                     return;
                 }
                 events.push(Event::HalState { command: s.goal_id });
-                match s.goal_status {
+                match s.goal_status.known() {
                     GoalStatus::Reached => events.push(Event::Command {
                         id: s.goal_id,
                         status: CommandStatus::Reached,
@@ -792,7 +791,7 @@ impl Inputs {
                 events.push(Event::HalState {
                     command: s.command_id,
                 });
-                match s.status {
+                match s.status.known() {
                     PtuStatus::OnTarget | PtuStatus::Tracking => events.push(Event::Command {
                         id: s.command_id,
                         status: CommandStatus::Reached,

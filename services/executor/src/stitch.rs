@@ -244,7 +244,7 @@ seed = 7
                     camera_height: cam.height,
                     width: W,
                     height: H,
-                    format: PixelFormat::Rgb8,
+                    format: PixelFormat::Rgb8.into(),
                     ..Default::default()
                 };
                 (header, px)

@@ -2,7 +2,6 @@
 //! ARCHITECTURE.md): how a base or PTU request is asked of its HAL, how a run's end is told to
 //! the pool. Each conversion is written here once; the `executor` process only sends them.
 
-use iceoryx2_bb_container::vector::Vector;
 use ipc_types::base::{BaseCommand, BaseCommandKind};
 use ipc_types::executor::{Outcome, RunResult};
 use ipc_types::pool::ParamArg;
@@ -46,7 +45,7 @@ pub fn run_result(life: u64, stamp: Stamp, run: u64, end: RunEnd, elapsed_s: f64
     };
     match end {
         RunEnd::Succeeded(returns) => {
-            r.outcome = Outcome::Succeeded;
+            r.outcome = Outcome::Succeeded.into();
             for (k, v) in returns {
                 let arg = ParamArg {
                     name: Name::new(&k),
@@ -58,11 +57,11 @@ pub fn run_result(life: u64, stamp: Stamp, run: u64, end: RunEnd, elapsed_s: f64
             }
         }
         RunEnd::Failed { message, severity } => {
-            r.outcome = Outcome::Failed;
+            r.outcome = Outcome::Failed.into();
             r.message = Message::new(&message);
-            r.severity = severity.into();
+            r.severity = ipc_types::executor::Severity::from(severity).into();
         }
-        RunEnd::Aborted => r.outcome = Outcome::Aborted,
+        RunEnd::Aborted => r.outcome = Outcome::Aborted.into(),
     }
     r
 }
@@ -80,7 +79,7 @@ pub fn base_command(life: u64, req: BaseRequest) -> BaseCommand {
         } => BaseCommand {
             life,
             id,
-            kind: BaseCommandKind::Goto,
+            kind: BaseCommandKind::Goto.into(),
             target: Pose2 {
                 x,
                 y,
@@ -100,7 +99,7 @@ pub fn base_command(life: u64, req: BaseRequest) -> BaseCommand {
         } => BaseCommand {
             life,
             id,
-            kind: BaseCommandKind::Goto,
+            kind: BaseCommandKind::Goto.into(),
             object,
             tolerance: Pose2 {
                 x: distance,
@@ -112,7 +111,7 @@ pub fn base_command(life: u64, req: BaseRequest) -> BaseCommand {
         BaseRequest::Stop { id } => BaseCommand {
             life,
             id,
-            kind: BaseCommandKind::Stop,
+            kind: BaseCommandKind::Stop.into(),
             ..Default::default()
         },
     }
@@ -131,7 +130,7 @@ pub fn ptu_command(life: u64, req: PtuRequest) -> PtuCommand {
     let mut cmd = PtuCommand {
         life,
         id,
-        kind,
+        kind: kind.into(),
         ..Default::default()
     };
     match req {
@@ -164,14 +163,20 @@ mod tests {
                 tolerance: 0.2,
             },
         );
-        assert_eq!((c.life, c.id, c.kind), (5, 9, BaseCommandKind::Goto));
+        assert_eq!(
+            (c.life, c.id, c.kind.known()),
+            (5, 9, BaseCommandKind::Goto)
+        );
         assert_eq!((c.tolerance.x, c.tolerance.theta), (0.2, -1.0));
     }
 
     #[test]
     fn a_track_request_names_its_object() {
         let c = ptu_command(1, PtuRequest::Track { id: 4, object: 77 });
-        assert_eq!((c.id, c.kind, c.object), (4, PtuCommandKind::Track, 77));
+        assert_eq!(
+            (c.id, c.kind.known(), c.object),
+            (4, PtuCommandKind::Track, 77)
+        );
         let c = ptu_command(
             1,
             PtuRequest::PointAt {
@@ -181,7 +186,7 @@ mod tests {
                 z: 3.0,
             },
         );
-        assert_eq!((c.kind, c.point.z), (PtuCommandKind::PointAt, 3.0));
+        assert_eq!((c.kind.known(), c.point.z), (PtuCommandKind::PointAt, 3.0));
     }
 
     #[test]

@@ -306,7 +306,7 @@ height = 0.3
             camera_height: 1.35,
             width: 320,
             height: 240,
-            format: PixelFormat::Rgb8,
+            format: PixelFormat::Rgb8.into(),
             ..Default::default()
         };
         (h, px)

@@ -44,7 +44,7 @@ fn wire(s: Status) -> PtuStatus {
 }
 
 fn decode(c: &PtuCommand) -> Command {
-    match c.kind {
+    match c.kind.known() {
         PtuCommandKind::Stop => Command::Stop,
         PtuCommandKind::PointAngles => Command::Angles {
             to: [c.pan, c.tilt, c.zoom],
@@ -180,7 +180,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             }
         }
         if id.has_event_from(&g_joints) {
-            joints.drain(|j| ptu.joint_state([j.pan, j.tilt, j.zoom], j.moving, t))?;
+            joints.drain(|j| ptu.joint_state([j.pan, j.tilt, j.zoom], j.moving.known(), t))?;
         }
         if id.has_event_from(&g_camera) {
             let mut taken = Vec::new();
@@ -228,12 +228,12 @@ fn run(a: Args) -> anyhow::Result<()> {
                                 action_id: c.action_id,
                                 mean_s,
                                 variance_s2,
-                                reachable: true,
+                                reachable: true.into(),
                             }
                         }
                         None => CostEstimate {
                             action_id: c.action_id,
-                            reachable: false,
+                            reachable: false.into(),
                             ..Default::default()
                         },
                     }
@@ -260,7 +260,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 tilt: j[1],
                 zoom: j[2],
                 command_id: cid,
-                status,
+                status: status.into(),
                 tracking_object: ptu.tracking().unwrap_or(0),
                 message: Message::new(message),
             })?;

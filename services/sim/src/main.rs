@@ -225,7 +225,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 stamp: now,
                 odometry,
                 velocity,
-                bumper: sim.body.bumper,
+                bumper: sim.body.bumper.into(),
             })?;
             if due.laser {
                 *scan_seq += 1;
@@ -253,7 +253,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                     pan: j[0],
                     tilt: j[1],
                     zoom: j[2],
-                    moving,
+                    moving: moving.into(),
                 })?;
                 *joints_at = sim.now;
             }
@@ -274,7 +274,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                         camera_height: view.height,
                         width: cw,
                         height: ch,
-                        format: PixelFormat::Rgb8,
+                        format: PixelFormat::Rgb8.into(),
                     },
                     image,
                 )?;
@@ -298,7 +298,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                         theta: p.heading,
                     },
                     speed: p.speed,
-                    present: p.present(sim.now),
+                    present: p.present(sim.now).into(),
                 };
             }
             t.people_len = sim.people.len().min(MAX_PEOPLE) as u32;

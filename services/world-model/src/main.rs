@@ -149,7 +149,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                     WmReply {
                         life: life.get(),
                         id: c.id,
-                        status: ReplyStatus::Ok,
+                        status: ReplyStatus::Ok.into(),
                         object: change.object,
                         ..Default::default()
                     }
@@ -157,7 +157,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 Err(e) => WmReply {
                     life: life.get(),
                     id: c.id,
-                    status: ReplyStatus::Rejected,
+                    status: ReplyStatus::Rejected.into(),
                     object: c.object.id,
                     message: Message::new(&e.to_string()),
                 },
@@ -179,7 +179,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                     stored.push(WmReply {
                         life: life.get(),
                         id: h.request,
-                        status: ReplyStatus::Rejected,
+                        status: ReplyStatus::Rejected.into(),
                         object: h.object,
                         message: Message::new(&format!("no object {} in the model", h.object)),
                     });
@@ -190,7 +190,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 stored.push(WmReply {
                     life: life.get(),
                     id: h.request,
-                    status: ReplyStatus::Ok,
+                    status: ReplyStatus::Ok.into(),
                     object: h.object,
                     ..Default::default()
                 });
@@ -205,7 +205,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 store.save_picture(&picture, stamp())?;
                 continue;
             }
-            let format = match h.format {
+            let format = match h.format.known() {
                 ipc_types::ptu::PixelFormat::Rgb8 => "rgb8",
                 ipc_types::ptu::PixelFormat::Gray8 => "gray8",
             };
@@ -227,7 +227,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             let cmd = WmCommand {
                 life: life.get(),
                 id: 0,
-                kind: WmCommandKind::Set,
+                kind: WmCommandKind::Set.into(),
                 fields: ipc_types::world::fields::TEXTURES,
                 object: o,
             };
@@ -248,7 +248,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 stamp: stamp(),
                 seq: model.seq(),
                 object: c.object,
-                kind: c.kind,
+                kind: c.kind.into(),
             })?;
         }
         let removed: Vec<u64> = changed
@@ -308,7 +308,7 @@ fn send_pictures(
     Ok(WmReply {
         life,
         id: c.id,
-        status: ReplyStatus::Ok,
+        status: ReplyStatus::Ok.into(),
         object: pictures.len() as u64,
         message: Message::new(&format!("{} picture(s)", pictures.len())),
     })
@@ -337,7 +337,7 @@ fn seed_segments(
         let cmd = WmCommand {
             life: 0,
             id: 0,
-            kind: WmCommandKind::Add,
+            kind: WmCommandKind::Add.into(),
             fields: ipc_types::world::fields::ALL,
             object: geometry.to_object(&s.name),
         };

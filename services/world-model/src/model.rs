@@ -259,7 +259,7 @@ impl WorldModel {
     /// Applies an edit (apctl world add / set / rm, or a uTask's).
     pub fn edit(&mut self, cmd: &WmCommand, now: Stamp) -> Result<Change, EditError> {
         let o = cmd.object;
-        match cmd.kind {
+        match cmd.kind.known() {
             WmCommandKind::SendPictures => Err(EditError::NotAnEdit),
             WmCommandKind::Add => {
                 let id = if o.id == 0 { self.next_id } else { o.id };
@@ -510,7 +510,7 @@ mod tests {
         cup.place_uniform = 1.0;
         cup.place_region = [0.0, 0.0, 4.0, 4.0];
         let cmd = WmCommand {
-            kind: WmCommandKind::Add,
+            kind: WmCommandKind::Add.into(),
             fields: fields::ALL,
             object: cup,
             ..Default::default()
@@ -596,7 +596,7 @@ mod tests {
         set.place_var = [0.04; 6];
         set.place_uniform = 0.2;
         let cmd = WmCommand {
-            kind: WmCommandKind::Set,
+            kind: WmCommandKind::Set.into(),
             fields: fields::PLACE,
             object: set,
             ..Default::default()
@@ -642,7 +642,7 @@ mod tests {
     fn reserved_objects_cannot_be_removed_and_edits_change_nothing_when_refused() {
         let mut m = WorldModel::new();
         let rm = |id| WmCommand {
-            kind: WmCommandKind::Remove,
+            kind: WmCommandKind::Remove.into(),
             object: WmObject {
                 id,
                 ..Default::default()
@@ -745,7 +745,7 @@ mod tests {
         WmCommand {
             life: 0,
             id,
-            kind: WmCommandKind::Add,
+            kind: WmCommandKind::Add.into(),
             fields: fields::ALL,
             object: o,
         }
@@ -772,14 +772,14 @@ mod tests {
         assert!((p[2] - 1.0).abs() < 1e-9, "heights add: {p:?}");
         // No cycles: the table cannot be put on the cup.
         let mut up = placed(10, 11, 0.0, 0.0, 0.0);
-        up.kind = WmCommandKind::Set;
+        up.kind = WmCommandKind::Set.into();
         up.fields = fields::PARENT;
         assert_eq!(m.edit(&up, now), Err(EditError::Cycle(10, 11)));
         // A frame with something in it stays until that is moved.
         let rm = WmCommand {
             life: 0,
             id: 9,
-            kind: WmCommandKind::Remove,
+            kind: WmCommandKind::Remove.into(),
             fields: 0,
             object: blank(10, "", "", WORLD),
         };

@@ -191,7 +191,7 @@ impl Store {
                     o.place[0], o.place[1], o.place[2], o.place[3], o.place[4], o.place[5],
                     o.place_var[0], o.place_var[1], o.place_var[2], o.place_var[3], o.place_var[4], o.place_var[5],
                     o.place_cov[0], o.place_cov[1], o.place_cov[2],
-                    shape_name(o.shape), o.shape_ratio, o.size.mean, o.size.var,
+                    shape_name(o.shape.known()), o.shape_ratio, o.size.mean, o.size.var,
                     o.weight.mean, o.weight.var, o.colour.mean, o.colour.var,
                     o.speed[0], o.speed[1], o.speed[2],
                     o.time.as_secs_f64(),
@@ -259,7 +259,7 @@ impl Store {
                     p.index,
                     v.robot_pose.x, v.robot_pose.y, v.robot_pose.theta,
                     v.pan, v.tilt, v.zoom, v.hfov, v.camera_height,
-                    v.width, v.height, format_name(v.format),
+                    v.width, v.height, format_name(v.format.known()),
                     p.pixels,
                     // The picture's own stamp (robot time) when it has one.
                     if v.stamp.nanos > 0 { v.stamp } else { time }.as_secs_f64()
@@ -295,7 +295,7 @@ impl Store {
                         camera_height: f(9)?,
                         width: r.get(10)?,
                         height: r.get(11)?,
-                        format: format_of(&format),
+                        format: format_of(&format).into(),
                         stamp: Stamp::from_secs_f64(f(14)?),
                         ..Default::default()
                     },
@@ -341,7 +341,7 @@ impl Store {
                     place: [f(4)?, f(5)?, f(6)?, f(7)?, f(8)?, f(9)?],
                     place_var: [f(10)?, f(11)?, f(12)?, f(13)?, f(14)?, f(15)?],
                     place_cov: [f(16)?, f(17)?, f(18)?],
-                    shape: shape_of(&shape),
+                    shape: shape_of(&shape).into(),
                     shape_ratio: f(20)?,
                     size: Gaussian {
                         mean: f(21)?,
@@ -383,7 +383,7 @@ mod tests {
         o.speed = [0.3, 0.0, 0.0];
         o.existence = 0.8;
         o.associations[0] = Name::new("door");
-        o.shape = Shape::Cylinder;
+        o.shape = Shape::Cylinder.into();
         o.place_uniform = 0.25;
         o.place_region = [0.0, 1.0, 4.0, 3.5];
         {
@@ -452,7 +452,7 @@ mod tests {
                 camera_height: 1.15,
                 width: 2,
                 height: 1,
-                format: PixelFormat::Rgb8,
+                format: PixelFormat::Rgb8.into(),
                 ..Default::default()
             },
             pixels: vec![px; 6],

@@ -193,7 +193,7 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
         life: life.get(),
         id: conversation::RequestIds::new(life).next_id(),
         sender: ipc_types::Name::new("ap-bench"),
-        kind: PoolCommandKind::AddTask,
+        kind: PoolCommandKind::AddTask.into(),
         file: "Watch.xml".into(),
         instances: 1,
         ..Default::default()
@@ -322,7 +322,10 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
             }
         })?;
         ports.ptu.drain(|c| {
-            if matches!(c.kind, PtuCommandKind::PointObject | PtuCommandKind::Track) {
+            if matches!(
+                c.kind.known(),
+                PtuCommandKind::PointObject | PtuCommandKind::Track
+            ) {
                 hit(8, &mut current);
             }
         })?;

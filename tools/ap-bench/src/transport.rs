@@ -196,6 +196,9 @@ pub struct Fixed<const N: usize> {
     data: [u8; N],
 }
 
+/// Bytes and a number: nothing for a reader to check.
+impl<const N: usize> ipc_types::wire::Checked for Fixed<N> {}
+
 impl<const N: usize> Fixed<N> {
     fn new(seq: u64) -> Self {
         Self {

@@ -7,7 +7,6 @@ use std::time::Duration;
 
 use anyhow::{anyhow, bail};
 use iceoryx2::prelude::ZeroCopySend;
-use iceoryx2_bb_container::vector::Vector;
 use ipc_types::channel::{Receiver, Sender};
 use ipc_types::pool::{ParamArg, PoolCommand, PoolCommandKind, PoolReply, TargetArg};
 use ipc_types::{Name, ReplyStatus, Resource};
@@ -134,7 +133,7 @@ pub fn exchange<C, R>(
 ) -> anyhow::Result<R>
 where
     C: ZeroCopySend + Debug + Clone + 'static,
-    R: ZeroCopySend + Debug + Clone + 'static,
+    R: ZeroCopySend + Debug + Clone + ipc_types::wire::Checked + 'static,
 {
     exchange_marked(robot, tx, rx, cmd, what, is_reply, |_, _| {})
 }
@@ -152,7 +151,7 @@ pub fn exchange_marked<C, R>(
 ) -> anyhow::Result<R>
 where
     C: ZeroCopySend + Debug + Clone + 'static,
-    R: ZeroCopySend + Debug + Clone + 'static,
+    R: ZeroCopySend + Debug + Clone + ipc_types::wire::Checked + 'static,
 {
     exchange_with(
         robot,
@@ -179,7 +178,7 @@ pub fn exchange_once<C, R>(
 ) -> anyhow::Result<R>
 where
     C: ZeroCopySend + Debug + Clone + 'static,
-    R: ZeroCopySend + Debug + Clone + 'static,
+    R: ZeroCopySend + Debug + Clone + ipc_types::wire::Checked + 'static,
 {
     exchange_with(
         robot,
@@ -230,7 +229,7 @@ fn exchange_with<C, R>(
 ) -> anyhow::Result<R>
 where
     C: ZeroCopySend + Debug + Clone + 'static,
-    R: ZeroCopySend + Debug + Clone + 'static,
+    R: ZeroCopySend + Debug + Clone + ipc_types::wire::Checked + 'static,
 {
     let mut reply = None;
     for attempt in 0..sends {
@@ -257,7 +256,7 @@ where
 
 fn base(kind: PoolCommandKind) -> PoolCommand {
     PoolCommand {
-        kind,
+        kind: kind.into(),
         instances: 1,
         ..Default::default()
     }
@@ -267,7 +266,7 @@ fn with_opts(mut cmd: PoolCommand, file: &str, o: &AddOpts) -> anyhow::Result<Po
     cmd.file = file.into();
     if let Some(p) = o.priority {
         cmd.priority = p;
-        cmd.has_priority = true;
+        cmd.has_priority = true.into();
     }
     for (k, v) in &o.params {
         cmd.params
@@ -281,7 +280,7 @@ fn with_opts(mut cmd: PoolCommand, file: &str, o: &AddOpts) -> anyhow::Result<Po
 }
 
 fn report(r: &PoolReply, done: &str) -> anyhow::Result<()> {
-    match r.status {
+    match r.status.known() {
         ReplyStatus::Ok | ReplyStatus::Duplicate => {
             let ids: Vec<String> = r.task_ids.iter().map(u64::to_string).collect();
             if r.action_id != 0 {

@@ -80,7 +80,7 @@ pub fn next_el_id(listing: Option<&ElListing>, pool: Resource, task: u64) -> u64
 /// The pool command that starts `file` as EL `el_id` of Task `task`.
 pub fn add_command(file: &str, task: u64, el_id: u64) -> PoolCommand {
     PoolCommand {
-        kind: PoolCommandKind::AddEl,
+        kind: PoolCommandKind::AddEl.into(),
         file: file.into(),
         task_id: task,
         el_id,
@@ -92,7 +92,7 @@ pub fn add_command(file: &str, task: u64, el_id: u64) -> PoolCommand {
 /// The pool command that stops EL `el_id` of Task `task`.
 pub fn remove_command(task: u64, el_id: u64) -> PoolCommand {
     PoolCommand {
-        kind: PoolCommandKind::RemoveEl,
+        kind: PoolCommandKind::RemoveEl.into(),
         task_id: task,
         el_id,
         instances: 1,
@@ -102,7 +102,7 @@ pub fn remove_command(task: u64, el_id: u64) -> PoolCommand {
 
 /// What a person reads of a pool's answer to an EL command.
 pub fn outcome(r: &PoolReply, done: &str) -> Result<String, String> {
-    match r.status {
+    match r.status.known() {
         ReplyStatus::Ok | ReplyStatus::Duplicate => Ok(done.to_string()),
         _ => Err(format!("refused: {}", r.message.as_str())),
     }

@@ -463,7 +463,9 @@ impl Args {
 }
 
 /// Waits up to `limit` for a sample `f` accepts, in short slices so a stop signal is heard.
-fn wait_or_stop<T: iceoryx2::prelude::ZeroCopySend + std::fmt::Debug + 'static>(
+fn wait_or_stop<
+    T: iceoryx2::prelude::ZeroCopySend + std::fmt::Debug + ipc_types::wire::Checked + 'static,
+>(
     rx: &Receiver<T>,
     limit: Duration,
     mut f: impl FnMut(&T) -> bool,
@@ -565,7 +567,7 @@ fn launch(
     let up = Duration::from_secs(60);
     let base: Receiver<BaseState> =
         Receiver::open(&graph.robot.node, &graph.robot.names.base_state())?;
-    if !wait_or_stop(&base, up, |s| s.armed)? {
+    if !wait_or_stop(&base, up, |s| s.armed.known())? {
         bail!(
             "base-control did not come up armed; see {}",
             graph.log_path.display()
@@ -720,7 +722,7 @@ fn pose_reservation(
             robot,
             Resource::Base,
             PoolCommand {
-                kind: PoolCommandKind::AddAction,
+                kind: PoolCommandKind::AddAction.into(),
                 file: "GotoPlace.xml".into(),
                 ..Default::default()
             },

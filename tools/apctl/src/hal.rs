@@ -73,7 +73,9 @@ pub enum PtuCmd {
 }
 
 /// The latest sample of a state topic (its history), or an error naming the service.
-fn latest<T: iceoryx2::prelude::ZeroCopySend + std::fmt::Debug + Copy + 'static>(
+fn latest<
+    T: iceoryx2::prelude::ZeroCopySend + std::fmt::Debug + Copy + ipc_types::wire::Checked + 'static,
+>(
     robot: &Robot,
     rx: &Receiver<T>,
     what: &str,
@@ -94,8 +96,8 @@ fn base_json(s: &BaseState) -> serde_json::Value {
         "pose": {"x": p.x, "y": p.y, "theta": p.theta},
         "velocity": {"vx": s.velocity.vx, "vy": s.velocity.vy, "omega": s.velocity.omega},
         "mode": format!("{:?}", s.mode),
-        "armed": s.armed,
-        "bumper": s.bumper,
+        "armed": s.armed.known(),
+        "bumper": s.bumper.known(),
         "stress": s.stress,
         "goal": {"id": s.goal_id, "x": s.goal.x, "y": s.goal.y, "theta": s.goal.theta,
                  "status": format!("{:?}", s.goal_status), "message": s.message.as_str()},
@@ -138,7 +140,7 @@ pub fn base(args: &RobotArgs, cmd: &BaseCmd) -> anyhow::Result<bool> {
                     p.y,
                     p.theta.to_degrees(),
                     s.mode,
-                    if s.armed { "" } else { " (disarmed)" },
+                    if s.armed.known() { "" } else { " (disarmed)" },
                     s.stress,
                     s.jitter_us
                 );
@@ -159,7 +161,7 @@ pub fn base(args: &RobotArgs, cmd: &BaseCmd) -> anyhow::Result<bool> {
                 BaseCmd::Arm => BaseCommandKind::Arm,
                 _ => BaseCommandKind::Disarm,
             };
-            send(kind, Pose2::default(), Pose2::default())?;
+            send(kind.into(), Pose2::default(), Pose2::default())?;
             println!("{}", format!("{kind:?}").to_lowercase());
             Ok(true)
         }
@@ -180,7 +182,7 @@ pub fn base(args: &RobotArgs, cmd: &BaseCmd) -> anyhow::Result<bool> {
                 y: *tolerance,
                 theta: if theta.is_some() { 0.05 } else { -1.0 },
             };
-            let id = send(BaseCommandKind::Goto, target, tol)?;
+            let id = send(BaseCommandKind::Goto.into(), target, tol)?;
             let deadline = Instant::now() + Duration::from_secs_f64(*timeout);
             let mut last_mode = None;
             let mut seen = false;
@@ -196,7 +198,10 @@ pub fn base(args: &RobotArgs, cmd: &BaseCmd) -> anyhow::Result<bool> {
                         let p = s.pose.pose;
                         eprintln!("  {:?} at ({:.2}, {:.2})", s.mode, p.x, p.y);
                     }
-                    if matches!(s.goal_status, GoalStatus::Reached | GoalStatus::Failed) {
+                    if matches!(
+                        s.goal_status.known(),
+                        GoalStatus::Reached | GoalStatus::Failed
+                    ) {
                         end = Some(*s);
                     }
                     end.is_some()
@@ -218,12 +223,16 @@ pub fn base(args: &RobotArgs, cmd: &BaseCmd) -> anyhow::Result<bool> {
                 }
                 // The deadman wants a heartbeat well within 1.5 s.
                 send(
-                    BaseCommandKind::Heartbeat,
+                    BaseCommandKind::Heartbeat.into(),
                     Pose2::default(),
                     Pose2::default(),
                 )?;
             }
-            send(BaseCommandKind::Stop, Pose2::default(), Pose2::default())?;
+            send(
+                BaseCommandKind::Stop.into(),
+                Pose2::default(),
+                Pose2::default(),
+            )?;
             bail!(
                 "no end to the goal within {timeout} s{}; stopped the base",
                 if seen {
@@ -287,12 +296,12 @@ pub fn ptu(args: &RobotArgs, cmd: &PtuCmd) -> anyhow::Result<bool> {
             };
             match (pan, tilt, at, object) {
                 (Some(p), Some(t), None, None) => {
-                    c.kind = PtuCommandKind::PointAngles;
+                    c.kind = PtuCommandKind::PointAngles.into();
                     c.pan = p.to_radians();
                     c.tilt = t.to_radians();
                 }
                 (None, None, Some(xyz), None) => {
-                    c.kind = PtuCommandKind::PointAt;
+                    c.kind = PtuCommandKind::PointAt.into();
                     c.point = Point3 {
                         x: xyz[0],
                         y: xyz[1],
@@ -301,9 +310,9 @@ pub fn ptu(args: &RobotArgs, cmd: &PtuCmd) -> anyhow::Result<bool> {
                 }
                 (None, None, None, Some(o)) => {
                     c.kind = if *track {
-                        PtuCommandKind::Track
+                        PtuCommandKind::Track.into()
                     } else {
-                        PtuCommandKind::PointObject
+                        PtuCommandKind::PointObject.into()
                     };
                     c.object = *o;
                 }
@@ -326,7 +335,7 @@ pub fn ptu(args: &RobotArgs, cmd: &PtuCmd) -> anyhow::Result<bool> {
                 SliceReceiver::open(&robot.node, &robot.names.ptu_image())
                     .map_err(|e| anyhow!("{}: {e}", robot.not_running(what)))?;
             let id = send(PtuCommand {
-                kind: PtuCommandKind::TakePicture,
+                kind: PtuCommandKind::TakePicture.into(),
                 ..Default::default()
             })?;
             let mut picture = None;
@@ -362,7 +371,7 @@ fn wait_ptu(rx: &Receiver<PtuState>, id: CorrelationId) -> anyhow::Result<PtuSta
     rx.wait_until(Duration::from_secs(30), |s| {
         if s.command_id == id
             && matches!(
-                s.status,
+                s.status.known(),
                 PtuStatus::OnTarget | PtuStatus::Tracking | PtuStatus::Failed
             )
         {
@@ -386,7 +395,7 @@ pub fn write_png(path: &std::path::Path, h: &ImageHeader, px: &[u8]) -> anyhow::
     }
     let file = std::fs::File::create(path).with_context(|| format!("{}", path.display()))?;
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), h.width, h.height);
-    enc.set_color(match h.format {
+    enc.set_color(match h.format.known() {
         PixelFormat::Rgb8 => png::ColorType::Rgb,
         PixelFormat::Gray8 => png::ColorType::Grayscale,
     });

@@ -74,7 +74,7 @@ pub fn parse_command(line: &str, view: &View) -> Result<(Resource, PoolCommand, 
             pool,
             PoolCommand {
                 file: (*file).into(),
-                ..cmd(PoolCommandKind::AddTask)
+                ..cmd(PoolCommandKind::AddTask.into())
             },
             format!("add Task {file} to the {p} pool"),
         )),
@@ -82,7 +82,7 @@ pub fn parse_command(line: &str, view: &View) -> Result<(Resource, PoolCommand, 
             pool,
             PoolCommand {
                 task_id: id(t, "a Task id")?,
-                ..cmd(PoolCommandKind::RemoveTask)
+                ..cmd(PoolCommandKind::RemoveTask.into())
             },
             format!("remove Task {t} of the {p} pool"),
         )),
@@ -90,7 +90,7 @@ pub fn parse_command(line: &str, view: &View) -> Result<(Resource, PoolCommand, 
             pool,
             PoolCommand {
                 file: (*file).into(),
-                ..cmd(PoolCommandKind::AddAction)
+                ..cmd(PoolCommandKind::AddAction.into())
             },
             format!("add Action {file} to the {p} pool"),
         )),
@@ -280,7 +280,7 @@ pub fn draw(frame: &mut Frame, view: &View) {
                 p.y,
                 p.theta.to_degrees(),
                 s.mode,
-                if s.armed { "" } else { ", disarmed" }
+                if s.armed.known() { "" } else { ", disarmed" }
             )
         }
         None => "pose: no base state".into(),
@@ -427,7 +427,7 @@ fn key(robot: &Robot, view: &mut View, code: ratatui::crossterm::event::KeyCode)
     }
     let order = |kind: PoolCommandKind, pool: Resource, task: u64, action: u64, what: &str| {
         let cmd = PoolCommand {
-            kind,
+            kind: kind.into(),
             task_id: task,
             action_id: action,
             ..Default::default()
@@ -600,24 +600,24 @@ mod tests {
         let v = view();
         let (pool, c, what) = parse_command("task add Visit.xml", &v).expect("valid");
         assert_eq!(
-            (pool, c.kind, c.file.as_str()),
+            (pool, c.kind.known(), c.file.as_str()),
             (Resource::Ptu, PoolCommandKind::AddTask, "Visit.xml")
         );
         assert_eq!(what, "add Task Visit.xml to the ptu pool");
         let (pool, c, _) = parse_command("task rm 7 base", &v).expect("valid");
         assert_eq!(
-            (pool, c.kind, c.task_id),
+            (pool, c.kind.known(), c.task_id),
             (Resource::Base, PoolCommandKind::RemoveTask, 7)
         );
         // An EL's id defaults to one more than the Task's largest.
         let (_, c, _) = parse_command("el add Watch.xml 3", &v).expect("valid");
         assert_eq!(
-            (c.kind, c.task_id, c.el_id, c.file.as_str()),
+            (c.kind.known(), c.task_id, c.el_id, c.file.as_str()),
             (PoolCommandKind::AddEl, 3, 11, "Watch.xml")
         );
         let (_, c, _) = parse_command("el rm 3 10", &v).expect("valid");
         assert_eq!(
-            (c.kind, c.task_id, c.el_id),
+            (c.kind.known(), c.task_id, c.el_id),
             (PoolCommandKind::RemoveEl, 3, 10)
         );
         assert!(

@@ -86,7 +86,7 @@ fn send(robot: &Robot, kind: LaunchCommandKind, name: &str) -> anyhow::Result<St
     let cmd = LaunchCommand {
         life: robot.life,
         id: robot.next_id(),
-        kind,
+        kind: kind.into(),
         service: Name::new(name),
     };
     // The launcher carries a command out once: no resend (a second restart would restart twice).

@@ -93,7 +93,7 @@ pub fn x3d(objects: &[WmObject], textures: &dyn Fn(&WmObject) -> Option<String>)
     for o in objects.iter().filter(|o| o.id != ipc_types::world::WORLD) {
         let kind = o.kind.as_str();
         let size = if o.size.mean > 0.0 { o.size.mean } else { 0.3 };
-        let (geometry, lift, colour) = match (kind, o.shape) {
+        let (geometry, lift, colour) = match (kind, o.shape.known()) {
             // A person's place is at their centre (the leg detector's) or on the floor.
             ("human", _) => (
                 "<Cylinder radius=\"0.22\" height=\"1.75\"/>".to_string(),
@@ -261,9 +261,9 @@ pub fn write_x3d(
             width: t.width,
             height: t.height,
             format: if t.format == "gray8" {
-                ipc_types::ptu::PixelFormat::Gray8
+                ipc_types::ptu::PixelFormat::Gray8.into()
             } else {
-                ipc_types::ptu::PixelFormat::Rgb8
+                ipc_types::ptu::PixelFormat::Rgb8.into()
             },
             ..Default::default()
         };
@@ -327,7 +327,7 @@ pub fn run(args: &RobotArgs, cmd: &WorldCmd) -> anyhow::Result<()> {
             let r = edit(
                 &robot,
                 WmCommand {
-                    kind: WmCommandKind::Add,
+                    kind: WmCommandKind::Add.into(),
                     fields: fields::ALL,
                     object: o,
                     ..Default::default()
@@ -344,7 +344,7 @@ pub fn run(args: &RobotArgs, cmd: &WorldCmd) -> anyhow::Result<()> {
             edit(
                 &robot,
                 WmCommand {
-                    kind: WmCommandKind::Set,
+                    kind: WmCommandKind::Set.into(),
                     fields: set,
                     object: o,
                     ..Default::default()
@@ -360,7 +360,7 @@ pub fn run(args: &RobotArgs, cmd: &WorldCmd) -> anyhow::Result<()> {
             edit(
                 &robot,
                 WmCommand {
-                    kind: WmCommandKind::Remove,
+                    kind: WmCommandKind::Remove.into(),
                     object: o,
                     ..Default::default()
                 },

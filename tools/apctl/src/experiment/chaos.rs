@@ -237,7 +237,7 @@ impl Chaos {
                     *fresh += 1;
                 }
                 let creates = matches!(
-                    r.kind,
+                    r.kind.known(),
                     PoolCommandKind::AddTask
                         | PoolCommandKind::AddAction
                         | PoolCommandKind::AddRemoteAction
@@ -266,7 +266,7 @@ impl Chaos {
         for (pool, s) in statuses {
             let now = (
                 s.running_action,
-                s.stage,
+                s.stage.known(),
                 s.stage_since.as_secs_f64(),
                 s.running_name.as_str().to_string(),
             );

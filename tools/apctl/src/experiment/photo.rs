@@ -73,7 +73,7 @@ pub fn run(
         ("PhotographHuman.xml", "photograph a human"),
     ] {
         let cmd = PoolCommand {
-            kind: PoolCommandKind::AddTask,
+            kind: PoolCommandKind::AddTask.into(),
             file: file.into(),
             instances: 1,
             ..Default::default()

@@ -89,7 +89,7 @@ pub fn run(
         robot,
         Resource::Base,
         PoolCommand {
-            kind: PoolCommandKind::AddTask,
+            kind: PoolCommandKind::AddTask.into(),
             file: TASK.into(),
             instances: 1,
             ..Default::default()
@@ -111,7 +111,7 @@ pub fn run(
                 t: s.stamp.as_secs_f64(),
                 action: s.running_action,
                 name: s.running_name.as_str().to_string(),
-                stage: s.stage,
+                stage: s.stage.known(),
                 tasks: s.tasks,
             };
             match pool {

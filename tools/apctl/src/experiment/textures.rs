@@ -6,7 +6,6 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail};
-use iceoryx2_bb_container::vector::Vector;
 use ipc_types::channel::{Receiver, SliceReceiver};
 use ipc_types::executor::Utterance;
 use ipc_types::pool::{PoolCommand, PoolCommandKind, TargetArg};
@@ -107,7 +106,7 @@ pub(super) fn rgb(width: u32, height: u32) -> ipc_types::ptu::ImageHeader {
     ipc_types::ptu::ImageHeader {
         width,
         height,
-        format: ipc_types::ptu::PixelFormat::Rgb8,
+        format: ipc_types::ptu::PixelFormat::Rgb8.into(),
         ..Default::default()
     }
 }
@@ -245,7 +244,7 @@ pub fn run(
     }
     if greet {
         let cmd = PoolCommand {
-            kind: PoolCommandKind::AddTask,
+            kind: PoolCommandKind::AddTask.into(),
             file: "GreetHumans.xml".into(),
             instances: 1,
             ..Default::default()
@@ -264,7 +263,7 @@ pub fn run(
     }
     for (seg, id) in segments.iter().zip(&ids) {
         let mut cmd = PoolCommand {
-            kind: PoolCommandKind::AddTask,
+            kind: PoolCommandKind::AddTask.into(),
             file: task.into(),
             instances: 1,
             ..Default::default()
