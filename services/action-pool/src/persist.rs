@@ -339,9 +339,14 @@ pub fn to_xml(pool: &ActionPool) -> String {
         );
     }
     out.push_str("</ActionPool>\n");
-    let sum = wordmix64(out.as_bytes());
-    let _ = writeln!(out, "{CHECKSUM_PREFIX}{sum:016x}{CHECKSUM_SUFFIX}");
-    out
+    seal(out)
+}
+
+/// `body` with the checksum line [`from_xml`] verifies (what [`to_xml`] ends with).
+pub fn seal(mut body: String) -> String {
+    let sum = wordmix64(body.as_bytes());
+    let _ = writeln!(body, "{CHECKSUM_PREFIX}{sum:016x}{CHECKSUM_SUFFIX}");
+    body
 }
 
 /// Reads a state written by [`to_xml`]. `registry` validates the embedded definitions.

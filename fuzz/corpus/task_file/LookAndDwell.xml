@@ -1,0 +1,22 @@
+<Action name="Look and dwell" lambda="0.2" time="3, 1" description="Turns the PTU to a random direction, takes a picture and keeps looking there for a while: the PTU Action the remote Actions of LookThreeWays.xml send (§5.6.1)" version="1">
+  <Plan>
+    <Parameter type="Double" value="2.5" name="var_maxPan" description="largest pan either way [rad]"/>
+    <Parameter type="Double" value="2" name="var_dwell" description="how long it keeps looking [s]"/>
+    <SingleTask name="STARTSTATE" category="FlowControl" id="0"/>
+    <SingleTask name="ptu_point_random" category="ptu" id="1">
+      <Parameter type="Double" value="var_maxPan" name="max_pan"/>
+    </SingleTask>
+    <SingleTask name="take_picture" category="ptu" id="2">
+    </SingleTask>
+    <SingleTask name="sleep" category="any" id="3">
+      <Parameter type="Double" value="var_dwell" name="sleepTime"/>
+    </SingleTask>
+    <SingleTask name="FINALSTATE" category="FlowControl" id="4"/>
+    <Connections>
+      <Connect From="0" FromPos="3" To="1" ToPos="1"/>
+      <Connect From="1" FromPos="3" To="2" ToPos="1"/>
+      <Connect From="2" FromPos="3" To="3" ToPos="1"/>
+      <Connect From="3" FromPos="3" To="4" ToPos="1"/>
+    </Connections>
+  </Plan>
+</Action>

@@ -1,0 +1,4 @@
+//! `fuzzing::robot_config` under libFuzzer.
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| fuzzing::robot_config(data));
