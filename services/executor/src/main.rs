@@ -387,7 +387,7 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
                 run_id: run,
                 utask_id: node,
                 utask: Name::new(&kind),
-                event: ipc_types::executor::UTaskEvent::from(event).into(),
+                event: event.into(),
             })?;
         }
         Output::Result {

@@ -23,16 +23,8 @@ use ipc_types::world::{FACE_FRONT, FACE_PICTURE, WallGeometry, WmObject};
 
 use crate::interp::{Call, Interpreter, Routine, Severity, Step, UTaskOutcome};
 
-/// What happened to one uTask, as progress reports say.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum UTaskEvent {
-    Started,
-    Paused,
-    Continued,
-    Succeeded,
-    Failed,
-    Aborted,
-}
+/// What happened to one uTask, as progress reports say: the wire's own enum.
+pub use ipc_types::executor::UTaskEvent;
 
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq)]

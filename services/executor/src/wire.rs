@@ -9,20 +9,7 @@ use ipc_types::ptu::{PtuCommand, PtuCommandKind};
 use ipc_types::{Message, Name, Point3, Pose2, Stamp};
 
 use crate::interp::Severity;
-use crate::runtime::{BaseRequest, PtuRequest, RunEnd, UTaskEvent};
-
-impl From<UTaskEvent> for ipc_types::executor::UTaskEvent {
-    fn from(e: UTaskEvent) -> Self {
-        match e {
-            UTaskEvent::Started => Self::Started,
-            UTaskEvent::Paused => Self::Paused,
-            UTaskEvent::Continued => Self::Continued,
-            UTaskEvent::Succeeded => Self::Succeeded,
-            UTaskEvent::Failed => Self::Failed,
-            UTaskEvent::Aborted => Self::Aborted,
-        }
-    }
-}
+use crate::runtime::{BaseRequest, PtuRequest, RunEnd};
 
 impl From<Severity> for ipc_types::executor::Severity {
     fn from(s: Severity) -> Self {

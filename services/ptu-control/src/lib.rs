@@ -48,15 +48,8 @@ pub enum Command {
     Picture,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Status {
-    #[default]
-    Idle,
-    Slewing,
-    OnTarget,
-    Tracking,
-    Failed,
-}
+/// The PTU's status: the wire's own enum.
+pub use ipc_types::ptu::PtuStatus as Status;
 
 /// What the shell sends to the joints.
 #[derive(Debug, Clone, Copy, PartialEq)]

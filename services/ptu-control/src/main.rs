@@ -14,7 +14,7 @@ use ipc_types::shell::{self, Endpoint};
 use ipc_types::sim::{PtuJointCommand, PtuJointState, SimClock};
 use ipc_types::world::{WmObject, WmSnapshotHeader};
 use ipc_types::{Message, Resource, Stamp};
-use ptu_control::{Command, JointCommand, Ptu, PtuModel, Status};
+use ptu_control::{Command, JointCommand, Ptu, PtuModel};
 
 #[derive(Debug, Parser)]
 #[command(name = "ptu-control", version, about)]
@@ -31,16 +31,6 @@ struct Args {
 
 fn main() -> ExitCode {
     shell::exit("ptu-control", run(Args::parse()))
-}
-
-fn wire(s: Status) -> PtuStatus {
-    match s {
-        Status::Idle => PtuStatus::Idle,
-        Status::Slewing => PtuStatus::Slewing,
-        Status::OnTarget => PtuStatus::OnTarget,
-        Status::Tracking => PtuStatus::Tracking,
-        Status::Failed => PtuStatus::Failed,
-    }
 }
 
 fn decode(c: &PtuCommand) -> Command {
@@ -249,7 +239,6 @@ fn run(a: Args) -> anyhow::Result<()> {
             }
         }
         let (cid, status, message) = ptu.status();
-        let status = wire(status);
         let w = started.elapsed().as_secs_f64();
         if (cid, status) != (published.1, published.2) || w - published.0 >= 1.0 {
             let j = ptu.joints();
