@@ -1648,6 +1648,21 @@ fn goto_place(spec: &[&str]) -> Action {
     }
 }
 
+/// A lone `GotoPlace.xml` whose `place` is `spec`.
+fn add_goto(spec: &[&str]) -> Command {
+    Command::AddAction {
+        file: "GotoPlace.xml".into(),
+        action: goto_place(spec),
+        task: None,
+        join_set: false,
+        priority: None,
+        params: vec![],
+        event_object: None,
+        location: None,
+        from_task: None,
+    }
+}
+
 /// §7.2.1: the Action "selects one of ten predefined free locations … and considers that to be
 /// the target location". Entering the pool, an Action whose `place` is `*` or several names
 /// settles on one of them at random and reserves there; the reply names it, and the Action keeps
@@ -1657,25 +1672,12 @@ fn s7_2_1_an_action_settles_on_one_of_its_places_and_reserves_there() {
     let mut h = with_places();
     h.auto_resource = false;
     let mut seen = std::collections::BTreeSet::new();
-    for _ in 0..12 {
+    for k in 0..12 {
         let meta = CommandMeta {
             sender: "test".into(),
-            id: 100 + seen.len() as u64 + h.pool.actions().count() as u64,
+            id: 100 + k,
         };
-        let out = h.ev(Event::Command(
-            meta.clone(),
-            Command::AddAction {
-                file: "GotoPlace.xml".into(),
-                action: goto_place(&["*"]),
-                task: None,
-                join_set: false,
-                priority: None,
-                params: vec![],
-                event_object: None,
-                location: None,
-                from_task: None,
-            },
-        ));
+        let out = h.ev(Event::Command(meta.clone(), add_goto(&["*"])));
         let (ids, note) = out
             .iter()
             .find_map(|o| match o {
@@ -1716,19 +1718,7 @@ fn s7_2_1_an_action_settles_on_one_of_its_places_and_reserves_there() {
 #[test]
 fn s7_2_1_an_unknown_place_is_refused_and_changes_nothing() {
     let mut h = with_places();
-    let e = h
-        .cmd(Command::AddAction {
-            file: "GotoPlace.xml".into(),
-            action: goto_place(&["desk", "attic"]),
-            task: None,
-            join_set: false,
-            priority: None,
-            params: vec![],
-            event_object: None,
-            location: None,
-            from_task: None,
-        })
-        .expect_err("no attic");
+    let e = h.cmd(add_goto(&["desk", "attic"])).expect_err("no attic");
     assert!(
         e.contains("no place `attic` (its places: desk, door, window)"),
         "{e}"
@@ -1748,19 +1738,7 @@ fn s7_2_1_an_unknown_place_is_refused_and_changes_nothing() {
     assert_eq!(h.pool.tasks().count(), 0);
 
     let mut bare = H::new();
-    let e = bare
-        .cmd(Command::AddAction {
-            file: "GotoPlace.xml".into(),
-            action: goto_place(&["*"]),
-            task: None,
-            join_set: false,
-            priority: None,
-            params: vec![],
-            event_object: None,
-            location: None,
-            from_task: None,
-        })
-        .expect_err("no places known");
+    let e = bare.cmd(add_goto(&["*"])).expect_err("no places known");
     assert!(e.contains("start it with --world"), "{e}");
     assert_eq!(bare.pool.actions().count(), 0);
 }
