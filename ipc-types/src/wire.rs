@@ -18,12 +18,8 @@ pub trait WireEnum: Copy + PartialEq + std::fmt::Debug + ZeroCopySend + 'static 
     /// Every value, in declaration order (its number on the wire is its index).
     const ALL: &'static [Self];
 
-    fn tag(self) -> u32 {
-        Self::ALL
-            .iter()
-            .position(|v| *v == self)
-            .map_or(u32::MAX, |i| i as u32)
-    }
+    /// Its number: its index in `ALL`.
+    fn tag(self) -> u32;
 
     fn from_tag(tag: u32) -> Option<Self> {
         Self::ALL.get(tag as usize).copied()
@@ -43,6 +39,11 @@ macro_rules! wire_enum {
         impl $crate::wire::WireEnum for $t {
             const NAME: &'static str = stringify!($t);
             const ALL: &'static [Self] = &[$($t::$v),+];
+
+            fn tag(self) -> u32 {
+                // Fieldless, in declaration order: the discriminant is the index in `ALL`.
+                self as u32
+            }
         }
     };
 }

@@ -319,6 +319,13 @@ impl World {
     }
 }
 
+/// The named free places (name, x, y, θ) of the world file given on a command line (found as
+/// [`resolve`] finds it): where `random_goto` drives and an Action's `place` reserves (§7.2.1).
+pub fn named_places(path: &Path) -> Result<Vec<(String, [f64; 3])>, WorldError> {
+    let world = World::load(&resolve(path))?;
+    Ok(world.places.into_iter().map(|p| (p.name, p.pose)).collect())
+}
+
 /// Finds a world file given on the command line: as given, else relative to the workspace.
 pub fn resolve(path: &Path) -> PathBuf {
     if path.exists() {

@@ -62,12 +62,6 @@ struct Args {
     world: Option<PathBuf>,
 }
 
-/// The named free places of the world file `path`.
-fn places(path: &std::path::Path) -> anyhow::Result<Vec<(String, [f64; 3])>> {
-    let world = robot::world::World::load(&robot::world::resolve(path))?;
-    Ok(world.places.into_iter().map(|p| (p.name, p.pose)).collect())
-}
-
 fn parse_resource(s: &str) -> Result<Resource, String> {
     Resource::parse(s).ok_or_else(|| format!("`{s}` is no Resource (base, ptu)"))
 }
@@ -125,7 +119,7 @@ fn main() -> ExitCode {
     event_listener::register_el_kinds(&mut registry);
     let mut config = config(&a);
     if let Some(w) = &a.world {
-        match places(w) {
+        match robot::world::named_places(w) {
             Ok(p) => config.places = p,
             Err(e) => {
                 eprintln!("action-pool: {e:#}");

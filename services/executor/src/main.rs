@@ -108,11 +108,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     let life = Life::random();
     let mut pool_watch = shell::NodeWatch::new(&format!("action-pool-{}", r.as_str()));
     let places = match &a.world {
-        Some(w) => robot::world::World::load(&robot::world::resolve(w))?
-            .places
-            .into_iter()
-            .map(|p| (p.name, p.pose))
-            .collect(),
+        Some(w) => robot::world::named_places(w)?,
         None => Vec::new(),
     };
     let clock = RobotClock::open(&node, &names, a.time_scale)?;
