@@ -91,3 +91,16 @@ fn image_payload_length_follows_its_format() {
     };
     assert_eq!(h.payload_len(), 640 * 480 * 3);
 }
+
+#[test]
+fn a_hostile_pictures_size_is_more_than_any_picture_not_a_wrapped_small_number() {
+    // Found by fuzzing (fuzz/regressions/catalogue/): u32::MAX² × 3 overflowed, and wrapped in a
+    // release build to a length a small picture passes, so the search read past its pixels.
+    let h = ImageHeader {
+        width: u32::MAX,
+        height: u32::MAX,
+        format: PixelFormat::Rgb8.into(),
+        ..Default::default()
+    };
+    assert_eq!(h.payload_len(), usize::MAX);
+}

@@ -112,13 +112,16 @@ pub struct ImageHeader {
 }
 
 impl ImageHeader {
-    /// Bytes of pixel data the header describes.
+    /// Bytes of pixel data the header describes; `usize::MAX` (more than any picture holds) when
+    /// a hostile header's width × height × bytes per pixel does not fit in a `usize`.
     pub fn payload_len(&self) -> usize {
         let bpp = match self.format.known() {
             PixelFormat::Rgb8 => 3,
             PixelFormat::Gray8 => 1,
         };
-        self.width as usize * self.height as usize * bpp
+        (self.width as usize)
+            .saturating_mul(self.height as usize)
+            .saturating_mul(bpp)
     }
 }
 
