@@ -9,19 +9,10 @@ use std::time::Instant;
 fn main() {
     let mut args = std::env::args().skip(1);
     let target = args.next().unwrap_or_default();
-    let f: fn(&[u8]) = match target.as_str() {
-        "task_file" => fuzzing::task_file,
-        "pool_state" => fuzzing::pool_state,
-        "world_file" => fuzzing::world_file,
-        "robot_config" => fuzzing::robot_config,
-        "listing" => fuzzing::listing,
-        "payloads" => fuzzing::payloads,
-        other => {
-            eprintln!(
-                "no target `{other}` (task_file, pool_state, world_file, robot_config, listing, payloads)"
-            );
-            std::process::exit(2);
-        }
+    let Some(&(_, f)) = fuzzing::TARGETS.iter().find(|(n, _)| *n == target) else {
+        let names: Vec<&str> = fuzzing::TARGETS.iter().map(|(n, _)| *n).collect();
+        eprintln!("no target `{target}` ({})", names.join(", "));
+        std::process::exit(2);
     };
     let mut n = 0;
     let mut slowest = (0.0f64, String::new());

@@ -55,6 +55,53 @@ pub fn task_file(data: &[u8]) {
     }
 }
 
+/// Where `task_library` writes its files: one directory per process, for its caller to remove.
+pub fn scratch_dir() -> &'static Path {
+    static DIR: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| std::env::temp_dir().join(format!("ap-fuzz-library-{}", std::process::id())))
+}
+
+/// A library of Task, Action and EL files with references followed: `data` split at NUL bytes is
+/// up to four files `A.xml` … `D.xml` of a library searched before the shipped one
+/// (`tasks/library/`), so references among them, cycles and references into the shipped files are
+/// all reachable. `A.xml` is loaded with everything it refers to.
+pub fn task_library(data: &[u8]) {
+    let dir = scratch_dir();
+    std::fs::create_dir_all(dir).expect("a scratch library directory");
+    const NAMES: [&str; 4] = ["A.xml", "B.xml", "C.xml", "D.xml"];
+    let parts: Vec<&[u8]> = data.splitn(NAMES.len(), |b| *b == 0).collect();
+    for (i, name) in NAMES.iter().enumerate() {
+        let path = dir.join(name);
+        match parts.get(i) {
+            Some(part) => std::fs::write(&path, part).expect("a scratch file"),
+            None => {
+                let _ = std::fs::remove_file(&path);
+            }
+        }
+    }
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tasks/library");
+    let registry = registry();
+    let mut loader =
+        tasks::Loader::new(tasks::Library::new([dir.to_path_buf(), shipped]), &registry);
+    let doc = loader.load_file(&dir.join(NAMES[0]));
+    let problems = loader.into_diagnostics().into_sorted();
+    for p in &problems {
+        // A problem in one of the fuzzed files names a position inside that file.
+        if let Some(i) = NAMES.iter().position(|n| p.file.ends_with(n)) {
+            let part = parts.get(i).copied().unwrap_or_default();
+            assert!(
+                p.pos.line >= 1 && p.pos.line <= lines(part),
+                "a problem outside {}: {p}",
+                NAMES[i]
+            );
+        }
+    }
+    assert!(
+        doc.is_some() || !problems.is_empty(),
+        "refused without a reason"
+    );
+}
+
 /// A pool's persisted state, sealed with its checksum so the reader gets past it.
 pub fn pool_state(data: &[u8]) {
     let registry = registry();
@@ -97,6 +144,119 @@ pub fn listing(data: &[u8]) {
     let _ = ipc_types::codec::decode::<ipc_types::launch::ServiceListing>(data);
 }
 
+/// The catalogue of known objects (TOML) the object search reads, and a search with it in a
+/// picture whose header and pixels are the rest of the bytes (a picture is read from shared
+/// memory): a refusal names a position inside the input, and the search never reads outside the
+/// pixels it was given.
+pub fn catalogue(data: &[u8]) {
+    let (text, picture) = match data.iter().position(|b| *b == 0) {
+        Some(i) => (&data[..i], &data[i + 1..]),
+        None => (data, &[][..]),
+    };
+    let Ok(text) = std::str::from_utf8(text) else {
+        return;
+    };
+    let known = match perception::search::parse(text, Path::new("fuzz.toml")) {
+        Ok(known) => known,
+        Err(e) => {
+            for line in &e.0 {
+                let at: Vec<&str> = line.splitn(4, ':').collect();
+                let n: u32 = at.get(1).and_then(|l| l.parse().ok()).unwrap_or(0);
+                assert!(
+                    n >= 1 && n <= lines(text.as_bytes()),
+                    "a refusal outside the input: {line}"
+                );
+            }
+            return;
+        }
+    };
+    let header_len = std::mem::size_of::<ipc_types::ptu::ImageHeader>();
+    let (head, px) = picture.split_at(header_len.min(picture.len()));
+    let header: ipc_types::ptu::ImageHeader = raw(head);
+    if header.check().is_ok() {
+        let _ = perception::search::search(&header, px, &known);
+    }
+}
+
+/// A payload exactly as `data` would lie in shared memory (zero past its end).
+///
+/// Only for the payloads listed in [`every_payload`]: each is `#[repr(C)]` of integers, floats
+/// and arrays of them (ipc-types/src/wire.rs), so any bytes are one of its values.
+#[allow(unsafe_code)]
+fn raw<T>(data: &[u8]) -> T {
+    let mut t = std::mem::MaybeUninit::<T>::zeroed();
+    let n = std::mem::size_of::<T>().min(data.len());
+    // SAFETY: `n` bytes fit in `t`; `T` is a payload of plain numbers (above), for which all
+    // zero bytes and any bytes written over them are a valid value.
+    unsafe {
+        std::ptr::copy_nonoverlapping(data.as_ptr(), t.as_mut_ptr().cast::<u8>(), n);
+        t.assume_init()
+    }
+}
+
+/// Every payload type a service reads from shared memory, made from the bytes as they lie (the
+/// first byte picks the type): the check believes or refuses it, and printing it (which reads
+/// every field through its accessors: tags, flags, list lengths, texts) holds either way.
+fn every_payload(data: &[u8]) {
+    let Some((&which, bytes)) = data.split_first() else {
+        return;
+    };
+    macro_rules! each {
+        ($($t:path),* $(,)?) => {{
+            let all: &[fn(&[u8]) -> bool] = &[$(|b| {
+                let p: $t = raw(b);
+                let believed = p.check().is_ok();
+                let _ = format!("{p:?}");
+                believed
+            }),*];
+            let _believed = all[usize::from(which) % all.len()](bytes);
+        }};
+    }
+    use ipc_types::*;
+    each!(
+        base::BaseCommand,
+        base::BaseState,
+        base::CostEstimate,
+        base::CostReplyHeader,
+        base::CostRequestHeader,
+        base::CostTarget,
+        sim::BodyState,
+        sim::DriveCommand,
+        sim::LaserScan,
+        sim::PersonTruth,
+        sim::PtuJointCommand,
+        sim::PtuJointState,
+        sim::SimClock,
+        sim::SimTruth,
+        executor::Control,
+        executor::ExecStatus,
+        executor::Progress,
+        executor::RunHeader,
+        executor::RunResult,
+        executor::Utterance,
+        el::ElCommandHeader,
+        el::ElEvent,
+        el::ElReply,
+        ptu::ImageHeader,
+        ptu::PtuCommand,
+        ptu::PtuState,
+        launch::LaunchCommand,
+        launch::LaunchReply,
+        pool::PoolCommand,
+        pool::PoolListingHeader,
+        pool::PoolReply,
+        pool::PoolStatus,
+        common::Presence,
+        world::TextureHeader,
+        world::WmChange,
+        world::WmCommand,
+        world::WmObject,
+        world::WmObservation,
+        world::WmReply,
+        world::WmSnapshotHeader,
+    );
+}
+
 /// Takes the next `N` bytes, zero past the end.
 struct Bytes<'a>(&'a [u8]);
 
@@ -126,6 +286,7 @@ impl Bytes<'_> {
 /// all taken from the bytes: the check believes or refuses each, and reading a believed one
 /// through its accessors holds.
 pub fn payloads(data: &[u8]) {
+    every_payload(data);
     let mut b = Bytes(data);
     let mut c = ipc_types::pool::PoolCommand {
         life: b.u64(),
@@ -190,3 +351,18 @@ pub fn payloads(data: &[u8]) {
         let _ = (mean, var, o.name.as_str());
     }
 }
+
+/// A fuzz target: feeds the bytes to what it tests and panics when a property fails.
+pub type Target = fn(&[u8]);
+
+/// Every target by the name its corpus directory and its cargo-fuzz binary have.
+pub const TARGETS: &[(&str, Target)] = &[
+    ("task_file", task_file),
+    ("task_library", task_library),
+    ("pool_state", pool_state),
+    ("world_file", world_file),
+    ("robot_config", robot_config),
+    ("catalogue", catalogue),
+    ("listing", listing),
+    ("payloads", payloads),
+];

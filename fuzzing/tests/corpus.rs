@@ -17,7 +17,7 @@ fn inputs(target: &str) -> Vec<PathBuf> {
     files
 }
 
-fn replay(target: &str, f: fn(&[u8])) {
+fn replay(target: &str, f: fuzzing::Target) {
     let files = inputs(target);
     assert!(!files.is_empty(), "no corpus for {target} under fuzz/");
     for path in files {
@@ -27,32 +27,35 @@ fn replay(target: &str, f: fn(&[u8])) {
     }
 }
 
+/// Each target over its whole corpus and its regressions.
 #[test]
-fn task_files() {
-    replay("task_file", fuzzing::task_file);
+fn every_target_replays_what_its_fuzzers_kept() {
+    for (name, f) in fuzzing::TARGETS {
+        replay(name, *f);
+    }
+    let _ = std::fs::remove_dir_all(fuzzing::scratch_dir());
 }
 
 #[test]
-fn pool_states() {
-    replay("pool_state", fuzzing::pool_state);
-}
-
-#[test]
-fn world_files() {
-    replay("world_file", fuzzing::world_file);
-}
-
-#[test]
-fn robot_configs() {
-    replay("robot_config", fuzzing::robot_config);
-}
-
-#[test]
-fn listings() {
-    replay("listing", fuzzing::listing);
-}
-
-#[test]
-fn payloads() {
-    replay("payloads", fuzzing::payloads);
+fn every_target_has_its_corpus_and_its_cargo_fuzz_binary_and_every_corpus_its_target() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz");
+    let names: Vec<&str> = fuzzing::TARGETS.iter().map(|(n, _)| *n).collect();
+    for dir in ["corpus", "regressions"] {
+        for entry in std::fs::read_dir(root.join(dir))
+            .into_iter()
+            .flatten()
+            .flatten()
+        {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            assert!(
+                names.contains(&name.as_str()),
+                "fuzz/{dir}/{name} has no target"
+            );
+        }
+    }
+    for (name, _) in fuzzing::TARGETS {
+        assert!(!inputs(name).is_empty(), "no corpus for {name} under fuzz/");
+        let bin = root.join("fuzz_targets").join(format!("{name}.rs"));
+        assert!(bin.is_file(), "no cargo-fuzz target {}", bin.display());
+    }
 }
