@@ -45,6 +45,8 @@ fn payload_layouts_are_pinned() {
         DriveCommand => (48, 8),
         PtuJointCommand => (56, 8),
         PtuJointState => (48, 8),
+        ContactTruth => (120, 8),
+        SimTruth => (1632, 8),
         BaseCommand => (80, 8),
         BaseState => (456, 8),
         CostRequestHeader => (40, 8),

@@ -32,7 +32,7 @@ pub use common::*;
 
 /// Version of the whole protocol; every process checks it on connecting (the launcher passes it in
 /// service attributes). Bump it when any payload's layout or meaning changes.
-pub const PROTOCOL_VERSION: u32 = 8;
+pub const PROTOCOL_VERSION: u32 = 9;
 
 #[cfg(test)]
 mod layout_tests;

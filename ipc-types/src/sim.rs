@@ -129,6 +129,19 @@ pub struct PersonTruth {
 }
 
 /// The simulator's ground truth, for tests, benchmarks and the precision/recall of perception.
+/// A touch of something that is not a wall: when, what (a person's or an object's name), the
+/// robot's speed and where the robot was.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct ContactTruth {
+    pub stamp: Stamp,
+    pub with: crate::Name,
+    /// `person` or `object`.
+    pub kind: crate::Name,
+    pub robot_speed: f64,
+    pub robot_at: [f64; 2],
+}
+
 /// Only the simulator publishes it; nothing that would also run on hardware may read it.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
@@ -142,6 +155,8 @@ pub struct SimTruth {
     /// Touches that began since the start: against walls, and against objects or people.
     pub wall_contacts: u32,
     pub other_contacts: u32,
+    /// The last touch of an object or a person (stamp 0: none yet).
+    pub last_contact: ContactTruth,
     /// The PTU's true joints: pan, tilt, zoom.
     pub ptu: [f64; 3],
     pub people_len: u32,
@@ -156,6 +171,7 @@ impl crate::wire::Checked for DriveCommand {}
 impl crate::wire::Checked for PtuJointCommand {}
 crate::checked!(PtuJointState; flag moving);
 crate::checked!(PersonTruth; flag present);
+impl crate::wire::Checked for ContactTruth {}
 impl crate::wire::Checked for SimTruth {
     const TRIVIAL: bool = false;
 

@@ -5,7 +5,7 @@ pub use robot::models::{BodyModel, Drive, wrap};
 
 use crate::people::Walker;
 use crate::rng::Rng;
-use crate::scene::Scene;
+use crate::scene::{Hit, Scene};
 
 /// Velocity in the robot frame.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -122,8 +122,9 @@ impl Body {
         self.command_at = now;
     }
 
-    /// Moves `dt` seconds: accelerates towards the command, refuses a move into contact.
-    pub fn step(&mut self, now: f64, dt: f64, scene: &Scene, people: &[Walker]) {
+    /// Moves `dt` seconds: accelerates towards the command, refuses a move into contact. Returns
+    /// the object or person a touch that began now is with.
+    pub fn step(&mut self, now: f64, dt: f64, scene: &Scene, people: &[Walker]) -> Option<Hit> {
         let m = &self.model;
         let target = if now - self.command_at > m.watchdog_s {
             Twist::default()
@@ -142,8 +143,10 @@ impl Body {
             y + (v.vx * mid.sin() + v.vy * mid.cos()) * dt,
             wrap(th + v.w * dt),
         ];
-        let now_touch = scene.contacts((x, y), m.radius, people, now);
-        let next_touch = scene.contacts((next[0], next[1]), m.radius, people, now);
+        let (now_wall, now_other) = scene.touches((x, y), m.radius, people, now);
+        let (next_wall, next_other) = scene.touches((next[0], next[1]), m.radius, people, now);
+        let now_touch = (now_wall, now_other.is_some());
+        let next_touch = (next_wall, next_other.is_some());
         let blocked = (next_touch.0 || next_touch.1) && !(now_touch.0 || now_touch.1);
         if blocked {
             self.velocity = Twist::default();
@@ -165,12 +168,22 @@ impl Body {
         if touch.0 && !self.touching.0 {
             self.wall_contacts += 1;
         }
-        if touch.1 && !self.touching.1 {
+        let began = touch.1 && !self.touching.1;
+        if began {
             self.other_contacts += 1;
         }
         self.touching = touch;
         self.bumper = touch.0 || touch.1;
         self.drift(dt);
+        if began {
+            // With what: the one met, or (pressing on) the one still there.
+            next_other.or(now_other).or_else(|| {
+                let here = (self.pose[0], self.pose[1]);
+                scene.touches(here, self.model.radius + 0.02, people, now).1
+            })
+        } else {
+            None
+        }
     }
 
     fn drift(&mut self, dt: f64) {

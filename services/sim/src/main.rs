@@ -18,8 +18,8 @@ use ipc_types::channel::{Ipc, Receiver, Sender, SliceSender};
 use ipc_types::ptu::{ImageHeader, PixelFormat};
 use ipc_types::shell::{self, Endpoint};
 use ipc_types::sim::{
-    BodyState, DriveCommand, LaserScan, MAX_PEOPLE, PersonTruth, PtuJointCommand, PtuJointState,
-    SimClock, SimTruth,
+    BodyState, ContactTruth, DriveCommand, LaserScan, MAX_PEOPLE, PersonTruth, PtuJointCommand,
+    PtuJointState, SimClock, SimTruth,
 };
 use ipc_types::{Name, Pose2, PoseWithCovariance, Stamp, Twist2};
 use sim::body::{BodyModel, Twist};
@@ -286,6 +286,16 @@ fn run(a: Args) -> anyhow::Result<()> {
                 velocity,
                 wall_contacts: sim.body.wall_contacts,
                 other_contacts: sim.body.other_contacts,
+                last_contact: sim
+                    .last_contact
+                    .as_ref()
+                    .map_or_else(Default::default, |c| ContactTruth {
+                        stamp: Stamp::from_secs_f64(c.t),
+                        with: Name::new(&c.with),
+                        kind: Name::new(c.kind),
+                        robot_speed: c.robot_speed,
+                        robot_at: c.robot_at,
+                    }),
                 ptu: j,
                 ..Default::default()
             };

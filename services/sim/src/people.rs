@@ -71,6 +71,48 @@ impl Walker {
     }
 }
 
+/// The robot as people see it: where it is and how big.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Robot {
+    pub x: f64,
+    pub y: f64,
+    pub radius: f64,
+}
+
+/// How far ahead a walker notices the robot in their way [m], the gap they leave when passing
+/// it [m], and how far aside of their way they turn to pass [rad].
+const NOTICE: f64 = 1.6;
+const PASSING_GAP: f64 = 0.3;
+const SIDESTEP: f64 = 0.9;
+
+/// People are not blind: a walker whose way to their next point (`to_go` ahead) runs into the
+/// robot steps aside to pass it (to the side the robot is not on; to the right when it is dead
+/// ahead), slowing as they come near, and straight aside when it is right in front of them. Returns
+/// the heading to walk and the share of their pace, or `None` when the robot is not in their way
+/// (a robot beyond their point is not). The scripted path and its pauses are kept: past the
+/// robot, the walker heads for their next point again.
+fn give_way(at: (f64, f64), heading: f64, to_go: f64, r: Robot) -> Option<(f64, f64)> {
+    let (c, s) = (heading.cos(), heading.sin());
+    let (rx, ry) = (r.x - at.0, r.y - at.1);
+    let ahead = rx * c + ry * s;
+    let left = -rx * s + ry * c;
+    let touching = r.radius + BODY_RADIUS;
+    let wide = touching + PASSING_GAP;
+    if ahead <= 0.0 || ahead > NOTICE + touching || ahead - touching > to_go || left.abs() >= wide {
+        return None;
+    }
+    let gap = rx.hypot(ry) - touching;
+    let side = if left > 0.0 { -1.0 } else { 1.0 };
+    // Right in front of them they step straight aside (which only takes them further from it:
+    // a robot that waits for them to pass is never waited for in turn), else on at an angle.
+    let (turn, pace) = if gap < 0.15 {
+        (std::f64::consts::FRAC_PI_2, 0.3)
+    } else {
+        (SIDESTEP, ((gap / 0.6) + 0.3).clamp(0.3, 1.0))
+    };
+    Some((heading + side * turn, pace))
+}
+
 impl Walker {
     pub fn new(spec: Person, roadmap: &RoadmapSpec, mut rng: Rng) -> Self {
         let (x, y, next) = if spec.random {
@@ -98,8 +140,8 @@ impl Walker {
         now >= self.spec.start_s && self.spec.leave_s.is_none_or(|t| now < t)
     }
 
-    /// Walks `dt` seconds.
-    pub fn step(&mut self, now: f64, dt: f64, roadmap: &RoadmapSpec) {
+    /// Walks `dt` seconds, giving way to the robot (a disc at `robot`): see [`give_way`].
+    pub fn step(&mut self, now: f64, dt: f64, roadmap: &RoadmapSpec, robot: Option<Robot>) {
         self.speed = 0.0;
         if !self.present(now) || self.done || now < self.pause_until {
             return;
@@ -111,14 +153,37 @@ impl Walker {
         };
         let (dx, dy) = (target[0] - self.x, target[1] - self.y);
         let d = dx.hypot(dy);
-        let step = self.spec.speed * dt;
+        let mut step = self.spec.speed * dt;
         if d > 1e-9 {
             self.heading = dy.atan2(dx);
         }
-        if d <= step {
-            self.x = target[0];
-            self.y = target[1];
-            self.walked += d;
+        // The robot stands on their point or so near it that they cannot stand there with a gap:
+        // near it is as far as they go, and they go on from there (else they would walk round
+        // it for as long as it stays).
+        let occupied = robot.is_some_and(|r| {
+            let touching = r.radius + BODY_RADIUS;
+            (r.x - target[0]).hypot(r.y - target[1]) < touching + PASSING_GAP + 0.1
+                && (r.x - self.x).hypot(r.y - self.y) < touching + PASSING_GAP + 0.2
+        });
+        let way = robot
+            .filter(|_| d > step && !occupied)
+            .and_then(|r| give_way((self.x, self.y), self.heading, d, r));
+        if let Some((heading, pace)) = way {
+            self.heading = heading;
+            step *= pace;
+        }
+        if let Some((_, pace)) = way {
+            let (c, s) = (self.heading.cos(), self.heading.sin());
+            self.x += c * step;
+            self.y += s * step;
+            self.walked += step;
+            self.speed = self.spec.speed * pace;
+        } else if d <= step || occupied {
+            if !occupied {
+                self.x = target[0];
+                self.y = target[1];
+                self.walked += d;
+            }
             let pause = if self.spec.random {
                 None
             } else {
@@ -179,6 +244,71 @@ impl Walker {
 mod tests {
     use super::*;
 
+    /// Walks `w` for `seconds` past a robot standing at `robot`; the least gap between a leg's
+    /// edge and the robot's edge, and where the walker ends.
+    fn walk_past(mut w: Walker, robot: Robot, seconds: f64) -> (f64, (f64, f64)) {
+        let roadmap = RoadmapSpec::default();
+        let mut least = f64::INFINITY;
+        let mut t = 0.0;
+        while t < seconds {
+            w.step(t, 0.05, &roadmap, Some(robot));
+            for l in w.legs() {
+                let gap = (l.0 - robot.x).hypot(l.1 - robot.y) - robot.radius - LEG_RADIUS;
+                least = least.min(gap);
+            }
+            t += 0.05;
+        }
+        (least, (w.x, w.y))
+    }
+
+    fn walker(path: &str) -> Walker {
+        let spec: Person =
+            toml::from_str(&format!("name = \"p\"\npath = {path}\nspeed = 0.5\n")).expect("person");
+        Walker::new(spec, &RoadmapSpec::default(), Rng::seeded(1))
+    }
+
+    #[test]
+    fn a_walker_passes_a_robot_in_their_way_and_goes_on_to_their_point() {
+        let robot = Robot {
+            x: 2.0,
+            y: 0.0,
+            radius: 0.21,
+        };
+        // Dead ahead, and a little to either side of the way.
+        for y in [0.0, 0.15, -0.15] {
+            let (least, end) = walk_past(
+                walker("[[0.0, 0.0], [4.0, 0.0]]"),
+                Robot { y, ..robot },
+                14.0,
+            );
+            assert!(
+                least > 0.05,
+                "a leg came within {least:.3} m of the robot at y = {y}"
+            );
+            assert!(
+                (end.0 - 4.0).abs() < 0.05 && end.1.abs() < 0.05,
+                "ended at {end:?}"
+            );
+        }
+        // Not in the way: the walk is the scripted one, straight; nor is a robot beyond the
+        // walker's point.
+        let (_, end) = walk_past(
+            walker("[[0.0, 0.0], [4.0, 0.0]]"),
+            Robot { y: 1.0, ..robot },
+            9.0,
+        );
+        assert_eq!(end, (4.0, 0.0));
+        let (_, end) = walk_past(walker("[[0.0, 0.0], [1.4, 0.0]]"), robot, 9.0);
+        assert_eq!(end, (1.4, 0.0));
+        // The robot standing on their point: they stop short of it and go on to the next.
+        let (least, end) = walk_past(walker("[[0.0, 0.0], [2.1, 0.0], [2.1, 3.0]]"), robot, 20.0);
+        assert!(least > 0.05, "came within {least:.3} m");
+        assert!(
+            (end.0 - 2.1).abs() < 0.05 && (end.1 - 3.0).abs() < 0.05,
+            "ended at {end:?}"
+        );
+    }
+
     /// A person told to stop at one point of their path stands there that long, and only there.
     #[test]
     fn pauses_hold_a_walker_at_their_points() {
@@ -191,7 +321,7 @@ mod tests {
         let mut t = 0.0;
         let mut at = Vec::new();
         while t < 8.0 {
-            w.step(t, 0.1, &roadmap);
+            w.step(t, 0.1, &roadmap, None);
             t += 0.1;
             at.push((t, w.x));
         }

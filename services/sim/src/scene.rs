@@ -161,22 +161,42 @@ impl Scene {
         people: &[Walker],
         now: f64,
     ) -> (bool, bool) {
+        let (wall, other) = self.touches(at, radius, people, now);
+        (wall, other.is_some())
+    }
+
+    /// Whether a disc of `radius` at `at` touches a wall, and the first object or person it
+    /// touches (as a [`Hit`]: which one).
+    pub fn touches(
+        &self,
+        at: (f64, f64),
+        radius: f64,
+        people: &[Walker],
+        now: f64,
+    ) -> (bool, Option<Hit>) {
         let iso = Isometry2::translation(at.0, at.1);
         let disc = Ball::new(radius);
         let wall = self.walls.as_ref().is_some_and(|w| {
             query::intersection_test(&Isometry2::identity(), w, &iso, &disc).unwrap_or(false)
         });
-        let object = self.objects.iter().any(|o| {
+        let object = self.objects.iter().position(|o| {
             o.shapes
                 .iter()
                 .any(|(i, s)| query::intersection_test(i, s.as_ref(), &iso, &disc).unwrap_or(false))
         });
-        let person = people.iter().filter(|p| p.present(now)).any(|p| {
-            p.legs()
-                .iter()
-                .any(|l| (l.0 - at.0).hypot(l.1 - at.1) < radius + LEG_RADIUS)
-        });
-        (wall, object || person)
+        let person = || {
+            people.iter().position(|p| {
+                p.present(now)
+                    && p.legs()
+                        .iter()
+                        .any(|l| (l.0 - at.0).hypot(l.1 - at.1) < radius + LEG_RADIUS)
+            })
+        };
+        let other = match object {
+            Some(index) => Some(Hit::Object { index }),
+            None => person().map(|index| Hit::Person { index }),
+        };
+        (wall, other)
     }
 }
 

@@ -3,9 +3,9 @@
 
 use crate::body::{Body, BodyModel, Twist};
 use crate::camera::{Joints, PtuModel, View, render};
-use crate::people::Walker;
+use crate::people::{Robot, Walker};
 use crate::rng::Rng;
-use crate::scene::{PeopleAs, Scene};
+use crate::scene::{Hit, PeopleAs, Scene};
 use crate::world::World;
 
 /// A Hokuyo URG-04LX: 240°, 682 beams, 5.6 m, 10 Hz, ±10 mm.
@@ -65,6 +65,19 @@ pub struct Sim {
     laser_rng: Rng,
     next_laser: f64,
     capture: Option<u64>,
+    /// The last touch of something that is not a wall.
+    pub last_contact: Option<Contact>,
+}
+
+/// A touch of a person or an object (not a wall).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Contact {
+    pub t: f64,
+    /// `person` or `object`.
+    pub kind: &'static str,
+    pub with: String,
+    pub robot_at: [f64; 2],
+    pub robot_speed: f64,
 }
 
 /// Everything of a running simulation that changes, at one instant: written now and then by the
@@ -169,6 +182,7 @@ impl Sim {
             laser_rng: rng.fork(2000),
             next_laser: 0.0,
             capture: None,
+            last_contact: None,
         }
     }
 
@@ -187,10 +201,17 @@ impl Sim {
     /// Advances one period.
     pub fn step(&mut self) -> Due {
         let dt = self.dt;
+        let robot = Robot {
+            x: self.body.pose[0],
+            y: self.body.pose[1],
+            radius: self.body.model.radius,
+        };
         for p in &mut self.people {
-            p.step(self.now, dt, &self.world.roadmap);
+            p.step(self.now, dt, &self.world.roadmap, Some(robot));
         }
-        self.body.step(self.now, dt, &self.scene, &self.people);
+        if let Some(hit) = self.body.step(self.now, dt, &self.scene, &self.people) {
+            self.report_contact(hit);
+        }
         self.joints.step(dt);
         self.now += dt;
         self.steps += 1;
@@ -203,6 +224,50 @@ impl Sim {
             due.capture = self.capture.take();
         }
         due
+    }
+
+    /// Says what the robot touched (not a wall), where, and how fast each was moving: a service
+    /// robot must not bump into people or furniture, so each one is worth finding in the log.
+    fn report_contact(&mut self, hit: Hit) {
+        let [x, y, th] = self.body.pose;
+        let v = self.body.velocity;
+        let speed = v.vx.hypot(v.vy);
+        let (kind, with, detail) = match hit {
+            Hit::Person { index } => {
+                self.people
+                    .get(index)
+                    .map_or(("person", String::new(), String::new()), |p| {
+                        (
+                            "person",
+                            p.spec.name.clone(),
+                            format!(
+                                " at ({:.2}, {:.2}) walking {:.2} m/s heading {:.2} rad",
+                                p.x, p.y, p.speed, p.heading
+                            ),
+                        )
+                    })
+            }
+            Hit::Object { index } => (
+                "object",
+                self.world
+                    .objects
+                    .get(index)
+                    .map_or(String::new(), |o| o.name.clone()),
+                String::new(),
+            ),
+            Hit::Wall => ("wall", String::new(), String::new()),
+        };
+        eprintln!(
+            "sim: contact at t = {:.2} s with {kind} `{with}`{detail}; robot at ({x:.2}, {y:.2}) heading {th:.2} rad, driving {speed:.2} m/s, {:.2} rad/s",
+            self.now, v.w,
+        );
+        self.last_contact = Some(Contact {
+            t: self.now,
+            kind,
+            with,
+            robot_at: [x, y],
+            robot_speed: speed,
+        });
     }
 
     /// One scan from the true pose into `ranges` (beams counter-clockwise from the right).

@@ -187,6 +187,8 @@ pub struct Summary {
     pub remote: Option<RemoteReport>,
     pub wall_contacts: u32,
     pub other_contacts: u32,
+    /// Each touch of a person or an object, as the simulator saw it.
+    pub contacts: Vec<ContactReport>,
     pub robot_time_s: f64,
     pub wall_time_s: f64,
     /// How the robot took `--chaos`.
@@ -195,17 +197,57 @@ pub struct Summary {
     pub problems: Vec<String>,
 }
 
+/// A touch of a person or an object: a service robot must not bump into either.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ContactReport {
+    /// Robot time [s].
+    pub t: f64,
+    /// `person` or `object`, and its name.
+    pub kind: String,
+    pub with: String,
+    /// How fast the robot itself was driving [m/s] (0: it was walked into), and where it was.
+    pub robot_speed: f64,
+    pub robot_at: [f64; 2],
+}
+
+/// How a run ended: the last ground truth, and every contact the simulator reported on the way.
+#[derive(Debug)]
+pub struct Ended {
+    pub truth: SimTruth,
+    pub contacts: Vec<ContactReport>,
+}
+
 impl Summary {
-    /// A run's summary from what every experiment checks: a wall touched is a problem.
+    /// A run's summary from what every experiment checks: a wall, a person or an object touched
+    /// is a problem.
     fn new(
         a: &Args,
         headline: String,
-        truth: &SimTruth,
+        ended: &Ended,
         wall_time_s: f64,
         mut problems: Vec<String>,
     ) -> Self {
+        let truth = &ended.truth;
         if truth.wall_contacts > 0 {
             problems.push(format!("{} wall contact(s)", truth.wall_contacts));
+        }
+        if truth.other_contacts > 0 {
+            let listed: Vec<String> = ended
+                .contacts
+                .iter()
+                .map(|c| {
+                    format!(
+                        "{} `{}` at {:.1} s (robot driving {:.2} m/s)",
+                        c.kind, c.with, c.t, c.robot_speed
+                    )
+                })
+                .collect();
+            problems.push(format!(
+                "{} contact(s) with people or objects{}{}",
+                truth.other_contacts,
+                if listed.is_empty() { "" } else { ": " },
+                listed.join(", ")
+            ));
         }
         Self {
             experiment: a.name.slug().into(),
@@ -220,6 +262,7 @@ impl Summary {
             remote: None,
             wall_contacts: truth.wall_contacts,
             other_contacts: truth.other_contacts,
+            contacts: ended.contacts.clone(),
             robot_time_s: truth.stamp.as_secs_f64(),
             wall_time_s,
             chaos: None,
@@ -309,6 +352,8 @@ struct Follow {
     els: Receiver<ipc_types::el::ElEvent>,
     records: Vec<Record>,
     last_truth: SimTruth,
+    /// Touches of people and objects, as the simulator reported them.
+    contacts: Vec<ContactReport>,
     /// The robot's true pose over time (robot time, x, y, θ), for judging what it believed.
     truth_log: Vec<(f64, [f64; 3])>,
     /// `--chaos`: killing services while the run goes on.
@@ -327,6 +372,7 @@ impl Follow {
             els: Receiver::open(&robot.node, &robot.names.el_event())?,
             records: Vec::new(),
             last_truth: SimTruth::default(),
+            contacts: Vec::new(),
             truth_log: Vec::new(),
             chaos: None,
         })
@@ -384,8 +430,18 @@ impl Follow {
         self.status[0]
             .1
             .drain(|s| seen.push((Resource::Base, *s)))?;
-        let log = &mut self.truth_log;
+        let (log, contacts) = (&mut self.truth_log, &mut self.contacts);
         self.truth.drain(|t| {
+            let c = &t.last_contact;
+            if c.stamp.nanos > 0 && c.stamp != self.last_truth.last_contact.stamp {
+                contacts.push(ContactReport {
+                    t: c.stamp.as_secs_f64(),
+                    kind: c.kind.as_str().into(),
+                    with: c.with.as_str().into(),
+                    robot_speed: c.robot_speed,
+                    robot_at: c.robot_at,
+                });
+            }
             self.last_truth = *t;
             let r = t.robot;
             log.push((t.stamp.as_secs_f64(), [r.x, r.y, r.theta]));
@@ -442,11 +498,15 @@ impl Follow {
             .map(|(_, p)| *p)
     }
 
-    /// The timeline in time order and the last ground truth; the ports close here (before the
+    /// The timeline in time order and how the run ended; the ports close here (before the
     /// graph stops).
-    fn finish(mut self) -> (Vec<Record>, SimTruth) {
+    fn finish(mut self) -> (Vec<Record>, Ended) {
         self.records.sort_by(|a, b| a.t.total_cmp(&b.t));
-        (self.records, self.last_truth)
+        let ended = Ended {
+            truth: self.last_truth,
+            contacts: self.contacts,
+        };
+        (self.records, ended)
     }
 }
 
@@ -791,7 +851,8 @@ fn pose_reservation(
     crate::world::write_x3d(&objects, store.as_ref(), &dir.join("world.x3d"))?;
     drop(store);
     let wall_time = graph.started.elapsed().as_secs_f64();
-    let (records, truth) = follow.finish();
+    let (records, ended) = follow.finish();
+    let truth = &ended.truth;
     graph.stop();
 
     let mut problems = Vec::new();
@@ -812,7 +873,7 @@ fn pose_reservation(
     );
     let summary = Summary {
         visits,
-        ..Summary::new(a, headline, &truth, wall_time, problems)
+        ..Summary::new(a, headline, &ended, wall_time, problems)
     }
     .with_chaos(chaos);
     write_artefacts(dir, &summary, &records, a.name.slug())?;

@@ -191,7 +191,8 @@ pub fn run(
     drop(store);
     let wall_time = graph.started.elapsed().as_secs_f64();
     drop(snapshots);
-    let (records, truth) = follow.finish();
+    let (records, ended) = follow.finish();
+    let truth = &ended.truth;
     graph.stop();
 
     let mut problems = Vec::new();
@@ -229,7 +230,7 @@ pub fn run(
     );
     let summary = Summary {
         photo: Some(report),
-        ..Summary::new(a, headline, &truth, wall_time, problems)
+        ..Summary::new(a, headline, &ended, wall_time, problems)
     }
     .with_chaos(chaos);
     write_artefacts(dir, &summary, &records, a.name.slug())?;

@@ -149,7 +149,8 @@ pub fn run(
     follow.step(Duration::ZERO)?;
     let chaos = follow.end_chaos(robot)?;
     let wall_time = graph.started.elapsed().as_secs_f64();
-    let (records, truth) = follow.finish();
+    let (records, ended) = follow.finish();
+    let truth = &ended.truth;
     graph.stop();
 
     // The PTU's runs of Look and dwell, from its status samples: a run lasts while one Action id runs.
@@ -245,7 +246,7 @@ pub fn run(
     );
     let summary = Summary {
         remote: Some(RemoteReport { runs, task_ended_s }),
-        ..Summary::new(a, headline, &truth, wall_time, problems)
+        ..Summary::new(a, headline, &ended, wall_time, problems)
     }
     .with_chaos(chaos);
     write_artefacts(dir, &summary, &records, a.name.slug())?;

@@ -420,7 +420,8 @@ pub fn run(
     drop(store);
     let wall_time = graph.started.elapsed().as_secs_f64();
     drop((snapshots, speech));
-    let (records, truth) = follow.finish();
+    let (records, ended) = follow.finish();
+    let truth = &ended.truth;
     graph.stop();
     let names: Vec<&str> = segments.iter().map(|s| s.name.as_str()).collect();
     let worst = reports
@@ -443,7 +444,7 @@ pub fn run(
         textures: reports,
         ptu: Some(ptu),
         greetings,
-        ..Summary::new(a, headline, &truth, wall_time, problems)
+        ..Summary::new(a, headline, &ended, wall_time, problems)
     }
     .with_chaos(chaos);
     write_artefacts(dir, &summary, &records, a.name.slug())?;
