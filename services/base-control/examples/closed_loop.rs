@@ -29,7 +29,12 @@ fn main() {
         let due = sim.step();
         if due.laser {
             sim.scan(&mut ranges);
-            c.set_scan(sim.laser.angle_min(), sim.laser.increment(), &ranges);
+            c.set_scan(
+                sim.laser.angle_min(),
+                sim.laser.increment(),
+                sim.laser.range_max,
+                &ranges,
+            );
         }
         c.set_pose(sim.body.odometry().0);
         if step.is_multiple_of(2) {

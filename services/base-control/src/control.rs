@@ -14,6 +14,8 @@ use nalgebra::Point2;
 use robot::models::wrap;
 
 use crate::avoid::{AvoidConfig, Avoider, Mode as AvoidMode, Scan};
+use crate::guard::{self, GuardConfig, Person};
+use crate::localize::{Fit, Localizer};
 use crate::{PlanError, Planner};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -32,6 +34,8 @@ pub struct ControlConfig {
     /// Arm on start (the simulator configurations); otherwise a pool or a person arms it.
     pub auto_arm: bool,
     pub avoid: AvoidConfig,
+    /// The speed guard after avoidance: the clearances kept from things and people.
+    pub guard: GuardConfig,
     /// Speed and turn rate the cost estimates assume [m/s, rad/s], and a fixed overhead [s].
     pub cost_speed: f64,
     pub cost_overhead_s: f64,
@@ -42,6 +46,10 @@ pub struct ControlConfig {
     pub max_panics: u64,
 }
 
+/// The gap kept between the robot's edge and a person's body unless the robot's configuration
+/// says otherwise (`base-control --people-clearance`) [m].
+pub const DEFAULT_PEOPLE_CLEARANCE: f64 = 0.3;
+
 impl ControlConfig {
     pub fn rolloottori() -> Self {
         Self {
@@ -50,6 +58,10 @@ impl ControlConfig {
             deadman_s: 1.5,
             auto_arm: false,
             avoid: AvoidConfig::default(),
+            guard: {
+                let m = robot::models::BodyModel::rolloottori();
+                GuardConfig::new(m.radius, m.acc_v, DEFAULT_PEOPLE_CLEARANCE)
+            },
             // Calibrated on the office (tests/tests/simulator.rs prints estimate against time):
             // the robot cuts corners of the roadmap path, so it averages about its top speed.
             cost_speed: 0.5,
@@ -70,9 +82,11 @@ impl ControlConfig {
             max_v: 0.45,
             ..AvoidConfig::default()
         };
+        let m = robot::models::BodyModel::mary();
         Self {
             drive: Drive::Omni,
             avoid,
+            guard: GuardConfig::new(m.radius, m.acc_v, DEFAULT_PEOPLE_CLEARANCE),
             cost_speed: 0.45,
             ..Self::rolloottori()
         }
@@ -134,7 +148,14 @@ struct Goal {
     /// Index of the path point driven to now.
     next: usize,
     panics_before: u64,
+    /// Within the tolerance, turning to the heading: it stays so while the believed position
+    /// wanders no more than [`ALIGN_HYSTERESIS`] further (each fit of a scan moves it a little).
+    aligning: bool,
 }
+
+/// How far beyond the tolerance a goal being turned to its heading may seem to wander before the
+/// robot drives to it again [m].
+const ALIGN_HYSTERESIS: f64 = 0.1;
 
 /// One cost estimate: expected time and variance [s, s²]; `None` when nothing reaches the target.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -150,7 +171,11 @@ pub struct Controller {
     avoider: Avoider,
     armed: bool,
     mode: Mode,
+    /// The believed pose: odometry, corrected by the laser against the wall map when a
+    /// localizer is given.
     pose: [f64; 3],
+    odometry: [f64; 3],
+    localizer: Option<Localizer>,
     goal: Option<Goal>,
     goal_id: u64,
     goal_target: [f64; 3],
@@ -158,9 +183,29 @@ pub struct Controller {
     last_heard: f64,
     angles: Vec<f64>,
     ranges: Vec<f64>,
+    /// The scan's points in the robot's frame, for the guard.
+    scan_points: Vec<(f64, f64)>,
+    /// People the leg detector reports: who, where and how fast in the odometry frame, when.
+    people: Vec<Seen>,
+    /// Scratch for the guard, reused: the people in the robot's frame, and the discs kept out of.
+    people_here: Vec<Person>,
+    discs: Vec<guard::Disc>,
     /// Scratch for cost requests, reused.
     points: Vec<Point2<f64>>,
 }
+
+/// A person as last reported.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Seen {
+    id: (u64, u64),
+    at: [f64; 2],
+    velocity: [f64; 2],
+    stamp: f64,
+}
+
+/// A person not reported again for this long is no longer kept clear of [s]: the detector says
+/// each one at every scan (10 Hz), and says a forgotten one once more with likelihood 0.
+const PERSON_FORGOTTEN_S: f64 = 1.0;
 
 /// Within this distance a waypoint counts as passed.
 const WAYPOINT_REACHED: f64 = 0.35;
@@ -177,6 +222,8 @@ impl Controller {
             armed,
             mode: if armed { Mode::Idle } else { Mode::Disarmed },
             pose: [0.0; 3],
+            odometry: [0.0; 3],
+            localizer: None,
             goal: None,
             goal_id: 0,
             goal_target: [0.0; 3],
@@ -184,6 +231,10 @@ impl Controller {
             last_heard: wall,
             angles: Vec::with_capacity(beams),
             ranges: Vec::with_capacity(beams),
+            scan_points: Vec::with_capacity(beams),
+            people: Vec::new(),
+            people_here: Vec::new(),
+            discs: Vec::with_capacity(beams + 32),
             points: Vec::new(),
         }
     }
@@ -212,18 +263,100 @@ impl Controller {
         self.goal.as_ref().map_or(&[], |g| &g.path[..])
     }
 
-    pub fn set_pose(&mut self, pose: [f64; 3]) {
-        self.pose = pose;
+    /// Corrects odometry with the laser against the wall map (localize.rs) from now on.
+    pub fn with_localizer(mut self, l: Localizer) -> Self {
+        self.localizer = Some(l);
+        self
+    }
+
+    pub fn localizer(&self) -> Option<&Localizer> {
+        self.localizer.as_ref()
+    }
+
+    /// The odometry pose; the believed pose is it, corrected when there is a localizer.
+    pub fn set_pose(&mut self, odometry: [f64; 3]) {
+        self.odometry = odometry;
+        self.pose = self
+            .localizer
+            .as_ref()
+            .map_or(odometry, |l| l.believed(odometry));
+    }
+
+    /// Fits the last scan (taken where odometry said `at`) to the wall map, and corrects the
+    /// believed pose by it.
+    pub fn localize(&mut self, at: [f64; 3]) -> Option<Fit> {
+        let l = self.localizer.as_mut()?;
+        let fit = l.scan(at, &self.scan_points);
+        self.pose = l.believed(self.odometry);
+        fit
     }
 
     /// A scan in the robot's frame: beam `i` at `angle_min + i·increment`.
-    pub fn set_scan(&mut self, angle_min: f64, increment: f64, ranges: &[f32]) {
+    /// A beam at `range_max` hit nothing: it is no point of anything (for the guard and the
+    /// localizer), though Algorithm 1 reads it as free space.
+    pub fn set_scan(&mut self, angle_min: f64, increment: f64, range_max: f64, ranges: &[f32]) {
         self.angles.clear();
         self.ranges.clear();
+        self.scan_points.clear();
         for (i, r) in ranges.iter().enumerate() {
-            self.angles.push(angle_min + increment * i as f64);
-            self.ranges.push(f64::from(*r));
+            let (a, r) = (angle_min + increment * i as f64, f64::from(*r));
+            self.angles.push(a);
+            self.ranges.push(r);
+            if r.is_finite() && r > 0.0 && r < range_max * 0.999 {
+                self.scan_points.push((r * a.cos(), r * a.sin()));
+            }
         }
+    }
+
+    /// A person the leg detector reports (`id`: its life and track), in the odometry frame at
+    /// robot time `stamp`; `believed` false (likelihood below its threshold) forgets them.
+    pub fn see_person(
+        &mut self,
+        id: (u64, u64),
+        at: [f64; 2],
+        velocity: [f64; 2],
+        stamp: f64,
+        believed: bool,
+    ) {
+        self.people.retain(|p| p.id != id);
+        if believed && at.iter().chain(&velocity).all(|v| v.is_finite()) {
+            self.people.push(Seen {
+                id,
+                at,
+                velocity,
+                stamp,
+            });
+        }
+    }
+
+    /// The people kept clear of now, in the robot's frame, into `people_here`. A "person" nearer
+    /// a mapped wall than a body can stand is the wall's own end (a door post looks like a leg to
+    /// the laser): it keeps the ordinary clearance of anything the laser sees, not a person's.
+    fn find_people_here(&mut self, now: f64) {
+        self.people
+            .retain(|p| now - p.stamp <= PERSON_FORGOTTEN_S && p.stamp <= now + 1.0);
+        let [x, y, th] = self.pose;
+        let (s, c) = th.sin_cos();
+        let walls = self.planner.walls();
+        let body = self.config.guard.person_radius * 0.8;
+        self.people_here.clear();
+        let people = self
+            .people
+            .iter()
+            .filter(|p| {
+                let at = Point2::new(p.at[0], p.at[1]);
+                walls.free(&at, &at, body)
+            })
+            .map(|p| {
+                let (dx, dy) = (p.at[0] - x, p.at[1] - y);
+                Person {
+                    x: c * dx + s * dy,
+                    y: -s * dx + c * dy,
+                    vx: c * p.velocity[0] + s * p.velocity[1],
+                    vy: -s * p.velocity[0] + c * p.velocity[1],
+                }
+            });
+        self.people_here.extend(people);
     }
 
     fn fail(&mut self, message: String) {
@@ -275,6 +408,7 @@ impl Controller {
                             path,
                             next: 1,
                             panics_before: self.avoider.panics(),
+                            aligning: false,
                         });
                         self.status = GoalStatus::Active;
                         self.mode = Mode::Driving;
@@ -318,7 +452,17 @@ impl Controller {
             }
             return Twist::default();
         }
-        self.follow(now)
+        let v = self.follow(now);
+        // The speed guard has the last word (guard.rs).
+        self.find_people_here(now);
+        let (vx, vy, w) = guard::limit_with(
+            &self.config.guard,
+            &self.scan_points,
+            &self.people_here,
+            (v.vx, v.vy, v.w),
+            &mut self.discs,
+        );
+        Twist { vx, vy, w }
     }
 
     fn follow(&mut self, now: f64) -> Twist {
@@ -331,7 +475,9 @@ impl Controller {
         // frame clips it (the robot was found wedged on the office's D door with 0.19 m).
         let clearance = self.config.avoid.very_very_close;
         let dist = (goal.target[0] - x).hypot(goal.target[1] - y);
-        if dist <= goal.tolerance {
+        goal.aligning =
+            dist <= goal.tolerance || (goal.aligning && dist <= goal.tolerance + ALIGN_HYSTERESIS);
+        if goal.aligning {
             let dth = goal.heading.map_or(0.0, |h| wrap(h - th));
             if dth.abs() <= 0.05 {
                 self.goal = None;

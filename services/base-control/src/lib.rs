@@ -20,6 +20,8 @@
 pub mod avoid;
 pub mod control;
 pub mod driver;
+pub mod guard;
+pub mod localize;
 mod roadmap;
 
 pub use roadmap::{Path, PlanError, Planner, Roadmap, WallMap};

@@ -12,6 +12,7 @@ use base_control::control::{
     Command, ControlConfig, Controller, Cost, GoalStatus as Status, Mode, Twist,
 };
 use base_control::driver::{BaseDriver, Sensed};
+use base_control::localize::{LocalizeConfig, Localizer, WallMap};
 use clap::Parser;
 use iceoryx2::prelude::*;
 use ipc_types::base::{
@@ -21,7 +22,7 @@ use ipc_types::base::{
 use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
 use ipc_types::shell::{self, Endpoint};
 use ipc_types::sim::{BodyState, DriveCommand, LaserScan, SimClock};
-use ipc_types::world::{WmObject, WmSnapshotHeader};
+use ipc_types::world::{WmObject, WmObservation, WmSnapshotHeader};
 use ipc_types::{Message, Pose2, PoseWithCovariance, Resource, Stamp, Twist2};
 use robot::world::{self, World};
 
@@ -45,6 +46,14 @@ struct Args {
     /// Deadman deadline [s wall time].
     #[arg(long, default_value_t = 1.5)]
     deadman: f64,
+    /// The gap the base keeps between its edge and a person's body [m] (the speed guard,
+    /// src/guard.rs; people as the leg detector reports them).
+    #[arg(long, default_value_t = base_control::control::DEFAULT_PEOPLE_CLEARANCE)]
+    people_clearance: f64,
+    /// Believe odometry as it is: no correction by the laser against the wall map
+    /// (src/localize.rs).
+    #[arg(long)]
+    no_localize: bool,
 }
 
 fn main() -> ExitCode {
@@ -76,13 +85,20 @@ impl BaseDriver for SimDriver {
             };
             self.last.bumper = b.bumper.known();
         }
+        let mut scanned_at = None;
         self.laser.drain(|s| {
             c.set_scan(
                 f64::from(s.angle_min),
                 f64::from(s.angle_increment),
+                f64::from(s.range_max),
                 &s.ranges,
             );
+            let p = s.sensor_pose.pose;
+            scanned_at = Some([p.x, p.y, p.theta]);
         })?;
+        if let Some(at) = scanned_at {
+            c.localize(at);
+        }
         self.clock
             .drain(|t| self.last.now = Some(t.now.as_secs_f64()))?;
         Ok(self.last)
@@ -102,6 +118,24 @@ impl BaseDriver for SimDriver {
         })?;
         Ok(())
     }
+}
+
+/// A human observation (the leg detector's), given to the speed guard: believed while its
+/// likelihood is above 0; said with 0, forgotten.
+fn see_person(ctl: &mut Controller, o: &WmObservation) {
+    if o.kind.as_str() != "human" {
+        return;
+    }
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    o.name.as_str().hash(&mut h);
+    ctl.see_person(
+        (o.life, h.finish()),
+        [o.place[0], o.place[1]],
+        [o.speed[0], o.speed[1]],
+        o.stamp.as_secs_f64(),
+        o.existence > 0.0,
+    );
 }
 
 /// World-model objects' positions, by id (for goals and costs given as objects): the mean of each
@@ -160,12 +194,23 @@ fn run(a: Args) -> anyhow::Result<()> {
     }
     config.auto_arm = a.auto_arm;
     config.deadman_s = a.deadman;
+    if !(0.0..=2.0).contains(&a.people_clearance) {
+        bail!(
+            "--people-clearance must be from 0 to 2 m, not {}",
+            a.people_clearance
+        );
+    }
+    config.guard.people_clearance = a.people_clearance;
     let world = World::load(&world::resolve(&a.world))?;
     let planner = base_control::planner(&world, config.avoid.very_very_close)?;
     let started = Instant::now();
     let wall = || started.elapsed().as_secs_f64();
     let cost_speed = config.cost_speed.max(1e-3);
     let mut ctl = Controller::new(config, planner, ipc_types::sim::LASER_BEAMS, wall());
+    if !a.no_localize {
+        let map = WallMap::new(world.wall_lines());
+        ctl = ctl.with_localizer(Localizer::new(LocalizeConfig::default(), map));
+    }
     ctl.set_pose(world.start);
 
     let (node, names) = a.endpoint.open("base-control")?;
@@ -185,6 +230,8 @@ fn run(a: Args) -> anyhow::Result<()> {
         seq: 0,
         last: Sensed::default(),
     };
+    // People as the leg detector reports them, for the speed guard.
+    let people: Receiver<WmObservation> = Receiver::open(&node, &names.wm_observation())?;
     let mut objects = Objects {
         snapshot: SliceReceiver::open(&node, &names.wm_snapshot())?,
         at: Vec::new(),
@@ -310,6 +357,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             }
             last_tick = Some(w);
             sensed = driver.sense(&mut ctl)?;
+            people.drain(|o| see_person(&mut ctl, o))?;
             let now = sensed.now.unwrap_or(w * a.time_scale);
             let v = ctl.tick(now, w);
             driver.drive(now, v)?;
@@ -325,6 +373,9 @@ fn run(a: Args) -> anyhow::Result<()> {
             if moving || changed || w - last_published.0 >= 1.0 {
                 if changed {
                     goal_message = Message::new(text);
+                    if goal_status == GoalStatus::Failed {
+                        eprintln!("base-control: goal {goal_id} failed: {text}");
+                    }
                 }
                 let p = ctl.pose();
                 state.send(BaseState {
@@ -366,6 +417,12 @@ fn run(a: Args) -> anyhow::Result<()> {
     // Leave the base standing still.
     let _ = presence.stopping();
     driver.drive(0.0, Twist::default())?;
+    if let Some(l) = ctl.localizer() {
+        let (fitted, refused) = l.counts();
+        eprintln!(
+            "base-control: localized {fitted} scans against the wall map, {refused} not believed"
+        );
+    }
     eprintln!("base-control: stopped");
     Ok(())
 }

@@ -66,20 +66,27 @@ impl Loop {
         }
     }
 
+    /// One simulator step; the controller is given the scan (and fits it) when one is due, and
+    /// odometry.
+    fn step_and_sense(&mut self) {
+        if self.sim.step().laser {
+            self.sim.scan(&mut self.ranges);
+            self.ctl.set_scan(
+                self.sim.laser.angle_min(),
+                self.sim.laser.increment(),
+                self.sim.laser.range_max,
+                &self.ranges,
+            );
+            self.ctl.localize(self.sim.body.odometry().0);
+        }
+        self.ctl.set_pose(self.sim.body.odometry().0);
+    }
+
     /// Runs until the goal ends or `limit` simulated seconds pass, heartbeating on wall = robot time.
     fn run(&mut self, limit: f64) -> GoalStatus {
         let end = self.sim.now + limit;
         while self.sim.now < end {
-            let due = self.sim.step();
-            if due.laser {
-                self.sim.scan(&mut self.ranges);
-                self.ctl.set_scan(
-                    self.sim.laser.angle_min(),
-                    self.sim.laser.increment(),
-                    &self.ranges,
-                );
-            }
-            self.ctl.set_pose(self.sim.body.odometry().0);
+            self.step_and_sense();
             if self.sim.steps.is_multiple_of(2) {
                 self.ctl.command(Command::Heartbeat, self.sim.now);
                 let before = ALLOCATIONS.with(Cell::get);
@@ -98,6 +105,15 @@ impl Loop {
             }
         }
         self.ctl.goal().2.clone()
+    }
+
+    /// Stands `seconds` (driving nothing), sensing as it goes.
+    fn rest(&mut self, seconds: f64) {
+        let end = self.sim.now + seconds;
+        self.sim.drive(Twist::default());
+        while self.sim.now < end {
+            self.step_and_sense();
+        }
     }
 
     fn goto(&mut self, target: [f64; 3], heading: Option<f64>) {
@@ -156,6 +172,77 @@ fn the_omni_directional_base_reaches_a_pose_and_its_heading() {
     assert!((p[0] - target[0]).hypot(p[1] - target[1]) < 0.25, "{p:?}");
     assert!(sim::body::wrap(p[2] - target[2]).abs() < 0.1, "{p:?}");
     assert_eq!(l.sim.body.wall_contacts, 0);
+}
+
+/// Drives to every named place of `world_file` with the localizer on, resting a second at each;
+/// the worst distance of the believed pose from the truth there, and odometry's.
+fn localized_tour(world_file: &str, body: BodyModel, config: ControlConfig) -> (f64, f64) {
+    let w = world(world_file);
+    let places: Vec<[f64; 3]> = w.places.iter().map(|p| p.pose).collect();
+    let map = base_control::localize::WallMap::new(w.wall_lines());
+    let mut l = Loop::new(w, body, config);
+    let ctl = std::mem::replace(
+        &mut l.ctl,
+        Controller::new(
+            ControlConfig::rolloottori(),
+            base_control::planner(&world(world_file), 0.32).expect("planner"),
+            1,
+            0.0,
+        ),
+    );
+    l.ctl = ctl.with_localizer(base_control::localize::Localizer::new(
+        Default::default(),
+        map,
+    ));
+    let mut worst = (0.0f64, 0.0f64);
+    for (i, target) in places.iter().enumerate() {
+        l.goto(*target, Some(target[2]));
+        let status = l.run(240.0);
+        // Where a picture would be taken: at rest there.
+        l.rest(1.0);
+        let (b, t) = (l.ctl.pose(), l.sim.body.pose);
+        let off = (b[0] - t[0]).hypot(b[1] - t[1]);
+        let (o, _) = l.sim.body.odometry();
+        let odo_off = (o[0] - t[0]).hypot(o[1] - t[1]);
+        eprintln!(
+            "{world_file} place {i} {target:?}: {status:?}, believed {off:.4} m from the truth (odometry {odo_off:.4} m)"
+        );
+        assert_eq!(status, GoalStatus::Reached, "place {i}");
+        assert_eq!(
+            l.sim.body.wall_contacts, 0,
+            "a wall touched on the way to place {i}"
+        );
+        worst = (worst.0.max(off), worst.1.max(odo_off));
+    }
+    let (fitted, refused) = l.ctl.localizer().expect("localizer").counts();
+    eprintln!(
+        "{world_file}: worst believed {:.4} m off, odometry {:.4} m; {fitted} scans fitted, {refused} not believed",
+        worst.0, worst.1
+    );
+    assert!(fitted > 10 * refused, "{fitted} fitted, {refused} refused");
+    worst
+}
+
+/// Issue #19: odometry drifts a centimetre or two; localized against the wall map by the laser,
+/// the base believes itself where it truly is, at every named place of the office and of MARY's
+/// lab.
+#[test]
+fn a_localized_base_believes_itself_where_it_truly_is_at_every_place() {
+    for (world, body, config) in [
+        (
+            "office.toml",
+            BodyModel::rolloottori(),
+            ControlConfig::rolloottori(),
+        ),
+        ("mary-lab.toml", BodyModel::mary(), ControlConfig::mary()),
+    ] {
+        let (believed, odometry) = localized_tour(world, body, config);
+        assert!(
+            believed < 0.005,
+            "{world}: believed {believed} m from the truth"
+        );
+        assert!(believed < odometry, "{world}: no better than odometry");
+    }
 }
 
 #[test]

@@ -13,7 +13,7 @@ use ipc_types::ptu::{ImageHeader, PtuCommand, PtuCommandKind, PtuState, PtuStatu
 use ipc_types::shell::{self, Endpoint};
 use ipc_types::sim::{PtuJointCommand, PtuJointState, SimClock};
 use ipc_types::world::{WmObject, WmSnapshotHeader};
-use ipc_types::{Message, Resource, Stamp};
+use ipc_types::{Message, Pose2, Resource, Stamp};
 use ptu_control::{Command, JointCommand, Ptu, PtuModel};
 
 #[derive(Debug, Parser)]
@@ -103,12 +103,16 @@ fn run(a: Args) -> anyhow::Result<()> {
     let mut estimates: Vec<CostEstimate> = Vec::new();
     let mut held_costs: Vec<(CostRequestHeader, Vec<CostTarget>)> = Vec::new();
     let (mut robot_known, mut world_known) = (false, false);
+    // Where the base believes the robot is (odometry corrected by the laser): what a picture is
+    // stamped with, rather than the camera driver's own odometry.
+    let mut believed: Option<Pose2> = None;
 
     shell::serve(&waitset, |id| {
         // The latest robot pose, objects and time, for whatever woke us.
         base.drain(|b| {
             let p = b.pose.pose;
             ptu.set_robot([p.x, p.y, p.theta]);
+            believed = Some(p);
             robot_known = true;
         })?;
         let mut known = false;
@@ -181,6 +185,9 @@ fn run(a: Args) -> anyhow::Result<()> {
             })?;
             for (mut h, px) in taken {
                 h.life = life.get();
+                if let Some(p) = believed {
+                    h.robot_pose = p;
+                }
                 images.send(h, &px)?;
             }
         }
