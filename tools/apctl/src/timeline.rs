@@ -48,7 +48,7 @@ pub fn read(path: &Path) -> anyhow::Result<Vec<Record>> {
 fn bars(records: &[Record], end: f64) -> Vec<Bar> {
     let mut open: BTreeMap<String, Bar> = BTreeMap::new();
     let mut out = Vec::new();
-    for r in records {
+    for r in records.iter().filter(|r| r.pool != EL_LANE) {
         let same = open
             .get(&r.pool)
             .is_some_and(|b| b.action == r.action && b.stage == r.stage);
@@ -120,7 +120,87 @@ fn el_rows(records: &[Record], end: f64) -> Vec<ElRow> {
     rows
 }
 
-/// The SVG of a run.
+/// What each bar's colour means: the running Action's stage (§5.7.2), in the order of a run.
+const STAGES: [(&str, &str, &str); 4] = [
+    (
+        "Reserving",
+        "#9ecae1",
+        "reserving: the Resource moves to the Action's place (the context switch)",
+    ),
+    (
+        "ElStart",
+        "#fdae6b",
+        "ELstart: the Action's Event Listeners are started",
+    ),
+    ("Plan", "#3182bd", "plan: the Action's aPlan runs"),
+    (
+        "ElFinal",
+        "#fd8d3c",
+        "ELfinal: its Event Listeners are stopped",
+    ),
+];
+
+/// A stage's colour (an unknown stage from an older recording is grey).
+fn stage_colour(stage: &str) -> &'static str {
+    STAGES
+        .iter()
+        .find(|(name, ..)| *name == stage)
+        .map_or("#bdbdbd", |(_, colour, _)| colour)
+}
+
+/// The colours of the pools' lines under "Actions in pool", in the pools' order.
+const LINE_COLOURS: [&str; 4] = ["#e6550d", "#31a354", "#756bb1", "#636363"];
+
+/// Where everything goes: one column of parts, each below the last, on one time axis.
+struct Layout {
+    end: f64,
+    left: f64,
+    width: f64,
+    lane: f64,
+    gap: f64,
+    chart_top: f64,
+    el_top: f64,
+    el_row: f64,
+    contents_top: f64,
+    contents_h: f64,
+    axis_y: f64,
+    key_top: f64,
+}
+
+impl Layout {
+    fn new(end: f64, pools: usize, els: usize) -> Self {
+        let (lane, gap, el_row, contents_h) = (36.0, 14.0, 14.0, 120.0);
+        let chart_top = 40.0;
+        let el_top = chart_top + pools as f64 * (lane + gap);
+        let contents_top = el_top + els as f64 * el_row + 40.0;
+        let axis_y = contents_top + contents_h + 15.0;
+        Self {
+            end,
+            left: 90.0,
+            width: 900.0,
+            lane,
+            gap,
+            chart_top,
+            el_top,
+            el_row,
+            contents_top,
+            contents_h,
+            axis_y,
+            key_top: axis_y + 56.0,
+        }
+    }
+
+    fn x(&self, t: f64) -> f64 {
+        self.left + t / self.end * self.width
+    }
+
+    fn lane_y(&self, i: usize) -> f64 {
+        self.chart_top + i as f64 * (self.lane + self.gap)
+    }
+}
+
+/// The SVG of a run: each pool's running Action over time, the ELs' lives and firings, the
+/// pools' contents with their scale, the time axis, and a key to all of it (Figs. 7.20–7.22).
 pub fn svg(records: &[Record], title: &str) -> String {
     let end = records.iter().map(|r| r.t).fold(1.0, f64::max);
     let pools: Vec<String> = {
@@ -134,69 +214,84 @@ pub fn svg(records: &[Record], title: &str) -> String {
         p
     };
     let els = el_rows(records, end);
-    let (left, width, lane, gap) = (90.0, 900.0, 36.0, 14.0);
-    let x = |t: f64| left + t / end * width;
-    let chart_top = 40.0;
-    let el_top = chart_top + pools.len() as f64 * (lane + gap);
-    let el_row = 14.0;
-    let contents_top = el_top + els.len() as f64 * el_row + 40.0;
-    let contents_h = 120.0;
-    let height = contents_top + contents_h + 50.0;
-    let max_actions = records.iter().map(|r| r.actions).max().unwrap_or(1).max(1);
-    let mut s = String::new();
+    let bars = bars(records, end);
+    let l = Layout::new(end, pools.len(), els.len());
+    let mut body = String::new();
     let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{}" height="{height}" font-family="sans-serif" font-size="11">"#,
-        left + width + 30.0
-    );
-    let _ = writeln!(
-        s,
-        r#"<text x="{left}" y="20" font-size="14">{}</text>"#,
+        body,
+        r#"<text x="{}" y="20" font-size="14">{}</text>"#,
+        l.left,
         crate::xml_text(title)
     );
+    draw_bars(&mut body, &l, &pools, &bars);
+    draw_els(&mut body, &l, &els);
+    draw_contents(&mut body, &l, &pools, records);
+    draw_axis(&mut body, &l);
+    let height = draw_key(&mut body, &l, &bars, !els.is_empty());
+    format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{height}\" font-family=\"sans-serif\" font-size=\"11\">\n{body}</svg>\n",
+        l.left + l.width + 30.0
+    )
+}
+
+/// One lane per pool, a bar per stretch of one Action in one stage, labelled with the Action's
+/// number and as much of its name as fits.
+fn draw_bars(s: &mut String, l: &Layout, pools: &[String], bars: &[Bar]) {
     for (i, p) in pools.iter().enumerate() {
-        let y = chart_top + i as f64 * (lane + gap);
         let _ = writeln!(
             s,
-            r##"<text x="8" y="{}">{} pool</text><rect x="{left}" y="{y}" width="{width}" height="{lane}" fill="#f4f4f4"/>"##,
-            y + lane / 2.0 + 4.0,
-            crate::xml_text(p)
+            r##"<text x="8" y="{}">{} pool</text><rect x="{}" y="{}" width="{}" height="{}" fill="#f4f4f4"/>"##,
+            l.lane_y(i) + l.lane / 2.0 + 4.0,
+            crate::xml_text(p),
+            l.left,
+            l.lane_y(i),
+            l.width,
+            l.lane
         );
     }
-    for b in bars(records, end) {
+    for b in bars {
         let Some(i) = pools.iter().position(|p| *p == b.pool) else {
             continue;
         };
-        let y = chart_top + i as f64 * (lane + gap);
-        let colour = match b.stage.as_str() {
-            "Reserving" => "#9ecae1",
-            "Plan" => "#3182bd",
-            _ => "#fdae6b",
-        };
-        let (x0, x1) = (x(b.from), x(b.to));
+        let y = l.lane_y(i);
+        let (x0, x1) = (l.x(b.from), l.x(b.to));
         let _ = writeln!(
             s,
-            r#"<rect x="{x0:.1}" y="{y}" width="{:.1}" height="{lane}" fill="{colour}" stroke="white"><title>{} {} ({}) {:.1}–{:.1} s</title></rect>"#,
+            r#"<rect x="{x0:.1}" y="{y}" width="{:.1}" height="{}" fill="{}" stroke="white"><title>{} {} ({}) {:.1}–{:.1} s</title></rect>"#,
             (x1 - x0).max(0.5),
+            l.lane,
+            stage_colour(&b.stage),
             b.action,
             crate::xml_text(&b.name),
             b.stage,
             b.from,
             b.to
         );
-        if x1 - x0 > 24.0 {
+        // About 6 px a character at this size.
+        let room = ((x1 - x0 - 4.0) / 6.0).floor().max(0.0) as usize;
+        let number = b.action.to_string();
+        if room >= number.len() {
+            let label = if room > number.len() + 3 {
+                let name: String = b.name.chars().take(room - number.len() - 1).collect();
+                format!("{number} {name}")
+            } else {
+                number
+            };
             let _ = writeln!(
                 s,
                 r#"<text x="{:.1}" y="{}" fill="black">{}</text>"#,
                 x0 + 2.0,
-                y + lane / 2.0 + 4.0,
-                b.action
+                y + l.lane / 2.0 + 4.0,
+                crate::xml_text(&label)
             );
         }
     }
-    // The ELs: a thin bar while each lives, a red mark where it fired (Fig. 7.21).
+}
+
+/// The ELs: a thin bar while each lives, a red mark where it fired (Fig. 7.21).
+fn draw_els(s: &mut String, l: &Layout, els: &[ElRow]) {
     for (i, (label, lives, fired)) in els.iter().enumerate() {
-        let y = el_top + i as f64 * el_row;
+        let y = l.el_top + i as f64 * l.el_row;
         let _ = writeln!(
             s,
             r#"<text x="8" y="{}" font-size="9">{}</text>"#,
@@ -207,9 +302,9 @@ pub fn svg(records: &[Record], title: &str) -> String {
             let _ = writeln!(
                 s,
                 r##"<rect x="{:.1}" y="{}" width="{:.1}" height="6" fill="#bdbdbd"><title>{} {from:.1}–{to:.1} s</title></rect>"##,
-                x(*from),
+                l.x(*from),
                 y + 3.0,
-                (x(*to) - x(*from)).max(0.5),
+                (l.x(*to) - l.x(*from)).max(0.5),
                 crate::xml_text(label)
             );
         }
@@ -217,60 +312,105 @@ pub fn svg(records: &[Record], title: &str) -> String {
             let _ = writeln!(
                 s,
                 r##"<path d="M{0:.1},{1} l4,5 l-4,5 l-4,-5 z" fill="#de2d26"><title>{2} fired for object {object} at {t:.1} s</title></path>"##,
-                x(*t),
+                l.x(*t),
                 y + 1.0,
                 crate::xml_text(label)
             );
         }
     }
-    // The pools' contents over time (Fig. 7.20).
+}
+
+/// The pools' contents over time (Fig. 7.20): a line per pool, with a scale of Actions on the
+/// left and a legend naming each line.
+fn draw_contents(s: &mut String, l: &Layout, pools: &[String], records: &[Record]) {
+    let max_actions = records
+        .iter()
+        .filter(|r| r.pool != EL_LANE)
+        .map(|r| r.actions)
+        .max()
+        .unwrap_or(1)
+        .max(1);
+    let (top, h) = (l.contents_top, l.contents_h);
+    let y_of = |n: u32| top + h * (1.0 - f64::from(n) / f64::from(max_actions));
     let _ = writeln!(
         s,
         r#"<text x="8" y="{}">Actions</text><text x="8" y="{}">in pool</text>"#,
-        contents_top + 20.0,
-        contents_top + 34.0
+        top + 20.0,
+        top + 34.0
     );
-    let colours = ["#e6550d", "#31a354", "#756bb1", "#636363"];
-    for (i, p) in pools.iter().enumerate() {
-        let mut path = String::new();
-        let mut last_y = None;
-        for r in records.iter().filter(|r| r.pool == *p) {
-            let y =
-                contents_top + contents_h * (1.0 - f64::from(r.actions) / f64::from(max_actions));
-            match last_y {
-                None => {
-                    let _ = write!(path, "M{:.1},{y:.1}", x(r.t));
-                }
-                Some(_) => {
-                    let _ = write!(path, " H{:.1} V{y:.1}", x(r.t));
-                }
-            }
-            last_y = Some(y);
-        }
-        let _ = write!(path, " H{:.1}", x(end));
+    // The scale: 0, the most, and the middle when it is a whole number.
+    let _ = writeln!(
+        s,
+        r#"<line x1="{0}" y1="{top}" x2="{0}" y2="{1}" stroke="black"/>"#,
+        l.left,
+        top + h
+    );
+    let mut ticks = vec![0, max_actions];
+    if max_actions % 2 == 0 && max_actions > 2 {
+        ticks.insert(1, max_actions / 2);
+    }
+    for n in ticks {
         let _ = writeln!(
             s,
-            r#"<path d="{path}" fill="none" stroke="{}" stroke-width="2"><title>{} pool</title></path>"#,
-            colours[i % colours.len()],
+            r#"<line x1="{0}" y1="{1:.1}" x2="{2}" y2="{1:.1}" stroke="black"/><text x="{3}" y="{4:.1}" text-anchor="end">{n}</text>"#,
+            l.left - 4.0,
+            y_of(n),
+            l.left,
+            l.left - 6.0,
+            y_of(n) + 4.0
+        );
+    }
+    for (i, p) in pools.iter().enumerate() {
+        let colour = LINE_COLOURS[i % LINE_COLOURS.len()];
+        let mut path = String::new();
+        for r in records.iter().filter(|r| r.pool == *p) {
+            if path.is_empty() {
+                let _ = write!(path, "M{:.1},{:.1}", l.x(r.t), y_of(r.actions));
+            } else {
+                let _ = write!(path, " H{:.1} V{:.1}", l.x(r.t), y_of(r.actions));
+            }
+        }
+        if path.is_empty() {
+            continue;
+        }
+        let _ = write!(path, " H{:.1}", l.x(l.end));
+        let _ = writeln!(
+            s,
+            r#"<path d="{path}" fill="none" stroke="{colour}" stroke-width="2"><title>{} pool</title></path>"#,
+            crate::xml_text(p)
+        );
+        // The legend, top right of the plot, one line per pool.
+        let (lx, ly) = (l.left + l.width - 130.0, top + 4.0 + i as f64 * 14.0);
+        let _ = writeln!(
+            s,
+            r#"<line x1="{lx}" y1="{ly}" x2="{}" y2="{ly}" stroke="{colour}" stroke-width="2"/><text x="{}" y="{}">{} pool</text>"#,
+            lx + 20.0,
+            lx + 26.0,
+            ly + 4.0,
             crate::xml_text(p)
         );
     }
-    let axis_y = contents_top + contents_h + 15.0;
+}
+
+/// The time axis under everything, in robot seconds.
+fn draw_axis(s: &mut String, l: &Layout) {
+    let axis_y = l.axis_y;
     let _ = writeln!(
         s,
-        r#"<line x1="{left}" y1="{axis_y}" x2="{}" y2="{axis_y}" stroke="black"/>"#,
-        left + width
+        r#"<line x1="{}" y1="{axis_y}" x2="{}" y2="{axis_y}" stroke="black"/>"#,
+        l.left,
+        l.left + l.width
     );
     let step = [1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0]
         .into_iter()
-        .find(|s| end / s <= 12.0)
+        .find(|s| l.end / s <= 12.0)
         .unwrap_or(1000.0);
     let mut t = 0.0;
-    while t <= end {
+    while t <= l.end {
         let _ = writeln!(
             s,
             r#"<line x1="{0:.1}" y1="{axis_y}" x2="{0:.1}" y2="{1}" stroke="black"/><text x="{0:.1}" y="{2}" text-anchor="middle">{t}</text>"#,
-            x(t),
+            l.x(t),
             axis_y + 4.0,
             axis_y + 16.0
         );
@@ -279,11 +419,71 @@ pub fn svg(records: &[Record], title: &str) -> String {
     let _ = writeln!(
         s,
         r#"<text x="{}" y="{}" text-anchor="end">robot time [s]</text>"#,
-        left + width,
+        l.left + l.width,
         axis_y + 32.0
     );
-    s.push_str("</svg>\n");
-    s
+}
+
+/// The key: what each colour of bar means, the EL marks, and every Action by its number.
+/// Returns the drawing's height.
+fn draw_key(s: &mut String, l: &Layout, bars: &[Bar], els: bool) -> f64 {
+    let mut y = l.key_top;
+    let _ = writeln!(s, r#"<text x="8" y="{y}" font-weight="bold">Key</text>"#);
+    y += 16.0;
+    let seen: Vec<&str> = bars.iter().map(|b| b.stage.as_str()).collect();
+    let mut x = l.left;
+    for (_, colour, meaning) in STAGES.iter().filter(|(n, ..)| seen.contains(n)) {
+        let _ = writeln!(
+            s,
+            r#"<rect x="{x}" y="{}" width="14" height="10" fill="{colour}"/><text x="{}" y="{y}">{}</text>"#,
+            y - 9.0,
+            x + 18.0,
+            crate::xml_text(meaning)
+        );
+        y += 15.0;
+    }
+    if els {
+        let _ = writeln!(
+            s,
+            r##"<rect x="{x}" y="{}" width="14" height="6" fill="#bdbdbd"/><text x="{}" y="{y}">an Event Listener alive (one row per EL instance: kind #id)</text>"##,
+            y - 7.0,
+            x + 18.0
+        );
+        y += 15.0;
+        let _ = writeln!(
+            s,
+            r##"<path d="M{},{} l4,5 l-4,5 l-4,-5 z" fill="#de2d26"/><text x="{}" y="{y}">it fired (for the object in its tooltip)</text>"##,
+            x + 7.0,
+            y - 10.0,
+            x + 18.0
+        );
+        y += 15.0;
+    }
+    // Every Action by pool and number, in three columns.
+    let mut actions: Vec<(&str, u64, &str)> = bars
+        .iter()
+        .map(|b| (b.pool.as_str(), b.action, b.name.as_str()))
+        .collect();
+    actions.sort();
+    actions.dedup();
+    if actions.is_empty() {
+        return y + 10.0;
+    }
+    y += 6.0;
+    let _ = writeln!(s, r#"<text x="8" y="{y}">Actions</text>"#);
+    let col_w = l.width / 3.0;
+    let rows = actions.len().div_ceil(3);
+    for (k, (pool, id, name)) in actions.iter().enumerate() {
+        x = l.left + (k / rows) as f64 * col_w;
+        let row_y = y + (k % rows) as f64 * 14.0;
+        let label: String = format!("{pool} {id}: {name}").chars().take(48).collect();
+        let _ = writeln!(
+            s,
+            r#"<text x="{x:.1}" y="{row_y}">{}</text>"#,
+            crate::xml_text(&label)
+        );
+    }
+    y + rows as f64 * 14.0 + 10.0
 }
 
 #[cfg(test)]
@@ -323,9 +523,30 @@ mod tests {
         assert!(svg.contains("test &lt;run&gt;"));
         assert_eq!(
             svg.matches("<rect").count(),
-            2 + 3,
-            "two lanes and three bars"
+            2 + 3 + 2,
+            "two lanes, three bars and the key's two stages"
         );
+    }
+
+    #[test]
+    fn the_key_names_every_action_each_colour_and_each_line() {
+        let r = vec![
+            rec(0.0, "base", 7, "Reserving", 2),
+            rec(4.0, "base", 7, "Plan", 2),
+            rec(6.0, "base", 0, "Idle", 1),
+            rec(6.5, "ptu", 9, "Plan", 4),
+            rec(9.0, "ptu", 0, "Idle", 3),
+        ];
+        let svg = svg(&r, "key");
+        assert!(svg.contains(">base 7: a7<") && svg.contains(">ptu 9: a9<"));
+        assert!(svg.contains("reserving: the Resource moves"));
+        assert!(svg.contains("plan: the Action&apos;s aPlan runs"));
+        assert!(!svg.contains("ELstart"), "only the stages the run has");
+        assert!(svg.contains("pool</text>") && svg.contains(">base pool<"));
+        // The scale of "Actions in pool" goes from 0 to the most any pool held, 4.
+        assert!(svg.contains(r#"text-anchor="end">0</text>"#));
+        assert!(svg.contains(r#"text-anchor="end">4</text>"#));
+        assert!(svg.contains(r#"text-anchor="end">2</text>"#));
     }
 
     #[test]
@@ -354,6 +575,7 @@ mod tests {
         assert_eq!(rows[1].1, [(2.5, 8.0)], "still alive at the end");
         let svg = svg(&r, "els");
         assert!(!svg.contains("el pool"), "ELs are no pool");
+        assert!(!svg.contains(">el "), "nor Actions in the key");
         assert_eq!(svg.matches("fired for object 42").count(), 2);
     }
 }
