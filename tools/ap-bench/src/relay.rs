@@ -56,10 +56,31 @@ pub fn relay(domain: &str, root: &Path, run: &str, index: usize) -> anyhow::Resu
 struct Relays(Vec<Child>);
 
 impl Drop for Relays {
+    /// Asks each relay to stop (SIGTERM: its WaitSet returns and its node removes what it made
+    /// in shared memory); one that has not stopped within 2 s is killed.
     fn drop(&mut self) {
-        for c in &mut self.0 {
-            let _ = c.kill();
-            let _ = c.wait();
+        use nix::sys::signal::{Signal, kill};
+        use nix::unistd::Pid;
+        let children = std::mem::take(&mut self.0);
+        let pids: Vec<Pid> = children
+            .iter()
+            .filter_map(|c| i32::try_from(c.id()).ok().map(Pid::from_raw))
+            .collect();
+        for pid in &pids {
+            let _ = kill(*pid, Signal::SIGTERM);
+        }
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for mut c in children {
+                let _ = c.wait();
+            }
+            let _ = tx.send(());
+        });
+        if rx.recv_timeout(Duration::from_secs(2)).is_err() {
+            for pid in &pids {
+                let _ = kill(*pid, Signal::SIGKILL);
+            }
+            let _ = rx.recv_timeout(Duration::from_secs(2));
         }
     }
 }
