@@ -57,6 +57,8 @@ impl Default for LocalizeConfig {
     }
 }
 
+type Xy = (f64, f64);
+
 /// Where the walls are, as line segments.
 #[derive(Debug, Clone)]
 pub struct WallMap {
@@ -68,9 +70,9 @@ impl WallMap {
         Self { walls }
     }
 
-    /// The nearest point on any wall to `p`, and its distance, if one is within `gate`.
-    fn nearest(&self, p: (f64, f64), gate: f64) -> Option<((f64, f64), (f64, f64))> {
-        let mut best: Option<(f64, (f64, f64), (f64, f64))> = None;
+    /// The nearest point on any wall to `p` and that wall's unit normal, if one is within `gate`.
+    fn nearest(&self, p: (f64, f64), gate: f64) -> Option<(Xy, Xy)> {
+        let mut best: Option<(f64, Xy, Xy)> = None;
         for (a, b) in &self.walls {
             let (dx, dy) = (b.x - a.x, b.y - a.y);
             let len2 = dx * dx + dy * dy;

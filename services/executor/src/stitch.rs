@@ -261,12 +261,13 @@ fn solve_shifts(n: usize, pairs: &[(usize, usize, f64)]) -> Vec<f64> {
         if d.abs() < 1e-12 {
             continue;
         }
-        for r in c + 1..n {
-            let f = m[r][c] / d;
-            for k in c..n {
-                m[r][k] -= f * m[c][k];
+        let (pivot_row, pivot_rhs) = (m[c].clone(), rhs[c]);
+        for (row, r) in m.iter_mut().zip(rhs.iter_mut()).skip(c + 1) {
+            let f = row[c] / d;
+            for (x, p) in row.iter_mut().zip(&pivot_row).skip(c) {
+                *x -= f * p;
             }
-            rhs[r] -= f * rhs[c];
+            *r -= f * pivot_rhs;
         }
     }
     let mut e = vec![0.0; n];
@@ -348,8 +349,8 @@ fn blend(grid: &Grid, usable: &[&Picture], seen: Vec<OnGrid>, shifts: &[(f64, f6
         for g in &placed {
             let w = f64::from(g.weight[i]);
             if w > 0.0 {
-                for k in 0..3 {
-                    sum[k] += f64::from(g.rgb[i][k]) * w;
+                for (s, c) in sum.iter_mut().zip(g.rgb[i]) {
+                    *s += f64::from(c) * w;
                 }
                 weight += w;
             }
@@ -436,13 +437,8 @@ seed = 7
     const W: u32 = 320;
     const H: u32 = 240;
 
-    /// The simulator's pictures of the segment from the Fig. 7.13 poses, each taken from a
-    /// believed pose `offset` away from the true one.
-    fn pictures(offset: (f64, f64, f64)) -> (World, Vec<(ImageHeader, Vec<u8>)>) {
-        pictures_each(|_| offset)
-    }
-
-    /// The same, picture `i` believed `offset(i)` away.
+    /// The simulator's pictures of the segment from the Fig. 7.13 poses, picture `i` taken from a
+    /// believed pose `offset(i)` away from the true one.
     fn pictures_each(
         offset: impl Fn(usize) -> (f64, f64, f64),
     ) -> (World, Vec<(ImageHeader, Vec<u8>)>) {

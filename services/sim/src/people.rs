@@ -81,8 +81,8 @@ pub struct Robot {
 
 /// How far ahead a walker notices the robot in their way [m], the gap they leave when passing
 /// it [m], and how far aside of their way they turn to pass [rad].
-const NOTICE: f64 = 1.6;
-const PASSING_GAP: f64 = 0.3;
+const NOTICE: f64 = 2.0;
+const PASSING_GAP: f64 = 0.5;
 const SIDESTEP: f64 = 0.9;
 
 /// People are not blind: a walker whose way to their next point (`to_go` ahead) runs into the
@@ -290,16 +290,22 @@ mod tests {
                 "ended at {end:?}"
             );
         }
-        // Not in the way: the walk is the scripted one, straight; nor is a robot beyond the
-        // walker's point.
+        // Not in the way: the walk is the scripted one, straight; nor is a robot 1.2 m beyond
+        // the walker's point.
         let (_, end) = walk_past(
             walker("[[0.0, 0.0], [4.0, 0.0]]"),
             Robot { y: 1.0, ..robot },
             9.0,
         );
         assert_eq!(end, (4.0, 0.0));
-        let (_, end) = walk_past(walker("[[0.0, 0.0], [1.4, 0.0]]"), robot, 9.0);
-        assert_eq!(end, (1.4, 0.0));
+        let (_, end) = walk_past(walker("[[0.0, 0.0], [0.8, 0.0]]"), robot, 9.0);
+        assert_eq!(end, (0.8, 0.0));
+        // A point too near the robot to stand at with a gap: they stop short of it.
+        let (least, end) = walk_past(walker("[[0.0, 0.0], [1.4, 0.0]]"), robot, 9.0);
+        assert!(
+            least > 0.2 && end.0 < 1.4,
+            "ended at {end:?}, {least:.3} m from it"
+        );
         // The robot standing on their point: they stop short of it and go on to the next.
         let (least, end) = walk_past(walker("[[0.0, 0.0], [2.1, 0.0], [2.1, 3.0]]"), robot, 20.0);
         assert!(least > 0.05, "came within {least:.3} m");
