@@ -94,8 +94,11 @@ pub fn measure(hops: usize, samples: usize, gap: Duration) -> anyhow::Result<Vec
     let dir = tempfile::tempdir()?;
     let domain = format!("aprelay{}", std::process::id());
     let run = "bench";
-    let config = ipc_types::domain::config(&domain, dir.path())?;
-    let node = NodeBuilder::new().config(&config).create::<Ipc>()?;
+    // Dropped after every node of this function: the domain's own management segment in
+    // /dev/shm goes with it (what a killed relay left too).
+    let owned = ipc_types::domain::OwnedDomain::new(&domain, dir.path())?;
+    let config = &owned.config;
+    let node = NodeBuilder::new().config(config).create::<Ipc>()?;
     let mut keep = Created::default();
     for i in 0..hops {
         create::<u64>(&node, &name(run, i), ChannelOptions::COMMANDS, &mut keep)?;
