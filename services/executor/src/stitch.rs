@@ -163,9 +163,12 @@ fn on_grid(grid: &Grid, pic: &Picture, shift: (f64, f64)) -> OnGrid {
     OnGrid { rgb, weight }
 }
 
-/// How far (in metres on the wall) a picture may land from where its believed pose puts it:
-/// odometry's drift of a few centimetres and half a degree at 1.5 m, with room to spare.
-const MAX_SHIFT_M: (f64, f64) = (0.06, 0.03);
+/// How far (in metres on the wall) a picture may land from where its believed pose puts it,
+/// along the wall and up it: a few centimetres of pose error and half a degree at 1.5 m, with
+/// room to spare, along; nothing up, as the tilt is the joint's own and the distance to the wall
+/// is known to millimetres (a vertical shift fitted to the narrow side-by-side overlaps hurt:
+/// experiment 6's D-west, seed 1, 94.0 % within 24/255 with one, 98.5 % without).
+const MAX_SHIFT_M: (f64, f64) = (0.06, 0.0);
 /// Two pictures are registered against each other where they share at least this many texels.
 const MIN_OVERLAP: usize = 300;
 /// A texel's squared colour difference counts at most this much, so a person in one of the two

@@ -61,8 +61,24 @@ pub enum TextureError {
     FieldOfView,
 }
 
-/// Centres of `n` pictures of size `size` spread evenly over `extent`, the ends flush.
+/// A picture reaches this share of its size beyond each end of the segment: a texel at a
+/// picture's very border has no weight in the blend, so flush ends came out as good as unseen
+/// (experiment 6's D-west: the top row 55 % wrong).
+const END_MARGIN: f64 = 0.04;
+
+/// Centres of `n` pictures of size `size` spread evenly over `extent`, each end `END_MARGIN` of a
+/// picture inside the outermost one.
 fn centres(extent: f64, size: f64, overlap: f64) -> Vec<f64> {
+    let margin = size * END_MARGIN;
+    let (extent, shift) = (extent + 2.0 * margin, -margin);
+    centres_flush(extent, size, overlap)
+        .into_iter()
+        .map(|c| c + shift)
+        .collect()
+}
+
+/// Centres of `n` pictures of size `size` spread evenly over `extent`, the ends flush.
+fn centres_flush(extent: f64, size: f64, overlap: f64) -> Vec<f64> {
     if extent <= size {
         return vec![extent / 2.0];
     }
