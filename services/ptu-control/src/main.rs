@@ -102,9 +102,9 @@ fn run(a: Args) -> anyhow::Result<()> {
     let mut published: (f64, u64, PtuStatus) = (f64::NEG_INFINITY, 0, PtuStatus::Idle);
     let mut estimates: Vec<CostEstimate> = Vec::new();
     let mut held_costs: Vec<(CostRequestHeader, Vec<CostTarget>)> = Vec::new();
-    let (mut robot_known, mut world_known) = (false, false);
+    let mut world_known = false;
     // Where the base believes the robot is (odometry corrected by the laser): what a picture is
-    // stamped with, rather than the camera driver's own odometry.
+    // stamped with, rather than the camera driver's own odometry; `None` until the base said.
     let mut believed: Option<Pose2> = None;
 
     shell::serve(&waitset, |id| {
@@ -113,7 +113,6 @@ fn run(a: Args) -> anyhow::Result<()> {
             let p = b.pose.pose;
             ptu.set_robot([p.x, p.y, p.theta]);
             believed = Some(p);
-            robot_known = true;
         })?;
         let mut known = false;
         snapshot.drain(|_, o| {
@@ -203,7 +202,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             for (h, targets) in asked {
                 // An object's angles need the robot's pose and the world model's objects: a
                 // restarted ptu-control answers once it has heard both.
-                if targets.iter().any(|t| t.object != 0) && !(robot_known && world_known) {
+                if targets.iter().any(|t| t.object != 0) && !(believed.is_some() && world_known) {
                     held_costs.push((h, targets));
                     continue;
                 }
