@@ -57,6 +57,9 @@ crate::wire_enum! {
         AddEl,
         /// Stop EL `el_id` of Task `task_id` (a person's command).
         RemoveEl,
+        /// Write the state as one XML file now (§6.2.1), for a person who reads or edits it;
+        /// answered once it is on disk, with its path as the message.
+        Snapshot,
     }
 }
 

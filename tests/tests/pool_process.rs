@@ -22,10 +22,16 @@ fn a_pool_killed_with_sigkill_resumes_its_tasks_with_the_running_action_undone()
     let reply = robot.add_task(1);
     assert_eq!(reply.status, ReplyStatus::Ok, "{}", reply.message);
     let task = reply.task_ids[0];
-    // The state is written on a thread of its own; the reply waits for it.
-    let saved = std::fs::read_to_string(state.join("base.state.xml")).expect("state on disk");
+    // What changed is journaled on a thread of its own; the reply waits for it. The journal's
+    // records hold the changed elements of the state file as they are.
+    let journaled: Vec<u8> = std::fs::read_dir(&state)
+        .expect("state dir")
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with("base.journal."))
+        .flat_map(|e| std::fs::read(e.path()).expect("segment"))
+        .collect();
     assert!(
-        saved.contains(&format!("<PoolTask id=\"{task}\"")),
+        String::from_utf8_lossy(&journaled).contains(&format!("<PoolTask id=\"{task}\"")),
         "the Task was on disk before it was acknowledged"
     );
 

@@ -38,8 +38,8 @@ pub enum Out {
 /// What a wake-up's bookkeeping hands the shell.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Flush {
-    /// The state to write (it changed).
-    pub state: Option<String>,
+    /// What changed in the state, to journal (it changed).
+    pub state: Option<crate::persist::Changes>,
     /// The status to publish (it changed).
     pub status: bool,
 }
@@ -50,6 +50,8 @@ pub struct Driver {
     pool: ActionPool,
     links: Links,
     persist_due: bool,
+    /// What the journal holds of the numbered lists.
+    journaled: crate::persist::Journaled,
     status_due: bool,
     /// The command being applied: its kind and attempt, echoed by its reply.
     current: Option<(PoolCommandKind, u32)>,
@@ -62,8 +64,11 @@ pub struct Driver {
 }
 
 impl Driver {
-    pub fn new(pool: ActionPool, links: Links) -> Self {
+    /// `pool`'s state is what the journal holds (what it touched before is forgotten).
+    pub fn new(mut pool: ActionPool, links: Links) -> Self {
+        crate::persist::forget_changes(&mut pool);
         Self {
+            journaled: crate::persist::Journaled::of(&pool),
             pool,
             links,
             persist_due: false,
@@ -208,7 +213,7 @@ impl Driver {
     pub fn flush(&mut self) -> Flush {
         Flush {
             state: std::mem::take(&mut self.persist_due)
-                .then(|| crate::persist::to_xml(&self.pool)),
+                .then(|| crate::persist::changes(&mut self.pool, &mut self.journaled)),
             status: std::mem::take(&mut self.status_due),
         }
     }

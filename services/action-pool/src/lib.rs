@@ -8,6 +8,7 @@
 //! `action-pool` binary is its iceoryx2 shell.
 
 pub mod driver;
+pub mod journal;
 pub mod links;
 pub mod listing;
 pub mod moved;

@@ -20,8 +20,8 @@ use tasks::xml::{Element, Limits};
 use tasks::{Library, Loader, Registry};
 
 use crate::pool::{
-    ActionPool, ActionState, CommandMeta, Origin, Outgoing, PoolConfig, RemoteNotice, TaskNotice,
-    TaskOutcome, TaskState, WantedEl,
+    ActionId, ActionPool, ActionState, CommandMeta, Origin, Outgoing, PoolConfig, RemoteNotice,
+    TaskId, TaskNotice, TaskOutcome, TaskState, WantedEl,
 };
 use crate::stats::{Estimate, KindStats};
 
@@ -64,7 +64,7 @@ pub enum PersistError {
 /// A checksum that reads eight bytes at a step (FNV-1a's one byte per multiply took 1.5 ms of
 /// the 3.7 ms a state of a thousand Actions took to write): each word is mixed in by a rotate,
 /// an xor and a multiply by an odd constant, and the length last, so a cut-short file differs.
-fn wordmix64(bytes: &[u8]) -> u64 {
+pub fn wordmix64(bytes: &[u8]) -> u64 {
     const K: u64 = 0x9E37_79B9_7F4A_7C15;
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut words = bytes.chunks_exact(8);
@@ -131,11 +131,48 @@ fn mode(m: RemoteMode) -> &'static str {
 }
 
 /// The pool's whole state as XML, with its checksum line.
+/// The state as one file in the thesis's format (what a snapshot holds).
 pub fn to_xml(pool: &ActionPool) -> String {
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "<ActionPool format=\"{FORMAT_VERSION}\" resource=\"{}\" nextTask=\"{}\" nextAction=\"{}\" nextRun=\"{}\" paused=\"{}\" robotPaused=\"{}\" tAve=\"{}\" tAveRuns=\"{}\" rng=\"{}\" selections=\"{}\">",
+    let entries: BTreeMap<Key, String> = entries(pool).collect();
+    materialize(&header(pool), &entries)
+}
+
+/// Where an element of the state file sits, and which one it is: the journal's key. Sections in
+/// the file's order; within one, ids zero-padded so that they sort as numbers.
+pub type Key = (u8, String);
+
+/// A state as its root's start line and its elements by key.
+pub type Elements = (String, BTreeMap<Key, String>);
+
+pub mod section {
+    pub const TASK: u8 = 1;
+    pub const ACTION: u8 = 2;
+    pub const STAT: u8 = 3;
+    pub const SEEN: u8 = 4;
+    pub const RUNNING: u8 = 5;
+    pub const WANTED: u8 = 6;
+    pub const OUTGOING: u8 = 7;
+    pub const PAUSED_ORIGINS: u8 = 8;
+    pub const ENDED: u8 = 9;
+    /// The highest section number.
+    pub const LAST: u8 = ENDED;
+}
+
+fn id_key(section: u8, id: u64) -> Key {
+    (section, format!("{id:020}"))
+}
+
+fn wanted_key(k: &(TaskId, ActionId, u64)) -> Key {
+    (
+        section::WANTED,
+        format!("{:020}/{:020}/{:020}", k.0, k.1, k.2),
+    )
+}
+
+/// The root element's start line: the pool's own attributes.
+pub fn header(pool: &ActionPool) -> String {
+    format!(
+        "<ActionPool format=\"{FORMAT_VERSION}\" resource=\"{}\" nextTask=\"{}\" nextAction=\"{}\" nextRun=\"{}\" paused=\"{}\" robotPaused=\"{}\" tAve=\"{}\" tAveRuns=\"{}\" rng=\"{}\" selections=\"{}\" seenPushed=\"{}\" endedPushed=\"{}\">\n",
         esc(&pool.config.resource),
         pool.next_task,
         pool.next_action,
@@ -146,181 +183,269 @@ pub fn to_xml(pool: &ActionPool) -> String {
         pool.t_ave.runs,
         pool.rng.state(),
         pool.selections,
+        pool.seen_pushed,
+        pool.ended_pushed,
+    )
+}
+
+/// `header`, the elements in key order and the end, sealed with the checksum.
+pub fn materialize(header: &str, entries: &BTreeMap<Key, String>) -> String {
+    let mut out =
+        String::with_capacity(header.len() + entries.values().map(String::len).sum::<usize>() + 64);
+    out.push_str(header);
+    for e in entries.values() {
+        out.push_str(e);
+    }
+    out.push_str("</ActionPool>\n");
+    seal(out)
+}
+
+/// Every element of the state, with its key.
+pub fn entries(pool: &ActionPool) -> impl Iterator<Item = (Key, String)> + '_ {
+    let tasks = pool
+        .tasks
+        .values()
+        .map(|t| (id_key(section::TASK, t.id), task_xml(t)));
+    let actions = pool
+        .actions
+        .values()
+        .map(|a| (id_key(section::ACTION, a.id), action_xml(a)));
+    let stats = (0..pool.stats.len()).filter_map(|k| stat_entry(pool, k));
+    let seen = seen_entries(pool, 0);
+    let running = running_entry(pool);
+    let wanted = pool
+        .wanted_els
+        .iter()
+        .map(|(k, w)| (wanted_key(k), wanted_xml(w)));
+    let outbox = pool
+        .outbox
+        .iter()
+        .map(|(id, m)| (id_key(section::OUTGOING, *id), outgoing_xml(*id, m)));
+    let paused = paused_origins_entry(pool);
+    let ended = ended_entries(pool, 0);
+    tasks
+        .chain(actions)
+        .chain(stats)
+        .chain(seen)
+        .chain(running)
+        .chain(wanted)
+        .chain(outbox)
+        .chain(paused)
+        .chain(ended)
+}
+
+fn task_xml(t: &TaskState) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "  <PoolTask id=\"{}\" priority=\"{}\" focusRaised=\"{}\" set=\"{}\" paused=\"{}\" finishedSets=\"{}\" placeholder=\"{}\" failed=\"{}\">",
+        t.id,
+        num(t.priority),
+        u8::from(t.focus_raised),
+        t.set,
+        u8::from(t.paused),
+        u8::from(t.finished_sets),
+        u8::from(t.placeholder),
+        t.failed
     );
-    for t in pool.tasks.values() {
+    if let Some((from_pool, from_task)) = &t.origin {
+        // §5.7.2: the Task of another pool whose EL added it, whose pauses it follows.
         let _ = writeln!(
             out,
-            "  <PoolTask id=\"{}\" priority=\"{}\" focusRaised=\"{}\" set=\"{}\" paused=\"{}\" finishedSets=\"{}\" placeholder=\"{}\" failed=\"{}\">",
-            t.id,
-            num(t.priority),
-            u8::from(t.focus_raised),
-            t.set,
-            u8::from(t.paused),
-            u8::from(t.finished_sets),
-            u8::from(t.placeholder),
-            t.failed
+            "    <FollowsTask pool=\"{}\" task=\"{from_task}\"/>",
+            esc(from_pool)
         );
-        if let Some((from_pool, from_task)) = &t.origin {
-            // §5.7.2: the Task of another pool whose EL added it, whose pauses it follows.
-            let _ = writeln!(
-                out,
-                "    <FollowsTask pool=\"{}\" task=\"{from_task}\"/>",
-                esc(from_pool)
-            );
-        }
-        params(&mut out, &t.params, "    ");
-        for (name, id) in &t.targets {
-            let _ = writeln!(out, "    <TargetId name=\"{}\" id=\"{id}\"/>", esc(name));
-        }
-        out.push_str(t.definitions_xml.get_or_init(|| {
-            let mut d = indent(&definition(&Document::Task(t.def.clone())), "    ");
-            for (file, def) in &t.actions {
-                let _ = writeln!(d, "    <ActionFile filename=\"{}\">", esc(file));
-                d.push_str(&indent(
-                    &definition(&Document::Action(def.clone())),
-                    "      ",
-                ));
-                d.push_str("    </ActionFile>\n");
-            }
-            d
-        }));
-        out.push_str("  </PoolTask>\n");
     }
-    for a in pool.actions.values() {
+    params(&mut out, &t.params, "    ");
+    for (name, id) in &t.targets {
+        let _ = writeln!(out, "    <TargetId name=\"{}\" id=\"{id}\"/>", esc(name));
+    }
+    out.push_str(t.definitions_xml.get_or_init(|| {
+        let mut d = indent(&definition(&Document::Task(t.def.clone())), "    ");
+        for (file, def) in &t.actions {
+            let _ = writeln!(d, "    <ActionFile filename=\"{}\">", esc(file));
+            d.push_str(&indent(
+                &definition(&Document::Action(def.clone())),
+                "      ",
+            ));
+            d.push_str("    </ActionFile>\n");
+        }
+        d
+    }));
+    out.push_str("  </PoolTask>\n");
+    out
+}
+
+fn action_xml(a: &ActionState) -> String {
+    let mut out = String::new();
+    let _ = write!(
+        out,
+        "  <PoolAction id=\"{}\" task=\"{}\" file=\"{}\" added=\"{}\" undone=\"{}\" remoteSent=\"{}\"",
+        a.id,
+        a.task,
+        esc(&a.info.file),
+        num(a.added_at),
+        a.undone,
+        u8::from(a.remote_sent)
+    );
+    if let Some(g) = a.group {
+        let _ = write!(out, " group=\"{g}\"");
+    }
+    if let Some(p) = &a.paused {
+        let _ = write!(out, " pausedBy=\"{}\"", esc(p));
+    }
+    if let Some(o) = a.info.event_object {
+        let _ = write!(out, " eventObject=\"{o}\"");
+    }
+    if let Some(o) = a.target.object {
+        let _ = write!(out, " targetObject=\"{o}\"");
+    }
+    if let Some(o) = &a.info.origin {
         let _ = write!(
             out,
-            "  <PoolAction id=\"{}\" task=\"{}\" file=\"{}\" added=\"{}\" undone=\"{}\" remoteSent=\"{}\"",
-            a.id,
-            a.task,
-            esc(&a.info.file),
-            num(a.added_at),
-            a.undone,
-            u8::from(a.remote_sent)
+            " originPool=\"{}\" originTask=\"{}\" originAction=\"{}\" originMode=\"{}\"",
+            esc(&o.pool),
+            o.task,
+            o.action,
+            mode(o.mode)
         );
-        if let Some(g) = a.group {
-            let _ = write!(out, " group=\"{g}\"");
-        }
-        if let Some(p) = &a.paused {
-            let _ = write!(out, " pausedBy=\"{}\"", esc(p));
-        }
-        if let Some(o) = a.info.event_object {
-            let _ = write!(out, " eventObject=\"{o}\"");
-        }
-        if let Some(o) = a.target.object {
-            let _ = write!(out, " targetObject=\"{o}\"");
-        }
-        if let Some(o) = &a.info.origin {
-            let _ = write!(
-                out,
-                " originPool=\"{}\" originTask=\"{}\" originAction=\"{}\" originMode=\"{}\"",
-                esc(&o.pool),
-                o.task,
-                o.action,
-                mode(o.mode)
-            );
-        }
-        out.push_str(">\n");
-        params(&mut out, &a.info.params, "    ");
-        out.push_str(
-            a.info
-                .definition_xml
-                .get_or_init(|| indent(&definition(&Document::Action((*a.def).clone())), "    ")),
-        );
-        out.push_str("  </PoolAction>\n");
     }
-    for (file, s) in pool.all_kind_stats() {
-        let _ = writeln!(
-            out,
-            "  <Stat file=\"{}\" mean=\"{}\" variance=\"{}\" runs=\"{}\" chosen=\"{}\"/>",
+    out.push_str(">\n");
+    params(&mut out, &a.info.params, "    ");
+    out.push_str(
+        a.info
+            .definition_xml
+            .get_or_init(|| indent(&definition(&Document::Action((*a.def).clone())), "    ")),
+    );
+    out.push_str("  </PoolAction>\n");
+    out
+}
+
+/// The statistics of kind `k`, keyed by its file (the same in every life of the pool).
+fn stat_entry(pool: &ActionPool, k: usize) -> Option<(Key, String)> {
+    let (file, s) = (pool.kind_names.get(k)?, pool.stats.get(k)?);
+    Some((
+        (section::STAT, file.clone()),
+        format!(
+            "  <Stat file=\"{}\" mean=\"{}\" variance=\"{}\" runs=\"{}\" chosen=\"{}\"/>\n",
             esc(file),
             num(s.time.mean),
             num(s.time.variance),
             s.time.runs,
             s.chosen
-        );
-    }
-    for m in &pool.seen {
-        let _ = writeln!(
-            out,
-            "  <Seen sender=\"{}\" id=\"{}\"/>",
-            esc(&m.sender),
-            m.id
-        );
-    }
-    if let Some(r) = &pool.running {
-        let _ = writeln!(
-            out,
-            "  <Running action=\"{}\" stage=\"{}\"/>",
+        ),
+    ))
+}
+
+/// The remembered commands numbered `from` and later (each numbered when remembered).
+fn seen_entries(pool: &ActionPool, from: u64) -> impl Iterator<Item = (Key, String)> + '_ {
+    let first = pool.seen_pushed - pool.seen.len() as u64;
+    pool.seen
+        .iter()
+        .zip(first..)
+        .filter(move |(_, n)| *n >= from)
+        .map(|(m, n)| {
+            (
+                id_key(section::SEEN, n),
+                format!(
+                    "  <Seen n=\"{n}\" sender=\"{}\" id=\"{}\"/>\n",
+                    esc(&m.sender),
+                    m.id
+                ),
+            )
+        })
+}
+
+fn running_entry(pool: &ActionPool) -> Option<(Key, String)> {
+    let r = pool.running.as_ref()?;
+    Some((
+        (section::RUNNING, String::new()),
+        format!(
+            "  <Running action=\"{}\" stage=\"{}\"/>\n",
             r.action,
             r.stage.as_str()
-        );
+        ),
+    ))
+}
+
+fn wanted_xml(w: &WantedEl) -> String {
+    let mut out = String::new();
+    let _ = write!(
+        out,
+        "  <WantedEL task=\"{}\" action=\"{}\" el=\"{}\"",
+        w.task, w.action, w.el_id
+    );
+    if let Some(o) = w.object {
+        let _ = write!(out, " object=\"{o}\"");
     }
-    for w in pool.wanted_els.values() {
-        let _ = write!(
-            out,
-            "  <WantedEL task=\"{}\" action=\"{}\" el=\"{}\"",
-            w.task, w.action, w.el_id
-        );
-        if let Some(o) = w.object {
-            let _ = write!(out, " object=\"{o}\"");
+    match &w.source {
+        ElSource::File(f) => {
+            let _ = writeln!(out, " file=\"{}\"/>", esc(f));
         }
-        match &w.source {
-            ElSource::File(f) => {
-                let _ = writeln!(out, " file=\"{}\"/>", esc(f));
-            }
-            ElSource::Inline(def) => {
-                out.push_str(">\n");
-                out.push_str(&indent(&definition(&Document::El(def.clone())), "    "));
-                out.push_str("  </WantedEL>\n");
-            }
-        }
-    }
-    for (id, m) in &pool.outbox {
-        let (kind, origin) = match m {
-            Outgoing::AddRemote { origin, .. } => ("addRemote", origin),
-            Outgoing::RemoveRemote { origin, .. } => ("removeRemote", origin),
-            Outgoing::Notice { origin, .. } => ("notice", origin),
-            Outgoing::TaskNotice { pool, task, notice } => {
-                let _ = writeln!(
-                    out,
-                    "  <Outgoing id=\"{id}\" kind=\"taskNotice\" to=\"{}\" task=\"{task}\" notice=\"{}\"/>",
-                    esc(pool),
-                    notice.as_str()
-                );
-                continue;
-            }
-        };
-        let _ = write!(
-            out,
-            "  <Outgoing id=\"{id}\" kind=\"{kind}\" to=\"{}\" originPool=\"{}\" originTask=\"{}\" originAction=\"{}\" originMode=\"{}\"",
-            esc(m.pool()),
-            esc(&origin.pool),
-            origin.task,
-            origin.action,
-            mode(origin.mode)
-        );
-        match m {
-            Outgoing::AddRemote {
-                file,
-                params: p,
-                event_object,
-                ..
-            } => {
-                let _ = write!(out, " file=\"{}\"", esc(file));
-                if let Some(o) = event_object {
-                    let _ = write!(out, " eventObject=\"{o}\"");
-                }
-                out.push_str(">\n");
-                params(&mut out, p, "    ");
-                out.push_str("  </Outgoing>\n");
-            }
-            Outgoing::RemoveRemote { .. } => out.push_str("/>\n"),
-            Outgoing::Notice { notice, .. } => {
-                let _ = writeln!(out, " notice=\"{}\"/>", notice.as_str());
-            }
-            Outgoing::TaskNotice { .. } => {}
+        ElSource::Inline(def) => {
+            out.push_str(">\n");
+            out.push_str(&indent(&definition(&Document::El(def.clone())), "    "));
+            out.push_str("  </WantedEL>\n");
         }
     }
+    out
+}
+
+fn outgoing_xml(id: u64, m: &Outgoing) -> String {
+    let mut out = String::new();
+    let (kind, origin) = match m {
+        Outgoing::AddRemote { origin, .. } => ("addRemote", origin),
+        Outgoing::RemoveRemote { origin, .. } => ("removeRemote", origin),
+        Outgoing::Notice { origin, .. } => ("notice", origin),
+        Outgoing::TaskNotice { pool, task, notice } => {
+            let _ = writeln!(
+                out,
+                "  <Outgoing id=\"{id}\" kind=\"taskNotice\" to=\"{}\" task=\"{task}\" notice=\"{}\"/>",
+                esc(pool),
+                notice.as_str()
+            );
+            return out;
+        }
+    };
+    let _ = write!(
+        out,
+        "  <Outgoing id=\"{id}\" kind=\"{kind}\" to=\"{}\" originPool=\"{}\" originTask=\"{}\" originAction=\"{}\" originMode=\"{}\"",
+        esc(m.pool()),
+        esc(&origin.pool),
+        origin.task,
+        origin.action,
+        mode(origin.mode)
+    );
+    match m {
+        Outgoing::AddRemote {
+            file,
+            params: p,
+            event_object,
+            ..
+        } => {
+            let _ = write!(out, " file=\"{}\"", esc(file));
+            if let Some(o) = event_object {
+                let _ = write!(out, " eventObject=\"{o}\"");
+            }
+            out.push_str(">\n");
+            params(&mut out, p, "    ");
+            out.push_str("  </Outgoing>\n");
+        }
+        Outgoing::RemoveRemote { .. } => out.push_str("/>\n"),
+        Outgoing::Notice { notice, .. } => {
+            let _ = writeln!(out, " notice=\"{}\"/>", notice.as_str());
+        }
+        Outgoing::TaskNotice { .. } => {}
+    }
+    out
+}
+
+/// The paused Tasks of other pools, all in one element of the journal (they are few).
+fn paused_origins_entry(pool: &ActionPool) -> Option<(Key, String)> {
+    if pool.paused_origins.is_empty() {
+        return None;
+    }
+    let mut out = String::new();
     for (pool_name, task) in &pool.paused_origins {
         let _ = writeln!(
             out,
@@ -328,18 +453,261 @@ pub fn to_xml(pool: &ActionPool) -> String {
             esc(pool_name)
         );
     }
-    for (task, outcome) in pool.ended_tasks() {
-        let (o, failed) = match outcome {
-            TaskOutcome::Completed { failed } => ("completed", *failed),
-            TaskOutcome::Removed => ("removed", 0),
-        };
-        let _ = writeln!(
-            out,
-            "  <Ended task=\"{task}\" outcome=\"{o}\" failed=\"{failed}\"/>"
-        );
+    Some(((section::PAUSED_ORIGINS, String::new()), out))
+}
+
+/// The ended Tasks numbered `from` and later.
+fn ended_entries(pool: &ActionPool, from: u64) -> impl Iterator<Item = (Key, String)> + '_ {
+    let first = pool.ended_pushed - pool.ended.len() as u64;
+    pool.ended
+        .iter()
+        .zip(first..)
+        .filter(move |(_, n)| *n >= from)
+        .map(|((task, outcome), n)| {
+            let (o, failed) = match outcome {
+                TaskOutcome::Completed { failed } => ("completed", *failed),
+                TaskOutcome::Removed => ("removed", 0),
+            };
+            (
+                id_key(section::ENDED, n),
+                format!(
+                    "  <Ended n=\"{n}\" task=\"{task}\" outcome=\"{o}\" failed=\"{failed}\"/>\n"
+                ),
+            )
+        })
+}
+
+/// What changed in the state since the journal last looked: one record of the journal.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Changes {
+    /// The root's start line (written every time: it is short, and most changes touch it).
+    pub header: String,
+    /// Elements added or changed, with their text.
+    pub upserts: Vec<(Key, String)>,
+    /// Elements gone.
+    pub removals: Vec<Key>,
+}
+
+impl Changes {
+    /// Applies the changes to a state held as its elements.
+    pub fn apply(&self, header: &mut String, entries: &mut BTreeMap<Key, String>) {
+        header.clone_from(&self.header);
+        for k in &self.removals {
+            entries.remove(k);
+        }
+        for (k, v) in &self.upserts {
+            entries.insert(k.clone(), v.clone());
+        }
     }
-    out.push_str("</ActionPool>\n");
-    seal(out)
+
+    /// The changes from the state `entries` to `pool`'s, by comparing every element: what a
+    /// new life of the process starts its journal with (a load may undo the running Action).
+    pub fn between(entries: &BTreeMap<Key, String>, pool: &ActionPool) -> Self {
+        let mut now: BTreeMap<Key, String> = entries_of(pool);
+        let removals = entries
+            .keys()
+            .filter(|k| !now.contains_key(*k))
+            .cloned()
+            .collect();
+        now.retain(|k, v| entries.get(k) != Some(v));
+        Self {
+            header: header(pool),
+            upserts: now.into_iter().collect(),
+            removals,
+        }
+    }
+}
+
+fn entries_of(pool: &ActionPool) -> BTreeMap<Key, String> {
+    entries(pool).collect()
+}
+
+/// What the journal wrote last of the parts kept by number (remembered commands, ended Tasks).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Journaled {
+    /// The first and one past the last number of the remembered commands written.
+    seen: (u64, u64),
+    ended: (u64, u64),
+}
+
+impl Journaled {
+    /// What `pool` holds now (a state just loaded, whose elements the journal has).
+    pub fn of(pool: &ActionPool) -> Self {
+        Self {
+            seen: (pool.seen_pushed - pool.seen.len() as u64, pool.seen_pushed),
+            ended: (
+                pool.ended_pushed - pool.ended.len() as u64,
+                pool.ended_pushed,
+            ),
+        }
+    }
+}
+
+/// The changes since the last call, forgetting them in the pool: what the pool touched, as whole
+/// elements, plus the root's attributes, the running Action, and the numbered lists' new ends.
+pub fn changes(pool: &mut ActionPool, journaled: &mut Journaled) -> Changes {
+    let mut c = Changes {
+        header: header(pool),
+        ..Default::default()
+    };
+    for id in pool.tasks.take_touched() {
+        match pool.tasks.get(&id) {
+            Some(t) => c.upserts.push((id_key(section::TASK, id), task_xml(t))),
+            None => c.removals.push(id_key(section::TASK, id)),
+        }
+    }
+    for id in pool.actions.take_touched() {
+        match pool.actions.get(&id) {
+            Some(a) => c.upserts.push((id_key(section::ACTION, id), action_xml(a))),
+            None => c.removals.push(id_key(section::ACTION, id)),
+        }
+    }
+    for k in std::mem::take(&mut pool.stats_changed) {
+        c.upserts.extend(stat_entry(pool, k));
+    }
+    let now = Journaled::of(pool);
+    let (old, new) = (journaled.seen, now.seen);
+    c.removals
+        .extend((old.0..old.1.min(new.0)).map(|n| id_key(section::SEEN, n)));
+    c.upserts.extend(seen_entries(pool, old.1.max(new.0)));
+    match running_entry(pool) {
+        Some(e) => c.upserts.push(e),
+        None => c.removals.push((section::RUNNING, String::new())),
+    }
+    for k in pool.wanted_els.take_touched() {
+        match pool.wanted_els.get(&k) {
+            Some(w) => c.upserts.push((wanted_key(&k), wanted_xml(w))),
+            None => c.removals.push(wanted_key(&k)),
+        }
+    }
+    for id in pool.outbox.take_touched() {
+        match pool.outbox.get(&id) {
+            Some(m) => c
+                .upserts
+                .push((id_key(section::OUTGOING, id), outgoing_xml(id, m))),
+            None => c.removals.push(id_key(section::OUTGOING, id)),
+        }
+    }
+    if std::mem::take(&mut pool.paused_origins_changed) {
+        match paused_origins_entry(pool) {
+            Some(e) => c.upserts.push(e),
+            None => c.removals.push((section::PAUSED_ORIGINS, String::new())),
+        }
+    }
+    let (old, new) = (journaled.ended, now.ended);
+    c.removals
+        .extend((old.0..old.1.min(new.0)).map(|n| id_key(section::ENDED, n)));
+    c.upserts.extend(ended_entries(pool, old.1.max(new.0)));
+    *journaled = now;
+    c
+}
+
+/// Forgets what the pool touched: its state is what the journal already has.
+pub fn forget_changes(pool: &mut ActionPool) {
+    pool.tasks.clear_touched();
+    pool.actions.clear_touched();
+    pool.wanted_els.clear_touched();
+    pool.outbox.clear_touched();
+    pool.stats_changed.clear();
+    pool.paused_origins_changed = false;
+}
+
+/// The elements of a state file we wrote, by key, with its root's start line: each element
+/// starts on a line indented by exactly two spaces (what they hold is indented further, and
+/// attribute values hold no line breaks).
+pub fn split(text: &str, path: &Path) -> Result<Elements, PersistError> {
+    let p = path.display().to_string();
+    let body = verify_checksum(text).ok_or_else(|| PersistError::Checksum { path: p.clone() })?;
+    let format = |message: String| PersistError::Format {
+        path: p.clone(),
+        message,
+    };
+    let mut lines = body.split_inclusive('\n');
+    let header = lines
+        .next()
+        .filter(|l| l.starts_with("<ActionPool "))
+        .ok_or_else(|| format("does not start with <ActionPool".into()))?
+        .to_string();
+    let mut entries = BTreeMap::new();
+    let mut current: Option<(Key, String)> = None;
+    let mut ordinal = [0u64; section::LAST as usize + 1];
+    let mut ended_root = false;
+    for (i, line) in lines.enumerate() {
+        if line.starts_with("</ActionPool>") {
+            ended_root = true;
+            break;
+        }
+        let starts = line.starts_with("  <") && !line.starts_with("  </");
+        if starts {
+            if let Some((k, v)) = current.take() {
+                entries.insert(k, v);
+            }
+            let key = line_key(line, &mut ordinal)
+                .ok_or_else(|| format(format!("line {}: not an element of the state", i + 2)))?;
+            current = Some((key, line.to_string()));
+        } else if let Some((_, v)) = &mut current {
+            v.push_str(line);
+        } else {
+            return Err(format(format!("line {}: outside any element", i + 2)));
+        }
+    }
+    if let Some((k, v)) = current.take() {
+        entries.insert(k, v);
+    }
+    if !ended_root {
+        return Err(format("no </ActionPool>".into()));
+    }
+    Ok((header, entries))
+}
+
+/// An attribute's value on an element's start line, unescaped only as far as a key needs.
+fn line_attr<'l>(line: &'l str, name: &str) -> Option<&'l str> {
+    let pat = format!(" {name}=\"");
+    let start = line.find(&pat)? + pat.len();
+    let len = line[start..].find('"')?;
+    Some(&line[start..start + len])
+}
+
+fn line_key(line: &str, ordinal: &mut [u64]) -> Option<Key> {
+    let name_end = line[3..].find([' ', '>', '/']).map(|i| i + 3)?;
+    let name = &line[3..name_end];
+    let num = |attr: &str| line_attr(line, attr)?.parse::<u64>().ok();
+    let mut numbered = |section: u8| -> Option<Key> {
+        // Written before elements were numbered: by their place in the file.
+        let n = match num("n") {
+            Some(n) => n,
+            None => ordinal[section as usize],
+        };
+        ordinal[section as usize] = n + 1;
+        Some(id_key(section, n))
+    };
+    Some(match name {
+        "PoolTask" => id_key(section::TASK, num("id")?),
+        "PoolAction" => id_key(section::ACTION, num("id")?),
+        "Stat" => (section::STAT, unescape(line_attr(line, "file")?)),
+        "Seen" => numbered(section::SEEN)?,
+        "Running" => (section::RUNNING, String::new()),
+        "WantedEL" => wanted_key(&(num("task")?, num("action")?, num("el")?)),
+        "Outgoing" => id_key(section::OUTGOING, num("id")?),
+        "PausedOrigin" => (section::PAUSED_ORIGINS, String::new()),
+        "Ended" => numbered(section::ENDED)?,
+        _ => return None,
+    })
+}
+
+/// Undoes [`esc`].
+fn unescape(s: &str) -> String {
+    if !s.contains('&') {
+        return s.to_string();
+    }
+    s.replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&quot;", "\"")
+        .replace("&apos;", "'")
+        .replace("&#10;", "\n")
+        .replace("&#13;", "\r")
+        .replace("&#9;", "\t")
+        .replace("&amp;", "&")
 }
 
 /// `body` with the checksum line [`from_xml`] verifies (what [`to_xml`] ends with).
@@ -568,6 +936,21 @@ impl Reader<'_> {
         }
         pool.rebuild_caches();
         pool.restore_seen(seen);
+        // The numbering of remembered commands and ended Tasks goes on (files before it: from
+        // what they hold).
+        if let Some(n) = self.opt(root, "seenPushed") {
+            let n: u64 = n
+                .parse()
+                .map_err(|_| self.invalid(root, "seenPushed is not a number"))?;
+            pool.seen_pushed = n.max(pool.seen.len() as u64);
+        }
+        if let Some(n) = self.opt(root, "endedPushed") {
+            let n: u64 = n
+                .parse()
+                .map_err(|_| self.invalid(root, "endedPushed is not a number"))?;
+            pool.ended_pushed = n.max(pool.ended.len() as u64);
+        }
+        forget_changes(&mut pool);
         if let Some(id) = running
             && let Some(a) = pool.actions.get_mut(&id)
         {
@@ -741,13 +1124,15 @@ impl Reader<'_> {
     }
 }
 
-/// Where one pool keeps its state: `<dir>/<resource>.state.xml` and its previous generation.
+/// Where one pool keeps its state: `<dir>/<resource>.state.xml` (the snapshot) and its previous
+/// generation, beside the journal's segments ([`crate::journal`]).
 #[derive(Debug, Clone)]
 pub struct Store {
     current: PathBuf,
     previous: PathBuf,
     temporary: PathBuf,
     dir: PathBuf,
+    resource: String,
 }
 
 impl Store {
@@ -757,11 +1142,24 @@ impl Store {
             previous: dir.join(format!("{resource}.state.xml.prev")),
             temporary: dir.join(format!("{resource}.state.xml.tmp")),
             dir: dir.to_path_buf(),
+            resource: resource.to_string(),
         }
     }
 
     pub fn path(&self) -> &Path {
         &self.current
+    }
+
+    pub fn previous_path(&self) -> &Path {
+        &self.previous
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    pub fn resource(&self) -> &str {
+        &self.resource
     }
 
     fn io(&self, path: &Path, e: std::io::Error) -> PersistError {

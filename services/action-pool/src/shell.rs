@@ -23,6 +23,7 @@ use std::time::{Duration, Instant};
 use crate::hal::{HalPort, pose};
 use crate::writer::StateWriter;
 use action_pool::driver::{Driver, Out, Reply};
+use action_pool::journal::Journal;
 use action_pool::links::{
     Control as LinkControl, ElCommand, HalPhase, In, LinkConfig, Links, PeerNames, Wire,
 };
@@ -146,6 +147,8 @@ struct Core {
     el_commands: SliceSender<ElCommandHeader>,
     other_pools: HashMap<Resource, Sender<PoolCommand>>,
     status_seq: u64,
+    /// `apctl pool snapshot` commands waiting for a snapshot holding this record.
+    snapshot_waiting: Vec<(u64, Reply)>,
 }
 
 /// How long a wake-up's bookkeeping (status, state, replies) may wait for an answer the next
@@ -194,6 +197,22 @@ impl Core {
             sender: c.sender.as_str().to_string(),
             id: c.id,
         };
+        if c.kind.known() == PoolCommandKind::Snapshot {
+            // The writer thread writes it; answered once on disk ([`Self::release_replies`]).
+            let seq = self.writer.snapshot()?;
+            self.snapshot_waiting.push((
+                seq,
+                Reply {
+                    meta,
+                    kind: PoolCommandKind::Snapshot,
+                    attempt: c.attempt,
+                    status: ReplyStatus::Ok,
+                    ids: Vec::new(),
+                    message: String::new(),
+                },
+            ));
+            return Ok(());
+        }
         let decoded = self.decode(c);
         let now = self.now();
         let outs = self
@@ -308,6 +327,8 @@ impl Core {
                 task: c.task_id,
                 el_id: c.el_id,
             },
+            // Answered by the shell before it reaches here.
+            PoolCommandKind::Snapshot => Command::Ping,
             PoolCommandKind::ActionError => Command::ActionError {
                 action: c.action_id,
                 serious: match c.notice {
@@ -765,7 +786,7 @@ impl Core {
             self.publish_status()?;
         }
         let generation = match f.state {
-            Some(xml) => self.writer.submit(xml)?,
+            Some(changes) => self.writer.submit(changes)?,
             None => self.writer.submitted(),
         };
         self.driver.submitted(generation);
@@ -776,12 +797,32 @@ impl Core {
     /// the supervisor restarts it from the last state on disk, and those replies are never sent.
     fn release_replies(&mut self) -> anyhow::Result<()> {
         let durable = self.writer.durable()?;
-        for r in self.driver.durable(durable) {
+        let mut ready = self.driver.durable(durable);
+        if let Some(&done) = self.writer.take_snapshots().iter().max() {
+            let path = self.writer_path();
+            let (now, later) = std::mem::take(&mut self.snapshot_waiting)
+                .into_iter()
+                .partition::<Vec<_>, _>(|(seq, _)| *seq <= done);
+            self.snapshot_waiting = later;
+            ready.extend(now.into_iter().map(|(_, mut r)| {
+                r.message = format!("{path} (holds journal record {done})");
+                r
+            }));
+        }
+        for r in ready {
             if let Err(e) = self.replies.send(self.wire_reply(&r)) {
                 eprintln!("action-pool: reply not sent: {e}");
             }
         }
         Ok(())
+    }
+
+    /// The snapshot's path.
+    fn writer_path(&self) -> String {
+        Store::new(&self.settings.state_dir, self.settings.resource.as_str())
+            .path()
+            .display()
+            .to_string()
     }
 
     fn wire_reply(&self, r: &Reply) -> PoolReply {
@@ -851,8 +892,8 @@ impl Core {
             } else {
                 PoolRunState::Running.into()
             },
-            tasks: u32::try_from(pool.tasks().count()).unwrap_or(u32::MAX),
-            actions: u32::try_from(pool.actions().count()).unwrap_or(u32::MAX),
+            tasks: u32::try_from(pool.task_count()).unwrap_or(u32::MAX),
+            actions: u32::try_from(pool.action_count()).unwrap_or(u32::MAX),
             running_task: running_def.map_or(0, |a| a.task),
             running_action,
             running_name: Name::new(running_def.map_or("", |a| a.def.name.as_str())),
@@ -946,17 +987,21 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     std::fs::create_dir_all(&settings.state_dir)
         .with_context(|| format!("creating {}", settings.state_dir.display()))?;
     let store = Store::new(&settings.state_dir, r.as_str());
-    let mut pool = match store.load(&settings.config, &registry)? {
-        Some((pool, problem)) => {
-            if let Some(p) = problem {
-                eprintln!("action-pool: {p}; resumed from the previous generation");
-            }
+    let started = Instant::now();
+    let recovered = store.recover(&settings.config, &registry)?;
+    for p in &recovered.problems {
+        eprintln!("action-pool {}: {p}", r.as_str());
+    }
+    let mut pool = match recovered.pool {
+        Some(pool) => {
             eprintln!(
-                "action-pool {}: resumed {} Task(s), {} Action(s) from {}",
+                "action-pool {}: resumed {} Task(s), {} Action(s) from {} and {} journal record(s) in {:.1} ms",
                 r.as_str(),
-                pool.tasks().count(),
-                pool.actions().count(),
-                store.path().display()
+                pool.task_count(),
+                pool.action_count(),
+                store.path().display(),
+                recovered.replayed,
+                started.elapsed().as_secs_f64() * 1e3,
             );
             pool
         }
@@ -998,7 +1043,18 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         presence: Receiver::open(&node, &names.presence())?,
         persisted: crate::writer::listener(&node, &names.pool_persisted(r))?,
     };
-    let writer = StateWriter::start(store, config.clone(), names.pool_persisted(r))?;
+    // The new life's journal starts with whatever the load itself changed (the running Action
+    // undone); the writer keeps the state as elements from there on.
+    let first = action_pool::persist::Changes::between(&recovered.entries, &pool);
+    let journal = Journal::open(
+        store,
+        recovered.header,
+        recovered.entries,
+        recovered.seq,
+        recovered.snapshot_seq,
+    )?;
+    let mut writer = StateWriter::start(journal, config.clone(), names.pool_persisted(r))?;
+    writer.submit(first)?;
     let mut core = Core {
         driver: Driver::new(pool, links),
         writer,
@@ -1021,6 +1077,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
             .map(|o| Ok((*o, Sender::open(&node, &names.pool_command(*o))?)))
             .collect::<anyhow::Result<_>>()?,
         status_seq: 0,
+        snapshot_waiting: Vec::new(),
         settings,
     };
     let presence = ipc_types::shell::Presence::open(&node, &names, &node_name, life.get())?;

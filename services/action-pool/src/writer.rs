@@ -1,12 +1,13 @@
 //! The pool's state written on a thread of its own (docs/rules.md, "Reliability": durability, as a
 //! group commit).
 //!
-//! The main thread turns the state into text and hands it over with a generation number; the
-//! thread writes it durably ([`Store::write`]: temporary file, fsync, rename, fsync of the
-//! directory) and wakes the main thread through an iceoryx2 event, which its WaitSet waits on.
-//! While one write is under way, newer states queue; the thread writes only the newest, since it
-//! contains every older one. Replies wait for the generation they acknowledge; everything else
-//! the pool does — deciding, pre-empting, reserving — goes on while the disk works.
+//! The main thread hands over what changed in each wake-up ([`Changes`]), numbered; the thread
+//! appends it to the journal and syncs it ([`Journal::append`]), then wakes the main thread
+//! through an iceoryx2 event, which its WaitSet waits on. While one write is under way, newer
+//! records queue; the next write takes them all at once (one write, one sync). Snapshots are
+//! written by the journal on a thread of its own. Replies wait for the record they acknowledge;
+//! everything else the pool does — deciding, pre-empting, reserving — goes on while the disk
+//! works.
 
 use std::sync::mpsc;
 use std::thread::JoinHandle;
@@ -18,15 +19,35 @@ use iceoryx2::prelude::*;
 use ipc_types::channel::Ipc;
 use nix::sys::signal::{SigSet, SigmaskHow, Signal, pthread_sigmask};
 
-use action_pool::persist::Store;
+use action_pool::journal::Journal;
+use action_pool::persist::Changes;
+
+/// What the main thread hands over.
+enum Job {
+    /// A record: what changed.
+    Record(Changes),
+    /// Write a snapshot now (`apctl pool snapshot`).
+    Snapshot,
+}
+
+/// What the writer thread reports.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Report {
+    /// Records up to this number are on disk.
+    Durable(u64),
+    /// A snapshot holding the records up to this number is on disk.
+    Snapshot(u64),
+}
 
 /// The main thread's end of the writer.
 pub struct StateWriter {
-    jobs: Option<mpsc::Sender<(u64, String)>>,
-    done: mpsc::Receiver<Result<u64, String>>,
+    jobs: Option<mpsc::Sender<Job>>,
+    done: mpsc::Receiver<Result<Report, String>>,
     thread: Option<JoinHandle<()>>,
     submitted: u64,
     durable: u64,
+    /// Snapshots on disk since last asked.
+    snapshots: Vec<u64>,
 }
 
 /// Creates the event service the writer thread notifies on, and the main thread's listener.
@@ -42,12 +63,15 @@ pub fn listener(node: &Node<Ipc>, service: &str) -> anyhow::Result<Listener<Ipc>
 }
 
 impl StateWriter {
-    /// Starts the thread; it opens `service` (made by [`listener`] first) in the domain `config`.
-    pub fn start(store: Store, config: Config, service: String) -> anyhow::Result<Self> {
-        let (jobs, inbox) = mpsc::channel::<(u64, String)>();
-        let (report, done) = mpsc::channel::<Result<u64, String>>();
+    /// Starts the thread with the journal opened on the recovered state; it opens `service`
+    /// (made by [`listener`] first) in the domain `config`.
+    pub fn start(journal: Journal, config: Config, service: String) -> anyhow::Result<Self> {
+        let (jobs, inbox) = mpsc::channel::<Job>();
+        let (report, done) = mpsc::channel::<Result<Report, String>>();
+        let submitted = journal.seq();
         // Started with the stop signals blocked (a thread inherits its creator's mask), so a
-        // SIGTERM always reaches the main thread, whose WaitSet it ends; never this one.
+        // SIGTERM always reaches the main thread, whose WaitSet it ends; never this one (nor the
+        // snapshot threads it starts).
         let stop_signals: SigSet = [
             Signal::SIGTERM,
             Signal::SIGINT,
@@ -65,7 +89,7 @@ impl StateWriter {
         .context("blocking signals for the state writer")?;
         let thread = std::thread::Builder::new()
             .name("state-writer".into())
-            .spawn(move || write_loop(&store, &config, &service, &inbox, &report));
+            .spawn(move || write_loop(journal, &config, &service, &inbox, &report));
         pthread_sigmask(SigmaskHow::SIG_SETMASK, Some(&before), None)
             .context("restoring the signal mask")?;
         let thread = thread.context("starting the state writer thread")?;
@@ -79,35 +103,53 @@ impl StateWriter {
             jobs: Some(jobs),
             done,
             thread: Some(thread),
-            submitted: 0,
-            durable: 0,
+            submitted,
+            durable: submitted,
+            snapshots: Vec::new(),
         })
     }
 
-    /// Hands over a state; returns its generation.
-    pub fn submit(&mut self, text: String) -> anyhow::Result<u64> {
-        self.submitted += 1;
+    fn send(&self, job: Job) -> anyhow::Result<()> {
         self.jobs
             .as_ref()
             .context("state writer stopped")?
-            .send((self.submitted, text))
-            .map_err(|_| anyhow!("state writer thread ended"))?;
+            .send(job)
+            .map_err(|_| anyhow!("state writer thread ended"))
+    }
+
+    /// Hands over a record; returns its number (the generation replies wait for).
+    pub fn submit(&mut self, changes: Changes) -> anyhow::Result<u64> {
+        self.send(Job::Record(changes))?;
+        self.submitted += 1;
         Ok(self.submitted)
     }
 
-    /// The newest generation handed over.
+    /// Asks for a snapshot of everything handed over so far; [`Self::snapshots`] tells when.
+    pub fn snapshot(&mut self) -> anyhow::Result<u64> {
+        self.send(Job::Snapshot)?;
+        Ok(self.submitted)
+    }
+
+    /// The newest record handed over.
     pub fn submitted(&self) -> u64 {
         self.submitted
     }
 
-    /// The newest generation on disk, after taking in what the thread reported. A failed write
+    /// The newest record on disk, after taking in what the thread reported. A failed write
     /// is an error: the caller ends the process, so it restarts from what is on disk.
     pub fn durable(&mut self) -> anyhow::Result<u64> {
         while let Ok(r) = self.done.try_recv() {
-            let generation = r.map_err(|e| anyhow!("saving the pool state: {e}"))?;
-            self.durable = self.durable.max(generation);
+            match r.map_err(|e| anyhow!("saving the pool state: {e}"))? {
+                Report::Durable(seq) => self.durable = self.durable.max(seq),
+                Report::Snapshot(seq) => self.snapshots.push(seq),
+            }
         }
         Ok(self.durable)
+    }
+
+    /// The snapshots that reached the disk since last asked (call [`Self::durable`] first).
+    pub fn take_snapshots(&mut self) -> Vec<u64> {
+        std::mem::take(&mut self.snapshots)
     }
 
     /// Waits until everything handed over is on disk, and stops the thread.
@@ -122,11 +164,11 @@ impl StateWriter {
 }
 
 fn write_loop(
-    store: &Store,
+    mut journal: Journal,
     config: &Config,
     service: &str,
-    inbox: &mpsc::Receiver<(u64, String)>,
-    report: &mpsc::Sender<Result<u64, String>>,
+    inbox: &mpsc::Receiver<Job>,
+    report: &mpsc::Sender<Result<Report, String>>,
 ) {
     let notifier = (|| -> Result<_, String> {
         let node = NodeBuilder::new()
@@ -151,21 +193,55 @@ fn write_loop(
             return;
         }
     };
-    let _ = report.send(Ok(0));
-    // Blocks until a state comes; ends when the main thread drops its sender.
-    while let Ok((mut generation, mut text)) = inbox.recv() {
-        while let Ok((g, t)) = inbox.try_recv() {
-            (generation, text) = (g, t);
+    let _ = report.send(Ok(Report::Durable(journal.seq())));
+    // Blocks until a job comes; ends when the main thread drops its sender. Everything queued
+    // meanwhile is one group commit: one write, one sync.
+    let mut stopping = false;
+    while !stopping {
+        let Ok(first) = inbox.recv() else { break };
+        let mut batch = Vec::new();
+        let mut snapshot = false;
+        let mut take = |job: Job| match job {
+            Job::Record(c) => batch.push(c),
+            Job::Snapshot => snapshot = true,
+        };
+        take(first);
+        loop {
+            match inbox.try_recv() {
+                Ok(job) => take(job),
+                Err(mpsc::TryRecvError::Empty) => break,
+                Err(mpsc::TryRecvError::Disconnected) => {
+                    stopping = true;
+                    break;
+                }
+            }
         }
-        let result = store
-            .write(&text)
-            .map(|()| generation)
-            .map_err(|e| e.to_string());
+        let mut result = journal.append(batch).map(Report::Durable);
+        let mut snapshot_done = None;
+        if result.is_ok() && snapshot {
+            snapshot_done = match journal
+                .maybe_snapshot(true)
+                .and_then(|_| journal.finish_snapshot())
+            {
+                Ok(done) => done,
+                Err(e) => {
+                    result = Err(e);
+                    None
+                }
+            };
+        }
         let failed = result.is_err();
-        let _ = report.send(result);
+        let _ = report.send(result.map_err(|e| e.to_string()));
+        if let Some(seq) = snapshot_done {
+            let _ = report.send(Ok(Report::Snapshot(seq)));
+        }
         let _ = notifier.notify();
         if failed {
             return;
         }
+    }
+    // A snapshot under way is finished before the process ends.
+    if let Err(e) = journal.finish_snapshot() {
+        let _ = report.send(Err(e.to_string()));
     }
 }

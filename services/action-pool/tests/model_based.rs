@@ -7,7 +7,10 @@ mod common;
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
-use action_pool::persist::{from_xml, to_xml};
+use action_pool::persist::{
+    Changes, Journaled, Key, changes, entries, forget_changes, from_xml, header, materialize,
+    to_xml,
+};
 use action_pool::pool::*;
 use common::*;
 use proptest::prelude::*;
@@ -69,18 +72,36 @@ struct Sut {
     /// The Action the Resource is reserved for or busy with.
     holder: Option<u64>,
     model: Model,
+    /// The state as the journal holds it: its records applied to the elements.
+    journal: (String, BTreeMap<Key, String>),
+    journaled: Journaled,
 }
 
 impl Sut {
     fn new() -> Self {
+        let pool = ActionPool::new(PoolConfig::default());
         Self {
-            pool: ActionPool::new(PoolConfig::default()),
+            journal: (header(&pool), entries(&pool).collect()),
+            journaled: Journaled::of(&pool),
+            pool,
             now: 0.0,
             next_cmd: 1,
             open_run: None,
             holder: None,
             model: Model::default(),
         }
+    }
+
+    /// Journals what the step changed; the journal's state must be the pool's, to the byte.
+    fn journal_step(&mut self) -> Result<(), TestCaseError> {
+        let c = changes(&mut self.pool, &mut self.journaled);
+        c.apply(&mut self.journal.0, &mut self.journal.1);
+        prop_assert_eq!(
+            materialize(&self.journal.0, &self.journal.1),
+            to_xml(&self.pool),
+            "the journal missed a change"
+        );
+        Ok(())
     }
 
     /// Delivers an event, answering the Resource and EL interactions at once, checking every
@@ -316,7 +337,8 @@ impl Sut {
                 message: "generated".into(),
             })?,
             Op::CrashAndReload => {
-                let xml = to_xml(&self.pool);
+                // What recovery reads: the journal's state, not the pool's.
+                let xml = materialize(&self.journal.0, &self.journal.1);
                 self.pool = from_xml(
                     &xml,
                     std::path::Path::new("crash.xml"),
@@ -324,12 +346,18 @@ impl Sut {
                     &Registry::new(),
                 )
                 .map_err(|e| TestCaseError::fail(e.to_string()))?;
+                // The new life starts its journal with what the load changed.
+                let first = Changes::between(&self.journal.1, &self.pool);
+                first.apply(&mut self.journal.0, &mut self.journal.1);
+                forget_changes(&mut self.pool);
+                self.journaled = Journaled::of(&self.pool);
                 // The executor winds its aPlan down when its pool dies; the Resource is free again.
                 self.open_run = None;
                 self.holder = None;
                 self.ev(Event::Tick)?;
             }
         }
+        self.journal_step()?;
         self.check_model()
     }
 

@@ -356,6 +356,19 @@ pub fn action(args: &RobotArgs, cmd: &ActionCmd) -> anyhow::Result<()> {
 }
 
 /// `apctl pool pause|resume` and `apctl robot pause|resume`.
+/// `apctl pool snapshot`: the pool writes its state file and names it.
+pub fn snapshot(args: &RobotArgs, pool: Resource) -> anyhow::Result<()> {
+    let robot = Robot::connect(args)?;
+    let r = send(&robot, pool, base(PoolCommandKind::Snapshot))?;
+    match r.status.known() {
+        ReplyStatus::Ok | ReplyStatus::Duplicate => {
+            println!("{}", r.message.as_str());
+            Ok(())
+        }
+        ReplyStatus::Rejected => bail!("refused: {}", r.message),
+    }
+}
+
 pub fn pause(
     args: &RobotArgs,
     pools: &[Resource],

@@ -27,6 +27,9 @@ pub enum PoolCmd {
     /// Select again and continue the paused aPlan (a robot-wide pause stays until the robot is
     /// resumed).
     Resume(Which),
+    /// Write the pool's whole state as one XML file now (the thesis's format, §6.2.1) and print
+    /// its path: to read, or to edit while the pool is stopped.
+    Snapshot(Which),
 }
 
 #[derive(Debug, clap::Args)]
@@ -88,6 +91,7 @@ pub fn run(args: &RobotArgs, cmd: &PoolCmd) -> anyhow::Result<()> {
                 "resumed",
             );
         }
+        PoolCmd::Snapshot(w) => return crate::command::snapshot(args, w.pool),
         _ => {}
     }
     let robot = Robot::connect(args)?;
@@ -159,7 +163,7 @@ pub fn run(args: &RobotArgs, cmd: &PoolCmd) -> anyhow::Result<()> {
                 print!("{}", e.render());
             }
         }
-        PoolCmd::Pause(_) | PoolCmd::Resume(_) => {}
+        PoolCmd::Pause(_) | PoolCmd::Resume(_) | PoolCmd::Snapshot(_) => {}
     }
     Ok(())
 }

@@ -308,9 +308,11 @@ impl ActionPool {
         match notice {
             TaskNotice::Paused => {
                 self.paused_origins.insert(key.clone());
+                self.paused_origins_changed = true;
             }
             TaskNotice::Resumed | TaskNotice::Removed => {
                 self.paused_origins.remove(&key);
+                self.paused_origins_changed = true;
             }
         }
         self.changed();

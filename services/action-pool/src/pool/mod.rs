@@ -16,6 +16,9 @@ mod remote;
 mod selection;
 mod stages;
 mod tplan;
+mod tracked;
+
+pub use tracked::Tracked;
 
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet, VecDeque};
 
@@ -718,8 +721,8 @@ fn reject<T>(msg: impl Into<String>) -> Result<T, String> {
 #[derive(Debug, Clone)]
 pub struct ActionPool {
     pub(crate) config: PoolConfig,
-    pub(crate) tasks: BTreeMap<TaskId, TaskState>,
-    pub(crate) actions: BTreeMap<ActionId, ActionState>,
+    pub(crate) tasks: Tracked<TaskId, TaskState>,
+    pub(crate) actions: Tracked<ActionId, ActionState>,
     pub(crate) next_task: TaskId,
     pub(crate) next_action: ActionId,
     /// aPlan runs asked for in all (the state file's `nextRun`; runs' ids are `ids`').
@@ -728,12 +731,20 @@ pub struct ActionPool {
     /// Ids of aPlan runs and of outgoing messages: unique across the pool's lives.
     pub(crate) ids: RequestIds,
     /// The ELs the pool's Actions started and have not stopped, by (Task, Action, EL id).
-    pub(crate) wanted_els: BTreeMap<(TaskId, ActionId, u64), WantedEl>,
+    pub(crate) wanted_els: Tracked<(TaskId, ActionId, u64), WantedEl>,
     /// Messages to other pools not answered yet, by id.
-    pub(crate) outbox: BTreeMap<u64, Outgoing>,
+    pub(crate) outbox: Tracked<u64, Outgoing>,
     /// Tasks of other pools that are paused, as their [`TaskNotice`]s said: an Action their ELs
     /// add here waits paused until the Task is resumed (§5.7.2).
     pub(crate) paused_origins: BTreeSet<(String, TaskId)>,
+    /// The paused origins changed since the journal last looked.
+    pub(crate) paused_origins_changed: bool,
+    /// Kinds whose statistics changed since the journal last looked.
+    pub(crate) stats_changed: BTreeSet<usize>,
+    /// Commands ever remembered in this life (the journal's key of the newest in `seen`).
+    pub(crate) seen_pushed: u64,
+    /// Tasks ever ended in this life (the journal's key of the newest in `ended`).
+    pub(crate) ended_pushed: u64,
     pub(crate) running: Option<Running>,
     pub(crate) user_paused: bool,
     pub(crate) robot_paused: bool,
@@ -765,7 +776,7 @@ pub struct ActionPool {
     dirty: bool,
     status_changed: bool,
     pub(crate) selections: u64,
-    ended: Vec<(TaskId, TaskOutcome)>,
+    pub(crate) ended: Vec<(TaskId, TaskOutcome)>,
     /// Placeholder Actions just added whose ELstart is due: a placeholder is never selected, so
     /// its ELs start when it enters the pool (a Task "on hold" watching, §5.2, Fig. 7.15).
     placeholder_els: Vec<ActionId>,
@@ -778,16 +789,20 @@ impl ActionPool {
         let t_ave = Estimate::new(config.t_ave_initial, 0.0);
         Self {
             config,
-            tasks: BTreeMap::new(),
-            actions: BTreeMap::new(),
+            tasks: Tracked::new(),
+            actions: Tracked::grouped(|a: &ActionState| a.task),
             next_task: 1,
             next_action: 1,
             next_run: 1,
             next_request: 1,
             ids: RequestIds::sequential(),
-            wanted_els: BTreeMap::new(),
-            outbox: BTreeMap::new(),
+            wanted_els: Tracked::new(),
+            outbox: Tracked::new(),
             paused_origins: BTreeSet::new(),
+            paused_origins_changed: false,
+            stats_changed: BTreeSet::new(),
+            seen_pushed: 0,
+            ended_pushed: 0,
             running: None,
             user_paused: false,
             robot_paused: false,
@@ -820,6 +835,14 @@ impl ActionPool {
 
     pub fn config(&self) -> &PoolConfig {
         &self.config
+    }
+
+    pub fn task_count(&self) -> usize {
+        self.tasks.len()
+    }
+
+    pub fn action_count(&self) -> usize {
+        self.actions.len()
     }
 
     pub fn tasks(&self) -> impl Iterator<Item = &TaskState> {
@@ -884,6 +907,7 @@ impl ActionPool {
     pub(crate) fn push_kind(&mut self, file: String, stats: KindStats) -> usize {
         let i = self.stats.len();
         self.stats.push(stats);
+        self.stats_changed.insert(i);
         self.kind_index.insert(file.clone(), i);
         self.kind_names.push(file);
         i
@@ -937,10 +961,14 @@ impl ActionPool {
         };
         let (p, paused, raised) = (t.priority, t.paused, t.focus_raised);
         let raise = if raised { self.config.focus_raise } else { 0.0 };
-        for a in self.actions.values_mut().filter(|a| a.task == task) {
-            a.inherited_p = a.def.priority.map_or(p, |own| own + raise);
-            a.task_paused = paused;
-        }
+        self.actions.update_group(
+            task,
+            |_| true,
+            |a| {
+                a.inherited_p = a.def.priority.map_or(p, |own| own + raise);
+                a.task_paused = paused;
+            },
+        );
     }
 
     /// The explanations of the latest selections, oldest first.
@@ -993,7 +1021,7 @@ impl ActionPool {
             Event::Costs { request, costs } => self.on_costs(request, costs, now, &mut out),
             Event::ResourceMoved => {
                 // Every estimate was from where the Resource was.
-                for a in self.actions.values_mut() {
+                for a in self.actions.untracked_mut() {
                     a.cost_at = f64::NEG_INFINITY;
                 }
                 self.want_selection("Resource moved")
@@ -1098,13 +1126,19 @@ impl ActionPool {
         }
         self.seen_set.insert(meta.clone());
         self.seen.push_back(meta);
+        self.seen_pushed += 1;
     }
 
     pub(crate) fn restore_ended(&mut self, task: TaskId, outcome: TaskOutcome) {
+        self.push_ended(task, outcome);
+    }
+
+    pub(crate) fn push_ended(&mut self, task: TaskId, outcome: TaskOutcome) {
         if self.ended.len() >= ENDED_KEPT {
             self.ended.remove(0);
         }
         self.ended.push((task, outcome));
+        self.ended_pushed += 1;
     }
 
     pub(crate) fn restore_seen(&mut self, seen: Vec<CommandMeta>) {
@@ -1135,8 +1169,8 @@ impl ActionPool {
     /// Ids of the Actions in the current set of a Task (for listings and tests).
     pub fn set_actions(&self, task: TaskId) -> BTreeSet<ActionId> {
         self.actions
-            .values()
-            .filter(|a| a.task == task && a.group.is_some())
+            .group(task)
+            .filter(|a| a.group.is_some())
             .map(|a| a.id)
             .collect()
     }

@@ -92,7 +92,7 @@ impl ActionPool {
         let mut ci = 0;
         let asked_at = self.costs_asked_at;
         let stats = &self.stats;
-        for a in self.actions.values_mut() {
+        for a in self.actions.untracked_mut() {
             while ci < costs.len() && costs[ci].action < a.id {
                 ci += 1;
             }

@@ -79,6 +79,7 @@ impl ActionPool {
             self.refresh_task_cache(task);
         }
         self.stats[kind].chosen += 1;
+        self.stats_changed.insert(kind);
         if let Some(origin) = origin
             && origin.mode != RemoteMode::Unmonitored
         {
@@ -386,6 +387,7 @@ impl ActionPool {
                         elapsed.max(0.0),
                         lambda.unwrap_or(self.config.default_lambda),
                     );
+                    self.stats_changed.insert(kind);
                 }
                 self.enter_el_final(now, out);
             }
@@ -444,8 +446,8 @@ impl ActionPool {
         if let Some(order) = a.group.filter(|o| *o != u32::MAX) {
             let alternatives: Vec<ActionId> = self
                 .actions
-                .values()
-                .filter(|x| x.task == a.task && x.group == Some(order))
+                .group(a.task)
+                .filter(|x| x.group == Some(order))
                 .map(|x| x.id)
                 .collect();
             for alt in alternatives {

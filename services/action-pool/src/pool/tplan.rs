@@ -400,10 +400,7 @@ impl ActionPool {
         let Some(t) = self.tasks.get(&task) else {
             return;
         };
-        let set_pending = self
-            .actions
-            .values()
-            .any(|x| x.task == task && x.group.is_some());
+        let set_pending = self.actions.group(task).any(|x| x.group.is_some());
         if set_pending || (a.group.is_none() && !t.placeholder) {
             return;
         }
@@ -448,12 +445,7 @@ impl ActionPool {
     }
 
     pub(super) fn end_task(&mut self, task: TaskId, outcome: TaskOutcome, out: &mut Vec<Output>) {
-        let loose: Vec<ActionId> = self
-            .actions
-            .values()
-            .filter(|a| a.task == task)
-            .map(|a| a.id)
-            .collect();
+        let loose: Vec<ActionId> = self.actions.group(task).map(|a| a.id).collect();
         for id in loose {
             if let Some(a) = self.actions.remove(&id)
                 && let Some(origin) = &a.info.origin
@@ -471,10 +463,7 @@ impl ActionPool {
             self.wanted_els.retain(|k, _| k.0 != task);
             out.push(Output::StopTaskEls { task });
             out.push(Output::TaskEnded { task, outcome });
-            if self.ended.len() >= ENDED_KEPT {
-                self.ended.remove(0);
-            }
-            self.ended.push((task, outcome));
+            self.push_ended(task, outcome);
             self.changed();
         }
     }
@@ -500,9 +489,7 @@ impl ActionPool {
             return;
         };
         task.paused = false;
-        for a in self.actions.values_mut().filter(|a| a.task == t) {
-            a.paused = None;
-        }
+        self.actions.update_group(t, |_| true, |a| a.paused = None);
         self.refresh_task_cache(t);
         self.changed();
         self.want_selection("Task resumed");
@@ -520,12 +507,7 @@ impl ActionPool {
             .as_ref()
             .and_then(|r| self.actions.get(&r.action))
             .is_some_and(|a| a.task == task);
-        let ids: Vec<ActionId> = self
-            .actions
-            .values()
-            .filter(|a| a.task == task)
-            .map(|a| a.id)
-            .collect();
+        let ids: Vec<ActionId> = self.actions.group(task).map(|a| a.id).collect();
         // Remote Actions tied to the removed ones go too.
         for id in &ids {
             if self.running.as_ref().is_some_and(|r| r.action == *id) {

@@ -6,6 +6,7 @@
 
 use std::collections::{BTreeMap, VecDeque};
 
+use action_pool::persist::{Journaled, Key, changes, entries, header, materialize, to_xml};
 use action_pool::pool::*;
 use tasks::model::*;
 
@@ -129,6 +130,11 @@ pub struct H {
     next_cmd: u64,
     /// Answer cost requests and reservations by themselves.
     pub auto_resource: bool,
+    /// The state as a journal of the pool's changes holds it: after every event it must be the
+    /// pool's, to the byte (what the pool touched is all a record writes).
+    journal: (String, BTreeMap<Key, String>, Journaled),
+    /// Off for a test that journals the pool itself.
+    pub check_journal: bool,
 }
 
 impl H {
@@ -137,8 +143,15 @@ impl H {
     }
 
     pub fn with(config: PoolConfig) -> Self {
+        let pool = ActionPool::new(config);
         Self {
-            pool: ActionPool::new(config),
+            journal: (
+                header(&pool),
+                entries(&pool).collect(),
+                Journaled::of(&pool),
+            ),
+            check_journal: true,
+            pool,
             now: 0.0,
             log: vec![],
             at: 0.0,
@@ -189,6 +202,15 @@ impl H {
                 }
             }
             all.extend(out);
+        }
+        if self.check_journal {
+            let (h, e, j) = &mut self.journal;
+            changes(&mut self.pool, j).apply(h, e);
+            assert_eq!(
+                materialize(h, e),
+                to_xml(&self.pool),
+                "the journal missed a change"
+            );
         }
         self.log.extend(all.clone());
         all

@@ -1,0 +1,217 @@
+//! A map that remembers which of its entries were touched since it was last asked: the pool's
+//! journal writes only those ([`crate::persist::Changes`]), so a change costs its own size, not
+//! the pool's (docs/rules.md, "Reliability").
+//!
+//! Every way to reach an entry mutably marks it, whether or not it is then changed; reading goes
+//! through [`std::ops::Deref`] to the plain map. What the state file does not hold (an Action's
+//! cost estimate) is written through [`Tracked::untracked_mut`], which marks nothing.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::ops::Deref;
+
+#[derive(Debug, Clone)]
+pub struct Tracked<K: Ord + Copy, V> {
+    map: BTreeMap<K, V>,
+    touched: BTreeSet<K>,
+    /// The group each entry is in (an Action's Task), which never changes for an entry, and the
+    /// entries of each group: "every Action of Task t" without a pass over all of them.
+    group_of: Option<fn(&V) -> u64>,
+    groups: BTreeMap<u64, BTreeSet<K>>,
+}
+
+impl<K: Ord + Copy, V> Default for Tracked<K, V> {
+    fn default() -> Self {
+        Self {
+            map: BTreeMap::new(),
+            touched: BTreeSet::new(),
+            group_of: None,
+            groups: BTreeMap::new(),
+        }
+    }
+}
+
+impl<K: Ord + Copy, V> Deref for Tracked<K, V> {
+    type Target = BTreeMap<K, V>;
+    fn deref(&self) -> &BTreeMap<K, V> {
+        &self.map
+    }
+}
+
+impl<K: Ord + Copy, V> Tracked<K, V> {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// A map whose entries are also found by `group_of` ([`Self::group`]).
+    pub fn grouped(group_of: fn(&V) -> u64) -> Self {
+        Self {
+            group_of: Some(group_of),
+            ..Self::default()
+        }
+    }
+
+    fn ungroup(&mut self, k: &K, v: &V) {
+        if let Some(f) = self.group_of {
+            let g = f(v);
+            if let Some(set) = self.groups.get_mut(&g) {
+                set.remove(k);
+                if set.is_empty() {
+                    self.groups.remove(&g);
+                }
+            }
+        }
+    }
+
+    /// The entries of group `g`, in key order (all of them, for a map made with [`Self::new`]).
+    pub fn group(&self, g: u64) -> impl Iterator<Item = &V> + '_ {
+        debug_assert!(self.group_of.is_some(), "a map without groups");
+        self.groups
+            .get(&g)
+            .into_iter()
+            .flatten()
+            .filter_map(|k| self.map.get(k))
+    }
+
+    /// Calls `f` on every entry of group `g` that `which` picks, marking those.
+    pub fn update_group(&mut self, g: u64, which: impl Fn(&V) -> bool, mut f: impl FnMut(&mut V)) {
+        let Some(keys) = self.groups.get(&g) else {
+            return;
+        };
+        for k in keys {
+            if let Some(v) = self.map.get_mut(k)
+                && which(v)
+            {
+                self.touched.insert(*k);
+                f(v);
+            }
+        }
+    }
+
+    pub fn get_mut(&mut self, k: &K) -> Option<&mut V> {
+        let v = self.map.get_mut(k)?;
+        self.touched.insert(*k);
+        Some(v)
+    }
+
+    pub fn insert(&mut self, k: K, v: V) -> Option<V> {
+        self.touched.insert(k);
+        if let Some(f) = self.group_of {
+            self.groups.entry(f(&v)).or_default().insert(k);
+        }
+        let old = self.map.insert(k, v)?;
+        if let Some(f) = self.group_of
+            && self.map.get(&k).is_some_and(|new| f(new) != f(&old))
+        {
+            self.ungroup(&k, &old);
+        }
+        Some(old)
+    }
+
+    pub fn remove(&mut self, k: &K) -> Option<V> {
+        let v = self.map.remove(k)?;
+        self.touched.insert(*k);
+        self.ungroup(k, &v);
+        Some(v)
+    }
+
+    /// Keeps the entries `keep` says; the others are removed (and marked).
+    pub fn retain(&mut self, mut keep: impl FnMut(&K, &V) -> bool) {
+        let mut gone = Vec::new();
+        self.map.retain(|k, v| {
+            let kept = keep(k, v);
+            if !kept {
+                gone.push(*k);
+            }
+            kept
+        });
+        self.touched.extend(gone.iter().copied());
+        if self.group_of.is_some() {
+            for set in self.groups.values_mut() {
+                for k in &gone {
+                    set.remove(k);
+                }
+            }
+            self.groups.retain(|_, s| !s.is_empty());
+        }
+    }
+
+    /// Calls `f` on every entry `which` picks, marking those.
+    pub fn update_where(&mut self, which: impl Fn(&V) -> bool, mut f: impl FnMut(&mut V)) {
+        for (k, v) in &mut self.map {
+            if which(v) {
+                self.touched.insert(*k);
+                f(v);
+            }
+        }
+    }
+
+    /// Every entry, mutably, marking none: only for what the state file does not hold.
+    pub fn untracked_mut(&mut self) -> impl Iterator<Item = &mut V> {
+        self.map.values_mut()
+    }
+
+    /// The keys touched since the last call, and forgets them.
+    pub fn take_touched(&mut self) -> BTreeSet<K> {
+        std::mem::take(&mut self.touched)
+    }
+
+    /// Marks every entry touched (a state just loaded: all of it is new to a journal).
+    pub fn touch_all(&mut self) {
+        self.touched.extend(self.map.keys().copied());
+    }
+
+    /// Forgets what was touched.
+    pub fn clear_touched(&mut self) {
+        self.touched.clear();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_mutable_way_in_marks_and_reading_does_not() {
+        let mut m: Tracked<u64, i32> = Tracked::new();
+        m.insert(1, 10);
+        m.insert(2, 20);
+        m.insert(3, 30);
+        assert_eq!(m.take_touched(), BTreeSet::from([1, 2, 3]));
+        assert_eq!(m.get(&2), Some(&20));
+        assert!(m.take_touched().is_empty(), "a read marks nothing");
+        *m.get_mut(&2).expect("there") += 1;
+        assert!(m.get_mut(&9).is_none());
+        m.retain(|k, _| *k != 3);
+        assert_eq!(m.take_touched(), BTreeSet::from([2, 3]));
+        m.update_where(|v| *v > 15, |v| *v += 1);
+        assert_eq!(m.take_touched(), BTreeSet::from([2]));
+        for v in m.untracked_mut() {
+            *v += 1;
+        }
+        assert!(m.take_touched().is_empty());
+        m.remove(&1);
+        m.remove(&1);
+        assert_eq!(m.take_touched(), BTreeSet::from([1]));
+    }
+
+    #[test]
+    fn groups_follow_insertions_and_removals() {
+        let mut m: Tracked<u64, (u64, i32)> = Tracked::grouped(|v| v.0);
+        m.insert(1, (7, 10));
+        m.insert(2, (8, 20));
+        m.insert(3, (7, 30));
+        let of = |m: &Tracked<u64, (u64, i32)>, g| m.group(g).map(|v| v.1).collect::<Vec<_>>();
+        assert_eq!(of(&m, 7), vec![10, 30]);
+        m.remove(&1);
+        assert_eq!(of(&m, 7), vec![30]);
+        m.retain(|k, _| *k != 3);
+        assert!(of(&m, 7).is_empty());
+        m.insert(2, (7, 21));
+        assert_eq!(of(&m, 7), vec![21]);
+        assert!(of(&m, 8).is_empty(), "moved to its new group");
+        m.take_touched();
+        m.update_group(7, |v| v.1 > 0, |v| v.1 += 1);
+        assert_eq!(of(&m, 7), vec![22]);
+        assert_eq!(m.take_touched(), BTreeSet::from([2]));
+    }
+}
