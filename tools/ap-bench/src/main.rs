@@ -18,6 +18,7 @@ use ipc_types::channel::Ipc;
 use ipc_types::domain::OwnedDomain;
 
 mod idle;
+mod pool;
 mod reaction;
 mod relay;
 mod transport;
@@ -69,6 +70,19 @@ enum Sub {
         /// without this process waking at every hop in between, on two cores that matters.
         #[arg(long)]
         ends_only: bool,
+    },
+    /// Durable commands through a launched `action-pool` holding 0, 1,000 and 10,000 Actions:
+    /// ack latency, acks per second, bytes written per command, RSS, recovery after SIGKILL.
+    Pool {
+        /// Pool sizes to measure at, in Actions.
+        #[arg(long, value_delimiter = ',', default_value = "0,1000,10000")]
+        sizes: Vec<usize>,
+        /// Commands per size (for latency, and again for throughput).
+        #[arg(long, default_value_t = 2000)]
+        commands: usize,
+        /// Commands outstanding in the throughput run.
+        #[arg(long, default_value_t = 32)]
+        window: usize,
     },
     #[command(hide = true)]
     Relay {
@@ -131,6 +145,14 @@ fn run() -> anyhow::Result<()> {
         // The raw event hop in the same run, before the graph starts (two cores are all there is).
         let raw = summarize(&run_case(Case::RawEvent, 64, args.samples, 0)?).p50;
         return reaction::run(config, *chains, *ends_only, raw);
+    }
+    if let Some(Sub::Pool {
+        sizes,
+        commands,
+        window,
+    }) = &args.echo
+    {
+        return pool::run(sizes, *commands, (*window).max(2));
     }
     if let Some(Sub::Relay {
         domain,

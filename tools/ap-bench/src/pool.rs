@@ -1,0 +1,367 @@
+//! `ap-bench pool`: the Action pool's durable commands through the process (issue 16 part 3).
+//!
+//! Starts a real `action-pool --resource base` in a domain of its own (this tool creates the
+//! robot's services, as the launcher would; no HAL or executor runs, and the pool is paused, so
+//! the figures are the commands' own: decode, apply, journal, sync, reply). For each size (0,
+//! 1,000 and 10,000 Actions, filled with Tasks of ten Actions, 16 instances a command) it measures
+//!
+//! - **ack latency**: one command at a time, AddTask then RemoveTask of the Task it made, from
+//!   sending to the reply (which the pool sends only once the change is on disk);
+//! - **durable acks per second**: the same commands with `--window` outstanding;
+//! - **bytes written per command**: the process's `wchar` (`/proc/<pid>/io`) over the
+//!   throughput run, journal and snapshots together;
+//! - the process's **RSS**.
+//!
+//! At the largest size the pool is killed with SIGKILL and started again: **recovery** is the time
+//! the new process reports for reading its snapshot and replaying the journal, and the time until
+//! it answers a command.
+
+use std::io::BufRead as _;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, bail};
+use iceoryx2::prelude::*;
+use ipc_types::channel::{Ipc, Receiver, Sender};
+use ipc_types::domain::OwnedDomain;
+use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolReply};
+use ipc_types::services::ServiceNames;
+use ipc_types::{Name, ReplyStatus, Resource};
+
+/// Actions each filling Task holds (all in its first set).
+const FILL_ACTIONS: usize = 10;
+/// Instances one AddTask makes (the wire's limit).
+const FILL_INSTANCES: u32 = 16;
+const WAIT: Duration = Duration::from_secs(30);
+
+/// An Action the benchmark never runs (the pool is paused): its plan only starts and ends.
+fn action_xml(name: &str, x: f64) -> String {
+    format!(
+        r#"<Action name="{name}" location="{x}, 1, 0" sigma="0.1, 0.1, 0.1" lambda="0.2" time="5, 1">
+  <Plan>
+    <SingleTask name="STARTSTATE" category="FlowControl" id="0"/>
+    <SingleTask name="FINALSTATE" category="FlowControl" id="1"/>
+    <Connections><Connect From="0" FromPos="3" To="1" ToPos="1"/></Connections>
+  </Plan>
+</Action>
+"#
+    )
+}
+
+/// `Fill.xml` (ten Actions in one set) and `One.xml` (one Action): what the benchmark adds.
+fn write_library(lib: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(lib)?;
+    let mut fill = String::from(r#"<Task name="Fill" priority="0.2" permanent="0" replay="0">"#);
+    fill.push('\n');
+    for i in 0..FILL_ACTIONS {
+        fill.push_str(&format!(
+            "  <Action filename=\"F{i}.xml\" order=\"0\" wall=\"0\" last=\"1\"/>\n"
+        ));
+        std::fs::write(
+            lib.join(format!("F{i}.xml")),
+            action_xml(&format!("F{i}"), i as f64),
+        )?;
+    }
+    fill.push_str("</Task>\n");
+    std::fs::write(lib.join("Fill.xml"), fill)?;
+    std::fs::write(
+        lib.join("One.xml"),
+        "<Task name=\"One\" priority=\"0.5\" permanent=\"0\" replay=\"0\">\n  <Action filename=\"O.xml\" order=\"0\" wall=\"0\" last=\"1\"/>\n</Task>\n",
+    )?;
+    std::fs::write(lib.join("O.xml"), action_xml("O", 3.0))?;
+    Ok(())
+}
+
+/// The pool process and the lines it writes to stderr.
+struct Proc {
+    child: Child,
+    lines: mpsc::Receiver<String>,
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn spawn(d: &OwnedDomain, state: &Path, lib: &Path) -> anyhow::Result<Proc> {
+    let exe = std::env::current_exe()?
+        .parent()
+        .context("benchmark's directory")?
+        .join("action-pool");
+    let mut child = Command::new(&exe)
+        .args([
+            "--robot",
+            "bench",
+            "--resource",
+            "base",
+            "--domain",
+            &d.prefix,
+        ])
+        .arg("--domain-root")
+        .arg(&d.root)
+        .arg("--state-dir")
+        .arg(state)
+        .arg("--library")
+        .arg(lib)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .with_context(|| format!("starting {} (cargo build --release)", exe.display()))?;
+    let stderr = child.stderr.take().context("stderr")?;
+    let (tx, lines) = mpsc::channel();
+    std::thread::spawn(move || {
+        for l in std::io::BufReader::new(stderr)
+            .lines()
+            .map_while(Result::ok)
+        {
+            if tx.send(l).is_err() {
+                break;
+            }
+        }
+    });
+    Ok(Proc { child, lines })
+}
+
+/// The bench's end of the pool's command channel.
+struct Client {
+    tx: Sender<PoolCommand>,
+    rx: Receiver<PoolReply>,
+    next: u64,
+}
+
+impl Client {
+    fn command(
+        &mut self,
+        kind: PoolCommandKind,
+        file: &str,
+        instances: u32,
+        task: u64,
+    ) -> PoolCommand {
+        self.next += 1;
+        PoolCommand {
+            id: self.next,
+            life: 1,
+            sender: Name::new("ap-bench"),
+            kind: kind.into(),
+            file: file.into(),
+            instances,
+            task_id: task,
+            ..Default::default()
+        }
+    }
+
+    /// Sends the commands, at most `window` outstanding; returns each one's latency [µs] and reply.
+    fn run(
+        &mut self,
+        cmds: Vec<PoolCommand>,
+        window: usize,
+    ) -> anyhow::Result<Vec<(f64, PoolReply)>> {
+        let mut sent: std::collections::HashMap<u64, Instant> = Default::default();
+        let mut out = Vec::with_capacity(cmds.len());
+        let mut queue = cmds.into_iter();
+        let total = queue.len();
+        while out.len() < total {
+            while sent.len() < window {
+                let Some(c) = queue.next() else { break };
+                sent.insert(c.id, Instant::now());
+                self.tx.send(c)?;
+            }
+            let got = self.rx.wait_until(WAIT, |r| {
+                if let Some(t) = sent.remove(&r.id) {
+                    out.push((t.elapsed().as_secs_f64() * 1e6, r.clone()));
+                }
+                true
+            })?;
+            if !got {
+                bail!(
+                    "no reply within {} s ({} outstanding)",
+                    WAIT.as_secs(),
+                    sent.len()
+                );
+            }
+        }
+        Ok(out)
+    }
+
+    /// Sends `Ping` again (the same id) until the pool answers: it may still be starting.
+    fn ping(&mut self) -> anyhow::Result<()> {
+        let c = self.command(PoolCommandKind::Ping, "", 0, 0);
+        let until = Instant::now() + WAIT;
+        while Instant::now() < until {
+            self.tx.send(c.clone())?;
+            if self
+                .rx
+                .wait_until(Duration::from_millis(200), |r| r.id == c.id)?
+            {
+                return Ok(());
+            }
+        }
+        bail!("the pool did not answer within {} s", WAIT.as_secs())
+    }
+
+    fn one(
+        &mut self,
+        kind: PoolCommandKind,
+        file: &str,
+        instances: u32,
+        task: u64,
+    ) -> anyhow::Result<PoolReply> {
+        let c = self.command(kind, file, instances, task);
+        let r = self.run(vec![c], 1)?.pop().context("a reply")?.1;
+        if r.status.known() == ReplyStatus::Rejected {
+            bail!("{kind:?} refused: {}", r.message);
+        }
+        Ok(r)
+    }
+}
+
+fn proc_field(pid: u32, file: &str, key: &str) -> u64 {
+    std::fs::read_to_string(format!("/proc/{pid}/{file}"))
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with(key))
+                .and_then(|l| l.split_whitespace().nth(1).and_then(|v| v.parse().ok()))
+        })
+        .unwrap_or(0)
+}
+
+fn percentile(v: &mut [f64], q: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    numbers::percentile(v, q).unwrap_or(f64::NAN)
+}
+
+/// One measured size.
+struct Row {
+    actions: usize,
+    p50: f64,
+    p99: f64,
+    per_s: f64,
+    bytes: f64,
+    rss_mib: f64,
+}
+
+pub fn run(sizes: &[usize], commands: usize, window: usize) -> anyhow::Result<()> {
+    let scratch = tempfile::tempdir()?;
+    let d = OwnedDomain::unique("apbpool", scratch.path())?;
+    let node = NodeBuilder::new().config(&d.config).create::<Ipc>()?;
+    let names = ServiceNames::new("bench")?;
+    let _services = ipc_types::channel::create_robot(&node, &names)?;
+    let lib = scratch.path().join("lib");
+    let state = scratch.path().join("state");
+    write_library(&lib)?;
+    let mut pool = spawn(&d, &state, &lib)?;
+    let mut c = Client {
+        tx: Sender::open(&node, &names.pool_command(Resource::Base))?,
+        rx: Receiver::open(&node, &names.pool_reply(Resource::Base))?,
+        next: 0,
+    };
+    c.ping()?;
+    // Nothing is selected or run: the commands' own cost is what is measured.
+    c.one(PoolCommandKind::PausePool, "", 0, 0)?;
+    println!(
+        "durable commands through the action-pool process (release; AddTask then RemoveTask; the pool paused, no HAL)"
+    );
+    println!(
+        "{:>8} {:>9} {:>10} {:>10} {:>12} {:>12} {:>9}",
+        "actions", "commands", "p50 [µs]", "p99 [µs]", "acks/s", "B/command", "RSS [MiB]"
+    );
+    let mut held = 0usize;
+    let mut rows = Vec::new();
+    for &size in sizes {
+        while held < size {
+            let r = c.one(PoolCommandKind::AddTask, "Fill.xml", FILL_INSTANCES, 0)?;
+            held += r.task_ids.iter().filter(|t| **t != 0).count() * FILL_ACTIONS;
+        }
+        // Latency: one at a time.
+        let mut lat = Vec::with_capacity(commands);
+        for _ in 0..commands / 2 {
+            let add = c.command(PoolCommandKind::AddTask, "One.xml", 1, 0);
+            let (t_add, r) = c.run(vec![add], 1)?.pop().context("reply")?;
+            let task = r.task_ids[0];
+            let rm = c.command(PoolCommandKind::RemoveTask, "", 0, task);
+            let (t_rm, _) = c.run(vec![rm], 1)?.pop().context("reply")?;
+            lat.extend([t_add, t_rm]);
+        }
+        // Throughput: `window` outstanding, adds then the removes of what they made.
+        let pid = pool.child.id();
+        let wchar0 = proc_field(pid, "io", "wchar:");
+        let t0 = Instant::now();
+        let mut done = 0;
+        while done < commands {
+            let adds: Vec<PoolCommand> = (0..window / 2)
+                .map(|_| c.command(PoolCommandKind::AddTask, "One.xml", 1, 0))
+                .collect();
+            let replies = c.run(adds, window)?;
+            let rms: Vec<PoolCommand> = replies
+                .iter()
+                .map(|(_, r)| r.task_ids[0])
+                .collect::<Vec<_>>()
+                .into_iter()
+                .map(|t| c.command(PoolCommandKind::RemoveTask, "", 0, t))
+                .collect();
+            let n = rms.len();
+            c.run(rms, window)?;
+            done += 2 * n;
+        }
+        let elapsed = t0.elapsed().as_secs_f64();
+        let wchar = proc_field(pid, "io", "wchar:") - wchar0;
+        let row = Row {
+            actions: held,
+            p50: percentile(&mut lat, 0.5),
+            p99: percentile(&mut lat, 0.99),
+            per_s: done as f64 / elapsed,
+            bytes: wchar as f64 / done as f64,
+            rss_mib: proc_field(pid, "status", "VmRSS:") as f64 / 1024.0,
+        };
+        println!(
+            "{:>8} {:>9} {:>10.0} {:>10.0} {:>12.0} {:>12.0} {:>9.1}",
+            row.actions, done, row.p50, row.p99, row.per_s, row.bytes, row.rss_mib
+        );
+        rows.push(row);
+    }
+    if let (Some(first), Some(last)) = (rows.first(), rows.last()) {
+        println!(
+            "ack p50 at {} Actions is {:.2}× that at {}",
+            last.actions,
+            last.p50 / first.p50,
+            first.actions
+        );
+    }
+
+    // Recovery: SIGKILL, start again, time the load and the first answer.
+    pool.child.kill()?;
+    pool.child.wait()?;
+    let t0 = Instant::now();
+    let pool = spawn(&d, &state, &lib)?;
+    c.ping()?;
+    let answered = t0.elapsed().as_secs_f64() * 1e3;
+    let mut resumed = None;
+    while let Ok(l) = pool.lines.recv_timeout(Duration::from_secs(1)) {
+        if l.contains("resumed") {
+            resumed = Some(l);
+            break;
+        }
+    }
+    let resumed = resumed.context("the restarted pool did not say what it resumed")?;
+    let load_ms = resumed
+        .rsplit_once(" in ")
+        .and_then(|(_, t)| t.trim_end_matches(" ms").parse::<f64>().ok());
+    println!(
+        "recovery after SIGKILL at {held} Actions: state loaded in {} ms; first command answered {answered:.0} ms after the new process was started",
+        load_ms.map_or("?".into(), |t| format!("{t:.1}")),
+    );
+    println!("  ({resumed})");
+    let bytes: u64 = std::fs::read_dir(&state)?
+        .flatten()
+        .filter_map(|e| e.metadata().ok().map(|m| m.len()))
+        .sum();
+    println!("  state directory: {:.1} MB", bytes as f64 / 1e6);
+    drop(pool);
+    Ok(())
+}
