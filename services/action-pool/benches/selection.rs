@@ -186,7 +186,7 @@ fn main() {
             p50 / (n + 1) as f64
         );
         let last = pool.explanations().last().expect("explained");
-        assert_eq!(last.candidates.len(), n + 1, "every candidate evaluated");
+        assert_eq!(last.considered, n + 1, "every candidate evaluated");
     }
     println!();
     println!("the state as XML (persist::to_xml), release build");

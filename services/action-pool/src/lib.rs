@@ -7,6 +7,10 @@
 //! two joined with the group commit's held replies: the whole process with no IO. The
 //! `action-pool` binary is its iceoryx2 shell.
 
+// The test harness in tests/common names this crate as its users do, also in unit tests.
+#[cfg(test)]
+extern crate self as action_pool;
+
 pub mod driver;
 pub mod journal;
 pub mod links;

@@ -192,7 +192,7 @@ pub enum Control {
 pub enum Wire {
     Costs {
         id: u64,
-        targets: Vec<(ActionId, Target)>,
+        targets: crate::pool::Targets,
     },
     Reserve {
         id: u64,
@@ -237,7 +237,7 @@ pub enum Step {
 struct CostAsk {
     id: u64,
     request: u64,
-    targets: Vec<(ActionId, Target)>,
+    targets: crate::pool::Targets,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -350,7 +350,7 @@ impl Links {
     pub fn request_costs(
         &mut self,
         request: u64,
-        targets: Vec<(ActionId, Target)>,
+        targets: crate::pool::Targets,
         now: f64,
         out: &mut Vec<Step>,
     ) {

@@ -26,7 +26,8 @@ impl ActionPool {
             policy: e.policy.as_str().to_string(),
             t_ave_s: e.t_ave,
             winner: e.winner,
-            omitted: (e.candidates.len() - keep.len()) as u64,
+            // The explanation keeps the best in full; the listing fewer still.
+            omitted: (e.considered.max(e.candidates.len()) - keep.len()) as u64,
             candidates: keep
                 .into_iter()
                 .map(|i| {
@@ -112,7 +113,7 @@ impl ActionPool {
                         priority: self.effective_priority(a, now),
                         t_p: s.time.mean,
                         v_p: s.time.variance,
-                        t_r: a.cost.filter(|c| c.reachable).map(|c| c.mean),
+                        t_r: self.cost_of(a.id).filter(|c| c.reachable).map(|c| c.mean),
                         undone: a.undone,
                         paused: a.paused.clone(),
                         placeholder: a.def.placeholder,

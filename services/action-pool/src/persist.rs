@@ -951,6 +951,7 @@ impl Reader<'_> {
             pool.ended_pushed = n.max(pool.ended.len() as u64);
         }
         forget_changes(&mut pool);
+        pool.sync_rows();
         if let Some(id) = running
             && let Some(a) = pool.actions.get_mut(&id)
         {
@@ -1112,8 +1113,6 @@ impl Reader<'_> {
             remote_sent: self.flag(el, "remoteSent")?,
             undone: self.parse(el, "undone")?,
             target,
-            cost: None,
-            cost_at: f64::NEG_INFINITY,
             kind: 0,
             inherited_p: 0.0,
             task_paused: false,

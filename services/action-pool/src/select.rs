@@ -127,26 +127,33 @@ pub fn choose(candidates: &[Terms], policy: Policy, rng: &mut Rng) -> Option<usi
             Some(best)
         }
         Policy::Roulette => {
-            // λ can be below zero with negative priorities: shift so every candidate has a chance.
-            let floor = candidates
-                .iter()
-                .map(|c| c.score)
-                .fold(f64::INFINITY, f64::min);
-            let weights: Vec<f64> = candidates
-                .iter()
-                .map(|c| c.score - floor.min(0.0) + 1e-9)
-                .collect();
-            let total: f64 = weights.iter().sum();
-            let mut x = rng.uniform() * total;
-            for (i, w) in weights.iter().enumerate() {
-                if x < *w {
-                    return Some(i);
-                }
-                x -= w;
-            }
-            Some(candidates.len() - 1)
+            let scores: Vec<f64> = candidates.iter().map(|c| c.score).collect();
+            roulette(&scores, rng)
         }
     }
+}
+
+/// §5.2 roulette: an index drawn with probability in proportion to its score (one draw).
+pub fn roulette(scores: &[f64], rng: &mut Rng) -> Option<usize> {
+    if scores.is_empty() {
+        return None;
+    }
+    // λ can be below zero with negative priorities: shift so every candidate has a chance.
+    let shift = scores
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min)
+        .min(0.0);
+    let total: f64 = scores.iter().map(|s| s - shift + 1e-9).sum();
+    let mut x = rng.uniform() * total;
+    for (i, s) in scores.iter().enumerate() {
+        let w = s - shift + 1e-9;
+        if x < w {
+            return Some(i);
+        }
+        x -= w;
+    }
+    Some(scores.len() - 1)
 }
 
 /// Why one selection chose what it chose.
@@ -158,7 +165,11 @@ pub struct Explanation {
     pub trigger: String,
     pub policy: Policy,
     pub t_ave: f64,
+    /// The best candidates (at most [`crate::pool::EXPLAINED`], with the winner and the running
+    /// Action), in the pool's order.
     pub candidates: Vec<Terms>,
+    /// How many candidates were weighed in all.
+    pub considered: usize,
     /// The chosen Action; `None` when nothing could be chosen.
     pub winner: Option<u64>,
 }

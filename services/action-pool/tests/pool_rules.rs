@@ -106,7 +106,7 @@ fn s5_2_a_commands_priority_outside_its_range_is_refused_and_changes_nothing() {
     .expect("accepted");
 }
 
-fn last_cost_request(h: &H) -> (u64, Vec<(u64, action_pool::pool::Target)>) {
+fn last_cost_request(h: &H) -> (u64, action_pool::pool::Targets) {
     h.log
         .iter()
         .rev()

@@ -12,12 +12,14 @@
 //! Interrupted, it is undone and later starts again from its reservation.
 
 mod commands;
+mod dense;
 mod remote;
 mod selection;
 mod stages;
 mod tplan;
 mod tracked;
 
+pub use dense::Targets;
 pub use tracked::Tracked;
 
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet, VecDeque};
@@ -27,7 +29,7 @@ use tasks::model::{
     Action, EVENT_TARGET, ElOp, ElRemove, ElSource, ObjectRef, RemoteMode, Task, TaskEntry,
 };
 
-use crate::select::{Explanation, Policy, Rng, Terms, choose};
+use crate::select::{EXPLORATION_WEIGHT, Explanation, Policy, Rng, Terms, roulette};
 use crate::stats::{Estimate, KindStats};
 
 pub type TaskId = u64;
@@ -422,10 +424,6 @@ pub struct ActionState {
     pub remote_sent: bool,
     /// Times it was interrupted and put back undone.
     pub undone: u32,
-    /// Its last reservation cost estimate.
-    pub cost: Option<Cost>,
-    /// When that estimate was asked for [s].
-    pub(crate) cost_at: f64,
     /// Index of its kind in the pool's statistics.
     pub(crate) kind: usize,
     /// Its priority before aging: its own or its Task's, with the Task's focus raise (§5.2).
@@ -630,7 +628,7 @@ pub enum Output {
     },
     RequestCosts {
         request: u64,
-        targets: Vec<(ActionId, Target)>,
+        targets: Targets,
     },
     /// Move the Resource to the Action's target (the context switch).
     Reserve {
@@ -723,6 +721,8 @@ pub struct ActionPool {
     pub(crate) config: PoolConfig,
     pub(crate) tasks: Tracked<TaskId, TaskState>,
     pub(crate) actions: Tracked<ActionId, ActionState>,
+    /// What selection reads of each Action, dense, with the cost estimates.
+    pub(crate) dense: dense::Dense,
     pub(crate) next_task: TaskId,
     pub(crate) next_action: ActionId,
     /// aPlan runs asked for in all (the state file's `nextRun`; runs' ids are `ids`').
@@ -771,6 +771,9 @@ pub struct ActionPool {
     incoming_costs: Vec<Cost>,
     /// The buffer of the last evicted explanation, reused by the next selection.
     spare_terms: Vec<Terms>,
+    /// Selection's scratch: the roulette's scores and their rows, the best candidates' heap.
+    spare_scores: (Vec<f64>, Vec<usize>),
+    spare_best: Vec<(f64, usize)>,
     select_wanted: Option<String>,
     reselect_after_costs: bool,
     dirty: bool,
@@ -791,6 +794,7 @@ impl ActionPool {
             config,
             tasks: Tracked::new(),
             actions: Tracked::grouped(|a: &ActionState| a.task),
+            dense: dense::Dense::default(),
             next_task: 1,
             next_action: 1,
             next_run: 1,
@@ -820,6 +824,8 @@ impl ActionPool {
             costs_asked_at: f64::NEG_INFINITY,
             explanation_terms: 0,
             spare_terms: Vec::new(),
+            spare_scores: (Vec::new(), Vec::new()),
+            spare_best: Vec::new(),
             incoming_costs: Vec::new(),
             select_wanted: None,
             reselect_after_costs: false,
@@ -1002,7 +1008,22 @@ impl ActionPool {
         action.inherited_p + self.config.aging_per_s * (now - action.added_at).max(0.0)
     }
 
-    fn selectable(a: &ActionState) -> bool {
+    /// The last estimate of an Action's reservation cost.
+    pub fn cost_of(&self, action: ActionId) -> Option<Cost> {
+        self.dense.cost(action)
+    }
+
+    /// Copies every Action touched since into the dense rows selection reads.
+    pub(crate) fn sync_rows(&mut self) {
+        for id in self.actions.take_rows() {
+            match self.actions.get(&id) {
+                Some(a) => self.dense.upsert(a),
+                None => self.dense.remove(id),
+            }
+        }
+    }
+
+    pub(crate) fn selectable(a: &ActionState) -> bool {
         !(a.is_placeholder() || a.paused.is_some() || a.task_paused)
     }
 
@@ -1021,9 +1042,7 @@ impl ActionPool {
             Event::Costs { request, costs } => self.on_costs(request, costs, now, &mut out),
             Event::ResourceMoved => {
                 // Every estimate was from where the Resource was.
-                for a in self.actions.untracked_mut() {
-                    a.cost_at = f64::NEG_INFINITY;
-                }
+                self.dense.forget_cost_times();
                 self.want_selection("Resource moved")
             }
             Event::Reserved {
@@ -1055,6 +1074,7 @@ impl ActionPool {
                 break;
             }
         }
+        self.sync_rows();
         if self.dirty {
             out.insert(0, Output::Persist);
         }

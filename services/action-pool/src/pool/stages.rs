@@ -17,11 +17,7 @@ impl ActionPool {
         let action = r.action;
         match r.stage {
             Stage::Reserving => {
-                let expected = self
-                    .actions
-                    .get(&action)
-                    .and_then(|a| a.cost)
-                    .map_or(0.0, |c| c.mean);
+                let expected = self.cost_of(action).map_or(0.0, |c| c.mean);
                 let limit = d.reserve_min_s.max(d.reserve_factor * expected);
                 if waited > limit {
                     out.push(Output::HaltReservation { action });

@@ -217,8 +217,6 @@ impl ActionPool {
                 target,
                 remote_sent: false,
                 undone: 0,
-                cost: None,
-                cost_at: f64::NEG_INFINITY,
                 kind,
                 inherited_p: 0.0,
                 task_paused: false,

@@ -4,7 +4,7 @@
 //!
 //! Every way to reach an entry mutably marks it, whether or not it is then changed; reading goes
 //! through [`std::ops::Deref`] to the plain map. What the state file does not hold (an Action's
-//! cost estimate) is written through [`Tracked::untracked_mut`], which marks nothing.
+//! cost estimate) is not kept in the map at all (see `dense.rs`).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::ops::Deref;
@@ -17,6 +17,8 @@ pub struct Tracked<K: Ord + Copy, V> {
     /// entries of each group: "every Action of Task t" without a pass over all of them.
     group_of: Option<fn(&V) -> u64>,
     groups: BTreeMap<u64, BTreeSet<K>>,
+    /// A second reader's touched keys (the selection's dense rows), for a grouped map.
+    rows: BTreeSet<K>,
 }
 
 impl<K: Ord + Copy, V> Default for Tracked<K, V> {
@@ -26,6 +28,7 @@ impl<K: Ord + Copy, V> Default for Tracked<K, V> {
             touched: BTreeSet::new(),
             group_of: None,
             groups: BTreeMap::new(),
+            rows: BTreeSet::new(),
         }
     }
 }
@@ -48,6 +51,18 @@ impl<K: Ord + Copy, V> Tracked<K, V> {
             group_of: Some(group_of),
             ..Self::default()
         }
+    }
+
+    fn mark(&mut self, k: K) {
+        self.touched.insert(k);
+        if self.group_of.is_some() {
+            self.rows.insert(k);
+        }
+    }
+
+    /// The keys touched since the last call, for the second reader (a grouped map's).
+    pub fn take_rows(&mut self) -> BTreeSet<K> {
+        std::mem::take(&mut self.rows)
     }
 
     fn ungroup(&mut self, k: &K, v: &V) {
@@ -82,19 +97,22 @@ impl<K: Ord + Copy, V> Tracked<K, V> {
                 && which(v)
             {
                 self.touched.insert(*k);
+                self.rows.insert(*k);
                 f(v);
             }
         }
     }
 
     pub fn get_mut(&mut self, k: &K) -> Option<&mut V> {
-        let v = self.map.get_mut(k)?;
-        self.touched.insert(*k);
-        Some(v)
+        if !self.map.contains_key(k) {
+            return None;
+        }
+        self.mark(*k);
+        self.map.get_mut(k)
     }
 
     pub fn insert(&mut self, k: K, v: V) -> Option<V> {
-        self.touched.insert(k);
+        self.mark(k);
         if let Some(f) = self.group_of {
             self.groups.entry(f(&v)).or_default().insert(k);
         }
@@ -109,7 +127,7 @@ impl<K: Ord + Copy, V> Tracked<K, V> {
 
     pub fn remove(&mut self, k: &K) -> Option<V> {
         let v = self.map.remove(k)?;
-        self.touched.insert(*k);
+        self.mark(*k);
         self.ungroup(k, &v);
         Some(v)
     }
@@ -126,6 +144,7 @@ impl<K: Ord + Copy, V> Tracked<K, V> {
         });
         self.touched.extend(gone.iter().copied());
         if self.group_of.is_some() {
+            self.rows.extend(gone.iter().copied());
             for set in self.groups.values_mut() {
                 for k in &gone {
                     set.remove(k);
@@ -137,17 +156,16 @@ impl<K: Ord + Copy, V> Tracked<K, V> {
 
     /// Calls `f` on every entry `which` picks, marking those.
     pub fn update_where(&mut self, which: impl Fn(&V) -> bool, mut f: impl FnMut(&mut V)) {
+        let grouped = self.group_of.is_some();
         for (k, v) in &mut self.map {
             if which(v) {
                 self.touched.insert(*k);
+                if grouped {
+                    self.rows.insert(*k);
+                }
                 f(v);
             }
         }
-    }
-
-    /// Every entry, mutably, marking none: only for what the state file does not hold.
-    pub fn untracked_mut(&mut self) -> impl Iterator<Item = &mut V> {
-        self.map.values_mut()
     }
 
     /// The keys touched since the last call, and forgets them.
@@ -158,6 +176,9 @@ impl<K: Ord + Copy, V> Tracked<K, V> {
     /// Marks every entry touched (a state just loaded: all of it is new to a journal).
     pub fn touch_all(&mut self) {
         self.touched.extend(self.map.keys().copied());
+        if self.group_of.is_some() {
+            self.rows.extend(self.map.keys().copied());
+        }
     }
 
     /// Forgets what was touched.
@@ -185,10 +206,6 @@ mod tests {
         assert_eq!(m.take_touched(), BTreeSet::from([2, 3]));
         m.update_where(|v| *v > 15, |v| *v += 1);
         assert_eq!(m.take_touched(), BTreeSet::from([2]));
-        for v in m.untracked_mut() {
-            *v += 1;
-        }
-        assert!(m.take_touched().is_empty());
         m.remove(&1);
         m.remove(&1);
         assert_eq!(m.take_touched(), BTreeSet::from([1]));
