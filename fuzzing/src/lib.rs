@@ -118,9 +118,43 @@ pub fn pool_state(data: &[u8]) {
     ) {
         // What was read writes out and reads back.
         let again = action_pool::persist::to_xml(&pool);
-        action_pool::persist::from_xml(&again, path, config, &registry)
+        let back = action_pool::persist::from_xml(&again, path, config.clone(), &registry)
             .expect("a state written from one read reads back");
+        // Read element by element, as recovery reads it, it is the same pool.
+        let (header, elements) =
+            action_pool::persist::split(&again, path).expect("a state we wrote splits");
+        let by_elements =
+            action_pool::persist::from_elements(&header, &elements, path, config, &registry)
+                .expect("a state we wrote reads element by element");
+        assert_eq!(
+            action_pool::persist::to_xml(&by_elements),
+            action_pool::persist::to_xml(&back),
+            "element by element, the same pool"
+        );
     }
+}
+
+/// A journal segment: the whole records at its start are found, each exactly as it was
+/// written (encoded again, the same bytes), and a damaged rest is said, never read.
+pub fn journal(data: &[u8]) {
+    let scan = action_pool::journal::scan(data);
+    let valid = usize::try_from(scan.valid_len).expect("a length");
+    assert!(valid <= data.len());
+    let again: Vec<u8> = scan
+        .records
+        .iter()
+        .flat_map(|(seq, changes)| action_pool::journal::encode(*seq, changes))
+        .collect();
+    assert_eq!(
+        again,
+        data[..valid],
+        "the records read are the bytes written"
+    );
+    assert_eq!(
+        scan.problem.is_some(),
+        valid < data.len(),
+        "a rest that is not whole records is reported"
+    );
 }
 
 /// A world file (TOML).
@@ -360,6 +394,7 @@ pub const TARGETS: &[(&str, Target)] = &[
     ("task_file", task_file),
     ("task_library", task_library),
     ("pool_state", pool_state),
+    ("journal", journal),
     ("world_file", world_file),
     ("robot_config", robot_config),
     ("catalogue", catalogue),

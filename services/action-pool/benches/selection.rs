@@ -1,9 +1,10 @@
 //! Times one Action selection (eq. 5.1, §5.2) with 10, 100, 1,000 and 10,000 Actions in the pool:
 //! the pool's whole side of it — building the one cost request for every candidate, then, with the
 //! Resource's answer, evaluating every candidate, choosing and recording the explanation.
-//! Prints p50 and p99 per pool size. Then the time to turn the same pools' state into the XML the
-//! pool writes after every change (`persist::to_xml`, on the pool's own thread; the write itself
-//! is the state writer thread's). Run with `cargo bench -p action-pool`.
+//! Prints p50 and p99 per pool size. Then what durability costs the pool's thread for one change
+//! (an Action added): the record the journal appends (`persist::changes`, `journal::encode`) and
+//! its size, against the whole state as XML (`persist::to_xml`: what a snapshot holds, and what
+//! every change wrote before the journal). Run with `cargo bench -p action-pool`.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -189,30 +190,72 @@ fn main() {
         assert_eq!(last.considered, n + 1, "every candidate evaluated");
     }
     println!();
-    println!("the state as XML (persist::to_xml), release build");
     println!(
-        "{:>8} {:>8} {:>12} {:>12} {:>12}",
-        "actions", "samples", "p50 [µs]", "p99 [µs]", "bytes"
+        "one change made durable: the journal's record (persist::changes + journal::encode) against the whole state as XML (persist::to_xml), release build"
     );
-    for &n in &[0usize, 10, 100, 1_000] {
-        let (pool, _) = pool(n);
+    println!(
+        "{:>8} {:>8} {:>14} {:>14} {:>14} {:>14} {:>14}",
+        "actions",
+        "samples",
+        "record p50 µs",
+        "record p99 µs",
+        "record bytes",
+        "to_xml p50 µs",
+        "to_xml bytes"
+    );
+    for &n in &[0usize, 10, 100, 1_000, 10_000] {
+        let (mut pool, _) = pool(n);
+        action_pool::persist::forget_changes(&mut pool);
+        let mut journaled = action_pool::persist::Journaled::of(&pool);
         let samples = if n >= 1_000 { 200 } else { 2_000 };
         let mut times = Vec::with_capacity(samples);
         let mut bytes = 0;
-        for _ in 0..samples + 20 {
+        let mut now = 1.0;
+        for i in 0..samples + 20 {
+            now += 0.001;
+            let meta = CommandMeta {
+                sender: "bench-change".into(),
+                id: i as u64,
+            };
+            let cmd = Command::AddAction {
+                file: "Change.xml".into(),
+                action: action("Change".into(), 1.0, 1.0, 0.0),
+                task: None,
+                join_set: false,
+                priority: None,
+                params: vec![],
+                event_object: None,
+                location: None,
+                from_task: None,
+            };
+            let out = pool.step(Event::Command(meta, cmd), now);
+            black_box(out);
             let start = Instant::now();
-            let text = action_pool::persist::to_xml(black_box(&pool));
+            let c = action_pool::persist::changes(&mut pool, &mut journaled);
+            let record = action_pool::journal::encode(i as u64 + 1, &c);
             times.push(start.elapsed().as_secs_f64() * 1e6);
-            bytes = text.len();
+            bytes = record.len();
+            // Removed again (outside the timing), so the pool keeps its size.
+            let task = pool.tasks().last().map(|t| t.id).expect("the Change Task");
+            let meta = CommandMeta {
+                sender: "bench-change-rm".into(),
+                id: i as u64,
+            };
+            black_box(pool.step(Event::Command(meta, Command::RemoveTask(task)), now));
+            action_pool::persist::changes(&mut pool, &mut journaled);
         }
         let mut times = times.split_off(20);
         times.sort_by(f64::total_cmp);
+        let start = Instant::now();
+        let text = action_pool::persist::to_xml(black_box(&pool));
+        let whole = start.elapsed().as_secs_f64() * 1e6;
         println!(
-            "{:>8} {:>8} {:>12.1} {:>12.1} {bytes:>12}",
+            "{:>8} {:>8} {:>14.1} {:>14.1} {bytes:>14} {whole:>14.0} {:>14}",
             n + 1,
             times.len(),
             percentile(&times, 0.5),
-            percentile(&times, 0.99)
+            percentile(&times, 0.99),
+            text.len()
         );
     }
 }

@@ -30,7 +30,9 @@ use std::thread::JoinHandle;
 
 use tasks::Registry;
 
-use crate::persist::{Changes, Elements, Key, PersistError, Store, from_xml, materialize, split};
+use crate::persist::{
+    Changes, Elements, Key, PersistError, Store, from_elements, materialize, split,
+};
 use crate::pool::{ActionPool, PoolConfig};
 
 pub const MAGIC: [u8; 4] = *b"APJ1";
@@ -373,8 +375,13 @@ impl Store {
         let pool = if header.is_empty() {
             None
         } else {
-            let text = materialize(&header, &entries);
-            Some(from_xml(&text, self.path(), config.clone(), registry)?)
+            Some(from_elements(
+                &header,
+                &entries,
+                self.path(),
+                config.clone(),
+                registry,
+            )?)
         };
         Ok(Recovered {
             header,

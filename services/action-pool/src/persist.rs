@@ -15,18 +15,19 @@ use std::fs::{File, OpenOptions};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use tasks::model::{Action, Document, ElSource, RemoteMode};
+use tasks::model::{Action, Document, ElSource, RemoteMode, Task};
 use tasks::xml::{Element, Limits};
 use tasks::{Library, Loader, Registry};
 
 use crate::pool::{
     ActionId, ActionPool, ActionState, CommandMeta, Origin, Outgoing, PoolConfig, RemoteNotice,
-    TaskId, TaskNotice, TaskOutcome, TaskState, WantedEl,
+    TaskId, TaskNotice, TaskOutcome, TaskState, TextCache, Tracked, WantedEl,
 };
 use crate::stats::{Estimate, KindStats};
 
-/// Version of this file format.
-pub const FORMAT_VERSION: u32 = 1;
+/// Version of this file format: 2 leaves out an Action's definition when it is its Task's file's
+/// (`definition="task"`) and the ids the pool gave out of the definitions; 1 is still read.
+pub const FORMAT_VERSION: u32 = 2;
 
 /// The checksum written: [`wordmix64`].
 const CHECKSUM_PREFIX: &str = "<!-- checksum wordmix64 ";
@@ -206,10 +207,12 @@ pub fn entries(pool: &ActionPool) -> impl Iterator<Item = (Key, String)> + '_ {
         .tasks
         .values()
         .map(|t| (id_key(section::TASK, t.id), task_xml(t)));
-    let actions = pool
-        .actions
-        .values()
-        .map(|a| (id_key(section::ACTION, a.id), action_xml(a)));
+    let actions = pool.actions.values().map(|a| {
+        (
+            id_key(section::ACTION, a.id),
+            action_xml(a, pool.tasks.get(&a.task)),
+        )
+    });
     let stats = (0..pool.stats.len()).filter_map(|k| stat_entry(pool, k));
     let seen = seen_entries(pool, 0);
     let running = running_entry(pool);
@@ -261,7 +264,12 @@ fn task_xml(t: &TaskState) -> String {
         let _ = writeln!(out, "    <TargetId name=\"{}\" id=\"{id}\"/>", esc(name));
     }
     out.push_str(t.definitions_xml.get_or_init(|| {
-        let mut d = indent(&definition(&Document::Task(t.def.clone())), "    ");
+        // Without its id, which is the element's: every Task of a file then reads the same.
+        let def = Task {
+            id: None,
+            ..t.def.clone()
+        };
+        let mut d = indent(&definition(&Document::Task(def)), "    ");
         for (file, def) in &t.actions {
             let _ = writeln!(d, "    <ActionFile filename=\"{}\">", esc(file));
             d.push_str(&indent(
@@ -276,7 +284,23 @@ fn task_xml(t: &TaskState) -> String {
     out
 }
 
-fn action_xml(a: &ActionState) -> String {
+/// Whether an Action's definition is its Task's file's, but for the ids the pool gave it.
+fn as_in_task(a: &ActionState, task: Option<&TaskState>) -> bool {
+    let Some(file_def) = task.and_then(|t| t.actions.get(&a.info.file)) else {
+        return false;
+    };
+    let def = Action {
+        id: file_def.id,
+        task_id: file_def.task_id,
+        ..(*a.def).clone()
+    };
+    def == *file_def
+}
+
+/// A `<PoolAction>`; its definition is left out (`definition="task"`) when it is its Task's
+/// file's, which the `<PoolTask>` holds.
+fn action_xml(a: &ActionState, task: Option<&TaskState>) -> String {
+    let in_task = as_in_task(a, task);
     let mut out = String::new();
     let _ = write!(
         out,
@@ -310,13 +334,22 @@ fn action_xml(a: &ActionState) -> String {
             mode(o.mode)
         );
     }
+    if in_task {
+        out.push_str(" definition=\"task\"");
+    }
     out.push_str(">\n");
     params(&mut out, &a.info.params, "    ");
-    out.push_str(
-        a.info
-            .definition_xml
-            .get_or_init(|| indent(&definition(&Document::Action((*a.def).clone())), "    ")),
-    );
+    if !in_task {
+        out.push_str(a.info.definition_xml.get_or_init(|| {
+            // Without the ids the element holds: every Action of a file then reads the same.
+            let def = Action {
+                id: None,
+                task_id: None,
+                ..(*a.def).clone()
+            };
+            indent(&definition(&Document::Action(def)), "    ")
+        }));
+    }
     out.push_str("  </PoolAction>\n");
     out
 }
@@ -558,7 +591,10 @@ pub fn changes(pool: &mut ActionPool, journaled: &mut Journaled) -> Changes {
     }
     for id in pool.actions.take_touched() {
         match pool.actions.get(&id) {
-            Some(a) => c.upserts.push((id_key(section::ACTION, id), action_xml(a))),
+            Some(a) => c.upserts.push((
+                id_key(section::ACTION, id),
+                action_xml(a, pool.tasks.get(&a.task)),
+            )),
             None => c.removals.push(id_key(section::ACTION, id)),
         }
     }
@@ -629,30 +665,31 @@ pub fn split(text: &str, path: &Path) -> Result<Elements, PersistError> {
         .ok_or_else(|| format("does not start with <ActionPool".into()))?
         .to_string();
     let mut entries = BTreeMap::new();
-    let mut current: Option<(Key, String)> = None;
+    // The element being read: its key and where its text starts.
+    let mut current: Option<(Key, usize)> = None;
     let mut ordinal = [0u64; section::LAST as usize + 1];
     let mut ended_root = false;
+    let mut at = header.len();
     for (i, line) in lines.enumerate() {
-        if line.starts_with("</ActionPool>") {
+        let starts = line.starts_with("  <") && !line.starts_with("  </");
+        let ends_root = line.starts_with("</ActionPool>");
+        if (starts || ends_root)
+            && let Some((k, from)) = current.take()
+        {
+            entries.insert(k, body[from..at].to_string());
+        }
+        if ends_root {
             ended_root = true;
             break;
         }
-        let starts = line.starts_with("  <") && !line.starts_with("  </");
         if starts {
-            if let Some((k, v)) = current.take() {
-                entries.insert(k, v);
-            }
             let key = line_key(line, &mut ordinal)
                 .ok_or_else(|| format(format!("line {}: not an element of the state", i + 2)))?;
-            current = Some((key, line.to_string()));
-        } else if let Some((_, v)) = &mut current {
-            v.push_str(line);
-        } else {
+            current = Some((key, at));
+        } else if current.is_none() {
             return Err(format(format!("line {}: outside any element", i + 2)));
         }
-    }
-    if let Some((k, v)) = current.take() {
-        entries.insert(k, v);
+        at += line.len();
     }
     if !ended_root {
         return Err(format("no </ActionPool>".into()));
@@ -662,10 +699,17 @@ pub fn split(text: &str, path: &Path) -> Result<Elements, PersistError> {
 
 /// An attribute's value on an element's start line, unescaped only as far as a key needs.
 fn line_attr<'l>(line: &'l str, name: &str) -> Option<&'l str> {
-    let pat = format!(" {name}=\"");
-    let start = line.find(&pat)? + pat.len();
-    let len = line[start..].find('"')?;
-    Some(&line[start..start + len])
+    let mut from = 0;
+    while let Some(i) = line[from..].find(name) {
+        let start = from + i;
+        let value = start + name.len() + 2;
+        if line[..start].ends_with(' ') && line[start + name.len()..].starts_with("=\"") {
+            let len = line[value..].find('"')?;
+            return Some(&line[value..value + len]);
+        }
+        from = start + name.len();
+    }
+    None
 }
 
 fn line_key(line: &str, ordinal: &mut [u64]) -> Option<Key> {
@@ -715,6 +759,159 @@ pub fn seal(mut body: String) -> String {
     let sum = wordmix64(body.as_bytes());
     let _ = writeln!(body, "{CHECKSUM_PREFIX}{sum:016x}{CHECKSUM_SUFFIX}");
     body
+}
+
+/// A pool being read, element by element.
+struct Loading {
+    pool: ActionPool,
+    seen: Vec<CommandMeta>,
+    running: Option<u64>,
+}
+
+/// What a `<PoolTask>`'s children hold, with their text when read from one element's text.
+struct TaskBody {
+    def: Task,
+    actions: BTreeMap<String, Action>,
+    params: Vec<(String, String)>,
+    targets: BTreeMap<String, u64>,
+    origin: Option<(String, TaskId)>,
+    xml: Option<std::sync::Arc<str>>,
+}
+
+/// What a `<PoolAction>`'s children hold.
+struct ActionBody {
+    /// `None`: its Task's file's.
+    def: Option<Action>,
+    params: Vec<(String, String)>,
+    xml: Option<std::sync::Arc<str>>,
+}
+
+/// A state held as elements ([`split`], the journal's records applied) as a pool. The children of
+/// Tasks and Actions are read once per distinct text: a thousand Tasks of one file are one
+/// definition read, and their Actions share its text. Any element it cannot read sends the whole
+/// state through [`from_xml`] instead, whose error names the line and column.
+pub fn from_elements(
+    header: &str,
+    entries: &BTreeMap<Key, String>,
+    path: &Path,
+    config: PoolConfig,
+    registry: &Registry,
+) -> Result<ActionPool, PersistError> {
+    let reader = Reader { path, registry };
+    match reader.pool_of_elements(header, entries, config.clone()) {
+        Some(pool) => Ok(pool),
+        None => from_xml(&materialize(header, entries), path, config, registry),
+    }
+}
+
+/// An element's start line as we write it (`<Name a="v" …>`, values escaped by [`esc`]) as an
+/// element without children; `None` for anything else.
+fn start_element(line: &str) -> Option<Element> {
+    let line = line.trim();
+    let inner = line.strip_prefix('<')?.strip_suffix('>')?;
+    let inner = inner.strip_suffix('/').unwrap_or(inner);
+    let (name, mut rest) = inner.split_once(' ').unwrap_or((inner, ""));
+    if name.is_empty() || !name.bytes().all(|b| b.is_ascii_alphanumeric()) {
+        return None;
+    }
+    let mut attrs = Vec::new();
+    loop {
+        rest = rest.trim_start();
+        if rest.is_empty() {
+            break;
+        }
+        let (attr, after) = rest.split_once("=\"")?;
+        let (value, after) = after.split_once('"')?;
+        if attr.is_empty() || !attr.bytes().all(|b| b.is_ascii_alphanumeric()) {
+            return None;
+        }
+        attrs.push(tasks::xml::Attr {
+            name: attr.to_string(),
+            value: unescape(value),
+            pos: Default::default(),
+        });
+        rest = after;
+    }
+    Some(Element {
+        name: name.to_string(),
+        attrs,
+        ..Default::default()
+    })
+}
+
+/// The part of an element's text from its child that starts with `marker` to before its end line.
+fn definition_text(text: &str, marker: &str) -> Option<std::sync::Arc<str>> {
+    let start = text.find(marker)? + 1;
+    let end = text[..text.len().saturating_sub(1)].rfind('\n')? + 1;
+    (start <= end).then(|| text[start..end].into())
+}
+
+impl Reader<'_> {
+    fn pool_of_elements(
+        &self,
+        header: &str,
+        entries: &BTreeMap<Key, String>,
+        config: PoolConfig,
+    ) -> Option<ActionPool> {
+        use std::collections::HashMap;
+        use std::rc::Rc;
+        let root = start_element(header)?;
+        let mut l = self.begin(&root, config).ok()?;
+        let mut tasks: HashMap<u64, Vec<(&str, Rc<TaskBody>)>> = HashMap::new();
+        let mut actions: HashMap<u64, Vec<(&str, Rc<ActionBody>)>> = HashMap::new();
+        for ((section, _), text) in entries {
+            let (first, body) = text.split_once('\n')?;
+            match *section {
+                section::TASK => {
+                    let start = start_element(first)?;
+                    let bucket = tasks.entry(wordmix64(body.as_bytes())).or_default();
+                    let known = bucket
+                        .iter()
+                        .find(|(b, _)| *b == body)
+                        .map(|(_, t)| t.clone());
+                    let b = match known {
+                        Some(b) => b,
+                        None => {
+                            let el = tasks::xml::parse(text.as_bytes(), &STATE_LIMITS).ok()?;
+                            let mut b = self.task_body(&el).ok()?;
+                            b.xml = definition_text(text, "\n    <Task ");
+                            let b = Rc::new(b);
+                            bucket.push((body, b.clone()));
+                            b
+                        }
+                    };
+                    let t = self.task_with(&start, &b).ok()?;
+                    l.pool.tasks.insert(t.id, t);
+                }
+                section::ACTION => {
+                    let start = start_element(first)?;
+                    let bucket = actions.entry(wordmix64(body.as_bytes())).or_default();
+                    let known = bucket
+                        .iter()
+                        .find(|(b, _)| *b == body)
+                        .map(|(_, a)| a.clone());
+                    let b = match known {
+                        Some(b) => b,
+                        None => {
+                            let el = tasks::xml::parse(text.as_bytes(), &STATE_LIMITS).ok()?;
+                            let mut b = self.action_body(&el).ok()?;
+                            b.xml = definition_text(text, "\n    <Action ");
+                            let b = Rc::new(b);
+                            bucket.push((body, b.clone()));
+                            b
+                        }
+                    };
+                    let a = self.action_with(&start, &b, &l.pool.tasks).ok()?;
+                    l.pool.actions.insert(a.id, a);
+                }
+                _ => {
+                    let el = tasks::xml::parse(text.as_bytes(), &STATE_LIMITS).ok()?;
+                    self.take(&mut l, &el).ok()?;
+                }
+            }
+        }
+        self.end(l, &root).ok()
+    }
 }
 
 /// Reads a state written by [`to_xml`]. `registry` validates the embedded definitions.
@@ -834,6 +1031,15 @@ impl Reader<'_> {
     }
 
     fn pool(&self, root: &Element, config: PoolConfig) -> Result<ActionPool, PersistError> {
+        let mut l = self.begin(root, config)?;
+        for el in &root.children {
+            self.take(&mut l, el)?;
+        }
+        self.end(l, root)
+    }
+
+    /// The pool of a state's root element, before its children.
+    fn begin(&self, root: &Element, config: PoolConfig) -> Result<Loading, PersistError> {
         if root.name != "ActionPool" {
             return Err(PersistError::Format {
                 path: self.path.display().to_string(),
@@ -841,7 +1047,7 @@ impl Reader<'_> {
             });
         }
         let format: u32 = self.parse(root, "format")?;
-        if format != FORMAT_VERSION {
+        if !(1..=FORMAT_VERSION).contains(&format) {
             return Err(PersistError::Format {
                 path: self.path.display().to_string(),
                 message: format!("format {format}"),
@@ -867,65 +1073,81 @@ impl Reader<'_> {
         };
         pool.rng = crate::select::Rng::new(self.parse(root, "rng")?);
         pool.selections = self.parse(root, "selections")?;
-        let mut seen = Vec::new();
-        let mut running = None;
-        for el in &root.children {
-            match el.name.as_str() {
-                "PoolTask" => {
-                    let t = self.task(el)?;
-                    pool.tasks.insert(t.id, t);
-                }
-                "PoolAction" => {
-                    let a = self.action(el)?;
-                    pool.actions.insert(a.id, a);
-                }
-                "Stat" => {
-                    pool.push_kind(
-                        self.attr(el, "file")?.to_string(),
-                        KindStats {
-                            time: Estimate {
-                                mean: self.parse(el, "mean")?,
-                                variance: self.parse(el, "variance")?,
-                                runs: self.parse(el, "runs")?,
-                            },
-                            chosen: self.parse(el, "chosen")?,
-                        },
-                    );
-                }
-                "Seen" => seen.push(CommandMeta {
-                    sender: self.attr(el, "sender")?.to_string(),
-                    id: self.parse(el, "id")?,
-                }),
-                "Running" => running = Some(self.parse::<u64>(el, "action")?),
-                "WantedEL" => {
-                    let w = self.wanted(el)?;
-                    pool.wanted_els.insert((w.task, w.action, w.el_id), w);
-                }
-                "Outgoing" => {
-                    let id = self.parse(el, "id")?;
-                    let m = self.outgoing(el)?;
-                    pool.outbox.insert(id, m);
-                }
-                "PausedOrigin" => {
-                    pool.paused_origins
-                        .insert((self.attr(el, "pool")?.to_string(), self.parse(el, "task")?));
-                }
-                "Ended" => {
-                    let task = self.parse(el, "task")?;
-                    let outcome = match self.attr(el, "outcome")? {
-                        "completed" => TaskOutcome::Completed {
-                            failed: self.parse(el, "failed")?,
-                        },
-                        "removed" => TaskOutcome::Removed,
-                        other => {
-                            return Err(self.invalid(el, format!("unknown outcome `{other}`")));
-                        }
-                    };
-                    pool.restore_ended(task, outcome);
-                }
-                other => return Err(self.invalid(el, format!("unknown element <{other}>"))),
+        Ok(Loading {
+            pool,
+            seen: Vec::new(),
+            running: None,
+        })
+    }
+
+    /// One element of the state.
+    fn take(&self, l: &mut Loading, el: &Element) -> Result<(), PersistError> {
+        let pool = &mut l.pool;
+        match el.name.as_str() {
+            "PoolTask" => {
+                let t = self.task(el)?;
+                pool.tasks.insert(t.id, t);
             }
+            "PoolAction" => {
+                let a = self.action(el, &pool.tasks)?;
+                pool.actions.insert(a.id, a);
+            }
+            "Stat" => {
+                pool.push_kind(
+                    self.attr(el, "file")?.to_string(),
+                    KindStats {
+                        time: Estimate {
+                            mean: self.parse(el, "mean")?,
+                            variance: self.parse(el, "variance")?,
+                            runs: self.parse(el, "runs")?,
+                        },
+                        chosen: self.parse(el, "chosen")?,
+                    },
+                );
+            }
+            "Seen" => l.seen.push(CommandMeta {
+                sender: self.attr(el, "sender")?.to_string(),
+                id: self.parse(el, "id")?,
+            }),
+            "Running" => l.running = Some(self.parse::<u64>(el, "action")?),
+            "WantedEL" => {
+                let w = self.wanted(el)?;
+                pool.wanted_els.insert((w.task, w.action, w.el_id), w);
+            }
+            "Outgoing" => {
+                let id = self.parse(el, "id")?;
+                let m = self.outgoing(el)?;
+                pool.outbox.insert(id, m);
+            }
+            "PausedOrigin" => {
+                pool.paused_origins
+                    .insert((self.attr(el, "pool")?.to_string(), self.parse(el, "task")?));
+            }
+            "Ended" => {
+                let task = self.parse(el, "task")?;
+                let outcome = match self.attr(el, "outcome")? {
+                    "completed" => TaskOutcome::Completed {
+                        failed: self.parse(el, "failed")?,
+                    },
+                    "removed" => TaskOutcome::Removed,
+                    other => {
+                        return Err(self.invalid(el, format!("unknown outcome `{other}`")));
+                    }
+                };
+                pool.restore_ended(task, outcome);
+            }
+            other => return Err(self.invalid(el, format!("unknown element <{other}>"))),
         }
+        Ok(())
+    }
+
+    /// The pool once every element is in: checked, its caches made, the running Action undone.
+    fn end(&self, l: Loading, root: &Element) -> Result<ActionPool, PersistError> {
+        let Loading {
+            mut pool,
+            seen,
+            running,
+        } = l;
         for a in pool.actions.values() {
             if !pool.tasks.contains_key(&a.task) {
                 return Err(PersistError::Format {
@@ -1030,7 +1252,9 @@ impl Reader<'_> {
         })
     }
 
-    fn task(&self, el: &Element) -> Result<TaskState, PersistError> {
+    /// What a `<PoolTask>`'s children hold (the same for every Task whose children are the same
+    /// text, which is read once).
+    fn task_body(&self, el: &Element) -> Result<TaskBody, PersistError> {
         let def_el = el
             .children
             .iter()
@@ -1047,29 +1271,99 @@ impl Reader<'_> {
         for t in el.children.iter().filter(|c| c.name == "TargetId") {
             targets.insert(self.attr(t, "name")?.to_string(), self.parse(t, "id")?);
         }
-        Ok(TaskState {
-            id: self.parse(el, "id")?,
+        Ok(TaskBody {
             def,
             actions,
+            params: self.params(el)?,
+            targets,
+            origin: match el.children.iter().find(|c| c.name == "FollowsTask") {
+                None => None,
+                Some(f) => Some((self.attr(f, "pool")?.to_string(), self.parse(f, "task")?)),
+            },
+            xml: None,
+        })
+    }
+
+    fn task(&self, el: &Element) -> Result<TaskState, PersistError> {
+        self.task_with(el, &self.task_body(el)?)
+    }
+
+    /// The Task of a `<PoolTask>` whose children `body` holds.
+    fn task_with(&self, el: &Element, body: &TaskBody) -> Result<TaskState, PersistError> {
+        let id = self.parse(el, "id")?;
+        let mut def = body.def.clone();
+        // Written without its id since it is the element's (before: with it).
+        def.id.get_or_insert(id);
+        Ok(TaskState {
+            id,
+            def,
+            actions: body.actions.clone(),
             priority: self.parse(el, "priority")?,
             focus_raised: self.flag(el, "focusRaised")?,
             set: self.parse(el, "set")?,
             paused: self.flag(el, "paused")?,
             finished_sets: self.flag(el, "finishedSets")?,
-            params: self.params(el)?,
-            targets,
+            params: body.params.clone(),
+            targets: body.targets.clone(),
             placeholder: self.flag(el, "placeholder")?,
-            origin: match el.children.iter().find(|c| c.name == "FollowsTask") {
-                None => None,
-                Some(f) => Some((self.attr(f, "pool")?.to_string(), self.parse(f, "task")?)),
-            },
+            origin: body.origin.clone(),
             failed: self.parse(el, "failed")?,
-            definitions_xml: Default::default(),
+            definitions_xml: body.xml.clone().map(TextCache::made).unwrap_or_default(),
         })
     }
 
-    fn action(&self, el: &Element) -> Result<ActionState, PersistError> {
-        let def = self.action_def(el)?;
+    /// What a `<PoolAction>`'s children hold.
+    fn action_body(&self, el: &Element) -> Result<ActionBody, PersistError> {
+        Ok(ActionBody {
+            def: match self.opt(el, "definition") {
+                None => Some(self.action_def(el)?),
+                Some("task") => None,
+                Some(other) => {
+                    return Err(self.invalid(el, format!("unknown definition `{other}`")));
+                }
+            },
+            params: self.params(el)?,
+            xml: None,
+        })
+    }
+
+    fn action(
+        &self,
+        el: &Element,
+        tasks: &Tracked<TaskId, TaskState>,
+    ) -> Result<ActionState, PersistError> {
+        self.action_with(el, &self.action_body(el)?, tasks)
+    }
+
+    /// The Action of a `<PoolAction>` whose children `body` holds (its definition its Task's
+    /// file's when the body has none).
+    fn action_with(
+        &self,
+        el: &Element,
+        body: &ActionBody,
+        tasks: &Tracked<TaskId, TaskState>,
+    ) -> Result<ActionState, PersistError> {
+        let (id, task): (ActionId, TaskId) = (self.parse(el, "id")?, self.parse(el, "task")?);
+        let mut def = match &body.def {
+            Some(def) => def.clone(),
+            None => {
+                let file = self.attr(el, "file")?;
+                tasks
+                    .get(&task)
+                    .and_then(|t| t.actions.get(file))
+                    .cloned()
+                    .ok_or_else(|| {
+                        self.invalid(
+                            el,
+                            format!(
+                                "its definition is Task {task}'s `{file}`, which it does not hold"
+                            ),
+                        )
+                    })?
+            }
+        };
+        def.id.get_or_insert(id);
+        def.task_id.get_or_insert(task);
         let origin = match self.opt(el, "originPool") {
             None => None,
             Some(pool) => Some(Origin {
@@ -1098,14 +1392,14 @@ impl Reader<'_> {
             sigma: def.sigma.as_deref().map(crate::pool::first3),
         };
         Ok(ActionState {
-            id: self.parse(el, "id")?,
-            task: self.parse(el, "task")?,
+            id,
+            task,
             info: Box::new(crate::pool::ActionInfo {
                 file: self.attr(el, "file")?.to_string(),
-                params: self.params(el)?,
+                params: body.params.clone(),
                 event_object,
                 origin,
-                definition_xml: Default::default(),
+                definition_xml: body.xml.clone().map(TextCache::made).unwrap_or_default(),
             }),
             group,
             added_at: self.parse(el, "added")?,

@@ -1045,7 +1045,8 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     };
     // The new life's journal starts with whatever the load itself changed (the running Action
     // undone); the writer keeps the state as elements from there on.
-    let first = action_pool::persist::Changes::between(&recovered.entries, &pool);
+    let mut journaled = action_pool::persist::Journaled::of(&pool);
+    let first = action_pool::persist::changes(&mut pool, &mut journaled);
     let journal = Journal::open(
         store,
         recovered.header,

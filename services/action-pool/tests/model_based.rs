@@ -8,8 +8,7 @@ mod common;
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
 use action_pool::persist::{
-    Changes, Journaled, Key, changes, entries, forget_changes, from_xml, header, materialize,
-    to_xml,
+    Changes, Journaled, Key, changes, entries, from_elements, from_xml, header, materialize, to_xml,
 };
 use action_pool::pool::*;
 use common::*;
@@ -337,20 +336,40 @@ impl Sut {
                 message: "generated".into(),
             })?,
             Op::CrashAndReload => {
-                // What recovery reads: the journal's state, not the pool's.
-                let xml = materialize(&self.journal.0, &self.journal.1);
-                self.pool = from_xml(
-                    &xml,
-                    std::path::Path::new("crash.xml"),
+                // What recovery reads: the journal's state, not the pool's, read element by
+                // element as recovery does; the whole file read at once gives the same.
+                let path = std::path::Path::new("crash.xml");
+                let (header, elements) = &self.journal;
+                self.pool = from_elements(
+                    header,
+                    elements,
+                    path,
                     PoolConfig::default(),
                     &Registry::new(),
                 )
                 .map_err(|e| TestCaseError::fail(e.to_string()))?;
-                // The new life starts its journal with what the load changed.
-                let first = Changes::between(&self.journal.1, &self.pool);
+                let whole = from_xml(
+                    &materialize(header, elements),
+                    path,
+                    PoolConfig::default(),
+                    &Registry::new(),
+                )
+                .map_err(|e| TestCaseError::fail(e.to_string()))?;
+                prop_assert_eq!(to_xml(&self.pool), to_xml(&whole));
+                // The new life starts its journal with what the load touched, which must be all
+                // it changed.
+                let full = Changes::between(elements, &self.pool);
+                let mut journaled = Journaled::of(&self.pool);
+                let first = changes(&mut self.pool, &mut journaled);
+                let mut by_full = self.journal.clone();
+                full.apply(&mut by_full.0, &mut by_full.1);
                 first.apply(&mut self.journal.0, &mut self.journal.1);
-                forget_changes(&mut self.pool);
-                self.journaled = Journaled::of(&self.pool);
+                prop_assert_eq!(
+                    materialize(&self.journal.0, &self.journal.1),
+                    materialize(&by_full.0, &by_full.1),
+                    "the load changed more than it touched"
+                );
+                self.journaled = journaled;
                 // The executor winds its aPlan down when its pool dies; the Resource is free again.
                 self.open_run = None;
                 self.holder = None;

@@ -151,8 +151,12 @@ fn the_whole_state_reads_back_as_it_was_written() {
 fn the_saved_file_is_the_thesis_format_with_a_checksum() {
     let h = busy_pool();
     let xml = to_xml(&h.pool);
-    assert!(xml.starts_with("<ActionPool format=\"1\" resource=\"base\""));
-    assert!(xml.contains("<Task name=\"texture\" id=\"1\""));
+    assert!(xml.starts_with("<ActionPool format=\"2\" resource=\"base\""));
+    // An Action whose definition is its Task's file's is not written twice.
+    assert!(xml.contains(" definition=\"task\">"), "{xml}");
+    // Each definition as its file has it; the ids the pool gave are the wrapper's.
+    assert!(xml.contains("<PoolTask id=\"1\""));
+    assert!(xml.contains("<Task name=\"texture\" priority="));
     assert!(xml.contains("<Action name=\"A\""));
     assert!(
         xml.lines()

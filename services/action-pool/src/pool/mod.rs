@@ -358,6 +358,11 @@ impl Running {
 pub struct TextCache(std::sync::OnceLock<std::sync::Arc<str>>);
 
 impl TextCache {
+    /// Made already (shared by every definition that reads the same).
+    pub fn made(text: std::sync::Arc<str>) -> Self {
+        Self(std::sync::OnceLock::from(text))
+    }
+
     pub fn get_or_init(&self, make: impl FnOnce() -> String) -> &str {
         self.0.get_or_init(|| make().into())
     }
@@ -926,8 +931,13 @@ impl ActionPool {
             let Some(a) = self.actions.get(&id) else {
                 continue;
             };
-            let (file, def) = (a.info.file.clone(), a.def.clone());
-            let kind = self.kind(&file, &def);
+            let kind = match self.kind_index.get(&a.info.file) {
+                Some(&k) => k,
+                None => {
+                    let (file, def) = (a.info.file.clone(), a.def.clone());
+                    self.kind(&file, &def)
+                }
+            };
             if let Some(a) = self.actions.get_mut(&id) {
                 a.kind = kind;
             }
