@@ -1,6 +1,6 @@
 //! Requests waiting for their answers, each with a deadline.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 /// When an unanswered request is sent again, and when it is given up. Times are seconds on the
 /// owner's clock.
@@ -56,18 +56,29 @@ struct Entry<V> {
     retry: Retry,
 }
 
-/// Requests sent and not yet answered, by key (usually the request id).
+/// Requests sent and not yet answered, by key (usually the request id), and by deadline: the
+/// next deadline and the ones that passed are found without a pass over every request, so a
+/// peer that stays away while thousands of requests wait for it costs its owner no more per
+/// wake-up than one that answers.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Pending<K, V> {
     entries: BTreeMap<K, Entry<V>>,
+    deadlines: BTreeSet<(u64, K)>,
 }
 
 impl<K, V> Default for Pending<K, V> {
     fn default() -> Self {
         Self {
             entries: BTreeMap::new(),
+            deadlines: BTreeSet::new(),
         }
     }
+}
+
+/// A time as an integer of the same order (IEEE 754's total order), for the deadline index.
+fn order(t: f64) -> u64 {
+    let b = t.to_bits();
+    if b >> 63 == 1 { !b } else { b | (1 << 63) }
 }
 
 impl<K: Ord + Copy, V> Pending<K, V> {
@@ -78,7 +89,7 @@ impl<K: Ord + Copy, V> Pending<K, V> {
     /// Request `key` was sent at `now`; it waits for its answer with `retry`'s deadlines.
     pub fn sent(&mut self, key: K, value: V, now: f64, retry: Retry) {
         let wait = retry.first.max(0.0);
-        self.entries.insert(
+        if let Some(old) = self.entries.insert(
             key,
             Entry {
                 value,
@@ -88,13 +99,29 @@ impl<K: Ord + Copy, V> Pending<K, V> {
                 attempts: 1,
                 retry,
             },
-        );
+        ) {
+            self.deadlines.remove(&(order(old.next_at), key));
+        }
+        self.deadlines.insert((order(now + wait), key));
+    }
+
+    fn take(&mut self, key: K) -> Option<Entry<V>> {
+        let e = self.entries.remove(&key)?;
+        self.deadlines.remove(&(order(e.next_at), key));
+        Some(e)
+    }
+
+    /// Moves `key`'s deadline to `at`.
+    fn reschedule(deadlines: &mut BTreeSet<(u64, K)>, key: K, e: &mut Entry<V>, at: f64) {
+        deadlines.remove(&(order(e.next_at), key));
+        e.next_at = at;
+        deadlines.insert((order(at), key));
     }
 
     /// The answer to `key` came: the request is no longer pending. `None` when it was not (a
     /// late answer after a give-up, a second answer, an answer to someone else's request).
     pub fn answered(&mut self, key: K) -> Option<V> {
-        self.entries.remove(&key).map(|e| e.value)
+        self.take(key).map(|e| e.value)
     }
 
     pub fn get(&self, key: K) -> Option<&V> {
@@ -116,7 +143,7 @@ impl<K: Ord + Copy, V> Pending<K, V> {
 
     /// Withdrawn: no longer wanted (not an answer).
     pub fn remove(&mut self, key: K) -> Option<V> {
-        self.entries.remove(&key).map(|e| e.value)
+        self.take(key).map(|e| e.value)
     }
 
     /// The deadlines that passed by `now`: requests to send again (their next deadline set, the
@@ -124,24 +151,31 @@ impl<K: Ord + Copy, V> Pending<K, V> {
     pub fn due(&mut self, now: f64) -> Vec<Due<K, V>> {
         let mut out = Vec::new();
         let mut gone = Vec::new();
-        for (key, e) in self.entries.iter_mut() {
-            if now < e.next_at {
+        let mut passed: Vec<K> = self
+            .deadlines
+            .iter()
+            .take_while(|(at, _)| *at <= order(now))
+            .map(|(_, k)| *k)
+            .collect();
+        passed.sort_unstable();
+        for key in passed {
+            let Some(e) = self.entries.get_mut(&key) else {
                 continue;
-            }
+            };
             if now - e.first_sent >= e.retry.give_up {
-                gone.push(*key);
+                gone.push(key);
                 continue;
             }
             e.wait = (e.wait * e.retry.factor.max(1.0)).min(e.retry.cap.max(e.retry.first));
-            e.next_at = now + e.wait;
+            Self::reschedule(&mut self.deadlines, key, e, now + e.wait);
             out.push(Due::Resend {
-                key: *key,
+                key,
                 attempt: e.attempts,
             });
             e.attempts += 1;
         }
         for key in gone {
-            if let Some(e) = self.entries.remove(&key) {
+            if let Some(e) = self.take(key) {
                 out.push(Due::GaveUp {
                     key,
                     value: e.value,
@@ -156,11 +190,14 @@ impl<K: Ord + Copy, V> Pending<K, V> {
     /// be sent again now (their deadlines start over from the first wait). Returns their keys
     /// with the attempt each resend is.
     pub fn peer_restarted(&mut self, now: f64) -> Vec<(K, u32)> {
+        self.deadlines.clear();
+        let deadlines = &mut self.deadlines;
         self.entries
             .iter_mut()
             .map(|(key, e)| {
                 e.wait = e.retry.first.max(0.0);
                 e.next_at = now + e.wait;
+                deadlines.insert((order(e.next_at), *key));
                 let attempt = e.attempts;
                 e.attempts += 1;
                 (*key, attempt)
@@ -173,7 +210,7 @@ impl<K: Ord + Copy, V> Pending<K, V> {
     pub fn again(&mut self, key: K, now: f64) -> Option<u32> {
         let e = self.entries.get_mut(&key)?;
         e.wait = e.retry.first.max(0.0);
-        e.next_at = now + e.wait;
+        Self::reschedule(&mut self.deadlines, key, e, now + e.wait);
         let attempt = e.attempts;
         e.attempts += 1;
         Some(attempt)
@@ -181,7 +218,8 @@ impl<K: Ord + Copy, V> Pending<K, V> {
 
     /// The earliest deadline, for the owner's next wake-up.
     pub fn poll_timeout(&self) -> Option<f64> {
-        self.entries.values().map(|e| e.next_at).reduce(f64::min)
+        let (_, key) = self.deadlines.first()?;
+        self.entries.get(key).map(|e| e.next_at)
     }
 
     pub fn len(&self) -> usize {
@@ -202,12 +240,20 @@ impl<K: Ord + Copy, V> Pending<K, V> {
 
     /// Keeps only the requests for which `keep` is true (the others are no longer wanted).
     pub fn retain(&mut self, mut keep: impl FnMut(K, &V) -> bool) {
-        self.entries.retain(|k, e| keep(*k, &e.value));
+        let deadlines = &mut self.deadlines;
+        self.entries.retain(|k, e| {
+            let kept = keep(*k, &e.value);
+            if !kept {
+                deadlines.remove(&(order(e.next_at), *k));
+            }
+            kept
+        });
     }
 
     /// Drops every request (the owner's side of the conversation starts over).
     pub fn clear(&mut self) {
         self.entries.clear();
+        self.deadlines.clear();
     }
 }
 
@@ -271,5 +317,51 @@ mod tests {
         p.due(1.0);
         assert_eq!(p.peer_restarted(2.0), vec![(1, 2), (2, 1)]);
         assert_eq!(p.poll_timeout(), Some(3.0), "deadlines start over");
+    }
+
+    /// The deadline index against a pass over every request: the same next deadline and the
+    /// same requests due, in key order, through sends, answers, resends and give-ups.
+    #[test]
+    fn the_deadline_index_agrees_with_a_pass_over_every_request() {
+        let mut p = Pending::new();
+        let mut x = 12345u64;
+        let mut next = || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            x >> 33
+        };
+        let mut now = 0.0;
+        for round in 0..2000u64 {
+            now += (next() % 100) as f64 / 100.0;
+            match next() % 4 {
+                0 | 1 => p.sent(round, round, now, RETRY.giving_up((next() % 20) as f64)),
+                2 => {
+                    let k = next() % (round + 1);
+                    p.answered(k);
+                }
+                _ => {
+                    let naive: Vec<u64> = p
+                        .entries
+                        .iter()
+                        .filter(|(_, e)| now >= e.next_at)
+                        .map(|(k, _)| *k)
+                        .collect();
+                    let due: Vec<u64> = p
+                        .due(now)
+                        .into_iter()
+                        .map(|d| match d {
+                            Due::Resend { key, .. } | Due::GaveUp { key, .. } => key,
+                        })
+                        .collect();
+                    let mut sorted = due.clone();
+                    sorted.sort_unstable();
+                    assert_eq!(sorted, naive, "round {round}");
+                }
+            }
+            let min = p.entries.values().map(|e| e.next_at).reduce(f64::min);
+            assert_eq!(p.poll_timeout(), min, "round {round}");
+            assert_eq!(p.deadlines.len(), p.entries.len());
+        }
     }
 }

@@ -376,7 +376,7 @@ fn seen_entries(pool: &ActionPool, from: u64) -> impl Iterator<Item = (Key, Stri
     pool.seen
         .iter()
         .zip(first..)
-        .filter(move |(_, n)| *n >= from)
+        .skip(usize::try_from(from.saturating_sub(first)).unwrap_or(usize::MAX))
         .map(|(m, n)| {
             (
                 id_key(section::SEEN, n),
@@ -495,7 +495,7 @@ fn ended_entries(pool: &ActionPool, from: u64) -> impl Iterator<Item = (Key, Str
     pool.ended
         .iter()
         .zip(first..)
-        .filter(move |(_, n)| *n >= from)
+        .skip(usize::try_from(from.saturating_sub(first)).unwrap_or(usize::MAX))
         .map(|((task, outcome), n)| {
             let (o, failed) = match outcome {
                 TaskOutcome::Completed { failed } => ("completed", *failed),

@@ -2,7 +2,10 @@
 //!
 //! Starts a real `action-pool --resource base` in a domain of its own (this tool creates the
 //! robot's services, as the launcher would; no HAL or executor runs, and the pool is paused, so
-//! the figures are the commands' own: decode, apply, journal, sync, reply). For each size (0,
+//! the figures are the commands' own: decode, apply, journal, sync, reply). Two threads stand in
+//! for the PTU pool and the event-listener and acknowledge what the base pool tells them (each
+//! Task removed is told to the other pools, and its ELs stopped, durably, until answered: without
+//! them those requests pile up). For each size (0,
 //! 1,000 and 10,000 Actions, filled with Tasks of ten Actions, 16 instances a command) it measures
 //!
 //! - **ack latency**: one command at a time, AddTask then RemoveTask of the Task it made, from
@@ -24,8 +27,9 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use iceoryx2::prelude::*;
-use ipc_types::channel::{Ipc, Receiver, Sender};
+use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver};
 use ipc_types::domain::OwnedDomain;
+use ipc_types::el::{ElCommandHeader, ElReply};
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolReply};
 use ipc_types::services::ServiceNames;
 use ipc_types::{Name, ReplyStatus, Resource};
@@ -220,6 +224,64 @@ impl Client {
     }
 }
 
+/// The other pool: acknowledges every command the base pool sends it, until `stop`.
+fn other_pool(
+    config: iceoryx2::config::Config,
+    names: ServiceNames,
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+) -> anyhow::Result<()> {
+    let node = NodeBuilder::new().config(&config).create::<Ipc>()?;
+    let rx: Receiver<PoolCommand> = Receiver::open(&node, &names.pool_command(Resource::Ptu))?;
+    let tx: Sender<PoolReply> = Sender::open(&node, &names.pool_reply(Resource::Ptu))?;
+    while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+        let mut got = Vec::new();
+        rx.wait_until(Duration::from_millis(200), |c| {
+            got.push(c.clone());
+            false
+        })?;
+        for c in got {
+            tx.send(PoolReply {
+                life: 7,
+                id: c.id,
+                sender: c.sender,
+                kind: c.kind,
+                attempt: c.attempt,
+                status: ReplyStatus::Ok.into(),
+                ..Default::default()
+            })?;
+        }
+    }
+    Ok(())
+}
+
+/// The event-listener: acknowledges every EL command of the base pool, until `stop`.
+fn event_listener(
+    config: iceoryx2::config::Config,
+    names: ServiceNames,
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+) -> anyhow::Result<()> {
+    let node = NodeBuilder::new().config(&config).create::<Ipc>()?;
+    let rx: SliceReceiver<ElCommandHeader> = SliceReceiver::open(&node, &names.el_command())?;
+    let tx: Sender<ElReply> = Sender::open(&node, &names.el_reply())?;
+    while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+        let mut got = Vec::new();
+        rx.wait_until(Duration::from_millis(200), |h, _| {
+            got.push((h.pool, h.id));
+            false
+        })?;
+        for (pool, id) in got {
+            tx.send(ElReply {
+                life: 9,
+                pool,
+                id,
+                status: ReplyStatus::Ok.into(),
+                ..Default::default()
+            })?;
+        }
+    }
+    Ok(())
+}
+
 fn proc_field(pid: u32, file: &str, key: &str) -> u64 {
     std::fs::read_to_string(format!("/proc/{pid}/{file}"))
         .ok()
@@ -255,6 +317,15 @@ pub fn run(sizes: &[usize], commands: usize, window: usize) -> anyhow::Result<()
     let lib = scratch.path().join("lib");
     let state = scratch.path().join("state");
     write_library(&lib)?;
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let other = {
+        let (config, names, stop) = (d.config.clone(), names.clone(), stop.clone());
+        std::thread::spawn(move || other_pool(config, names, stop))
+    };
+    let el = {
+        let (config, names, stop) = (d.config.clone(), names.clone(), stop.clone());
+        std::thread::spawn(move || event_listener(config, names, stop))
+    };
     let mut pool = spawn(&d, &state, &lib)?;
     let mut c = Client {
         tx: Sender::open(&node, &names.pool_command(Resource::Base))?,
@@ -272,11 +343,22 @@ pub fn run(sizes: &[usize], commands: usize, window: usize) -> anyhow::Result<()
         "actions", "commands", "p50 [µs]", "p99 [µs]", "acks/s", "B/command", "RSS [MiB]"
     );
     let mut held = 0usize;
+    let mut fill_tasks: Vec<u64> = Vec::new();
     let mut rows = Vec::new();
     for &size in sizes {
         while held < size {
             let r = c.one(PoolCommandKind::AddTask, "Fill.xml", FILL_INSTANCES, 0)?;
-            held += r.task_ids.iter().filter(|t| **t != 0).count() * FILL_ACTIONS;
+            let made: Vec<u64> = r.task_ids.iter().copied().filter(|t| *t != 0).collect();
+            held += made.len() * FILL_ACTIONS;
+            fill_tasks.extend(made);
+        }
+        // A smaller size later (`--sizes 0,10000,0`): the same pool emptied again, to tell what
+        // the pool's size costs from what the run's time does.
+        while held >= size + FILL_ACTIONS
+            && let Some(t) = fill_tasks.pop()
+        {
+            c.one(PoolCommandKind::RemoveTask, "", 0, t)?;
+            held -= FILL_ACTIONS;
         }
         // Latency: one at a time.
         let mut lat = Vec::with_capacity(commands);
@@ -334,7 +416,12 @@ pub fn run(sizes: &[usize], commands: usize, window: usize) -> anyhow::Result<()
         );
     }
 
-    // Recovery: SIGKILL, start again, time the load and the first answer.
+    // Recovery at the largest size: SIGKILL, start again, time the load and the first answer.
+    let most = sizes.iter().copied().max().unwrap_or(0);
+    while held < most {
+        let r = c.one(PoolCommandKind::AddTask, "Fill.xml", FILL_INSTANCES, 0)?;
+        held += r.task_ids.iter().filter(|t| **t != 0).count() * FILL_ACTIONS;
+    }
     pool.child.kill()?;
     pool.child.wait()?;
     let t0 = Instant::now();
@@ -363,5 +450,11 @@ pub fn run(sizes: &[usize], commands: usize, window: usize) -> anyhow::Result<()
         .sum();
     println!("  state directory: {:.1} MB", bytes as f64 / 1e6);
     drop(pool);
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    other
+        .join()
+        .map_err(|_| anyhow::anyhow!("the other pool's stand-in panicked"))??;
+    el.join()
+        .map_err(|_| anyhow::anyhow!("the event-listener's stand-in panicked"))??;
     Ok(())
 }
