@@ -159,3 +159,44 @@ fn apctl_says_clearly_when_no_robot_runs() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("is it running?"), "{err}");
 }
+
+/// §6.2.1: `apctl pool snapshot` has the pool write its whole state as one file in the thesis's
+/// format, and names it; the pool's later records follow it, and a restart reads it with them.
+#[test]
+fn apctl_pool_snapshot_writes_the_whole_state_and_a_restart_reads_it_with_what_came_after() {
+    let root = tempfile::tempdir().expect("tmp");
+    let d = OwnedDomain::unique("snap", root.path()).expect("domain");
+    let lib = root.path().join("lib");
+    let state = root.path().join("state");
+    write_visit_library(&lib);
+    let (node, _services, names) = robot_services(&d);
+    let robot = Robot::open(&node, &names);
+    let mut pool = spawn_pool(&d, &state, &lib);
+    let first = robot.add_task(1);
+    assert_eq!(first.status, ReplyStatus::Ok, "{}", first.message);
+
+    let out = apctl_in(&d, &["pool", "snapshot", "--pool", "base"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let said = String::from_utf8_lossy(&out.stdout).into_owned();
+    let path = said.split(" (").next().expect("a path").trim().to_string();
+    assert!(path.ends_with("base.state.xml"), "{said}");
+    let text = std::fs::read_to_string(&path).expect("the snapshot");
+    assert!(text.starts_with("<ActionPool format=\"2\""), "{text}");
+    assert!(
+        text.contains(&format!("<PoolTask id=\"{}\"", first.task_ids[0])),
+        "the acknowledged Task is in it"
+    );
+    assert!(text.trim_end().ends_with("-->"), "sealed with its checksum");
+
+    // A Task after the snapshot is only in the journal; killed, the pool has both.
+    let second = robot.add_task(2);
+    assert_eq!(second.status, ReplyStatus::Ok, "{}", second.message);
+    pool.0.kill().expect("SIGKILL");
+    pool.0.wait().expect("reaped");
+    let _restarted = spawn_pool(&d, &state, &lib);
+    robot.status_where(|s| s.tasks == 2);
+}

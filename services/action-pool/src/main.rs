@@ -29,7 +29,8 @@ struct Args {
     domain: String,
     #[arg(long, default_value = "/tmp/actionpool")]
     domain_root: PathBuf,
-    /// Where the pool keeps its state (`<resource>.state.xml`).
+    /// Where the pool keeps its state: the journal `<resource>.journal.*` and the snapshot
+    /// `<resource>.state.xml`.
     #[arg(long, default_value = "/tmp/actionpool/state")]
     state_dir: PathBuf,
     /// Directories Task and Action files resolve in.
