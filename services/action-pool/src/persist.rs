@@ -270,7 +270,7 @@ fn task_xml(t: &TaskState) -> String {
             ..t.def.clone()
         };
         let mut d = indent(&definition(&Document::Task(def)), "    ");
-        for (file, def) in &t.actions {
+        for (file, def) in t.actions.iter() {
             let _ = writeln!(d, "    <ActionFile filename=\"{}\">", esc(file));
             d.push_str(&indent(
                 &definition(&Document::Action(def.clone())),
@@ -771,7 +771,7 @@ struct Loading {
 /// What a `<PoolTask>`'s children hold, with their text when read from one element's text.
 struct TaskBody {
     def: Task,
-    actions: BTreeMap<String, Action>,
+    actions: std::sync::Arc<BTreeMap<String, Action>>,
     params: Vec<(String, String)>,
     targets: BTreeMap<String, u64>,
     origin: Option<(String, TaskId)>,
@@ -1273,7 +1273,7 @@ impl Reader<'_> {
         }
         Ok(TaskBody {
             def,
-            actions,
+            actions: actions.into(),
             params: self.params(el)?,
             targets,
             origin: match el.children.iter().find(|c| c.name == "FollowsTask") {

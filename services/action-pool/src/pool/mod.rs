@@ -389,8 +389,8 @@ impl std::fmt::Debug for TextCache {
 pub struct TaskState {
     pub id: TaskId,
     pub def: Task,
-    /// The Action files of the tPlan, by reference.
-    pub actions: BTreeMap<String, Action>,
+    /// The Action files of the tPlan, by reference (shared by the Tasks made from one file).
+    pub actions: std::sync::Arc<BTreeMap<String, Action>>,
     pub priority: f64,
     pub focus_raised: bool,
     /// Index of the current tPlan set.

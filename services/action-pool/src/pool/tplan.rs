@@ -62,6 +62,7 @@ impl ActionPool {
             self.places_of(def)?;
         }
         let mut ids = Vec::new();
+        let shared = std::sync::Arc::new(actions);
         for _ in 0..instances.max(1) {
             let id = self.next_task;
             self.next_task += 1;
@@ -73,7 +74,7 @@ impl ActionPool {
                     id,
                     priority: priority.unwrap_or(def.priority),
                     def,
-                    actions: actions.clone(),
+                    actions: shared.clone(),
                     focus_raised: false,
                     set: 0,
                     paused: false,
@@ -125,7 +126,7 @@ impl ActionPool {
                 id,
                 priority: def.priority,
                 def,
-                actions,
+                actions: std::sync::Arc::new(actions),
                 focus_raised: false,
                 // Its one set is filled by the Action being added, not from the tPlan.
                 set: 0,
