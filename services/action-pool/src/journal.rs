@@ -272,8 +272,6 @@ pub struct Recovered {
     pub pool: Option<ActionPool>,
     /// What was dropped or fallen back from, one sentence each.
     pub problems: Vec<String>,
-    /// Bytes read: the snapshot and the segments.
-    pub bytes: u64,
 }
 
 impl Store {
@@ -286,7 +284,6 @@ impl Store {
         registry: &Registry,
     ) -> Result<Recovered, PersistError> {
         let mut problems = Vec::new();
-        let mut bytes = 0u64;
         let read = |path: &Path| -> Option<Result<Elements, PersistError>> {
             match std::fs::read_to_string(path) {
                 Ok(text) => Some(split(&text, path)),
@@ -315,7 +312,6 @@ impl Store {
             }
         };
         let (mut header, mut entries) = snapshot.unwrap_or_default();
-        bytes += header.len() as u64 + entries.values().map(|e| e.len() as u64).sum::<u64>();
         let snapshot_seq = snapshot_seq(&header);
         let mut seq = snapshot_seq;
         let mut replayed = 0;
@@ -338,7 +334,6 @@ impl Store {
                 path: segment.path.display().to_string(),
                 message: e.to_string(),
             })?;
-            bytes += data.len() as u64;
             let s = scan(&data);
             let mut kept = s.valid_len;
             for (n, (rseq, changes)) in s.records.iter().enumerate() {
@@ -391,7 +386,6 @@ impl Store {
             snapshot_seq,
             pool,
             problems,
-            bytes,
         })
     }
 }
@@ -451,10 +445,6 @@ pub struct Journal {
     snapshot: (u64, u64),
     snapshot_bytes: u64,
     writing: Option<Writing>,
-    /// Bytes written to the journal and to snapshots, in all.
-    pub written: u64,
-    /// Snapshots written.
-    pub snapshots: u64,
 }
 
 impl Journal {
@@ -479,8 +469,6 @@ impl Journal {
             snapshot: (snapshot_seq, 0),
             snapshot_bytes,
             writing: None,
-            written: 0,
-            snapshots: 0,
         })
     }
 
@@ -534,7 +522,6 @@ impl Journal {
         self.segment.write_all(&bytes).map_err(io)?;
         self.segment.sync_data().map_err(io)?;
         self.segment_bytes += bytes.len() as u64;
-        self.written += bytes.len() as u64;
         self.maybe_snapshot(false)?;
         Ok(self.seq)
     }
@@ -571,7 +558,6 @@ impl Journal {
         self.segment_path = path;
         self.segment_bytes = 0;
         self.snapshot_bytes = text.len() as u64;
-        self.written += text.len() as u64;
         let store = self.store.clone();
         let thread = std::thread::Builder::new()
             .name("snapshot".into())
@@ -593,7 +579,6 @@ impl Journal {
             path: self.store.path().display().to_string(),
             message: "the snapshot thread panicked".into(),
         })??;
-        self.snapshots += 1;
         let previous = self.snapshot.0;
         self.snapshot = (w.seq, previous);
         // The previous snapshot (now `.prev`) needs the records after it; older ones go.

@@ -839,6 +839,22 @@ fn start_element(line: &str) -> Option<Element> {
     })
 }
 
+/// What `make` reads of the children text `body`, read once for every element with the same
+/// children (by their checksum, then the text itself).
+fn once<'t, B>(
+    seen: &mut std::collections::HashMap<u64, Vec<(&'t str, std::rc::Rc<B>)>>,
+    body: &'t str,
+    make: impl FnOnce() -> Option<B>,
+) -> Option<std::rc::Rc<B>> {
+    let bucket = seen.entry(wordmix64(body.as_bytes())).or_default();
+    if let Some((_, b)) = bucket.iter().find(|(b, _)| *b == body) {
+        return Some(b.clone());
+    }
+    let b = std::rc::Rc::new(make()?);
+    bucket.push((body, b.clone()));
+    Some(b)
+}
+
 /// The part of an element's text from its child that starts with `marker` to before its end line.
 fn definition_text(text: &str, marker: &str) -> Option<std::sync::Arc<str>> {
     let start = text.find(marker)? + 1;
@@ -864,43 +880,23 @@ impl Reader<'_> {
             match *section {
                 section::TASK => {
                     let start = start_element(first)?;
-                    let bucket = tasks.entry(wordmix64(body.as_bytes())).or_default();
-                    let known = bucket
-                        .iter()
-                        .find(|(b, _)| *b == body)
-                        .map(|(_, t)| t.clone());
-                    let b = match known {
-                        Some(b) => b,
-                        None => {
-                            let el = tasks::xml::parse(text.as_bytes(), &STATE_LIMITS).ok()?;
-                            let mut b = self.task_body(&el).ok()?;
-                            b.xml = definition_text(text, "\n    <Task ");
-                            let b = Rc::new(b);
-                            bucket.push((body, b.clone()));
-                            b
-                        }
-                    };
+                    let b = once(&mut tasks, body, || {
+                        let el = tasks::xml::parse(text.as_bytes(), &STATE_LIMITS).ok()?;
+                        let mut b = self.task_body(&el).ok()?;
+                        b.xml = definition_text(text, "\n    <Task ");
+                        Some(b)
+                    })?;
                     let t = self.task_with(&start, &b).ok()?;
                     l.pool.tasks.insert(t.id, t);
                 }
                 section::ACTION => {
                     let start = start_element(first)?;
-                    let bucket = actions.entry(wordmix64(body.as_bytes())).or_default();
-                    let known = bucket
-                        .iter()
-                        .find(|(b, _)| *b == body)
-                        .map(|(_, a)| a.clone());
-                    let b = match known {
-                        Some(b) => b,
-                        None => {
-                            let el = tasks::xml::parse(text.as_bytes(), &STATE_LIMITS).ok()?;
-                            let mut b = self.action_body(&el).ok()?;
-                            b.xml = definition_text(text, "\n    <Action ");
-                            let b = Rc::new(b);
-                            bucket.push((body, b.clone()));
-                            b
-                        }
-                    };
+                    let b = once(&mut actions, body, || {
+                        let el = tasks::xml::parse(text.as_bytes(), &STATE_LIMITS).ok()?;
+                        let mut b = self.action_body(&el).ok()?;
+                        b.xml = definition_text(text, "\n    <Action ");
+                        Some(b)
+                    })?;
                     let a = self.action_with(&start, &b, &l.pool.tasks).ok()?;
                     l.pool.actions.insert(a.id, a);
                 }

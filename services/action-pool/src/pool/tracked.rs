@@ -173,14 +173,6 @@ impl<K: Ord + Copy, V> Tracked<K, V> {
         std::mem::take(&mut self.touched)
     }
 
-    /// Marks every entry touched (a state just loaded: all of it is new to a journal).
-    pub fn touch_all(&mut self) {
-        self.touched.extend(self.map.keys().copied());
-        if self.group_of.is_some() {
-            self.rows.extend(self.map.keys().copied());
-        }
-    }
-
     /// Forgets what was touched.
     pub fn clear_touched(&mut self) {
         self.touched.clear();
