@@ -158,6 +158,93 @@ fn apctl_says_clearly_when_no_robot_runs() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("is it running?"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+}
+
+/// `apctl --config <robot.toml>` (or `$APCTL_CONFIG`) finds the robot that configuration launches:
+/// its name, domain and root; without either, the shipped robot's, and a robot that is not
+/// running is told in one line with the command that starts it.
+#[test]
+fn apctl_finds_its_robot_from_the_configuration_and_says_how_to_start_one_that_is_not_running() {
+    let root = tempfile::tempdir().expect("tmp");
+    let d = OwnedDomain::unique("config", root.path()).expect("domain");
+    let lib = root.path().join("lib");
+    write_visit_library(&lib);
+    let (node, _services, names) = robot_services(&d);
+    let robot = Robot::open(&node, &names);
+    let _pool = spawn_pool(&d, &root.path().join("state"), &lib);
+    assert_eq!(robot.add_task(1).status, ReplyStatus::Ok);
+    let config = root.path().join("test.toml");
+    std::fs::write(
+        &config,
+        format!(
+            "robot = \"test\"\n[domain]\nprefix = \"{}\"\nroot = \"{}\"\n[paths]\nlibrary = [\"lib\"]\nstate = \"st\"\n",
+            d.prefix,
+            d.root.display()
+        ),
+    )
+    .expect("config");
+    let config = config.to_str().expect("utf-8").to_string();
+    let apctl = |env: Option<&str>, args: &[&str]| {
+        let mut c = std::process::Command::new(e2e::binary("apctl"));
+        c.args(args)
+            .current_dir(e2e::repo())
+            .env_remove("APCTL_CONFIG");
+        if let Some(v) = env {
+            c.env("APCTL_CONFIG", v);
+        }
+        c.output().expect("apctl runs")
+    };
+    // The pool's listing is published on its next tick.
+    let mut listed = String::new();
+    for _ in 0..20 {
+        let out = apctl(None, &["--config", &config, "pool", "status"]);
+        listed = String::from_utf8_lossy(&out.stdout).into_owned();
+        if out.status.success() && listed.contains("1 Task(s)") {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(250));
+    }
+    assert!(
+        listed.contains("pool base") && listed.contains("1 Task(s)"),
+        "{listed}"
+    );
+    let by_env = apctl(Some(&config), &["pool", "status"]);
+    assert!(
+        by_env.status.success(),
+        "{}",
+        String::from_utf8_lossy(&by_env.stderr)
+    );
+
+    // The shipped robot is not running here (its domain is its own): one line, how to start it.
+    let shipped = apctl(
+        None,
+        &[
+            "--domain-root",
+            d.root.to_str().expect("utf-8"),
+            "pool",
+            "status",
+        ],
+    );
+    assert!(!shipped.status.success());
+    let err = String::from_utf8_lossy(&shipped.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    assert!(err.contains("robot `rolloottori`"), "{err}");
+    assert!(
+        err.contains("ap-launch launch/robots/rolloottori.toml"),
+        "{err}"
+    );
+
+    // A configuration that cannot be read is named with its line.
+    let bad = root.path().join("bad.toml");
+    std::fs::write(&bad, "robot = \"x\"\n[domain\n").expect("bad config");
+    let out = apctl(
+        None,
+        &["--config", bad.to_str().expect("utf-8"), "pool", "status"],
+    );
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.toml:2:"), "{err}");
 }
 
 /// §6.2.1: `apctl pool snapshot` has the pool write its whole state as one file in the thesis's

@@ -613,9 +613,10 @@ fn launch(
         }
     }
     let robot = Robot::connect(&RobotArgs {
-        robot: config.robot.clone(),
-        domain: prefix,
-        domain_root: root.clone(),
+        config: None,
+        robot: Some(config.robot.clone()),
+        domain: Some(prefix),
+        domain_root: Some(root.clone()),
     })?;
     let graph = Graph {
         launched,

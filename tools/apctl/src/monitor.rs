@@ -516,7 +516,7 @@ pub fn run(args: &RobotArgs, once: bool, commands: &[String]) -> anyhow::Result<
     let robot = Robot::connect(args)?;
     let ports = Ports::open(&robot)?;
     let mut view = View {
-        robot: args.robot.clone(),
+        robot: robot.target.robot.clone(),
         pools: Resource::ALL.into_iter().map(|r| (r, None)).collect(),
         ..Default::default()
     };
