@@ -30,21 +30,6 @@ fn action(name: String, x: f64, y: f64, priority: f64) -> Action {
     }
 }
 
-/// The command that adds `a` alone (in a placeholder Task of its own).
-fn add_command(a: Action) -> Command {
-    Command::AddAction {
-        file: format!("{}.xml", a.name),
-        action: a,
-        task: None,
-        join_set: false,
-        priority: None,
-        params: vec![],
-        event_object: None,
-        location: None,
-        from_task: None,
-    }
-}
-
 /// A pool with `n` waiting Actions and one running, most important one (so the selection keeps it
 /// and the pool is the same before and after every timed selection).
 fn pool(n: usize) -> (ActionPool, Vec<u64>) {
@@ -58,7 +43,7 @@ fn pool(n: usize) -> (ActionPool, Vec<u64>) {
                     sender: "bench".into(),
                     id,
                 },
-                add_command(a),
+                common::add_alone(a),
             ),
             t,
         )
@@ -222,7 +207,7 @@ fn main() {
                 sender: "bench-change".into(),
                 id: i as u64,
             };
-            let cmd = add_command(action("Change".into(), 1.0, 1.0, 0.0));
+            let cmd = common::add_alone(action("Change".into(), 1.0, 1.0, 0.0));
             let out = pool.step(Event::Command(meta, cmd), now);
             black_box(out);
             let start = Instant::now();

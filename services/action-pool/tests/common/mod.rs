@@ -119,6 +119,21 @@ pub fn task(name: &str, priority: f64, entries: Vec<TaskEntry>) -> Task {
     }
 }
 
+/// The command that adds `a` alone, from `<name>.xml`, in a placeholder Task of its own.
+pub fn add_alone(a: Action) -> Command {
+    Command::AddAction {
+        file: format!("{}.xml", a.name),
+        action: a,
+        task: None,
+        join_set: false,
+        priority: None,
+        params: vec![],
+        event_object: None,
+        location: None,
+        from_task: None,
+    }
+}
+
 /// One pool with a fake Resource and executor.
 pub struct H {
     pub pool: ActionPool,
@@ -255,19 +270,7 @@ impl H {
     }
 
     pub fn add_action(&mut self, a: Action) -> u64 {
-        let file = format!("{}.xml", a.name);
-        self.cmd(Command::AddAction {
-            file,
-            action: a,
-            task: None,
-            join_set: false,
-            priority: None,
-            params: vec![],
-            event_object: None,
-            location: None,
-            from_task: None,
-        })
-        .expect("action accepted")[0]
+        self.cmd(add_alone(a)).expect("action accepted")[0]
     }
 
     pub fn running(&self) -> Option<(u64, Stage)> {
