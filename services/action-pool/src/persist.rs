@@ -1458,12 +1458,13 @@ impl Store {
         }
     }
 
-    /// Writes the state durably: when this returns, it survives a crash or power loss.
+    /// Writes the whole state as the snapshot, durably: when this returns, it survives a crash or
+    /// power loss. (The running pool writes snapshots through [`crate::journal::Journal`].)
     pub fn save(&self, pool: &ActionPool) -> Result<(), PersistError> {
         self.write(&to_xml(pool))
     }
 
-    /// Writes a state already turned into text ([`to_xml`]) durably.
+    /// Writes a state already turned into text ([`to_xml`]) as the snapshot, durably.
     pub fn write(&self, text: &str) -> Result<(), PersistError> {
         let mut f = OpenOptions::new()
             .write(true)
@@ -1486,8 +1487,9 @@ impl Store {
         Ok(())
     }
 
-    /// The saved state: the current generation, or the previous one when the current is missing or
-    /// damaged; `Ok(None)` when there is none at all (a first start). The error of the current
+    /// The snapshot alone, without the journal's records after it (what a pool resumes from is
+    /// [`Store::recover`]): the current generation, or the previous one when the current is
+    /// missing or damaged; `Ok(None)` when there is none at all. The error of the current
     /// generation is returned beside a usable previous one, so the caller can report it.
     #[allow(clippy::type_complexity)]
     pub fn load(

@@ -93,17 +93,7 @@ impl T {
             meta,
             PoolCommandKind::AddAction,
             0,
-            Ok(Command::AddAction {
-                file: format!("{}.xml", a.name),
-                action: a,
-                task: None,
-                join_set: false,
-                priority: None,
-                params: vec![],
-                event_object: None,
-                location: None,
-                from_task: None,
-            }),
+            Ok(add_alone(a)),
             self.now,
         );
         self.take(outs)

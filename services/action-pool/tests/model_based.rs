@@ -274,17 +274,7 @@ impl Sut {
                 self.model.acked.extend(ids);
             }
             Op::AddLone { x } => {
-                let r = self.cmd(Command::AddAction {
-                    file: "Lone.xml".into(),
-                    action: action_at("Lone", x),
-                    task: None,
-                    join_set: false,
-                    priority: None,
-                    params: vec![],
-                    event_object: None,
-                    location: None,
-                    from_task: None,
-                })?;
+                let r = self.cmd(add_alone(action_at("Lone", x)))?;
                 let id = r.map_err(TestCaseError::fail)?[0];
                 let task = self.pool.action(id).map(|a| a.task);
                 if let Some(t) = task {

@@ -528,17 +528,7 @@ fn s5_7_a_repeated_command_id_is_not_applied_twice() {
         sender: "apctl".into(),
         id: 99,
     };
-    let add = Command::AddAction {
-        file: "A.xml".into(),
-        action: action("A"),
-        task: None,
-        join_set: false,
-        priority: None,
-        params: vec![],
-        event_object: None,
-        location: None,
-        from_task: None,
-    };
+    let add = add_alone(action("A"));
     let first = h.ev(Event::Command(meta.clone(), add.clone()));
     let out = h.ev(Event::Command(meta, add));
     let ids = |out: &[Output], dup: bool| {

@@ -255,20 +255,10 @@ fn s5_6_1_an_interruption_at_the_end_of_the_chain_restarts_its_origin() {
         "arm",
         Event::Command(
             meta,
-            Command::AddAction {
-                file: "Urgent.xml".into(),
-                action: Action {
-                    priority: Some(5.0),
-                    ..action("Urgent")
-                },
-                task: None,
-                join_set: false,
-                priority: None,
-                params: vec![],
-                event_object: None,
-                location: None,
-                from_task: None,
-            },
+            add_alone(Action {
+                priority: Some(5.0),
+                ..action("Urgent")
+            }),
         ),
     );
     assert_eq!(net.running("arm"), Some(("Urgent".into(), Stage::Plan)));
