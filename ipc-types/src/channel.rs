@@ -281,7 +281,7 @@ impl Dropped {
         let n = self.0.get() + 1;
         self.0.set(n);
         if n <= 10 || n.is_multiple_of(1000) {
-            eprintln!("{channel}: a sample dropped ({n} so far): {e}");
+            tracing::warn!("{channel}: a sample dropped ({n} so far): {e}");
         }
     }
 }

@@ -20,6 +20,7 @@ pub mod el;
 pub mod executor;
 pub mod launch;
 pub mod listing;
+pub mod log;
 pub mod pool;
 pub mod ptu;
 pub mod services;

@@ -66,6 +66,10 @@ pub fn stop_requested() -> bool {
 pub fn exit(program: &str, result: anyhow::Result<()>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if crate::log::initialized() => {
+            tracing::error!("{e:#}");
+            ExitCode::FAILURE
+        }
         Err(e) => {
             eprintln!("{program}: {e:#}");
             ExitCode::FAILURE

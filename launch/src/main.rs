@@ -48,10 +48,11 @@ struct Args {
 }
 
 fn main() -> ExitCode {
+    ipc_types::log::init("ap-launch");
     match run(Args::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("ap-launch: {e:#}");
+            tracing::error!("{e:#}");
             ExitCode::FAILURE
         }
     }
@@ -193,7 +194,7 @@ impl Launcher {
         };
         let failed = !status.success();
         let asked = std::mem::replace(&mut sup.asked, Asked::Policy);
-        eprintln!("[ap-launch] {} exited ({status})", sup.spec.name);
+        tracing::info!("{} exited ({status})", sup.spec.name);
         if asked == Asked::Restart && !stopping {
             // Asked for: started again at once, outside the restart intensity's count.
             sup.state = State::Backoff {
@@ -225,9 +226,11 @@ impl Launcher {
             sup.restarts.pop_front();
         }
         if sup.restarts.len() as u32 > self.robot.intensity.restarts {
-            eprintln!(
-                "[ap-launch] {} restarted more than {} times in {} s: given up",
-                sup.spec.name, self.robot.intensity.restarts, self.robot.intensity.seconds
+            tracing::warn!(
+                "{} restarted more than {} times in {} s: given up",
+                sup.spec.name,
+                self.robot.intensity.restarts,
+                self.robot.intensity.seconds
             );
             sup.state = State::Failed;
             return;
@@ -351,8 +354,8 @@ fn status_line(s: &Supervised) {
         State::Stopped => "stopped".into(),
         State::Failed => "FAILED".into(),
     };
-    eprintln!(
-        "[ap-launch] {:<18} {state}{}",
+    tracing::info!(
+        "{:<18} {state}{}",
         s.spec.name,
         if s.restarts.is_empty() {
             String::new()
@@ -452,8 +455,8 @@ fn run(a: Args) -> anyhow::Result<()> {
         notifier_factory,
         domain,
     };
-    eprintln!(
-        "[ap-launch] robot `{}`: {} services in domain `{}` at {}",
+    tracing::info!(
+        "robot `{}`: {} services in domain `{}` at {}",
         l.robot.robot,
         names.all().len(),
         l.domain.prefix,
@@ -504,7 +507,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 })
             };
             if let Err(e) = listen() {
-                eprintln!("[ap-launch] commands: {e:#}");
+                tracing::error!("commands: {e:#}");
             }
         });
     }
@@ -559,7 +562,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     })?;
 
     // Stop in reverse order: SIGTERM, then SIGKILL after the grace time.
-    eprintln!("[ap-launch] stopping");
+    tracing::info!("stopping");
     for &i in order.iter().rev() {
         let State::Running { pid, .. } = l.services[i].state else {
             l.services[i].state = State::Stopped;
@@ -573,8 +576,8 @@ fn run(a: Args) -> anyhow::Result<()> {
             match exits_rx.recv_timeout(left) {
                 Ok(exit) => l.on_exit(exit, true),
                 Err(_) => {
-                    eprintln!(
-                        "[ap-launch] {} ignored SIGTERM for {} s: SIGKILL",
+                    tracing::warn!(
+                        "{} ignored SIGTERM for {} s: SIGKILL",
                         l.services[i].spec.name,
                         grace.as_secs_f64()
                     );
@@ -589,6 +592,6 @@ fn run(a: Args) -> anyhow::Result<()> {
     }
     drop(guard);
     janitor(&l.domain);
-    eprintln!("[ap-launch] stopped");
+    tracing::info!("stopped");
     Ok(())
 }

@@ -115,6 +115,7 @@ fn parse_policy(s: &str) -> Result<Policy, String> {
 
 fn main() -> ExitCode {
     let a = Args::parse();
+    ipc_types::log::init(&format!("action-pool {}", a.resource.as_str()));
     let mut registry = tasks::Registry::new();
     executor::register_utasks(&mut registry);
     event_listener::register_el_kinds(&mut registry);
@@ -123,7 +124,7 @@ fn main() -> ExitCode {
         match robot::world::named_places(w) {
             Ok(p) => config.places = p,
             Err(e) => {
-                eprintln!("action-pool: {e:#}");
+                tracing::error!("{e:#}");
                 return ExitCode::FAILURE;
             }
         }
@@ -142,7 +143,7 @@ fn main() -> ExitCode {
     match shell::run(settings, registry) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("action-pool: {e:#}");
+            tracing::error!("{e:#}");
             ExitCode::FAILURE
         }
     }

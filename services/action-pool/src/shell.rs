@@ -454,8 +454,8 @@ impl Core {
             }),
             Some(false) => self.input(In::Gone { node }),
             None => {
-                eprintln!(
-                    "action-pool: presence of `{node}` with no such state ({}) dropped",
+                tracing::warn!(
+                    "presence of `{node}` with no such state ({}) dropped",
                     p.state
                 );
                 Ok(())
@@ -563,7 +563,7 @@ impl Core {
             match o {
                 Out::Send(w) => self.send(w)?,
                 Out::Status => self.listing_dirty = true,
-                Out::Log(m) => eprintln!("action-pool {}: {m}", self.settings.resource.as_str()),
+                Out::Log(m) => tracing::info!("{m}"),
             }
         }
         Ok(())
@@ -754,7 +754,7 @@ impl Core {
             }
         }
         let Some(resource) = Resource::parse(&pool) else {
-            eprintln!("action-pool: message for unknown pool `{pool}` dropped");
+            tracing::warn!("message for unknown pool `{pool}` dropped");
             return Ok(());
         };
         if let Some(s) = self.other_pools.get(&resource) {
@@ -811,7 +811,7 @@ impl Core {
         }
         for r in ready {
             if let Err(e) = self.replies.send(self.wire_reply(&r)) {
-                eprintln!("action-pool: reply not sent: {e}");
+                tracing::warn!("reply not sent: {e}");
             }
         }
         Ok(())
@@ -923,7 +923,7 @@ fn push_params<const N: usize>(into: &mut List<ParamArg, N>, params: &[(String, 
             })
             .is_err()
         {
-            eprintln!("action-pool: more than {N} parameters; `{k}` and later ones dropped");
+            tracing::warn!("more than {N} parameters; `{k}` and later ones dropped");
             break;
         }
     }
@@ -990,13 +990,12 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     let started = Instant::now();
     let recovered = store.recover(&settings.config, &registry)?;
     for p in &recovered.problems {
-        eprintln!("action-pool {}: {p}", r.as_str());
+        tracing::info!("{p}");
     }
     let mut pool = match recovered.pool {
         Some(pool) => {
-            eprintln!(
-                "action-pool {}: resumed {} Task(s), {} Action(s) from {} and {} journal record(s) in {:.1} ms",
-                r.as_str(),
+            tracing::info!(
+                "resumed {} Task(s), {} Action(s) from {} and {} journal record(s) in {:.1} ms",
                 pool.task_count(),
                 pool.action_count(),
                 store.path().display(),
@@ -1093,7 +1092,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         .context("creating the WaitSet")?;
     let guards = inputs.attach(&waitset)?;
     presence.ready()?;
-    eprintln!("action-pool {}: ready (life {life})", r.as_str());
+    tracing::info!("ready (life {life})");
 
     // Bookkeeping waiting for an answer since then.
     let mut deferred: Option<Instant> = None;
@@ -1132,7 +1131,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     core.flush()?;
     core.writer.finish()?;
     core.release_replies()?;
-    eprintln!("action-pool {}: stopped", r.as_str());
+    tracing::info!("stopped");
     Ok(())
 }
 

@@ -57,6 +57,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
+    ipc_types::log::init("base-control");
     shell::exit("base-control", run(Args::parse()))
 }
 
@@ -246,8 +247,8 @@ fn run(a: Args) -> anyhow::Result<()> {
     let g_costs = waitset.attach_notification(cost_requests.listener())?;
     let presence = shell::Presence::open(&node, &names, "base-control", life.get())?;
     presence.ready()?;
-    eprintln!(
-        "base-control: {} drive, {} (period {period} s, ×{} real time, life {life})",
+    tracing::info!(
+        "{} drive, {} (period {period} s, ×{} real time, life {life})",
         a.model,
         if ctl.armed() { "armed" } else { "disarmed" },
         a.time_scale
@@ -374,7 +375,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 if changed {
                     goal_message = Message::new(text);
                     if goal_status == GoalStatus::Failed {
-                        eprintln!("base-control: goal {goal_id} failed: {text}");
+                        tracing::warn!("goal {goal_id} failed: {text}");
                     }
                 }
                 let p = ctl.pose();
@@ -419,11 +420,9 @@ fn run(a: Args) -> anyhow::Result<()> {
     driver.drive(0.0, Twist::default())?;
     if let Some(l) = ctl.localizer() {
         let (fitted, refused) = l.counts();
-        eprintln!(
-            "base-control: localized {fitted} scans against the wall map, {refused} not believed"
-        );
+        tracing::info!("localized {fitted} scans against the wall map, {refused} not believed");
     }
-    eprintln!("base-control: stopped");
+    tracing::info!("stopped");
     Ok(())
 }
 

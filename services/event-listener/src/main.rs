@@ -54,10 +54,11 @@ struct Args {
 }
 
 fn main() -> ExitCode {
+    ipc_types::log::init("event-listener");
     match run(Args::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("event-listener: {e:#}");
+            tracing::error!("{e:#}");
             ExitCode::FAILURE
         }
     }
@@ -202,10 +203,7 @@ impl Shell {
 
     fn order(&mut self, o: &PoolOrder, from: Option<Resource>) -> anyhow::Result<()> {
         let Some(pool) = Resource::parse(&o.pool) else {
-            eprintln!(
-                "event-listener: response for unknown pool `{}` dropped",
-                o.pool
-            );
+            tracing::warn!("response for unknown pool `{}` dropped", o.pool);
             return Ok(());
         };
         let kind = match o.command {
@@ -264,12 +262,11 @@ impl Shell {
 
     fn note(n: &Note) {
         match n {
-            Note::Refused { pool, id, why } => eprintln!(
-                "event-listener: the {} pool refused command {id}: {why}",
-                pool.as_str()
-            ),
-            Note::GaveUp { pool, id, waited } => eprintln!(
-                "event-listener: the {} pool did not answer command {id} in {waited:.0} s; given up",
+            Note::Refused { pool, id, why } => {
+                tracing::warn!("the {} pool refused command {id}: {why}", pool.as_str())
+            }
+            Note::GaveUp { pool, id, waited } => tracing::warn!(
+                "the {} pool did not answer command {id} in {waited:.0} s; given up",
                 pool.as_str()
             ),
         }
@@ -557,7 +554,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         .collect::<Result<Vec<_>, _>>()?;
     let g_presence = waitset.attach_notification(presences.listener())?;
     presence.ready()?;
-    eprintln!("event-listener: ready (life {life})");
+    tracing::info!("ready (life {life})");
     ipc_types::shell::serve_until(&waitset, |woke| {
         let mut cmds: Vec<(ElCommandHeader, Vec<u8>)> = Vec::new();
         let mut latest: Option<Vec<WmObject>> = None;
@@ -566,24 +563,24 @@ fn run(a: Args) -> anyhow::Result<()> {
         if woke.by(&g_commands)
             && let Err(e) = commands.drain(|h, b| cmds.push((*h, b.to_vec())))
         {
-            eprintln!("event-listener: {e}");
+            tracing::warn!("{e}");
         }
         if woke.by(&g_world)
             && let Err(e) = snapshots.drain(|_, objects| latest = Some(objects.to_vec()))
         {
-            eprintln!("event-listener: {e}");
+            tracing::warn!("{e}");
         }
         for (rx, g) in pool_replies.iter().zip(&g_replies) {
             if woke.by(g)
                 && let Err(e) = rx.drain(|r| replies.push(r.clone()))
             {
-                eprintln!("event-listener: {e}");
+                tracing::warn!("{e}");
             }
         }
         if woke.by(&g_presence)
             && let Err(e) = presences.drain(|p| announced.push(*p))
         {
-            eprintln!("event-listener: {e}");
+            tracing::warn!("{e}");
         }
         let t = clock.now();
         shell.now = t;
@@ -614,6 +611,6 @@ fn run(a: Args) -> anyhow::Result<()> {
         Ok(ControlFlow::Continue(timeout))
     })?;
     let _ = presence.stopping();
-    eprintln!("event-listener: stopped");
+    tracing::info!("stopped");
     Ok(())
 }

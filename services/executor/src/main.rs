@@ -55,7 +55,9 @@ fn parse_resource(s: &str) -> Result<Resource, String> {
 }
 
 fn main() -> ExitCode {
-    shell::exit("executor", run(Args::parse()))
+    let a = Args::parse();
+    ipc_types::log::init(&format!("executor {}", a.resource.as_str()));
+    shell::exit("executor", run(a))
 }
 
 struct Ports {
@@ -209,7 +211,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     let presence = shell::Presence::open(&node, &names, &node_name, life.get())?;
     publish_status(&ports, &exec, 0, clock.now(), &mut told)?;
     presence.ready()?;
-    eprintln!("executor {}: ready (life {life})", r.as_str());
+    tracing::info!("ready (life {life})");
 
     shell::serve_until(&waitset, |_woke| {
         let mut events = Vec::new();
@@ -222,7 +224,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             &mut runs_seen,
             &mut events,
         ) {
-            eprintln!("executor: {e:#}");
+            tracing::error!("{e:#}");
         }
         let now = clock.now();
         // The world model as it is now, for the world-model uTasks.
@@ -243,10 +245,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         if exec.running().is_some() && pool_checked.elapsed() >= POOL_CHECK {
             pool_checked = Instant::now();
             if !pool_watch.alive(&config)? {
-                eprintln!(
-                    "executor {}: the pool is gone; winding the plan down",
-                    r.as_str()
-                );
+                tracing::warn!("the pool is gone; winding the plan down");
                 events.push(Event::PoolGone);
             }
         }
@@ -286,7 +285,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     for mut child in ports.speaking.drain(..) {
         let _ = child.wait();
     }
-    eprintln!("executor {}: stopped", r.as_str());
+    tracing::info!("stopped");
     Ok(())
 }
 
@@ -332,11 +331,11 @@ impl Lives {
         match self.0.heard(node, life) {
             Heard::Current => true,
             Heard::Stale => {
-                eprintln!("executor: a message from an ended life of {node} ignored");
+                tracing::warn!("a message from an ended life of {node} ignored");
                 false
             }
             Heard::Restarted(e) => {
-                eprintln!("executor: {node} has a new life ({life:016x})");
+                tracing::info!("{node} has a new life ({life:016x})");
                 events.extend(e);
                 true
             }
@@ -552,7 +551,7 @@ fn carry_out(o: Output, p: &mut Ports, wake: &mut Option<f64>, now: f64) -> anyh
             )?;
         }
         Output::WakeAt(t) => *wake = Some(wake.map_or(t, |w| w.min(t))),
-        Output::Log(m) => eprintln!("executor {}: {m}", p.own),
+        Output::Log(m) => tracing::info!("{m}"),
     }
     Ok(())
 }
@@ -663,7 +662,7 @@ impl Inputs {
                         events.push(e);
                     }
                     Err(message) => {
-                        eprintln!("executor: run {} refused: {message}", h.run_id);
+                        tracing::warn!("run {} refused: {message}", h.run_id);
                         events.push(Event::Refuse {
                             run: h.run_id,
                             message,
@@ -815,7 +814,7 @@ struct RemotePool {
 /// Greets aloud where espeak-ng is installed (the child is reaped later); the phrase is logged
 /// either way.
 fn say(phrase: &str) -> Option<std::process::Child> {
-    eprintln!("executor: says \"{phrase}\"");
+    tracing::info!("says \"{phrase}\"");
     std::process::Command::new("espeak-ng")
         .arg(phrase)
         .stdin(std::process::Stdio::null())

@@ -30,6 +30,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
+    ipc_types::log::init("ptu-control");
     shell::exit("ptu-control", run(Args::parse()))
 }
 
@@ -90,10 +91,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     let g_tick = waitset.attach_interval(Duration::from_secs_f64(0.1 / a.time_scale))?;
     let presence = shell::Presence::open(&node, &names, "ptu-control", life.get())?;
     presence.ready()?;
-    eprintln!(
-        "ptu-control: ready (camera at {} m, life {life})",
-        body.camera_height
-    );
+    tracing::info!("ready (camera at {} m, life {life})", body.camera_height);
 
     let started = Instant::now();
     let mut objects: Vec<(u64, [f64; 3])> = Vec::new();
@@ -160,7 +158,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             send(j)?;
         }
         if sim_restarted {
-            eprintln!("ptu-control: the joints' driver has a new life: their target sent again");
+            tracing::info!("the joints' driver has a new life: their target sent again");
             send(ptu.reassert())?;
         }
         if id.has_event_from(&g_commands) {
@@ -265,6 +263,6 @@ fn run(a: Args) -> anyhow::Result<()> {
         Ok(())
     })?;
     let _ = presence.stopping();
-    eprintln!("ptu-control: stopped");
+    tracing::info!("stopped");
     Ok(())
 }

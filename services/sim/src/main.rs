@@ -95,25 +95,26 @@ fn resume(sim: &mut Sim, path: &Path, time_scale: f64) -> Option<f64> {
     let saved: Saved = match ipc_types::codec::decode(&bytes) {
         Ok(s) => s,
         Err(e) => {
-            eprintln!("sim: {} not taken up: {e}", path.display());
+            tracing::warn!("{} not taken up: {e}", path.display());
             return None;
         }
     };
     if saved.format != CHECKPOINT_FORMAT {
-        eprintln!("sim: {} is of another format; not taken up", path.display());
+        tracing::warn!("{} is of another format; not taken up", path.display());
         return None;
     }
     let down = unix_ns().saturating_sub(saved.unix_ns) as f64 * 1e-9;
     match sim.restore(&saved.state, saved.state.now + down * time_scale) {
         Ok(()) => Some(saved.state.now),
         Err(e) => {
-            eprintln!("sim: {} not taken up: {e}", path.display());
+            tracing::warn!("{} not taken up: {e}", path.display());
             None
         }
     }
 }
 
 fn main() -> ExitCode {
+    ipc_types::log::init("sim");
     shell::exit("sim", run(Args::parse()))
 }
 
@@ -149,8 +150,8 @@ fn run(a: Args) -> anyhow::Result<()> {
     if let Some(path) = &checkpoint
         && let Some(was) = resume(&mut sim, path, a.time_scale)
     {
-        eprintln!(
-            "sim: went on from {} (t = {was:.2} s, now {:.2} s)",
+        tracing::info!(
+            "went on from {} (t = {was:.2} s, now {:.2} s)",
             path.display(),
             sim.now
         );
@@ -178,9 +179,12 @@ fn run(a: Args) -> anyhow::Result<()> {
     // The picture buffer is made once: a step allocates nothing but the picture's sample.
     let mut image = vec![0u8; (cw * ch * 3) as usize];
     let mut scan_seq = 0u64;
-    eprintln!(
-        "sim: world `{}`, body {}, seed {}, ×{} real time",
-        sim.world.name, sim.body.model.name, a.seed, a.time_scale
+    tracing::info!(
+        "world `{}`, body {}, seed {}, ×{} real time",
+        sim.world.name,
+        sim.body.model.name,
+        a.seed,
+        a.time_scale
     );
 
     let mut joints_moving = true;
@@ -335,6 +339,6 @@ fn run(a: Args) -> anyhow::Result<()> {
     if let Some(path) = &checkpoint {
         save(path, sim.checkpoint())?;
     }
-    eprintln!("sim: stopped at t = {:.2} s", sim.now);
+    tracing::info!("stopped at t = {:.2} s", sim.now);
     Ok(())
 }

@@ -257,9 +257,10 @@ impl Sim {
             ),
             Hit::Wall => ("wall", String::new(), String::new()),
         };
-        eprintln!(
-            "sim: contact at t = {:.2} s with {kind} `{with}`{detail}; robot at ({x:.2}, {y:.2}) heading {th:.2} rad, driving {speed:.2} m/s, {:.2} rad/s",
-            self.now, v.w,
+        tracing::warn!(
+            "contact at t = {:.2} s with {kind} `{with}`{detail}; robot at ({x:.2}, {y:.2}) heading {th:.2} rad, driving {speed:.2} m/s, {:.2} rad/s",
+            self.now,
+            v.w,
         );
         self.last_contact = Some(Contact {
             t: self.now,

@@ -47,10 +47,11 @@ struct Args {
 const REFRESH: Duration = Duration::from_secs(1);
 
 fn main() -> ExitCode {
+    ipc_types::log::init("world-model");
     match run(Args::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("world-model: {e:#}");
+            tracing::error!("{e:#}");
             ExitCode::FAILURE
         }
     }
@@ -73,8 +74,8 @@ fn run(a: Args) -> anyhow::Result<()> {
     let stamp = || Stamp::from_secs_f64(clock.now());
     let store = Store::open(&a.db)?;
     let mut model = WorldModel::from_objects(store.load()?);
-    eprintln!(
-        "world-model: {} object(s) from {}",
+    tracing::info!(
+        "{} object(s) from {}",
         model.objects().count(),
         a.db.display()
     );
@@ -115,7 +116,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     let g_tex = waitset.attach_notification(textures.listener())?;
     let presence = ipc_types::shell::Presence::open(&node, &names, "world-model", life.get())?;
     presence.ready()?;
-    eprintln!("world-model: ready (life {life})");
+    tracing::info!("ready (life {life})");
     ipc_types::shell::serve_until(&waitset, |woke| {
         let mut obs = Vec::new();
         let mut cmds = Vec::new();
@@ -171,10 +172,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         let mut stored: Vec<WmReply> = Vec::new();
         for (h, px) in &texs {
             let Some(mut o) = model.get(h.object).copied() else {
-                eprintln!(
-                    "world-model: texture for unknown object {} dropped",
-                    h.object
-                );
+                tracing::warn!("texture for unknown object {} dropped", h.object);
                 if h.request != 0 {
                     stored.push(WmReply {
                         life: life.get(),
@@ -233,7 +231,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             };
             match model.edit(&cmd, stamp()) {
                 Ok(change) => changed.push(change),
-                Err(e) => eprintln!("world-model: texture {id} not attached: {e}"),
+                Err(e) => tracing::warn!("texture {id} not attached: {e}"),
             }
         }
         // Announced first, then stored, in one transaction: whoever reacts (an EL, a uTask) need
@@ -275,7 +273,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         Ok(ControlFlow::Continue(REFRESH))
     })?;
     let _ = presence.stopping();
-    eprintln!("world-model: stopped");
+    tracing::info!("stopped");
     Ok(())
 }
 
@@ -344,10 +342,7 @@ fn seed_segments(
         added.push(model.edit(&cmd, now)?);
     }
     if !added.is_empty() {
-        eprintln!(
-            "world-model: {} wall segment(s) from the world file",
-            added.len()
-        );
+        tracing::info!("{} wall segment(s) from the world file", added.len());
     }
     Ok(added)
 }

@@ -25,6 +25,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
+    ipc_types::log::init("leg-detector");
     shell::exit("leg-detector", run(Args::parse()))
 }
 
@@ -40,7 +41,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     let mut det = Detector::new(LegConfig::default());
     // Tracks posted last time, with where they were.
     let mut posted: Vec<(u64, [f64; 2])> = Vec::new();
-    eprintln!("leg-detector: ready");
+    tracing::info!("ready");
     presence.ready()?;
     shell::serve(&waitset, |id| {
         if !id.has_event_from(&g_scan) {
@@ -88,7 +89,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         Ok(())
     })?;
     let _ = presence.stopping();
-    eprintln!("leg-detector: stopped");
+    tracing::info!("stopped");
     Ok(())
 }
 

@@ -26,6 +26,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
+    ipc_types::log::init("object-search");
     shell::exit("object-search", run(Args::parse()))
 }
 
@@ -39,8 +40,8 @@ fn run(a: Args) -> anyhow::Result<()> {
     let observations: Sender<WmObservation> = Sender::open(&node, &names.wm_observation())?;
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let g_picture = waitset.attach_notification(pictures.listener())?;
-    eprintln!(
-        "object-search: ready, knows {}",
+    tracing::info!(
+        "ready, knows {}",
         known
             .iter()
             .map(|k| k.name.as_str())
@@ -63,16 +64,19 @@ fn run(a: Args) -> anyhow::Result<()> {
             }
         })?;
         for (stamp, f, height) in found {
-            eprintln!(
-                "object-search: {} at ({:.2}, {:.2}), {:.2} m away",
-                f.name, f.x, f.y, f.distance
+            tracing::info!(
+                "{} at ({:.2}, {:.2}), {:.2} m away",
+                f.name,
+                f.x,
+                f.y,
+                f.distance
             );
             observations.send(with_life(life, observation(stamp, &f, height)))?;
         }
         Ok(())
     })?;
     let _ = presence.stopping();
-    eprintln!("object-search: stopped");
+    tracing::info!("stopped");
     Ok(())
 }
 

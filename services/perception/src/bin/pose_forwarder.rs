@@ -20,6 +20,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
+    ipc_types::log::init("pose-forwarder");
     shell::exit("pose-forwarder", run(Args::parse()))
 }
 
@@ -34,7 +35,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     let g_state = waitset.attach_notification(states.listener())?;
     let mut last: Option<([f64; 3], f64)> = None;
     presence.ready()?;
-    eprintln!("pose-forwarder: ready");
+    tracing::info!("ready");
     shell::serve(&waitset, |id| {
         if !id.has_event_from(&g_state) {
             return Ok(());
@@ -82,6 +83,6 @@ fn run(a: Args) -> anyhow::Result<()> {
         Ok(())
     })?;
     let _ = presence.stopping();
-    eprintln!("pose-forwarder: stopped");
+    tracing::info!("stopped");
     Ok(())
 }
