@@ -157,6 +157,19 @@ pub fn journal(data: &[u8]) {
     );
 }
 
+/// A recording (`run.mcap`), as `apctl timeline` and `apctl monitor --replay` read it: it reads, or
+/// is refused with an error naming the file; what reads gives its timeline and replay (or an error).
+pub fn recording(data: &[u8]) {
+    let path = Path::new("fuzz.mcap");
+    match apctl::recording::Recording::parse(path, data) {
+        Ok(r) => {
+            let _ = r.timeline();
+            let _ = apctl::monitor::replay_views(&r);
+        }
+        Err(e) => assert!(e.to_string().starts_with("fuzz.mcap: "), "{e}"),
+    }
+}
+
 /// A world file (TOML).
 pub fn world_file(data: &[u8]) {
     if let Ok(text) = std::str::from_utf8(data) {
@@ -395,6 +408,7 @@ pub const TARGETS: &[(&str, Target)] = &[
     ("task_library", task_library),
     ("pool_state", pool_state),
     ("journal", journal),
+    ("recording", recording),
     ("world_file", world_file),
     ("robot_config", robot_config),
     ("catalogue", catalogue),

@@ -535,7 +535,12 @@ pub fn create_robot(
     let mut keep = Created::default();
     use crate::{base::*, el::*, executor::*, launch::*, pool::*, ptu::*, sim::*, world::*};
     let (c, s) = (ChannelOptions::COMMANDS, ChannelOptions::STATE);
-    create::<SimClock>(node, &n.clock(), s, &mut keep)?;
+    // Every process follows the clock, and onlookers (a recorder, a monitor) with them.
+    let clock = ChannelOptions {
+        max_subscribers: 24,
+        ..s
+    };
+    create::<SimClock>(node, &n.clock(), clock, &mut keep)?;
     create::<LaserScan>(node, &n.laser(), s, &mut keep)?;
     create::<BodyState>(node, &n.body(), s, &mut keep)?;
     create::<SimTruth>(node, &n.truth(), s, &mut keep)?;

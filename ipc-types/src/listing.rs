@@ -5,6 +5,8 @@
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "schema", schemars(title = "actionpool.PoolListing"))]
 pub struct PoolListing {
     pub resource: String,
     /// `running`, `paused` or `robot paused`.
@@ -21,6 +23,7 @@ pub struct PoolListing {
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct EndedRow {
     pub task: u64,
     /// `completed` (with `failed` Actions that ended in errors) or `removed`.
@@ -31,12 +34,14 @@ pub struct EndedRow {
 /// The ELs one pool wants running (the payload of an `ElCommandKind::Sync`): the event-listener
 /// makes its instances of that pool equal to this set.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct WantedEls {
     pub els: Vec<WantedEl>,
 }
 
 /// One EL a pool's Action started (ELstart or a placeholder's) and has not stopped.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct WantedEl {
     pub task: u64,
     /// 0: independent of its Action.
@@ -51,11 +56,14 @@ pub struct WantedEl {
 
 /// Every EL instance the event-listener hosts (§5.3; the thesis's third GUI, Fig. 6.12).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "schema", schemars(title = "actionpool.ElListing"))]
 pub struct ElListing {
     pub els: Vec<ElRow>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ElRow {
     pub pool: String,
     pub task: u64,
@@ -71,6 +79,7 @@ pub struct ElRow {
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct TaskRow {
     pub id: u64,
     pub name: String,
@@ -90,6 +99,7 @@ pub struct TaskRow {
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ActionRow {
     pub id: u64,
     pub task: u64,
@@ -114,6 +124,7 @@ pub struct ActionRow {
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ExplanationRow {
     pub at_s: f64,
     pub trigger: String,
@@ -127,6 +138,7 @@ pub struct ExplanationRow {
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct CandidateRow {
     pub action: u64,
     pub task: u64,

@@ -35,6 +35,7 @@ pub fn run(name: &str, args: &[&str]) -> Output {
         .unwrap_or_else(|e| panic!("run {name}: {e}"))
 }
 
+pub mod independent;
 pub mod simulated;
 pub mod standin;
 

@@ -43,10 +43,42 @@ fn experiment_3_pose_reservation_on_rolloottori_ends_every_action_at_its_place_w
     }
     let svg = std::fs::read_to_string(run_dir.join("timeline.svg")).expect("timeline.svg");
     assert!(svg.starts_with("<svg") && svg.contains("base pool"));
-    // The timeline can be drawn again from the recorded status stream.
+    // The timeline can be drawn again from the run's recording.
     let (ok, printed, err) = ok_run(&["timeline", run_dir.to_str().expect("utf-8")]);
     assert!(ok, "{err}");
     assert!(printed.trim().ends_with("timeline.svg"));
+    // The monitor steps through the recording: at its end every Action has gone from the pool.
+    let (ok, frame, err) = ok_run(&[
+        "monitor",
+        "--replay",
+        run_dir.to_str().expect("utf-8"),
+        "--once",
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        frame.contains("replay at") && frame.contains("base"),
+        "{frame}"
+    );
+    // A recording cut short, or a file that is none, is one clear error, not a panic.
+    let whole = std::fs::read(run_dir.join("run.mcap")).expect("run.mcap");
+    let cut = out.path().join("cut.mcap");
+    std::fs::write(&cut, &whole[..whole.len() / 2]).expect("write");
+    let notes = out.path().join("notes.txt");
+    std::fs::write(&notes, "not a recording\n").expect("write");
+    for (file, says) in [
+        (&cut, "damaged or cut short"),
+        (&notes, "not an MCAP recording"),
+    ] {
+        let (ok, _, err) = ok_run(&["timeline", file.to_str().expect("utf-8")]);
+        assert!(
+            !ok && err.contains(says) && !err.contains("panicked"),
+            "{err}"
+        );
+        assert!(
+            err.contains(file.to_str().expect("utf-8")),
+            "names the file: {err}"
+        );
+    }
 }
 
 /// §5.6.1 through the processes, with the shipped `LookThreeWays.xml` and Action-level
@@ -203,9 +235,44 @@ fn experiment_5_with_the_human_too_close_exception_no_person_is_in_the_texture()
     // The timeline has the EL firings and both pools.
     let svg = std::fs::read_to_string(run_dir.join("timeline.svg")).expect("timeline.svg");
     assert!(svg.contains("ptu pool") && svg.contains("base pool"));
-    let status = std::fs::read_to_string(run_dir.join("status.jsonl")).expect("status.jsonl");
-    assert!(status.contains(r#""name":"human_too_close","stage":"Fired""#));
-    assert!(status.contains(r#""name":"human_too_far","stage":"Fired""#));
+    // The recording has both ELs' firings ...
+    let file = run_dir.join("run.mcap");
+    let recording = apctl::recording::Recording::open(&file).expect("run.mcap reads back");
+    let fired: Vec<String> = recording
+        .decoded::<apctl::record::messages::ElEventMsg>(|t| t == "/el/events")
+        .expect("EL events")
+        .into_iter()
+        .filter(|(_, e)| e.event == "Fired")
+        .map(|(_, e)| e.kind)
+        .collect();
+    assert!(fired.iter().any(|k| k == "human_too_close"), "{fired:?}");
+    assert!(fired.iter().any(|k| k == "human_too_far"), "{fired:?}");
+    // ... and a reader that is not ours reads it whole, every message of a Foxglove schema valid
+    // against the schema Foxglove publishes.
+    if let Some((ok, report)) = e2e::independent::read(&file) {
+        eprintln!("independent reader: {report:#}");
+        assert!(ok, "{report:#}");
+        let channels = report["channels"].as_array().expect("channels");
+        for (topic, schema) in [
+            ("/tf", "foxglove.FrameTransform"),
+            ("/base/pose", "foxglove.PoseInFrame"),
+            ("/laser", "foxglove.LaserScan"),
+            ("/ptu/image", "foxglove.CompressedImage"),
+            ("/world/scene", "foxglove.SceneUpdate"),
+            ("/el/events", "actionpool.ElEvent"),
+            ("/pool/ptu/selection", "actionpool.Selection"),
+        ] {
+            let c = channels
+                .iter()
+                .find(|c| c["topic"] == topic)
+                .unwrap_or_else(|| panic!("no {topic}: {report:#}"));
+            assert_eq!(c["schema"], schema, "{c}");
+            assert!(c["messages"].as_u64().expect("count") > 0, "{c}");
+            if schema.starts_with("foxglove.") {
+                assert_eq!(c["validated"], c["messages"], "{c}");
+            }
+        }
+    }
 }
 
 /// ... and without it, on the same seed, the visitor is in the texture.

@@ -29,8 +29,11 @@
 //!   appears) share the PTU for `--duration` robot seconds. Passes when both ran, someone's
 //!   texture shows them and the known object was placed within 0.5 m of where it is.
 //!
-//! Each run records both pools' statuses and the EL events (`status.jsonl`), draws them
-//! (`timeline.svg`) and leaves an X3D snapshot of the world model (`world.x3d`).
+//! Each run is recorded by an `apctl record` process beside the robot (`run.mcap`, every topic of
+//! [`crate::record::TOPICS`] but the raw camera; Foxglove opens it), which is the run's one record:
+//! its timing diagram (`timeline.svg`) is drawn from it, as `apctl timeline run.mcap` draws it
+//! again. An X3D snapshot of the world model (`world.x3d`) is left too. `--no-record` runs without
+//! the recorder (to measure what it costs).
 //!
 //! `--chaos SECONDS` kills one service of the robot with SIGKILL every SECONDS of wall time while
 //! the experiment runs (see [`chaos`]); the launcher restarts it, and `summary.json` says how the
@@ -57,7 +60,8 @@ pub mod chaos;
 mod photo;
 mod remote;
 mod textures;
-use crate::timeline::{self, Record};
+use crate::record::RecordSummary;
+use crate::timeline;
 pub use photo::PhotoReport;
 pub use remote::RemoteReport;
 pub use textures::{Greeting, PtuReport, TextureReport};
@@ -145,6 +149,10 @@ pub struct Args {
     /// Only these services (configuration names, comma-separated) are killed; all by default.
     #[arg(long, value_delimiter = ',')]
     pub chaos_services: Vec<String>,
+    /// Run without `apctl record` beside the robot: no `run.mcap` and no `timeline.svg` (to
+    /// measure what recording costs).
+    #[arg(long)]
+    pub no_record: bool,
 }
 
 /// The part of a robot configuration the runner reads.
@@ -193,6 +201,8 @@ pub struct Summary {
     pub wall_time_s: f64,
     /// How the robot took `--chaos`.
     pub chaos: Option<chaos::ChaosReport>,
+    /// What `run.mcap` holds and what recording it cost (none with `--no-record`).
+    pub recording: Option<RecordSummary>,
     pub passed: bool,
     pub problems: Vec<String>,
 }
@@ -266,6 +276,7 @@ impl Summary {
             robot_time_s: truth.stamp.as_secs_f64(),
             wall_time_s,
             chaos: None,
+            recording: None,
             passed: problems.is_empty(),
             problems,
         }
@@ -320,9 +331,64 @@ fn sibling(program: &str) -> anyhow::Result<PathBuf> {
     Ok(path)
 }
 
+/// The `apctl record` process of a run, writing `run.mcap`.
+struct Recorder {
+    child: Child,
+    file: PathBuf,
+}
+
+impl Recorder {
+    /// Starts recording the robot `robot` into `file`; it ends when asked, or when this process
+    /// is gone.
+    fn start(robot: &Robot, file: &Path) -> anyhow::Result<Self> {
+        let t = &robot.target;
+        let child = Command::new(std::env::current_exe()?)
+            .args(["--robot", &t.robot, "--domain", &t.domain])
+            .arg("--domain-root")
+            .arg(&t.domain_root)
+            .arg("record")
+            .arg("--out")
+            .arg(file)
+            .args(["--json", "--parent", &std::process::id().to_string()])
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .context("starting apctl record")?;
+        Ok(Self {
+            child,
+            file: file.to_path_buf(),
+        })
+    }
+
+    /// Stops it (SIGTERM: it finishes the file) and takes its summary; `None`, said on stderr,
+    /// when it did not end well.
+    fn finish(self) -> Option<RecordSummary> {
+        let pid = i32::try_from(self.child.id()).ok()?;
+        let _ = nix::sys::signal::kill(
+            nix::unistd::Pid::from_raw(pid),
+            nix::sys::signal::Signal::SIGTERM,
+        );
+        let out = self.child.wait_with_output();
+        let summary = out.as_ref().ok().and_then(|o| {
+            let line = String::from_utf8_lossy(&o.stdout);
+            serde_json::from_str::<RecordSummary>(line.trim()).ok()
+        });
+        if summary.is_none() {
+            eprintln!(
+                "  the recorder of {} did not end well ({:?})",
+                self.file.display(),
+                out.map(|o| o.status)
+            );
+        }
+        summary
+    }
+}
+
 /// The launched graph of one run, and where its artefacts go.
 struct Graph {
     launched: Launched,
+    recorder: Option<Recorder>,
     robot: Robot,
     root: PathBuf,
     log_path: PathBuf,
@@ -330,18 +396,22 @@ struct Graph {
 }
 
 impl Graph {
-    /// Stops the graph and removes its domain directory. Our node goes first: left until after
-    /// the launcher removed the services, it would find them gone and warn of corruption.
-    fn stop(self) {
+    /// Stops the recorder (what it wrote: its summary), then the graph, and removes its domain
+    /// directory. Our node goes before the graph: left until after the launcher removed the
+    /// services, it would find them gone and warn of corruption.
+    fn stop(self) -> Option<RecordSummary> {
         let Graph {
             launched,
+            recorder,
             robot,
             root,
             ..
         } = self;
+        let recorded = recorder.and_then(Recorder::finish);
         drop(robot);
         drop(launched);
         let _ = std::fs::remove_dir_all(&root);
+        recorded
     }
 }
 
@@ -349,8 +419,6 @@ impl Graph {
 struct Follow {
     status: Vec<(Resource, Receiver<PoolStatus>)>,
     truth: Receiver<SimTruth>,
-    els: Receiver<ipc_types::el::ElEvent>,
-    records: Vec<Record>,
     last_truth: SimTruth,
     /// Touches of people and objects, as the simulator reported them.
     contacts: Vec<ContactReport>,
@@ -369,8 +437,6 @@ impl Follow {
         Ok(Self {
             status,
             truth: Receiver::open(&robot.node, &robot.names.truth())?,
-            els: Receiver::open(&robot.node, &robot.names.el_event())?,
-            records: Vec::new(),
             last_truth: SimTruth::default(),
             contacts: Vec::new(),
             truth_log: Vec::new(),
@@ -446,39 +512,8 @@ impl Follow {
             let r = t.robot;
             log.push((t.stamp.as_secs_f64(), [r.x, r.y, r.theta]));
         })?;
-        let now = self.now();
-        // EL events on the timeline too (Fig. 7.21 marks the firings): pool `el`, the EL's kind,
-        // what happened, the object it fired for.
-        let mut els = Vec::new();
-        self.els.drain(|e| els.push(*e))?;
-        for e in els {
-            self.records.push(Record {
-                t: e.stamp.as_secs_f64(),
-                pool: "el".into(),
-                action: e.object,
-                name: e.kind_name.as_str().to_string(),
-                stage: format!("{:?}", e.event),
-                actions: e.el_id as u32,
-            });
-        }
         if let Some(c) = &mut self.chaos {
             c.tick(&seen)?;
-        }
-        for (r, s) in &seen {
-            // The pool's own stamp (robot time) says when; a status read late keeps its time.
-            let t = if s.stamp.nanos > 0 {
-                s.stamp.as_secs_f64()
-            } else {
-                now
-            };
-            self.records.push(Record {
-                t,
-                pool: r.as_str().into(),
-                action: s.running_action,
-                name: s.running_name.as_str().to_string(),
-                stage: format!("{:?}", s.stage),
-                actions: s.actions,
-            });
         }
         Ok(seen)
     }
@@ -498,15 +533,12 @@ impl Follow {
             .map(|(_, p)| *p)
     }
 
-    /// The timeline in time order and how the run ended; the ports close here (before the
-    /// graph stops).
-    fn finish(mut self) -> (Vec<Record>, Ended) {
-        self.records.sort_by(|a, b| a.t.total_cmp(&b.t));
-        let ended = Ended {
+    /// How the run ended; the ports close here (before the graph stops).
+    fn finish(self) -> Ended {
+        Ended {
             truth: self.last_truth,
             contacts: self.contacts,
-        };
-        (self.records, ended)
+        }
     }
 }
 
@@ -618,8 +650,15 @@ fn launch(
         domain: Some(prefix),
         domain_root: Some(root.clone()),
     })?;
+    // Recording from the moment the services exist, before the pools come up.
+    let recorder = if a.no_record {
+        None
+    } else {
+        Some(Recorder::start(&robot, &crate::record::run_file(dir))?)
+    };
     let graph = Graph {
         launched,
+        recorder,
         robot,
         root,
         log_path,
@@ -852,9 +891,9 @@ fn pose_reservation(
     crate::world::write_x3d(&objects, store.as_ref(), &dir.join("world.x3d"))?;
     drop(store);
     let wall_time = graph.started.elapsed().as_secs_f64();
-    let (records, ended) = follow.finish();
+    let ended = follow.finish();
     let truth = &ended.truth;
-    graph.stop();
+    let recorded = graph.stop();
 
     let mut problems = Vec::new();
     for v in &visits {
@@ -877,29 +916,34 @@ fn pose_reservation(
         ..Summary::new(a, headline, &ended, wall_time, problems)
     }
     .with_chaos(chaos);
-    write_artefacts(dir, &summary, &records, a.name.slug())?;
-    Ok(summary)
+    write_artefacts(dir, summary, recorded, a.name.slug())
 }
 
+/// Writes `summary.json` and, from the run's recording, `timeline.svg`; the summary, with what
+/// was recorded (a recording that cannot be read is a problem of the run).
 fn write_artefacts(
     dir: &Path,
-    summary: &Summary,
-    records: &[Record],
+    mut summary: Summary,
+    recorded: Option<RecordSummary>,
     slug: &str,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<Summary> {
+    let file = crate::record::run_file(dir);
+    if recorded.is_some() || file.exists() {
+        match crate::recording::Recording::open(&file).and_then(|r| r.timeline()) {
+            Ok(records) => std::fs::write(
+                dir.join("timeline.svg"),
+                timeline::svg(&records, &format!("{slug}, seed {}", summary.seed)),
+            )?,
+            Err(e) => {
+                summary.problems.push(format!("the recording: {e:#}"));
+                summary.passed = false;
+            }
+        }
+    }
+    summary.recording = recorded;
     std::fs::write(
         dir.join("summary.json"),
-        serde_json::to_string_pretty(summary)? + "\n",
+        serde_json::to_string_pretty(&summary)? + "\n",
     )?;
-    let mut jsonl = String::new();
-    for r in records {
-        jsonl.push_str(&serde_json::to_string(r)?);
-        jsonl.push('\n');
-    }
-    std::fs::write(dir.join("status.jsonl"), jsonl)?;
-    std::fs::write(
-        dir.join("timeline.svg"),
-        timeline::svg(records, &format!("{slug}, seed {}", summary.seed)),
-    )?;
-    Ok(())
+    Ok(summary)
 }

@@ -9,6 +9,8 @@ pub mod experiment;
 pub mod hal;
 pub mod monitor;
 pub mod pool;
+pub mod record;
+pub mod recording;
 pub mod service;
 pub mod timeline;
 pub mod validate;

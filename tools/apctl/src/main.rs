@@ -5,8 +5,8 @@ use std::process::ExitCode;
 use clap::Parser;
 
 use apctl::{
-    command, connect, diagram, el, experiment, hal, monitor, pool, service, timeline, validate,
-    world,
+    command, connect, diagram, el, experiment, hal, monitor, pool, record, recording, service,
+    timeline, validate, world,
 };
 use ipc_types::Resource;
 use ipc_types::pool::PoolCommandKind;
@@ -48,11 +48,13 @@ enum Cmd {
     Ptu(hal::PtuCmd),
     /// Run one of the thesis's experiments on the simulated robot and write its artefacts.
     Experiment(experiment::Args),
-    /// Draw a run's timing diagram and pool contents (status.jsonl → SVG).
+    /// Record the running robot into an MCAP file Foxglove opens (until Ctrl-C or --seconds).
+    Record(record::Args),
+    /// Draw a run's timing diagram and pool contents from its recording (run.mcap → SVG).
     Timeline {
-        /// A run directory (with status.jsonl) or the status.jsonl itself.
+        /// A recording (`run.mcap`) or a run directory that holds one.
         run: std::path::PathBuf,
-        /// Where to write the SVG; default: timeline.svg beside the status file.
+        /// Where to write the SVG; default: timeline.svg beside the recording.
         #[arg(long)]
         out: Option<std::path::PathBuf>,
     },
@@ -66,6 +68,13 @@ enum Cmd {
         /// `--command "task add Visit.xml"`.
         #[arg(long = "command")]
         commands: Vec<String>,
+        /// Step through a recording (`run.mcap`, or a run directory) instead of the live robot:
+        /// ←/→ one change, PgUp/PgDn ten, Home/End the ends.
+        #[arg(long, conflicts_with = "commands")]
+        replay: Option<std::path::PathBuf>,
+        /// With --replay: start at this robot time [s] (default: the end).
+        #[arg(long, requires = "replay")]
+        at: Option<f64>,
     },
     /// Draw a Task as the swimlane graph of §5.6.2 (Figs. 5.6, 5.7) in SVG.
     Diagram {
@@ -130,9 +139,16 @@ fn run() -> anyhow::Result<ExitCode> {
             let _ = std::io::Write::write_all(&mut std::io::stdout(), &script);
             Ok(ExitCode::SUCCESS)
         }
-        Cmd::Monitor { once, commands } => {
+        Cmd::Monitor {
+            once,
+            replay: Some(file),
+            at,
+            ..
+        } => monitor::replay(file, *at, *once).map(|()| ExitCode::SUCCESS),
+        Cmd::Monitor { once, commands, .. } => {
             monitor::run(&cli.robot, *once, commands).map(|()| ExitCode::SUCCESS)
         }
+        Cmd::Record(args) => record::run(&cli.robot, args).map(|()| ExitCode::SUCCESS),
         Cmd::Diagram {
             task,
             pool,
@@ -140,15 +156,11 @@ fn run() -> anyhow::Result<ExitCode> {
             library,
         } => diagram::run(task, pool, out.as_deref(), library.clone()).map(|()| ExitCode::SUCCESS),
         Cmd::Timeline { run, out } => {
-            let file = if run.is_dir() {
-                run.join("status.jsonl")
-            } else {
-                run.clone()
-            };
-            let records = timeline::read(&file)?;
+            let recording = recording::Recording::open(run)?;
+            let records = recording.timeline()?;
             let out = out
                 .clone()
-                .unwrap_or_else(|| file.with_file_name("timeline.svg"));
+                .unwrap_or_else(|| recording.path.with_file_name("timeline.svg"));
             std::fs::write(&out, timeline::svg(&records, &run.display().to_string()))?;
             println!("{}", out.display());
             Ok(ExitCode::SUCCESS)

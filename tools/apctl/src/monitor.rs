@@ -574,6 +574,125 @@ pub fn run(args: &RobotArgs, once: bool, commands: &[String]) -> anyhow::Result<
     result
 }
 
+/// The monitor's views of a recording, one per change of a pool's or the ELs' listing, each with
+/// its robot time [s]; the pose is the latest recorded before it.
+pub fn replay_views(rec: &crate::recording::Recording) -> anyhow::Result<Vec<(f64, View)>> {
+    use crate::record::messages::PoseInFrame;
+    let mut view = View {
+        robot: rec.path.display().to_string(),
+        pools: Resource::ALL.into_iter().map(|r| (r, None)).collect(),
+        ..Default::default()
+    };
+    let mut order: Vec<&crate::recording::Message> = rec.messages.iter().collect();
+    order.sort_by_key(|m| m.log_time);
+    let mut out = Vec::new();
+    for m in order {
+        let undecodable = |e: serde_json::Error| {
+            anyhow::anyhow!(
+                "{}: a message on {} at {:.3} s does not decode: {e}",
+                rec.path.display(),
+                m.topic,
+                m.t()
+            )
+        };
+        let pool = Resource::ALL
+            .into_iter()
+            .position(|r| m.topic == format!("/pool/{}/listing", r.as_str()));
+        if let Some(k) = pool {
+            view.pools[k].1 = Some(serde_json::from_slice(&m.data).map_err(undecodable)?);
+        } else if m.topic == "/el/listing" {
+            view.els = Some(serde_json::from_slice(&m.data).map_err(undecodable)?);
+        } else if m.topic == "/base/pose" {
+            let p: PoseInFrame = serde_json::from_slice(&m.data).map_err(undecodable)?;
+            let q = p.pose.orientation;
+            let theta = (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+            let mut s = view.pose.unwrap_or_default();
+            s.pose.pose = ipc_types::common::Pose2 {
+                x: p.pose.position.x,
+                y: p.pose.position.y,
+                theta,
+            };
+            s.armed = true.into();
+            view.pose = Some(s);
+            continue;
+        } else {
+            continue;
+        }
+        out.push((m.t(), view.clone()));
+    }
+    Ok(out)
+}
+
+/// The header of a replayed frame: the file, the robot time and where in the recording.
+fn replay_title(views: &[(f64, View)], k: usize) -> View {
+    let (t, v) = &views[k];
+    let mut v = v.clone();
+    v.robot = format!(
+        "{} — replay at {t:.2} s, change {} of {}",
+        v.robot,
+        k + 1,
+        views.len()
+    );
+    v.message =
+        "replay: ←/→ one change · PgUp/PgDn ten · Home/End · Tab pool · ↑↓ Action · q quit".into();
+    v
+}
+
+/// `apctl monitor --replay FILE`: steps through a recording; `--once` prints the frame at `at` (or
+/// the last) as text.
+pub fn replay(file: &std::path::Path, at: Option<f64>, once: bool) -> anyhow::Result<()> {
+    use ratatui::crossterm::event::{self, Event, KeyCode, KeyEventKind};
+    let rec = crate::recording::Recording::open(file)?;
+    let views = replay_views(&rec)?;
+    if views.is_empty() {
+        anyhow::bail!(
+            "{}: no pool or EL listing recorded: nothing to replay",
+            rec.path.display()
+        );
+    }
+    let mut k = match at {
+        Some(t) => views.partition_point(|(s, _)| *s <= t).saturating_sub(1),
+        None => views.len() - 1,
+    };
+    if once {
+        print!("{}", render_text(&replay_title(&views, k), 140, 44)?);
+        return Ok(());
+    }
+    let (mut pool, mut row) = (0usize, 0usize);
+    let mut terminal = ratatui::init();
+    // Nothing changes between keys: the replay waits for the next one.
+    let result = (|| -> anyhow::Result<()> {
+        loop {
+            let mut v = replay_title(&views, k);
+            v.pool = pool;
+            v.row = row;
+            terminal.draw(|f| draw(f, &v))?;
+            let Event::Key(key) = event::read()? else {
+                continue;
+            };
+            if key.kind != KeyEventKind::Press {
+                continue;
+            }
+            let last = views.len() - 1;
+            match key.code {
+                KeyCode::Char('q') | KeyCode::Esc => return Ok(()),
+                KeyCode::Right => k = (k + 1).min(last),
+                KeyCode::Left => k = k.saturating_sub(1),
+                KeyCode::PageDown => k = (k + 10).min(last),
+                KeyCode::PageUp => k = k.saturating_sub(10),
+                KeyCode::Home => k = 0,
+                KeyCode::End => k = last,
+                KeyCode::Tab => pool = (pool + 1) % v.pools.len().max(1),
+                KeyCode::Down => row += 1,
+                KeyCode::Up => row = row.saturating_sub(1),
+                _ => {}
+            }
+        }
+    })();
+    ratatui::restore();
+    result
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

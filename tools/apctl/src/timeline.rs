@@ -1,12 +1,11 @@
 //! `apctl timeline <run>`: a run's timing diagram (thesis Fig. 7.21: each pool's running Action
 //! over time, reservation and plan apart) above the pools' contents over time (Fig. 7.20), as SVG,
-//! drawn from the status stream a run records (`status.jsonl`, one [`Record`] per line).
+//! drawn from a run's recording (`run.mcap`: the pools' statuses and the EL events; see
+//! [`crate::recording::Recording::timeline`]).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::Path;
 
-use anyhow::Context;
 use serde::{Deserialize, Serialize};
 
 /// One pool status as a run records it.
@@ -32,17 +31,6 @@ struct Bar {
     stage: String,
     from: f64,
     to: f64,
-}
-
-pub fn read(path: &Path) -> anyhow::Result<Vec<Record>> {
-    let text = std::fs::read_to_string(path).with_context(|| path.display().to_string())?;
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| {
-            serde_json::from_str(l).with_context(|| format!("{}:{}:1", path.display(), i + 1))
-        })
-        .collect()
 }
 
 fn bars(records: &[Record], end: f64) -> Vec<Bar> {

@@ -191,9 +191,9 @@ pub fn run(
     drop(store);
     let wall_time = graph.started.elapsed().as_secs_f64();
     drop(snapshots);
-    let (records, ended) = follow.finish();
+    let ended = follow.finish();
     let truth = &ended.truth;
-    graph.stop();
+    let recorded = graph.stop();
 
     let mut problems = Vec::new();
     if report.searches == 0 {
@@ -233,8 +233,7 @@ pub fn run(
         ..Summary::new(a, headline, &ended, wall_time, problems)
     }
     .with_chaos(chaos);
-    write_artefacts(dir, &summary, &records, a.name.slug())?;
-    Ok(summary)
+    write_artefacts(dir, summary, recorded, a.name.slug())
 }
 
 /// The objects the search knows (the catalogue the robot's object-search reads) that are in the

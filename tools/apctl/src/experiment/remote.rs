@@ -149,9 +149,9 @@ pub fn run(
     follow.step(Duration::ZERO)?;
     let chaos = follow.end_chaos(robot)?;
     let wall_time = graph.started.elapsed().as_secs_f64();
-    let (records, ended) = follow.finish();
+    let ended = follow.finish();
     let truth = &ended.truth;
-    graph.stop();
+    let recorded = graph.stop();
 
     // The PTU's runs of Look and dwell, from its status samples: a run lasts while one Action id runs.
     let mut runs = Vec::new();
@@ -249,6 +249,5 @@ pub fn run(
         ..Summary::new(a, headline, &ended, wall_time, problems)
     }
     .with_chaos(chaos);
-    write_artefacts(dir, &summary, &records, a.name.slug())?;
-    Ok(summary)
+    write_artefacts(dir, summary, recorded, a.name.slug())
 }

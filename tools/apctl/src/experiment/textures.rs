@@ -420,9 +420,9 @@ pub fn run(
     drop(store);
     let wall_time = graph.started.elapsed().as_secs_f64();
     drop((snapshots, speech));
-    let (records, ended) = follow.finish();
+    let ended = follow.finish();
     let truth = &ended.truth;
-    graph.stop();
+    let recorded = graph.stop();
     let names: Vec<&str> = segments.iter().map(|s| s.name.as_str()).collect();
     let worst = reports
         .iter()
@@ -447,6 +447,5 @@ pub fn run(
         ..Summary::new(a, headline, &ended, wall_time, problems)
     }
     .with_chaos(chaos);
-    write_artefacts(dir, &summary, &records, a.name.slug())?;
-    Ok(summary)
+    write_artefacts(dir, summary, recorded, a.name.slug())
 }
