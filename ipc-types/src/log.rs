@@ -1,9 +1,10 @@
 //! The one log set-up of every process (ARCHITECTURE.md, "Logs"): `tracing` events, filtered by
 //! `RUST_LOG` (default `info`; e.g. `RUST_LOG=debug`, `RUST_LOG=warn,iceoryx2=error`), one line
-//! each on stderr as `[LEVEL name] message`, where `name` is the process's (`action-pool base`,
-//! `executor ptu`, `ap-launch`). iceoryx2's own messages go the same way, under the target
-//! `iceoryx2` (their lines say so: `[WARN  executor ptu iceoryx2] …`), instead of iceoryx2's console
-//! logger. The launcher's children write to the launcher's stderr, so a robot's log is one stream
+//! each on stderr as `name: message`, the level said when it is not `info` (`name: warning: …`),
+//! where `name` is the process's (`action-pool base`, `executor ptu`, `[ap-launch]`): the lines
+//! read as they always did, and tests and scripts that look for them find them. iceoryx2's own
+//! messages go the same way, under the target `iceoryx2` (`executor ptu: warning: iceoryx2: …`),
+//! instead of iceoryx2's console logger. The launcher's children write to the launcher's stderr, so a robot's log is one stream
 //! in which every line says whose it is.
 
 use std::sync::OnceLock;
@@ -29,7 +30,9 @@ pub fn name() -> &'static str {
     NAME.get().map_or("?", String::as_str)
 }
 
-/// One log line: `[LEVEL name] message fields`, the target added for iceoryx2's.
+/// One log line: `name: message` at `info`, the level said otherwise (`name: warning: …`,
+/// `name: error: …`, `name: debug: …`), and `iceoryx2: ` before iceoryx2's own messages. The
+/// launcher's name is `[ap-launch]`, followed by a space.
 struct Line;
 
 impl<S, N> FormatEvent<S, N> for Line
@@ -44,11 +47,19 @@ where
         event: &Event<'_>,
     ) -> std::fmt::Result {
         let meta = event.metadata();
-        write!(w, "[{:<5} {}", meta.level(), name())?;
+        let name = name();
+        w.write_str(name)?;
+        w.write_str(if name.ends_with(']') { " " } else { ": " })?;
+        w.write_str(match *meta.level() {
+            tracing::Level::ERROR => "error: ",
+            tracing::Level::WARN => "warning: ",
+            tracing::Level::INFO => "",
+            tracing::Level::DEBUG => "debug: ",
+            tracing::Level::TRACE => "trace: ",
+        })?;
         if meta.target().starts_with("iceoryx2") {
-            w.write_str(" iceoryx2")?;
+            w.write_str("iceoryx2: ")?;
         }
-        w.write_str("] ")?;
         ctx.field_format().format_fields(w.by_ref(), event)?;
         writeln!(w)
     }
@@ -65,13 +76,27 @@ impl iceoryx2_log::Log for Iceoryx2 {
         message: std::fmt::Arguments,
     ) {
         use iceoryx2_log::LogLevel as L;
+        // The origin is often the whole builder or port, printed: in full only at debug and
+        // trace, its beginning otherwise.
         match level {
             L::Trace => tracing::trace!(target: "iceoryx2", "{message} ({origin})"),
             L::Debug => tracing::debug!(target: "iceoryx2", "{message} ({origin})"),
-            L::Info => tracing::info!(target: "iceoryx2", "{message} ({origin})"),
-            L::Warn => tracing::warn!(target: "iceoryx2", "{message} ({origin})"),
-            L::Error | L::Fatal => tracing::error!(target: "iceoryx2", "{message} ({origin})"),
+            L::Info => tracing::info!(target: "iceoryx2", "{message} ({})", short(origin)),
+            L::Warn => tracing::warn!(target: "iceoryx2", "{message} ({})", short(origin)),
+            L::Error | L::Fatal => {
+                tracing::error!(target: "iceoryx2", "{message} ({})", short(origin))
+            }
         }
+    }
+}
+
+/// The first characters of an iceoryx2 origin.
+fn short(origin: std::fmt::Arguments) -> String {
+    const KEEP: usize = 96;
+    let text = origin.to_string();
+    match text.char_indices().nth(KEEP) {
+        Some((i, _)) => format!("{}…", &text[..i]),
+        None => text,
     }
 }
 
@@ -83,7 +108,7 @@ fn filter() -> EnvFilter {
     match std::env::var("RUST_LOG") {
         Ok(v) if !v.trim().is_empty() => EnvFilter::try_new(&v).unwrap_or_else(|e| {
             eprintln!(
-                "[WARN  {}] RUST_LOG=`{v}` is not a filter ({e}); using `{DEFAULT_FILTER}`",
+                "{}: warning: RUST_LOG=`{v}` is not a filter ({e}); using `{DEFAULT_FILTER}`",
                 name()
             );
             EnvFilter::new(DEFAULT_FILTER)

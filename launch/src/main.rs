@@ -48,7 +48,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    ipc_types::log::init("ap-launch");
+    ipc_types::log::init("[ap-launch]");
     match run(Args::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

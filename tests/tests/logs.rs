@@ -1,5 +1,5 @@
-//! Every process logs through one set-up (`ipc_types::log`): `[LEVEL name] message` lines on
-//! stderr, filtered by `RUST_LOG` (default `info`), iceoryx2's own messages among them. Here a
+//! Every process logs through one set-up (`ipc_types::log`): `name: message` lines on stderr
+//! (the level said unless it is `info`), filtered by `RUST_LOG` (default `info`), iceoryx2's own messages among them. Here a
 //! world model started where no robot runs: it cannot open the clock and says so.
 
 use std::process::Command;
@@ -34,35 +34,35 @@ fn lines_name_their_level_and_process_and_rust_log_chooses_them() {
     assert!(
         lines
             .iter()
-            .any(|l| l.starts_with("[ERROR world-model] ") && l.contains("DoesNotExist")),
+            .any(|l| l.starts_with("world-model: error: ") && l.contains("DoesNotExist")),
         "{lines:#?}"
     );
-    assert!(lines.iter().all(|l| !l.starts_with("[DEBUG")), "{lines:#?}");
+    assert!(lines.iter().all(|l| !l.contains(": debug: ")), "{lines:#?}");
 
     // debug: iceoryx2's own messages come through the same sink, saying whose and whence.
     let lines = world_model(Some("debug"));
     assert!(
         lines
             .iter()
-            .any(|l| l.starts_with("[DEBUG world-model iceoryx2] ")),
+            .any(|l| l.starts_with("world-model: debug: iceoryx2: ")),
         "{lines:#?}"
     );
 
     // Per target: iceoryx2 quiet, the rest at debug.
     let lines = world_model(Some("debug,iceoryx2=error"));
     assert!(
-        lines.iter().all(|l| !l.contains(" iceoryx2] ")),
+        lines.iter().all(|l| !l.contains("iceoryx2: ")),
         "{lines:#?}"
     );
-    assert!(lines.iter().any(|l| l.starts_with("[ERROR world-model] ")));
+    assert!(lines.iter().any(|l| l.starts_with("world-model: error: ")));
 
     // A filter that cannot be read is said, and the default used.
     let lines = world_model(Some("warn,,=x"));
     assert!(
         lines
             .iter()
-            .any(|l| l.starts_with("[WARN  world-model] RUST_LOG=`warn,,=x`")),
+            .any(|l| l.starts_with("world-model: warning: RUST_LOG=`warn,,=x`")),
         "{lines:#?}"
     );
-    assert!(lines.iter().any(|l| l.starts_with("[ERROR world-model] ")));
+    assert!(lines.iter().any(|l| l.starts_with("world-model: error: ")));
 }

@@ -60,6 +60,12 @@ impl Recording {
         if !bytes.starts_with(MAGIC) {
             bail!("{shown}: not an MCAP recording (it does not begin with the MCAP magic bytes)");
         }
+        if let Some(at) = overlong_chunk_record(bytes) {
+            bail!(
+                "{shown}: the recording is damaged: a record inside the chunk at byte {at} runs past \
+                 the chunk's end"
+            );
+        }
         // A damaged length must not make the reader ask for more memory than a record of ours
         // can take (a message is at most a picture or a large listing).
         let options =
@@ -164,6 +170,58 @@ impl Recording {
         }
         counts.into_iter().map(|((t, s), n)| (t, s, n)).collect()
     }
+}
+
+/// The offset of the first uncompressed chunk whose records do not fit inside it, if any. The
+/// mcap crate (0.26) subtracts such a record's length from what is left of the chunk without a
+/// check (a panic in a debug build, nonsense after it in a release one: found by fuzzing), so
+/// this looks first. It walks the file's top-level records by their lengths and stops at the
+/// first it cannot follow, which the reader then reports.
+fn overlong_chunk_record(bytes: &[u8]) -> Option<usize> {
+    const CHUNK: u8 = 0x06;
+    let u64_at = |at: usize| -> Option<u64> {
+        Some(u64::from_le_bytes(bytes.get(at..at + 8)?.try_into().ok()?))
+    };
+    let u32_at = |at: usize| -> Option<usize> {
+        let v = u32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?);
+        usize::try_from(v).ok()
+    };
+    let mut at = MAGIC.len();
+    while let (Some(&op), Some(len)) = (bytes.get(at), u64_at(at + 1)) {
+        let body = at + 9;
+        let end = body.checked_add(usize::try_from(len).ok()?)?;
+        if end > bytes.len() {
+            return None;
+        }
+        if op == CHUNK {
+            // start, end, uncompressed size (8 each), crc (4), compression (4 + n), size (8).
+            let name_len = u32_at(body + 28)?;
+            let name_end = (body + 32).checked_add(name_len)?;
+            let compression = bytes.get(body + 32..name_end)?;
+            let size = usize::try_from(u64_at(name_end)?).ok()?;
+            let records = name_end + 8;
+            let records_end = records.checked_add(size)?.min(end);
+            if compression.is_empty() {
+                let mut r = records;
+                while r < records_end {
+                    let inner = match u64_at(r + 1) {
+                        Some(l) if r + 9 <= records_end => l,
+                        _ => return Some(at),
+                    };
+                    let fits = usize::try_from(inner)
+                        .ok()
+                        .and_then(|l| (r + 9).checked_add(l))
+                        .filter(|e| *e <= records_end);
+                    match fits {
+                        Some(e) => r = e,
+                        None => return Some(at),
+                    }
+                }
+            }
+        }
+        at = end;
+    }
+    None
 }
 
 #[cfg(test)]
