@@ -322,6 +322,30 @@ fn experiment_6_segments_and_greeting_a_greeting_while_the_base_works_and_every_
         summary["ptu"]["greets"].as_u64().expect("greets") >= 1,
         "{summary}"
     );
+    // The recording saw every picture Action the PTU pool ran (the summary counts them from
+    // the pool's statuses) start and end, though each lives a fraction of a second, and the
+    // EL instances come and go in the EL listing.
+    let recording =
+        apctl::recording::Recording::open(&run_dir.join("run.mcap")).expect("run.mcap reads back");
+    let events = recording
+        .decoded::<apctl::record::messages::PoolEventMsg>(|t| t == "/pool/ptu/events")
+        .expect("pool events");
+    let pictures = |event: &str| {
+        let mut ids: Vec<u64> = events
+            .iter()
+            .filter(|(_, e)| e.event == event && e.name == "Take image")
+            .map(|(_, e)| e.action)
+            .collect();
+        ids.sort_unstable();
+        ids.dedup();
+        ids.len() as u64
+    };
+    let ran = summary["ptu"]["pictures"].as_u64().expect("pictures");
+    assert_eq!(pictures("action started"), ran, "{events:?}");
+    assert_eq!(pictures("action ended"), ran, "{events:?}");
+    let counts = recording.counts();
+    let el_listings = counts.iter().find(|(topic, _, _)| topic == "/el/listing");
+    assert!(el_listings.is_some_and(|(_, _, n)| *n > 1), "{counts:?}");
 }
 
 /// Experiment 2 (§7.1.2): on MARY, "photograph a human" and the permanent, lower-priority "search

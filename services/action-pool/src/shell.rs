@@ -139,6 +139,9 @@ struct Core {
     listing: SliceSender<PoolListingHeader>,
     /// The listing changed since it was last published.
     listing_dirty: bool,
+    /// How long the listing last published was [bytes]: a small one goes out with every
+    /// change, a large one at most every tick.
+    listing_bytes: usize,
     cost_requests: SliceSender<CostRequestHeader, CostTarget>,
     /// The Resource's HAL: base-control or ptu-control.
     hal: HalPort,
@@ -154,6 +157,10 @@ struct Core {
 /// How long a wake-up's bookkeeping (status, state, replies) may wait for an answer the next
 /// decision needs ([`Driver::awaiting_answer`]).
 const BOOKKEEPING_DELAY: Duration = Duration::from_millis(2);
+/// A listing up to this long [bytes] is published with every change that publishes the status,
+/// so a recording sees every Task and Action come and go (a PTU's picture lives a fraction of a
+/// tick); a longer one (thousands of Actions) waits for the tick.
+const EAGER_LISTING_BYTES: usize = 64 * 1024;
 /// The slow tick: deadlines, the deadman's heartbeat, peers' deaths, late readers.
 const TICK: Duration = Duration::from_millis(500);
 
@@ -790,7 +797,12 @@ impl Core {
             None => self.writer.submitted(),
         };
         self.driver.submitted(generation);
-        self.release_replies()
+        self.release_replies()?;
+        // After the replies: a reader of the listing is an onlooker, a reply's sender waits.
+        if f.status && self.listing_bytes <= EAGER_LISTING_BYTES {
+            self.publish_listing()?;
+        }
+        Ok(())
     }
 
     /// Sends the replies whose state is on disk. A failed write is an error: the process ends,
@@ -852,7 +864,7 @@ impl Core {
         w
     }
 
-    /// Publishes the full listing when it changed (at most every tick: it can be large).
+    /// Publishes the full listing when it changed.
     fn publish_listing(&mut self) -> anyhow::Result<()> {
         if !self.listing_dirty {
             return Ok(());
@@ -863,6 +875,7 @@ impl Core {
                 .pool()
                 .listing(self.now(), LISTED_EXPLANATIONS, LISTED_CANDIDATES);
         let body = ipc_types::codec::encode(&listing);
+        self.listing_bytes = body.len();
         let header = PoolListingHeader {
             life: self.life,
             stamp: self.stamp(),
@@ -1067,6 +1080,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         status: Sender::open(&node, &names.pool_status(r))?,
         listing: SliceSender::open(&node, &names.pool_listing(r), 64 * 1024)?,
         listing_dirty: true,
+        listing_bytes: 0,
         cost_requests: SliceSender::open(&node, &names.cost_request(r), 64)?,
         hal: HalPort::open(&node, &names, r)?,
         exec_run: SliceSender::open(&node, &names.exec_run(r), 16 * 1024)?,

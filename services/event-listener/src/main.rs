@@ -82,6 +82,8 @@ struct Shell {
     answered: VecDeque<(u64, ReplyStatus, String)>,
     listing: SliceSender<PoolListingHeader>,
     listing_dirty: bool,
+    /// Listings published in this life: a reader tells a new listing from a repeat by it.
+    listing_seq: u64,
 }
 
 /// Late readers of the listing get its latest at least this often.
@@ -112,8 +114,11 @@ impl Shell {
                     .collect(),
             };
             let body = ipc_types::codec::encode(&l);
+            self.listing_seq += 1;
             let header = PoolListingHeader {
+                life: self.life,
                 stamp: self.stamp(),
+                seq: self.listing_seq,
                 len: body.len() as u64,
                 ..Default::default()
             };
@@ -540,6 +545,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         answered: VecDeque::new(),
         listing: SliceSender::open(&node, &names.el_listing(), 4096)?,
         listing_dirty: true,
+        listing_seq: 0,
     };
     let mut host = ElHost::new(a.seed);
     let clock = RobotClock::open(&node, &names, a.time_scale)?;

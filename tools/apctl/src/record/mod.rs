@@ -293,7 +293,13 @@ pub fn pool_events(pool: &str, old: Option<&PoolListing>, new: &PoolListing) -> 
     }
     for a in &new.actions {
         match old_actions.get(&a.id) {
-            None => out.push(ev("action added", a.task, a.id, &a.name, a.file.clone())),
+            None => {
+                out.push(ev("action added", a.task, a.id, &a.name, a.file.clone()));
+                // Added and chosen in the same wake-up: it started too.
+                if a.running.is_some() {
+                    out.push(ev("action started", a.task, a.id, &a.name, a.file.clone()));
+                }
+            }
             Some(was) if was.running.is_none() && a.running.is_some() => {
                 out.push(ev("action started", a.task, a.id, &a.name, a.file.clone()));
             }
@@ -839,7 +845,11 @@ mod tests {
         };
         let new = PoolListing {
             tasks: vec![task(1), task(3)],
-            actions: vec![action(10, 1, true), action(30, 3, false)],
+            actions: vec![
+                action(10, 1, true),
+                action(30, 3, false),
+                action(40, 3, true),
+            ],
             ended: vec![EndedRow {
                 task: 2,
                 outcome: "completed".into(),
@@ -857,6 +867,8 @@ mod tests {
                 ("task added".to_string(), 3, 0),
                 ("action started".to_string(), 1, 10),
                 ("action added".to_string(), 3, 30),
+                ("action added".to_string(), 3, 40),
+                ("action started".to_string(), 3, 40),
                 ("action ended".to_string(), 2, 20),
                 ("task completed".to_string(), 2, 0),
             ]
