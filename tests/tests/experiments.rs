@@ -12,6 +12,43 @@ fn ok_run(args: &[&str]) -> (bool, String, String) {
     )
 }
 
+/// Fails with the run's output, keeping its artefacts (the recording, launch.log) where the
+/// message says and quoting the robot's warnings and errors, so a failure can be read afterwards.
+fn keep_if(passed: bool, out: tempfile::TempDir, stdout: &str, stderr: &str) -> tempfile::TempDir {
+    if passed {
+        return out;
+    }
+    let kept = out.keep();
+    let log = walk_for(&kept, "launch.log")
+        .and_then(|f| std::fs::read_to_string(f).ok())
+        .unwrap_or_default();
+    let notable: Vec<&str> = log
+        .lines()
+        .filter(|l| l.contains("warning:") || l.contains("error:"))
+        .take(120)
+        .collect();
+    panic!(
+        "{stdout}{stderr}\nartefacts kept in {}; the robot's warnings and errors:\n{}",
+        kept.display(),
+        notable.join("\n")
+    );
+}
+
+/// The first file named `name` under `dir`.
+fn walk_for(dir: &std::path::Path, name: &str) -> Option<std::path::PathBuf> {
+    for e in std::fs::read_dir(dir).ok()?.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            if let Some(f) = walk_for(&p, name) {
+                return Some(f);
+            }
+        } else if p.file_name().is_some_and(|n| n == name) {
+            return Some(p);
+        }
+    }
+    None
+}
+
 #[test]
 fn experiment_3_pose_reservation_on_rolloottori_ends_every_action_at_its_place_without_touching_a_wall()
  {
@@ -295,8 +332,8 @@ fn experiment_6_segments_and_greeting_a_greeting_while_the_base_works_and_every_
     let out = tempfile::tempdir().expect("tmp");
     let dir = out.path().to_str().expect("utf-8").to_string();
     let (passed, stdout, stderr) = ok_run(&["experiment", "texture-segments", "--out", &dir]);
-    assert!(passed, "{stdout}{stderr}");
     let run_dir = out.path().join("texture-segments-seed1");
+    let _out = keep_if(passed, out, &stdout, &stderr);
     let summary: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(run_dir.join("summary.json")).expect("summary.json"),
     )
@@ -472,8 +509,8 @@ fn experiment_6_passes_while_every_service_is_killed_in_turn() {
         "--out",
         &dir,
     ]);
-    assert!(passed, "{stdout}{stderr}");
     let run_dir = out.path().join("texture-segments-seed1");
+    let _out = keep_if(passed, out, &stdout, &stderr);
     let summary: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(run_dir.join("summary.json")).expect("summary.json"),
     )
