@@ -174,6 +174,7 @@ struct FileVersion {
     modified: Option<std::time::SystemTime>,
     len: u64,
     inode: u64,
+    device: u64,
 }
 
 fn version(path: &Path) -> Option<FileVersion> {
@@ -183,6 +184,7 @@ fn version(path: &Path) -> Option<FileVersion> {
         modified: m.modified().ok(),
         len: m.len(),
         inode: m.ino(),
+        device: m.dev(),
     })
 }
 
@@ -192,6 +194,9 @@ fn version(path: &Path) -> Option<FileVersion> {
 #[derive(Debug, Default)]
 pub struct LoadCache {
     entries: HashMap<PathBuf, Kept>,
+    /// Library references resolved before: the library's directories, the index of the one the
+    /// reference was found in, and the path it resolved to.
+    resolved: HashMap<String, (Vec<PathBuf>, usize, PathBuf)>,
 }
 
 /// One kept document and the version of every file it was read from.
@@ -204,6 +209,43 @@ struct Kept {
 impl LoadCache {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// The document `reference` names in `library` ([`Library::resolve`], then [`Self::load`]).
+    /// A reference resolved before is not resolved again (the link checks walk every component
+    /// of both paths) while no directory before the one it was found in has such a file and the
+    /// file is the one it was (its version: a link swapped for another file, or a file put
+    /// there instead, is another inode, and the reference is resolved and checked again).
+    pub fn load_reference<'r>(
+        &mut self,
+        library: &Library,
+        reference: &str,
+        make: impl FnOnce() -> Loader<'r>,
+    ) -> Result<Rc<Document>, String> {
+        if let Some((dirs, found, path)) = self.resolved.get(reference)
+            && dirs.as_slice() == library.dirs()
+            && !dirs[..*found].iter().any(|d| d.join(reference).is_file())
+            && let Some(kept) = self.entries.get(path)
+            && kept.files.iter().all(|(f, v)| version(f) == *v)
+        {
+            return Ok(kept.doc.clone());
+        }
+        let path = library.resolve(reference).map_err(|e| e.to_string())?;
+        let found = library
+            .dirs()
+            .iter()
+            .position(|d| path.starts_with(d))
+            .unwrap_or(0);
+        let doc = self.load(&path, make);
+        if doc.is_ok() {
+            self.resolved.insert(
+                reference.to_string(),
+                (library.dirs().to_vec(), found, path),
+            );
+        } else {
+            self.resolved.remove(reference);
+        }
+        doc
     }
 
     /// The document at `path`, loaded by a loader `make` builds when it is not kept or one of

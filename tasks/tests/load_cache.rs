@@ -47,3 +47,52 @@ fn a_document_is_reused_until_it_or_a_file_it_refers_to_changes() {
     let fixed = load().expect("loads again");
     assert!(!Rc::ptr_eq(&first, &fixed), "read again after the change");
 }
+
+/// A reference resolved before is found again without resolving it, until a directory searched
+/// first gets a file of that name, or the file it found is another file now.
+#[test]
+fn a_reference_loads_the_file_the_library_would_resolve_it_to_now() {
+    let user = tempfile::tempdir().expect("tempdir");
+    let shipped = tempfile::tempdir().expect("tempdir");
+    std::fs::write(shipped.path().join("Wait.xml"), ACTION).expect("write");
+    let registry = Registry::new();
+    let library = Library::new([user.path().to_path_buf(), shipped.path().to_path_buf()]);
+    let mut cache = LoadCache::new();
+    let mut load = || {
+        cache.load_reference(&library, "Wait.xml", || {
+            Loader::new(library.clone(), &registry)
+        })
+    };
+    let name = |d: &Document| match d {
+        Document::Action(a) => a.name.clone(),
+        _ => panic!("not an Action"),
+    };
+
+    let first = load().expect("loads");
+    assert_eq!(name(&first), "Wait");
+    assert!(
+        Rc::ptr_eq(&first, &load().expect("loads")),
+        "nothing changed"
+    );
+
+    // The user's library, searched first, gets its own Wait.xml: that one is loaded now.
+    let own = ACTION.replace(r#"name="Wait""#, r#"name="Own wait""#);
+    std::fs::write(user.path().join("Wait.xml"), &own).expect("write");
+    assert_eq!(name(&load().expect("loads")), "Own wait");
+
+    // Replaced by a link to a file outside the library: refused, as resolving refuses it.
+    let outside = tempfile::tempdir().expect("tempdir");
+    std::fs::write(outside.path().join("Wait.xml"), ACTION).expect("write");
+    std::fs::remove_file(user.path().join("Wait.xml")).expect("remove");
+    std::os::unix::fs::symlink(
+        outside.path().join("Wait.xml"),
+        user.path().join("Wait.xml"),
+    )
+    .expect("link");
+    let e = load().expect_err("a link out of the library");
+    assert!(e.contains("Wait.xml"), "{e}");
+
+    // Gone from the user's library: the shipped one again.
+    std::fs::remove_file(user.path().join("Wait.xml")).expect("remove");
+    assert_eq!(name(&load().expect("loads")), "Wait");
+}

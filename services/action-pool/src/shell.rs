@@ -189,11 +189,12 @@ impl Core {
     /// before is reused while neither it nor a file it refers to changed.
     fn load(&self, file: &str) -> Result<Document, String> {
         let library = self.library();
-        let path = library.resolve(file).map_err(|e| e.to_string())?;
         let doc = self
             .loaded
             .borrow_mut()
-            .load(&path, || Loader::new(library, &self.registry))?;
+            .load_reference(&library, file, || {
+                Loader::new(library.clone(), &self.registry)
+            })?;
         Ok((*doc).clone())
     }
 
@@ -565,7 +566,22 @@ impl Core {
 
     // ---------------------------------------------------------------------------- outputs
 
-    fn carry_out(&mut self, outs: Vec<Out>) -> anyhow::Result<()> {
+    /// Sends what a step decided: first what the Resource's HAL and the executor wait on, then
+    /// what goes to the event-listener and the other pools, the log last. On two cores a woken
+    /// receiver often takes this process's core at once, so a message to an onlooker sent first
+    /// delays the one the robot's reaction waits for (README.md, "Reaction chain").
+    fn carry_out(&mut self, mut outs: Vec<Out>) -> anyhow::Result<()> {
+        outs.sort_by_key(|o| match o {
+            Out::Send(
+                Wire::Costs { .. }
+                | Wire::Reserve { .. }
+                | Wire::Halt { .. }
+                | Wire::Run { .. }
+                | Wire::Control { .. },
+            ) => 0,
+            Out::Send(Wire::El { .. } | Wire::ToPool { .. }) => 1,
+            Out::Status | Out::Log(_) => 2,
+        });
         for o in outs {
             match o {
                 Out::Send(w) => self.send(w)?,

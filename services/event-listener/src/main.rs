@@ -137,8 +137,11 @@ impl Shell {
             || Loader::new(self.library.clone(), &self.registry).without_following_references();
         if body.is_empty() {
             // A file started before is reused while it is unchanged.
-            let path = self.library.resolve(file).map_err(|e| e.to_string())?;
-            return match &*self.loaded.borrow_mut().load(&path, make)? {
+            return match &*self
+                .loaded
+                .borrow_mut()
+                .load_reference(&self.library, file, make)?
+            {
                 Document::El(def) => Ok(def.clone()),
                 _ => Err(format!("`{file}` is not an EL")),
             };
