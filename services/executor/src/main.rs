@@ -207,17 +207,18 @@ fn run(a: Args) -> anyhow::Result<()> {
     let mut run_pool_life = 0u64;
 
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
-    let _guards = inputs.attach(&waitset)?;
+    let guards = inputs.attach(&waitset)?;
     let presence = shell::Presence::open(&node, &names, &node_name, life.get())?;
     publish_status(&ports, &exec, 0, clock.now(), &mut told)?;
     presence.ready()?;
     tracing::info!("ready (life {life})");
 
-    shell::serve_until(&waitset, |_woke| {
+    shell::serve_until(&waitset, |woke| {
         let mut events = Vec::new();
         let mut runs_seen: Vec<(u64, u64)> = Vec::new();
-        // Whatever came, from every input (draining one with nothing in it costs a receive).
+        // Whatever came on the inputs that woke it.
         if let Err(e) = inputs.collect(
+            &Due::of(&woke, &guards),
             &mut lives,
             &mut ports,
             &registry_for_xml,
@@ -227,6 +228,30 @@ fn run(a: Args) -> anyhow::Result<()> {
             tracing::error!("{e:#}");
         }
         let now = clock.now();
+        // A pool's abort, pause or continue first, before the world model's snapshot is read
+        // (copying it costs more than carrying them out; none of them reads it).
+        let controls = events
+            .iter()
+            .take_while(|e| {
+                matches!(
+                    e,
+                    Event::Abort { .. } | Event::Pause { .. } | Event::Continue { .. }
+                )
+            })
+            .count();
+        let rest = events.split_off(controls);
+        for e in events {
+            step_event(
+                e,
+                &mut exec,
+                &mut ports,
+                &mut wake,
+                now,
+                &mut run_pool_life,
+                &runs_seen,
+            )?;
+        }
+        let mut events = rest;
         // The world model as it is now, for the world-model uTasks.
         let mut latest: Option<Vec<WmObject>> = None;
         snapshot.drain(|_, objects| latest = Some(objects.to_vec()))?;
@@ -250,21 +275,15 @@ fn run(a: Args) -> anyhow::Result<()> {
             }
         }
         for e in events {
-            if let Event::Run { run, .. } = &e
-                && exec.running() != Some(*run)
-                && let Some((_, l)) = runs_seen.iter().find(|(id, _)| id == run)
-            {
-                run_pool_life = *l;
-            }
-            for o in exec.step(e, now) {
-                carry_out(o, &mut ports, &mut wake, now)?;
-            }
-            // Answers the shell gave itself (a picture that is not here).
-            for e in std::mem::take(&mut ports.early) {
-                for o in exec.step(e, now) {
-                    carry_out(o, &mut ports, &mut wake, now)?;
-                }
-            }
+            step_event(
+                e,
+                &mut exec,
+                &mut ports,
+                &mut wake,
+                now,
+                &mut run_pool_life,
+                &runs_seen,
+            )?;
         }
         publish_status(&ports, &exec, run_pool_life, now, &mut told)?;
         ports.reap();
@@ -286,6 +305,34 @@ fn run(a: Args) -> anyhow::Result<()> {
         let _ = child.wait();
     }
     tracing::info!("stopped");
+    Ok(())
+}
+
+/// Steps the runtime with `e` and carries out what it says, then the answers the shell gave
+/// itself on the way (a picture that is not here).
+fn step_event(
+    e: Event,
+    exec: &mut Executor,
+    ports: &mut Ports,
+    wake: &mut Option<f64>,
+    now: f64,
+    run_pool_life: &mut u64,
+    runs_seen: &[(u64, u64)],
+) -> anyhow::Result<()> {
+    if let Event::Run { run, .. } = &e
+        && exec.running() != Some(*run)
+        && let Some((_, l)) = runs_seen.iter().find(|(id, _)| id == run)
+    {
+        *run_pool_life = *l;
+    }
+    for o in exec.step(e, now) {
+        carry_out(o, ports, wake, now)?;
+    }
+    for e in std::mem::take(&mut ports.early) {
+        for o in exec.step(e, now) {
+            carry_out(o, ports, wake, now)?;
+        }
+    }
     Ok(())
 }
 
@@ -609,52 +656,95 @@ struct Inputs {
     remotes: Vec<RemotePool>,
 }
 
+/// Which of [`Inputs`] a notification is for (a pool's three channels are one input).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Input {
+    Runs,
+    Controls,
+    Presences,
+    World,
+    BaseState,
+    PtuState,
+    Pool(usize),
+}
+
+/// The inputs a wake-up is for: those whose notification came, or every one when it came for
+/// none of them (a deadline; a wait a signal cut short), so a sample whose notification was lost
+/// waits at most until the next deadline.
+struct Due(Option<Vec<Input>>);
+
+impl Due {
+    fn of(woke: &shell::Woke<'_, Ipc>, guards: &[(Input, WaitSetGuard<'_, '_, Ipc>)]) -> Self {
+        let fired: Vec<Input> = guards
+            .iter()
+            .filter(|(_, g)| woke.by(g))
+            .map(|(i, _)| *i)
+            .collect();
+        Self((!fired.is_empty()).then_some(fired))
+    }
+
+    fn has(&self, input: Input) -> bool {
+        self.0.as_ref().is_none_or(|f| f.contains(&input))
+    }
+}
+
 impl Inputs {
     /// Attaches every input's notification to `waitset`; the guards keep them attached.
     fn attach<'w>(
         &'w self,
         waitset: &'w WaitSet<Ipc>,
-    ) -> anyhow::Result<Vec<WaitSetGuard<'w, 'w, Ipc>>> {
+    ) -> anyhow::Result<Vec<(Input, WaitSetGuard<'w, 'w, Ipc>)>> {
         let mut listeners = vec![
-            self.runs.listener(),
-            self.controls.listener(),
-            self.presences.listener(),
-            self.kept_pictures.listener(),
-            self.world_replies.listener(),
+            (Input::Runs, self.runs.listener()),
+            (Input::Controls, self.controls.listener()),
+            (Input::Presences, self.presences.listener()),
+            (Input::World, self.kept_pictures.listener()),
+            (Input::World, self.world_replies.listener()),
         ];
-        listeners.extend(self.base_state.as_ref().map(|r| r.listener()));
-        listeners.extend(self.ptu_state.as_ref().map(|r| r.listener()));
-        for p in &self.remotes {
+        listeners.extend(
+            self.base_state
+                .as_ref()
+                .map(|r| (Input::BaseState, r.listener())),
+        );
+        listeners.extend(
+            self.ptu_state
+                .as_ref()
+                .map(|r| (Input::PtuState, r.listener())),
+        );
+        for (i, p) in self.remotes.iter().enumerate() {
             listeners.extend([
-                p.replies.listener(),
-                p.status.listener(),
-                p.listing.listener(),
+                (Input::Pool(i), p.replies.listener()),
+                (Input::Pool(i), p.status.listener()),
+                (Input::Pool(i), p.listing.listener()),
             ]);
         }
         listeners
             .into_iter()
-            .map(|l| Ok(waitset.attach_notification(l)?))
+            .map(|(i, l)| Ok((i, waitset.attach_notification(l)?)))
             .collect()
     }
 
-    /// What came since the last look, as the runtime's events: peers' lives, runs, the pools'
-    /// answers and state, the world model's replies (pictures first), controls, the HAL's state.
+    /// What came since the last look on the inputs `due`, as the runtime's events: peers' lives,
+    /// runs, the pools' answers and state, the world model's replies (pictures first), controls,
+    /// the HAL's state. Only the inputs a notification came for are looked at: each look is a
+    /// system call, and a dozen of them stood between a pool's abort and the executor acting on it.
     fn collect(
         &self,
+        due: &Due,
         lives: &mut Lives,
         ports: &mut Ports,
         registry: &tasks::Registry,
         runs_seen: &mut Vec<(u64, u64)>,
         events: &mut Vec<Event>,
     ) -> anyhow::Result<()> {
-        {
+        if due.has(Input::Presences) {
             self.presences.drain(|p| {
                 if p.ready() == Some(true) {
                     lives.seen(p.node.as_str(), p.life, events);
                 }
             })?;
         }
-        {
+        if due.has(Input::Runs) {
             self.runs
                 .drain(|h, xml| match decode_run(h, xml, registry) {
                     Ok(e) => {
@@ -670,7 +760,10 @@ impl Inputs {
                     }
                 })?;
         }
-        for p in &self.remotes {
+        for (i, p) in self.remotes.iter().enumerate() {
+            if !due.has(Input::Pool(i)) {
+                continue;
+            }
             let pool = p.pool.as_str().to_string();
             let node = format!("action-pool-{pool}");
             p.replies.drain(|rep| {
@@ -709,7 +802,7 @@ impl Inputs {
                 }
             })?;
         }
-        {
+        if due.has(Input::World) {
             // Pictures come before the reply that counts them: take them first.
             self.kept_pictures.drain(|h, px| {
                 if ports.fetching.contains(&h.id) {
@@ -741,7 +834,7 @@ impl Inputs {
                 })
             })?;
         }
-        {
+        if due.has(Input::Controls) {
             self.controls.drain(|c| {
                 events.push(match c.kind.known() {
                     ControlKind::Pause => Event::Pause { run: c.run_id },
@@ -750,7 +843,11 @@ impl Inputs {
                 })
             })?;
         }
-        if let Some(rx) = &self.base_state {
+        if let Some(rx) = self
+            .base_state
+            .as_ref()
+            .filter(|_| due.has(Input::BaseState))
+        {
             rx.drain(|s| {
                 if !lives.seen("base-control", s.life, events) {
                     return;
@@ -769,7 +866,7 @@ impl Inputs {
                 }
             })?;
         }
-        if let Some(rx) = &self.ptu_state {
+        if let Some(rx) = self.ptu_state.as_ref().filter(|_| due.has(Input::PtuState)) {
             // A picture arrives before the state that says it was taken.
             if let Some(images) = &self.images {
                 images.drain(|h, px| {
