@@ -396,7 +396,7 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
     ] {
         let raw = hops * raw_p50_ns;
         println!(
-            "raw iceoryx2 event hop p50 {} × {hops} {what} = {}; end to end p50 / that = {:.1} (aim ≤ 1.5)",
+            "raw iceoryx2 event hop p50 {} × {hops} {what} = {}; end to end p50 / that = {:.1}",
             fmt_ns(raw_p50_ns),
             fmt_ns(raw),
             e2e.p50 / raw.max(1.0),
@@ -404,14 +404,19 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
     }
     for (hops, r) in [(MESSAGES, &relayed), (STAGE_HOPS, &relayed_stages)] {
         println!(
-            "{hops} hops relayed through processes that only forward, beside the running robot ({RELAY_SAMPLES} messages): p50 {} ({:.1} × the raw hops), p99 {}; end to end p50 / that = {:.1}",
+            "{hops} hops relayed through processes that only forward, beside the running robot ({RELAY_SAMPLES} messages): p50 {} ({:.1} × the raw hops), p99 {}; end to end p50 / that = {:.1}{}",
             fmt_ns(r.p50),
             r.p50 / (hops * raw_p50_ns).max(1.0),
             fmt_ns(r.p99),
-            e2e.p50 / r.p50.max(1.0)
+            e2e.p50 / r.p50.max(1.0),
+            if hops == MESSAGES {
+                " (aim ≤ 1.5)"
+            } else {
+                ""
+            },
         );
     }
-    println!("end to end p99 {} (aim < 2 ms)", fmt_ns(e2e.p99));
+    println!("end to end p99 {} (aim < 1 ms)", fmt_ns(e2e.p99));
     Ok(())
 }
 
