@@ -325,7 +325,12 @@ fn step_event(
     {
         *run_pool_life = *l;
     }
-    for o in exec.step(e, now) {
+    let mut outs = exec.step(e, now);
+    // A step's progress reports after everything else it says: the pool waits on the result
+    // (an aborted uTask's report would wake it once more first; it reads reports only to see its
+    // run taken up, which the run's first report has shown).
+    outs.sort_by_key(|o| matches!(o, Output::Progress { .. }));
+    for o in outs {
         carry_out(o, ports, wake, now)?;
     }
     for e in std::mem::take(&mut ports.early) {
