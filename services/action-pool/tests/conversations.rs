@@ -534,23 +534,7 @@ fn a_restarted_pool_tells_the_event_listener_the_els_it_wants_from_its_state() {
         sender: "test".into(),
         id: 1,
     };
-    pool.step(
-        Event::Command(
-            meta,
-            Command::AddAction {
-                file: "Watch.xml".into(),
-                action: watch,
-                task: None,
-                join_set: false,
-                priority: None,
-                params: vec![],
-                event_object: None,
-                location: None,
-                from_task: None,
-            },
-        ),
-        0.0,
-    );
+    pool.step(Event::Command(meta, add_alone(watch)), 0.0);
     let saved = action_pool::persist::to_xml(&pool);
     let registry = tasks::Registry::new();
     let back = action_pool::persist::from_xml(

@@ -228,8 +228,9 @@ fn run(a: Args) -> anyhow::Result<()> {
             tracing::error!("{e:#}");
         }
         let now = clock.now();
-        // A pool's abort, pause or continue first, before the world model's snapshot is read
-        // (copying it costs more than carrying them out; none of them reads it).
+        // Two batches: a pool's abort, pause or continue that came first, before the world
+        // model's snapshot is read (copying it costs more than carrying them out; none of them
+        // reads it); then the rest, with the world read and the deadlines looked at.
         let controls = events
             .iter()
             .take_while(|e| {
@@ -240,50 +241,42 @@ fn run(a: Args) -> anyhow::Result<()> {
             })
             .count();
         let rest = events.split_off(controls);
-        for e in events {
-            step_event(
-                e,
-                &mut exec,
-                &mut ports,
-                &mut wake,
-                now,
-                &mut run_pool_life,
-                &runs_seen,
-            )?;
-        }
-        let mut events = rest;
-        // The world model as it is now, for the world-model uTasks.
-        let mut latest: Option<Vec<WmObject>> = None;
-        snapshot.drain(|_, objects| latest = Some(objects.to_vec()))?;
-        if let Some(objects) = latest {
-            exec.set_world(&objects);
-            if exec.waits_for_world() {
-                events.push(Event::Tick);
+        for (second, mut batch) in [(false, events), (true, rest)] {
+            if second {
+                // The world model as it is now, for the world-model uTasks.
+                let mut latest: Option<Vec<WmObject>> = None;
+                snapshot.drain(|_, objects| latest = Some(objects.to_vec()))?;
+                if let Some(objects) = latest {
+                    exec.set_world(&objects);
+                    if exec.waits_for_world() {
+                        batch.push(Event::Tick);
+                    }
+                }
+                if wake.is_some_and(|t| now >= t) || exec.poll_timeout().is_some_and(|t| now >= t) {
+                    if wake.is_some_and(|t| now >= t) {
+                        wake = None;
+                    }
+                    batch.push(Event::Tick);
+                }
+                if exec.running().is_some() && pool_checked.elapsed() >= POOL_CHECK {
+                    pool_checked = Instant::now();
+                    if !pool_watch.alive(&config)? {
+                        tracing::warn!("the pool is gone; winding the plan down");
+                        batch.push(Event::PoolGone);
+                    }
+                }
             }
-        }
-        if wake.is_some_and(|t| now >= t) || exec.poll_timeout().is_some_and(|t| now >= t) {
-            if wake.is_some_and(|t| now >= t) {
-                wake = None;
+            for e in batch {
+                step_event(
+                    e,
+                    &mut exec,
+                    &mut ports,
+                    &mut wake,
+                    now,
+                    &mut run_pool_life,
+                    &runs_seen,
+                )?;
             }
-            events.push(Event::Tick);
-        }
-        if exec.running().is_some() && pool_checked.elapsed() >= POOL_CHECK {
-            pool_checked = Instant::now();
-            if !pool_watch.alive(&config)? {
-                tracing::warn!("the pool is gone; winding the plan down");
-                events.push(Event::PoolGone);
-            }
-        }
-        for e in events {
-            step_event(
-                e,
-                &mut exec,
-                &mut ports,
-                &mut wake,
-                now,
-                &mut run_pool_life,
-                &runs_seen,
-            )?;
         }
         publish_status(&ports, &exec, run_pool_life, now, &mut told)?;
         ports.reap();

@@ -252,6 +252,7 @@ struct PoolMemory {
 
 /// What changed between two listings of a pool, as events.
 pub fn pool_events(pool: &str, old: Option<&PoolListing>, new: &PoolListing) -> Vec<PoolEventMsg> {
+    use ipc_types::listing::{ActionRow, TaskRow};
     let ev = |event: &str, task: u64, action: u64, name: &str, detail: String| PoolEventMsg {
         pool: pool.into(),
         event: event.into(),
@@ -260,62 +261,45 @@ pub fn pool_events(pool: &str, old: Option<&PoolListing>, new: &PoolListing) -> 
         name: name.into(),
         detail,
     };
+    let task_ev =
+        |event: &str, t: &TaskRow| ev(event, t.id, 0, &t.name, format!("priority {}", t.priority));
+    let action_ev = |event: &str, a: &ActionRow| ev(event, a.task, a.id, &a.name, a.file.clone());
     let mut out = Vec::new();
     let Some(old) = old else {
-        for t in &new.tasks {
-            out.push(ev(
-                "task present",
-                t.id,
-                0,
-                &t.name,
-                format!("priority {}", t.priority),
-            ));
-        }
-        for a in &new.actions {
-            out.push(ev("action present", a.task, a.id, &a.name, a.file.clone()));
-        }
+        out.extend(new.tasks.iter().map(|t| task_ev("task present", t)));
+        out.extend(new.actions.iter().map(|a| action_ev("action present", a)));
         return out;
     };
-    let old_tasks: BTreeMap<u64, &ipc_types::listing::TaskRow> =
-        old.tasks.iter().map(|t| (t.id, t)).collect();
+    let old_tasks: BTreeMap<u64, &TaskRow> = old.tasks.iter().map(|t| (t.id, t)).collect();
     let new_tasks: BTreeSet<u64> = new.tasks.iter().map(|t| t.id).collect();
-    let old_actions: BTreeMap<u64, &ipc_types::listing::ActionRow> =
-        old.actions.iter().map(|a| (a.id, a)).collect();
+    let old_actions: BTreeMap<u64, &ActionRow> = old.actions.iter().map(|a| (a.id, a)).collect();
     let new_actions: BTreeSet<u64> = new.actions.iter().map(|a| a.id).collect();
     for t in new.tasks.iter().filter(|t| !old_tasks.contains_key(&t.id)) {
-        out.push(ev(
-            "task added",
-            t.id,
-            0,
-            &t.name,
-            format!("priority {}", t.priority),
-        ));
+        out.push(task_ev("task added", t));
     }
     for a in &new.actions {
-        match old_actions.get(&a.id) {
+        let was_running = match old_actions.get(&a.id) {
             None => {
-                out.push(ev("action added", a.task, a.id, &a.name, a.file.clone()));
+                out.push(action_ev("action added", a));
                 // Added and chosen in the same wake-up: it started too.
-                if a.running.is_some() {
-                    out.push(ev("action started", a.task, a.id, &a.name, a.file.clone()));
-                }
+                false
             }
-            Some(was) if was.running.is_none() && a.running.is_some() => {
-                out.push(ev("action started", a.task, a.id, &a.name, a.file.clone()));
-            }
-            Some(_) => {}
+            Some(was) => was.running.is_some(),
+        };
+        if !was_running && a.running.is_some() {
+            out.push(action_ev("action started", a));
         }
     }
-    for (id, a) in old_actions
-        .iter()
-        .filter(|(id, _)| !new_actions.contains(id))
+    for a in old_actions
+        .values()
+        .filter(|a| !new_actions.contains(&a.id))
     {
         let event = if a.running.is_some() {
             "action ended"
         } else {
             "action removed"
         };
-        out.push(ev(event, a.task, *id, &a.name, a.file.clone()));
+        out.push(action_ev(event, a));
     }
     for (id, t) in old_tasks.iter().filter(|(id, _)| !new_tasks.contains(id)) {
         let ended = new.ended.iter().rev().find(|e| e.task == *id);
