@@ -4,7 +4,9 @@
 //! Prints p50 and p99 per pool size. Then what durability costs the pool's thread for one change
 //! (an Action added): the record the journal appends (`persist::changes`, `journal::encode`) and
 //! its size, against the whole state as XML (`persist::to_xml`: what a snapshot holds, and what
-//! every change wrote before the journal). Run with `cargo bench -p action-pool`.
+//! every change wrote before the journal). Run with `cargo bench -p action-pool`; name sizes to
+//! time only those (`cargo bench -p action-pool -- 10000`), `--samples N` for more selections at
+//! each (a longer run to profile with `perf record`).
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -123,7 +125,27 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
     numbers::percentile(sorted, q).unwrap_or(f64::NAN)
 }
 
+/// The pool sizes named on the command line (`cargo bench -p action-pool -- 10000`), else all;
+/// `--samples N` times N selections at each size instead of the defaults.
+fn args() -> (Vec<usize>, Option<usize>) {
+    let mut sizes = Vec::new();
+    let mut samples = None;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        if a == "--samples" {
+            samples = args.next().and_then(|n| n.parse().ok());
+        } else if let Ok(n) = a.parse() {
+            sizes.push(n);
+        }
+    }
+    if sizes.is_empty() {
+        sizes = vec![10, 100, 1_000, 10_000];
+    }
+    (sizes, samples)
+}
+
 fn main() {
+    let (sizes, samples_wanted) = args();
     println!(
         "one selection (cost request + eq. 5.1 over every candidate + explanation), release build"
     );
@@ -131,13 +153,13 @@ fn main() {
         "{:>8} {:>8} {:>12} {:>12} {:>12}",
         "actions", "samples", "p50 [µs]", "p99 [µs]", "µs/action"
     );
-    for &n in &[10usize, 100, 1_000, 10_000] {
+    for &n in &sizes {
         let (mut pool, ids) = pool(n);
-        let samples = match n {
-            10_000 => 300,
-            1_000 => 2_000,
+        let samples = samples_wanted.unwrap_or(match n {
+            10_000.. => 300,
+            1_000.. => 2_000,
             _ => 5_000,
-        };
+        });
         let mut rng = action_pool::select::Rng::new(7);
         let mut times = Vec::with_capacity(samples);
         let mut now = 1.0;
@@ -193,7 +215,7 @@ fn main() {
         "to_xml p50 µs",
         "to_xml bytes"
     );
-    for &n in &[0usize, 10, 100, 1_000, 10_000] {
+    for n in std::iter::once(0).chain(sizes.iter().copied()) {
         let (mut pool, _) = pool(n);
         action_pool::persist::forget_changes(&mut pool);
         let mut journaled = action_pool::persist::Journaled::of(&pool);
