@@ -316,7 +316,17 @@ impl Store {
         let mut seq = snapshot_seq;
         let mut replayed = 0;
         let mut stopped = false;
-        for segment in segments(self.dir(), self.resource())? {
+        let segments = segments(self.dir(), self.resource())?;
+        for (i, segment) in segments.iter().enumerate() {
+            if !stopped
+                && segments
+                    .get(i + 1)
+                    .is_some_and(|next| next.first <= seq + 1)
+            {
+                // Every record of it is in the snapshot already (the segment kept beside the
+                // previous generation): not read.
+                continue;
+            }
             if stopped || (segment.first > seq + 1) {
                 if !stopped {
                     problems.push(format!(

@@ -160,7 +160,15 @@ pub mod section {
 }
 
 fn id_key(section: u8, id: u64) -> Key {
-    (section, format!("{id:020}"))
+    // (Twenty digits, zero-padded: `format!("{id:020}")` without the formatting machinery, which
+    // was a tenth of splitting a large state.)
+    let mut digits = [b'0'; 20];
+    let mut n = id;
+    for d in digits.iter_mut().rev() {
+        *d = b'0' + (n % 10) as u8;
+        n /= 10;
+    }
+    (section, String::from_utf8_lossy(&digits).into_owned())
 }
 
 fn wanted_key(k: &(TaskId, ActionId, u64)) -> Key {
@@ -658,19 +666,28 @@ pub fn split(text: &str, path: &Path) -> Result<Elements, PersistError> {
         path: p.clone(),
         message,
     };
-    let mut lines = body.split_inclusive('\n');
-    let header = lines
+    let header = body
+        .split_inclusive('\n')
         .next()
         .filter(|l| l.starts_with("<ActionPool "))
         .ok_or_else(|| format("does not start with <ActionPool".into()))?
         .to_string();
+    let entries = match split_elements(body, header.len()) {
+        Some(entries) => entries,
+        None => split_lines(body, header.len()).map_err(format)?,
+    };
+    Ok((header, entries))
+}
+
+/// The elements after the root's start line (`header_len` bytes), line by line: what
+/// [`split_elements`] finds faster, and where it finds nothing, what is wrong.
+fn split_lines(body: &str, header_len: usize) -> Result<BTreeMap<Key, String>, String> {
     let mut entries = BTreeMap::new();
     // The element being read: its key and where its text starts.
     let mut current: Option<(Key, usize)> = None;
     let mut ordinal = [0u64; section::LAST as usize + 1];
-    let mut ended_root = false;
-    let mut at = header.len();
-    for (i, line) in lines.enumerate() {
+    let mut at = header_len;
+    for (i, line) in body[header_len..].split_inclusive('\n').enumerate() {
         let starts = line.starts_with("  <") && !line.starts_with("  </");
         let ends_root = line.starts_with("</ActionPool>");
         if (starts || ends_root)
@@ -679,35 +696,68 @@ pub fn split(text: &str, path: &Path) -> Result<Elements, PersistError> {
             entries.insert(k, body[from..at].to_string());
         }
         if ends_root {
-            ended_root = true;
-            break;
+            return Ok(entries);
         }
         if starts {
             let key = line_key(line, &mut ordinal)
-                .ok_or_else(|| format(format!("line {}: not an element of the state", i + 2)))?;
+                .ok_or_else(|| format!("line {}: not an element of the state", i + 2))?;
             current = Some((key, at));
         } else if current.is_none() {
-            return Err(format(format!("line {}: outside any element", i + 2)));
+            return Err(format!("line {}: outside any element", i + 2));
         }
         at += line.len();
     }
-    if !ended_root {
-        return Err(format("no </ActionPool>".into()));
+    Err("no </ActionPool>".into())
+}
+
+/// The elements of a state as [`split`] finds them line by line, found by searching for the lines
+/// that start one (a tenth of the time on a large state); `None` for anything but a state as we
+/// write it, which [`split`] then reads line by line to say what is wrong.
+fn split_elements(body: &str, header_len: usize) -> Option<BTreeMap<Key, String>> {
+    const END: &str = "</ActionPool>\n";
+    let limit = body.len().checked_sub(END.len())?;
+    if limit < header_len || &body[limit..] != END {
+        return None;
     }
-    Ok((header, entries))
+    let bytes = &body.as_bytes()[header_len..limit];
+    // Every line until the root's end belongs to an element, the first one starting at once.
+    if memchr::memmem::find(bytes, b"\n</ActionPool>").is_some()
+        || (!bytes.is_empty() && (!bytes.starts_with(b"  <") || bytes.starts_with(b"  </")))
+    {
+        return None;
+    }
+    let mut starts = vec![0];
+    starts.extend(
+        memchr::memmem::find_iter(bytes, b"\n  <")
+            .map(|p| p + 1)
+            .filter(|&q| bytes.get(q + 3) != Some(&b'/')),
+    );
+    let mut ordinal = [0u64; section::LAST as usize + 1];
+    let mut entries = Vec::with_capacity(starts.len());
+    for (i, &from) in starts.iter().enumerate().filter(|_| !bytes.is_empty()) {
+        let to = starts.get(i + 1).copied().unwrap_or(bytes.len());
+        let text = &body[header_len + from..header_len + to];
+        let line = &text[..text.find('\n').map_or(text.len(), |n| n + 1)];
+        entries.push((line_key(line, &mut ordinal)?, text.to_string()));
+    }
+    // In the file's order, which is the keys' order as we write them: the map is built from the
+    // sorted list at once (a key twice keeps its last element, as an insertion would).
+    Some(entries.into_iter().collect())
 }
 
 /// An attribute's value on an element's start line, unescaped only as far as a key needs.
 fn line_attr<'l>(line: &'l str, name: &str) -> Option<&'l str> {
+    // At each `="`: whether the word before it is `name` (a value holds no `"`, so every `="`
+    // outside one ends an attribute's name).
     let mut from = 0;
-    while let Some(i) = line[from..].find(name) {
-        let start = from + i;
-        let value = start + name.len() + 2;
-        if line[..start].ends_with(' ') && line[start + name.len()..].starts_with("=\"") {
-            let len = line[value..].find('"')?;
-            return Some(&line[value..value + len]);
+    while let Some(i) = line[from..].find('=') {
+        let eq = from + i;
+        let rest = line[eq + 1..].strip_prefix('"')?;
+        let len = rest.find('"')?;
+        if line[..eq].ends_with(name) && line[..eq - name.len()].ends_with(' ') {
+            return Some(&rest[..len]);
         }
-        from = start + name.len();
+        from = eq + 2 + len + 1;
     }
     None
 }
@@ -804,37 +854,104 @@ pub fn from_elements(
     }
 }
 
+/// What the readers below read of an element: its name, its attributes and where it is.
+trait Attrs {
+    fn tag(&self) -> &str;
+    fn value(&self, name: &str) -> Option<&str>;
+    fn pos(&self) -> tasks::diag::Pos;
+}
+
+impl Attrs for Element {
+    fn tag(&self) -> &str {
+        &self.name
+    }
+    fn value(&self, name: &str) -> Option<&str> {
+        self.attrs
+            .iter()
+            .find(|a| a.name == name)
+            .map(|a| a.value.as_str())
+    }
+    fn pos(&self) -> tasks::diag::Pos {
+        self.pos
+    }
+}
+
+/// An element's start line as we write it, its attributes borrowed from the line (a value copied
+/// only where it holds an escape): the ten thousand Actions' lines of a large state are read
+/// without an allocation per attribute.
+struct StartLine<'l> {
+    name: &'l str,
+    attrs: Vec<(&'l str, std::borrow::Cow<'l, str>)>,
+}
+
+impl<'l> StartLine<'l> {
+    /// `<Name a="v" …>` or `<Name a="v" …/>` (values escaped by [`esc`]); `None` for anything else.
+    fn parse(line: &'l str) -> Option<Self> {
+        let line = line.trim();
+        let inner = line.strip_prefix('<')?.strip_suffix('>')?;
+        let inner = inner.strip_suffix('/').unwrap_or(inner);
+        let (name, mut rest) = inner.split_once(' ').unwrap_or((inner, ""));
+        if name.is_empty() || !name.bytes().all(|b| b.is_ascii_alphanumeric()) {
+            return None;
+        }
+        let mut attrs = Vec::with_capacity(12);
+        loop {
+            rest = rest.trim_start();
+            if rest.is_empty() {
+                break;
+            }
+            let eq = rest.find('=')?;
+            let (attr, after) = (&rest[..eq], rest[eq + 1..].strip_prefix('"')?);
+            let end = after.find('"')?;
+            if attr.is_empty() || !attr.bytes().all(|b| b.is_ascii_alphanumeric()) {
+                return None;
+            }
+            let value = &after[..end];
+            attrs.push((
+                attr,
+                match value.contains('&') {
+                    true => std::borrow::Cow::Owned(unescape(value)),
+                    false => std::borrow::Cow::Borrowed(value),
+                },
+            ));
+            rest = &after[end + 1..];
+        }
+        Some(Self { name, attrs })
+    }
+}
+
+impl Attrs for StartLine<'_> {
+    fn tag(&self) -> &str {
+        self.name
+    }
+    fn value(&self, name: &str) -> Option<&str> {
+        self.attrs
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, v)| v.as_ref())
+    }
+    /// (Not known: a problem found here sends the whole state to the full reader, which says
+    /// where.)
+    fn pos(&self) -> tasks::diag::Pos {
+        tasks::diag::Pos::default()
+    }
+}
+
 /// An element's start line as we write it (`<Name a="v" …>`, values escaped by [`esc`]) as an
 /// element without children; `None` for anything else.
 fn start_element(line: &str) -> Option<Element> {
-    let line = line.trim();
-    let inner = line.strip_prefix('<')?.strip_suffix('>')?;
-    let inner = inner.strip_suffix('/').unwrap_or(inner);
-    let (name, mut rest) = inner.split_once(' ').unwrap_or((inner, ""));
-    if name.is_empty() || !name.bytes().all(|b| b.is_ascii_alphanumeric()) {
-        return None;
-    }
-    let mut attrs = Vec::new();
-    loop {
-        rest = rest.trim_start();
-        if rest.is_empty() {
-            break;
-        }
-        let (attr, after) = rest.split_once("=\"")?;
-        let (value, after) = after.split_once('"')?;
-        if attr.is_empty() || !attr.bytes().all(|b| b.is_ascii_alphanumeric()) {
-            return None;
-        }
-        attrs.push(tasks::xml::Attr {
-            name: attr.to_string(),
-            value: unescape(value),
-            pos: Default::default(),
-        });
-        rest = after;
-    }
+    let line = StartLine::parse(line)?;
     Some(Element {
-        name: name.to_string(),
-        attrs,
+        name: line.name.to_string(),
+        attrs: line
+            .attrs
+            .into_iter()
+            .map(|(name, value)| tasks::xml::Attr {
+                name: name.to_string(),
+                value: value.into_owned(),
+                pos: Default::default(),
+            })
+            .collect(),
         ..Default::default()
     })
 }
@@ -875,11 +992,12 @@ impl Reader<'_> {
         let mut l = self.begin(&root, config).ok()?;
         let mut tasks: HashMap<u64, Vec<(&str, Rc<TaskBody>)>> = HashMap::new();
         let mut actions: HashMap<u64, Vec<(&str, Rc<ActionBody>)>> = HashMap::new();
+        let mut actions_read = Vec::new();
         for ((section, _), text) in entries {
             let (first, body) = text.split_once('\n')?;
             match *section {
                 section::TASK => {
-                    let start = start_element(first)?;
+                    let start = StartLine::parse(first)?;
                     let b = once(&mut tasks, body, || {
                         let el = tasks::xml::parse(text.as_bytes(), &STATE_LIMITS).ok()?;
                         let mut b = self.task_body(&el).ok()?;
@@ -890,7 +1008,7 @@ impl Reader<'_> {
                     l.pool.tasks.insert(t.id, t);
                 }
                 section::ACTION => {
-                    let start = start_element(first)?;
+                    let start = StartLine::parse(first)?;
                     let b = once(&mut actions, body, || {
                         let el = tasks::xml::parse(text.as_bytes(), &STATE_LIMITS).ok()?;
                         let mut b = self.action_body(&el).ok()?;
@@ -898,14 +1016,19 @@ impl Reader<'_> {
                         Some(b)
                     })?;
                     let a = self.action_with(&start, &b, &l.pool.tasks).ok()?;
-                    l.pool.actions.insert(a.id, a);
+                    actions_read.push((a.id, a));
                 }
                 _ => {
-                    let el = tasks::xml::parse(text.as_bytes(), &STATE_LIMITS).ok()?;
+                    // One line (a remembered command, an ended Task …): its start line is all.
+                    let el = match body.is_empty() {
+                        true => start_element(first)?,
+                        false => tasks::xml::parse(text.as_bytes(), &STATE_LIMITS).ok()?,
+                    };
                     self.take(&mut l, &el).ok()?;
                 }
             }
         }
+        l.pool.actions.load(actions_read);
         self.end(l, &root).ok()
     }
 }
@@ -951,37 +1074,36 @@ struct Reader<'a> {
 }
 
 impl Reader<'_> {
-    fn invalid(&self, el: &Element, message: impl Into<String>) -> PersistError {
+    fn invalid(&self, el: &(impl Attrs + ?Sized), message: impl Into<String>) -> PersistError {
+        let pos = el.pos();
         PersistError::Invalid {
             path: self.path.display().to_string(),
-            line: el.pos.line,
-            col: el.pos.col,
+            line: pos.line,
+            col: pos.col,
             message: message.into(),
         }
     }
 
-    fn attr<'e>(&self, el: &'e Element, name: &str) -> Result<&'e str, PersistError> {
-        el.attrs
-            .iter()
-            .find(|a| a.name == name)
-            .map(|a| a.value.as_str())
-            .ok_or_else(|| self.invalid(el, format!("<{}> lacks `{name}`", el.name)))
+    fn attr<'e>(&self, el: &'e (impl Attrs + ?Sized), name: &str) -> Result<&'e str, PersistError> {
+        el.value(name)
+            .ok_or_else(|| self.invalid(el, format!("<{}> lacks `{name}`", el.tag())))
     }
 
-    fn opt<'e>(&self, el: &'e Element, name: &str) -> Option<&'e str> {
-        el.attrs
-            .iter()
-            .find(|a| a.name == name)
-            .map(|a| a.value.as_str())
+    fn opt<'e>(&self, el: &'e (impl Attrs + ?Sized), name: &str) -> Option<&'e str> {
+        el.value(name)
     }
 
-    fn parse<T: std::str::FromStr>(&self, el: &Element, name: &str) -> Result<T, PersistError> {
+    fn parse<T: std::str::FromStr>(
+        &self,
+        el: &(impl Attrs + ?Sized),
+        name: &str,
+    ) -> Result<T, PersistError> {
         let v = self.attr(el, name)?;
         v.parse()
             .map_err(|_| self.invalid(el, format!("`{name}` = `{v}` is not a valid value")))
     }
 
-    fn flag(&self, el: &Element, name: &str) -> Result<bool, PersistError> {
+    fn flag(&self, el: &(impl Attrs + ?Sized), name: &str) -> Result<bool, PersistError> {
         Ok(self.parse::<u8>(el, name)? != 0)
     }
 
@@ -1285,7 +1407,11 @@ impl Reader<'_> {
     }
 
     /// The Task of a `<PoolTask>` whose children `body` holds.
-    fn task_with(&self, el: &Element, body: &TaskBody) -> Result<TaskState, PersistError> {
+    fn task_with(
+        &self,
+        el: &(impl Attrs + ?Sized),
+        body: &TaskBody,
+    ) -> Result<TaskState, PersistError> {
         let id = self.parse(el, "id")?;
         let mut def = body.def.clone();
         // Written without its id since it is the element's (before: with it).
@@ -1335,7 +1461,7 @@ impl Reader<'_> {
     /// file's when the body has none).
     fn action_with(
         &self,
-        el: &Element,
+        el: &(impl Attrs + ?Sized),
         body: &ActionBody,
         tasks: &Tracked<TaskId, TaskState>,
     ) -> Result<ActionState, PersistError> {
@@ -1514,6 +1640,77 @@ impl Store {
             (_, Some(e)) => Err(e),
             (Some(Err(e)), None) => Err(e),
             (None, None) => Ok(None),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The search for elements against the line-by-line reading it stands in for.
+
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The text of a pool with Tasks, Actions, statistics, remembered commands and ended Tasks
+    /// (its checksum line off).
+    fn state_body() -> String {
+        let mut h = crate::common::H::new();
+        for k in 0..6 {
+            h.add_action(crate::common::action_at(&format!("A{k}"), k as f64));
+        }
+        h.complete();
+        let text = to_xml(&h.pool);
+        verify_checksum(&text).expect("sealed").to_string()
+    }
+
+    type Found = BTreeMap<Key, String>;
+
+    fn both(body: &str) -> (Option<Found>, Result<Found, String>) {
+        let header = body.split_inclusive('\n').next().map_or(0, str::len);
+        (split_elements(body, header), split_lines(body, header))
+    }
+
+    #[test]
+    fn a_state_as_we_write_it_is_found_by_the_search_as_line_by_line() {
+        let body = state_body();
+        let (fast, slow) = both(&body);
+        let slow = slow.expect("a state we wrote");
+        assert!(
+            slow.len() > 6,
+            "Tasks, Actions and the rest: {}",
+            slow.len()
+        );
+        assert_eq!(fast, Some(slow));
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// A line dropped, doubled, or one of the lines that change how a state reads put in
+        /// anywhere: the search either finds what the lines say or leaves it to them.
+        #[test]
+        fn a_changed_state_is_found_as_line_by_line_or_left_to_it(
+            at in 1usize..400,
+            what in 0usize..7,
+        ) {
+            let body = state_body();
+            let mut lines: Vec<&str> = body.split_inclusive('\n').collect();
+            let at = at % lines.len().max(2);
+            let at = at.max(1);
+            match what {
+                0 => { lines.remove(at.min(lines.len() - 1)); }
+                1 => { let l = lines[at.min(lines.len() - 1)]; lines.insert(at, l); }
+                2 => lines.insert(at, "</ActionPool>\n"),
+                3 => lines.insert(at, "  <Nonsense a=\"1\"/>\n"),
+                4 => lines.insert(at, "stray text\n"),
+                5 => lines.insert(at, "  </PoolAction>\n"),
+                _ => lines.insert(at, "  <Seen sender=\"x\" id=\"9\"/>\n"),
+            }
+            let changed: String = lines.concat();
+            let (fast, slow) = both(&changed);
+            if let Some(fast) = fast {
+                prop_assert_eq!(Ok(fast), slow);
+            }
         }
     }
 }

@@ -926,26 +926,28 @@ impl ActionPool {
 
     /// Recomputes what each Action caches of its Task and kind (after a load).
     pub(crate) fn rebuild_caches(&mut self) {
-        let ids: Vec<ActionId> = self.actions.keys().copied().collect();
-        for id in ids {
-            let Some(a) = self.actions.get(&id) else {
-                continue;
-            };
-            let kind = match self.kind_index.get(&a.info.file) {
-                Some(&k) => k,
-                None => {
-                    let (file, def) = (a.info.file.clone(), a.def.clone());
-                    self.kind(&file, &def)
-                }
-            };
-            if let Some(a) = self.actions.get_mut(&id) {
-                a.kind = kind;
+        // Kinds with no saved statistics first (from each one's own time estimate).
+        let missing: Vec<(String, Action)> = self
+            .actions
+            .values()
+            .filter(|a| !self.kind_index.contains_key(&a.info.file))
+            .map(|a| (a.info.file.clone(), (*a.def).clone()))
+            .collect();
+        for (file, def) in missing {
+            self.kind(&file, &def);
+        }
+        // One pass: none of it is in the state file (the journal has nothing to write).
+        let (kinds, tasks, focus_raise) = (&self.kind_index, &self.tasks, self.config.focus_raise);
+        self.actions.update_derived(|a| {
+            if let Some(&k) = kinds.get(&a.info.file) {
+                a.kind = k;
             }
-        }
-        let tasks: Vec<TaskId> = self.tasks.keys().copied().collect();
-        for t in tasks {
-            self.refresh_task_cache(t);
-        }
+            if let Some(t) = tasks.get(&a.task) {
+                let raise = if t.focus_raised { focus_raise } else { 0.0 };
+                a.inherited_p = a.def.priority.map_or(t.priority, |own| own + raise);
+                a.task_paused = t.paused;
+            }
+        });
     }
 
     fn refresh_action_cache(&mut self, id: ActionId) {

@@ -287,11 +287,6 @@ fn worse(a: (f64, usize), b: (f64, usize)) -> bool {
     a.0 < b.0 || (a.0 == b.0 && a.1 > b.1)
 }
 
-// The pool harness of the integration tests.
-#[cfg(test)]
-#[path = "../../tests/common/mod.rs"]
-mod common;
-
 #[cfg(test)]
 mod tests {
     //! The one-pass selection against eq. 5.1 evaluated for every candidate and chosen by
@@ -308,7 +303,7 @@ mod tests {
         t_ave: f64,
         actions: &[(f64, f64, f64, bool)],
     ) -> Result<(), TestCaseError> {
-        let mut h = super::common::H::with(PoolConfig {
+        let mut h = crate::common::H::with(PoolConfig {
             policy,
             aging_per_s: aging,
             t_ave_initial: t_ave,
@@ -320,7 +315,7 @@ mod tests {
         for (k, (p, x, var, reachable)) in actions.iter().enumerate() {
             let a = tasks::model::Action {
                 priority: Some(*p),
-                ..super::common::action_at(&format!("A{}", k % 7), *x)
+                ..crate::common::action_at(&format!("A{}", k % 7), *x)
             };
             let id = h.add_action(a);
             costs.push(Cost {

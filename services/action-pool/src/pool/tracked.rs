@@ -168,6 +168,33 @@ impl<K: Ord + Copy, V> Tracked<K, V> {
         }
     }
 
+    /// Adds entries just read from the state (a key twice keeps the last): not marked for the
+    /// journal, which holds them already, but all of them the second reader's. Into an empty map
+    /// the map is built at once from the sorted entries.
+    pub fn load(&mut self, entries: Vec<(K, V)>) {
+        if self.map.is_empty() {
+            self.map = entries.into_iter().collect();
+        } else {
+            self.map.extend(entries);
+        }
+        if let Some(f) = self.group_of {
+            self.groups.clear();
+            for (k, v) in &self.map {
+                self.groups.entry(f(v)).or_default().insert(*k);
+            }
+            self.rows = self.map.keys().copied().collect();
+        }
+    }
+
+    /// Calls `f` on every entry to remake what the state does not hold (caches of the rest, after
+    /// a load): nothing is marked for the journal, and every entry is the second reader's again.
+    pub fn update_derived(&mut self, f: impl FnMut(&mut V)) {
+        self.map.values_mut().for_each(f);
+        if self.group_of.is_some() {
+            self.rows = self.map.keys().copied().collect();
+        }
+    }
+
     /// The keys touched since the last call, and forgets them.
     pub fn take_touched(&mut self) -> BTreeSet<K> {
         std::mem::take(&mut self.touched)
@@ -222,5 +249,27 @@ mod tests {
         m.update_group(7, |v| v.1 > 0, |v| v.1 += 1);
         assert_eq!(of(&m, 7), vec![22]);
         assert_eq!(m.take_touched(), BTreeSet::from([2]));
+        m.insert(4, (8, 40));
+        m.take_touched();
+        m.take_rows();
+        m.update_derived(|v| v.1 += 1);
+        assert!(
+            m.take_touched().is_empty(),
+            "a cache remade is not the journal's"
+        );
+        assert_eq!(
+            m.take_rows(),
+            BTreeSet::from([2, 4]),
+            "but every row is remade"
+        );
+        assert_eq!(of(&m, 8), vec![41]);
+        m.load(vec![(6, (8, 60)), (5, (9, 50)), (6, (8, 61))]);
+        assert!(
+            m.take_touched().is_empty(),
+            "what was read is the journal's already"
+        );
+        assert_eq!(m.take_rows(), BTreeSet::from([2, 4, 5, 6]));
+        assert_eq!(of(&m, 8), vec![41, 61], "the later of a key twice");
+        assert_eq!(of(&m, 9), vec![50]);
     }
 }
