@@ -99,6 +99,35 @@ struct Guards<'w> {
 }
 
 impl Inputs {
+    /// Opens every input of the pool of `r` (`others`: the other Resources).
+    fn open(
+        node: &Node<Ipc>,
+        names: &ServiceNames,
+        r: Resource,
+        others: &[Resource],
+    ) -> anyhow::Result<Self> {
+        Ok(Self {
+            commands: Receiver::open(node, &names.pool_command(r))?,
+            costs: SliceReceiver::open(node, &names.cost_reply(r))?,
+            // Every pool's costs depend on the base's pose (the root of the Resource tree, §5.1).
+            base_state: Some(Receiver::open(node, &names.base_state())?),
+            ptu_state: match r {
+                Resource::Ptu => Some(Receiver::open(node, &names.ptu_state())?),
+                Resource::Base => None,
+            },
+            exec_results: Receiver::open(node, &names.exec_result(r))?,
+            exec_status: Receiver::open(node, &names.exec_status(r))?,
+            exec_progress: Receiver::open(node, &names.exec_progress(r))?,
+            el_replies: Receiver::open(node, &names.el_reply())?,
+            other_replies: others
+                .iter()
+                .map(|o| Ok((*o, Receiver::open(node, &names.pool_reply(*o))?)))
+                .collect::<anyhow::Result<_>>()?,
+            presence: Receiver::open(node, &names.presence())?,
+            persisted: crate::writer::listener(node, &names.pool_persisted(r))?,
+        })
+    }
+
     fn attach<'w>(&'w self, waitset: &'w WaitSet<Ipc>) -> anyhow::Result<Guards<'w>> {
         let optional = |rx: Option<&'w iceoryx2::port::listener::Listener<Ipc>>| {
             rx.map(|l| waitset.attach_notification(l)).transpose()
@@ -124,24 +153,12 @@ impl Inputs {
     }
 }
 
-struct Core {
-    settings: Settings,
-    driver: Driver,
-    writer: StateWriter,
-    registry: Registry,
-    loaded: std::cell::RefCell<tasks::load::LoadCache>,
+/// What the pool sends on, opened before its state is in (and moved into [`Core`]).
+struct Outlets {
     clock: ipc_types::shell::RobotClock,
-    life: u64,
-    /// This pool as the sender of its messages to other pools.
-    sender: String,
     replies: Sender<PoolReply>,
     status: Sender<PoolStatus>,
     listing: SliceSender<PoolListingHeader>,
-    /// The listing changed since it was last published.
-    listing_dirty: bool,
-    /// How long the listing last published was [bytes]: a small one goes out with every
-    /// change, a large one at most every tick.
-    listing_bytes: usize,
     cost_requests: SliceSender<CostRequestHeader, CostTarget>,
     /// The Resource's HAL: base-control or ptu-control.
     hal: HalPort,
@@ -149,6 +166,50 @@ struct Core {
     exec_control: Sender<Control>,
     el_commands: SliceSender<ElCommandHeader>,
     other_pools: HashMap<Resource, Sender<PoolCommand>>,
+}
+
+impl Outlets {
+    fn open(
+        node: &Node<Ipc>,
+        names: &ServiceNames,
+        r: Resource,
+        others: &[Resource],
+        time_scale: f64,
+    ) -> anyhow::Result<Self> {
+        Ok(Self {
+            clock: ipc_types::shell::RobotClock::open(node, names, time_scale)?,
+            replies: Sender::open(node, &names.pool_reply(r))?,
+            status: Sender::open(node, &names.pool_status(r))?,
+            listing: SliceSender::open(node, &names.pool_listing(r), 64 * 1024)?,
+            cost_requests: SliceSender::open(node, &names.cost_request(r), 64)?,
+            hal: HalPort::open(node, names, r)?,
+            exec_run: SliceSender::open(node, &names.exec_run(r), 16 * 1024)?,
+            exec_control: Sender::open(node, &names.exec_control(r))?,
+            el_commands: SliceSender::open(node, &names.el_command(), 4096)?,
+            other_pools: others
+                .iter()
+                .map(|o| Ok((*o, Sender::open(node, &names.pool_command(*o))?)))
+                .collect::<anyhow::Result<_>>()?,
+        })
+    }
+}
+
+struct Core {
+    /// What it sends on.
+    out: Outlets,
+    settings: Settings,
+    driver: Driver,
+    writer: StateWriter,
+    registry: Registry,
+    loaded: std::cell::RefCell<tasks::load::LoadCache>,
+    life: u64,
+    /// This pool as the sender of its messages to other pools.
+    sender: String,
+    /// The listing changed since it was last published.
+    listing_dirty: bool,
+    /// How long the listing last published was [bytes]: a small one goes out with every
+    /// change, a large one at most every tick.
+    listing_bytes: usize,
     status_seq: u64,
     /// `apctl pool snapshot` commands waiting for a snapshot holding this record.
     snapshot_waiting: Vec<(u64, Reply)>,
@@ -174,11 +235,11 @@ fn text<const N: usize>(s: &str) -> ipc_types::Text<N> {
 
 impl Core {
     fn now(&self) -> f64 {
-        self.clock.now()
+        self.out.clock.now()
     }
 
     fn stamp(&self) -> Stamp {
-        Stamp::from_secs_f64(self.clock.now())
+        Stamp::from_secs_f64(self.out.clock.now())
     }
 
     fn library(&self) -> Library {
@@ -608,10 +669,10 @@ impl Core {
                     id,
                     from: Pose2::default(),
                 };
-                self.cost_requests.send(header, &body)?;
+                self.out.cost_requests.send(header, &body)?;
             }
-            Wire::Reserve { id, target } => self.hal.reserve(self.life, id, &target)?,
-            Wire::Halt { id } => self.hal.halt(self.life, id)?,
+            Wire::Reserve { id, target } => self.out.hal.reserve(self.life, id, &target)?,
+            Wire::Halt { id } => self.out.hal.halt(self.life, id)?,
             Wire::Run { run, request } => {
                 let xml = tasks::write::to_xml(&Document::Action((*request.def).clone()))
                     .context("writing the aPlan for the executor")?;
@@ -626,10 +687,10 @@ impl Core {
                     ..Default::default()
                 };
                 push_params(&mut header.params, &request.params);
-                self.exec_run.send(header, xml.as_bytes())?;
+                self.out.exec_run.send(header, xml.as_bytes())?;
             }
             Wire::Control { run, control } => {
-                self.exec_control.send(Control {
+                self.out.exec_control.send(Control {
                     life: self.life,
                     run_id: run,
                     kind: match control {
@@ -721,7 +782,7 @@ impl Core {
                 ipc_types::codec::encode(&ipc_types::listing::WantedEls { els })
             }
         };
-        self.el_commands.send(header, &body)?;
+        self.out.el_commands.send(header, &body)?;
         Ok(())
     }
 
@@ -780,7 +841,7 @@ impl Core {
             tracing::warn!("message for unknown pool `{pool}` dropped");
             return Ok(());
         };
-        if let Some(s) = self.other_pools.get(&resource) {
+        if let Some(s) = self.out.other_pools.get(&resource) {
             s.send(cmd)?;
         }
         Ok(())
@@ -790,7 +851,7 @@ impl Core {
     /// Action): should the pool die, the base stops on its own.
     fn heartbeat(&mut self) -> anyhow::Result<()> {
         if self.driver.holding() {
-            self.hal.heartbeat(self.life)?;
+            self.out.hal.heartbeat(self.life)?;
         }
         Ok(())
     }
@@ -838,7 +899,7 @@ impl Core {
             }));
         }
         for r in ready {
-            if let Err(e) = self.replies.send(self.wire_reply(&r)) {
+            if let Err(e) = self.out.replies.send(self.wire_reply(&r)) {
                 tracing::warn!("reply not sent: {e}");
             }
         }
@@ -899,7 +960,7 @@ impl Core {
             resource: self.settings.resource.into(),
             len: body.len() as u64,
         };
-        self.listing.send(header, &body)?;
+        self.out.listing.send(header, &body)?;
         Ok(())
     }
 
@@ -938,7 +999,7 @@ impl Core {
             last_selection_us: self.driver.last_selection_us() as f32,
             t_ave_s: pool.t_ave(),
         };
-        self.status.send(status)?;
+        self.out.status.send(status)?;
         Ok(())
     }
 }
@@ -1006,18 +1067,34 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     let names = ServiceNames::new(&settings.robot)?;
     let r = settings.resource;
     let node_name = format!("action-pool-{}", r.as_str());
-    let node = NodeBuilder::new()
-        .name(&NodeName::new(&node_name).context("node name")?)
-        .config(&config)
-        .create::<Ipc>()
-        .context("creating the iceoryx2 node")?;
     let life = Life::random();
-
     std::fs::create_dir_all(&settings.state_dir)
         .with_context(|| format!("creating {}", settings.state_dir.display()))?;
     let store = Store::new(&settings.state_dir, r.as_str());
-    let started = Instant::now();
-    let recovered = store.recover(&settings.config, &registry)?;
+    let others: Vec<Resource> = Resource::ALL.into_iter().filter(|o| *o != r).collect();
+    // The saved state is read on a thread of its own while the node is made and the ports are
+    // opened: making the node after a predecessor was killed cleans up what it left, which takes
+    // about as long as reading a state of thousands of Actions. Nothing is read or sent before
+    // the state is in.
+    let (recovered, load_time, node, inputs, out) = std::thread::scope(|s| -> anyhow::Result<_> {
+        let reading = s.spawn(|| {
+            let started = Instant::now();
+            store
+                .recover(&settings.config, &registry)
+                .map(|r| (r, started.elapsed()))
+        });
+        let node = NodeBuilder::new()
+            .name(&NodeName::new(&node_name).context("node name")?)
+            .config(&config)
+            .create::<Ipc>()
+            .context("creating the iceoryx2 node")?;
+        let inputs = Inputs::open(&node, &names, r, &others)?;
+        let out = Outlets::open(&node, &names, r, &others, settings.time_scale)?;
+        let (recovered, load_time) = reading
+            .join()
+            .map_err(|_| anyhow::anyhow!("reading the saved state panicked"))??;
+        Ok((recovered, load_time, node, inputs, out))
+    })?;
     for p in &recovered.problems {
         tracing::info!("{p}");
     }
@@ -1029,7 +1106,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
                 pool.action_count(),
                 store.path().display(),
                 recovered.replayed,
-                started.elapsed().as_secs_f64() * 1e3,
+                load_time.as_secs_f64() * 1e3,
             );
             pool
         }
@@ -1039,7 +1116,6 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     pool.resume_after_restart();
     pool.begin_life(life);
 
-    let others: Vec<Resource> = Resource::ALL.into_iter().filter(|o| *o != r).collect();
     let other_names: Vec<&str> = others.iter().map(|o| o.as_str()).collect();
     let peers = PeerNames::of(r.as_str(), &other_names);
     let mut watch_names = vec![
@@ -1051,26 +1127,6 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     let mut watch = ipc_types::shell::PeerWatch::new(&watch_names);
     let links = Links::new(life, peers, settings.links);
 
-    let inputs = Inputs {
-        commands: Receiver::open(&node, &names.pool_command(r))?,
-        costs: SliceReceiver::open(&node, &names.cost_reply(r))?,
-        // Every pool's costs depend on the base's pose (the root of the Resource tree, §5.1).
-        base_state: Some(Receiver::open(&node, &names.base_state())?),
-        ptu_state: match r {
-            Resource::Ptu => Some(Receiver::open(&node, &names.ptu_state())?),
-            Resource::Base => None,
-        },
-        exec_results: Receiver::open(&node, &names.exec_result(r))?,
-        exec_status: Receiver::open(&node, &names.exec_status(r))?,
-        exec_progress: Receiver::open(&node, &names.exec_progress(r))?,
-        el_replies: Receiver::open(&node, &names.el_reply())?,
-        other_replies: others
-            .iter()
-            .map(|o| Ok((*o, Receiver::open(&node, &names.pool_reply(*o))?)))
-            .collect::<anyhow::Result<_>>()?,
-        presence: Receiver::open(&node, &names.presence())?,
-        persisted: crate::writer::listener(&node, &names.pool_persisted(r))?,
-    };
     // The new life's journal starts with whatever the load itself changed (the running Action
     // undone); the writer keeps the state as elements from there on.
     let mut journaled = action_pool::persist::Journaled::of(&pool);
@@ -1089,23 +1145,11 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         writer,
         registry,
         loaded: Default::default(),
-        clock: ipc_types::shell::RobotClock::open(&node, &names, settings.time_scale)?,
+        out,
         life: life.get(),
         sender: format!("pool/{}", r.as_str()),
-        replies: Sender::open(&node, &names.pool_reply(r))?,
-        status: Sender::open(&node, &names.pool_status(r))?,
-        listing: SliceSender::open(&node, &names.pool_listing(r), 64 * 1024)?,
         listing_dirty: true,
         listing_bytes: 0,
-        cost_requests: SliceSender::open(&node, &names.cost_request(r), 64)?,
-        hal: HalPort::open(&node, &names, r)?,
-        exec_run: SliceSender::open(&node, &names.exec_run(r), 16 * 1024)?,
-        exec_control: Sender::open(&node, &names.exec_control(r))?,
-        el_commands: SliceSender::open(&node, &names.el_command(), 4096)?,
-        other_pools: others
-            .iter()
-            .map(|o| Ok((*o, Sender::open(&node, &names.pool_command(*o))?)))
-            .collect::<anyhow::Result<_>>()?,
         status_seq: 0,
         snapshot_waiting: Vec::new(),
         settings,
@@ -1136,8 +1180,8 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
             core.tick()?;
             core.publish_listing()?;
             // Late readers (apctl, the monitor) get the latest status and listing.
-            core.status.refresh()?;
-            core.listing.refresh()?;
+            core.out.status.refresh()?;
+            core.out.listing.refresh()?;
             presence.refresh();
         }
         if core.driver.poll_timeout().is_some_and(|t| core.now() >= t) {
@@ -1152,7 +1196,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
             BOOKKEEPING_DELAY.saturating_sub(t.elapsed())
         });
         if let Some(t) = core.driver.poll_timeout() {
-            timeout = timeout.min(core.clock.until(t));
+            timeout = timeout.min(core.out.clock.until(t));
         }
         Ok(ControlFlow::Continue(timeout))
     })?;

@@ -78,10 +78,10 @@ fn write_library(lib: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The pool process and the lines it writes to stderr.
+/// The pool process and the lines it writes to stderr, each with when it was read.
 struct Proc {
     child: Child,
-    lines: mpsc::Receiver<String>,
+    lines: mpsc::Receiver<(Instant, String)>,
 }
 
 impl Drop for Proc {
@@ -123,7 +123,7 @@ fn spawn(d: &OwnedDomain, state: &Path, lib: &Path) -> anyhow::Result<Proc> {
             .lines()
             .map_while(Result::ok)
         {
-            if tx.send(l).is_err() {
+            if tx.send((Instant::now(), l)).is_err() {
                 break;
             }
         }
@@ -428,10 +428,12 @@ pub fn run(sizes: &[usize], commands: usize, window: usize) -> anyhow::Result<()
     let pool = spawn(&d, &state, &lib)?;
     c.ping()?;
     let answered = t0.elapsed().as_secs_f64() * 1e3;
-    let mut resumed = None;
-    while let Ok(l) = pool.lines.recv_timeout(Duration::from_secs(1)) {
+    let (mut resumed, mut ready) = (None, None);
+    while let Ok((at, l)) = pool.lines.recv_timeout(Duration::from_secs(1)) {
         if l.contains("resumed") {
             resumed = Some(l);
+        } else if l.contains(": ready") {
+            ready = Some((at - t0).as_secs_f64() * 1e3);
             break;
         }
     }
@@ -440,8 +442,9 @@ pub fn run(sizes: &[usize], commands: usize, window: usize) -> anyhow::Result<()
         .rsplit_once(" in ")
         .and_then(|(_, t)| t.trim_end_matches(" ms").parse::<f64>().ok());
     println!(
-        "recovery after SIGKILL at {held} Actions: state loaded in {} ms; first command answered {answered:.0} ms after the new process was started",
+        "recovery after SIGKILL at {held} Actions: state loaded in {} ms; ready (its ports open, its state in) {} ms and first command answered {answered:.0} ms after the new process was started (the ping is sent again every 200 ms until answered)",
         load_ms.map_or("?".into(), |t| format!("{t:.1}")),
+        ready.map_or("?".into(), |t| format!("{t:.0}")),
     );
     println!("  ({resumed})");
     let bytes: u64 = std::fs::read_dir(&state)?
