@@ -829,9 +829,14 @@ struct TaskBody {
 }
 
 /// What a `<PoolAction>`'s children hold.
+/// The definitions of Task files read so far, one for every Action made from the same file of the
+/// same (shared) set of files: by that set's address, then the file's name.
+type TaskFiles =
+    std::collections::HashMap<usize, std::collections::HashMap<String, std::sync::Arc<Action>>>;
+
 struct ActionBody {
     /// `None`: its Task's file's.
-    def: Option<Action>,
+    def: Option<std::sync::Arc<Action>>,
     params: Vec<(String, String)>,
     xml: Option<std::sync::Arc<str>>,
 }
@@ -993,6 +998,7 @@ impl Reader<'_> {
         let mut tasks: HashMap<u64, Vec<(&str, Rc<TaskBody>)>> = HashMap::new();
         let mut actions: HashMap<u64, Vec<(&str, Rc<ActionBody>)>> = HashMap::new();
         let mut actions_read = Vec::new();
+        let mut task_files = TaskFiles::new();
         for ((section, _), text) in entries {
             let (first, body) = text.split_once('\n')?;
             match *section {
@@ -1015,7 +1021,9 @@ impl Reader<'_> {
                         b.xml = definition_text(text, "\n    <Action ");
                         Some(b)
                     })?;
-                    let a = self.action_with(&start, &b, &l.pool.tasks).ok()?;
+                    let a = self
+                        .action_with(&start, &b, &l.pool.tasks, &mut task_files)
+                        .ok()?;
                     actions_read.push((a.id, a));
                 }
                 _ => {
@@ -1438,7 +1446,7 @@ impl Reader<'_> {
     fn action_body(&self, el: &Element) -> Result<ActionBody, PersistError> {
         Ok(ActionBody {
             def: match self.opt(el, "definition") {
-                None => Some(self.action_def(el)?),
+                None => Some(std::sync::Arc::new(self.action_def(el)?)),
                 Some("task") => None,
                 Some(other) => {
                     return Err(self.invalid(el, format!("unknown definition `{other}`")));
@@ -1454,7 +1462,7 @@ impl Reader<'_> {
         el: &Element,
         tasks: &Tracked<TaskId, TaskState>,
     ) -> Result<ActionState, PersistError> {
-        self.action_with(el, &self.action_body(el)?, tasks)
+        self.action_with(el, &self.action_body(el)?, tasks, &mut TaskFiles::new())
     }
 
     /// The Action of a `<PoolAction>` whose children `body` holds (its definition its Task's
@@ -1464,28 +1472,33 @@ impl Reader<'_> {
         el: &(impl Attrs + ?Sized),
         body: &ActionBody,
         tasks: &Tracked<TaskId, TaskState>,
+        task_files: &mut TaskFiles,
     ) -> Result<ActionState, PersistError> {
         let (id, task): (ActionId, TaskId) = (self.parse(el, "id")?, self.parse(el, "task")?);
-        let mut def = match &body.def {
+        let def = match &body.def {
             Some(def) => def.clone(),
             None => {
                 let file = self.attr(el, "file")?;
-                tasks
-                    .get(&task)
-                    .and_then(|t| t.actions.get(file))
-                    .cloned()
-                    .ok_or_else(|| {
-                        self.invalid(
-                            el,
-                            format!(
-                                "its definition is Task {task}'s `{file}`, which it does not hold"
-                            ),
-                        )
-                    })?
+                let missing = || {
+                    self.invalid(
+                        el,
+                        format!("its definition is Task {task}'s `{file}`, which it does not hold"),
+                    )
+                };
+                let files = &tasks.get(&task).ok_or_else(missing)?.actions;
+                let shared = task_files
+                    .entry(std::sync::Arc::as_ptr(files) as usize)
+                    .or_default();
+                match shared.get(file) {
+                    Some(def) => def.clone(),
+                    None => {
+                        let def = std::sync::Arc::new(files.get(file).ok_or_else(missing)?.clone());
+                        shared.insert(file.to_string(), def.clone());
+                        def
+                    }
+                }
             }
         };
-        def.id.get_or_insert(id);
-        def.task_id.get_or_insert(task);
         let origin = match self.opt(el, "originPool") {
             None => None,
             Some(pool) => Some(Origin {
@@ -1534,7 +1547,7 @@ impl Reader<'_> {
             task_paused: false,
             placeholder_def: ActionState::flags_of(&def).0,
             monitored_remote: ActionState::flags_of(&def).1,
-            def: Box::new(def),
+            def,
         })
     }
 }

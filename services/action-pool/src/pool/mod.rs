@@ -417,8 +417,10 @@ pub struct ActionState {
     pub task: TaskId,
     /// What selection never reads, kept out of the way.
     pub info: Box<ActionInfo>,
-    /// The definition, boxed: selection reads only the fields above, which stay close together.
-    pub def: Box<Action>,
+    /// The definition, shared by the Actions made from the same text (a pool read back from its
+    /// state holds one per distinct definition, not one per Action). Its ids may be absent:
+    /// the Action's own are `id` and `task`.
+    pub def: std::sync::Arc<Action>,
     /// The or-group (order) it belongs to in its Task's current set; `None`: outside the sets.
     pub group: Option<u32>,
     pub added_at: f64,

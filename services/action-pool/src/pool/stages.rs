@@ -332,7 +332,12 @@ impl ActionPool {
             action: id,
             task: a.task,
             file: a.info.file.clone(),
-            def: a.def.clone(),
+            // With its ids (what the executor is given is the whole Action).
+            def: Box::new(Action {
+                id: Some(id),
+                task_id: Some(a.task),
+                ..(*a.def).clone()
+            }),
             params: self.merged_params(&a),
             object: a.target.object,
             target: a.target,

@@ -209,7 +209,7 @@ impl ActionPool {
                     origin,
                     definition_xml: TextCache::default(),
                 }),
-                def: Box::new(def),
+                def: std::sync::Arc::new(def),
                 placeholder_def,
                 monitored_remote,
                 group,
