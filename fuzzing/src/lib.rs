@@ -110,12 +110,18 @@ pub fn pool_state(data: &[u8]) {
     let path = Path::new("base.state.xml");
     // As found (almost never with a good checksum) and sealed.
     let _ = action_pool::persist::from_xml(&text, path, config.clone(), &registry);
-    if let Ok(pool) = action_pool::persist::from_xml(
-        &action_pool::persist::seal(text),
-        path,
-        config.clone(),
-        &registry,
-    ) {
+    let sealed = action_pool::persist::seal(text);
+    // Read element by element as recovery reads a snapshot: refused or read, never a panic.
+    if let Ok((header, elements)) = action_pool::persist::split(&sealed, path) {
+        let _ = action_pool::persist::from_elements(
+            &header,
+            &elements,
+            path,
+            config.clone(),
+            &registry,
+        );
+    }
+    if let Ok(pool) = action_pool::persist::from_xml(&sealed, path, config.clone(), &registry) {
         // What was read writes out and reads back.
         let again = action_pool::persist::to_xml(&pool);
         let back = action_pool::persist::from_xml(&again, path, config.clone(), &registry)

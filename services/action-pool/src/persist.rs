@@ -715,10 +715,10 @@ fn split_lines(body: &str, header_len: usize) -> Result<BTreeMap<Key, String>, S
 /// write it, which [`split`] then reads line by line to say what is wrong.
 fn split_elements(body: &str, header_len: usize) -> Option<BTreeMap<Key, String>> {
     const END: &str = "</ActionPool>\n";
-    let limit = body.len().checked_sub(END.len())?;
-    if limit < header_len || &body[limit..] != END {
+    if !body.ends_with(END) || body.len() < header_len + END.len() {
         return None;
     }
+    let limit = body.len() - END.len();
     let bytes = &body.as_bytes()[header_len..limit];
     // Every line until the root's end belongs to an element, the first one starting at once.
     if memchr::memmem::find(bytes, b"\n</ActionPool>").is_some()

@@ -269,6 +269,14 @@ mod tests {
             "what was read is the journal's already"
         );
         assert_eq!(m.take_rows(), BTreeSet::from([2, 4, 5, 6]));
+        let mut empty: Tracked<u64, (u64, i32)> = Tracked::grouped(|v| v.0);
+        empty.load(vec![(6, (8, 60)), (5, (9, 50)), (6, (8, 61))]);
+        assert_eq!(
+            empty.get(&6),
+            Some(&(8, 61)),
+            "into an empty map too, the later one"
+        );
+        assert_eq!(empty.take_rows(), BTreeSet::from([5, 6]));
         assert_eq!(of(&m, 8), vec![41, 61], "the later of a key twice");
         assert_eq!(of(&m, 9), vec![50]);
     }
