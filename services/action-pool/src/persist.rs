@@ -720,9 +720,13 @@ fn split_elements(body: &str, header_len: usize) -> Option<BTreeMap<Key, String>
     }
     let limit = body.len() - END.len();
     let bytes = &body.as_bytes()[header_len..limit];
+    if bytes.is_empty() {
+        return Some(BTreeMap::new());
+    }
     // Every line until the root's end belongs to an element, the first one starting at once.
     if memchr::memmem::find(bytes, b"\n</ActionPool>").is_some()
-        || (!bytes.is_empty() && (!bytes.starts_with(b"  <") || bytes.starts_with(b"  </")))
+        || !bytes.starts_with(b"  <")
+        || bytes.starts_with(b"  </")
     {
         return None;
     }
@@ -734,7 +738,7 @@ fn split_elements(body: &str, header_len: usize) -> Option<BTreeMap<Key, String>
     );
     let mut ordinal = [0u64; section::LAST as usize + 1];
     let mut entries = Vec::with_capacity(starts.len());
-    for (i, &from) in starts.iter().enumerate().filter(|_| !bytes.is_empty()) {
+    for (i, &from) in starts.iter().enumerate() {
         let to = starts.get(i + 1).copied().unwrap_or(bytes.len());
         let text = &body[header_len + from..header_len + to];
         let line = &text[..text.find('\n').map_or(text.len(), |n| n + 1)];
@@ -1694,6 +1698,17 @@ mod tests {
             slow.len()
         );
         assert_eq!(fast, Some(slow));
+        // A new pool's state, and one with no element at all.
+        let new = to_xml(&ActionPool::new(PoolConfig::default()));
+        let new = verify_checksum(&new).expect("sealed");
+        let bare = format!(
+            "{}</ActionPool>\n",
+            new.split_inclusive('\n').next().unwrap_or("")
+        );
+        for body in [new, bare.as_str()] {
+            let (fast, slow) = both(body);
+            assert_eq!(fast, Some(slow.expect("a state we wrote")));
+        }
     }
 
     proptest! {
