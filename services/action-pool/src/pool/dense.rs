@@ -11,6 +11,8 @@
 use std::sync::Arc;
 
 use super::{ActionId, ActionState, Cost, Target};
+use crate::select::EXPLORATION_WEIGHT;
+use crate::stats::KindStats;
 
 /// The targets of one cost request, shared (a selection asks for the same ones again and again).
 pub type Targets = Arc<[(ActionId, Target)]>;
@@ -37,7 +39,18 @@ pub(crate) struct Dense {
     /// When the estimate was asked for [s].
     pub cost_at: Vec<f64>,
     pub target: Vec<Target>,
+    /// The expected aPlan time t_p of the row's kind and its variance v_p (NaN for a kind with no
+    /// statistics): copies per row, so selection reads contiguous arrays and not the statistics.
+    pub tp: Vec<f64>,
+    pub tv: Vec<f64>,
+    /// Per Action kind (indexed as the pool's statistics): t_p, v_p and the exploratory bonus.
+    pub kind_time: Vec<(f64, f64)>,
+    pub kind_bonus: Vec<f64>,
+    /// The largest exploratory bonus of any kind (an upper bound for the rows' bound test).
+    pub max_bonus: f64,
     dead: usize,
+    /// Changes whenever rows move (one inserted before others, the dead compacted away).
+    layout: u64,
     /// Changes whenever a row's candidacy or target does.
     version: u64,
     /// The last cost request's targets: for `(version, running)`.
@@ -45,6 +58,31 @@ pub(crate) struct Dense {
 }
 
 impl Dense {
+    /// Copies what selection's bound test reads of kind `k`'s statistics (a new kind gets its entry).
+    pub fn set_kind(&mut self, k: usize, s: &KindStats) {
+        if self.kind_time.len() <= k {
+            self.kind_time.resize(k + 1, (f64::NAN, f64::NAN));
+            self.kind_bonus.resize(k + 1, 0.0);
+        }
+        let bonus = EXPLORATION_WEIGHT / ((1 + s.chosen) as f64).sqrt();
+        let lowered = bonus < self.kind_bonus[k];
+        self.kind_bonus[k] = bonus;
+        if lowered || bonus > self.max_bonus {
+            self.max_bonus = self.kind_bonus.iter().copied().fold(0.0, f64::max);
+        }
+        let (old, new) = (self.kind_time[k], (s.time.mean, s.time.variance));
+        if (old.0.to_bits(), old.1.to_bits()) != (new.0.to_bits(), new.1.to_bits()) {
+            self.kind_time[k] = new;
+            let k = u32::try_from(k).unwrap_or(u32::MAX);
+            for ((tp, tv), _) in (self.tp.iter_mut().zip(self.tv.iter_mut()))
+                .zip(&self.kind)
+                .filter(|(_, kind)| **kind == k)
+            {
+                (*tp, *tv) = new;
+            }
+        }
+    }
+
     /// The live row of `id`.
     pub fn row(&self, id: ActionId) -> Option<usize> {
         let i = self.ids.binary_search(&id).ok()?;
@@ -69,6 +107,9 @@ impl Dense {
         let i = match self.ids.binary_search(&a.id) {
             Ok(i) => i,
             Err(i) => {
+                if i < self.ids.len() {
+                    self.layout += 1;
+                }
                 self.ids.insert(i, a.id);
                 self.flags.insert(i, 0);
                 self.kind.insert(i, kind);
@@ -79,6 +120,8 @@ impl Dense {
                 self.cost_var.insert(i, 0.0);
                 self.cost_at.insert(i, f64::NEG_INFINITY);
                 self.target.insert(i, a.target);
+                self.tp.insert(i, f64::NAN);
+                self.tv.insert(i, f64::NAN);
                 self.version += 1;
                 i
             }
@@ -95,6 +138,11 @@ impl Dense {
         }
         self.flags[i] = flags | kept;
         self.kind[i] = kind;
+        (self.tp[i], self.tv[i]) = self
+            .kind_time
+            .get(kind as usize)
+            .copied()
+            .unwrap_or((f64::NAN, f64::NAN));
         self.task[i] = a.task;
         self.base_p[i] = a.inherited_p;
         self.added[i] = a.added_at;
@@ -111,7 +159,14 @@ impl Dense {
         }
     }
 
+    /// Which arrangement of the rows this is: a row number kept from an earlier selection is the
+    /// same row while this is unchanged.
+    pub fn layout(&self) -> u64 {
+        self.layout
+    }
+
     fn compact(&mut self) {
+        self.layout += 1;
         let keep: Vec<bool> = self.flags.iter().map(|f| f & LIVE != 0).collect();
         fn keep_only<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
             let mut k = keep.iter();
@@ -127,6 +182,8 @@ impl Dense {
         keep_only(&mut self.cost_var, &keep);
         keep_only(&mut self.cost_at, &keep);
         keep_only(&mut self.target, &keep);
+        keep_only(&mut self.tp, &keep);
+        keep_only(&mut self.tv, &keep);
         self.dead = 0;
     }
 
@@ -141,8 +198,10 @@ impl Dense {
         })
     }
 
-    /// Takes in the estimates just answered (in id order), asked at `at`.
-    pub fn merge_costs(&mut self, costs: &[Cost], at: f64) {
+    /// Takes in the estimates just answered, asked at `at`: false, having taken in only some, when
+    /// they are not in id order (as asked); sorted, they are all taken in.
+    #[must_use]
+    pub fn merge_costs(&mut self, costs: &[Cost], at: f64) -> bool {
         let n = self.ids.len();
         let (ids, flags) = (&self.ids[..n], &mut self.flags[..n]);
         let (mean, var, when) = (
@@ -150,22 +209,62 @@ impl Dense {
             &mut self.cost_var[..n],
             &mut self.cost_at[..n],
         );
-        let mut i = 0;
-        for c in costs {
-            while i < n && ids[i] < c.action {
-                i += 1;
+        let (mut j, mut row, mut last) = (0, 0, 0);
+        // Blocks of estimates for as many consecutive rows (an answer to a request for every
+        // row, the usual case) are copied with no search and no branch.
+        const BLOCK: usize = 8;
+        loop {
+            if let (Some(cs), Some(is)) = (costs.get(j..j + BLOCK), ids.get(row..row + BLOCK))
+                && cs[0].action >= last
+                && cs.iter().zip(is).all(|(c, id)| c.action == *id)
+            {
+                for (k, c) in cs.iter().enumerate() {
+                    let r = row + k;
+                    // A removed row's estimate is written too: it is never read (a row that comes
+                    // back is marked not costed).
+                    mean[r] = c.mean;
+                    var[r] = c.variance;
+                    when[r] = at;
+                    let f = flags[r];
+                    let reach = if c.reachable { REACHABLE } else { 0 };
+                    flags[r] = if f & LIVE != 0 {
+                        (f & !REACHABLE) | COSTED | reach
+                    } else {
+                        f
+                    };
+                }
+                last = cs[BLOCK - 1].action;
+                j += BLOCK;
+                row += BLOCK;
+                continue;
             }
-            if i == n {
+            let Some(c) = costs.get(j) else { break };
+            if c.action < last {
+                return false;
+            }
+            while row < n && ids[row] < c.action {
+                row += 1;
+            }
+            if row == n {
                 break;
             }
-            if ids[i] == c.action && flags[i] & LIVE != 0 {
-                mean[i] = c.mean;
-                var[i] = c.variance;
-                when[i] = at;
-                flags[i] =
-                    (flags[i] & !REACHABLE) | COSTED | if c.reachable { REACHABLE } else { 0 };
+            last = c.action;
+            j += 1;
+            if ids[row] == c.action {
+                if flags[row] & LIVE != 0 {
+                    mean[row] = c.mean;
+                    var[row] = c.variance;
+                    when[row] = at;
+                    flags[row] = (flags[row] & !REACHABLE)
+                        | COSTED
+                        | if c.reachable { REACHABLE } else { 0 };
+                }
+                row += 1;
             }
         }
+        // Those past every row match none, but must be in order too.
+        let rest = &costs[j..];
+        rest.first().is_none_or(|c| c.action >= last) && rest.is_sorted_by_key(|c| c.action)
     }
 
     /// Every estimate stale (the Resource moved).

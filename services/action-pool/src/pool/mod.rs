@@ -778,9 +778,8 @@ pub struct ActionPool {
     incoming_costs: Vec<Cost>,
     /// The buffer of the last evicted explanation, reused by the next selection.
     spare_terms: Vec<Terms>,
-    /// Selection's scratch: the roulette's scores and their rows, the best candidates' heap.
-    spare_scores: (Vec<f64>, Vec<usize>),
-    spare_best: Vec<(f64, usize)>,
+    /// What selection keeps while it weighs (and the last one's best, weighed first next time).
+    kept: selection::Kept,
     select_wanted: Option<String>,
     reselect_after_costs: bool,
     dirty: bool,
@@ -831,8 +830,7 @@ impl ActionPool {
             costs_asked_at: f64::NEG_INFINITY,
             explanation_terms: 0,
             spare_terms: Vec::new(),
-            spare_scores: (Vec::new(), Vec::new()),
-            spare_best: Vec::new(),
+            kept: selection::Kept::default(),
             incoming_costs: Vec::new(),
             select_wanted: None,
             reselect_after_costs: false,
@@ -920,10 +918,18 @@ impl ActionPool {
     pub(crate) fn push_kind(&mut self, file: String, stats: KindStats) -> usize {
         let i = self.stats.len();
         self.stats.push(stats);
-        self.stats_changed.insert(i);
+        self.stat_changed(i);
         self.kind_index.insert(file.clone(), i);
         self.kind_names.push(file);
         i
+    }
+
+    /// Marks kind `k`'s statistics changed: for the journal, and in selection's copy of them.
+    pub(crate) fn stat_changed(&mut self, k: usize) {
+        self.stats_changed.insert(k);
+        if let Some(s) = self.stats.get(k) {
+            self.dense.set_kind(k, s);
+        }
     }
 
     /// Recomputes what each Action caches of its Task and kind (after a load).

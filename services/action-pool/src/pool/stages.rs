@@ -75,7 +75,7 @@ impl ActionPool {
             self.refresh_task_cache(task);
         }
         self.stats[kind].chosen += 1;
-        self.stats_changed.insert(kind);
+        self.stat_changed(kind);
         if let Some(origin) = origin
             && origin.mode != RemoteMode::Unmonitored
         {
@@ -388,7 +388,7 @@ impl ActionPool {
                         elapsed.max(0.0),
                         lambda.unwrap_or(self.config.default_lambda),
                     );
-                    self.stats_changed.insert(kind);
+                    self.stat_changed(kind);
                 }
                 self.enter_el_final(now, out);
             }
