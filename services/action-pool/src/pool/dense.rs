@@ -24,6 +24,8 @@ pub(crate) const COSTED: u8 = 8;
 pub(crate) const REACHABLE: u8 = 16;
 /// A removed Action's row, until the arrays are compacted.
 pub(crate) const DEAD: u8 = 32;
+/// The row's kind has statistics (selection weighs no other).
+pub(crate) const KNOWN: u8 = 64;
 
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Dense {
@@ -74,11 +76,15 @@ impl Dense {
         if (old.0.to_bits(), old.1.to_bits()) != (new.0.to_bits(), new.1.to_bits()) {
             self.kind_time[k] = new;
             let k = u32::try_from(k).unwrap_or(u32::MAX);
-            for ((tp, tv), _) in (self.tp.iter_mut().zip(self.tv.iter_mut()))
+            for (((tp, tv), f), _) in (self.tp.iter_mut().zip(self.tv.iter_mut()))
+                .zip(self.flags.iter_mut())
                 .zip(&self.kind)
                 .filter(|(_, kind)| **kind == k)
             {
                 (*tp, *tv) = new;
+                if *f & LIVE != 0 {
+                    *f |= KNOWN;
+                }
             }
         }
     }
@@ -102,8 +108,13 @@ impl Dense {
 
     /// Copies what selection reads of `a` (a new Action gets a row; its cost is unknown).
     pub fn upsert(&mut self, a: &ActionState) {
-        let flags = Self::flags_of(a);
         let kind = u32::try_from(a.kind).unwrap_or(u32::MAX);
+        let known = if (kind as usize) < self.kind_time.len() {
+            KNOWN
+        } else {
+            0
+        };
+        let flags = Self::flags_of(a) | known;
         let i = match self.ids.binary_search(&a.id) {
             Ok(i) => i,
             Err(i) => {

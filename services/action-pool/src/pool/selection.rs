@@ -91,6 +91,10 @@ impl ActionPool {
                             == (EXPLORATION_WEIGHT / ((1 + s.chosen) as f64).sqrt()).to_bits()
                 })
                 && (0..d.ids.len()).all(|i| {
+                    let known = (d.kind[i] as usize) < d.kind_time.len();
+                    d.flags[i] & dense::LIVE == 0 || (d.flags[i] & dense::KNOWN != 0) == known
+                })
+                && (0..d.ids.len()).all(|i| {
                     d.kind_time.get(d.kind[i] as usize).is_none_or(|&(m, v)| {
                         (d.tp[i].to_bits(), d.tv[i].to_bits()) == (m.to_bits(), v.to_bits())
                     })
@@ -100,7 +104,6 @@ impl ActionPool {
         let t_ave_c = self.t_ave.mean.max(f64::MIN_POSITIVE);
         let rows = Rows::new(
             d,
-            stats.len(),
             running.and_then(|r| d.row(r)),
             Consts {
                 policy,
@@ -297,8 +300,6 @@ struct Rows<'a> {
     cost_mean: &'a [f64],
     cost_var: &'a [f64],
     kind_bonus: &'a [f64],
-    /// Kinds with statistics (a row of another kind is no candidate).
-    known_kinds: usize,
     /// The largest bonus any kind gets (zero unless exploratory).
     bonus_hi: f64,
     running_row: usize,
@@ -306,7 +307,7 @@ struct Rows<'a> {
 }
 
 impl<'a> Rows<'a> {
-    fn new(d: &'a dense::Dense, known_kinds: usize, running_row: Option<usize>, k: Consts) -> Self {
+    fn new(d: &'a dense::Dense, running_row: Option<usize>, k: Consts) -> Self {
         let n = d.ids.len();
         Self {
             n,
@@ -319,7 +320,6 @@ impl<'a> Rows<'a> {
             cost_mean: &d.cost_mean[..n],
             cost_var: &d.cost_var[..n],
             kind_bonus: &d.kind_bonus,
-            known_kinds: known_kinds.min(d.kind_time.len()),
             bonus_hi: if k.policy == Policy::Exploratory {
                 d.max_bonus
             } else {
@@ -338,7 +338,7 @@ impl<'a> Rows<'a> {
         f & dense::LIVE != 0
             && (f & dense::SELECTABLE != 0 || i == self.running_row)
             && f & (dense::IRRELEVANT | dense::REACHABLE) != 0
-            && (self.kinds[i] as usize) < self.known_kinds
+            && f & dense::KNOWN != 0
     }
 
     /// Row `i`'s priority after aging (without aging, the default, `added` is not read).
@@ -370,16 +370,14 @@ impl<'a> Rows<'a> {
     #[inline(always)]
     fn filter_with<const AGING: bool>(&self, c: usize, m: f64) -> (u32, u32) {
         let flags = &self.flags[c..c + CHUNK];
-        let kinds = &self.kinds[c..c + CHUNK];
         let (tp, cost_mean) = (&self.tp[c..c + CHUNK], &self.cost_mean[c..c + CHUNK]);
         let (base_p, added) = (&self.base_p[c..c + CHUNK], &self.added[c..c + CHUNK]);
-        let known = u32::try_from(self.known_kinds).unwrap_or(u32::MAX);
         let mut cand = [0u8; CHUNK];
+        const NEEDED: u8 = dense::LIVE | dense::SELECTABLE | dense::KNOWN;
         for j in 0..CHUNK {
             let f = flags[j];
-            let live = (f & dense::LIVE != 0) & (f & dense::SELECTABLE != 0);
             let costed = f & (dense::IRRELEVANT | dense::REACHABLE) != 0;
-            cand[j] = u8::from(live & costed & (kinds[j] < known));
+            cand[j] = u8::from((f & NEEDED == NEEDED) & costed);
         }
         let mut open = [0u8; CHUNK];
         for j in 0..CHUNK {
