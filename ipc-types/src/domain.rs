@@ -112,6 +112,22 @@ impl OwnedDomain {
     }
 }
 
+/// Removes what dead processes of the domain left behind (iceoryx2 notices a death only when some
+/// process looks): the launcher does it before it starts a service again, so that the new process
+/// finds nothing to clean up while it makes its node. Returns how many dead nodes were found.
+pub fn remove_dead_nodes(config: &Config) -> usize {
+    use iceoryx2::prelude::{CallbackProgression, Node, NodeState, ipc};
+    let mut dead = 0;
+    let _ = Node::<ipc::Service>::list(config, |state| {
+        if let NodeState::Dead(view) = state {
+            dead += 1;
+            let _ = view.try_remove_stale_resources();
+        }
+        CallbackProgression::Continue
+    });
+    dead
+}
+
 impl Drop for OwnedDomain {
     fn drop(&mut self) {
         let _ = remove_leftovers(&self.prefix);

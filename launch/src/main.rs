@@ -367,12 +367,7 @@ fn status_line(s: &Supervised) {
 
 /// Removes what dead processes of the domain left behind (iceoryx2 notices death only when asked).
 fn janitor(domain: &OwnedDomain) {
-    let _ = Node::<ipc::Service>::list(&domain.config, |state| {
-        if let NodeState::Dead(view) = state {
-            let _ = view.try_remove_stale_resources();
-        }
-        CallbackProgression::Continue
-    });
+    ipc_types::domain::remove_dead_nodes(&domain.config);
 }
 
 fn run(a: Args) -> anyhow::Result<()> {

@@ -1072,29 +1072,32 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         .with_context(|| format!("creating {}", settings.state_dir.display()))?;
     let store = Store::new(&settings.state_dir, r.as_str());
     let others: Vec<Resource> = Resource::ALL.into_iter().filter(|o| *o != r).collect();
-    // The saved state is read on a thread of its own while the node is made and the ports are
-    // opened: making the node after a predecessor was killed cleans up what it left, which takes
-    // about as long as reading a state of thousands of Actions. Nothing is read or sent before
-    // the state is in.
-    let (recovered, load_time, node, inputs, out) = std::thread::scope(|s| -> anyhow::Result<_> {
-        let reading = s.spawn(|| {
-            let started = Instant::now();
-            store
-                .recover(&settings.config, &registry)
-                .map(|r| (r, started.elapsed()))
-        });
-        let node = NodeBuilder::new()
-            .name(&NodeName::new(&node_name).context("node name")?)
-            .config(&config)
-            .create::<Ipc>()
-            .context("creating the iceoryx2 node")?;
-        let inputs = Inputs::open(&node, &names, r, &others)?;
-        let out = Outlets::open(&node, &names, r, &others, settings.time_scale)?;
-        let (recovered, load_time) = reading
-            .join()
-            .map_err(|_| anyhow::anyhow!("reading the saved state panicked"))??;
-        Ok((recovered, load_time, node, inputs, out))
-    })?;
+    // The saved state is read on a thread of its own while the node is made and the ports and
+    // the presence channel are opened (making the node after a predecessor was killed cleans up
+    // what it left, unless the launcher did first, which takes about as long as reading a state
+    // of thousands of Actions). Nothing is read or sent before the state is in. The node is kept
+    // to the end: every port is of it.
+    let (recovered, load_time, _node, inputs, out, presence) =
+        std::thread::scope(|s| -> anyhow::Result<_> {
+            let reading = s.spawn(|| {
+                let started = Instant::now();
+                store
+                    .recover(&settings.config, &registry)
+                    .map(|r| (r, started.elapsed()))
+            });
+            let node = NodeBuilder::new()
+                .name(&NodeName::new(&node_name).context("node name")?)
+                .config(&config)
+                .create::<Ipc>()
+                .context("creating the iceoryx2 node")?;
+            let inputs = Inputs::open(&node, &names, r, &others)?;
+            let out = Outlets::open(&node, &names, r, &others, settings.time_scale)?;
+            let presence = ipc_types::shell::Presence::open(&node, &names, &node_name, life.get())?;
+            let (recovered, load_time) = reading
+                .join()
+                .map_err(|_| anyhow::anyhow!("reading the saved state panicked"))??;
+            Ok((recovered, load_time, node, inputs, out, presence))
+        })?;
     for p in &recovered.problems {
         tracing::info!("{p}");
     }
@@ -1149,17 +1152,17 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         life: life.get(),
         sender: format!("pool/{}", r.as_str()),
         listing_dirty: true,
-        listing_bytes: 0,
+        // Not known before the first listing: that one goes out once the pool is ready (a
+        // listing of thousands of Actions takes milliseconds to make), not with the first flush.
+        listing_bytes: usize::MAX,
         status_seq: 0,
         snapshot_waiting: Vec::new(),
         settings,
     };
-    let presence = ipc_types::shell::Presence::open(&node, &names, &node_name, life.get())?;
     let now = core.now();
     let outs = core.driver.start(now);
     core.carry_out(outs)?;
     core.flush()?;
-    core.publish_listing()?;
 
     let waitset = WaitSetBuilder::new()
         .create::<Ipc>()
@@ -1167,6 +1170,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     let guards = inputs.attach(&waitset)?;
     presence.ready()?;
     tracing::info!("ready (life {life})");
+    core.publish_listing()?;
 
     // Bookkeeping waiting for an answer since then.
     let mut deferred: Option<Instant> = None;

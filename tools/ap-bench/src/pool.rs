@@ -15,9 +15,10 @@
 //!   throughput run, journal and snapshots together;
 //! - the process's **RSS**.
 //!
-//! At the largest size the pool is killed with SIGKILL and started again: **recovery** is the time
-//! the new process reports for reading its snapshot and replaying the journal, and the time until
-//! it answers a command.
+//! At the largest size the pool is killed with SIGKILL and started again, after what the dead
+//! process left in the domain is cleaned up as the launcher does before a restart (timed apart):
+//! **recovery** is the time the new process reports for reading its snapshot and replaying the
+//! journal, when it says it is ready, and the time until it answers a command.
 
 use std::io::BufRead as _;
 use std::path::Path;
@@ -424,6 +425,11 @@ pub fn run(sizes: &[usize], commands: usize, window: usize) -> anyhow::Result<()
     }
     pool.child.kill()?;
     pool.child.wait()?;
+    // As the launcher does before it starts a service again: what the dead process left in the
+    // domain removed, so that the new one's node finds nothing to clean up.
+    let tj = Instant::now();
+    let dead = ipc_types::domain::remove_dead_nodes(&d.config);
+    let janitor_ms = tj.elapsed().as_secs_f64() * 1e3;
     let t0 = Instant::now();
     let pool = spawn(&d, &state, &lib)?;
     c.ping()?;
@@ -445,6 +451,9 @@ pub fn run(sizes: &[usize], commands: usize, window: usize) -> anyhow::Result<()
         "recovery after SIGKILL at {held} Actions: state loaded in {} ms; ready (its ports open, its state in) {} ms and first command answered {answered:.0} ms after the new process was started (the ping is sent again every 200 ms until answered)",
         load_ms.map_or("?".into(), |t| format!("{t:.1}")),
         ready.map_or("?".into(), |t| format!("{t:.0}")),
+    );
+    println!(
+        "  before it: the launcher's clean-up of the {dead} dead node(s) took {janitor_ms:.1} ms"
     );
     println!("  ({resumed})");
     let bytes: u64 = std::fs::read_dir(&state)?
