@@ -3,7 +3,22 @@
 
 use e2e::run;
 
+/// One launched robot at a time: an experiment runs its simulator ten times faster than real
+/// time and expects the machine to keep up, as it does for a user who runs one. Two robots on the
+/// two cores here starve each other's services (the harness runs tests on a thread per core):
+/// pictures taken from where the robot no longer is, listings overwritten before the recorder
+/// read them.
+static ONE_ROBOT: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn one_robot() -> std::sync::MutexGuard<'static, ()> {
+    // A test that failed while it held the robot poisons the lock; the next one may still run.
+    ONE_ROBOT
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 fn ok_run(args: &[&str]) -> (bool, String, String) {
+    let _robot = one_robot();
     let out = run("apctl", args);
     (
         out.status.success(),
@@ -458,6 +473,7 @@ fn eventually(limit: std::time::Duration, mut done: impl FnMut() -> bool) -> boo
 #[test]
 fn an_experiment_stopped_by_a_signal_takes_its_robot_with_it() {
     use nix::sys::signal::{Signal, kill};
+    let _robot = one_robot();
     for signal in [Signal::SIGTERM, Signal::SIGKILL] {
         let out = tempfile::tempdir().expect("tmp");
         let mut apctl = std::process::Command::new(e2e::binary("apctl"))
