@@ -181,7 +181,7 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
     let names = ServiceNames::new(&robot)?;
     let deadline = Instant::now() + Duration::from_secs(30);
     let ports = loop {
-        match Ports::open(&node, &names) {
+        match Ports::open(&node, &names, ends_only) {
             Ok(p) => break p,
             Err(e) if Instant::now() > deadline => return Err(e),
             Err(_) => std::thread::sleep(Duration::from_millis(200)),
@@ -235,19 +235,18 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
         ports.snapshots.listener(),
         ports.ptu.listener(),
     ];
-    let between = [
-        ports.els.listener(),
-        ports.pool.listener(),
-        ports.cost_requests.listener(),
-        ports.cost_replies.listener(),
-        ports.control.listener(),
-        ports.results.listener(),
-    ];
+    let between = ports.between.as_ref().map(|b| {
+        [
+            b.els.listener(),
+            b.pool.listener(),
+            b.cost_requests.listener(),
+            b.cost_replies.listener(),
+            b.control.listener(),
+            b.results.listener(),
+        ]
+    });
     let mut _guards = Vec::new();
-    for l in ends
-        .into_iter()
-        .chain(between.into_iter().filter(|_| !ends_only))
-    {
+    for l in ends.into_iter().chain(between.into_iter().flatten()) {
         _guards.push(waitset.attach_notification(l)?);
     }
     // With the ends only, the hops between are not stamped: the last one counts from the first.
@@ -299,28 +298,30 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
             }
             last_near_observation = None;
         })?;
-        ports.els.drain(|e| {
-            if e.event == ElEventKind::Fired && e.kind_name.as_str() == "human_too_close" {
-                hit(2, &mut current);
-            }
-        })?;
-        ports.pool.drain(|c| {
-            if c.kind == PoolCommandKind::AddAction && c.sender.as_str() == "event-listener" {
-                hit(3, &mut current);
-            }
-        })?;
-        ports.cost_requests.drain(|_, _| hit(4, &mut current))?;
-        ports.cost_replies.drain(|_, _| hit(5, &mut current))?;
-        ports.control.drain(|c| {
-            if c.kind == ControlKind::Abort {
-                hit(6, &mut current);
-            }
-        })?;
-        ports.results.drain(|r| {
-            if r.outcome == Outcome::Aborted {
-                hit(7, &mut current);
-            }
-        })?;
+        if let Some(b) = &ports.between {
+            b.els.drain(|e| {
+                if e.event == ElEventKind::Fired && e.kind_name.as_str() == "human_too_close" {
+                    hit(2, &mut current);
+                }
+            })?;
+            b.pool.drain(|c| {
+                if c.kind == PoolCommandKind::AddAction && c.sender.as_str() == "event-listener" {
+                    hit(3, &mut current);
+                }
+            })?;
+            b.cost_requests.drain(|_, _| hit(4, &mut current))?;
+            b.cost_replies.drain(|_, _| hit(5, &mut current))?;
+            b.control.drain(|c| {
+                if c.kind == ControlKind::Abort {
+                    hit(6, &mut current);
+                }
+            })?;
+            b.results.drain(|r| {
+                if r.outcome == Outcome::Aborted {
+                    hit(7, &mut current);
+                }
+            })?;
+        }
         ports.ptu.drain(|c| {
             if matches!(
                 c.kind.known(),
@@ -434,28 +435,41 @@ fn toml_robot(config: &Path) -> anyhow::Result<String> {
 struct Ports {
     observations: Receiver<WmObservation>,
     snapshots: SliceReceiver<WmSnapshotHeader, WmObject>,
+    ptu: Receiver<PtuCommand>,
+    /// The hops between the ends; not opened with `--ends-only` (no sample is copied to this
+    /// process on the way, no look at them wakes it).
+    between: Option<Between>,
+}
+
+struct Between {
     els: Receiver<ElEvent>,
     pool: Receiver<PoolCommand>,
     cost_requests: SliceReceiver<CostRequestHeader, CostTarget>,
     cost_replies: SliceReceiver<CostReplyHeader, CostEstimate>,
     control: Receiver<Control>,
     results: Receiver<RunResult>,
-    ptu: Receiver<PtuCommand>,
 }
 
 impl Ports {
-    fn open(node: &Node<Ipc>, n: &ServiceNames) -> anyhow::Result<Self> {
+    fn open(node: &Node<Ipc>, n: &ServiceNames, ends_only: bool) -> anyhow::Result<Self> {
         let ptu = Resource::Ptu;
+        let between = if ends_only {
+            None
+        } else {
+            Some(Between {
+                els: Receiver::open(node, &n.el_event())?,
+                pool: Receiver::open(node, &n.pool_command(ptu))?,
+                cost_requests: SliceReceiver::open(node, &n.cost_request(ptu))?,
+                cost_replies: SliceReceiver::open(node, &n.cost_reply(ptu))?,
+                control: Receiver::open(node, &n.exec_control(ptu))?,
+                results: Receiver::open(node, &n.exec_result(ptu))?,
+            })
+        };
         Ok(Self {
             observations: Receiver::open(node, &n.wm_observation())?,
             snapshots: SliceReceiver::open(node, &n.wm_snapshot())?,
-            els: Receiver::open(node, &n.el_event())?,
-            pool: Receiver::open(node, &n.pool_command(ptu))?,
-            cost_requests: SliceReceiver::open(node, &n.cost_request(ptu))?,
-            cost_replies: SliceReceiver::open(node, &n.cost_reply(ptu))?,
-            control: Receiver::open(node, &n.exec_control(ptu))?,
-            results: Receiver::open(node, &n.exec_result(ptu))?,
             ptu: Receiver::open(node, &n.ptu_command())?,
+            between,
         })
     }
 }
