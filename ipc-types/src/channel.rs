@@ -176,6 +176,13 @@ fn open_event(node: &Node<Ipc>, name: &str) -> Result<PortFactoryEvent, ChannelE
 
 type PortFactoryEvent = iceoryx2::service::port_factory::event::PortFactory<Ipc>;
 
+fn open_listener(node: &Node<Ipc>, name: &str) -> Result<Listener<Ipc>, ChannelError> {
+    open_event(node, name)?
+        .listener_builder()
+        .create()
+        .map_err(|e| err(name, e))
+}
+
 /// Drains with `look` until it finds what it waits for or `timeout` passes, sleeping on the
 /// listener between looks (for tests and tools; services wait in a WaitSet).
 fn wait_loop(
@@ -262,12 +269,15 @@ impl<T: ZeroCopySend + Debug + 'static> Sender<T> {
     }
 }
 
-/// Receives fixed-size payloads; its listener goes into the owner's WaitSet.
+/// Receives fixed-size payloads without being woken: what a process reads whenever it wakes for
+/// something else (the clock, the robot's pose, the world model's latest snapshot). It has no
+/// listener, so the sender's notification skips it: no system call on either side for it, where
+/// a [`Receiver`] that is never waited on costs its reader two (`recvfrom`) at every look and its
+/// sender one (`sendto`) after each.
 #[derive(Debug)]
-pub struct Receiver<T: ZeroCopySend + Debug + 'static> {
+pub struct Polled<T: ZeroCopySend + Debug + 'static> {
     name: String,
     subscriber: Subscriber<Ipc, T, ()>,
-    listener: Listener<Ipc>,
     dropped: Dropped,
 }
 
@@ -286,28 +296,69 @@ impl Dropped {
     }
 }
 
-impl<T: ZeroCopySend + Debug + Checked + 'static> Receiver<T> {
+impl<T: ZeroCopySend + Debug + Checked + 'static> Polled<T> {
     pub fn open(node: &Node<Ipc>, name: &str) -> Result<Self, ChannelError> {
-        let service = node
+        let subscriber = node
             .service_builder(&service_name(name)?)
             .publish_subscribe::<T>()
             .open()
-            .map_err(|e| err(name, e))?;
-        // The listener first: a sample that reaches the subscriber is then never one whose
-        // notification went to nobody (apctl sends a launcher command once).
-        let listener = open_event(node, name)?
-            .listener_builder()
-            .create()
-            .map_err(|e| err(name, e))?;
-        let subscriber = service
+            .map_err(|e| err(name, e))?
             .subscriber_builder()
             .create()
             .map_err(|e| err(name, e))?;
         Ok(Self {
             name: name.to_string(),
             subscriber,
-            listener,
             dropped: Dropped::default(),
+        })
+    }
+
+    /// Hands the oldest waiting sample, if any, to `f` in place.
+    /// A sample whose bytes mean nothing ([`Checked`]) counts as received but is not handed on.
+    pub fn try_receive(&self, f: impl FnOnce(&T)) -> Result<bool, ChannelError> {
+        match self.subscriber.receive().map_err(|e| err(&self.name, e))? {
+            Some(sample) => {
+                match sample.payload().check() {
+                    Ok(()) => f(sample.payload()),
+                    Err(e) => self.dropped.note(&self.name, &e),
+                }
+                Ok(true)
+            }
+            None => Ok(false),
+        }
+    }
+
+    /// Hands every waiting sample to `f`, oldest first.
+    pub fn drain(&self, mut f: impl FnMut(&T)) -> Result<usize, ChannelError> {
+        let mut n = 0;
+        while let Some(sample) = self.subscriber.receive().map_err(|e| err(&self.name, e))? {
+            match sample.payload().check() {
+                Ok(()) => {
+                    f(sample.payload());
+                    n += 1;
+                }
+                Err(e) => self.dropped.note(&self.name, &e),
+            }
+        }
+        Ok(n)
+    }
+}
+
+/// Receives fixed-size payloads; its listener goes into the owner's WaitSet.
+#[derive(Debug)]
+pub struct Receiver<T: ZeroCopySend + Debug + 'static> {
+    rx: Polled<T>,
+    listener: Listener<Ipc>,
+}
+
+impl<T: ZeroCopySend + Debug + Checked + 'static> Receiver<T> {
+    pub fn open(node: &Node<Ipc>, name: &str) -> Result<Self, ChannelError> {
+        // The listener first: a sample that reaches the subscriber is then never one whose
+        // notification went to nobody (apctl sends a launcher command once).
+        let listener = open_listener(node, name)?;
+        Ok(Self {
+            rx: Polled::open(node, name)?,
+            listener,
         })
     }
 
@@ -323,7 +374,7 @@ impl<T: ZeroCopySend + Debug + Checked + 'static> Receiver<T> {
         timeout: std::time::Duration,
         mut f: impl FnMut(&T) -> bool,
     ) -> Result<bool, ChannelError> {
-        wait_loop(&self.listener, &self.name, timeout, || {
+        wait_loop(&self.listener, &self.rx.name, timeout, || {
             let mut found = false;
             self.drain(|v| found |= f(v))?;
             Ok(found)
@@ -334,34 +385,15 @@ impl<T: ZeroCopySend + Debug + Checked + 'static> Receiver<T> {
     /// receivers that poll).
     /// A sample whose bytes mean nothing ([`Checked`]) counts as received but is not handed on.
     pub fn try_receive(&self, f: impl FnOnce(&T)) -> Result<bool, ChannelError> {
-        match self.subscriber.receive().map_err(|e| err(&self.name, e))? {
-            Some(sample) => {
-                match sample.payload().check() {
-                    Ok(()) => f(sample.payload()),
-                    Err(e) => self.dropped.note(&self.name, &e),
-                }
-                Ok(true)
-            }
-            None => Ok(false),
-        }
+        self.rx.try_receive(f)
     }
 
     /// Consumes the wake-ups and hands every waiting sample to `f`, oldest first.
-    pub fn drain(&self, mut f: impl FnMut(&T)) -> Result<usize, ChannelError> {
+    pub fn drain(&self, f: impl FnMut(&T)) -> Result<usize, ChannelError> {
         self.listener
             .try_wait(|_| {})
-            .map_err(|e| err(&self.name, e))?;
-        let mut n = 0;
-        while let Some(sample) = self.subscriber.receive().map_err(|e| err(&self.name, e))? {
-            match sample.payload().check() {
-                Ok(()) => {
-                    f(sample.payload());
-                    n += 1;
-                }
-                Err(e) => self.dropped.note(&self.name, &e),
-            }
-        }
-        Ok(n)
+            .map_err(|e| err(&self.rx.name, e))?;
+        self.rx.drain(f)
     }
 }
 
@@ -431,13 +463,11 @@ impl<H: ZeroCopySend + Debug + Default + 'static, E: ZeroCopySend + Debug + Copy
     }
 }
 
-/// Receives a header and a body of elements (bytes by default).
+/// Receives a header and a body of elements without being woken (see [`Polled`]).
 #[derive(Debug)]
-pub struct SliceReceiver<H: ZeroCopySend + Debug + 'static, E: ZeroCopySend + Debug + 'static = u8>
-{
+pub struct SlicePolled<H: ZeroCopySend + Debug + 'static, E: ZeroCopySend + Debug + 'static = u8> {
     name: String,
     subscriber: Subscriber<Ipc, [E], H>,
-    listener: Listener<Ipc>,
     dropped: Dropped,
 }
 
@@ -451,51 +481,26 @@ fn slice_check<H: Checked, E: Checked>(h: &H, body: &[E]) -> Result<(), crate::w
 }
 
 impl<H: ZeroCopySend + Debug + Checked + 'static, E: ZeroCopySend + Debug + Checked + 'static>
-    SliceReceiver<H, E>
+    SlicePolled<H, E>
 {
     pub fn open(node: &Node<Ipc>, name: &str) -> Result<Self, ChannelError> {
-        let service = node
+        let subscriber = node
             .service_builder(&service_name(name)?)
             .publish_subscribe::<[E]>()
             .user_header::<H>()
             .open()
-            .map_err(|e| err(name, e))?;
-        // The listener first: a sample that reaches the subscriber is then never one whose
-        // notification went to nobody (apctl sends a launcher command once).
-        let listener = open_event(node, name)?
-            .listener_builder()
-            .create()
-            .map_err(|e| err(name, e))?;
-        let subscriber = service
+            .map_err(|e| err(name, e))?
             .subscriber_builder()
             .create()
             .map_err(|e| err(name, e))?;
         Ok(Self {
             name: name.to_string(),
             subscriber,
-            listener,
             dropped: Dropped::default(),
         })
     }
 
-    pub fn listener(&self) -> &Listener<Ipc> {
-        &self.listener
-    }
-
-    /// Like [`Receiver::wait_until`].
-    pub fn wait_until(
-        &self,
-        timeout: std::time::Duration,
-        mut f: impl FnMut(&H, &[E]) -> bool,
-    ) -> Result<bool, ChannelError> {
-        wait_loop(&self.listener, &self.name, timeout, || {
-            let mut found = false;
-            self.drain(|h, b| found |= f(h, b))?;
-            Ok(found)
-        })
-    }
-
-    /// Like [`Receiver::try_receive`].
+    /// Like [`Polled::try_receive`].
     pub fn try_receive(&self, f: impl FnOnce(&H, &[E])) -> Result<bool, ChannelError> {
         match self.subscriber.receive().map_err(|e| err(&self.name, e))? {
             Some(sample) => {
@@ -509,10 +514,8 @@ impl<H: ZeroCopySend + Debug + Checked + 'static, E: ZeroCopySend + Debug + Chec
         }
     }
 
+    /// Hands every waiting sample to `f`, oldest first.
     pub fn drain(&self, mut f: impl FnMut(&H, &[E])) -> Result<usize, ChannelError> {
-        self.listener
-            .try_wait(|_| {})
-            .map_err(|e| err(&self.name, e))?;
         let mut n = 0;
         while let Some(sample) = self.subscriber.receive().map_err(|e| err(&self.name, e))? {
             match slice_check(sample.user_header(), sample.payload()) {
@@ -524,6 +527,57 @@ impl<H: ZeroCopySend + Debug + Checked + 'static, E: ZeroCopySend + Debug + Chec
             }
         }
         Ok(n)
+    }
+}
+
+/// Receives a header and a body of elements (bytes by default).
+#[derive(Debug)]
+pub struct SliceReceiver<H: ZeroCopySend + Debug + 'static, E: ZeroCopySend + Debug + 'static = u8>
+{
+    rx: SlicePolled<H, E>,
+    listener: Listener<Ipc>,
+}
+
+impl<H: ZeroCopySend + Debug + Checked + 'static, E: ZeroCopySend + Debug + Checked + 'static>
+    SliceReceiver<H, E>
+{
+    pub fn open(node: &Node<Ipc>, name: &str) -> Result<Self, ChannelError> {
+        // The listener first (see [`Receiver::open`]).
+        let listener = open_listener(node, name)?;
+        Ok(Self {
+            rx: SlicePolled::open(node, name)?,
+            listener,
+        })
+    }
+
+    pub fn listener(&self) -> &Listener<Ipc> {
+        &self.listener
+    }
+
+    /// Like [`Receiver::wait_until`].
+    pub fn wait_until(
+        &self,
+        timeout: std::time::Duration,
+        mut f: impl FnMut(&H, &[E]) -> bool,
+    ) -> Result<bool, ChannelError> {
+        wait_loop(&self.listener, &self.rx.name, timeout, || {
+            let mut found = false;
+            self.drain(|h, b| found |= f(h, b))?;
+            Ok(found)
+        })
+    }
+
+    /// Like [`Receiver::try_receive`].
+    pub fn try_receive(&self, f: impl FnOnce(&H, &[E])) -> Result<bool, ChannelError> {
+        self.rx.try_receive(f)
+    }
+
+    /// Like [`Receiver::drain`].
+    pub fn drain(&self, f: impl FnMut(&H, &[E])) -> Result<usize, ChannelError> {
+        self.listener
+            .try_wait(|_| {})
+            .map_err(|e| err(&self.rx.name, e))?;
+        self.rx.drain(f)
     }
 }
 

@@ -19,7 +19,7 @@ use ipc_types::base::{
     BaseCommand, BaseCommandKind, BaseMode, BaseState, CostEstimate, CostReplyHeader,
     CostRequestHeader, CostTarget, GoalStatus,
 };
-use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
+use ipc_types::channel::{Ipc, Polled, Receiver, Sender, SlicePolled, SliceReceiver, SliceSender};
 use ipc_types::shell::{self, Endpoint};
 use ipc_types::sim::{BodyState, DriveCommand, LaserScan, SimClock};
 use ipc_types::world::{WmObject, WmObservation, WmSnapshotHeader};
@@ -64,9 +64,9 @@ fn main() -> ExitCode {
 /// The simulator as the base's hardware: odometry, laser and clock in, velocity out.
 struct SimDriver {
     life: u64,
-    body: Receiver<BodyState>,
-    laser: Receiver<LaserScan>,
-    clock: Receiver<SimClock>,
+    body: Polled<BodyState>,
+    laser: Polled<LaserScan>,
+    clock: Polled<SimClock>,
     drive: Sender<DriveCommand>,
     seq: u64,
     last: Sensed,
@@ -143,7 +143,7 @@ fn see_person(ctl: &mut Controller, o: &WmObservation) {
 /// place's whole belief, and the variance of that belief [m², x and y together] (§5.4: a
 /// Gaussian and a uniform part; "somewhere in this room" is the room's middle, give or take).
 struct Objects {
-    snapshot: SliceReceiver<WmSnapshotHeader, WmObject>,
+    snapshot: SlicePolled<WmSnapshotHeader, WmObject>,
     at: Vec<(u64, [f64; 2], f64)>,
     /// A snapshot came: until then an object's absence proves nothing (a restarted base-control
     /// has not heard from the world model yet), so what names an object waits.
@@ -224,17 +224,18 @@ fn run(a: Args) -> anyhow::Result<()> {
     let state: Sender<BaseState> = Sender::open(&node, &names.base_state())?;
     let mut driver = SimDriver {
         life: life.get(),
-        body: Receiver::open(&node, &names.body())?,
-        laser: Receiver::open(&node, &names.laser())?,
-        clock: Receiver::open(&node, &names.clock())?,
+        // Read at each tick, never waited on.
+        body: Polled::open(&node, &names.body())?,
+        laser: Polled::open(&node, &names.laser())?,
+        clock: Polled::open(&node, &names.clock())?,
         drive: Sender::open(&node, &names.drive())?,
         seq: 0,
         last: Sensed::default(),
     };
     // People as the leg detector reports them, for the speed guard.
-    let people: Receiver<WmObservation> = Receiver::open(&node, &names.wm_observation())?;
+    let people: Polled<WmObservation> = Polled::open(&node, &names.wm_observation())?;
     let mut objects = Objects {
-        snapshot: SliceReceiver::open(&node, &names.wm_snapshot())?,
+        snapshot: SlicePolled::open(&node, &names.wm_snapshot())?,
         at: Vec::new(),
         known: false,
     };

@@ -15,7 +15,7 @@ use executor::runtime::{CommandStatus, Event, Executor, Output};
 use executor::wire;
 use iceoryx2::prelude::*;
 use ipc_types::base::{BaseCommand, BaseState, GoalStatus};
-use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
+use ipc_types::channel::{Ipc, Receiver, Sender, SlicePolled, SliceReceiver, SliceSender};
 use ipc_types::executor::{
     Control, ControlKind, EXEC_IDLE, EXEC_PAUSED, EXEC_RUNNING, ExecStatus, Progress, RunHeader,
     RunResult, Utterance,
@@ -152,8 +152,9 @@ fn run(a: Args) -> anyhow::Result<()> {
     };
     let kept_pictures: SliceReceiver<TextureHeader> =
         SliceReceiver::open(&node, &names.wm_picture())?;
-    let snapshot: SliceReceiver<WmSnapshotHeader, WmObject> =
-        SliceReceiver::open(&node, &names.wm_snapshot())?;
+    // Read at each wake-up, never waited on.
+    let snapshot: SlicePolled<WmSnapshotHeader, WmObject> =
+        SlicePolled::open(&node, &names.wm_snapshot())?;
     let world_replies: Receiver<WmReply> = Receiver::open(&node, &names.wm_reply())?;
     let images: Option<SliceReceiver<ImageHeader>> = match r {
         Resource::Ptu => Some(SliceReceiver::open(&node, &names.ptu_image())?),

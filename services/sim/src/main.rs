@@ -14,7 +14,7 @@ use std::time::Duration;
 use anyhow::bail;
 use clap::Parser;
 use iceoryx2::prelude::*;
-use ipc_types::channel::{Ipc, Receiver, Sender, SliceSender};
+use ipc_types::channel::{Ipc, Polled, Sender, SliceSender};
 use ipc_types::ptu::{ImageHeader, PixelFormat};
 use ipc_types::shell::{self, Endpoint};
 use ipc_types::sim::{
@@ -169,9 +169,9 @@ fn run(a: Args) -> anyhow::Result<()> {
     let (cw, ch) = (a.camera_width, a.camera_height);
     let camera: SliceSender<ImageHeader> =
         SliceSender::open(&node, &names.camera(), (cw * ch * 3) as usize)?;
-    let drive: Receiver<DriveCommand> = Receiver::open(&node, &names.drive())?;
-    let ptu_commands: Receiver<PtuJointCommand> =
-        Receiver::open(&node, &names.ptu_joint_command())?;
+    let drive: Polled<DriveCommand> = Polled::open(&node, &names.drive())?;
+    // Read at each step, never waited on.
+    let ptu_commands: Polled<PtuJointCommand> = Polled::open(&node, &names.ptu_joint_command())?;
 
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let period = Duration::from_secs_f64(a.step / a.time_scale);
