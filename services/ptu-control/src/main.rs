@@ -8,7 +8,7 @@ use anyhow::bail;
 use clap::Parser;
 use iceoryx2::prelude::*;
 use ipc_types::base::{BaseState, CostEstimate, CostReplyHeader, CostRequestHeader, CostTarget};
-use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
+use ipc_types::channel::{Ipc, Polled, Receiver, Sender, SlicePolled, SliceReceiver, SliceSender};
 use ipc_types::ptu::{ImageHeader, PtuCommand, PtuCommandKind, PtuState, PtuStatus};
 use ipc_types::shell::{self, Endpoint};
 use ipc_types::sim::{PtuJointCommand, PtuJointState, SimClock};
@@ -74,10 +74,11 @@ fn run(a: Args) -> anyhow::Result<()> {
         SliceSender::open(&node, &names.cost_reply(Resource::Ptu), 1024)?;
     let joints: Receiver<PtuJointState> = Receiver::open(&node, &names.ptu_joint_state())?;
     let camera: SliceReceiver<ImageHeader> = SliceReceiver::open(&node, &names.camera())?;
-    let base: Receiver<BaseState> = Receiver::open(&node, &names.base_state())?;
-    let snapshot: SliceReceiver<WmSnapshotHeader, WmObject> =
-        SliceReceiver::open(&node, &names.wm_snapshot())?;
-    let clock: Receiver<SimClock> = Receiver::open(&node, &names.clock())?;
+    // Read at each wake-up, never waited on.
+    let base: Polled<BaseState> = Polled::open(&node, &names.base_state())?;
+    let snapshot: SlicePolled<WmSnapshotHeader, WmObject> =
+        SlicePolled::open(&node, &names.wm_snapshot())?;
+    let clock: Polled<SimClock> = Polled::open(&node, &names.clock())?;
     let joint_commands: Sender<PtuJointCommand> = Sender::open(&node, &names.ptu_joint_command())?;
     let state: Sender<PtuState> = Sender::open(&node, &names.ptu_state())?;
     let images: SliceSender<ImageHeader> =
@@ -105,8 +106,9 @@ fn run(a: Args) -> anyhow::Result<()> {
     // stamped with, rather than the camera driver's own odometry; `None` until the base said.
     let mut believed: Option<Pose2> = None;
 
-    shell::serve(&waitset, |id| {
-        // The latest robot pose, objects and time, for whatever woke us.
+    // One pass per wake-up, whatever woke it: the latest robot pose, objects, time and joints
+    // first, then the cost requests (a pool waits on them to decide), commands, pictures, tick.
+    shell::serve_until(&waitset, |woke| {
         base.drain(|b| {
             let p = b.pose.pose;
             ptu.set_robot([p.x, p.y, p.theta]);
@@ -161,39 +163,10 @@ fn run(a: Args) -> anyhow::Result<()> {
             tracing::info!("the joints' driver has a new life: their target sent again");
             send(ptu.reassert())?;
         }
-        if id.has_event_from(&g_commands) {
-            let mut got = Vec::new();
-            commands.drain(|c| got.push(*c))?;
-            for c in got {
-                if let Some(j) = ptu.command(c.id, decode(&c), object) {
-                    send(j)?;
-                }
-            }
-        }
-        if id.has_event_from(&g_joints) {
+        if woke.by(&g_joints) {
             joints.drain(|j| ptu.joint_state([j.pan, j.tilt, j.zoom], j.moving.known(), t))?;
         }
-        if id.has_event_from(&g_camera) {
-            let mut taken = Vec::new();
-            camera.drain(|h, px| {
-                if ptu.picture_taken(h.id) {
-                    taken.push((*h, px.to_vec()));
-                }
-            })?;
-            for (mut h, px) in taken {
-                h.life = life.get();
-                if let Some(p) = believed {
-                    h.robot_pose = p;
-                }
-                images.send(h, &px)?;
-            }
-        }
-        if id.has_event_from(&g_tick)
-            && let Some(j) = ptu.tick(t, object)
-        {
-            send(j)?;
-        }
-        if id.has_event_from(&g_costs) || !held_costs.is_empty() {
+        if woke.by(&g_costs) || !held_costs.is_empty() {
             let mut asked: Vec<(CostRequestHeader, Vec<CostTarget>)> =
                 std::mem::take(&mut held_costs);
             cost_requests.drain(|h, t| asked.push((*h, t.to_vec())))?;
@@ -242,6 +215,35 @@ fn run(a: Args) -> anyhow::Result<()> {
                 )?;
             }
         }
+        if woke.by(&g_commands) {
+            let mut got = Vec::new();
+            commands.drain(|c| got.push(*c))?;
+            for c in got {
+                if let Some(j) = ptu.command(c.id, decode(&c), object) {
+                    send(j)?;
+                }
+            }
+        }
+        if woke.by(&g_camera) {
+            let mut taken = Vec::new();
+            camera.drain(|h, px| {
+                if ptu.picture_taken(h.id) {
+                    taken.push((*h, px.to_vec()));
+                }
+            })?;
+            for (mut h, px) in taken {
+                h.life = life.get();
+                if let Some(p) = believed {
+                    h.robot_pose = p;
+                }
+                images.send(h, &px)?;
+            }
+        }
+        if woke.by(&g_tick)
+            && let Some(j) = ptu.tick(t, object)
+        {
+            send(j)?;
+        }
         let (cid, status, message) = ptu.status();
         let w = started.elapsed().as_secs_f64();
         if (cid, status) != (published.1, published.2) || w - published.0 >= 1.0 {
@@ -260,7 +262,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             published = (w, cid, status);
             presence.refresh();
         }
-        Ok(())
+        Ok(std::ops::ControlFlow::Continue(Duration::MAX))
     })?;
     let _ = presence.stopping();
     tracing::info!("stopped");
