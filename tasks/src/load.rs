@@ -191,19 +191,126 @@ fn version(path: &Path) -> Option<FileVersion> {
 /// Documents loaded and validated before, kept for a process that loads the same files again and
 /// again (a pool handed the same Action by an EL at every event): one reused while no file it was
 /// read from changed, else loaded again. Only documents without problems are kept.
+///
+/// Whether a file changed is asked of the disk (its version: time, length, inode) only when the
+/// kernel reported a change in one of the directories involved since the last look (inotify):
+/// the reaction chain's pool spent 30-50 µs of its ~125 µs on an EL's `addAction` looking at three
+/// files that had not changed. Without inotify (no watch could be added), every load looks.
 #[derive(Debug, Default)]
 pub struct LoadCache {
     entries: HashMap<PathBuf, Kept>,
     /// Library references resolved before: the library's directories, the index of the one the
-    /// reference was found in, and the path it resolved to.
-    resolved: HashMap<String, (Vec<PathBuf>, usize, PathBuf)>,
+    /// reference was found in, the path it resolved to, and the epoch it was last checked in.
+    resolved: HashMap<String, (Vec<PathBuf>, usize, PathBuf, Option<u64>)>,
+    watch: Watch,
 }
 
-/// One kept document and the version of every file it was read from.
+/// One kept document, the version of every file it was read from, and the epoch it was last
+/// checked in.
 #[derive(Debug)]
 struct Kept {
     files: Vec<(PathBuf, Option<FileVersion>)>,
     doc: Rc<Document>,
+    checked: Option<u64>,
+}
+
+/// The directories a kept document or a resolved reference depends on, watched for changes. Any
+/// event in any of them starts a new epoch: whatever was checked in an earlier one is checked
+/// again (a change to an unrelated file in the same directory costs one look, nothing more).
+#[derive(Debug, Default)]
+struct Watch {
+    /// `None` before the first use; `Some(None)` when inotify is not to be had.
+    fd: Option<Option<nix::sys::inotify::Inotify>>,
+    dirs: HashMap<PathBuf, nix::sys::inotify::WatchDescriptor>,
+    epoch: u64,
+}
+
+impl Watch {
+    /// Takes the events that came; the current epoch, or `None` when nothing can be trusted
+    /// without a look (no inotify).
+    fn epoch(&mut self) -> Option<u64> {
+        use nix::sys::inotify::{InitFlags, Inotify};
+        let fd = self.fd.get_or_insert_with(|| {
+            Inotify::init(InitFlags::IN_NONBLOCK | InitFlags::IN_CLOEXEC).ok()
+        });
+        let fd = fd.as_ref()?;
+        let mut changed = false;
+        loop {
+            match fd.read_events() {
+                Ok(events) if !events.is_empty() => {
+                    changed = true;
+                    // A watch the kernel dropped (its directory removed or renamed) is added
+                    // again when next needed.
+                    for e in events {
+                        if e.mask
+                            .contains(nix::sys::inotify::AddWatchFlags::IN_IGNORED)
+                        {
+                            self.dirs.retain(|_, wd| *wd != e.wd);
+                        }
+                    }
+                }
+                Ok(_) | Err(nix::errno::Errno::EAGAIN) => break,
+                Err(_) => {
+                    // The events cannot be read: trust nothing from now on.
+                    self.fd = Some(None);
+                    self.dirs.clear();
+                    return None;
+                }
+            }
+        }
+        if changed {
+            self.epoch += 1;
+        }
+        Some(self.epoch)
+    }
+
+    /// Watches `dir` (or, while it does not exist, the nearest directory above it that does:
+    /// its creation is an event there). False when it cannot be watched.
+    fn add(&mut self, dir: &Path) -> bool {
+        use nix::sys::inotify::AddWatchFlags as F;
+        let Some(Some(fd)) = &self.fd else {
+            return false;
+        };
+        let mut at = dir;
+        while !at.is_dir() {
+            match at.parent() {
+                Some(p) => at = p,
+                None => return false,
+            }
+        }
+        if self.dirs.contains_key(at) {
+            return true;
+        }
+        let mask = F::IN_MODIFY
+            | F::IN_ATTRIB
+            | F::IN_CLOSE_WRITE
+            | F::IN_MOVED_FROM
+            | F::IN_MOVED_TO
+            | F::IN_CREATE
+            | F::IN_DELETE
+            | F::IN_DELETE_SELF
+            | F::IN_MOVE_SELF;
+        match fd.add_watch(at, mask) {
+            Ok(wd) => {
+                self.dirs.insert(at.to_path_buf(), wd);
+                true
+            }
+            Err(_) => false,
+        }
+    }
+
+    /// Watches the directories of `paths`; the epoch a check made after this counts in, or
+    /// `None` when one of them cannot be watched.
+    fn cover<'p>(&mut self, paths: impl IntoIterator<Item = &'p Path>) -> Option<u64> {
+        self.epoch()?;
+        for p in paths {
+            if !self.add(p.parent().unwrap_or(p)) {
+                return None;
+            }
+        }
+        // Events from before the watches were in place say nothing the look after this misses.
+        self.epoch()
+    }
 }
 
 impl LoadCache {
@@ -222,13 +329,30 @@ impl LoadCache {
         reference: &str,
         make: impl FnOnce() -> Loader<'r>,
     ) -> Result<Rc<Document>, String> {
-        if let Some((dirs, found, path)) = self.resolved.get(reference)
+        let epoch = self.watch.epoch();
+        if let Some((dirs, found, path, checked)) = self.resolved.get_mut(reference)
             && dirs.as_slice() == library.dirs()
-            && !dirs[..*found].iter().any(|d| d.join(reference).is_file())
-            && let Some(kept) = self.entries.get(path)
-            && kept.files.iter().all(|(f, v)| version(f) == *v)
+            && let Some(kept) = self.entries.get_mut(path.as_path())
         {
-            return Ok(kept.doc.clone());
+            // Nothing changed in the directories involved since both were last checked.
+            if epoch.is_some() && *checked == epoch && kept.checked == epoch {
+                return Ok(kept.doc.clone());
+            }
+            let shadows: Vec<PathBuf> = dirs[..*found].iter().map(|d| d.join(reference)).collect();
+            let cover = self.watch.cover(
+                shadows
+                    .iter()
+                    .map(PathBuf::as_path)
+                    .chain(std::iter::once(path.as_path()))
+                    .chain(kept.files.iter().map(|(f, _)| f.as_path())),
+            );
+            if !shadows.iter().any(|f| f.is_file())
+                && kept.files.iter().all(|(f, v)| version(f) == *v)
+            {
+                *checked = cover;
+                kept.checked = cover;
+                return Ok(kept.doc.clone());
+            }
         }
         let path = library.resolve(reference).map_err(|e| e.to_string())?;
         let found = library
@@ -236,11 +360,27 @@ impl LoadCache {
             .iter()
             .position(|d| path.starts_with(d))
             .unwrap_or(0);
+        let shadows: Vec<PathBuf> = library.dirs()[..found]
+            .iter()
+            .map(|d| d.join(reference))
+            .collect();
+        let cover = self.watch.cover(
+            shadows
+                .iter()
+                .map(PathBuf::as_path)
+                .chain(std::iter::once(path.as_path())),
+        );
         let doc = self.load(&path, make);
         if doc.is_ok() {
+            // Only as new as the older of the two checks: the shadows were looked at (by
+            // resolving) after `cover`, the document's files by `load`.
+            let checked = match (cover, self.entries.get(&path).and_then(|k| k.checked)) {
+                (Some(a), Some(b)) if a == b => Some(a),
+                _ => None,
+            };
             self.resolved.insert(
                 reference.to_string(),
-                (library.dirs().to_vec(), found, path),
+                (library.dirs().to_vec(), found, path, checked),
             );
         } else {
             self.resolved.remove(reference);
@@ -255,10 +395,18 @@ impl LoadCache {
         path: &Path,
         make: impl FnOnce() -> Loader<'r>,
     ) -> Result<Rc<Document>, String> {
-        if let Some(kept) = self.entries.get(path)
-            && kept.files.iter().all(|(f, v)| version(f) == *v)
-        {
-            return Ok(kept.doc.clone());
+        let epoch = self.watch.epoch();
+        if let Some(kept) = self.entries.get_mut(path) {
+            if epoch.is_some() && kept.checked == epoch {
+                return Ok(kept.doc.clone());
+            }
+            let cover = self
+                .watch
+                .cover(kept.files.iter().map(|(f, _)| f.as_path()));
+            if kept.files.iter().all(|(f, v)| version(f) == *v) {
+                kept.checked = cover;
+                return Ok(kept.doc.clone());
+            }
         }
         let key = path.to_path_buf();
         // Versions taken before reading: a change while it loads is seen next time.
@@ -277,12 +425,17 @@ impl LoadCache {
                         };
                         (f.to_path_buf(), v)
                     })
-                    .collect();
+                    .collect::<Vec<_>>();
+                // Trusted from the next load on only if nothing changed between the reading and
+                // the watches being in place.
+                let cover = self.watch.cover(files.iter().map(|(f, _)| f.as_path()));
+                let checked = cover.filter(|_| files.iter().all(|(f, v)| version(f) == *v));
                 self.entries.insert(
                     key,
                     Kept {
                         files,
                         doc: doc.clone(),
+                        checked,
                     },
                 );
                 Ok(doc)

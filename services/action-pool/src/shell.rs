@@ -201,6 +201,9 @@ struct Core {
     driver: Driver,
     writer: StateWriter,
     registry: Registry,
+    /// The library directories, made once (each load used to make it anew: 7-10 µs of an EL's
+    /// `addAction` on a cold cache).
+    library: Library,
     loaded: std::cell::RefCell<tasks::load::LoadCache>,
     life: u64,
     /// This pool as the sender of its messages to other pools.
@@ -242,20 +245,13 @@ impl Core {
         Stamp::from_secs_f64(self.out.clock.now())
     }
 
-    fn library(&self) -> Library {
-        Library::new(self.settings.library.iter().cloned())
-    }
-
     /// Loads a library file the way validation does; every problem in one message. A file loaded
     /// before is reused while neither it nor a file it refers to changed.
     fn load(&self, file: &str) -> Result<Document, String> {
-        let library = self.library();
-        let doc = self
-            .loaded
-            .borrow_mut()
-            .load_reference(&library, file, || {
-                Loader::new(library.clone(), &self.registry)
-            })?;
+        let library = &self.library;
+        let doc = self.loaded.borrow_mut().load_reference(library, file, || {
+            Loader::new(library.clone(), &self.registry)
+        })?;
         Ok((*doc).clone())
     }
 
@@ -1147,6 +1143,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         driver: Driver::new(pool, links),
         writer,
         registry,
+        library: Library::new(settings.library.iter().cloned()),
         loaded: Default::default(),
         out,
         life: life.get(),
