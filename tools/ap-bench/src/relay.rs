@@ -30,9 +30,13 @@ pub fn relay(domain: &str, root: &Path, run: &str, index: usize) -> anyhow::Resu
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let _g = waitset.attach_notification(from.listener())?;
     loop {
+        let mut notified = false;
         let result = waitset
             .wait_and_process_once_with_timeout(
-                |_| CallbackProgression::Continue,
+                |_| {
+                    notified = true;
+                    CallbackProgression::Continue
+                },
                 Duration::from_secs(30),
             )
             .map_err(|e| anyhow::anyhow!("WaitSet: {e:?}"))?;
@@ -42,11 +46,15 @@ pub fn relay(domain: &str, root: &Path, run: &str, index: usize) -> anyhow::Resu
         ) {
             return Ok(());
         }
-        let mut got = Vec::new();
-        from.drain(|v| got.push(*v))?;
-        if got.is_empty() {
+        if !notified {
+            // Nothing for 30 s (or a signal): the benchmark is over.
             return Ok(());
         }
+        // A notification with no sample is one whose sample an earlier look took already (it
+        // came between that look's wake-up and its samples): the relay goes on. It ended here
+        // before, and the benchmark then said "the relays did not come up" (once in 7 runs).
+        let mut got = Vec::new();
+        from.drain(|v| got.push(*v))?;
         for v in got {
             to.send(v)?;
         }
