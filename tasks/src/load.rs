@@ -370,10 +370,12 @@ impl LoadCache {
                 .map(PathBuf::as_path)
                 .chain(std::iter::once(path.as_path())),
         );
+        // Resolving looked at the shadows before they were watched: looked at again.
+        let cover = cover.filter(|_| !shadows.iter().any(|f| f.is_file()));
         let doc = self.load(&path, make);
         if doc.is_ok() {
-            // Only as new as the older of the two checks: the shadows were looked at (by
-            // resolving) after `cover`, the document's files by `load`.
+            // Trusted only when both checks, this one's and the document's files' in `load`,
+            // count in the same epoch.
             let checked = match (cover, self.entries.get(&path).and_then(|k| k.checked)) {
                 (Some(a), Some(b)) if a == b => Some(a),
                 _ => None,
