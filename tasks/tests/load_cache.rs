@@ -96,3 +96,41 @@ fn a_reference_loads_the_file_the_library_would_resolve_it_to_now() {
     std::fs::remove_file(user.path().join("Wait.xml")).expect("remove");
     assert_eq!(name(&load().expect("loads")), "Wait");
 }
+
+/// A reference into a subdirectory is shadowed by a file in a directory of an earlier library
+/// directory that did not exist when the reference was first resolved: its creation is seen.
+#[test]
+fn a_shadowing_file_in_a_new_subdirectory_is_seen() {
+    let user = tempfile::tempdir().expect("tempdir");
+    let shipped = tempfile::tempdir().expect("tempdir");
+    std::fs::create_dir(shipped.path().join("sub")).expect("mkdir");
+    std::fs::write(shipped.path().join("sub/Wait.xml"), ACTION).expect("write");
+    let registry = Registry::new();
+    let library = Library::new([user.path().to_path_buf(), shipped.path().to_path_buf()]);
+    let mut cache = LoadCache::new();
+    let mut load = || {
+        cache.load_reference(&library, "sub/Wait.xml", || {
+            Loader::new(library.clone(), &registry)
+        })
+    };
+    let name = |d: &Document| match d {
+        Document::Action(a) => a.name.clone(),
+        _ => panic!("not an Action"),
+    };
+    let first = load().expect("loads");
+    assert_eq!(name(&first), "Wait");
+    assert!(
+        Rc::ptr_eq(&first, &load().expect("loads")),
+        "nothing changed"
+    );
+
+    std::fs::create_dir(user.path().join("sub")).expect("mkdir");
+    let own = ACTION.replace(r#"name="Wait""#, r#"name="Own wait""#);
+    std::fs::write(user.path().join("sub/Wait.xml"), &own).expect("write");
+    assert_eq!(name(&load().expect("loads")), "Own wait");
+
+    // And edited in place afterwards (longer, so even a coarse file clock cannot hide it).
+    let other = ACTION.replace(r#"name="Wait""#, r#"name="Own wait, edited""#);
+    std::fs::write(user.path().join("sub/Wait.xml"), &other).expect("write");
+    assert_eq!(name(&load().expect("loads")), "Own wait, edited");
+}
