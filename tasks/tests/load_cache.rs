@@ -48,28 +48,37 @@ fn a_document_is_reused_until_it_or_a_file_it_refers_to_changes() {
     assert!(!Rc::ptr_eq(&first, &fixed), "read again after the change");
 }
 
+/// A user's library directory searched before the shipped one, both empty.
+fn user_and_shipped() -> (tempfile::TempDir, tempfile::TempDir, Library) {
+    let user = tempfile::tempdir().expect("tempdir");
+    let shipped = tempfile::tempdir().expect("tempdir");
+    let library = Library::new([user.path().to_path_buf(), shipped.path().to_path_buf()]);
+    (user, shipped, library)
+}
+
+fn action_name(d: &Document) -> String {
+    match d {
+        Document::Action(a) => a.name.clone(),
+        _ => panic!("not an Action"),
+    }
+}
+
 /// A reference resolved before is found again without resolving it, until a directory searched
 /// first gets a file of that name, or the file it found is another file now.
 #[test]
 fn a_reference_loads_the_file_the_library_would_resolve_it_to_now() {
-    let user = tempfile::tempdir().expect("tempdir");
-    let shipped = tempfile::tempdir().expect("tempdir");
+    let (user, shipped, library) = user_and_shipped();
     std::fs::write(shipped.path().join("Wait.xml"), ACTION).expect("write");
     let registry = Registry::new();
-    let library = Library::new([user.path().to_path_buf(), shipped.path().to_path_buf()]);
     let mut cache = LoadCache::new();
     let mut load = || {
         cache.load_reference(&library, "Wait.xml", || {
             Loader::new(library.clone(), &registry)
         })
     };
-    let name = |d: &Document| match d {
-        Document::Action(a) => a.name.clone(),
-        _ => panic!("not an Action"),
-    };
 
     let first = load().expect("loads");
-    assert_eq!(name(&first), "Wait");
+    assert_eq!(action_name(&first), "Wait");
     assert!(
         Rc::ptr_eq(&first, &load().expect("loads")),
         "nothing changed"
@@ -78,7 +87,7 @@ fn a_reference_loads_the_file_the_library_would_resolve_it_to_now() {
     // The user's library, searched first, gets its own Wait.xml: that one is loaded now.
     let own = ACTION.replace(r#"name="Wait""#, r#"name="Own wait""#);
     std::fs::write(user.path().join("Wait.xml"), &own).expect("write");
-    assert_eq!(name(&load().expect("loads")), "Own wait");
+    assert_eq!(action_name(&load().expect("loads")), "Own wait");
 
     // Replaced by a link to a file outside the library: refused, as resolving refuses it.
     let outside = tempfile::tempdir().expect("tempdir");
@@ -94,31 +103,25 @@ fn a_reference_loads_the_file_the_library_would_resolve_it_to_now() {
 
     // Gone from the user's library: the shipped one again.
     std::fs::remove_file(user.path().join("Wait.xml")).expect("remove");
-    assert_eq!(name(&load().expect("loads")), "Wait");
+    assert_eq!(action_name(&load().expect("loads")), "Wait");
 }
 
 /// A reference into a subdirectory is shadowed by a file in a directory of an earlier library
 /// directory that did not exist when the reference was first resolved: its creation is seen.
 #[test]
 fn a_shadowing_file_in_a_new_subdirectory_is_seen() {
-    let user = tempfile::tempdir().expect("tempdir");
-    let shipped = tempfile::tempdir().expect("tempdir");
+    let (user, shipped, library) = user_and_shipped();
     std::fs::create_dir(shipped.path().join("sub")).expect("mkdir");
     std::fs::write(shipped.path().join("sub/Wait.xml"), ACTION).expect("write");
     let registry = Registry::new();
-    let library = Library::new([user.path().to_path_buf(), shipped.path().to_path_buf()]);
     let mut cache = LoadCache::new();
     let mut load = || {
         cache.load_reference(&library, "sub/Wait.xml", || {
             Loader::new(library.clone(), &registry)
         })
     };
-    let name = |d: &Document| match d {
-        Document::Action(a) => a.name.clone(),
-        _ => panic!("not an Action"),
-    };
     let first = load().expect("loads");
-    assert_eq!(name(&first), "Wait");
+    assert_eq!(action_name(&first), "Wait");
     assert!(
         Rc::ptr_eq(&first, &load().expect("loads")),
         "nothing changed"
@@ -127,10 +130,10 @@ fn a_shadowing_file_in_a_new_subdirectory_is_seen() {
     std::fs::create_dir(user.path().join("sub")).expect("mkdir");
     let own = ACTION.replace(r#"name="Wait""#, r#"name="Own wait""#);
     std::fs::write(user.path().join("sub/Wait.xml"), &own).expect("write");
-    assert_eq!(name(&load().expect("loads")), "Own wait");
+    assert_eq!(action_name(&load().expect("loads")), "Own wait");
 
     // And edited in place afterwards (longer, so even a coarse file clock cannot hide it).
     let other = ACTION.replace(r#"name="Wait""#, r#"name="Own wait, edited""#);
     std::fs::write(user.path().join("sub/Wait.xml"), &other).expect("write");
-    assert_eq!(name(&load().expect("loads")), "Own wait, edited");
+    assert_eq!(action_name(&load().expect("loads")), "Own wait, edited");
 }
