@@ -72,6 +72,14 @@ fn a_person_edits_the_world_model_and_it_survives_a_restart() {
         ),
         (Some("cup"), Some(3.0), Some(-2.0))
     );
+    let refused = apctl_in(&d, &["world", "set", "2", "--region", "4,0,0,4"]);
+    assert!(!refused.status.success(), "a region with x0 > x1");
+
+    // The robot cannot be removed; a refusal says why.
+    let refused = apctl_in(&d, &["world", "rm", "1"]);
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("reserved"));
+
     // §5.4: "somewhere in this room" — the uniform part of the place belief.
     ok(&apctl_in(
         &d,
@@ -85,15 +93,8 @@ fn a_person_edits_the_world_model_and_it_survives_a_restart() {
             "0.5",
         ],
     ));
-    let refused = apctl_in(&d, &["world", "set", "2", "--region", "4,0,0,4"]);
-    assert!(!refused.status.success(), "a region with x0 > x1");
-
-    // The robot cannot be removed; a refusal says why.
-    let refused = apctl_in(&d, &["world", "rm", "1"]);
-    assert!(!refused.status.success());
-    assert!(String::from_utf8_lossy(&refused.stderr).contains("reserved"));
-
-    // Restarted, the model comes back from its database.
+    // Killed (SIGKILL) as soon as that edit was answered, and restarted: an edit is answered
+    // only once it is on disk, so the model comes back from its database with it.
     drop(wm);
     let _wm = spawn_world_model(&d, &db);
     let mut again = serde_json::Value::Null;

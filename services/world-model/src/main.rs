@@ -1,11 +1,12 @@
 //! `world-model`: the robot's world model as its own process (thesis §5.4). Perception agents post
-//! observations, people and uTasks edit; every change is stored in SQLite, announced, and the
-//! whole model published in shared memory as a `[WmObject]` slice.
+//! observations, people and uTasks edit; every change is announced, the whole model published in
+//! shared memory as a `[WmObject]` slice, and stored in SQLite (an edit before its reply, sensor
+//! updates together a moment later: `world_model::store::SAVE_AFTER`).
 
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use clap::Parser;
@@ -13,13 +14,13 @@ use iceoryx2::prelude::*;
 use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
 use ipc_types::services::ServiceNames;
 use ipc_types::world::{
-    FACE_FRONT, FACE_PICTURE, TextureHeader, WALL_SEGMENT, WallGeometry, WmChange, WmChangeKind,
-    WmCommand, WmCommandKind, WmObject, WmObservation, WmReply, WmSnapshotHeader,
+    FACE_FRONT, FACE_PICTURE, TextureHeader, WALL_SEGMENT, WallGeometry, WmChange, WmCommand,
+    WmCommandKind, WmObject, WmObservation, WmReply, WmSnapshotHeader,
 };
 use ipc_types::{Message, ReplyStatus, Stamp};
 use world_model::answers::Answers;
 use world_model::model::{Change, WorldModel};
-use world_model::store::{Picture, Store, Texture};
+use world_model::store::{Picture, Store, Texture, Unsaved};
 
 #[derive(Debug, Parser)]
 #[command(name = "world-model", version, about)]
@@ -110,6 +111,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     publish(&model)?;
 
     let mut answers = Answers::new(256);
+    let mut unsaved = Unsaved::default();
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let g_obs = waitset.attach_notification(observations.listener())?;
     let g_cmd = waitset.attach_notification(commands.listener())?;
@@ -130,6 +132,8 @@ fn run(a: Args) -> anyhow::Result<()> {
         if woke.by(&g_tex) {
             let _ = textures.drain(|h, px| texs.push((*h, px.to_vec())));
         }
+        // Edits' replies, sent once the edits are on disk.
+        let mut answered: Vec<WmReply> = Vec::new();
         let mut changed: Vec<Change> = obs.iter().map(|o| model.observe(o)).collect();
         // People whose evidence stopped coming are let go (a lost "gone" heals itself).
         changed.extend(model.expire(stamp()));
@@ -141,7 +145,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 continue;
             }
             if let Some(before) = answers.get(c.id) {
-                replies.send(before)?;
+                answered.push(before);
                 continue;
             }
             let reply = match model.edit(c, stamp()) {
@@ -164,7 +168,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 },
             };
             answers.record(reply);
-            replies.send(reply)?;
+            answered.push(reply);
         }
         // A texture (a picture of an object, §7.2.2): stored, and named by the object's
         // pic_front (face 0) or pic_back (face 1); a picture for stitching is kept beside it.
@@ -234,9 +238,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 Err(e) => tracing::warn!("texture {id} not attached: {e}"),
             }
         }
-        // Announced first, then stored, in one transaction: whoever reacts (an EL, a uTask) need
-        // not wait for the disk. (Edits' replies went out above; a crash now loses at most this
-        // batch of sensor updates.)
+        // Announced first: whoever reacts (an EL, a uTask) need not wait for the disk.
         if !changed.is_empty() {
             publish(&model)?;
         }
@@ -249,30 +251,29 @@ fn run(a: Args) -> anyhow::Result<()> {
                 kind: c.kind.into(),
             })?;
         }
-        let removed: Vec<u64> = changed
-            .iter()
-            .filter(|c| c.kind == WmChangeKind::Removed)
-            .map(|c| c.object)
-            .collect();
-        let mut ids: Vec<u64> = changed
-            .iter()
-            .filter(|c| c.kind != WmChangeKind::Removed)
-            .map(|c| c.object)
-            .collect();
-        ids.sort_unstable();
-        ids.dedup();
-        let saved: Vec<&WmObject> = ids.iter().filter_map(|id| model.get(*id)).collect();
-        if !saved.is_empty() || !removed.is_empty() {
-            store.save_batch(&saved, &removed)?;
+        let now = Instant::now();
+        for c in &changed {
+            unsaved.note(c, now);
         }
-        for r in stored {
+        // Then stored, in one transaction: at once when someone waits for an answer (an edit) or
+        // a picture came (its row is written already; the object naming it goes with it), else
+        // in a wake-up of its own a while later (`SAVE_AFTER`).
+        let at_once = !answered.is_empty() || !texs.is_empty();
+        if at_once || unsaved.due().is_some_and(|t| now >= t) {
+            unsaved.save(&store, &model)?;
+        }
+        for r in answered.into_iter().chain(stored) {
             replies.send(r)?;
         }
         snapshot.refresh()?;
         presence.refresh();
-        Ok(ControlFlow::Continue(REFRESH))
+        let timeout = unsaved
+            .due()
+            .map_or(REFRESH, |t| t.saturating_duration_since(now).min(REFRESH));
+        Ok(ControlFlow::Continue(timeout))
     })?;
     let _ = presence.stopping();
+    unsaved.save(&store, &model)?;
     tracing::info!("stopped");
     Ok(())
 }

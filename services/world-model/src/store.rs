@@ -1,13 +1,18 @@
 //! The world model on disk: one SQLite table with the columns of Table A.2 (plus `kind`), so a
-//! person can look with `sqlite3 world.db 'select * from objects'`. Written on every change; read
-//! on start, so the model survives a restart.
+//! person can look with `sqlite3 world.db 'select * from objects'`. An edit is written before it
+//! is answered, sensor updates together within [`SAVE_AFTER`] ([`Unsaved`]); read on start, so
+//! the model survives a restart.
 
+use std::collections::BTreeSet;
 use std::path::Path;
+use std::time::{Duration, Instant};
 
 use ipc_types::ptu::{ImageHeader, PixelFormat};
 use ipc_types::world::{Gaussian, Shape, WmObject};
 use ipc_types::{Name, Stamp};
 use rusqlite::{Connection, params};
+
+use crate::model::{Change, WorldModel};
 
 const SCHEMA: &str = "CREATE TABLE IF NOT EXISTS objects (
     id INTEGER PRIMARY KEY,
@@ -125,6 +130,56 @@ fn shape_of(s: &str) -> Shape {
     }
 }
 
+/// How long a sensor update may wait to be written. The wake-up that publishes a snapshot ends
+/// at once, so whoever the snapshot woke (an EL, on the same core) is not held up by the disk
+/// (README.md, "Reaction chain"); the updates of that while are written together in a wake-up of
+/// their own. A crash loses at most this much of the sensors' updates, which the sensors make
+/// again; an edit or a stored picture is written before it is answered.
+pub const SAVE_AFTER: Duration = Duration::from_millis(200);
+
+/// Changes of the model not written yet: the objects to write as they are when written, and
+/// those removed.
+#[derive(Debug, Default)]
+pub struct Unsaved {
+    changed: BTreeSet<u64>,
+    removed: BTreeSet<u64>,
+    since: Option<Instant>,
+}
+
+impl Unsaved {
+    /// Notes a change made at `now`.
+    pub fn note(&mut self, c: &Change, now: Instant) {
+        if c.kind == ipc_types::world::WmChangeKind::Removed {
+            self.changed.remove(&c.object);
+            self.removed.insert(c.object);
+        } else {
+            self.changed.insert(c.object);
+        }
+        self.since.get_or_insert(now);
+    }
+
+    /// When what is noted should be written: [`SAVE_AFTER`] after the first of it.
+    pub fn due(&self) -> Option<Instant> {
+        self.since.map(|t| t + SAVE_AFTER)
+    }
+
+    /// Writes what is noted, in one transaction, as the model holds it now.
+    pub fn save(&mut self, store: &Store, model: &WorldModel) -> Result<(), StoreError> {
+        if self.since.is_none() {
+            return Ok(());
+        }
+        let saved: Vec<&WmObject> = self
+            .changed
+            .iter()
+            .filter_map(|id| model.get(*id))
+            .collect();
+        let removed: Vec<u64> = self.removed.iter().copied().collect();
+        store.save_batch(&saved, &removed)?;
+        *self = Self::default();
+        Ok(())
+    }
+}
+
 /// The database of one robot's world model.
 #[derive(Debug)]
 pub struct Store {
@@ -178,12 +233,15 @@ impl Store {
 
     pub fn save(&self, o: &WmObject) -> Result<(), StoreError> {
         let a = |i: usize| o.associations[i].as_str().to_string();
+        // Prepared once per connection: parsing this statement cost more than running it.
         self.db
-            .execute(
+            .prepare_cached(
                 "INSERT OR REPLACE INTO objects VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16,
                  ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27, ?28, ?29, ?30, ?31, ?32, ?33, ?34, ?35, ?36, ?37, ?38, ?39,
                  ?40, ?41, ?42, ?43, ?44)",
-                params![
+            )
+            .and_then(|mut q| {
+                q.execute(params![
                     o.id as i64,
                     o.name.as_str(),
                     o.kind.as_str(),
@@ -200,8 +258,8 @@ impl Store {
                     o.existence,
                     o.place_uniform,
                     o.place_region[0], o.place_region[1], o.place_region[2], o.place_region[3],
-                ],
-            )
+                ])
+            })
             .map(|_| ())
             .map_err(|e| self.err(e))
     }
@@ -395,6 +453,55 @@ mod tests {
         }
         let s = Store::open(&path).expect("reopen");
         assert_eq!(s.load().expect("load"), vec![o]);
+    }
+
+    /// What waits to be written is written as the model holds it then: the latest of a person's
+    /// updates, and an object that changed and was then removed is deleted, not written.
+    #[test]
+    fn unsaved_changes_are_written_as_the_model_is_when_saved() {
+        use ipc_types::world::{WmChangeKind, WmObservation};
+        let dir = tempfile::tempdir().expect("tmp");
+        let path = dir.path().join("world.db");
+        let store = Store::open(&path).expect("open");
+        let mut model = WorldModel::new();
+        let mut unsaved = Unsaved::default();
+        assert_eq!(unsaved.due(), None, "nothing to write");
+        let t0 = Instant::now();
+        let mut person = 0;
+        for x in [2.0, 2.4] {
+            let mut o = WmObservation {
+                kind: Name::new("human"),
+                source: Name::new("leg-detector"),
+                existence: 0.7,
+                ..Default::default()
+            };
+            o.place[0] = x;
+            o.place_var = [0.1; 6];
+            let c = model.observe(&o);
+            person = c.object;
+            unsaved.note(&c, t0);
+        }
+        store
+            .save(&crate::model::blank(40, "chair", "chair", 0))
+            .expect("an old chair");
+        unsaved.note(
+            &Change {
+                object: 40,
+                kind: WmChangeKind::Removed,
+            },
+            t0 + Duration::from_millis(50),
+        );
+        assert_eq!(
+            unsaved.due(),
+            Some(t0 + SAVE_AFTER),
+            "due a while after the first change, not the last"
+        );
+        assert!(store.load().expect("load").iter().all(|o| o.id != person));
+        unsaved.save(&store, &model).expect("save");
+        assert_eq!(unsaved.due(), None, "all written");
+        let kept = store.load().expect("load");
+        assert_eq!(kept.iter().find(|o| o.id == person), model.get(person));
+        assert!(kept.iter().all(|o| o.id != 40), "the removed chair is gone");
     }
 
     /// A database from before §5.4's uniform part gains its columns on opening; its objects
