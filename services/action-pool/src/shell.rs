@@ -529,8 +529,8 @@ impl Core {
     }
 
     /// Every input that woke the process, in a fixed order: presence first (a peer's new life
-    /// before its messages), then commands, costs, the Resources' states, the executor, the
-    /// event-listener, the other pools, the writer.
+    /// before its messages), then commands, costs, the Resources' states, the executor (its
+    /// result first), the event-listener, the other pools, the writer.
     fn on_inputs(&mut self, i: &Inputs, g: &Guards, woke: &Woke<'_, Ipc>) -> anyhow::Result<()> {
         if woke.by(&g.presence) {
             for p in take(&i.presence)? {
@@ -563,6 +563,14 @@ impl Core {
                 self.on_ptu_state(&s)?;
             }
         }
+        // The executor's result before its status and reports, which only mark a run taken up
+        // (a run's id is never reused, so one that ended stays ended): the decision that follows
+        // a result (the next Action's reservation) is what the robot waits on.
+        if woke.by(&g.exec_results) {
+            for r in take(&i.exec_results)? {
+                self.on_result(&r)?;
+            }
+        }
         if woke.by(&g.exec_status) {
             for s in take(&i.exec_status)? {
                 self.input(In::ExecStatus {
@@ -577,11 +585,6 @@ impl Core {
                     life: Life::from_raw(p.life),
                     run: p.run_id,
                 })?;
-            }
-        }
-        if woke.by(&g.exec_results) {
-            for r in take(&i.exec_results)? {
-                self.on_result(&r)?;
             }
         }
         if woke.by(&g.el_replies) {
