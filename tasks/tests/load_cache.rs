@@ -63,6 +63,28 @@ fn action_name(d: &Document) -> String {
     }
 }
 
+/// `reference` in `library`, through `cache`.
+fn load_ref(
+    cache: &mut LoadCache,
+    library: &Library,
+    registry: &Registry,
+    reference: &str,
+) -> Result<Rc<Document>, String> {
+    cache.load_reference(library, reference, || {
+        Loader::new(library.clone(), registry)
+    })
+}
+
+/// The first load finds the shipped Wait, and the next one keeps that same document.
+fn kept_wait(load: &mut impl FnMut() -> Result<Rc<Document>, String>) {
+    let first = load().expect("loads");
+    assert_eq!(action_name(&first), "Wait");
+    assert!(
+        Rc::ptr_eq(&first, &load().expect("loads")),
+        "nothing changed"
+    );
+}
+
 /// A reference resolved before is found again without resolving it, until a directory searched
 /// first gets a file of that name, or the file it found is another file now.
 #[test]
@@ -71,18 +93,9 @@ fn a_reference_loads_the_file_the_library_would_resolve_it_to_now() {
     std::fs::write(shipped.path().join("Wait.xml"), ACTION).expect("write");
     let registry = Registry::new();
     let mut cache = LoadCache::new();
-    let mut load = || {
-        cache.load_reference(&library, "Wait.xml", || {
-            Loader::new(library.clone(), &registry)
-        })
-    };
+    let mut load = || load_ref(&mut cache, &library, &registry, "Wait.xml");
 
-    let first = load().expect("loads");
-    assert_eq!(action_name(&first), "Wait");
-    assert!(
-        Rc::ptr_eq(&first, &load().expect("loads")),
-        "nothing changed"
-    );
+    kept_wait(&mut load);
 
     // The user's library, searched first, gets its own Wait.xml: that one is loaded now.
     let own = ACTION.replace(r#"name="Wait""#, r#"name="Own wait""#);
@@ -115,17 +128,8 @@ fn a_shadowing_file_in_a_new_subdirectory_is_seen() {
     std::fs::write(shipped.path().join("sub/Wait.xml"), ACTION).expect("write");
     let registry = Registry::new();
     let mut cache = LoadCache::new();
-    let mut load = || {
-        cache.load_reference(&library, "sub/Wait.xml", || {
-            Loader::new(library.clone(), &registry)
-        })
-    };
-    let first = load().expect("loads");
-    assert_eq!(action_name(&first), "Wait");
-    assert!(
-        Rc::ptr_eq(&first, &load().expect("loads")),
-        "nothing changed"
-    );
+    let mut load = || load_ref(&mut cache, &library, &registry, "sub/Wait.xml");
+    kept_wait(&mut load);
 
     std::fs::create_dir(user.path().join("sub")).expect("mkdir");
     let own = ACTION.replace(r#"name="Wait""#, r#"name="Own wait""#);
