@@ -298,14 +298,33 @@ impl Dropped {
 
 impl<T: ZeroCopySend + Debug + Checked + 'static> Polled<T> {
     pub fn open(node: &Node<Ipc>, name: &str) -> Result<Self, ChannelError> {
-        let subscriber = node
+        Self::open_buffered(node, name, None)
+    }
+
+    /// A reader of a state topic that wants only the newest sample: its queue holds one, which
+    /// each new sample replaces. A look after a long sleep then takes one sample instead of the
+    /// channel's whole buffer (a pool asking the clock took four, 3–10 µs each, on the cold cache
+    /// a wake-up starts with).
+    pub fn latest(node: &Node<Ipc>, name: &str) -> Result<Self, ChannelError> {
+        Self::open_buffered(node, name, Some(1))
+    }
+
+    fn open_buffered(
+        node: &Node<Ipc>,
+        name: &str,
+        buffer: Option<usize>,
+    ) -> Result<Self, ChannelError> {
+        let builder = node
             .service_builder(&service_name(name)?)
             .publish_subscribe::<T>()
             .open()
-            .map_err(|e| err(name, e))?
-            .subscriber_builder()
-            .create()
             .map_err(|e| err(name, e))?;
+        let builder = builder.subscriber_builder();
+        let builder = match buffer {
+            Some(n) => builder.buffer_size(n),
+            None => builder,
+        };
+        let subscriber = builder.create().map_err(|e| err(name, e))?;
         Ok(Self {
             name: name.to_string(),
             subscriber,
@@ -484,15 +503,31 @@ impl<H: ZeroCopySend + Debug + Checked + 'static, E: ZeroCopySend + Debug + Chec
     SlicePolled<H, E>
 {
     pub fn open(node: &Node<Ipc>, name: &str) -> Result<Self, ChannelError> {
-        let subscriber = node
+        Self::open_buffered(node, name, None)
+    }
+
+    /// Like [`Polled::latest`]: only the newest sample is kept (a snapshot is the whole model).
+    pub fn latest(node: &Node<Ipc>, name: &str) -> Result<Self, ChannelError> {
+        Self::open_buffered(node, name, Some(1))
+    }
+
+    fn open_buffered(
+        node: &Node<Ipc>,
+        name: &str,
+        buffer: Option<usize>,
+    ) -> Result<Self, ChannelError> {
+        let builder = node
             .service_builder(&service_name(name)?)
             .publish_subscribe::<[E]>()
             .user_header::<H>()
             .open()
-            .map_err(|e| err(name, e))?
-            .subscriber_builder()
-            .create()
             .map_err(|e| err(name, e))?;
+        let builder = builder.subscriber_builder();
+        let builder = match buffer {
+            Some(n) => builder.buffer_size(n),
+            None => builder,
+        };
+        let subscriber = builder.create().map_err(|e| err(name, e))?;
         Ok(Self {
             name: name.to_string(),
             subscriber,

@@ -175,7 +175,7 @@ impl RobotClock {
             anyhow::bail!("--time-scale must be positive, not {scale}");
         }
         Ok(Self {
-            rx: crate::channel::Polled::open(node, &names.clock())?,
+            rx: crate::channel::Polled::latest(node, &names.clock())?,
             scale,
             started: std::time::Instant::now(),
             last: std::cell::Cell::new(None),

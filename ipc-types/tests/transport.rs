@@ -189,3 +189,54 @@ fn a_late_reader_of_a_state_slice_channel_gets_the_latest_sample() {
     .expect("waited");
     assert_eq!(got, Some((7, b"hello".to_vec())));
 }
+
+#[test]
+fn a_reader_of_the_latest_sees_only_the_newest_sample_after_a_long_sleep() {
+    use ipc_types::channel::{
+        self, ChannelOptions, Created, Polled, Sender, SlicePolled, SliceSender,
+    };
+    let d = test_domain("latest");
+    let node = NodeBuilder::new()
+        .config(&d.config)
+        .create::<ipc::Service>()
+        .expect("node");
+    let mut keep = Created::default();
+    channel::create::<ipc_types::Stamp>(&node, "ap/test/clock", ChannelOptions::STATE, &mut keep)
+        .expect("created");
+    channel::create_slice::<ipc_types::Stamp, u8>(
+        &node,
+        "ap/test/snapshot",
+        ChannelOptions::STATE,
+        &mut keep,
+    )
+    .expect("created");
+    let latest: Polled<ipc_types::Stamp> = Polled::latest(&node, "ap/test/clock").expect("latest");
+    let every: Polled<ipc_types::Stamp> = Polled::open(&node, "ap/test/clock").expect("every");
+    let snapshot: SlicePolled<ipc_types::Stamp, u8> =
+        SlicePolled::latest(&node, "ap/test/snapshot").expect("latest slice");
+    let tx: Sender<ipc_types::Stamp> = Sender::open(&node, "ap/test/clock").expect("sender");
+    let stx: SliceSender<ipc_types::Stamp> =
+        SliceSender::open(&node, "ap/test/snapshot", 16).expect("slice sender");
+    for nanos in 1..=6 {
+        tx.send(ipc_types::Stamp { nanos }).expect("sent");
+        stx.send(ipc_types::Stamp { nanos }, &[nanos as u8; 3])
+            .expect("sent");
+    }
+    let mut seen = Vec::new();
+    latest.drain(|s| seen.push(s.nanos)).expect("drained");
+    assert_eq!(seen, [6], "the latest reader takes the newest sample only");
+    let mut seen = Vec::new();
+    every.drain(|s| seen.push(s.nanos)).expect("drained");
+    let buffer = ChannelOptions::STATE.buffer as u64;
+    let oldest_kept = 6 - buffer + 1;
+    assert_eq!(
+        seen,
+        (oldest_kept..=6).collect::<Vec<_>>(),
+        "a plain reader takes every sample its buffer kept"
+    );
+    let mut seen = Vec::new();
+    snapshot
+        .drain(|h, b| seen.push((h.nanos, b.to_vec())))
+        .expect("drained");
+    assert_eq!(seen, [(6, vec![6u8; 3])]);
+}

@@ -225,9 +225,9 @@ fn run(a: Args) -> anyhow::Result<()> {
     let mut driver = SimDriver {
         life: life.get(),
         // Read at each tick, never waited on.
-        body: Polled::open(&node, &names.body())?,
+        body: Polled::latest(&node, &names.body())?,
         laser: Polled::open(&node, &names.laser())?,
-        clock: Polled::open(&node, &names.clock())?,
+        clock: Polled::latest(&node, &names.clock())?,
         drive: Sender::open(&node, &names.drive())?,
         seq: 0,
         last: Sensed::default(),
@@ -235,7 +235,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     // People as the leg detector reports them, for the speed guard.
     let people: Polled<WmObservation> = Polled::open(&node, &names.wm_observation())?;
     let mut objects = Objects {
-        snapshot: SlicePolled::open(&node, &names.wm_snapshot())?,
+        snapshot: SlicePolled::latest(&node, &names.wm_snapshot())?,
         at: Vec::new(),
         known: false,
     };

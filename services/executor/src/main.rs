@@ -154,7 +154,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         SliceReceiver::open(&node, &names.wm_picture())?;
     // Read at each wake-up, never waited on.
     let snapshot: SlicePolled<WmSnapshotHeader, WmObject> =
-        SlicePolled::open(&node, &names.wm_snapshot())?;
+        SlicePolled::latest(&node, &names.wm_snapshot())?;
     let world_replies: Receiver<WmReply> = Receiver::open(&node, &names.wm_reply())?;
     let images: Option<SliceReceiver<ImageHeader>> = match r {
         Resource::Ptu => Some(SliceReceiver::open(&node, &names.ptu_image())?),

@@ -75,10 +75,10 @@ fn run(a: Args) -> anyhow::Result<()> {
     let joints: Receiver<PtuJointState> = Receiver::open(&node, &names.ptu_joint_state())?;
     let camera: SliceReceiver<ImageHeader> = SliceReceiver::open(&node, &names.camera())?;
     // Read at each wake-up, never waited on.
-    let base: Polled<BaseState> = Polled::open(&node, &names.base_state())?;
+    let base: Polled<BaseState> = Polled::latest(&node, &names.base_state())?;
     let snapshot: SlicePolled<WmSnapshotHeader, WmObject> =
-        SlicePolled::open(&node, &names.wm_snapshot())?;
-    let clock: Polled<SimClock> = Polled::open(&node, &names.clock())?;
+        SlicePolled::latest(&node, &names.wm_snapshot())?;
+    let clock: Polled<SimClock> = Polled::latest(&node, &names.clock())?;
     let joint_commands: Sender<PtuJointCommand> = Sender::open(&node, &names.ptu_joint_command())?;
     let state: Sender<PtuState> = Sender::open(&node, &names.ptu_state())?;
     let images: SliceSender<ImageHeader> =
