@@ -19,6 +19,16 @@ impl Drop for TestDomain {
     }
 }
 
+impl TestDomain {
+    /// A node of this domain.
+    fn node(&self) -> Node<ipc::Service> {
+        NodeBuilder::new()
+            .config(&self.config)
+            .create::<ipc::Service>()
+            .expect("node")
+    }
+}
+
 fn test_domain(tag: &str) -> TestDomain {
     let root = tempfile::tempdir().expect("tmp");
     let prefix = format!("aptest_{tag}_{}", std::process::id());
@@ -32,10 +42,7 @@ fn test_domain(tag: &str) -> TestDomain {
 #[test]
 fn a_pool_command_arrives_as_it_was_sent() {
     let d = test_domain("pool");
-    let node = NodeBuilder::new()
-        .config(&d.config)
-        .create::<ipc::Service>()
-        .expect("node");
+    let node = d.node();
     let service = node
         .service_builder(&ServiceName::new("ap/test/base/pool/command").expect("name"))
         .publish_subscribe::<PoolCommand>()
@@ -70,10 +77,7 @@ fn the_domain_leaves_no_shared_memory_behind() {
     {
         let d = test_domain("clean");
         prefix = d.prefix.clone();
-        let node = NodeBuilder::new()
-            .config(&d.config)
-            .create::<ipc::Service>()
-            .expect("node");
+        let node = d.node();
         drop(node);
     }
     let left: Vec<_> = std::fs::read_dir("/dev/shm")
@@ -89,10 +93,7 @@ fn the_domain_leaves_no_shared_memory_behind() {
 #[test]
 fn a_picture_arrives_with_its_header() {
     let d = test_domain("image");
-    let node = NodeBuilder::new()
-        .config(&d.config)
-        .create::<ipc::Service>()
-        .expect("node");
+    let node = d.node();
     let service = node
         .service_builder(&ServiceName::new("ap/test/ptu/image").expect("name"))
         .publish_subscribe::<[u8]>()
@@ -135,10 +136,7 @@ fn a_picture_arrives_with_its_header() {
 fn a_late_reader_of_a_state_channel_gets_the_latest_sample() {
     use ipc_types::channel::{self, ChannelOptions, Created, Receiver, Sender};
     let d = test_domain("history");
-    let node = NodeBuilder::new()
-        .config(&d.config)
-        .create::<ipc::Service>()
-        .expect("node");
+    let node = d.node();
     let mut keep = Created::default();
     channel::create::<ipc_types::Stamp>(&node, "ap/test/state", ChannelOptions::STATE, &mut keep)
         .expect("created");
@@ -162,10 +160,7 @@ fn a_late_reader_of_a_state_channel_gets_the_latest_sample() {
 fn a_late_reader_of_a_state_slice_channel_gets_the_latest_sample() {
     use ipc_types::channel::{self, ChannelOptions, Created, SliceReceiver, SliceSender};
     let d = test_domain("slicehistory");
-    let node = NodeBuilder::new()
-        .config(&d.config)
-        .create::<ipc::Service>()
-        .expect("node");
+    let node = d.node();
     let mut keep = Created::default();
     channel::create_slice::<ipc_types::Stamp, u8>(
         &node,
@@ -196,10 +191,7 @@ fn a_reader_of_the_latest_sees_only_the_newest_sample_after_a_long_sleep() {
         self, ChannelOptions, Created, Polled, Sender, SlicePolled, SliceSender,
     };
     let d = test_domain("latest");
-    let node = NodeBuilder::new()
-        .config(&d.config)
-        .create::<ipc::Service>()
-        .expect("node");
+    let node = d.node();
     let mut keep = Created::default();
     channel::create::<ipc_types::Stamp>(&node, "ap/test/clock", ChannelOptions::STATE, &mut keep)
         .expect("created");
