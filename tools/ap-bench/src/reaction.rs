@@ -90,8 +90,11 @@ const HOPS: [&str; STAGES - 1] = [
 /// Process-to-process messages on the chain: leg-detector → world model → event-listener →
 /// pool → ptu-control → pool → executor → pool → ptu-control.
 const MESSAGES: f64 = 8.0;
-/// Messages relayed through forward-only processes, for the chain's floor beside the robot.
+/// Messages relayed through forward-only processes, for the chain's floor beside the robot
+/// (spread over the chains: this many in all, at least one after each).
 const RELAY_SAMPLES: usize = 150;
+/// Between two relayed messages: each relay is asleep when its turn comes, as a service is.
+const RELAY_GAP: Duration = Duration::from_millis(20);
 /// The stages the issue names: perception → world model → EL → pool → executor → PTU command.
 const STAGE_HOPS: f64 = 5.0;
 
@@ -251,6 +254,15 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
     }
     // With the ends only, the hops between are not stamped: the last one counts from the first.
     let hit_from = |k: usize, c: &Chain| if ends_only { c.at[1] } else { c.at[k - 1] };
+    // The same eight hops with no service's work in them, beside the running robot; and five.
+    // Sampled after each chain (while the person walks away), so the floor and the chains are
+    // measured in the same minutes.
+    let mut relays = [
+        crate::relay::RelayChain::start(MESSAGES as usize)?,
+        crate::relay::RelayChain::start(STAGE_HOPS as usize)?,
+    ];
+    let mut relayed_ns: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+    let per_chain = RELAY_SAMPLES.div_ceil(chains.max(1));
     let mut current = Chain::default();
     let mut done: Vec<Chain> = Vec::new();
     // The latest observation of a person within the threshold, not yet followed by a snapshot.
@@ -334,6 +346,10 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
             armed = false;
             done.push(std::mem::take(&mut current));
             eprintln!("reaction: chain {} of {chains}", done.len());
+            // No chain can start before the person has walked away (re-armed): seconds.
+            for (r, ns) in relays.iter_mut().zip(&mut relayed_ns) {
+                ns.extend(r.sample(per_chain, RELAY_GAP)?);
+            }
         } else if current.at[0].is_some_and(|t| t.elapsed() > Duration::from_secs(3)) {
             let got: Vec<bool> = current.at.iter().map(Option::is_some).collect();
             eprintln!("reaction: a person came close but the chain stopped (hops seen: {got:?})");
@@ -346,16 +362,10 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
     if done.is_empty() {
         bail!("no reaction chain completed");
     }
-    // The same eight hops with no service's work in them, beside the running robot; and five.
-    let relay = |hops: f64| -> anyhow::Result<crate::Summary> {
-        Ok(summarize(&crate::relay::measure(
-            hops as usize,
-            RELAY_SAMPLES,
-            Duration::from_millis(20),
-        )?))
-    };
-    let relayed = relay(MESSAGES)?;
-    let relayed_stages = relay(STAGE_HOPS)?;
+    drop(relays);
+    let relayed_samples = relayed_ns[0].len();
+    let relayed = summarize(&relayed_ns[0]);
+    let relayed_stages = summarize(&relayed_ns[1]);
     let span = |c: &Chain, a: usize, b: usize| -> Option<f64> {
         Some(c.at[b]?.saturating_duration_since(c.at[a]?).as_nanos() as f64)
     };
@@ -405,7 +415,7 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
     }
     for (hops, r) in [(MESSAGES, &relayed), (STAGE_HOPS, &relayed_stages)] {
         println!(
-            "{hops} hops relayed through processes that only forward, beside the running robot ({RELAY_SAMPLES} messages): p50 {} ({:.1} × the raw hops), p99 {}; end to end p50 / that = {:.1}{}",
+            "{hops} hops relayed through processes that only forward, beside the running robot ({relayed_samples} messages, a few after each chain): p50 {} ({:.1} × the raw hops), p99 {}; end to end p50 / that = {:.1}{}",
             fmt_ns(r.p50),
             r.p50 / (hops * raw_p50_ns).max(1.0),
             fmt_ns(r.p99),

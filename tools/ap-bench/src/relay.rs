@@ -1,9 +1,9 @@
 //! What a chain of event hops costs on this machine while a robot runs: a message relayed
 //! through processes that sleep in a WaitSet and do nothing but forward it — the reaction
-//! chain's transport and wake-ups without any service's work. The reaction benchmark runs it
-//! after its chains, with the robot's graph still running beside it (its simulator, the person
-//! walking), so the relays wait for a core as the services do; pinned and alone, one hop is the
-//! raw event hop of the transport table.
+//! chain's transport and wake-ups without any service's work. The reaction benchmark samples it
+//! after each of its chains, with the robot's graph running beside it (its simulator, the person
+//! walking), so the relays wait for a core as the services do, in the same minutes; pinned and
+//! alone, one hop is the raw event hop of the transport table.
 //!
 //! `hops` messages: this process sends on `relay/0`, relay process `i` (1 ≤ i < hops) forwards
 //! from `relay/i-1` to `relay/i`, and this process receives on `relay/hops-1`.
@@ -21,7 +21,8 @@ fn name(run: &str, i: usize) -> String {
 }
 
 /// One relay process: forwards what comes on `relay/index-1` to `relay/index` until nothing has
-/// come for 30 s (the benchmark kills it when it is done).
+/// come for 120 s (the benchmark stops it when it is done; between two samples of the reaction
+/// benchmark a person walks away and back, some seconds).
 pub fn relay(domain: &str, root: &Path, run: &str, index: usize) -> anyhow::Result<()> {
     let config = ipc_types::domain::config(domain, root)?;
     let node = NodeBuilder::new().config(&config).create::<Ipc>()?;
@@ -37,7 +38,7 @@ pub fn relay(domain: &str, root: &Path, run: &str, index: usize) -> anyhow::Resu
                     notified = true;
                     CallbackProgression::Continue
                 },
-                Duration::from_secs(30),
+                Duration::from_secs(120),
             )
             .map_err(|e| anyhow::anyhow!("WaitSet: {e:?}"))?;
         if matches!(
@@ -47,7 +48,7 @@ pub fn relay(domain: &str, root: &Path, run: &str, index: usize) -> anyhow::Resu
             return Ok(());
         }
         if !notified {
-            // Nothing for 30 s (or a signal): the benchmark is over.
+            // Nothing for 120 s (or a signal): the benchmark is over.
             return Ok(());
         }
         // A notification with no sample is one whose sample an earlier look took already (it
@@ -93,82 +94,115 @@ impl Drop for Relays {
     }
 }
 
-/// Relays `samples` messages through `hops` hops, one at a time, every `gap`; the one-way time
-/// of each [ns].
-pub fn measure(hops: usize, samples: usize, gap: Duration) -> anyhow::Result<Vec<f64>> {
-    if hops < 2 {
-        bail!("a relay chain needs at least two hops");
-    }
-    let dir = tempfile::tempdir()?;
-    let domain = format!("aprelay{}", std::process::id());
-    let run = "bench";
-    // Dropped after every node of this function: the domain's own management segment in
-    // /dev/shm goes with it (what a killed relay left too).
-    let owned = ipc_types::domain::OwnedDomain::new(&domain, dir.path())?;
-    let config = &owned.config;
-    let node = NodeBuilder::new().config(config).create::<Ipc>()?;
-    let mut keep = Created::default();
-    for i in 0..hops {
-        create::<u64>(&node, &name(run, i), ChannelOptions::COMMANDS, &mut keep)?;
-    }
-    let first: Sender<u64> = Sender::open(&node, &name(run, 0))?;
-    let last: Receiver<u64> = Receiver::open(&node, &name(run, hops - 1))?;
-    let exe = std::env::current_exe()?;
-    let mut relays = Relays(Vec::new());
-    for i in 1..hops {
-        relays.0.push(
-            Command::new(&exe)
-                .args(["relay", "--domain", &domain, "--run", run])
-                .arg("--root")
-                .arg(dir.path())
-                .args(["--index", &i.to_string()])
-                .stdin(Stdio::null())
-                .stdout(Stdio::null())
-                .spawn()
-                .context("starting a relay process")?,
-        );
-    }
-    let waitset = WaitSetBuilder::new().create::<Ipc>()?;
-    let _g = waitset.attach_notification(last.listener())?;
-    // Until one comes round every relay is up and connected: a message sent before the next
-    // relay subscribed is lost, so the first is sent again until it arrives (not timed).
-    let deadline = Instant::now() + Duration::from_secs(20);
-    let mut round = false;
-    while !round {
-        if Instant::now() > deadline {
-            bail!("the relays did not come up");
+/// A chain of relay processes, kept up so it can be sampled now and then: the reaction benchmark
+/// relays a few messages after each of its chains, so the floor is measured in the same minutes as
+/// the chains it is compared with (a minute of this machine can be twice as slow as the next).
+pub struct RelayChain {
+    // Dropped first: the relays stop before what they use is removed.
+    _relays: Relays,
+    first: Sender<u64>,
+    last: Receiver<u64>,
+    seq: u64,
+    _keep: Created,
+    _node: Node<Ipc>,
+    // Dropped after every node of this chain: the domain's own management segment in /dev/shm
+    // goes with it (what a killed relay left too).
+    _owned: ipc_types::domain::OwnedDomain,
+    _dir: tempfile::TempDir,
+}
+
+impl RelayChain {
+    /// Starts `hops - 1` relay processes and waits until a message comes round.
+    pub fn start(hops: usize) -> anyhow::Result<Self> {
+        if hops < 2 {
+            bail!("a relay chain needs at least two hops");
         }
-        first.send(0)?;
-        waitset
-            .wait_and_process_once_with_timeout(
-                |_| CallbackProgression::Continue,
-                Duration::from_millis(50),
-            )
-            .map_err(|e| anyhow::anyhow!("WaitSet: {e:?}"))?;
-        last.drain(|_| round = true)?;
-    }
-    let mut times = Vec::with_capacity(samples);
-    for seq in 1..=samples as u64 {
-        // Apart, like the reaction chain's messages: each relay is asleep when its turn comes.
-        std::thread::sleep(gap);
-        last.drain(|_| {})?;
-        let start = Instant::now();
-        first.send(seq)?;
-        let mut arrived = false;
-        while !arrived {
+        let dir = tempfile::tempdir()?;
+        let domain = format!("aprelay{}h{hops}", std::process::id());
+        let run = "bench";
+        let owned = ipc_types::domain::OwnedDomain::new(&domain, dir.path())?;
+        let node = NodeBuilder::new().config(&owned.config).create::<Ipc>()?;
+        let mut keep = Created::default();
+        for i in 0..hops {
+            create::<u64>(&node, &name(run, i), ChannelOptions::COMMANDS, &mut keep)?;
+        }
+        let first: Sender<u64> = Sender::open(&node, &name(run, 0))?;
+        let last: Receiver<u64> = Receiver::open(&node, &name(run, hops - 1))?;
+        let exe = std::env::current_exe()?;
+        let mut relays = Relays(Vec::new());
+        for i in 1..hops {
+            relays.0.push(
+                Command::new(&exe)
+                    .args(["relay", "--domain", &domain, "--run", run])
+                    .arg("--root")
+                    .arg(dir.path())
+                    .args(["--index", &i.to_string()])
+                    .stdin(Stdio::null())
+                    .stdout(Stdio::null())
+                    .spawn()
+                    .context("starting a relay process")?,
+            );
+        }
+        let waitset = WaitSetBuilder::new().create::<Ipc>()?;
+        let _g = waitset.attach_notification(last.listener())?;
+        // Until one comes round every relay is up and connected: a message sent before the next
+        // relay subscribed is lost, so the first is sent again until it arrives (not timed).
+        let deadline = Instant::now() + Duration::from_secs(20);
+        let mut round = false;
+        while !round {
+            if Instant::now() > deadline {
+                bail!("the relays did not come up");
+            }
+            first.send(0)?;
             waitset
                 .wait_and_process_once_with_timeout(
                     |_| CallbackProgression::Continue,
-                    Duration::from_secs(2),
+                    Duration::from_millis(50),
                 )
                 .map_err(|e| anyhow::anyhow!("WaitSet: {e:?}"))?;
-            last.drain(|v| arrived |= *v == seq)?;
-            if !arrived && start.elapsed() > Duration::from_secs(2) {
-                bail!("message {seq} did not come round");
-            }
+            last.drain(|_| round = true)?;
         }
-        times.push(start.elapsed().as_nanos() as f64);
+        drop(_g);
+        Ok(Self {
+            _relays: relays,
+            first,
+            last,
+            seq: 0,
+            _keep: keep,
+            _node: node,
+            _owned: owned,
+            _dir: dir,
+        })
     }
-    drop(relays);
-    Ok(times)
+
+    /// Relays `samples` messages, one at a time, every `gap`; the one-way time of each [ns].
+    pub fn sample(&mut self, samples: usize, gap: Duration) -> anyhow::Result<Vec<f64>> {
+        let waitset = WaitSetBuilder::new().create::<Ipc>()?;
+        let _g = waitset.attach_notification(self.last.listener())?;
+        let mut times = Vec::with_capacity(samples);
+        for _ in 0..samples {
+            // Apart, like the reaction chain's messages: each relay is asleep when its turn comes.
+            std::thread::sleep(gap);
+            self.last.drain(|_| {})?;
+            self.seq += 1;
+            let seq = self.seq;
+            let start = Instant::now();
+            self.first.send(seq)?;
+            let mut arrived = false;
+            while !arrived {
+                waitset
+                    .wait_and_process_once_with_timeout(
+                        |_| CallbackProgression::Continue,
+                        Duration::from_secs(2),
+                    )
+                    .map_err(|e| anyhow::anyhow!("WaitSet: {e:?}"))?;
+                self.last.drain(|v| arrived |= *v == seq)?;
+                if !arrived && start.elapsed() > Duration::from_secs(2) {
+                    bail!("message {seq} did not come round");
+                }
+            }
+            times.push(start.elapsed().as_nanos() as f64);
+        }
+        Ok(times)
+    }
 }
