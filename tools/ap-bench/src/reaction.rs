@@ -91,7 +91,8 @@ const HOPS: [&str; STAGES - 1] = [
 /// pool → ptu-control → pool → executor → pool → ptu-control.
 const MESSAGES: f64 = 8.0;
 /// Messages relayed through forward-only processes, for the chain's floor beside the robot
-/// (spread over the chains: this many in all, at least one after each).
+/// (spread over the chains: at least this many in all, the same number after each chain —
+/// 10 after each of 16 chains, 160).
 const RELAY_SAMPLES: usize = 150;
 /// Between two relayed messages: each relay is asleep when its turn comes, as a service is.
 const RELAY_GAP: Duration = Duration::from_millis(20);
