@@ -158,6 +158,12 @@ pub struct Service {
     /// An Action pool's selection tunables (`[service.selection]`; `action-pool` only).
     #[serde(default)]
     pub selection: Option<Selection>,
+    /// The CPUs the service runs on (its Linux affinity, set before it starts); unset: any.
+    /// Services that hand a reaction on, one to the next, on one CPU wake each other there with
+    /// the sender's caches warm (README "Reaction chain"). Numbers this machine does not have
+    /// are left out when the service starts; with none left it runs on any.
+    #[serde(default)]
+    pub cpus: Option<Vec<u32>>,
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -212,6 +218,9 @@ pub const PROGRAMS: &[&str] = &[
     "object-search",
 ];
 
+/// CPU numbers a `cpus` list may hold: the size of the set `sched_setaffinity(2)` takes.
+pub const MAX_CPUS: u32 = 1024;
+
 /// Every problem of a configuration, as `file:line:col: message`.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("{}", .0.join("\n"))]
@@ -250,6 +259,26 @@ fn service_pos(text: &str, index: usize) -> (usize, usize) {
     text.match_indices("[[service]]")
         .nth(index)
         .map_or((1, 1), |(i, _)| line_col(text, i))
+}
+
+/// Where `key = …` stands in `[[service]]` number `index`, else where the service starts.
+fn service_key_pos(text: &str, index: usize, key: &str) -> (usize, usize) {
+    let starts: Vec<usize> = text.match_indices("[[service]]").map(|(i, _)| i).collect();
+    let Some(&start) = starts.get(index) else {
+        return (1, 1);
+    };
+    let end = starts.get(index + 1).copied().unwrap_or(text.len());
+    let mut at = start;
+    for line in text[start..end].split_inclusive('\n') {
+        let t = line.trim_start();
+        if t.strip_prefix(key)
+            .is_some_and(|rest| rest.trim_start().starts_with('='))
+        {
+            return line_col(text, at + (line.len() - t.len()));
+        }
+        at += line.len();
+    }
+    line_col(text, start)
 }
 
 impl Robot {
@@ -340,6 +369,30 @@ impl Robot {
                 }
                 for p in sel.problems() {
                     problems.push(format!("{file}:{line}:{col}: `{}`: {p}", s.name));
+                }
+            }
+            if let Some(cpus) = &s.cpus {
+                let (line, col) = service_key_pos(text, i, "cpus");
+                let mut each = BTreeSet::new();
+                if cpus.is_empty() {
+                    problems.push(format!(
+                        "{file}:{line}:{col}: `{}` has an empty `cpus` list (leave it out to run on any CPU)",
+                        s.name
+                    ));
+                }
+                for &c in cpus {
+                    if c >= MAX_CPUS {
+                        problems.push(format!(
+                            "{file}:{line}:{col}: `{}`: CPU {c} in `cpus` is past the last one Linux numbers ({})",
+                            s.name,
+                            MAX_CPUS - 1
+                        ));
+                    } else if !each.insert(c) {
+                        problems.push(format!(
+                            "{file}:{line}:{col}: `{}`: CPU {c} is twice in `cpus`",
+                            s.name
+                        ));
+                    }
                 }
             }
             if s.seed && s.args.iter().any(|a| a == "--seed") {
@@ -538,6 +591,41 @@ restart = "always"
             e.0[0].starts_with("r.toml:16:1: unknown field `focus`"),
             "{e}"
         );
+    }
+
+    /// A service's `cpus` reach the launcher; an empty list, a repeated CPU or one past what
+    /// Linux numbers is refused at the `cpus` line.
+    #[test]
+    fn a_services_cpus_are_read_and_bad_ones_refused_at_their_line() {
+        let with = GOOD.replace(
+            "restart = \"always\"",
+            "restart = \"always\"\ncpus = [1, 0]",
+        );
+        let r = Robot::parse(&with, Path::new("r.toml")).expect("valid");
+        assert_eq!(r.services[1].cpus.as_deref(), Some(&[1, 0][..]));
+        assert_eq!(r.services[0].cpus, None);
+        for (list, says) in [
+            ("[]", "an empty `cpus` list"),
+            ("[1, 1]", "CPU 1 is twice in `cpus`"),
+            (
+                "[0, 1024]",
+                "CPU 1024 in `cpus` is past the last one Linux numbers (1023)",
+            ),
+        ] {
+            let bad = GOOD.replace(
+                "restart = \"always\"",
+                &format!("restart = \"always\"\n  cpus = {list}"),
+            );
+            let e = Robot::parse(&bad, Path::new("r.toml")).expect_err("refused");
+            assert_eq!(e.0.len(), 1, "{e}");
+            assert!(
+                e.0[0].starts_with("r.toml:21:3: `executor-base`") && e.0[0].contains(says),
+                "{list}: {e}"
+            );
+        }
+        let negative = GOOD.replace("restart = \"always\"", "restart = \"always\"\ncpus = [-1]");
+        let e = Robot::parse(&negative, Path::new("r.toml")).expect_err("refused");
+        assert!(e.0[0].starts_with("r.toml:21:"), "{e}");
     }
 
     #[test]

@@ -83,6 +83,46 @@ struct Supervised {
     restarts: VecDeque<Instant>,
     backoff: Duration,
     asked: Asked,
+    /// Its `cpus` that this machine has (`None`: any CPU).
+    cpus: Option<nix::sched::CpuSet>,
+}
+
+/// The CPUs of a service's `cpus` list that this process may run on (the machine's, less any
+/// the launcher was itself kept off); `None`, with a warning, when that leaves none. A number the
+/// machine lacks is left out with a warning: a configuration written for a larger machine runs.
+fn placement(service: &str, cpus: &[u32]) -> Option<nix::sched::CpuSet> {
+    let allowed = match nix::sched::sched_getaffinity(Pid::from_raw(0)) {
+        Ok(a) => a,
+        Err(e) => {
+            tracing::warn!(
+                "{service}: the CPUs this launcher may use are unknown ({e}); `cpus` is ignored"
+            );
+            return None;
+        }
+    };
+    let mut set = nix::sched::CpuSet::new();
+    let (mut kept, mut missing) = (Vec::new(), Vec::new());
+    for &c in cpus {
+        let c = c as usize;
+        // `is_set` refuses a number past the set's size, as `set` would.
+        if allowed.is_set(c).unwrap_or(false) && set.set(c).is_ok() {
+            kept.push(c);
+        } else {
+            missing.push(c);
+        }
+    }
+    if kept.is_empty() {
+        tracing::warn!(
+            "{service}: none of its `cpus` {cpus:?} is one this launcher may use; it runs on any"
+        );
+        return None;
+    }
+    if !missing.is_empty() {
+        tracing::warn!(
+            "{service}: CPUs {missing:?} of its `cpus` are not here; it runs on {kept:?}"
+        );
+    }
+    Some(set)
 }
 
 /// A child's exit, from its waiter thread.
@@ -121,8 +161,9 @@ impl Launcher {
         // The launcher's death, even by SIGKILL, stops what it started: the kernel sends SIGTERM
         // to the child when the thread that forked it ends (always the main thread here).
         let parent = std::process::id();
+        let cpus = self.services[i].cpus;
         // SAFETY: runs in the forked child before exec and only makes async-signal-safe calls
-        // (prctl, getppid); the project's one use of `unsafe`.
+        // (prctl, getppid, sched_setaffinity); the project's one use of `unsafe`.
         #[allow(unsafe_code)]
         unsafe {
             cmd.pre_exec(move || {
@@ -130,6 +171,10 @@ impl Launcher {
                 // The launcher may have died between fork and prctl.
                 if nix::unistd::getppid().as_raw() as u32 != parent {
                     return Err(std::io::Error::other("the launcher is gone"));
+                }
+                // Set before exec, so the service's every thread starts on its CPUs.
+                if let Some(set) = &cpus {
+                    nix::sched::sched_setaffinity(Pid::from_raw(0), set)?;
                 }
                 Ok(())
             });
@@ -442,6 +487,7 @@ fn run(a: Args) -> anyhow::Result<()> {
                 restarts: VecDeque::new(),
                 backoff: Duration::ZERO,
                 asked: Asked::Policy,
+                cpus: s.cpus.as_deref().and_then(|c| placement(&s.name, c)),
             })
             .collect(),
         robot,

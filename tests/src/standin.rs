@@ -302,7 +302,8 @@ pub fn robot_services(d: &OwnedDomain) -> (Node<Ipc>, ipc_types::channel::Create
     (node, created, names)
 }
 
-/// A robot started by the real `ap-launch`, with a base pool and executor; its stderr lines.
+/// A robot started by the real `ap-launch`, with a base pool (on CPU 0; its `cpus` also names a
+/// CPU 1000, which no test machine has) and executor; its stderr lines.
 #[derive(Debug)]
 pub struct Launched {
     pub child: Child,
@@ -342,7 +343,7 @@ impl Launched {
             "robot = \"test\"\n[domain]\nprefix = \"{prefix}\"\nroot = \"{}\"\n[paths]\nlibrary = [\"{}\"]\nstate = \"{}\"\n\n\
              [[service]]\nname = \"executor-base\"\nprogram = \"executor\"\nargs = [\"--resource\", \"base\"]\nrestart = \"always\"\n\n\
              [[service]]\nname = \"pool-base\"\nprogram = \"action-pool\"\nargs = [\"--resource\", \"base\"]\nafter = [\"executor-base\"]\n\
-             restart = \"always\"\nlibrary = true\nstate = true\n\
+             restart = \"always\"\nlibrary = true\nstate = true\ncpus = [0, 1000]\n\
              [service.selection]\nfocus_raise = 0.07\naging_per_s = 0.001\nwind_up = [2.0, 0.5]\n",
             domain_root.display(),
             lib.display(),

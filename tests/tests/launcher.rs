@@ -20,6 +20,16 @@ fn pid_in(line: &str) -> i32 {
         .unwrap_or_else(|| panic!("no pid in `{line}`"))
 }
 
+/// The CPUs process `pid` may run on, as `/proc` lists them (`0`, `0-1`, …).
+fn cpus_of(pid: i32) -> String {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).expect("status");
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("Cpus_allowed_list:"))
+        .map(|v| v.trim().to_string())
+        .expect("Cpus_allowed_list")
+}
+
 #[test]
 fn the_launcher_starts_restarts_and_stops_the_robot() {
     let root = tempfile::tempdir().expect("tmp");
@@ -28,6 +38,9 @@ fn the_launcher_starts_restarts_and_stops_the_robot() {
     let robot = Launched::start(root.path(), &lib, "launch");
     let (prefix, domain_root) = (robot.prefix.clone(), robot.domain_root.clone());
     let first = pid_in(&robot.line_with("pool-base          running"));
+    // Its `cpus = [0, 1000]`: every thread of the pool runs on CPU 0 only (this machine has no
+    // CPU 1000; a configuration written for a larger one still runs).
+    assert_eq!(cpus_of(first), "0", "the pool's CPUs");
 
     // The robot's services exist: a Task goes in.
     let config = ipc_types::domain::config(&prefix, &domain_root.canonicalize().expect("root"))
@@ -77,6 +90,7 @@ fn the_launcher_starts_restarts_and_stops_the_robot() {
     status.drain(|_| {}).expect("drain");
     let second = pid_in(&robot.line_with("pool-base          running"));
     assert_ne!(first, second);
+    assert_eq!(cpus_of(second), "0", "the restarted pool's CPUs");
     assert!(
         status
             .wait_until(Duration::from_secs(20), |s| s.tasks == 1 && s.actions == 2)
