@@ -94,6 +94,9 @@ enum Sub {
         run: String,
         #[arg(long)]
         index: usize,
+        /// The CPUs it runs on (those of the chain's services it stands for); any if none.
+        #[arg(long, value_delimiter = ',')]
+        cpus: Vec<usize>,
     },
     #[command(hide = true)]
     Echo {
@@ -159,9 +162,10 @@ fn run() -> anyhow::Result<()> {
         root,
         run,
         index,
+        cpus,
     }) = &args.echo
     {
-        return relay::relay(domain, root, run, *index);
+        return relay::relay(domain, root, run, *index, cpus);
     }
     if let Some(Sub::Echo {
         case,

@@ -258,9 +258,12 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
     // The same eight hops with no service's work in them, beside the running robot; and five.
     // Sampled after each chain (while the person walks away), so the floor and the chains are
     // measured in the same minutes.
+    // Placed as the chain's services are (the PTU pool's `cpus`), so that the floor's hops wake
+    // their next as the chain's do.
+    let placed = chain_cpus(config)?;
     let mut relays = [
-        crate::relay::RelayChain::start(MESSAGES as usize)?,
-        crate::relay::RelayChain::start(STAGE_HOPS as usize)?,
+        crate::relay::RelayChain::start(MESSAGES as usize, &placed)?,
+        crate::relay::RelayChain::start(STAGE_HOPS as usize, &placed)?,
     ];
     let mut relayed_ns: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
     let per_chain = RELAY_SAMPLES.div_ceil(chains.max(1));
@@ -430,6 +433,24 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
     }
     println!("end to end p99 {} (aim < 1 ms)", fmt_ns(e2e.p99));
     Ok(())
+}
+
+/// The CPUs the robot's PTU pool runs on, as its configuration places it (empty: any) — those of
+/// the CPUs this process may use, as the launcher keeps them.
+fn chain_cpus(config: &Path) -> anyhow::Result<Vec<usize>> {
+    let robot = launch::config::Robot::load_with(config, &[])?;
+    let listed = robot
+        .services
+        .iter()
+        .find(|s| s.program == "action-pool" && s.args.iter().any(|a| a == "ptu"))
+        .and_then(|s| s.cpus.clone())
+        .unwrap_or_default();
+    let allowed = nix::sched::sched_getaffinity(nix::unistd::Pid::from_raw(0))?;
+    Ok(listed
+        .into_iter()
+        .map(|c| c as usize)
+        .filter(|&c| allowed.is_set(c).unwrap_or(false))
+        .collect())
 }
 
 fn toml_robot(config: &Path) -> anyhow::Result<String> {

@@ -23,7 +23,20 @@ fn name(run: &str, i: usize) -> String {
 /// One relay process: forwards what comes on `relay/index-1` to `relay/index` until nothing has
 /// come for 120 s (the benchmark stops it when it is done; between two samples of the reaction
 /// benchmark a person walks away and back, some seconds).
-pub fn relay(domain: &str, root: &Path, run: &str, index: usize) -> anyhow::Result<()> {
+pub fn relay(
+    domain: &str,
+    root: &Path,
+    run: &str,
+    index: usize,
+    cpus: &[usize],
+) -> anyhow::Result<()> {
+    if !cpus.is_empty() {
+        let mut set = nix::sched::CpuSet::new();
+        for &c in cpus {
+            set.set(c)?;
+        }
+        nix::sched::sched_setaffinity(nix::unistd::Pid::from_raw(0), &set)?;
+    }
     let config = ipc_types::domain::config(domain, root)?;
     let node = NodeBuilder::new().config(&config).create::<Ipc>()?;
     let from: Receiver<u64> = Receiver::open(&node, &name(run, index - 1))?;
@@ -112,8 +125,9 @@ pub struct RelayChain {
 }
 
 impl RelayChain {
-    /// Starts `hops - 1` relay processes and waits until a message comes round.
-    pub fn start(hops: usize) -> anyhow::Result<Self> {
+    /// Starts `hops - 1` relay processes on `cpus` (any CPU if empty) and waits until a message
+    /// comes round.
+    pub fn start(hops: usize, cpus: &[usize]) -> anyhow::Result<Self> {
         if hops < 2 {
             bail!("a relay chain needs at least two hops");
         }
@@ -137,6 +151,10 @@ impl RelayChain {
                     .arg("--root")
                     .arg(dir.path())
                     .args(["--index", &i.to_string()])
+                    .args(
+                        cpus.iter()
+                            .flat_map(|c| ["--cpus".to_string(), c.to_string()]),
+                    )
                     .stdin(Stdio::null())
                     .stdout(Stdio::null())
                     .spawn()
