@@ -2,8 +2,9 @@
 //! through processes that sleep in a WaitSet and do nothing but forward it — the reaction
 //! chain's transport and wake-ups without any service's work. The reaction benchmark samples it
 //! after each of its chains, with the robot's graph running beside it (its simulator, the person
-//! walking), so the relays wait for a core as the services do, in the same minutes; pinned and
-//! alone, one hop is the raw event hop of the transport table.
+//! walking), so the relays wait for a core as the services do, in the same minutes, on the CPUs
+//! the robot's configuration gives the chain's services (their `cpus`); pinned and alone, one hop
+//! is the raw event hop of the transport table.
 //!
 //! `hops` messages: this process sends on `relay/0`, relay process `i` (1 ≤ i < hops) forwards
 //! from `relay/i-1` to `relay/i`, and this process receives on `relay/hops-1`.
