@@ -643,7 +643,6 @@ pub fn create_robot(
     create::<PtuCommand>(node, &n.ptu_command(), c, &mut keep)?;
     create_slice::<ImageHeader, u8>(node, &n.ptu_image(), c, &mut keep)?;
     create_slice::<ElCommandHeader, u8>(node, &n.el_command(), c, &mut keep)?;
-    create::<ElReply>(node, &n.el_reply(), c, &mut keep)?;
     create::<ElEvent>(node, &n.el_event(), c, &mut keep)?;
     create_slice::<PoolListingHeader, u8>(node, &n.el_listing(), s, &mut keep)?;
     create::<WmObservation>(node, &n.wm_observation(), c, &mut keep)?;
@@ -677,6 +676,7 @@ pub fn create_robot(
     for r in crate::Resource::ALL {
         create_slice::<CostRequestHeader, CostTarget>(node, &n.cost_request(r), c, &mut keep)?;
         create_slice::<CostReplyHeader, CostEstimate>(node, &n.cost_reply(r), c, &mut keep)?;
+        create::<ElReply>(node, &n.el_reply(r), c, &mut keep)?;
         create::<PoolCommand>(node, &n.pool_command(r), c, &mut keep)?;
         create::<PoolReply>(node, &n.pool_reply(r), c, &mut keep)?;
         create::<PoolStatus>(node, &n.pool_status(r), s, &mut keep)?;

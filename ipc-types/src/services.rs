@@ -82,7 +82,6 @@ names! {
     /// Pictures ptu-control took on command.
     ptu_image => "ptu/image": "ImageHeader + [u8]",
     el_command => "el/command": "ElCommandHeader + [u8]",
-    el_reply => "el/reply": "ElReply",
     el_event => "el/event": "ElEvent",
     /// Every EL instance with its owners, encoded by the codec (`listing::ElListing`).
     el_listing => "el/listing": "PoolListingHeader + [u8]",
@@ -109,6 +108,9 @@ resource_names! {
     /// Reservation cost requests to the Resource's HAL.
     cost_request => "cost/request": "CostRequestHeader + [CostTarget]",
     cost_reply => "cost/reply": "CostReplyHeader + [CostEstimate]",
+    /// The EL host's answers to this pool's EL commands (a channel per pool: an answer wakes
+    /// only the pool it is for).
+    el_reply => "el/reply": "ElReply",
     pool_command => "pool/command": "PoolCommand",
     pool_reply => "pool/reply": "PoolReply",
     pool_status => "pool/status": "PoolStatus",

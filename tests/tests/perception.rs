@@ -148,6 +148,14 @@ fn a_person_approaching_fires_too_close_once_per_approach_and_too_far_when_leavi
     let d = OwnedDomain::unique("approach", root.path()).expect("domain");
     let (node, _services, names) = robot_services(&d);
     let events: Receiver<ElEvent> = Receiver::open(&node, &names.el_event()).expect("events");
+    // The host's answers go to the pool that asked only (one channel per pool).
+    let answers = |r| -> Receiver<ipc_types::el::ElReply> {
+        Receiver::open(&node, &names.el_reply(r)).expect("el replies")
+    };
+    let (ptu_answers, base_answers) = (
+        answers(ipc_types::Resource::Ptu),
+        answers(ipc_types::Resource::Base),
+    );
     let _wm = spawn_world_model(&d, &root.path().join("world.db"));
     let _sim = spawn_sim(&d, &world, "rolloottori", 1);
     let _base = spawn_base_control(&d, &world, "rolloottori");
@@ -180,6 +188,16 @@ fn a_person_approaching_fires_too_close_once_per_approach_and_too_far_when_leavi
         }
     }
 
+    let mut answered = Vec::new();
+    ptu_answers
+        .wait_until(Duration::from_secs(20), |r| {
+            answered.push(r.id);
+            answered.len() == 2
+        })
+        .expect("el replies");
+    answered.sort_unstable();
+    assert_eq!(answered, [1, 2], "both Starts answered to the PTU pool");
+
     // Three approaches: 4.5 m each way at 0.6 m/s is 15 s of robot time a round.
     let mut fired: Vec<(String, f64, f64)> = Vec::new();
     let start = body.truth_now().stamp.as_secs_f64();
@@ -204,6 +222,14 @@ fn a_person_approaching_fires_too_close_once_per_approach_and_too_far_when_leavi
         }
     }
     eprintln!("fired: {fired:?}");
+    let mut to_base = Vec::new();
+    base_answers
+        .drain(|r| to_base.push(r.id))
+        .expect("el replies");
+    assert!(
+        to_base.is_empty(),
+        "the base pool got answers to the PTU pool's: {to_base:?}"
+    );
     let kinds: Vec<&str> = fired.iter().map(|f| f.0.as_str()).collect();
     let closes = kinds.iter().filter(|k| **k == "human_too_close").count();
     assert_eq!(closes, 3, "once per approach: {fired:?}");

@@ -118,7 +118,7 @@ impl Inputs {
             exec_results: Receiver::open(node, &names.exec_result(r))?,
             exec_status: Receiver::open(node, &names.exec_status(r))?,
             exec_progress: Receiver::open(node, &names.exec_progress(r))?,
-            el_replies: Receiver::open(node, &names.el_reply())?,
+            el_replies: Receiver::open(node, &names.el_reply(r))?,
             other_replies: others
                 .iter()
                 .map(|o| Ok((*o, Receiver::open(node, &names.pool_reply(*o))?)))

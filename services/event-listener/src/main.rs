@@ -69,7 +69,8 @@ struct Shell {
     registry: Registry,
     loaded: std::cell::RefCell<tasks::load::LoadCache>,
     life: u64,
-    replies: Sender<ElReply>,
+    /// Answers to each pool's EL commands, on that pool's channel.
+    replies: HashMap<Resource, Sender<ElReply>>,
     events: Sender<ElEvent>,
     pools: HashMap<Resource, Sender<PoolCommand>>,
     kinds: HashMap<ElKey, String>,
@@ -176,13 +177,16 @@ impl Shell {
         status: ReplyStatus,
         message: &str,
     ) -> anyhow::Result<()> {
-        self.replies.send(ElReply {
-            life: self.life,
-            pool: pool.into(),
-            id,
-            status: status.into(),
-            message: Message::new(message),
-        })?;
+        // On the asking pool's own channel: the other pools are not woken for it.
+        if let Some(s) = self.replies.get(&pool) {
+            s.send(ElReply {
+                life: self.life,
+                pool: pool.into(),
+                id,
+                status: status.into(),
+                message: Message::new(message),
+            })?;
+        }
         Ok(())
     }
 
@@ -536,7 +540,10 @@ fn run(a: Args) -> anyhow::Result<()> {
         registry,
         loaded: Default::default(),
         life: life.get(),
-        replies: Sender::open(&node, &names.el_reply())?,
+        replies: Resource::ALL
+            .iter()
+            .map(|r| Ok((*r, Sender::open(&node, &names.el_reply(*r))?)))
+            .collect::<anyhow::Result<_>>()?,
         events: Sender::open(&node, &names.el_event())?,
         pools: Resource::ALL
             .iter()

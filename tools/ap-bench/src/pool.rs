@@ -263,7 +263,7 @@ fn event_listener(
 ) -> anyhow::Result<()> {
     let node = NodeBuilder::new().config(&config).create::<Ipc>()?;
     let rx: SliceReceiver<ElCommandHeader> = SliceReceiver::open(&node, &names.el_command())?;
-    let tx: Sender<ElReply> = Sender::open(&node, &names.el_reply())?;
+    let tx: Sender<ElReply> = Sender::open(&node, &names.el_reply(Resource::Base))?;
     while !stop.load(std::sync::atomic::Ordering::Relaxed) {
         let mut got = Vec::new();
         rx.wait_until(Duration::from_millis(200), |h, _| {
