@@ -176,7 +176,7 @@ mod tests {
         let n = names.len();
         names.dedup();
         assert_eq!(names.len(), n);
-        assert_eq!(n, 29 + 11 * Resource::ALL.len());
+        assert_eq!(n, 28 + 12 * Resource::ALL.len());
     }
 
     #[test]
