@@ -181,8 +181,8 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
         }
         std::thread::sleep(Duration::from_millis(200));
     };
-    let robot = toml_robot(config)?;
-    let names = ServiceNames::new(&robot)?;
+    let robot = launch::config::Robot::load_with(config, &[])?;
+    let names = ServiceNames::new(&robot.robot)?;
     let deadline = Instant::now() + Duration::from_secs(30);
     let ports = loop {
         match Ports::open(&node, &names, ends_only) {
@@ -260,7 +260,7 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
     // measured in the same minutes.
     // Placed as the chain's services are (the PTU pool's `cpus`), so that the floor's hops wake
     // their next as the chain's do.
-    let placed = chain_cpus(config)?;
+    let placed = chain_cpus(&robot)?;
     let mut relays = [
         crate::relay::RelayChain::start(MESSAGES as usize, &placed)?,
         crate::relay::RelayChain::start(STAGE_HOPS as usize, &placed)?,
@@ -437,8 +437,7 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
 
 /// The CPUs the robot's PTU pool runs on, as its configuration places it (empty: any) — those of
 /// the CPUs this process may use, as the launcher keeps them.
-fn chain_cpus(config: &Path) -> anyhow::Result<Vec<usize>> {
-    let robot = launch::config::Robot::load_with(config, &[])?;
+fn chain_cpus(robot: &launch::config::Robot) -> anyhow::Result<Vec<usize>> {
     let listed = robot
         .services
         .iter()
@@ -451,17 +450,6 @@ fn chain_cpus(config: &Path) -> anyhow::Result<Vec<usize>> {
         .map(|c| c as usize)
         .filter(|&c| allowed.is_set(c).unwrap_or(false))
         .collect())
-}
-
-fn toml_robot(config: &Path) -> anyhow::Result<String> {
-    let text = std::fs::read_to_string(config)?;
-    text.lines()
-        .find_map(|l| {
-            l.strip_prefix("robot")
-                .and_then(|r| r.trim().strip_prefix('='))
-                .map(|v| v.trim().trim_matches('"').to_string())
-        })
-        .context("the configuration names no robot")
 }
 
 struct Ports {
