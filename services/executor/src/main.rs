@@ -774,6 +774,7 @@ impl Inputs {
                 }
                 events.push(Event::PoolReply {
                     id: rep.id,
+                    task: rep.task_ids.as_slice().first().copied().unwrap_or(0),
                     result: match rep.status.known() {
                         ipc_types::ReplyStatus::Rejected => Err(rep.message.as_str().to_string()),
                         _ => Ok(rep.action_id),
@@ -784,9 +785,14 @@ impl Inputs {
                 if !lives.seen(&node, st.life, events) {
                     return;
                 }
+                // Its plan runs: the reservation (a context switch) is no run yet.
+                let runs = matches!(
+                    st.stage.known(),
+                    ipc_types::pool::ActionStage::Plan | ipc_types::pool::ActionStage::ElFinal
+                );
                 events.push(Event::PoolRunning {
                     pool: pool.clone(),
-                    action: st.running_action,
+                    action: if runs { st.running_action } else { 0 },
                 })
             })?;
             p.listing.drain(|h, bytes| {
@@ -797,6 +803,9 @@ impl Inputs {
                     events.push(Event::PoolActions {
                         pool: pool.clone(),
                         actions: l.actions.iter().map(|a| a.id).collect(),
+                        ended: (l.ended.iter())
+                            .map(|e| (e.task, e.outcome == "completed"))
+                            .collect(),
                     });
                 }
             })?;

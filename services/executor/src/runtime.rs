@@ -130,20 +130,24 @@ pub enum Event {
         id: u64,
         result: Result<(), String>,
     },
-    /// A pool answered command `id`: the Action it added, or why not.
+    /// A pool answered command `id`: the Action it added (in its Task `task`; 0: not said), or
+    /// why not.
     PoolReply {
         id: u64,
+        task: u64,
         result: Result<u64, String>,
     },
-    /// A pool's running Action (0: none) changed.
+    /// A pool's running Action whose plan runs (0: none, or it is still being reserved) changed.
     PoolRunning {
         pool: String,
         action: u64,
     },
-    /// A pool's Actions now (from its listing).
+    /// A pool's Actions now, and the Tasks it lists as ended: each with whether it completed
+    /// (every set ran) or was removed (from its listing).
     PoolActions {
         pool: String,
         actions: Vec<u64>,
+        ended: Vec<(u64, bool)>,
     },
     /// The world model's answer to [`Output::FetchPictures`] `id`: every picture it keeps.
     Pictures {
@@ -312,6 +316,9 @@ pub(crate) enum Active {
         pool: String,
         monitored: bool,
         action: Option<u64>,
+        /// The Task the pool put it in (0: not yet known).
+        task: u64,
+        /// Seen running, or its Task listed as completed.
         ran: bool,
         /// It left its pool (seen while paused: the outcome waits for the continue).
         gone: bool,
@@ -580,13 +587,13 @@ impl Executor {
                 }
             }
             Event::Command { id, status } => self.on_command(id, status, now, &mut out),
-            Event::PoolReply { id, result } => {
+            Event::PoolReply { id, task, result } => {
                 // A second answer (to a repeat), or one to a request given up: nothing waits on it.
                 if self.requests.answered(id).is_none() {
                     return out;
                 }
                 if !self.on_added(id, &result, now, &mut out) {
-                    self.on_remote(Some((id, result)), None, now, &mut out)
+                    self.on_remote(Some((id, task, result)), None, now, &mut out)
                 }
             }
             Event::Pictures { id, pictures } => {
@@ -595,11 +602,18 @@ impl Executor {
                 }
             }
             Event::PoolRunning { pool, action } => {
-                self.on_remote(None, Some((pool, Some(action), None)), now, &mut out)
+                self.on_remote(None, Some((pool, PoolNews::Running(action))), now, &mut out)
             }
-            Event::PoolActions { pool, actions } => {
-                self.on_remote(None, Some((pool, None, Some(actions))), now, &mut out)
-            }
+            Event::PoolActions {
+                pool,
+                actions,
+                ended,
+            } => self.on_remote(
+                None,
+                Some((pool, PoolNews::Listing { actions, ended })),
+                now,
+                &mut out,
+            ),
             Event::WorldReply { id, result } => {
                 if self.requests.answered(id).is_none() {
                     return out;
@@ -1317,12 +1331,13 @@ impl Executor {
         self.complete_active(outcome, now, out);
     }
 
-    /// A pool's answer, running Action or Action list, for a waiting remote Action.
+    /// A pool's answer (command id, Task, Action or refusal), running Action or listing, for a
+    /// waiting remote Action.
     #[allow(clippy::type_complexity)]
     fn on_remote(
         &mut self,
-        reply: Option<(u64, Result<u64, String>)>,
-        seen: Option<(String, Option<u64>, Option<Vec<u64>>)>,
+        reply: Option<(u64, u64, Result<u64, String>)>,
+        seen: Option<(String, PoolNews)>,
         now: f64,
         out: &mut Vec<Output>,
     ) {
@@ -1334,6 +1349,7 @@ impl Executor {
             pool,
             monitored,
             action,
+            task,
             ran,
             gone,
         }) = &mut r.active
@@ -1341,7 +1357,7 @@ impl Executor {
             return;
         };
         let mut end: Option<UTaskOutcome> = None;
-        if let Some((reply_id, result)) = reply {
+        if let Some((reply_id, in_task, result)) = reply {
             if reply_id != *id || action.is_some() {
                 return;
             }
@@ -1354,6 +1370,7 @@ impl Executor {
                 }
                 Ok(a) => {
                     *action = Some(a);
+                    *task = in_task;
                     if !*monitored {
                         end = Some(UTaskOutcome::Succeeded(BTreeMap::from([(
                             "action".to_string(),
@@ -1363,17 +1380,24 @@ impl Executor {
                 }
             }
         }
-        if let (Some((p, running, present)), Some(a)) = (seen, *action)
+        if let (Some((p, news)), Some(a)) = (seen, *action)
             && p == *pool
         {
-            if running == Some(a) {
-                *ran = true;
-            }
-            if let Some(list) = present
-                && !list.contains(&a)
-            {
-                *gone = true;
-                end = Some(remote_outcome(pool, a, *ran));
+            match news {
+                PoolNews::Running(running) => *ran |= running == a,
+                PoolNews::Listing { actions, ended } if !actions.contains(&a) => {
+                    // Gone once the listing says how its Task ended; it ran if the Task
+                    // completed. (Its running status may never have reached this executor: a
+                    // short Action's statuses can outrun the status channel's queue.) A listing
+                    // that knows nothing of the Task was made before the pool took the Action.
+                    let how = ended.iter().find(|(t, _)| *t == *task).map(|(_, c)| *c);
+                    if *task == 0 || how.is_some() {
+                        *ran |= how == Some(true);
+                        *gone = true;
+                        end = Some(remote_outcome(pool, a, *ran));
+                    }
+                }
+                PoolNews::Listing { .. } => {}
             }
         }
         if r.paused {
@@ -1671,6 +1695,17 @@ fn pairs(s: &str) -> Result<Vec<(String, String)>, String> {
                 .ok_or_else(|| format!("`{kv}` in params is not name=value"))
         })
         .collect()
+}
+
+/// What a pool's status or listing says to a waiting remote Action.
+enum PoolNews {
+    /// Its running Action (0: none).
+    Running(u64),
+    /// Its Actions, and the Tasks it lists as ended (completed: true; removed: false).
+    Listing {
+        actions: Vec<u64>,
+        ended: Vec<(u64, bool)>,
+    },
 }
 
 /// How a monitored remote Action that left its pool ended for the uTask waiting on it.

@@ -749,7 +749,14 @@ fn an_unmonitored_remote_action_ends_the_utask_once_the_pool_took_it() {
     let out = run(&mut e, action(send_remote("unmonitored"), None), 0.0);
     let id = remote_sent(&out);
     assert!(result(&out).is_none());
-    let out = e.step(Event::PoolReply { id, result: Ok(9) }, 0.1);
+    let out = e.step(
+        Event::PoolReply {
+            id,
+            task: 0,
+            result: Ok(9),
+        },
+        0.1,
+    );
     assert!(
         matches!(result(&out), Some(RunEnd::Succeeded(_))),
         "{out:?}"
@@ -761,12 +768,23 @@ fn a_monitored_remote_action_waits_until_it_ran_in_the_other_pool() {
     let mut e = Executor::new(registry()).with_pool("base");
     let id = remote_sent(&run(&mut e, action(send_remote("monitored"), None), 0.0));
     let pool = || "ptu".to_string();
-    assert!(result(&e.step(Event::PoolReply { id, result: Ok(9) }, 0.1)).is_none());
+    assert!(
+        result(&e.step(
+            Event::PoolReply {
+                id,
+                task: 0,
+                result: Ok(9)
+            },
+            0.1
+        ))
+        .is_none()
+    );
     assert!(
         result(&e.step(
             Event::PoolActions {
                 pool: pool(),
-                actions: vec![3, 9]
+                actions: vec![3, 9],
+                ended: vec![],
             },
             0.2
         ))
@@ -787,7 +805,8 @@ fn a_monitored_remote_action_waits_until_it_ran_in_the_other_pool() {
         result(&e.step(
             Event::PoolActions {
                 pool: "base".into(),
-                actions: vec![]
+                actions: vec![],
+                ended: vec![],
             },
             0.4
         ))
@@ -797,6 +816,7 @@ fn a_monitored_remote_action_waits_until_it_ran_in_the_other_pool() {
         Event::PoolActions {
             pool: pool(),
             actions: vec![3],
+            ended: vec![],
         },
         0.5,
     );
@@ -807,14 +827,57 @@ fn a_monitored_remote_action_waits_until_it_ran_in_the_other_pool() {
 }
 
 #[test]
+fn a_remote_action_ends_as_the_pools_listing_says_its_task_ended() {
+    // A short Action's statuses can outrun the status queue: the pool's listing says whether its
+    // Task completed. A listing that knows nothing of the Task is older than the Action.
+    let listing = |ended: Vec<(u64, bool)>| Event::PoolActions {
+        pool: "ptu".into(),
+        actions: vec![3],
+        ended,
+    };
+    let sent = || {
+        let mut e = Executor::new(registry()).with_pool("base");
+        let id = remote_sent(&run(&mut e, action(send_remote("monitored"), None), 0.0));
+        let reply = Event::PoolReply {
+            id,
+            task: 4,
+            result: Ok(9),
+        };
+        assert!(result(&e.step(reply, 0.1)).is_none());
+        e
+    };
+    let mut e = sent();
+    assert!(result(&e.step(listing(vec![(2, true)]), 0.2)).is_none());
+    let out = e.step(listing(vec![(2, true), (4, true)]), 0.3);
+    assert!(
+        matches!(result(&out), Some(RunEnd::Succeeded(_))),
+        "{out:?}"
+    );
+    let mut e = sent();
+    let out = e.step(listing(vec![(4, false)]), 0.2);
+    assert!(
+        matches!(result(&out), Some(RunEnd::Failed { message, .. }) if message.contains("without running")),
+        "{out:?}"
+    );
+}
+
+#[test]
 fn a_remote_action_removed_before_it_ran_fails_and_aborting_removes_it() {
     let mut e = Executor::new(registry()).with_pool("base");
     let id = remote_sent(&run(&mut e, action(send_remote("mutual"), None), 0.0));
-    e.step(Event::PoolReply { id, result: Ok(9) }, 0.1);
+    e.step(
+        Event::PoolReply {
+            id,
+            task: 0,
+            result: Ok(9),
+        },
+        0.1,
+    );
     let out = e.step(
         Event::PoolActions {
             pool: "ptu".into(),
             actions: vec![],
+            ended: vec![],
         },
         0.2,
     );
@@ -824,7 +887,14 @@ fn a_remote_action_removed_before_it_ran_fails_and_aborting_removes_it() {
     assert!(message.contains("without running"), "{message}");
 
     let id = remote_sent(&run(&mut e, action(send_remote("monitored"), None), 1.0));
-    e.step(Event::PoolReply { id, result: Ok(10) }, 1.1);
+    e.step(
+        Event::PoolReply {
+            id,
+            task: 0,
+            result: Ok(10),
+        },
+        1.1,
+    );
     let out = e.step(Event::Abort { run: 2 }, 1.2);
     assert!(
         out.iter()
@@ -837,6 +907,7 @@ fn a_remote_action_removed_before_it_ran_fails_and_aborting_removes_it() {
     let out = e.step(
         Event::PoolReply {
             id,
+            task: 0,
             result: Err("no such file".into()),
         },
         2.1,
@@ -919,6 +990,7 @@ fn image_poses_add_a_picture_action_per_pose_to_the_own_task_and_wait_for_the_po
         last = e.step(
             Event::PoolReply {
                 id: *id,
+                task: 0,
                 result: Ok(100 + id),
             },
             0.1,
@@ -967,6 +1039,7 @@ fn a_refused_picture_action_fails_the_image_poses() {
     let mut last = e.step(
         Event::PoolReply {
             id: ids[0],
+            task: 0,
             result: Err("no such file".into()),
         },
         0.1,
@@ -975,6 +1048,7 @@ fn a_refused_picture_action_fails_the_image_poses() {
         last = e.step(
             Event::PoolReply {
                 id: *id,
+                task: 0,
                 result: Ok(1),
             },
             0.1,
@@ -1328,15 +1402,29 @@ fn a_remote_action_is_asked_for_again_until_the_pool_answers_and_at_once_of_its_
         [(id, 2)]
     );
     assert!(attempts(&e.step(Event::PeerRestarted(Peer::Pool("base".into())), 2.6)).is_empty());
-    e.step(Event::PoolReply { id, result: Ok(9) }, 3.0);
+    e.step(
+        Event::PoolReply {
+            id,
+            task: 0,
+            result: Ok(9),
+        },
+        3.0,
+    );
     assert!(
         attempts(&e.step(Event::Tick, 10.0)).is_empty(),
         "answered: no more"
     );
     // A second answer to it changes nothing.
     assert!(
-        e.step(Event::PoolReply { id, result: Ok(9) }, 11.0)
-            .is_empty()
+        e.step(
+            Event::PoolReply {
+                id,
+                task: 0,
+                result: Ok(9)
+            },
+            11.0
+        )
+        .is_empty()
     );
 }
 

@@ -88,6 +88,7 @@ fn begin(x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begu
         pool,
         monitored,
         action: None,
+        task: 0,
         ran: false,
         gone: false,
     }))
