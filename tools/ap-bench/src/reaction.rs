@@ -274,12 +274,7 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
     let mut armed = true;
     let end = Instant::now() + Duration::from_secs(30 + 8 * chains as u64);
     while done.len() < chains && Instant::now() < end {
-        waitset
-            .wait_and_process_once_with_timeout(
-                |_| CallbackProgression::Continue,
-                Duration::from_millis(500),
-            )
-            .map_err(|e| anyhow::anyhow!("WaitSet: {e:?}"))?;
+        crate::relay::wait_once(&waitset, Duration::from_millis(500))?;
         // Everything that came in this wake-up gets one stamp, taken in hop order: messages
         // delivered together cannot be ordered by when this process looked at them.
         let now = Instant::now();
@@ -322,6 +317,9 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
             })?;
             b.pool.drain(|c| {
                 if c.kind == PoolCommandKind::AddAction && c.sender.as_str() == "event-listener" {
+                    // The EL sends its pool command before it announces the firing: the
+                    // command is the firing, when it is seen first.
+                    hit(2, &mut current);
                     hit(3, &mut current);
                 }
             })?;

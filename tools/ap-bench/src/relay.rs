@@ -15,10 +15,23 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use iceoryx2::prelude::*;
+use iceoryx2::waitset::WaitSetRunResult;
 use ipc_types::channel::{ChannelOptions, Created, Ipc, Receiver, Sender, create};
 
 fn name(run: &str, i: usize) -> String {
     format!("{run}/relay/{i}")
+}
+
+/// One wait of this process's WaitSet, `timeout` at most. A SIGINT or SIGTERM (Ctrl-C) is an
+/// error: the benchmark stops there, and what it started (the robot, the relays) stops with it.
+pub fn wait_once(waitset: &WaitSet<Ipc>, timeout: Duration) -> anyhow::Result<()> {
+    match waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout) {
+        Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => {
+            bail!("interrupted")
+        }
+        Ok(_) => Ok(()),
+        Err(e) => bail!("WaitSet: {e:?}"),
+    }
 }
 
 /// One relay process: forwards what comes on `relay/index-1` to `relay/index` until nothing has
@@ -55,10 +68,7 @@ pub fn relay(
                 Duration::from_secs(120),
             )
             .map_err(|e| anyhow::anyhow!("WaitSet: {e:?}"))?;
-        if matches!(
-            result,
-            iceoryx2::waitset::WaitSetRunResult::TerminationRequest
-        ) {
+        if matches!(result, WaitSetRunResult::TerminationRequest) {
             return Ok(());
         }
         if !notified {
@@ -173,12 +183,7 @@ impl RelayChain {
                 bail!("the relays did not come up");
             }
             first.send(0)?;
-            waitset
-                .wait_and_process_once_with_timeout(
-                    |_| CallbackProgression::Continue,
-                    Duration::from_millis(50),
-                )
-                .map_err(|e| anyhow::anyhow!("WaitSet: {e:?}"))?;
+            wait_once(&waitset, Duration::from_millis(50))?;
             last.drain(|_| round = true)?;
         }
         drop(_g);
@@ -201,7 +206,11 @@ impl RelayChain {
         let mut times = Vec::with_capacity(samples);
         for _ in 0..samples {
             // Apart, like the reaction chain's messages: each relay is asleep when its turn comes.
-            std::thread::sleep(gap);
+            // (Nothing is in flight: the WaitSet only times out, or a signal ends the run.)
+            let until = Instant::now() + gap;
+            while let Some(left) = until.checked_duration_since(Instant::now()) {
+                wait_once(&waitset, left)?;
+            }
             self.last.drain(|_| {})?;
             self.seq += 1;
             let seq = self.seq;
@@ -209,12 +218,7 @@ impl RelayChain {
             self.first.send(seq)?;
             let mut arrived = false;
             while !arrived {
-                waitset
-                    .wait_and_process_once_with_timeout(
-                        |_| CallbackProgression::Continue,
-                        Duration::from_secs(2),
-                    )
-                    .map_err(|e| anyhow::anyhow!("WaitSet: {e:?}"))?;
+                wait_once(&waitset, Duration::from_secs(2))?;
                 self.last.drain(|v| arrived |= *v == seq)?;
                 if !arrived && start.elapsed() > Duration::from_secs(2) {
                     bail!("message {seq} did not come round");
