@@ -589,7 +589,8 @@ impl Core {
         }
         if woke.by(&g.el_replies) {
             for r in take(&i.el_replies)? {
-                // Every pool hears every reply of the event-listener.
+                // The event-listener answers each pool on its own channel; a reply naming
+                // another pool is no answer to this one (any process can write there).
                 if r.pool == self.settings.resource {
                     self.on_el_reply(&r)?;
                 }
