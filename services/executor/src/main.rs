@@ -280,6 +280,8 @@ fn run(a: Args) -> anyhow::Result<()> {
             }
         }
         publish_status(&ports, &exec, run_pool_life, now, &mut told)?;
+        // After the result went out: the ended run's plan is freed off the pool's path.
+        exec.tidy();
         ports.reap();
         presence.refresh();
         // The WaitSet's own deadline: until the next uTask timer or request deadline (robot time),

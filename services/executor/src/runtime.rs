@@ -397,6 +397,9 @@ pub struct Executor {
     immediate: Option<BTreeMap<String, String>>,
     /// This executor's own pool (a remote Action goes to another).
     own_pool: Option<String>,
+    /// The run that ended last, its plan not yet freed: freeing a plan's graph is most of an
+    /// abort's work, and the pool waits on the result ([`Executor::tidy`]).
+    retired: Option<RunState>,
 }
 
 fn num(params: &BTreeMap<String, String>, name: &str) -> Result<Option<f64>, String> {
@@ -427,7 +430,14 @@ impl Executor {
             world_known: false,
             immediate: None,
             own_pool: None,
+            retired: None,
         }
+    }
+
+    /// Frees what the last steps left for later (the plan of the run that ended): to be called
+    /// once their outputs went out. Without it, a run's plan is freed when the next run ends.
+    pub fn tidy(&mut self) {
+        self.retired = None;
     }
 
     /// Request ids of life `life` (unique across the executor's lives).
@@ -974,6 +984,7 @@ impl Executor {
                 end,
                 elapsed_s: (now - r.started).max(0.0),
             });
+            self.retired = Some(r);
         }
     }
 
