@@ -1344,7 +1344,6 @@ impl Executor {
 
     /// A pool's answer (command id, Task, Action or refusal), running Action or listing, for a
     /// waiting remote Action.
-    #[allow(clippy::type_complexity)]
     fn on_remote(
         &mut self,
         reply: Option<(u64, u64, Result<u64, String>)>,
