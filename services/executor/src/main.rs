@@ -209,6 +209,9 @@ fn run(a: Args) -> anyhow::Result<()> {
 
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let guards = inputs.attach(&waitset)?;
+    // A pool's replies, status and listing: attached only while something waits on that pool.
+    let mut pool_guards: Vec<Vec<(Input, WaitSetGuard<Ipc>)>> =
+        inputs.remotes.iter().map(|_| Vec::new()).collect();
     let presence = shell::Presence::open(&node, &names, &node_name, life.get())?;
     publish_status(&ports, &exec, 0, clock.now(), &mut told)?;
     presence.ready()?;
@@ -219,7 +222,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         let mut runs_seen: Vec<(u64, u64)> = Vec::new();
         // Whatever came on the inputs that woke it.
         if let Err(e) = inputs.collect(
-            &Due::of(&woke, &guards),
+            &Due::of(&woke, &guards, &pool_guards),
             &mut lives,
             &mut ports,
             &registry_for_xml,
@@ -282,6 +285,10 @@ fn run(a: Args) -> anyhow::Result<()> {
         publish_status(&ports, &exec, run_pool_life, now, &mut told)?;
         // After the result went out: the ended run's plan is freed off the pool's path.
         exec.tidy();
+        for (i, p) in inputs.remotes.iter().enumerate() {
+            let listen = exec.waits_on_pool(p.pool.as_str());
+            inputs.listen_to_pool(&waitset, i, listen, &mut pool_guards)?;
+        }
         ports.reap();
         presence.refresh();
         // The WaitSet's own deadline: until the next uTask timer or request deadline (robot time),
@@ -671,21 +678,36 @@ enum Input {
 
 /// The inputs a wake-up is for: those whose notification came, or every one when it came for
 /// none of them (a deadline; a wait a signal cut short), so a sample whose notification was lost
-/// waits at most until the next deadline.
-struct Due(Option<Vec<Input>>);
+/// waits at most until the next deadline. A pool whose channels are not attached (nothing waits
+/// on it) is never due: what it published meanwhile stays in the queue (the oldest overwritten).
+struct Due {
+    fired: Option<Vec<Input>>,
+    pools: Vec<bool>,
+}
 
 impl Due {
-    fn of(woke: &shell::Woke<'_, Ipc>, guards: &[(Input, WaitSetGuard<'_, '_, Ipc>)]) -> Self {
-        let fired: Vec<Input> = guards
-            .iter()
+    fn of<'w>(
+        woke: &shell::Woke<'_, Ipc>,
+        guards: &[(Input, WaitSetGuard<'w, 'w, Ipc>)],
+        pool_guards: &[Vec<(Input, WaitSetGuard<'w, 'w, Ipc>)>],
+    ) -> Self {
+        let fired: Vec<Input> = (guards.iter().chain(pool_guards.iter().flatten()))
             .filter(|(_, g)| woke.by(g))
             .map(|(i, _)| *i)
             .collect();
-        Self((!fired.is_empty()).then_some(fired))
+        Self {
+            fired: (!fired.is_empty()).then_some(fired),
+            pools: pool_guards.iter().map(|g| !g.is_empty()).collect(),
+        }
     }
 
     fn has(&self, input: Input) -> bool {
-        self.0.as_ref().is_none_or(|f| f.contains(&input))
+        if let Input::Pool(i) = input
+            && !self.pools.get(i).copied().unwrap_or(false)
+        {
+            return false;
+        }
+        self.fired.as_ref().is_none_or(|f| f.contains(&input))
     }
 }
 
@@ -712,17 +734,39 @@ impl Inputs {
                 .as_ref()
                 .map(|r| (Input::PtuState, r.listener())),
         );
-        for (i, p) in self.remotes.iter().enumerate() {
-            listeners.extend([
-                (Input::Pool(i), p.replies.listener()),
-                (Input::Pool(i), p.status.listener()),
-                (Input::Pool(i), p.listing.listener()),
-            ]);
-        }
         listeners
             .into_iter()
             .map(|(i, l)| Ok((i, waitset.attach_notification(l)?)))
             .collect()
+    }
+
+    /// Attaches pool `i`'s replies, status and listing, or (`listen` false) detaches them.
+    /// While detached, a notification for them waits in its listener (and its sender sends no
+    /// other until it is taken), so the first wake-up after attaching takes what came meanwhile.
+    fn listen_to_pool<'w>(
+        &'w self,
+        waitset: &'w WaitSet<Ipc>,
+        i: usize,
+        listen: bool,
+        guards: &mut [Vec<(Input, WaitSetGuard<'w, 'w, Ipc>)>],
+    ) -> anyhow::Result<()> {
+        let attached = !guards[i].is_empty();
+        if listen == attached {
+            return Ok(());
+        }
+        if !listen {
+            guards[i].clear();
+            return Ok(());
+        }
+        let p = &self.remotes[i];
+        for l in [
+            p.replies.listener(),
+            p.status.listener(),
+            p.listing.listener(),
+        ] {
+            guards[i].push((Input::Pool(i), waitset.attach_notification(l)?));
+        }
+        Ok(())
     }
 
     /// What came since the last look on the inputs `due`, as the runtime's events: peers' lives,

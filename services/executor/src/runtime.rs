@@ -516,6 +516,32 @@ impl Executor {
         self
     }
 
+    /// Whether something here waits on pool `pool` (`base`, `ptu`): a request it has not
+    /// answered, or a uTask waiting on a remote Action there or on Actions added to it. Only then
+    /// does the shell listen to that pool's replies, status and listing: every pool's status
+    /// changes at every step of every Action, and each wake-up of an executor with nothing to
+    /// learn from it cost the core the reaction chain runs on 100–200 µs.
+    pub fn waits_on_pool(&self, pool: &str) -> bool {
+        let own = self.own_pool.as_deref() == Some(pool);
+        let active_waits = |a: Option<&Active>| match a {
+            Some(Active::Remote { pool: p, .. }) => p == pool,
+            Some(Active::Adding { .. }) => own,
+            _ => false,
+        };
+        let run_waits = self.current.as_ref().is_some_and(|r| {
+            active_waits(r.active.as_ref())
+                || active_waits(r.parked.as_ref().and_then(|(_, a)| a.as_ref()))
+        });
+        run_waits
+            || self.requests.iter().any(|(_, o)| match o {
+                Output::AddRemote { pool: p, .. } | Output::RemoveRemote { pool: p, .. } => {
+                    p == pool
+                }
+                Output::AddOwn { .. } => own,
+                _ => false,
+            })
+    }
+
     /// The run in progress, if any.
     pub fn running(&self) -> Option<u64> {
         self.current.as_ref().map(|r| r.run)

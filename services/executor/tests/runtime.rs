@@ -862,6 +862,47 @@ fn a_remote_action_ends_as_the_pools_listing_says_its_task_ended() {
 }
 
 #[test]
+fn an_executor_waits_on_a_pool_only_while_a_remote_action_or_its_removal_is_unanswered() {
+    // The shell listens to a pool's replies, status and listing only while this says so.
+    let mut e = Executor::new(registry()).with_pool("base");
+    assert!(!e.waits_on_pool("ptu") && !e.waits_on_pool("base"));
+    let id = remote_sent(&run(&mut e, action(send_remote("monitored"), None), 0.0));
+    assert!(e.waits_on_pool("ptu"), "the command is unanswered");
+    assert!(!e.waits_on_pool("base"), "nothing waits on the own pool");
+    e.step(
+        Event::PoolReply {
+            id,
+            task: 4,
+            result: Ok(9),
+        },
+        0.1,
+    );
+    assert!(
+        e.waits_on_pool("ptu"),
+        "the uTask waits until its Task ended"
+    );
+    // Aborted while it waits: the removal it sends is unanswered, so the pool is still listened to.
+    let out = e.step(Event::Abort { run: 1 }, 0.2);
+    let remove = out
+        .iter()
+        .find_map(|o| match o {
+            Output::RemoveRemote { id, .. } => Some(*id),
+            _ => None,
+        })
+        .unwrap_or_else(|| panic!("{out:?}"));
+    assert!(e.waits_on_pool("ptu"));
+    e.step(
+        Event::PoolReply {
+            id: remove,
+            task: 4,
+            result: Ok(9),
+        },
+        0.3,
+    );
+    assert!(!e.waits_on_pool("ptu"), "all answered, the run over");
+}
+
+#[test]
 fn a_remote_action_removed_before_it_ran_fails_and_aborting_removes_it() {
     let mut e = Executor::new(registry()).with_pool("base");
     let id = remote_sent(&run(&mut e, action(send_remote("mutual"), None), 0.0));
