@@ -564,10 +564,11 @@ fn run(a: Args) -> anyhow::Result<()> {
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let g_commands = waitset.attach_notification(commands.listener())?;
     let g_world = waitset.attach_notification(snapshots.listener())?;
-    let g_replies = pool_replies
-        .iter()
-        .map(|r| waitset.attach_notification(r.listener()))
-        .collect::<Result<Vec<_>, _>>()?;
+    // A pool's replies are listened to only while a command to it is unanswered: a pool answers
+    // the executors, the other pools and the CLI on the same channel, and each wake-up for one of
+    // those cost the core the reaction chain runs on. Meanwhile a notification waits in its
+    // listener, so the first wake-up after attaching takes what came.
+    let mut g_replies: Vec<Option<WaitSetGuard<Ipc>>> = pool_replies.iter().map(|_| None).collect();
     let g_presence = waitset.attach_notification(presences.listener())?;
     presence.ready()?;
     tracing::info!("ready (life {life})");
@@ -587,7 +588,7 @@ fn run(a: Args) -> anyhow::Result<()> {
             tracing::warn!("{e}");
         }
         for (rx, g) in pool_replies.iter().zip(&g_replies) {
-            if woke.by(g)
+            if g.as_ref().is_some_and(|g| woke.by(g))
                 && let Err(e) = rx.drain(|r| replies.push(r.clone()))
             {
                 tracing::warn!("{e}");
@@ -615,6 +616,13 @@ fn run(a: Args) -> anyhow::Result<()> {
         };
         shell.carry_out(&mut host, outputs, t)?;
         shell.resend_due()?;
+        for ((r, rx), g) in Resource::ALL.iter().zip(&pool_replies).zip(&mut g_replies) {
+            match (shell.orders.waits_on(*r), g.is_some()) {
+                (true, false) => *g = Some(waitset.attach_notification(rx.listener())?),
+                (false, true) => *g = None,
+                _ => {}
+            }
+        }
         shell.publish_listing(&host)?;
         presence.refresh();
         // Until the next EL's evaluation or request deadline (robot time), at most REFRESH.

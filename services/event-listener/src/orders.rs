@@ -128,6 +128,11 @@ impl Orders {
         Some((*pool, cmd))
     }
 
+    /// Whether a command to `pool` is unanswered: only then are its replies listened to.
+    pub fn waits_on(&self, pool: Resource) -> bool {
+        self.pending.iter().any(|(_, (p, _))| *p == pool)
+    }
+
     /// The earliest deadline [robot s].
     pub fn poll_timeout(&self) -> Option<f64> {
         self.pending.poll_timeout()
@@ -159,13 +164,16 @@ mod tests {
     #[test]
     fn a_command_is_sent_again_marked_as_a_repeat_until_the_pool_answers() {
         let mut o = Orders::new(Life::from_raw(5));
+        assert!(!o.waits_on(Resource::Ptu));
         let sent = o.order(Resource::Ptu, track(), 0.0);
+        assert!(o.waits_on(Resource::Ptu) && !o.waits_on(Resource::Base));
         assert_eq!((sent.attempt, sent.life), (0, 5));
         let (again, _) = o.due(2.0);
         assert_eq!(again.len(), 1);
         assert_eq!((again[0].1.id, again[0].1.attempt), (sent.id, 1));
         assert_eq!(o.answered(&reply(sent.id, ReplyStatus::Duplicate)), None);
         assert!(o.due(100.0).0.is_empty(), "answered: never again");
+        assert!(!o.waits_on(Resource::Ptu), "nothing to hear from it");
         assert_eq!(
             o.answered(&reply(sent.id, ReplyStatus::Ok)),
             None,
