@@ -960,6 +960,12 @@ impl Links {
         }
     }
 
+    /// Whether a message to pool `pool` is unanswered: only then are its replies listened to
+    /// (it answers the executors, the event-listener and the CLI on the same channel).
+    pub fn waits_on_pool(&self, pool: &str) -> bool {
+        self.to_pools.iter().any(|(_, p)| p == pool)
+    }
+
     /// The earliest deadline [robot s].
     pub fn poll_timeout(&self) -> Option<f64> {
         let mut t = [

@@ -92,7 +92,8 @@ struct Guards<'w> {
     exec_status: WaitSetGuard<'w, 'w, Ipc>,
     exec_progress: WaitSetGuard<'w, 'w, Ipc>,
     el_replies: WaitSetGuard<'w, 'w, Ipc>,
-    other_replies: Vec<WaitSetGuard<'w, 'w, Ipc>>,
+    /// Attached only while a message to that pool is unanswered ([`Core::listen_to_pools`]).
+    other_replies: Vec<Option<WaitSetGuard<'w, 'w, Ipc>>>,
     presence: WaitSetGuard<'w, 'w, Ipc>,
     persisted: WaitSetGuard<'w, 'w, Ipc>,
     tick: WaitSetGuard<'w, 'static, Ipc>,
@@ -141,11 +142,7 @@ impl Inputs {
             exec_status: waitset.attach_notification(self.exec_status.listener())?,
             exec_progress: waitset.attach_notification(self.exec_progress.listener())?,
             el_replies: waitset.attach_notification(self.el_replies.listener())?,
-            other_replies: self
-                .other_replies
-                .iter()
-                .map(|(_, rx)| waitset.attach_notification(rx.listener()))
-                .collect::<Result<Vec<_>, _>>()?,
+            other_replies: self.other_replies.iter().map(|_| None).collect(),
             presence: waitset.attach_notification(self.presence.listener())?,
             persisted: waitset.attach_notification(&self.persisted)?,
             tick: waitset.attach_interval(TICK)?,
@@ -597,7 +594,7 @@ impl Core {
             }
         }
         for ((pool, rx), g) in i.other_replies.iter().zip(&g.other_replies) {
-            if woke.by(g) {
+            if g.as_ref().is_some_and(|g| woke.by(g)) {
                 for rep in take(rx)? {
                     self.on_pool_reply(*pool, &rep)?;
                 }
@@ -623,6 +620,28 @@ impl Core {
             ok: rep.status != ReplyStatus::Rejected,
             message: rep.message.as_str().to_string(),
         })
+    }
+
+    /// Listens to another pool's replies only while a message to it is unanswered. Meanwhile a
+    /// notification waits in its listener (and the other pool sends no second one until it is
+    /// taken), so the first wake-up after attaching takes what came.
+    fn listen_to_pools<'w>(
+        &self,
+        i: &'w Inputs,
+        waitset: &'w WaitSet<Ipc>,
+        g: &mut Guards<'w>,
+    ) -> anyhow::Result<()> {
+        for ((pool, rx), g) in i.other_replies.iter().zip(&mut g.other_replies) {
+            match (
+                self.driver.links().waits_on_pool(pool.as_str()),
+                g.is_some(),
+            ) {
+                (true, false) => *g = Some(waitset.attach_notification(rx.listener())?),
+                (false, true) => *g = None,
+                _ => {}
+            }
+        }
+        Ok(())
     }
 
     // ---------------------------------------------------------------------------- outputs
@@ -1168,7 +1187,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     let waitset = WaitSetBuilder::new()
         .create::<Ipc>()
         .context("creating the WaitSet")?;
-    let guards = inputs.attach(&waitset)?;
+    let mut guards = inputs.attach(&waitset)?;
     presence.ready()?;
     tracing::info!("ready (life {life})");
     core.publish_listing()?;
@@ -1197,6 +1216,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
             core.flush()?;
             deferred = None;
         }
+        core.listen_to_pools(&inputs, &waitset, &mut guards)?;
         let mut timeout = deferred.map_or(Duration::MAX, |t| {
             BOOKKEEPING_DELAY.saturating_sub(t.elapsed())
         });
