@@ -160,7 +160,7 @@ pub struct Service {
     pub selection: Option<Selection>,
     /// The CPUs the service runs on (its Linux affinity, set before it starts); unset: any.
     /// Services that hand a reaction on, one to the next, on one CPU wake each other there with
-    /// the sender's caches warm (README "Reaction chain"). Numbers this machine does not have
+    /// the sender's caches warm (docs/reaction-chain.md). Numbers this machine does not have
     /// are left out when the service starts; with none left it runs on any.
     #[serde(default)]
     pub cpus: Option<Vec<u32>>,

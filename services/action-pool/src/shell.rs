@@ -649,7 +649,7 @@ impl Core {
     /// Sends what a step decided: first what the Resource's HAL and the executor wait on, then
     /// what goes to the event-listener and the other pools, the log last. On two cores a woken
     /// receiver often takes this process's core at once, so a message to an onlooker sent first
-    /// delays the one the robot's reaction waits for (README.md, "Reaction chain").
+    /// delays the one the robot's reaction waits for (docs/reaction-chain.md).
     fn carry_out(&mut self, mut outs: Vec<Out>) -> anyhow::Result<()> {
         outs.sort_by_key(|o| match o {
             Out::Send(

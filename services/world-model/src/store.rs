@@ -132,7 +132,7 @@ fn shape_of(s: &str) -> Shape {
 
 /// How long a sensor update may wait to be written. The wake-up that publishes a snapshot ends
 /// at once, so whoever the snapshot woke (an EL, on the same core) is not held up by the disk
-/// (README.md, "Reaction chain"); the updates of that while are written together in a wake-up of
+/// (docs/reaction-chain.md); the updates of that while are written together in a wake-up of
 /// their own. A crash loses at most this much of the sensors' updates, which the sensors make
 /// again; an edit or a stored picture is written before it is answered.
 pub const SAVE_AFTER: Duration = Duration::from_millis(200);
