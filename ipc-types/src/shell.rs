@@ -131,6 +131,31 @@ pub fn serve_until<S: iceoryx2::service::Service>(
     }
 }
 
+/// Keeps `listener` attached to `waitset` exactly while `wanted`, in `guard`: for a channel whose
+/// messages matter only while this process waits on its sender (a pool's replies, status and
+/// listing). While detached, a notification that comes stays pending in the listener, and its
+/// sender sends no second one until it is taken, so the first wake-up after attaching takes what
+/// came meanwhile; and no wake-up is spent on what nothing waits for.
+pub fn attach_while<'w>(
+    waitset: &'w WaitSet<Ipc>,
+    listener: &'w iceoryx2::port::listener::Listener<Ipc>,
+    wanted: bool,
+    guard: &mut Option<WaitSetGuard<'w, 'w, Ipc>>,
+) -> anyhow::Result<()> {
+    match (wanted, guard.is_some()) {
+        (true, false) => {
+            *guard = Some(
+                waitset
+                    .attach_notification(listener)
+                    .map_err(|e| anyhow::anyhow!("attaching a listener: {e:?}"))?,
+            )
+        }
+        (false, true) => *guard = None,
+        _ => {}
+    }
+    Ok(())
+}
+
 /// [`serve_until`] without a deadline: each attachment that woke the process goes to `on`.
 pub fn serve(
     waitset: &WaitSet<Ipc>,

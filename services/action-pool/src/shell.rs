@@ -622,9 +622,7 @@ impl Core {
         })
     }
 
-    /// Listens to another pool's replies only while a message to it is unanswered. Meanwhile a
-    /// notification waits in its listener (and the other pool sends no second one until it is
-    /// taken), so the first wake-up after attaching takes what came.
+    /// Listens to another pool's replies only while a message to it is unanswered.
     fn listen_to_pools<'w>(
         &self,
         i: &'w Inputs,
@@ -632,14 +630,8 @@ impl Core {
         g: &mut Guards<'w>,
     ) -> anyhow::Result<()> {
         for ((pool, rx), g) in i.other_replies.iter().zip(&mut g.other_replies) {
-            match (
-                self.driver.links().waits_on_pool(pool.as_str()),
-                g.is_some(),
-            ) {
-                (true, false) => *g = Some(waitset.attach_notification(rx.listener())?),
-                (false, true) => *g = None,
-                _ => {}
-            }
+            let wanted = self.driver.links().waits_on_pool(pool.as_str());
+            ipc_types::shell::attach_while(waitset, rx.listener(), wanted, g)?;
         }
         Ok(())
     }

@@ -566,8 +566,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     let g_world = waitset.attach_notification(snapshots.listener())?;
     // A pool's replies are listened to only while a command to it is unanswered: a pool answers
     // the executors, the other pools and the CLI on the same channel, and each wake-up for one of
-    // those cost the core the reaction chain runs on. Meanwhile a notification waits in its
-    // listener, so the first wake-up after attaching takes what came.
+    // those cost the core the reaction chain runs on.
     let mut g_replies: Vec<Option<WaitSetGuard<Ipc>>> = pool_replies.iter().map(|_| None).collect();
     let g_presence = waitset.attach_notification(presences.listener())?;
     presence.ready()?;
@@ -617,11 +616,7 @@ fn run(a: Args) -> anyhow::Result<()> {
         shell.carry_out(&mut host, outputs, t)?;
         shell.resend_due()?;
         for ((r, rx), g) in Resource::ALL.iter().zip(&pool_replies).zip(&mut g_replies) {
-            match (shell.orders.waits_on(*r), g.is_some()) {
-                (true, false) => *g = Some(waitset.attach_notification(rx.listener())?),
-                (false, true) => *g = None,
-                _ => {}
-            }
+            ipc_types::shell::attach_while(&waitset, rx.listener(), shell.orders.waits_on(*r), g)?;
         }
         shell.publish_listing(&host)?;
         presence.refresh();

@@ -210,8 +210,8 @@ fn run(a: Args) -> anyhow::Result<()> {
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let guards = inputs.attach(&waitset)?;
     // A pool's replies, status and listing: attached only while something waits on that pool.
-    let mut pool_guards: Vec<Vec<(Input, WaitSetGuard<Ipc>)>> =
-        inputs.remotes.iter().map(|_| Vec::new()).collect();
+    let mut pool_guards: Vec<PoolGuards> =
+        inputs.remotes.iter().map(|_| Default::default()).collect();
     let presence = shell::Presence::open(&node, &names, &node_name, life.get())?;
     publish_status(&ports, &exec, 0, clock.now(), &mut told)?;
     presence.ready()?;
@@ -285,9 +285,11 @@ fn run(a: Args) -> anyhow::Result<()> {
         publish_status(&ports, &exec, run_pool_life, now, &mut told)?;
         // After the result went out: the ended run's plan is freed off the pool's path.
         exec.tidy();
-        for (i, p) in inputs.remotes.iter().enumerate() {
-            let listen = exec.waits_on_pool(p.pool.as_str());
-            inputs.listen_to_pool(&waitset, i, listen, &mut pool_guards)?;
+        for (p, g) in inputs.remotes.iter().zip(&mut pool_guards) {
+            let wanted = exec.waits_on_pool(p.pool.as_str());
+            for (l, g) in p.listeners().into_iter().zip(g) {
+                shell::attach_while(&waitset, l, wanted, g)?;
+            }
         }
         ports.reap();
         presence.refresh();
@@ -664,6 +666,10 @@ struct Inputs {
     remotes: Vec<RemotePool>,
 }
 
+/// A pool's replies, status and listing as attached to the WaitSet: only while something waits
+/// on that pool ([`Executor::waits_on_pool`], [`shell::attach_while`]).
+type PoolGuards<'w> = [Option<WaitSetGuard<'w, 'w, Ipc>>; 3];
+
 /// Which of [`Inputs`] a notification is for (a pool's three channels are one input).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Input {
@@ -686,18 +692,25 @@ struct Due {
 }
 
 impl Due {
-    fn of<'w>(
+    fn of(
         woke: &shell::Woke<'_, Ipc>,
-        guards: &[(Input, WaitSetGuard<'w, 'w, Ipc>)],
-        pool_guards: &[Vec<(Input, WaitSetGuard<'w, 'w, Ipc>)>],
+        guards: &[(Input, WaitSetGuard<'_, '_, Ipc>)],
+        pool_guards: &[PoolGuards],
     ) -> Self {
-        let fired: Vec<Input> = (guards.iter().chain(pool_guards.iter().flatten()))
+        let pools = pool_guards.iter().enumerate().flat_map(|(i, g)| {
+            g.iter()
+                .flatten()
+                .filter(|g| woke.by(g))
+                .map(move |_| Input::Pool(i))
+        });
+        let fired: Vec<Input> = (guards.iter())
             .filter(|(_, g)| woke.by(g))
             .map(|(i, _)| *i)
+            .chain(pools)
             .collect();
         Self {
             fired: (!fired.is_empty()).then_some(fired),
-            pools: pool_guards.iter().map(|g| !g.is_empty()).collect(),
+            pools: pool_guards.iter().map(|g| g[0].is_some()).collect(),
         }
     }
 
@@ -738,35 +751,6 @@ impl Inputs {
             .into_iter()
             .map(|(i, l)| Ok((i, waitset.attach_notification(l)?)))
             .collect()
-    }
-
-    /// Attaches pool `i`'s replies, status and listing, or (`listen` false) detaches them.
-    /// While detached, a notification for them waits in its listener (and its sender sends no
-    /// other until it is taken), so the first wake-up after attaching takes what came meanwhile.
-    fn listen_to_pool<'w>(
-        &'w self,
-        waitset: &'w WaitSet<Ipc>,
-        i: usize,
-        listen: bool,
-        guards: &mut [Vec<(Input, WaitSetGuard<'w, 'w, Ipc>)>],
-    ) -> anyhow::Result<()> {
-        let attached = !guards[i].is_empty();
-        if listen == attached {
-            return Ok(());
-        }
-        if !listen {
-            guards[i].clear();
-            return Ok(());
-        }
-        let p = &self.remotes[i];
-        for l in [
-            p.replies.listener(),
-            p.status.listener(),
-            p.listing.listener(),
-        ] {
-            guards[i].push((Input::Pool(i), waitset.attach_notification(l)?));
-        }
-        Ok(())
     }
 
     /// What came since the last look on the inputs `due`, as the runtime's events: peers' lives,
@@ -960,6 +944,16 @@ struct RemotePool {
     replies: Receiver<PoolReply>,
     status: Receiver<PoolStatus>,
     listing: SliceReceiver<PoolListingHeader>,
+}
+
+impl RemotePool {
+    fn listeners(&self) -> [&iceoryx2::port::listener::Listener<Ipc>; 3] {
+        [
+            self.replies.listener(),
+            self.status.listener(),
+            self.listing.listener(),
+        ]
+    }
 }
 
 /// Greets aloud where espeak-ng is installed (the child is reaped later); the phrase is logged
