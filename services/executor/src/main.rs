@@ -710,7 +710,9 @@ impl Due {
             .collect();
         Self {
             fired: (!fired.is_empty()).then_some(fired),
-            pools: pool_guards.iter().map(|g| g[0].is_some()).collect(),
+            pools: (pool_guards.iter())
+                .map(|g| g.iter().any(Option::is_some))
+                .collect(),
         }
     }
 
