@@ -21,6 +21,7 @@ pub mod executor;
 pub mod launch;
 pub mod listing;
 pub mod log;
+pub mod peers;
 pub mod pool;
 pub mod ptu;
 pub mod services;

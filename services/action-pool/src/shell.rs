@@ -1138,7 +1138,7 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         peers.event_listener.clone(),
     ];
     watch_names.extend(peers.pools.values().cloned());
-    let mut watch = ipc_types::shell::PeerWatch::new(&watch_names);
+    let watch = ipc_types::peers::PeerWatch::new(&watch_names)?;
     let links = Links::new(life, peers, settings.links);
 
     // The new life's journal starts with whatever the load itself changed (the running Action
@@ -1180,6 +1180,9 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
         .create::<Ipc>()
         .context("creating the WaitSet")?;
     let mut guards = inputs.attach(&waitset)?;
+    // A peer's death wakes the pool at once (its pidfd); one that was down is looked for again
+    // at each tick.
+    let g_peers = waitset.attach_notification(&watch)?;
     presence.ready()?;
     tracing::info!("ready (life {life})");
     core.publish_listing()?;
@@ -1188,11 +1191,15 @@ pub fn run(settings: Settings, registry: Registry) -> anyhow::Result<()> {
     let mut deferred: Option<Instant> = None;
     ipc_types::shell::serve_until(&waitset, |woke| {
         core.on_inputs(&inputs, &guards, &woke)?;
-        if woke.by(&guards.tick) {
-            core.heartbeat()?;
+        let ticked = woke.by(&guards.tick);
+        if ticked || woke.by(&g_peers) {
             for node in watch.dead(&config)? {
+                tracing::info!("`{node}` died");
                 core.input(In::Gone { node })?;
             }
+        }
+        if ticked {
+            core.heartbeat()?;
             core.tick()?;
             core.publish_listing()?;
             // Late readers (apctl, the monitor) get the latest status and listing.

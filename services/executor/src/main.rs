@@ -5,7 +5,7 @@ use std::collections::VecDeque;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use anyhow::bail;
 use clap::Parser;
@@ -98,8 +98,8 @@ impl Ports {
 /// Pictures kept for a `take_picture` that stores its texture.
 const PICTURES_KEPT: usize = 4;
 
-/// How often a running plan checks that its pool is still alive.
-const POOL_CHECK: Duration = Duration::from_secs(1);
+/// How often an ended speech is looked for, while one is spoken.
+const SPEECH_CHECK: Duration = Duration::from_secs(1);
 
 fn run(a: Args) -> anyhow::Result<()> {
     ipc_types::shell::catch_stop_signals();
@@ -108,7 +108,10 @@ fn run(a: Args) -> anyhow::Result<()> {
     let node_name = format!("executor-{}", r.as_str());
     let (node, names) = a.endpoint.open(&node_name)?;
     let life = Life::random();
-    let mut pool_watch = shell::NodeWatch::new(&format!("action-pool-{}", r.as_str()));
+    // The pool's process: found when a run comes (the pool just sent it), watched from then on;
+    // its death wakes the executor at once, which winds the running plan down.
+    let pool_node = format!("action-pool-{}", r.as_str());
+    let pool_watch = ipc_types::peers::PeerWatch::new(&[&pool_node])?;
     let places = match &a.world {
         Some(w) => robot::world::named_places(w)?,
         None => Vec::new(),
@@ -202,13 +205,13 @@ fn run(a: Args) -> anyhow::Result<()> {
         .with_life(life);
     let mut lives = Lives::new(r);
     let mut wake: Option<f64> = None;
-    let mut pool_checked = Instant::now();
     // What the status last said: the run, its pool's life, paused.
     let mut told: Option<(u64, u64, bool)> = None;
     let mut run_pool_life = 0u64;
 
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let guards = inputs.attach(&waitset)?;
+    let g_pool = waitset.attach_notification(&pool_watch)?;
     // A pool's replies, status and listing: attached only while something waits on that pool.
     let mut pool_guards: Vec<PoolGuards> =
         inputs.remotes.iter().map(|_| Default::default()).collect();
@@ -231,6 +234,10 @@ fn run(a: Args) -> anyhow::Result<()> {
         ) {
             tracing::error!("{e:#}");
         }
+        // The pool's death, seen the moment it happens (a run that comes makes its process the
+        // one watched). The pool's next life is told by its presence as well (`Lives`).
+        let pool_died =
+            (woke.by(&g_pool) || !runs_seen.is_empty()) && !pool_watch.dead(&config)?.is_empty();
         let now = clock.now();
         // Two batches: a pool's abort, pause or continue that came first, before the world
         // model's snapshot is read (copying it costs more than carrying them out; none of them
@@ -262,12 +269,10 @@ fn run(a: Args) -> anyhow::Result<()> {
                     }
                     batch.push(Event::Tick);
                 }
-                if exec.running().is_some() && pool_checked.elapsed() >= POOL_CHECK {
-                    pool_checked = Instant::now();
-                    if !pool_watch.alive(&config)? {
-                        tracing::warn!("the pool is gone; winding the plan down");
-                        batch.push(Event::PoolGone);
-                    }
+                // Before a run that came with it: that one is from the pool's next life.
+                if exec.running().is_some() && pool_died {
+                    tracing::warn!("the pool is gone; winding the plan down");
+                    batch.insert(0, Event::PoolGone);
                 }
             }
             for e in batch {
@@ -294,14 +299,14 @@ fn run(a: Args) -> anyhow::Result<()> {
         ports.reap();
         presence.refresh();
         // The WaitSet's own deadline: until the next uTask timer or request deadline (robot time),
-        // or an event; while a plan runs, at least every POOL_CHECK to see that its pool lives.
+        // or an event; while a speech is spoken, at least every SPEECH_CHECK to see it end.
         let due = [wake, exec.poll_timeout()]
             .into_iter()
             .flatten()
             .reduce(f64::min);
         let mut timeout = due.map_or(Duration::MAX, |t| clock.until(t));
-        if exec.running().is_some() || !ports.speaking.is_empty() {
-            timeout = timeout.min(POOL_CHECK);
+        if !ports.speaking.is_empty() {
+            timeout = timeout.min(SPEECH_CHECK);
         }
         Ok(ControlFlow::Continue(timeout))
     })?;
