@@ -72,32 +72,30 @@ impl PeerWatch {
     /// is looked for in the domain's node list.
     pub fn dead(&self, config: &iceoryx2::config::Config) -> anyhow::Result<Vec<String>> {
         let mut peers = self.peers.borrow_mut();
-        let mut ended = Vec::with_capacity(peers.len());
+        let mut events = Vec::with_capacity(peers.len());
         let now = Timespec {
             tv_sec: 0,
             tv_nsec: 0,
         };
         epoll::wait(
             &self.set,
-            rustix::buffer::spare_capacity(&mut ended),
+            rustix::buffer::spare_capacity(&mut events),
             Some(&now),
         )
         .context("looking at the peers' processes")?;
+        let ended: Vec<usize> = events
+            .iter()
+            .filter_map(|e| usize::try_from(e.data.u64()).ok())
+            .collect();
         let mut out = Vec::new();
-        for e in &ended {
-            if let Some(p) = usize::try_from(e.data.u64())
-                .ok()
-                .and_then(|i| peers.get_mut(i))
-                && p.holder.take().is_some()
-                && p.was
-            {
-                out.push(p.name.clone());
-                p.was = false;
-            }
-        }
         for (i, p) in peers.iter_mut().enumerate() {
+            let ended_now = ended.contains(&i);
+            if ended_now {
+                p.holder = None;
+            }
             let alive = p.holder.is_some() || self.look_up(config, i, p)?;
-            if p.was && !alive {
+            // A death is reported even when the next life runs already (found just now).
+            if p.was && (ended_now || !alive) {
                 out.push(p.name.clone());
             }
             p.was = alive;
