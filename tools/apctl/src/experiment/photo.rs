@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 use anyhow::bail;
 use ipc_types::Resource;
 use ipc_types::channel::SliceReceiver;
+use ipc_types::executor::RunHeader;
 use ipc_types::pool::{PoolCommand, PoolCommandKind};
 use ipc_types::world::{WmObject, WmSnapshotHeader};
 use serde::Serialize;
@@ -31,7 +32,8 @@ pub struct Photographed {
 /// What experiment 2 measured.
 #[derive(Debug, Clone, Serialize)]
 pub struct PhotoReport {
-    /// Times each Action kind ran on the PTU pool.
+    /// Times each Action kind ran on the PTU pool: the runs the pool sent its executor (each run
+    /// once, however often it was sent; the pool's status, sampled, could miss a short one).
     pub searches: usize,
     pub photographs: usize,
     /// Times a person appeared (a new human believed in, the EL's view).
@@ -68,6 +70,8 @@ pub fn run(
     follow.start_chaos(a, robot)?;
     let snapshots: SliceReceiver<WmSnapshotHeader, WmObject> =
         SliceReceiver::open(&robot.node, &robot.names.wm_snapshot())?;
+    let runs: SliceReceiver<RunHeader> =
+        SliceReceiver::open(&robot.node, &robot.names.exec_run(Resource::Ptu))?;
     for (file, what) in [
         ("SearchObject.xml", "search for an object"),
         ("PhotographHuman.xml", "photograph a human"),
@@ -97,26 +101,28 @@ pub fn run(
         photographed: Vec::new(),
         found: Vec::new(),
     };
-    let mut running = 0u64;
+    // The runs counted: the pool's life and the run's id (a run is sent again until taken).
+    let mut counted = Vec::new();
     let mut latest: Vec<WmObject> = Vec::new();
     let mut textured: Vec<(u64, u64)> = Vec::new();
     let mut believed: Vec<u64> = Vec::new();
     while follow.now() < a.duration && Instant::now() < deadline {
-        for (pool, s) in follow.step(Duration::from_millis(200))? {
-            if pool != Resource::Ptu || s.running_action == running {
+        follow.step(Duration::from_millis(200))?;
+        let mut sent = Vec::new();
+        runs.drain(|h, _| sent.push(((h.life, h.run_id), h.action_file.as_str().to_string())))?;
+        for (run, file) in sent {
+            if counted.contains(&run) {
                 continue;
             }
-            running = s.running_action;
-            match s.running_name.as_str() {
-                "Look around" => report.searches += 1,
-                "Update texture" => {
-                    report.photographs += 1;
-                    eprintln!(
-                        "  [{:7.1} s] PTU pool runs \"Update texture\": photographing a person",
-                        s.stamp.as_secs_f64()
-                    );
-                }
-                _ => {}
+            counted.push(run);
+            if file.ends_with("LookAround.xml") {
+                report.searches += 1;
+            } else if file.ends_with("UpdateTexture.xml") {
+                report.photographs += 1;
+                eprintln!(
+                    "  [{:7.1} s] PTU pool runs \"Update texture\": photographing a person",
+                    follow.now()
+                );
             }
         }
         snapshots.drain(|_, objects| latest = objects.to_vec())?;
