@@ -102,19 +102,17 @@ pub fn run(
         found: Vec::new(),
     };
     // The runs counted: the pool's life and the run's id (a run is sent again until taken).
-    let mut counted = Vec::new();
+    let mut counted = std::collections::HashSet::new();
     let mut latest: Vec<WmObject> = Vec::new();
     let mut textured: Vec<(u64, u64)> = Vec::new();
     let mut believed: Vec<u64> = Vec::new();
     while follow.now() < a.duration && Instant::now() < deadline {
         follow.step(Duration::from_millis(200))?;
-        let mut sent = Vec::new();
-        runs.drain(|h, _| sent.push(((h.life, h.run_id), h.action_file.as_str().to_string())))?;
-        for (run, file) in sent {
-            if counted.contains(&run) {
-                continue;
+        runs.drain(|h, _| {
+            if !counted.insert((h.life, h.run_id)) {
+                return;
             }
-            counted.push(run);
+            let file = h.action_file.as_str();
             if file.ends_with("LookAround.xml") {
                 report.searches += 1;
             } else if file.ends_with("UpdateTexture.xml") {
@@ -124,7 +122,7 @@ pub fn run(
                     follow.now()
                 );
             }
-        }
+        })?;
         snapshots.drain(|_, objects| latest = objects.to_vec())?;
         for o in &latest {
             if o.kind.as_str() == "human" && o.existence >= 0.7 && !believed.contains(&o.id) {
