@@ -40,6 +40,7 @@
 //! robot took it. However `apctl experiment` itself ends — even by SIGKILL — its launcher stops
 //! the robot (`ap-launch --parent`).
 
+use std::collections::HashSet;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -49,7 +50,8 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, anyhow, bail};
 use ipc_types::Resource;
 use ipc_types::base::BaseState;
-use ipc_types::channel::Receiver;
+use ipc_types::channel::{Receiver, SliceReceiver};
+use ipc_types::executor::RunHeader;
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolStatus};
 use ipc_types::sim::SimTruth;
 use serde::{Deserialize, Serialize};
@@ -551,6 +553,35 @@ impl Args {
                 _ => "launch/robots/rolloottori.toml",
             })
         })
+    }
+}
+
+/// The runs a pool sent its executor, each taken once: by the pool's life and the run's id (a run
+/// is sent again until the executor takes it, and a pool's next life numbers its runs anew). The
+/// pools' status, which [`Follow`] samples, keeps only its latest few changes, so a short Action
+/// between two looks would be missed there; every run sent is seen here.
+struct Runs {
+    sent: SliceReceiver<RunHeader>,
+    counted: HashSet<(u64, u64)>,
+}
+
+impl Runs {
+    fn open(robot: &Robot, pool: Resource) -> anyhow::Result<Self> {
+        Ok(Self {
+            sent: SliceReceiver::open(&robot.node, &robot.names.exec_run(pool))?,
+            counted: HashSet::new(),
+        })
+    }
+
+    /// Calls `f` with the header of each run sent since the last call and not seen before.
+    fn drain(&mut self, mut f: impl FnMut(&RunHeader)) -> anyhow::Result<()> {
+        let counted = &mut self.counted;
+        self.sent.drain(|h, _| {
+            if counted.insert((h.life, h.run_id)) {
+                f(h);
+            }
+        })?;
+        Ok(())
     }
 }
 

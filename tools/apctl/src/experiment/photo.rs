@@ -11,12 +11,11 @@ use std::time::{Duration, Instant};
 use anyhow::bail;
 use ipc_types::Resource;
 use ipc_types::channel::SliceReceiver;
-use ipc_types::executor::RunHeader;
 use ipc_types::pool::{PoolCommand, PoolCommandKind};
 use ipc_types::world::{WmObject, WmSnapshotHeader};
 use serde::Serialize;
 
-use super::{Args, Config, Follow, Summary, launch, write_artefacts};
+use super::{Args, Config, Follow, Runs, Summary, launch, write_artefacts};
 
 /// A person photographed: the human object and what its texture shows.
 #[derive(Debug, Clone, Serialize)]
@@ -70,8 +69,7 @@ pub fn run(
     follow.start_chaos(a, robot)?;
     let snapshots: SliceReceiver<WmSnapshotHeader, WmObject> =
         SliceReceiver::open(&robot.node, &robot.names.wm_snapshot())?;
-    let runs: SliceReceiver<RunHeader> =
-        SliceReceiver::open(&robot.node, &robot.names.exec_run(Resource::Ptu))?;
+    let mut runs = Runs::open(robot, Resource::Ptu)?;
     for (file, what) in [
         ("SearchObject.xml", "search for an object"),
         ("PhotographHuman.xml", "photograph a human"),
@@ -101,17 +99,12 @@ pub fn run(
         photographed: Vec::new(),
         found: Vec::new(),
     };
-    // The runs counted: the pool's life and the run's id (a run is sent again until taken).
-    let mut counted = std::collections::HashSet::new();
     let mut latest: Vec<WmObject> = Vec::new();
     let mut textured: Vec<(u64, u64)> = Vec::new();
     let mut believed: Vec<u64> = Vec::new();
     while follow.now() < a.duration && Instant::now() < deadline {
         follow.step(Duration::from_millis(200))?;
-        runs.drain(|h, _| {
-            if !counted.insert((h.life, h.run_id)) {
-                return;
-            }
+        runs.drain(|h| {
             let file = h.action_file.as_str();
             if file.ends_with("LookAround.xml") {
                 report.searches += 1;
@@ -194,7 +187,7 @@ pub fn run(
     crate::world::write_x3d(&latest, Some(&store), &dir.join("world.x3d"))?;
     drop(store);
     let wall_time = graph.started.elapsed().as_secs_f64();
-    drop(snapshots);
+    drop((snapshots, runs));
     let ended = follow.finish();
     let truth = &ended.truth;
     let recorded = graph.stop();

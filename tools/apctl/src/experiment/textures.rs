@@ -13,7 +13,7 @@ use ipc_types::world::{WALL_SEGMENT, WmObject, WmSnapshotHeader};
 use ipc_types::{Name as WireName, Resource};
 use serde::Serialize;
 
-use super::{Args, Config, Follow, Name, Summary, launch, write_artefacts};
+use super::{Args, Config, Follow, Name, Runs, Summary, launch, write_artefacts};
 
 /// How the stitched texture of a segment compares with the simulator's ground truth.
 #[derive(Debug, Clone, Serialize)]
@@ -38,11 +38,11 @@ pub struct TextureReport {
 /// What the PTU pool did in a texturing run.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct PtuReport {
-    /// Picture Actions the PTU pool ran, and how often one started (an interrupted one starts
-    /// again).
+    /// Picture Actions the PTU pool ran, and how often it sent one to its executor (an
+    /// interrupted one runs again). Every count here is of runs sent, each once.
     pub pictures: usize,
     pub picture_runs: usize,
-    /// Times it ran "Track human" (the exception) and "Greet human".
+    /// Times it ran the plan of "Track human" (the exception) and of "Greet human".
     pub tracks: usize,
     pub greets: usize,
 }
@@ -288,6 +288,7 @@ pub fn run(
     let mut textured: Vec<Option<(f64, u64)>> = vec![None; segments.len()];
     let mut ptu = PtuReport::default();
     let mut picture_ids: Vec<u64> = Vec::new();
+    let mut ptu_runs = Runs::open(robot, Resource::Ptu)?;
     let mut greetings: Vec<Greeting> = Vec::new();
     let mut running = [0u64; 2];
     let mut base_running = String::new();
@@ -308,19 +309,6 @@ pub fn run(
             if s.running_action == 0 {
                 continue;
             }
-            if pool == Resource::Ptu {
-                match s.running_name.as_str() {
-                    "Take image" => {
-                        ptu.picture_runs += 1;
-                        if !picture_ids.contains(&s.running_action) {
-                            picture_ids.push(s.running_action);
-                        }
-                    }
-                    "Track human" => ptu.tracks += 1,
-                    "Greet human" => ptu.greets += 1,
-                    _ => {}
-                }
-            }
             eprintln!(
                 "  [{:7.1} s] {} pool runs {} \"{}\" ({} Actions in it)",
                 s.stamp.as_secs_f64(),
@@ -330,6 +318,19 @@ pub fn run(
                 s.actions
             );
         }
+        ptu_runs.drain(|h| {
+            let file = h.action_file.as_str();
+            if file.ends_with("WallPicture.xml") || file.ends_with("WallPictureGuarded.xml") {
+                ptu.picture_runs += 1;
+                if !picture_ids.contains(&h.action_id) {
+                    picture_ids.push(h.action_id);
+                }
+            } else if file.ends_with("TrackHuman.xml") {
+                ptu.tracks += 1;
+            } else if file.ends_with("GreetHuman.xml") {
+                ptu.greets += 1;
+            }
+        })?;
         speech.drain(|u| {
             let g = Greeting {
                 t_s: u.stamp.as_secs_f64(),
@@ -419,7 +420,7 @@ pub fn run(
     crate::world::write_x3d(&objects, Some(&store), &dir.join("world.x3d"))?;
     drop(store);
     let wall_time = graph.started.elapsed().as_secs_f64();
-    drop((snapshots, speech));
+    drop((snapshots, speech, ptu_runs));
     let ended = follow.finish();
     let truth = &ended.truth;
     let recorded = graph.stop();
