@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Point2;
 use serde::Deserialize;
 
-use numbers::hash01;
+use seeded_rng::hash01;
 
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]

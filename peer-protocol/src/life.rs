@@ -16,7 +16,7 @@ impl Life {
         if let Ok(t) = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH) {
             h.write_u128(t.as_nanos());
         }
-        let x = numbers::mix(h.finish());
+        let x = seeded_rng::mix(h.finish());
         Self(if x == 0 { 1 } else { x })
     }
 
@@ -50,7 +50,7 @@ impl RequestIds {
     /// lives' ranges overlap only if their starts fall within a few million of each other
     /// (a chance of about 2⁻⁴⁰ per pair of lives).
     pub fn new(life: Life) -> Self {
-        let start = numbers::mix(life.0 ^ 0x5EED_1D5E_ED1D_5EED);
+        let start = seeded_rng::mix(life.0 ^ 0x5EED_1D5E_ED1D_5EED);
         Self {
             next: if start == 0 { 1 } else { start },
         }

@@ -1,7 +1,7 @@
-//! Numbers every part of ActionPool needs the same way: a small seeded generator, so that a run
-//! is the same for a seed (the pool's roulette and exploratory selection, the simulator's world,
-//! the random test EL, the chaos runs), and the percentile the benchmarks and reports print.
-//! No IO and no dependencies.
+//! The one seeded generator of ActionPool, so that a run is the same for a seed: the pool's
+//! roulette and exploratory selection, the simulator's world, the random test EL, the chaos runs;
+//! and `mix` and `hash01`, which scatter integers the same way in every run. No IO and no
+//! dependencies.
 
 /// SplitMix64 (Steele, Lea and Flood, 2014): 64 bits of state, a fixed increment and a finaliser
 /// that scatters nearby states; not for cryptography.
@@ -72,16 +72,6 @@ pub fn hash01(parts: &[i64]) -> f64 {
     r.uniform()
 }
 
-/// The nearest-rank percentile `q` (0 to 1) of `sorted` (ascending): the smallest value with at
-/// least a share `q` of the values at or below it; `None` for no values.
-pub fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
-    if sorted.is_empty() {
-        return None;
-    }
-    let rank = (q.clamp(0.0, 1.0) * sorted.len() as f64).ceil().max(1.0) as usize;
-    Some(sorted[rank.min(sorted.len()) - 1])
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -121,16 +111,5 @@ mod tests {
         }
         assert!((sum / 10_000.0).abs() < 0.05, "mean {}", sum / 10_000.0);
         assert_eq!(g.below(0), 0);
-    }
-
-    #[test]
-    fn percentiles_are_nearest_rank() {
-        let v: Vec<f64> = (1..=100).map(f64::from).collect();
-        assert_eq!(percentile(&v, 0.5), Some(50.0));
-        assert_eq!(percentile(&v, 0.99), Some(99.0));
-        assert_eq!(percentile(&v, 1.0), Some(100.0));
-        assert_eq!(percentile(&v, 0.0), Some(1.0));
-        assert_eq!(percentile(&[3.0], 0.99), Some(3.0));
-        assert_eq!(percentile(&[], 0.5), None);
     }
 }
