@@ -1,13 +1,13 @@
 //! Writes the first inputs of the `listing` target into `fuzz/corpus/listing/`: one encoded
 //! message of each kind, so the fuzzer starts from well-formed ones.
 //!
-//!     cargo run -p fuzzing --example seeds
+//!     cargo run -p fuzz --example seeds
 
 use ipc_types::launch::{ServiceListing, ServiceRow};
 use ipc_types::listing::{ActionRow, ElListing, ElRow, PoolListing, TaskRow};
 
 fn main() -> std::io::Result<()> {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus/listing");
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/listing");
     std::fs::create_dir_all(&dir)?;
     let pool = PoolListing {
         resource: "base".into(),

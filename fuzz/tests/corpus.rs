@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 fn inputs(target: &str) -> Vec<PathBuf> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf();
     let mut files = Vec::new();
     for dir in ["corpus", "regressions"] {
         let Ok(entries) = std::fs::read_dir(root.join(dir).join(target)) else {
@@ -17,7 +17,7 @@ fn inputs(target: &str) -> Vec<PathBuf> {
     files
 }
 
-fn replay(target: &str, f: fuzzing::Target) {
+fn replay(target: &str, f: fuzz::Target) {
     let files = inputs(target);
     assert!(!files.is_empty(), "no corpus for {target} under fuzz/");
     for path in files {
@@ -30,16 +30,16 @@ fn replay(target: &str, f: fuzzing::Target) {
 /// Each target over its whole corpus and its regressions.
 #[test]
 fn every_target_replays_what_its_fuzzers_kept() {
-    for (name, f) in fuzzing::TARGETS {
+    for (name, f) in fuzz::TARGETS {
         replay(name, *f);
     }
-    let _ = std::fs::remove_dir_all(fuzzing::scratch_dir());
+    let _ = std::fs::remove_dir_all(fuzz::scratch_dir());
 }
 
 #[test]
 fn every_target_has_its_corpus_and_its_cargo_fuzz_binary_and_every_corpus_its_target() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz");
-    let names: Vec<&str> = fuzzing::TARGETS.iter().map(|(n, _)| *n).collect();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf();
+    let names: Vec<&str> = fuzz::TARGETS.iter().map(|(n, _)| *n).collect();
     for dir in ["corpus", "regressions"] {
         for entry in std::fs::read_dir(root.join(dir))
             .into_iter()
@@ -53,9 +53,9 @@ fn every_target_has_its_corpus_and_its_cargo_fuzz_binary_and_every_corpus_its_ta
             );
         }
     }
-    for (name, _) in fuzzing::TARGETS {
+    for (name, _) in fuzz::TARGETS {
         assert!(!inputs(name).is_empty(), "no corpus for {name} under fuzz/");
-        let bin = root.join("fuzz_targets").join(format!("{name}.rs"));
+        let bin = root.join("libfuzzer/fuzz_targets").join(format!("{name}.rs"));
         assert!(bin.is_file(), "no cargo-fuzz target {}", bin.display());
     }
 }

@@ -1,7 +1,8 @@
 //! Every parser and wire decoder as a fuzz target: a plain `fn(&[u8])` that feeds the bytes to it
-//! and panics when a property fails (docs/rules.md, "Bad input and security"). `fuzz/` runs them
-//! under cargo-fuzz (nightly) or AFL (stable); `fuzzing/tests/corpus.rs` replays every committed
-//! input of `fuzz/corpus/` and `fuzz/regressions/` with an ordinary `cargo test`.
+//! and panics when a property fails (docs/rules.md, "Bad input and security"). `fuzz/libfuzzer`
+//! runs them under cargo-fuzz (nightly), `fuzz/afl` under AFL (stable); `fuzz/tests/corpus.rs`
+//! replays every committed input of `fuzz/corpus/` and `fuzz/regressions/` with an ordinary
+//! `cargo test`.
 //!
 //! The properties, besides "no panic, no hang":
 //! - a Task, Action or EL file that is accepted writes out and reads back as the same document;
@@ -179,7 +180,7 @@ pub fn recording(data: &[u8]) {
 /// A world file (TOML).
 pub fn world_file(data: &[u8]) {
     if let Ok(text) = std::str::from_utf8(data) {
-        let _ = robot::world::World::parse(text, Path::new("fuzz.toml"));
+        let _ = world_and_bodies::world::World::parse(text, Path::new("fuzz.toml"));
     }
 }
 

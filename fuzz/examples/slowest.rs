@@ -2,15 +2,15 @@
 //! slowest input's time and the process's peak memory: the numbers behind "nothing takes more than
 //! 100 ms or 64 MB" (run it built with `--release`).
 //!
-//!     cargo run --release -p fuzzing --example slowest -- task_file fuzz/corpus/task_file
+//!     cargo run --release -p fuzz --example slowest -- task_file fuzz/corpus/task_file
 
 use std::time::Instant;
 
 fn main() {
     let mut args = std::env::args().skip(1);
     let target = args.next().unwrap_or_default();
-    let Some(&(_, f)) = fuzzing::TARGETS.iter().find(|(n, _)| *n == target) else {
-        let names: Vec<&str> = fuzzing::TARGETS.iter().map(|(n, _)| *n).collect();
+    let Some(&(_, f)) = fuzz::TARGETS.iter().find(|(n, _)| *n == target) else {
+        let names: Vec<&str> = fuzz::TARGETS.iter().map(|(n, _)| *n).collect();
         eprintln!("no target `{target}` ({})", names.join(", "));
         std::process::exit(2);
     };

@@ -1,4 +1,0 @@
-//! `fuzzing::catalogue` under libFuzzer.
-#![no_main]
-
-libfuzzer_sys::fuzz_target!(|data: &[u8]| fuzzing::catalogue(data));

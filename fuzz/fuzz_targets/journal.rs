@@ -1,4 +1,0 @@
-//! `fuzzing::journal` under libFuzzer.
-#![no_main]
-
-libfuzzer_sys::fuzz_target!(|data: &[u8]| fuzzing::journal(data));

@@ -1,4 +1,0 @@
-//! `fuzzing::listing` under libFuzzer.
-#![no_main]
-
-libfuzzer_sys::fuzz_target!(|data: &[u8]| fuzzing::listing(data));

@@ -1,4 +1,0 @@
-//! `fuzzing::recording` under libFuzzer.
-#![no_main]
-
-libfuzzer_sys::fuzz_target!(|data: &[u8]| fuzzing::recording(data));

@@ -1,4 +1,0 @@
-//! `fuzzing::robot_config` under libFuzzer.
-#![no_main]
-
-libfuzzer_sys::fuzz_target!(|data: &[u8]| fuzzing::robot_config(data));

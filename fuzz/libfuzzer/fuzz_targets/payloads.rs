@@ -1,0 +1,4 @@
+//! `fuzz::payloads` under libFuzzer.
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| fuzz::payloads(data));
