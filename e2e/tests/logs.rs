@@ -1,4 +1,4 @@
-//! Every process logs through one set-up (`ipc_types::log`): `name: message` lines on stderr
+//! Every process logs through one set-up (`runtime::log`): `name: message` lines on stderr
 //! (the level said unless it is `info`), filtered by `RUST_LOG` (default `info`), iceoryx2's own messages among them. Here a
 //! world model started where no robot runs: it cannot open the clock and says so.
 

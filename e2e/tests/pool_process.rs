@@ -5,7 +5,7 @@
 
 use e2e::standin::*;
 use ipc_types::ReplyStatus;
-use ipc_types::domain::OwnedDomain;
+use runtime::domain::OwnedDomain;
 use ipc_types::pool::ActionStage;
 
 #[test]

@@ -10,7 +10,7 @@ use e2e::standin::robot_services;
 use ipc_types::Point3;
 use ipc_types::Pose2;
 use ipc_types::base::{BaseMode, GoalStatus};
-use ipc_types::domain::OwnedDomain;
+use runtime::domain::OwnedDomain;
 use ipc_types::ptu::{PtuCommand, PtuCommandKind, PtuStatus};
 
 fn office() -> PathBuf {

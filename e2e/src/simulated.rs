@@ -6,8 +6,8 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use ipc_types::base::*;
-use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
-use ipc_types::domain::OwnedDomain;
+use runtime::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
+use runtime::domain::OwnedDomain;
 use ipc_types::ptu::{ImageHeader, PtuCommand, PtuState};
 use ipc_types::services::ServiceNames;
 use ipc_types::sim::{SimClock, SimTruth};

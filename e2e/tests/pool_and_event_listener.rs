@@ -5,8 +5,8 @@
 use std::time::Duration;
 
 use e2e::standin::*;
-use ipc_types::channel::{Receiver, SliceSender};
-use ipc_types::domain::OwnedDomain;
+use runtime::channel::{Receiver, SliceSender};
+use runtime::domain::OwnedDomain;
 use ipc_types::el::{ElEvent, ElEventKind};
 use ipc_types::world::{ROBOT, WmObject, WmSnapshotHeader};
 use ipc_types::{Name, ReplyStatus};
@@ -172,8 +172,8 @@ struct Rig {
     robot: Robot,
     el_events: Receiver<ElEvent>,
     world: SliceSender<WmSnapshotHeader, WmObject>,
-    _node: iceoryx2::prelude::Node<ipc_types::channel::Ipc>,
-    _services: ipc_types::channel::Created,
+    _node: iceoryx2::prelude::Node<runtime::channel::Ipc>,
+    _services: runtime::channel::Created,
     d: OwnedDomain,
     _root: tempfile::TempDir,
 }

@@ -6,8 +6,8 @@ use std::time::Duration;
 use e2e::standin::*;
 use ipc_types::ReplyStatus;
 use ipc_types::Resource;
-use ipc_types::channel::Receiver;
-use ipc_types::domain::OwnedDomain;
+use runtime::channel::Receiver;
+use runtime::domain::OwnedDomain;
 use ipc_types::executor::{Progress, UTaskEvent};
 
 #[test]

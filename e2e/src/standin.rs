@@ -7,8 +7,8 @@ use std::time::Duration;
 
 use iceoryx2::prelude::*;
 use ipc_types::base::*;
-use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
-use ipc_types::domain::OwnedDomain;
+use runtime::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
+use runtime::domain::OwnedDomain;
 use ipc_types::executor::*;
 use ipc_types::pool::*;
 use ipc_types::services::ServiceNames;
@@ -292,13 +292,13 @@ pub fn write_visit_library(lib: &Path) {
 }
 
 /// A node in the domain with every robot service created, as the launcher would.
-pub fn robot_services(d: &OwnedDomain) -> (Node<Ipc>, ipc_types::channel::Created, ServiceNames) {
+pub fn robot_services(d: &OwnedDomain) -> (Node<Ipc>, runtime::channel::Created, ServiceNames) {
     let node = NodeBuilder::new()
         .config(&d.config)
         .create::<Ipc>()
         .expect("node");
     let names = ServiceNames::new("test").expect("names");
-    let created = ipc_types::channel::create_robot(&node, &names).expect("services");
+    let created = runtime::channel::create_robot(&node, &names).expect("services");
     (node, created, names)
 }
 

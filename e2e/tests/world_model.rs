@@ -2,7 +2,7 @@
 //! with apctl, kept in SQLite across a restart.
 
 use e2e::standin::*;
-use ipc_types::domain::OwnedDomain;
+use runtime::domain::OwnedDomain;
 
 fn ok(out: &std::process::Output) -> String {
     assert!(
@@ -179,7 +179,7 @@ fn the_x3d_snapshot_is_well_formed_xml_with_a_node_per_object() {
 /// picture at its index, and they survive a restart.
 #[test]
 fn wall_segments_are_seeded_and_their_pictures_kept_and_sent_back() {
-    use ipc_types::channel::{Receiver, Sender, SliceReceiver, SliceSender};
+    use runtime::channel::{Receiver, Sender, SliceReceiver, SliceSender};
     use ipc_types::ptu::{ImageHeader, PixelFormat};
     use ipc_types::world::{
         FACE_PICTURE, TextureHeader, WallGeometry, WmCommand, WmCommandKind, WmObject, WmReply,

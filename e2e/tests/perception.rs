@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use e2e::simulated::*;
 use e2e::standin::*;
-use ipc_types::domain::OwnedDomain;
+use runtime::domain::OwnedDomain;
 
 const ROOM: &str = r#"
 name = "room"
@@ -136,7 +136,7 @@ const NOTED: &str = r#"<Action name="Noted" lambda="0.2" time="1, 0.5"></Action>
 /// close" (2 m) fires once per approach and "human too far" (3 m) once per leaving.
 #[test]
 fn a_person_approaching_fires_too_close_once_per_approach_and_too_far_when_leaving() {
-    use ipc_types::channel::{Receiver, SliceSender};
+    use runtime::channel::{Receiver, SliceSender};
     use ipc_types::el::{ElCommandHeader, ElCommandKind, ElEvent, ElEventKind};
 
     let root = tempfile::tempdir().expect("tmp");

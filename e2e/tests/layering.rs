@@ -1,6 +1,6 @@
 //! The crate layering ARCHITECTURE.md states as absences, checked in the manifests: no process
-//! above the HAL links the simulator (a build for real hardware carries none), and `robot`,
-//! `numbers`, `conversation` and `tasks` stay free of IPC.
+//! above the HAL links the simulator (a build for real hardware carries none), and
+//! `world-and-bodies`, `seeded-rng`, `percentile`, `peer-protocol` and `tasks` stay free of IPC.
 
 use e2e::repo;
 
@@ -34,7 +34,13 @@ fn no_service_but_the_simulator_links_the_simulator() {
 
 #[test]
 fn the_pure_crates_know_nothing_of_ipc() {
-    for krate in ["robot", "numbers", "conversation", "tasks"] {
+    for krate in [
+        "world-and-bodies",
+        "seeded-rng",
+        "percentile",
+        "peer-protocol",
+        "tasks",
+    ] {
         let deps = dependencies(&format!("{krate}/Cargo.toml"));
         for ipc in ["iceoryx2", "ipc-types", "sim"] {
             assert!(

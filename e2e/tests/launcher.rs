@@ -7,7 +7,7 @@ use std::time::Duration;
 use e2e::standin::{Launched, write_visit_library};
 use iceoryx2::prelude::*;
 use ipc_types::Resource;
-use ipc_types::channel::{Ipc, Receiver, Sender};
+use runtime::channel::{Ipc, Receiver, Sender};
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolReply, PoolStatus};
 use ipc_types::services::ServiceNames;
 use ipc_types::{Name, ReplyStatus};
@@ -43,7 +43,7 @@ fn the_launcher_starts_restarts_and_stops_the_robot() {
     assert_eq!(cpus_of(first), "0", "the pool's CPUs");
 
     // The robot's services exist: a Task goes in.
-    let config = ipc_types::domain::config(&prefix, &domain_root.canonicalize().expect("root"))
+    let config = runtime::domain::config(&prefix, &domain_root.canonicalize().expect("root"))
         .expect("domain");
     let node = NodeBuilder::new()
         .config(&config)
@@ -113,7 +113,7 @@ fn the_launcher_starts_restarts_and_stops_the_robot() {
     robot.line_with("[ap-launch] stopped");
     drop(robot);
     drop((commands, replies, status, node));
-    let _ = ipc_types::domain::remove_leftovers(&prefix);
+    let _ = runtime::domain::remove_leftovers(&prefix);
     let left: Vec<String> = std::fs::read_dir("/dev/shm")
         .map(|d| {
             d.filter_map(|e| e.ok())
@@ -136,7 +136,7 @@ fn a_launcher_killed_with_sigkill_takes_its_services_with_it() {
     let pool = pid_in(&robot.line_with("pool-base          running"));
     // Up and serving: the pool has published its status.
     let config =
-        ipc_types::domain::config(&prefix, &robot.domain_root.canonicalize().expect("root"))
+        runtime::domain::config(&prefix, &robot.domain_root.canonicalize().expect("root"))
             .expect("domain");
     let node = NodeBuilder::new()
         .config(&config)
@@ -189,7 +189,7 @@ fn a_launcher_killed_with_sigkill_takes_its_services_with_it() {
         );
     }
     drop((status, node));
-    let _ = ipc_types::domain::remove_leftovers(&prefix);
+    let _ = runtime::domain::remove_leftovers(&prefix);
     assert!(closed && alive.is_empty(), "still running: {alive:?}");
 }
 

@@ -8,15 +8,15 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use e2e::standin::*;
-use ipc_types::channel::Sender;
-use ipc_types::domain::OwnedDomain;
+use runtime::channel::Sender;
+use runtime::domain::OwnedDomain;
 use ipc_types::executor::RunResult;
 use ipc_types::pool::{ParamArg, PoolCommand, PoolCommandKind};
 use ipc_types::wire::{Flag, Tag, WireEnum};
 use ipc_types::{Name, Pose2, Resource};
 
 /// A command wrong in one checked place (chosen by `k`), random everywhere else.
-fn hostile_command(rng: &mut numbers::SplitMix64, k: u64) -> PoolCommand {
+fn hostile_command(rng: &mut seeded_rng::SplitMix64, k: u64) -> PoolCommand {
     let mut c = PoolCommand {
         life: rng.next_u64(),
         id: rng.next_u64(),
@@ -82,7 +82,7 @@ fn a_pool_drops_what_means_nothing_on_its_channels_and_goes_on_unchanged() {
 
     let results: Sender<RunResult> =
         Sender::open(&node, &names.exec_result(Resource::Base)).expect("results");
-    let mut rng = numbers::SplitMix64::seeded(18);
+    let mut rng = seeded_rng::SplitMix64::seeded(18);
     for k in 0..400 {
         robot
             .commands

@@ -1,4 +1,4 @@
-//! Helpers for the end-to-end tests in `tests/tests/`: they run the workspace's real binaries the
+//! Helpers for the end-to-end tests in `e2e/tests/`: they run the workspace's real binaries the
 //! way a user does, from the repository root.
 
 use std::path::{Path, PathBuf};

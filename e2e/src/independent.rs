@@ -1,4 +1,4 @@
-//! The independent reader of recordings (`tests/independent-reader/`): MCAP's own TypeScript
+//! The independent reader of recordings (`e2e/independent-reader/`): MCAP's own TypeScript
 //! reader and Foxglove's published JSON Schemas, installed by npm into a directory of their own
 //! the first time a test asks. Where node or npm is missing or the packages cannot be installed,
 //! the check is skipped and says why.
@@ -14,7 +14,7 @@ fn install_dir() -> PathBuf {
 
 /// Installs the reader; its directory, or why it could not be.
 fn install() -> Result<PathBuf, String> {
-    let source = crate::repo().join("tests/independent-reader");
+    let source = crate::repo().join("e2e/independent-reader");
     let dir = install_dir();
     let package = std::fs::read(source.join("package.json")).map_err(|e| e.to_string())?;
     std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;

@@ -7,8 +7,8 @@ use std::time::{Duration, Instant};
 use e2e::simulated::*;
 use e2e::standin::*;
 use ipc_types::Resource;
-use ipc_types::channel::{Receiver, SliceSender};
-use ipc_types::domain::OwnedDomain;
+use runtime::channel::{Receiver, SliceSender};
+use runtime::domain::OwnedDomain;
 use ipc_types::executor::{Control, ControlKind, Outcome, RunHeader, RunResult};
 
 const WALL: &str = r#"
@@ -65,7 +65,7 @@ const EDIT: &str = r#"<Action name="Mark the wall" lambda="0.2" time="1, 0.5">
 /// Plays the pool of `pool`: sends `xml` as run `run_id` (at `object`) until an executor
 /// listens, and returns the run's result.
 fn run_plan(
-    node: &iceoryx2::prelude::Node<ipc_types::channel::Ipc>,
+    node: &iceoryx2::prelude::Node<runtime::channel::Ipc>,
     names: &ipc_types::services::ServiceNames,
     pool: Resource,
     run_id: u64,
@@ -375,13 +375,13 @@ fn s5_7_2_a_paused_plan_parks_the_camera_as_its_pause_routine_says() {
     let _pool = iceoryx2::prelude::NodeBuilder::new()
         .name(&"action-pool-ptu".try_into().expect("node name"))
         .config(&d.config)
-        .create::<ipc_types::channel::Ipc>()
+        .create::<runtime::channel::Ipc>()
         .expect("the pool's node");
 
     let runs: SliceSender<RunHeader> =
         SliceSender::open(&node, &names.exec_run(Resource::Ptu), 8192).expect("runs");
-    let controls: ipc_types::channel::Sender<Control> =
-        ipc_types::channel::Sender::open(&node, &names.exec_control(Resource::Ptu))
+    let controls: runtime::channel::Sender<Control> =
+        runtime::channel::Sender::open(&node, &names.exec_control(Resource::Ptu))
             .expect("controls");
     let results: Receiver<RunResult> =
         Receiver::open(&node, &names.exec_result(Resource::Ptu)).expect("results");
