@@ -12,20 +12,15 @@
 //! its shell.
 
 pub mod base;
-pub mod channel;
 pub mod codec;
 pub mod common;
-pub mod domain;
 pub mod el;
 pub mod executor;
 pub mod launch;
 pub mod listing;
-pub mod log;
-pub mod peers;
 pub mod pool;
 pub mod ptu;
 pub mod services;
-pub mod shell;
 pub mod sim;
 pub mod wire;
 pub mod world;

@@ -112,7 +112,7 @@ pub struct RemoteOrigin {
     pub mode: u32,
 }
 
-/// A command to one pool. `id` is unique across the sender's lives (`conversation::RequestIds`);
+/// A command to one pool. `id` is unique across the sender's lives (`peer_protocol::RequestIds`);
 /// a repeated id is not applied twice. A sender that has no answer sends the same command again
 /// with the same id and a higher `attempt`.
 #[derive(Debug, Clone, PartialEq, Default, ZeroCopySend)]

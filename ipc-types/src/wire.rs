@@ -4,7 +4,7 @@
 //! behaviour. So a payload holds integers: a [`Tag`] where it means one of an enum's values, a
 //! [`Flag`] for yes or no, a [`List`] for a list of bounded length. Every bit pattern of each is a
 //! valid value; what it means is read through a method that says when it means nothing, and the
-//! typed channels ([`crate::channel`]) drop a sample whose tags or flags mean nothing
+//! typed channels (`runtime::channel`) drop a sample whose tags or flags mean nothing
 //! ([`Checked`]) with a line in the log.
 
 use std::marker::PhantomData;

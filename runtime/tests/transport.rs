@@ -4,7 +4,8 @@
 use iceoryx2::prelude::*;
 use ipc_types::pool::{PoolCommand, PoolCommandKind, TargetArg};
 use ipc_types::ptu::{ImageHeader, PixelFormat};
-use ipc_types::{Name, domain};
+use ipc_types::Name;
+use runtime::domain;
 
 /// A domain of the test's own; its shared memory is removed when it goes out of scope.
 struct TestDomain {
@@ -134,7 +135,7 @@ fn a_picture_arrives_with_its_header() {
 
 #[test]
 fn a_late_reader_of_a_state_channel_gets_the_latest_sample() {
-    use ipc_types::channel::{self, ChannelOptions, Created, Receiver, Sender};
+    use runtime::channel::{self, ChannelOptions, Created, Receiver, Sender};
     let d = test_domain("history");
     let node = d.node();
     let mut keep = Created::default();
@@ -158,7 +159,7 @@ fn a_late_reader_of_a_state_channel_gets_the_latest_sample() {
 
 #[test]
 fn a_late_reader_of_a_state_slice_channel_gets_the_latest_sample() {
-    use ipc_types::channel::{self, ChannelOptions, Created, SliceReceiver, SliceSender};
+    use runtime::channel::{self, ChannelOptions, Created, SliceReceiver, SliceSender};
     let d = test_domain("slicehistory");
     let node = d.node();
     let mut keep = Created::default();
@@ -187,7 +188,7 @@ fn a_late_reader_of_a_state_slice_channel_gets_the_latest_sample() {
 
 #[test]
 fn a_reader_of_the_latest_sees_only_the_newest_sample_after_a_long_sleep() {
-    use ipc_types::channel::{
+    use runtime::channel::{
         self, ChannelOptions, Created, Polled, Sender, SlicePolled, SliceSender,
     };
     let d = test_domain("latest");

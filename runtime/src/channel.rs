@@ -9,7 +9,7 @@
 
 use std::fmt::Debug;
 
-use crate::wire::Checked;
+use ipc_types::wire::Checked;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -287,7 +287,7 @@ pub struct Polled<T: ZeroCopySend + Debug + 'static> {
 struct Dropped(std::cell::Cell<u64>);
 
 impl Dropped {
-    fn note(&self, channel: &str, e: &crate::wire::Unknown) {
+    fn note(&self, channel: &str, e: &ipc_types::wire::Unknown) {
         let n = self.0.get() + 1;
         self.0.set(n);
         if n <= 10 || n.is_multiple_of(1000) {
@@ -303,8 +303,7 @@ impl<T: ZeroCopySend + Debug + Checked + 'static> Polled<T> {
 
     /// A reader of a state topic that wants only the newest sample: its queue holds one, which
     /// each new sample replaces. A look after a long sleep then takes one sample instead of the
-    /// channel's whole buffer (a pool asking the clock took four, 3–10 µs each, on the cold cache
-    /// a wake-up starts with).
+    /// channel's whole buffer.
     pub fn latest(node: &Node<Ipc>, name: &str) -> Result<Self, ChannelError> {
         Self::open_buffered(node, name, Some(1))
     }
@@ -491,7 +490,7 @@ pub struct SlicePolled<H: ZeroCopySend + Debug + 'static, E: ZeroCopySend + Debu
 }
 
 /// A slice sample is believed when its header and every element are ([`Checked`]).
-fn slice_check<H: Checked, E: Checked>(h: &H, body: &[E]) -> Result<(), crate::wire::Unknown> {
+fn slice_check<H: Checked, E: Checked>(h: &H, body: &[E]) -> Result<(), ipc_types::wire::Unknown> {
     h.check()?;
     if E::TRIVIAL {
         return Ok(());
@@ -619,10 +618,10 @@ impl<H: ZeroCopySend + Debug + Checked + 'static, E: ZeroCopySend + Debug + Chec
 /// Creates every service of one robot (what the launcher does before it spawns anything).
 pub fn create_robot(
     node: &Node<Ipc>,
-    n: &crate::services::ServiceNames,
+    n: &ipc_types::services::ServiceNames,
 ) -> Result<Created, ChannelError> {
     let mut keep = Created::default();
-    use crate::{base::*, el::*, executor::*, launch::*, pool::*, ptu::*, sim::*, world::*};
+    use ipc_types::{base::*, el::*, executor::*, launch::*, pool::*, ptu::*, sim::*, world::*};
     let (c, s) = (ChannelOptions::COMMANDS, ChannelOptions::STATE);
     // Every process follows the clock, and onlookers (a recorder, a monitor) with them.
     let clock = ChannelOptions {
@@ -668,12 +667,12 @@ pub fn create_robot(
         history: 1,
         max_slice_len: 0,
     };
-    create::<crate::common::Presence>(node, &n.presence(), presence, &mut keep)?;
+    create::<ipc_types::Presence>(node, &n.presence(), presence, &mut keep)?;
     create::<Utterance>(node, &n.speech(), c, &mut keep)?;
     create::<LaunchCommand>(node, &n.launch_command(), c, &mut keep)?;
     create::<LaunchReply>(node, &n.launch_reply(), c, &mut keep)?;
     create_slice::<PoolListingHeader, u8>(node, &n.launch_status(), s, &mut keep)?;
-    for r in crate::Resource::ALL {
+    for r in ipc_types::Resource::ALL {
         create_slice::<CostRequestHeader, CostTarget>(node, &n.cost_request(r), c, &mut keep)?;
         create_slice::<CostReplyHeader, CostEstimate>(node, &n.cost_reply(r), c, &mut keep)?;
         create::<ElReply>(node, &n.el_reply(r), c, &mut keep)?;
