@@ -108,6 +108,52 @@ pub struct Detector {
     last: Option<f64>,
 }
 
+/// What the leg detector has told the world model: the tracks it posted last, with where each
+/// was. A track no longer believed is said once more, with likelihood 0 where it was last, so the
+/// world model lets go of it at once rather than when its lease runs out.
+#[derive(Debug, Clone, Default)]
+pub struct Posted {
+    tracks: Vec<(u64, [f64; 2])>,
+}
+
+/// One observation the detector posts: a track, where it is, its velocity and its likelihood.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Post {
+    pub track: u64,
+    pub at: [f64; 2],
+    pub velocity: [f64; 2],
+    pub existence: f64,
+}
+
+impl Posted {
+    /// What to post after a scan in which `humans` are tracked: each believed (likelihood at
+    /// least `threshold`), then each posted last time that no longer is, with likelihood 0.
+    pub fn update(&mut self, humans: &[Human], threshold: f64) -> Vec<Post> {
+        let mut posts: Vec<Post> = (humans.iter())
+            .filter(|h| h.existence() >= threshold)
+            .map(|h| Post {
+                track: h.id,
+                at: [h.x, h.y],
+                velocity: [h.vx, h.vy],
+                existence: h.existence(),
+            })
+            .collect();
+        let believed: Vec<(u64, [f64; 2])> = posts.iter().map(|p| (p.track, p.at)).collect();
+        posts.extend(
+            (self.tracks.iter())
+                .filter(|(id, _)| !believed.iter().any(|(b, _)| b == id))
+                .map(|&(track, at)| Post {
+                    track,
+                    at,
+                    velocity: [0.0, 0.0],
+                    existence: 0.0,
+                }),
+        );
+        self.tracks = believed;
+        posts
+    }
+}
+
 /// Humans whose likelihood falls below this are forgotten.
 const FORGET: f64 = -3.0;
 const MAX_LOG_ODDS: f64 = 6.0;
@@ -354,4 +400,41 @@ fn leg_of(points: &[(f64, f64)], sensor: (f64, f64), c: &LegConfig) -> Option<Le
         y: cy + dy / d * r * 0.5,
         diameter: width,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn human(id: u64, x: f64, log_odds: f64) -> Human {
+        Human {
+            id,
+            x,
+            y: 1.0,
+            vx: 0.5,
+            vy: 0.0,
+            log_odds,
+            last_seen: 0.0,
+            moved: true,
+        }
+    }
+
+    #[test]
+    fn a_track_no_longer_believed_is_posted_once_more_with_likelihood_0_where_it_was() {
+        let mut posted = Posted::default();
+        let first = posted.update(&[human(1, 2.0, 3.0), human(2, 4.0, -2.0)], 0.5);
+        assert_eq!(first.len(), 1, "only the believed one: {first:?}");
+        assert_eq!((first[0].track, first[0].at), (1, [2.0, 1.0]));
+        let second = posted.update(&[human(1, 2.5, -2.0)], 0.5);
+        assert_eq!(
+            second,
+            [Post {
+                track: 1,
+                at: [2.0, 1.0],
+                velocity: [0.0, 0.0],
+                existence: 0.0
+            }]
+        );
+        assert!(posted.update(&[], 0.5).is_empty(), "said once, not again");
+    }
 }

@@ -1,19 +1,17 @@
 //! `object-search --objects FILE`: the search for known objects (§7.1.2) as a perception agent.
 //! Every picture the PTU takes (`ptu/image`) wakes it; each known object found in it is posted to
-//! the world model by its name, at the place its distance and bearing give, with an uncertainty
-//! that grows with the distance.
+//! the world model by its name, at the place its distance and bearing give.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use iceoryx2::prelude::*;
-use ipc_types::channel::{Ipc, Sender, SliceReceiver};
 use ipc_types::ptu::ImageHeader;
-use ipc_types::shell::{self, Endpoint};
-use ipc_types::world::{Gaussian, WmObservation};
-use ipc_types::{Name, Stamp};
-use perception::search::{Found, Known, load, search};
+use ipc_types::world::WmObservation;
+use perception::search::{Known, load, search};
+use perception::wire;
+use runtime::channel::{Sender, SliceReceiver};
+use runtime::{Context, Endpoint, Next, Process, Service, Source, Woke};
 
 #[derive(Debug, Parser)]
 #[command(name = "object-search", version, about)]
@@ -26,83 +24,56 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    ipc_types::log::init("object-search");
-    shell::exit("object-search", run(Args::parse()))
+    let a = Args::parse();
+    runtime::run(Process::named("object-search", a.endpoint), |cx| {
+        let known = load(&a.objects)?;
+        let names: Vec<&str> = known.iter().map(|k| k.name.as_str()).collect();
+        tracing::info!("knows {}", names.join(", "));
+        let ports = Ports {
+            pictures: SliceReceiver::open(cx.node(), &cx.names().ptu_image())?,
+            observations: Sender::open(cx.node(), &cx.names().wm_observation())?,
+        };
+        Ok((ObjectSearch { known }, ports))
+    })
 }
 
-fn run(a: Args) -> anyhow::Result<()> {
-    ipc_types::shell::catch_stop_signals();
-    let known = load(&a.objects)?;
-    let (node, names) = a.endpoint.open("object-search")?;
-    let life = conversation::Life::random().get();
-    let presence = shell::Presence::open(&node, &names, "object-search", life)?;
-    let pictures: SliceReceiver<ImageHeader> = SliceReceiver::open(&node, &names.ptu_image())?;
-    let observations: Sender<WmObservation> = Sender::open(&node, &names.wm_observation())?;
-    let waitset = WaitSetBuilder::new().create::<Ipc>()?;
-    let g_picture = waitset.attach_notification(pictures.listener())?;
-    tracing::info!(
-        "ready, knows {}",
-        known
-            .iter()
-            .map(|k| k.name.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
-    presence.ready()?;
-    shell::serve(&waitset, |id| {
-        if !id.has_event_from(&g_picture) {
-            return Ok(());
-        }
-        let mut found: Vec<(Stamp, Found, f64)> = Vec::new();
-        pictures.drain(|h, px| {
-            for f in search(h, px, &known) {
-                let height = known
-                    .iter()
+struct Ports {
+    pictures: SliceReceiver<ImageHeader>,
+    observations: Sender<WmObservation>,
+}
+
+struct ObjectSearch {
+    known: Vec<Known>,
+}
+
+impl Service for ObjectSearch {
+    type Key = ();
+    type Inputs = Ports;
+
+    fn sources<'a>(&self, p: &'a Ports) -> Vec<((), Source<'a>)> {
+        vec![((), Source::Notified(p.pictures.listener()))]
+    }
+
+    fn wake(&mut self, p: &Ports, _: &Woke<'_, ()>, cx: &Context) -> anyhow::Result<Next> {
+        let mut found = Vec::new();
+        p.pictures.drain(|h, px| {
+            for f in search(h, px, &self.known) {
+                let height = (self.known.iter())
                     .find(|k| k.name == f.name)
-                    .map_or(0.0, |k: &Known| k.height);
-                found.push((h.stamp, f, height));
+                    .map_or(0.0, |k| k.height);
+                tracing::info!(
+                    "{} at ({:.2}, {:.2}), {:.2} m away",
+                    f.name,
+                    f.x,
+                    f.y,
+                    f.distance
+                );
+                found.push(wire::object_observation(cx.life().get(), h.stamp, &f, height));
             }
         })?;
-        for (stamp, f, height) in found {
-            tracing::info!(
-                "{} at ({:.2}, {:.2}), {:.2} m away",
-                f.name,
-                f.x,
-                f.y,
-                f.distance
-            );
-            observations.send(with_life(life, observation(stamp, &f, height)))?;
+        for o in found {
+            p.observations.send(o)?;
         }
-        Ok(())
-    })?;
-    let _ = presence.stopping();
-    tracing::info!("stopped");
-    Ok(())
-}
-
-fn observation(stamp: Stamp, f: &Found, height: f64) -> WmObservation {
-    // A pixel of width error is a few per cent of the distance; the bearing is better known.
-    let along = (0.05 * f.distance).powi(2) + 0.01;
-    WmObservation {
-        life: 0,
-        stamp,
-        source: Name::new("object-search"),
-        object: 0,
-        kind: Name::new(&f.kind),
-        name: Name::new(&f.name),
-        parent: ipc_types::world::WORLD,
-        place: [f.x, f.y, height / 2.0, 0.0, 0.0, 0.0],
-        place_var: [along, along, 0.01, 0.0, 0.0, 0.0],
-        speed: [0.0; 3],
-        size: Gaussian {
-            mean: height,
-            var: 0.01,
-        },
-        existence: 0.9,
+        Ok(Next::Wait)
     }
-}
-
-/// An observation as this life of the agent sends it.
-fn with_life(life: u64, o: WmObservation) -> WmObservation {
-    WmObservation { life, ..o }
 }

@@ -1,16 +1,15 @@
 //! `pose-forwarder`: the base's pose → the world model's robot object (id 1), as a perception
-//! agent (§5.5): each base state wakes it; a pose that moved more than 1 cm or 0.01 rad, or a
-//! second after the last, is posted.
+//! agent (§5.5). Each base state wakes it; [`perception::forward`] says which are posted.
 
 use std::process::ExitCode;
 
 use clap::Parser;
-use iceoryx2::prelude::*;
-use ipc_types::Name;
 use ipc_types::base::BaseState;
-use ipc_types::channel::{Ipc, Receiver, Sender};
-use ipc_types::shell::{self, Endpoint};
-use ipc_types::world::{Gaussian, ROBOT, WmObservation};
+use ipc_types::world::WmObservation;
+use perception::forward::Forwarder;
+use perception::wire;
+use runtime::channel::{Receiver, Sender};
+use runtime::{Context, Endpoint, Next, Process, Service, Source, Woke};
 
 #[derive(Debug, Parser)]
 #[command(name = "pose-forwarder", version, about)]
@@ -20,69 +19,43 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    ipc_types::log::init("pose-forwarder");
-    shell::exit("pose-forwarder", run(Args::parse()))
+    let a = Args::parse();
+    runtime::run(Process::named("pose-forwarder", a.endpoint), |cx| {
+        let ports = Ports {
+            states: Receiver::open(cx.node(), &cx.names().base_state())?,
+            observations: Sender::open(cx.node(), &cx.names().wm_observation())?,
+        };
+        Ok((PoseForwarder(Forwarder::default()), ports))
+    })
 }
 
-fn run(a: Args) -> anyhow::Result<()> {
-    ipc_types::shell::catch_stop_signals();
-    let (node, names) = a.endpoint.open("pose-forwarder")?;
-    let life = conversation::Life::random().get();
-    let presence = shell::Presence::open(&node, &names, "pose-forwarder", life)?;
-    let states: Receiver<BaseState> = Receiver::open(&node, &names.base_state())?;
-    let observations: Sender<WmObservation> = Sender::open(&node, &names.wm_observation())?;
-    let waitset = WaitSetBuilder::new().create::<Ipc>()?;
-    let g_state = waitset.attach_notification(states.listener())?;
-    let mut last: Option<([f64; 3], f64)> = None;
-    presence.ready()?;
-    tracing::info!("ready");
-    shell::serve(&waitset, |id| {
-        if !id.has_event_from(&g_state) {
-            return Ok(());
-        }
+struct Ports {
+    states: Receiver<BaseState>,
+    observations: Sender<WmObservation>,
+}
+
+struct PoseForwarder(Forwarder);
+
+impl Service for PoseForwarder {
+    type Key = ();
+    type Inputs = Ports;
+
+    fn sources<'a>(&self, p: &'a Ports) -> Vec<((), Source<'a>)> {
+        vec![((), Source::Notified(p.states.listener()))]
+    }
+
+    fn wake(&mut self, p: &Ports, _: &Woke<'_, ()>, cx: &Context) -> anyhow::Result<Next> {
         let mut latest = None;
-        states.drain(|s| latest = Some(*s))?;
-        let Some(s) = latest else { return Ok(()) };
-        let p = s.pose.pose;
-        let pose = [p.x, p.y, p.theta];
-        let t = s.stamp.as_secs_f64();
-        let moved = last.is_none_or(|(q, at)| {
-            (q[0] - pose[0]).hypot(q[1] - pose[1]) > 0.01
-                || (q[2] - pose[2]).abs() > 0.01
-                || t - at >= 1.0
-        });
-        if !moved {
-            return Ok(());
+        p.states.drain(|s| latest = Some(*s))?;
+        let Some(s) = latest else { return Ok(Next::Wait) };
+        match wire::base_pose(&s) {
+            Ok((pose, t)) if self.0.post(pose, t) => {
+                p.observations
+                    .send(wire::robot_observation(cx.life().get(), &s))?;
+            }
+            Ok(_) => {}
+            Err(e) => tracing::warn!("{e}: dropped"),
         }
-        last = Some((pose, t));
-        let c = s.pose.covariance;
-        observations.send(WmObservation {
-            life,
-            stamp: s.stamp,
-            source: Name::new("pose-forwarder"),
-            object: ROBOT,
-            kind: Name::new("robot"),
-            name: Name::new("robot"),
-            parent: ipc_types::world::WORLD,
-            place: [p.x, p.y, 0.0, 0.0, 0.0, p.theta],
-            place_var: [
-                c[0].max(1e-4),
-                c[4].max(1e-4),
-                0.0,
-                0.0,
-                0.0,
-                c[8].max(1e-4),
-            ],
-            speed: [s.velocity.vx, s.velocity.vy, s.velocity.omega],
-            size: Gaussian {
-                mean: 0.42,
-                var: 0.0,
-            },
-            existence: 1.0,
-        })?;
-        Ok(())
-    })?;
-    let _ = presence.stopping();
-    tracing::info!("stopped");
-    Ok(())
+        Ok(Next::Wait)
+    }
 }
