@@ -4,8 +4,8 @@
 //! limits) — and taking pictures. No IO: the process shell feeds it commands, joint states, the
 //! robot's pose and object positions, and sends the joint commands it returns.
 
-pub use robot::models::PtuModel;
-use robot::models::wrap;
+pub use world_and_bodies::models::PtuModel;
+use world_and_bodies::models::wrap;
 
 /// Extra time a cost estimate allows for settling and the command's round trip [s].
 pub const SETTLE_S: f64 = 0.1;
@@ -46,6 +46,15 @@ pub enum Command {
         track: bool,
     },
     Picture,
+}
+
+/// Where a cost estimate is asked for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Aim {
+    /// Pan, tilt and zoom.
+    Angles([f64; 3]),
+    /// A world-model object, from where the robot is.
+    Object(u64),
 }
 
 /// The PTU's status: the wire's own enum.
@@ -139,6 +148,24 @@ impl Ptu {
         }
         let (id, c) = self.pending.take()?;
         self.command(id, c, object)
+    }
+
+    /// Expected time and variance to point at `aim` from where the joints are now (`object`
+    /// resolves a world-model object to a point); `None` when the unit cannot point there (past
+    /// its pan or tilt limits, an object it does not know, a point before the robot's pose).
+    pub fn estimate(
+        &self,
+        aim: Aim,
+        object: impl Fn(u64) -> Option<[f64; 3]>,
+    ) -> Option<(f64, f64)> {
+        let angles = match aim {
+            Aim::Angles(a) => a,
+            Aim::Object(o) => self.angles_to(object(o)?)?,
+        };
+        let m = self.model.clamp(angles);
+        (0..2)
+            .all(|i| (m[i] - angles[i]).abs() < 1e-6)
+            .then(|| self.cost(angles))
     }
 
     /// Expected time and variance to reach `target` (angles) from where the joints are now.
@@ -381,6 +408,20 @@ mod tests {
         p.set_world_known();
         assert!(p.take_pending(obj).is_some());
         assert_eq!(p.status().0, 6);
+    }
+
+    #[test]
+    fn an_estimate_is_the_slew_time_or_none_past_the_units_limits() {
+        let mut p = Ptu::new(PtuModel::default(), 1.0);
+        let (t, v) = p.estimate(Aim::Angles([0.0, 0.0, 1.0]), none).expect("in range");
+        assert_eq!((t, v), p.cost([0.0, 0.0, 1.0]));
+        assert_eq!(p.estimate(Aim::Angles([3.0, 0.0, 1.0]), none), None, "past ±100°");
+        assert_eq!(p.estimate(Aim::Object(9), none), None, "no robot pose yet");
+        p.set_robot([0.0, 0.0, 0.0]);
+        let obj = |_: u64| Some([2.0, 0.0, 1.0]);
+        assert!(p.estimate(Aim::Object(9), obj).is_some());
+        let behind = |_: u64| Some([-2.0, 0.0, 1.0]);
+        assert_eq!(p.estimate(Aim::Object(9), behind), None, "behind the unit");
     }
 
     #[test]
