@@ -85,7 +85,8 @@ pub struct Picture {
     pub pixels: Vec<u8>,
 }
 
-fn format_name(f: PixelFormat) -> &'static str {
+/// How a pixel format is named in the store (`rgb8`, `gray8`).
+pub fn format_name(f: PixelFormat) -> &'static str {
     match f {
         PixelFormat::Rgb8 => "rgb8",
         PixelFormat::Gray8 => "gray8",
