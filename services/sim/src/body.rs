@@ -1,7 +1,7 @@
 //! The robots' bodies (thesis §6.1): Rolloottori's differential drive and MARY's omni-directional
 //! base, with speed and acceleration limits, a drive watchdog, a bumper and noisy odometry.
 
-pub use robot::models::{BodyModel, Drive, wrap};
+pub use world_and_bodies::models::{BodyModel, Drive, wrap};
 
 use crate::people::Walker;
 use crate::rng::Rng;

@@ -2,7 +2,7 @@
 //! rate limits, and a renderer that casts one ray per pixel into the world and colours it by what
 //! it meets — a wall segment's texture, a plain wall, a person, an object, the floor or ceiling.
 
-pub use robot::models::PtuModel;
+pub use world_and_bodies::models::PtuModel;
 
 use crate::people::{BODY_HEIGHT, Walker};
 use crate::scene::{Hit, PeopleAs, Scene};
