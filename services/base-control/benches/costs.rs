@@ -75,7 +75,7 @@ fn office() -> (WallMap, Roadmap) {
 }
 
 fn percentile(sorted: &[f64], q: f64) -> f64 {
-    numbers::percentile(sorted, q).unwrap_or(f64::NAN)
+    percentile::percentile(sorted, q).unwrap_or(f64::NAN)
 }
 
 fn main() {

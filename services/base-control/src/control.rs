@@ -11,7 +11,7 @@
 //! when avoidance has lost sight of the next waypoint, does.
 
 use nalgebra::Point2;
-use robot::models::wrap;
+use world_and_bodies::models::wrap;
 
 use crate::avoid::{AvoidConfig, Avoider, Mode as AvoidMode, Scan};
 use crate::guard::{self, GuardConfig, Person};
@@ -59,7 +59,7 @@ impl ControlConfig {
             auto_arm: false,
             avoid: AvoidConfig::default(),
             guard: {
-                let m = robot::models::BodyModel::rolloottori();
+                let m = world_and_bodies::models::BodyModel::rolloottori();
                 GuardConfig::new(m.radius, m.acc_v, DEFAULT_PEOPLE_CLEARANCE)
             },
             // Calibrated on the office (tests/tests/simulator.rs prints estimate against time):
@@ -82,7 +82,7 @@ impl ControlConfig {
             max_v: 0.45,
             ..AvoidConfig::default()
         };
-        let m = robot::models::BodyModel::mary();
+        let m = world_and_bodies::models::BodyModel::mary();
         Self {
             drive: Drive::Omni,
             avoid,

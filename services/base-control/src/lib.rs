@@ -15,19 +15,23 @@
 //!
 //! [`avoid`] is Algorithm 1, the reactive obstacle avoidance with the panic reactions;
 //! [`control`] the goal-pose controller, deadman and cost estimates the process runs, through a
-//! [`driver::BaseDriver`] (the simulator's, or hardware's).
+//! [`driver::BaseDriver`] (the simulator's, or hardware's); [`objects`] the world-model objects
+//! it drives to, [`jitter`] its loop's period jitter, [`wire`] the payloads it reads and writes.
 
 pub mod avoid;
 pub mod control;
 pub mod driver;
 pub mod guard;
+pub mod jitter;
 pub mod localize;
+pub mod objects;
 mod roadmap;
+pub mod wire;
 
 pub use roadmap::{Path, PlanError, Planner, Roadmap, WallMap};
 
 /// Algorithm 2's planner over a world file's walls and roadmap, for a robot of `clearance` radius.
-pub fn planner(world: &robot::world::World, clearance: f64) -> Result<Planner, PlanError> {
+pub fn planner(world: &world_and_bodies::world::World, clearance: f64) -> Result<Planner, PlanError> {
     let walls = WallMap::new(&world.wall_lines());
     let roadmap = Roadmap {
         nodes: world

@@ -180,7 +180,7 @@ pub fn fit(
 }
 
 fn wrap(a: f64) -> f64 {
-    robot::models::wrap(a)
+    world_and_bodies::models::wrap(a)
 }
 
 /// `m x = v` for a symmetric 3 × 3 `m` (Cramer's rule); `None` when singular.

@@ -223,7 +223,7 @@ fn localized_tour(world_file: &str, body: BodyModel, config: ControlConfig) -> (
     worst
 }
 
-/// Issue #19: odometry drifts a centimetre or two; localized against the wall map by the laser,
+/// Odometry drifts a centimetre or two; localized against the wall map by the laser,
 /// the base believes itself where it truly is, at every named place of the office and of MARY's
 /// lab.
 #[test]
