@@ -6,9 +6,11 @@
 //! - [`host`]: the EL host as a state machine with no IO — instances, evaluation against the world
 //!   model with hysteresis, responses to pools, lineages and resynchronisation.
 //! - [`orders`]: the responses' pool commands, each sent again until its pool answers it.
+//! - [`wire`]: the payloads the event-listener reads and writes.
 
 pub mod catalogue;
 pub mod host;
 pub mod orders;
+pub mod wire;
 
 pub use catalogue::{el_kinds, register_el_kinds};

@@ -6,7 +6,7 @@
 
 use std::collections::HashMap;
 
-use conversation::{Due, Life, Peer, Pending, RequestIds, Retry, Seen};
+use peer_protocol::{Due, Life, Peer, Pending, RequestIds, Retry, Seen};
 use ipc_types::pool::{PoolCommand, PoolReply};
 use ipc_types::{ReplyStatus, Resource};
 

@@ -17,7 +17,7 @@ fn fires(l: &Look<'_>, m: &mut Memory) -> Vec<Option<u64>> {
     let threshold = l.threshold;
     let watched = l.watched;
     let mut fired = Vec::new();
-    let mut g = numbers::SplitMix64::new(m.rng);
+    let mut g = seeded_rng::SplitMix64::new(m.rng);
     let x = g.uniform();
     m.rng = g.state();
     if x >= threshold {
