@@ -6,7 +6,7 @@
 
 use std::collections::HashMap;
 
-use conversation::{Life, Peer as Lives, Seen};
+use peer_protocol::{Life, Peer as Lives, Seen};
 
 use crate::runtime::{Event, Peer};
 

@@ -13,7 +13,7 @@ pub(crate) mod utask;
 
 use std::collections::{BTreeMap, VecDeque};
 
-use conversation::{Due, Life, Pending, RequestIds, Retry};
+use peer_protocol::{Due, Life, Pending, RequestIds, Retry};
 
 use tasks::model::Action;
 use tasks::registry::Registry;
@@ -388,7 +388,7 @@ pub struct Executor {
     finished: VecDeque<(u64, Output)>,
     /// The world's named free places (random goto), x, y, θ.
     places: Vec<(String, [f64; 3])>,
-    rng: numbers::SplitMix64,
+    rng: seeded_rng::SplitMix64,
     /// The world model's latest snapshot (wm_read, wm_query, wm_write).
     world: Vec<WmObject>,
     /// Whether a snapshot came at all (in this life).
@@ -425,7 +425,7 @@ impl Executor {
             requests: Pending::new(),
             finished: VecDeque::new(),
             places: Vec::new(),
-            rng: numbers::SplitMix64::seeded(0),
+            rng: seeded_rng::SplitMix64::seeded(0),
             world: Vec::new(),
             world_known: false,
             immediate: None,
@@ -512,15 +512,15 @@ impl Executor {
     /// The named free places `random_goto` chooses from, and the seed of its choices.
     pub fn with_places(mut self, places: Vec<(String, [f64; 3])>, seed: u64) -> Self {
         self.places = places;
-        self.rng = numbers::SplitMix64::seeded(seed);
+        self.rng = seeded_rng::SplitMix64::seeded(seed);
         self
     }
 
     /// Whether something here waits on pool `pool` (`base`, `ptu`): a request it has not
     /// answered, or a uTask waiting on a remote Action there or on Actions added to it. Only then
     /// does the shell listen to that pool's replies, status and listing: every pool's status
-    /// changes at every step of every Action, and each wake-up of an executor with nothing to
-    /// learn from it cost the core the reaction chain runs on 100–200 µs.
+    /// changes at every step of every Action, and an executor woken with nothing to learn from it
+    /// takes the core the reaction chain runs on.
     pub fn waits_on_pool(&self, pool: &str) -> bool {
         let own = self.own_pool.as_deref() == Some(pool);
         let active_waits = |a: Option<&Active>| match a {

@@ -564,7 +564,7 @@ seed = 7
         assert_eq!(project(&v, (1.0 - p.0 + 1.0, 2.0 - (p.1 - 2.0), 1.0)), None);
     }
 
-    /// Issue #5: stitching the simulator's pictures recovers the segment's texture.
+    /// Stitching the simulator's pictures recovers the segment's texture.
     #[test]
     fn the_simulators_pictures_stitch_into_the_segments_texture() {
         let (t, truth) = stitched((0.0, 0.0, 0.0));
@@ -592,7 +592,7 @@ seed = 7
         assert!(e_small * 2.0 < e_big, "{e_small} vs {e_big}");
     }
 
-    /// Issue #19: each picture believed a centimetre or two and half a degree off its own way
+    /// Each picture believed a centimetre or two and half a degree off its own way
     /// (as odometry drifts between them) ghosts the blend; registered against each other first,
     /// the pictures land together (their mean error stays: nothing here knows the true poses).
     #[test]

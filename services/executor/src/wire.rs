@@ -1,15 +1,262 @@
-//! The runtime's requests and reports as the payloads of `ipc-types` (the wire protocol of
-//! ARCHITECTURE.md): how a base or PTU request is asked of its HAL, how a run's end is told to
-//! the pool. Each conversion is written here once; the `executor` process only sends them.
+//! The runtime's events and outputs as the payloads of `ipc-types` (the wire protocol of
+//! ARCHITECTURE.md): a run request, a pool's control, the answers of the pools, the world model
+//! and the HAL in; motions, run results, progress, pool commands, world-model edits and
+//! pictures out. Each conversion is written here once; the `executor` process only moves them.
+//! A run whose aPlan does not read as the pools read it, or whose parameters do not fit a pool
+//! command, is refused with the problem.
 
-use ipc_types::base::{BaseCommand, BaseCommandKind};
-use ipc_types::executor::{Outcome, RunResult};
-use ipc_types::pool::ParamArg;
-use ipc_types::ptu::{PtuCommand, PtuCommandKind};
-use ipc_types::{Message, Name, Point3, Pose2, Stamp};
+use ipc_types::base::{BaseCommand, BaseCommandKind, BaseState, GoalStatus};
+use ipc_types::executor::{
+    Control, ControlKind, EXEC_IDLE, EXEC_PAUSED, EXEC_RUNNING, ExecStatus, Outcome, Progress,
+    RunHeader, RunResult, Utterance,
+};
+use ipc_types::listing::PoolListing;
+use ipc_types::pool::{ActionStage, ParamArg, PoolCommand, PoolCommandKind, PoolReply, PoolStatus};
+use ipc_types::ptu::{ImageHeader, PixelFormat, PtuCommand, PtuCommandKind, PtuState, PtuStatus};
+use ipc_types::world::{FACE_FRONT, TextureHeader, WmCommand, WmCommandKind, WmObject, WmReply};
+use ipc_types::{Message, Name, Point3, Pose2, ReplyStatus, Stamp};
+use tasks::load::LibraryFiles;
+use tasks::model::Document;
 
 use crate::interp::Severity;
-use crate::runtime::{BaseRequest, PtuRequest, RunEnd};
+use crate::runtime::{BaseRequest, CommandStatus, Event, PtuRequest, RunEnd, UTaskEvent};
+
+/// A run request as the runtime's event: the Action's XML read with the same validation pools
+/// use.
+pub fn run(h: &RunHeader, xml: &[u8], files: &LibraryFiles) -> Result<Event, String> {
+    let name = format!("run {} ({})", h.run_id, h.action_file.as_str());
+    let Document::Action(action) = files.parse(&name, xml)? else {
+        return Err(format!("{name} is no Action"));
+    };
+    let params = (h.params.iter())
+        .map(|p| (p.name.as_str().to_string(), p.value.as_str().to_string()))
+        .collect();
+    Ok(Event::Run {
+        run: h.run_id,
+        action: Box::new(action),
+        params,
+        object: (h.object != 0).then_some(h.object),
+        task: h.task_id,
+    })
+}
+
+/// A pool's pause, continue or abort of its run.
+pub fn control(c: &Control) -> Event {
+    match c.kind.known() {
+        ControlKind::Pause => Event::Pause { run: c.run_id },
+        ControlKind::Continue => Event::Continue { run: c.run_id },
+        ControlKind::Abort => Event::Abort { run: c.run_id },
+    }
+}
+
+/// A pool's answer to one of the executor's commands: the Action it made (and its Task), or why
+/// not.
+pub fn pool_reply(r: &PoolReply) -> Event {
+    Event::PoolReply {
+        id: r.id,
+        task: r.task_ids.as_slice().first().copied().unwrap_or(0),
+        result: match r.status.known() {
+            ReplyStatus::Rejected => Err(r.message.as_str().to_string()),
+            _ => Ok(r.action_id),
+        },
+    }
+}
+
+/// A pool's running Action whose plan runs: the reservation (a context switch) is no run yet.
+pub fn pool_running(pool: &str, s: &PoolStatus) -> Event {
+    let runs = matches!(s.stage.known(), ActionStage::Plan | ActionStage::ElFinal);
+    Event::PoolRunning {
+        pool: pool.to_string(),
+        action: if runs { s.running_action } else { 0 },
+    }
+}
+
+/// A pool's listing: its Actions, and the Tasks it lists as ended with whether each completed.
+pub fn pool_actions(pool: &str, listing: &[u8]) -> Result<Event, String> {
+    let l: PoolListing = ipc_types::codec::decode(listing)
+        .map_err(|e| format!("the {pool} pool's listing does not decode: {e}"))?;
+    Ok(Event::PoolActions {
+        pool: pool.to_string(),
+        actions: l.actions.iter().map(|a| a.id).collect(),
+        ended: l.ended.iter().map(|e| (e.task, e.outcome == "completed")).collect(),
+    })
+}
+
+/// The world model's answer to an edit or a stored picture.
+pub fn world_reply(w: &WmReply) -> Event {
+    Event::WorldReply {
+        id: w.id,
+        result: match w.status.known() {
+            ReplyStatus::Rejected => Err(w.message.as_str().to_string()),
+            _ => Ok(()),
+        },
+    }
+}
+
+/// What base-control's state tells the runtime: the command it is on, and that a goal ended.
+pub fn base_state(s: &BaseState) -> Vec<Event> {
+    let mut events = vec![Event::HalState { command: s.goal_id }];
+    let status = match s.goal_status.known() {
+        GoalStatus::Reached => Some(CommandStatus::Reached),
+        GoalStatus::Failed => Some(CommandStatus::Failed(s.message.as_str().to_string())),
+        _ => None,
+    };
+    events.extend(status.map(|status| Event::Command { id: s.goal_id, status }));
+    events
+}
+
+/// What ptu-control's state tells the runtime: the command it is on, and that one ended.
+pub fn ptu_state(s: &PtuState) -> Vec<Event> {
+    let mut events = vec![Event::HalState { command: s.command_id }];
+    let status = match s.status.known() {
+        PtuStatus::OnTarget | PtuStatus::Tracking => Some(CommandStatus::Reached),
+        PtuStatus::Failed => Some(CommandStatus::Failed(s.message.as_str().to_string())),
+        _ => None,
+    };
+    events.extend(status.map(|status| Event::Command { id: s.command_id, status }));
+    events
+}
+
+/// A uTask's progress report.
+pub fn progress(life: u64, stamp: Stamp, run: u64, node: u32, kind: &str, event: UTaskEvent) -> Progress {
+    Progress {
+        life,
+        stamp,
+        run_id: run,
+        utask_id: node,
+        utask: Name::new(kind),
+        event: event.into(),
+    }
+}
+
+/// What the robot says, to whom.
+pub fn utterance(life: u64, stamp: Stamp, person: u64, phrase: &str) -> Utterance {
+    Utterance {
+        life,
+        stamp,
+        person,
+        phrase: Message::new(phrase),
+    }
+}
+
+/// What runs (0: nothing), for its pool's life, paused or not: how a pool learns the run it
+/// asked for was taken.
+pub fn status(life: u64, stamp: Stamp, run: u64, pool_life: u64, paused: bool) -> ExecStatus {
+    ExecStatus {
+        life,
+        stamp,
+        run_id: run,
+        pool_life: if run == 0 { 0 } else { pool_life },
+        state: match (run, paused) {
+            (0, _) => EXEC_IDLE,
+            (_, true) => EXEC_PAUSED,
+            (_, false) => EXEC_RUNNING,
+        },
+    }
+}
+
+/// An AddAction of `file` from executor `sender`, with `params` overriding the Action's values;
+/// refused when they are more than a pool command holds.
+pub fn add_action(life: u64, sender: &str, request: (u64, u32), file: &str, params: &[(String, String)]) -> Result<PoolCommand, String> {
+    let (id, attempt) = request;
+    let mut cmd = PoolCommand {
+        life,
+        id,
+        attempt,
+        sender: Name::new(sender),
+        kind: PoolCommandKind::AddAction.into(),
+        file: file.into(),
+        ..Default::default()
+    };
+    for (name, value) in params {
+        let arg = ParamArg {
+            name: Name::new(name),
+            value: value.as_str().into(),
+        };
+        if cmd.params.push(arg).is_err() {
+            return Err(format!("more than {} parameters for one Action", cmd.params.capacity()));
+        }
+    }
+    Ok(cmd)
+}
+
+/// A location as a pool command's pose.
+pub fn location(l: [f64; 3]) -> Pose2 {
+    Pose2 {
+        x: l[0],
+        y: l[1],
+        theta: l[2],
+    }
+}
+
+/// A RemoveAction of `action` from executor `sender`.
+pub fn remove_action(life: u64, sender: &str, request: (u64, u32), action: u64) -> PoolCommand {
+    PoolCommand {
+        life,
+        id: request.0,
+        attempt: request.1,
+        sender: Name::new(sender),
+        kind: PoolCommandKind::RemoveAction.into(),
+        action_id: action,
+        ..Default::default()
+    }
+}
+
+/// An edit of the world-model object `object`: the attributes `fields` names.
+pub fn world_edit(life: u64, id: u64, object: WmObject, fields: u64) -> WmCommand {
+    WmCommand {
+        life,
+        id,
+        kind: WmCommandKind::Set.into(),
+        fields,
+        object,
+    }
+}
+
+/// A request for every picture the world model keeps of `object`.
+pub fn fetch_pictures(life: u64, id: u64, object: u64) -> WmCommand {
+    WmCommand {
+        life,
+        id,
+        kind: WmCommandKind::SendPictures.into(),
+        fields: 0,
+        object: WmObject {
+            id: object,
+            ..Default::default()
+        },
+    }
+}
+
+/// A stitched texture (RGB8) of `width` × `height` to store as `object`'s front texture.
+pub fn stitched_texture(life: u64, id: u64, object: u64, width: u32, height: u32) -> TextureHeader {
+    TextureHeader {
+        life,
+        request: id,
+        object,
+        face: FACE_FRONT,
+        width,
+        height,
+        format: PixelFormat::Rgb8.into(),
+        ..Default::default()
+    }
+}
+
+/// The picture of PTU command `picture` (header `view`) to store with `object`, as its `face`
+/// at `index`.
+pub fn picture_texture(life: u64, id: u64, view: &ImageHeader, object: u64, face: u32, index: u32) -> TextureHeader {
+    TextureHeader {
+        life,
+        request: id,
+        id: view.command_id,
+        object,
+        face,
+        index,
+        width: view.width,
+        height: view.height,
+        format: view.format,
+        view: *view,
+    }
+}
 
 impl From<Severity> for ipc_types::executor::Severity {
     fn from(s: Severity) -> Self {
@@ -174,6 +421,46 @@ mod tests {
             },
         );
         assert_eq!((c.kind.known(), c.point.z), (PtuCommandKind::PointAt, 3.0));
+    }
+
+    #[test]
+    fn a_run_whose_aplan_does_not_read_is_refused_with_its_problem() {
+        let mut registry = tasks::Registry::new();
+        crate::register_utasks(&mut registry);
+        let files = LibraryFiles::new([], registry);
+        let h = RunHeader {
+            run_id: 7,
+            action_file: "Broken.xml".into(),
+            ..Default::default()
+        };
+        let e = run(&h, b"<Action><Nonsense/></Action>", &files).expect_err("no aPlan");
+        assert!(e.contains("run 7 (Broken.xml)"), "{e}");
+        let too_many: Vec<(String, String)> = (0..100).map(|i| (format!("p{i}"), "1".into())).collect();
+        let e = add_action(1, "executor-base", (3, 0), "A.xml", &too_many).expect_err("full");
+        assert!(e.starts_with("more than"), "{e}");
+    }
+
+    #[test]
+    fn a_hal_state_says_which_command_it_is_on_and_when_one_ended() {
+        let s = PtuState {
+            command_id: 4,
+            status: PtuStatus::Failed.into(),
+            message: Message::new("outside the range"),
+            ..Default::default()
+        };
+        let events = ptu_state(&s);
+        assert_eq!(events[0], Event::HalState { command: 4 });
+        assert_eq!(
+            events[1],
+            Event::Command {
+                id: 4,
+                status: CommandStatus::Failed("outside the range".into())
+            }
+        );
+        let slewing = PtuState { status: PtuStatus::Slewing.into(), ..s };
+        assert_eq!(ptu_state(&slewing).len(), 1);
+        let status = status(1, Stamp::default(), 0, 9, true);
+        assert_eq!((status.state, status.pool_life), (EXEC_IDLE, 0), "nothing runs");
     }
 
     #[test]
