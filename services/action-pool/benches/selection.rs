@@ -122,7 +122,7 @@ fn pool(n: usize) -> (ActionPool, Vec<u64>) {
 }
 
 fn percentile(sorted: &[f64], q: f64) -> f64 {
-    numbers::percentile(sorted, q).unwrap_or(f64::NAN)
+    percentile::percentile(sorted, q).unwrap_or(f64::NAN)
 }
 
 /// The pool sizes named on the command line (`cargo bench -p action-pool -- 10000`), else all;

@@ -20,6 +20,7 @@ pub mod persist;
 pub mod pool;
 pub mod select;
 pub mod stats;
+pub mod wire;
 
 pub use pool::{ActionPool, Command, CommandMeta, Event, Output, PoolConfig};
 

@@ -19,7 +19,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use conversation::{Due, Life, Peer, Pending, Retry, Seen};
+use peer_protocol::{Due, Life, Peer, Pending, Retry, Seen};
 use tasks::model::{Action, ElOp, ElSource};
 
 use crate::pool::{
@@ -279,7 +279,7 @@ pub struct Links {
     executor: Peer,
     event_listener: Peer,
     pools: BTreeMap<String, Peer>,
-    ids: conversation::RequestIds,
+    ids: peer_protocol::RequestIds,
     costs: Pending<u64, CostAsk>,
     costs_again_at: Option<f64>,
     reservation: Option<Reservation>,
@@ -300,7 +300,7 @@ impl Links {
             executor: Peer::new(),
             event_listener: Peer::new(),
             pools: BTreeMap::new(),
-            ids: conversation::RequestIds::new(life),
+            ids: peer_protocol::RequestIds::new(life),
             costs: Pending::new(),
             costs_again_at: None,
             reservation: None,

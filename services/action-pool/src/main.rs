@@ -1,5 +1,5 @@
 //! `action-pool --resource base|ptu`: the Action pool of one Resource as its own process
-//! (thesis §5.2, §6.2.1 "Action pool manager").
+//! (thesis §5.2, §6.2.1 "Action pool manager"); its shell is [`shell::Pool`].
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -9,6 +9,7 @@ use action_pool::pool::Deadlines;
 use action_pool::{Policy, PoolConfig};
 use clap::Parser;
 use ipc_types::Resource;
+use runtime::{Endpoint, Process};
 
 mod hal;
 mod shell;
@@ -18,17 +19,11 @@ mod writer;
 #[derive(Debug, Parser)]
 #[command(name = "action-pool", version, about)]
 struct Args {
-    /// The robot whose services to use (service names start with `ap/<robot>/`).
-    #[arg(long, default_value = "rolloottori")]
-    robot: String,
+    #[command(flatten)]
+    endpoint: Endpoint,
     /// The Resource this pool manages: base or ptu.
     #[arg(long, value_parser = parse_resource)]
     resource: Resource,
-    /// The iceoryx2 domain's prefix and root directory (one per robot).
-    #[arg(long, default_value = "actionpool")]
-    domain: String,
-    #[arg(long, default_value = "/tmp/actionpool")]
-    domain_root: PathBuf,
     /// Where the pool keeps its state: the journal `<resource>.journal.*` and the snapshot
     /// `<resource>.state.xml`.
     #[arg(long, default_value = "/tmp/actionpool/state")]
@@ -115,38 +110,43 @@ fn parse_policy(s: &str) -> Result<Policy, String> {
 
 fn main() -> ExitCode {
     let a = Args::parse();
-    ipc_types::log::init(&format!("action-pool {}", a.resource.as_str()));
+    let r = a.resource.as_str();
+    let process = Process::new(&format!("action-pool-{r}"), &format!("action-pool {r}"), a.endpoint.clone());
+    let settings = match settings(&a) {
+        Ok(s) => s,
+        Err(e) => return runtime::refuse(&process, e),
+    };
+    let process = process.watching(watched(&settings));
     let mut registry = tasks::Registry::new();
     executor::register_utasks(&mut registry);
     event_listener::register_el_kinds(&mut registry);
-    let mut config = config(&a);
+    let preload = shell::preload(&settings, &registry);
+    runtime::run_preloading(process, preload, |preloaded, cx| shell::open(preloaded, cx, settings, registry))
+}
+
+/// What the pool is started with, its world's places read.
+fn settings(a: &Args) -> anyhow::Result<shell::Settings> {
+    let mut config = config(a);
     if let Some(w) = &a.world {
-        match robot::world::named_places(w) {
-            Ok(p) => config.places = p,
-            Err(e) => {
-                tracing::error!("{e:#}");
-                return ExitCode::FAILURE;
-            }
-        }
+        config.places = world_and_bodies::world::named_places(w)?;
     }
-    let settings = shell::Settings {
+    Ok(shell::Settings {
         config,
         links: LinkConfig::default(),
-        robot: a.robot,
         resource: a.resource,
-        domain: a.domain,
-        domain_root: a.domain_root,
-        state_dir: a.state_dir,
-        library: a.library,
+        state_dir: a.state_dir.clone(),
+        library: a.library.clone(),
         time_scale: a.time_scale,
-    };
-    match shell::run(settings, registry) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            tracing::error!("{e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    })
+}
+
+/// The peers whose deaths wake the pool: its HAL, its executor, the event-listener and the other
+/// pools.
+fn watched(settings: &shell::Settings) -> Vec<String> {
+    let peers = settings.peers();
+    let mut nodes = vec![peers.hal.clone(), peers.executor.clone(), peers.event_listener.clone()];
+    nodes.extend(peers.pools.values().cloned());
+    nodes
 }
 
 #[cfg(test)]

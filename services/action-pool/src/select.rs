@@ -108,7 +108,7 @@ impl Terms {
 }
 
 /// The seeded generator selection draws from (SplitMix64): selection is reproducible for a seed.
-pub type Rng = numbers::SplitMix64;
+pub type Rng = seeded_rng::SplitMix64;
 
 /// Picks the winner's index among `candidates` (in the pool's order: oldest first).
 pub fn choose(candidates: &[Terms], policy: Policy, rng: &mut Rng) -> Option<usize> {

@@ -16,7 +16,7 @@ use anyhow::{Context, anyhow};
 use iceoryx2::config::Config;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
-use ipc_types::channel::Ipc;
+use runtime::channel::Ipc;
 use nix::sys::signal::{SigSet, SigmaskHow, Signal, pthread_sigmask};
 
 use action_pool::journal::Journal;

@@ -10,7 +10,7 @@ use action_pool::driver::{Driver, Out};
 use action_pool::links::{ElCommand, HalPhase, In, LinkConfig, Links, PeerNames, Wire};
 use action_pool::pool::*;
 use common::*;
-use conversation::Life;
+use peer_protocol::Life;
 use ipc_types::ReplyStatus;
 use ipc_types::pool::PoolCommandKind;
 use tasks::model::*;

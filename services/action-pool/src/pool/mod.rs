@@ -24,7 +24,7 @@ pub use tracked::Tracked;
 
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet, VecDeque};
 
-use conversation::{Life, RequestIds};
+use peer_protocol::{Life, RequestIds};
 use tasks::model::{
     Action, EVENT_TARGET, ElOp, ElRemove, ElSource, ObjectRef, RemoteMode, Task, TaskEntry,
 };
@@ -794,7 +794,7 @@ pub struct ActionPool {
 impl ActionPool {
     pub fn new(config: PoolConfig) -> Self {
         let rng = Rng::new(config.seed);
-        let place_rng = Rng::new(numbers::mix(config.seed ^ 0x721));
+        let place_rng = Rng::new(seeded_rng::mix(config.seed ^ 0x721));
         let t_ave = Estimate::new(config.t_ave_initial, 0.0);
         Self {
             config,
