@@ -1,4 +1,4 @@
 //! The launcher's robot configuration as a library: `ap-launch` reads it, and the fuzz targets
-//! (`fuzzing/`) feed it any bytes.
+//! (`fuzz/`) feed it any bytes.
 
 pub mod config;
