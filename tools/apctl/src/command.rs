@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use anyhow::{anyhow, bail};
 use iceoryx2::prelude::ZeroCopySend;
-use ipc_types::channel::{Receiver, Sender};
+use runtime::channel::{Receiver, Sender};
 use ipc_types::pool::{ParamArg, PoolCommand, PoolCommandKind, PoolReply, TargetArg};
 use ipc_types::{Name, ReplyStatus, Resource};
 

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use iceoryx2::prelude::*;
 use ipc_types::Resource;
-use ipc_types::channel::Ipc;
+use runtime::channel::Ipc;
 use ipc_types::services::ServiceNames;
 
 /// The robot configuration a bare `apctl` talks to: the shipped robot, as the README starts it.
@@ -83,24 +83,24 @@ pub struct Robot {
     /// This process's life (every message it sends carries it) and its request ids, unique
     /// across lives (ARCHITECTURE.md, "Conversations").
     pub life: u64,
-    ids: std::cell::RefCell<conversation::RequestIds>,
+    ids: std::cell::RefCell<peer_protocol::RequestIds>,
 }
 
 impl Robot {
     pub fn connect(args: &RobotArgs) -> anyhow::Result<Self> {
         let target = args.target()?;
-        let config = ipc_types::domain::config(&target.domain, &target.domain_root)?;
+        let config = runtime::domain::config(&target.domain, &target.domain_root)?;
         let node = NodeBuilder::new()
             .config(&config)
             .create::<Ipc>()
             .context("creating an iceoryx2 node")?;
-        let life = conversation::Life::random();
+        let life = peer_protocol::Life::random();
         Ok(Self {
             node,
             names: ServiceNames::new(&target.robot)?,
             target,
             life: life.get(),
-            ids: std::cell::RefCell::new(conversation::RequestIds::new(life)),
+            ids: std::cell::RefCell::new(peer_protocol::RequestIds::new(life)),
         })
     }
 

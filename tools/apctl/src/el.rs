@@ -5,7 +5,7 @@
 use std::time::Duration;
 
 use anyhow::{Context, bail};
-use ipc_types::channel::SliceReceiver;
+use runtime::channel::SliceReceiver;
 use ipc_types::listing::ElListing;
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolListingHeader, PoolReply};
 use ipc_types::{ReplyStatus, Resource};

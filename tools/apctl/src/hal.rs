@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, anyhow, bail};
 use ipc_types::Point3;
 use ipc_types::base::{BaseCommand, BaseCommandKind, BaseState, GoalStatus};
-use ipc_types::channel::{Receiver, Sender, SliceReceiver};
+use runtime::channel::{Receiver, Sender, SliceReceiver};
 use ipc_types::ptu::{ImageHeader, PixelFormat, PtuCommand, PtuCommandKind, PtuState, PtuStatus};
 use ipc_types::{CorrelationId, Pose2};
 

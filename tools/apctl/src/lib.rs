@@ -5,7 +5,6 @@ pub mod command;
 pub mod connect;
 pub mod diagram;
 pub mod el;
-pub mod experiment;
 pub mod hal;
 pub mod monitor;
 pub mod pool;

@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use clap::Parser;
 
 use apctl::{
-    command, connect, diagram, el, experiment, hal, monitor, pool, record, recording, service,
+    command, connect, diagram, el, hal, monitor, pool, record, recording, service,
     timeline, validate, world,
 };
 use ipc_types::Resource;
@@ -46,8 +46,14 @@ enum Cmd {
     /// Point the PTU and take pictures by hand (point, snapshot, state).
     #[command(subcommand)]
     Ptu(hal::PtuCmd),
-    /// Run one of the thesis's experiments on the simulated robot and write its artefacts.
-    Experiment(experiment::Args),
+    /// Run one of the thesis's experiments on the simulated robot and write its artefacts
+    /// (`apctl experiment --help` lists them and their options).
+    #[command(disable_help_flag = true)]
+    Experiment {
+        /// The experiment and its options, as `apctl-experiment` takes them.
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<std::ffi::OsString>,
+    },
     /// Record the running robot into an MCAP file Foxglove opens (until Ctrl-C or --seconds).
     Record(record::Args),
     /// Draw a run's timing diagram and pool contents from its recording (run.mcap → SVG).
@@ -116,6 +122,22 @@ fn main() -> ExitCode {
     }
 }
 
+/// Becomes the experiment harness, `apctl-experiment` beside this binary, with `args`: the same
+/// process, so a signal that stops `apctl experiment` stops the harness (and its robot, which
+/// watches this process). Returns only when it cannot.
+fn experiment(args: &[std::ffi::OsString]) -> anyhow::Error {
+    use std::os::unix::process::CommandExt;
+    let harness = match std::env::current_exe() {
+        Ok(exe) => exe.with_file_name("apctl-experiment"),
+        Err(e) => return anyhow::anyhow!("finding apctl's own binary: {e}"),
+    };
+    let e = std::process::Command::new(&harness).args(args).exec();
+    anyhow::anyhow!(
+        "running {}: {e} (build the workspace: cargo build --release --workspace)",
+        harness.display()
+    )
+}
+
 /// Success, or exit 1 for a command that ran but failed (a goal not reached).
 fn exit(ok: bool) -> ExitCode {
     if ok {
@@ -129,7 +151,7 @@ fn run() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match &cli.cmd {
         Cmd::Validate(args) => validate::run(args),
-        Cmd::Experiment(args) => experiment::run(args).map(exit),
+        Cmd::Experiment { args } => Err(experiment(args)),
         Cmd::Service(cmd) => service::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
         Cmd::Completions { shell } => {
             let mut cmd = <Cli as clap::CommandFactory>::command();

@@ -15,7 +15,7 @@ use std::time::Duration;
 use iceoryx2::prelude::*;
 use ipc_types::Resource;
 use ipc_types::base::BaseState;
-use ipc_types::channel::{Ipc, Receiver, SliceReceiver};
+use runtime::channel::{Ipc, Receiver, SliceReceiver};
 use ipc_types::listing::{ElListing, PoolListing};
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolListingHeader, PoolStatus};
 use ratatui::Frame;
@@ -555,7 +555,7 @@ pub fn run(args: &RobotArgs, once: bool, commands: &[String]) -> anyhow::Result<
     guards.push(waitset.attach_notification(ports.els.listener())?);
     let mut terminal = ratatui::init();
     // Keys first (never waiting), then the robot's notifications or 200 ms.
-    let result = ipc_types::shell::serve_until(&waitset, |_| {
+    let result = runtime::serve_until(&waitset, |_| {
         use ratatui::crossterm::event::{self, Event, KeyEventKind};
         ports.update(&mut view)?;
         terminal.draw(|f| draw(f, &view))?;

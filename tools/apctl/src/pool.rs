@@ -4,7 +4,7 @@ use std::time::Duration;
 
 use anyhow::{Context, bail};
 use ipc_types::Resource;
-use ipc_types::channel::SliceReceiver;
+use runtime::channel::SliceReceiver;
 use ipc_types::listing::PoolListing;
 use ipc_types::pool::PoolListingHeader;
 

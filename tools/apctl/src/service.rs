@@ -4,7 +4,7 @@
 use std::time::Duration;
 
 use anyhow::{anyhow, bail};
-use ipc_types::channel::{Receiver, Sender, SliceReceiver};
+use runtime::channel::{Receiver, Sender, SliceReceiver};
 use ipc_types::launch::{LaunchCommand, LaunchCommandKind, LaunchReply, ServiceListing};
 use ipc_types::pool::PoolListingHeader;
 use ipc_types::{Name, ReplyStatus};

@@ -4,7 +4,7 @@
 use std::time::Duration;
 
 use anyhow::{anyhow, bail};
-use ipc_types::channel::{Receiver, Sender, SliceReceiver};
+use runtime::channel::{Receiver, Sender, SliceReceiver};
 use ipc_types::world::{WmCommand, WmCommandKind, WmObject, WmReply, WmSnapshotHeader, fields};
 use ipc_types::{Name, ReplyStatus};
 

@@ -20,7 +20,7 @@ use anyhow::{Context, bail};
 use iceoryx2::prelude::*;
 use ipc_types::Resource;
 use ipc_types::base::BaseState;
-use ipc_types::channel::{Ipc, Receiver, SliceReceiver};
+use runtime::channel::{Ipc, Receiver, SliceReceiver};
 use ipc_types::common::Stamp;
 use ipc_types::el::ElEvent;
 use ipc_types::executor::Utterance;
@@ -369,7 +369,7 @@ impl Recorder {
     fn open(robot: &Robot, want: impl Fn(&str) -> bool) -> anyhow::Result<Self> {
         let n = &robot.names;
         let node = &robot.node;
-        let reach = |what: &str, e: ipc_types::channel::ChannelError| {
+        let reach = |what: &str, e: runtime::channel::ChannelError| {
             anyhow::anyhow!("{}: {e}", robot.not_running(what))
         };
         let opt =
@@ -699,7 +699,7 @@ const FLUSH: Duration = Duration::from_secs(1);
 
 /// Records until SIGINT, SIGTERM or `--seconds`; the summary of what was written.
 pub fn record(args: &RobotArgs, a: &Args) -> anyhow::Result<RecordSummary> {
-    ipc_types::shell::catch_stop_signals();
+    runtime::catch_stop_signals();
     let topics = choose(&a.topics)?;
     let robot = Robot::connect(args)?;
     let started = Instant::now();
@@ -719,7 +719,7 @@ pub fn record(args: &RobotArgs, a: &Args) -> anyhow::Result<RecordSummary> {
         .seconds
         .map(|s| started + Duration::from_secs_f64(s.max(0.0)));
     let mut flushed = Instant::now();
-    let result = ipc_types::shell::serve_until(&waitset, |woke| {
+    let result = runtime::serve_until(&waitset, |woke| {
         recorder.drain(&mut seen, &mut sink)?;
         if woke.by(&tick) || flushed.elapsed() >= FLUSH {
             sink.mcap.flush()?;

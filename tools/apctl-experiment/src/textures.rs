@@ -6,7 +6,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail};
-use ipc_types::channel::{Receiver, SliceReceiver};
+use runtime::channel::{Receiver, SliceReceiver};
 use ipc_types::executor::Utterance;
 use ipc_types::pool::{PoolCommand, PoolCommandKind, TargetArg};
 use ipc_types::world::{WALL_SEGMENT, WmObject, WmSnapshotHeader};
@@ -127,7 +127,7 @@ fn analyse(
     let mut views = Vec::new();
     for p in &pictures {
         let name = format!("picture-{}-{:02}.png", seg.name, p.index);
-        crate::hal::write_png(&dir.join(&name), &p.view, &p.pixels)?;
+        apctl::hal::write_png(&dir.join(&name), &p.view, &p.pixels)?;
         let v = &p.view;
         let t = v.stamp.as_secs_f64();
         // How far the pose it was projected with was from the truth then.
@@ -191,12 +191,12 @@ fn analyse(
         .count() as f64
         / f64::from((tex.width * tex.height).max(1));
     report.person_share = person_share(&tex.pixels, &truth, tex.width, world);
-    crate::hal::write_png(
+    apctl::hal::write_png(
         &dir.join(format!("texture-{}.png", seg.name)),
         &rgb(tex.width, tex.height),
         &tex.pixels,
     )?;
-    crate::hal::write_png(
+    apctl::hal::write_png(
         &dir.join(format!("truth-{}.png", seg.name)),
         &rgb(w, h),
         &truth,
@@ -224,7 +224,7 @@ pub fn run(
     let snapshots: SliceReceiver<WmSnapshotHeader, WmObject> =
         SliceReceiver::open(&robot.node, &robot.names.wm_snapshot())?;
     let speech: Receiver<Utterance> = Receiver::open(&robot.node, &robot.names.speech())?;
-    let objects = crate::world::snapshot(robot)?;
+    let objects = apctl::world::snapshot(robot)?;
     let find = |objects: &[WmObject], name: &str| {
         objects
             .iter()
@@ -249,7 +249,7 @@ pub fn run(
             instances: 1,
             ..Default::default()
         };
-        let reply = crate::command::send(robot, Resource::Ptu, cmd)?;
+        let reply = apctl::command::send(robot, Resource::Ptu, cmd)?;
         if reply.status != ipc_types::ReplyStatus::Ok {
             bail!(
                 "the PTU pool refused GreetHumans: {}",
@@ -272,7 +272,7 @@ pub fn run(
             name: WireName::new("segment"),
             object: *id,
         });
-        let reply = crate::command::send(robot, Resource::Base, cmd)?;
+        let reply = apctl::command::send(robot, Resource::Base, cmd)?;
         if reply.status != ipc_types::ReplyStatus::Ok {
             bail!("the pool refused the Task: {}", reply.message.as_str());
         }
@@ -416,8 +416,8 @@ pub fn run(
             problems.push("every greeting came while the base pool was idle".into());
         }
     }
-    let objects = crate::world::snapshot(robot).unwrap_or_default();
-    crate::world::write_x3d(&objects, Some(&store), &dir.join("world.x3d"))?;
+    let objects = apctl::world::snapshot(robot).unwrap_or_default();
+    apctl::world::write_x3d(&objects, Some(&store), &dir.join("world.x3d"))?;
     drop(store);
     let wall_time = graph.started.elapsed().as_secs_f64();
     drop((snapshots, speech, ptu_runs));

@@ -10,13 +10,13 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::{Duration, Instant};
 
-use ipc_types::channel::{Receiver, SliceReceiver};
+use runtime::channel::{Receiver, SliceReceiver};
 use ipc_types::launch::{ServiceListing, ServiceRow};
 use ipc_types::pool::{ActionStage, PoolCommandKind, PoolListingHeader, PoolReply, PoolStatus};
 use ipc_types::{Presence, ReplyStatus, Resource};
 use serde::Serialize;
 
-use crate::connect::Robot;
+use apctl::connect::Robot;
 
 /// How the next service to kill is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
@@ -140,7 +140,7 @@ fn percentile(v: &mut [f64], p: f64) -> Option<f64> {
         return None;
     }
     v.sort_by(f64::total_cmp);
-    numbers::percentile(v, p / 100.0)
+    percentile::percentile(v, p / 100.0)
 }
 
 fn stage_name(s: ActionStage) -> &'static str {
@@ -162,7 +162,7 @@ impl Chaos {
         seed: u64,
         only: &[String],
     ) -> anyhow::Result<Self> {
-        let listing = crate::service::listing(robot)?;
+        let listing = apctl::service::listing(robot)?;
         for o in only {
             if !listing.services.iter().any(|s| &s.name == o) {
                 anyhow::bail!(

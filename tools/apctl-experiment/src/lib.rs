@@ -1,4 +1,4 @@
-//! `apctl experiment <name>`: runs one of the thesis's experiments (Table 7.1; docs/rules.md, "The
+//! `apctl experiment <name>` (the `apctl-experiment` binary): runs one of the thesis's experiments (Table 7.1; docs/rules.md, "The
 //! experiments") on the simulated robot and checks what a user would check. It launches the robot's
 //! whole process graph with `ap-launch` in a domain and directory of its own, faster than real
 //! time, commands it as a person would, follows it, writes artefacts, and stops the graph.
@@ -30,7 +30,7 @@
 //!   texture shows them and the known object was placed within 0.5 m of where it is.
 //!
 //! Each run is recorded by an `apctl record` process beside the robot (`run.mcap`, every topic of
-//! [`crate::record::TOPICS`] but the raw camera; Foxglove opens it), which is the run's one record:
+//! [`apctl::record::TOPICS`] but the raw camera; Foxglove opens it), which is the run's one record:
 //! its timing diagram (`timeline.svg`) is drawn from it, as `apctl timeline run.mcap` draws it
 //! again. An X3D snapshot of the world model (`world.x3d`) is left too. `--no-record` runs without
 //! the recorder (to measure what it costs).
@@ -50,20 +50,20 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, anyhow, bail};
 use ipc_types::Resource;
 use ipc_types::base::BaseState;
-use ipc_types::channel::{Receiver, SliceReceiver};
+use runtime::channel::{Receiver, SliceReceiver};
 use ipc_types::executor::RunHeader;
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolStatus};
 use ipc_types::sim::SimTruth;
 use serde::{Deserialize, Serialize};
 
-use crate::connect::{Robot, RobotArgs};
+use apctl::connect::{Robot, RobotArgs};
 
 pub mod chaos;
 mod photo;
 mod remote;
 mod textures;
-use crate::record::RecordSummary;
-use crate::timeline;
+use apctl::record::RecordSummary;
+use apctl::timeline;
 pub use photo::PhotoReport;
 pub use remote::RemoteReport;
 pub use textures::{Greeting, PtuReport, TextureReport};
@@ -344,7 +344,7 @@ impl Recorder {
     /// is gone.
     fn start(robot: &Robot, file: &Path) -> anyhow::Result<Self> {
         let t = &robot.target;
-        let child = Command::new(std::env::current_exe()?)
+        let child = Command::new(sibling("apctl")?)
             .args(["--robot", &t.robot, "--domain", &t.domain])
             .arg("--domain-root")
             .arg(&t.domain_root)
@@ -472,7 +472,7 @@ impl Follow {
         };
         let mut listings = Vec::new();
         for r in Resource::ALL {
-            if let Ok(l) = crate::pool::fetch(robot, r, Duration::from_secs(5)) {
+            if let Ok(l) = apctl::pool::fetch(robot, r, Duration::from_secs(5)) {
                 listings.push((r, l));
             }
         }
@@ -484,7 +484,7 @@ impl Follow {
     /// Waits up to `timeout` for a change of the base pool's status, then takes every pool's
     /// statuses that came; returns them in order, each with its pool.
     fn step(&mut self, timeout: Duration) -> anyhow::Result<Vec<(Resource, PoolStatus)>> {
-        if ipc_types::shell::stop_requested() {
+        if runtime::stop_requested() {
             bail!("stopped by a signal; the robot is stopped too");
         }
         let mut seen = Vec::new();
@@ -598,7 +598,7 @@ fn wait_or_stop<
         if rx.wait_until(Duration::from_millis(200), &mut f)? {
             return Ok(true);
         }
-        if ipc_types::shell::stop_requested() {
+        if runtime::stop_requested() {
             bail!("stopped by a signal; the robot is stopped too");
         }
     }
@@ -668,7 +668,7 @@ fn launch(
         if up_rx.recv_timeout(Duration::from_millis(200)).is_ok() {
             break;
         }
-        if ipc_types::shell::stop_requested() {
+        if runtime::stop_requested() {
             bail!("stopped by a signal; the robot is stopped too");
         }
         if Instant::now() >= until {
@@ -685,7 +685,7 @@ fn launch(
     let recorder = if a.no_record {
         None
     } else {
-        Some(Recorder::start(&robot, &crate::record::run_file(dir))?)
+        Some(Recorder::start(&robot, &apctl::record::run_file(dir))?)
     };
     let graph = Graph {
         launched,
@@ -721,7 +721,7 @@ fn launch(
 pub fn run(a: &Args) -> anyhow::Result<bool> {
     // SIGINT and SIGTERM end the run cleanly (its loops look); SIGKILL ends it at once, and the
     // launcher, started with `--parent`, stops the robot either way.
-    ipc_types::shell::catch_stop_signals();
+    runtime::catch_stop_signals();
     let config_path = a.config_path();
     let text = std::fs::read_to_string(&config_path)
         .with_context(|| format!("reading {}", config_path.display()))?;
@@ -849,7 +849,7 @@ fn pose_reservation(
     // as it enters the pool; the pool's reply names the place.
     let mut visits = Vec::new();
     for _ in 0..a.actions {
-        let reply = crate::command::send(
+        let reply = apctl::command::send(
             robot,
             Resource::Base,
             PoolCommand {
@@ -917,9 +917,9 @@ fn pose_reservation(
     }
     follow.step(Duration::ZERO)?;
     let chaos = follow.end_chaos(robot)?;
-    let objects = crate::world::snapshot(robot).unwrap_or_default();
+    let objects = apctl::world::snapshot(robot).unwrap_or_default();
     let store = world_model::store::Store::open(&graph.root.join("world.db")).ok();
-    crate::world::write_x3d(&objects, store.as_ref(), &dir.join("world.x3d"))?;
+    apctl::world::write_x3d(&objects, store.as_ref(), &dir.join("world.x3d"))?;
     drop(store);
     let wall_time = graph.started.elapsed().as_secs_f64();
     let ended = follow.finish();
@@ -958,9 +958,9 @@ fn write_artefacts(
     recorded: Option<RecordSummary>,
     slug: &str,
 ) -> anyhow::Result<Summary> {
-    let file = crate::record::run_file(dir);
+    let file = apctl::record::run_file(dir);
     if recorded.is_some() || file.exists() {
-        match crate::recording::Recording::open(&file).and_then(|r| r.timeline()) {
+        match apctl::recording::Recording::open(&file).and_then(|r| r.timeline()) {
             Ok(records) => std::fs::write(
                 dir.join("timeline.svg"),
                 timeline::svg(&records, &format!("{slug}, seed {}", summary.seed)),

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::bail;
 use ipc_types::Resource;
-use ipc_types::channel::SliceReceiver;
+use runtime::channel::SliceReceiver;
 use ipc_types::pool::{PoolCommand, PoolCommandKind};
 use ipc_types::world::{WmObject, WmSnapshotHeader};
 use serde::Serialize;
@@ -80,7 +80,7 @@ pub fn run(
             instances: 1,
             ..Default::default()
         };
-        let reply = crate::command::send(robot, Resource::Ptu, cmd)?;
+        let reply = apctl::command::send(robot, Resource::Ptu, cmd)?;
         if reply.status != ipc_types::ReplyStatus::Ok {
             bail!("the PTU pool refused {file}: {}", reply.message.as_str());
         }
@@ -172,7 +172,7 @@ pub fn run(
             continue;
         };
         let file = format!("person-{object}-texture{texture}.png");
-        crate::hal::write_png(
+        apctl::hal::write_png(
             &dir.join(&file),
             &super::textures::rgb(t.width, t.height),
             &t.pixels,
@@ -184,7 +184,7 @@ pub fn run(
             file,
         });
     }
-    crate::world::write_x3d(&latest, Some(&store), &dir.join("world.x3d"))?;
+    apctl::world::write_x3d(&latest, Some(&store), &dir.join("world.x3d"))?;
     drop(store);
     let wall_time = graph.started.elapsed().as_secs_f64();
     drop((snapshots, runs));

@@ -85,7 +85,7 @@ pub fn run(
     let robot = &graph.robot;
     let mut follow = Follow::open(robot)?;
     follow.start_chaos(a, robot)?;
-    let reply = crate::command::send(
+    let reply = apctl::command::send(
         robot,
         Resource::Base,
         PoolCommand {
