@@ -193,9 +193,8 @@ fn version(path: &Path) -> Option<FileVersion> {
 /// read from changed, else loaded again. Only documents without problems are kept.
 ///
 /// Whether a file changed is asked of the disk (its version: time, length, inode) only when the
-/// kernel reported a change in one of the directories involved since the last look (inotify):
-/// the reaction chain's pool spent 30-50 µs of its ~125 µs on an EL's `addAction` looking at three
-/// files that had not changed. Without inotify (no watch could be added), every load looks.
+/// kernel reported a change in one of the directories involved since the last look (inotify), so
+/// an EL's `addAction` does not stat files that have not changed. Without inotify (no watch could be added), every load looks.
 #[derive(Debug, Default)]
 pub struct LoadCache {
     entries: HashMap<PathBuf, Kept>,
@@ -449,3 +448,62 @@ impl LoadCache {
         }
     }
 }
+
+/// The files a service's commands name (a pool's Tasks and Actions, the event-listener's ELs),
+/// loaded from its library as validation loads them, each kept while neither it nor a file it
+/// refers to changed ([`LoadCache`]); and documents sent inline, read as a file would be.
+#[derive(Debug)]
+pub struct LibraryFiles {
+    library: Library,
+    registry: Registry,
+    follow: bool,
+    cache: std::cell::RefCell<LoadCache>,
+}
+
+impl LibraryFiles {
+    /// The files of the library `dirs`, checked against `registry`.
+    pub fn new(dirs: impl IntoIterator<Item = PathBuf>, registry: Registry) -> Self {
+        Self {
+            library: Library::new(dirs),
+            registry,
+            follow: true,
+            cache: Default::default(),
+        }
+    }
+
+    /// The same, reading each file alone, without loading the files it refers to (an EL file,
+    /// whose references the pools that use it check).
+    pub fn without_following_references(mut self) -> Self {
+        self.follow = false;
+        self
+    }
+
+    pub fn registry(&self) -> &Registry {
+        &self.registry
+    }
+
+    fn loader(&self, library: Library) -> Loader<'_> {
+        let loader = Loader::new(library, &self.registry);
+        match self.follow {
+            true => loader,
+            false => loader.without_following_references(),
+        }
+    }
+
+    /// The document `reference` names in the library; every problem in one message.
+    pub fn load(&self, reference: &str) -> Result<Rc<Document>, String> {
+        let library = &self.library;
+        (self.cache.borrow_mut()).load_reference(library, reference, || self.loader(library.clone()))
+    }
+
+    /// A document sent as `bytes` (named `name` in messages), read and checked as a file is, its
+    /// references not followed; every problem in one message.
+    pub fn parse(&self, name: &str, bytes: &[u8]) -> Result<Document, String> {
+        let mut loader = self.loader(self.library.clone()).without_following_references();
+        match loader.load_bytes(Path::new(name), bytes) {
+            Some(doc) if loader.diagnostics().is_empty() => Ok(doc),
+            _ => Err(loader.diagnostics().to_string().trim().to_string()),
+        }
+    }
+}
+

@@ -14,8 +14,8 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 use clap::Parser;
 use iceoryx2::prelude::*;
-use ipc_types::channel::Ipc;
-use ipc_types::domain::OwnedDomain;
+use runtime::channel::Ipc;
+use runtime::domain::OwnedDomain;
 
 mod idle;
 mod pool;
@@ -226,7 +226,7 @@ fn echo(
         )),
         Case::Floor => bail!("the floor runs in one process"),
         _ => {
-            let config = ipc_types::domain::config(domain, root)?;
+            let config = runtime::domain::config(domain, root)?;
             let node = NodeBuilder::new().config(&config).create::<Ipc>()?;
             let (ping, pong) = transport::names(run);
             let event = matches!(case, Case::RawEvent | Case::OursEvent);
@@ -445,7 +445,7 @@ struct Summary {
 fn summarize(v: &[f64]) -> Summary {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
-    let at = |p: f64| numbers::percentile(&s, p).unwrap_or(0.0);
+    let at = |p: f64| percentile::percentile(&s, p).unwrap_or(0.0);
     Summary {
         p50: at(0.5),
         p99: at(0.99),

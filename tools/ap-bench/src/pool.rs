@@ -28,8 +28,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use iceoryx2::prelude::*;
-use ipc_types::channel::{Ipc, Receiver, Sender, SliceReceiver};
-use ipc_types::domain::OwnedDomain;
+use runtime::channel::{Ipc, Receiver, Sender, SliceReceiver};
+use runtime::domain::OwnedDomain;
 use ipc_types::el::{ElCommandHeader, ElReply};
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolReply};
 use ipc_types::services::ServiceNames;
@@ -296,7 +296,7 @@ fn proc_field(pid: u32, file: &str, key: &str) -> u64 {
 
 fn percentile(v: &mut [f64], q: f64) -> f64 {
     v.sort_by(f64::total_cmp);
-    numbers::percentile(v, q).unwrap_or(f64::NAN)
+    percentile::percentile(v, q).unwrap_or(f64::NAN)
 }
 
 /// One measured size.
@@ -314,7 +314,7 @@ pub fn run(sizes: &[usize], commands: usize, window: usize) -> anyhow::Result<()
     let d = OwnedDomain::unique("apbpool", scratch.path())?;
     let node = NodeBuilder::new().config(&d.config).create::<Ipc>()?;
     let names = ServiceNames::new("bench")?;
-    let _services = ipc_types::channel::create_robot(&node, &names)?;
+    let _services = runtime::channel::create_robot(&node, &names)?;
     let lib = scratch.path().join("lib");
     let state = scratch.path().join("state");
     write_library(&lib)?;
@@ -428,7 +428,7 @@ pub fn run(sizes: &[usize], commands: usize, window: usize) -> anyhow::Result<()
     // As the launcher does before it starts a service again: what the dead process left in the
     // domain removed, so that the new one's node finds nothing to clean up.
     let tj = Instant::now();
-    let dead = ipc_types::domain::remove_dead_nodes(&d.config);
+    let dead = runtime::domain::remove_dead_nodes(&d.config);
     let janitor_ms = tj.elapsed().as_secs_f64() * 1e3;
     let t0 = Instant::now();
     let pool = spawn(&d, &state, &lib)?;

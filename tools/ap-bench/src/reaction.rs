@@ -23,7 +23,7 @@ use anyhow::{Context, bail};
 use iceoryx2::prelude::*;
 use ipc_types::Resource;
 use ipc_types::base::{CostEstimate, CostReplyHeader, CostRequestHeader, CostTarget};
-use ipc_types::channel::{Ipc, Receiver, SliceReceiver};
+use runtime::channel::{Ipc, Receiver, SliceReceiver};
 use ipc_types::el::{ElEvent, ElEventKind};
 use ipc_types::executor::{Control, ControlKind, Outcome, RunResult};
 use ipc_types::pool::{PoolCommand, PoolCommandKind};
@@ -171,7 +171,7 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
     let deadline = Instant::now() + Duration::from_secs(30);
     let node = loop {
         if root.is_dir()
-            && let Ok(config_i) = ipc_types::domain::config(&prefix, &root)
+            && let Ok(config_i) = runtime::domain::config(&prefix, &root)
             && let Ok(n) = NodeBuilder::new().config(&config_i).create::<Ipc>()
         {
             break n;
@@ -192,18 +192,18 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
         }
     };
     // The Watch Task on the PTU pool: Patrol runs, watched by the 1 kHz EL.
-    let life = conversation::Life::random();
+    let life = peer_protocol::Life::random();
     let mut add = PoolCommand {
         life: life.get(),
-        id: conversation::RequestIds::new(life).next_id(),
+        id: peer_protocol::RequestIds::new(life).next_id(),
         sender: ipc_types::Name::new("ap-bench"),
         kind: PoolCommandKind::AddTask.into(),
         file: "Watch.xml".into(),
         instances: 1,
         ..Default::default()
     };
-    let pool: ipc_types::channel::Sender<PoolCommand> =
-        ipc_types::channel::Sender::open(&node, &names.pool_command(Resource::Ptu))?;
+    let pool: runtime::channel::Sender<PoolCommand> =
+        runtime::channel::Sender::open(&node, &names.pool_command(Resource::Ptu))?;
     let replies: Receiver<ipc_types::pool::PoolReply> =
         Receiver::open(&node, &names.pool_reply(Resource::Ptu))?;
     let deadline = Instant::now() + Duration::from_secs(30);

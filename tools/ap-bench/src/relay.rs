@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
-use ipc_types::channel::{ChannelOptions, Created, Ipc, Receiver, Sender, create};
+use runtime::channel::{ChannelOptions, Created, Ipc, Receiver, Sender, create};
 
 fn name(run: &str, i: usize) -> String {
     format!("{run}/relay/{i}")
@@ -51,7 +51,7 @@ pub fn relay(
         }
         nix::sched::sched_setaffinity(nix::unistd::Pid::from_raw(0), &set)?;
     }
-    let config = ipc_types::domain::config(domain, root)?;
+    let config = runtime::domain::config(domain, root)?;
     let node = NodeBuilder::new().config(&config).create::<Ipc>()?;
     let from: Receiver<u64> = Receiver::open(&node, &name(run, index - 1))?;
     let to: Sender<u64> = Sender::open(&node, &name(run, index))?;
@@ -131,7 +131,7 @@ pub struct RelayChain {
     _node: Node<Ipc>,
     // Dropped after every node of this chain: the domain's own management segment in /dev/shm
     // goes with it (what a killed relay left too).
-    _owned: ipc_types::domain::OwnedDomain,
+    _owned: runtime::domain::OwnedDomain,
     _dir: tempfile::TempDir,
 }
 
@@ -145,7 +145,7 @@ impl RelayChain {
         let dir = tempfile::tempdir()?;
         let domain = format!("aprelay{}h{hops}", std::process::id());
         let run = "bench";
-        let owned = ipc_types::domain::OwnedDomain::new(&domain, dir.path())?;
+        let owned = runtime::domain::OwnedDomain::new(&domain, dir.path())?;
         let node = NodeBuilder::new().config(&owned.config).create::<Ipc>()?;
         let mut keep = Created::default();
         for i in 0..hops {

@@ -14,7 +14,7 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use ipc_types::channel::{
+use runtime::channel::{
     self, ChannelOptions, Created, Ipc, Receiver, Sender, SliceReceiver, SliceSender,
 };
 
@@ -389,7 +389,7 @@ enum OursRx {
     Slice(SliceReceiver<u64>),
 }
 
-/// The typed channels of `ipc_types::channel`, the code the services use.
+/// The typed channels of `runtime::channel`, the code the services use.
 pub struct Ours {
     tx: OursTx,
     rx: OursRx,
