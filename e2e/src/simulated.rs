@@ -6,12 +6,12 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use ipc_types::base::*;
-use runtime::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
-use runtime::domain::OwnedDomain;
 use ipc_types::ptu::{ImageHeader, PtuCommand, PtuState};
 use ipc_types::services::ServiceNames;
 use ipc_types::sim::{SimClock, SimTruth};
 use ipc_types::{Pose2, Resource};
+use runtime::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
+use runtime::domain::OwnedDomain;
 
 use crate::standin::{Pool, spawn_service};
 

@@ -7,12 +7,12 @@ use std::time::Duration;
 
 use iceoryx2::prelude::*;
 use ipc_types::base::*;
-use runtime::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
-use runtime::domain::OwnedDomain;
 use ipc_types::executor::*;
 use ipc_types::pool::*;
 use ipc_types::services::ServiceNames;
 use ipc_types::{Name, Resource};
+use runtime::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
+use runtime::domain::OwnedDomain;
 
 /// How long a test waits for anything before it fails.
 pub const WAIT: Duration = Duration::from_secs(20);

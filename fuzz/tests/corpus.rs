@@ -55,7 +55,9 @@ fn every_target_has_its_corpus_and_its_cargo_fuzz_binary_and_every_corpus_its_ta
     }
     for (name, _) in fuzz::TARGETS {
         assert!(!inputs(name).is_empty(), "no corpus for {name} under fuzz/");
-        let bin = root.join("libfuzzer/fuzz_targets").join(format!("{name}.rs"));
+        let bin = root
+            .join("libfuzzer/fuzz_targets")
+            .join(format!("{name}.rs"));
         assert!(bin.is_file(), "no cargo-fuzz target {}", bin.display());
     }
 }

@@ -66,7 +66,11 @@ pub struct Answers {
 }
 
 impl Answers {
-    pub fn open(node: &Node<ipc::Service>, names: &ServiceNames, life: u64) -> anyhow::Result<Self> {
+    pub fn open(
+        node: &Node<ipc::Service>,
+        names: &ServiceNames,
+        life: u64,
+    ) -> anyhow::Result<Self> {
         Ok(Self {
             life,
             replies: Sender::open(node, &names.launch_reply())?,

@@ -79,7 +79,10 @@ fn own_domain(robot: &Robot) -> anyhow::Result<OwnedDomain> {
 fn exit_events(
     domain: &OwnedDomain,
     robot: &Robot,
-) -> anyhow::Result<(ExitEvents, iceoryx2::port::listener::Listener<ipc_threadsafe::Service>)> {
+) -> anyhow::Result<(
+    ExitEvents,
+    iceoryx2::port::listener::Listener<ipc_threadsafe::Service>,
+)> {
     let node = NodeBuilder::new()
         .config(&domain.config)
         .create::<ipc_threadsafe::Service>()
@@ -106,7 +109,11 @@ fn run(a: Args) -> anyhow::Result<()> {
         world_and_bodies::world::World::load(w)?;
     }
     if a.check {
-        println!("{}: valid, {} service(s)", a.config.display(), robot.services.len());
+        println!(
+            "{}: valid, {} service(s)",
+            a.config.display(),
+            robot.services.len()
+        );
         return Ok(());
     }
     let order = robot.start_order().context("dependency cycle")?;

@@ -449,4 +449,3 @@ fn status_line(s: &Supervised) {
 pub fn janitor(domain: &OwnedDomain) {
     runtime::domain::remove_dead_nodes(&domain.config);
 }
-

@@ -9,13 +9,13 @@
 
 use std::fmt::Debug;
 
-use ipc_types::wire::Checked;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
+use ipc_types::wire::Checked;
 
 /// The iceoryx2 service flavour every ActionPool process uses: separate processes, one thread
 /// touching each port.

@@ -81,4 +81,3 @@ impl RobotClock {
         std::time::Duration::from_secs_f64(((t - self.now()) / self.scale).max(0.0))
     }
 }
-

@@ -31,7 +31,7 @@ use peer_protocol::Life;
 use crate::channel::Ipc;
 use crate::peers::PeerWatch;
 use crate::presence::Presence;
-use crate::wait::{attach_while, catch_stop_signals, serve_until};
+use crate::wait::{Attachments, attach_while, catch_stop_signals, serve_until};
 
 /// The robot a service serves and the domain its services live in (`--robot`, `--domain`,
 /// `--domain-root`, as the launcher passes them).
@@ -284,7 +284,10 @@ pub fn run_preloading<S: Service, P: Send + 'static>(
 ) -> ExitCode {
     let log = process.log.clone();
     let preloading = Preloaded(std::thread::spawn(preload));
-    exit(&log, start(process).and_then(|cx| serve(cx, preloading, open)))
+    exit(
+        &log,
+        start(process).and_then(|cx| serve(cx, preloading, open)),
+    )
 }
 
 /// Ends a process that cannot start with what it was given (a bad argument): the error in its
@@ -334,15 +337,18 @@ const PRESENCE_REFRESH: Duration = Duration::from_secs(1);
 
 /// A source as the WaitSet holds it.
 enum Attached<'w> {
-    Always(WaitSetGuard<'w, 'w, Ipc>),
+    Notified(WaitSetGuard<'w, 'w, Ipc>),
+    Interval(WaitSetGuard<'w, 'static, Ipc>),
     WhileWanted(&'w Listener<Ipc>, Option<WaitSetGuard<'w, 'w, Ipc>>),
 }
 
 impl Attached<'_> {
-    fn guard(&self) -> Option<&WaitSetGuard<'_, '_, Ipc>> {
+    /// Whether this source is among what woke the WaitSet.
+    fn fired(&self, woke: &Attachments<'_, Ipc>) -> bool {
         match self {
-            Attached::Always(g) => Some(g),
-            Attached::WhileWanted(_, g) => g.as_ref(),
+            Attached::Notified(g) => woke.by(g),
+            Attached::Interval(g) => woke.by(g),
+            Attached::WhileWanted(_, g) => g.as_ref().is_some_and(|g| woke.by(g)),
         }
     }
 }
@@ -371,7 +377,7 @@ fn serve<S: Service, P>(
         fired.clear();
         fired.extend(
             (attached.iter())
-                .filter(|(_, a)| a.guard().is_some_and(|g| woke.by(g)))
+                .filter(|(_, a)| a.fired(&woke))
                 .map(|(k, _)| *k),
         );
         let deaths = match &peers {
@@ -415,9 +421,9 @@ fn attach<'w, K>(
         .into_iter()
         .map(|(k, s)| {
             let a = match s {
-                Source::Notified(l) => Attached::Always(waitset.attach_notification(l)?),
+                Source::Notified(l) => Attached::Notified(waitset.attach_notification(l)?),
                 Source::NotifiedWhileWanted(l) => Attached::WhileWanted(l, None),
-                Source::Every(d) => Attached::Always(waitset.attach_interval(d)?),
+                Source::Every(d) => Attached::Interval(waitset.attach_interval(d)?),
             };
             Ok((k, a))
         })

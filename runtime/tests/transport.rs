@@ -2,9 +2,9 @@
 //! of its own that is gone when the test ends.
 
 use iceoryx2::prelude::*;
+use ipc_types::Name;
 use ipc_types::pool::{PoolCommand, PoolCommandKind, TargetArg};
 use ipc_types::ptu::{ImageHeader, PixelFormat};
-use ipc_types::Name;
 use runtime::domain;
 
 /// A domain of the test's own; its shared memory is removed when it goes out of scope.

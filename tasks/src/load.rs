@@ -493,17 +493,19 @@ impl LibraryFiles {
     /// The document `reference` names in the library; every problem in one message.
     pub fn load(&self, reference: &str) -> Result<Rc<Document>, String> {
         let library = &self.library;
-        (self.cache.borrow_mut()).load_reference(library, reference, || self.loader(library.clone()))
+        (self.cache.borrow_mut())
+            .load_reference(library, reference, || self.loader(library.clone()))
     }
 
     /// A document sent as `bytes` (named `name` in messages), read and checked as a file is, its
     /// references not followed; every problem in one message.
     pub fn parse(&self, name: &str, bytes: &[u8]) -> Result<Document, String> {
-        let mut loader = self.loader(self.library.clone()).without_following_references();
+        let mut loader = self
+            .loader(self.library.clone())
+            .without_following_references();
         match loader.load_bytes(Path::new(name), bytes) {
             Some(doc) if loader.diagnostics().is_empty() => Ok(doc),
             _ => Err(loader.diagnostics().to_string().trim().to_string()),
         }
     }
 }
-

@@ -14,7 +14,7 @@ use std::time::Instant;
 use action_pool::pool::*;
 use tasks::model::*;
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/it/common/mod.rs"]
 mod common;
 
 fn action(name: String, x: f64, y: f64, priority: f64) -> Action {

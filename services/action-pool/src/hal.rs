@@ -4,10 +4,10 @@
 
 use action_pool::pool::Target;
 use action_pool::wire;
+use ipc_types::Resource;
 use ipc_types::base::BaseCommand;
 use ipc_types::ptu::PtuCommand;
 use ipc_types::services::ServiceNames;
-use ipc_types::Resource;
 use runtime::channel::{Ipc, Sender};
 
 /// The command port of the Resource this pool holds.
@@ -18,7 +18,11 @@ pub enum HalPort {
 }
 
 impl HalPort {
-    pub fn open(node: &iceoryx2::node::Node<Ipc>, names: &ServiceNames, resource: Resource) -> anyhow::Result<Self> {
+    pub fn open(
+        node: &iceoryx2::node::Node<Ipc>,
+        names: &ServiceNames,
+        resource: Resource,
+    ) -> anyhow::Result<Self> {
         Ok(match resource {
             Resource::Base => Self::Base(Sender::open(node, &names.base_command())?),
             Resource::Ptu => Self::Ptu(Sender::open(node, &names.ptu_command())?),

@@ -26,6 +26,6 @@ pub use pool::{ActionPool, Command, CommandMeta, Event, Output, PoolConfig};
 
 // The pool harness of the integration tests, for the unit tests too.
 #[cfg(test)]
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/it/common/mod.rs"]
 pub(crate) mod common;
 pub use select::Policy;

@@ -111,7 +111,11 @@ fn parse_policy(s: &str) -> Result<Policy, String> {
 fn main() -> ExitCode {
     let a = Args::parse();
     let r = a.resource.as_str();
-    let process = Process::new(&format!("action-pool-{r}"), &format!("action-pool {r}"), a.endpoint.clone());
+    let process = Process::new(
+        &format!("action-pool-{r}"),
+        &format!("action-pool {r}"),
+        a.endpoint.clone(),
+    );
     let settings = match settings(&a) {
         Ok(s) => s,
         Err(e) => return runtime::refuse(&process, e),
@@ -121,7 +125,9 @@ fn main() -> ExitCode {
     executor::register_utasks(&mut registry);
     event_listener::register_el_kinds(&mut registry);
     let preload = shell::preload(&settings, &registry);
-    runtime::run_preloading(process, preload, |preloaded, cx| shell::open(preloaded, cx, settings, registry))
+    runtime::run_preloading(process, preload, |preloaded, cx| {
+        shell::open(preloaded, cx, settings, registry)
+    })
 }
 
 /// What the pool is started with, its world's places read.
@@ -144,7 +150,11 @@ fn settings(a: &Args) -> anyhow::Result<shell::Settings> {
 /// pools.
 fn watched(settings: &shell::Settings) -> Vec<String> {
     let peers = settings.peers();
-    let mut nodes = vec![peers.hal.clone(), peers.executor.clone(), peers.event_listener.clone()];
+    let mut nodes = vec![
+        peers.hal.clone(),
+        peers.executor.clone(),
+        peers.event_listener.clone(),
+    ];
     nodes.extend(peers.pools.values().cloned());
     nodes
 }

@@ -56,7 +56,10 @@ pub struct Settings {
 impl Settings {
     /// The other pools of the robot.
     fn others(&self) -> Vec<Resource> {
-        Resource::ALL.into_iter().filter(|o| *o != self.resource).collect()
+        Resource::ALL
+            .into_iter()
+            .filter(|o| *o != self.resource)
+            .collect()
     }
 
     /// The nodes of the pool's peers: its HAL, executor, the event-listener, the other pools.
@@ -152,14 +155,20 @@ pub struct Pool {
 
 /// Reads the saved state of the pool `settings` describe (on the preload thread); how long it
 /// took.
-pub fn preload(settings: &Settings, registry: &tasks::Registry) -> impl FnOnce() -> anyhow::Result<(Recovered, Duration)> + Send + 'static {
+pub fn preload(
+    settings: &Settings,
+    registry: &tasks::Registry,
+) -> impl FnOnce() -> anyhow::Result<(Recovered, Duration)> + Send + 'static {
     let (settings, registry) = (settings.clone(), registry.clone());
     move || {
         let started = Instant::now();
         std::fs::create_dir_all(&settings.state_dir)
             .map_err(|e| anyhow::anyhow!("creating {}: {e}", settings.state_dir.display()))?;
         let store = Store::new(&settings.state_dir, settings.resource.as_str());
-        Ok((store.recover(&settings.config, &registry)?, started.elapsed()))
+        Ok((
+            store.recover(&settings.config, &registry)?,
+            started.elapsed(),
+        ))
     }
 }
 
@@ -187,7 +196,12 @@ impl Ports {
 }
 
 impl Outlets {
-    fn open(cx: &Context, r: Resource, others: &[Resource], time_scale: f64) -> anyhow::Result<Self> {
+    fn open(
+        cx: &Context,
+        r: Resource,
+        others: &[Resource],
+        time_scale: f64,
+    ) -> anyhow::Result<Self> {
         let (node, names) = (cx.node(), cx.names());
         Ok(Self {
             clock: RobotClock::open(node, names, time_scale)?,
@@ -225,8 +239,15 @@ pub fn open(
     // undone); the writer keeps the state as elements from there on.
     let mut journaled = action_pool::persist::Journaled::of(&pool);
     let first = action_pool::persist::changes(&mut pool, &mut journaled);
-    let journal = Journal::open(store, recovered.header, recovered.entries, recovered.seq, recovered.snapshot_seq)?;
-    let mut writer = StateWriter::start(journal, cx.config().clone(), cx.names().pool_persisted(r))?;
+    let journal = Journal::open(
+        store,
+        recovered.header,
+        recovered.entries,
+        recovered.seq,
+        recovered.snapshot_seq,
+    )?;
+    let mut writer =
+        StateWriter::start(journal, cx.config().clone(), cx.names().pool_persisted(r))?;
     writer.submit(first)?;
     let mut service = Pool {
         driver: Driver::new(pool, links),
@@ -251,7 +272,13 @@ pub fn open(
 }
 
 /// The pool the saved state holds (a new one on a first start), its running Action undone.
-fn resume(recovered: &mut Recovered, store: &Store, load_time: Duration, settings: &Settings, life: peer_protocol::Life) -> ActionPool {
+fn resume(
+    recovered: &mut Recovered,
+    store: &Store,
+    load_time: Duration,
+    settings: &Settings,
+    life: peer_protocol::Life,
+) -> ActionPool {
     for p in &recovered.problems {
         tracing::info!("{p}");
     }
@@ -260,7 +287,9 @@ fn resume(recovered: &mut Recovered, store: &Store, load_time: Duration, setting
             let (tasks, actions) = (pool.task_count(), pool.action_count());
             let (from, ms) = (store.path().display(), load_time.as_secs_f64() * 1e3);
             let records = recovered.replayed;
-            tracing::info!("resumed {tasks} Task(s), {actions} Action(s) from {from} and {records} journal record(s) in {ms:.1} ms");
+            tracing::info!(
+                "resumed {tasks} Task(s), {actions} Action(s) from {from} and {records} journal record(s) in {ms:.1} ms"
+            );
             pool
         }
         None => ActionPool::new(settings.config.clone()),
@@ -284,12 +313,21 @@ impl Service for Pool {
         ];
         s.extend((p.ptu_state.iter()).map(|rx| (Key::PtuState, Source::Notified(rx.listener()))));
         s.extend([
-            (Key::ExecResults, Source::Notified(p.exec_results.listener())),
+            (
+                Key::ExecResults,
+                Source::Notified(p.exec_results.listener()),
+            ),
             (Key::ExecStatus, Source::Notified(p.exec_status.listener())),
-            (Key::ExecProgress, Source::Notified(p.exec_progress.listener())),
+            (
+                Key::ExecProgress,
+                Source::Notified(p.exec_progress.listener()),
+            ),
             (Key::ElReplies, Source::Notified(p.el_replies.listener())),
         ]);
-        s.extend((p.other_replies.iter()).map(|(r, rx)| (Key::Pool(*r), Source::NotifiedWhileWanted(rx.listener()))));
+        s.extend(
+            (p.other_replies.iter())
+                .map(|(r, rx)| (Key::Pool(*r), Source::NotifiedWhileWanted(rx.listener()))),
+        );
         s.push((Key::Persisted, Source::Notified(&p.persisted)));
         s.push((Key::Tick, Source::Every(TICK)));
         s
@@ -329,7 +367,9 @@ impl Service for Pool {
             self.flush()?;
             self.deferred = None;
         }
-        let bookkeeping = self.deferred.map(|t| BOOKKEEPING_DELAY.saturating_sub(t.elapsed()));
+        let bookkeeping = self
+            .deferred
+            .map(|t| BOOKKEEPING_DELAY.saturating_sub(t.elapsed()));
         let deadline = self.driver.poll_timeout().map(|t| self.out.clock.until(t));
         Ok(Next::until(bookkeeping).min(Next::until(deadline)))
     }
@@ -384,7 +424,8 @@ impl Pool {
         }
         if woke.by(Key::Costs) {
             let mut replies = Vec::new();
-            p.costs.drain(|h, e| replies.push(wire::cost_reply(h.life, h.id, e)))?;
+            p.costs
+                .drain(|h, e| replies.push(wire::cost_reply(h.life, h.id, e)))?;
             for r in replies {
                 self.input(r)?;
             }
@@ -424,7 +465,8 @@ impl Pool {
             }
         }
         if woke.by(Key::Persisted) {
-            (p.persisted.try_wait(|_| {})).map_err(|e| anyhow::anyhow!("state writer's event: {e:?}"))?;
+            (p.persisted.try_wait(|_| {}))
+                .map_err(|e| anyhow::anyhow!("state writer's event: {e:?}"))?;
         }
         Ok(())
     }
@@ -441,13 +483,19 @@ impl Pool {
         if woke.by(Key::ExecStatus) {
             for s in take(&p.exec_status)? {
                 let life = peer_protocol::Life::from_raw(s.life);
-                self.input(In::ExecStatus { life, run: s.run_id })?;
+                self.input(In::ExecStatus {
+                    life,
+                    run: s.run_id,
+                })?;
             }
         }
         if woke.by(Key::ExecProgress) {
             for s in take(&p.exec_progress)? {
                 let life = peer_protocol::Life::from_raw(s.life);
-                self.input(In::Progress { life, run: s.run_id })?;
+                self.input(In::Progress {
+                    life,
+                    run: s.run_id,
+                })?;
             }
         }
         Ok(())
@@ -478,7 +526,9 @@ impl Pool {
             return Ok(());
         }
         let files = &self.files;
-        let decoded = wire::command(c, self.settings.resource, |f| files.load(f).map(|d| Document::clone(&d)));
+        let decoded = wire::command(c, self.settings.resource, |f| {
+            files.load(f).map(|d| Document::clone(&d))
+        });
         let outs = (self.driver).command(meta, c.kind.known(), c.attempt, decoded, self.now());
         self.carry_out(outs)
     }
@@ -489,7 +539,13 @@ impl Pool {
     /// delays the one the robot's reaction waits for (docs/reaction-chain.md).
     fn carry_out(&mut self, mut outs: Vec<Out>) -> anyhow::Result<()> {
         outs.sort_by_key(|o| match o {
-            Out::Send(Wire::Costs { .. } | Wire::Reserve { .. } | Wire::Halt { .. } | Wire::Run { .. } | Wire::Control { .. }) => 0,
+            Out::Send(
+                Wire::Costs { .. }
+                | Wire::Reserve { .. }
+                | Wire::Halt { .. }
+                | Wire::Run { .. }
+                | Wire::Control { .. },
+            ) => 0,
             Out::Send(Wire::El { .. } | Wire::ToPool { .. }) => 1,
             Out::Status | Out::Log(_) => 2,
         });
@@ -517,13 +573,20 @@ impl Pool {
                 self.out.exec_run.send(header, xml.as_bytes())?;
             }
             Wire::Control { run, control } => {
-                self.out.exec_control.send(wire::control(life, run, control))?;
+                self.out
+                    .exec_control
+                    .send(wire::control(life, run, control))?;
             }
             Wire::El { id, command } => {
-                let (header, body) = wire::el_command(life, me, id, command).map_err(anyhow::Error::msg)?;
+                let (header, body) =
+                    wire::el_command(life, me, id, command).map_err(anyhow::Error::msg)?;
                 self.out.el_commands.send(header, &body)?;
             }
-            Wire::ToPool { id, attempt, message } => {
+            Wire::ToPool {
+                id,
+                attempt,
+                message,
+            } => {
                 let pool = message.pool().to_string();
                 match wire::to_pool(life, me, &self.sender, (id, attempt), message) {
                     Some((to, cmd)) => {
@@ -563,7 +626,13 @@ impl Pool {
         let f = self.driver.flush();
         if f.status {
             self.status_seq += 1;
-            let status = wire::status(self.life, self.stamp(), self.status_seq, self.settings.resource, &self.driver);
+            let status = wire::status(
+                self.life,
+                self.stamp(),
+                self.status_seq,
+                self.settings.resource,
+                &self.driver,
+            );
             self.out.status.send(status)?;
         }
         let generation = match f.state {
@@ -610,7 +679,8 @@ impl Pool {
             return Ok(());
         }
         self.listing_dirty = false;
-        let listing = (self.driver.pool()).listing(self.now(), LISTED_EXPLANATIONS, LISTED_CANDIDATES);
+        let listing =
+            (self.driver.pool()).listing(self.now(), LISTED_EXPLANATIONS, LISTED_CANDIDATES);
         let body = ipc_types::codec::encode(&listing);
         self.listing_bytes = body.len();
         let header = PoolListingHeader {

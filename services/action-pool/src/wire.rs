@@ -24,7 +24,9 @@ use tasks::model::{Document, ElSource, RemoteMode};
 
 use crate::driver::{Driver, Reply};
 use crate::links::{Control as LinkControl, ElCommand, HalPhase, In, RunRequest};
-use crate::pool::{Command, Cost, Origin, Outgoing, PlanOutcome, RemoteNotice, Stage, Target, TaskNotice};
+use crate::pool::{
+    Command, Cost, Origin, Outgoing, PlanOutcome, RemoteNotice, Stage, Target, TaskNotice,
+};
 
 fn text<const N: usize>(s: &str) -> Text<N> {
     Text::new(s)
@@ -101,7 +103,10 @@ fn params(c: &PoolCommand) -> Vec<(String, String)> {
 }
 
 /// An AddTask: the Task file and every Action file it names.
-fn add_task(c: &PoolCommand, load: &impl Fn(&str) -> Result<Document, String>) -> Result<Command, String> {
+fn add_task(
+    c: &PoolCommand,
+    load: &impl Fn(&str) -> Result<Document, String>,
+) -> Result<Command, String> {
     let file = c.file.as_str().to_string();
     let Document::Task(task) = load(&file)? else {
         return Err(format!("`{file}` is not a Task"));
@@ -129,7 +134,11 @@ fn add_task(c: &PoolCommand, load: &impl Fn(&str) -> Result<Document, String>) -
 }
 
 /// An AddAction, or another pool's remote Action (§5.6.1).
-fn add_action(c: &PoolCommand, me: Resource, load: &impl Fn(&str) -> Result<Document, String>) -> Result<Command, String> {
+fn add_action(
+    c: &PoolCommand,
+    me: Resource,
+    load: &impl Fn(&str) -> Result<Document, String>,
+) -> Result<Command, String> {
     let file = c.file.as_str().to_string();
     let Document::Action(action) = load(&file)? else {
         return Err(format!("`{file}` is not an Action"));
@@ -152,7 +161,8 @@ fn add_action(c: &PoolCommand, me: Resource, load: &impl Fn(&str) -> Result<Docu
         priority: c.has_priority.then_some(c.priority),
         params: params(c),
         event_object,
-        location: (c.has_location.known()).then(|| vec![c.location.x, c.location.y, c.location.theta]),
+        location: (c.has_location.known())
+            .then(|| vec![c.location.x, c.location.y, c.location.theta]),
         // An EL of another pool's Task names it as the origin (§5.7.2).
         from_task: (c.task_id == 0 && c.origin.task_id != 0 && c.origin.pool != me)
             .then(|| (c.origin.pool.as_str().to_string(), c.origin.task_id)),
@@ -307,12 +317,19 @@ pub fn presence(p: &ipc_types::Presence) -> Result<In, String> {
             life: Life::from_raw(p.life),
         }),
         Some(false) => Ok(In::Gone { node }),
-        None => Err(format!("presence of `{node}` with no such state ({})", p.state)),
+        None => Err(format!(
+            "presence of `{node}` with no such state ({})",
+            p.state
+        )),
     }
 }
 
 /// A cost request for every target, in one message.
-pub fn cost_request(life: u64, id: u64, targets: &[(u64, Target)]) -> (CostRequestHeader, Vec<CostTarget>) {
+pub fn cost_request(
+    life: u64,
+    id: u64,
+    targets: &[(u64, Target)],
+) -> (CostRequestHeader, Vec<CostTarget>) {
     let body = (targets.iter())
         .map(|(action, t)| CostTarget {
             action_id: *action,
@@ -320,7 +337,14 @@ pub fn cost_request(life: u64, id: u64, targets: &[(u64, Target)]) -> (CostReque
             object: t.object.unwrap_or(0),
         })
         .collect();
-    (CostRequestHeader { life, id, from: Pose2::default() }, body)
+    (
+        CostRequestHeader {
+            life,
+            id,
+            from: Pose2::default(),
+        },
+        body,
+    )
 }
 
 /// A run for the executor: its header and the Action's XML.
@@ -359,11 +383,28 @@ fn inline_el(def: tasks::model::ElDef) -> Result<String, String> {
 }
 
 /// An EL command of pool `me`: its header and body (an inline EL, or the set a `Sync` wants).
-pub fn el_command(life: u64, me: Resource, id: u64, command: ElCommand) -> Result<(ElCommandHeader, Vec<u8>), String> {
-    let mut h = ElCommandHeader { life, id, pool: me.into(), ..Default::default() };
+pub fn el_command(
+    life: u64,
+    me: Resource,
+    id: u64,
+    command: ElCommand,
+) -> Result<(ElCommandHeader, Vec<u8>), String> {
+    let mut h = ElCommandHeader {
+        life,
+        id,
+        pool: me.into(),
+        ..Default::default()
+    };
     let body = match command {
-        ElCommand::Start { task, action, el_id, source, object } => {
-            (h.kind, h.task_id, h.action_id, h.el_id) = (ElCommandKind::Start.into(), task, action, el_id);
+        ElCommand::Start {
+            task,
+            action,
+            el_id,
+            source,
+            object,
+        } => {
+            (h.kind, h.task_id, h.action_id, h.el_id) =
+                (ElCommandKind::Start.into(), task, action, el_id);
             h.object = object.unwrap_or(0);
             match source {
                 ElSource::File(f) => {
@@ -373,8 +414,13 @@ pub fn el_command(life: u64, me: Resource, id: u64, command: ElCommand) -> Resul
                 ElSource::Inline(def) => inline_el(def)?.into_bytes(),
             }
         }
-        ElCommand::Stop { task, action, el_id } => {
-            (h.kind, h.task_id, h.action_id, h.el_id) = (ElCommandKind::Stop.into(), task, action, el_id);
+        ElCommand::Stop {
+            task,
+            action,
+            el_id,
+        } => {
+            (h.kind, h.task_id, h.action_id, h.el_id) =
+                (ElCommandKind::Stop.into(), task, action, el_id);
             Vec::new()
         }
         ElCommand::StopTask { task } => {
@@ -389,8 +435,16 @@ pub fn el_command(life: u64, me: Resource, id: u64, command: ElCommand) -> Resul
                     ElSource::File(f) => (f, None),
                     ElSource::Inline(def) => (String::new(), Some(inline_el(def)?)),
                 };
-                let (task, action, el_id, object) = (w.task, w.action, w.el_id, w.object.unwrap_or(0));
-                els.push(ipc_types::listing::WantedEl { task, action, el_id, file, inline, object });
+                let (task, action, el_id, object) =
+                    (w.task, w.action, w.el_id, w.object.unwrap_or(0));
+                els.push(ipc_types::listing::WantedEl {
+                    task,
+                    action,
+                    el_id,
+                    file,
+                    inline,
+                    object,
+                });
             }
             ipc_types::codec::encode(&ipc_types::listing::WantedEls { els })
         }
@@ -400,7 +454,13 @@ pub fn el_command(life: u64, me: Resource, id: u64, command: ElCommand) -> Resul
 
 /// A message of pool `me` (as `sender`) to another pool, and that pool; `None` for a pool the
 /// robot does not have.
-pub fn to_pool(life: u64, me: Resource, sender: &str, request: (u64, u32), message: Outgoing) -> Option<(Resource, PoolCommand)> {
+pub fn to_pool(
+    life: u64,
+    me: Resource,
+    sender: &str,
+    request: (u64, u32),
+    message: Outgoing,
+) -> Option<(Resource, PoolCommand)> {
     let pool = Resource::parse(message.pool())?;
     let mut cmd = PoolCommand {
         life,
@@ -410,7 +470,13 @@ pub fn to_pool(life: u64, me: Resource, sender: &str, request: (u64, u32), messa
         ..Default::default()
     };
     match message {
-        Outgoing::AddRemote { file, origin, params, event_object, .. } => {
+        Outgoing::AddRemote {
+            file,
+            origin,
+            params,
+            event_object,
+            ..
+        } => {
             cmd.kind = PoolCommandKind::AddRemoteAction.into();
             cmd.file = text(&file);
             cmd.event_object = event_object.unwrap_or(0);
@@ -423,7 +489,11 @@ pub fn to_pool(life: u64, me: Resource, sender: &str, request: (u64, u32), messa
         }
         Outgoing::TaskNotice { task, notice, .. } => {
             cmd.kind = PoolCommandKind::TaskNotice.into();
-            cmd.origin = RemoteOrigin { pool: me.into(), task_id: task, ..Default::default() };
+            cmd.origin = RemoteOrigin {
+                pool: me.into(),
+                task_id: task,
+                ..Default::default()
+            };
             cmd.notice = match notice {
                 TaskNotice::Paused => TASK_PAUSED,
                 TaskNotice::Resumed => TASK_RESUMED,
@@ -433,7 +503,9 @@ pub fn to_pool(life: u64, me: Resource, sender: &str, request: (u64, u32), messa
         Outgoing::Notice { origin, notice } => {
             cmd.kind = PoolCommandKind::RemoteNotice.into();
             cmd.origin = origin_to_wire(&origin, me);
-            cmd.notice = (NOTICES.iter()).find(|(n, _)| *n == notice).map_or(0, |(_, w)| *w);
+            cmd.notice = (NOTICES.iter())
+                .find(|(n, _)| *n == notice)
+                .map_or(0, |(_, w)| *w);
         }
     }
     Some((pool, cmd))
@@ -503,7 +575,13 @@ pub fn status(life: u64, stamp: Stamp, seq: u64, me: Resource, driver: &Driver) 
 
 fn push_params<const N: usize>(into: &mut List<ParamArg, N>, params: &[(String, String)]) {
     for (k, v) in params {
-        if into.push(ParamArg { name: text(k), value: text(v) }).is_err() {
+        if into
+            .push(ParamArg {
+                name: text(k),
+                value: text(v),
+            })
+            .is_err()
+        {
             tracing::warn!("more than {N} parameters; `{k}` and later ones dropped");
             break;
         }
@@ -569,7 +647,6 @@ pub fn pose(l: Option<[f64; 3]>) -> Pose2 {
         theta: l[2],
     }
 }
-
 
 /// A halt of whatever the base is doing for this pool.
 pub fn base_stop(life: u64, id: u64) -> BaseCommand {
@@ -702,8 +779,14 @@ mod tests {
         let load = shipped();
         let c = cmd(PoolCommandKind::AddTask, "TextureWallSegment.xml");
         match command(&c, Resource::Base, &load) {
-            Ok(Command::AddTask { actions, instances, .. }) => {
-                assert!(actions.contains_key("ComputeImagePoses.xml"), "{:?}", actions.keys());
+            Ok(Command::AddTask {
+                actions, instances, ..
+            }) => {
+                assert!(
+                    actions.contains_key("ComputeImagePoses.xml"),
+                    "{:?}",
+                    actions.keys()
+                );
                 assert_eq!(instances, 1, "at least one instance");
             }
             other => panic!("{other:?}"),
@@ -725,14 +808,23 @@ mod tests {
         let e = command(&c, Resource::Ptu, &load).expect_err("no severity 99");
         assert_eq!(e, "no error severity 99");
         c.kind = PoolCommandKind::TaskNotice.into();
-        assert_eq!(command(&c, Resource::Ptu, &load).expect_err("no notice"), "no Task notice 99");
+        assert_eq!(
+            command(&c, Resource::Ptu, &load).expect_err("no notice"),
+            "no Task notice 99"
+        );
         c.kind = PoolCommandKind::RemoteNotice.into();
         c.origin.mode = MODE_MUTUAL;
-        assert_eq!(command(&c, Resource::Ptu, &load).expect_err("no notice"), "no remote notice 99");
+        assert_eq!(
+            command(&c, Resource::Ptu, &load).expect_err("no notice"),
+            "no remote notice 99"
+        );
         c.notice = NOTICE_DONE;
         assert!(matches!(
             command(&c, Resource::Ptu, &load),
-            Ok(Command::RemoteNotice { notice: RemoteNotice::Done, .. })
+            Ok(Command::RemoteNotice {
+                notice: RemoteNotice::Done,
+                ..
+            })
         ));
     }
 
@@ -746,7 +838,9 @@ mod tests {
             ..Default::default()
         };
         match command(&c, Resource::Ptu, &load) {
-            Ok(Command::AddAction { from_task, task, .. }) => {
+            Ok(Command::AddAction {
+                from_task, task, ..
+            }) => {
                 assert_eq!((from_task, task), (Some(("base".to_string(), 12)), None));
             }
             other => panic!("{other:?}"),
@@ -787,6 +881,9 @@ mod tests {
             message: String::new(),
         };
         let w = reply(3, &r);
-        assert_eq!((w.action_id, w.task_ids.as_slice(), w.id), (40, &[7][..], 5));
+        assert_eq!(
+            (w.action_id, w.task_ids.as_slice(), w.id),
+            (40, &[7][..], 5)
+        );
     }
 }

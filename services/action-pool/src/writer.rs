@@ -16,8 +16,8 @@ use anyhow::{Context, anyhow};
 use iceoryx2::config::Config;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
-use runtime::channel::Ipc;
 use nix::sys::signal::{SigSet, SigmaskHow, Signal, pthread_sigmask};
+use runtime::channel::Ipc;
 
 use action_pool::journal::Journal;
 use action_pool::persist::Changes;

@@ -62,7 +62,7 @@ impl ControlConfig {
                 let m = world_and_bodies::models::BodyModel::rolloottori();
                 GuardConfig::new(m.radius, m.acc_v, DEFAULT_PEOPLE_CLEARANCE)
             },
-            // Calibrated on the office (tests/tests/simulator.rs prints estimate against time):
+            // Calibrated on the office (the e2e simulator test prints estimate against time):
             // the robot cuts corners of the roadmap path, so it averages about its top speed.
             cost_speed: 0.5,
             cost_overhead_s: 1.0,

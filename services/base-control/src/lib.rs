@@ -31,7 +31,10 @@ pub mod wire;
 pub use roadmap::{Path, PlanError, Planner, Roadmap, WallMap};
 
 /// Algorithm 2's planner over a world file's walls and roadmap, for a robot of `clearance` radius.
-pub fn planner(world: &world_and_bodies::world::World, clearance: f64) -> Result<Planner, PlanError> {
+pub fn planner(
+    world: &world_and_bodies::world::World,
+    clearance: f64,
+) -> Result<Planner, PlanError> {
     let walls = WallMap::new(&world.wall_lines());
     let roadmap = Roadmap {
         nodes: world

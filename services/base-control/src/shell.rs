@@ -119,7 +119,11 @@ pub fn open(cx: &Context, ctl: Controller, a: &Args) -> anyhow::Result<(BaseCont
     };
     let armed = if ctl.armed() { "armed" } else { "disarmed" };
     let period = ctl.config.period;
-    tracing::info!("{} drive, {armed} (period {period} s, ×{} real time)", a.model, a.time_scale);
+    tracing::info!(
+        "{} drive, {armed} (period {period} s, ×{} real time)",
+        a.model,
+        a.time_scale
+    );
     let base = BaseControl {
         ctl,
         driver,
@@ -200,7 +204,9 @@ impl BaseControl {
         let wall = self.wall();
         let (ctl, held) = (&mut self.ctl, &mut self.held);
         p.commands.drain(|c| match c.kind.known() {
-            BaseCommandKind::Heartbeat => ctl.command(base_control::control::Command::Heartbeat, wall),
+            BaseCommandKind::Heartbeat => {
+                ctl.command(base_control::control::Command::Heartbeat, wall)
+            }
             _ => held.push_back(*c),
         })?;
         while let Some(c) = self.held.front().copied() {
@@ -223,8 +229,7 @@ impl BaseControl {
     /// for the world model's first snapshot.
     fn answer_costs(&mut self, p: &Ports, life: u64) -> anyhow::Result<()> {
         let mut asked = std::mem::take(&mut self.held_costs);
-        p.cost_requests
-            .drain(|h, t| asked.push((*h, t.to_vec())))?;
+        p.cost_requests.drain(|h, t| asked.push((*h, t.to_vec())))?;
         let from = self.ctl.pose();
         let speed = self.ctl.config.cost_speed.max(1e-3);
         for (h, asked) in asked {
@@ -235,7 +240,8 @@ impl BaseControl {
             let targets: Vec<[f64; 2]> = (asked.iter())
                 .map(|t| wire::cost_target(t, &self.objects))
                 .collect();
-            self.ctl.costs([from[0], from[1]], &targets, &mut self.costs);
+            self.ctl
+                .costs([from[0], from[1]], &targets, &mut self.costs);
             let estimates: Vec<CostEstimate> = (asked.iter().zip(&self.costs).zip(&targets))
                 .map(|((t, c), xy)| wire::estimate(t, c.as_ref(), *xy, &self.objects, speed))
                 .collect();
@@ -260,8 +266,8 @@ impl BaseControl {
         self.sense()?;
         let ctl = &mut self.ctl;
         self.people.drain(|o| {
-            if let Some((key, at, v, t, believed)) = wire::person(o) {
-                ctl.see_person(key, at, v, t, believed);
+            if let Some(p) = wire::person(o) {
+                ctl.see_person(p.key, p.at, p.velocity, p.t, p.believed);
             }
         })?;
         let now = self.sensed.now.unwrap_or(w * self.time_scale);

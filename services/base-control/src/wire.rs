@@ -4,7 +4,9 @@
 //! is refused: any process of the domain can write any bytes on the command channel, and no goal
 //! may be NaN.
 
-use ipc_types::base::{BaseCommand, BaseCommandKind, BaseMode, BaseState, CostEstimate, CostTarget, GoalStatus};
+use ipc_types::base::{
+    BaseCommand, BaseCommandKind, BaseMode, BaseState, CostEstimate, CostTarget, GoalStatus,
+};
 use ipc_types::sim::DriveCommand;
 use ipc_types::world::WmObservation;
 use ipc_types::{Message, Pose2, PoseWithCovariance, Stamp, Twist2};
@@ -31,7 +33,10 @@ pub fn command(c: &BaseCommand, objects: &Objects) -> Result<Command, Refused> {
         BaseCommandKind::Disarm => Command::Disarm,
         BaseCommandKind::Goto => {
             let (t, tol) = (c.target, c.tolerance);
-            if ![t.x, t.y, t.theta, tol.x, tol.y, tol.theta].iter().all(|v| v.is_finite()) {
+            if ![t.x, t.y, t.theta, tol.x, tol.y, tol.theta]
+                .iter()
+                .all(|v| v.is_finite())
+            {
                 return Err(Refused::NotFinite(c.id));
             }
             let (target, heading) = match c.object {
@@ -58,12 +63,22 @@ pub fn cost_target(t: &CostTarget, objects: &Objects) -> [f64; 2] {
         0 => [t.target.x, t.target.y],
         o => objects.get(o).unwrap_or([f64::NAN; 2]),
     };
-    if xy.iter().all(|v| v.is_finite()) { xy } else { [f64::NAN; 2] }
+    if xy.iter().all(|v| v.is_finite()) {
+        xy
+    } else {
+        [f64::NAN; 2]
+    }
 }
 
 /// The estimate for `t` at `xy` from the controller's `cost`; an object's spread adds what it
 /// takes to cover it at `cost_speed`.
-pub fn estimate(t: &CostTarget, cost: Option<&Cost>, xy: [f64; 2], objects: &Objects, cost_speed: f64) -> CostEstimate {
+pub fn estimate(
+    t: &CostTarget,
+    cost: Option<&Cost>,
+    xy: [f64; 2],
+    objects: &Objects,
+    cost_speed: f64,
+) -> CostEstimate {
     match cost {
         Some(c) if xy[0].is_finite() => CostEstimate {
             action_id: t.action_id,
@@ -117,6 +132,7 @@ fn twist(v: Twist) -> Twist2 {
 }
 
 /// What the base says of itself: where it believes it is, how it moves, its goal.
+#[derive(Debug)]
 pub struct Said<'a> {
     pub life: u64,
     pub now: f64,
@@ -159,27 +175,45 @@ pub fn drive(life: u64, now: f64, seq: u64, v: Twist) -> DriveCommand {
     }
 }
 
-/// A person the leg detector reports, as the speed guard takes it: a key (the detector's life
-/// and a hash of the name), where, how fast, when, and whether still believed (likelihood above
-/// 0). `None` for what is no person, or has numbers that are not finite.
-pub fn person(o: &WmObservation) -> Option<((u64, u64), [f64; 2], [f64; 2], f64, bool)> {
+/// A person the leg detector reports, as the speed guard takes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Person {
+    /// The detector's life and a hash of the person's name.
+    pub key: (u64, u64),
+    pub at: [f64; 2],
+    pub velocity: [f64; 2],
+    /// When it was seen [robot s].
+    pub t: f64,
+    /// Still believed (likelihood above 0).
+    pub believed: bool,
+}
+
+/// The person an observation reports; `None` for what is no person, or has numbers that are not
+/// finite.
+pub fn person(o: &WmObservation) -> Option<Person> {
     if o.kind.as_str() != "human" {
         return None;
     }
-    let numbers = [o.place[0], o.place[1], o.speed[0], o.speed[1], o.stamp.as_secs_f64()];
+    let numbers = [
+        o.place[0],
+        o.place[1],
+        o.speed[0],
+        o.speed[1],
+        o.stamp.as_secs_f64(),
+    ];
     if !numbers.iter().all(|v| v.is_finite()) {
         return None;
     }
     use std::hash::{Hash, Hasher};
     let mut h = std::collections::hash_map::DefaultHasher::new();
     o.name.as_str().hash(&mut h);
-    Some((
-        (o.life, h.finish()),
-        [o.place[0], o.place[1]],
-        [o.speed[0], o.speed[1]],
-        o.stamp.as_secs_f64(),
-        o.existence > 0.0,
-    ))
+    Some(Person {
+        key: (o.life, h.finish()),
+        at: [o.place[0], o.place[1]],
+        velocity: [o.speed[0], o.speed[1]],
+        t: o.stamp.as_secs_f64(),
+        believed: o.existence > 0.0,
+    })
 }
 
 #[cfg(test)]
@@ -191,8 +225,16 @@ mod tests {
         BaseCommand {
             id: 7,
             kind: BaseCommandKind::Goto.into(),
-            target: Pose2 { x, y: 2.0, theta: 0.5 },
-            tolerance: Pose2 { x: 0.1, y: 0.2, theta: 0.05 },
+            target: Pose2 {
+                x,
+                y: 2.0,
+                theta: 0.5,
+            },
+            tolerance: Pose2 {
+                x: 0.1,
+                y: 0.2,
+                theta: 0.05,
+            },
             ..Default::default()
         }
     }
@@ -209,14 +251,24 @@ mod tests {
                 heading: Some(0.5)
             })
         );
-        assert_eq!(command(&goto(f64::NAN), &objects), Err(Refused::NotFinite(7)));
-        let by_object = BaseCommand { object: 9, ..goto(1.0) };
+        assert_eq!(
+            command(&goto(f64::NAN), &objects),
+            Err(Refused::NotFinite(7))
+        );
+        let by_object = BaseCommand {
+            object: 9,
+            ..goto(1.0)
+        };
         assert_eq!(command(&by_object, &objects), Err(Refused::NoObject(9)));
         let heartbeat = BaseCommand {
             kind: BaseCommandKind::Heartbeat.into(),
             ..goto(f64::NAN)
         };
-        assert_eq!(command(&heartbeat, &objects), Ok(Command::Heartbeat), "no goal to check");
+        assert_eq!(
+            command(&heartbeat, &objects),
+            Ok(Command::Heartbeat),
+            "no goal to check"
+        );
     }
 
     #[test]
@@ -224,16 +276,31 @@ mod tests {
         let objects = Objects::default();
         let t = CostTarget {
             action_id: 3,
-            target: Pose2 { x: 1.0, y: f64::INFINITY, theta: 0.0 },
+            target: Pose2 {
+                x: 1.0,
+                y: f64::INFINITY,
+                theta: 0.0,
+            },
             object: 0,
         };
         assert!(cost_target(&t, &objects)[0].is_nan());
-        let cost = Cost { mean: 2.0, variance: 0.1 };
+        let cost = Cost {
+            mean: 2.0,
+            variance: 0.1,
+        };
         let e = estimate(&t, Some(&cost), cost_target(&t, &objects), &objects, 0.5);
         assert!(!e.reachable.known());
         let t = CostTarget { object: 4, ..t };
         assert!(cost_target(&t, &objects)[0].is_nan(), "no such object");
-        let t = CostTarget { object: 0, target: Pose2 { x: 1.0, y: 1.0, theta: 0.0 }, ..t };
+        let t = CostTarget {
+            object: 0,
+            target: Pose2 {
+                x: 1.0,
+                y: 1.0,
+                theta: 0.0,
+            },
+            ..t
+        };
         let e = estimate(&t, Some(&cost), cost_target(&t, &objects), &objects, 0.5);
         assert_eq!((e.action_id, e.mean_s, e.reachable.known()), (3, 2.0, true));
     }
@@ -247,7 +314,7 @@ mod tests {
             existence: 0.7,
             ..Default::default()
         };
-        let (_, at, _, _, believed) = person(&o).expect("a person");
+        let Person { at, believed, .. } = person(&o).expect("a person");
         assert_eq!((at, believed), ([1.0, 2.0], true));
         o.speed[0] = f64::NAN;
         assert_eq!(person(&o), None);

@@ -6,9 +6,9 @@
 
 use std::collections::HashMap;
 
-use peer_protocol::{Due, Life, Peer, Pending, RequestIds, Retry, Seen};
 use ipc_types::pool::{PoolCommand, PoolReply};
 use ipc_types::{ReplyStatus, Resource};
+use peer_protocol::{Due, Life, Peer, Pending, RequestIds, Retry, Seen};
 
 /// Who the ELs' commands come from, as the pools see it.
 pub const SENDER: &str = "event-listener";

@@ -67,7 +67,12 @@ pub struct EventListener {
     listing_seq: u64,
 }
 
-pub fn open(cx: &Context, library: Vec<PathBuf>, seed: u64, time_scale: f64) -> anyhow::Result<(EventListener, Ports)> {
+pub fn open(
+    cx: &Context,
+    library: Vec<PathBuf>,
+    seed: u64,
+    time_scale: f64,
+) -> anyhow::Result<(EventListener, Ports)> {
     let (node, names) = (cx.node(), cx.names());
     let ports = Ports {
         commands: SliceReceiver::open(node, &names.el_command())?,
@@ -79,19 +84,14 @@ pub fn open(cx: &Context, library: Vec<PathBuf>, seed: u64, time_scale: f64) -> 
     };
     let mut registry = tasks::Registry::new();
     event_listener::register_el_kinds(&mut registry);
-    let senders = |name: &dyn Fn(Resource) -> String| -> anyhow::Result<HashMap<Resource, _>> {
-        (Resource::ALL.iter())
-            .map(|r| Ok((*r, Sender::open(node, &name(*r))?)))
-            .collect()
-    };
     let service = EventListener {
         host: ElHost::new(seed),
         files: LibraryFiles::new(library, registry).without_following_references(),
         clock: RobotClock::open(node, names, time_scale)?,
         life: cx.life().get(),
-        replies: senders(&|r| names.el_reply(r))?,
+        replies: senders(node, |r| names.el_reply(r))?,
         events: Sender::open(node, &names.el_event())?,
-        pools: senders(&|r| names.pool_command(r))?,
+        pools: senders(node, |r| names.pool_command(r))?,
         kinds: HashMap::new(),
         now: 0.0,
         orders: Orders::new(cx.life()),
@@ -101,6 +101,16 @@ pub fn open(cx: &Context, library: Vec<PathBuf>, seed: u64, time_scale: f64) -> 
         listing_seq: 0,
     };
     Ok((service, ports))
+}
+
+/// A sender to each pool's channel `name` gives.
+fn senders<T: iceoryx2::prelude::ZeroCopySend + std::fmt::Debug + 'static>(
+    node: &iceoryx2::node::Node<runtime::channel::Ipc>,
+    name: impl Fn(Resource) -> String,
+) -> anyhow::Result<HashMap<Resource, Sender<T>>> {
+    (Resource::ALL.iter())
+        .map(|r| Ok((*r, Sender::open(node, &name(*r))?)))
+        .collect()
 }
 
 impl Service for EventListener {
@@ -113,7 +123,10 @@ impl Service for EventListener {
             (Key::World, Source::Notified(p.snapshots.listener())),
             (Key::Presence, Source::Notified(p.presences.listener())),
         ];
-        s.extend((p.pool_replies.iter()).map(|(r, rx)| (Key::Replies(*r), Source::NotifiedWhileWanted(rx.listener()))));
+        s.extend(
+            (p.pool_replies.iter())
+                .map(|(r, rx)| (Key::Replies(*r), Source::NotifiedWhileWanted(rx.listener()))),
+        );
         s
     }
 
@@ -139,15 +152,22 @@ impl Service for EventListener {
             self.on_command(h, body)?;
         }
         let outputs = match came.world {
-            Some(objects) => self.host.step(Event::World(wire::world(&objects)), self.now),
+            Some(objects) => self
+                .host
+                .step(Event::World(wire::world(&objects)), self.now),
             None => self.host.step(Event::Tick, self.now),
         };
         self.carry_out(outputs)?;
         self.resend_due()?;
         self.publish_listing()?;
         // Until the next EL's evaluation or request deadline (robot time), at most REFRESH.
-        let due = [self.host.next_due(), self.orders.poll_timeout()].into_iter().flatten().reduce(f64::min);
-        Ok(Next::WaitAtMost(due.map_or(REFRESH, |t| self.clock.until(t).min(REFRESH))))
+        let due = [self.host.next_due(), self.orders.poll_timeout()]
+            .into_iter()
+            .flatten()
+            .reduce(f64::min);
+        Ok(Next::WaitAtMost(
+            due.map_or(REFRESH, |t| self.clock.until(t).min(REFRESH)),
+        ))
     }
 }
 
@@ -173,7 +193,10 @@ impl Came {
             said(p.commands.drain(|h, b| c.commands.push((*h, b.to_vec()))));
         }
         if woke.by(Key::World) {
-            said(p.snapshots.drain(|_, objects| c.world = Some(objects.to_vec())));
+            said(
+                p.snapshots
+                    .drain(|_, objects| c.world = Some(objects.to_vec())),
+            );
         }
         for (pool, rx) in &p.pool_replies {
             if woke.by(Key::Replies(*pool)) {
@@ -217,7 +240,13 @@ impl EventListener {
     }
 
     /// Answers command `id` of `pool`, and keeps the answer for a repeat.
-    fn reply(&mut self, pool: Resource, id: u64, status: ReplyStatus, message: &str) -> anyhow::Result<()> {
+    fn reply(
+        &mut self,
+        pool: Resource,
+        id: u64,
+        status: ReplyStatus,
+        message: &str,
+    ) -> anyhow::Result<()> {
         if self.answered.len() == ANSWERS_KEPT {
             self.answered.pop_front();
         }
@@ -226,16 +255,36 @@ impl EventListener {
     }
 
     /// On the asking pool's own channel: the other pools are not woken for it.
-    fn send_reply(&self, pool: Resource, id: u64, status: ReplyStatus, message: &str) -> anyhow::Result<()> {
+    fn send_reply(
+        &self,
+        pool: Resource,
+        id: u64,
+        status: ReplyStatus,
+        message: &str,
+    ) -> anyhow::Result<()> {
         if let Some(s) = self.replies.get(&pool) {
             s.send(wire::reply(self.life, pool, id, status, message))?;
         }
         Ok(())
     }
 
-    fn event(&self, key: ElKey, event: ElEventKind, object: Option<u64>, message: &str) -> anyhow::Result<()> {
+    fn event(
+        &self,
+        key: ElKey,
+        event: ElEventKind,
+        object: Option<u64>,
+        message: &str,
+    ) -> anyhow::Result<()> {
         let kind = self.kinds.get(&key).map_or("", String::as_str);
-        (self.events).send(wire::event(self.life, self.stamp(), key, kind, event, object, message))?;
+        (self.events).send(wire::event(
+            self.life,
+            self.stamp(),
+            key,
+            kind,
+            event,
+            object,
+            message,
+        ))?;
         Ok(())
     }
 
@@ -272,8 +321,9 @@ impl EventListener {
     /// What the host said: pool commands first (they are what a pool reacts to; the events are
     /// for onlookers), then what starting an EL from its file makes the host say in turn.
     fn carry_out(&mut self, outputs: Vec<Output>) -> anyhow::Result<()> {
-        let (mut queue, rest): (Vec<Output>, Vec<Output>) =
-            outputs.into_iter().partition(|o| matches!(o, Output::Order(_)));
+        let (mut queue, rest): (Vec<Output>, Vec<Output>) = outputs
+            .into_iter()
+            .partition(|o| matches!(o, Output::Order(_)));
         queue.extend(rest);
         while !queue.is_empty() {
             let mut more = Vec::new();
@@ -296,7 +346,9 @@ impl EventListener {
                 self.kinds.remove(&k);
             }
             Output::Fired { key, object } => self.event(key, ElEventKind::Fired, object, "")?,
-            Output::Error { key, message } => self.event(key, ElEventKind::Error, None, &message)?,
+            Output::Error { key, message } => {
+                self.event(key, ElEventKind::Error, None, &message)?
+            }
             Output::Order(order) => match wire::order(&order) {
                 Ok(Some((pool, cmd))) => {
                     let cmd = self.orders.order(pool, cmd, self.now);
@@ -305,10 +357,23 @@ impl EventListener {
                 Ok(None) => {}
                 Err(e) => tracing::warn!("{e}: dropped"),
             },
-            Output::StartFromFile { key, pool, file, object, root } => match self.load_el(&file, &[]) {
+            Output::StartFromFile {
+                key,
+                pool,
+                file,
+                object,
+                root,
+            } => match self.load_el(&file, &[]) {
                 Ok(def) => {
                     self.kinds.insert(key, def.kind.clone());
-                    let start = Event::Start { key, pool, def: Box::new(def), object, file, root: Some(root) };
+                    let start = Event::Start {
+                        key,
+                        pool,
+                        def: Box::new(def),
+                        object,
+                        file,
+                        root: Some(root),
+                    };
                     return Ok(self.host.step(start, self.now));
                 }
                 Err(message) => self.event(key, ElEventKind::Error, None, &message)?,
@@ -330,12 +395,22 @@ impl EventListener {
                     self.kinds.insert(key, def.kind.clone());
                     let object = (h.object != 0).then_some(h.object);
                     let (pool, file) = (h.pool.as_str().to_string(), h.file.as_str().to_string());
-                    Event::Start { key, pool, def: Box::new(def), object, file, root: None }
+                    Event::Start {
+                        key,
+                        pool,
+                        def: Box::new(def),
+                        object,
+                        file,
+                        root: None,
+                    }
                 }
                 Err(message) => return self.reply(pool, h.id, ReplyStatus::Rejected, &message),
             },
             ElCommandKind::Stop => Event::Stop(key),
-            ElCommandKind::StopTask => Event::StopTask { pool, task: h.task_id },
+            ElCommandKind::StopTask => Event::StopTask {
+                pool,
+                task: h.task_id,
+            },
             ElCommandKind::Sync => match self.wanted(pool, body) {
                 Ok(wanted) => Event::Sync { pool, wanted },
                 Err(message) => return self.reply(pool, h.id, ReplyStatus::Rejected, &message),
@@ -352,13 +427,23 @@ impl EventListener {
         let list = wire::wanted(body).map_err(|e| e.to_string())?;
         let mut out = Vec::with_capacity(list.els.len());
         for w in list.els {
-            let key = ElKey { pool, task: w.task, action: w.action, el_id: w.el_id };
+            let key = ElKey {
+                pool,
+                task: w.task,
+                action: w.action,
+                el_id: w.el_id,
+            };
             let inline = w.inline.unwrap_or_default();
             match self.load_el(&w.file, inline.as_bytes()) {
                 Ok(def) => {
                     self.kinds.insert(key, def.kind.clone());
                     let object = (w.object != 0).then_some(w.object);
-                    out.push(Wanted { key, def, object, file: w.file });
+                    out.push(Wanted {
+                        key,
+                        def,
+                        object,
+                        file: w.file,
+                    });
                 }
                 Err(message) => {
                     let _ = self.event(key, ElEventKind::Error, None, &message);

@@ -6,7 +6,9 @@
 
 use ipc_types::el::{ElCommandHeader, ElEvent, ElEventKind, ElReply};
 use ipc_types::listing::{ElListing, ElRow, WantedEls};
-use ipc_types::pool::{ERROR_RECOVERABLE, ERROR_SERIOUS, PoolCommand, PoolCommandKind, RemoteOrigin};
+use ipc_types::pool::{
+    ERROR_RECOVERABLE, ERROR_SERIOUS, PoolCommand, PoolCommandKind, RemoteOrigin,
+};
 use ipc_types::world::{ROBOT, WmObject};
 use ipc_types::{Message, Name, ReplyStatus, Resource, Stamp};
 use tasks::model::{ErrorSeverity, ResponseCommand};
@@ -56,7 +58,15 @@ pub fn reply(life: u64, pool: Resource, id: u64, status: ReplyStatus, message: &
 }
 
 /// What an EL did, for onlookers (the recorder, the monitor): `kind` is its EL kind's name.
-pub fn event(life: u64, stamp: Stamp, key: ElKey, kind: &str, event: ElEventKind, object: Option<u64>, message: &str) -> ElEvent {
+pub fn event(
+    life: u64,
+    stamp: Stamp,
+    key: ElKey,
+    kind: &str,
+    event: ElEventKind,
+    object: Option<u64>,
+    message: &str,
+) -> ElEvent {
     ElEvent {
         life,
         stamp,
@@ -171,12 +181,21 @@ mod tests {
     fn an_action_for_the_els_own_pool_joins_its_task_and_for_another_pool_names_it_as_origin() {
         let own = order_to("ptu", ResponseCommand::AddAction, Resource::Ptu);
         let (pool, cmd) = order(&own).expect("known pool").expect("a pool command");
-        assert_eq!((pool, cmd.task_id, cmd.origin.task_id), (Resource::Ptu, 4, 0));
-        assert_eq!((cmd.event_object, cmd.file.as_str()), (42, "TrackHuman.xml"));
+        assert_eq!(
+            (pool, cmd.task_id, cmd.origin.task_id),
+            (Resource::Ptu, 4, 0)
+        );
+        assert_eq!(
+            (cmd.event_object, cmd.file.as_str()),
+            (42, "TrackHuman.xml")
+        );
         let other = order_to("base", ResponseCommand::AddAction, Resource::Ptu);
         let (pool, cmd) = order(&other).expect("known pool").expect("a pool command");
         assert_eq!((pool, cmd.task_id), (Resource::Base, 0));
-        assert_eq!((cmd.origin.pool.known(), cmd.origin.task_id), (Resource::Ptu, 4));
+        assert_eq!(
+            (cmd.origin.pool.known(), cmd.origin.task_id),
+            (Resource::Ptu, 4)
+        );
     }
 
     #[test]
@@ -184,11 +203,18 @@ mod tests {
         let unknown = order_to("arm", ResponseCommand::AddAction, Resource::Ptu);
         assert_eq!(order(&unknown), Err(Refused::UnknownPool("arm".into())));
         let el = order_to("ptu", ResponseCommand::AddEl, Resource::Ptu);
-        assert_eq!(order(&el), Ok(None), "carried out by the event-listener itself");
+        assert_eq!(
+            order(&el),
+            Ok(None),
+            "carried out by the event-listener itself"
+        );
         assert!(matches!(wanted(&[0xff; 3]), Err(Refused::Sync(_))));
         let mut error = order_to("ptu", ResponseCommand::Error, Resource::Ptu);
         error.error = Some((ErrorSeverity::Serious, "blocked".into()));
         let (_, cmd) = order(&error).expect("known").expect("a command");
-        assert_eq!((cmd.notice, cmd.message.as_str()), (ERROR_SERIOUS, "blocked"));
+        assert_eq!(
+            (cmd.notice, cmd.message.as_str()),
+            (ERROR_SERIOUS, "blocked")
+        );
     }
 }

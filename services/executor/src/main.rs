@@ -38,7 +38,11 @@ fn main() -> ExitCode {
     let r = a.resource.as_str();
     // The pool's process: found when a run comes (the pool just sent it), watched from then on;
     // its death wakes the executor at once, which winds the running plan down.
-    let process = Process::new(&format!("executor-{r}"), &format!("executor {r}"), a.endpoint.clone())
-        .watching(vec![format!("action-pool-{r}")]);
+    let process = Process::new(
+        &format!("executor-{r}"),
+        &format!("executor {r}"),
+        a.endpoint.clone(),
+    )
+    .watching(vec![format!("action-pool-{r}")]);
     runtime::run(process, |cx| shell::open(cx, &a))
 }

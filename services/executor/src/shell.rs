@@ -111,9 +111,15 @@ pub fn open(cx: &Context, a: &Args) -> anyhow::Result<(ExecutorService, Ports)> 
         presences: Receiver::open(node, &names.presence())?,
         kept_pictures: SliceReceiver::open(node, &names.wm_picture())?,
         world_replies: Receiver::open(node, &names.wm_reply())?,
-        base_state: base.then(|| Receiver::open(node, &names.base_state())).transpose()?,
-        ptu_state: ptu.then(|| Receiver::open(node, &names.ptu_state())).transpose()?,
-        images: ptu.then(|| SliceReceiver::open(node, &names.ptu_image())).transpose()?,
+        base_state: base
+            .then(|| Receiver::open(node, &names.base_state()))
+            .transpose()?,
+        ptu_state: ptu
+            .then(|| Receiver::open(node, &names.ptu_state()))
+            .transpose()?,
+        images: ptu
+            .then(|| SliceReceiver::open(node, &names.ptu_image()))
+            .transpose()?,
         pools: (Resource::ALL.into_iter())
             .map(|pool| {
                 Ok(RemotePool {
@@ -129,8 +135,12 @@ pub fn open(cx: &Context, a: &Args) -> anyhow::Result<(ExecutorService, Ports)> 
         progress: Sender::open(node, &names.exec_progress(r))?,
         results: Sender::open(node, &names.exec_result(r))?,
         status: Sender::open(node, &names.exec_status(r))?,
-        base: base.then(|| Sender::open(node, &names.base_command())).transpose()?,
-        ptu: ptu.then(|| Sender::open(node, &names.ptu_command())).transpose()?,
+        base: base
+            .then(|| Sender::open(node, &names.base_command()))
+            .transpose()?,
+        ptu: ptu
+            .then(|| Sender::open(node, &names.ptu_command()))
+            .transpose()?,
         textures: SliceSender::open(node, &names.wm_texture(), 320 * 240 * 3)?,
         world_edits: Sender::open(node, &names.wm_command())?,
         speech: Sender::open(node, &names.speech())?,
@@ -213,14 +223,19 @@ impl Service for ExecutorService {
         }
         // The pool's death, seen the moment it happens (a run that comes makes its process the
         // one watched). Its next life is told by its presence as well.
-        let pool_died = !woke.deaths().is_empty()
-            || (!runs_seen.is_empty() && !cx.dead_peers()?.is_empty());
+        let pool_died =
+            !woke.deaths().is_empty() || (!runs_seen.is_empty() && !cx.dead_peers()?.is_empty());
         let now = self.clock.now();
         // Two batches: a pool's abort, pause or continue that came first, before the world
         // model's snapshot is read (copying it costs more than carrying them out; none of them
         // reads it); then the rest, with the world read and the deadlines looked at.
         let controls = (events.iter())
-            .take_while(|e| matches!(e, Event::Abort { .. } | Event::Pause { .. } | Event::Continue { .. }))
+            .take_while(|e| {
+                matches!(
+                    e,
+                    Event::Abort { .. } | Event::Pause { .. } | Event::Continue { .. }
+                )
+            })
             .count();
         let rest = events.split_off(controls);
         self.step_all(events, now, &runs_seen)?;
@@ -232,7 +247,10 @@ impl Service for ExecutorService {
         self.reap();
         // Until the next uTask timer or request deadline (robot time), or an event; while a
         // speech is spoken, at least every SPEECH_CHECK to see it end.
-        let due = [self.wake, self.exec.poll_timeout()].into_iter().flatten().reduce(f64::min);
+        let due = [self.wake, self.exec.poll_timeout()]
+            .into_iter()
+            .flatten()
+            .reduce(f64::min);
         let next = Next::until(due.map(|t| self.clock.until(t)));
         Ok(match self.speaking.is_empty() {
             true => next,
@@ -252,9 +270,15 @@ impl ExecutorService {
     /// The world model as it is now (and a tick when a uTask waits for it), a tick when a
     /// deadline passed, and the pool's loss first, before a run that came with it (that one is
     /// from the pool's next life).
-    fn with_world_and_deadlines(&mut self, mut batch: Vec<Event>, now: f64, pool_died: bool) -> anyhow::Result<Vec<Event>> {
+    fn with_world_and_deadlines(
+        &mut self,
+        mut batch: Vec<Event>,
+        now: f64,
+        pool_died: bool,
+    ) -> anyhow::Result<Vec<Event>> {
         let mut latest: Option<Vec<WmObject>> = None;
-        self.snapshot.drain(|_, objects| latest = Some(objects.to_vec()))?;
+        self.snapshot
+            .drain(|_, objects| latest = Some(objects.to_vec()))?;
         if let Some(objects) = latest {
             self.exec.set_world(&objects);
             if self.exec.waits_for_world() {
@@ -275,7 +299,12 @@ impl ExecutorService {
         Ok(batch)
     }
 
-    fn step_all(&mut self, batch: Vec<Event>, now: f64, runs_seen: &[(u64, u64)]) -> anyhow::Result<()> {
+    fn step_all(
+        &mut self,
+        batch: Vec<Event>,
+        now: f64,
+        runs_seen: &[(u64, u64)],
+    ) -> anyhow::Result<()> {
         for e in batch {
             self.step(e, now, runs_seen)?;
         }
@@ -309,14 +338,24 @@ impl ExecutorService {
     /// Publishes what runs when it changed (a state topic: the pool learns from it that the run
     /// it asked for was taken); late readers get the latest.
     fn publish_status(&mut self, now: f64) -> anyhow::Result<()> {
-        let state = (self.exec.running().unwrap_or(0), self.run_pool_life, self.exec.paused());
+        let state = (
+            self.exec.running().unwrap_or(0),
+            self.run_pool_life,
+            self.exec.paused(),
+        );
         if self.told == Some(state) {
             let _ = self.out.status.refresh();
             return Ok(());
         }
         self.told = Some(state);
         let (run, pool_life, paused) = state;
-        (self.out.status).send(wire::status(self.life, Stamp::from_secs_f64(now), run, pool_life, paused))?;
+        (self.out.status).send(wire::status(
+            self.life,
+            Stamp::from_secs_f64(now),
+            run,
+            pool_life,
+            paused,
+        ))?;
         Ok(())
     }
 
@@ -346,11 +385,24 @@ impl ExecutorService {
         let stamp = Stamp::from_secs_f64(now);
         let life = self.life;
         match o {
-            Output::Progress { run, node, kind, event } => {
-                self.out.progress.send(wire::progress(life, stamp, run, node, &kind, event))?;
+            Output::Progress {
+                run,
+                node,
+                kind,
+                event,
+            } => {
+                self.out
+                    .progress
+                    .send(wire::progress(life, stamp, run, node, &kind, event))?;
             }
-            Output::Result { run, end, elapsed_s } => {
-                self.out.results.send(wire::run_result(life, stamp, run, end, elapsed_s))?;
+            Output::Result {
+                run,
+                end,
+                elapsed_s,
+            } => {
+                self.out
+                    .results
+                    .send(wire::run_result(life, stamp, run, end, elapsed_s))?;
             }
             Output::Base(req) => {
                 if let Some(s) = &self.out.base {
@@ -363,10 +415,20 @@ impl ExecutorService {
                 }
             }
             Output::Say { phrase, person } => {
-                self.out.speech.send(wire::utterance(life, stamp, person, &phrase))?;
+                self.out
+                    .speech
+                    .send(wire::utterance(life, stamp, person, &phrase))?;
                 self.speaking.extend(say(&phrase));
             }
-            Output::AddRemote { id, attempt, pool, file, object, location, params } => {
+            Output::AddRemote {
+                id,
+                attempt,
+                pool,
+                file,
+                object,
+                location,
+                params,
+            } => {
                 let mut cmd = wire::add_action(life, &self.sender, (id, attempt), &file, &params)
                     .map_err(anyhow::Error::msg)?;
                 cmd.event_object = object;
@@ -376,7 +438,14 @@ impl ExecutorService {
                 }
                 self.pool_port(&pool)?.send(cmd)?;
             }
-            Output::AddOwn { id, attempt, task, file, location, params } => {
+            Output::AddOwn {
+                id,
+                attempt,
+                task,
+                file,
+                location,
+                params,
+            } => {
                 let cmd = PoolCommand {
                     task_id: task,
                     join_set: true.into(),
@@ -387,7 +456,12 @@ impl ExecutorService {
                 };
                 self.pool_port(&self.own)?.send(cmd)?;
             }
-            Output::RemoveRemote { id, attempt, pool, action } => {
+            Output::RemoveRemote {
+                id,
+                attempt,
+                pool,
+                action,
+            } => {
                 let cmd = wire::remove_action(life, &self.sender, (id, attempt), action);
                 self.pool_port(&pool)?.send(cmd)?;
             }
@@ -395,14 +469,29 @@ impl ExecutorService {
                 if !self.fetching.contains(&id) {
                     self.fetching.push(id);
                 }
-                self.out.world_edits.send(wire::fetch_pictures(life, id, object))?;
+                self.out
+                    .world_edits
+                    .send(wire::fetch_pictures(life, id, object))?;
             }
-            Output::SaveTexture { id, object, width, height, pixels } => {
+            Output::SaveTexture {
+                id,
+                object,
+                width,
+                height,
+                pixels,
+            } => {
                 let header = wire::stitched_texture(life, id, object, width, height);
                 self.out.textures.send(header, &pixels)?;
             }
-            Output::StoreTexture { id, picture, object, face, index } => {
-                let Some((h, px)) = self.pictures.iter().find(|(h, _)| h.command_id == picture) else {
+            Output::StoreTexture {
+                id,
+                picture,
+                object,
+                face,
+                index,
+            } => {
+                let Some((h, px)) = self.pictures.iter().find(|(h, _)| h.command_id == picture)
+                else {
                     let result = Err(format!("picture {picture} never came from the PTU"));
                     self.early.push(Event::WorldReply { id, result });
                     return Ok(());
@@ -411,7 +500,9 @@ impl ExecutorService {
                 self.out.textures.send(header, px)?;
             }
             Output::WorldEdit { id, object, fields } => {
-                self.out.world_edits.send(wire::world_edit(life, id, *object, fields))?;
+                self.out
+                    .world_edits
+                    .send(wire::world_edit(life, id, *object, fields))?;
             }
             Output::WakeAt(t) => self.wake = Some(self.wake.map_or(t, |w| w.min(t))),
             Output::Log(m) => tracing::info!("{m}"),
@@ -447,7 +538,13 @@ impl ExecutorService {
     /// the HAL's state. Only the inputs a notification came for are looked at (each look is a
     /// system call), or all of them when none came (a deadline: a lost notification waits no
     /// longer); a pool not listened to is never looked at.
-    fn collect(&mut self, p: &Ports, woke: &Woke<'_, Key>, runs_seen: &mut Vec<(u64, u64)>, events: &mut Vec<Event>) -> anyhow::Result<()> {
+    fn collect(
+        &mut self,
+        p: &Ports,
+        woke: &Woke<'_, Key>,
+        runs_seen: &mut Vec<(u64, u64)>,
+        events: &mut Vec<Event>,
+    ) -> anyhow::Result<()> {
         if woke.due(Key::Presences) {
             let mut ready = Vec::new();
             p.presences.drain(|pr| {
@@ -460,16 +557,20 @@ impl ExecutorService {
             }
         }
         if woke.due(Key::Runs) {
-            p.runs.drain(|h, xml| match wire::run(h, xml, &self.files) {
-                Ok(e) => {
-                    runs_seen.push((h.run_id, h.life));
-                    events.push(e);
-                }
-                Err(message) => {
-                    tracing::warn!("run {} refused: {message}", h.run_id);
-                    events.push(Event::Refuse { run: h.run_id, message });
-                }
-            })?;
+            p.runs
+                .drain(|h, xml| match wire::run(h, xml, &self.files) {
+                    Ok(e) => {
+                        runs_seen.push((h.run_id, h.life));
+                        events.push(e);
+                    }
+                    Err(message) => {
+                        tracing::warn!("run {} refused: {message}", h.run_id);
+                        events.push(Event::Refuse {
+                            run: h.run_id,
+                            message,
+                        });
+                    }
+                })?;
         }
         for rp in &p.pools {
             if self.wants(Key::Pool(rp.pool)) && woke.due(Key::Pool(rp.pool)) {
@@ -514,7 +615,10 @@ impl ExecutorService {
 
     /// A pool's replies to this executor, its running Action and its listing.
     fn collect_pool(&mut self, rp: &RemotePool, events: &mut Vec<Event>) -> anyhow::Result<()> {
-        let (pool, node) = (rp.pool.as_str(), format!("action-pool-{}", rp.pool.as_str()));
+        let (pool, node) = (
+            rp.pool.as_str(),
+            format!("action-pool-{}", rp.pool.as_str()),
+        );
         let mut replies = Vec::new();
         rp.replies.drain(|r| {
             if r.sender.as_str() == self.sender {
@@ -534,7 +638,8 @@ impl ExecutorService {
             }
         }
         let mut listings = Vec::new();
-        rp.listing.drain(|h, bytes| listings.push((h.life, wire::pool_actions(pool, bytes))))?;
+        rp.listing
+            .drain(|h, bytes| listings.push((h.life, wire::pool_actions(pool, bytes))))?;
         for (life, listing) in listings {
             match listing {
                 Ok(e) if self.seen(&node, life, events) => events.push(e),
@@ -565,8 +670,9 @@ impl ExecutorService {
                 continue;
             };
             self.fetching.remove(at);
-            let (mine, rest): (Vec<_>, Vec<_>) =
-                std::mem::take(&mut self.fetched).into_iter().partition(|(h, _)| h.id == w.id);
+            let (mine, rest): (Vec<_>, Vec<_>) = std::mem::take(&mut self.fetched)
+                .into_iter()
+                .partition(|(h, _)| h.id == w.id);
             self.fetched = rest;
             let pictures = mine.into_iter().map(|(h, px)| (h.view, px)).collect();
             events.push(Event::Pictures { id: w.id, pictures });

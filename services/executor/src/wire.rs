@@ -78,7 +78,11 @@ pub fn pool_actions(pool: &str, listing: &[u8]) -> Result<Event, String> {
     Ok(Event::PoolActions {
         pool: pool.to_string(),
         actions: l.actions.iter().map(|a| a.id).collect(),
-        ended: l.ended.iter().map(|e| (e.task, e.outcome == "completed")).collect(),
+        ended: l
+            .ended
+            .iter()
+            .map(|e| (e.task, e.outcome == "completed"))
+            .collect(),
     })
 }
 
@@ -101,24 +105,39 @@ pub fn base_state(s: &BaseState) -> Vec<Event> {
         GoalStatus::Failed => Some(CommandStatus::Failed(s.message.as_str().to_string())),
         _ => None,
     };
-    events.extend(status.map(|status| Event::Command { id: s.goal_id, status }));
+    events.extend(status.map(|status| Event::Command {
+        id: s.goal_id,
+        status,
+    }));
     events
 }
 
 /// What ptu-control's state tells the runtime: the command it is on, and that one ended.
 pub fn ptu_state(s: &PtuState) -> Vec<Event> {
-    let mut events = vec![Event::HalState { command: s.command_id }];
+    let mut events = vec![Event::HalState {
+        command: s.command_id,
+    }];
     let status = match s.status.known() {
         PtuStatus::OnTarget | PtuStatus::Tracking => Some(CommandStatus::Reached),
         PtuStatus::Failed => Some(CommandStatus::Failed(s.message.as_str().to_string())),
         _ => None,
     };
-    events.extend(status.map(|status| Event::Command { id: s.command_id, status }));
+    events.extend(status.map(|status| Event::Command {
+        id: s.command_id,
+        status,
+    }));
     events
 }
 
 /// A uTask's progress report.
-pub fn progress(life: u64, stamp: Stamp, run: u64, node: u32, kind: &str, event: UTaskEvent) -> Progress {
+pub fn progress(
+    life: u64,
+    stamp: Stamp,
+    run: u64,
+    node: u32,
+    kind: &str,
+    event: UTaskEvent,
+) -> Progress {
     Progress {
         life,
         stamp,
@@ -157,7 +176,13 @@ pub fn status(life: u64, stamp: Stamp, run: u64, pool_life: u64, paused: bool) -
 
 /// An AddAction of `file` from executor `sender`, with `params` overriding the Action's values;
 /// refused when they are more than a pool command holds.
-pub fn add_action(life: u64, sender: &str, request: (u64, u32), file: &str, params: &[(String, String)]) -> Result<PoolCommand, String> {
+pub fn add_action(
+    life: u64,
+    sender: &str,
+    request: (u64, u32),
+    file: &str,
+    params: &[(String, String)],
+) -> Result<PoolCommand, String> {
     let (id, attempt) = request;
     let mut cmd = PoolCommand {
         life,
@@ -174,7 +199,10 @@ pub fn add_action(life: u64, sender: &str, request: (u64, u32), file: &str, para
             value: value.as_str().into(),
         };
         if cmd.params.push(arg).is_err() {
-            return Err(format!("more than {} parameters for one Action", cmd.params.capacity()));
+            return Err(format!(
+                "more than {} parameters for one Action",
+                cmd.params.capacity()
+            ));
         }
     }
     Ok(cmd)
@@ -243,7 +271,14 @@ pub fn stitched_texture(life: u64, id: u64, object: u64, width: u32, height: u32
 
 /// The picture of PTU command `picture` (header `view`) to store with `object`, as its `face`
 /// at `index`.
-pub fn picture_texture(life: u64, id: u64, view: &ImageHeader, object: u64, face: u32, index: u32) -> TextureHeader {
+pub fn picture_texture(
+    life: u64,
+    id: u64,
+    view: &ImageHeader,
+    object: u64,
+    face: u32,
+    index: u32,
+) -> TextureHeader {
     TextureHeader {
         life,
         request: id,
@@ -435,7 +470,8 @@ mod tests {
         };
         let e = run(&h, b"<Action><Nonsense/></Action>", &files).expect_err("no aPlan");
         assert!(e.contains("run 7 (Broken.xml)"), "{e}");
-        let too_many: Vec<(String, String)> = (0..100).map(|i| (format!("p{i}"), "1".into())).collect();
+        let too_many: Vec<(String, String)> =
+            (0..100).map(|i| (format!("p{i}"), "1".into())).collect();
         let e = add_action(1, "executor-base", (3, 0), "A.xml", &too_many).expect_err("full");
         assert!(e.starts_with("more than"), "{e}");
     }
@@ -457,10 +493,17 @@ mod tests {
                 status: CommandStatus::Failed("outside the range".into())
             }
         );
-        let slewing = PtuState { status: PtuStatus::Slewing.into(), ..s };
+        let slewing = PtuState {
+            status: PtuStatus::Slewing.into(),
+            ..s
+        };
         assert_eq!(ptu_state(&slewing).len(), 1);
         let status = status(1, Stamp::default(), 0, 9, true);
-        assert_eq!((status.state, status.pool_life), (EXEC_IDLE, 0), "nothing runs");
+        assert_eq!(
+            (status.state, status.pool_life),
+            (EXEC_IDLE, 0),
+            "nothing runs"
+        );
     }
 
     #[test]

@@ -36,10 +36,16 @@ mod tests {
     fn a_pose_is_posted_when_it_moved_or_a_second_passed() {
         let mut f = Forwarder::default();
         assert!(f.post([0.0, 0.0, 0.0], 0.0), "the first is posted");
-        assert!(!f.post([0.005, 0.0, 0.005], 0.5), "half a centimetre is no move");
+        assert!(
+            !f.post([0.005, 0.0, 0.005], 0.5),
+            "half a centimetre is no move"
+        );
         assert!(f.post([0.02, 0.0, 0.0], 0.6), "two centimetres are");
         assert!(!f.post([0.02, 0.0, 0.0], 1.5));
-        assert!(f.post([0.02, 0.0, 0.0], 1.6), "a second after the last post");
+        assert!(
+            f.post([0.02, 0.0, 0.0], 1.6),
+            "a second after the last post"
+        );
         assert!(f.post([0.02, 0.0, 0.05], 1.7), "a turn");
     }
 }

@@ -23,7 +23,13 @@ pub enum Refused {
 /// A laser scan as the leg detector reads it: in the world frame, from where the sensor was.
 pub fn scan(s: &LaserScan) -> Result<Scan<'_>, Refused> {
     let p = s.sensor_pose.pose;
-    let numbers = [p.x, p.y, p.theta, f64::from(s.angle_min), f64::from(s.angle_increment)];
+    let numbers = [
+        p.x,
+        p.y,
+        p.theta,
+        f64::from(s.angle_min),
+        f64::from(s.angle_increment),
+    ];
     if !numbers.iter().all(|v| v.is_finite()) || !s.range_max.is_finite() {
         return Err(Refused::Scan);
     }
@@ -61,7 +67,14 @@ pub fn robot_observation(life: u64, s: &BaseState) -> WmObservation {
         name: Name::new("robot"),
         parent: WORLD,
         place: [p.x, p.y, 0.0, 0.0, 0.0, p.theta],
-        place_var: [c[0].max(1e-4), c[4].max(1e-4), 0.0, 0.0, 0.0, c[8].max(1e-4)],
+        place_var: [
+            c[0].max(1e-4),
+            c[4].max(1e-4),
+            0.0,
+            0.0,
+            0.0,
+            c[8].max(1e-4),
+        ],
         speed: [s.velocity.vx, s.velocity.vy, s.velocity.omega],
         size: Gaussian {
             mean: 0.42,
@@ -152,8 +165,14 @@ mod tests {
         let o = human_observation(0xabcd_0000_0000_0001, Stamp::from_secs_f64(3.0), &post);
         assert_eq!(o.life, 0xabcd_0000_0000_0001);
         assert_eq!(o.name.as_str(), "human-abcd-7");
-        assert_eq!((o.place[0], o.place[1], o.place[2]), (1.0, 2.0, PERSON_CENTRE));
-        assert!((o.place[5] - std::f64::consts::FRAC_PI_2).abs() < 1e-12, "facing its way");
+        assert_eq!(
+            (o.place[0], o.place[1], o.place[2]),
+            (1.0, 2.0, PERSON_CENTRE)
+        );
+        assert!(
+            (o.place[5] - std::f64::consts::FRAC_PI_2).abs() < 1e-12,
+            "facing its way"
+        );
         let mut b = BaseState::default();
         b.pose.covariance = [0.0; 9];
         let r = robot_observation(5, &b);

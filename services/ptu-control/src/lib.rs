@@ -4,6 +4,8 @@
 //! limits) — and taking pictures. No IO: the process shell feeds it commands, joint states, the
 //! robot's pose and object positions, and sends the joint commands it returns.
 
+pub mod wire;
+
 pub use world_and_bodies::models::PtuModel;
 use world_and_bodies::models::wrap;
 
@@ -413,9 +415,15 @@ mod tests {
     #[test]
     fn an_estimate_is_the_slew_time_or_none_past_the_units_limits() {
         let mut p = Ptu::new(PtuModel::default(), 1.0);
-        let (t, v) = p.estimate(Aim::Angles([0.0, 0.0, 1.0]), none).expect("in range");
+        let (t, v) = p
+            .estimate(Aim::Angles([0.0, 0.0, 1.0]), none)
+            .expect("in range");
         assert_eq!((t, v), p.cost([0.0, 0.0, 1.0]));
-        assert_eq!(p.estimate(Aim::Angles([3.0, 0.0, 1.0]), none), None, "past ±100°");
+        assert_eq!(
+            p.estimate(Aim::Angles([3.0, 0.0, 1.0]), none),
+            None,
+            "past ±100°"
+        );
         assert_eq!(p.estimate(Aim::Object(9), none), None, "no robot pose yet");
         p.set_robot([0.0, 0.0, 0.0]);
         let obj = |_: u64| Some([2.0, 0.0, 1.0]);

@@ -60,7 +60,11 @@ pub struct PtuControl {
     believed: Option<Pose2>,
 }
 
-pub fn open(cx: &Context, camera_height: f64, time_scale: f64) -> anyhow::Result<(PtuControl, Ports)> {
+pub fn open(
+    cx: &Context,
+    camera_height: f64,
+    time_scale: f64,
+) -> anyhow::Result<(PtuControl, Ports)> {
     let (node, names) = (cx.node(), cx.names());
     let ports = Ports {
         commands: Receiver::open(node, &names.ptu_command())?,

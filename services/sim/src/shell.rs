@@ -12,7 +12,9 @@ use std::time::Duration;
 
 use anyhow::bail;
 use ipc_types::ptu::ImageHeader;
-use ipc_types::sim::{BodyState, DriveCommand, LaserScan, PtuJointCommand, PtuJointState, SimClock, SimTruth};
+use ipc_types::sim::{
+    BodyState, DriveCommand, LaserScan, PtuJointCommand, PtuJointState, SimClock, SimTruth,
+};
 use runtime::channel::{Polled, Sender, SliceSender};
 use runtime::{Context, Next, Service, Source, Woke};
 use sim::body::BodyModel;
@@ -106,7 +108,10 @@ impl Simulator {
         self.life = cx.life().get();
         let s = &self.sim;
         let (world, body, seed) = (&s.world.name, s.body.model.name, s.seed);
-        tracing::info!("world `{world}`, body {body}, seed {seed}, ×{} real time", self.time_scale);
+        tracing::info!(
+            "world `{world}`, body {body}, seed {seed}, ×{} real time",
+            self.time_scale
+        );
         Ok((self, ports))
     }
 

@@ -127,7 +127,13 @@ pub fn joint_state(life: u64, sim: &Sim) -> PtuJointState {
 }
 
 /// Picture `id` of `width` × `height`, rendered into `image`, and its header.
-pub fn picture(life: u64, sim: &Sim, id: u64, (width, height): (u32, u32), image: &mut [u8]) -> ImageHeader {
+pub fn picture(
+    life: u64,
+    sim: &Sim,
+    id: u64,
+    (width, height): (u32, u32),
+    image: &mut [u8],
+) -> ImageHeader {
     let view = sim.picture(width, height, image);
     let j = sim.joints.now;
     ImageHeader {

@@ -73,7 +73,11 @@ pub fn open(
     }
     let store = Store::open(db)?;
     let model = WorldModel::from_objects(store.load()?);
-    tracing::info!("{} object(s) from {}", model.objects().count(), db.display());
+    tracing::info!(
+        "{} object(s) from {}",
+        model.objects().count(),
+        db.display()
+    );
     let mut service = WorldModelService {
         model,
         store,
@@ -104,7 +108,10 @@ impl Service for WorldModelService {
 
     fn sources<'a>(&self, p: &'a Ports) -> Vec<(Key, Source<'a>)> {
         vec![
-            (Key::Observations, Source::Notified(p.observations.listener())),
+            (
+                Key::Observations,
+                Source::Notified(p.observations.listener()),
+            ),
             (Key::Commands, Source::Notified(p.commands.listener())),
             (Key::Textures, Source::Notified(p.textures.listener())),
         ]
@@ -198,18 +205,21 @@ impl WorldModelService {
         let Some(object) = self.model.get(h.object).copied() else {
             tracing::warn!("texture for unknown object {} dropped", h.object);
             let why = format!("no object {} in the model", h.object);
-            step.replies.extend((h.request != 0).then(|| answer(Err(why))));
+            step.replies
+                .extend((h.request != 0).then(|| answer(Err(why))));
             return Ok(());
         };
         let stored = match wire::stored(h, px) {
             Ok(s) => s,
             Err(e) => {
                 tracing::warn!("{e}: dropped");
-                step.replies.extend((h.request != 0).then(|| answer(Err(e.to_string()))));
+                step.replies
+                    .extend((h.request != 0).then(|| answer(Err(e.to_string()))));
                 return Ok(());
             }
         };
-        step.replies.extend((h.request != 0).then(|| answer(Ok(()))));
+        step.replies
+            .extend((h.request != 0).then(|| answer(Ok(()))));
         match stored {
             Stored::Picture(picture) => self.store.save_picture(&picture, self.stamp())?,
             Stored::Texture(texture) => {
@@ -246,7 +256,8 @@ impl WorldModelService {
 
     /// Adds the world file's wall segments the model does not have yet (by name).
     fn seed_segments(&mut self, path: &Path) -> anyhow::Result<()> {
-        let world = world_and_bodies::world::World::load(path).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let world =
+            world_and_bodies::world::World::load(path).map_err(|e| anyhow::anyhow!("{e}"))?;
         let mut added = 0;
         for s in &world.segments {
             let known = (self.model.objects())

@@ -128,7 +128,12 @@ pub fn picture_sent(life: u64, id: u64, p: &Picture) -> TextureHeader {
 }
 
 /// The edit that names texture `id` as `object`'s front or back texture.
-pub fn attach_texture(life: u64, mut object: ipc_types::world::WmObject, face: u32, id: u64) -> WmCommand {
+pub fn attach_texture(
+    life: u64,
+    mut object: ipc_types::world::WmObject,
+    face: u32,
+    id: u64,
+) -> WmCommand {
     if face == FACE_FRONT {
         object.texture_front = id;
     } else {
@@ -218,11 +223,17 @@ mod tests {
     #[test]
     fn a_reply_says_ok_or_why_not() {
         let ok = reply(1, 9, 4, Ok(()));
-        assert_eq!((ok.id, ok.object, ok.status.known()), (9, 4, ReplyStatus::Ok));
+        assert_eq!(
+            (ok.id, ok.object, ok.status.known()),
+            (9, 4, ReplyStatus::Ok)
+        );
         let no = reply(1, 9, 4, Err("no object 4".into()));
         assert_eq!(no.status.known(), ReplyStatus::Rejected);
         assert_eq!(no.message.as_str(), "no object 4");
         let texture = attach_texture(1, Default::default(), FACE_BACK, 12);
-        assert_eq!((texture.object.texture_back, texture.fields), (12, fields::TEXTURES));
+        assert_eq!(
+            (texture.object.texture_back, texture.fields),
+            (12, fields::TEXTURES)
+        );
     }
 }

@@ -28,12 +28,12 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use iceoryx2::prelude::*;
-use runtime::channel::{Ipc, Receiver, Sender, SliceReceiver};
-use runtime::domain::OwnedDomain;
 use ipc_types::el::{ElCommandHeader, ElReply};
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolReply};
 use ipc_types::services::ServiceNames;
 use ipc_types::{Name, ReplyStatus, Resource};
+use runtime::channel::{Ipc, Receiver, Sender, SliceReceiver};
+use runtime::domain::OwnedDomain;
 
 /// Actions each filling Task holds (all in its first set).
 const FILL_ACTIONS: usize = 10;

@@ -23,13 +23,13 @@ use anyhow::{Context, bail};
 use iceoryx2::prelude::*;
 use ipc_types::Resource;
 use ipc_types::base::{CostEstimate, CostReplyHeader, CostRequestHeader, CostTarget};
-use runtime::channel::{Ipc, Receiver, SliceReceiver};
 use ipc_types::el::{ElEvent, ElEventKind};
 use ipc_types::executor::{Control, ControlKind, Outcome, RunResult};
 use ipc_types::pool::{PoolCommand, PoolCommandKind};
 use ipc_types::ptu::{PtuCommand, PtuCommandKind};
 use ipc_types::services::ServiceNames;
 use ipc_types::world::{WmObject, WmObservation, WmSnapshotHeader};
+use runtime::channel::{Ipc, Receiver, SliceReceiver};
 
 use crate::{fmt_ns, summarize};
 

@@ -10,10 +10,10 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::{Duration, Instant};
 
-use runtime::channel::{Receiver, SliceReceiver};
 use ipc_types::launch::{ServiceListing, ServiceRow};
 use ipc_types::pool::{ActionStage, PoolCommandKind, PoolListingHeader, PoolReply, PoolStatus};
 use ipc_types::{Presence, ReplyStatus, Resource};
+use runtime::channel::{Receiver, SliceReceiver};
 use serde::Serialize;
 
 use apctl::connect::Robot;

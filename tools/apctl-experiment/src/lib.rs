@@ -50,10 +50,10 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, anyhow, bail};
 use ipc_types::Resource;
 use ipc_types::base::BaseState;
-use runtime::channel::{Receiver, SliceReceiver};
 use ipc_types::executor::RunHeader;
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolStatus};
 use ipc_types::sim::SimTruth;
+use runtime::channel::{Receiver, SliceReceiver};
 use serde::{Deserialize, Serialize};
 
 use apctl::connect::{Robot, RobotArgs};

@@ -10,9 +10,9 @@ use std::time::{Duration, Instant};
 
 use anyhow::bail;
 use ipc_types::Resource;
-use runtime::channel::SliceReceiver;
 use ipc_types::pool::{PoolCommand, PoolCommandKind};
 use ipc_types::world::{WmObject, WmSnapshotHeader};
+use runtime::channel::SliceReceiver;
 use serde::Serialize;
 
 use super::{Args, Config, Follow, Runs, Summary, launch, write_artefacts};

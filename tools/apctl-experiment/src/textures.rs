@@ -6,11 +6,11 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail};
-use runtime::channel::{Receiver, SliceReceiver};
 use ipc_types::executor::Utterance;
 use ipc_types::pool::{PoolCommand, PoolCommandKind, TargetArg};
 use ipc_types::world::{WALL_SEGMENT, WmObject, WmSnapshotHeader};
 use ipc_types::{Name as WireName, Resource};
+use runtime::channel::{Receiver, SliceReceiver};
 use serde::Serialize;
 
 use super::{Args, Config, Follow, Name, Runs, Summary, launch, write_artefacts};

@@ -7,9 +7,9 @@ use std::time::Duration;
 
 use anyhow::{anyhow, bail};
 use iceoryx2::prelude::ZeroCopySend;
-use runtime::channel::{Receiver, Sender};
 use ipc_types::pool::{ParamArg, PoolCommand, PoolCommandKind, PoolReply, TargetArg};
 use ipc_types::{Name, ReplyStatus, Resource};
+use runtime::channel::{Receiver, Sender};
 
 use crate::connect::{Robot, RobotArgs, parse_resource};
 

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 use iceoryx2::prelude::*;
 use ipc_types::Resource;
-use runtime::channel::Ipc;
 use ipc_types::services::ServiceNames;
+use runtime::channel::Ipc;
 
 /// The robot configuration a bare `apctl` talks to: the shipped robot, as the README starts it.
 pub const SHIPPED_CONFIG: &str = "launch/robots/rolloottori.toml";

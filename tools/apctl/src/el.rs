@@ -5,10 +5,10 @@
 use std::time::Duration;
 
 use anyhow::{Context, bail};
-use runtime::channel::SliceReceiver;
 use ipc_types::listing::ElListing;
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolListingHeader, PoolReply};
 use ipc_types::{ReplyStatus, Resource};
+use runtime::channel::SliceReceiver;
 
 use crate::connect::{Robot, RobotArgs, parse_resource};
 

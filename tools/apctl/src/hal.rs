@@ -7,9 +7,9 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, anyhow, bail};
 use ipc_types::Point3;
 use ipc_types::base::{BaseCommand, BaseCommandKind, BaseState, GoalStatus};
-use runtime::channel::{Receiver, Sender, SliceReceiver};
 use ipc_types::ptu::{ImageHeader, PixelFormat, PtuCommand, PtuCommandKind, PtuState, PtuStatus};
 use ipc_types::{CorrelationId, Pose2};
+use runtime::channel::{Receiver, Sender, SliceReceiver};
 
 use crate::connect::{Robot, RobotArgs};
 

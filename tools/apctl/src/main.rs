@@ -5,8 +5,8 @@ use std::process::ExitCode;
 use clap::Parser;
 
 use apctl::{
-    command, connect, diagram, el, hal, monitor, pool, record, recording, service,
-    timeline, validate, world,
+    command, connect, diagram, el, hal, monitor, pool, record, recording, service, timeline,
+    validate, world,
 };
 use ipc_types::Resource;
 use ipc_types::pool::PoolCommandKind;

@@ -15,7 +15,6 @@ use std::time::Duration;
 use iceoryx2::prelude::*;
 use ipc_types::Resource;
 use ipc_types::base::BaseState;
-use runtime::channel::{Ipc, Receiver, SliceReceiver};
 use ipc_types::listing::{ElListing, PoolListing};
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolListingHeader, PoolStatus};
 use ratatui::Frame;
@@ -23,6 +22,7 @@ use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Modifier, Style};
 use ratatui::text::Line;
 use ratatui::widgets::{Block, Paragraph, Row, Table};
+use runtime::channel::{Ipc, Receiver, SliceReceiver};
 
 use crate::connect::{Robot, RobotArgs};
 

@@ -4,9 +4,9 @@ use std::time::Duration;
 
 use anyhow::{Context, bail};
 use ipc_types::Resource;
-use runtime::channel::SliceReceiver;
 use ipc_types::listing::PoolListing;
 use ipc_types::pool::PoolListingHeader;
+use runtime::channel::SliceReceiver;
 
 use crate::connect::{Robot, RobotArgs, parse_resource};
 

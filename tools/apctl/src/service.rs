@@ -4,10 +4,10 @@
 use std::time::Duration;
 
 use anyhow::{anyhow, bail};
-use runtime::channel::{Receiver, Sender, SliceReceiver};
 use ipc_types::launch::{LaunchCommand, LaunchCommandKind, LaunchReply, ServiceListing};
 use ipc_types::pool::PoolListingHeader;
 use ipc_types::{Name, ReplyStatus};
+use runtime::channel::{Receiver, Sender, SliceReceiver};
 
 use crate::connect::{Robot, RobotArgs};
 
@@ -27,7 +27,7 @@ pub enum ServiceCmd {
 }
 
 /// Asks the launcher to publish its listing (a new reader gets it on the next publish) and reads it.
-pub(crate) fn listing(robot: &Robot) -> anyhow::Result<ServiceListing> {
+pub fn listing(robot: &Robot) -> anyhow::Result<ServiceListing> {
     let rx: SliceReceiver<PoolListingHeader> =
         SliceReceiver::open(&robot.node, &robot.names.launch_status())
             .map_err(|e| anyhow!("{}: {e}", robot.not_running("the launcher")))?;

@@ -4,9 +4,9 @@
 use std::time::Duration;
 
 use anyhow::{anyhow, bail};
-use runtime::channel::{Receiver, Sender, SliceReceiver};
 use ipc_types::world::{WmCommand, WmCommandKind, WmObject, WmReply, WmSnapshotHeader, fields};
 use ipc_types::{Name, ReplyStatus};
+use runtime::channel::{Receiver, Sender, SliceReceiver};
 
 use crate::connect::{Robot, RobotArgs};
 

@@ -61,7 +61,9 @@ impl Service for LegDetector {
     fn wake(&mut self, p: &Ports, _: &Woke<'_, ()>, cx: &Context) -> anyhow::Result<Next> {
         let mut latest = None;
         p.scans.drain(|s| latest = Some(*s))?;
-        let Some(s) = latest else { return Ok(Next::Wait) };
+        let Some(s) = latest else {
+            return Ok(Next::Wait);
+        };
         let scan = match wire::scan(&s) {
             Ok(scan) => scan,
             Err(e) => {

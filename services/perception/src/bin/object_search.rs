@@ -68,7 +68,12 @@ impl Service for ObjectSearch {
                     f.y,
                     f.distance
                 );
-                found.push(wire::object_observation(cx.life().get(), h.stamp, &f, height));
+                found.push(wire::object_observation(
+                    cx.life().get(),
+                    h.stamp,
+                    &f,
+                    height,
+                ));
             }
         })?;
         for o in found {

@@ -47,7 +47,9 @@ impl Service for PoseForwarder {
     fn wake(&mut self, p: &Ports, _: &Woke<'_, ()>, cx: &Context) -> anyhow::Result<Next> {
         let mut latest = None;
         p.states.drain(|s| latest = Some(*s))?;
-        let Some(s) = latest else { return Ok(Next::Wait) };
+        let Some(s) = latest else {
+            return Ok(Next::Wait);
+        };
         match wire::base_pose(&s) {
             Ok((pose, t)) if self.0.post(pose, t) => {
                 p.observations

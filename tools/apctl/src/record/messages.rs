@@ -5,7 +5,7 @@
 //! `foxglove.PoseInFrame`, `foxglove.LaserScan`, `foxglove.CompressedImage`,
 //! `foxglove.SceneUpdate`) and holds the fields that schema requires, so Foxglove's 3D, Image and
 //! Plot panels show them without configuration; the test suite validates every such message
-//! against the schema Foxglove publishes (tests/tests/recording.rs). The rest are ours, named
+//! against the schema Foxglove publishes (e2e/independent-reader). The rest are ours, named
 //! `actionpool.*`: what a pool and the event-listener say, as `apctl` shows it.
 
 use base64::Engine as _;

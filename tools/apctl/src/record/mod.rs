@@ -20,7 +20,6 @@ use anyhow::{Context, bail};
 use iceoryx2::prelude::*;
 use ipc_types::Resource;
 use ipc_types::base::BaseState;
-use runtime::channel::{Ipc, Receiver, SliceReceiver};
 use ipc_types::common::Stamp;
 use ipc_types::el::ElEvent;
 use ipc_types::executor::Utterance;
@@ -30,6 +29,7 @@ use ipc_types::ptu::{ImageHeader, PtuState};
 use ipc_types::sim::{LaserScan, SimClock, SimTruth};
 use ipc_types::world::{WmObject, WmSnapshotHeader};
 use messages::*;
+use runtime::channel::{Ipc, Receiver, SliceReceiver};
 use serde::Serialize;
 
 use crate::connect::{Robot, RobotArgs};

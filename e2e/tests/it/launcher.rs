@@ -7,10 +7,10 @@ use std::time::Duration;
 use e2e::standin::{Launched, write_visit_library};
 use iceoryx2::prelude::*;
 use ipc_types::Resource;
-use runtime::channel::{Ipc, Receiver, Sender};
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolReply, PoolStatus};
 use ipc_types::services::ServiceNames;
 use ipc_types::{Name, ReplyStatus};
+use runtime::channel::{Ipc, Receiver, Sender};
 
 fn pid_in(line: &str) -> i32 {
     line.split("(pid ")
@@ -135,9 +135,8 @@ fn a_launcher_killed_with_sigkill_takes_its_services_with_it() {
     let executor = pid_in(&robot.line_with("executor-base      running"));
     let pool = pid_in(&robot.line_with("pool-base          running"));
     // Up and serving: the pool has published its status.
-    let config =
-        runtime::domain::config(&prefix, &robot.domain_root.canonicalize().expect("root"))
-            .expect("domain");
+    let config = runtime::domain::config(&prefix, &robot.domain_root.canonicalize().expect("root"))
+        .expect("domain");
     let node = NodeBuilder::new()
         .config(&config)
         .create::<Ipc>()

@@ -136,8 +136,8 @@ const NOTED: &str = r#"<Action name="Noted" lambda="0.2" time="1, 0.5"></Action>
 /// close" (2 m) fires once per approach and "human too far" (3 m) once per leaving.
 #[test]
 fn a_person_approaching_fires_too_close_once_per_approach_and_too_far_when_leaving() {
-    use runtime::channel::{Receiver, SliceSender};
     use ipc_types::el::{ElCommandHeader, ElCommandKind, ElEvent, ElEventKind};
+    use runtime::channel::{Receiver, SliceSender};
 
     let root = tempfile::tempdir().expect("tmp");
     let world = root.path().join("corridor.toml");

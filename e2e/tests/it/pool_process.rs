@@ -5,8 +5,8 @@
 
 use e2e::standin::*;
 use ipc_types::ReplyStatus;
-use runtime::domain::OwnedDomain;
 use ipc_types::pool::ActionStage;
+use runtime::domain::OwnedDomain;
 
 #[test]
 fn a_pool_killed_with_sigkill_resumes_its_tasks_with_the_running_action_undone() {

@@ -5,11 +5,11 @@
 use std::time::Duration;
 
 use e2e::standin::*;
-use runtime::channel::{Receiver, SliceSender};
-use runtime::domain::OwnedDomain;
 use ipc_types::el::{ElEvent, ElEventKind};
 use ipc_types::world::{ROBOT, WmObject, WmSnapshotHeader};
 use ipc_types::{Name, ReplyStatus};
+use runtime::channel::{Receiver, SliceSender};
+use runtime::domain::OwnedDomain;
 
 const WATCH: &str = r#"<Task name="Visit" priority="0.5" permanent="1" replay="0">
   <Action filename="Watch.xml" order="0" wall="0" last="1"/>

@@ -2,11 +2,9 @@
 //! thesis's XML format, checked on load, the previous generation kept, the running Action undone
 //! (§5.1.1).
 
-mod common;
-
+use crate::common::*;
 use action_pool::persist::{PersistError, Store, from_xml, to_xml};
 use action_pool::pool::*;
-use common::*;
 use tasks::Registry;
 use tasks::model::*;
 

@@ -1,9 +1,7 @@
 //! The shipped task library (tasks/library): the Tasks, Actions and ELs of the six experiments of
 //! Table 7.1 all validate, round-trip, and break loudly when broken.
 
-mod common;
-
-use common::{apctl, library_dir, load, round_trip};
+use crate::common::{apctl, library_dir, load, round_trip};
 use tasks::Document;
 
 fn library_files() -> Vec<std::path::PathBuf> {

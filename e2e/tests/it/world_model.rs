@@ -179,11 +179,11 @@ fn the_x3d_snapshot_is_well_formed_xml_with_a_node_per_object() {
 /// picture at its index, and they survive a restart.
 #[test]
 fn wall_segments_are_seeded_and_their_pictures_kept_and_sent_back() {
-    use runtime::channel::{Receiver, Sender, SliceReceiver, SliceSender};
     use ipc_types::ptu::{ImageHeader, PixelFormat};
     use ipc_types::world::{
         FACE_PICTURE, TextureHeader, WallGeometry, WmCommand, WmCommandKind, WmObject, WmReply,
     };
+    use runtime::channel::{Receiver, Sender, SliceReceiver, SliceSender};
     use std::time::Duration;
 
     let root = tempfile::tempdir().expect("tmp");

@@ -6,9 +6,9 @@ use std::time::Duration;
 use e2e::standin::*;
 use ipc_types::ReplyStatus;
 use ipc_types::Resource;
+use ipc_types::executor::{Progress, UTaskEvent};
 use runtime::channel::Receiver;
 use runtime::domain::OwnedDomain;
-use ipc_types::executor::{Progress, UTaskEvent};
 
 #[test]
 fn a_task_runs_to_its_end_through_the_pool_and_the_executor() {

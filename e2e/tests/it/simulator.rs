@@ -10,8 +10,8 @@ use e2e::standin::robot_services;
 use ipc_types::Point3;
 use ipc_types::Pose2;
 use ipc_types::base::{BaseMode, GoalStatus};
-use runtime::domain::OwnedDomain;
 use ipc_types::ptu::{PtuCommand, PtuCommandKind, PtuStatus};
+use runtime::domain::OwnedDomain;
 
 fn office() -> PathBuf {
     e2e::repo().join("launch/worlds/office.toml")

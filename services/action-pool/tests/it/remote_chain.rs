@@ -1,12 +1,10 @@
 //! Mutual remote Actions chained across three pools (§5.6.1: "The mutual Actions can be chained and
 //! sent to many remote APs one by one"), over a simulated network that routes what each pool sends.
 
-mod common;
-
 use std::collections::{BTreeMap, VecDeque};
 
+use crate::common::*;
 use action_pool::pool::*;
-use common::*;
 use tasks::model::*;
 
 /// Three pools and the messages between them; plans end only when the test says.

@@ -7,9 +7,9 @@ use std::time::{Duration, Instant};
 use e2e::simulated::*;
 use e2e::standin::*;
 use ipc_types::Resource;
+use ipc_types::executor::{Control, ControlKind, Outcome, RunHeader, RunResult};
 use runtime::channel::{Receiver, SliceSender};
 use runtime::domain::OwnedDomain;
-use ipc_types::executor::{Control, ControlKind, Outcome, RunHeader, RunResult};
 
 const WALL: &str = r#"
 name = "textured"

@@ -8,12 +8,12 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use e2e::standin::*;
-use runtime::channel::Sender;
-use runtime::domain::OwnedDomain;
 use ipc_types::executor::RunResult;
 use ipc_types::pool::{ParamArg, PoolCommand, PoolCommandKind};
 use ipc_types::wire::{Flag, Tag, WireEnum};
 use ipc_types::{Name, Pose2, Resource};
+use runtime::channel::Sender;
+use runtime::domain::OwnedDomain;
 
 /// A command wrong in one checked place (chosen by `k`), random everywhere else.
 fn hostile_command(rng: &mut seeded_rng::SplitMix64, k: u64) -> PoolCommand {

@@ -3,15 +3,13 @@
 //! flip bits in it: recovery must always give the state some prefix of the records produced, with
 //! every record that was whole on disk (acknowledged) in it, and say what it dropped.
 
-mod common;
-
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use crate::common::*;
 use action_pool::journal::{Journal, segments};
 use action_pool::persist::{Changes, Journaled, Store, changes, forget_changes, from_xml, to_xml};
 use action_pool::pool::*;
-use common::*;
 use tasks::Registry;
 
 /// The state a pool loaded from `xml` has (what any recovery of that state must give).

@@ -1,9 +1,7 @@
 //! The two listings printed in the thesis: the Task of §6.2.1 and the Action of appendix B parse,
 //! validate and round-trip; the Task as printed (its `<Target>` never closed) is refused at that line.
 
-mod common;
-
-use common::{apctl, fixture, library, library_dir, load, round_trip};
+use crate::common::{apctl, fixture, library, library_dir, load, round_trip};
 use tasks::model::*;
 
 #[test]

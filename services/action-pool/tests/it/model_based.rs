@@ -3,15 +3,13 @@
 //! never runs two Actions on the Resource at once, never starts an Action of a paused Task, and
 //! ends every Task with an explicit outcome.
 
-mod common;
-
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
+use crate::common::*;
 use action_pool::persist::{
     Changes, Journaled, Key, changes, entries, from_elements, from_xml, header, materialize, to_xml,
 };
 use action_pool::pool::*;
-use common::*;
 use proptest::prelude::*;
 use tasks::Registry;
 

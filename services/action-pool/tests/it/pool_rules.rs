@@ -1,10 +1,8 @@
 //! Every rule of the Action pool, each test named after what a user would notice and the thesis
 //! section it covers.
 
-mod common;
-
+use crate::common::*;
 use action_pool::pool::*;
-use common::*;
 use tasks::model::*;
 
 // ------------------------------------------------------------------------- §5.2 selection

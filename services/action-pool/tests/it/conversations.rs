@@ -4,15 +4,13 @@
 //! is undone and selected again (§5.1.1), and a reply that comes late, twice or from an ended
 //! life is ignored and logged, never applied.
 
-mod common;
-
+use crate::common::*;
 use action_pool::driver::{Driver, Out};
 use action_pool::links::{ElCommand, HalPhase, In, LinkConfig, Links, PeerNames, Wire};
 use action_pool::pool::*;
-use common::*;
-use peer_protocol::Life;
 use ipc_types::ReplyStatus;
 use ipc_types::pool::PoolCommandKind;
+use peer_protocol::Life;
 use tasks::model::*;
 
 const HAL_1: Life = Life::from_raw(0x11);
