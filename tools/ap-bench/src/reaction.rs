@@ -127,7 +127,31 @@ struct Chain {
     at: [Option<Instant>; STAGES],
 }
 
+/// The bench's robot, launched in a domain of its own, with the channels it stamps open.
+struct Bench {
+    _graph: Launched,
+    _dir: tempfile::TempDir,
+    node: Node<Ipc>,
+    names: ServiceNames,
+    robot: launch::config::Robot,
+    ports: Ports,
+}
+
 pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> anyhow::Result<()> {
+    let bench = launch_robot(config, ends_only)?;
+    add_watch_task(&bench)?;
+    eprintln!("reaction: robot up; a person steps up to 1.2 m in front of it, {chains} times");
+    let (done, relayed_ns) = observe(&bench, chains, ends_only)?;
+    if done.is_empty() {
+        bail!("no reaction chain completed");
+    }
+    report(&done, &relayed_ns, ends_only, raw_p50_ns);
+    Ok(())
+}
+
+/// Launches `config`'s robot in real time in the bench's hall, with its Tasks, and opens the
+/// channels to stamp once the launcher has created them.
+fn launch_robot(config: &Path, ends_only: bool) -> anyhow::Result<Bench> {
     let launch = crate::launcher()?;
     let dir = tempfile::tempdir()?;
     let lib = dir.path().join("lib");
@@ -166,7 +190,7 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
         .stderr(Stdio::null())
         .spawn()
         .context("starting ap-launch")?;
-    let _graph = Launched(child);
+    let graph = Launched(child);
     // The launcher creates the domain and its services first.
     let deadline = Instant::now() + Duration::from_secs(30);
     let node = loop {
@@ -191,7 +215,19 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
             Err(_) => std::thread::sleep(Duration::from_millis(200)),
         }
     };
-    // The Watch Task on the PTU pool: Patrol runs, watched by the 1 kHz EL.
+    Ok(Bench {
+        _graph: graph,
+        _dir: dir,
+        node,
+        names,
+        robot,
+        ports,
+    })
+}
+
+/// The Watch Task on the PTU pool, sent until the pool answers: Patrol runs, watched by the EL.
+fn add_watch_task(bench: &Bench) -> anyhow::Result<()> {
+    let (node, names) = (&bench.node, &bench.names);
     let life = peer_protocol::Life::random();
     let mut add = PoolCommand {
         life: life.get(),
@@ -203,9 +239,9 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
         ..Default::default()
     };
     let pool: runtime::channel::Sender<PoolCommand> =
-        runtime::channel::Sender::open(&node, &names.pool_command(Resource::Ptu))?;
+        runtime::channel::Sender::open(node, &names.pool_command(Resource::Ptu))?;
     let replies: Receiver<ipc_types::pool::PoolReply> =
-        Receiver::open(&node, &names.pool_reply(Resource::Ptu))?;
+        Receiver::open(node, &names.pool_reply(Resource::Ptu))?;
     let deadline = Instant::now() + Duration::from_secs(30);
     let mut answer = None;
     while answer.is_none() {
@@ -231,8 +267,17 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
             r.message.as_str()
         );
     }
-    eprintln!("reaction: robot up; a person steps up to 1.2 m in front of it, {chains} times");
+    Ok(())
+}
 
+/// Stamps each hop of `chains` chains as its first message arrives, and samples the relay floors
+/// after each; the chains completed and the floors' one-way times [ns].
+fn observe(
+    bench: &Bench,
+    chains: usize,
+    ends_only: bool,
+) -> anyhow::Result<(Vec<Chain>, [Vec<f64>; 2])> {
+    let ports = &bench.ports;
     let waitset = WaitSetBuilder::new().create::<Ipc>()?;
     let ends = [
         ports.observations.listener(),
@@ -253,118 +298,139 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
     for l in ends.into_iter().chain(between.into_iter().flatten()) {
         _guards.push(waitset.attach_notification(l)?);
     }
-    // With the ends only, the hops between are not stamped: the last one counts from the first.
-    let hit_from = |k: usize, c: &Chain| if ends_only { c.at[1] } else { c.at[k - 1] };
     // The same eight hops with no service's work in them, beside the running robot; and five.
     // Sampled after each chain (while the person walks away), so the floor and the chains are
     // measured in the same minutes.
     // Placed as the chain's services are (the PTU pool's `cpus`), so that the floor's hops wake
     // their next as the chain's do.
-    let placed = chain_cpus(&robot)?;
+    let placed = chain_cpus(&bench.robot)?;
     let mut relays = [
         crate::relay::RelayChain::start(MESSAGES as usize, &placed)?,
         crate::relay::RelayChain::start(STAGE_HOPS as usize, &placed)?,
     ];
     let mut relayed_ns: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
     let per_chain = RELAY_SAMPLES.div_ceil(chains.max(1));
-    let mut current = Chain::default();
+    let mut watch = Watch {
+        current: Chain::default(),
+        last_near_observation: None,
+        armed: true,
+    };
     let mut done: Vec<Chain> = Vec::new();
-    // The latest observation of a person within the threshold, not yet followed by a snapshot.
-    let mut last_near_observation: Option<Instant> = None;
-    let mut armed = true;
     let end = Instant::now() + Duration::from_secs(30 + 8 * chains as u64);
     while done.len() < chains && Instant::now() < end {
         crate::relay::wait_once(&waitset, Duration::from_millis(500))?;
-        // Everything that came in this wake-up gets one stamp, taken in hop order: messages
-        // delivered together cannot be ordered by when this process looked at them.
-        let now = Instant::now();
-        let hit = |k: usize, c: &mut Chain| {
-            if c.at[k].is_none() && hit_from(k, c).is_some() {
-                c.at[k] = Some(now);
-            }
-        };
-        ports.observations.drain(|o| {
-            if o.kind.as_str() == "human" && o.existence > 0.0 {
-                last_near_observation = Some(now);
-            }
-        })?;
-        // The EL's condition, as it sees the world: a believed person nearer than the threshold.
-        ports.snapshots.drain(|_, objects| {
-            let robot = objects
-                .iter()
-                .find(|o| o.id == ipc_types::world::ROBOT)
-                .map_or((0.0, 0.0), |r| (r.place[0], r.place[1]));
-            let nearest = objects
-                .iter()
-                .filter(|o| o.kind.as_str() == "human" && o.existence >= BELIEVED)
-                .map(|o| (o.place[0] - robot.0).hypot(o.place[1] - robot.1))
-                .fold(f64::INFINITY, f64::min);
-            if armed && nearest < THRESHOLD && current.at[1].is_none() {
-                current.at[0] = last_near_observation.or(Some(now));
-                current.at[1] = Some(now);
-            }
-            // "Too close" clears at 1.2 times its threshold: then it can fire again.
-            if nearest > THRESHOLD * 1.3 {
-                armed = true;
-            }
-            last_near_observation = None;
-        })?;
-        if let Some(b) = &ports.between {
-            b.els.drain(|e| {
-                if e.event == ElEventKind::Fired && e.kind_name.as_str() == "human_too_close" {
-                    hit(2, &mut current);
-                }
-            })?;
-            b.pool.drain(|c| {
-                if c.kind == PoolCommandKind::AddAction && c.sender.as_str() == "event-listener" {
-                    // The EL sends its pool command before it announces the firing: the
-                    // command is the firing, when it is seen first.
-                    hit(2, &mut current);
-                    hit(3, &mut current);
-                }
-            })?;
-            b.cost_requests.drain(|_, _| hit(4, &mut current))?;
-            b.cost_replies.drain(|_, _| hit(5, &mut current))?;
-            b.control.drain(|c| {
-                if c.kind == ControlKind::Abort {
-                    hit(6, &mut current);
-                }
-            })?;
-            b.results.drain(|r| {
-                if r.outcome == Outcome::Aborted {
-                    hit(7, &mut current);
-                }
-            })?;
-        }
-        ports.ptu.drain(|c| {
-            if matches!(
-                c.kind.known(),
-                PtuCommandKind::PointObject | PtuCommandKind::Track
-            ) {
-                hit(8, &mut current);
-            }
-        })?;
-        if current.at[STAGES - 1].is_some() {
-            armed = false;
-            done.push(std::mem::take(&mut current));
+        stamp(ports, ends_only, &mut watch)?;
+        if watch.current.at[STAGES - 1].is_some() {
+            watch.armed = false;
+            done.push(std::mem::take(&mut watch.current));
             eprintln!("reaction: chain {} of {chains}", done.len());
             // No chain can start before the person has walked away (re-armed): seconds.
             for (r, ns) in relays.iter_mut().zip(&mut relayed_ns) {
                 ns.extend(r.sample(per_chain, RELAY_GAP)?);
             }
-        } else if current.at[0].is_some_and(|t| t.elapsed() > Duration::from_secs(3)) {
-            let got: Vec<bool> = current.at.iter().map(Option::is_some).collect();
+        } else if watch.current.at[0].is_some_and(|t| t.elapsed() > Duration::from_secs(3)) {
+            let got: Vec<bool> = watch.current.at.iter().map(Option::is_some).collect();
             eprintln!("reaction: a person came close but the chain stopped (hops seen: {got:?})");
             // A person within the threshold that did not set the chain off (the EL had fired for
             // them already, or Patrol was not running): start again with the next one.
-            armed = false;
-            current = Chain::default();
+            watch.armed = false;
+            watch.current = Chain::default();
         }
     }
-    if done.is_empty() {
-        bail!("no reaction chain completed");
+    Ok((done, relayed_ns))
+}
+
+/// What the observer knows between wake-ups: the chain being stamped, the latest observation of
+/// a person within the threshold not yet followed by a snapshot, and whether a person coming
+/// near starts a chain (not before the last one walked away).
+struct Watch {
+    current: Chain,
+    last_near_observation: Option<Instant>,
+    armed: bool,
+}
+
+/// Takes what came in one wake-up and stamps the hops it shows.
+fn stamp(ports: &Ports, ends_only: bool, w: &mut Watch) -> anyhow::Result<()> {
+    // Everything that came in this wake-up gets one stamp, taken in hop order: messages
+    // delivered together cannot be ordered by when this process looked at them.
+    let now = Instant::now();
+    let hit = |k: usize, c: &mut Chain| {
+        if c.at[k].is_none() && hit_from(ends_only, k, c).is_some() {
+            c.at[k] = Some(now);
+        }
+    };
+    ports.observations.drain(|o| {
+        if o.kind.as_str() == "human" && o.existence > 0.0 {
+            w.last_near_observation = Some(now);
+        }
+    })?;
+    // The EL's condition, as it sees the world: a believed person nearer than the threshold.
+    ports.snapshots.drain(|_, objects| {
+        let robot = objects
+            .iter()
+            .find(|o| o.id == ipc_types::world::ROBOT)
+            .map_or((0.0, 0.0), |r| (r.place[0], r.place[1]));
+        let nearest = objects
+            .iter()
+            .filter(|o| o.kind.as_str() == "human" && o.existence >= BELIEVED)
+            .map(|o| (o.place[0] - robot.0).hypot(o.place[1] - robot.1))
+            .fold(f64::INFINITY, f64::min);
+        if w.armed && nearest < THRESHOLD && w.current.at[1].is_none() {
+            w.current.at[0] = w.last_near_observation.or(Some(now));
+            w.current.at[1] = Some(now);
+        }
+        // "Too close" clears at 1.2 times its threshold: then it can fire again.
+        if nearest > THRESHOLD * 1.3 {
+            w.armed = true;
+        }
+        w.last_near_observation = None;
+    })?;
+    if let Some(b) = &ports.between {
+        b.els.drain(|e| {
+            if e.event == ElEventKind::Fired && e.kind_name.as_str() == "human_too_close" {
+                hit(2, &mut w.current);
+            }
+        })?;
+        b.pool.drain(|c| {
+            if c.kind == PoolCommandKind::AddAction && c.sender.as_str() == "event-listener" {
+                // The EL sends its pool command before it announces the firing: the
+                // command is the firing, when it is seen first.
+                hit(2, &mut w.current);
+                hit(3, &mut w.current);
+            }
+        })?;
+        b.cost_requests.drain(|_, _| hit(4, &mut w.current))?;
+        b.cost_replies.drain(|_, _| hit(5, &mut w.current))?;
+        b.control.drain(|c| {
+            if c.kind == ControlKind::Abort {
+                hit(6, &mut w.current);
+            }
+        })?;
+        b.results.drain(|r| {
+            if r.outcome == Outcome::Aborted {
+                hit(7, &mut w.current);
+            }
+        })?;
     }
-    drop(relays);
+    ports.ptu.drain(|c| {
+        if matches!(
+            c.kind.known(),
+            PtuCommandKind::PointObject | PtuCommandKind::Track
+        ) {
+            hit(8, &mut w.current);
+        }
+    })?;
+    Ok(())
+}
+
+/// The hop a stamp counts from: the one before, or with the ends only the first (the hops
+/// between are not stamped).
+fn hit_from(ends_only: bool, k: usize, c: &Chain) -> Option<Instant> {
+    if ends_only { c.at[1] } else { c.at[k - 1] }
+}
+
+/// Prints each hop's p50, p99 and max, the end to end, and its ratios to the raw and relayed hops.
+fn report(done: &[Chain], relayed_ns: &[Vec<f64>; 2], ends_only: bool, raw_p50_ns: f64) {
     let relayed_samples = relayed_ns[0].len();
     let relayed = summarize(&relayed_ns[0]);
     let relayed_stages = summarize(&relayed_ns[1]);
@@ -430,7 +496,6 @@ pub fn run(config: &Path, chains: usize, ends_only: bool, raw_p50_ns: f64) -> an
         );
     }
     println!("end to end p99 {} (aim < 1 ms)", fmt_ns(e2e.p99));
-    Ok(())
 }
 
 /// The CPUs the robot's PTU pool runs on, as its configuration places it (empty: any) — those of

@@ -224,24 +224,112 @@ pub fn run(
     let snapshots: SliceReceiver<WmSnapshotHeader, WmObject> =
         SliceReceiver::open(&robot.node, &robot.names.wm_snapshot())?;
     let speech: Receiver<Utterance> = Receiver::open(&robot.node, &robot.names.speech())?;
-    let objects = apctl::world::snapshot(robot)?;
-    let find = |objects: &[WmObject], name: &str| {
-        objects
-            .iter()
-            .find(|o| o.kind.as_str() == WALL_SEGMENT && o.name.as_str() == name)
-            .copied()
-    };
-    let ids: Vec<u64> = segments
-        .iter()
-        .map(|s| {
-            find(&objects, &s.name)
-                .map(|o| o.id)
-                .ok_or_else(|| anyhow!("the world model has no wall segment `{}`", s.name))
-        })
-        .collect::<anyhow::Result<_>>()?;
+    let ids = segment_ids(&apctl::world::snapshot(robot)?, segments)?;
     while follow.now() < TASK_AT_S && Instant::now() < graph.started + Duration::from_secs(60) {
         follow.step(Duration::from_millis(50))?;
     }
+    add_tasks(robot, &follow, task, segments, &ids, greet)?;
+    let deadline = graph.started + Duration::from_secs_f64(a.timeout);
+    let mut ptu_runs = Runs::open(robot, Resource::Ptu)?;
+    let watched = watch(
+        &mut follow,
+        &mut ptu_runs,
+        &snapshots,
+        &speech,
+        segments,
+        deadline,
+    )?;
+    let chaos = follow.end_chaos(robot)?;
+
+    let store = world_model::store::Store::open(&graph.root.join("world.db"))?;
+    let mut reports = Vec::new();
+    for ((seg, id), t) in segments.iter().zip(&ids).zip(&watched.textured) {
+        let r = analyse(&store, seg, *id, *t, world, dir, &follow)?;
+        if let Some(t) = r.textured_s {
+            eprintln!(
+                "  [{t:7.1} s] `{}`: {}×{} px from {} pictures; mean abs error {:.1}/255, {:.1} % of texels within 24, {:.1} % unseen, {:.2} % a person",
+                seg.name,
+                r.width,
+                r.height,
+                r.pictures,
+                r.mean_abs_error,
+                r.within_24 * 100.0,
+                r.unseen * 100.0,
+                r.person_share * 100.0
+            );
+        }
+        reports.push(r);
+    }
+    let problems = judge(a, task, greet, &reports, &watched);
+    let Watched { ptu, greetings, .. } = watched;
+    let objects = apctl::world::snapshot(robot).unwrap_or_default();
+    apctl::world::write_x3d(&objects, Some(&store), &dir.join("world.x3d"))?;
+    drop(store);
+    let wall_time = graph.started.elapsed().as_secs_f64();
+    drop((snapshots, speech, ptu_runs));
+    let ended = follow.finish();
+    let truth = &ended.truth;
+    let recorded = graph.stop();
+    let names: Vec<&str> = segments.iter().map(|s| s.name.as_str()).collect();
+    let worst = reports
+        .iter()
+        .map(|r| r.within_24)
+        .fold(f64::INFINITY, f64::min);
+    let people = reports.iter().map(|r| r.person_share).fold(0.0, f64::max);
+    let headline = format!(
+        "{} textured from {} pictures ({} runs, {} \"Track human\", {} greeting(s)), the worst {:.1} % within 24/255 of the truth, {:.2} % a person at most, {:.0} s robot time in {wall_time:.0} s",
+        names.join(", "),
+        ptu.pictures,
+        ptu.picture_runs,
+        ptu.tracks,
+        greetings.len(),
+        worst * 100.0,
+        people * 100.0,
+        truth.stamp.as_secs_f64()
+    );
+    let summary = Summary {
+        textures: reports,
+        ptu: Some(ptu),
+        greetings,
+        ..Summary::new(a, headline, &ended, wall_time, problems)
+    }
+    .with_chaos(chaos);
+    write_artefacts(dir, summary, recorded, a.name.slug())
+}
+
+/// The world model's ids of `segments`.
+fn segment_ids(
+    objects: &[WmObject],
+    segments: &[&sim::world::Segment],
+) -> anyhow::Result<Vec<u64>> {
+    segments
+        .iter()
+        .map(|s| {
+            find_segment(objects, &s.name)
+                .map(|o| o.id)
+                .ok_or_else(|| anyhow!("the world model has no wall segment `{}`", s.name))
+        })
+        .collect()
+}
+
+/// The wall segment `name` among `objects`.
+fn find_segment(objects: &[WmObject], name: &str) -> Option<WmObject> {
+    objects
+        .iter()
+        .find(|o| o.kind.as_str() == WALL_SEGMENT && o.name.as_str() == name)
+        .copied()
+}
+
+/// The experiment's Tasks: "greet humans" on the PTU pool (`greet`), then `task` on the base pool
+/// for each segment.
+fn add_tasks(
+    robot: &apctl::connect::Robot,
+    follow: &Follow,
+    task: &str,
+    segments: &[&sim::world::Segment],
+    ids: &[u64],
+    greet: bool,
+) -> anyhow::Result<()> {
     if greet {
         let cmd = PoolCommand {
             kind: PoolCommandKind::AddTask.into(),
@@ -261,7 +349,7 @@ pub fn run(
             follow.now()
         );
     }
-    for (seg, id) in segments.iter().zip(&ids) {
+    for (seg, id) in segments.iter().zip(ids) {
         let mut cmd = PoolCommand {
             kind: PoolCommandKind::AddTask.into(),
             file: task.into(),
@@ -284,11 +372,30 @@ pub fn run(
         );
     }
 
-    let deadline = graph.started + Duration::from_secs_f64(a.timeout);
+    Ok(())
+}
+
+/// What the run showed until every segment was textured or time ran out.
+struct Watched {
+    /// Each segment's texture: when [robot s] and its id.
+    textured: Vec<Option<(f64, u64)>>,
+    ptu: PtuReport,
+    greetings: Vec<Greeting>,
+}
+
+/// Follows the run until every segment is textured or `deadline`: prints what the pools run,
+/// counts the PTU's runs, and notes the greetings and the textures as they come.
+fn watch(
+    follow: &mut Follow,
+    ptu_runs: &mut Runs,
+    snapshots: &SliceReceiver<WmSnapshotHeader, WmObject>,
+    speech: &Receiver<Utterance>,
+    segments: &[&sim::world::Segment],
+    deadline: Instant,
+) -> anyhow::Result<Watched> {
     let mut textured: Vec<Option<(f64, u64)>> = vec![None; segments.len()];
     let mut ptu = PtuReport::default();
     let mut picture_ids: Vec<u64> = Vec::new();
-    let mut ptu_runs = Runs::open(robot, Resource::Ptu)?;
     let mut greetings: Vec<Greeting> = Vec::new();
     let mut running = [0u64; 2];
     let mut base_running = String::new();
@@ -347,7 +454,8 @@ pub fn run(
         snapshots.drain(|_, objects| {
             for (k, seg) in segments.iter().enumerate() {
                 if textured[k].is_none()
-                    && let Some(o) = find(objects, &seg.name).filter(|o| o.texture_front != 0)
+                    && let Some(o) =
+                        find_segment(objects, &seg.name).filter(|o| o.texture_front != 0)
                 {
                     textured[k] = Some((follow.now(), o.texture_front));
                     eprintln!("  [{:7.1} s] `{}` textured", follow.now(), seg.name);
@@ -357,31 +465,23 @@ pub fn run(
     }
     ptu.pictures = picture_ids.len();
     follow.step(Duration::ZERO)?;
-    let chaos = follow.end_chaos(robot)?;
+    Ok(Watched {
+        textured,
+        ptu,
+        greetings,
+    })
+}
 
-    let store = world_model::store::Store::open(&graph.root.join("world.db"))?;
+/// What fails the run: a segment without texture, a person in one, a texture far from the
+/// truth (experiments 4 and 5), an exception that never ran, no greeting while the base worked.
+fn judge(a: &Args, task: &str, greet: bool, reports: &[TextureReport], w: &Watched) -> Vec<String> {
+    let (ptu, greetings) = (&w.ptu, &w.greetings);
     let mut problems = Vec::new();
-    let mut reports = Vec::new();
-    for ((seg, id), t) in segments.iter().zip(&ids).zip(&textured) {
-        let r = analyse(&store, seg, *id, *t, world, dir, &follow)?;
-        match r.textured_s {
-            None => problems.push(format!(
-                "`{}` got no texture within {:.0} s",
-                seg.name, a.timeout
-            )),
-            Some(t) => eprintln!(
-                "  [{t:7.1} s] `{}`: {}×{} px from {} pictures; mean abs error {:.1}/255, {:.1} % of texels within 24, {:.1} % unseen, {:.2} % a person",
-                seg.name,
-                r.width,
-                r.height,
-                r.pictures,
-                r.mean_abs_error,
-                r.within_24 * 100.0,
-                r.unseen * 100.0,
-                r.person_share * 100.0
-            ),
-        }
-        reports.push(r);
+    for r in reports.iter().filter(|r| r.textured_s.is_none()) {
+        problems.push(format!(
+            "`{}` got no texture within {:.0} s",
+            r.segment, a.timeout
+        ));
     }
     let exception = task == "TextureWallSegmentWithException.xml";
     for r in reports.iter().filter(|r| r.textured_s.is_some()) {
@@ -416,37 +516,5 @@ pub fn run(
             problems.push("every greeting came while the base pool was idle".into());
         }
     }
-    let objects = apctl::world::snapshot(robot).unwrap_or_default();
-    apctl::world::write_x3d(&objects, Some(&store), &dir.join("world.x3d"))?;
-    drop(store);
-    let wall_time = graph.started.elapsed().as_secs_f64();
-    drop((snapshots, speech, ptu_runs));
-    let ended = follow.finish();
-    let truth = &ended.truth;
-    let recorded = graph.stop();
-    let names: Vec<&str> = segments.iter().map(|s| s.name.as_str()).collect();
-    let worst = reports
-        .iter()
-        .map(|r| r.within_24)
-        .fold(f64::INFINITY, f64::min);
-    let people = reports.iter().map(|r| r.person_share).fold(0.0, f64::max);
-    let headline = format!(
-        "{} textured from {} pictures ({} runs, {} \"Track human\", {} greeting(s)), the worst {:.1} % within 24/255 of the truth, {:.2} % a person at most, {:.0} s robot time in {wall_time:.0} s",
-        names.join(", "),
-        ptu.pictures,
-        ptu.picture_runs,
-        ptu.tracks,
-        greetings.len(),
-        worst * 100.0,
-        people * 100.0,
-        truth.stamp.as_secs_f64()
-    );
-    let summary = Summary {
-        textures: reports,
-        ptu: Some(ptu),
-        greetings,
-        ..Summary::new(a, headline, &ended, wall_time, problems)
-    }
-    .with_chaos(chaos);
-    write_artefacts(dir, summary, recorded, a.name.slug())
+    problems
 }

@@ -289,6 +289,31 @@ impl<'a> Graph<'a> {
 
 /// The SVG of Task `task` (loaded from `file`), assigned to `pool`.
 pub fn svg(library: &Library, registry: &Registry, task: &Task, pool: &str) -> String {
+    let (g, home) = graph(library, registry, task, pool);
+    let sets = task.tplan().sets.len();
+    let final_row = (1 + 2 * sets).max(g.rows);
+    let at = Layout::of(&g, final_row);
+    let mut s = String::new();
+    header(&mut s, &g, &at, task);
+    states(&mut s, &at, task, home, sets, final_row);
+    for b in &g.blocks {
+        block(&mut s, &at, b);
+    }
+    for a in &g.arrows {
+        arrow(&mut s, &at, &g.blocks, a);
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+/// The Task's graph: its lanes, the blocks of its Actions and ELs in their rows, and the arrows
+/// between them; and the Task's own lane.
+fn graph<'a>(
+    library: &'a Library,
+    registry: &'a Registry,
+    task: &Task,
+    pool: &str,
+) -> (Graph<'a>, usize) {
     let mut g = Graph {
         library,
         registry,
@@ -323,42 +348,75 @@ pub fn svg(library: &Library, registry: &Registry, task: &Task, pool: &str) -> S
             g.arrow(from, el, true, label);
         }
     }
-    let sets = plan.sets.len();
-    let final_row = (1 + 2 * sets).max(g.rows);
-    // Geometry.
-    let (bw, bh, gap) = (150.0, 64.0, 18.0);
-    let lane_w: Vec<f64> = (0..g.lanes.len())
-        .map(|l| {
-            let most = g
-                .used
-                .iter()
-                .filter(|((lane, _), _)| *lane == l)
-                .map(|(_, n)| *n)
-                .max()
-                .unwrap_or(1);
-            most as f64 * (bw + gap) + gap
-        })
-        .collect();
-    let lane_x: Vec<f64> = lane_w
-        .iter()
-        .scan(0.0, |x, w| {
-            let at = *x;
-            *x += w;
-            Some(at)
-        })
-        .collect();
-    let row_h = bh + 40.0;
-    let top = 60.0;
-    let row_y = |r: usize| top + r as f64 * row_h;
-    let width = lane_x.last().copied().unwrap_or(0.0) + lane_w.last().copied().unwrap_or(200.0);
-    let height = row_y(final_row) + 80.0;
-    let centre = |b: &Block| {
+    (g, home)
+}
+
+/// Where the lanes, rows and blocks are drawn.
+struct Layout {
+    lane_x: Vec<f64>,
+    lane_w: Vec<f64>,
+    width: f64,
+    height: f64,
+}
+
+/// A block's width and height, and the gap between two.
+const BW: f64 = 150.0;
+const BH: f64 = 64.0;
+const GAP: f64 = 18.0;
+/// A row's height, and where the first begins.
+const ROW_H: f64 = BH + 40.0;
+const TOP: f64 = 60.0;
+
+impl Layout {
+    fn of(g: &Graph<'_>, final_row: usize) -> Layout {
+        let (bw, gap) = (BW, GAP);
+        let lane_w: Vec<f64> = (0..g.lanes.len())
+            .map(|l| {
+                let most = g
+                    .used
+                    .iter()
+                    .filter(|((lane, _), _)| *lane == l)
+                    .map(|(_, n)| *n)
+                    .max()
+                    .unwrap_or(1);
+                most as f64 * (bw + gap) + gap
+            })
+            .collect();
+        let lane_x: Vec<f64> = lane_w
+            .iter()
+            .scan(0.0, |x, w| {
+                let at = *x;
+                *x += w;
+                Some(at)
+            })
+            .collect();
+        let width = lane_x.last().copied().unwrap_or(0.0) + lane_w.last().copied().unwrap_or(200.0);
+        let height = row_y(final_row) + 80.0;
+        Layout {
+            lane_x,
+            lane_w,
+            width,
+            height,
+        }
+    }
+
+    fn centre(&self, b: &Block) -> (f64, f64) {
         (
-            lane_x[b.lane] + gap + b.col as f64 * (bw + gap) + bw / 2.0,
-            row_y(b.row) + bh / 2.0,
+            self.lane_x[b.lane] + GAP + b.col as f64 * (BW + GAP) + BW / 2.0,
+            row_y(b.row) + BH / 2.0,
         )
-    };
-    let mut s = String::new();
+    }
+}
+
+/// Where row `r` begins.
+fn row_y(r: usize) -> f64 {
+    TOP + r as f64 * ROW_H
+}
+
+/// The SVG's start, the Task's title and the lanes.
+fn header(s: &mut String, g: &Graph<'_>, at: &Layout, task: &Task) {
+    let (width, height) = (at.width, at.height);
+    let (lane_x, lane_w) = (&at.lane_x, &at.lane_w);
     let _ = writeln!(
         s,
         r##"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" font-family="sans-serif" font-size="10"><defs><marker id="head" viewBox="0 0 10 10" refX="10" refY="5" markerWidth="7" markerHeight="7" orient="auto"><path d="M0,0 L10,5 L0,10 z"/></marker></defs>"##
@@ -383,7 +441,13 @@ pub fn svg(library: &Library, registry: &Registry, task: &Task, pool: &str) -> S
             crate::xml_text(name)
         );
     }
-    // Initial state, walls between the sets, final state: in the Task's lane.
+}
+
+/// The initial state, the walls between the sets and the final state, in the Task's lane, with
+/// the flow down it.
+fn states(s: &mut String, at: &Layout, task: &Task, home: usize, sets: usize, final_row: usize) {
+    let (bw, bh, gap) = (BW, BH, GAP);
+    let (lane_x, lane_w) = (&at.lane_x, &at.lane_w);
     let cx = lane_x[home] + gap + bw / 2.0;
     let _ = writeln!(
         s,
@@ -430,90 +494,94 @@ pub fn svg(library: &Library, registry: &Registry, task: &Task, pool: &str) -> S
         prev.1,
         fy - 11.0
     );
-    for b in &g.blocks {
-        let (x, y) = (centre(b).0 - bw / 2.0, row_y(b.row));
-        let title = crate::xml_text(&b.title);
-        match b.kind {
-            BlockKind::Action => {
-                let _ = writeln!(
-                    s,
-                    r##"<g><title>Action {title}</title><rect x="{x}" y="{y}" width="{bw}" height="{bh}" fill="white" stroke="#1f4e79"/><rect x="{}" y="{y}" width="{}" height="16" rx="8" fill="#dde8f3" stroke="#1f4e79"/><text x="{}" y="{}" text-anchor="middle" font-size="8">{}</text><text x="{}" y="{}" text-anchor="middle" font-weight="bold">{title}</text><rect x="{}" y="{}" width="{}" height="16" rx="8" fill="#dde8f3" stroke="#1f4e79"/><text x="{}" y="{}" text-anchor="middle" font-size="8">{}</text></g>"##,
-                    x + 6.0,
-                    bw - 12.0,
-                    x + bw / 2.0,
-                    y + 11.0,
-                    crate::xml_text(&b.before.join(", ")),
-                    x + bw / 2.0,
-                    y + bh / 2.0 + 4.0,
-                    x + 6.0,
-                    y + bh - 16.0,
-                    bw - 12.0,
-                    x + bw / 2.0,
-                    y + bh - 5.0,
-                    crate::xml_text(&b.after.join(", ")),
-                );
-            }
-            BlockKind::El => {
-                let _ = writeln!(
-                    s,
-                    r##"<g><title>EL {title}</title><rect x="{x}" y="{}" width="{bw}" height="{}" rx="16" fill="#ffe9c2" stroke="#b36b00"/><text x="{}" y="{}" text-anchor="middle" font-weight="bold">{title}</text><text x="{}" y="{}" text-anchor="middle" font-size="8">{}</text></g>"##,
-                    y + 8.0,
-                    bh - 16.0,
-                    x + bw / 2.0,
-                    y + bh / 2.0,
-                    x + bw / 2.0,
-                    y + bh / 2.0 + 12.0,
-                    crate::xml_text(&b.before.join(", ")),
-                );
-            }
-        }
-    }
-    for a in &g.arrows {
-        let (p, q) = (centre(&g.blocks[a.from]), centre(&g.blocks[a.to]));
-        // From the side of the block facing the other one.
-        let side = |c: (f64, f64), toward: (f64, f64)| {
-            if (toward.0 - c.0).abs() < 1.0 {
-                // One above the other: bottom to top.
-                let down = if toward.1 > c.1 { 1.0 } else { -1.0 };
-                (c.0, c.1 + down * (bh / 2.0 - 8.0))
-            } else if toward.0 > c.0 {
-                (c.0 + bw / 2.0, c.1)
-            } else {
-                (c.0 - bw / 2.0, c.1)
-            }
-        };
-        let (a0, a1) = (side(p, q), side(q, p));
-        let dash = if a.remove {
-            r#" stroke-dasharray="5,4""#
-        } else {
-            ""
-        };
-        let _ = writeln!(
-            s,
-            r##"<path d="M{:.1},{:.1} C{:.1},{:.1} {:.1},{:.1} {:.1},{:.1}" fill="none" stroke="#333"{dash} marker-end="url(#head)"><title>{} {}</title></path>"##,
-            a0.0,
-            a0.1,
-            (a0.0 + a1.0) / 2.0,
-            a0.1,
-            (a0.0 + a1.0) / 2.0,
-            a1.1,
-            a1.0,
-            a1.1,
-            if a.remove { "removes" } else { "adds" },
-            crate::xml_text(&a.label)
-        );
-        if !a.label.is_empty() {
+}
+
+/// An Action's or an EL's block.
+fn block(s: &mut String, at: &Layout, b: &Block) {
+    let (bw, bh) = (BW, BH);
+    let (x, y) = (at.centre(b).0 - bw / 2.0, row_y(b.row));
+    let title = crate::xml_text(&b.title);
+    match b.kind {
+        BlockKind::Action => {
             let _ = writeln!(
                 s,
-                r#"<text x="{:.1}" y="{:.1}" font-size="8" text-anchor="middle">{}</text>"#,
-                (a0.0 + a1.0) / 2.0,
-                (a0.1 + a1.1) / 2.0 - 3.0,
-                crate::xml_text(&a.label)
+                r##"<g><title>Action {title}</title><rect x="{x}" y="{y}" width="{bw}" height="{bh}" fill="white" stroke="#1f4e79"/><rect x="{}" y="{y}" width="{}" height="16" rx="8" fill="#dde8f3" stroke="#1f4e79"/><text x="{}" y="{}" text-anchor="middle" font-size="8">{}</text><text x="{}" y="{}" text-anchor="middle" font-weight="bold">{title}</text><rect x="{}" y="{}" width="{}" height="16" rx="8" fill="#dde8f3" stroke="#1f4e79"/><text x="{}" y="{}" text-anchor="middle" font-size="8">{}</text></g>"##,
+                x + 6.0,
+                bw - 12.0,
+                x + bw / 2.0,
+                y + 11.0,
+                crate::xml_text(&b.before.join(", ")),
+                x + bw / 2.0,
+                y + bh / 2.0 + 4.0,
+                x + 6.0,
+                y + bh - 16.0,
+                bw - 12.0,
+                x + bw / 2.0,
+                y + bh - 5.0,
+                crate::xml_text(&b.after.join(", ")),
+            );
+        }
+        BlockKind::El => {
+            let _ = writeln!(
+                s,
+                r##"<g><title>EL {title}</title><rect x="{x}" y="{}" width="{bw}" height="{}" rx="16" fill="#ffe9c2" stroke="#b36b00"/><text x="{}" y="{}" text-anchor="middle" font-weight="bold">{title}</text><text x="{}" y="{}" text-anchor="middle" font-size="8">{}</text></g>"##,
+                y + 8.0,
+                bh - 16.0,
+                x + bw / 2.0,
+                y + bh / 2.0,
+                x + bw / 2.0,
+                y + bh / 2.0 + 12.0,
+                crate::xml_text(&b.before.join(", ")),
             );
         }
     }
-    s.push_str("</svg>\n");
-    s
+}
+
+/// An arrow between two blocks: an EL or Action adding (solid) or removing (dashed) another.
+fn arrow(s: &mut String, at: &Layout, blocks: &[Block], a: &Arrow) {
+    let (bw, bh) = (BW, BH);
+    let (p, q) = (at.centre(&blocks[a.from]), at.centre(&blocks[a.to]));
+    // From the side of the block facing the other one.
+    let side = |c: (f64, f64), toward: (f64, f64)| {
+        if (toward.0 - c.0).abs() < 1.0 {
+            // One above the other: bottom to top.
+            let down = if toward.1 > c.1 { 1.0 } else { -1.0 };
+            (c.0, c.1 + down * (bh / 2.0 - 8.0))
+        } else if toward.0 > c.0 {
+            (c.0 + bw / 2.0, c.1)
+        } else {
+            (c.0 - bw / 2.0, c.1)
+        }
+    };
+    let (a0, a1) = (side(p, q), side(q, p));
+    let dash = if a.remove {
+        r#" stroke-dasharray="5,4""#
+    } else {
+        ""
+    };
+    let _ = writeln!(
+        s,
+        r##"<path d="M{:.1},{:.1} C{:.1},{:.1} {:.1},{:.1} {:.1},{:.1}" fill="none" stroke="#333"{dash} marker-end="url(#head)"><title>{} {}</title></path>"##,
+        a0.0,
+        a0.1,
+        (a0.0 + a1.0) / 2.0,
+        a0.1,
+        (a0.0 + a1.0) / 2.0,
+        a1.1,
+        a1.0,
+        a1.1,
+        if a.remove { "removes" } else { "adds" },
+        crate::xml_text(&a.label)
+    );
+    if !a.label.is_empty() {
+        let _ = writeln!(
+            s,
+            r#"<text x="{:.1}" y="{:.1}" font-size="8" text-anchor="middle">{}</text>"#,
+            (a0.0 + a1.0) / 2.0,
+            (a0.1 + a1.1) / 2.0 - 3.0,
+            crate::xml_text(&a.label)
+        );
+    }
 }
 
 /// `apctl diagram FILE [--pool P] [--out F]`: loads the Task and writes its graph.
