@@ -70,25 +70,7 @@ pub fn run(
     let snapshots: SliceReceiver<WmSnapshotHeader, WmObject> =
         SliceReceiver::open(&robot.node, &robot.names.wm_snapshot())?;
     let mut runs = Runs::open(robot, Resource::Ptu)?;
-    for (file, what) in [
-        ("SearchObject.xml", "search for an object"),
-        ("PhotographHuman.xml", "photograph a human"),
-    ] {
-        let cmd = PoolCommand {
-            kind: PoolCommandKind::AddTask.into(),
-            file: file.into(),
-            instances: 1,
-            ..Default::default()
-        };
-        let reply = apctl::command::send(robot, Resource::Ptu, cmd)?;
-        if reply.status != ipc_types::ReplyStatus::Ok {
-            bail!("the PTU pool refused {file}: {}", reply.message.as_str());
-        }
-        eprintln!(
-            "  [{:7.1} s] Task \"{what}\" added to the PTU pool",
-            follow.now()
-        );
-    }
+    add_tasks(robot, &follow)?;
     // The known objects in this world, read once (the catalogue is a file).
     let known = known_objects(world);
     let deadline = graph.started + Duration::from_secs_f64(a.timeout);
@@ -117,41 +99,14 @@ pub fn run(
             }
         })?;
         snapshots.drain(|_, objects| latest = objects.to_vec())?;
-        for o in &latest {
-            if o.kind.as_str() == "human" && o.existence >= 0.7 && !believed.contains(&o.id) {
-                believed.push(o.id);
-                report.people_seen += 1;
-            }
-            if o.kind.as_str() == "human"
-                && o.texture_front != 0
-                && !textured
-                    .iter()
-                    .any(|(id, t)| *id == o.id && *t == o.texture_front)
-            {
-                textured.push((o.id, o.texture_front));
-                eprintln!(
-                    "  [{:7.1} s] person {} has a new texture ({})",
-                    follow.now(),
-                    o.id,
-                    o.texture_front
-                );
-            }
-            if let Some(k) = known.iter().find(|k| k.0 == o.name.as_str())
-                && !report.found.iter().any(|f| f.0 == k.0)
-            {
-                let off = (o.place[0] - k.1[0]).hypot(o.place[1] - k.1[1]);
-                eprintln!(
-                    "  [{:7.1} s] the object search found `{}` at ({:.2}, {:.2}), {off:.2} m from where it is",
-                    follow.now(),
-                    k.0,
-                    o.place[0],
-                    o.place[1]
-                );
-                report
-                    .found
-                    .push((k.0.clone(), [o.place[0], o.place[1]], off));
-            }
-        }
+        note(
+            &latest,
+            &known,
+            follow.now(),
+            &mut report,
+            &mut textured,
+            &mut believed,
+        );
     }
     follow.step(Duration::ZERO)?;
     let chaos = follow.end_chaos(robot)?;
@@ -166,24 +121,7 @@ pub fn run(
         }
     }
     let store = world_model::store::Store::open(&graph.root.join("world.db"))?;
-    let colours = super::textures::person_colours(world);
-    for (object, texture) in &textured {
-        let Some(t) = store.texture(*texture)? else {
-            continue;
-        };
-        let file = format!("person-{object}-texture{texture}.png");
-        apctl::hal::write_png(
-            &dir.join(&file),
-            &super::textures::rgb(t.width, t.height),
-            &t.pixels,
-        )?;
-        report.photographed.push(Photographed {
-            object: *object,
-            texture: *texture,
-            person_share: share_of(&t.pixels, &colours),
-            file,
-        });
-    }
+    photographs(&store, world, dir, &textured, &mut report)?;
     apctl::world::write_x3d(&latest, Some(&store), &dir.join("world.x3d"))?;
     drop(store);
     let wall_time = graph.started.elapsed().as_secs_f64();
@@ -192,27 +130,7 @@ pub fn run(
     let truth = &ended.truth;
     let recorded = graph.stop();
 
-    let mut problems = Vec::new();
-    if report.searches == 0 {
-        problems.push("the search never ran".into());
-    }
-    let with_person = report
-        .photographed
-        .iter()
-        .filter(|p| p.person_share >= 0.05)
-        .count();
-    if with_person == 0 {
-        problems.push("nobody was photographed (no human's texture shows a person)".into());
-    }
-    for (name, _) in &known {
-        match report.found.iter().find(|f| f.0 == *name) {
-            None => problems.push(format!("`{name}` was never found")),
-            Some(f) if f.2 > 0.5 => {
-                problems.push(format!("`{name}` was placed {:.2} m from where it is", f.2))
-            }
-            Some(_) => {}
-        }
-    }
+    let (problems, with_person) = judge(&report, &known);
     let headline = format!(
         "{} search look(s) and {} photograph(s) shared the PTU; {with_person} texture(s) show a person; found {}; {:.0} s robot time in {wall_time:.0} s",
         report.searches,
@@ -231,6 +149,128 @@ pub fn run(
     }
     .with_chaos(chaos);
     write_artefacts(dir, summary, recorded, a.name.slug())
+}
+
+/// The experiment's two Tasks on the PTU pool.
+fn add_tasks(robot: &apctl::connect::Robot, follow: &Follow) -> anyhow::Result<()> {
+    for (file, what) in [
+        ("SearchObject.xml", "search for an object"),
+        ("PhotographHuman.xml", "photograph a human"),
+    ] {
+        let cmd = PoolCommand {
+            kind: PoolCommandKind::AddTask.into(),
+            file: file.into(),
+            instances: 1,
+            ..Default::default()
+        };
+        let reply = apctl::command::send(robot, Resource::Ptu, cmd)?;
+        if reply.status != ipc_types::ReplyStatus::Ok {
+            bail!("the PTU pool refused {file}: {}", reply.message.as_str());
+        }
+        eprintln!(
+            "  [{:7.1} s] Task \"{what}\" added to the PTU pool",
+            follow.now()
+        );
+    }
+    Ok(())
+}
+
+/// What one snapshot of the world shows: people newly believed, new textures of people, and
+/// known objects the search found for the first time.
+fn note(
+    latest: &[WmObject],
+    known: &[(String, [f64; 2])],
+    now: f64,
+    report: &mut PhotoReport,
+    textured: &mut Vec<(u64, u64)>,
+    believed: &mut Vec<u64>,
+) {
+    for o in latest {
+        if o.kind.as_str() == "human" && o.existence >= 0.7 && !believed.contains(&o.id) {
+            believed.push(o.id);
+            report.people_seen += 1;
+        }
+        if o.kind.as_str() == "human"
+            && o.texture_front != 0
+            && !textured
+                .iter()
+                .any(|(id, t)| *id == o.id && *t == o.texture_front)
+        {
+            textured.push((o.id, o.texture_front));
+            eprintln!(
+                "  [{:7.1} s] person {} has a new texture ({})",
+                now, o.id, o.texture_front
+            );
+        }
+        if let Some(k) = known.iter().find(|k| k.0 == o.name.as_str())
+            && !report.found.iter().any(|f| f.0 == k.0)
+        {
+            let off = (o.place[0] - k.1[0]).hypot(o.place[1] - k.1[1]);
+            eprintln!(
+                "  [{:7.1} s] the object search found `{}` at ({:.2}, {:.2}), {off:.2} m from where it is",
+                now, k.0, o.place[0], o.place[1]
+            );
+            report
+                .found
+                .push((k.0.clone(), [o.place[0], o.place[1]], off));
+        }
+    }
+}
+
+/// Each person's texture as a PNG in `dir`, with the share of it that shows a person.
+fn photographs(
+    store: &world_model::store::Store,
+    world: &sim::world::World,
+    dir: &Path,
+    textured: &[(u64, u64)],
+    report: &mut PhotoReport,
+) -> anyhow::Result<()> {
+    let colours = super::textures::person_colours(world);
+    for (object, texture) in textured {
+        let Some(t) = store.texture(*texture)? else {
+            continue;
+        };
+        let file = format!("person-{object}-texture{texture}.png");
+        apctl::hal::write_png(
+            &dir.join(&file),
+            &super::textures::rgb(t.width, t.height),
+            &t.pixels,
+        )?;
+        report.photographed.push(Photographed {
+            object: *object,
+            texture: *texture,
+            person_share: share_of(&t.pixels, &colours),
+            file,
+        });
+    }
+    Ok(())
+}
+
+/// What fails the run: no search, nobody photographed, a known object never found or placed
+/// more than 0.5 m from where it is; and how many textures show a person.
+fn judge(report: &PhotoReport, known: &[(String, [f64; 2])]) -> (Vec<String>, usize) {
+    let mut problems = Vec::new();
+    if report.searches == 0 {
+        problems.push("the search never ran".into());
+    }
+    let with_person = report
+        .photographed
+        .iter()
+        .filter(|p| p.person_share >= 0.05)
+        .count();
+    if with_person == 0 {
+        problems.push("nobody was photographed (no human's texture shows a person)".into());
+    }
+    for (name, _) in known {
+        match report.found.iter().find(|f| f.0 == *name) {
+            None => problems.push(format!("`{name}` was never found")),
+            Some(f) if f.2 > 0.5 => {
+                problems.push(format!("`{name}` was placed {:.2} m from where it is", f.2))
+            }
+            Some(_) => {}
+        }
+    }
+    (problems, with_person)
 }
 
 /// The objects the search knows (the catalogue the robot's object-search reads) that are in the

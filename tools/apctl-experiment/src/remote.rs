@@ -99,9 +99,43 @@ pub fn run(
         bail!("the base pool refused {TASK}: {}", reply.message.as_str());
     }
     eprintln!("  added {TASK} to the base pool");
-
-    let (mut base, mut ptu): (Vec<Sample>, Vec<Sample>) = (Vec::new(), Vec::new());
     let deadline = graph.started + Duration::from_secs_f64(a.timeout);
+    let log = follow_pools(&mut follow, deadline)?;
+    follow.step(Duration::ZERO)?;
+    let chaos = follow.end_chaos(robot)?;
+    let wall_time = graph.started.elapsed().as_secs_f64();
+    let ended = follow.finish();
+    let truth = &ended.truth;
+    let recorded = graph.stop();
+    let runs = looks(&log);
+    let problems = judge(&runs, &log);
+    for r in &runs {
+        print_run(r);
+    }
+    let task_ended_s = log.task_ended_s;
+    let headline = format!(
+        "mutual held the base, monitored held only the Task, unmonitored did not wait; {:.0} s robot time in {wall_time:.0} s",
+        truth.stamp.as_secs_f64()
+    );
+    let summary = Summary {
+        remote: Some(RemoteReport { runs, task_ended_s }),
+        ..Summary::new(a, headline, &ended, wall_time, problems)
+    }
+    .with_chaos(chaos);
+    write_artefacts(dir, summary, recorded, a.name.slug())
+}
+
+/// Both pools' statuses over the run, and when the base pool's Task ended.
+struct PoolLog {
+    base: Vec<Sample>,
+    ptu: Vec<Sample>,
+    task_ended_s: Option<f64>,
+}
+
+/// Follows both pools until the PTU looked three times, the Task ended and the PTU pool is
+/// empty, or `deadline`.
+fn follow_pools(follow: &mut Follow, deadline: Instant) -> anyhow::Result<PoolLog> {
+    let (mut base, mut ptu): (Vec<Sample>, Vec<Sample>) = (Vec::new(), Vec::new());
     let mut task_seen = false;
     let mut task_ended_s = None;
     let mut looks_ended = 0;
@@ -146,14 +180,17 @@ pub fn run(
             break;
         }
     }
-    follow.step(Duration::ZERO)?;
-    let chaos = follow.end_chaos(robot)?;
-    let wall_time = graph.started.elapsed().as_secs_f64();
-    let ended = follow.finish();
-    let truth = &ended.truth;
-    let recorded = graph.stop();
+    Ok(PoolLog {
+        base,
+        ptu,
+        task_ended_s,
+    })
+}
 
-    // The PTU's runs of Look and dwell, from its status samples: a run lasts while one Action id runs.
+/// The PTU's runs of Look and dwell, from its status samples (a run lasts while one Action id
+/// runs), with what the base ran at their start and end.
+fn looks(log: &PoolLog) -> Vec<RemoteRun> {
+    let (base, ptu) = (&log.base, &log.ptu);
     let mut runs = Vec::new();
     let mut i = 0;
     while i < ptu.len() {
@@ -176,13 +213,20 @@ pub fn run(
             mode: mode.to_string(),
             started_s: t0,
             ended_s: t1,
-            base_at_start: describe(at(&base, t0 + SKEW_S)),
-            base_at_end: describe(at(&base, t1 - SKEW_S)),
-            base_tasks_at_end: at(&base, t1 - SKEW_S).map_or(0, |b| b.tasks),
+            base_at_start: describe(at(base, t0 + SKEW_S)),
+            base_at_end: describe(at(base, t1 - SKEW_S)),
+            base_tasks_at_end: at(base, t1 - SKEW_S).map_or(0, |b| b.tasks),
         });
         i = end;
     }
 
+    runs
+}
+
+/// What fails the run: not three looks, a mode that did not hold the base (or the Task) as its
+/// kind says, a Task that never ended, Tasks left in the PTU pool.
+fn judge(runs: &[RemoteRun], log: &PoolLog) -> Vec<String> {
+    let (ptu, task_ended_s) = (&log.ptu, log.task_ended_s);
     let mut problems = Vec::new();
     if runs.len() != 3 {
         problems.push(format!(
@@ -221,33 +265,25 @@ pub fn run(
     if ptu.last().is_none_or(|p| p.tasks != 0) {
         problems.push("the PTU pool still holds Tasks at the end".into());
     }
-    for r in &runs {
-        eprintln!(
-            "  {:<11} PTU {:6.1}–{:6.1} s; base at start: {:<28} at end: {:<28} base Tasks at end: {}",
-            r.mode,
-            r.started_s,
-            r.ended_s,
-            if r.base_at_start.is_empty() {
-                "free"
-            } else {
-                &r.base_at_start
-            },
-            if r.base_at_end.is_empty() {
-                "free"
-            } else {
-                &r.base_at_end
-            },
-            r.base_tasks_at_end
-        );
-    }
-    let headline = format!(
-        "mutual held the base, monitored held only the Task, unmonitored did not wait; {:.0} s robot time in {wall_time:.0} s",
-        truth.stamp.as_secs_f64()
+    problems
+}
+
+fn print_run(r: &RemoteRun) {
+    eprintln!(
+        "  {:<11} PTU {:6.1}–{:6.1} s; base at start: {:<28} at end: {:<28} base Tasks at end: {}",
+        r.mode,
+        r.started_s,
+        r.ended_s,
+        if r.base_at_start.is_empty() {
+            "free"
+        } else {
+            &r.base_at_start
+        },
+        if r.base_at_end.is_empty() {
+            "free"
+        } else {
+            &r.base_at_end
+        },
+        r.base_tasks_at_end
     );
-    let summary = Summary {
-        remote: Some(RemoteReport { runs, task_ended_s }),
-        ..Summary::new(a, headline, &ended, wall_time, problems)
-    }
-    .with_chaos(chaos);
-    write_artefacts(dir, summary, recorded, a.name.slug())
 }

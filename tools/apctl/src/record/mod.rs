@@ -444,25 +444,31 @@ impl Recorder {
         let mut now = seen.now;
         self.clock.drain(|c| now = now.max(c.now.nanos))?;
         seen.now = now;
-        let wanted: BTreeSet<&'static str> = sink.channels.keys().copied().collect();
-        let mut out: Vec<(&'static str, u64, Vec<u8>)> = Vec::new();
-        let mut unencoded = 0;
-        let mut put = |topic: &'static str, t: u64, v: &dyn erased::Json| {
-            if !wanted.contains(topic) {
-                return;
-            }
-            match v.json() {
-                Some(v) => out.push((topic, t, v)),
-                None => unencoded += 1,
-            }
+        let mut o = Out {
+            wanted: sink.channels.keys().copied().collect(),
+            out: Vec::new(),
+            unencoded: 0,
         };
+        self.drain_robot(seen, &mut o)?;
+        self.drain_scene(seen, &mut o)?;
+        self.drain_pools(seen, &mut o, &mut sink.dropped)?;
+        self.drain_els(seen, &mut o, &mut sink.dropped)?;
+        sink.dropped += o.unencoded;
+        for (topic, t, v) in o.out {
+            sink.put(topic, t, &v)?;
+        }
+        Ok(())
+    }
+
+    /// The robot's body: pictures, poses, the PTU's joints, the laser, the camera's frames.
+    fn drain_robot(&self, seen: &mut Seen, o: &mut Out) -> anyhow::Result<()> {
         if let Some(rx) = &self.image {
             let mut height = seen.camera_height;
-            let pictures = wanted.contains("/ptu/image");
+            let pictures = o.wanted.contains("/ptu/image");
             rx.drain(|h, px| {
                 height = h.camera_height;
                 if let Some(img) = pictures.then(|| CompressedImage::png(h, px)).flatten() {
-                    put("/ptu/image", seen.at(h.stamp), &img);
+                    o.put("/ptu/image", seen.at(h.stamp), &img);
                 }
             })?;
             seen.camera_height = height;
@@ -470,13 +476,13 @@ impl Recorder {
         if let Some(rx) = &self.base {
             rx.drain(|s| {
                 let t = seen.at(s.stamp);
-                put("/tf", t, &FrameTransform::base(s));
-                put("/base/pose", t, &PoseInFrame::world(s.stamp, s.pose.pose));
+                o.put("/tf", t, &FrameTransform::base(s));
+                o.put("/base/pose", t, &PoseInFrame::world(s.stamp, s.pose.pose));
             })?;
         }
         if let Some(rx) = &self.ptu {
             rx.drain(|s| {
-                put(
+                o.put(
                     "/tf",
                     seen.at(s.stamp),
                     &FrameTransform::ptu(s, seen.camera_height),
@@ -485,7 +491,7 @@ impl Recorder {
         }
         if let Some(rx) = &self.truth {
             rx.drain(|s| {
-                put(
+                o.put(
                     "/truth/pose",
                     seen.at(s.stamp),
                     &PoseInFrame::world(s.stamp, s.robot),
@@ -493,15 +499,20 @@ impl Recorder {
             })?;
         }
         if let Some(rx) = &self.laser {
-            rx.drain(|s| put("/laser", seen.at(s.stamp), &messages::LaserScan::of(s)))?;
+            rx.drain(|s| o.put("/laser", seen.at(s.stamp), &messages::LaserScan::of(s)))?;
         }
         if let Some(rx) = &self.camera {
             rx.drain(|h, px| {
                 if let Some(img) = CompressedImage::png(h, px) {
-                    put("/camera", seen.at(h.stamp), &img);
+                    o.put("/camera", seen.at(h.stamp), &img);
                 }
             })?;
         }
+        Ok(())
+    }
+
+    /// The world model's objects as a scene, with the deletions of those gone.
+    fn drain_scene(&self, seen: &mut Seen, o: &mut Out) -> anyhow::Result<()> {
         if let Some(rx) = &self.scene {
             let (last, ids) = (&mut seen.scene_seq, &mut seen.scene_ids);
             let now = seen.now;
@@ -531,9 +542,20 @@ impl Recorder {
                     });
                 }
                 *ids = seen;
-                put("/world/scene", t, &update);
+                o.put("/world/scene", t, &update);
             })?;
         }
+        Ok(())
+    }
+
+    /// Each pool's status, and its listing with the events and selections derived from it;
+    /// listings that do not decode counted in `dropped_total`.
+    fn drain_pools(
+        &self,
+        seen: &mut Seen,
+        o: &mut Out,
+        dropped_total: &mut u64,
+    ) -> anyhow::Result<()> {
         for (r, rx) in &self.statuses {
             let last = seen.status_seq.entry(r.as_str()).or_default();
             let now = seen.now;
@@ -547,7 +569,7 @@ impl Recorder {
                 } else {
                     now
                 };
-                put(status_topic(*r), t, &PoolStatusMsg::of(*r, s));
+                o.put(status_topic(*r), t, &PoolStatusMsg::of(*r, s));
             })?;
         }
         for (r, rx) in &self.listings {
@@ -573,7 +595,7 @@ impl Recorder {
                     memory.seq.is_some() && memory.life != h.life,
                 );
                 if restarted {
-                    put(
+                    o.put(
                         topics.2,
                         t,
                         &PoolEventMsg {
@@ -585,7 +607,7 @@ impl Recorder {
                     );
                 }
                 for e in pool_events(pool, memory.listing.as_ref(), &listing) {
-                    put(topics.2, t, &e);
+                    o.put(topics.2, t, &e);
                 }
                 for x in listing
                     .explanations
@@ -593,7 +615,7 @@ impl Recorder {
                     .filter(|x| x.at_s > memory.last_selection)
                 {
                     let at = (x.at_s * 1e9) as u64;
-                    put(
+                    o.put(
                         topics.1,
                         at.max(1),
                         &SelectionMsg {
@@ -605,15 +627,25 @@ impl Recorder {
                 if let Some(x) = listing.explanations.last() {
                     memory.last_selection = memory.last_selection.max(x.at_s);
                 }
-                put(topics.0, t, &listing);
+                o.put(topics.0, t, &listing);
                 memory.seq = Some(h.seq);
                 memory.life = h.life;
                 memory.listing = Some(listing);
             })?;
-            sink.dropped += dropped;
+            *dropped_total += dropped;
         }
+        Ok(())
+    }
+
+    /// The ELs' events and listing, and what the robot said.
+    fn drain_els(
+        &self,
+        seen: &mut Seen,
+        o: &mut Out,
+        dropped_total: &mut u64,
+    ) -> anyhow::Result<()> {
         if let Some(rx) = &self.el_events {
-            rx.drain(|e| put("/el/events", seen.at(e.stamp), &ElEventMsg::of(e)))?;
+            rx.drain(|e| o.put("/el/events", seen.at(e.stamp), &ElEventMsg::of(e)))?;
         }
         if let Some(rx) = &self.el_listing {
             let last = &mut seen.el_seq;
@@ -625,7 +657,7 @@ impl Recorder {
                 }
                 *last = Some((h.life, h.seq));
                 match ipc_types::codec::decode::<ElListing>(body) {
-                    Ok(l) => put(
+                    Ok(l) => o.put(
                         "/el/listing",
                         if h.stamp.nanos > 0 {
                             h.stamp.nanos
@@ -637,16 +669,32 @@ impl Recorder {
                     Err(_) => dropped += 1,
                 }
             })?;
-            sink.dropped += dropped;
+            *dropped_total += dropped;
         }
         if let Some(rx) = &self.speech {
-            rx.drain(|u| put("/speech", seen.at(u.stamp), &UtteranceMsg::of(u)))?;
-        }
-        sink.dropped += unencoded;
-        for (topic, t, v) in out {
-            sink.put(topic, t, &v)?;
+            rx.drain(|u| o.put("/speech", seen.at(u.stamp), &UtteranceMsg::of(u)))?;
         }
         Ok(())
+    }
+}
+
+/// The messages of one wake-up, for the topics the recording holds.
+struct Out {
+    wanted: BTreeSet<&'static str>,
+    out: Vec<(&'static str, u64, Vec<u8>)>,
+    /// Messages that did not become JSON.
+    unencoded: u64,
+}
+
+impl Out {
+    fn put(&mut self, topic: &'static str, t: u64, v: &dyn erased::Json) {
+        if !self.wanted.contains(topic) {
+            return;
+        }
+        match v.json() {
+            Some(v) => self.out.push((topic, t, v)),
+            None => self.unencoded += 1,
+        }
     }
 }
 
