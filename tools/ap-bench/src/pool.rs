@@ -327,7 +327,7 @@ pub fn run(sizes: &[usize], commands: usize, window: usize) -> anyhow::Result<()
         let (config, names, stop) = (d.config.clone(), names.clone(), stop.clone());
         std::thread::spawn(move || event_listener(config, names, stop))
     };
-    let mut pool = spawn(&d, &state, &lib)?;
+    let pool = spawn(&d, &state, &lib)?;
     let mut c = Client {
         tx: Sender::open(&node, &names.pool_command(Resource::Base))?,
         rx: Receiver::open(&node, &names.pool_reply(Resource::Base))?,
@@ -347,61 +347,8 @@ pub fn run(sizes: &[usize], commands: usize, window: usize) -> anyhow::Result<()
     let mut fill_tasks: Vec<u64> = Vec::new();
     let mut rows = Vec::new();
     for &size in sizes {
-        while held < size {
-            let r = c.one(PoolCommandKind::AddTask, "Fill.xml", FILL_INSTANCES, 0)?;
-            let made: Vec<u64> = r.task_ids.iter().copied().filter(|t| *t != 0).collect();
-            held += made.len() * FILL_ACTIONS;
-            fill_tasks.extend(made);
-        }
-        // A smaller size later (`--sizes 0,10000,0`): the same pool emptied again, to tell what
-        // the pool's size costs from what the run's time does.
-        while held >= size + FILL_ACTIONS
-            && let Some(t) = fill_tasks.pop()
-        {
-            c.one(PoolCommandKind::RemoveTask, "", 0, t)?;
-            held -= FILL_ACTIONS;
-        }
-        // Latency: one at a time.
-        let mut lat = Vec::with_capacity(commands);
-        for _ in 0..commands / 2 {
-            let add = c.command(PoolCommandKind::AddTask, "One.xml", 1, 0);
-            let (t_add, r) = c.run(vec![add], 1)?.pop().context("reply")?;
-            let task = r.task_ids[0];
-            let rm = c.command(PoolCommandKind::RemoveTask, "", 0, task);
-            let (t_rm, _) = c.run(vec![rm], 1)?.pop().context("reply")?;
-            lat.extend([t_add, t_rm]);
-        }
-        // Throughput: `window` outstanding, adds then the removes of what they made.
-        let pid = pool.child.id();
-        let wchar0 = proc_field(pid, "io", "wchar:");
-        let t0 = Instant::now();
-        let mut done = 0;
-        while done < commands {
-            let adds: Vec<PoolCommand> = (0..window / 2)
-                .map(|_| c.command(PoolCommandKind::AddTask, "One.xml", 1, 0))
-                .collect();
-            let replies = c.run(adds, window)?;
-            let rms: Vec<PoolCommand> = replies
-                .iter()
-                .map(|(_, r)| r.task_ids[0])
-                .collect::<Vec<_>>()
-                .into_iter()
-                .map(|t| c.command(PoolCommandKind::RemoveTask, "", 0, t))
-                .collect();
-            let n = rms.len();
-            c.run(rms, window)?;
-            done += 2 * n;
-        }
-        let elapsed = t0.elapsed().as_secs_f64();
-        let wchar = proc_field(pid, "io", "wchar:") - wchar0;
-        let row = Row {
-            actions: held,
-            p50: percentile(&mut lat, 0.5),
-            p99: percentile(&mut lat, 0.99),
-            per_s: done as f64 / elapsed,
-            bytes: wchar as f64 / done as f64,
-            rss_mib: proc_field(pid, "status", "VmRSS:") as f64 / 1024.0,
-        };
+        resize(&mut c, &mut held, &mut fill_tasks, size)?;
+        let (row, done) = measure(&mut c, pool.child.id(), held, commands, window)?;
         println!(
             "{:>8} {:>9} {:>10.0} {:>10.0} {:>12.0} {:>12.0} {:>9.1}",
             row.actions, done, row.p50, row.p99, row.per_s, row.bytes, row.rss_mib
@@ -417,8 +364,105 @@ pub fn run(sizes: &[usize], commands: usize, window: usize) -> anyhow::Result<()
         );
     }
 
-    // Recovery at the largest size: SIGKILL, start again, time the load and the first answer.
     let most = sizes.iter().copied().max().unwrap_or(0);
+    let pool = recover(&mut c, pool, &d, &state, &lib, held, most)?;
+    drop(pool);
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    other
+        .join()
+        .map_err(|_| anyhow::anyhow!("the other pool's stand-in panicked"))??;
+    el.join()
+        .map_err(|_| anyhow::anyhow!("the event-listener's stand-in panicked"))??;
+    Ok(())
+}
+
+/// Fills the pool with Fill Tasks up to `size` Actions, or empties it down to that.
+fn resize(
+    c: &mut Client,
+    held: &mut usize,
+    fill_tasks: &mut Vec<u64>,
+    size: usize,
+) -> anyhow::Result<()> {
+    while *held < size {
+        let r = c.one(PoolCommandKind::AddTask, "Fill.xml", FILL_INSTANCES, 0)?;
+        let made: Vec<u64> = r.task_ids.iter().copied().filter(|t| *t != 0).collect();
+        *held += made.len() * FILL_ACTIONS;
+        fill_tasks.extend(made);
+    }
+    // A smaller size later (`--sizes 0,10000,0`): the same pool emptied again, to tell what
+    // the pool's size costs from what the run's time does.
+    while *held >= size + FILL_ACTIONS
+        && let Some(t) = fill_tasks.pop()
+    {
+        c.one(PoolCommandKind::RemoveTask, "", 0, t)?;
+        *held -= FILL_ACTIONS;
+    }
+    Ok(())
+}
+
+/// One size's latency (one command at a time) and throughput (`window` outstanding), with the
+/// bytes the process wrote and its RSS; and the number of commands timed for throughput.
+fn measure(
+    c: &mut Client,
+    pid: u32,
+    held: usize,
+    commands: usize,
+    window: usize,
+) -> anyhow::Result<(Row, usize)> {
+    // Latency: one at a time.
+    let mut lat = Vec::with_capacity(commands);
+    for _ in 0..commands / 2 {
+        let add = c.command(PoolCommandKind::AddTask, "One.xml", 1, 0);
+        let (t_add, r) = c.run(vec![add], 1)?.pop().context("reply")?;
+        let task = r.task_ids[0];
+        let rm = c.command(PoolCommandKind::RemoveTask, "", 0, task);
+        let (t_rm, _) = c.run(vec![rm], 1)?.pop().context("reply")?;
+        lat.extend([t_add, t_rm]);
+    }
+    // Throughput: `window` outstanding, adds then the removes of what they made.
+    let wchar0 = proc_field(pid, "io", "wchar:");
+    let t0 = Instant::now();
+    let mut done = 0;
+    while done < commands {
+        let adds: Vec<PoolCommand> = (0..window / 2)
+            .map(|_| c.command(PoolCommandKind::AddTask, "One.xml", 1, 0))
+            .collect();
+        let replies = c.run(adds, window)?;
+        let rms: Vec<PoolCommand> = replies
+            .iter()
+            .map(|(_, r)| r.task_ids[0])
+            .collect::<Vec<_>>()
+            .into_iter()
+            .map(|t| c.command(PoolCommandKind::RemoveTask, "", 0, t))
+            .collect();
+        let n = rms.len();
+        c.run(rms, window)?;
+        done += 2 * n;
+    }
+    let elapsed = t0.elapsed().as_secs_f64();
+    let wchar = proc_field(pid, "io", "wchar:") - wchar0;
+    let row = Row {
+        actions: held,
+        p50: percentile(&mut lat, 0.5),
+        p99: percentile(&mut lat, 0.99),
+        per_s: done as f64 / elapsed,
+        bytes: wchar as f64 / done as f64,
+        rss_mib: proc_field(pid, "status", "VmRSS:") as f64 / 1024.0,
+    };
+    Ok((row, done))
+}
+
+/// Recovery at `most` Actions: the pool filled up to it, killed with SIGKILL and started again;
+/// prints the time to load, to ready and to the first answer. The restarted pool.
+fn recover(
+    c: &mut Client,
+    mut pool: Proc,
+    d: &OwnedDomain,
+    state: &Path,
+    lib: &Path,
+    mut held: usize,
+    most: usize,
+) -> anyhow::Result<Proc> {
     while held < most {
         let r = c.one(PoolCommandKind::AddTask, "Fill.xml", FILL_INSTANCES, 0)?;
         held += r.task_ids.iter().filter(|t| **t != 0).count() * FILL_ACTIONS;
@@ -431,7 +475,7 @@ pub fn run(sizes: &[usize], commands: usize, window: usize) -> anyhow::Result<()
     let dead = runtime::domain::remove_dead_nodes(&d.config);
     let janitor_ms = tj.elapsed().as_secs_f64() * 1e3;
     let t0 = Instant::now();
-    let pool = spawn(&d, &state, &lib)?;
+    let pool = spawn(d, state, lib)?;
     c.ping()?;
     let answered = t0.elapsed().as_secs_f64() * 1e3;
     let (mut resumed, mut ready) = (None, None);
@@ -456,17 +500,10 @@ pub fn run(sizes: &[usize], commands: usize, window: usize) -> anyhow::Result<()
         "  before it: the launcher's clean-up of the {dead} dead node(s) took {janitor_ms:.1} ms"
     );
     println!("  ({resumed})");
-    let bytes: u64 = std::fs::read_dir(&state)?
+    let bytes: u64 = std::fs::read_dir(state)?
         .flatten()
         .filter_map(|e| e.metadata().ok().map(|m| m.len()))
         .sum();
     println!("  state directory: {:.1} MB", bytes as f64 / 1e6);
-    drop(pool);
-    stop.store(true, std::sync::atomic::Ordering::Relaxed);
-    other
-        .join()
-        .map_err(|_| anyhow::anyhow!("the other pool's stand-in panicked"))??;
-    el.join()
-        .map_err(|_| anyhow::anyhow!("the event-listener's stand-in panicked"))??;
-    Ok(())
+    Ok(pool)
 }

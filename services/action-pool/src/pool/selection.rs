@@ -72,33 +72,10 @@ impl ActionPool {
         self.sync_rows();
         let running = self.running.as_ref().map(|r| r.action);
         let policy = self.config.policy;
-        let mut costs = std::mem::take(&mut self.incoming_costs);
-        // Costs come back in the order asked, the pool's id order; sorted only when they do not.
-        if !self.dense.merge_costs(&costs, self.costs_asked_at) {
-            costs.sort_by_key(|c| c.action);
-            let sorted = self.dense.merge_costs(&costs, self.costs_asked_at);
-            debug_assert!(sorted);
-        }
-        drop(costs);
+        self.take_costs();
         let d = &self.dense;
-        let stats = &self.stats;
         debug_assert!(
-            stats.len() == d.kind_time.len()
-                && stats.iter().enumerate().all(|(k, s)| {
-                    (d.kind_time[k].0.to_bits(), d.kind_time[k].1.to_bits())
-                        == (s.time.mean.to_bits(), s.time.variance.to_bits())
-                        && d.kind_bonus[k].to_bits()
-                            == (EXPLORATION_WEIGHT / ((1 + s.chosen) as f64).sqrt()).to_bits()
-                })
-                && (0..d.ids.len()).all(|i| {
-                    let known = (d.kind[i] as usize) < d.kind_time.len();
-                    d.flags[i] & dense::LIVE == 0 || (d.flags[i] & dense::KNOWN != 0) == known
-                })
-                && (0..d.ids.len()).all(|i| {
-                    d.kind_time.get(d.kind[i] as usize).is_none_or(|&(m, v)| {
-                        (d.tp[i].to_bits(), d.tv[i].to_bits()) == (m.to_bits(), v.to_bits())
-                    })
-                }),
+            self.rows_match_stats(),
             "selection's copy of the kinds' statistics is stale (a change not marked by stat_changed)"
         );
         let t_ave_c = self.t_ave.mean.max(f64::MIN_POSITIVE);
@@ -120,58 +97,7 @@ impl ActionPool {
         );
         let mut kept = std::mem::take(&mut self.kept);
         kept.clear();
-        // The last selection's best, weighed first (while the rows are where they were): with
-        // the lowest kept score high from the start, the bound rules out more of the rest. The
-        // roulette weighs every candidate in the pool's order, so it takes no seeds; nor does a
-        // pool whose candidates all fit in the explanation (nothing is ruled out there).
-        let mut seeded = std::mem::take(&mut kept.seeded);
-        seeded.clear();
-        if policy != Policy::Roulette && rows.n > EXPLAINED && kept.seed_layout == Some(d.layout())
-        {
-            for &i in &kept.seeds {
-                if i < rows.n && rows.candidate(i) {
-                    seeded.push(i);
-                }
-            }
-        }
-        kept.considered += seeded.len();
-        for &i in &seeded {
-            kept.weigh(&rows, i);
-        }
-        // The rows go by in chunks: a first pass over a chunk, with no branch, marks its
-        // candidates and those the bound test cannot rule out with the lowest kept score as it
-        // was when the chunk began (it only grows, so this rules out no more than the test does
-        // row by row); the second weighs only those.
-        let mut next_seed = 0;
-        let mut c = 0;
-        while c < rows.n {
-            let end = (c + CHUNK).min(rows.n);
-            let (mut cands, mut open) = if end - c == CHUNK && kept.full() {
-                rows.filter(c, kept.lowest())
-            } else {
-                let mut cands = 0u32;
-                for i in c..end {
-                    cands |= u32::from(rows.candidate(i)) << (i - c);
-                }
-                (cands, cands)
-            };
-            // The seeds in this chunk (in row order) were weighed and counted already.
-            while let Some(&i) = seeded.get(next_seed)
-                && i < end
-            {
-                let bit = 1u32 << (i - c);
-                cands &= !bit;
-                open &= !bit;
-                next_seed += 1;
-            }
-            kept.considered += cands.count_ones() as usize;
-            while open != 0 {
-                let i = c + open.trailing_zeros() as usize;
-                open &= open - 1;
-                kept.weigh(&rows, i);
-            }
-            c = end;
-        }
+        weigh_candidates(&rows, &mut kept, policy, d.layout());
         let considered = kept.considered;
         let mut winner = kept.winner.map(|(_, _, i)| i);
         if policy == Policy::Roulette {
@@ -181,18 +107,67 @@ impl ActionPool {
         kept.seeds.extend(kept.best.iter().map(|(_, i)| *i));
         kept.seeds.sort_unstable();
         kept.seed_layout = Some(d.layout());
-        kept.seeded = seeded;
         // The explanation: the best candidates, the winner and the running Action, in pool order.
-        let mut rows: Vec<usize> = kept.seeds.clone();
-        rows.extend(winner);
+        let mut winner_rows: Vec<usize> = kept.seeds.clone();
+        winner_rows.extend(winner);
         if let Some(r) = running.and_then(|r| self.dense.row(r))
             && considered > 0
         {
-            rows.push(r);
+            winner_rows.push(r);
         }
-        rows.sort_unstable();
-        rows.dedup();
+        winner_rows.sort_unstable();
+        winner_rows.dedup();
         self.kept = kept;
+        let winner = winner.map(|i| self.dense.ids[i]);
+        self.explain(why, now, winner_rows, running, considered, winner);
+        self.status_changed = true;
+        self.act_on(winner, running, now, out);
+    }
+
+    /// The costs just answered, merged into the dense rows (sorted first when they did not come
+    /// back in the order asked, the pool's id order).
+    fn take_costs(&mut self) {
+        let mut costs = std::mem::take(&mut self.incoming_costs);
+        if !self.dense.merge_costs(&costs, self.costs_asked_at) {
+            costs.sort_by_key(|c| c.action);
+            let sorted = self.dense.merge_costs(&costs, self.costs_asked_at);
+            debug_assert!(sorted);
+        }
+        drop(costs);
+    }
+
+    /// Whether selection's copy of each kind's statistics, and each row's, is what the stats say.
+    fn rows_match_stats(&self) -> bool {
+        let (d, stats) = (&self.dense, &self.stats);
+        stats.len() == d.kind_time.len()
+            && stats.iter().enumerate().all(|(k, s)| {
+                (d.kind_time[k].0.to_bits(), d.kind_time[k].1.to_bits())
+                    == (s.time.mean.to_bits(), s.time.variance.to_bits())
+                    && d.kind_bonus[k].to_bits()
+                        == (EXPLORATION_WEIGHT / ((1 + s.chosen) as f64).sqrt()).to_bits()
+            })
+            && (0..d.ids.len()).all(|i| {
+                let known = (d.kind[i] as usize) < d.kind_time.len();
+                d.flags[i] & dense::LIVE == 0 || (d.flags[i] & dense::KNOWN != 0) == known
+            })
+            && (0..d.ids.len()).all(|i| {
+                d.kind_time.get(d.kind[i] as usize).is_none_or(|&(m, v)| {
+                    (d.tp[i].to_bits(), d.tv[i].to_bits()) == (m.to_bits(), v.to_bits())
+                })
+            })
+    }
+
+    /// The explanation of this selection: the terms of `rows` (the best candidates, the winner
+    /// and the running Action, in pool order); the oldest explanations dropped past the limits.
+    fn explain(
+        &mut self,
+        why: &str,
+        now: f64,
+        rows: Vec<usize>,
+        running: Option<ActionId>,
+        considered: usize,
+        winner: Option<ActionId>,
+    ) {
         let wind_up = if running.is_some() {
             self.config.wind_up
         } else {
@@ -205,7 +180,6 @@ impl ActionPool {
                 candidates.push(t);
             }
         }
-        let winner = winner.map(|i| self.dense.ids[i]);
         self.selections += 1;
         self.explanations.push_back(Explanation {
             at: now,
@@ -226,7 +200,16 @@ impl ActionPool {
                 self.spare_terms = old.candidates;
             }
         }
-        self.status_changed = true;
+    }
+
+    /// Starts the winner, or pre-empts the running Action for it.
+    fn act_on(
+        &mut self,
+        winner: Option<ActionId>,
+        running: Option<ActionId>,
+        now: f64,
+        out: &mut Vec<Output>,
+    ) {
         match (winner, running) {
             (Some(w), Some(r)) if w == r => {}
             (Some(_), Some(_)) => {
@@ -273,6 +256,62 @@ impl ActionPool {
     }
 
     // ------------------------------------------------------------------------------ execution
+}
+
+/// Weighs every candidate of `rows` into `kept`: the last selection's best first (while the rows
+/// are where they were: with the lowest kept score high from the start, the bound rules out more
+/// of the rest), then the rows in chunks.
+fn weigh_candidates(rows: &Rows<'_>, kept: &mut Kept, policy: Policy, layout: u64) {
+    // The roulette weighs every candidate in the pool's order, so it takes no seeds; nor does
+    // a pool whose candidates all fit in the explanation (nothing is ruled out there).
+    let mut seeded = std::mem::take(&mut kept.seeded);
+    seeded.clear();
+    if policy != Policy::Roulette && rows.n > EXPLAINED && kept.seed_layout == Some(layout) {
+        for &i in &kept.seeds {
+            if i < rows.n && rows.candidate(i) {
+                seeded.push(i);
+            }
+        }
+    }
+    kept.considered += seeded.len();
+    for &i in &seeded {
+        kept.weigh(rows, i);
+    }
+    // The rows go by in chunks: a first pass over a chunk, with no branch, marks its
+    // candidates and those the bound test cannot rule out with the lowest kept score as it
+    // was when the chunk began (it only grows, so this rules out no more than the test does
+    // row by row); the second weighs only those.
+    let mut next_seed = 0;
+    let mut c = 0;
+    while c < rows.n {
+        let end = (c + CHUNK).min(rows.n);
+        let (mut cands, mut open) = if end - c == CHUNK && kept.full() {
+            rows.filter(c, kept.lowest())
+        } else {
+            let mut cands = 0u32;
+            for i in c..end {
+                cands |= u32::from(rows.candidate(i)) << (i - c);
+            }
+            (cands, cands)
+        };
+        // The seeds in this chunk (in row order) were weighed and counted already.
+        while let Some(&i) = seeded.get(next_seed)
+            && i < end
+        {
+            let bit = 1u32 << (i - c);
+            cands &= !bit;
+            open &= !bit;
+            next_seed += 1;
+        }
+        kept.considered += cands.count_ones() as usize;
+        while open != 0 {
+            let i = c + open.trailing_zeros() as usize;
+            open &= open - 1;
+            kept.weigh(rows, i);
+        }
+        c = end;
+    }
+    kept.seeded = seeded;
 }
 
 /// What one selection weighs every row with.

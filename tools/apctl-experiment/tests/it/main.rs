@@ -38,7 +38,10 @@ fn an_unknown_experiment_is_refused_with_the_known_ones_named() {
     let o = harness(&["texture-everything"]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
-    assert!(e.contains("texture-everything") && e.contains("texture-segments"), "{e}");
+    assert!(
+        e.contains("texture-everything") && e.contains("texture-segments"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -52,7 +55,11 @@ fn a_missing_configuration_is_named_and_nothing_is_written() {
         out.path().to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("/nonexistent/robot.toml"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("/nonexistent/robot.toml"),
+        "{}",
+        stderr(&o)
+    );
     assert_eq!(std::fs::read_dir(out.path()).unwrap().count(), 0);
 }
 
@@ -71,6 +78,9 @@ fn a_configuration_that_is_no_toml_is_refused_at_its_line() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
-    assert!(e.contains(config.to_str().unwrap()) && e.contains("line 2"), "{e}");
+    assert!(
+        e.contains(config.to_str().unwrap()) && e.contains("line 2"),
+        "{e}"
+    );
     assert!(!out.exists());
 }
