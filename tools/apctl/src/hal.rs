@@ -105,54 +105,91 @@ fn base_json(s: &BaseState) -> serde_json::Value {
     })
 }
 
-pub fn base(args: &RobotArgs, cmd: &BaseCmd) -> anyhow::Result<bool> {
-    let robot = Robot::connect(args)?;
-    let what = "base-control";
-    let tx: Sender<BaseCommand> = Sender::open(&robot.node, &robot.names.base_command())
-        .map_err(|e| anyhow!("{}: {e}", robot.not_running(what)))?;
-    let rx: Receiver<BaseState> = Receiver::open(&robot.node, &robot.names.base_state())
-        .map_err(|e| anyhow!("{}: {e}", robot.not_running(what)))?;
-    let send = |kind, target, tolerance| -> anyhow::Result<CorrelationId> {
-        let id = robot.next_id();
-        if tx.send(BaseCommand {
-            life: robot.life,
+/// A HAL's command channel and state, as `apctl` talks to it.
+struct Hal<
+    'r,
+    C: iceoryx2::prelude::ZeroCopySend + std::fmt::Debug + 'static,
+    S: iceoryx2::prelude::ZeroCopySend + std::fmt::Debug + 'static,
+> {
+    robot: &'r Robot,
+    what: &'static str,
+    tx: Sender<C>,
+    rx: Receiver<S>,
+}
+
+impl<'r, C, S> Hal<'r, C, S>
+where
+    C: iceoryx2::prelude::ZeroCopySend + std::fmt::Debug + 'static,
+    S: iceoryx2::prelude::ZeroCopySend
+        + std::fmt::Debug
+        + ipc_types::wire::Checked
+        + Copy
+        + 'static,
+{
+    fn open(
+        robot: &'r Robot,
+        what: &'static str,
+        command: &str,
+        state: &str,
+    ) -> anyhow::Result<Self> {
+        let not_running = |e| anyhow!("{}: {e}", robot.not_running(what));
+        Ok(Hal {
+            robot,
+            what,
+            tx: Sender::open(&robot.node, command).map_err(not_running)?,
+            rx: Receiver::open(&robot.node, state).map_err(not_running)?,
+        })
+    }
+
+    fn send(&self, c: C) -> anyhow::Result<()> {
+        if self.tx.send(c)? == 0 {
+            bail!(
+                "{} (nobody receives its commands)",
+                self.robot.not_running(self.what)
+            );
+        }
+        Ok(())
+    }
+
+    fn latest(&self) -> anyhow::Result<S> {
+        latest(self.robot, &self.rx, self.what)
+    }
+}
+
+type Base<'r> = Hal<'r, BaseCommand, BaseState>;
+
+impl Base<'_> {
+    /// Sends one base command; its id.
+    fn command(
+        &self,
+        kind: ipc_types::wire::Tag<BaseCommandKind>,
+        target: Pose2,
+        tolerance: Pose2,
+    ) -> anyhow::Result<CorrelationId> {
+        let id = self.robot.next_id();
+        self.send(BaseCommand {
+            life: self.robot.life,
             id,
             kind,
             target,
             object: 0,
             tolerance,
-        })? == 0
-        {
-            bail!("{} (nobody receives its commands)", robot.not_running(what));
-        }
+        })?;
         Ok(id)
-    };
+    }
+}
+
+pub fn base(args: &RobotArgs, cmd: &BaseCmd) -> anyhow::Result<bool> {
+    let robot = Robot::connect(args)?;
+    let hal = Base::open(
+        &robot,
+        "base-control",
+        &robot.names.base_command(),
+        &robot.names.base_state(),
+    )?;
     match cmd {
         BaseCmd::State { json } => {
-            let s = latest(&robot, &rx, what)?;
-            if *json {
-                println!("{}", serde_json::to_string_pretty(&base_json(&s))?);
-            } else {
-                let p = s.pose.pose;
-                println!(
-                    "pose ({:.2}, {:.2}, {:.0}°)  {:?}{}  stress {:.1}  jitter {:.0} µs",
-                    p.x,
-                    p.y,
-                    p.theta.to_degrees(),
-                    s.mode,
-                    if s.armed.known() { "" } else { " (disarmed)" },
-                    s.stress,
-                    s.jitter_us
-                );
-                println!(
-                    "goal {} ({:.2}, {:.2}): {:?} {}",
-                    s.goal_id,
-                    s.goal.x,
-                    s.goal.y,
-                    s.goal_status,
-                    s.message.as_str()
-                );
-            }
+            print_base_state(&hal.latest()?, *json)?;
             Ok(true)
         }
         BaseCmd::Stop | BaseCmd::Arm | BaseCmd::Disarm => {
@@ -161,7 +198,7 @@ pub fn base(args: &RobotArgs, cmd: &BaseCmd) -> anyhow::Result<bool> {
                 BaseCmd::Arm => BaseCommandKind::Arm,
                 _ => BaseCommandKind::Disarm,
             };
-            send(kind.into(), Pose2::default(), Pose2::default())?;
+            hal.command(kind.into(), Pose2::default(), Pose2::default())?;
             println!("{}", format!("{kind:?}").to_lowercase());
             Ok(true)
         }
@@ -171,115 +208,142 @@ pub fn base(args: &RobotArgs, cmd: &BaseCmd) -> anyhow::Result<bool> {
             theta,
             tolerance,
             timeout,
-        } => {
-            let target = Pose2 {
-                x: *x,
-                y: *y,
-                theta: theta.unwrap_or(0.0).to_radians(),
-            };
-            let tol = Pose2 {
-                x: *tolerance,
-                y: *tolerance,
-                theta: if theta.is_some() { 0.05 } else { -1.0 },
-            };
-            let id = send(BaseCommandKind::Goto.into(), target, tol)?;
-            let deadline = Instant::now() + Duration::from_secs_f64(*timeout);
-            let mut last_mode = None;
-            let mut seen = false;
-            while Instant::now() < deadline {
-                let mut end = None;
-                rx.wait_until(Duration::from_millis(400), |s| {
-                    if s.goal_id != id {
-                        return false;
-                    }
-                    seen = true;
-                    if last_mode != Some(s.mode) {
-                        last_mode = Some(s.mode);
-                        let p = s.pose.pose;
-                        eprintln!("  {:?} at ({:.2}, {:.2})", s.mode, p.x, p.y);
-                    }
-                    if matches!(
-                        s.goal_status.known(),
-                        GoalStatus::Reached | GoalStatus::Failed
-                    ) {
-                        end = Some(*s);
-                    }
-                    end.is_some()
-                })?;
-                if let Some(s) = end {
-                    let p = s.pose.pose;
-                    return Ok(if s.goal_status == GoalStatus::Reached {
-                        println!(
-                            "reached ({:.2}, {:.2}, {:.0}°)",
-                            p.x,
-                            p.y,
-                            p.theta.to_degrees()
-                        );
-                        true
-                    } else {
-                        println!("failed: {}", s.message.as_str());
-                        false
-                    });
-                }
-                // The deadman wants a heartbeat well within 1.5 s.
-                send(
-                    BaseCommandKind::Heartbeat.into(),
-                    Pose2::default(),
-                    Pose2::default(),
-                )?;
+        } => goto(&hal, [*x, *y], *theta, *tolerance, *timeout),
+    }
+}
+
+fn print_base_state(s: &BaseState, json: bool) -> anyhow::Result<()> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(&base_json(s))?);
+    } else {
+        let p = s.pose.pose;
+        println!(
+            "pose ({:.2}, {:.2}, {:.0}°)  {:?}{}  stress {:.1}  jitter {:.0} µs",
+            p.x,
+            p.y,
+            p.theta.to_degrees(),
+            s.mode,
+            if s.armed.known() { "" } else { " (disarmed)" },
+            s.stress,
+            s.jitter_us
+        );
+        println!(
+            "goal {} ({:.2}, {:.2}): {:?} {}",
+            s.goal_id,
+            s.goal.x,
+            s.goal.y,
+            s.goal_status,
+            s.message.as_str()
+        );
+    }
+    Ok(())
+}
+
+/// Drives to (x, y[, theta]) keeping the deadman fed; whether the goal was reached. A goal with
+/// no end within `timeout` stops the base.
+fn goto(
+    hal: &Base<'_>,
+    [x, y]: [f64; 2],
+    theta: Option<f64>,
+    tolerance: f64,
+    timeout: f64,
+) -> anyhow::Result<bool> {
+    let rx = &hal.rx;
+    let send = |kind, target, tol| hal.command(kind, target, tol);
+    let target = Pose2 {
+        x,
+        y,
+        theta: theta.unwrap_or(0.0).to_radians(),
+    };
+    let tol = Pose2 {
+        x: tolerance,
+        y: tolerance,
+        theta: if theta.is_some() { 0.05 } else { -1.0 },
+    };
+    let id = send(BaseCommandKind::Goto.into(), target, tol)?;
+    let deadline = Instant::now() + Duration::from_secs_f64(timeout);
+    let mut last_mode = None;
+    let mut seen = false;
+    while Instant::now() < deadline {
+        let mut end = None;
+        rx.wait_until(Duration::from_millis(400), |s| {
+            if s.goal_id != id {
+                return false;
             }
-            send(
-                BaseCommandKind::Stop.into(),
-                Pose2::default(),
-                Pose2::default(),
-            )?;
-            bail!(
-                "no end to the goal within {timeout} s{}; stopped the base",
-                if seen {
-                    ""
-                } else {
-                    " (base-control never took it)"
-                }
-            )
+            seen = true;
+            if last_mode != Some(s.mode) {
+                last_mode = Some(s.mode);
+                let p = s.pose.pose;
+                eprintln!("  {:?} at ({:.2}, {:.2})", s.mode, p.x, p.y);
+            }
+            if matches!(
+                s.goal_status.known(),
+                GoalStatus::Reached | GoalStatus::Failed
+            ) {
+                end = Some(*s);
+            }
+            end.is_some()
+        })?;
+        if let Some(s) = end {
+            let p = s.pose.pose;
+            return Ok(if s.goal_status == GoalStatus::Reached {
+                println!(
+                    "reached ({:.2}, {:.2}, {:.0}°)",
+                    p.x,
+                    p.y,
+                    p.theta.to_degrees()
+                );
+                true
+            } else {
+                println!("failed: {}", s.message.as_str());
+                false
+            });
         }
+        // The deadman wants a heartbeat well within 1.5 s.
+        send(
+            BaseCommandKind::Heartbeat.into(),
+            Pose2::default(),
+            Pose2::default(),
+        )?;
+    }
+    send(
+        BaseCommandKind::Stop.into(),
+        Pose2::default(),
+        Pose2::default(),
+    )?;
+    bail!(
+        "no end to the goal within {timeout} s{}; stopped the base",
+        if seen {
+            ""
+        } else {
+            " (base-control never took it)"
+        }
+    )
+}
+
+type Ptu<'r> = Hal<'r, PtuCommand, PtuState>;
+
+impl Ptu<'_> {
+    /// Sends one PTU command; its id.
+    fn command(&self, mut c: PtuCommand) -> anyhow::Result<CorrelationId> {
+        c.id = self.robot.next_id();
+        c.life = self.robot.life;
+        self.send(c)?;
+        Ok(c.id)
     }
 }
 
 pub fn ptu(args: &RobotArgs, cmd: &PtuCmd) -> anyhow::Result<bool> {
     let robot = Robot::connect(args)?;
-    let what = "ptu-control";
-    let tx: Sender<PtuCommand> = Sender::open(&robot.node, &robot.names.ptu_command())
-        .map_err(|e| anyhow!("{}: {e}", robot.not_running(what)))?;
-    let rx: Receiver<PtuState> = Receiver::open(&robot.node, &robot.names.ptu_state())
-        .map_err(|e| anyhow!("{}: {e}", robot.not_running(what)))?;
-    let send = |mut c: PtuCommand| -> anyhow::Result<CorrelationId> {
-        c.id = robot.next_id();
-        c.life = robot.life;
-        if tx.send(c)? == 0 {
-            bail!("{} (nobody receives its commands)", robot.not_running(what));
-        }
-        Ok(c.id)
-    };
+    let hal = Ptu::open(
+        &robot,
+        "ptu-control",
+        &robot.names.ptu_command(),
+        &robot.names.ptu_state(),
+    )?;
     match cmd {
         PtuCmd::State { json } => {
-            let s = latest(&robot, &rx, what)?;
-            if *json {
-                let v = serde_json::json!({
-                    "pan_deg": s.pan.to_degrees(), "tilt_deg": s.tilt.to_degrees(), "zoom": s.zoom,
-                    "status": format!("{:?}", s.status), "command": s.command_id,
-                    "tracking": s.tracking_object, "message": s.message.as_str(),
-                });
-                println!("{}", serde_json::to_string_pretty(&v)?);
-            } else {
-                println!(
-                    "pan {:.1}°  tilt {:.1}°  zoom {:.1}  {:?} {}",
-                    s.pan.to_degrees(),
-                    s.tilt.to_degrees(),
-                    s.zoom,
-                    s.status,
-                    s.message.as_str()
-                );
-            }
+            print_ptu_state(&hal.latest()?, *json)?;
             Ok(true)
         }
         PtuCmd::Point {
@@ -290,36 +354,9 @@ pub fn ptu(args: &RobotArgs, cmd: &PtuCmd) -> anyhow::Result<bool> {
             object,
             track,
         } => {
-            let mut c = PtuCommand {
-                zoom: *zoom,
-                ..Default::default()
-            };
-            match (pan, tilt, at, object) {
-                (Some(p), Some(t), None, None) => {
-                    c.kind = PtuCommandKind::PointAngles.into();
-                    c.pan = p.to_radians();
-                    c.tilt = t.to_radians();
-                }
-                (None, None, Some(xyz), None) => {
-                    c.kind = PtuCommandKind::PointAt.into();
-                    c.point = Point3 {
-                        x: xyz[0],
-                        y: xyz[1],
-                        z: xyz[2],
-                    };
-                }
-                (None, None, None, Some(o)) => {
-                    c.kind = if *track {
-                        PtuCommandKind::Track.into()
-                    } else {
-                        PtuCommandKind::PointObject.into()
-                    };
-                    c.object = *o;
-                }
-                _ => bail!("give PAN TILT, or --at X Y Z, or --object ID"),
-            }
-            let id = send(c)?;
-            let s = wait_ptu(&rx, id)?;
+            let c = point_command(*pan, *tilt, *zoom, at.as_deref(), *object, *track)?;
+            let id = hal.command(c)?;
+            let s = wait_ptu(&hal.rx, id)?;
             println!(
                 "{:?}: pan {:.1}° tilt {:.1}° zoom {:.1} {}",
                 s.status,
@@ -330,40 +367,105 @@ pub fn ptu(args: &RobotArgs, cmd: &PtuCmd) -> anyhow::Result<bool> {
             );
             Ok(s.status != PtuStatus::Failed)
         }
-        PtuCmd::Snapshot { file } => {
-            let images: SliceReceiver<ImageHeader> =
-                SliceReceiver::open(&robot.node, &robot.names.ptu_image())
-                    .map_err(|e| anyhow!("{}: {e}", robot.not_running(what)))?;
-            let id = send(PtuCommand {
-                kind: PtuCommandKind::TakePicture.into(),
-                ..Default::default()
-            })?;
-            let mut picture = None;
-            images.wait_until(Duration::from_secs(20), |h, px| {
-                if h.command_id == id {
-                    picture = Some((*h, px.to_vec()));
-                }
-                picture.is_some()
-            })?;
-            let Some((h, px)) = picture else {
-                let s = latest(&robot, &rx, what)?;
-                bail!("no picture came: {:?} {}", s.status, s.message.as_str());
-            };
-            write_png(file, &h, &px)?;
-            println!(
-                "{}: {}×{} taken at ({:.2}, {:.2}) pan {:.1}° tilt {:.1}° zoom {:.1}",
-                file.display(),
-                h.width,
-                h.height,
-                h.robot_pose.x,
-                h.robot_pose.y,
-                h.pan.to_degrees(),
-                h.tilt.to_degrees(),
-                h.zoom
-            );
-            Ok(true)
-        }
+        PtuCmd::Snapshot { file } => snapshot(&hal, file),
     }
+}
+
+fn print_ptu_state(s: &PtuState, json: bool) -> anyhow::Result<()> {
+    if json {
+        let v = serde_json::json!({
+            "pan_deg": s.pan.to_degrees(), "tilt_deg": s.tilt.to_degrees(), "zoom": s.zoom,
+            "status": format!("{:?}", s.status), "command": s.command_id,
+            "tracking": s.tracking_object, "message": s.message.as_str(),
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!(
+            "pan {:.1}°  tilt {:.1}°  zoom {:.1}  {:?} {}",
+            s.pan.to_degrees(),
+            s.tilt.to_degrees(),
+            s.zoom,
+            s.status,
+            s.message.as_str()
+        );
+    }
+    Ok(())
+}
+
+/// The command `apctl ptu point` gives: angles, a world point or an object (tracked or not).
+fn point_command(
+    pan: Option<f64>,
+    tilt: Option<f64>,
+    zoom: f64,
+    at: Option<&[f64]>,
+    object: Option<u64>,
+    track: bool,
+) -> anyhow::Result<PtuCommand> {
+    let mut c = PtuCommand {
+        zoom,
+        ..Default::default()
+    };
+    match (pan, tilt, at, object) {
+        (Some(p), Some(t), None, None) => {
+            c.kind = PtuCommandKind::PointAngles.into();
+            c.pan = p.to_radians();
+            c.tilt = t.to_radians();
+        }
+        (None, None, Some(xyz), None) => {
+            c.kind = PtuCommandKind::PointAt.into();
+            c.point = Point3 {
+                x: xyz[0],
+                y: xyz[1],
+                z: xyz[2],
+            };
+        }
+        (None, None, None, Some(o)) => {
+            c.kind = if track {
+                PtuCommandKind::Track.into()
+            } else {
+                PtuCommandKind::PointObject.into()
+            };
+            c.object = o;
+        }
+        _ => bail!("give PAN TILT, or --at X Y Z, or --object ID"),
+    }
+    Ok(c)
+}
+
+/// Takes a picture and writes it as a PNG.
+fn snapshot(hal: &Ptu<'_>, file: &std::path::Path) -> anyhow::Result<bool> {
+    let robot = hal.robot;
+    let images: SliceReceiver<ImageHeader> =
+        SliceReceiver::open(&robot.node, &robot.names.ptu_image())
+            .map_err(|e| anyhow!("{}: {e}", robot.not_running(hal.what)))?;
+    let id = hal.command(PtuCommand {
+        kind: PtuCommandKind::TakePicture.into(),
+        ..Default::default()
+    })?;
+    let mut picture = None;
+    images.wait_until(Duration::from_secs(20), |h, px| {
+        if h.command_id == id {
+            picture = Some((*h, px.to_vec()));
+        }
+        picture.is_some()
+    })?;
+    let Some((h, px)) = picture else {
+        let s = hal.latest()?;
+        bail!("no picture came: {:?} {}", s.status, s.message.as_str());
+    };
+    write_png(file, &h, &px)?;
+    println!(
+        "{}: {}×{} taken at ({:.2}, {:.2}) pan {:.1}° tilt {:.1}° zoom {:.1}",
+        file.display(),
+        h.width,
+        h.height,
+        h.robot_pose.x,
+        h.robot_pose.y,
+        h.pan.to_degrees(),
+        h.tilt.to_degrees(),
+        h.zoom
+    );
+    Ok(true)
 }
 
 fn wait_ptu(rx: &Receiver<PtuState>, id: CorrelationId) -> anyhow::Result<PtuState> {
