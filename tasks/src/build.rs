@@ -498,103 +498,14 @@ fn build_action(raw: &RawAction, cx: &mut Checker<'_>) -> Action {
         .unwrap_or_default();
     let location = cx.numbers(&raw.location, "location");
     let sigma = cx.numbers(&raw.sigma, "sigma");
-    if let (Some(l), Some(s)) = (&location, &sigma)
-        && l.len() != s.len()
-    {
-        let pos = raw.sigma.as_ref().map_or(raw.at.0, Val::pos);
-        cx.err(
-            pos,
-            format!(
-                "`sigma` has {} values but `location` has {}",
-                s.len(),
-                l.len()
-            ),
-        );
-    }
-    if let Some(s) = &sigma
-        && s.iter().any(|v| *v < 0.0)
-    {
-        let pos = raw.sigma.as_ref().map_or(raw.at.0, Val::pos);
-        cx.err(pos, "`sigma` holds variances, which cannot be negative");
-    }
+    check_sigma(raw, location.as_deref(), sigma.as_deref(), cx);
     let place = build_place(raw, cx);
-    let lambda = cx.f64_opt(&raw.lambda, "lambda");
-    if let Some(l) = lambda
-        && !(0.0..=1.0).contains(&l)
-    {
-        let pos = raw.lambda.as_ref().map_or(raw.at.0, Val::pos);
-        cx.err(
-            pos,
-            format!("`lambda` is a weight between 0 and 1, not {l}"),
-        );
-    }
-    let time = match cx.numbers(&raw.time, "time") {
-        None => None,
-        Some(v) if v.len() == 2 && v[0] >= 0.0 && v[1] >= 0.0 => Some(TimeEstimate {
-            mean: v[0],
-            variance: v[1],
-        }),
-        Some(_) => {
-            let pos = raw.time.as_ref().map_or(raw.at.0, Val::pos);
-            cx.err(pos, "`time` must be `mean, variance`, both ≥ 0");
-            None
-        }
-    };
+    let lambda = build_lambda(raw, cx);
+    let time = build_time(raw, cx);
     let plan = raw.plan.as_ref().map(|p| build_plan(p, cx));
     let parameters = build_parameters(&raw.parameters, "Parameter", cx);
-    if let Some(plan) = &plan {
-        for (p, r) in parameters.iter().zip(&raw.parameters) {
-            match plan.variable(&p.name) {
-                None => cx.err(
-                    r.at.0,
-                    format!("`{}` is not a variable of this Action's plan", p.name),
-                ),
-                Some(d) if !d.ty.accepts(p.ty) => cx.err(
-                    r.at.0,
-                    format!(
-                        "`{}` is {} in the plan, but given as {}",
-                        p.name, d.ty, p.ty
-                    ),
-                ),
-                Some(_) => check_literal(p, r.at.0, cx),
-            }
-        }
-    } else {
-        for (p, r) in parameters.iter().zip(&raw.parameters) {
-            check_literal(p, r.at.0, cx);
-        }
-    }
-    let remote = raw.remote.as_ref().and_then(|r| {
-        let pool = cx.required(&r.pool, r.at, "Remote", "pool");
-        let mode = match &r.mode {
-            None => Some(RemoteMode::Unmonitored),
-            Some(v) => {
-                let m = RemoteMode::parse(v.text.trim());
-                if m.is_none() {
-                    cx.err(
-                        v.pos(),
-                        format!(
-                            "`mode` must be unmonitored, monitored or mutual, not `{}`",
-                            v.text
-                        ),
-                    );
-                }
-                m
-            }
-        };
-        let filename = match &r.filename {
-            Some(v) => Some(cx.file_ref(v, "filename", Some("Action")).0),
-            None => {
-                cx.err(r.at.0, "<Remote> needs attribute `filename`");
-                None
-            }
-        };
-        Some(RemoteSpec {
-            pool: pool?,
-            filename: filename?,
-            mode: mode?,
-        })
-    });
+    check_parameters(plan.as_ref(), &parameters, &raw.parameters, cx);
+    let remote = raw.remote.as_ref().and_then(|r| build_remote(r, cx));
     let placeholder = cx.bool_opt(&raw.placeholder, "placeholder");
     if placeholder && plan.is_some() {
         cx.err(
@@ -630,6 +541,130 @@ fn build_action(raw: &RawAction, cx: &mut Checker<'_>) -> Action {
         remote,
         plan,
     }
+}
+
+/// `sigma` as `location` has it: as many values, none negative.
+fn check_sigma(
+    raw: &RawAction,
+    location: Option<&[f64]>,
+    sigma: Option<&[f64]>,
+    cx: &mut Checker<'_>,
+) {
+    if let (Some(l), Some(s)) = (location, sigma)
+        && l.len() != s.len()
+    {
+        let pos = raw.sigma.as_ref().map_or(raw.at.0, Val::pos);
+        cx.err(
+            pos,
+            format!(
+                "`sigma` has {} values but `location` has {}",
+                s.len(),
+                l.len()
+            ),
+        );
+    }
+    if let Some(s) = sigma
+        && s.iter().any(|v| *v < 0.0)
+    {
+        let pos = raw.sigma.as_ref().map_or(raw.at.0, Val::pos);
+        cx.err(pos, "`sigma` holds variances, which cannot be negative");
+    }
+}
+
+/// `lambda`, a weight between 0 and 1.
+fn build_lambda(raw: &RawAction, cx: &mut Checker<'_>) -> Option<f64> {
+    let lambda = cx.f64_opt(&raw.lambda, "lambda");
+    if let Some(l) = lambda
+        && !(0.0..=1.0).contains(&l)
+    {
+        let pos = raw.lambda.as_ref().map_or(raw.at.0, Val::pos);
+        cx.err(
+            pos,
+            format!("`lambda` is a weight between 0 and 1, not {l}"),
+        );
+    }
+    lambda
+}
+
+/// `time`: `mean, variance`, both ≥ 0.
+fn build_time(raw: &RawAction, cx: &mut Checker<'_>) -> Option<TimeEstimate> {
+    match cx.numbers(&raw.time, "time") {
+        None => None,
+        Some(v) if v.len() == 2 && v[0] >= 0.0 && v[1] >= 0.0 => Some(TimeEstimate {
+            mean: v[0],
+            variance: v[1],
+        }),
+        Some(_) => {
+            let pos = raw.time.as_ref().map_or(raw.at.0, Val::pos);
+            cx.err(pos, "`time` must be `mean, variance`, both ≥ 0");
+            None
+        }
+    }
+}
+
+/// Each `<Parameter>` names a variable of the plan (when there is one), of a type it accepts,
+/// with a literal that parses.
+fn check_parameters(
+    plan: Option<&APlan>,
+    parameters: &[Parameter],
+    raw: &[RawParameter],
+    cx: &mut Checker<'_>,
+) {
+    if let Some(plan) = plan {
+        for (p, r) in parameters.iter().zip(raw) {
+            match plan.variable(&p.name) {
+                None => cx.err(
+                    r.at.0,
+                    format!("`{}` is not a variable of this Action's plan", p.name),
+                ),
+                Some(d) if !d.ty.accepts(p.ty) => cx.err(
+                    r.at.0,
+                    format!(
+                        "`{}` is {} in the plan, but given as {}",
+                        p.name, d.ty, p.ty
+                    ),
+                ),
+                Some(_) => check_literal(p, r.at.0, cx),
+            }
+        }
+    } else {
+        for (p, r) in parameters.iter().zip(raw) {
+            check_literal(p, r.at.0, cx);
+        }
+    }
+}
+
+/// A `<Remote>`: the pool, the mode (unmonitored by default) and the Action file it sends.
+fn build_remote(r: &RawRemote, cx: &mut Checker<'_>) -> Option<RemoteSpec> {
+    let pool = cx.required(&r.pool, r.at, "Remote", "pool");
+    let mode = match &r.mode {
+        None => Some(RemoteMode::Unmonitored),
+        Some(v) => {
+            let m = RemoteMode::parse(v.text.trim());
+            if m.is_none() {
+                cx.err(
+                    v.pos(),
+                    format!(
+                        "`mode` must be unmonitored, monitored or mutual, not `{}`",
+                        v.text
+                    ),
+                );
+            }
+            m
+        }
+    };
+    let filename = match &r.filename {
+        Some(v) => Some(cx.file_ref(v, "filename", Some("Action")).0),
+        None => {
+            cx.err(r.at.0, "<Remote> needs attribute `filename`");
+            None
+        }
+    };
+    Some(RemoteSpec {
+        pool: pool?,
+        filename: filename?,
+        mode: mode?,
+    })
 }
 
 fn build_el_ops(raw: &RawElOps, cx: &mut Checker<'_>) -> Vec<ElOp> {
@@ -1011,47 +1046,99 @@ fn build_node(raw: &RawSingleTask, scope: &Scope<'_>, cx: &mut Checker<'_>) -> O
     let name_pos = raw.name.as_ref().map_or(raw.at.0, Val::pos);
 
     // Which parameters and return values this kind takes.
-    let (params_spec, returns_spec): (Vec<registry::ParamSpec>, Vec<registry::ParamSpec>) =
-        if category.as_deref() == Some(registry::WORK_TASK_CATEGORY) {
-            if !scope.work_tasks.contains(&name) {
-                cx.err(
-                    name_pos,
-                    format!("workTask `{name}` is not defined in this Plan"),
-                );
-            }
-            (vec![], vec![])
-        } else if Registry::is_flow_control(&name) {
-            let spec = if name == registry::IF {
-                vec![registry::ParamSpec::required(
-                    registry::IF_INPUT,
-                    ParamType::Unknown,
-                    "the condition",
-                )]
-            } else {
-                vec![]
-            };
-            (spec, vec![])
-        } else if let Some(spec) = cx.registry.utask(&name) {
-            (spec.params.to_vec(), spec.returns.to_vec())
-        } else {
-            let known: Vec<&str> = cx.registry.utask_names().collect();
+    let Some((params_spec, returns_spec)) =
+        kind_spec(&name, category.as_deref(), name_pos, scope, cx)
+    else {
+        // Kept in the graph, so its connections are not reported as dangling too.
+        return id.map(|id| UTaskNode {
+            id,
+            name,
+            category,
+            priority: text(&raw.priority),
+            description: text(&raw.description),
+            parameters,
+            return_values,
+            block: raw.block.as_ref().map(build_block),
+        });
+    };
+    let is_call = category.as_deref() == Some(registry::WORK_TASK_CATEGORY);
+    check_node_parameters(&name, is_call, &params_spec, &parameters, raw, scope, cx);
+    check_return_values(
+        &name,
+        is_call,
+        &returns_spec,
+        &return_values,
+        &raw.return_values,
+        scope,
+        cx,
+    );
+    Some(UTaskNode {
+        id: id?,
+        name,
+        category,
+        priority: text(&raw.priority),
+        description: text(&raw.description),
+        parameters,
+        return_values,
+        block: raw.block.as_ref().map(build_block),
+    })
+}
+
+type Specs = (Vec<registry::ParamSpec>, Vec<registry::ParamSpec>);
+
+/// The parameters and return values uTask kind `name` takes: none for a workTask call (which
+/// must be defined in the plan) and for flow control but the IF (its input), else the registry's;
+/// `None` for a kind nobody knows.
+fn kind_spec(
+    name: &str,
+    category: Option<&str>,
+    name_pos: Pos,
+    scope: &Scope<'_>,
+    cx: &mut Checker<'_>,
+) -> Option<Specs> {
+    if category == Some(registry::WORK_TASK_CATEGORY) {
+        if !scope.work_tasks.contains(name) {
             cx.err(
                 name_pos,
-                format!("unknown uTask kind `{name}` (known: {})", known.join(", ")),
+                format!("workTask `{name}` is not defined in this Plan"),
             );
-            // Kept in the graph, so its connections are not reported as dangling too.
-            return id.map(|id| UTaskNode {
-                id,
-                name,
-                category,
-                priority: text(&raw.priority),
-                description: text(&raw.description),
-                parameters,
-                return_values,
-                block: raw.block.as_ref().map(build_block),
-            });
+        }
+        Some((vec![], vec![]))
+    } else if Registry::is_flow_control(name) {
+        let spec = if name == registry::IF {
+            vec![registry::ParamSpec::required(
+                registry::IF_INPUT,
+                ParamType::Unknown,
+                "the condition",
+            )]
+        } else {
+            vec![]
         };
-    let is_call = category.as_deref() == Some(registry::WORK_TASK_CATEGORY);
+        Some((spec, vec![]))
+    } else if let Some(spec) = cx.registry.utask(name) {
+        Some((spec.params.to_vec(), spec.returns.to_vec()))
+    } else {
+        let known: Vec<&str> = cx.registry.utask_names().collect();
+        cx.err(
+            name_pos,
+            format!("unknown uTask kind `{name}` (known: {})", known.join(", ")),
+        );
+        return None;
+    }
+}
+
+/// Each parameter of uTask `name`: one its kind takes (a workTask call takes any), of the type
+/// it takes, from a plan variable of a type it accepts or a literal that parses; and every
+/// required one given.
+fn check_node_parameters(
+    name: &str,
+    is_call: bool,
+    params_spec: &[registry::ParamSpec],
+    parameters: &[Parameter],
+    raw: &RawSingleTask,
+    scope: &Scope<'_>,
+    cx: &mut Checker<'_>,
+) {
     for (p, r) in parameters.iter().zip(&raw.parameters) {
         let spec = params_spec.iter().find(|s| s.name == p.name);
         if spec.is_none() && !is_call {
@@ -1090,7 +1177,20 @@ fn build_node(raw: &RawSingleTask, scope: &Scope<'_>, cx: &mut Checker<'_>) -> O
             );
         }
     }
-    for (rv, r) in return_values.iter().zip(&raw.return_values) {
+}
+
+/// Each return value of uTask `name`: one its kind returns, stored in a plan variable of a type
+/// that accepts it.
+fn check_return_values(
+    name: &str,
+    is_call: bool,
+    returns_spec: &[registry::ParamSpec],
+    return_values: &[Parameter],
+    raw: &[RawParameter],
+    scope: &Scope<'_>,
+    cx: &mut Checker<'_>,
+) {
+    for (rv, r) in return_values.iter().zip(raw) {
         if !is_call && !returns_spec.iter().any(|s| s.name == rv.name) {
             cx.err(r.at.0, format!("uTask `{name}` returns no `{}`", rv.name));
         }
@@ -1114,16 +1214,6 @@ fn build_node(raw: &RawSingleTask, scope: &Scope<'_>, cx: &mut Checker<'_>) -> O
             }
         }
     }
-    Some(UTaskNode {
-        id: id?,
-        name,
-        category,
-        priority: text(&raw.priority),
-        description: text(&raw.description),
-        parameters,
-        return_values,
-        block: raw.block.as_ref().map(build_block),
-    })
 }
 
 /// One STARTSTATE, one FINALSTATE, one exit per element (two on an IF), a path from start to final.
