@@ -1255,56 +1255,7 @@ fn check_graph_shape(
             }
             continue;
         }
-        let wanted: &[u32] = if node.name == registry::IF {
-            &[registry::IF_TRUE_EXIT, registry::IF_FALSE_EXIT]
-        } else {
-            &[registry::NEXT_EXIT]
-        };
-        for want in wanted {
-            let n = exits.iter().filter(|(c, _)| c.from_pos == *want).count();
-            if n == 0 {
-                let what = if node.name == registry::IF {
-                    format!(
-                        "IF {} has no exit {want} ({}); an IF needs both exits",
-                        node.id,
-                        if *want == registry::IF_TRUE_EXIT {
-                            "true"
-                        } else {
-                            "false"
-                        }
-                    )
-                } else {
-                    format!("`{}` ({}) has no exit (FromPos {want})", node.name, node.id)
-                };
-                cx.err(pos, what);
-            } else if n > 1 {
-                cx.err(
-                    pos,
-                    format!(
-                        "`{}` ({}) has {n} connections leaving exit {want}",
-                        node.name, node.id
-                    ),
-                );
-            }
-        }
-        for (c, p) in &exits {
-            if !wanted.contains(&c.from_pos) {
-                cx.err(
-                    *p,
-                    format!(
-                        "`{}` ({}) has no exit {} (its exits: {})",
-                        node.name,
-                        node.id,
-                        c.from_pos,
-                        wanted
-                            .iter()
-                            .map(u32::to_string)
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                );
-            }
-        }
+        check_exits(node, pos, &exits, cx);
     }
     if let ([start], [fin]) = (starts.as_slice(), finals.as_slice()) {
         let mut seen = BTreeSet::from([start.id]);
@@ -1320,6 +1271,60 @@ fn check_graph_shape(
             cx.err(
                 node_pos[&fin.id],
                 format!("no path leads from STARTSTATE to FINALSTATE in this {owner}"),
+            );
+        }
+    }
+}
+
+/// A node's exits: one NEXT exit, or an IF's true and false exits, each once, and no other.
+fn check_exits(node: &UTaskNode, pos: Pos, exits: &[&(Connection, Pos)], cx: &mut Checker<'_>) {
+    let wanted: &[u32] = if node.name == registry::IF {
+        &[registry::IF_TRUE_EXIT, registry::IF_FALSE_EXIT]
+    } else {
+        &[registry::NEXT_EXIT]
+    };
+    for want in wanted {
+        let n = exits.iter().filter(|(c, _)| c.from_pos == *want).count();
+        if n == 0 {
+            let what = if node.name == registry::IF {
+                format!(
+                    "IF {} has no exit {want} ({}); an IF needs both exits",
+                    node.id,
+                    if *want == registry::IF_TRUE_EXIT {
+                        "true"
+                    } else {
+                        "false"
+                    }
+                )
+            } else {
+                format!("`{}` ({}) has no exit (FromPos {want})", node.name, node.id)
+            };
+            cx.err(pos, what);
+        } else if n > 1 {
+            cx.err(
+                pos,
+                format!(
+                    "`{}` ({}) has {n} connections leaving exit {want}",
+                    node.name, node.id
+                ),
+            );
+        }
+    }
+    for (c, p) in exits {
+        if !wanted.contains(&c.from_pos) {
+            cx.err(
+                *p,
+                format!(
+                    "`{}` ({}) has no exit {} (its exits: {})",
+                    node.name,
+                    node.id,
+                    c.from_pos,
+                    wanted
+                        .iter()
+                        .map(u32::to_string)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
             );
         }
     }
