@@ -318,132 +318,25 @@ impl Interpreter {
     /// Leaves the current node by `exit` and walks flow control until the next uTask.
     fn advance_from_current(&mut self, mut exit: u32) -> Step {
         for _ in 0..MAX_FLOW_STEPS {
-            let Some(frame) = self.stack.last().cloned() else {
-                return err("empty call stack", Severity::Unrecoverable, None);
+            let node = match self.follow_exit(exit) {
+                Ok(node) => node,
+                Err(step) => return step,
             };
-            let Some(graph) = self.graph(frame.work_task.as_deref()) else {
-                return err(
-                    format!(
-                        "workTask `{}` is not defined",
-                        frame.work_task.unwrap_or_default()
-                    ),
-                    Severity::Unrecoverable,
-                    None,
-                );
+            let flow = if node.name == registry::FINALSTATE {
+                self.reach_final()
+            } else if node.name == registry::IF {
+                Flow::Exit(self.if_exit(&node))
+            } else if node.name == registry::STARTSTATE {
+                Flow::Exit(registry::NEXT_EXIT)
+            } else if node.category.as_deref() == Some(registry::WORK_TASK_CATEGORY) {
+                self.call_work_task(&node)
+            } else {
+                Flow::Stop(self.run_utask(&node))
             };
-            let Some(next) = graph.next(frame.node, exit).map(|c| c.to) else {
-                return err(
-                    format!("uTask {} has no exit {exit}", frame.node),
-                    Severity::Unrecoverable,
-                    Some(frame.node),
-                );
-            };
-            let Some(node) = graph.node(next).cloned() else {
-                return err(
-                    format!("no uTask {next}"),
-                    Severity::Unrecoverable,
-                    Some(frame.node),
-                );
-            };
-            if let Some(top) = self.stack.last_mut() {
-                top.node = next;
+            match flow {
+                Flow::Exit(e) => exit = e,
+                Flow::Stop(step) => return step,
             }
-            if node.name == registry::FINALSTATE {
-                if self.stack.len() > 1 {
-                    // Back from a workTask: continue after its call.
-                    self.stack.pop();
-                    exit = registry::NEXT_EXIT;
-                    continue;
-                }
-                if let Mode::Routine(routine) = self.mode {
-                    self.end_routine();
-                    return Step::RoutineDone {
-                        routine,
-                        failure: None,
-                    };
-                }
-                let cancelled = self.mode == Mode::Cancelling;
-                self.mode = Mode::Finished;
-                if cancelled {
-                    return Step::Aborted;
-                }
-                let returns = self
-                    .plan
-                    .return_values
-                    .iter()
-                    .map(|p| {
-                        (
-                            p.name.clone(),
-                            self.var(&p.name).unwrap_or_default().to_string(),
-                        )
-                    })
-                    .collect();
-                return Step::Done(returns);
-            }
-            if node.name == registry::IF {
-                let input = node
-                    .parameters
-                    .iter()
-                    .find(|p| p.name == registry::IF_INPUT)
-                    .map(|p| self.resolve(p));
-                exit = if input.is_some_and(|v| truthy(&v)) {
-                    registry::IF_TRUE_EXIT
-                } else {
-                    registry::IF_FALSE_EXIT
-                };
-                continue;
-            }
-            if node.name == registry::STARTSTATE {
-                exit = registry::NEXT_EXIT;
-                continue;
-            }
-            if node.category.as_deref() == Some(registry::WORK_TASK_CATEGORY) {
-                let Some(start) = self
-                    .plan
-                    .work_task(&node.name)
-                    .and_then(|w| w.graph.start())
-                    .map(|n| n.id)
-                else {
-                    return err(
-                        format!("workTask `{}` has no STARTSTATE", node.name),
-                        Severity::Unrecoverable,
-                        Some(node.id),
-                    );
-                };
-                if self.stack.len() > 64 {
-                    return err(
-                        "workTasks nested too deep",
-                        Severity::Unrecoverable,
-                        Some(node.id),
-                    );
-                }
-                self.stack.push(Frame {
-                    work_task: Some(node.name.clone()),
-                    node: start,
-                });
-                exit = registry::NEXT_EXIT;
-                continue;
-            }
-            let Some(spec) = self.registry.utask(&node.name) else {
-                return err(
-                    format!("unknown uTask kind `{}`", node.name),
-                    Severity::Unrecoverable,
-                    Some(node.id),
-                );
-            };
-            let params = node
-                .parameters
-                .iter()
-                .map(|p| (p.name.clone(), self.resolve(p)))
-                .collect();
-            self.trace.push((node.id, spec.name.to_string()));
-            return Step::Run(Call {
-                node: node.id,
-                work_task: self.stack.last().and_then(|f| f.work_task.clone()),
-                kind: spec.name.to_string(),
-                params,
-                cancelling: self.mode == Mode::Cancelling,
-            });
         }
         err(
             format!(
@@ -452,6 +345,140 @@ impl Interpreter {
             Severity::Unrecoverable,
             None,
         )
+    }
+
+    /// Moves the top frame along the current node's `exit`; the node it reaches.
+    fn follow_exit(&mut self, exit: u32) -> Result<UTaskNode, Step> {
+        let Some(frame) = self.stack.last().cloned() else {
+            return Err(err("empty call stack", Severity::Unrecoverable, None));
+        };
+        let Some(graph) = self.graph(frame.work_task.as_deref()) else {
+            return Err(err(
+                format!(
+                    "workTask `{}` is not defined",
+                    frame.work_task.unwrap_or_default()
+                ),
+                Severity::Unrecoverable,
+                None,
+            ));
+        };
+        let Some(next) = graph.next(frame.node, exit).map(|c| c.to) else {
+            return Err(err(
+                format!("uTask {} has no exit {exit}", frame.node),
+                Severity::Unrecoverable,
+                Some(frame.node),
+            ));
+        };
+        let Some(node) = graph.node(next).cloned() else {
+            return Err(err(
+                format!("no uTask {next}"),
+                Severity::Unrecoverable,
+                Some(frame.node),
+            ));
+        };
+        if let Some(top) = self.stack.last_mut() {
+            top.node = next;
+        }
+        Ok(node)
+    }
+
+    /// At a FINALSTATE: back from a workTask to after its call, or the end of a routine, of the
+    /// cancel routine or of the plan (with its return values).
+    fn reach_final(&mut self) -> Flow {
+        if self.stack.len() > 1 {
+            self.stack.pop();
+            return Flow::Exit(registry::NEXT_EXIT);
+        }
+        if let Mode::Routine(routine) = self.mode {
+            self.end_routine();
+            return Flow::Stop(Step::RoutineDone {
+                routine,
+                failure: None,
+            });
+        }
+        let cancelled = self.mode == Mode::Cancelling;
+        self.mode = Mode::Finished;
+        if cancelled {
+            return Flow::Stop(Step::Aborted);
+        }
+        let returns = self
+            .plan
+            .return_values
+            .iter()
+            .map(|p| {
+                (
+                    p.name.clone(),
+                    self.var(&p.name).unwrap_or_default().to_string(),
+                )
+            })
+            .collect();
+        Flow::Stop(Step::Done(returns))
+    }
+
+    /// The exit an IF takes: 3 when its input is true, 2 when false.
+    fn if_exit(&self, node: &UTaskNode) -> u32 {
+        let input = node
+            .parameters
+            .iter()
+            .find(|p| p.name == registry::IF_INPUT)
+            .map(|p| self.resolve(p));
+        if input.is_some_and(|v| truthy(&v)) {
+            registry::IF_TRUE_EXIT
+        } else {
+            registry::IF_FALSE_EXIT
+        }
+    }
+
+    /// Into a workTask: a frame at its STARTSTATE.
+    fn call_work_task(&mut self, node: &UTaskNode) -> Flow {
+        let Some(start) = self
+            .plan
+            .work_task(&node.name)
+            .and_then(|w| w.graph.start())
+            .map(|n| n.id)
+        else {
+            return Flow::Stop(err(
+                format!("workTask `{}` has no STARTSTATE", node.name),
+                Severity::Unrecoverable,
+                Some(node.id),
+            ));
+        };
+        if self.stack.len() > 64 {
+            return Flow::Stop(err(
+                "workTasks nested too deep",
+                Severity::Unrecoverable,
+                Some(node.id),
+            ));
+        }
+        self.stack.push(Frame {
+            work_task: Some(node.name.clone()),
+            node: start,
+        });
+        Flow::Exit(registry::NEXT_EXIT)
+    }
+
+    /// A uTask to run, with its parameters resolved.
+    fn run_utask(&mut self, node: &UTaskNode) -> Step {
+        let Some(spec) = self.registry.utask(&node.name) else {
+            return err(
+                format!("unknown uTask kind `{}`", node.name),
+                Severity::Unrecoverable,
+                Some(node.id),
+            );
+        };
+        let params = node
+            .parameters
+            .iter()
+            .map(|p| (p.name.clone(), self.resolve(p)))
+            .collect();
+        self.trace.push((node.id, spec.name.to_string()));
+        Step::Run(Call {
+            node: node.id,
+            work_task: self.stack.last().and_then(|f| f.work_task.clone()),
+            kind: spec.name.to_string(),
+            params,
+            cancelling: self.mode == Mode::Cancelling,
+        })
     }
 
     /// A parameter's value: the named plan variable's, or the literal.
@@ -470,4 +497,10 @@ pub fn truthy(v: &str) -> bool {
         return x != 0.0;
     }
     !(t.is_empty() || t.eq_ignore_ascii_case("false"))
+}
+
+/// Where walking the flow goes from a node: on along an exit, or it stops with a step.
+enum Flow {
+    Exit(u32),
+    Stop(Step),
 }
