@@ -510,7 +510,8 @@ impl Links {
     // -------------------------------------------------------------------------- what arrived
 
     /// `wanted`: the ELs the pool wants now, for a resynchronisation; `outbox`: the pool's
-    /// messages not yet answered (to send again to a pool with a new life).
+    /// messages not yet answered (to send again to a pool with a new life). A message from a
+    /// peer's life that ended is dropped (and logged) before it is looked at.
     pub fn input(
         &mut self,
         input: In,
@@ -519,122 +520,61 @@ impl Links {
         outbox: impl Fn(u64) -> Option<Outgoing>,
         out: &mut Vec<Step>,
     ) {
-        match input {
+        let (from, life) = match &input {
             In::Presence { node, life } => {
-                self.observe_node(&node, life, now, wanted, &outbox, out);
+                self.observe_node(node, *life, now, wanted, &outbox, out);
+                return;
             }
-            In::Gone { node } => self.gone(&node, out),
-            In::CostReply { life, id, costs } => {
-                let hal = self.names.hal.clone();
-                if !self.observe_node(&hal, life, now, wanted, &outbox, out) {
-                    return;
-                }
-                match self.costs.answered(id) {
-                    Some(ask) => out.push(Step::Pool(Event::Costs {
-                        request: ask.request,
-                        costs,
-                    })),
-                    None => out.push(Step::Log(format!(
-                        "cost reply {id} ignored: answered already, given up, or not ours"
-                    ))),
-                }
+            In::Gone { node } => return self.gone(node, out),
+            In::CostReply { life, .. } | In::HalState { life, .. } => {
+                (self.names.hal.clone(), *life)
             }
+            In::ExecStatus { life, .. }
+            | In::Progress { life, .. }
+            | In::RunResult { life, .. } => (self.names.executor.clone(), *life),
+            In::ElReply { life, .. } => (self.names.event_listener.clone(), *life),
+            In::PoolReply { pool, life, .. } => match self.names.pools.get(pool) {
+                Some(node) => (node.clone(), *life),
+                None => return,
+            },
+        };
+        if !self.observe_node(&from, life, now, wanted, &outbox, out) {
+            return;
+        }
+        match input {
+            In::Presence { .. } | In::Gone { .. } => {}
+            In::CostReply { id, costs, .. } => match self.costs.answered(id) {
+                Some(ask) => out.push(Step::Pool(Event::Costs {
+                    request: ask.request,
+                    costs,
+                })),
+                None => out.push(Step::Log(format!(
+                    "cost reply {id} ignored: answered already, given up, or not ours"
+                ))),
+            },
             In::HalState {
-                life,
                 command,
                 phase,
                 message,
-            } => {
-                let hal = self.names.hal.clone();
-                if !self.observe_node(&hal, life, now, wanted, &outbox, out) {
-                    return;
-                }
-                let Some(r) = self.reservation.as_mut().filter(|r| r.id == command) else {
-                    return;
-                };
-                r.acked = true;
-                let action = r.action;
-                match phase {
-                    HalPhase::Reached | HalPhase::Failed => {
-                        self.reservation = None;
-                        out.push(Step::Pool(Event::Reserved {
-                            action,
-                            ok: phase == HalPhase::Reached,
-                            message,
-                        }));
-                    }
-                    HalPhase::Active | HalPhase::Other => {}
-                }
-            }
+                ..
+            } => self.hal_state(command, phase, message, out),
             In::ExecStatus { life, run } | In::Progress { life, run } => {
-                let executor = self.names.executor.clone();
-                if !self.observe_node(&executor, life, now, wanted, &outbox, out) {
-                    return;
-                }
                 if let Some(r) = self.run.as_mut().filter(|r| r.run == run && run != 0) {
                     r.taken_by = Some(life);
                 }
             }
             In::RunResult {
-                life,
                 run,
                 outcome,
                 elapsed_s,
-            } => {
-                let executor = self.names.executor.clone();
-                if !self.observe_node(&executor, life, now, wanted, &outbox, out) {
-                    return;
-                }
-                if self.run.as_ref().is_some_and(|r| r.run == run) {
-                    self.run = None;
-                    out.push(Step::Pool(Event::PlanResult {
-                        run,
-                        outcome,
-                        elapsed_s,
-                    }));
-                } else {
-                    out.push(Step::Log(format!(
-                        "result of run {run} ignored: not the run in progress"
-                    )));
-                }
-            }
+                ..
+            } => self.run_result(run, outcome, elapsed_s, out),
             In::ElReply {
-                life,
-                id,
-                ok,
-                message,
-            } => {
-                let el = self.names.event_listener.clone();
-                if !self.observe_node(&el, life, now, wanted, &outbox, out) {
-                    return;
-                }
-                if self.el.answered(id).is_none() {
-                    out.push(Step::Log(format!(
-                        "EL reply {id} ignored: answered already, or not ours"
-                    )));
-                    return;
-                }
-                if !ok {
-                    out.push(Step::Log(format!("EL command {id} refused: {message}")));
-                }
-                if self.sync == Some(id) {
-                    self.sync = None;
-                }
-                self.el_answered(id, out);
-            }
+                id, ok, message, ..
+            } => self.el_reply(id, ok, message, out),
             In::PoolReply {
-                pool,
-                life,
-                id,
-                ok,
-                message,
+                id, ok, message, ..
             } => {
-                let Some(node) = self.names.pools.get(&pool).cloned() else {
-                    return;
-                };
-                if !self.observe_node(&node, life, now, wanted, &outbox, out) {
-                    return;
-                }
                 if self.to_pools.answered(id).is_some() {
                     out.push(Step::Pool(Event::Delivered {
                         id,
@@ -643,6 +583,60 @@ impl Links {
                 }
             }
         }
+    }
+
+    /// The HAL's state: the reservation it shows acknowledged, and ended when it is reached or
+    /// failed.
+    fn hal_state(&mut self, command: u64, phase: HalPhase, message: String, out: &mut Vec<Step>) {
+        let Some(r) = self.reservation.as_mut().filter(|r| r.id == command) else {
+            return;
+        };
+        r.acked = true;
+        let action = r.action;
+        match phase {
+            HalPhase::Reached | HalPhase::Failed => {
+                self.reservation = None;
+                out.push(Step::Pool(Event::Reserved {
+                    action,
+                    ok: phase == HalPhase::Reached,
+                    message,
+                }));
+            }
+            HalPhase::Active | HalPhase::Other => {}
+        }
+    }
+
+    /// A run's result: the run in progress ends; any other is logged and dropped.
+    fn run_result(&mut self, run: u64, outcome: PlanOutcome, elapsed_s: f64, out: &mut Vec<Step>) {
+        if self.run.as_ref().is_some_and(|r| r.run == run) {
+            self.run = None;
+            out.push(Step::Pool(Event::PlanResult {
+                run,
+                outcome,
+                elapsed_s,
+            }));
+        } else {
+            out.push(Step::Log(format!(
+                "result of run {run} ignored: not the run in progress"
+            )));
+        }
+    }
+
+    /// The event-listener's answer to one of the pool's EL commands.
+    fn el_reply(&mut self, id: u64, ok: bool, message: String, out: &mut Vec<Step>) {
+        if self.el.answered(id).is_none() {
+            out.push(Step::Log(format!(
+                "EL reply {id} ignored: answered already, or not ours"
+            )));
+            return;
+        }
+        if !ok {
+            out.push(Step::Log(format!("EL command {id} refused: {message}")));
+        }
+        if self.sync == Some(id) {
+            self.sync = None;
+        }
+        self.el_answered(id, out);
     }
 
     fn el_answered(&mut self, id: u64, out: &mut Vec<Step>) {
@@ -839,6 +833,41 @@ impl Links {
         outbox: impl Fn(u64) -> Option<Outgoing>,
         out: &mut Vec<Step>,
     ) {
+        self.tick_costs(now, out);
+        self.tick_reservation(now, out);
+        self.tick_run(now, out);
+        for due in self.el.due(now) {
+            if let Due::Resend { key, .. } = due
+                && let Some(command) = self.el.get(key)
+            {
+                out.push(Step::Send(Wire::El {
+                    id: key,
+                    command: command.clone(),
+                }));
+            }
+        }
+        for due in self.to_pools.due(now) {
+            match due {
+                Due::Resend { key, attempt } => match outbox(key) {
+                    Some(message) => out.push(Step::Send(Wire::ToPool {
+                        id: key,
+                        attempt,
+                        message,
+                    })),
+                    None => {
+                        self.to_pools.remove(key);
+                    }
+                },
+                Due::GaveUp { key, waited, .. } => out.push(Step::Log(format!(
+                    "message {key} to another pool unanswered after {waited:.0} s"
+                ))),
+            }
+        }
+    }
+
+    /// Cost requests sent again, or given up (their Actions no candidates this time, asked
+    /// again later).
+    fn tick_costs(&mut self, now: f64, out: &mut Vec<Step>) {
         for due in self.costs.due(now) {
             match due {
                 Due::Resend { key, .. } => {
@@ -876,6 +905,10 @@ impl Links {
             self.costs_again_at = None;
             out.push(Step::Pool(Event::ResourceMoved));
         }
+    }
+
+    /// A reservation the HAL has not shown taken up, sent again.
+    fn tick_reservation(&mut self, now: f64, out: &mut Vec<Step>) {
         if let Some(r) = &mut self.reservation
             && !r.acked
             && now - r.sent_at >= self.config.ack_s
@@ -890,6 +923,11 @@ impl Links {
                 target: r.target,
             }));
         }
+    }
+
+    /// The run's abort or the run itself sent again; given up (the Action undone) when nobody
+    /// confirms it in time.
+    fn tick_run(&mut self, now: f64, out: &mut Vec<Step>) {
         let mut lost = None;
         if let Some(r) = &mut self.run {
             if let Some((since, sent)) = r.abort {
@@ -930,33 +968,6 @@ impl Links {
                 outcome: PlanOutcome::Aborted,
                 elapsed_s: 0.0,
             }));
-        }
-        for due in self.el.due(now) {
-            if let Due::Resend { key, .. } = due
-                && let Some(command) = self.el.get(key)
-            {
-                out.push(Step::Send(Wire::El {
-                    id: key,
-                    command: command.clone(),
-                }));
-            }
-        }
-        for due in self.to_pools.due(now) {
-            match due {
-                Due::Resend { key, attempt } => match outbox(key) {
-                    Some(message) => out.push(Step::Send(Wire::ToPool {
-                        id: key,
-                        attempt,
-                        message,
-                    })),
-                    None => {
-                        self.to_pools.remove(key);
-                    }
-                },
-                Due::GaveUp { key, waited, .. } => out.push(Step::Log(format!(
-                    "message {key} to another pool unanswered after {waited:.0} s"
-                ))),
-            }
         }
     }
 
