@@ -214,41 +214,24 @@ impl Detector {
             h.y += h.vy * dt;
         }
         let legs = self.legs(s);
-        // 5.–6. Pair legs, nearest pairs first; the centre is between them.
-        let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
-        for i in 0..legs.len() {
-            for j in i + 1..legs.len() {
-                let d = (legs[i].x - legs[j].x).hypot(legs[i].y - legs[j].y);
-                if d <= c.max_leg_spacing {
-                    pairs.push((d, i, j));
-                }
-            }
-        }
-        pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let mut used = vec![false; legs.len()];
-        let mut found: Vec<(f64, f64)> = Vec::new();
-        for (_, i, j) in pairs {
-            if used[i] || used[j] {
-                continue;
-            }
-            used[i] = true;
-            used[j] = true;
-            let centre = ((legs[i].x + legs[j].x) / 2.0, (legs[i].y + legs[j].y) / 2.0);
-            // Humans keep a distance: a second pair this close is the same human.
-            if !found
-                .iter()
-                .any(|f| (f.0 - centre.0).hypot(f.1 - centre.1) < c.min_human_distance)
-            {
-                found.push(centre);
-            }
-        }
-        let lone: Vec<(f64, f64)> = legs
-            .iter()
-            .zip(&used)
-            .filter(|(_, u)| !**u)
-            .map(|(l, _)| (l.x, l.y))
-            .collect();
-        // Match detections to known humans within what a human can walk since.
+        let (found, lone) = pair_legs(&legs, &c);
+        let (seen, unmatched) = self.match_detections(found, &lone, dt, now, &c);
+        self.fade_unseen(&seen, s.pose, &c);
+        self.add_new(unmatched, now, &c);
+        &self.humans
+    }
+
+    /// Detections matched to known humans within what a human can walk since (`dt`), each
+    /// folded into its human; a lone leg near a known human keeps it (the other leg hidden
+    /// behind it). Which humans were seen, and the detections that matched none.
+    fn match_detections(
+        &mut self,
+        found: Vec<(f64, f64)>,
+        lone: &[(f64, f64)],
+        dt: f64,
+        now: f64,
+        c: &LegConfig,
+    ) -> (Vec<bool>, Vec<(f64, f64)>) {
         let gate = c.max_speed * dt.max(0.1) + 0.3;
         let mut seen = vec![false; self.humans.len()];
         let mut unmatched = Vec::new();
@@ -265,13 +248,12 @@ impl Detector {
                 Some((k, _)) => {
                     seen[k] = true;
                     let h = &mut self.humans[k];
-                    update(h, f, dt, now, &c);
+                    update(h, f, dt, now, c);
                 }
                 None => unmatched.push(f),
             }
         }
-        // A lone leg near a known human keeps it (the other leg hidden behind it).
-        for l in lone {
+        for l in lone.iter().copied() {
             if let Some((k, _)) = self
                 .humans
                 .iter()
@@ -285,10 +267,15 @@ impl Detector {
                 self.humans[k].last_seen = now;
             }
         }
-        // 7. Expected but not seen: less likely. Out of the sensor's reach nothing confirms it
-        // either, so it fades there too, more slowly.
-        let (sx, sy) = (s.pose[0], s.pose[1]);
-        for (h, seen) in self.humans.iter_mut().zip(&seen) {
+        (seen, unmatched)
+    }
+
+    /// 7. Expected but not seen: less likely. Out of the sensor's reach nothing confirms it
+    /// either, so it fades there too, more slowly. Forgotten below the floor, and of two tracks
+    /// closer than two humans can be, the likelier kept.
+    fn fade_unseen(&mut self, seen: &[bool], pose: [f64; 3], c: &LegConfig) {
+        let (sx, sy) = (pose[0], pose[1]);
+        for (h, seen) in self.humans.iter_mut().zip(seen) {
             if *seen {
                 continue;
             }
@@ -311,6 +298,10 @@ impl Detector {
             }
         }
         self.humans = kept;
+    }
+
+    /// New tracks for detections that matched nobody, unless a track is already that close.
+    fn add_new(&mut self, unmatched: Vec<(f64, f64)>, now: f64, c: &LegConfig) {
         for f in unmatched {
             if self
                 .humans
@@ -332,8 +323,46 @@ impl Detector {
                 moved: false,
             });
         }
-        &self.humans
     }
+}
+
+/// 5.–6. Legs paired, nearest pairs first, into humans at their centres (a second pair this
+/// close to a human is the same human); and the legs left alone.
+fn pair_legs(legs: &[Leg], c: &LegConfig) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+    for i in 0..legs.len() {
+        for j in i + 1..legs.len() {
+            let d = (legs[i].x - legs[j].x).hypot(legs[i].y - legs[j].y);
+            if d <= c.max_leg_spacing {
+                pairs.push((d, i, j));
+            }
+        }
+    }
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut used = vec![false; legs.len()];
+    let mut found: Vec<(f64, f64)> = Vec::new();
+    for (_, i, j) in pairs {
+        if used[i] || used[j] {
+            continue;
+        }
+        used[i] = true;
+        used[j] = true;
+        let centre = ((legs[i].x + legs[j].x) / 2.0, (legs[i].y + legs[j].y) / 2.0);
+        // Humans keep a distance: a second pair this close is the same human.
+        if !found
+            .iter()
+            .any(|f| (f.0 - centre.0).hypot(f.1 - centre.1) < c.min_human_distance)
+        {
+            found.push(centre);
+        }
+    }
+    let lone: Vec<(f64, f64)> = legs
+        .iter()
+        .zip(&used)
+        .filter(|(_, u)| !**u)
+        .map(|(l, _)| (l.x, l.y))
+        .collect();
+    (found, lone)
 }
 
 /// Folds detection `f` into `h`: position and velocity smoothed, likelihood raised.
