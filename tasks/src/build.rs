@@ -1123,7 +1123,7 @@ fn kind_spec(
             name_pos,
             format!("unknown uTask kind `{name}` (known: {})", known.join(", ")),
         );
-        return None;
+        None
     }
 }
 

@@ -384,6 +384,12 @@ impl ExecutorService {
         // Progress and results are stamped with the robot's time, like everything the pools see.
         let stamp = Stamp::from_secs_f64(now);
         let life = self.life;
+        let Some(o) = self.carry_to_pools(o)? else {
+            return Ok(());
+        };
+        let Some(o) = self.carry_to_world(o)? else {
+            return Ok(());
+        };
         match o {
             Output::Progress {
                 run,
@@ -420,6 +426,24 @@ impl ExecutorService {
                     .send(wire::utterance(life, stamp, person, &phrase))?;
                 self.speaking.extend(say(&phrase));
             }
+            Output::WakeAt(t) => self.wake = Some(self.wake.map_or(t, |w| w.min(t))),
+            Output::Log(m) => tracing::info!("{m}"),
+            // Sent above.
+            Output::AddRemote { .. }
+            | Output::AddOwn { .. }
+            | Output::RemoveRemote { .. }
+            | Output::FetchPictures { .. }
+            | Output::SaveTexture { .. }
+            | Output::StoreTexture { .. }
+            | Output::WorldEdit { .. } => {}
+        }
+        Ok(())
+    }
+
+    /// Sends what goes to a pool (Actions added and removed); what does not, it gives back.
+    fn carry_to_pools(&mut self, o: Output) -> anyhow::Result<Option<Output>> {
+        let life = self.life;
+        match o {
             Output::AddRemote {
                 id,
                 attempt,
@@ -465,6 +489,16 @@ impl ExecutorService {
                 let cmd = wire::remove_action(life, &self.sender, (id, attempt), action);
                 self.pool_port(&pool)?.send(cmd)?;
             }
+            o => return Ok(Some(o)),
+        }
+        Ok(None)
+    }
+
+    /// Sends what goes to the world model (pictures fetched, textures stored, edits); what does
+    /// not, it gives back.
+    fn carry_to_world(&mut self, o: Output) -> anyhow::Result<Option<Output>> {
+        let life = self.life;
+        match o {
             Output::FetchPictures { id, object } => {
                 if !self.fetching.contains(&id) {
                     self.fetching.push(id);
@@ -494,7 +528,7 @@ impl ExecutorService {
                 else {
                     let result = Err(format!("picture {picture} never came from the PTU"));
                     self.early.push(Event::WorldReply { id, result });
-                    return Ok(());
+                    return Ok(None);
                 };
                 let header = wire::picture_texture(life, id, h, object, face, index);
                 self.out.textures.send(header, px)?;
@@ -504,10 +538,9 @@ impl ExecutorService {
                     .world_edits
                     .send(wire::world_edit(life, id, *object, fields))?;
             }
-            Output::WakeAt(t) => self.wake = Some(self.wake.map_or(t, |w| w.min(t))),
-            Output::Log(m) => tracing::info!("{m}"),
+            o => return Ok(Some(o)),
         }
-        Ok(())
+        Ok(None)
     }
 
     /// The command port of pool `name`.

@@ -270,9 +270,9 @@ impl Detector {
         (seen, unmatched)
     }
 
-    /// 7. Expected but not seen: less likely. Out of the sensor's reach nothing confirms it
-    /// either, so it fades there too, more slowly. Forgotten below the floor, and of two tracks
-    /// closer than two humans can be, the likelier kept.
+    /// Step 7: expected but not seen, less likely. Out of the sensor's reach nothing confirms
+    /// it either, so it fades there too, more slowly. Forgotten below the floor, and of two
+    /// tracks closer than two humans can be, the likelier kept.
     fn fade_unseen(&mut self, seen: &[bool], pose: [f64; 3], c: &LegConfig) {
         let (sx, sy) = (pose[0], pose[1]);
         for (h, seen) in self.humans.iter_mut().zip(seen) {
@@ -326,9 +326,12 @@ impl Detector {
     }
 }
 
-/// 5.–6. Legs paired, nearest pairs first, into humans at their centres (a second pair this
-/// close to a human is the same human); and the legs left alone.
-fn pair_legs(legs: &[Leg], c: &LegConfig) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+/// A point on the floor (x, y) [m].
+type Point = (f64, f64);
+
+/// Steps 5–6: legs paired, nearest pairs first, into humans at their centres (a second pair
+/// this close to a human is the same human); and the legs left alone.
+fn pair_legs(legs: &[Leg], c: &LegConfig) -> (Vec<Point>, Vec<Point>) {
     let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
     for i in 0..legs.len() {
         for j in i + 1..legs.len() {

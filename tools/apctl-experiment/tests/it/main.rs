@@ -46,13 +46,13 @@ fn an_unknown_experiment_is_refused_with_the_known_ones_named() {
 
 #[test]
 fn a_missing_configuration_is_named_and_nothing_is_written() {
-    let out = tempfile::tempdir().unwrap();
+    let out = tempfile::tempdir().expect("a temporary directory");
     let o = harness(&[
         "texture-segment",
         "--config",
         "/nonexistent/robot.toml",
         "--out",
-        out.path().to_str().unwrap(),
+        out.path().to_str().expect("a UTF-8 path"),
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
@@ -60,26 +60,32 @@ fn a_missing_configuration_is_named_and_nothing_is_written() {
         "{}",
         stderr(&o)
     );
-    assert_eq!(std::fs::read_dir(out.path()).unwrap().count(), 0);
+    assert_eq!(
+        std::fs::read_dir(out.path())
+            .expect("the output directory")
+            .count(),
+        0
+    );
 }
 
 #[test]
 fn a_configuration_that_is_no_toml_is_refused_at_its_line() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = tempfile::tempdir().expect("a temporary directory");
     let config = dir.path().join("robot.toml");
-    std::fs::write(&config, "robot = \"x\"\nworld = [unclosed\n").unwrap();
+    std::fs::write(&config, "robot = \"x\"\nworld = [unclosed\n")
+        .expect("writing the configuration");
     let out = dir.path().join("out");
     let o = harness(&[
         "texture-segment",
         "--config",
-        config.to_str().unwrap(),
+        config.to_str().expect("a UTF-8 path"),
         "--out",
-        out.to_str().unwrap(),
+        out.to_str().expect("a UTF-8 path"),
     ]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
     assert!(
-        e.contains(config.to_str().unwrap()) && e.contains("line 2"),
+        e.contains(config.to_str().expect("a UTF-8 path")) && e.contains("line 2"),
         "{e}"
     );
     assert!(!out.exists());
