@@ -317,7 +317,38 @@ impl Robot {
 
     /// The checks after reading; `${root}` in paths and arguments becomes the domain's root.
     fn check(mut self, text: &str, path: &Path) -> Result<Self, ConfigError> {
-        let file = path.display();
+        let file = path.display().to_string();
+        self.expand_root();
+        let robot = self;
+        let mut problems = Vec::new();
+        if ipc_types::services::ServiceNames::new(&robot.robot).is_err() {
+            problems.push(format!(
+                "{file}:1:1: robot name `{}` must be letters, digits, `-` or `_`",
+                robot.robot
+            ));
+        }
+        let names: Vec<&str> = robot.services.iter().map(|s| s.name.as_str()).collect();
+        let mut seen = BTreeSet::new();
+        for (i, s) in robot.services.iter().enumerate() {
+            if !seen.insert(s.name.as_str()) {
+                let (line, col) = service_pos(text, i);
+                problems.push(format!(
+                    "{file}:{line}:{col}: service `{}` is defined twice",
+                    s.name
+                ));
+            }
+            s.check(&file, text, i, &names, &mut problems);
+        }
+        robot.check_whole(&file, &mut problems);
+        if problems.is_empty() {
+            Ok(robot)
+        } else {
+            Err(ConfigError(problems))
+        }
+    }
+
+    /// `${root}` in the paths and the services' arguments made the domain's root.
+    fn expand_root(&mut self) {
         let root = self.domain.root.to_string_lossy().into_owned();
         let expand = |p: &mut PathBuf| {
             let s = p.to_string_lossy();
@@ -335,81 +366,12 @@ impl Robot {
                 *a = a.replace("${root}", &root);
             }
         }
+    }
+
+    /// The checks of the robot as a whole: a world for the services that take one, the time
+    /// scale, `[backoff]`, `[intensity]`, and `after` lists without a cycle.
+    fn check_whole(&self, file: &str, problems: &mut Vec<String>) {
         let robot = self;
-        let mut problems = Vec::new();
-        if ipc_types::services::ServiceNames::new(&robot.robot).is_err() {
-            problems.push(format!(
-                "{file}:1:1: robot name `{}` must be letters, digits, `-` or `_`",
-                robot.robot
-            ));
-        }
-        let names: Vec<&str> = robot.services.iter().map(|s| s.name.as_str()).collect();
-        let mut seen = BTreeSet::new();
-        for (i, s) in robot.services.iter().enumerate() {
-            let (line, col) = service_pos(text, i);
-            if !seen.insert(s.name.as_str()) {
-                problems.push(format!(
-                    "{file}:{line}:{col}: service `{}` is defined twice",
-                    s.name
-                ));
-            }
-            if !PROGRAMS.contains(&s.program.as_str()) {
-                problems.push(format!(
-                    "{file}:{line}:{col}: `{}` is no ActionPool program (known: {})",
-                    s.program,
-                    PROGRAMS.join(", ")
-                ));
-            }
-            if let Some(sel) = &s.selection {
-                if s.program != "action-pool" {
-                    problems.push(format!(
-                        "{file}:{line}:{col}: `{}` has a `selection`, which only an `action-pool` takes",
-                        s.name
-                    ));
-                }
-                for p in sel.problems() {
-                    problems.push(format!("{file}:{line}:{col}: `{}`: {p}", s.name));
-                }
-            }
-            if let Some(cpus) = &s.cpus {
-                let (line, col) = service_key_pos(text, i, "cpus");
-                let mut each = BTreeSet::new();
-                if cpus.is_empty() {
-                    problems.push(format!(
-                        "{file}:{line}:{col}: `{}` has an empty `cpus` list (leave it out to run on any CPU)",
-                        s.name
-                    ));
-                }
-                for &c in cpus {
-                    if c >= MAX_CPUS {
-                        problems.push(format!(
-                            "{file}:{line}:{col}: `{}`: CPU {c} in `cpus` is past the last one Linux numbers ({})",
-                            s.name,
-                            MAX_CPUS - 1
-                        ));
-                    } else if !each.insert(c) {
-                        problems.push(format!(
-                            "{file}:{line}:{col}: `{}`: CPU {c} is twice in `cpus`",
-                            s.name
-                        ));
-                    }
-                }
-            }
-            if s.seed && s.args.iter().any(|a| a == "--seed") {
-                problems.push(format!(
-                    "{file}:{line}:{col}: `{}` takes the robot's `seed`; give no `--seed` in its args",
-                    s.name
-                ));
-            }
-            for dep in &s.after {
-                if !names.contains(&dep.as_str()) {
-                    problems.push(format!(
-                        "{file}:{line}:{col}: `{}` starts after `{dep}`, which is not defined",
-                        s.name
-                    ));
-                }
-            }
-        }
         if robot.world.is_none() && robot.services.iter().any(|s| s.world) {
             problems.push(format!(
                 "{file}:1:1: a service takes `world`, but the robot names no `world` file"
@@ -437,11 +399,6 @@ impl Robot {
             problems.push(format!(
                 "{file}:1:1: the services' `after` lists form a cycle"
             ));
-        }
-        if problems.is_empty() {
-            Ok(robot)
-        } else {
-            Err(ConfigError(problems))
         }
     }
 
@@ -471,6 +428,83 @@ impl Robot {
             }
         }
         Some(order)
+    }
+}
+
+impl Service {
+    /// The checks of service `i` (its table in `text`): a known program, a `selection` only on
+    /// a pool, `cpus`, `seed`, and `after` naming services of the robot.
+    fn check(&self, file: &str, text: &str, i: usize, names: &[&str], problems: &mut Vec<String>) {
+        let s = self;
+        let (line, col) = service_pos(text, i);
+        if !PROGRAMS.contains(&s.program.as_str()) {
+            problems.push(format!(
+                "{file}:{line}:{col}: `{}` is no ActionPool program (known: {})",
+                s.program,
+                PROGRAMS.join(", ")
+            ));
+        }
+        if let Some(sel) = &s.selection {
+            if s.program != "action-pool" {
+                problems.push(format!(
+                        "{file}:{line}:{col}: `{}` has a `selection`, which only an `action-pool` takes",
+                        s.name
+                    ));
+            }
+            for p in sel.problems() {
+                problems.push(format!("{file}:{line}:{col}: `{}`: {p}", s.name));
+            }
+        }
+        if let Some(cpus) = &s.cpus {
+            check_cpus(file, text, i, &s.name, cpus, problems);
+        }
+        if s.seed && s.args.iter().any(|a| a == "--seed") {
+            problems.push(format!(
+                "{file}:{line}:{col}: `{}` takes the robot's `seed`; give no `--seed` in its args",
+                s.name
+            ));
+        }
+        for dep in &s.after {
+            if !names.contains(&dep.as_str()) {
+                problems.push(format!(
+                    "{file}:{line}:{col}: `{}` starts after `{dep}`, which is not defined",
+                    s.name
+                ));
+            }
+        }
+    }
+}
+
+/// A service's `cpus`: not empty, each CPU once and one Linux can number.
+fn check_cpus(
+    file: &str,
+    text: &str,
+    i: usize,
+    name: &str,
+    cpus: &[u32],
+    problems: &mut Vec<String>,
+) {
+    let (line, col) = service_key_pos(text, i, "cpus");
+    let mut each = BTreeSet::new();
+    if cpus.is_empty() {
+        problems.push(format!(
+            "{file}:{line}:{col}: `{}` has an empty `cpus` list (leave it out to run on any CPU)",
+            name
+        ));
+    }
+    for &c in cpus {
+        if c >= MAX_CPUS {
+            problems.push(format!(
+                            "{file}:{line}:{col}: `{}`: CPU {c} in `cpus` is past the last one Linux numbers ({})",
+                            name,
+                            MAX_CPUS - 1
+                        ));
+        } else if !each.insert(c) {
+            problems.push(format!(
+                "{file}:{line}:{col}: `{}`: CPU {c} is twice in `cpus`",
+                name
+            ));
+        }
     }
 }
 
