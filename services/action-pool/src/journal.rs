@@ -284,33 +284,7 @@ impl Store {
         registry: &Registry,
     ) -> Result<Recovered, PersistError> {
         let mut problems = Vec::new();
-        let read = |path: &Path| -> Option<Result<Elements, PersistError>> {
-            match std::fs::read_to_string(path) {
-                Ok(text) => Some(split(&text, path)),
-                Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-                Err(e) => Some(Err(PersistError::Io {
-                    path: path.display().to_string(),
-                    message: e.to_string(),
-                })),
-            }
-        };
-        let snapshot = match read(self.path()) {
-            Some(Ok(s)) => Some(s),
-            current @ (None | Some(Err(_))) => {
-                let previous = read(self.previous_path());
-                match (previous, current) {
-                    (Some(Ok(s)), current) => {
-                        if let Some(Err(e)) = current {
-                            problems.push(format!("{e}; resumed from the previous generation"));
-                        }
-                        Some(s)
-                    }
-                    (_, Some(Err(e))) | (Some(Err(e)), None) => return Err(e),
-                    (None, None) => None,
-                    (_, Some(Ok(s))) => Some(s),
-                }
-            }
-        };
+        let snapshot = self.read_snapshot(&mut problems)?;
         let (mut header, mut entries) = snapshot.unwrap_or_default();
         let snapshot_seq = snapshot_seq(&header);
         let mut seq = snapshot_seq;
@@ -340,42 +314,14 @@ impl Store {
                 let _ = std::fs::remove_file(&segment.path);
                 continue;
             }
-            let data = std::fs::read(&segment.path).map_err(|e| PersistError::Io {
-                path: segment.path.display().to_string(),
-                message: e.to_string(),
-            })?;
-            let s = scan(&data);
-            let mut kept = s.valid_len;
-            for (n, (rseq, changes)) in s.records.iter().enumerate() {
-                if *rseq <= seq {
-                    continue; // already in the snapshot
-                }
-                if *rseq != seq + 1 {
-                    problems.push(format!(
-                        "{}: record {rseq} follows record {seq}: it and what follows dropped",
-                        segment.path.display()
-                    ));
-                    kept = record_offset(&data, n);
-                    stopped = true;
-                    break;
-                }
-                changes.apply(&mut header, &mut entries);
-                seq = *rseq;
-                replayed += 1;
-            }
-            if let Some(p) = &s.problem
-                && !stopped
-            {
-                problems.push(format!(
-                    "{}: {p}: dropped ({} bytes)",
-                    segment.path.display(),
-                    data.len() as u64 - s.valid_len
-                ));
-                stopped = true;
-            }
-            if kept < data.len() as u64 {
-                cut(&segment.path, kept)?;
-            }
+            let mut state = Replay {
+                header: &mut header,
+                entries: &mut entries,
+                seq: &mut seq,
+                replayed: &mut replayed,
+                problems: &mut problems,
+            };
+            stopped = replay_segment(segment, &mut state)?;
         }
         let pool = if header.is_empty() {
             None
@@ -398,6 +344,91 @@ impl Store {
             problems,
         })
     }
+
+    /// The snapshot's elements, or its previous generation's when it is damaged (said in
+    /// `problems`); `None` when neither was ever written.
+    fn read_snapshot(&self, problems: &mut Vec<String>) -> Result<Option<Elements>, PersistError> {
+        let read = |path: &Path| -> Option<Result<Elements, PersistError>> {
+            match std::fs::read_to_string(path) {
+                Ok(text) => Some(split(&text, path)),
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+                Err(e) => Some(Err(PersistError::Io {
+                    path: path.display().to_string(),
+                    message: e.to_string(),
+                })),
+            }
+        };
+        Ok(match read(self.path()) {
+            Some(Ok(s)) => Some(s),
+            current @ (None | Some(Err(_))) => {
+                let previous = read(self.previous_path());
+                match (previous, current) {
+                    (Some(Ok(s)), current) => {
+                        if let Some(Err(e)) = current {
+                            problems.push(format!("{e}; resumed from the previous generation"));
+                        }
+                        Some(s)
+                    }
+                    (_, Some(Err(e))) | (Some(Err(e)), None) => return Err(e),
+                    (None, None) => None,
+                    (_, Some(Ok(s))) => Some(s),
+                }
+            }
+        })
+    }
+}
+
+/// What replaying the journal changes as it goes.
+struct Replay<'a> {
+    header: &'a mut String,
+    entries: &'a mut BTreeMap<Key, String>,
+    seq: &'a mut u64,
+    replayed: &'a mut usize,
+    problems: &'a mut Vec<String>,
+}
+
+/// Replays one segment's records after `seq`, cutting off a damaged tail; whether the replay
+/// stopped in it (what follows can no longer be reached).
+fn replay_segment(segment: &Segment, r: &mut Replay<'_>) -> Result<bool, PersistError> {
+    let mut stopped = false;
+    let data = std::fs::read(&segment.path).map_err(|e| PersistError::Io {
+        path: segment.path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let s = scan(&data);
+    let mut kept = s.valid_len;
+    for (n, (rseq, changes)) in s.records.iter().enumerate() {
+        if *rseq <= *r.seq {
+            continue; // already in the snapshot
+        }
+        if *rseq != *r.seq + 1 {
+            r.problems.push(format!(
+                "{}: record {rseq} follows record {}: it and what follows dropped",
+                segment.path.display(),
+                r.seq
+            ));
+            kept = record_offset(&data, n);
+            stopped = true;
+            break;
+        }
+        changes.apply(r.header, r.entries);
+        *r.seq = *rseq;
+        *r.replayed += 1;
+    }
+    if let Some(p) = &s.problem
+        && !stopped
+    {
+        r.problems.push(format!(
+            "{}: {p}: dropped ({} bytes)",
+            segment.path.display(),
+            data.len() as u64 - s.valid_len
+        ));
+        stopped = true;
+    }
+    if kept < data.len() as u64 {
+        cut(&segment.path, kept)?;
+    }
+    Ok(stopped)
 }
 
 /// Where the `n`th whole record of a segment starts.
