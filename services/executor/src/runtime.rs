@@ -623,12 +623,11 @@ impl Executor {
                 }
             }
             Event::Command { id, status } => self.on_command(id, status, now, &mut out),
+            // A second answer (to a repeat), or one to a request given up: nothing waits on it.
             Event::PoolReply { id, task, result } => {
-                // A second answer (to a repeat), or one to a request given up: nothing waits on it.
-                if self.requests.answered(id).is_none() {
-                    return out;
-                }
-                if !self.on_added(id, &result, now, &mut out) {
+                if self.requests.answered(id).is_some()
+                    && !self.on_added(id, &result, now, &mut out)
+                {
                     self.on_remote(Some((id, task, result)), None, now, &mut out)
                 }
             }
@@ -651,34 +650,8 @@ impl Executor {
                 &mut out,
             ),
             Event::WorldReply { id, result } => {
-                if self.requests.answered(id).is_none() {
-                    return out;
-                }
-                let Some(r) = self.current.as_mut() else {
-                    return out;
-                };
-                let paused = r.paused;
-                match &mut r.active {
-                    Some(Active::Edit { id: a, done }) if *a == id => {
-                        if paused {
-                            *done = Some(result);
-                        } else {
-                            self.complete_active(edit_outcome(result), now, &mut out);
-                        }
-                    }
-                    Some(Active::Storing {
-                        id: a,
-                        done,
-                        returns,
-                    }) if *a == id => {
-                        if paused {
-                            *done = Some(result);
-                        } else {
-                            let outcome = store_outcome(result, returns.clone());
-                            self.complete_active(outcome, now, &mut out);
-                        }
-                    }
-                    _ => {}
+                if self.requests.answered(id).is_some() {
+                    self.on_world_reply(id, result, now, &mut out);
                 }
             }
             Event::HalState { command } => {
@@ -696,6 +669,43 @@ impl Executor {
             }
         }
         out
+    }
+
+    /// The world model's answer to the edit or the store the active uTask waits on (kept for
+    /// its continue while it is paused).
+    fn on_world_reply(
+        &mut self,
+        id: u64,
+        result: Result<(), String>,
+        now: f64,
+        out: &mut Vec<Output>,
+    ) {
+        let Some(r) = self.current.as_mut() else {
+            return;
+        };
+        let paused = r.paused;
+        match &mut r.active {
+            Some(Active::Edit { id: a, done }) if *a == id => {
+                if paused {
+                    *done = Some(result);
+                } else {
+                    self.complete_active(edit_outcome(result), now, out);
+                }
+            }
+            Some(Active::Storing {
+                id: a,
+                done,
+                returns,
+            }) if *a == id => {
+                if paused {
+                    *done = Some(result);
+                } else {
+                    let outcome = store_outcome(result, returns.clone());
+                    self.complete_active(outcome, now, out);
+                }
+            }
+            _ => {}
+        }
     }
 
     /// A peer has a new life: the requests it had not answered are sent again now, and for the
