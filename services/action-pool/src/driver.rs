@@ -280,6 +280,30 @@ impl Driver {
         }
     }
 
+    /// A command's reply, held until the record it acknowledges is on disk.
+    fn reply(
+        &mut self,
+        meta: CommandMeta,
+        result: Result<Vec<u64>, String>,
+        duplicate: bool,
+        note: String,
+    ) {
+        let (kind, attempt) = self.current.unwrap_or((PoolCommandKind::Ping, 0));
+        let (status, ids, message) = match result {
+            Ok(ids) if duplicate => (ReplyStatus::Duplicate, ids, note),
+            Ok(ids) => (ReplyStatus::Ok, ids, note),
+            Err(m) => (ReplyStatus::Rejected, Vec::new(), m),
+        };
+        self.new_replies.push(Reply {
+            meta,
+            kind,
+            attempt,
+            status,
+            ids,
+            message,
+        });
+    }
+
     fn carry(&mut self, o: Output, now: f64, steps: &mut Vec<Step>, out: &mut Vec<Out>) {
         let l = &mut self.links;
         match o {
@@ -289,22 +313,7 @@ impl Driver {
                 result,
                 duplicate,
                 note,
-            } => {
-                let (kind, attempt) = self.current.unwrap_or((PoolCommandKind::Ping, 0));
-                let (status, ids, message) = match result {
-                    Ok(ids) if duplicate => (ReplyStatus::Duplicate, ids, note),
-                    Ok(ids) => (ReplyStatus::Ok, ids, note),
-                    Err(m) => (ReplyStatus::Rejected, Vec::new(), m),
-                };
-                self.new_replies.push(Reply {
-                    meta,
-                    kind,
-                    attempt,
-                    status,
-                    ids,
-                    message,
-                });
-            }
+            } => self.reply(meta, result, duplicate, note),
             Output::RequestCosts { request, targets } => {
                 l.request_costs(request, targets, now, steps)
             }

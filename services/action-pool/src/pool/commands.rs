@@ -95,28 +95,33 @@ impl ActionPool {
                 serious,
                 message,
             } => self.action_error(action, serious, message, now, out),
-            Command::PausePool => {
-                self.user_paused = true;
-                self.pause_running(now, out);
-                Ok(vec![])
-            }
-            Command::PauseRobot => {
-                self.robot_paused = true;
-                self.pause_running(now, out);
-                Ok(vec![])
-            }
-            Command::ResumePool => {
-                self.user_paused = false;
-                self.resume_running(now, out);
-                Ok(vec![])
-            }
-            Command::ResumeRobot => {
-                self.robot_paused = false;
-                self.resume_running(now, out);
-                Ok(vec![])
-            }
+            Command::PausePool => self.hold(false, true, now, out),
+            Command::PauseRobot => self.hold(true, true, now, out),
+            Command::ResumePool => self.hold(false, false, now, out),
+            Command::ResumeRobot => self.hold(true, false, now, out),
             Command::Ping => Ok(vec![]),
         }
+    }
+
+    /// The pool (`robot`: the whole robot) paused or resumed: the running Action with it.
+    fn hold(
+        &mut self,
+        robot: bool,
+        pause: bool,
+        now: f64,
+        out: &mut Vec<Output>,
+    ) -> Result<Vec<u64>, String> {
+        if robot {
+            self.robot_paused = pause;
+        } else {
+            self.user_paused = pause;
+        }
+        if pause {
+            self.pause_running(now, out);
+        } else {
+            self.resume_running(now, out);
+        }
+        Ok(vec![])
     }
 
     /// §5.7.1: an Action into Task `task` (joining its current set with `join_set`), or into a
