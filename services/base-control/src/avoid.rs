@@ -165,33 +165,7 @@ impl Avoider {
         };
 
         // Reactions that run for a while.
-        let out = match self.mode {
-            Mode::Ahead { until } if now < until && !blocked => Some(Velocity {
-                v: c.max_v * 0.5,
-                w: side_w,
-            }),
-            Mode::Back { until, .. } if now < until => Some(Velocity {
-                v: -c.max_v * 0.3,
-                w: 0.0,
-            }),
-            Mode::Back { dir, .. } => Some(self.turn(dir * 60f64.to_radians(), 0.0, dt, now)),
-            Mode::Turn { left, then_ahead } => Some(self.turn(left, then_ahead, dt, now)),
-            Mode::TurnClear { dir } if ahead < c.close => Some(Velocity {
-                v: 0.0,
-                w: dir * c.max_w * 0.5,
-            }),
-            Mode::TurnClear { .. } => {
-                self.mode = Mode::Ahead {
-                    until: now + c.little / (c.max_v * 0.5),
-                };
-                Some(Velocity {
-                    v: c.max_v * 0.5,
-                    w: 0.0,
-                })
-            }
-            Mode::Wait { until } if now < until => Some(Velocity { v: 0.0, w: 0.0 }),
-            _ => None,
-        };
+        let out = self.ongoing(&c, now, dt, ahead, blocked, side_w);
         if let Some(v) = out {
             return v;
         }
@@ -245,6 +219,46 @@ impl Avoider {
             v *= 0.6;
         }
         Velocity { v, w }
+    }
+
+    /// The reaction under way, while it runs: going ahead, backing, turning, turning until
+    /// clear, waiting. `None` when none is (or it just ended).
+    fn ongoing(
+        &mut self,
+        c: &AvoidConfig,
+        now: f64,
+        dt: f64,
+        ahead: f64,
+        blocked: bool,
+        side_w: f64,
+    ) -> Option<Velocity> {
+        match self.mode {
+            Mode::Ahead { until } if now < until && !blocked => Some(Velocity {
+                v: c.max_v * 0.5,
+                w: side_w,
+            }),
+            Mode::Back { until, .. } if now < until => Some(Velocity {
+                v: -c.max_v * 0.3,
+                w: 0.0,
+            }),
+            Mode::Back { dir, .. } => Some(self.turn(dir * 60f64.to_radians(), 0.0, dt, now)),
+            Mode::Turn { left, then_ahead } => Some(self.turn(left, then_ahead, dt, now)),
+            Mode::TurnClear { dir } if ahead < c.close => Some(Velocity {
+                v: 0.0,
+                w: dir * c.max_w * 0.5,
+            }),
+            Mode::TurnClear { .. } => {
+                self.mode = Mode::Ahead {
+                    until: now + c.little / (c.max_v * 0.5),
+                };
+                Some(Velocity {
+                    v: c.max_v * 0.5,
+                    w: 0.0,
+                })
+            }
+            Mode::Wait { until } if now < until => Some(Velocity { v: 0.0, w: 0.0 }),
+            _ => None,
+        }
     }
 
     /// Turns `left` radians more (at half speed), then goes ahead `then_ahead` seconds.

@@ -465,35 +465,37 @@ impl Controller {
         Twist { vx, vy, w }
     }
 
-    fn follow(&mut self, now: f64) -> Twist {
-        let [x, y, th] = self.pose;
-        let here = Point2::new(x, y);
-        let Some(goal) = self.goal.as_mut() else {
+    /// At the goal's place: turned to its heading, then done.
+    fn align(&mut self, th: f64) -> Twist {
+        let Some(goal) = self.goal.as_ref() else {
             return Twist::default();
         };
+        let dth = goal.heading.map_or(0.0, |h| wrap(h - th));
+        if dth.abs() <= 0.05 {
+            self.goal = None;
+            self.status = GoalStatus::Reached;
+            self.mode = Mode::Idle;
+            return Twist::default();
+        }
+        self.mode = Mode::Driving;
+        let w = (2.0 * dth).clamp(-self.config.avoid.max_w, self.config.avoid.max_w);
+        Twist {
+            vx: 0.0,
+            vy: 0.0,
+            w,
+        }
+    }
+
+    /// Passed waypoints dropped, and any the robot can already see past (the direct line); a
+    /// new path planned when avoidance took the robot out of sight of its waypoint. `false`
+    /// when there is none from here (the goal failed).
+    fn next_waypoint(&mut self, here: Point2<f64>) -> bool {
         // Skipping ahead needs the planner's own clearance: with less, a shortcut past a door
         // frame clips it (the robot was found wedged on the office's D door with 0.19 m).
         let clearance = self.config.avoid.very_very_close;
-        let dist = (goal.target[0] - x).hypot(goal.target[1] - y);
-        goal.aligning =
-            dist <= goal.tolerance || (goal.aligning && dist <= goal.tolerance + ALIGN_HYSTERESIS);
-        if goal.aligning {
-            let dth = goal.heading.map_or(0.0, |h| wrap(h - th));
-            if dth.abs() <= 0.05 {
-                self.goal = None;
-                self.status = GoalStatus::Reached;
-                self.mode = Mode::Idle;
-                return Twist::default();
-            }
-            self.mode = Mode::Driving;
-            let w = (2.0 * dth).clamp(-self.config.avoid.max_w, self.config.avoid.max_w);
-            return Twist {
-                vx: 0.0,
-                vy: 0.0,
-                w,
-            };
-        }
-        // Drop passed waypoints, and any the robot can already see past (the direct line).
+        let Some(goal) = self.goal.as_mut() else {
+            return false;
+        };
         let last = goal.path.len() - 1;
         while goal.next < last
             && (nalgebra::distance(&here, &goal.path[goal.next]) < WAYPOINT_REACHED
@@ -521,9 +523,27 @@ impl Controller {
                 Err(e) => {
                     self.fail(format!("no path from here: {e}"));
                     self.mode = Mode::Idle;
-                    return Twist::default();
+                    return false;
                 }
             }
+        }
+        true
+    }
+
+    fn follow(&mut self, now: f64) -> Twist {
+        let [x, y, th] = self.pose;
+        let here = Point2::new(x, y);
+        let Some(goal) = self.goal.as_mut() else {
+            return Twist::default();
+        };
+        let dist = (goal.target[0] - x).hypot(goal.target[1] - y);
+        goal.aligning =
+            dist <= goal.tolerance || (goal.aligning && dist <= goal.tolerance + ALIGN_HYSTERESIS);
+        if goal.aligning {
+            return self.align(th);
+        }
+        if !self.next_waypoint(here) {
+            return Twist::default();
         }
         let Some(goal) = self.goal.as_ref() else {
             return Twist::default();
