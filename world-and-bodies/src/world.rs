@@ -197,6 +197,19 @@ impl World {
             let (line, col) = table_pos(text, table, i);
             problems.push(format!("{file}:{line}:{col}: {msg}"));
         };
+        world.check_layout(&mut at);
+        world.check_people(&mut at);
+        if problems.is_empty() {
+            Ok(world)
+        } else {
+            Err(WorldError(problems))
+        }
+    }
+
+    /// The walls, roadmap, places, segments and objects: each problem given to `at` with the
+    /// table and index it is in.
+    fn check_layout(&self, at: &mut impl FnMut(&str, usize, String)) {
+        let world = self;
         for (i, w) in world.walls.iter().enumerate() {
             if w.points.len() < 2 {
                 at("wall", i, "a wall needs at least two points".into());
@@ -252,6 +265,12 @@ impl World {
                 );
             }
         }
+    }
+
+    /// The people: a path or a random walk (which needs roadmap edges), a positive speed, and
+    /// pauses that fit their path.
+    fn check_people(&self, at: &mut impl FnMut(&str, usize, String)) {
+        let world = self;
         for (i, p) in world.people.iter().enumerate() {
             if p.random != p.path.is_empty() {
                 at(
@@ -290,11 +309,6 @@ impl World {
                     ),
                 );
             }
-        }
-        if problems.is_empty() {
-            Ok(world)
-        } else {
-            Err(WorldError(problems))
         }
     }
 

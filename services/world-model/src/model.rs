@@ -299,50 +299,7 @@ impl WorldModel {
                     .objects
                     .get_mut(&o.id)
                     .ok_or(EditError::NoSuchObject(o.id))?;
-                let f = cmd.fields;
-                let set = |bit: u64| f & bit != 0;
-                if set(fields::NAME) {
-                    cur.name = o.name;
-                }
-                if set(fields::KIND) {
-                    cur.kind = o.kind;
-                }
-                if set(fields::PARENT) {
-                    cur.parent = o.parent;
-                }
-                if set(fields::PLACE) {
-                    cur.place = o.place;
-                    cur.place_var = o.place_var;
-                    cur.place_cov = o.place_cov;
-                    cur.place_uniform = o.place_uniform;
-                    cur.place_region = o.place_region;
-                }
-                if set(fields::SHAPE) {
-                    cur.shape = o.shape;
-                    cur.shape_ratio = o.shape_ratio;
-                }
-                if set(fields::SIZE) {
-                    cur.size = o.size;
-                }
-                if set(fields::WEIGHT) {
-                    cur.weight = o.weight;
-                }
-                if set(fields::COLOUR) {
-                    cur.colour = o.colour;
-                }
-                if set(fields::SPEED) {
-                    cur.speed = o.speed;
-                }
-                if set(fields::EXISTENCE) {
-                    cur.existence = o.existence;
-                }
-                if set(fields::ASSOCIATIONS) {
-                    cur.associations = o.associations;
-                }
-                if set(fields::TEXTURES) {
-                    cur.texture_front = o.texture_front;
-                    cur.texture_back = o.texture_back;
-                }
+                set_fields(cur, &o, cmd.fields);
                 cur.time = now;
                 let id = o.id;
                 Ok(self.changed(id, WmChangeKind::Updated))
@@ -486,6 +443,53 @@ impl WorldModel {
                 self.changed(id, WmChangeKind::Added)
             }
         }
+    }
+}
+
+/// The fields whose bits `mask` has (`fields::*`) copied from `o` into `cur`.
+fn set_fields(cur: &mut WmObject, o: &WmObject, mask: u64) {
+    let set = |bit: u64| mask & bit != 0;
+    if set(fields::NAME) {
+        cur.name = o.name;
+    }
+    if set(fields::KIND) {
+        cur.kind = o.kind;
+    }
+    if set(fields::PARENT) {
+        cur.parent = o.parent;
+    }
+    if set(fields::PLACE) {
+        cur.place = o.place;
+        cur.place_var = o.place_var;
+        cur.place_cov = o.place_cov;
+        cur.place_uniform = o.place_uniform;
+        cur.place_region = o.place_region;
+    }
+    if set(fields::SHAPE) {
+        cur.shape = o.shape;
+        cur.shape_ratio = o.shape_ratio;
+    }
+    if set(fields::SIZE) {
+        cur.size = o.size;
+    }
+    if set(fields::WEIGHT) {
+        cur.weight = o.weight;
+    }
+    if set(fields::COLOUR) {
+        cur.colour = o.colour;
+    }
+    if set(fields::SPEED) {
+        cur.speed = o.speed;
+    }
+    if set(fields::EXISTENCE) {
+        cur.existence = o.existence;
+    }
+    if set(fields::ASSOCIATIONS) {
+        cur.associations = o.associations;
+    }
+    if set(fields::TEXTURES) {
+        cur.texture_front = o.texture_front;
+        cur.texture_back = o.texture_back;
     }
 }
 
