@@ -605,29 +605,15 @@ fn wait_or_stop<
     Ok(false)
 }
 
-/// Launches the robot of `a.config` in a domain of its own and waits until it is up.
-fn launch(
+/// Starts `ap-launch` with the run's overrides, its log written to `launch.log` in `dir`, and
+/// waits until it has created the robot's services.
+fn start_launcher(
     a: &Args,
-    config: &Config,
     dir: &Path,
-    world: &str,
     world_file: Option<&Path>,
-) -> anyhow::Result<Graph> {
-    let started = Instant::now();
-    let tag = format!("{}_{}", std::process::id(), a.seed);
-    let root = PathBuf::from(format!("/tmp/actionpool/experiment-{tag}"));
-    let prefix = format!("apx{tag}");
-    // A fresh robot: no state or world database left by an earlier run with this tag.
-    if root.exists() {
-        std::fs::remove_dir_all(&root).with_context(|| format!("clearing {}", root.display()))?;
-    }
-    eprintln!(
-        "experiment {}: robot `{}` in `{world}`, ×{} real time, seed {}",
-        a.name.slug(),
-        config.robot,
-        a.time_scale,
-        a.seed
-    );
+    prefix: &str,
+    root: &Path,
+) -> anyhow::Result<(Launched, PathBuf)> {
     let mut launcher = Command::new(sibling("ap-launch")?);
     if let Some(w) = world_file {
         launcher.args(["--set", &format!("world={:?}", w.display().to_string())]);
@@ -675,26 +661,11 @@ fn launch(
             bail!("the launcher did not come up; see {}", log_path.display());
         }
     }
-    let robot = Robot::connect(&RobotArgs {
-        config: None,
-        robot: Some(config.robot.clone()),
-        domain: Some(prefix),
-        domain_root: Some(root.clone()),
-    })?;
-    // Recording from the moment the services exist, before the pools come up.
-    let recorder = if a.no_record {
-        None
-    } else {
-        Some(Recorder::start(&robot, &apctl::record::run_file(dir))?)
-    };
-    let graph = Graph {
-        launched,
-        recorder,
-        robot,
-        root,
-        log_path,
-        started,
-    };
+    Ok((launched, log_path))
+}
+
+/// Waits until base-control is armed and each pool publishes its status.
+fn wait_until_up(graph: &Graph) -> anyhow::Result<()> {
     let up = Duration::from_secs(60);
     let base: Receiver<BaseState> =
         Receiver::open(&graph.robot.node, &graph.robot.names.base_state())?;
@@ -715,6 +686,54 @@ fn launch(
             );
         }
     }
+    Ok(())
+}
+
+/// Launches the robot of `a.config` in a domain of its own and waits until it is up.
+fn launch(
+    a: &Args,
+    config: &Config,
+    dir: &Path,
+    world: &str,
+    world_file: Option<&Path>,
+) -> anyhow::Result<Graph> {
+    let started = Instant::now();
+    let tag = format!("{}_{}", std::process::id(), a.seed);
+    let root = PathBuf::from(format!("/tmp/actionpool/experiment-{tag}"));
+    let prefix = format!("apx{tag}");
+    // A fresh robot: no state or world database left by an earlier run with this tag.
+    if root.exists() {
+        std::fs::remove_dir_all(&root).with_context(|| format!("clearing {}", root.display()))?;
+    }
+    eprintln!(
+        "experiment {}: robot `{}` in `{world}`, ×{} real time, seed {}",
+        a.name.slug(),
+        config.robot,
+        a.time_scale,
+        a.seed
+    );
+    let (launched, log_path) = start_launcher(a, dir, world_file, &prefix, &root)?;
+    let robot = Robot::connect(&RobotArgs {
+        config: None,
+        robot: Some(config.robot.clone()),
+        domain: Some(prefix),
+        domain_root: Some(root.clone()),
+    })?;
+    // Recording from the moment the services exist, before the pools come up.
+    let recorder = if a.no_record {
+        None
+    } else {
+        Some(Recorder::start(&robot, &apctl::record::run_file(dir))?)
+    };
+    let graph = Graph {
+        launched,
+        recorder,
+        robot,
+        root,
+        log_path,
+        started,
+    };
+    wait_until_up(&graph)?;
     Ok(graph)
 }
 
@@ -738,37 +757,7 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
         std::fs::remove_dir_all(&dir).with_context(|| format!("clearing {}", dir.display()))?;
     }
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    // People added for this run: the robot's world with their tables appended, in the run's
-    // directory (an artefact too: what the simulator ran).
-    let extras = |names: &[&str]| -> Vec<PathBuf> {
-        names
-            .iter()
-            .map(|n| PathBuf::from("launch/worlds/extras").join(n))
-            .collect()
-    };
-    let people = match (a.people.is_empty(), a.name) {
-        (false, _) => a.people.clone(),
-        (true, Name::TextureException) => extras(&["e-visitor.toml"]),
-        (true, Name::TextureSegments) => extras(&["e-visitor.toml", "d-greeter.toml"]),
-        (true, _) => Vec::new(),
-    };
-    let world_file = if people.is_empty() {
-        None
-    } else {
-        let mut text = std::fs::read_to_string(&world_path)
-            .with_context(|| format!("reading {}", world_path.display()))?;
-        for p in &people {
-            text.push_str("\n# added for this run from ");
-            text.push_str(&p.display().to_string());
-            text.push('\n');
-            text.push_str(
-                &std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
-            );
-        }
-        let file = std::path::absolute(dir.join("world.toml"))?;
-        std::fs::write(&file, text)?;
-        Some(file)
-    };
+    let world_file = world_with_people(a, &world_path, &dir)?;
     let world = sim::world::World::load(world_file.as_ref().unwrap_or(&world_path))?;
     let w = world_file.as_deref();
     let named = || {
@@ -810,6 +799,47 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
             textures::run(a, &config, &world, &dir, w, task, &all, true)?
         }
     };
+    report(slug, &summary, &dir)?;
+    Ok(summary.passed)
+}
+
+/// The robot's world with the run's people appended (`--people`, or the experiment's own), as
+/// `world.toml` in the run's directory (an artefact too: what the simulator ran); `None` when
+/// the run adds nobody.
+fn world_with_people(a: &Args, world_path: &Path, dir: &Path) -> anyhow::Result<Option<PathBuf>> {
+    let extras = |names: &[&str]| -> Vec<PathBuf> {
+        names
+            .iter()
+            .map(|n| PathBuf::from("launch/worlds/extras").join(n))
+            .collect()
+    };
+    let people = match (a.people.is_empty(), a.name) {
+        (false, _) => a.people.clone(),
+        (true, Name::TextureException) => extras(&["e-visitor.toml"]),
+        (true, Name::TextureSegments) => extras(&["e-visitor.toml", "d-greeter.toml"]),
+        (true, _) => Vec::new(),
+    };
+    Ok(if people.is_empty() {
+        None
+    } else {
+        let mut text = std::fs::read_to_string(world_path)
+            .with_context(|| format!("reading {}", world_path.display()))?;
+        for p in &people {
+            text.push_str("\n# added for this run from ");
+            text.push_str(&p.display().to_string());
+            text.push('\n');
+            text.push_str(
+                &std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
+            );
+        }
+        let file = std::path::absolute(dir.join("world.toml"))?;
+        std::fs::write(&file, text)?;
+        Some(file)
+    })
+}
+
+/// Prints the verdict, every problem of a failed run, and the artefacts' paths.
+fn report(slug: &str, summary: &Summary, dir: &Path) -> anyhow::Result<()> {
     if summary.passed {
         eprintln!("experiment {slug}: PASSED — {}", summary.headline);
     } else {
@@ -819,14 +849,14 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
         }
     }
     println!("artefacts in {}:", dir.display());
-    let mut files: Vec<String> = std::fs::read_dir(&dir)?
+    let mut files: Vec<String> = std::fs::read_dir(dir)?
         .filter_map(|e| e.ok().map(|e| e.path().display().to_string()))
         .collect();
     files.sort();
     for f in files {
         println!("  {f}");
     }
-    Ok(summary.passed)
+    Ok(())
 }
 
 /// Experiment 3 (or 1 on MARY): Random goto Actions time-share the base pose (§7.2.1).
@@ -845,8 +875,47 @@ fn pose_reservation(
     let mut follow = Follow::open(robot)?;
     follow.start_chaos(a, robot)?;
 
-    // "Random goto" (§7.2.1): each Action settles on one of the world's free places, at random,
-    // as it enters the pool; the pool's reply names the place.
+    let mut visits = add_visits(a, robot, world)?;
+    let deadline = graph.started + Duration::from_secs_f64(a.timeout);
+    follow_visits(&mut follow, &mut visits, deadline)?;
+    follow.step(Duration::ZERO)?;
+    let chaos = follow.end_chaos(robot)?;
+    let objects = apctl::world::snapshot(robot).unwrap_or_default();
+    let store = world_model::store::Store::open(&graph.root.join("world.db")).ok();
+    apctl::world::write_x3d(&objects, store.as_ref(), &dir.join("world.x3d"))?;
+    drop(store);
+    let wall_time = graph.started.elapsed().as_secs_f64();
+    let ended = follow.finish();
+    let truth = &ended.truth;
+    let recorded = graph.stop();
+
+    let mut problems = Vec::new();
+    for v in &visits {
+        match v.off_m {
+            None => problems.push(format!("Action {} ({}) never ended", v.action, v.place)),
+            Some(off) if off > 0.25 => problems.push(format!(
+                "Action {} ended {off:.2} m from {}",
+                v.action, v.place
+            )),
+            Some(_) => {}
+        }
+    }
+    let headline = format!(
+        "{} Actions at their places, no wall touched, {:.0} s robot time in {wall_time:.0} s",
+        visits.len(),
+        truth.stamp.as_secs_f64()
+    );
+    let summary = Summary {
+        visits,
+        ..Summary::new(a, headline, &ended, wall_time, problems)
+    }
+    .with_chaos(chaos);
+    write_artefacts(dir, summary, recorded, a.name.slug())
+}
+
+/// "Random goto" (§7.2.1): `a.actions` GotoPlace Actions, each settling on one of the world's
+/// free places, at random, as it enters the pool; the pool's reply names the place.
+fn add_visits(a: &Args, robot: &Robot, world: &sim::world::World) -> anyhow::Result<Vec<Visit>> {
     let mut visits = Vec::new();
     for _ in 0..a.actions {
         let reply = apctl::command::send(
@@ -882,10 +951,19 @@ fn pose_reservation(
         });
     }
 
+    Ok(visits)
+}
+
+/// Follows the base pool until every visit ended or `deadline`: when each started, and where
+/// the robot truly was when it ended.
+fn follow_visits(
+    follow: &mut Follow,
+    visits: &mut [Visit],
+    deadline: Instant,
+) -> anyhow::Result<()> {
     let mut running = 0u64;
-    let deadline = graph.started + Duration::from_secs_f64(a.timeout);
     let done = |v: &[Visit]| v.iter().all(|v| v.ended_s.is_some());
-    while !done(&visits) && Instant::now() < deadline {
+    while !done(visits) && Instant::now() < deadline {
         for (pool, s) in follow.step(Duration::from_millis(500))? {
             if pool != Resource::Base || s.running_action == running {
                 continue;
@@ -915,39 +993,7 @@ fn pose_reservation(
             }
         }
     }
-    follow.step(Duration::ZERO)?;
-    let chaos = follow.end_chaos(robot)?;
-    let objects = apctl::world::snapshot(robot).unwrap_or_default();
-    let store = world_model::store::Store::open(&graph.root.join("world.db")).ok();
-    apctl::world::write_x3d(&objects, store.as_ref(), &dir.join("world.x3d"))?;
-    drop(store);
-    let wall_time = graph.started.elapsed().as_secs_f64();
-    let ended = follow.finish();
-    let truth = &ended.truth;
-    let recorded = graph.stop();
-
-    let mut problems = Vec::new();
-    for v in &visits {
-        match v.off_m {
-            None => problems.push(format!("Action {} ({}) never ended", v.action, v.place)),
-            Some(off) if off > 0.25 => problems.push(format!(
-                "Action {} ended {off:.2} m from {}",
-                v.action, v.place
-            )),
-            Some(_) => {}
-        }
-    }
-    let headline = format!(
-        "{} Actions at their places, no wall touched, {:.0} s robot time in {wall_time:.0} s",
-        visits.len(),
-        truth.stamp.as_secs_f64()
-    );
-    let summary = Summary {
-        visits,
-        ..Summary::new(a, headline, &ended, wall_time, problems)
-    }
-    .with_chaos(chaos);
-    write_artefacts(dir, summary, recorded, a.name.slug())
+    Ok(())
 }
 
 /// Writes `summary.json` and, from the run's recording, `timeline.svg`; the summary, with what
