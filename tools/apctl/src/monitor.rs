@@ -174,6 +174,14 @@ fn draw_pool(frame: &mut Frame, area: Rect, view: &View, k: usize) {
     frame.render_widget(block, area);
     let [actions_area, tasks_area] =
         Layout::horizontal([Constraint::Percentage(68), Constraint::Percentage(32)]).areas(inner);
+    let selected = chosen.then_some(view.row);
+    frame.render_widget(actions_table(l, selected), actions_area);
+    frame.render_widget(tasks_table(l), tasks_area);
+}
+
+/// A pool's Actions with the terms of eq. 5.1 from its latest selection; `selected`: the row
+/// the cursor is on, in the chosen pool.
+fn actions_table(l: &PoolListing, selected: Option<usize>) -> Table<'static> {
     // λ terms from the latest selection's candidates.
     let latest = l.explanations.last();
     let term = |id: u64| latest.and_then(|e| e.candidates.iter().find(|c| c.action == id));
@@ -183,7 +191,7 @@ fn draw_pool(frame: &mut Frame, area: Rect, view: &View, k: usize) {
         .enumerate()
         .map(|(i, a)| {
             let c = term(a.id);
-            let mark = match (&a.running, chosen && i == view.row) {
+            let mark = match (&a.running, selected == Some(i)) {
                 (Some(_), true) => "▶>",
                 (Some(_), false) => "▶ ",
                 (None, true) => " >",
@@ -211,7 +219,7 @@ fn draw_pool(frame: &mut Frame, area: Rect, view: &View, k: usize) {
             ])
         })
         .collect();
-    let table = Table::new(
+    Table::new(
         rows,
         [
             Constraint::Length(2),
@@ -231,8 +239,11 @@ fn draw_pool(frame: &mut Frame, area: Rect, view: &View, k: usize) {
             "", "id", "Action", "task", "stage", "p", "t_p", "t_r", "t_w", "λ",
         ])
         .style(Style::default().add_modifier(Modifier::UNDERLINED)),
-    );
-    frame.render_widget(table, actions_area);
+    )
+}
+
+/// A pool's Tasks: state, set, priority.
+fn tasks_table(l: &PoolListing) -> Table<'static> {
     let tasks: Vec<Row> = l
         .tasks
         .iter()
@@ -246,7 +257,7 @@ fn draw_pool(frame: &mut Frame, area: Rect, view: &View, k: usize) {
             ])
         })
         .collect();
-    let tasks = Table::new(
+    Table::new(
         tasks,
         [
             Constraint::Length(4),
@@ -259,8 +270,7 @@ fn draw_pool(frame: &mut Frame, area: Rect, view: &View, k: usize) {
     .header(
         Row::new(["id", "Task", "state", "set", "p"])
             .style(Style::default().add_modifier(Modifier::UNDERLINED)),
-    );
-    frame.render_widget(tasks, tasks_area);
+    )
 }
 
 /// The whole screen.
