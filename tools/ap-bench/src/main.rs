@@ -327,29 +327,7 @@ fn run_case(case: Case, payload: usize, samples: u64, round: usize) -> anyhow::R
     let chunk = case.chunk();
     let count = WARMUP + samples * u64::from(chunk) + 1_000_000;
     match case {
-        Case::Floor => {
-            let line = transport::floor_round_trips(PONG_CORE);
-            let mut out = Vec::with_capacity(samples as usize);
-            let mut v = 0u64;
-            let mut bounce = |n: u32| {
-                for _ in 0..n {
-                    v += 1;
-                    line.store(v, Ordering::Release);
-                    v += 1;
-                    while line.load(Ordering::Acquire) != v {
-                        std::hint::spin_loop();
-                    }
-                }
-            };
-            bounce(WARMUP as u32);
-            for _ in 0..samples {
-                let t0 = Instant::now();
-                bounce(chunk);
-                out.push(t0.elapsed().as_nanos() as f64 / (2.0 * f64::from(chunk)));
-            }
-            line.store(u64::MAX, Ordering::Release);
-            Ok(out)
-        }
+        Case::Floor => Ok(floor(samples, chunk)),
         Case::Unix => {
             let dir = tempfile::tempdir()?;
             let path = dir.path().join("bench.sock");
@@ -377,61 +355,94 @@ fn run_case(case: Case, payload: usize, samples: u64, round: usize) -> anyhow::R
             hop.send(u64::MAX).ok();
             r
         }
-        _ => {
-            let root = tempfile::tempdir()?;
-            let domain = OwnedDomain::unique("bench", root.path())?;
-            let node = NodeBuilder::new().config(&domain.config).create::<Ipc>()?;
-            let run = format!("r{round}_{}_{payload}", case.arg());
-            let _services = transport::create(&node, &run, payload)?;
-            let (ping, pong) = transport::names(&run);
-            let event = matches!(case, Case::RawEvent | Case::OursEvent);
-            let hop: Box<dyn Hop> = match case {
-                Case::RawPoll | Case::RawEvent => {
-                    Box::new(Raw::open(&node, &ping, &pong, payload, event)?)
-                }
-                _ => Box::new(Ours::open(&node, &ping, &pong, payload, event)?),
-            };
-            let _child = spawn_echo(
-                case,
-                payload,
-                count,
-                &[
-                    "--domain".into(),
-                    domain.prefix.clone(),
-                    "--root".into(),
-                    domain.root.display().to_string(),
-                    "--run".into(),
-                    run.clone(),
-                ],
-            )?;
-            // Until the echo has connected, pings are lost: knock until it answers.
-            let deadline = Instant::now() + Duration::from_secs(20);
-            loop {
-                hop.send(0)?;
-                let t = Instant::now();
-                let mut answered = false;
-                while t.elapsed() < Duration::from_millis(20) {
-                    if hop.try_recv()? == Some(0) {
-                        answered = true;
-                        break;
-                    }
-                    std::thread::yield_now();
-                }
-                if answered {
-                    break;
-                }
-                if Instant::now() > deadline {
-                    bail!("the echo process never answered ({})", case.name());
-                }
+        _ => iceoryx2_case(case, payload, samples, round, chunk, count),
+    }
+}
+
+/// Two threads bouncing one cache line: what a cache-coherent hop costs.
+fn floor(samples: u64, chunk: u32) -> Vec<f64> {
+    let line = transport::floor_round_trips(PONG_CORE);
+    let mut out = Vec::with_capacity(samples as usize);
+    let mut v = 0u64;
+    let mut bounce = |n: u32| {
+        for _ in 0..n {
+            v += 1;
+            line.store(v, Ordering::Release);
+            v += 1;
+            while line.load(Ordering::Acquire) != v {
+                std::hint::spin_loop();
             }
-            // Late answers to knocks may still arrive: drain them.
-            std::thread::sleep(Duration::from_millis(30));
-            while hop.try_recv()?.is_some() {}
-            let r = measure(&*hop, samples, chunk);
-            hop.send(u64::MAX).ok();
-            r
+        }
+    };
+    bounce(WARMUP as u32);
+    for _ in 0..samples {
+        let t0 = Instant::now();
+        bounce(chunk);
+        out.push(t0.elapsed().as_nanos() as f64 / (2.0 * f64::from(chunk)));
+    }
+    line.store(u64::MAX, Ordering::Release);
+    out
+}
+
+/// A case over iceoryx2, raw or through our channels, busy-polling or waking in a WaitSet.
+fn iceoryx2_case(
+    case: Case,
+    payload: usize,
+    samples: u64,
+    round: usize,
+    chunk: u32,
+    count: u64,
+) -> anyhow::Result<Vec<f64>> {
+    let root = tempfile::tempdir()?;
+    let domain = OwnedDomain::unique("bench", root.path())?;
+    let node = NodeBuilder::new().config(&domain.config).create::<Ipc>()?;
+    let run = format!("r{round}_{}_{payload}", case.arg());
+    let _services = transport::create(&node, &run, payload)?;
+    let (ping, pong) = transport::names(&run);
+    let event = matches!(case, Case::RawEvent | Case::OursEvent);
+    let hop: Box<dyn Hop> = match case {
+        Case::RawPoll | Case::RawEvent => Box::new(Raw::open(&node, &ping, &pong, payload, event)?),
+        _ => Box::new(Ours::open(&node, &ping, &pong, payload, event)?),
+    };
+    let _child = spawn_echo(
+        case,
+        payload,
+        count,
+        &[
+            "--domain".into(),
+            domain.prefix.clone(),
+            "--root".into(),
+            domain.root.display().to_string(),
+            "--run".into(),
+            run.clone(),
+        ],
+    )?;
+    // Until the echo has connected, pings are lost: knock until it answers.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        hop.send(0)?;
+        let t = Instant::now();
+        let mut answered = false;
+        while t.elapsed() < Duration::from_millis(20) {
+            if hop.try_recv()? == Some(0) {
+                answered = true;
+                break;
+            }
+            std::thread::yield_now();
+        }
+        if answered {
+            break;
+        }
+        if Instant::now() > deadline {
+            bail!("the echo process never answered ({})", case.name());
         }
     }
+    // Late answers to knocks may still arrive: drain them.
+    std::thread::sleep(Duration::from_millis(30));
+    while hop.try_recv()?.is_some() {}
+    let r = measure(&*hop, samples, chunk);
+    hop.send(u64::MAX).ok();
+    r
 }
 
 #[derive(Debug, Clone, Copy)]
