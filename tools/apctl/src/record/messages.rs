@@ -332,6 +332,21 @@ fn colour(kind: &str) -> Color {
     Color { r, g, b, a: 0.8 }
 }
 
+/// What Foxglove shows of an object beside its shape: its name, kind and id.
+fn metadata(o: &WmObject) -> Vec<KeyValuePair> {
+    [
+        ("name", o.name.as_str().to_string()),
+        ("kind", o.kind.as_str().to_string()),
+        ("id", o.id.to_string()),
+    ]
+    .into_iter()
+    .map(|(key, value)| KeyValuePair {
+        key: key.into(),
+        value,
+    })
+    .collect()
+}
+
 /// The scene entity of a world-model object placed in the world frame; `None` for one placed in
 /// another object's frame.
 pub fn entity(o: &WmObject, stamp: Stamp) -> Option<SceneEntity> {
@@ -355,20 +370,7 @@ pub fn entity(o: &WmObject, stamp: Stamp) -> Option<SceneEntity> {
         id: format!("wm/{}", o.id),
         lifetime: Duration { sec: 0, nsec: 0 },
         frame_locked: false,
-        metadata: vec![
-            KeyValuePair {
-                key: "name".into(),
-                value: o.name.as_str().into(),
-            },
-            KeyValuePair {
-                key: "kind".into(),
-                value: kind.into(),
-            },
-            KeyValuePair {
-                key: "id".into(),
-                value: o.id.to_string(),
-            },
-        ],
+        metadata: metadata(o),
         arrows: Vec::new(),
         cubes: Vec::new(),
         spheres: Vec::new(),
