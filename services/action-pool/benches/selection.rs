@@ -154,52 +154,7 @@ fn main() {
         "actions", "samples", "p50 [µs]", "p99 [µs]", "µs/action"
     );
     for &n in &sizes {
-        let (mut pool, ids) = pool(n);
-        let samples = samples_wanted.unwrap_or(match n {
-            10_000.. => 300,
-            1_000.. => 2_000,
-            _ => 5_000,
-        });
-        let mut rng = action_pool::select::Rng::new(7);
-        let mut times = Vec::with_capacity(samples);
-        let mut now = 1.0;
-        for _ in 0..samples + 20 {
-            // The Resource's answer, prepared outside the timed part (it is the HAL's work).
-            let costs: Vec<Cost> = ids
-                .iter()
-                .map(|id| Cost {
-                    action: *id,
-                    mean: rng.uniform() * 60.0,
-                    variance: rng.uniform(),
-                    reachable: true,
-                })
-                .collect();
-            now += 0.001;
-            let start = Instant::now();
-            let out = pool.step(Event::ResourceMoved, now);
-            let request = out
-                .iter()
-                .find_map(|o| match o {
-                    Output::RequestCosts { request, .. } => Some(*request),
-                    _ => None,
-                })
-                .expect("one cost request per selection");
-            let out = pool.step(Event::Costs { request, costs }, now);
-            let elapsed = start.elapsed().as_secs_f64() * 1e6;
-            black_box(out);
-            times.push(elapsed);
-        }
-        let mut times = times.split_off(20); // warm-up
-        times.sort_by(f64::total_cmp);
-        let p50 = percentile(&times, 0.5);
-        let p99 = percentile(&times, 0.99);
-        println!(
-            "{n:>8} {:>8} {p50:>12.1} {p99:>12.1} {:>12.3}",
-            times.len(),
-            p50 / (n + 1) as f64
-        );
-        let last = pool.explanations().last().expect("explained");
-        assert_eq!(last.considered, n + 1, "every candidate evaluated");
+        selection(n, samples_wanted);
     }
     println!();
     println!(
@@ -216,48 +171,105 @@ fn main() {
         "to_xml bytes"
     );
     for n in std::iter::once(0).chain(sizes.iter().copied()) {
-        let (mut pool, _) = pool(n);
-        action_pool::persist::forget_changes(&mut pool);
-        let mut journaled = action_pool::persist::Journaled::of(&pool);
-        let samples = if n >= 1_000 { 200 } else { 2_000 };
-        let mut times = Vec::with_capacity(samples);
-        let mut bytes = 0;
-        let mut now = 1.0;
-        for i in 0..samples + 20 {
-            now += 0.001;
-            let meta = CommandMeta {
-                sender: "bench-change".into(),
-                id: i as u64,
-            };
-            let cmd = common::add_alone(action("Change".into(), 1.0, 1.0, 0.0));
-            let out = pool.step(Event::Command(meta, cmd), now);
-            black_box(out);
-            let start = Instant::now();
-            let c = action_pool::persist::changes(&mut pool, &mut journaled);
-            let record = action_pool::journal::encode(i as u64 + 1, &c);
-            times.push(start.elapsed().as_secs_f64() * 1e6);
-            bytes = record.len();
-            // Removed again (outside the timing), so the pool keeps its size.
-            let task = pool.tasks().last().map(|t| t.id).expect("the Change Task");
-            let meta = CommandMeta {
-                sender: "bench-change-rm".into(),
-                id: i as u64,
-            };
-            black_box(pool.step(Event::Command(meta, Command::RemoveTask(task)), now));
-            action_pool::persist::changes(&mut pool, &mut journaled);
-        }
-        let mut times = times.split_off(20);
-        times.sort_by(f64::total_cmp);
-        let start = Instant::now();
-        let text = action_pool::persist::to_xml(black_box(&pool));
-        let whole = start.elapsed().as_secs_f64() * 1e6;
-        println!(
-            "{:>8} {:>8} {:>14.1} {:>14.1} {bytes:>14} {whole:>14.0} {:>14}",
-            n + 1,
-            times.len(),
-            percentile(&times, 0.5),
-            percentile(&times, 0.99),
-            text.len()
-        );
+        durability(n);
     }
+}
+
+/// One selection in a pool of `n` Actions (and the placeholder's): the cost request, eq. 5.1
+/// over every candidate and the explanation; prints p50 and p99.
+fn selection(n: usize, samples_wanted: Option<usize>) {
+    let (mut pool, ids) = pool(n);
+    let samples = samples_wanted.unwrap_or(match n {
+        10_000.. => 300,
+        1_000.. => 2_000,
+        _ => 5_000,
+    });
+    let mut rng = action_pool::select::Rng::new(7);
+    let mut times = Vec::with_capacity(samples);
+    let mut now = 1.0;
+    for _ in 0..samples + 20 {
+        // The Resource's answer, prepared outside the timed part (it is the HAL's work).
+        let costs: Vec<Cost> = ids
+            .iter()
+            .map(|id| Cost {
+                action: *id,
+                mean: rng.uniform() * 60.0,
+                variance: rng.uniform(),
+                reachable: true,
+            })
+            .collect();
+        now += 0.001;
+        let start = Instant::now();
+        let out = pool.step(Event::ResourceMoved, now);
+        let request = out
+            .iter()
+            .find_map(|o| match o {
+                Output::RequestCosts { request, .. } => Some(*request),
+                _ => None,
+            })
+            .expect("one cost request per selection");
+        let out = pool.step(Event::Costs { request, costs }, now);
+        let elapsed = start.elapsed().as_secs_f64() * 1e6;
+        black_box(out);
+        times.push(elapsed);
+    }
+    let mut times = times.split_off(20); // warm-up
+    times.sort_by(f64::total_cmp);
+    let p50 = percentile(&times, 0.5);
+    let p99 = percentile(&times, 0.99);
+    println!(
+        "{n:>8} {:>8} {p50:>12.1} {p99:>12.1} {:>12.3}",
+        times.len(),
+        p50 / (n + 1) as f64
+    );
+    let last = pool.explanations().last().expect("explained");
+    assert_eq!(last.considered, n + 1, "every candidate evaluated");
+}
+
+/// One change (an Action added) made durable in a pool of `n` Actions: the journal's record
+/// against the whole state as XML.
+fn durability(n: usize) {
+    let (mut pool, _) = pool(n);
+    action_pool::persist::forget_changes(&mut pool);
+    let mut journaled = action_pool::persist::Journaled::of(&pool);
+    let samples = if n >= 1_000 { 200 } else { 2_000 };
+    let mut times = Vec::with_capacity(samples);
+    let mut bytes = 0;
+    let mut now = 1.0;
+    for i in 0..samples + 20 {
+        now += 0.001;
+        let meta = CommandMeta {
+            sender: "bench-change".into(),
+            id: i as u64,
+        };
+        let cmd = common::add_alone(action("Change".into(), 1.0, 1.0, 0.0));
+        let out = pool.step(Event::Command(meta, cmd), now);
+        black_box(out);
+        let start = Instant::now();
+        let c = action_pool::persist::changes(&mut pool, &mut journaled);
+        let record = action_pool::journal::encode(i as u64 + 1, &c);
+        times.push(start.elapsed().as_secs_f64() * 1e6);
+        bytes = record.len();
+        // Removed again (outside the timing), so the pool keeps its size.
+        let task = pool.tasks().last().map(|t| t.id).expect("the Change Task");
+        let meta = CommandMeta {
+            sender: "bench-change-rm".into(),
+            id: i as u64,
+        };
+        black_box(pool.step(Event::Command(meta, Command::RemoveTask(task)), now));
+        action_pool::persist::changes(&mut pool, &mut journaled);
+    }
+    let mut times = times.split_off(20);
+    times.sort_by(f64::total_cmp);
+    let start = Instant::now();
+    let text = action_pool::persist::to_xml(black_box(&pool));
+    let whole = start.elapsed().as_secs_f64() * 1e6;
+    println!(
+        "{:>8} {:>8} {:>14.1} {:>14.1} {bytes:>14} {whole:>14.0} {:>14}",
+        n + 1,
+        times.len(),
+        percentile(&times, 0.5),
+        percentile(&times, 0.99),
+        text.len()
+    );
 }
