@@ -13,6 +13,18 @@ fn ok(out: &std::process::Output) -> String {
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
+/// `apctl ARGS`, tried again until the world model answers (it may still be starting).
+fn once_up(d: &OwnedDomain, args: &[&str]) -> std::process::Output {
+    for _ in 0..40 {
+        let out = apctl_in(d, args);
+        if out.status.success() {
+            return out;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(250));
+    }
+    panic!("the world model never answered `apctl {}`", args.join(" "));
+}
+
 fn list(d: &OwnedDomain) -> serde_json::Value {
     serde_json::from_str(&ok(&apctl_in(d, &["world", "list", "--json"]))).expect("JSON")
 }
@@ -25,31 +37,23 @@ fn a_person_edits_the_world_model_and_it_survives_a_restart() {
     let db = root.path().join("world.db");
     let wm = spawn_world_model(&d, &db);
 
-    let mut added = String::new();
-    for _ in 0..40 {
-        let out = apctl_in(
-            &d,
-            &[
-                "world",
-                "add",
-                "--name",
-                "cup",
-                "--kind",
-                "object",
-                "--x",
-                "1.5",
-                "--y",
-                "-2",
-                "--existence",
-                "0.8",
-            ],
-        );
-        if out.status.success() {
-            added = String::from_utf8_lossy(&out.stdout).into_owned();
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(250));
-    }
+    let added = ok(&once_up(
+        &d,
+        &[
+            "world",
+            "add",
+            "--name",
+            "cup",
+            "--kind",
+            "object",
+            "--x",
+            "1.5",
+            "--y",
+            "-2",
+            "--existence",
+            "0.8",
+        ],
+    ));
     assert_eq!(
         added.trim(),
         "added object 2",
@@ -97,15 +101,8 @@ fn a_person_edits_the_world_model_and_it_survives_a_restart() {
     // only once it is on disk, so the model comes back from its database with it.
     drop(wm);
     let _wm = spawn_world_model(&d, &db);
-    let mut again = serde_json::Value::Null;
-    for _ in 0..40 {
-        let out = apctl_in(&d, &["world", "list", "--json"]);
-        if out.status.success() {
-            again = serde_json::from_slice(&out.stdout).expect("JSON");
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(250));
-    }
+    let again: serde_json::Value =
+        serde_json::from_slice(&once_up(&d, &["world", "list", "--json"]).stdout).expect("JSON");
     let names: Vec<&str> = again
         .as_array()
         .expect("objects")
@@ -179,12 +176,8 @@ fn the_x3d_snapshot_is_well_formed_xml_with_a_node_per_object() {
 /// picture at its index, and they survive a restart.
 #[test]
 fn wall_segments_are_seeded_and_their_pictures_kept_and_sent_back() {
-    use ipc_types::ptu::{ImageHeader, PixelFormat};
-    use ipc_types::world::{
-        FACE_PICTURE, TextureHeader, WallGeometry, WmCommand, WmCommandKind, WmObject, WmReply,
-    };
+    use ipc_types::world::{TextureHeader, WmCommand, WmReply};
     use runtime::channel::{Receiver, Sender, SliceReceiver, SliceSender};
-    use std::time::Duration;
 
     let root = tempfile::tempdir().expect("tmp");
     let d = OwnedDomain::unique("wmpics", root.path()).expect("domain");
@@ -205,21 +198,12 @@ fn wall_segments_are_seeded_and_their_pictures_kept_and_sent_back() {
         e2e::standin::spawn_service(&d, "world-model", &refs)
     };
     let segments = || -> Vec<serde_json::Value> {
-        for _ in 0..40 {
-            let out = apctl_in(&d, &["world", "list", "--json"]);
-            if out.status.success() {
-                let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
-                return v
-                    .as_array()
-                    .expect("list")
-                    .iter()
-                    .filter(|o| o["kind"] == "wall_segment")
-                    .cloned()
-                    .collect();
-            }
-            std::thread::sleep(Duration::from_millis(250));
-        }
-        panic!("no world model");
+        let out = once_up(&d, &["world", "list", "--json"]);
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        (v.as_array().expect("list").iter())
+            .filter(|o| o["kind"] == "wall_segment")
+            .cloned()
+            .collect()
     };
 
     let wm = spawn(true);
@@ -227,13 +211,37 @@ fn wall_segments_are_seeded_and_their_pictures_kept_and_sent_back() {
     let names_of: Vec<&str> = segs.iter().filter_map(|s| s["name"].as_str()).collect();
     assert_eq!(names_of, ["E-north", "B-south", "D-west"]);
     let e_north = segs[0]["id"].as_u64().expect("id");
-    let place: Vec<f64> = segs[0]["place"]
-        .as_array()
-        .expect("place")
-        .iter()
+    let geometry = segment_geometry(&segs[0]);
+    assert_eq!(
+        (geometry.from, geometry.to, geometry.bottom),
+        ([8.5, 12.0], [11.5, 12.0], 0.6)
+    );
+
+    let pictures: SliceSender<TextureHeader> =
+        SliceSender::open(&node, &names.wm_texture(), 64).expect("texture port");
+    for (index, pan, value) in [(0, 0.1, 10), (1, 0.2, 20), (1, 0.3, 30)] {
+        send_picture(&pictures, e_north, index, pan, value);
+    }
+
+    let commands: Sender<WmCommand> = Sender::open(&node, &names.wm_command()).expect("cmd");
+    let replies: Receiver<WmReply> = Receiver::open(&node, &names.wm_reply()).expect("reply");
+    let back: SliceReceiver<TextureHeader> =
+        SliceReceiver::open(&node, &names.wm_picture()).expect("pictures");
+    let ask = |id: u64| ask_pictures(&commands, &replies, &back, e_north, id);
+    assert_eq!(ask(1001), [(0, 0.1, 10), (1, 0.3, 30)]);
+    drop(wm);
+    // Restarted without the world file: the segments and their pictures are still there.
+    let _wm = spawn(false);
+    assert_eq!(segments().len(), 3);
+    assert_eq!(ask(1002), [(0, 0.1, 10), (1, 0.3, 30)]);
+}
+
+/// The wall a `wall_segment` object of `apctl world list --json` stands for.
+fn segment_geometry(seg: &serde_json::Value) -> ipc_types::world::WallGeometry {
+    let place: Vec<f64> = (seg["place"].as_array().expect("place").iter())
         .filter_map(|v| v.as_f64())
         .collect();
-    let geometry = WallGeometry::of(&WmObject {
+    ipc_types::world::WallGeometry::of(&ipc_types::world::WmObject {
         kind: ipc_types::Name::new("wall_segment"),
         place: [place[0], place[1], place[2], place[3], place[4], place[5]],
         size: ipc_types::world::Gaussian {
@@ -243,93 +251,93 @@ fn wall_segments_are_seeded_and_their_pictures_kept_and_sent_back() {
         shape_ratio: 0.4,
         ..Default::default()
     })
-    .expect("geometry");
-    assert_eq!(
-        (geometry.from, geometry.to, geometry.bottom),
-        ([8.5, 12.0], [11.5, 12.0], 0.6)
-    );
+    .expect("geometry")
+}
 
-    let pictures: SliceSender<TextureHeader> =
-        SliceSender::open(&node, &names.wm_texture(), 64).expect("texture port");
-    let picture = |index: u32, pan: f64, value: u8| {
-        let view = ImageHeader {
-            pan,
-            hfov: 0.85,
-            camera_height: 1.15,
-            width: 4,
-            height: 2,
-            format: PixelFormat::Rgb8.into(),
-            ..Default::default()
-        };
-        pictures
-            .send(
-                TextureHeader {
-                    object: e_north,
-                    face: FACE_PICTURE,
-                    index,
-                    width: 4,
-                    height: 2,
-                    format: PixelFormat::Rgb8.into(),
-                    view,
+/// A 4×2 picture of one colour `value`, taken at `pan`, kept at `index` for stitching `object`.
+fn send_picture(
+    pictures: &runtime::channel::SliceSender<ipc_types::world::TextureHeader>,
+    object: u64,
+    index: u32,
+    pan: f64,
+    value: u8,
+) {
+    use ipc_types::ptu::{ImageHeader, PixelFormat};
+    use ipc_types::world::{FACE_PICTURE, TextureHeader};
+    let view = ImageHeader {
+        pan,
+        hfov: 0.85,
+        camera_height: 1.15,
+        width: 4,
+        height: 2,
+        format: PixelFormat::Rgb8.into(),
+        ..Default::default()
+    };
+    pictures
+        .send(
+            TextureHeader {
+                object,
+                face: FACE_PICTURE,
+                index,
+                width: 4,
+                height: 2,
+                format: PixelFormat::Rgb8.into(),
+                view,
+                ..Default::default()
+            },
+            &[value; 24],
+        )
+        .expect("send");
+}
+
+/// The pictures kept for `object`, asked for with request `id` (again until some come): each
+/// one's index, pan and colour.
+fn ask_pictures(
+    commands: &runtime::channel::Sender<ipc_types::world::WmCommand>,
+    replies: &runtime::channel::Receiver<ipc_types::world::WmReply>,
+    back: &runtime::channel::SliceReceiver<ipc_types::world::TextureHeader>,
+    object: u64,
+    id: u64,
+) -> Vec<(u32, f64, u8)> {
+    use ipc_types::world::{WmCommand, WmCommandKind, WmObject};
+    use std::time::Duration;
+    let mut got = Vec::new();
+    let mut count = None;
+    for _ in 0..20 {
+        commands
+            .send(WmCommand {
+                life: 0,
+                id,
+                kind: WmCommandKind::SendPictures.into(),
+                fields: 0,
+                object: WmObject {
+                    id: object,
                     ..Default::default()
                 },
-                &[value; 24],
-            )
-            .expect("send");
-    };
-    picture(0, 0.1, 10);
-    picture(1, 0.2, 20);
-    picture(1, 0.3, 30);
-
-    let commands: Sender<WmCommand> = Sender::open(&node, &names.wm_command()).expect("cmd");
-    let replies: Receiver<WmReply> = Receiver::open(&node, &names.wm_reply()).expect("reply");
-    let back: SliceReceiver<TextureHeader> =
-        SliceReceiver::open(&node, &names.wm_picture()).expect("pictures");
-    let ask = |id: u64| -> Vec<(u32, f64, u8)> {
-        let mut got = Vec::new();
-        let mut count = None;
-        for _ in 0..20 {
-            commands
-                .send(WmCommand {
-                    life: 0,
-                    id,
-                    kind: WmCommandKind::SendPictures.into(),
-                    fields: 0,
-                    object: WmObject {
-                        id: e_north,
-                        ..Default::default()
-                    },
-                })
-                .expect("ask");
-            replies
-                .wait_until(Duration::from_millis(500), |r| {
-                    if r.id == id {
-                        count = Some(r.object as usize);
-                    }
-                    r.id == id
-                })
-                .expect("reply");
-            if count.is_some_and(|n| n > 0) {
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(200));
+            })
+            .expect("ask");
+        replies
+            .wait_until(Duration::from_millis(500), |r| {
+                if r.id == id {
+                    count = Some(r.object as usize);
+                }
+                r.id == id
+            })
+            .expect("reply");
+        if count.is_some_and(|n| n > 0) {
+            break;
         }
-        // A repeated request is answered afresh: the same pictures again.
-        let mut by_index = std::collections::BTreeMap::new();
-        back.drain(|h, px| {
-            if h.id == id {
-                by_index.insert(h.index, (h.view.pan, px[0]));
-            }
-        })
-        .expect("drain");
-        got.extend(by_index.into_iter().map(|(i, (pan, v))| (i, pan, v)));
-        assert_eq!(Some(got.len()), count, "the reply counts the pictures sent");
-        got
-    };
-    assert_eq!(ask(1001), [(0, 0.1, 10), (1, 0.3, 30)]);
-    drop(wm);
-    // Restarted without the world file: the segments and their pictures are still there.
-    let _wm = spawn(false);
-    assert_eq!(segments().len(), 3);
-    assert_eq!(ask(1002), [(0, 0.1, 10), (1, 0.3, 30)]);
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    // A repeated request is answered afresh: the same pictures again.
+    let mut by_index = std::collections::BTreeMap::new();
+    back.drain(|h, px| {
+        if h.id == id {
+            by_index.insert(h.index, (h.view.pan, px[0]));
+        }
+    })
+    .expect("drain");
+    got.extend(by_index.into_iter().map(|(i, (pan, v))| (i, pan, v)));
+    assert_eq!(Some(got.len()), count, "the reply counts the pictures sent");
+    got
 }
