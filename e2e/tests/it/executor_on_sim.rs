@@ -142,20 +142,7 @@ fn a_picture_taking_plan_stores_the_wall_as_the_objects_texture_and_an_edit_land
     assert_eq!(r.outcome, Outcome::Succeeded, "{}", r.message.as_str());
 
     // The world model names the stored texture; the texture is the wall as the camera saw it.
-    let mut texture = 0;
-    for _ in 0..40 {
-        let out = apctl_in(&d, &["world", "list", "--json"]);
-        let list: serde_json::Value = serde_json::from_slice(&out.stdout).expect("world list JSON");
-        texture = list
-            .as_array()
-            .and_then(|a| a.iter().find(|o| o["id"] == 2))
-            .and_then(|o| o["texture_front"].as_u64())
-            .unwrap_or(0);
-        if texture != 0 {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(250));
-    }
+    let texture = texture_of(&d, 2);
     assert_ne!(texture, 0, "the object has a texture");
     let store = world_model::store::Store::open(&db).expect("db");
     let t = store.texture(texture).expect("read").expect("stored");
@@ -173,35 +160,7 @@ fn a_picture_taking_plan_stores_the_wall_as_the_objects_texture_and_an_edit_land
     );
 
     // The X3D snapshot carries the texture, written beside it as a PNG.
-    let x3d = root.path().join("scene.x3d");
-    let out = apctl_in(
-        &d,
-        &[
-            "world",
-            "x3d",
-            x3d.to_str().expect("utf-8"),
-            "--db",
-            db.to_str().expect("utf-8"),
-        ],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let textures: Vec<String> = e2e::xml_elements(&x3d)
-        .into_iter()
-        .filter(|(n, _)| n == "ImageTexture")
-        .filter_map(|(_, a)| a.into_iter().find(|(k, _)| k == "url").map(|(_, v)| v))
-        .collect();
-    assert_eq!(textures.len(), 1, "{textures:?}");
-    let png = root.path().join(textures[0].trim_matches('"'));
-    let reader = png::Decoder::new(std::io::BufReader::new(
-        std::fs::File::open(&png).expect("texture PNG"),
-    ))
-    .read_info()
-    .expect("a PNG");
-    assert_eq!((reader.info().width, reader.info().height), (320, 240));
+    assert_eq!(x3d_texture_size(&d, root.path(), &db), (320, 240));
 
     // A plan that edits the object: the world model applies it and answers the executor.
     let r = run_plan(&node, &names, Resource::Ptu, 8, 2, EDIT);
@@ -441,4 +400,56 @@ fn s5_7_2_a_paused_plan_parks_the_camera_as_its_pause_routine_says() {
     let r = result.expect("result");
     assert_eq!(r.outcome, Outcome::Succeeded, "{}", r.message.as_str());
     camera_at(-0.8, 0.0);
+}
+
+/// The texture world-model object `id` names on its front, once it has one (0 if it never does).
+fn texture_of(d: &OwnedDomain, id: u64) -> u64 {
+    let mut texture = 0;
+    for _ in 0..40 {
+        let out = apctl_in(d, &["world", "list", "--json"]);
+        let list: serde_json::Value = serde_json::from_slice(&out.stdout).expect("world list JSON");
+        texture = list
+            .as_array()
+            .and_then(|a| a.iter().find(|o| o["id"] == id))
+            .and_then(|o| o["texture_front"].as_u64())
+            .unwrap_or(0);
+        if texture != 0 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(250));
+    }
+    texture
+}
+
+/// The size of the one texture of the X3D snapshot `apctl world x3d` writes of `db` in `root`.
+fn x3d_texture_size(d: &OwnedDomain, root: &std::path::Path, db: &std::path::Path) -> (u32, u32) {
+    let x3d = root.join("scene.x3d");
+    let out = apctl_in(
+        d,
+        &[
+            "world",
+            "x3d",
+            x3d.to_str().expect("utf-8"),
+            "--db",
+            db.to_str().expect("utf-8"),
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let textures: Vec<String> = e2e::xml_elements(&x3d)
+        .into_iter()
+        .filter(|(n, _)| n == "ImageTexture")
+        .filter_map(|(_, a)| a.into_iter().find(|(k, _)| k == "url").map(|(_, v)| v))
+        .collect();
+    assert_eq!(textures.len(), 1, "{textures:?}");
+    let png = root.join(textures[0].trim_matches('"'));
+    let reader = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(&png).expect("texture PNG"),
+    ))
+    .read_info()
+    .expect("a PNG");
+    (reader.info().width, reader.info().height)
 }

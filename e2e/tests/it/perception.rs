@@ -136,8 +136,8 @@ const NOTED: &str = r#"<Action name="Noted" lambda="0.2" time="1, 0.5"></Action>
 /// close" (2 m) fires once per approach and "human too far" (3 m) once per leaving.
 #[test]
 fn a_person_approaching_fires_too_close_once_per_approach_and_too_far_when_leaving() {
-    use ipc_types::el::{ElCommandHeader, ElCommandKind, ElEvent, ElEventKind};
-    use runtime::channel::{Receiver, SliceSender};
+    use ipc_types::el::ElEvent;
+    use runtime::channel::Receiver;
 
     let root = tempfile::tempdir().expect("tmp");
     let world = root.path().join("corridor.toml");
@@ -166,27 +166,7 @@ fn a_person_approaching_fires_too_close_once_per_approach_and_too_far_when_leavi
     body.wait_ready();
 
     // Started as a pool's ELstart would: owned by Task 1, watching everyone (no object).
-    let commands: SliceSender<ElCommandHeader> =
-        SliceSender::open(&node, &names.el_command(), 1024).expect("el commands");
-    for (el_id, xml) in [(1u64, TOO_CLOSE), (2, TOO_FAR)] {
-        let header = ElCommandHeader {
-            id: el_id,
-            kind: ElCommandKind::Start.into(),
-            pool: ipc_types::Resource::Ptu.into(),
-            task_id: 1,
-            el_id,
-            file: format!("el{el_id}.xml").as_str().into(),
-            ..Default::default()
-        };
-        let deadline = std::time::Instant::now() + Duration::from_secs(20);
-        while commands.send(header, xml.as_bytes()).expect("send") == 0 {
-            assert!(
-                std::time::Instant::now() < deadline,
-                "the event listener listens"
-            );
-            std::thread::sleep(Duration::from_millis(100));
-        }
-    }
+    let _commands = start_els(&node, &names, &[(1, TOO_CLOSE), (2, TOO_FAR)]);
 
     let mut answered = Vec::new();
     ptu_answers
@@ -199,28 +179,7 @@ fn a_person_approaching_fires_too_close_once_per_approach_and_too_far_when_leavi
     assert_eq!(answered, [1, 2], "both Starts answered to the PTU pool");
 
     // Three approaches: 4.5 m each way at 0.6 m/s is 15 s of robot time a round.
-    let mut fired: Vec<(String, f64, f64)> = Vec::new();
-    let start = body.truth_now().stamp.as_secs_f64();
-    loop {
-        let mut now_fired = Vec::new();
-        events
-            .wait_until(Duration::from_millis(20), |e| {
-                if e.event == ElEventKind::Fired {
-                    now_fired.push(e.kind_name.as_str().to_string());
-                }
-                false
-            })
-            .expect("events");
-        // The truth just after the event (20 ms of wall time is 0.2 s of robot time here).
-        let truth = body.truth_now();
-        let t = truth.stamp.as_secs_f64();
-        let p = truth.people[0].pose;
-        let distance = (p.x - truth.robot.x).hypot(p.y - truth.robot.y);
-        fired.extend(now_fired.into_iter().map(|k| (k, t, distance)));
-        if t - start > 46.0 {
-            break;
-        }
-    }
+    let fired = firings(&events, &body, 46.0);
     eprintln!("fired: {fired:?}");
     let mut to_base = Vec::new();
     base_answers
@@ -334,4 +293,71 @@ fn the_object_search_puts_the_ball_it_sees_in_the_world_model_where_it_is() {
     eprintln!("ball placed at ({x:.2}, {y:.2}), {off:.2} m from where it is");
     assert!(off < 0.4, "{b}");
     assert_eq!(b["kind"], "ball");
+}
+
+/// The ELs `els` (id, XML) started on the PTU pool's Task 1, as its ELstart would; the sender,
+/// to be kept until they are answered (a dropped publisher's samples are never read).
+#[must_use]
+fn start_els(
+    node: &iceoryx2::node::Node<runtime::channel::Ipc>,
+    names: &ipc_types::services::ServiceNames,
+    els: &[(u64, &str)],
+) -> runtime::channel::SliceSender<ipc_types::el::ElCommandHeader> {
+    use ipc_types::el::{ElCommandHeader, ElCommandKind};
+    use runtime::channel::SliceSender;
+    let commands: SliceSender<ElCommandHeader> =
+        SliceSender::open(node, &names.el_command(), 1024).expect("el commands");
+    for &(el_id, xml) in els {
+        let header = ElCommandHeader {
+            id: el_id,
+            kind: ElCommandKind::Start.into(),
+            pool: ipc_types::Resource::Ptu.into(),
+            task_id: 1,
+            el_id,
+            file: format!("el{el_id}.xml").as_str().into(),
+            ..Default::default()
+        };
+        let deadline = std::time::Instant::now() + Duration::from_secs(20);
+        while commands.send(header, xml.as_bytes()).expect("send") == 0 {
+            assert!(
+                std::time::Instant::now() < deadline,
+                "the event listener listens"
+            );
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+    commands
+}
+
+/// Every EL firing for `seconds` of robot time: its kind, when, and how far the person truly was
+/// from the robot just after.
+fn firings(
+    events: &runtime::channel::Receiver<ipc_types::el::ElEvent>,
+    body: &Body,
+    seconds: f64,
+) -> Vec<(String, f64, f64)> {
+    use ipc_types::el::ElEventKind;
+    let mut fired: Vec<(String, f64, f64)> = Vec::new();
+    let start = body.truth_now().stamp.as_secs_f64();
+    loop {
+        let mut now_fired = Vec::new();
+        events
+            .wait_until(Duration::from_millis(20), |e| {
+                if e.event == ElEventKind::Fired {
+                    now_fired.push(e.kind_name.as_str().to_string());
+                }
+                false
+            })
+            .expect("events");
+        // The truth just after the event (20 ms of wall time is 0.2 s of robot time here).
+        let truth = body.truth_now();
+        let t = truth.stamp.as_secs_f64();
+        let p = truth.people[0].pose;
+        let distance = (p.x - truth.robot.x).hypot(p.y - truth.robot.y);
+        fired.extend(now_fired.into_iter().map(|k| (k, t, distance)));
+        if t - start > seconds {
+            break;
+        }
+    }
+    fired
 }

@@ -99,27 +99,7 @@ fn a_person_coming_too_close_makes_the_event_listener_add_a_track_action() {
     );
 
     // A person walks up: 5 m, 3 m, then 1.5 m from the robot.
-    let mut fired = None;
-    for x in [5.0, 3.0, 1.5, 1.4, 1.3] {
-        let objects = [object(ROBOT, "robot", 0.0), object(42, "human", x)];
-        world
-            .send(
-                WmSnapshotHeader {
-                    count: 2,
-                    ..Default::default()
-                },
-                &objects,
-            )
-            .expect("snapshot");
-        el_events
-            .wait_until(Duration::from_millis(300), |e| {
-                if e.event == ElEventKind::Fired {
-                    fired = Some(*e);
-                }
-                fired.is_some()
-            })
-            .expect("events");
-    }
+    let fired = walk_up(&world, &el_events, [5.0, 3.0, 1.5, 1.4, 1.3]);
     let fired = fired.expect("the EL fired");
     assert_eq!(fired.object, 42, "for the person who came close");
 
@@ -162,6 +142,37 @@ fn a_person_coming_too_close_makes_the_event_listener_add_a_track_action() {
     assert_eq!(el["task"], task);
     assert_eq!(el["action"], started.action_id);
     assert_eq!(el["fired"], 1);
+}
+
+/// Person 42 at each of `steps` metres ahead of the robot in turn, as world-model snapshots;
+/// the first EL firing seen.
+fn walk_up(
+    world: &SliceSender<WmSnapshotHeader, WmObject>,
+    el_events: &Receiver<ElEvent>,
+    steps: impl IntoIterator<Item = f64>,
+) -> Option<ElEvent> {
+    let mut fired = None;
+    for x in steps {
+        let objects = [object(ROBOT, "robot", 0.0), object(42, "human", x)];
+        world
+            .send(
+                WmSnapshotHeader {
+                    count: 2,
+                    ..Default::default()
+                },
+                &objects,
+            )
+            .expect("snapshot");
+        el_events
+            .wait_until(Duration::from_millis(300), |e| {
+                if e.event == ElEventKind::Fired {
+                    fired = Some(*e);
+                }
+                fired.is_some()
+            })
+            .expect("events");
+    }
+    fired
 }
 
 /// A base pool and the event-listener on a library of `files`, with a sender of world-model

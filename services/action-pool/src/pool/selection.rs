@@ -661,27 +661,7 @@ mod tests {
                 (0.0, 0.0)
             };
             // The reference, from what the pool shows.
-            let reference: Vec<Terms> = h
-                .pool
-                .actions()
-                .filter_map(|a| {
-                    let c = h.pool.cost_of(a.id).filter(|c| c.reachable)?;
-                    let s = h.pool.kind_stats(&a.info.file)?;
-                    Some(Terms::evaluate(
-                        a.id,
-                        a.task,
-                        a.kind,
-                        h.pool.effective_priority(a, now),
-                        (s.time.mean, s.time.variance),
-                        (c.mean, c.variance),
-                        wind_up,
-                        running == Some(a.id),
-                        s.chosen,
-                        h.pool.t_ave(),
-                        policy,
-                    ))
-                })
-                .collect();
+            let reference = reference_terms(&h.pool, now, wind_up, running, policy);
             let mut rng = crate::select::Rng::new(1);
             let expected = choose(&reference, policy, &mut rng).map(|i| reference[i].action);
             let mut order: Vec<usize> = (0..reference.len()).collect();
@@ -717,6 +697,35 @@ mod tests {
             }
         }
         Ok(())
+    }
+
+    /// Eq. 5.1's terms of every reachable candidate, from what the pool shows of it.
+    fn reference_terms(
+        pool: &ActionPool,
+        now: f64,
+        wind_up: (f64, f64),
+        running: Option<ActionId>,
+        policy: Policy,
+    ) -> Vec<Terms> {
+        pool.actions()
+            .filter_map(|a| {
+                let c = pool.cost_of(a.id).filter(|c| c.reachable)?;
+                let s = pool.kind_stats(&a.info.file)?;
+                Some(Terms::evaluate(
+                    a.id,
+                    a.task,
+                    a.kind,
+                    pool.effective_priority(a, now),
+                    (s.time.mean, s.time.variance),
+                    (c.mean, c.variance),
+                    wind_up,
+                    running == Some(a.id),
+                    s.chosen,
+                    pool.t_ave(),
+                    policy,
+                ))
+            })
+            .collect()
     }
 
     /// An answer is taken in whole when it is in id order (as asked), with blocks for rows in a

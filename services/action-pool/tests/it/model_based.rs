@@ -237,40 +237,7 @@ impl Sut {
 
     fn apply(&mut self, op: Op) -> Result<(), TestCaseError> {
         match op {
-            Op::AddTask { sets, el } => {
-                let mut entries = Vec::new();
-                let mut actions = BTreeMap::new();
-                let mut order = 0;
-                for (s, set) in sets.iter().enumerate() {
-                    for (i, (x, alt)) in set.iter().enumerate() {
-                        let file = format!("S{s}A{i}.xml");
-                        let mut a = action_at(&file, *x);
-                        if el {
-                            a.el_start = vec![el_add(1)];
-                        }
-                        actions.insert(file.clone(), a);
-                        // An alternative shares the previous Action's order.
-                        if !(*alt && i > 0) {
-                            order += 1;
-                        }
-                        entries.push(entry(&file, order, false, false));
-                    }
-                    order += 1;
-                    entries.push(wall(order));
-                }
-                let t = task("gen", 0.5, entries);
-                let r = self.cmd(Command::AddTask {
-                    file: "gen.xml".into(),
-                    task: t,
-                    actions,
-                    instances: 1,
-                    priority: None,
-                    params: vec![],
-                    targets: vec![],
-                })?;
-                let ids = r.map_err(TestCaseError::fail)?;
-                self.model.acked.extend(ids);
-            }
+            Op::AddTask { sets, el } => self.add_task(&sets, el)?,
             Op::AddLone { x } => {
                 let r = self.cmd(add_alone(action_at("Lone", x)))?;
                 let id = r.map_err(TestCaseError::fail)?[0];
@@ -323,49 +290,91 @@ impl Sut {
                 recoverable,
                 message: "generated".into(),
             })?,
-            Op::CrashAndReload => {
-                // What recovery reads: the journal's state, not the pool's, read element by
-                // element as recovery does; the whole file read at once gives the same.
-                let path = std::path::Path::new("crash.xml");
-                let (header, elements) = &self.journal;
-                self.pool = from_elements(
-                    header,
-                    elements,
-                    path,
-                    PoolConfig::default(),
-                    &Registry::new(),
-                )
-                .map_err(|e| TestCaseError::fail(e.to_string()))?;
-                let whole = from_xml(
-                    &materialize(header, elements),
-                    path,
-                    PoolConfig::default(),
-                    &Registry::new(),
-                )
-                .map_err(|e| TestCaseError::fail(e.to_string()))?;
-                prop_assert_eq!(to_xml(&self.pool), to_xml(&whole));
-                // The new life starts its journal with what the load touched, which must be all
-                // it changed.
-                let full = Changes::between(elements, &self.pool);
-                let mut journaled = Journaled::of(&self.pool);
-                let first = changes(&mut self.pool, &mut journaled);
-                let mut by_full = self.journal.clone();
-                full.apply(&mut by_full.0, &mut by_full.1);
-                first.apply(&mut self.journal.0, &mut self.journal.1);
-                prop_assert_eq!(
-                    materialize(&self.journal.0, &self.journal.1),
-                    materialize(&by_full.0, &by_full.1),
-                    "the load changed more than it touched"
-                );
-                self.journaled = journaled;
-                // The executor winds its aPlan down when its pool dies; the Resource is free again.
-                self.open_run = None;
-                self.holder = None;
-                self.ev(Event::Tick)?;
-            }
+            Op::CrashAndReload => self.crash_and_reload()?,
         }
         self.journal_step()?;
         self.check_model()
+    }
+
+    /// A generated Task of `sets` (each Action's x, and whether it is an alternative of the one
+    /// before), its Actions starting an EL when `el`.
+    fn add_task(&mut self, sets: &[Vec<(f64, bool)>], el: bool) -> Result<(), TestCaseError> {
+        let mut entries = Vec::new();
+        let mut actions = BTreeMap::new();
+        let mut order = 0;
+        for (s, set) in sets.iter().enumerate() {
+            for (i, (x, alt)) in set.iter().enumerate() {
+                let file = format!("S{s}A{i}.xml");
+                let mut a = action_at(&file, *x);
+                if el {
+                    a.el_start = vec![el_add(1)];
+                }
+                actions.insert(file.clone(), a);
+                // An alternative shares the previous Action's order.
+                if !(*alt && i > 0) {
+                    order += 1;
+                }
+                entries.push(entry(&file, order, false, false));
+            }
+            order += 1;
+            entries.push(wall(order));
+        }
+        let t = task("gen", 0.5, entries);
+        let r = self.cmd(Command::AddTask {
+            file: "gen.xml".into(),
+            task: t,
+            actions,
+            instances: 1,
+            priority: None,
+            params: vec![],
+            targets: vec![],
+        })?;
+        let ids = r.map_err(TestCaseError::fail)?;
+        self.model.acked.extend(ids);
+        Ok(())
+    }
+
+    /// The pool killed and read back from what its journal holds.
+    fn crash_and_reload(&mut self) -> Result<(), TestCaseError> {
+        // What recovery reads: the journal's state, not the pool's, read element by
+        // element as recovery does; the whole file read at once gives the same.
+        let path = std::path::Path::new("crash.xml");
+        let (header, elements) = &self.journal;
+        self.pool = from_elements(
+            header,
+            elements,
+            path,
+            PoolConfig::default(),
+            &Registry::new(),
+        )
+        .map_err(|e| TestCaseError::fail(e.to_string()))?;
+        let whole = from_xml(
+            &materialize(header, elements),
+            path,
+            PoolConfig::default(),
+            &Registry::new(),
+        )
+        .map_err(|e| TestCaseError::fail(e.to_string()))?;
+        prop_assert_eq!(to_xml(&self.pool), to_xml(&whole));
+        // The new life starts its journal with what the load touched, which must be all
+        // it changed.
+        let full = Changes::between(elements, &self.pool);
+        let mut journaled = Journaled::of(&self.pool);
+        let first = changes(&mut self.pool, &mut journaled);
+        let mut by_full = self.journal.clone();
+        full.apply(&mut by_full.0, &mut by_full.1);
+        first.apply(&mut self.journal.0, &mut self.journal.1);
+        prop_assert_eq!(
+            materialize(&self.journal.0, &self.journal.1),
+            materialize(&by_full.0, &by_full.1),
+            "the load changed more than it touched"
+        );
+        self.journaled = journaled;
+        // The executor winds its aPlan down when its pool dies; the Resource is free again.
+        self.open_run = None;
+        self.holder = None;
+        self.ev(Event::Tick)?;
+        Ok(())
     }
 
     fn check_model(&self) -> Result<(), TestCaseError> {
