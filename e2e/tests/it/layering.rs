@@ -50,3 +50,40 @@ fn the_pure_crates_know_nothing_of_ipc() {
         }
     }
 }
+
+/// "Writing a service" in ARCHITECTURE.md: every service process runs through `runtime::run`,
+/// so none of their `main.rs`, `shell.rs` or agent binaries makes its iceoryx2 node or WaitSet
+/// itself (the pool's state writer, a thread of its own, makes a node for its notifier).
+#[test]
+fn every_service_runs_through_the_runtime() {
+    let services = repo().join("services");
+    let mut shells = Vec::new();
+    for service in std::fs::read_dir(&services).expect("services/") {
+        let src = service.expect("entry").path().join("src");
+        for name in ["main.rs", "shell.rs"] {
+            if src.join(name).is_file() {
+                shells.push(src.join(name));
+            }
+        }
+        if let Ok(bins) = std::fs::read_dir(src.join("bin")) {
+            shells.extend(bins.map(|b| b.expect("entry").path()));
+        }
+    }
+    assert!(shells.len() >= 16, "found only {shells:?}");
+    let mut run_through_runtime = 0;
+    for shell in &shells {
+        let text = std::fs::read_to_string(shell).expect("source");
+        for builder in ["NodeBuilder", "WaitSetBuilder"] {
+            assert!(
+                !text.contains(builder),
+                "{} builds its own {builder}",
+                shell.display()
+            );
+        }
+        if text.contains("runtime::run") {
+            run_through_runtime += 1;
+        }
+    }
+    // One `runtime::run` per process: each service's main.rs and each perception agent.
+    assert_eq!(run_through_runtime, 10, "{shells:?}");
+}

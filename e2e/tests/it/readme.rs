@@ -29,3 +29,42 @@ fn readme_validate_command_validates_the_shipped_library() {
     );
     assert!(String::from_utf8_lossy(&out.stderr).contains("0 problem(s)"));
 }
+
+/// Every `apctl` line of the README's "Commanding a robot" names a command apctl has, with
+/// options that command takes.
+#[test]
+fn readme_commands_for_a_running_robot_exist_with_their_options() {
+    let readme = std::fs::read_to_string(repo().join("README.md")).expect("README.md");
+    let section = readme
+        .split("## Commanding a robot")
+        .nth(1)
+        .and_then(|s| s.split("\n## ").next())
+        .expect("a section \"Commanding a robot\"");
+    let lines: Vec<&str> = section
+        .lines()
+        .filter_map(|l| l.strip_prefix("apctl "))
+        .map(|l| l.split('#').next().unwrap_or(l).trim())
+        .collect();
+    assert!(lines.len() >= 8, "{lines:?}");
+    for line in lines {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let command: Vec<&str> = words
+            .iter()
+            .take_while(|w| w.chars().all(|c| c.is_ascii_lowercase()))
+            .take(2)
+            .copied()
+            .collect();
+        let mut args = command.clone();
+        args.push("--help");
+        let out = run("apctl", &args);
+        let help = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "apctl {}: {help}", command.join(" "));
+        for option in words.iter().filter(|w| w.starts_with("--")) {
+            assert!(
+                help.contains(option),
+                "`apctl {line}`: {option} is no option of `apctl {}`",
+                command.join(" ")
+            );
+        }
+    }
+}
