@@ -101,13 +101,43 @@ fn exit_events(
     Ok((events, listener))
 }
 
-fn run(a: Args) -> anyhow::Result<()> {
-    follow_parent(a.parent)?;
+/// The configuration with its overrides, and its world file read (its problems are the
+/// configuration's), before anything starts.
+fn load(a: &Args) -> anyhow::Result<Robot> {
     let robot = Robot::load_with(&a.config, &a.overrides)?;
-    // The world file is read before anything starts: its problems are the configuration's.
     if let Some(w) = &robot.world {
         world_and_bodies::world::World::load(w)?;
     }
+    Ok(robot)
+}
+
+/// Until SIGINT or SIGTERM: children's exits taken (and restarts made as their policies say),
+/// `apctl service` commands answered, the next restart's deadline waited for.
+fn supervise(
+    l: &mut Launcher,
+    listener: &iceoryx2::port::listener::Listener<ipc_threadsafe::Service>,
+    exits: &mpsc::Receiver<Exit>,
+    answers: &mut commands::Answers,
+    commands: &mpsc::Receiver<ipc_types::launch::LaunchCommand>,
+) -> anyhow::Result<()> {
+    let waitset = WaitSetBuilder::new().create::<ipc_threadsafe::Service>()?;
+    let guard = waitset.attach_notification(listener)?;
+    runtime::serve_until(&waitset, |woke| {
+        if woke.by(&guard) {
+            let _ = listener.try_wait(|_| {});
+        }
+        l.take_exits(exits)?;
+        answers.answer(l, commands)?;
+        let next = l.next_deadline().map_or(Duration::MAX, |t| {
+            t.saturating_duration_since(Instant::now())
+        });
+        Ok(ControlFlow::Continue(next))
+    })
+}
+
+fn run(a: Args) -> anyhow::Result<()> {
+    follow_parent(a.parent)?;
+    let robot = load(&a)?;
     if a.check {
         println!(
             "{}: valid, {} service(s)",
@@ -148,21 +178,8 @@ fn run(a: Args) -> anyhow::Result<()> {
     }
     let commands = commands::listen(config, &names, &l.notifier_factory)?;
     let mut answers = commands::Answers::open(&node, &names, peer_protocol::Life::random().get())?;
-    let waitset = WaitSetBuilder::new().create::<ipc_threadsafe::Service>()?;
-    let guard = waitset.attach_notification(&listener)?;
-    runtime::serve_until(&waitset, |woke| {
-        if woke.by(&guard) {
-            let _ = listener.try_wait(|_| {});
-        }
-        l.take_exits(&exits)?;
-        answers.answer(&mut l, &commands)?;
-        let next = l.next_deadline().map_or(Duration::MAX, |t| {
-            t.saturating_duration_since(Instant::now())
-        });
-        Ok(ControlFlow::Continue(next))
-    })?;
+    supervise(&mut l, &listener, &exits, &mut answers, &commands)?;
     tracing::info!("stopping");
-    drop(guard);
     l.stop_all(&order, &exits);
     tracing::info!("stopped");
     Ok(())

@@ -177,7 +177,9 @@ impl Launcher {
         self.bin_dir.join(name)
     }
 
-    pub fn start(&mut self, i: usize) -> anyhow::Result<()> {
+    /// Service `i`'s command line, as its configuration says, in a process group of its own
+    /// and set to end with the launcher.
+    fn command_line(&self, i: usize) -> Command {
         let s = &self.services[i].spec;
         let mut cmd = Command::new(self.program(&s.program));
         cmd.args([
@@ -235,6 +237,12 @@ impl Launcher {
         if s.seed {
             cmd.arg("--seed").arg(self.robot.seed.to_string());
         }
+        cmd
+    }
+
+    pub fn start(&mut self, i: usize) -> anyhow::Result<()> {
+        let mut cmd = self.command_line(i);
+        let s = &self.services[i].spec;
         let mut child = cmd.spawn().with_context(|| {
             format!(
                 "starting {} ({})",

@@ -102,52 +102,67 @@ pub struct ExecutorService {
     early: Vec<Event>,
 }
 
+impl Ports {
+    fn open(cx: &Context, r: Resource) -> anyhow::Result<Self> {
+        let (node, names) = (cx.node(), cx.names());
+        let (base, ptu) = (r == Resource::Base, r == Resource::Ptu);
+        Ok(Ports {
+            runs: SliceReceiver::open(node, &names.exec_run(r))?,
+            controls: Receiver::open(node, &names.exec_control(r))?,
+            presences: Receiver::open(node, &names.presence())?,
+            kept_pictures: SliceReceiver::open(node, &names.wm_picture())?,
+            world_replies: Receiver::open(node, &names.wm_reply())?,
+            base_state: base
+                .then(|| Receiver::open(node, &names.base_state()))
+                .transpose()?,
+            ptu_state: ptu
+                .then(|| Receiver::open(node, &names.ptu_state()))
+                .transpose()?,
+            images: ptu
+                .then(|| SliceReceiver::open(node, &names.ptu_image()))
+                .transpose()?,
+            pools: (Resource::ALL.into_iter())
+                .map(|pool| {
+                    Ok(RemotePool {
+                        pool,
+                        replies: Receiver::open(node, &names.pool_reply(pool))?,
+                        status: Receiver::open(node, &names.pool_status(pool))?,
+                        listing: SliceReceiver::open(node, &names.pool_listing(pool))?,
+                    })
+                })
+                .collect::<anyhow::Result<_>>()?,
+        })
+    }
+}
+
+impl Outlets {
+    fn open(cx: &Context, r: Resource) -> anyhow::Result<Self> {
+        let (node, names) = (cx.node(), cx.names());
+        let (base, ptu) = (r == Resource::Base, r == Resource::Ptu);
+        Ok(Outlets {
+            progress: Sender::open(node, &names.exec_progress(r))?,
+            results: Sender::open(node, &names.exec_result(r))?,
+            status: Sender::open(node, &names.exec_status(r))?,
+            base: base
+                .then(|| Sender::open(node, &names.base_command()))
+                .transpose()?,
+            ptu: ptu
+                .then(|| Sender::open(node, &names.ptu_command()))
+                .transpose()?,
+            textures: SliceSender::open(node, &names.wm_texture(), 320 * 240 * 3)?,
+            world_edits: Sender::open(node, &names.wm_command())?,
+            speech: Sender::open(node, &names.speech())?,
+            pools: (Resource::ALL.into_iter())
+                .map(|p| Ok((p, Sender::open(node, &names.pool_command(p))?)))
+                .collect::<anyhow::Result<_>>()?,
+        })
+    }
+}
+
 pub fn open(cx: &Context, a: &Args) -> anyhow::Result<(ExecutorService, Ports)> {
     let (node, names, r) = (cx.node(), cx.names(), a.resource);
-    let (base, ptu) = (r == Resource::Base, r == Resource::Ptu);
-    let ports = Ports {
-        runs: SliceReceiver::open(node, &names.exec_run(r))?,
-        controls: Receiver::open(node, &names.exec_control(r))?,
-        presences: Receiver::open(node, &names.presence())?,
-        kept_pictures: SliceReceiver::open(node, &names.wm_picture())?,
-        world_replies: Receiver::open(node, &names.wm_reply())?,
-        base_state: base
-            .then(|| Receiver::open(node, &names.base_state()))
-            .transpose()?,
-        ptu_state: ptu
-            .then(|| Receiver::open(node, &names.ptu_state()))
-            .transpose()?,
-        images: ptu
-            .then(|| SliceReceiver::open(node, &names.ptu_image()))
-            .transpose()?,
-        pools: (Resource::ALL.into_iter())
-            .map(|pool| {
-                Ok(RemotePool {
-                    pool,
-                    replies: Receiver::open(node, &names.pool_reply(pool))?,
-                    status: Receiver::open(node, &names.pool_status(pool))?,
-                    listing: SliceReceiver::open(node, &names.pool_listing(pool))?,
-                })
-            })
-            .collect::<anyhow::Result<_>>()?,
-    };
-    let out = Outlets {
-        progress: Sender::open(node, &names.exec_progress(r))?,
-        results: Sender::open(node, &names.exec_result(r))?,
-        status: Sender::open(node, &names.exec_status(r))?,
-        base: base
-            .then(|| Sender::open(node, &names.base_command()))
-            .transpose()?,
-        ptu: ptu
-            .then(|| Sender::open(node, &names.ptu_command()))
-            .transpose()?,
-        textures: SliceSender::open(node, &names.wm_texture(), 320 * 240 * 3)?,
-        world_edits: Sender::open(node, &names.wm_command())?,
-        speech: Sender::open(node, &names.speech())?,
-        pools: (Resource::ALL.into_iter())
-            .map(|p| Ok((p, Sender::open(node, &names.pool_command(p))?)))
-            .collect::<anyhow::Result<_>>()?,
-    };
+    let ports = Ports::open(cx, r)?;
+    let out = Outlets::open(cx, r)?;
     let places = match &a.world {
         Some(w) => world_and_bodies::world::named_places(w)?,
         None => Vec::new(),
@@ -616,6 +631,18 @@ impl ExecutorService {
         if woke.due(Key::Controls) {
             p.controls.drain(|c| events.push(wire::control(c)))?;
         }
+        self.collect_hal(p, woke, events)?;
+        Ok(())
+    }
+
+    /// The HAL's state, and for the PTU the pictures it took (a picture arrives before the state
+    /// that says it was taken).
+    fn collect_hal(
+        &mut self,
+        p: &Ports,
+        woke: &Woke<'_, Key>,
+        events: &mut Vec<Event>,
+    ) -> anyhow::Result<()> {
         if let Some(rx) = p.base_state.as_ref().filter(|_| woke.due(Key::BaseState)) {
             let mut states = Vec::new();
             rx.drain(|s| states.push(*s))?;
@@ -626,7 +653,6 @@ impl ExecutorService {
             }
         }
         if let Some(rx) = p.ptu_state.as_ref().filter(|_| woke.due(Key::PtuState)) {
-            // A picture arrives before the state that says it was taken.
             if let Some(images) = &p.images {
                 images.drain(|h, px| {
                     if self.pictures.len() == PICTURES_KEPT {
