@@ -111,13 +111,13 @@ impl Body {
             state: Receiver::open(node, &n.base_state()).expect("base state"),
             truth: Receiver::open(node, &n.truth()).expect("truth"),
             clock: Receiver::open(node, &n.clock()).expect("clock"),
-            cost_requests: SliceSender::open(node, &n.cost_request(Resource::Base), 64)
+            cost_requests: SliceSender::open(node, &n.cost_request(Resource::named("base")), 64)
                 .expect("cost requests"),
-            cost_replies: SliceReceiver::open(node, &n.cost_reply(Resource::Base))
+            cost_replies: SliceReceiver::open(node, &n.cost_reply(Resource::named("base")))
                 .expect("cost replies"),
-            ptu_costs: SliceSender::open(node, &n.cost_request(Resource::Ptu), 8)
+            ptu_costs: SliceSender::open(node, &n.cost_request(Resource::named("ptu")), 8)
                 .expect("ptu cost requests"),
-            ptu_cost_replies: SliceReceiver::open(node, &n.cost_reply(Resource::Ptu))
+            ptu_cost_replies: SliceReceiver::open(node, &n.cost_reply(Resource::named("ptu")))
                 .expect("ptu cost replies"),
             ptu: Sender::open(node, &n.ptu_command()).expect("ptu commands"),
             ptu_state: Receiver::open(node, &n.ptu_state()).expect("ptu state"),

@@ -132,7 +132,7 @@ pub struct Robot {
 
 impl Robot {
     pub fn open(node: &Node<Ipc>, n: &ServiceNames) -> Self {
-        let r = Resource::Base;
+        let r = Resource::named("base");
         Self {
             commands: Sender::open(node, &n.pool_command(r)).expect("commands"),
             replies: Receiver::open(node, &n.pool_reply(r)).expect("replies"),
@@ -298,7 +298,12 @@ pub fn robot_services(d: &OwnedDomain) -> (Node<Ipc>, runtime::channel::Created,
         .create::<Ipc>()
         .expect("node");
     let names = ServiceNames::new("test").expect("names");
-    let created = runtime::channel::create_robot(&node, &names).expect("services");
+    let created = runtime::channel::create_robot(
+        &node,
+        &names,
+        &ipc_types::resources::Resources::default().names(),
+    )
+    .expect("services");
     (node, created, names)
 }
 
@@ -341,10 +346,8 @@ impl Launched {
         let domain_root = root.join("domain");
         let config = format!(
             "robot = \"test\"\n[domain]\nprefix = \"{prefix}\"\nroot = \"{}\"\n[paths]\nlibrary = [\"{}\"]\nstate = \"{}\"\n\n\
-             [[service]]\nname = \"executor-base\"\nprogram = \"executor\"\nargs = [\"--resource\", \"base\"]\nrestart = \"always\"\n\n\
-             [[service]]\nname = \"pool-base\"\nprogram = \"action-pool\"\nargs = [\"--resource\", \"base\"]\nafter = [\"executor-base\"]\n\
-             restart = \"always\"\nlibrary = true\nstate = true\ncpus = [0, 1000]\n\
-             [service.selection]\nfocus_raise = 0.07\naging_per_s = 0.001\nwind_up = [2.0, 0.5]\n",
+             [[resource]]\nname = \"base\"\nkind = \"base\"\ncpus = [0, 1000]\n\
+             [resource.selection]\nfocus_raise = 0.07\naging_per_s = 0.001\nwind_up = [2.0, 0.5]\n",
             domain_root.display(),
             lib.display(),
             root.join("state").display()

@@ -12,6 +12,7 @@
 
 use std::path::Path;
 
+use ipc_types::Resource;
 use ipc_types::wire::{Checked, Flag, Tag};
 
 /// The registry the running system validates with: the executor's uTasks and the EL kinds.
@@ -362,7 +363,7 @@ pub fn payloads(data: &[u8]) {
         el_id: b.u64(),
         ..Default::default()
     };
-    c.origin.pool = Tag::from_raw(b.u32());
+    c.origin.pool = Resource::from_raw(b.u32() % 32, b.take::<16>());
     c.origin.mode = b.u32();
     c.params.set_raw_len(b.u32());
     c.targets.set_raw_len(b.u32());

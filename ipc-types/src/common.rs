@@ -184,39 +184,170 @@ pub struct Point3 {
     pub z: f64,
 }
 
-crate::wire_enum! {
-    /// A Resource of the robot (§5.1). The thesis's robots have two; an arm would be a third.
-    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, ZeroCopySend)]
-    #[repr(C)]
-    pub enum Resource {
-        /// The mobile base's pose.
-        #[default]
-        Base,
-        /// The pan-tilt-zoom camera unit.
-        Ptu,
+/// A Resource's name (§5.1): one of the parts the robot's configuration declares (`base`, `ptu`,
+/// `arm`, …; [`crate::resources::Resources`]). The wire carries the name itself, not a number
+/// into a list: every process, a recording and another host read it without knowing in which
+/// order some configuration declared the Resources. 1 to [`Resource::MAX`] bytes of `a`–`z`,
+/// `0`–`9`, `-` and `_`, beginning with a letter; the empty name means none (a remote origin
+/// that is not there). Checked on receipt: a longer length, another byte, or bytes after the
+/// name are refused.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Default, ZeroCopySend)]
+#[repr(C)]
+pub struct Resource {
+    len: u32,
+    bytes: [u8; Resource::MAX],
+}
+
+/// Why a text is no Resource name.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ResourceNameError(pub String);
+
+impl std::fmt::Display for ResourceNameError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "`{}` is no Resource name: 1 to {} of a-z, 0-9, `-` and `_`, beginning with a letter",
+            self.0,
+            Resource::MAX
+        )
     }
 }
 
-impl Tag<Resource> {
-    /// The name of a checked Resource tag (`base`, `ptu`).
-    pub fn as_str(self) -> &'static str {
-        self.known().as_str()
-    }
-}
+impl std::error::Error for ResourceNameError {}
 
 impl Resource {
-    pub const ALL: [Resource; 2] = [Resource::Base, Resource::Ptu];
+    /// The longest name [bytes].
+    pub const MAX: usize = 16;
+    /// No Resource: what an unused field holds.
+    pub const NONE: Self = Self {
+        len: 0,
+        bytes: [0; Self::MAX],
+    };
 
-    /// The name used in configurations, service names and `--resource`.
-    pub const fn as_str(self) -> &'static str {
-        match self {
-            Self::Base => "base",
-            Self::Ptu => "ptu",
+    /// The Resource called `name`, if it is a name.
+    pub fn new(name: &str) -> Result<Self, ResourceNameError> {
+        let b = name.as_bytes();
+        let ok = !b.is_empty()
+            && b.len() <= Self::MAX
+            && b[0].is_ascii_lowercase()
+            && b.iter()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || *c == b'-' || *c == b'_');
+        if !ok {
+            return Err(ResourceNameError(name.to_string()));
+        }
+        let mut bytes = [0; Self::MAX];
+        bytes[..b.len()].copy_from_slice(b);
+        Ok(Self {
+            len: b.len() as u32,
+            bytes,
+        })
+    }
+
+    /// The Resource a literal in the code names (`Resource::named("base")`); a literal that is no
+    /// name is a bug, and panics.
+    pub const fn named(name: &'static str) -> Self {
+        let b = name.as_bytes();
+        assert!(
+            !b.is_empty() && b.len() <= Self::MAX && b[0].is_ascii_lowercase(),
+            "no Resource name"
+        );
+        let mut bytes = [0; Self::MAX];
+        let mut i = 0;
+        while i < b.len() {
+            let c = b[i];
+            assert!(
+                c.is_ascii_lowercase() || c.is_ascii_digit() || c == b'-' || c == b'_',
+                "no Resource name"
+            );
+            bytes[i] = c;
+            i += 1;
+        }
+        Self {
+            len: b.len() as u32,
+            bytes,
         }
     }
 
-    pub fn parse(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|r| r.as_str() == s)
+    /// The Resource called `name`; `None` when it is no name.
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::new(name).ok()
+    }
+
+    /// The name (empty for [`Resource::NONE`]); a damaged one (never in a checked payload)
+    /// reads as empty.
+    pub fn as_str(&self) -> &str {
+        let n = (self.len as usize).min(Self::MAX);
+        std::str::from_utf8(&self.bytes[..n]).unwrap_or_default()
+    }
+
+    pub fn is_none(&self) -> bool {
+        self.len == 0
+    }
+
+    /// A name from its length word and bytes as they lie in a sample, any values at all: what a
+    /// test or a fuzzer writes to play a hostile process.
+    pub const fn from_raw(len: u32, bytes: [u8; Resource::MAX]) -> Self {
+        Self { len, bytes }
+    }
+
+    /// Whether the bytes are a name or none, as [`Resource::new`] writes them.
+    fn well_formed(&self) -> bool {
+        let n = self.len as usize;
+        n <= Self::MAX
+            && self.bytes[n..].iter().all(|b| *b == 0)
+            && (n == 0 || Self::new(self.as_str()).is_ok_and(|r| r == *self))
+    }
+}
+
+/// Names in alphabetical order (the bytes after a name are zero, so a prefix comes first).
+impl Ord for Resource {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        (self.bytes, self.len).cmp(&(other.bytes, other.len))
+    }
+}
+
+impl PartialOrd for Resource {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl std::fmt::Debug for Resource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.well_formed() {
+            f.write_str(self.as_str())
+        } else {
+            write!(f, "Resource#{}", self.len)
+        }
+    }
+}
+
+impl std::fmt::Display for Resource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for Resource {
+    type Err = ResourceNameError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::new(s)
+    }
+}
+
+impl crate::wire::Checked for Resource {
+    const TRIVIAL: bool = false;
+
+    fn check(&self) -> Result<(), crate::wire::Unknown> {
+        if self.well_formed() {
+            Ok(())
+        } else {
+            Err(crate::wire::Unknown {
+                what: "Resource name of length",
+                value: self.len,
+            })
+        }
     }
 }
 
@@ -256,10 +387,28 @@ mod tests {
     }
 
     #[test]
-    fn resource_names_round_trip() {
-        for r in Resource::ALL {
-            assert_eq!(Resource::parse(r.as_str()), Some(r));
+    fn resource_names_are_checked_on_receipt() {
+        use crate::wire::Checked;
+        for name in ["base", "ptu", "arm", "camera-2", "left_gripper"] {
+            let r = Resource::new(name).expect("a name");
+            assert_eq!((r.as_str(), r.check()), (name, Ok(())));
         }
-        assert_eq!(Resource::parse("arm"), None);
+        for bad in ["", "Arm", "2nd", "a/b", "arm ", "ärm", &"x".repeat(17)] {
+            assert!(Resource::new(bad).is_err(), "{bad}");
+        }
+        assert_eq!(
+            Resource::NONE.check(),
+            Ok(()),
+            "none is a value: an unused origin"
+        );
+        let mut bytes = *b"arm\0\0\0\0\0\0\0\0\0\0\0\0\0";
+        assert!(Resource::from_raw(3, bytes).check().is_ok());
+        for (len, at, byte) in [(17, 0, b'a'), (3, 1, b'R'), (3, 5, b'x'), (3, 0, b'/')] {
+            bytes = *b"arm\0\0\0\0\0\0\0\0\0\0\0\0\0";
+            bytes[at] = byte;
+            let hostile = Resource::from_raw(len, bytes);
+            assert!(hostile.check().is_err(), "{hostile:?} {len} {at}");
+            assert!(hostile.as_str().len() <= Resource::MAX);
+        }
     }
 }

@@ -36,7 +36,7 @@ pub struct ElCommandHeader {
     pub id: CorrelationId,
     pub kind: Tag<ElCommandKind>,
     /// The pool whose Action starts it: responses without a `pool` go there.
-    pub pool: Tag<Resource>,
+    pub pool: Resource,
     pub task_id: u64,
     /// 0 when the EL is independent of its Action (`actionID="0"`).
     pub action_id: u64,
@@ -55,7 +55,7 @@ pub struct ElReply {
     /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
     pub life: u64,
     /// The pool whose command it answers (every pool hears every reply).
-    pub pool: Tag<Resource>,
+    pub pool: Resource,
     pub id: CorrelationId,
     pub status: Tag<ReplyStatus>,
     pub message: Message,
@@ -83,7 +83,7 @@ pub struct ElEvent {
     /// The sender's life (ARCHITECTURE.md, "Conversations"; 0: none given).
     pub life: u64,
     pub stamp: Stamp,
-    pub pool: Tag<Resource>,
+    pub pool: Resource,
     pub task_id: u64,
     pub action_id: u64,
     pub el_id: u64,
@@ -95,6 +95,6 @@ pub struct ElEvent {
 }
 
 // What each payload must hold to be believed on receipt (`crate::wire::Checked`).
-crate::checked!(ElCommandHeader; tag kind; tag pool);
-crate::checked!(ElReply; tag pool; tag status);
-crate::checked!(ElEvent; tag pool; tag event);
+crate::checked!(ElCommandHeader; tag kind; nested pool);
+crate::checked!(ElReply; tag status; nested pool);
+crate::checked!(ElEvent; tag event; nested pool);

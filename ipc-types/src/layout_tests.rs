@@ -3,6 +3,7 @@
 
 use std::mem::{align_of, size_of};
 
+use crate::arm::*;
 use crate::base::*;
 use crate::common::*;
 use crate::el::*;
@@ -34,7 +35,7 @@ fn payload_layouts_are_pinned() {
         PoseWithCovariance => (96, 8),
         Twist2 => (24, 8),
         Point3 => (24, 8),
-        Resource => (4, 4),
+        Resource => (20, 4),
         ReplyStatus => (4, 4),
         Name => (44, 4),
         FileRef => (132, 4),
@@ -58,11 +59,11 @@ fn payload_layouts_are_pinned() {
         ImageHeader => (112, 8),
         ParamArg => (176, 4),
         TargetArg => (56, 8),
-        RemoteOrigin => (32, 8),
-        PoolCommand => (3856, 8),
+        RemoteOrigin => (48, 8),
+        PoolCommand => (3872, 8),
         PoolReply => (480, 8),
-        PoolStatus => (136, 8),
-        PoolListingHeader => (40, 8),
+        PoolStatus => (152, 8),
+        PoolListingHeader => (56, 8),
         Presence => (72, 8),
         ExecStatus => (40, 8),
         RunHeader => (3016, 8),
@@ -70,9 +71,9 @@ fn payload_layouts_are_pinned() {
         Progress => (80, 8),
         RunResult => (1720, 8),
         Utterance => (288, 8),
-        ElCommandHeader => (192, 8),
-        ElReply => (288, 8),
-        ElEvent => (368, 8),
+        ElCommandHeader => (208, 8),
+        ElReply => (304, 8),
+        ElEvent => (384, 8),
         WmObject => (608, 8),
         WmObservation => (312, 8),
         WmCommand => (640, 8),
@@ -80,6 +81,10 @@ fn payload_layouts_are_pinned() {
         WmChange => (40, 8),
         WmSnapshotHeader => (32, 8),
         TextureHeader => (168, 8),
+        ArmCommand => (120, 8),
+        ArmState => (392, 8),
+        ArmJointCommand => (80, 8),
+        ArmJointState => (80, 8),
     }
 }
 

@@ -11,6 +11,7 @@
 //! Domain types (the task model, the world model's rows) are not wire types: each side converts at
 //! its shell.
 
+pub mod arm;
 pub mod base;
 pub mod codec;
 pub mod common;
@@ -20,6 +21,7 @@ pub mod launch;
 pub mod listing;
 pub mod pool;
 pub mod ptu;
+pub mod resources;
 pub mod services;
 pub mod sim;
 pub mod wire;
@@ -29,7 +31,7 @@ pub use common::*;
 
 /// Version of the whole protocol; every process checks it on connecting (the launcher passes it in
 /// service attributes). Bump it when any payload's layout or meaning changes.
-pub const PROTOCOL_VERSION: u32 = 9;
+pub const PROTOCOL_VERSION: u32 = 10;
 
 #[cfg(test)]
 mod layout_tests;

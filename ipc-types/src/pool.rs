@@ -105,7 +105,7 @@ pub const MODE_MUTUAL: u32 = 2;
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct RemoteOrigin {
-    pub pool: Tag<Resource>,
+    pub pool: Resource,
     pub task_id: u64,
     pub action_id: u64,
     /// One of the `MODE_` values.
@@ -212,7 +212,7 @@ pub struct PoolStatus {
     pub life: u64,
     pub stamp: Stamp,
     pub seq: u64,
-    pub resource: Tag<Resource>,
+    pub resource: Resource,
     pub state: Tag<PoolRunState>,
     pub tasks: u32,
     pub actions: u32,
@@ -237,15 +237,15 @@ pub struct PoolListingHeader {
     pub life: u64,
     pub stamp: Stamp,
     pub seq: u64,
-    pub resource: Tag<Resource>,
+    pub resource: Resource,
     pub len: u64,
 }
 
 // What each payload must hold to be believed on receipt (`crate::wire::Checked`).
 impl crate::wire::Checked for ParamArg {}
 impl crate::wire::Checked for TargetArg {}
-crate::checked!(RemoteOrigin; tag pool);
+crate::checked!(RemoteOrigin; nested pool);
 crate::checked!(PoolCommand; tag kind; flag has_priority; flag has_location; flag join_set; list params; list targets; nested origin);
 crate::checked!(PoolReply; tag kind; tag status; list task_ids);
-crate::checked!(PoolStatus; tag resource; tag state; tag stage);
-crate::checked!(PoolListingHeader; tag resource);
+crate::checked!(PoolStatus; tag state; tag stage; nested resource);
+crate::checked!(PoolListingHeader; nested resource);

@@ -77,6 +77,10 @@ names! {
     camera => "sim/camera": "ImageHeader + [u8]",
     base_state => "base/state": "BaseState",
     base_command => "base/command": "BaseCommand",
+    arm_joint_command => "sim/arm_joints/command": "ArmJointCommand",
+    arm_joint_state => "sim/arm_joints/state": "ArmJointState",
+    arm_state => "arm/state": "ArmState",
+    arm_command => "arm/command": "ArmCommand",
     ptu_state => "ptu/state": "PtuState",
     ptu_command => "ptu/command": "PtuCommand",
     /// Pictures ptu-control took on command.
@@ -144,11 +148,12 @@ impl ServiceNames {
         format!("{}/{}/pool/persisted", self.prefix, r.as_str())
     }
 
-    /// Every service of the robot: what the launcher creates before it spawns anything.
-    pub fn all(&self) -> Vec<ServiceSpec> {
+    /// Every service of a robot with these Resources: what the launcher creates before it
+    /// spawns anything.
+    pub fn all(&self, resources: &[Resource]) -> Vec<ServiceSpec> {
         let mut out = self.robot_services();
-        for r in Resource::ALL {
-            out.extend(self.resource_services(r));
+        for r in resources {
+            out.extend(self.resource_services(*r));
         }
         out
     }
@@ -163,20 +168,21 @@ mod tests {
         let n = ServiceNames::new("rolloottori").expect("valid");
         assert_eq!(n.base_state(), "ap/rolloottori/base/state");
         assert_eq!(
-            n.pool_command(Resource::Ptu),
+            n.pool_command(Resource::new("ptu").expect("a name")),
             "ap/rolloottori/ptu/pool/command"
         );
     }
 
     #[test]
     fn every_service_name_is_unique() {
-        let all = ServiceNames::new("mary").expect("valid").all();
+        let resources = crate::resources::Resources::default().names();
+        let all = ServiceNames::new("mary").expect("valid").all(&resources);
         let mut names: Vec<&str> = all.iter().map(|s| s.name.as_str()).collect();
         names.sort_unstable();
         let n = names.len();
         names.dedup();
         assert_eq!(names.len(), n);
-        assert_eq!(n, 28 + 12 * Resource::ALL.len());
+        assert_eq!(n, 32 + 12 * resources.len());
     }
 
     #[test]

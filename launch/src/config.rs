@@ -8,6 +8,9 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+use crate::resources::ResourceDecl;
+use ipc_types::resources::Resources;
+
 /// When a stopped service is started again.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -104,7 +107,7 @@ impl Selection {
     }
 
     /// What is wrong with these values, if anything.
-    fn problems(&self) -> Vec<String> {
+    pub(crate) fn problems(&self) -> Vec<String> {
         let mut out = Vec::new();
         let mut check = |name: &str, v: f64, max: f64| {
             if !(v.is_finite() && (0.0..=max).contains(&v)) {
@@ -155,6 +158,10 @@ pub struct Service {
     /// random choices, the simulated world's and the pools', again).
     #[serde(default)]
     pub seed: bool,
+    /// Whether the service takes `--resources` (the robot's Resource table, from its
+    /// `[[resource]]` tables).
+    #[serde(default)]
+    pub resources: bool,
     /// An Action pool's selection tunables (`[service.selection]`; `action-pool` only).
     #[serde(default)]
     pub selection: Option<Selection>,
@@ -188,8 +195,16 @@ pub struct Robot {
     /// Seconds a service has between SIGTERM and SIGKILL.
     #[serde(default = "default_grace")]
     pub stop_grace_s: f64,
+    /// The robot's Resources (`[[resource]]`): the launcher starts a pool and an executor for
+    /// each (README, "Launching a robot").
+    #[serde(rename = "resource", default)]
+    pub resources: Vec<ResourceDecl>,
+    /// The services to start: those of `[[service]]`, then each Resource's executor and pool.
     #[serde(rename = "service", default)]
     pub services: Vec<Service>,
+    /// The Resource table `resources` make, as every process of the robot reads it.
+    #[serde(skip)]
+    pub table: Resources,
 }
 
 fn default_grace() -> f64 {
@@ -213,6 +228,7 @@ pub const PROGRAMS: &[&str] = &[
     "sim",
     "base-control",
     "ptu-control",
+    "arm-control",
     "leg-detector",
     "pose-forwarder",
     "object-search",
@@ -247,7 +263,7 @@ fn set(table: &mut toml::Table, o: &str) -> Result<(), String> {
     Ok(())
 }
 
-fn line_col(text: &str, offset: usize) -> (usize, usize) {
+pub(crate) fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let head = &text[..offset.min(text.len())];
     let line = head.matches('\n').count() + 1;
     let col = head.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
@@ -319,17 +335,19 @@ impl Robot {
     fn check(mut self, text: &str, path: &Path) -> Result<Self, ConfigError> {
         let file = path.display().to_string();
         self.expand_root();
-        let robot = self;
         let mut problems = Vec::new();
-        if ipc_types::services::ServiceNames::new(&robot.robot).is_err() {
+        if ipc_types::services::ServiceNames::new(&self.robot).is_err() {
             problems.push(format!(
                 "{file}:1:1: robot name `{}` must be letters, digits, `-` or `_`",
-                robot.robot
+                self.robot
             ));
         }
+        let declared = self.services.len();
+        self.add_resources(&file, text, &mut problems);
+        let robot = self;
         let names: Vec<&str> = robot.services.iter().map(|s| s.name.as_str()).collect();
         let mut seen = BTreeSet::new();
-        for (i, s) in robot.services.iter().enumerate() {
+        for (i, s) in robot.services.iter().enumerate().take(declared) {
             if !seen.insert(s.name.as_str()) {
                 let (line, col) = service_pos(text, i);
                 problems.push(format!(
@@ -345,6 +363,37 @@ impl Robot {
         } else {
             Err(ConfigError(problems))
         }
+    }
+
+    /// The Resource table, and each Resource's pool and executor after the declared services.
+    /// A pool or executor declared as a `[[service]]` (a configuration written before Resources
+    /// were declared) is refused with what to write instead.
+    fn add_resources(&mut self, file: &str, text: &str, problems: &mut Vec<String>) {
+        for (i, s) in self.services.iter().enumerate() {
+            if s.program == "action-pool" || s.program == "executor" {
+                let (line, col) = service_pos(text, i);
+                problems.push(format!(
+                    "{file}:{line}:{col}: `{}`: pools and executors are started from the robot's `[[resource]]` tables; declare the Resource instead (`[[resource]]` with `name`, `kind` and its `selection`; README, \"Launching a robot\")",
+                    s.name
+                ));
+            }
+        }
+        match crate::resources::table(&self.resources, file, text) {
+            Ok(t) => self.table = t,
+            Err(p) => return problems.extend(p),
+        }
+        let at = |i: usize| {
+            let (line, col) = crate::resources::resource_pos(text, i);
+            format!("{file}:{line}:{col}")
+        };
+        let with_world = self.world.is_some();
+        problems.extend(crate::resources::expand(
+            &self.resources,
+            &self.table,
+            with_world,
+            &mut self.services,
+            at,
+        ));
     }
 
     /// `${root}` in the paths and the services' arguments made the domain's root.
@@ -456,7 +505,13 @@ impl Service {
             }
         }
         if let Some(cpus) = &s.cpus {
-            check_cpus(file, text, i, &s.name, cpus, problems);
+            check_cpus(
+                file,
+                service_key_pos(text, i, "cpus"),
+                &s.name,
+                cpus,
+                problems,
+            );
         }
         if s.seed && s.args.iter().any(|a| a == "--seed") {
             problems.push(format!(
@@ -475,16 +530,15 @@ impl Service {
     }
 }
 
-/// A service's `cpus`: not empty, each CPU once and one Linux can number.
-fn check_cpus(
+/// A service's (or a Resource's) `cpus`, given where they stand: not empty, each CPU once and
+/// one Linux can number.
+pub(crate) fn check_cpus(
     file: &str,
-    text: &str,
-    i: usize,
+    (line, col): (usize, usize),
     name: &str,
     cpus: &[u32],
     problems: &mut Vec<String>,
 ) {
-    let (line, col) = service_key_pos(text, i, "cpus");
     let mut each = BTreeSet::new();
     if cpus.is_empty() {
         problems.push(format!(
@@ -522,24 +576,96 @@ library = ["tasks/library"]
 state = "/tmp/ap_test/state"
 
 [[service]]
-name = "pool-base"
-program = "action-pool"
-args = ["--resource", "base"]
-after = ["executor-base"]
+name = "event-listener"
+program = "event-listener"
+args = ["--log", "info"]
+after = ["base-control"]
 
 [[service]]
-name = "executor-base"
-program = "executor"
-args = ["--resource", "base"]
+name = "base-control"
+program = "base-control"
+args = ["--model", "mary"]
 restart = "always"
+
+[[resource]]
+name = "base"
+kind = "base"
 "#;
+
+    fn service<'a>(r: &'a Robot, name: &str) -> &'a Service {
+        r.services.iter().find(|s| s.name == name).expect(name)
+    }
 
     #[test]
     fn services_start_after_what_they_depend_on() {
         let r = Robot::parse(GOOD, Path::new("r.toml")).expect("valid");
-        assert_eq!(r.start_order(), Some(vec![1, 0]));
+        let order: Vec<&str> = (r.start_order().expect("no cycle").into_iter())
+            .map(|i| r.services[i].name.as_str())
+            .collect();
+        assert_eq!(
+            order,
+            [
+                "base-control",
+                "executor-base",
+                "event-listener",
+                "pool-base"
+            ]
+        );
         assert_eq!(r.services[1].restart, Restart::Always);
         assert_eq!(r.services[0].restart, Restart::OnFailure);
+    }
+
+    /// §5.1: a Resource declared in the configuration is a pool and an executor, started after
+    /// its HAL, which is told which Resource it moves.
+    #[test]
+    fn a_declared_resource_starts_its_pool_and_executor() {
+        let r = Robot::parse(GOOD, Path::new("r.toml")).expect("valid");
+        assert_eq!(r.table.spec(), "base=base");
+        let pool = service(&r, "pool-base");
+        assert_eq!(pool.program, "action-pool");
+        assert_eq!(
+            pool.args,
+            ["--resource", "base", "--resources", "base=base"]
+        );
+        assert_eq!(
+            pool.after,
+            ["executor-base", "event-listener", "base-control"]
+        );
+        assert!(pool.seed && pool.library && pool.state);
+        assert_eq!(service(&r, "executor-base").program, "executor");
+        assert_eq!(
+            service(&r, "base-control").args,
+            ["--model", "mary", "--resource", "base"]
+        );
+        let told = GOOD.replace("after = [\"base-control\"]", "resources = true");
+        let r = Robot::parse(&told, Path::new("r.toml")).expect("valid");
+        assert_eq!(
+            service(&r, "event-listener").args,
+            ["--log", "info", "--resources", "base=base"]
+        );
+    }
+
+    #[test]
+    fn a_pool_declared_as_a_service_is_refused_with_what_to_write_instead() {
+        let old = format!(
+            "{GOOD}\n[[service]]\nname = \"pool-ptu\"\nprogram = \"action-pool\"\nargs = [\"--resource\", \"ptu\"]\n"
+        );
+        let e = Robot::parse(&old, Path::new("r.toml")).expect_err("refused");
+        assert!(
+            e.0[0].starts_with("r.toml:26:1: `pool-ptu`: pools and executors are started from the robot's `[[resource]]` tables"),
+            "{e}"
+        );
+        let twice = format!("{GOOD}\n[[resource]]\nname = \"base\"\nkind = \"ptu\"\n");
+        let e = Robot::parse(&twice, Path::new("r.toml")).expect_err("refused");
+        assert!(e.0[0].contains("declared twice"), "{e}");
+        let unmoved = GOOD.replace("kind = \"base\"", "kind = \"base\"\nhal = \"wheels\"");
+        let e = Robot::parse(&unmoved, Path::new("r.toml")).expect_err("refused");
+        assert!(
+            e.0[0].starts_with(
+                "r.toml:22:1: Resource `base` is moved by `wheels`, which is not a service"
+            ),
+            "{e}"
+        );
     }
 
     #[test]
@@ -558,8 +684,8 @@ restart = "always"
     #[test]
     fn every_problem_is_reported() {
         let bad = GOOD
-            .replace("program = \"executor\"", "program = \"rm\"")
-            .replace("after = [\"executor-base\"]", "after = [\"nothing\"]");
+            .replace("program = \"base-control\"", "program = \"rm\"")
+            .replace("after = [\"base-control\"]", "after = [\"nothing\"]");
         let e = Robot::parse(&bad, Path::new("r.toml")).expect_err("refused");
         assert_eq!(e.0.len(), 2, "{e}");
         assert!(
@@ -576,12 +702,11 @@ restart = "always"
     /// configuration, as the pool's arguments.
     #[test]
     fn a_pools_selection_tunables_become_its_arguments() {
-        let with = GOOD.replace(
-            "after = [\"executor-base\"]\n",
-            "after = [\"executor-base\"]\n[service.selection]\nfocus_raise = 0.2\naging_per_s = 0.01\nwind_up = [2.0, 0.5]\n",
+        let with = format!(
+            "{GOOD}[resource.selection]\nfocus_raise = 0.2\naging_per_s = 0.01\nwind_up = [2.0, 0.5]\n"
         );
         let r = Robot::parse(&with, Path::new("r.toml")).expect("valid");
-        let sel = r.services[0].selection.expect("a selection");
+        let sel = service(&r, "pool-base").selection.expect("a selection");
         assert_eq!(
             sel.args(),
             [
@@ -593,20 +718,17 @@ restart = "always"
                 "2,0.5"
             ]
         );
-        assert_eq!(r.services[1].selection, None);
+        assert_eq!(service(&r, "executor-base").selection, None);
         assert!(Selection::default().args().is_empty());
     }
 
     #[test]
-    fn bad_selection_tunables_are_refused_at_their_service() {
-        let bad = GOOD.replace(
-            "after = [\"executor-base\"]\n",
-            "after = [\"executor-base\"]\n[service.selection]\naging_per_s = -1\n",
-        );
+    fn bad_selection_tunables_are_refused_at_their_resource() {
+        let bad = format!("{GOOD}[resource.selection]\naging_per_s = -1\n");
         let e = Robot::parse(&bad, Path::new("r.toml")).expect_err("refused");
         assert!(
             e.0[0].starts_with(
-                "r.toml:10:1: `pool-base`: `selection.aging_per_s` must lie between 0 and 100"
+                "r.toml:22:1: `base`: `selection.aging_per_s` must lie between 0 and 100"
             ),
             "{e}"
         );
@@ -616,13 +738,10 @@ restart = "always"
         );
         let e = Robot::parse(&misplaced, Path::new("r.toml")).expect_err("refused");
         assert!(e.0[0].contains("only an `action-pool` takes"), "{e}");
-        let unknown = GOOD.replace(
-            "after = [\"executor-base\"]\n",
-            "after = [\"executor-base\"]\n[service.selection]\nfocus = 0.1\n",
-        );
+        let unknown = format!("{GOOD}[resource.selection]\nfocus = 0.1\n");
         let e = Robot::parse(&unknown, Path::new("r.toml")).expect_err("refused");
         assert!(
-            e.0[0].starts_with("r.toml:16:1: unknown field `focus`"),
+            e.0[0].starts_with("r.toml:26:1: unknown field `focus`"),
             "{e}"
         );
     }
@@ -653,20 +772,24 @@ restart = "always"
             let e = Robot::parse(&bad, Path::new("r.toml")).expect_err("refused");
             assert_eq!(e.0.len(), 1, "{e}");
             assert!(
-                e.0[0].starts_with("r.toml:21:3: `executor-base`") && e.0[0].contains(says),
+                e.0[0].starts_with("r.toml:21:3: `base-control`") && e.0[0].contains(says),
                 "{list}: {e}"
             );
         }
         let negative = GOOD.replace("restart = \"always\"", "restart = \"always\"\ncpus = [-1]");
         let e = Robot::parse(&negative, Path::new("r.toml")).expect_err("refused");
         assert!(e.0[0].starts_with("r.toml:21:"), "{e}");
+        let pinned = format!("{GOOD}cpus = [1]\n");
+        let r = Robot::parse(&pinned, Path::new("r.toml")).expect("valid");
+        assert_eq!(service(&r, "pool-base").cpus.as_deref(), Some(&[1][..]));
+        assert_eq!(service(&r, "executor-base").cpus.as_deref(), Some(&[1][..]));
     }
 
     #[test]
     fn a_dependency_cycle_is_refused() {
         let bad = GOOD.replace(
             "restart = \"always\"",
-            "restart = \"always\"\nafter = [\"pool-base\"]",
+            "restart = \"always\"\nafter = [\"event-listener\"]",
         );
         assert!(Robot::parse(&bad, Path::new("r.toml")).is_err());
     }
@@ -694,14 +817,15 @@ restart = "always"
             assert!(seeded.contains(&name), "{name} takes the seed: {seeded:?}");
         }
         let both = GOOD.replace(
-            "args = [\"--resource\", \"base\"]\nafter",
-            "args = [\"--resource\", \"base\", \"--seed\", \"3\"]\nseed = true\nafter",
+            "args = [\"--log\", \"info\"]",
+            "args = [\"--seed\", \"3\"]\nseed = true",
         );
         assert_ne!(both, GOOD);
         let e = Robot::parse(&both, Path::new("r.toml")).expect_err("two seeds");
         assert!(
-            e.to_string()
-                .contains("r.toml:10:1: `pool-base` takes the robot's `seed`; give no `--seed`"),
+            e.to_string().contains(
+                "r.toml:10:1: `event-listener` takes the robot's `seed`; give no `--seed`"
+            ),
             "{e}"
         );
     }

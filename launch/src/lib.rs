@@ -2,3 +2,4 @@
 //! (`fuzz/`) feed it any bytes.
 
 pub mod config;
+pub mod resources;

@@ -140,9 +140,10 @@ fn run(a: Args) -> anyhow::Result<()> {
     let robot = load(&a)?;
     if a.check {
         println!(
-            "{}: valid, {} service(s)",
+            "{}: valid, {} service(s), Resources {}",
             a.config.display(),
-            robot.services.len()
+            robot.services.len(),
+            robot.table.spec()
         );
         return Ok(());
     }
@@ -155,7 +156,8 @@ fn run(a: Args) -> anyhow::Result<()> {
         .create::<ipc::Service>()
         .context("creating the launcher's node")?;
     // Every service first: children only open them (docs/rules.md, "IPC").
-    let _services = runtime::channel::create_robot(&node, &names)
+    let resources = robot.table.names();
+    let _services = runtime::channel::create_robot(&node, &names, &resources)
         .context("creating the robot's services (is another launcher running this robot?)")?;
     let (events, listener) = exit_events(&domain, &robot)?;
     let (exits_tx, exits) = mpsc::channel::<Exit>();
@@ -169,7 +171,7 @@ fn run(a: Args) -> anyhow::Result<()> {
     tracing::info!(
         "robot `{}`: {} services in domain `{}` at {}",
         l.robot.robot,
-        names.all().len(),
+        names.all(&resources).len(),
         l.domain.prefix,
         l.domain.root.display()
     );

@@ -12,14 +12,25 @@ fn ap_launch(args: &[&str]) -> std::process::Output {
 
 #[test]
 fn the_shipped_robots_check() {
-    for robot in ["launch/robots/rolloottori.toml", "launch/robots/mary.toml"] {
+    for (robot, says) in [
+        (
+            "launch/robots/rolloottori.toml",
+            "valid, 12 service(s), Resources base=base,ptu=ptu@base",
+        ),
+        // MARY's arm: arm-control, and the arm's pool and executor.
+        (
+            "launch/robots/mary.toml",
+            "valid, 15 service(s), Resources base=base,ptu=ptu@base,arm=arm@base",
+        ),
+    ] {
         let out = ap_launch(&["--check", robot]);
         assert!(
             out.status.success(),
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
-        assert!(String::from_utf8_lossy(&out.stdout).contains("valid, 12 service(s)"));
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(stdout.contains(says), "{stdout}");
     }
 }
 

@@ -615,14 +615,28 @@ impl<H: ZeroCopySend + Debug + Checked + 'static, E: ZeroCopySend + Debug + Chec
     }
 }
 
-/// Creates every service of one robot (what the launcher does before it spawns anything).
+/// Creates every service of one robot with these Resources (what the launcher does before it
+/// spawns anything).
 pub fn create_robot(
     node: &Node<Ipc>,
     n: &ipc_types::services::ServiceNames,
+    resources: &[ipc_types::Resource],
 ) -> Result<Created, ChannelError> {
     let mut keep = Created::default();
-    use ipc_types::{base::*, el::*, executor::*, launch::*, pool::*, ptu::*, sim::*, world::*};
-    let (c, s) = (ChannelOptions::COMMANDS, ChannelOptions::STATE);
+    use ipc_types::{
+        arm::*, base::*, el::*, executor::*, launch::*, pool::*, ptu::*, sim::*, world::*,
+    };
+    // Each Resource past the thesis's two brings a pool, an executor and a HAL that read the
+    // robot's channels (the base's state, the world model's snapshot, the pools' statuses).
+    let more = 3 * resources.len().saturating_sub(2);
+    let widen = |o: ChannelOptions| ChannelOptions {
+        max_subscribers: o.max_subscribers + more,
+        ..o
+    };
+    let (c, s) = (
+        widen(ChannelOptions::COMMANDS),
+        widen(ChannelOptions::STATE),
+    );
     // Every process follows the clock, and onlookers (a recorder, a monitor) with them.
     let clock = ChannelOptions {
         max_subscribers: 24,
@@ -635,6 +649,10 @@ pub fn create_robot(
     create::<DriveCommand>(node, &n.drive(), c, &mut keep)?;
     create::<PtuJointCommand>(node, &n.ptu_joint_command(), c, &mut keep)?;
     create::<PtuJointState>(node, &n.ptu_joint_state(), s, &mut keep)?;
+    create::<ArmJointCommand>(node, &n.arm_joint_command(), c, &mut keep)?;
+    create::<ArmJointState>(node, &n.arm_joint_state(), s, &mut keep)?;
+    create::<ArmState>(node, &n.arm_state(), s, &mut keep)?;
+    create::<ArmCommand>(node, &n.arm_command(), c, &mut keep)?;
     create_slice::<ImageHeader, u8>(node, &n.camera(), s, &mut keep)?;
     create::<BaseState>(node, &n.base_state(), s, &mut keep)?;
     create::<BaseCommand>(node, &n.base_command(), c, &mut keep)?;
@@ -651,9 +669,9 @@ pub fn create_robot(
     create_slice::<WmSnapshotHeader, WmObject>(node, &n.wm_snapshot(), s, &mut keep)?;
     create_slice::<TextureHeader, u8>(node, &n.wm_texture(), c, &mut keep)?;
     // A segment's pictures go back in one burst: room for all of them at once (Fig. 7.13 asks
-    // a dozen; 48 is four times that), for the one or two stitchers there are.
+    // a dozen; 48 is four times that), for the executors (any of them may stitch).
     let pictures = ChannelOptions {
-        max_subscribers: 2,
+        max_subscribers: resources.len().max(2),
         buffer: 48,
         ..c
     };
@@ -672,7 +690,7 @@ pub fn create_robot(
     create::<LaunchCommand>(node, &n.launch_command(), c, &mut keep)?;
     create::<LaunchReply>(node, &n.launch_reply(), c, &mut keep)?;
     create_slice::<PoolListingHeader, u8>(node, &n.launch_status(), s, &mut keep)?;
-    for r in ipc_types::Resource::ALL {
+    for &r in resources {
         create_slice::<CostRequestHeader, CostTarget>(node, &n.cost_request(r), c, &mut keep)?;
         create_slice::<CostReplyHeader, CostEstimate>(node, &n.cost_reply(r), c, &mut keep)?;
         create::<ElReply>(node, &n.el_reply(r), c, &mut keep)?;

@@ -637,6 +637,11 @@ fn check_parameters(
 /// A `<Remote>`: the pool, the mode (unmonitored by default) and the Action file it sends.
 fn build_remote(r: &RawRemote, cx: &mut Checker<'_>) -> Option<RemoteSpec> {
     let pool = cx.required(&r.pool, r.at, "Remote", "pool");
+    if let (Some(p), Some(v)) = (&pool, &r.pool)
+        && let Some(m) = cx.registry.unknown_pool(p.trim())
+    {
+        cx.err(v.pos(), m);
+    }
     let mode = match &r.mode {
         None => Some(RemoteMode::Unmonitored),
         Some(v) => {
@@ -845,6 +850,10 @@ fn build_response(raw: &RawResponse, cx: &mut Checker<'_>) -> Option<Response> {
             p.pos(),
             format!("`pool` must name a pool, not `{}`", p.text),
         );
+    } else if let Some(p) = raw.pool.as_ref().filter(|p| !p.text.is_empty())
+        && let Some(m) = cx.registry.unknown_pool(p.text.trim())
+    {
+        cx.err(p.pos(), m);
     }
     let severity = match raw.severity.as_ref().filter(|s| !s.text.trim().is_empty()) {
         None => None,

@@ -89,12 +89,32 @@ pub struct Registry {
     el_kinds: BTreeMap<&'static str, ElKindSpec>,
     utask_aliases: BTreeMap<&'static str, &'static str>,
     el_aliases: BTreeMap<&'static str, &'static str>,
+    /// The pools of the robot the files run on (its Resources' names); empty: not known, and
+    /// any pool name is taken.
+    pools: Vec<String>,
 }
 
 impl Registry {
     /// An empty registry: only the flow-control elements are known.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// The robot's pools: a `pool` a file names (`<Remote pool>`, a RESPONSE's `pool`) must be
+    /// one of them.
+    pub fn set_pools(&mut self, pools: impl IntoIterator<Item = String>) -> &mut Self {
+        self.pools = pools.into_iter().collect();
+        self
+    }
+
+    /// Why `pool` is no pool of the robot, if it is not (nothing when the pools are not known).
+    pub fn unknown_pool(&self, pool: &str) -> Option<String> {
+        (!self.pools.is_empty() && !self.pools.iter().any(|p| p == pool)).then(|| {
+            format!(
+                "`{pool}` is no pool of this robot (its pools: {})",
+                self.pools.join(", ")
+            )
+        })
     }
 
     pub fn register_utask(&mut self, spec: UTaskSpec) -> &mut Self {

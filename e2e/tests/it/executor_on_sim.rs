@@ -138,7 +138,7 @@ fn a_picture_taking_plan_stores_the_wall_as_the_objects_texture_and_an_edit_land
     }
     assert!(added, "the world model takes the segment");
 
-    let r = run_plan(&node, &names, Resource::Ptu, 7, 2, PICTURE);
+    let r = run_plan(&node, &names, Resource::named("ptu"), 7, 2, PICTURE);
     assert_eq!(r.outcome, Outcome::Succeeded, "{}", r.message.as_str());
 
     // The world model names the stored texture; the texture is the wall as the camera saw it.
@@ -163,7 +163,7 @@ fn a_picture_taking_plan_stores_the_wall_as_the_objects_texture_and_an_edit_land
     assert_eq!(x3d_texture_size(&d, root.path(), &db), (320, 240));
 
     // A plan that edits the object: the world model applies it and answers the executor.
-    let r = run_plan(&node, &names, Resource::Ptu, 8, 2, EDIT);
+    let r = run_plan(&node, &names, Resource::named("ptu"), 8, 2, EDIT);
     assert_eq!(r.outcome, Outcome::Succeeded, "{}", r.message.as_str());
     let out = apctl_in(&d, &["world", "list", "--json"]);
     let list: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
@@ -176,7 +176,7 @@ fn a_picture_taking_plan_stores_the_wall_as_the_objects_texture_and_an_edit_land
     // A greeting is published (and spoken where espeak-ng is installed), to the Action's object.
     let speech: Receiver<ipc_types::executor::Utterance> =
         Receiver::open(&node, &names.speech()).expect("speech");
-    let r = run_plan(&node, &names, Resource::Ptu, 9, 2, GREET);
+    let r = run_plan(&node, &names, Resource::named("ptu"), 9, 2, GREET);
     assert_eq!(r.outcome, Outcome::Succeeded, "{}", r.message.as_str());
     let mut heard = None;
     speech
@@ -267,7 +267,7 @@ fn a_base_plan_sends_a_remote_action_and_waits_until_the_ptu_pool_ran_it() {
     let body = Body::open(&node, &names);
     body.truth_now();
 
-    let r = run_plan(&node, &names, Resource::Base, 11, 0, ASK_PTU);
+    let r = run_plan(&node, &names, Resource::named("base"), 11, 0, ASK_PTU);
     assert_eq!(r.outcome, Outcome::Succeeded, "{}", r.message.as_str());
     // The PTU pool reserved its Resource for the remote Action: the camera points where it said.
     let t = body.truth_now();
@@ -338,12 +338,12 @@ fn s5_7_2_a_paused_plan_parks_the_camera_as_its_pause_routine_says() {
         .expect("the pool's node");
 
     let runs: SliceSender<RunHeader> =
-        SliceSender::open(&node, &names.exec_run(Resource::Ptu), 8192).expect("runs");
+        SliceSender::open(&node, &names.exec_run(Resource::named("ptu")), 8192).expect("runs");
     let controls: runtime::channel::Sender<Control> =
-        runtime::channel::Sender::open(&node, &names.exec_control(Resource::Ptu))
+        runtime::channel::Sender::open(&node, &names.exec_control(Resource::named("ptu")))
             .expect("controls");
     let results: Receiver<RunResult> =
-        Receiver::open(&node, &names.exec_result(Resource::Ptu)).expect("results");
+        Receiver::open(&node, &names.exec_result(Resource::named("ptu"))).expect("results");
     let header = RunHeader {
         run_id: 21,
         action_file: "Survey.xml".into(),

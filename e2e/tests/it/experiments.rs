@@ -166,6 +166,38 @@ fn remote_modes_mutual_holds_the_base_monitored_holds_the_task_unmonitored_holds
     );
 }
 
+/// MARY's three Resources at once (§5.1): the base visits places, the PTU searches, and the arm
+/// points at what the search finds — each pool ran Actions, all three at the same time, none
+/// sat with work waiting on another, and the timeline has a lane for each.
+#[test]
+fn three_pools_the_arm_points_at_what_the_ptu_finds_while_the_base_drives() {
+    let out = tempfile::tempdir().expect("tmp");
+    let dir = out.path().to_str().expect("utf-8").to_string();
+    let (passed, stdout, stderr) = ok_run(&["experiment", "three-pools", "--out", &dir]);
+    let out = keep_if(passed, out, &stdout, &stderr);
+    let run = out.path().join("three-pools-seed1");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(run.join("summary.json")).expect("summary.json"),
+    )
+    .expect("JSON");
+    let pools = summary["three_pools"]["pools"].as_array().expect("pools");
+    let names: Vec<&str> = pools.iter().filter_map(|p| p["pool"].as_str()).collect();
+    assert_eq!(names, ["base", "ptu", "arm"], "{summary}");
+    for p in pools {
+        assert!(p["actions_run"].as_u64() > Some(0), "{summary}");
+    }
+    assert!(
+        summary["three_pools"]["all_three_s"].as_f64() > Some(0.0),
+        "{summary}"
+    );
+    let found = summary["three_pools"]["found"].as_array().expect("found");
+    assert!(found.iter().any(|f| f[0] == "blue-ball"), "{summary}");
+    let svg = std::fs::read_to_string(run.join("timeline.svg")).expect("timeline.svg");
+    for lane in ["base pool", "ptu pool", "arm pool"] {
+        assert!(svg.contains(lane), "{lane} missing from the timeline");
+    }
+}
+
 #[test]
 fn experiment_1_pose_reservation_on_mary_the_omni_directional_base() {
     let out = tempfile::tempdir().expect("tmp");

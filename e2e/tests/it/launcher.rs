@@ -51,11 +51,11 @@ fn the_launcher_starts_restarts_and_stops_the_robot() {
         .expect("node");
     let names = ServiceNames::new("test").expect("names");
     let commands: Sender<PoolCommand> =
-        Sender::open(&node, &names.pool_command(Resource::Base)).expect("commands");
+        Sender::open(&node, &names.pool_command(Resource::named("base"))).expect("commands");
     let replies: Receiver<PoolReply> =
-        Receiver::open(&node, &names.pool_reply(Resource::Base)).expect("replies");
+        Receiver::open(&node, &names.pool_reply(Resource::named("base"))).expect("replies");
     let status: Receiver<PoolStatus> =
-        Receiver::open(&node, &names.pool_status(Resource::Base)).expect("status");
+        Receiver::open(&node, &names.pool_status(Resource::named("base"))).expect("status");
     let cmd = PoolCommand {
         id: 1,
         sender: Name::new("test"),
@@ -143,7 +143,7 @@ fn a_launcher_killed_with_sigkill_takes_its_services_with_it() {
         .expect("node");
     let names = ServiceNames::new("test").expect("names");
     let status: Receiver<PoolStatus> =
-        Receiver::open(&node, &names.pool_status(Resource::Base)).expect("status");
+        Receiver::open(&node, &names.pool_status(Resource::named("base"))).expect("status");
     assert!(
         status
             .wait_until(Duration::from_secs(20), |_| true)
@@ -385,7 +385,11 @@ fn the_monitor_shows_each_pools_actions_with_their_terms_and_tasks() {
         "{frame}"
     );
     assert!(frame.contains("base pool — running"), "{frame}");
-    assert!(frame.contains("ptu pool — no listing"), "{frame}");
+    // The robot declares one Resource: the monitor shows the one pool.
+    assert!(
+        !frame.contains("ptu pool"),
+        "this robot has no PTU: {frame}"
+    );
     for column in [
         "Action",
         "t_p",

@@ -85,5 +85,5 @@ fn every_service_runs_through_the_runtime() {
         }
     }
     // One `runtime::run` per process: each service's main.rs and each perception agent.
-    assert_eq!(run_through_runtime, 10, "{shells:?}");
+    assert_eq!(run_through_runtime, 11, "{shells:?}");
 }

@@ -153,8 +153,8 @@ fn a_person_approaching_fires_too_close_once_per_approach_and_too_far_when_leavi
         Receiver::open(&node, &names.el_reply(r)).expect("el replies")
     };
     let (ptu_answers, base_answers) = (
-        answers(ipc_types::Resource::Ptu),
-        answers(ipc_types::Resource::Base),
+        answers(ipc_types::Resource::named("ptu")),
+        answers(ipc_types::Resource::named("base")),
     );
     let _wm = spawn_world_model(&d, &root.path().join("world.db"));
     let _sim = spawn_sim(&d, &world, "rolloottori", 1);
@@ -311,7 +311,7 @@ fn start_els(
         let header = ElCommandHeader {
             id: el_id,
             kind: ElCommandKind::Start.into(),
-            pool: ipc_types::Resource::Ptu.into(),
+            pool: ipc_types::Resource::named("ptu"),
             task_id: 1,
             el_id,
             file: format!("el{el_id}.xml").as_str().into(),

@@ -19,7 +19,7 @@ fn a_task_runs_to_its_end_through_the_pool_and_the_executor() {
     let (node, _services, names) = robot_services(&d);
     let robot = Robot::open(&node, &names);
     let progress: Receiver<Progress> =
-        Receiver::open(&node, &names.exec_progress(Resource::Base)).expect("progress");
+        Receiver::open(&node, &names.exec_progress(Resource::named("base"))).expect("progress");
     let _executor = spawn_executor(&d);
     let _pool = spawn_pool(&d, &root.path().join("state"), &lib);
 
@@ -70,7 +70,7 @@ fn an_executor_whose_pool_dies_winds_its_plan_down() {
     let (node, _services, names) = robot_services(&d);
     let robot = Robot::open(&node, &names);
     let progress: Receiver<Progress> =
-        Receiver::open(&node, &names.exec_progress(Resource::Base)).expect("progress");
+        Receiver::open(&node, &names.exec_progress(Resource::named("base"))).expect("progress");
     let _executor = spawn_executor(&d);
     let mut pool = spawn_pool(&d, &root.path().join("state"), &lib);
     assert_eq!(robot.add_task(1).status, ReplyStatus::Ok);

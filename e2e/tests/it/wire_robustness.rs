@@ -43,7 +43,17 @@ fn hostile_command(rng: &mut seeded_rng::SplitMix64, k: u64) -> PoolCommand {
         0 => c.kind = Tag::from_raw(PoolCommandKind::ALL.len() as u32 + rng.below(1000) as u32),
         1 => c.join_set = Flag::from_raw(2 + rng.below(250) as u8),
         2 => c.params.set_raw_len(u32::MAX - rng.below(1000) as u32),
-        _ => c.origin.pool = Tag::from_raw(Resource::ALL.len() as u32 + rng.below(9) as u32),
+        _ => {
+            // A name with a byte no name has, or past its length, or a length past its room.
+            let mut bytes = *b"ptu\0\0\0\0\0\0\0\0\0\0\0\0\0";
+            bytes[rng.below(Resource::MAX)] = b'/';
+            let len = if rng.below(2) == 0 {
+                3
+            } else {
+                17 + rng.below(1000) as u32
+            };
+            c.origin.pool = Resource::from_raw(len, bytes);
+        }
     }
     c
 }
@@ -81,7 +91,7 @@ fn a_pool_drops_what_means_nothing_on_its_channels_and_goes_on_unchanged() {
     let before = robot.status_where(|s| s.tasks == 1);
 
     let results: Sender<RunResult> =
-        Sender::open(&node, &names.exec_result(Resource::Base)).expect("results");
+        Sender::open(&node, &names.exec_result(Resource::named("base"))).expect("results");
     let mut rng = seeded_rng::SplitMix64::seeded(18);
     for k in 0..400 {
         robot

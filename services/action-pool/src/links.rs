@@ -72,10 +72,11 @@ pub struct PeerNames {
 }
 
 impl PeerNames {
-    /// The peers of pool `resource` of the shipped graph.
-    pub fn of(resource: &str, others: &[&str]) -> Self {
+    /// The peers of pool `resource`, moved by the HAL program `hal`, as the launcher names
+    /// their nodes.
+    pub fn of(resource: &str, hal: &str, others: &[&str]) -> Self {
         Self {
-            hal: format!("{resource}-control"),
+            hal: hal.to_string(),
             executor: format!("executor-{resource}"),
             event_listener: "event-listener".into(),
             pools: others

@@ -1,4 +1,4 @@
-//! `action-pool --resource base|ptu`: the Action pool of one Resource as its own process
+//! `action-pool --resource <name>`: the Action pool of one Resource as its own process
 //! (thesis §5.2, §6.2.1 "Action pool manager"); its shell is [`shell::Pool`].
 
 use std::path::PathBuf;
@@ -9,6 +9,7 @@ use action_pool::pool::Deadlines;
 use action_pool::{Policy, PoolConfig};
 use clap::Parser;
 use ipc_types::Resource;
+use ipc_types::resources::Resources;
 use runtime::{Endpoint, Process};
 
 mod hal;
@@ -21,9 +22,13 @@ mod writer;
 struct Args {
     #[command(flatten)]
     endpoint: Endpoint,
-    /// The Resource this pool manages: base or ptu.
-    #[arg(long, value_parser = parse_resource)]
+    /// The Resource this pool manages: one of `--resources`.
+    #[arg(long)]
     resource: Resource,
+    /// The robot's Resources, `name=hal[@parent],…` (its configuration's `[[resource]]`
+    /// tables, as the launcher passes them).
+    #[arg(long, default_value_t = Resources::default().spec(), value_parser = parse_resources)]
+    resources: String,
     /// Where the pool keeps its state: the journal `<resource>.journal.*` and the snapshot
     /// `<resource>.state.xml`.
     #[arg(long, default_value = "/tmp/actionpool/state")]
@@ -58,8 +63,23 @@ struct Args {
     world: Option<PathBuf>,
 }
 
-fn parse_resource(s: &str) -> Result<Resource, String> {
-    Resource::parse(s).ok_or_else(|| format!("`{s}` is no Resource (base, ptu)"))
+fn parse_resources(s: &str) -> Result<String, String> {
+    Resources::parse(s)
+        .map(|r| r.spec())
+        .map_err(|e| e.to_string())
+}
+
+/// The robot's Resources, this pool's among them.
+fn resources(a: &Args) -> anyhow::Result<Resources> {
+    let table = Resources::parse(&a.resources)?;
+    if !table.contains(a.resource) {
+        anyhow::bail!(
+            "`{}` is none of the robot's Resources ({})",
+            a.resource,
+            table.listed()
+        );
+    }
+    Ok(table)
 }
 
 /// A parser of numbers from 0 to `max`.
@@ -83,7 +103,7 @@ fn parse_wind_up(s: &str) -> Result<(f64, f64), String> {
 }
 
 /// The pool's tunables from its arguments.
-fn config(a: &Args) -> PoolConfig {
+fn config(a: &Args, resources: &Resources) -> PoolConfig {
     PoolConfig {
         resource: a.resource.as_str().to_string(),
         policy: a.policy,
@@ -95,9 +115,7 @@ fn config(a: &Args) -> PoolConfig {
             el_s: a.el_timeout.max(0.0),
             ..Deadlines::default()
         },
-        other_pools: Resource::ALL
-            .iter()
-            .filter(|r| **r != a.resource)
+        other_pools: (resources.others(a.resource).iter())
             .map(|r| r.as_str().to_string())
             .collect(),
         ..PoolConfig::default()
@@ -124,6 +142,7 @@ fn main() -> ExitCode {
     let mut registry = tasks::Registry::new();
     executor::register_utasks(&mut registry);
     event_listener::register_el_kinds(&mut registry);
+    registry.set_pools(settings.resources.names().iter().map(|r| r.to_string()));
     let preload = shell::preload(&settings, &registry);
     runtime::run_preloading(process, preload, |preloaded, cx| {
         shell::open(preloaded, cx, settings, registry)
@@ -132,7 +151,8 @@ fn main() -> ExitCode {
 
 /// What the pool is started with, its world's places read.
 fn settings(a: &Args) -> anyhow::Result<shell::Settings> {
-    let mut config = config(a);
+    let resources = resources(a)?;
+    let mut config = config(a, &resources);
     if let Some(w) = &a.world {
         config.places = world_and_bodies::world::named_places(w)?;
     }
@@ -140,6 +160,7 @@ fn settings(a: &Args) -> anyhow::Result<shell::Settings> {
         config,
         links: LinkConfig::default(),
         resource: a.resource,
+        resources,
         state_dir: a.state_dir.clone(),
         library: a.library.clone(),
         time_scale: a.time_scale,
@@ -171,7 +192,8 @@ mod tests {
 
     #[test]
     fn selection_tunables_reach_the_pool_and_default_to_its_own() {
-        let c = config(&args(&[]).expect("valid"));
+        let table = Resources::default();
+        let c = config(&args(&[]).expect("valid"), &table);
         let d = PoolConfig::default();
         assert_eq!(
             (c.focus_raise, c.aging_per_s, c.wind_up),
@@ -187,6 +209,7 @@ mod tests {
                 "2,0.5",
             ])
             .expect("valid"),
+            &table,
         );
         assert_eq!(
             (c.focus_raise, c.aging_per_s, c.wind_up),
@@ -194,6 +217,31 @@ mod tests {
         );
         assert_eq!(c.resource, "ptu");
         assert_eq!(c.other_pools, ["base"], "told of its Tasks' pauses");
+    }
+
+    #[test]
+    fn a_pool_of_a_resource_the_robot_does_not_declare_is_refused() {
+        let three = ["--resources", "base=base,ptu=ptu@base,arm=arm@base"];
+        let a = Args::try_parse_from(["action-pool", "--resource", "arm", three[0], three[1]]);
+        let table = resources(&a.expect("valid")).expect("declared");
+        let c = config(&args(&three).expect("valid"), &table);
+        assert_eq!(c.other_pools, ["base", "arm"]);
+        let e = resources(
+            &args(&[])
+                .map(|mut a| {
+                    a.resource = Resource::new("arm").expect("a name");
+                    a
+                })
+                .expect("valid"),
+        )
+        .expect_err("not declared");
+        assert!(
+            e.to_string()
+                .contains("none of the robot's Resources (base, ptu)"),
+            "{e}"
+        );
+        assert!(args(&["--resources", "base=wheel"]).is_err());
+        assert!(Args::try_parse_from(["action-pool", "--resource", "Arm"]).is_err());
     }
 
     #[test]

@@ -8,14 +8,10 @@
 //! No IO: the shell passes each published state in; [`crate::driver::Driver`] decides what the
 //! pool hears.
 
-/// A part of the robot whose pose a pool's costs depend on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Part {
-    /// The base's pose: x, y [m], θ [rad].
-    Base,
-    /// The PTU's joints: pan, tilt [rad], zoom.
-    Ptu,
-}
+/// A part of the robot whose pose a pool's costs depend on, by the kind of HAL that moves it:
+/// the base's pose x, y [m], θ [rad]; the PTU's joints pan, tilt [rad] and zoom; an arm's tool
+/// point x, y, z [m] in the world.
+pub use ipc_types::resources::HalKind as Part;
 
 /// How far a part moves before its pool hears of it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -26,6 +22,8 @@ pub struct MoveThresholds {
     /// The PTU: panned or tilted this much [rad], or zoomed this much.
     pub ptu_rad: f64,
     pub ptu_zoom: f64,
+    /// An arm: its tool moved this far [m].
+    pub arm_m: f64,
 }
 
 impl Default for MoveThresholds {
@@ -35,6 +33,7 @@ impl Default for MoveThresholds {
             base_rad: 10f64.to_radians(),
             ptu_rad: 3f64.to_radians(),
             ptu_zoom: 0.25,
+            arm_m: 0.05,
         }
     }
 }
@@ -45,6 +44,7 @@ pub struct MoveWatch {
     pub thresholds: MoveThresholds,
     base: Option<[f64; 3]>,
     ptu: Option<[f64; 3]>,
+    arm: Option<[f64; 3]>,
 }
 
 /// The smallest difference of two angles [rad].
@@ -71,6 +71,7 @@ impl MoveWatch {
         let slot = match part {
             Part::Base => &mut self.base,
             Part::Ptu => &mut self.ptu,
+            Part::Arm => &mut self.arm,
         };
         let Some(at) = *slot else {
             *slot = Some(pose);
@@ -85,6 +86,10 @@ impl MoveWatch {
                 angle(at[0], pose[0]) >= t.ptu_rad
                     || angle(at[1], pose[1]) >= t.ptu_rad
                     || (at[2] - pose[2]).abs() >= t.ptu_zoom
+            }
+            Part::Arm => {
+                let d = (0..3).map(|i| (at[i] - pose[i]).powi(2)).sum::<f64>();
+                d.sqrt() >= t.arm_m
             }
         };
         if moved {
@@ -126,5 +131,14 @@ mod tests {
         assert!(w.observe(Part::Ptu, [0.06, 0.0, 2.0]), "zoomed");
         assert!(!w.observe(Part::Ptu, [f64::NAN, 9.0, 9.0]));
         assert!(!w.observe(Part::Ptu, [0.06, 0.0, 2.0]));
+    }
+
+    #[test]
+    fn an_arms_tool_is_heard_once_it_moved_five_centimetres_in_any_direction() {
+        let mut w = MoveWatch::default();
+        assert!(!w.observe(Part::Arm, [1.0, 0.0, 0.8]));
+        assert!(!w.observe(Part::Arm, [1.0, 0.03, 0.83]), "4.2 cm");
+        assert!(w.observe(Part::Arm, [1.0, 0.0, 0.86]));
+        assert!(!w.observe(Part::Base, [0.0, 0.0, 0.0]), "the base apart");
     }
 }

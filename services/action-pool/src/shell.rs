@@ -22,7 +22,6 @@ use std::time::{Duration, Instant};
 use action_pool::driver::{Driver, Out, Reply};
 use action_pool::journal::{Journal, Recovered};
 use action_pool::links::{In, LinkConfig, Links, PeerNames, Wire};
-use action_pool::moved::Part;
 use action_pool::persist::Store;
 use action_pool::pool::{ActionPool, CommandMeta, PoolConfig};
 use action_pool::wire;
@@ -31,6 +30,7 @@ use ipc_types::el::*;
 use ipc_types::executor::*;
 use ipc_types::pool::*;
 use ipc_types::ptu::*;
+use ipc_types::resources::{HalKind, Resources};
 use ipc_types::{ReplyStatus, Resource, Stamp};
 use runtime::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
 use runtime::{Context, Next, Preloaded, RobotClock, Service, Source, Woke};
@@ -44,6 +44,8 @@ use crate::writer::StateWriter;
 #[derive(Debug, Clone)]
 pub struct Settings {
     pub resource: Resource,
+    /// The robot's Resources: the other pools, and what this one rides on.
+    pub resources: Resources,
     pub state_dir: PathBuf,
     pub library: Vec<PathBuf>,
     pub config: PoolConfig,
@@ -56,17 +58,26 @@ pub struct Settings {
 impl Settings {
     /// The other pools of the robot.
     fn others(&self) -> Vec<Resource> {
-        Resource::ALL
-            .into_iter()
-            .filter(|o| *o != self.resource)
-            .collect()
+        self.resources.others(self.resource)
+    }
+
+    /// The kind of HAL that moves this pool's Resource.
+    pub fn hal(&self) -> HalKind {
+        (self.resources.get(self.resource)).map_or(HalKind::Base, |s| s.hal)
+    }
+
+    /// The kinds of HAL whose states this pool's costs depend on: its own Resource's, and those
+    /// of what it rides on, up to the base (§5.1: Resources form a tree).
+    fn watched_kinds(&self) -> Vec<HalKind> {
+        let chain = self.resources.chain(self.resource);
+        chain.iter().map(|s| s.hal).collect()
     }
 
     /// The nodes of the pool's peers: its HAL, executor, the event-listener, the other pools.
     pub fn peers(&self) -> PeerNames {
         let others: Vec<Resource> = self.others();
         let names: Vec<&str> = others.iter().map(|o| o.as_str()).collect();
-        PeerNames::of(self.resource.as_str(), &names)
+        PeerNames::of(self.resource.as_str(), self.hal().program(), &names)
     }
 }
 
@@ -90,6 +101,7 @@ pub enum Key {
     Costs,
     BaseState,
     PtuState,
+    ArmState,
     ExecResults,
     ExecStatus,
     ExecProgress,
@@ -105,9 +117,11 @@ pub enum Key {
 pub struct Ports {
     commands: Receiver<PoolCommand>,
     costs: SliceReceiver<CostReplyHeader, CostEstimate>,
-    /// Every pool's costs depend on the base's pose (the root of the Resource tree, §5.1).
-    base_state: Receiver<BaseState>,
+    /// The states of the Resources this pool's costs depend on: its own and what it rides on (the
+    /// base's pose is the root of the Resource tree, §5.1).
+    base_state: Option<Receiver<BaseState>>,
     ptu_state: Option<Receiver<PtuState>>,
+    arm_state: Option<Receiver<ipc_types::arm::ArmState>>,
     exec_results: Receiver<RunResult>,
     exec_status: Receiver<ExecStatus>,
     exec_progress: Receiver<Progress>,
@@ -173,14 +187,21 @@ pub fn preload(
 }
 
 impl Ports {
-    fn open(cx: &Context, r: Resource, others: &[Resource]) -> anyhow::Result<Self> {
+    fn open(cx: &Context, settings: &Settings) -> anyhow::Result<Self> {
+        let (r, others) = (settings.resource, settings.others());
         let (node, names) = (cx.node(), cx.names());
+        let watched = settings.watched_kinds();
         Ok(Self {
             commands: Receiver::open(node, &names.pool_command(r))?,
             costs: SliceReceiver::open(node, &names.cost_reply(r))?,
-            base_state: Receiver::open(node, &names.base_state())?,
-            ptu_state: (r == Resource::Ptu)
+            base_state: (watched.contains(&HalKind::Base))
+                .then(|| Receiver::open(node, &names.base_state()))
+                .transpose()?,
+            ptu_state: (watched.contains(&HalKind::Ptu))
                 .then(|| Receiver::open(node, &names.ptu_state()))
+                .transpose()?,
+            arm_state: (watched.contains(&HalKind::Arm))
+                .then(|| Receiver::open(node, &names.arm_state()))
                 .transpose()?,
             exec_results: Receiver::open(node, &names.exec_result(r))?,
             exec_status: Receiver::open(node, &names.exec_status(r))?,
@@ -196,20 +217,16 @@ impl Ports {
 }
 
 impl Outlets {
-    fn open(
-        cx: &Context,
-        r: Resource,
-        others: &[Resource],
-        time_scale: f64,
-    ) -> anyhow::Result<Self> {
+    fn open(cx: &Context, settings: &Settings) -> anyhow::Result<Self> {
+        let (r, others) = (settings.resource, settings.others());
         let (node, names) = (cx.node(), cx.names());
         Ok(Self {
-            clock: RobotClock::open(node, names, time_scale)?,
+            clock: RobotClock::open(node, names, settings.time_scale)?,
             replies: Sender::open(node, &names.pool_reply(r))?,
             status: Sender::open(node, &names.pool_status(r))?,
             listing: SliceSender::open(node, &names.pool_listing(r), 64 * 1024)?,
             cost_requests: SliceSender::open(node, &names.cost_request(r), 64)?,
-            hal: HalPort::open(node, names, r)?,
+            hal: HalPort::open(node, names, settings.hal())?,
             exec_run: SliceSender::open(node, &names.exec_run(r), 16 * 1024)?,
             exec_control: Sender::open(node, &names.exec_control(r))?,
             el_commands: SliceSender::open(node, &names.el_command(), 4096)?,
@@ -228,9 +245,9 @@ pub fn open(
     settings: Settings,
     registry: tasks::Registry,
 ) -> anyhow::Result<(Pool, Ports)> {
-    let (r, others) = (settings.resource, settings.others());
-    let ports = Ports::open(cx, r, &others)?;
-    let out = Outlets::open(cx, r, &others, settings.time_scale)?;
+    let r = settings.resource;
+    let ports = Ports::open(cx, &settings)?;
+    let out = Outlets::open(cx, &settings)?;
     let (mut recovered, load_time) = preloaded.join()?;
     let store = Store::new(&settings.state_dir, r.as_str());
     let mut pool = resume(&mut recovered, &store, load_time, &settings, cx.life());
@@ -309,9 +326,10 @@ impl Service for Pool {
             (Key::Presence, Source::Notified(p.presence.listener())),
             (Key::Commands, Source::Notified(p.commands.listener())),
             (Key::Costs, Source::Notified(p.costs.listener())),
-            (Key::BaseState, Source::Notified(p.base_state.listener())),
         ];
+        s.extend((p.base_state.iter()).map(|rx| (Key::BaseState, Source::Notified(rx.listener()))));
         s.extend((p.ptu_state.iter()).map(|rx| (Key::PtuState, Source::Notified(rx.listener()))));
+        s.extend((p.arm_state.iter()).map(|rx| (Key::ArmState, Source::Notified(rx.listener()))));
         s.extend([
             (
                 Key::ExecResults,
@@ -430,21 +448,25 @@ impl Pool {
                 self.input(r)?;
             }
         }
-        if woke.by(Key::BaseState) {
-            for s in take(&p.base_state)? {
+        // A Resource this pool rides on is heard only for where it is (the costs depend on
+        // it); its own Resource's state also says how the reservation goes.
+        let own = self.settings.hal();
+        if let Some(rx) = p.base_state.as_ref().filter(|_| woke.by(Key::BaseState)) {
+            for s in take(rx)? {
                 let (at, state) = wire::base_state(&s);
-                self.resource_at(Part::Base, at)?;
-                // The PTU pool hears the base only for where it is (its costs depend on it).
-                if self.settings.resource == Resource::Base {
-                    self.input(state)?;
-                }
+                self.resource_at(HalKind::Base, at, (own == HalKind::Base).then_some(state))?;
             }
         }
         if let Some(rx) = p.ptu_state.as_ref().filter(|_| woke.by(Key::PtuState)) {
             for s in take(rx)? {
                 let (at, state) = wire::ptu_state(&s);
-                self.resource_at(Part::Ptu, at)?;
-                self.input(state)?;
+                self.resource_at(HalKind::Ptu, at, (own == HalKind::Ptu).then_some(state))?;
+            }
+        }
+        if let Some(rx) = p.arm_state.as_ref().filter(|_| woke.by(Key::ArmState)) {
+            for s in take(rx)? {
+                let (at, state) = wire::arm_state(&s);
+                self.resource_at(HalKind::Arm, at, (own == HalKind::Arm).then_some(state))?;
             }
         }
         self.on_executor(p, woke)?;
@@ -501,9 +523,15 @@ impl Pool {
         Ok(())
     }
 
-    fn resource_at(&mut self, part: Part, at: [f64; 3]) -> anyhow::Result<()> {
+    /// A watched Resource's state: where it is, and for this pool's own Resource what its HAL
+    /// says of the reservation.
+    fn resource_at(&mut self, part: HalKind, at: [f64; 3], own: Option<In>) -> anyhow::Result<()> {
         let outs = self.driver.resource_at(part, at, self.now());
-        self.carry_out(outs)
+        self.carry_out(outs)?;
+        match own {
+            Some(state) => self.input(state),
+            None => Ok(()),
+        }
     }
 
     fn on_command(&mut self, c: &PoolCommand) -> anyhow::Result<()> {
@@ -687,7 +715,7 @@ impl Pool {
             life: self.life,
             stamp: self.stamp(),
             seq: self.status_seq,
-            resource: self.settings.resource.into(),
+            resource: self.settings.resource,
             len: body.len() as u64,
         };
         self.out.listing.send(header, &body)?;

@@ -10,6 +10,7 @@
 
 use std::collections::BTreeMap;
 
+use ipc_types::arm::{ArmCommand, ArmCommandKind, ArmState, ArmStatus};
 use ipc_types::base::{
     BaseCommand, BaseCommandKind, BaseState, CostEstimate, CostRequestHeader, CostTarget,
     GoalStatus,
@@ -194,7 +195,7 @@ const MODES: [(RemoteMode, u32); 3] = [
 /// A remote Action's origin as the wire carries it (an unknown pool name reads as this pool's).
 pub fn origin_to_wire(o: &Origin, me: Resource) -> RemoteOrigin {
     RemoteOrigin {
-        pool: Resource::parse(&o.pool).unwrap_or(me).into(),
+        pool: Resource::parse(&o.pool).unwrap_or(me),
         task_id: o.task,
         action_id: o.action,
         mode: (MODES.iter())
@@ -266,6 +267,25 @@ pub fn ptu_state(s: &PtuState) -> ([f64; 3], In) {
         message: s.message.as_str().to_string(),
     };
     ([s.pan, s.tilt, s.zoom], state)
+}
+
+/// Where arm-control says the tool's tip is (in the robot's frame: the joints' part; the base's
+/// is watched apart), and its current command.
+pub fn arm_state(s: &ArmState) -> ([f64; 3], In) {
+    let phase = match s.status.known() {
+        ArmStatus::Reached => HalPhase::Reached,
+        ArmStatus::Failed => HalPhase::Failed,
+        ArmStatus::Moving => HalPhase::Active,
+        ArmStatus::Idle => HalPhase::Other,
+    };
+    let state = In::HalState {
+        life: Life::from_raw(s.life),
+        command: s.command_id,
+        phase,
+        message: s.message.as_str().to_string(),
+    };
+    let t = s.tool_in_robot;
+    ([t.x, t.y, t.z], state)
 }
 
 /// How the executor says a run ended.
@@ -392,7 +412,7 @@ pub fn el_command(
     let mut h = ElCommandHeader {
         life,
         id,
-        pool: me.into(),
+        pool: me,
         ..Default::default()
     };
     let body = match command {
@@ -490,7 +510,7 @@ pub fn to_pool(
         Outgoing::TaskNotice { task, notice, .. } => {
             cmd.kind = PoolCommandKind::TaskNotice.into();
             cmd.origin = RemoteOrigin {
-                pool: me.into(),
+                pool: me,
                 task_id: task,
                 ..Default::default()
             };
@@ -548,7 +568,7 @@ pub fn status(life: u64, stamp: Stamp, seq: u64, me: Resource, driver: &Driver) 
         life,
         stamp,
         seq,
-        resource: me.into(),
+        resource: me,
         state: match (pool.is_robot_paused(), pool.is_paused()) {
             (true, _) => PoolRunState::RobotPaused.into(),
             (false, true) => PoolRunState::Paused.into(),
@@ -634,6 +654,49 @@ pub fn ptu_point(life: u64, id: u64, target: &Target) -> PtuCommand {
             y: t[1],
             z: t[2],
         },
+        ..Default::default()
+    }
+}
+
+/// The arm's reservation: point the tool at the Target's object, or put its tip at the Target's
+/// world point (x, y, z) within its `sigma` (the largest, as a distance; without one, 1 cm).
+pub fn arm_reserve(life: u64, id: u64, target: &Target) -> ArmCommand {
+    let l = target.location.unwrap_or([0.0; 3]);
+    let t = tolerance(target.sigma, [0.0; 3]);
+    ArmCommand {
+        life,
+        id,
+        kind: if target.object.is_some() {
+            ArmCommandKind::PointObject.into()
+        } else {
+            ArmCommandKind::MoveTo.into()
+        },
+        point: Point3 {
+            x: l[0],
+            y: l[1],
+            z: l[2],
+        },
+        object: target.object.unwrap_or(0),
+        tolerance: t.iter().copied().fold(0.0, f64::max),
+        ..Default::default()
+    }
+}
+
+/// A halt of whatever the arm is doing for this pool.
+pub fn arm_stop(life: u64, id: u64) -> ArmCommand {
+    ArmCommand {
+        life,
+        id,
+        kind: ArmCommandKind::Stop.into(),
+        ..Default::default()
+    }
+}
+
+/// A heartbeat for arm-control's deadman.
+pub fn arm_heartbeat(life: u64) -> ArmCommand {
+    ArmCommand {
+        life,
+        kind: ArmCommandKind::Heartbeat.into(),
         ..Default::default()
     }
 }
@@ -744,7 +807,8 @@ mod tests {
                 action: 9,
                 mode,
             };
-            let back = origin_from_wire(&origin_to_wire(&o, Resource::Base)).expect("known mode");
+            let back =
+                origin_from_wire(&origin_to_wire(&o, Resource::named("base"))).expect("known mode");
             assert_eq!((back.pool.as_str(), back.task, back.action), ("ptu", 4, 9));
             assert_eq!(back.mode, mode);
         }
@@ -778,7 +842,7 @@ mod tests {
     fn a_task_is_added_with_every_action_it_names_and_a_file_of_another_kind_is_refused() {
         let load = shipped();
         let c = cmd(PoolCommandKind::AddTask, "TextureWallSegment.xml");
-        match command(&c, Resource::Base, &load) {
+        match command(&c, Resource::named("base"), &load) {
             Ok(Command::AddTask {
                 actions, instances, ..
             }) => {
@@ -792,12 +856,12 @@ mod tests {
             other => panic!("{other:?}"),
         }
         let not_a_task = cmd(PoolCommandKind::AddTask, "WallPicture.xml");
-        let e = command(&not_a_task, Resource::Base, &load).expect_err("an Action");
+        let e = command(&not_a_task, Resource::named("base"), &load).expect_err("an Action");
         assert_eq!(e, "`WallPicture.xml` is not a Task");
         let not_an_el = cmd(PoolCommandKind::AddEl, "WallPicture.xml");
-        assert!(command(&not_an_el, Resource::Base, &load).is_err());
+        assert!(command(&not_an_el, Resource::named("base"), &load).is_err());
         let missing = cmd(PoolCommandKind::AddAction, "NoSuch.xml");
-        assert!(command(&missing, Resource::Base, &load).is_err());
+        assert!(command(&missing, Resource::named("base"), &load).is_err());
     }
 
     #[test]
@@ -805,22 +869,22 @@ mod tests {
         let load = shipped();
         let mut c = cmd(PoolCommandKind::ActionError, "");
         c.notice = 99;
-        let e = command(&c, Resource::Ptu, &load).expect_err("no severity 99");
+        let e = command(&c, Resource::named("ptu"), &load).expect_err("no severity 99");
         assert_eq!(e, "no error severity 99");
         c.kind = PoolCommandKind::TaskNotice.into();
         assert_eq!(
-            command(&c, Resource::Ptu, &load).expect_err("no notice"),
+            command(&c, Resource::named("ptu"), &load).expect_err("no notice"),
             "no Task notice 99"
         );
         c.kind = PoolCommandKind::RemoteNotice.into();
         c.origin.mode = MODE_MUTUAL;
         assert_eq!(
-            command(&c, Resource::Ptu, &load).expect_err("no notice"),
+            command(&c, Resource::named("ptu"), &load).expect_err("no notice"),
             "no remote notice 99"
         );
         c.notice = NOTICE_DONE;
         assert!(matches!(
-            command(&c, Resource::Ptu, &load),
+            command(&c, Resource::named("ptu"), &load),
             Ok(Command::RemoteNotice {
                 notice: RemoteNotice::Done,
                 ..
@@ -833,11 +897,11 @@ mod tests {
         let load = shipped();
         let mut c = cmd(PoolCommandKind::AddAction, "TrackHuman.xml");
         c.origin = RemoteOrigin {
-            pool: Resource::Base.into(),
+            pool: Resource::named("base"),
             task_id: 12,
             ..Default::default()
         };
-        match command(&c, Resource::Ptu, &load) {
+        match command(&c, Resource::named("ptu"), &load) {
             Ok(Command::AddAction {
                 from_task, task, ..
             }) => {
@@ -850,16 +914,16 @@ mod tests {
     #[test]
     fn answers_for_another_pool_or_sender_and_presence_with_no_state_are_not_taken() {
         let r = ElReply {
-            pool: Resource::Base.into(),
+            pool: Resource::named("base"),
             ..Default::default()
         };
-        assert!(el_reply(&r, Resource::Ptu).is_none());
-        assert!(el_reply(&r, Resource::Base).is_some());
+        assert!(el_reply(&r, Resource::named("ptu")).is_none());
+        assert!(el_reply(&r, Resource::named("base")).is_some());
         let rep = PoolReply {
             sender: text("executor-base"),
             ..Default::default()
         };
-        assert!(pool_reply(Resource::Ptu, &rep, "pool/base").is_none());
+        assert!(pool_reply(Resource::named("ptu"), &rep, "pool/base").is_none());
         let p = ipc_types::Presence {
             state: 9,
             ..Default::default()

@@ -20,6 +20,10 @@ pub struct Args {
     /// rolloottori (differential drive) or mary (omni-directional).
     #[arg(long, default_value = "rolloottori")]
     model: String,
+    /// The Resource this HAL moves: its pool's cost requests are answered (the launcher passes
+    /// the robot's `[[resource]]` of kind `base`).
+    #[arg(long, default_value = "base")]
+    resource: ipc_types::Resource,
     /// Robot-clock seconds per wall-clock second (as the simulator runs).
     #[arg(long, default_value_t = 1.0)]
     time_scale: f64,

@@ -18,7 +18,7 @@ use ipc_types::base::{
 };
 use ipc_types::sim::{BodyState, DriveCommand, LaserScan, SimClock};
 use ipc_types::world::{WmObject, WmObservation, WmSnapshotHeader};
-use ipc_types::{Message, Resource, Stamp};
+use ipc_types::{Message, Stamp};
 use runtime::channel::{Polled, Receiver, Sender, SlicePolled, SliceReceiver, SliceSender};
 use runtime::{Context, Next, Service, Source, Woke};
 use world_and_bodies::world::{self, World};
@@ -105,7 +105,7 @@ pub fn open(cx: &Context, ctl: Controller, a: &Args) -> anyhow::Result<(BaseCont
     let life = cx.life().get();
     let ports = Ports {
         commands: Receiver::open(node, &names.base_command())?,
-        cost_requests: SliceReceiver::open(node, &names.cost_request(Resource::Base))?,
+        cost_requests: SliceReceiver::open(node, &names.cost_request(a.resource))?,
     };
     let driver = SimDriver {
         life,
@@ -129,7 +129,7 @@ pub fn open(cx: &Context, ctl: Controller, a: &Args) -> anyhow::Result<(BaseCont
         driver,
         time_scale: a.time_scale,
         started: Instant::now(),
-        cost_replies: SliceSender::open(node, &names.cost_reply(Resource::Base), 1024)?,
+        cost_replies: SliceSender::open(node, &names.cost_reply(a.resource), 1024)?,
         state: Sender::open(node, &names.base_state())?,
         people: Polled::open(node, &names.wm_observation())?,
         snapshot: SlicePolled::latest(node, &names.wm_snapshot())?,

@@ -12,6 +12,7 @@ pub(crate) const KINDS: &[ElKind] = &[
     human_too_far::KIND,
     human_stopped::KIND,
     object_moved::KIND,
+    object_found::KIND,
     state_violated::KIND,
     timer::KIND,
     random_test::KIND,

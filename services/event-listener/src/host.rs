@@ -49,8 +49,8 @@ pub struct ElKey {
 }
 
 impl ElKey {
-    fn order(&self) -> (u8, u64, u64, u64) {
-        (self.pool as u8, self.task, self.action, self.el_id)
+    fn order(&self) -> (Resource, u64, u64, u64) {
+        (self.pool, self.task, self.action, self.el_id)
     }
 }
 

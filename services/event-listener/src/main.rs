@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
+use ipc_types::resources::Resources;
 use runtime::{Endpoint, Process};
 
 mod shell;
@@ -24,11 +25,30 @@ struct Args {
     /// thresholds are robot time, as the simulator runs it.
     #[arg(long, default_value_t = 1.0)]
     time_scale: f64,
+    /// The robot's Resources, `name=hal[@parent],…` (as the launcher passes them): the pools
+    /// its ELs' responses may name.
+    #[arg(long, default_value_t = Resources::default().spec(), value_parser = parse_resources)]
+    resources: String,
+}
+
+fn parse_resources(s: &str) -> Result<String, String> {
+    Resources::parse(s)
+        .map(|r| r.spec())
+        .map_err(|e| e.to_string())
 }
 
 fn main() -> ExitCode {
     let a = Args::parse();
-    runtime::run(Process::named("event-listener", a.endpoint), |cx| {
-        shell::open(cx, a.library, a.seed, a.time_scale)
-    })
+    let process = Process::named("event-listener", a.endpoint);
+    let resources = match Resources::parse(&a.resources) {
+        Ok(r) => r,
+        Err(e) => return runtime::refuse(&process, e.into()),
+    };
+    let settings = shell::Settings {
+        library: a.library,
+        seed: a.seed,
+        time_scale: a.time_scale,
+        resources,
+    };
+    runtime::run(process, |cx| shell::open(cx, settings))
 }

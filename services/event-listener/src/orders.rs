@@ -164,16 +164,19 @@ mod tests {
     #[test]
     fn a_command_is_sent_again_marked_as_a_repeat_until_the_pool_answers() {
         let mut o = Orders::new(Life::from_raw(5));
-        assert!(!o.waits_on(Resource::Ptu));
-        let sent = o.order(Resource::Ptu, track(), 0.0);
-        assert!(o.waits_on(Resource::Ptu) && !o.waits_on(Resource::Base));
+        assert!(!o.waits_on(Resource::named("ptu")));
+        let sent = o.order(Resource::named("ptu"), track(), 0.0);
+        assert!(o.waits_on(Resource::named("ptu")) && !o.waits_on(Resource::named("base")));
         assert_eq!((sent.attempt, sent.life), (0, 5));
         let (again, _) = o.due(2.0);
         assert_eq!(again.len(), 1);
         assert_eq!((again[0].1.id, again[0].1.attempt), (sent.id, 1));
         assert_eq!(o.answered(&reply(sent.id, ReplyStatus::Duplicate)), None);
         assert!(o.due(100.0).0.is_empty(), "answered: never again");
-        assert!(!o.waits_on(Resource::Ptu), "nothing to hear from it");
+        assert!(
+            !o.waits_on(Resource::named("ptu")),
+            "nothing to hear from it"
+        );
         assert_eq!(
             o.answered(&reply(sent.id, ReplyStatus::Ok)),
             None,
@@ -184,21 +187,25 @@ mod tests {
     #[test]
     fn a_new_life_of_the_pool_gets_what_is_unanswered_at_once() {
         let mut o = Orders::new(Life::from_raw(5));
-        let sent = o.order(Resource::Ptu, track(), 0.0);
-        o.order(Resource::Base, track(), 0.0);
+        let sent = o.order(Resource::named("ptu"), track(), 0.0);
+        o.order(Resource::named("base"), track(), 0.0);
         assert!(
-            o.presence(Resource::Ptu, Life::from_raw(1), 0.5).is_empty(),
+            o.presence(Resource::named("ptu"), Life::from_raw(1), 0.5)
+                .is_empty(),
             "first seen"
         );
-        let again = o.presence(Resource::Ptu, Life::from_raw(2), 0.6);
+        let again = o.presence(Resource::named("ptu"), Life::from_raw(2), 0.6);
         assert_eq!(again.len(), 1, "only the PTU pool's");
-        assert_eq!((again[0].0, again[0].1.id), (Resource::Ptu, sent.id));
+        assert_eq!(
+            (again[0].0, again[0].1.id),
+            (Resource::named("ptu"), sent.id)
+        );
     }
 
     #[test]
     fn a_refusal_is_reported_and_an_unanswered_command_given_up_after_two_minutes() {
         let mut o = Orders::new(Life::from_raw(5));
-        let sent = o.order(Resource::Ptu, track(), 0.0);
+        let sent = o.order(Resource::named("ptu"), track(), 0.0);
         let mut t = 0.0;
         let mut notes = Vec::new();
         while notes.is_empty() {
@@ -207,17 +214,14 @@ mod tests {
         }
         assert!(t >= 120.0, "{t}");
         assert!(matches!(notes[0], Note::GaveUp { id, .. } if id == sent.id));
-        let refused = o.order(Resource::Base, track(), t);
+        let refused = o.order(Resource::named("base"), track(), t);
         let note = o.answered(&PoolReply {
             message: "no such file".into(),
             ..reply(refused.id, ReplyStatus::Rejected)
         });
         assert!(matches!(
             note,
-            Some(Note::Refused {
-                pool: Resource::Base,
-                ..
-            })
+            Some(Note::Refused { pool, .. }) if pool == Resource::named("base")
         ));
     }
 }

@@ -13,6 +13,7 @@ use event_listener::orders::{Note, Orders};
 use event_listener::wire;
 use ipc_types::el::{ElCommandHeader, ElCommandKind, ElEvent, ElEventKind, ElReply};
 use ipc_types::pool::{PoolCommand, PoolListingHeader, PoolReply};
+use ipc_types::resources::Resources;
 use ipc_types::world::{WmObject, WmSnapshotHeader};
 use ipc_types::{ReplyStatus, Resource, Stamp};
 use peer_protocol::Life;
@@ -58,6 +59,8 @@ pub struct EventListener {
     now: f64,
     /// Pool commands (the ELs' responses) not answered yet, sent again until they are.
     orders: Orders,
+    /// The robot's pools: what a response may name.
+    pool_names: Vec<Resource>,
     /// The latest EL commands answered: a repeat (a pool that had no answer) gets the same
     /// answer, and is not carried out twice.
     answered: VecDeque<(u64, ReplyStatus, String)>,
@@ -67,34 +70,42 @@ pub struct EventListener {
     listing_seq: u64,
 }
 
-pub fn open(
-    cx: &Context,
-    library: Vec<PathBuf>,
-    seed: u64,
-    time_scale: f64,
-) -> anyhow::Result<(EventListener, Ports)> {
+/// What the event-listener is started with.
+#[derive(Debug)]
+pub struct Settings {
+    pub library: Vec<PathBuf>,
+    pub seed: u64,
+    pub time_scale: f64,
+    /// The robot's pools, whose Actions and Tasks its ELs order.
+    pub resources: Resources,
+}
+
+pub fn open(cx: &Context, settings: Settings) -> anyhow::Result<(EventListener, Ports)> {
     let (node, names) = (cx.node(), cx.names());
+    let pools = settings.resources.names();
     let ports = Ports {
         commands: SliceReceiver::open(node, &names.el_command())?,
         snapshots: SliceReceiver::open(node, &names.wm_snapshot())?,
         presences: Receiver::open(node, &names.presence())?,
-        pool_replies: (Resource::ALL.iter())
+        pool_replies: (pools.iter())
             .map(|r| Ok((*r, Receiver::open(node, &names.pool_reply(*r))?)))
             .collect::<anyhow::Result<_>>()?,
     };
     let mut registry = tasks::Registry::new();
     event_listener::register_el_kinds(&mut registry);
+    registry.set_pools(pools.iter().map(|r| r.to_string()));
     let service = EventListener {
-        host: ElHost::new(seed),
-        files: LibraryFiles::new(library, registry).without_following_references(),
-        clock: RobotClock::open(node, names, time_scale)?,
+        host: ElHost::new(settings.seed),
+        files: LibraryFiles::new(settings.library, registry).without_following_references(),
+        clock: RobotClock::open(node, names, settings.time_scale)?,
         life: cx.life().get(),
-        replies: senders(node, |r| names.el_reply(r))?,
+        replies: senders(node, &pools, |r| names.el_reply(r))?,
         events: Sender::open(node, &names.el_event())?,
-        pools: senders(node, |r| names.pool_command(r))?,
+        pools: senders(node, &pools, |r| names.pool_command(r))?,
         kinds: HashMap::new(),
         now: 0.0,
         orders: Orders::new(cx.life()),
+        pool_names: pools.clone(),
         answered: VecDeque::new(),
         listing: SliceSender::open(node, &names.el_listing(), 4096)?,
         listing_dirty: true,
@@ -106,9 +117,10 @@ pub fn open(
 /// A sender to each pool's channel `name` gives.
 fn senders<T: iceoryx2::prelude::ZeroCopySend + std::fmt::Debug + 'static>(
     node: &iceoryx2::node::Node<runtime::channel::Ipc>,
+    pools: &[Resource],
     name: impl Fn(Resource) -> String,
 ) -> anyhow::Result<HashMap<Resource, Sender<T>>> {
-    (Resource::ALL.iter())
+    (pools.iter())
         .map(|r| Ok((*r, Sender::open(node, &name(*r))?)))
         .collect()
 }
@@ -307,7 +319,7 @@ impl EventListener {
 
     /// A pool's new life is sent what it has not answered.
     fn on_presence(&mut self, p: &ipc_types::Presence) -> anyhow::Result<()> {
-        let pool = (Resource::ALL.into_iter())
+        let pool = (self.pools.keys().copied())
             .find(|r| p.node.as_str() == format!("action-pool-{}", r.as_str()));
         let Some(pool) = pool.filter(|_| p.ready() == Some(true)) else {
             return Ok(());
@@ -349,7 +361,7 @@ impl EventListener {
             Output::Error { key, message } => {
                 self.event(key, ElEventKind::Error, None, &message)?
             }
-            Output::Order(order) => match wire::order(&order) {
+            Output::Order(order) => match wire::order(&order, &self.pool_names) {
                 Ok(Some((pool, cmd))) => {
                     let cmd = self.orders.order(pool, cmd, self.now);
                     self.send_order(pool, cmd)?;
@@ -384,7 +396,7 @@ impl EventListener {
 
     /// A pool's EL command; a repeat gets the same answer and is not carried out again.
     fn on_command(&mut self, h: &ElCommandHeader, body: &[u8]) -> anyhow::Result<()> {
-        let (key, pool) = (wire::key(h), h.pool.known());
+        let (key, pool) = (wire::key(h), h.pool);
         let repeat = self.answered.iter().find(|(id, _, _)| *id == h.id).cloned();
         if let Some((_, status, message)) = repeat {
             return self.send_reply(pool, h.id, status, &message);

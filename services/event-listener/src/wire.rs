@@ -39,7 +39,7 @@ pub fn world(objects: &[WmObject]) -> World {
 /// The EL an EL command is about.
 pub fn key(h: &ElCommandHeader) -> ElKey {
     ElKey {
-        pool: h.pool.known(),
+        pool: h.pool,
         task: h.task_id,
         action: h.action_id,
         el_id: h.el_id,
@@ -50,7 +50,7 @@ pub fn key(h: &ElCommandHeader) -> ElKey {
 pub fn reply(life: u64, pool: Resource, id: u64, status: ReplyStatus, message: &str) -> ElReply {
     ElReply {
         life,
-        pool: pool.into(),
+        pool,
         id,
         status: status.into(),
         message: Message::new(message),
@@ -70,7 +70,7 @@ pub fn event(
     ElEvent {
         life,
         stamp,
-        pool: key.pool.into(),
+        pool: key.pool,
         task_id: key.task,
         action_id: key.action,
         el_id: key.el_id,
@@ -94,8 +94,13 @@ pub enum Refused {
 /// the event-listener carries out itself (add or remove an EL). A Task id means something only
 /// in the pool that holds the Task: an Action added to another pool names its EL's Task as its
 /// origin instead, whose pauses it follows (§5.7.2).
-pub fn order(o: &PoolOrder) -> Result<Option<(Resource, PoolCommand)>, Refused> {
-    let pool = Resource::parse(&o.pool).ok_or_else(|| Refused::UnknownPool(o.pool.clone()))?;
+pub fn order(
+    o: &PoolOrder,
+    pools: &[Resource],
+) -> Result<Option<(Resource, PoolCommand)>, Refused> {
+    let pool = (Resource::parse(&o.pool))
+        .filter(|p| pools.contains(p))
+        .ok_or_else(|| Refused::UnknownPool(o.pool.clone()))?;
     let kind = match o.command {
         ResponseCommand::AddAction => PoolCommandKind::AddAction,
         ResponseCommand::RemoveAction => PoolCommandKind::RemoveAction,
@@ -109,7 +114,7 @@ pub fn order(o: &PoolOrder) -> Result<Option<(Resource, PoolCommand)>, Refused> 
     let same_pool = o.owner == pool;
     let origin = match kind {
         PoolCommandKind::AddAction if !same_pool && o.task != 0 => RemoteOrigin {
-            pool: o.owner.into(),
+            pool: o.owner,
             task_id: o.task,
             action_id: o.action,
             ..Default::default()
@@ -164,6 +169,9 @@ pub fn listing(host: &ElHost) -> ElListing {
 mod tests {
     use super::*;
 
+    /// The robot's pools in these tests: the thesis's two.
+    const POOLS: [Resource; 2] = [Resource::named("base"), Resource::named("ptu")];
+
     fn order_to(pool: &str, command: ResponseCommand, owner: Resource) -> PoolOrder {
         PoolOrder {
             pool: pool.into(),
@@ -179,39 +187,46 @@ mod tests {
 
     #[test]
     fn an_action_for_the_els_own_pool_joins_its_task_and_for_another_pool_names_it_as_origin() {
-        let own = order_to("ptu", ResponseCommand::AddAction, Resource::Ptu);
-        let (pool, cmd) = order(&own).expect("known pool").expect("a pool command");
+        let own = order_to("ptu", ResponseCommand::AddAction, Resource::named("ptu"));
+        let (pool, cmd) = order(&own, &POOLS)
+            .expect("known pool")
+            .expect("a pool command");
         assert_eq!(
             (pool, cmd.task_id, cmd.origin.task_id),
-            (Resource::Ptu, 4, 0)
+            (Resource::named("ptu"), 4, 0)
         );
         assert_eq!(
             (cmd.event_object, cmd.file.as_str()),
             (42, "TrackHuman.xml")
         );
-        let other = order_to("base", ResponseCommand::AddAction, Resource::Ptu);
-        let (pool, cmd) = order(&other).expect("known pool").expect("a pool command");
-        assert_eq!((pool, cmd.task_id), (Resource::Base, 0));
+        let other = order_to("base", ResponseCommand::AddAction, Resource::named("ptu"));
+        let (pool, cmd) = order(&other, &POOLS)
+            .expect("known pool")
+            .expect("a pool command");
+        assert_eq!((pool, cmd.task_id), (Resource::named("base"), 0));
         assert_eq!(
-            (cmd.origin.pool.known(), cmd.origin.task_id),
-            (Resource::Ptu, 4)
+            (cmd.origin.pool, cmd.origin.task_id),
+            (Resource::named("ptu"), 4)
         );
     }
 
     #[test]
     fn a_response_for_an_unknown_pool_or_a_sync_that_does_not_decode_is_refused() {
-        let unknown = order_to("arm", ResponseCommand::AddAction, Resource::Ptu);
-        assert_eq!(order(&unknown), Err(Refused::UnknownPool("arm".into())));
-        let el = order_to("ptu", ResponseCommand::AddEl, Resource::Ptu);
+        let unknown = order_to("arm", ResponseCommand::AddAction, Resource::named("ptu"));
         assert_eq!(
-            order(&el),
+            order(&unknown, &POOLS),
+            Err(Refused::UnknownPool("arm".into()))
+        );
+        let el = order_to("ptu", ResponseCommand::AddEl, Resource::named("ptu"));
+        assert_eq!(
+            order(&el, &POOLS),
             Ok(None),
             "carried out by the event-listener itself"
         );
         assert!(matches!(wanted(&[0xff; 3]), Err(Refused::Sync(_))));
-        let mut error = order_to("ptu", ResponseCommand::Error, Resource::Ptu);
+        let mut error = order_to("ptu", ResponseCommand::Error, Resource::named("ptu"));
         error.error = Some((ErrorSeverity::Serious, "blocked".into()));
-        let (_, cmd) = order(&error).expect("known").expect("a command");
+        let (_, cmd) = order(&error, &POOLS).expect("known").expect("a command");
         assert_eq!(
             (cmd.notice, cmd.message.as_str()),
             (ERROR_SERIOUS, "blocked")

@@ -49,7 +49,7 @@ fn world(objects: Vec<Obj>) -> World {
 }
 
 const KEY: ElKey = ElKey {
-    pool: Resource::Ptu,
+    pool: Resource::named("ptu"),
     task: 3,
     action: 7,
     el_id: 1,
@@ -258,6 +258,51 @@ fn human_entered_fires_once_per_human() {
     );
 }
 
+/// "Point the arm at each object the PTU finds": a thing found fires once, with itself as the
+/// Action's object; people and walls are no finds, and a thing lost can be found again.
+#[test]
+fn object_found_fires_once_per_thing_found_and_not_for_people_or_walls() {
+    let mut host = ElHost::new(1);
+    let point = response(ResponseCommand::AddAction, Some("PointArmAt.xml"));
+    start(&mut host, el("object_found", 0.5, vec![point]), None);
+    let thing = |id, kind: &str, existence| Obj {
+        kind: kind.into(),
+        existence,
+        ..human(id, 2.0, 0.0)
+    };
+    let seen = |host: &mut ElHost, objects, t| -> Vec<Option<u64>> {
+        (host.step(Event::World(world(objects)), t).iter())
+            .filter_map(|o| match o {
+                Output::Fired { object, .. } => Some(*object),
+                _ => None,
+            })
+            .collect()
+    };
+    let walls_and_people = vec![
+        thing(0, "world", 1.0),
+        thing(1, "robot", 1.0),
+        thing(3, "wall_segment", 1.0),
+        human(2, 3.0, 0.5),
+    ];
+    assert!(seen(&mut host, walls_and_people, 1.0).is_empty());
+    let faint = vec![thing(5, "ball", 0.3)];
+    assert!(
+        seen(&mut host, faint, 2.0).is_empty(),
+        "below the threshold"
+    );
+    assert_eq!(seen(&mut host, vec![thing(5, "ball", 0.8)], 3.0), [Some(5)]);
+    assert!(
+        seen(&mut host, vec![thing(5, "ball", 0.9)], 4.0).is_empty(),
+        "once"
+    );
+    assert!(seen(&mut host, vec![], 5.0).is_empty());
+    assert_eq!(
+        seen(&mut host, vec![thing(5, "ball", 0.8)], 6.0),
+        [Some(5)],
+        "again"
+    );
+}
+
 #[test]
 fn human_stopped_fires_after_standing_still_for_its_threshold() {
     let mut host = ElHost::new(1);
@@ -330,7 +375,7 @@ fn responses_add_and_remove_els_of_the_same_task() {
     let out = host.step(Event::World(world(vec![human(9, 1.0, 0.0)])), 1.0);
     assert!(out.contains(&Output::StartFromFile {
         key: ElKey {
-            pool: Resource::Ptu,
+            pool: Resource::named("ptu"),
             task: 3,
             action: 7,
             el_id: 11
@@ -361,12 +406,12 @@ fn removing_a_task_stops_every_el_its_actions_started_and_no_other_pools() {
         file: String::new(),
         root: None,
     };
-    host.step(other(Resource::Ptu, 2), 0.0);
+    host.step(other(Resource::named("ptu"), 2), 0.0);
     // Task 3 of the base pool is another Task: ids are each pool's own.
-    host.step(other(Resource::Base, 2), 0.0);
+    host.step(other(Resource::named("base"), 2), 0.0);
     let out = host.step(
         Event::StopTask {
-            pool: Resource::Ptu,
+            pool: Resource::named("ptu"),
             task: 3,
         },
         1.0,
@@ -379,7 +424,7 @@ fn removing_a_task_stops_every_el_its_actions_started_and_no_other_pools() {
         })
         .collect();
     assert_eq!(stopped.len(), 2, "{stopped:?}");
-    assert!(stopped.iter().all(|k| k.pool == Resource::Ptu));
+    assert!(stopped.iter().all(|k| k.pool == Resource::named("ptu")));
     assert_eq!(
         host.instances().count(),
         1,
@@ -488,7 +533,7 @@ fn a_new_host_is_rebuilt_by_a_sync_and_a_pools_unwanted_els_stop() {
     let mut host = ElHost::new(1);
     // Another pool's EL, and one of this pool the pool no longer wants (its stop was lost).
     let other = ElKey {
-        pool: Resource::Base,
+        pool: Resource::named("base"),
         ..key(5)
     };
     for (k, file) in [(other, "O.xml"), (key(9), "E9.xml")] {
@@ -506,7 +551,7 @@ fn a_new_host_is_rebuilt_by_a_sync_and_a_pools_unwanted_els_stop() {
     }
     let out = host.step(
         Event::Sync {
-            pool: Resource::Ptu,
+            pool: Resource::named("ptu"),
             wanted: vec![
                 wanted(1, el("timer", 5.0, vec![])),
                 wanted(2, el("timer", 5.0, vec![])),
@@ -526,7 +571,7 @@ fn a_new_host_is_rebuilt_by_a_sync_and_a_pools_unwanted_els_stop() {
     // The same sync again (a repeat, or a restarted pool's) changes nothing.
     let out = host.step(
         Event::Sync {
-            pool: Resource::Ptu,
+            pool: Resource::named("ptu"),
             wanted: vec![
                 wanted(1, el("timer", 5.0, vec![])),
                 wanted(2, el("timer", 5.0, vec![])),
@@ -575,7 +620,7 @@ fn a_sync_leaves_alone_the_els_that_a_wanted_els_responses_started() {
     // The pool (restarted, say) wants EL 1: its lineage lives on in EL 11, so nothing changes.
     let out = host.step(
         Event::Sync {
-            pool: Resource::Ptu,
+            pool: Resource::named("ptu"),
             wanted: vec![wanted(1, root)],
         },
         2.0,
@@ -591,7 +636,7 @@ fn a_sync_leaves_alone_the_els_that_a_wanted_els_responses_started() {
     // Not wanted any more: the whole lineage stops.
     let out = host.step(
         Event::Sync {
-            pool: Resource::Ptu,
+            pool: Resource::named("ptu"),
             wanted: vec![],
         },
         3.0,
@@ -610,7 +655,7 @@ fn an_el_that_ended_by_its_own_response_is_not_started_again_by_a_sync() {
     assert_eq!(stopped(&out), [1], "it removed itself");
     let out = host.step(
         Event::Sync {
-            pool: Resource::Ptu,
+            pool: Resource::named("ptu"),
             wanted: vec![wanted(1, once.clone())],
         },
         2.0,

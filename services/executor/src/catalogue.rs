@@ -19,6 +19,8 @@ pub(crate) const KINDS: &[UTaskKind] = &[
     ptu_point_random::KIND,
     ptu_point_object::PTU_TRACK,
     take_picture::KIND,
+    arm_move::ARM_MOVE,
+    arm_move::ARM_POINT_OBJECT,
     wm_read_write::WM_READ,
     wm_read_write::WM_WRITE,
     wm_query::KIND,

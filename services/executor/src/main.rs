@@ -1,4 +1,4 @@
-//! `executor --resource base|ptu`: runs the aPlans of one Resource's pool (thesis §6.2.2) as its
+//! `executor --resource <name>`: runs the aPlans of one Resource's pool (thesis §6.2.2) as its
 //! own process, reaching the hardware only through the real-time services' protocols; its shell
 //! is [`shell::ExecutorService`].
 
@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use ipc_types::Resource;
+use ipc_types::resources::Resources;
 use runtime::{Endpoint, Process};
 
 mod shell;
@@ -16,8 +17,12 @@ mod shell;
 pub struct Args {
     #[command(flatten)]
     endpoint: Endpoint,
-    #[arg(long, value_parser = parse_resource)]
+    /// The Resource whose pool's aPlans this executor runs: one of `--resources`.
+    #[arg(long)]
     resource: Resource,
+    /// The robot's Resources, `name=hal[@parent],…` (as the launcher passes them).
+    #[arg(long, default_value_t = Resources::default().spec(), value_parser = parse_resources)]
+    resources: String,
     /// Robot-clock seconds per wall-clock second (as the simulator runs).
     #[arg(long, default_value_t = 1.0)]
     time_scale: f64,
@@ -29,8 +34,25 @@ pub struct Args {
     seed: u64,
 }
 
-fn parse_resource(s: &str) -> Result<Resource, String> {
-    Resource::parse(s).ok_or_else(|| format!("`{s}` is no Resource (base, ptu)"))
+fn parse_resources(s: &str) -> Result<String, String> {
+    Resources::parse(s)
+        .map(|r| r.spec())
+        .map_err(|e| e.to_string())
+}
+
+impl Args {
+    /// The robot's Resources, this executor's among them.
+    fn resources(&self) -> anyhow::Result<Resources> {
+        let table = Resources::parse(&self.resources)?;
+        if !table.contains(self.resource) {
+            anyhow::bail!(
+                "`{}` is none of the robot's Resources ({})",
+                self.resource,
+                table.listed()
+            );
+        }
+        Ok(table)
+    }
 }
 
 fn main() -> ExitCode {
@@ -44,5 +66,9 @@ fn main() -> ExitCode {
         a.endpoint.clone(),
     )
     .watching(vec![format!("action-pool-{r}")]);
-    runtime::run(process, |cx| shell::open(cx, &a))
+    let resources = match a.resources() {
+        Ok(t) => t,
+        Err(e) => return runtime::refuse(&process, e),
+    };
+    runtime::run(process, |cx| shell::open(cx, &a, &resources))
 }

@@ -40,7 +40,7 @@ impl Peers {
     /// A message (or announcement) of life `life` from node `node`. Nodes the executor does not
     /// talk to are always current.
     pub fn heard(&mut self, node: &str, life: u64) -> Heard {
-        let hal = matches!(node, "base-control" | "ptu-control");
+        let hal = matches!(node, "base-control" | "ptu-control" | "arm-control");
         let pool = node.strip_prefix("action-pool-");
         if !hal && pool.is_none() && node != "world-model" {
             return Heard::Current;

@@ -87,6 +87,66 @@ pub enum PtuRequest {
     },
 }
 
+/// An arm command the executor asks arm-control for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ArmRequest {
+    /// Move the joints to these angles [rad].
+    Joints {
+        id: u64,
+        joints: [f64; ipc_types::arm::ARM_JOINTS],
+    },
+    /// Put the tool's tip at a world point.
+    To {
+        id: u64,
+        x: f64,
+        y: f64,
+        z: f64,
+    },
+    /// Point the tool at a world point.
+    At {
+        id: u64,
+        x: f64,
+        y: f64,
+        z: f64,
+    },
+    /// Point the tool at a world-model object.
+    Object {
+        id: u64,
+        object: u64,
+    },
+    Stop {
+        id: u64,
+    },
+}
+
+/// The command a motion waits on, to the HAL of its Resource.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum HalRequest {
+    Base(BaseRequest),
+    Ptu(PtuRequest),
+    Arm(ArmRequest),
+}
+
+impl HalRequest {
+    /// It, to be sent.
+    pub fn output(self) -> Output {
+        match self {
+            Self::Base(b) => Output::Base(b),
+            Self::Ptu(p) => Output::Ptu(p),
+            Self::Arm(a) => Output::Arm(a),
+        }
+    }
+
+    /// A stop, with command id `id`, of the HAL it goes to.
+    pub fn stop(self, id: u64) -> Output {
+        match self {
+            Self::Base(_) => Output::Base(BaseRequest::Stop { id }),
+            Self::Ptu(_) => Output::Ptu(PtuRequest::Stop { id }),
+            Self::Arm(_) => Output::Arm(ArmRequest::Stop { id }),
+        }
+    }
+}
+
 /// What the Resource reported about a command.
 #[derive(Debug, Clone, PartialEq)]
 pub enum CommandStatus {
@@ -210,6 +270,7 @@ pub enum Output {
     },
     Base(BaseRequest),
     Ptu(PtuRequest),
+    Arm(ArmRequest),
     /// A phrase to say (greet) to world-model object `person` (0: nobody in particular):
     /// published, and spoken where a speech synthesiser is installed.
     Say {
@@ -292,8 +353,7 @@ pub(crate) enum Active {
     /// `acked`: the HAL showed it taken up; until then it is sent again every [`MOTION_ACK_S`].
     Motion {
         id: u64,
-        base: Option<BaseRequest>,
-        ptu: Option<PtuRequest>,
+        hal: HalRequest,
         returns: BTreeMap<String, String>,
         then: Option<Output>,
         acked: bool,
@@ -397,6 +457,8 @@ pub struct Executor {
     immediate: Option<BTreeMap<String, String>>,
     /// This executor's own pool (a remote Action goes to another).
     own_pool: Option<String>,
+    /// The robot's pools, when told: a remote Action goes to one of them.
+    pub(crate) pools: Option<Vec<String>>,
     /// The run that ended last, its plan not yet freed: freeing a plan's graph is most of an
     /// abort's work, and the pool waits on the result ([`Executor::tidy`]).
     retired: Option<RunState>,
@@ -430,6 +492,7 @@ impl Executor {
             world_known: false,
             immediate: None,
             own_pool: None,
+            pools: None,
             retired: None,
         }
     }
@@ -490,6 +553,12 @@ impl Executor {
     /// The pool this executor serves.
     pub fn with_pool(mut self, pool: &str) -> Self {
         self.own_pool = Some(pool.to_string());
+        self
+    }
+
+    /// The robot's pools (its Resources' names): where a remote Action may go.
+    pub fn with_pools(mut self, pools: Vec<String>) -> Self {
+        self.pools = Some(pools);
         self
     }
 
@@ -715,16 +784,14 @@ impl Executor {
             let paused = self.active_paused();
             match self.current.as_mut().and_then(|r| r.active.as_mut()) {
                 Some(Active::Motion {
-                    base,
-                    ptu,
+                    hal,
                     acked,
                     sent_at,
                     ..
                 }) if !paused => {
                     *acked = false;
                     *sent_at = now;
-                    out.extend(base.map(Output::Base));
-                    out.extend(ptu.map(Output::Ptu));
+                    out.push(hal.output());
                     out.push(Output::WakeAt(now + MOTION_ACK_S));
                 }
                 Some(Active::Track { request, .. }) if !paused => {
@@ -778,8 +845,7 @@ impl Executor {
         }
         let paused = self.active_paused();
         if let Some(Active::Motion {
-            base,
-            ptu,
+            hal,
             acked: false,
             sent_at,
             ..
@@ -788,8 +854,7 @@ impl Executor {
             && now - *sent_at >= MOTION_ACK_S
         {
             *sent_at = now;
-            out.extend(base.map(Output::Base));
-            out.extend(ptu.map(Output::Ptu));
+            out.push(hal.output());
             out.push(Output::WakeAt(now + MOTION_ACK_S));
         }
     }
@@ -1499,14 +1564,9 @@ impl Executor {
         r.paused = true;
         match &mut r.active {
             Some(Active::Sleep { until, left }) => *left = Some((*until - now).max(0.0)),
-            Some(Active::Motion { base, ptu, .. }) => {
+            Some(Active::Motion { hal, .. }) => {
                 // A safe pause: the Resource stops; continuing sends the command again.
-                if base.is_some() {
-                    out.push(Output::Base(BaseRequest::Stop { id: 0 }));
-                }
-                if ptu.is_some() {
-                    out.push(Output::Ptu(PtuRequest::Stop { id: 0 }));
-                }
+                out.push(hal.stop(0));
             }
             Some(Active::Track { until, left, .. }) => {
                 *left = until.map(|t| (t - now).max(0.0));
@@ -1549,14 +1609,7 @@ impl Executor {
                     out.push(Output::WakeAt(*until));
                 }
             }
-            Some(Active::Motion { base, ptu, .. }) => {
-                if let Some(b) = base {
-                    out.push(Output::Base(*b));
-                }
-                if let Some(p) = ptu {
-                    out.push(Output::Ptu(*p));
-                }
-            }
+            Some(Active::Motion { hal, .. }) => out.push(hal.output()),
             Some(Active::Track {
                 request,
                 until,
@@ -1634,15 +1687,9 @@ impl Executor {
         let Some(r) = &mut self.current else { return };
         r.paused = false;
         match r.active.take() {
-            Some(Active::Motion { base, ptu, .. }) => {
-                if base.is_some() {
-                    let id = self.command_id();
-                    out.push(Output::Base(BaseRequest::Stop { id }));
-                }
-                if ptu.is_some() {
-                    let id = self.command_id();
-                    out.push(Output::Ptu(PtuRequest::Stop { id }));
-                }
+            Some(Active::Motion { hal, .. }) => {
+                let id = self.command_id();
+                out.push(hal.stop(id));
             }
             Some(Active::Track { .. }) => {
                 let id = self.command_id();
@@ -1812,12 +1859,11 @@ fn store_outcome(result: Result<(), String>, returns: BTreeMap<String, String>) 
     }
 }
 
-/// A uTask waiting for base or PTU command `id`.
-fn motion(id: u64, base: Option<BaseRequest>, ptu: Option<PtuRequest>, now: f64) -> Active {
+/// A uTask waiting for HAL command `id`.
+fn motion(id: u64, hal: HalRequest, now: f64) -> Active {
     Active::Motion {
         id,
-        base,
-        ptu,
+        hal,
         returns: BTreeMap::new(),
         then: None,
         acked: false,

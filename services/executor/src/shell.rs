@@ -9,10 +9,12 @@ use std::time::Duration;
 use executor::peers::{Heard, Peers};
 use executor::runtime::{Event, Executor, Output};
 use executor::wire;
+use ipc_types::arm::{ArmCommand, ArmState};
 use ipc_types::base::{BaseCommand, BaseState};
 use ipc_types::executor::{Control, ExecStatus, Progress, RunHeader, RunResult, Utterance};
 use ipc_types::pool::{PoolCommand, PoolListingHeader, PoolReply, PoolStatus};
 use ipc_types::ptu::{ImageHeader, PtuCommand, PtuState};
+use ipc_types::resources::{HalKind, Resources};
 use ipc_types::world::{TextureHeader, WmCommand, WmObject, WmReply, WmSnapshotHeader};
 use ipc_types::{Resource, Stamp};
 use runtime::RobotClock;
@@ -35,6 +37,7 @@ pub enum Key {
     World,
     BaseState,
     PtuState,
+    ArmState,
     /// A pool's replies, status and listing.
     Pool(Resource),
 }
@@ -48,6 +51,7 @@ pub struct Ports {
     world_replies: Receiver<WmReply>,
     base_state: Option<Receiver<BaseState>>,
     ptu_state: Option<Receiver<PtuState>>,
+    arm_state: Option<Receiver<ArmState>>,
     images: Option<SliceReceiver<ImageHeader>>,
     /// Every pool, for remote Actions (the others) and added Actions (its own).
     pools: Vec<RemotePool>,
@@ -68,6 +72,7 @@ struct Outlets {
     status: Sender<ExecStatus>,
     base: Option<Sender<BaseCommand>>,
     ptu: Option<Sender<PtuCommand>>,
+    arm: Option<Sender<ArmCommand>>,
     textures: SliceSender<TextureHeader>,
     world_edits: Sender<WmCommand>,
     speech: Sender<Utterance>,
@@ -103,9 +108,14 @@ pub struct ExecutorService {
 }
 
 impl Ports {
-    fn open(cx: &Context, r: Resource) -> anyhow::Result<Self> {
+    fn open(cx: &Context, r: Resource, resources: &Resources) -> anyhow::Result<Self> {
         let (node, names) = (cx.node(), cx.names());
-        let (base, ptu) = (r == Resource::Base, r == Resource::Ptu);
+        let hal = moved_by(r, resources);
+        let (base, ptu, arm) = (
+            hal == Some(HalKind::Base),
+            hal == Some(HalKind::Ptu),
+            hal == Some(HalKind::Arm),
+        );
         Ok(Ports {
             runs: SliceReceiver::open(node, &names.exec_run(r))?,
             controls: Receiver::open(node, &names.exec_control(r))?,
@@ -118,10 +128,13 @@ impl Ports {
             ptu_state: ptu
                 .then(|| Receiver::open(node, &names.ptu_state()))
                 .transpose()?,
+            arm_state: arm
+                .then(|| Receiver::open(node, &names.arm_state()))
+                .transpose()?,
             images: ptu
                 .then(|| SliceReceiver::open(node, &names.ptu_image()))
                 .transpose()?,
-            pools: (Resource::ALL.into_iter())
+            pools: (resources.names().into_iter())
                 .map(|pool| {
                     Ok(RemotePool {
                         pool,
@@ -136,9 +149,14 @@ impl Ports {
 }
 
 impl Outlets {
-    fn open(cx: &Context, r: Resource) -> anyhow::Result<Self> {
+    fn open(cx: &Context, r: Resource, resources: &Resources) -> anyhow::Result<Self> {
         let (node, names) = (cx.node(), cx.names());
-        let (base, ptu) = (r == Resource::Base, r == Resource::Ptu);
+        let hal = moved_by(r, resources);
+        let (base, ptu, arm) = (
+            hal == Some(HalKind::Base),
+            hal == Some(HalKind::Ptu),
+            hal == Some(HalKind::Arm),
+        );
         Ok(Outlets {
             progress: Sender::open(node, &names.exec_progress(r))?,
             results: Sender::open(node, &names.exec_result(r))?,
@@ -149,32 +167,46 @@ impl Outlets {
             ptu: ptu
                 .then(|| Sender::open(node, &names.ptu_command()))
                 .transpose()?,
+            arm: arm
+                .then(|| Sender::open(node, &names.arm_command()))
+                .transpose()?,
             textures: SliceSender::open(node, &names.wm_texture(), 320 * 240 * 3)?,
             world_edits: Sender::open(node, &names.wm_command())?,
             speech: Sender::open(node, &names.speech())?,
-            pools: (Resource::ALL.into_iter())
+            pools: (resources.names().into_iter())
                 .map(|p| Ok((p, Sender::open(node, &names.pool_command(p))?)))
                 .collect::<anyhow::Result<_>>()?,
         })
     }
 }
 
-pub fn open(cx: &Context, a: &Args) -> anyhow::Result<(ExecutorService, Ports)> {
+/// Which HAL moves the Resource `r`: the uTasks that command and wait for it reach that one.
+fn moved_by(r: Resource, resources: &Resources) -> Option<HalKind> {
+    resources.get(r).map(|s| s.hal)
+}
+
+pub fn open(
+    cx: &Context,
+    a: &Args,
+    resources: &Resources,
+) -> anyhow::Result<(ExecutorService, Ports)> {
     let (node, names, r) = (cx.node(), cx.names(), a.resource);
-    let ports = Ports::open(cx, r)?;
-    let out = Outlets::open(cx, r)?;
+    let ports = Ports::open(cx, r, resources)?;
+    let out = Outlets::open(cx, r, resources)?;
     let places = match &a.world {
         Some(w) => world_and_bodies::world::named_places(w)?,
         None => Vec::new(),
     };
     let mut registry = tasks::Registry::new();
     executor::register_utasks(&mut registry);
+    registry.set_pools(resources.names().iter().map(|r| r.to_string()));
     // An aPlan is read as the pools read it: its ELs' kinds are known too.
     let mut with_els = registry.clone();
     event_listener::register_el_kinds(&mut with_els);
     let exec = Executor::new(registry)
         .with_places(places, a.seed)
         .with_pool(r.as_str())
+        .with_pools(resources.names().iter().map(|p| p.to_string()).collect())
         .with_life(cx.life());
     let mut service = ExecutorService {
         exec,
@@ -214,6 +246,7 @@ impl Service for ExecutorService {
         ];
         s.extend((p.base_state.iter()).map(|r| (Key::BaseState, Source::Notified(r.listener()))));
         s.extend((p.ptu_state.iter()).map(|r| (Key::PtuState, Source::Notified(r.listener()))));
+        s.extend((p.arm_state.iter()).map(|r| (Key::ArmState, Source::Notified(r.listener()))));
         for rp in &p.pools {
             let key = Key::Pool(rp.pool);
             s.push((key, Source::NotifiedWhileWanted(rp.replies.listener())));
@@ -433,6 +466,11 @@ impl ExecutorService {
             Output::Ptu(req) => {
                 if let Some(s) = &self.out.ptu {
                     s.send(wire::ptu_command(life, req))?;
+                }
+            }
+            Output::Arm(req) => {
+                if let Some(s) = &self.out.arm {
+                    s.send(wire::arm_command(life, req))?;
                 }
             }
             Output::Say { phrase, person } => {
@@ -666,6 +704,15 @@ impl ExecutorService {
             for s in states {
                 if self.seen("ptu-control", s.life, events) {
                     events.extend(wire::ptu_state(&s));
+                }
+            }
+        }
+        if let Some(rx) = p.arm_state.as_ref().filter(|_| woke.due(Key::ArmState)) {
+            let mut states = Vec::new();
+            rx.drain(|s| states.push(*s))?;
+            for s in states {
+                if self.seen("arm-control", s.life, events) {
+                    events.extend(wire::arm_state(&s));
                 }
             }
         }

@@ -5,6 +5,7 @@
 //! A run whose aPlan does not read as the pools read it, or whose parameters do not fit a pool
 //! command, is refused with the problem.
 
+use ipc_types::arm::{ArmCommand, ArmCommandKind, ArmState, ArmStatus};
 use ipc_types::base::{BaseCommand, BaseCommandKind, BaseState, GoalStatus};
 use ipc_types::executor::{
     Control, ControlKind, EXEC_IDLE, EXEC_PAUSED, EXEC_RUNNING, ExecStatus, Outcome, Progress,
@@ -19,7 +20,9 @@ use tasks::load::LibraryFiles;
 use tasks::model::Document;
 
 use crate::interp::Severity;
-use crate::runtime::{BaseRequest, CommandStatus, Event, PtuRequest, RunEnd, UTaskEvent};
+use crate::runtime::{
+    ArmRequest, BaseRequest, CommandStatus, Event, PtuRequest, RunEnd, UTaskEvent,
+};
 
 /// A run request as the runtime's event: the Action's XML read with the same validation pools
 /// use.
@@ -127,6 +130,52 @@ pub fn ptu_state(s: &PtuState) -> Vec<Event> {
         status,
     }));
     events
+}
+
+/// What arm-control's state tells the runtime: the command it is on, and that one ended.
+pub fn arm_state(s: &ArmState) -> Vec<Event> {
+    let mut events = vec![Event::HalState {
+        command: s.command_id,
+    }];
+    let status = match s.status.known() {
+        ArmStatus::Reached => Some(CommandStatus::Reached),
+        ArmStatus::Failed => Some(CommandStatus::Failed(s.message.as_str().to_string())),
+        ArmStatus::Moving | ArmStatus::Idle => None,
+    };
+    events.extend(status.map(|status| Event::Command {
+        id: s.command_id,
+        status,
+    }));
+    events
+}
+
+/// An arm request as arm-control's command.
+pub fn arm_command(life: u64, req: ArmRequest) -> ArmCommand {
+    let mut cmd = ArmCommand {
+        life,
+        ..Default::default()
+    };
+    let point = |x, y, z| Point3 { x, y, z };
+    (cmd.id, cmd.kind) = match req {
+        ArmRequest::Joints { id, joints } => {
+            cmd.joints = joints;
+            (id, ArmCommandKind::MoveJoints.into())
+        }
+        ArmRequest::To { id, x, y, z } => {
+            cmd.point = point(x, y, z);
+            (id, ArmCommandKind::MoveTo.into())
+        }
+        ArmRequest::At { id, x, y, z } => {
+            cmd.point = point(x, y, z);
+            (id, ArmCommandKind::PointAt.into())
+        }
+        ArmRequest::Object { id, object } => {
+            cmd.object = object;
+            (id, ArmCommandKind::PointObject.into())
+        }
+        ArmRequest::Stop { id } => (id, ArmCommandKind::Stop.into()),
+    };
+    cmd
 }
 
 /// A uTask's progress report.

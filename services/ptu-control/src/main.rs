@@ -20,6 +20,10 @@ struct Args {
     /// Robot-clock seconds per wall-clock second.
     #[arg(long, default_value_t = 1.0)]
     time_scale: f64,
+    /// The Resource this HAL moves: its pool's cost requests are answered (the launcher passes
+    /// the robot's `[[resource]]` of kind `ptu`).
+    #[arg(long, default_value = "ptu")]
+    resource: ipc_types::Resource,
 }
 
 fn main() -> ExitCode {
@@ -29,7 +33,9 @@ fn main() -> ExitCode {
         Ok(h) => h,
         Err(e) => return runtime::refuse(&process, e),
     };
-    runtime::run(process, |cx| shell::open(cx, camera_height, a.time_scale))
+    runtime::run(process, |cx| {
+        shell::open(cx, a.resource, camera_height, a.time_scale)
+    })
 }
 
 /// The unit's camera height on the robot `--model` names, once the arguments are known good.

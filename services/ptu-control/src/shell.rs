@@ -3,16 +3,16 @@
 //! time first, then answers the cost requests (a pool waits on them to decide), then carries out
 //! commands, passes pictures on and ticks; the state goes out when it changed, or each second.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use ipc_types::base::{BaseState, CostEstimate, CostReplyHeader, CostRequestHeader, CostTarget};
 use ipc_types::ptu::{ImageHeader, PtuCommand, PtuState, PtuStatus};
 use ipc_types::sim::{PtuJointCommand, PtuJointState, SimClock};
 use ipc_types::world::{WmObject, WmSnapshotHeader};
 use ipc_types::{Pose2, Resource, Stamp};
-use peer_protocol::{Peer, Seen};
 use ptu_control::{JointCommand, Ptu, PtuModel, wire};
 use runtime::channel::{Polled, Receiver, Sender, SlicePolled, SliceReceiver, SliceSender};
+use runtime::hal_view::HalView;
 use runtime::{Context, Next, Service, Source, Woke};
 
 /// What wakes it.
@@ -42,19 +42,15 @@ pub struct Ports {
 
 pub struct PtuControl {
     ptu: Ptu,
-    time_scale: f64,
     life: u64,
-    /// The joints' driver's (the simulator's) life: a new one is told the joints' target again.
-    sim: Peer,
-    started: Instant,
-    objects: Vec<(u64, [f64; 3])>,
-    now: Option<Stamp>,
+    /// The robot's time, the simulator's lives (a new one is told the joints' target again),
+    /// the objects.
+    view: HalView,
     seq: u64,
     /// The state last published: when (wall s), its command and status.
     published: (f64, u64, PtuStatus),
     /// Cost requests that need the robot's pose and the objects, held until both are known.
     held_costs: Vec<(CostRequestHeader, Vec<CostTarget>)>,
-    world_known: bool,
     /// Where the base believes the robot is (odometry corrected by the laser): what a picture is
     /// stamped with, rather than the camera driver's own odometry; `None` until the base said.
     believed: Option<Pose2>,
@@ -62,19 +58,20 @@ pub struct PtuControl {
 
 pub fn open(
     cx: &Context,
+    resource: Resource,
     camera_height: f64,
     time_scale: f64,
 ) -> anyhow::Result<(PtuControl, Ports)> {
     let (node, names) = (cx.node(), cx.names());
     let ports = Ports {
         commands: Receiver::open(node, &names.ptu_command())?,
-        cost_requests: SliceReceiver::open(node, &names.cost_request(Resource::Ptu))?,
+        cost_requests: SliceReceiver::open(node, &names.cost_request(resource))?,
         joints: Receiver::open(node, &names.ptu_joint_state())?,
         camera: SliceReceiver::open(node, &names.camera())?,
         base: Polled::latest(node, &names.base_state())?,
         snapshot: SlicePolled::latest(node, &names.wm_snapshot())?,
         clock: Polled::latest(node, &names.clock())?,
-        cost_replies: SliceSender::open(node, &names.cost_reply(Resource::Ptu), 1024)?,
+        cost_replies: SliceSender::open(node, &names.cost_reply(resource), 1024)?,
         joint_commands: Sender::open(node, &names.ptu_joint_command())?,
         state: Sender::open(node, &names.ptu_state())?,
         images: SliceSender::open(node, &names.ptu_image(), 320 * 240 * 3)?,
@@ -82,16 +79,11 @@ pub fn open(
     tracing::info!("camera at {camera_height} m");
     let service = PtuControl {
         ptu: Ptu::new(PtuModel::default(), camera_height),
-        time_scale,
         life: cx.life().get(),
-        sim: Peer::new(),
-        started: Instant::now(),
-        objects: Vec::new(),
-        now: None,
+        view: HalView::new(time_scale),
         seq: 0,
         published: (f64::NEG_INFINITY, 0, PtuStatus::Idle),
         held_costs: Vec::new(),
-        world_known: false,
         believed: None,
     };
     Ok((service, ports))
@@ -109,15 +101,15 @@ impl Service for PtuControl {
             (Key::Camera, Source::Notified(p.camera.listener())),
             (
                 Key::Tick,
-                Source::Every(Duration::from_secs_f64(0.1 / self.time_scale)),
+                Source::Every(Duration::from_secs_f64(0.1 / self.view.time_scale())),
             ),
         ]
     }
 
     fn wake(&mut self, p: &Ports, woke: &Woke<'_, Key>, _: &Context) -> anyhow::Result<Next> {
         let sim_restarted = self.read_world(p)?;
-        let t = self.time();
-        if let Some(j) = self.ptu.take_pending(|o| find(&self.objects, o)) {
+        let t = self.view.time();
+        if let Some(j) = self.ptu.take_pending(|o| self.view.find(o)) {
             self.send(p, t, j)?;
         }
         if sim_restarted {
@@ -140,7 +132,7 @@ impl Service for PtuControl {
             self.pass_pictures(p)?;
         }
         if woke.by(Key::Tick)
-            && let Some(j) = self.ptu.tick(t, |o| find(&self.objects, o))
+            && let Some(j) = self.ptu.tick(t, |o| self.view.find(o))
         {
             self.send(p, t, j)?;
         }
@@ -157,35 +149,10 @@ impl PtuControl {
             self.ptu.set_robot([q.x, q.y, q.theta]);
             self.believed = Some(q);
         })?;
-        let mut known = false;
-        p.snapshot.drain(|_, o| {
-            known = true;
-            self.objects.clear();
-            // The mean of the whole place belief, its uniform part too (§5.4).
-            self.objects.extend(o.iter().map(|o| {
-                let (xy, _) = o.place_xy();
-                (o.id, [xy[0], xy[1], o.place[2]])
-            }));
-        })?;
-        if known {
-            self.world_known = true;
+        if self.view.read_objects(&p.snapshot)? {
             self.ptu.set_world_known();
         }
-        let mut restarted = false;
-        p.clock.drain(|c| {
-            self.now = Some(c.now);
-            let seen = self.sim.observe(peer_protocol::Life::from_raw(c.life));
-            restarted |= seen == (Seen::New { restarted: true });
-        })?;
-        Ok(restarted)
-    }
-
-    /// Robot time now: the simulator's clock, or the wall clock times the scale without one.
-    fn time(&self) -> f64 {
-        self.now.map_or_else(
-            || self.started.elapsed().as_secs_f64() * self.time_scale,
-            |s| s.as_secs_f64(),
-        )
+        Ok(self.view.read_clock(&p.clock)?)
     }
 
     fn send(&mut self, p: &Ports, t: f64, j: JointCommand) -> anyhow::Result<()> {
@@ -201,14 +168,14 @@ impl PtuControl {
         let mut asked = std::mem::take(&mut self.held_costs);
         p.cost_requests
             .drain(|h, targets| asked.push((*h, targets.to_vec())))?;
-        let ready = self.believed.is_some() && self.world_known;
+        let ready = self.believed.is_some() && self.view.world_known;
         for (h, targets) in asked {
             if targets.iter().any(|t| t.object != 0) && !ready {
                 self.held_costs.push((h, targets));
                 continue;
             }
             let estimates: Vec<CostEstimate> = (targets.iter())
-                .map(|c| wire::estimate(&self.ptu, c, |o| find(&self.objects, o)))
+                .map(|c| wire::estimate(&self.ptu, c, |o| self.view.find(o)))
                 .collect();
             let header = CostReplyHeader {
                 life: self.life,
@@ -231,7 +198,7 @@ impl PtuControl {
                     continue;
                 }
             };
-            if let Some(j) = (self.ptu).command(c.id, command, |o| find(&self.objects, o)) {
+            if let Some(j) = (self.ptu).command(c.id, command, |o| self.view.find(o)) {
                 self.send(p, t, j)?;
             }
         }
@@ -259,7 +226,7 @@ impl PtuControl {
     /// The state, when its command or status changed, or a second after the last.
     fn publish_state(&mut self, p: &Ports, t: f64) -> anyhow::Result<()> {
         let (cid, status, _) = self.ptu.status();
-        let w = self.started.elapsed().as_secs_f64();
+        let w = self.view.wall_s();
         let (at, last_cid, last_status) = self.published;
         if (cid, status) != (last_cid, last_status) || w - at >= 1.0 {
             p.state.send(wire::state(self.life, t, &self.ptu))?;
@@ -267,9 +234,4 @@ impl PtuControl {
         }
         Ok(())
     }
-}
-
-/// Where world-model object `o` is, for aiming.
-fn find(objects: &[(u64, [f64; 3])], o: u64) -> Option<[f64; 3]> {
-    objects.iter().find(|(i, _)| *i == o).map(|(_, p)| *p)
 }

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use anyhow::bail;
+use ipc_types::arm::{ArmJointCommand, ArmJointState};
 use ipc_types::ptu::ImageHeader;
 use ipc_types::sim::{
     BodyState, DriveCommand, LaserScan, PtuJointCommand, PtuJointState, SimClock, SimTruth,
@@ -30,6 +31,8 @@ pub struct Ports {
     truth: Sender<SimTruth>,
     laser: Sender<LaserScan>,
     joints: Sender<PtuJointState>,
+    /// The arm's joints, on a body that has one.
+    arm: Option<(Sender<ArmJointState>, Polled<ArmJointCommand>)>,
     camera: SliceSender<ImageHeader>,
     /// Read at each step, never waited on.
     drive: Polled<DriveCommand>,
@@ -47,6 +50,9 @@ pub struct Simulator {
     /// Whether the joints moved at the last step, and when their state was last published.
     joints_moving: bool,
     joints_at: f64,
+    /// The same of the arm's joints.
+    arm_moving: bool,
+    arm_at: f64,
     /// Where the state is kept, how often, and when it was last written (simulated s).
     checkpoint: Option<PathBuf>,
     checkpoint_s: f64,
@@ -89,6 +95,8 @@ impl Simulator {
             scan_seq: 0,
             joints_moving: true,
             joints_at: f64::NEG_INFINITY,
+            arm_moving: true,
+            arm_at: f64::NEG_INFINITY,
             checkpoint,
         })
     }
@@ -101,6 +109,13 @@ impl Simulator {
             truth: Sender::open(node, &names.truth())?,
             laser: Sender::open(node, &names.laser())?,
             joints: Sender::open(node, &names.ptu_joint_state())?,
+            arm: match self.sim.arm {
+                Some(_) => Some((
+                    Sender::open(node, &names.arm_joint_state())?,
+                    Polled::open(node, &names.arm_joint_command())?,
+                )),
+                None => None,
+            },
             camera: SliceSender::open(node, &names.camera(), self.image.len())?,
             drive: Polled::open(node, &names.drive())?,
             ptu_commands: Polled::open(node, &names.ptu_joint_command())?,
@@ -126,6 +141,12 @@ impl Simulator {
             Ok((j, capture)) => sim.ptu(j, capture),
             Err(e) => tracing::warn!("{e}: dropped"),
         })?;
+        if let Some((_, commands)) = &p.arm {
+            commands.drain(|c| match wire::arm_joints(c) {
+                Ok(j) => sim.arm(j),
+                Err(e) => tracing::warn!("{e}: dropped"),
+            })?;
+        }
         let due = sim.step();
         p.clock.send(wire::clock(self.life, sim, self.time_scale))?;
         p.body.send(wire::body(self.life, sim))?;
@@ -145,6 +166,23 @@ impl Simulator {
             p.camera.send(header, &self.image)?;
         }
         p.truth.send(wire::truth(self.life, sim))?;
+        self.send_arm(p)
+    }
+}
+
+impl Simulator {
+    /// The arm's joints while they move and when they stop; at rest once a simulated second.
+    fn send_arm(&mut self, p: &Ports) -> anyhow::Result<()> {
+        let (Some((tx, _)), Some(state)) = (&p.arm, wire::arm_joint_state(self.life, &self.sim))
+        else {
+            return Ok(());
+        };
+        let moving = state.moving.known();
+        if moving || self.arm_moving || self.sim.now - self.arm_at >= 1.0 {
+            tx.send(state)?;
+            self.arm_at = self.sim.now;
+        }
+        self.arm_moving = moving;
         Ok(())
     }
 }
@@ -189,7 +227,8 @@ struct Saved {
     state: SimState,
 }
 
-const CHECKPOINT_FORMAT: u32 = 1;
+/// 2: the arm's joints were added.
+const CHECKPOINT_FORMAT: u32 = 2;
 
 fn unix_ns() -> u64 {
     std::time::SystemTime::now()

@@ -1,6 +1,7 @@
 //! One simulated robot in its world, stepped at a fixed simulated period. No IO: the process shell
 //! feeds it commands and publishes what it senses.
 
+use crate::arm::ArmJoints;
 use crate::body::{Body, BodyModel, Twist};
 use crate::camera::{Joints, PtuModel, View, render};
 use crate::people::{Robot, Walker};
@@ -56,6 +57,8 @@ pub struct Sim {
     pub body: Body,
     pub people: Vec<Walker>,
     pub joints: Joints,
+    /// The arm's joints, on a body that has one (MARY).
+    pub arm: Option<ArmJoints>,
     pub laser: LaserModel,
     /// Simulated seconds since the start.
     pub now: f64,
@@ -95,6 +98,8 @@ pub struct SimState {
     pub people: Vec<crate::people::WalkerState>,
     pub joints: [f64; 3],
     pub joints_target: [f64; 3],
+    /// The arm's joints and their targets, on a body that has one.
+    pub arm: Option<(Vec<f64>, Vec<f64>)>,
     pub laser_rng: u64,
     pub next_laser: f64,
     pub capture: Option<u64>,
@@ -123,6 +128,7 @@ impl Sim {
             people: self.people.iter().map(|p| p.checkpoint()).collect(),
             joints: self.joints.now,
             joints_target: self.joints.target,
+            arm: (self.arm.as_ref()).map(|a| (a.now.to_vec(), a.target.to_vec())),
             laser_rng: self.laser_rng.state(),
             next_laser: self.next_laser,
             capture: self.capture,
@@ -149,6 +155,13 @@ impl Sim {
         }
         self.joints.now = s.joints;
         self.joints.target = s.joints_target;
+        if let (Some(a), Some((now, target))) = (&mut self.arm, &s.arm) {
+            let copy = |into: &mut [f64], from: &[f64]| {
+                (into.iter_mut().zip(from)).for_each(|(i, f)| *i = *f);
+            };
+            copy(&mut a.now, now);
+            copy(&mut a.target, target);
+        }
         self.laser_rng = Rng::new(s.laser_rng);
         self.capture = s.capture;
         let skipped = (not_before - s.now).max(0.0);
@@ -167,6 +180,7 @@ impl Sim {
             .enumerate()
             .map(|(i, p)| Walker::new(p.clone(), &world.roadmap, rng.fork(i as u64 + 1)))
             .collect();
+        let arm = world_and_bodies::arm::ArmModel::by_name(model.name).map(ArmJoints::new);
         let body = Body::new(model, world.start, rng.fork(1000));
         Self {
             world,
@@ -174,6 +188,7 @@ impl Sim {
             body,
             people,
             joints: Joints::new(PtuModel::default()),
+            arm,
             laser: LaserModel::default(),
             now: 0.0,
             dt,
@@ -198,6 +213,13 @@ impl Sim {
         }
     }
 
+    /// Joints for the arm to move to (nothing on a body without one).
+    pub fn arm(&mut self, joints: [f64; world_and_bodies::arm::JOINTS]) {
+        if let Some(a) = &mut self.arm {
+            a.command(joints);
+        }
+    }
+
     /// Advances one period.
     pub fn step(&mut self) -> Due {
         let dt = self.dt;
@@ -213,6 +235,9 @@ impl Sim {
             self.report_contact(hit);
         }
         self.joints.step(dt);
+        if let Some(a) = &mut self.arm {
+            a.step(dt);
+        }
         self.now += dt;
         self.steps += 1;
         let mut due = Due::default();

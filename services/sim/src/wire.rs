@@ -3,6 +3,7 @@
 //! any process of the domain can write any bytes there, and the simulated world must not take a
 //! NaN velocity.
 
+use ipc_types::arm::{ARM_JOINTS, ArmJointCommand, ArmJointState};
 use ipc_types::ptu::{ImageHeader, PixelFormat};
 use ipc_types::sim::{
     BodyState, ContactTruth, DriveCommand, LASER_BEAMS, LaserScan, MAX_PEOPLE, PersonTruth,
@@ -20,6 +21,25 @@ pub enum Refused {
     Drive,
     #[error("a joint command with angles that are not finite")]
     Joints,
+}
+
+/// An arm joint command's targets.
+pub fn arm_joints(c: &ArmJointCommand) -> Result<[f64; ARM_JOINTS], Refused> {
+    if !c.joints.iter().all(|x| x.is_finite()) {
+        return Err(Refused::Joints);
+    }
+    Ok(c.joints)
+}
+
+/// The arm's joints now, on a body that has an arm.
+pub fn arm_joint_state(life: u64, sim: &Sim) -> Option<ArmJointState> {
+    let a = sim.arm.as_ref()?;
+    Some(ArmJointState {
+        life,
+        stamp: Stamp::from_secs_f64(sim.now),
+        joints: a.now,
+        moving: a.moving().into(),
+    })
 }
 
 /// A drive command's velocity.

@@ -4,4 +4,5 @@
 mod hostile_input;
 mod load_cache;
 mod plan_rules;
+mod pools;
 mod roundtrip;

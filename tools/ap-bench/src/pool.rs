@@ -30,6 +30,7 @@ use anyhow::{Context, bail};
 use iceoryx2::prelude::*;
 use ipc_types::el::{ElCommandHeader, ElReply};
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolReply};
+use ipc_types::resources::Resources;
 use ipc_types::services::ServiceNames;
 use ipc_types::{Name, ReplyStatus, Resource};
 use runtime::channel::{Ipc, Receiver, Sender, SliceReceiver};
@@ -232,8 +233,9 @@ fn other_pool(
     stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
 ) -> anyhow::Result<()> {
     let node = NodeBuilder::new().config(&config).create::<Ipc>()?;
-    let rx: Receiver<PoolCommand> = Receiver::open(&node, &names.pool_command(Resource::Ptu))?;
-    let tx: Sender<PoolReply> = Sender::open(&node, &names.pool_reply(Resource::Ptu))?;
+    let rx: Receiver<PoolCommand> =
+        Receiver::open(&node, &names.pool_command(Resource::named("ptu")))?;
+    let tx: Sender<PoolReply> = Sender::open(&node, &names.pool_reply(Resource::named("ptu")))?;
     while !stop.load(std::sync::atomic::Ordering::Relaxed) {
         let mut got = Vec::new();
         rx.wait_until(Duration::from_millis(200), |c| {
@@ -263,7 +265,7 @@ fn event_listener(
 ) -> anyhow::Result<()> {
     let node = NodeBuilder::new().config(&config).create::<Ipc>()?;
     let rx: SliceReceiver<ElCommandHeader> = SliceReceiver::open(&node, &names.el_command())?;
-    let tx: Sender<ElReply> = Sender::open(&node, &names.el_reply(Resource::Base))?;
+    let tx: Sender<ElReply> = Sender::open(&node, &names.el_reply(Resource::named("base")))?;
     while !stop.load(std::sync::atomic::Ordering::Relaxed) {
         let mut got = Vec::new();
         rx.wait_until(Duration::from_millis(200), |h, _| {
@@ -314,7 +316,7 @@ pub fn run(sizes: &[usize], commands: usize, window: usize) -> anyhow::Result<()
     let d = OwnedDomain::unique("apbpool", scratch.path())?;
     let node = NodeBuilder::new().config(&d.config).create::<Ipc>()?;
     let names = ServiceNames::new("bench")?;
-    let _services = runtime::channel::create_robot(&node, &names)?;
+    let _services = runtime::channel::create_robot(&node, &names, &Resources::default().names())?;
     let lib = scratch.path().join("lib");
     let state = scratch.path().join("state");
     write_library(&lib)?;
@@ -329,8 +331,8 @@ pub fn run(sizes: &[usize], commands: usize, window: usize) -> anyhow::Result<()
     };
     let pool = spawn(&d, &state, &lib)?;
     let mut c = Client {
-        tx: Sender::open(&node, &names.pool_command(Resource::Base))?,
-        rx: Receiver::open(&node, &names.pool_reply(Resource::Base))?,
+        tx: Sender::open(&node, &names.pool_command(Resource::named("base")))?,
+        rx: Receiver::open(&node, &names.pool_reply(Resource::named("base")))?,
         next: 0,
     };
     c.ping()?;

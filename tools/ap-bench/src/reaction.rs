@@ -239,9 +239,9 @@ fn add_watch_task(bench: &Bench) -> anyhow::Result<()> {
         ..Default::default()
     };
     let pool: runtime::channel::Sender<PoolCommand> =
-        runtime::channel::Sender::open(node, &names.pool_command(Resource::Ptu))?;
+        runtime::channel::Sender::open(node, &names.pool_command(Resource::named("ptu")))?;
     let replies: Receiver<ipc_types::pool::PoolReply> =
-        Receiver::open(node, &names.pool_reply(Resource::Ptu))?;
+        Receiver::open(node, &names.pool_reply(Resource::named("ptu")))?;
     let deadline = Instant::now() + Duration::from_secs(30);
     let mut answer = None;
     while answer.is_none() {
@@ -535,7 +535,7 @@ struct Between {
 
 impl Ports {
     fn open(node: &Node<Ipc>, n: &ServiceNames, ends_only: bool) -> anyhow::Result<Self> {
-        let ptu = Resource::Ptu;
+        let ptu = Resource::named("ptu");
         let between = if ends_only {
             None
         } else {

@@ -115,11 +115,11 @@ pub struct Chaos {
     ready: BTreeMap<u32, u64>,
     kills: Vec<(Kill, u64)>,
     replies: Vec<(Resource, Receiver<PoolReply>)>,
-    acked: BTreeSet<(&'static str, u64)>,
+    acked: BTreeSet<(Resource, u64)>,
     fresh_duplicates: usize,
     /// Per pool: the running Action, its stage and since when (robot time), as statuses said.
-    current: BTreeMap<&'static str, (u64, ActionStage, f64, String)>,
-    longest: BTreeMap<(&'static str, String), StageTime>,
+    current: BTreeMap<Resource, (u64, ActionStage, f64, String)>,
+    longest: BTreeMap<(Resource, String), StageTime>,
 }
 
 impl std::fmt::Debug for Chaos {
@@ -192,8 +192,7 @@ impl Chaos {
             presence: Receiver::open(&robot.node, &robot.names.presence())?,
             ready: BTreeMap::new(),
             kills: Vec::new(),
-            replies: Resource::ALL
-                .into_iter()
+            replies: (robot.pools().into_iter())
                 .map(|r| Ok((r, Receiver::open(&robot.node, &robot.names.pool_reply(r))?)))
                 .collect::<anyhow::Result<_>>()?,
             acked: BTreeSet::new(),
@@ -244,7 +243,7 @@ impl Chaos {
                 );
                 if creates && r.status != ReplyStatus::Rejected {
                     for t in r.task_ids.iter() {
-                        acked.insert((pool.as_str(), *t));
+                        acked.insert((*pool, *t));
                     }
                 }
             })?;
@@ -271,12 +270,12 @@ impl Chaos {
                 s.running_name.as_str().to_string(),
             );
             let t = s.stamp.as_secs_f64();
-            if let Some(prev) = self.current.get(pool.as_str())
+            if let Some(prev) = self.current.get(pool)
                 && (prev.0, prev.1) != (now.0, now.1)
                 && prev.0 != 0
             {
                 let stay = (t - prev.2).max(0.0);
-                let key = (pool.as_str(), stage_name(prev.1).to_string());
+                let key = (*pool, stage_name(prev.1).to_string());
                 if self.longest.get(&key).is_none_or(|l| stay > l.seconds) {
                     self.longest.insert(
                         key,
@@ -290,7 +289,7 @@ impl Chaos {
                     );
                 }
             }
-            self.current.insert(pool.as_str(), now);
+            self.current.insert(*pool, now);
         }
         Ok(())
     }
@@ -392,10 +391,7 @@ impl Chaos {
             .acked
             .iter()
             .map(|(pool, task)| {
-                let listing = listings
-                    .iter()
-                    .find(|(r, _)| r.as_str() == *pool)
-                    .map(|(_, l)| l);
+                let listing = listings.iter().find(|(r, _)| r == pool).map(|(_, l)| l);
                 let fate = match listing {
                     Some(l) if l.tasks.iter().any(|t| t.id == *task) => "in the pool".into(),
                     Some(l) => l

@@ -30,7 +30,7 @@
 //!   texture shows them and the known object was placed within 0.5 m of where it is.
 //!
 //! Each run is recorded by an `apctl record` process beside the robot (`run.mcap`, every topic of
-//! [`apctl::record::TOPICS`] but the raw camera; Foxglove opens it), which is the run's one record:
+//! [`apctl::record::topics`] but the raw camera; Foxglove opens it), which is the run's one record:
 //! its timing diagram (`timeline.svg`) is drawn from it, as `apctl timeline run.mcap` draws it
 //! again. An X3D snapshot of the world model (`world.x3d`) is left too. `--no-record` runs without
 //! the recorder (to measure what it costs).
@@ -62,11 +62,13 @@ pub mod chaos;
 mod photo;
 mod remote;
 mod textures;
+mod three_pools;
 use apctl::record::RecordSummary;
 use apctl::timeline;
 pub use photo::PhotoReport;
 pub use remote::RemoteReport;
 pub use textures::{Greeting, PtuReport, TextureReport};
+pub use three_pools::ThreePoolsReport;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Name {
@@ -86,6 +88,9 @@ pub enum Name {
     /// The three kinds of remote Action between the base and PTU pools — mutual, monitored,
     /// unmonitored (§5.6.1) — as the shipped Task `LookThreeWays.xml` sends them.
     RemoteModes,
+    /// MARY's three pools at once (§5.1): the base visits places, the PTU searches, the arm
+    /// points at each object found.
+    ThreePools,
 }
 
 impl Name {
@@ -97,6 +102,7 @@ impl Name {
             Name::TextureException => "texture-exception",
             Name::TextureSegments => "texture-segments",
             Name::RemoteModes => "remote-modes",
+            Name::ThreePools => "three-pools",
         }
     }
 }
@@ -105,10 +111,11 @@ impl Name {
 pub struct Args {
     pub name: Name,
     /// The robot configuration to launch (default: `launch/robots/mary.toml` for
-    /// photograph-search, as in the thesis, else `launch/robots/rolloottori.toml`).
+    /// photograph-search, as in the thesis, and three-pools, else
+    /// `launch/robots/rolloottori.toml`).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// How long photograph-search runs [robot s] (its Tasks are permanent).
+    /// How long photograph-search and three-pools run [robot s] (their Tasks are permanent).
     #[arg(long, default_value_t = 150.0)]
     pub duration: f64,
     /// Simulated seconds per wall-clock second.
@@ -195,6 +202,8 @@ pub struct Summary {
     pub photo: Option<PhotoReport>,
     /// What the base pool did while the PTU ran each remote Action (remote-modes).
     pub remote: Option<RemoteReport>,
+    /// How the base, PTU and arm pools shared the run (three-pools).
+    pub three_pools: Option<ThreePoolsReport>,
     pub wall_contacts: u32,
     pub other_contacts: u32,
     /// Each touch of a person or an object, as the simulator saw it.
@@ -272,6 +281,7 @@ impl Summary {
             greetings: Vec::new(),
             photo: None,
             remote: None,
+            three_pools: None,
             wall_contacts: truth.wall_contacts,
             other_contacts: truth.other_contacts,
             contacts: ended.contacts.clone(),
@@ -345,6 +355,8 @@ impl Recorder {
     fn start(robot: &Robot, file: &Path) -> anyhow::Result<Self> {
         let t = &robot.target;
         let child = Command::new(sibling("apctl")?)
+            .arg("--config")
+            .arg(&t.config)
             .args(["--robot", &t.robot, "--domain", &t.domain])
             .arg("--domain-root")
             .arg(&t.domain_root)
@@ -432,8 +444,7 @@ struct Follow {
 
 impl Follow {
     fn open(robot: &Robot) -> anyhow::Result<Self> {
-        let status = Resource::ALL
-            .into_iter()
+        let status = (robot.pools().into_iter())
             .map(|r| Ok((r, Receiver::open(&robot.node, &robot.names.pool_status(r))?)))
             .collect::<anyhow::Result<_>>()?;
         Ok(Self {
@@ -471,7 +482,7 @@ impl Follow {
             return Ok(None);
         };
         let mut listings = Vec::new();
-        for r in Resource::ALL {
+        for r in robot.pools() {
             if let Ok(l) = apctl::pool::fetch(robot, r, Duration::from_secs(5)) {
                 listings.push((r, l));
             }
@@ -481,23 +492,23 @@ impl Follow {
         Ok(Some(report))
     }
 
-    /// Waits up to `timeout` for a change of the base pool's status, then takes every pool's
-    /// statuses that came; returns them in order, each with its pool.
+    /// Waits up to `timeout` for a change of the first pool's status (the base's on the shipped
+    /// robots), then takes every pool's statuses that came; returns them in order, each with
+    /// its pool.
     fn step(&mut self, timeout: Duration) -> anyhow::Result<Vec<(Resource, PoolStatus)>> {
         if runtime::stop_requested() {
             bail!("stopped by a signal; the robot is stopped too");
         }
         let mut seen = Vec::new();
-        self.status[0].1.wait_until(timeout, |s| {
-            seen.push((Resource::Base, *s));
+        let (first, rx) = &self.status[0];
+        rx.wait_until(timeout, |s| {
+            seen.push((*first, *s));
             true
         })?;
         for (r, rx) in &self.status[1..] {
             rx.drain(|s| seen.push((*r, *s)))?;
         }
-        self.status[0]
-            .1
-            .drain(|s| seen.push((Resource::Base, *s)))?;
+        rx.drain(|s| seen.push((*first, *s)))?;
         let (log, contacts) = (&mut self.truth_log, &mut self.contacts);
         self.truth.drain(|t| {
             let c = &t.last_contact;
@@ -549,7 +560,7 @@ impl Args {
     pub fn config_path(&self) -> PathBuf {
         self.config.clone().unwrap_or_else(|| {
             PathBuf::from(match self.name {
-                Name::PhotographSearch => "launch/robots/mary.toml",
+                Name::PhotographSearch | Name::ThreePools => "launch/robots/mary.toml",
                 _ => "launch/robots/rolloottori.toml",
             })
         })
@@ -675,7 +686,7 @@ fn wait_until_up(graph: &Graph) -> anyhow::Result<()> {
             graph.log_path.display()
         );
     }
-    for r in Resource::ALL {
+    for r in graph.robot.pools() {
         let status: Receiver<PoolStatus> =
             Receiver::open(&graph.robot.node, &graph.robot.names.pool_status(r))?;
         if !wait_or_stop(&status, up, |_| true)? {
@@ -713,8 +724,9 @@ fn launch(
         a.seed
     );
     let (launched, log_path) = start_launcher(a, dir, world_file, &prefix, &root)?;
+    // The configuration gives the robot's Resources; the run's own domain overrides its domain.
     let robot = Robot::connect(&RobotArgs {
-        config: None,
+        config: Some(a.config_path()),
         robot: Some(config.robot.clone()),
         domain: Some(prefix),
         domain_root: Some(root.clone()),
@@ -783,6 +795,7 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
         Name::PoseReservation => pose_reservation(a, &config, &world, &dir, w)?,
         Name::PhotographSearch => photo::run(a, &config, &world, &dir, w)?,
         Name::RemoteModes => remote::run(a, &config, &world, &dir, w)?,
+        Name::ThreePools => three_pools::run(a, &config, &world, &dir, w)?,
         Name::TextureSegment => {
             textures::run(a, &config, &world, &dir, w, plain, &[named()?], false)?
         }
@@ -920,7 +933,7 @@ fn add_visits(a: &Args, robot: &Robot, world: &sim::world::World) -> anyhow::Res
     for _ in 0..a.actions {
         let reply = apctl::command::send(
             robot,
-            Resource::Base,
+            Resource::named("base"),
             PoolCommand {
                 kind: PoolCommandKind::AddAction.into(),
                 file: "GotoPlace.xml".into(),
@@ -965,7 +978,7 @@ fn follow_visits(
     let done = |v: &[Visit]| v.iter().all(|v| v.ended_s.is_some());
     while !done(visits) && Instant::now() < deadline {
         for (pool, s) in follow.step(Duration::from_millis(500))? {
-            if pool != Resource::Base || s.running_action == running {
+            if pool != Resource::named("base") || s.running_action == running {
                 continue;
             }
             let now = follow.now();

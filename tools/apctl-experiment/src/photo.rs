@@ -69,7 +69,7 @@ pub fn run(
     follow.start_chaos(a, robot)?;
     let snapshots: SliceReceiver<WmSnapshotHeader, WmObject> =
         SliceReceiver::open(&robot.node, &robot.names.wm_snapshot())?;
-    let mut runs = Runs::open(robot, Resource::Ptu)?;
+    let mut runs = Runs::open(robot, Resource::named("ptu"))?;
     add_tasks(robot, &follow)?;
     // The known objects in this world, read once (the catalogue is a file).
     let known = known_objects(world);
@@ -163,7 +163,7 @@ fn add_tasks(robot: &apctl::connect::Robot, follow: &Follow) -> anyhow::Result<(
             instances: 1,
             ..Default::default()
         };
-        let reply = apctl::command::send(robot, Resource::Ptu, cmd)?;
+        let reply = apctl::command::send(robot, Resource::named("ptu"), cmd)?;
         if reply.status != ipc_types::ReplyStatus::Ok {
             bail!("the PTU pool refused {file}: {}", reply.message.as_str());
         }

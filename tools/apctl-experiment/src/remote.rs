@@ -87,7 +87,7 @@ pub fn run(
     follow.start_chaos(a, robot)?;
     let reply = apctl::command::send(
         robot,
-        Resource::Base,
+        Resource::named("base"),
         PoolCommand {
             kind: PoolCommandKind::AddTask.into(),
             file: TASK.into(),
@@ -148,8 +148,8 @@ fn follow_pools(follow: &mut Follow, deadline: Instant) -> anyhow::Result<PoolLo
                 stage: s.stage.known(),
                 tasks: s.tasks,
             };
-            match pool {
-                Resource::Base => {
+            match pool.as_str() {
+                "base" => {
                     task_seen |= s.tasks > 0;
                     if task_seen && s.tasks == 0 && task_ended_s.is_none() {
                         task_ended_s = Some(sample.t);
@@ -157,7 +157,7 @@ fn follow_pools(follow: &mut Follow, deadline: Instant) -> anyhow::Result<PoolLo
                     }
                     base.push(sample);
                 }
-                Resource::Ptu => {
+                "ptu" => {
                     let was = ptu.last().map(|p: &Sample| (p.action, p.name.clone()));
                     if was.as_ref().map(|w| w.0) != Some(sample.action) {
                         if let Some((id, name)) = &was
@@ -173,6 +173,7 @@ fn follow_pools(follow: &mut Follow, deadline: Instant) -> anyhow::Result<PoolLo
                     }
                     ptu.push(sample);
                 }
+                _ => {}
             }
         }
         let ptu_empty = ptu.last().is_some_and(|p| p.tasks == 0 && p.action == 0);

@@ -230,7 +230,7 @@ pub fn run(
     }
     add_tasks(robot, &follow, task, segments, &ids, greet)?;
     let deadline = graph.started + Duration::from_secs_f64(a.timeout);
-    let mut ptu_runs = Runs::open(robot, Resource::Ptu)?;
+    let mut ptu_runs = Runs::open(robot, Resource::named("ptu"))?;
     let watched = watch(
         &mut follow,
         &mut ptu_runs,
@@ -337,7 +337,7 @@ fn add_tasks(
             instances: 1,
             ..Default::default()
         };
-        let reply = apctl::command::send(robot, Resource::Ptu, cmd)?;
+        let reply = apctl::command::send(robot, Resource::named("ptu"), cmd)?;
         if reply.status != ipc_types::ReplyStatus::Ok {
             bail!(
                 "the PTU pool refused GreetHumans: {}",
@@ -360,7 +360,7 @@ fn add_tasks(
             name: WireName::new("segment"),
             object: *id,
         });
-        let reply = apctl::command::send(robot, Resource::Base, cmd)?;
+        let reply = apctl::command::send(robot, Resource::named("base"), cmd)?;
         if reply.status != ipc_types::ReplyStatus::Ok {
             bail!("the pool refused the Task: {}", reply.message.as_str());
         }
@@ -397,22 +397,20 @@ fn watch(
     let mut ptu = PtuReport::default();
     let mut picture_ids: Vec<u64> = Vec::new();
     let mut greetings: Vec<Greeting> = Vec::new();
-    let mut running = [0u64; 2];
+    let mut running: std::collections::BTreeMap<Resource, u64> = Default::default();
     let mut base_running = String::new();
     while textured.iter().any(Option::is_none) && Instant::now() < deadline {
         for (pool, s) in follow.step(Duration::from_millis(200))? {
-            let k = pool as usize;
-            if pool == Resource::Base {
+            if pool == Resource::named("base") {
                 base_running = if s.running_action == 0 {
                     String::new()
                 } else {
                     s.running_name.as_str().to_string()
                 };
             }
-            if s.running_action == running[k] {
+            if running.insert(pool, s.running_action) == Some(s.running_action) {
                 continue;
             }
-            running[k] = s.running_action;
             if s.running_action == 0 {
                 continue;
             }

@@ -99,6 +99,7 @@ const RESENDS: u32 = 5;
 
 /// Sends one command and waits for its reply.
 pub fn send(robot: &Robot, pool: Resource, mut cmd: PoolCommand) -> anyhow::Result<PoolReply> {
+    let pool = robot.pool(pool)?;
     let what = format!("the {} pool", pool.as_str());
     let tx: Sender<PoolCommand> = Sender::open(&robot.node, &robot.names.pool_command(pool))
         .map_err(|e| anyhow!("{}: {e}", robot.not_running(&what)))?;
@@ -369,6 +370,7 @@ pub fn snapshot(args: &RobotArgs, pool: Resource) -> anyhow::Result<()> {
     }
 }
 
+/// Pauses or resumes `pools`; none named: every pool of the robot.
 pub fn pause(
     args: &RobotArgs,
     pools: &[Resource],
@@ -376,7 +378,12 @@ pub fn pause(
     done: &str,
 ) -> anyhow::Result<()> {
     let robot = Robot::connect(args)?;
-    for p in pools {
+    let pools = if pools.is_empty() {
+        robot.pools()
+    } else {
+        pools.to_vec()
+    };
+    for p in &pools {
         report(
             &send(&robot, *p, base(kind))?,
             &format!("{done} {}", p.as_str()),

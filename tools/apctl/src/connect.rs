@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use iceoryx2::prelude::*;
 use ipc_types::Resource;
+use ipc_types::resources::Resources;
 use ipc_types::services::ServiceNames;
 use runtime::channel::Ipc;
 
@@ -41,6 +42,9 @@ pub struct Target {
     pub domain_root: PathBuf,
     /// The configuration it is launched from, for the hint when it is not running.
     pub config: PathBuf,
+    /// Its Resources, as its configuration declares them; `None` when no configuration does
+    /// (then every pool name is tried, and the shipped robots' two are looked for).
+    pub resources: Option<Resources>,
 }
 
 impl RobotArgs {
@@ -51,11 +55,18 @@ impl RobotArgs {
             .config
             .clone()
             .or_else(|| std::env::var_os(CONFIG_ENV).map(PathBuf::from));
-        let (robot, domain, domain_root, config) = match &given {
+        let (robot, domain, domain_root, config, resources) = match &given {
             Some(path) => {
                 let c = launch::config::Robot::load_with(path, &[])
                     .map_err(|e| anyhow::anyhow!("{e}"))?;
-                (c.robot, c.domain.prefix, c.domain.root, path.clone())
+                let declared = (!c.resources.is_empty()).then_some(c.table);
+                (
+                    c.robot,
+                    c.domain.prefix,
+                    c.domain.root,
+                    path.clone(),
+                    declared,
+                )
             }
             // The shipped robot's values, so that `apctl` finds what the README launches.
             None => (
@@ -63,6 +74,7 @@ impl RobotArgs {
                 "ap_rolloottori".to_string(),
                 PathBuf::from("/tmp/actionpool/rolloottori"),
                 PathBuf::from(SHIPPED_CONFIG),
+                None,
             ),
         };
         Ok(Target {
@@ -70,6 +82,7 @@ impl RobotArgs {
             domain: self.domain.clone().unwrap_or(domain),
             domain_root: self.domain_root.clone().unwrap_or(domain_root),
             config,
+            resources,
         })
     }
 }
@@ -104,6 +117,37 @@ impl Robot {
         })
     }
 
+    /// The pool `r`, if the robot has it; else what it has.
+    pub fn pool(&self, r: Resource) -> anyhow::Result<Resource> {
+        let t = &self.target;
+        match &t.resources {
+            Some(table) if !table.contains(r) => anyhow::bail!(
+                "robot `{}` has no pool `{r}`: its Resources are {} ({})",
+                t.robot,
+                table.listed(),
+                t.config.display()
+            ),
+            _ => Ok(r),
+        }
+    }
+
+    /// The robot's pools, in the order its configuration declares them; without a declaring
+    /// configuration, those of the shipped robots' two whose services the robot has.
+    pub fn pools(&self) -> Vec<Resource> {
+        match &self.target.resources {
+            Some(table) => table.names(),
+            None => (Resources::default().names().into_iter())
+                .filter(|r| {
+                    let name = self.names.pool_status(*r);
+                    runtime::channel::Receiver::<ipc_types::pool::PoolStatus>::open(
+                        &self.node, &name,
+                    )
+                    .is_ok()
+                })
+                .collect(),
+        }
+    }
+
     /// A request id no other request of any life has.
     pub fn next_id(&self) -> u64 {
         self.ids.borrow_mut().next_id()
@@ -123,6 +167,8 @@ impl Robot {
     }
 }
 
+/// A pool's name as `--pool` takes it; which pools a robot has is checked once it is reached
+/// ([`Robot::pool`]).
 pub fn parse_resource(s: &str) -> Result<Resource, String> {
-    Resource::parse(s).ok_or_else(|| format!("`{s}` is no pool (base, ptu)"))
+    Resource::new(s).map_err(|e| e.to_string())
 }

@@ -8,7 +8,6 @@ use apctl::{
     command, connect, diagram, el, hal, monitor, pool, record, recording, service, timeline,
     validate, world,
 };
-use ipc_types::Resource;
 use ipc_types::pool::PoolCommandKind;
 
 /// Command and inspect an ActionPool robot.
@@ -150,7 +149,7 @@ fn exit(ok: bool) -> ExitCode {
 fn run() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match &cli.cmd {
-        Cmd::Validate(args) => validate::run(args),
+        Cmd::Validate(args) => validate::run(args, &cli.robot),
         Cmd::Experiment { args } => Err(experiment(args)),
         Cmd::Service(cmd) => service::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
         Cmd::Completions { shell } => {
@@ -194,19 +193,13 @@ fn run() -> anyhow::Result<ExitCode> {
         Cmd::World(cmd) => world::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
         Cmd::Task(cmd) => command::task(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
         Cmd::Action(cmd) => command::action(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
-        Cmd::Robot(RobotCmd::Pause) => command::pause(
-            &cli.robot,
-            &Resource::ALL,
-            PoolCommandKind::PauseRobot,
-            "paused",
-        )
-        .map(|()| ExitCode::SUCCESS),
-        Cmd::Robot(RobotCmd::Resume) => command::pause(
-            &cli.robot,
-            &Resource::ALL,
-            PoolCommandKind::ResumeRobot,
-            "resumed",
-        )
-        .map(|()| ExitCode::SUCCESS),
+        Cmd::Robot(RobotCmd::Pause) => {
+            command::pause(&cli.robot, &[], PoolCommandKind::PauseRobot, "paused")
+                .map(|()| ExitCode::SUCCESS)
+        }
+        Cmd::Robot(RobotCmd::Resume) => {
+            command::pause(&cli.robot, &[], PoolCommandKind::ResumeRobot, "resumed")
+                .map(|()| ExitCode::SUCCESS)
+        }
     }
 }

@@ -31,6 +31,8 @@ use crate::connect::{Robot, RobotArgs};
 pub struct View {
     pub robot: String,
     pub pose: Option<BaseState>,
+    /// An arm's state, on a robot that has one.
+    pub arm: Option<ipc_types::arm::ArmState>,
     pub pools: Vec<(Resource, Option<PoolListing>)>,
     pub els: Option<ElListing>,
     /// The chosen pool and Action row.
@@ -42,18 +44,21 @@ pub struct View {
     pub input: Option<String>,
 }
 
-/// The monitor's command line; `POOL` (base, ptu) defaults to the chosen pool.
+/// The monitor's command line; `POOL` (one of the robot's, e.g. base, ptu) defaults to the
+/// chosen pool.
 pub const COMMANDS: &str = "task add FILE [POOL] · task rm ID [POOL] · action add FILE [POOL] · \
 el add FILE TASK [EL_ID] [POOL] · el rm TASK EL_ID [POOL]";
 
 /// A command line as the pool command it sends, to which pool, and what it is called.
 pub fn parse_command(line: &str, view: &View) -> Result<(Resource, PoolCommand, String), String> {
     let words: Vec<&str> = line.split_whitespace().collect();
-    let chosen = view.pools.get(view.pool).map_or(Resource::Base, |p| p.0);
+    let chosen = (view.pools.get(view.pool).or(view.pools.first()))
+        .map(|p| p.0)
+        .ok_or("the robot has no pools")?;
     // A trailing pool name, if any, and the words before it.
     let (words, pool) = match words.split_last() {
-        Some((last, rest)) => match Resource::parse(last) {
-            Some(r) if rest.len() >= 2 => (rest.to_vec(), r),
+        Some((last, rest)) => match view.pools.iter().find(|p| p.0.as_str() == *last) {
+            Some(&(r, _)) if rest.len() >= 2 => (rest.to_vec(), r),
             _ => (words.clone(), chosen),
         },
         None => (words.clone(), chosen),
@@ -295,9 +300,16 @@ pub fn draw(frame: &mut Frame, view: &View) {
         }
         None => "pose: no base state".into(),
     };
+    let arm = view.arm.map_or(String::new(), |a| {
+        let t = a.tool;
+        format!(
+            " — arm tool at ({:.2}, {:.2}, {:.2}) {:?}",
+            t.x, t.y, t.z, a.status
+        )
+    });
     frame.render_widget(
         Paragraph::new(Line::from(format!(
-            "ActionPool monitor — robot `{}` — {pose}",
+            "ActionPool monitor — robot `{}` — {pose}{arm}",
             view.robot
         ))),
         areas[0],
@@ -367,13 +379,14 @@ struct Ports {
     statuses: Vec<Receiver<PoolStatus>>,
     els: SliceReceiver<PoolListingHeader>,
     base: Receiver<BaseState>,
+    /// On a robot with an arm.
+    arm: Option<Receiver<ipc_types::arm::ArmState>>,
 }
 
 impl Ports {
     fn open(robot: &Robot) -> anyhow::Result<Self> {
         Ok(Self {
-            listings: Resource::ALL
-                .into_iter()
+            listings: (robot.pools().into_iter())
                 .map(|r| {
                     Ok((
                         r,
@@ -381,12 +394,15 @@ impl Ports {
                     ))
                 })
                 .collect::<anyhow::Result<_>>()?,
-            statuses: Resource::ALL
-                .into_iter()
+            statuses: (robot.pools().into_iter())
                 .map(|r| Ok(Receiver::open(&robot.node, &robot.names.pool_status(r))?))
                 .collect::<anyhow::Result<_>>()?,
             els: SliceReceiver::open(&robot.node, &robot.names.el_listing())?,
             base: Receiver::open(&robot.node, &robot.names.base_state())?,
+            arm: (robot.target.resources.as_ref())
+                .and_then(|t| t.of_kind(ipc_types::resources::HalKind::Arm))
+                .map(|_| Receiver::open(&robot.node, &robot.names.arm_state()))
+                .transpose()?,
         })
     }
 
@@ -408,6 +424,9 @@ impl Ports {
             }
         })?;
         self.base.drain(|s| view.pose = Some(*s))?;
+        if let Some(rx) = &self.arm {
+            rx.drain(|s| view.arm = Some(*s))?;
+        }
         if let Some((_, Some(l))) = view.pools.get(view.pool) {
             view.row = view.row.min(l.actions.len().saturating_sub(1));
         }
@@ -527,7 +546,7 @@ pub fn run(args: &RobotArgs, once: bool, commands: &[String]) -> anyhow::Result<
     let ports = Ports::open(&robot)?;
     let mut view = View {
         robot: robot.target.robot.clone(),
-        pools: Resource::ALL.into_iter().map(|r| (r, None)).collect(),
+        pools: robot.pools().into_iter().map(|r| (r, None)).collect(),
         ..Default::default()
     };
     for c in commands {
@@ -590,7 +609,6 @@ pub fn replay_views(rec: &crate::recording::Recording) -> anyhow::Result<Vec<(f6
     use crate::record::messages::PoseInFrame;
     let mut view = View {
         robot: rec.path.display().to_string(),
-        pools: Resource::ALL.into_iter().map(|r| (r, None)).collect(),
         ..Default::default()
     };
     let mut order: Vec<&crate::recording::Message> = rec.messages.iter().collect();
@@ -605,9 +623,17 @@ pub fn replay_views(rec: &crate::recording::Recording) -> anyhow::Result<Vec<(f6
                 m.t()
             )
         };
-        let pool = Resource::ALL
-            .into_iter()
-            .position(|r| m.topic == format!("/pool/{}/listing", r.as_str()));
+        // The pools are those the recording has listings of, in the order they first appear.
+        let pool = (m.topic.strip_prefix("/pool/"))
+            .and_then(|t| t.strip_suffix("/listing"))
+            .and_then(Resource::parse)
+            .map(|r| match view.pools.iter().position(|p| p.0 == r) {
+                Some(k) => k,
+                None => {
+                    view.pools.push((r, None));
+                    view.pools.len() - 1
+                }
+            });
         if let Some(k) = pool {
             view.pools[k].1 = Some(serde_json::from_slice(&m.data).map_err(undecodable)?);
         } else if m.topic == "/el/listing" {
@@ -710,7 +736,11 @@ mod tests {
 
     fn view() -> View {
         View {
-            pools: Resource::ALL.into_iter().map(|r| (r, None)).collect(),
+            pools: (ipc_types::resources::Resources::default()
+                .names()
+                .into_iter())
+            .map(|r| (r, None))
+            .collect(),
             pool: 1,
             els: Some(ElListing {
                 els: vec![ElRow {
@@ -730,13 +760,17 @@ mod tests {
         let (pool, c, what) = parse_command("task add Visit.xml", &v).expect("valid");
         assert_eq!(
             (pool, c.kind.known(), c.file.as_str()),
-            (Resource::Ptu, PoolCommandKind::AddTask, "Visit.xml")
+            (
+                Resource::named("ptu"),
+                PoolCommandKind::AddTask,
+                "Visit.xml"
+            )
         );
         assert_eq!(what, "add Task Visit.xml to the ptu pool");
         let (pool, c, _) = parse_command("task rm 7 base", &v).expect("valid");
         assert_eq!(
             (pool, c.kind.known(), c.task_id),
-            (Resource::Base, PoolCommandKind::RemoveTask, 7)
+            (Resource::named("base"), PoolCommandKind::RemoveTask, 7)
         );
         // An EL's id defaults to one more than the Task's largest.
         let (_, c, _) = parse_command("el add Watch.xml 3", &v).expect("valid");

@@ -51,6 +51,7 @@ pub struct Show {
 
 /// The latest listing the pool published (the service keeps it for late readers).
 pub fn fetch(robot: &Robot, pool: Resource, timeout: Duration) -> anyhow::Result<PoolListing> {
+    let pool = robot.pool(pool)?;
     let rx: SliceReceiver<PoolListingHeader> =
         SliceReceiver::open(&robot.node, &robot.names.pool_listing(pool)).map_err(|e| {
             anyhow::anyhow!(

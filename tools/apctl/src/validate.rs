@@ -26,7 +26,9 @@ pub fn registry() -> Registry {
     reg
 }
 
-pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
+/// With a robot configuration named (`--config`, `$APCTL_CONFIG`), the pools the files name are
+/// checked against that robot's Resources too.
+pub fn run(args: &Args, robot: &crate::connect::RobotArgs) -> anyhow::Result<ExitCode> {
     let mut files = Vec::new();
     let mut library = Library::default();
     for path in &args.paths {
@@ -46,7 +48,12 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         }
         library.add_dir(dir.clone());
     }
-    let registry = registry();
+    let mut registry = registry();
+    if (robot.config.is_some() || std::env::var_os(crate::connect::CONFIG_ENV).is_some())
+        && let Some(table) = robot.target()?.resources
+    {
+        registry.set_pools(table.names().iter().map(|r| r.to_string()));
+    }
     let mut loader = Loader::new(library, &registry);
     for file in &files {
         loader.load_file(file);

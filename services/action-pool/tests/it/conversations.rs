@@ -38,7 +38,7 @@ impl T {
     fn with(pool: ActionPool) -> Self {
         let links = Links::new(
             Life::from_raw(0xAA),
-            PeerNames::of("base", &["ptu"]),
+            PeerNames::of("base", "base-control", &["ptu"]),
             LinkConfig::default(),
         );
         Self::with_driver(Driver::new(pool, links))
@@ -671,7 +671,7 @@ fn s5_1_the_ptu_pool_hears_the_base_move() {
     use action_pool::moved::Part;
     let links = Links::new(
         Life::from_raw(0xAB),
-        PeerNames::of("ptu", &["base"]),
+        PeerNames::of("ptu", "ptu-control", &["base"]),
         LinkConfig::default(),
     );
     let mut t = T::with_driver(Driver::new(

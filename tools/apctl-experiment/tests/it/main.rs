@@ -28,6 +28,7 @@ fn help_lists_every_experiment() {
         "texture-exception",
         "texture-segments",
         "remote-modes",
+        "three-pools",
     ] {
         assert!(help.contains(name), "{name} missing from:\n{help}");
     }

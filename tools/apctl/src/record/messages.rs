@@ -10,6 +10,7 @@
 
 use base64::Engine as _;
 use ipc_types::Resource;
+use ipc_types::arm::ArmState;
 use ipc_types::base::BaseState;
 use ipc_types::common::{Pose2, Stamp};
 use ipc_types::el::ElEvent;
@@ -25,6 +26,8 @@ use serde::{Deserialize, Serialize};
 pub const WORLD: &str = "world";
 pub const BASE: &str = "base_link";
 pub const CAMERA: &str = "ptu";
+/// The frame of the arm's tool tip (MARY's arm).
+pub const ARM_TOOL: &str = "arm_tool";
 
 /// A time as Foxglove's schemas hold it: robot time, whole seconds and nanoseconds.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
@@ -118,6 +121,22 @@ impl FrameTransform {
             child_frame_id: BASE.into(),
             translation: p.position,
             rotation: p.orientation,
+        }
+    }
+
+    /// The arm's tool tip: base_link → arm_tool, where the joints put it.
+    pub fn arm(s: &ArmState) -> Self {
+        let t = s.tool_in_robot;
+        Self {
+            timestamp: Time::of(s.stamp),
+            parent_frame_id: BASE.into(),
+            child_frame_id: ARM_TOOL.into(),
+            translation: Vector3 {
+                x: t.x,
+                y: t.y,
+                z: t.z,
+            },
+            rotation: Quaternion::yaw_pitch(0.0, 0.0),
         }
     }
 
@@ -529,7 +548,7 @@ pub struct ElEventMsg {
 impl ElEventMsg {
     pub fn of(e: &ElEvent) -> Self {
         Self {
-            pool: e.pool.get().map_or("?", |r| r.as_str()).into(),
+            pool: e.pool.as_str().into(),
             task: e.task_id,
             action: e.action_id,
             el_id: e.el_id,

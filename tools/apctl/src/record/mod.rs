@@ -1,7 +1,7 @@
 //! `apctl record -o run.mcap`: records a launched robot into an MCAP file that Foxglove opens
 //! (ARCHITECTURE.md, "Recordings"). It subscribes to the robot's channels like any other onlooker,
 //! waits in one WaitSet on their notifications, and writes each sample as a JSON message with
-//! robot-time log times, on the topics of [`TOPICS`], each with its JSON Schema
+//! robot-time log times, on the topics of [`topics`], each with its JSON Schema
 //! ([`messages`]). SIGINT or SIGTERM ends it: the file is finished (summary and index) and what was
 //! recorded is printed. The chunks are flushed every second, so a recorder killed outright loses at
 //! most that second: readers stop at the cut.
@@ -19,6 +19,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 use iceoryx2::prelude::*;
 use ipc_types::Resource;
+use ipc_types::arm::ArmState;
 use ipc_types::base::BaseState;
 use ipc_types::common::Stamp;
 use ipc_types::el::ElEvent;
@@ -26,6 +27,7 @@ use ipc_types::executor::Utterance;
 use ipc_types::listing::{ElListing, PoolListing};
 use ipc_types::pool::{PoolListingHeader, PoolStatus};
 use ipc_types::ptu::{ImageHeader, PtuState};
+use ipc_types::resources::{HalKind, Resources};
 use ipc_types::sim::{LaserScan, SimClock, SimTruth};
 use ipc_types::world::{WmObject, WmSnapshotHeader};
 use messages::*;
@@ -73,7 +75,7 @@ pub struct Topic {
 
 macro_rules! topics {
     ($( $name:literal : $ty:ty, $default:literal, $what:literal; )*) => {
-        /// Every topic a recording can have.
+        /// The robot's own topics; each pool's are added to them by [`topics`].
         pub const TOPICS: &[Topic] = &[$(
             Topic { name: $name, what: $what, default: $default, schema: schema::<$ty> },
         )*];
@@ -81,48 +83,78 @@ macro_rules! topics {
 }
 
 topics! {
-    "/tf": FrameTransform, true, "world → base_link (the base's believed pose), base_link → ptu (pan, tilt)";
+    "/tf": FrameTransform, true, "world → base_link (the base's believed pose), base_link → ptu (pan, tilt), base_link → arm_tool (an arm's tool tip)";
     "/base/pose": PoseInFrame, true, "the base's believed pose (localisation)";
     "/truth/pose": PoseInFrame, true, "the simulator's true pose of the robot";
     "/laser": messages::LaserScan, true, "the laser scans, placed where the sensor was";
     "/ptu/image": CompressedImage, true, "the pictures ptu-control took on command, as PNG";
     "/camera": CompressedImage, false, "every raw camera frame, as PNG (heavy: off by default)";
     "/world/scene": SceneUpdate, true, "the world model's objects: wall segments, people, objects";
-    "/pool/base/status": PoolStatusMsg, true, "the base pool's status";
-    "/pool/ptu/status": PoolStatusMsg, true, "the PTU pool's status";
-    "/pool/base/listing": PoolListing, true, "the base pool's Tasks, Actions and latest selections";
-    "/pool/ptu/listing": PoolListing, true, "the PTU pool's Tasks, Actions and latest selections";
-    "/pool/base/selection": SelectionMsg, true, "each selection of the base pool, eq. 5.1's terms of every candidate";
-    "/pool/ptu/selection": SelectionMsg, true, "each selection of the PTU pool";
-    "/pool/base/events": PoolEventMsg, true, "Tasks and Actions of the base pool added, started, ended, removed";
-    "/pool/ptu/events": PoolEventMsg, true, "the same of the PTU pool";
     "/el/events": ElEventMsg, true, "EL lives and firings";
     "/el/listing": ElListing, true, "every EL instance with its owners";
     "/speech": UtteranceMsg, true, "what the robot said, to whom";
 }
 
-fn topic(name: &str) -> Option<&'static Topic> {
-    TOPICS.iter().find(|t| t.name == name)
+/// A topic's JSON Schema: its name and bytes.
+type Schema = fn() -> (String, Vec<u8>);
+
+/// What each pool's topics carry: `/pool/<name>/<suffix>`, the schema, what it is.
+const POOL_TOPICS: [(&str, Schema, &str); 4] = [
+    ("status", schema::<PoolStatusMsg>, "status"),
+    (
+        "listing",
+        schema::<PoolListing>,
+        "Tasks, Actions and latest selections",
+    ),
+    (
+        "selection",
+        schema::<SelectionMsg>,
+        "selections, eq. 5.1's terms of every candidate",
+    ),
+    (
+        "events",
+        schema::<PoolEventMsg>,
+        "Tasks and Actions added, started, ended, removed",
+    ),
+];
+
+/// Every topic a recording of a robot with these pools can have: the robot's own ([`TOPICS`]),
+/// then each pool's status, listing, selections and events. Made once per recording; the pools'
+/// topic names live as long as the process.
+pub fn topics(pools: &[Resource]) -> &'static [Topic] {
+    let leak = |s: String| -> &'static str { Box::leak(s.into_boxed_str()) };
+    let mut all: Vec<Topic> = TOPICS.to_vec();
+    let at = (all.iter().position(|t| t.name.starts_with("/el/"))).unwrap_or(all.len());
+    let per_pool = POOL_TOPICS.iter().flat_map(|(suffix, schema, what)| {
+        pools.iter().map(move |r| Topic {
+            name: leak(format!("/pool/{r}/{suffix}")),
+            what: leak(format!("the {r} pool's {what}")),
+            default: true,
+            schema: *schema,
+        })
+    });
+    all.splice(at..at, per_pool.collect::<Vec<_>>());
+    Box::leak(all.into_boxed_slice())
 }
 
-/// The topics `patterns` choose (all default topics when empty); an unknown name is an error.
-pub fn choose(patterns: &[String]) -> anyhow::Result<Vec<&'static Topic>> {
+/// The topics `patterns` choose of `all` (all default topics when empty); an unknown name is an
+/// error.
+pub fn choose(all: &'static [Topic], patterns: &[String]) -> anyhow::Result<Vec<&'static Topic>> {
     if patterns.is_empty() {
-        return Ok(TOPICS.iter().filter(|t| t.default).collect());
+        return Ok(all.iter().filter(|t| t.default).collect());
     }
     let mut out: Vec<&'static Topic> = Vec::new();
     for p in patterns.iter().map(|p| p.trim()).filter(|p| !p.is_empty()) {
         let found: Vec<&'static Topic> = match p.strip_suffix('*') {
-            Some(prefix) => TOPICS
-                .iter()
+            Some(prefix) => (all.iter())
                 .filter(|t| t.name.starts_with(prefix))
                 .collect(),
-            None => topic(p).into_iter().collect(),
+            None => all.iter().filter(|t| t.name == p).collect(),
         };
         if found.is_empty() {
             bail!(
                 "no topic `{p}`; the topics are: {}",
-                TOPICS.iter().map(|t| t.name).collect::<Vec<_>>().join(", ")
+                all.iter().map(|t| t.name).collect::<Vec<_>>().join(", ")
             );
         }
         for t in found {
@@ -319,6 +351,7 @@ struct Recorder {
     clock: Receiver<SimClock>,
     base: Option<Receiver<BaseState>>,
     ptu: Option<Receiver<PtuState>>,
+    arm: Option<Receiver<ArmState>>,
     truth: Option<Receiver<SimTruth>>,
     laser: Option<Receiver<LaserScan>>,
     image: Option<SliceReceiver<ImageHeader>>,
@@ -337,8 +370,8 @@ struct Seen {
     /// Robot time as the clock last said [ns].
     now: u64,
     camera_height: f64,
-    pools: BTreeMap<&'static str, PoolMemory>,
-    status_seq: BTreeMap<&'static str, (u64, u64)>,
+    pools: BTreeMap<Resource, PoolMemory>,
+    status_seq: BTreeMap<Resource, (u64, u64)>,
     scene_seq: Option<(u64, u64)>,
     scene_ids: BTreeSet<u64>,
     el_seq: Option<(u64, u64)>,
@@ -391,6 +424,13 @@ impl Recorder {
             clock: Receiver::open(node, &n.clock()).map_err(|e| reach("the robot's clock", e))?,
             base: open!(Receiver, want("/tf") || want("/base/pose"), n.base_state()),
             ptu: open!(Receiver, want("/tf"), n.ptu_state()),
+            arm: open!(
+                Receiver,
+                want("/tf")
+                    && (robot.target.resources.as_ref())
+                        .is_some_and(|t| t.of_kind(HalKind::Arm).is_some()),
+                n.arm_state()
+            ),
             truth: open!(Receiver, want("/truth/pose"), n.truth()),
             laser: open!(Receiver, want("/laser"), n.laser()),
             image: open!(
@@ -400,16 +440,14 @@ impl Recorder {
             ),
             camera: open!(SliceReceiver, want("/camera"), n.camera()),
             scene: open!(SliceReceiver, want("/world/scene"), n.wm_snapshot()),
-            statuses: Resource::ALL
-                .into_iter()
+            statuses: (robot.pools().into_iter())
                 .filter(|r| want(&format!("/pool/{}/status", r.as_str())))
                 .map(|r| {
                     let name = n.pool_status(r);
                     Ok((r, Receiver::open(node, &name).map_err(|e| reach(&name, e))?))
                 })
                 .collect::<anyhow::Result<_>>()?,
-            listings: Resource::ALL
-                .into_iter()
+            listings: (robot.pools().into_iter())
                 .filter(|r| pool_topics(*r))
                 .map(|r| {
                     let name = n.pool_listing(r);
@@ -432,7 +470,7 @@ impl Recorder {
             ($($f:ident),*) => { $( if let Some(r) = &self.$f { out.push(r.listener()); } )* };
         }
         add!(
-            base, ptu, truth, laser, image, camera, scene, el_events, el_listing, speech
+            base, ptu, arm, truth, laser, image, camera, scene, el_events, el_listing, speech
         );
         out.extend(self.statuses.iter().map(|(_, r)| r.listener()));
         out.extend(self.listings.iter().map(|(_, r)| r.listener()));
@@ -488,6 +526,9 @@ impl Recorder {
                     &FrameTransform::ptu(s, seen.camera_height),
                 );
             })?;
+        }
+        if let Some(rx) = &self.arm {
+            rx.drain(|s| o.put("/tf", seen.at(s.stamp), &FrameTransform::arm(s)))?;
         }
         if let Some(rx) = &self.truth {
             rx.drain(|s| {
@@ -557,8 +598,8 @@ impl Recorder {
         dropped_total: &mut u64,
     ) -> anyhow::Result<()> {
         for (r, rx) in &self.statuses {
-            let last = seen.status_seq.entry(r.as_str()).or_default();
-            let now = seen.now;
+            let last = seen.status_seq.entry(*r).or_default();
+            let (now, topic) = (seen.now, pool_topic(&o.wanted, *r, "status"));
             rx.drain(|s| {
                 if *last == (s.life, s.seq) {
                     return;
@@ -569,12 +610,13 @@ impl Recorder {
                 } else {
                     now
                 };
-                o.put(status_topic(*r), t, &PoolStatusMsg::of(*r, s));
+                o.put(topic, t, &PoolStatusMsg::of(*r, s));
             })?;
         }
         for (r, rx) in &self.listings {
-            let memory = seen.pools.entry(r.as_str()).or_default();
+            let memory = seen.pools.entry(*r).or_default();
             let now = seen.now;
+            let topics = ["listing", "selection", "events"].map(|k| pool_topic(&o.wanted, *r, k));
             let mut dropped = 0;
             rx.drain(|h, body| {
                 if memory.seq == Some(h.seq) && memory.life == h.life {
@@ -590,13 +632,9 @@ impl Recorder {
                     now
                 };
                 let pool = r.as_str();
-                let (topics, restarted) = (
-                    pool_topic(*r),
-                    memory.seq.is_some() && memory.life != h.life,
-                );
-                if restarted {
+                if memory.seq.is_some() && memory.life != h.life {
                     o.put(
-                        topics.2,
+                        topics[2],
                         t,
                         &PoolEventMsg {
                             pool: pool.into(),
@@ -607,7 +645,7 @@ impl Recorder {
                     );
                 }
                 for e in pool_events(pool, memory.listing.as_ref(), &listing) {
-                    o.put(topics.2, t, &e);
+                    o.put(topics[2], t, &e);
                 }
                 for x in listing
                     .explanations
@@ -616,7 +654,7 @@ impl Recorder {
                 {
                     let at = (x.at_s * 1e9) as u64;
                     o.put(
-                        topics.1,
+                        topics[1],
                         at.max(1),
                         &SelectionMsg {
                             pool: pool.into(),
@@ -627,7 +665,7 @@ impl Recorder {
                 if let Some(x) = listing.explanations.last() {
                     memory.last_selection = memory.last_selection.max(x.at_s);
                 }
-                o.put(topics.0, t, &listing);
+                o.put(topics[0], t, &listing);
                 memory.seq = Some(h.seq);
                 memory.life = h.life;
                 memory.listing = Some(listing);
@@ -710,27 +748,12 @@ mod erased {
     }
 }
 
-fn status_topic(r: Resource) -> &'static str {
-    match r {
-        Resource::Base => "/pool/base/status",
-        Resource::Ptu => "/pool/ptu/status",
-    }
-}
-
-/// A pool's listing, selection and event topics.
-fn pool_topic(r: Resource) -> (&'static str, &'static str, &'static str) {
-    match r {
-        Resource::Base => (
-            "/pool/base/listing",
-            "/pool/base/selection",
-            "/pool/base/events",
-        ),
-        Resource::Ptu => (
-            "/pool/ptu/listing",
-            "/pool/ptu/selection",
-            "/pool/ptu/events",
-        ),
-    }
+/// The chosen topic `/pool/<r>/<suffix>` as the sink names it; `""` (written nowhere) when it
+/// is not chosen.
+fn pool_topic(wanted: &BTreeSet<&'static str>, r: Resource, suffix: &str) -> &'static str {
+    (wanted.get(format!("/pool/{r}/{suffix}").as_str()))
+        .copied()
+        .unwrap_or("")
 }
 
 /// This process's CPU time so far, user and system [s].
@@ -748,8 +771,8 @@ const FLUSH: Duration = Duration::from_secs(1);
 /// Records until SIGINT, SIGTERM or `--seconds`; the summary of what was written.
 pub fn record(args: &RobotArgs, a: &Args) -> anyhow::Result<RecordSummary> {
     runtime::catch_stop_signals();
-    let topics = choose(&a.topics)?;
     let robot = Robot::connect(args)?;
+    let topics = choose(topics(&robot.pools()), &a.topics)?;
     let started = Instant::now();
     let cpu0 = cpu_seconds();
     let file =
@@ -817,7 +840,9 @@ pub fn record(args: &RobotArgs, a: &Args) -> anyhow::Result<RecordSummary> {
 pub fn run(args: &RobotArgs, a: &Args) -> anyhow::Result<()> {
     if a.list {
         let mut text = String::new();
-        for t in TOPICS {
+        let pools =
+            (args.target()?.resources).map_or_else(|| Resources::default().names(), |t| t.names());
+        for t in topics(&pools) {
             let (schema, _) = (t.schema)();
             let mark = if t.default { "" } else { " (not by default)" };
             text.push_str(&format!("{:<22} {:<26} {}{mark}\n", t.name, schema, t.what));
@@ -848,11 +873,26 @@ mod tests {
 
     #[test]
     fn topics_are_chosen_by_name_or_prefix_and_an_unknown_one_is_refused() {
-        let all = choose(&[]).expect("defaults");
+        let two = topics(&ipc_types::resources::Resources::default().names());
+        let all = choose(two, &[]).expect("defaults");
         assert!(all.iter().all(|t| t.name != "/camera"));
-        let pools = choose(&["/pool/*".into(), "/speech".into()]).expect("known");
+        let pools = choose(two, &["/pool/*".into(), "/speech".into()]).expect("known");
         assert_eq!(pools.len(), 9);
-        let e = choose(&["/nope".into()]).expect_err("unknown");
+        assert_eq!(pools[0].name, "/pool/base/status");
+        assert_eq!(pools[1].what, "the ptu pool's status");
+        let three = ["base", "ptu", "arm"].map(Resource::named);
+        let arm = choose(topics(&three), &["/pool/arm/*".into()]).expect("known");
+        let names: Vec<&str> = arm.iter().map(|t| t.name).collect();
+        assert_eq!(
+            names,
+            [
+                "/pool/arm/status",
+                "/pool/arm/listing",
+                "/pool/arm/selection",
+                "/pool/arm/events"
+            ]
+        );
+        let e = choose(two, &["/nope".into()]).expect_err("unknown");
         assert!(e.to_string().contains("no topic `/nope`"), "{e}");
     }
 

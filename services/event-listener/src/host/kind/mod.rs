@@ -31,6 +31,7 @@ pub(crate) mod human_entered;
 pub(crate) mod human_stopped;
 pub(crate) mod human_too_close;
 pub(crate) mod human_too_far;
+pub(crate) mod object_found;
 pub(crate) mod object_moved;
 pub(crate) mod random_test;
 pub(crate) mod state_violated;

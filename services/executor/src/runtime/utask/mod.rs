@@ -41,7 +41,7 @@ pub(crate) fn drive(
     let id = x.command_id();
     let req = make(id);
     out.push(Output::Base(req));
-    motion(id, Some(req), None, now)
+    motion(id, HalRequest::Base(req), now)
 }
 
 /// Sends the PTU request `make` builds (with a new command id) and waits for it as a motion.
@@ -54,7 +54,7 @@ pub(crate) fn point(
     let id = x.command_id();
     let req = make(id);
     out.push(Output::Ptu(req));
-    motion(id, None, Some(req), now)
+    motion(id, HalRequest::Ptu(req), now)
 }
 
 /// A uTask kind: its catalogue entry and how it begins.
@@ -64,6 +64,7 @@ pub struct UTaskKind {
     pub(crate) begin: fn(&mut Executor, &Call, f64, &mut Vec<Output>) -> Begun,
 }
 
+pub(crate) mod arm_move;
 pub(crate) mod base_stop;
 pub(crate) mod goto_object;
 pub(crate) mod goto_pose;

@@ -60,5 +60,5 @@ fn begin(x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begu
     }
     let req = PtuRequest::PointObject { id, object: target };
     out.push(Output::Ptu(req));
-    Ok(Some(motion(id, None, Some(req), now)))
+    Ok(Some(motion(id, HalRequest::Ptu(req), now)))
 }

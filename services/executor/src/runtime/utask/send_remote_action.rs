@@ -39,8 +39,17 @@ fn begin(x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begu
         .get("pool")
         .map(|s| s.trim().to_string())
         .unwrap_or_default();
-    if !matches!(pool.as_str(), "base" | "ptu") {
-        return Err(bad(format!("`{pool}` is no pool (base, ptu)")));
+    match &x.pools {
+        Some(pools) if !pools.contains(&pool) => {
+            return Err(bad(format!(
+                "`{pool}` is no pool of this robot ({})",
+                pools.join(", ")
+            )));
+        }
+        None if ipc_types::Resource::parse(&pool).is_none() => {
+            return Err(bad(format!("`{pool}` is no pool name")));
+        }
+        _ => {}
     }
     if x.own_pool.as_deref() == Some(pool.as_str()) {
         return Err(bad(format!(

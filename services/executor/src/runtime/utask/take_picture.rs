@@ -48,7 +48,7 @@ fn begin(x: &mut Executor, call: &Call, now: f64, out: &mut Vec<Output>) -> Begu
         }
         _ => texture_of.map(|o| (o, FACE_FRONT, 0)),
     };
-    let mut m = motion(id, None, Some(req), now);
+    let mut m = motion(id, HalRequest::Ptu(req), now);
     if let Active::Motion { returns, then, .. } = &mut m {
         returns.insert("image".into(), id.to_string());
         *then = keep.map(|(object, face, index)| Output::StoreTexture {
