@@ -106,15 +106,15 @@ fn base_json(s: &BaseState) -> serde_json::Value {
 }
 
 /// A HAL's command channel and state, as `apctl` talks to it.
-struct Hal<
+pub(crate) struct Hal<
     'r,
     C: iceoryx2::prelude::ZeroCopySend + std::fmt::Debug + 'static,
     S: iceoryx2::prelude::ZeroCopySend + std::fmt::Debug + 'static,
 > {
-    robot: &'r Robot,
+    pub(crate) robot: &'r Robot,
     what: &'static str,
     tx: Sender<C>,
-    rx: Receiver<S>,
+    pub(crate) rx: Receiver<S>,
 }
 
 impl<'r, C, S> Hal<'r, C, S>
@@ -126,7 +126,7 @@ where
         + Copy
         + 'static,
 {
-    fn open(
+    pub(crate) fn open(
         robot: &'r Robot,
         what: &'static str,
         command: &str,
@@ -141,7 +141,7 @@ where
         })
     }
 
-    fn send(&self, c: C) -> anyhow::Result<()> {
+    pub(crate) fn send(&self, c: C) -> anyhow::Result<()> {
         if self.tx.send(c)? == 0 {
             bail!(
                 "{} (nobody receives its commands)",
@@ -151,7 +151,7 @@ where
         Ok(())
     }
 
-    fn latest(&self) -> anyhow::Result<S> {
+    pub(crate) fn latest(&self) -> anyhow::Result<S> {
         latest(self.robot, &self.rx, self.what)
     }
 }

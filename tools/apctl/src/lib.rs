@@ -1,6 +1,7 @@
 //! `apctl`: the ActionPool command line (thesis §6.2.4 "User Interface"). The binary is a thin shell
 //! over these modules so tests can drive them directly.
 
+pub mod arm;
 pub mod command;
 pub mod connect;
 pub mod diagram;

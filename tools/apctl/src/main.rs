@@ -45,6 +45,9 @@ enum Cmd {
     /// Point the PTU and take pictures by hand (point, snapshot, state).
     #[command(subcommand)]
     Ptu(hal::PtuCmd),
+    /// Move an arm by hand (move, stop, state): MARY's.
+    #[command(subcommand)]
+    Arm(apctl::arm::ArmCmd),
     /// Run one of the thesis's experiments on the simulated robot and write its artefacts
     /// (`apctl experiment --help` lists them and their options).
     #[command(disable_help_flag = true)]
@@ -188,6 +191,7 @@ fn run() -> anyhow::Result<ExitCode> {
         }
         Cmd::Base(cmd) => hal::base(&cli.robot, cmd).map(exit),
         Cmd::Ptu(cmd) => hal::ptu(&cli.robot, cmd).map(exit),
+        Cmd::Arm(cmd) => apctl::arm::run(&cli.robot, cmd).map(exit),
         Cmd::Pool(cmd) => pool::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
         Cmd::El(cmd) => el::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
         Cmd::World(cmd) => world::run(&cli.robot, cmd).map(|()| ExitCode::SUCCESS),
