@@ -282,6 +282,7 @@ fn object_found_fires_once_per_thing_found_and_not_for_people_or_walls() {
         thing(0, "world", 1.0),
         thing(1, "robot", 1.0),
         thing(3, "wall_segment", 1.0),
+        thing(6, "arm_tool", 1.0),
         human(2, 3.0, 0.5),
     ];
     assert!(seen(&mut host, walls_and_people, 1.0).is_empty());

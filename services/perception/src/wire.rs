@@ -3,6 +3,7 @@
 //! sample whose numbers cannot be a scan or a pose (not finite, no beams) is refused: any
 //! process of the domain can write any bytes there.
 
+use ipc_types::arm::ArmState;
 use ipc_types::base::BaseState;
 use ipc_types::sim::LaserScan;
 use ipc_types::world::{Gaussian, ROBOT, WORLD, WmObservation};
@@ -18,6 +19,45 @@ pub enum Refused {
     Scan,
     #[error("a base state with a pose that is not finite")]
     Pose,
+    #[error("an arm state with a tool point that is not finite")]
+    Tool,
+}
+
+/// The kind of the world model's object that is an arm's tool tip (a part of the robot, never a
+/// thing the robot found).
+pub const ARM_TOOL: &str = "arm_tool";
+
+/// Where an arm's tool tip is in the world [m], and when [robot s].
+pub fn arm_tool(s: &ArmState) -> Result<([f64; 3], f64), Refused> {
+    let t = [s.tool.x, s.tool.y, s.tool.z];
+    if !t.iter().all(|v| v.is_finite()) {
+        return Err(Refused::Tool);
+    }
+    Ok((t, s.stamp.as_secs_f64()))
+}
+
+/// The arm's tool tip as the world model's object `arm-tool` (kind [`ARM_TOOL`]) at the tip's
+/// world point, beside the robot object: what the world model holds of where the arm is (its
+/// observations place objects in the world frame).
+pub fn arm_observation(life: u64, s: &ArmState) -> WmObservation {
+    let t = s.tool;
+    WmObservation {
+        life,
+        stamp: s.stamp,
+        source: Name::new("pose-forwarder"),
+        object: 0,
+        kind: Name::new(ARM_TOOL),
+        name: Name::new("arm-tool"),
+        parent: WORLD,
+        place: [t.x, t.y, t.z, 0.0, 0.0, 0.0],
+        place_var: [1e-4, 1e-4, 1e-4, 0.0, 0.0, 0.0],
+        speed: [0.0; 3],
+        size: Gaussian {
+            mean: 0.05,
+            var: 0.0,
+        },
+        existence: 1.0,
+    }
 }
 
 /// A laser scan as the leg detector reads it: in the world frame, from where the sensor was.
@@ -140,6 +180,27 @@ pub fn object_observation(life: u64, stamp: Stamp, f: &Found, height: f64) -> Wm
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_arms_tool_is_an_object_of_its_own_at_its_world_point() {
+        let mut a = ArmState {
+            tool: ipc_types::Point3 {
+                x: 2.2,
+                y: 4.0,
+                z: 1.1,
+            },
+            ..Default::default()
+        };
+        let o = arm_observation(7, &a);
+        assert_eq!((o.kind.as_str(), o.name.as_str()), (ARM_TOOL, "arm-tool"));
+        assert_eq!(
+            (o.parent, o.place[..3].to_vec()),
+            (WORLD, vec![2.2, 4.0, 1.1])
+        );
+        assert_eq!(arm_tool(&a).ok().map(|(t, _)| t), Some([2.2, 4.0, 1.1]));
+        a.tool.z = f64::NAN;
+        assert_eq!(arm_tool(&a).err(), Some(Refused::Tool));
+    }
 
     #[test]
     fn a_scan_or_a_pose_that_is_not_finite_is_refused() {

@@ -187,7 +187,9 @@ fn add_work(a: &Args, robot: &apctl::connect::Robot, follow: &Follow) -> anyhow:
 /// The things the world model believes in (not people, not walls): what the search found.
 fn found(objects: &[WmObject]) -> Vec<(String, u64)> {
     (objects.iter())
-        .filter(|o| !["human", WALL_SEGMENT, "world", "robot"].contains(&o.kind.as_str()))
+        .filter(|o| {
+            !["human", WALL_SEGMENT, "world", "robot", "arm_tool"].contains(&o.kind.as_str())
+        })
         .filter(|o| o.existence >= 0.5)
         .map(|o| (o.name.as_str().to_string(), o.id))
         .collect()

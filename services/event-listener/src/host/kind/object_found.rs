@@ -14,8 +14,15 @@ pub(crate) const KIND: ElKind = ElKind {
     fires,
 };
 
-/// Kinds that are no thing found: people, walls, and the world model's own two objects.
-const NO_FINDS: [&str; 4] = ["human", ipc_types::world::WALL_SEGMENT, "world", "robot"];
+/// Kinds that are no thing found: people, walls, the world model's own two objects, and the
+/// robot's own parts (an arm's tool tip).
+const NO_FINDS: [&str; 5] = [
+    "human",
+    ipc_types::world::WALL_SEGMENT,
+    "world",
+    "robot",
+    "arm_tool",
+];
 
 fn fires(l: &Look<'_>, m: &mut Memory) -> Vec<Option<u64>> {
     let present: BTreeSet<u64> = (l.world.objects.iter())
