@@ -83,6 +83,8 @@ pub enum ResourcesError {
     SameKind(String, String, &'static str),
     #[error("a robot needs at least one Resource")]
     Empty,
+    #[error("`{name}` is none of the robot's Resources ({listed})")]
+    Undeclared { name: String, listed: String },
 }
 
 impl From<ResourceNameError> for ResourcesError {
@@ -192,6 +194,17 @@ impl Resources {
         self.get(name).is_some()
     }
 
+    /// `r`, if the robot declares it; else what it declares.
+    pub fn require(&self, r: Resource) -> Result<Resource, ResourcesError> {
+        match self.contains(r) {
+            true => Ok(r),
+            false => Err(ResourcesError::Undeclared {
+                name: r.as_str().to_string(),
+                listed: self.listed(),
+            }),
+        }
+    }
+
     /// The Resources other than `me`.
     pub fn others(&self, me: Resource) -> Vec<Resource> {
         self.names().into_iter().filter(|r| *r != me).collect()
@@ -224,6 +237,21 @@ impl Resources {
     }
 }
 
+/// A table as `--resources` takes it (what [`Resources::spec`] writes).
+impl std::str::FromStr for Resources {
+    type Err = ResourcesError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::parse(s)
+    }
+}
+
+impl std::fmt::Display for Resources {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.spec())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -249,6 +277,9 @@ mod tests {
         assert_eq!(t.chain(r("base")).len(), 1);
         assert!(t.chain(r("leg")).is_empty());
         assert_eq!(t.others(r("arm")), [r("base"), r("ptu")]);
+        assert_eq!(t.require(r("arm")), Ok(r("arm")));
+        let e = t.require(r("leg")).expect_err("not declared").to_string();
+        assert_eq!(e, "`leg` is none of the robot's Resources (base, arm, ptu)");
         assert_eq!(t.of_kind(HalKind::Base), Some(r("base")));
     }
 

@@ -27,8 +27,8 @@ struct Args {
     resource: Resource,
     /// The robot's Resources, `name=hal[@parent],…` (its configuration's `[[resource]]`
     /// tables, as the launcher passes them).
-    #[arg(long, default_value_t = Resources::default().spec(), value_parser = parse_resources)]
-    resources: String,
+    #[arg(long, default_value_t = Resources::default())]
+    resources: Resources,
     /// Where the pool keeps its state: the journal `<resource>.journal.*` and the snapshot
     /// `<resource>.state.xml`.
     #[arg(long, default_value = "/tmp/actionpool/state")]
@@ -63,23 +63,10 @@ struct Args {
     world: Option<PathBuf>,
 }
 
-fn parse_resources(s: &str) -> Result<String, String> {
-    Resources::parse(s)
-        .map(|r| r.spec())
-        .map_err(|e| e.to_string())
-}
-
 /// The robot's Resources, this pool's among them.
 fn resources(a: &Args) -> anyhow::Result<Resources> {
-    let table = Resources::parse(&a.resources)?;
-    if !table.contains(a.resource) {
-        anyhow::bail!(
-            "`{}` is none of the robot's Resources ({})",
-            a.resource,
-            table.listed()
-        );
-    }
-    Ok(table)
+    a.resources.require(a.resource)?;
+    Ok(a.resources.clone())
 }
 
 /// A parser of numbers from 0 to `max`.

@@ -27,28 +27,18 @@ struct Args {
     time_scale: f64,
     /// The robot's Resources, `name=hal[@parent],…` (as the launcher passes them): the pools
     /// its ELs' responses may name.
-    #[arg(long, default_value_t = Resources::default().spec(), value_parser = parse_resources)]
-    resources: String,
-}
-
-fn parse_resources(s: &str) -> Result<String, String> {
-    Resources::parse(s)
-        .map(|r| r.spec())
-        .map_err(|e| e.to_string())
+    #[arg(long, default_value_t = Resources::default())]
+    resources: Resources,
 }
 
 fn main() -> ExitCode {
     let a = Args::parse();
     let process = Process::named("event-listener", a.endpoint);
-    let resources = match Resources::parse(&a.resources) {
-        Ok(r) => r,
-        Err(e) => return runtime::refuse(&process, e.into()),
-    };
     let settings = shell::Settings {
         library: a.library,
         seed: a.seed,
         time_scale: a.time_scale,
-        resources,
+        resources: a.resources,
     };
     runtime::run(process, |cx| shell::open(cx, settings))
 }

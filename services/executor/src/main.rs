@@ -21,8 +21,8 @@ pub struct Args {
     #[arg(long)]
     resource: Resource,
     /// The robot's Resources, `name=hal[@parent],…` (as the launcher passes them).
-    #[arg(long, default_value_t = Resources::default().spec(), value_parser = parse_resources)]
-    resources: String,
+    #[arg(long, default_value_t = Resources::default())]
+    resources: Resources,
     /// Robot-clock seconds per wall-clock second (as the simulator runs).
     #[arg(long, default_value_t = 1.0)]
     time_scale: f64,
@@ -32,27 +32,6 @@ pub struct Args {
     /// Seed of the executor's random choices.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-}
-
-fn parse_resources(s: &str) -> Result<String, String> {
-    Resources::parse(s)
-        .map(|r| r.spec())
-        .map_err(|e| e.to_string())
-}
-
-impl Args {
-    /// The robot's Resources, this executor's among them.
-    fn resources(&self) -> anyhow::Result<Resources> {
-        let table = Resources::parse(&self.resources)?;
-        if !table.contains(self.resource) {
-            anyhow::bail!(
-                "`{}` is none of the robot's Resources ({})",
-                self.resource,
-                table.listed()
-            );
-        }
-        Ok(table)
-    }
 }
 
 fn main() -> ExitCode {
@@ -66,9 +45,8 @@ fn main() -> ExitCode {
         a.endpoint.clone(),
     )
     .watching(vec![format!("action-pool-{r}")]);
-    let resources = match a.resources() {
-        Ok(t) => t,
-        Err(e) => return runtime::refuse(&process, e),
-    };
-    runtime::run(process, |cx| shell::open(cx, &a, &resources))
+    if let Err(e) = a.resources.require(a.resource) {
+        return runtime::refuse(&process, e.into());
+    }
+    runtime::run(process, |cx| shell::open(cx, &a, &a.resources))
 }

@@ -21,19 +21,13 @@ struct Args {
     endpoint: Endpoint,
     /// The robot's Resources, `name=hal[@parent],…` (as the launcher passes them): with an arm,
     /// its tool tip is forwarded too.
-    #[arg(long, default_value_t = Resources::default().spec(), value_parser = parse_resources)]
-    resources: String,
-}
-
-fn parse_resources(s: &str) -> Result<String, String> {
-    Resources::parse(s)
-        .map(|r| r.spec())
-        .map_err(|e| e.to_string())
+    #[arg(long, default_value_t = Resources::default())]
+    resources: Resources,
 }
 
 fn main() -> ExitCode {
     let a = Args::parse();
-    let with_arm = Resources::parse(&a.resources).is_ok_and(|t| t.of_kind(HalKind::Arm).is_some());
+    let with_arm = a.resources.of_kind(HalKind::Arm).is_some();
     runtime::run(Process::named("pose-forwarder", a.endpoint), |cx| {
         let (node, names) = (cx.node(), cx.names());
         let ports = Ports {
