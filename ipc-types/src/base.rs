@@ -141,6 +141,26 @@ pub struct CostEstimate {
     pub reachable: Flag,
 }
 
+impl CostEstimate {
+    /// The reply for Action `action_id`: the expected time [s] and its variance [s²], or
+    /// unreachable when there is none.
+    pub fn of(action_id: u64, estimate: Option<(f64, f64)>) -> Self {
+        match estimate {
+            Some((mean_s, variance_s2)) => Self {
+                action_id,
+                mean_s,
+                variance_s2,
+                reachable: true.into(),
+            },
+            None => Self {
+                action_id,
+                reachable: false.into(),
+                ..Default::default()
+            },
+        }
+    }
+}
+
 // What each payload must hold to be believed on receipt (`crate::wire::Checked`).
 crate::checked!(BaseCommand; tag kind);
 crate::checked!(BaseState; tag mode; tag goal_status; flag armed; flag bumper);

@@ -65,19 +65,7 @@ pub fn estimate(
     t: &CostTarget,
     object: impl Fn(u64) -> Option<[f64; 3]>,
 ) -> CostEstimate {
-    match arm.estimate(aim(t), object) {
-        Some((mean_s, variance_s2)) => CostEstimate {
-            action_id: t.action_id,
-            mean_s,
-            variance_s2,
-            reachable: true.into(),
-        },
-        None => CostEstimate {
-            action_id: t.action_id,
-            reachable: false.into(),
-            ..Default::default()
-        },
-    }
+    CostEstimate::of(t.action_id, arm.estimate(aim(t), object))
 }
 
 /// The joints' command number `seq` of life `life`.

@@ -79,19 +79,15 @@ pub fn estimate(
     objects: &Objects,
     cost_speed: f64,
 ) -> CostEstimate {
-    match cost {
-        Some(c) if xy[0].is_finite() => CostEstimate {
-            action_id: t.action_id,
-            mean_s: c.mean,
-            variance_s2: c.variance + objects.spread(t.object) / cost_speed.powi(2),
-            reachable: true.into(),
-        },
-        _ => CostEstimate {
-            action_id: t.action_id,
-            reachable: false.into(),
-            ..Default::default()
-        },
-    }
+    CostEstimate::of(
+        t.action_id,
+        (cost.filter(|_| xy[0].is_finite())).map(|c| {
+            (
+                c.mean,
+                c.variance + objects.spread(t.object) / cost_speed.powi(2),
+            )
+        }),
+    )
 }
 
 pub fn mode(m: Mode) -> BaseMode {

@@ -68,19 +68,8 @@ pub fn estimate(
     let finite = [t.target.x, t.target.y, t.target.theta]
         .iter()
         .all(|v| v.is_finite());
-    match finite.then(|| ptu.estimate(aim(t), object)).flatten() {
-        Some((mean_s, variance_s2)) => CostEstimate {
-            action_id: t.action_id,
-            mean_s,
-            variance_s2,
-            reachable: true.into(),
-        },
-        None => CostEstimate {
-            action_id: t.action_id,
-            reachable: false.into(),
-            ..Default::default()
-        },
-    }
+    let estimate = finite.then(|| ptu.estimate(aim(t), object)).flatten();
+    CostEstimate::of(t.action_id, estimate)
 }
 
 /// The joints' command number `seq` of life `life`.
