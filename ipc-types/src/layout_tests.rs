@@ -111,3 +111,15 @@ fn a_hostile_pictures_size_is_more_than_any_picture_not_a_wrapped_small_number()
     };
     assert_eq!(h.payload_len(), usize::MAX);
 }
+
+#[test]
+fn payload_type_names_carry_the_protocol_version() {
+    // The name iceoryx2 records for a payload (its derive's default: the Rust path).
+    let name = std::any::type_name::<PoolStatus>();
+    assert!(
+        name.contains(&crate::version_segment()),
+        "{name} lacks {}: rename the module `v{}` in lib.rs",
+        crate::version_segment(),
+        crate::PROTOCOL_VERSION
+    );
+}

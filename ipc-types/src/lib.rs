@@ -11,27 +11,31 @@
 //! Domain types (the task model, the world model's rows) are not wire types: each side converts at
 //! its shell.
 
-pub mod arm;
-pub mod base;
 pub mod codec;
-pub mod common;
-pub mod el;
-pub mod executor;
-pub mod launch;
 pub mod listing;
-pub mod pool;
-pub mod ptu;
 pub mod resources;
 pub mod services;
-pub mod sim;
-pub mod wire;
-pub mod world;
 
-pub use common::*;
+/// The payloads, in a module named after [`PROTOCOL_VERSION`]: iceoryx2 names a payload's type by
+/// its Rust path (`ipc_types::v10::pool::PoolStatus`), a service records that name, and a process
+/// opening the service with another name is refused. So a process (or, across hosts, a bridge's
+/// peer: iceoryx2's link keys each service by a fingerprint of its type names) built from another
+/// protocol version never reads these bytes. Bump the version by renaming this module; a test
+/// checks that the two agree.
+pub mod v10;
 
-/// Version of the whole protocol; every process checks it on connecting (the launcher passes it in
-/// service attributes). Bump it when any payload's layout or meaning changes.
+pub use v10::common::*;
+pub use v10::*;
+
+/// Version of the whole protocol. Bump it when any payload's layout or meaning changes, and rename
+/// the module [`v10`] with it.
 pub const PROTOCOL_VERSION: u32 = 10;
+
+/// The path segment every payload's type name carries (`::v10::`): how a process recognises a
+/// service of its own protocol version from its type name.
+pub fn version_segment() -> String {
+    format!("::v{PROTOCOL_VERSION}::")
+}
 
 #[cfg(test)]
 mod layout_tests;

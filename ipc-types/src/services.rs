@@ -106,6 +106,8 @@ names! {
     speech => "robot/speech": "Utterance",
     /// Every process announces its life here when it is ready (and when it stops).
     presence => "robot/presence": "Presence",
+    /// What the bridge to other hosts carries and refuses (ap-bridge).
+    bridge_status => "bridge/status": "BridgeStatus",
 }
 
 resource_names! {
@@ -140,6 +142,11 @@ impl ServiceNames {
         Ok(Self {
             prefix: format!("ap/{robot}"),
         })
+    }
+
+    /// The robot's name, as its services carry it.
+    pub fn robot(&self) -> String {
+        self.prefix.trim_start_matches("ap/").to_string()
     }
 
     /// An event service inside one pool process: its state writer thread tells its main thread
