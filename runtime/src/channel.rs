@@ -74,9 +74,11 @@ impl ChannelOptions {
         history: 0,
         max_slice_len: 0,
     };
-    /// States and statuses: the latest matters; a late subscriber gets it.
+    /// States and statuses: the latest matters; a late subscriber gets it. Three publishers: the
+    /// owner, its successor while a dead owner is not yet cleaned up, and a bridge to other
+    /// hosts (iceoryx2's link holds a publisher on every service it carries).
     pub const STATE: ChannelOptions = ChannelOptions {
-        max_publishers: 2,
+        max_publishers: 3,
         max_subscribers: 8,
         buffer: 4,
         history: 1,
@@ -176,7 +178,9 @@ fn open_event(node: &Node<Ipc>, name: &str) -> Result<PortFactoryEvent, ChannelE
 
 type PortFactoryEvent = iceoryx2::service::port_factory::event::PortFactory<Ipc>;
 
-fn open_listener(node: &Node<Ipc>, name: &str) -> Result<Listener<Ipc>, ChannelError> {
+/// A listener on the event service of channel `name` (a process that waits on a channel it does
+/// not read itself: the bridge).
+pub fn open_listener(node: &Node<Ipc>, name: &str) -> Result<Listener<Ipc>, ChannelError> {
     open_event(node, name)?
         .listener_builder()
         .create()
@@ -690,6 +694,7 @@ pub fn create_robot(
     create::<LaunchCommand>(node, &n.launch_command(), c, &mut keep)?;
     create::<LaunchReply>(node, &n.launch_reply(), c, &mut keep)?;
     create_slice::<PoolListingHeader, u8>(node, &n.launch_status(), s, &mut keep)?;
+    create::<ipc_types::bridge::BridgeStatus>(node, &n.bridge_status(), s, &mut keep)?;
     for &r in resources {
         create_slice::<CostRequestHeader, CostTarget>(node, &n.cost_request(r), c, &mut keep)?;
         create_slice::<CostReplyHeader, CostEstimate>(node, &n.cost_reply(r), c, &mut keep)?;

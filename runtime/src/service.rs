@@ -63,6 +63,9 @@ pub struct Process {
     pub endpoint: Endpoint,
     /// The nodes whose deaths wake it ([`Woke::deaths`]).
     pub peers: Vec<String>,
+    /// Whether it announces its life on the robot's presence channel: every process of a robot
+    /// does; a bridge on an operator's machine, where no robot runs, does not.
+    pub presence: bool,
 }
 
 impl Process {
@@ -78,12 +81,20 @@ impl Process {
             log: log.into(),
             endpoint,
             peers: Vec::new(),
+            presence: true,
         }
     }
 
     /// [`Process::new`] with one name for the node and the log.
     pub fn named(name: &str, endpoint: Endpoint) -> Self {
         Self::new(name, name, endpoint)
+    }
+
+    /// The same, announcing nothing on the presence channel (a process outside any robot's
+    /// graph).
+    pub fn without_presence(mut self) -> Self {
+        self.presence = false;
+        self
     }
 
     /// The same, watching `peers` die.
@@ -103,6 +114,7 @@ pub struct Context {
     name: String,
     peers: PeerWatch,
     watching: bool,
+    presence: bool,
 }
 
 impl Context {
@@ -153,6 +165,23 @@ pub enum Source<'a> {
     NotifiedWhileWanted(&'a Listener<Ipc>),
     /// Every period of wall time.
     Every(Duration),
+    /// A channel's listener that exists only once something appears (a service another host
+    /// offers, mirrored here): attached from the first wake-up after the cell is filled.
+    Later(&'a std::cell::OnceCell<Listener<Ipc>>),
+    /// Any file-descriptor-based waitable of another iceoryx2 flavour (iceoryx2's link wakes
+    /// its owner through a listener of its own thread-safe flavour).
+    Fd(&'a dyn Waitable),
+}
+
+/// What a WaitSet can wait on: a file descriptor iceoryx2 multiplexes.
+pub trait Waitable:
+    iceoryx2_bb_posix::file_descriptor_set::SynchronousMultiplexing + std::fmt::Debug
+{
+}
+
+impl<T: iceoryx2_bb_posix::file_descriptor_set::SynchronousMultiplexing + std::fmt::Debug> Waitable
+    for T
+{
 }
 
 /// How long the next wait may last.
@@ -328,6 +357,7 @@ fn start(process: Process) -> anyhow::Result<Context> {
         life: Life::random(),
         peers: PeerWatch::new(&process.peers)?,
         watching: !process.peers.is_empty(),
+        presence: process.presence,
         name: process.node,
     })
 }
@@ -340,6 +370,10 @@ enum Attached<'w> {
     Notified(WaitSetGuard<'w, 'w, Ipc>),
     Interval(WaitSetGuard<'w, 'static, Ipc>),
     WhileWanted(&'w Listener<Ipc>, Option<WaitSetGuard<'w, 'w, Ipc>>),
+    Later(
+        &'w std::cell::OnceCell<Listener<Ipc>>,
+        Option<WaitSetGuard<'w, 'w, Ipc>>,
+    ),
 }
 
 impl Attached<'_> {
@@ -348,7 +382,9 @@ impl Attached<'_> {
         match self {
             Attached::Notified(g) => woke.by(g),
             Attached::Interval(g) => woke.by(g),
-            Attached::WhileWanted(_, g) => g.as_ref().is_some_and(|g| woke.by(g)),
+            Attached::WhileWanted(_, g) | Attached::Later(_, g) => {
+                g.as_ref().is_some_and(|g| woke.by(g))
+            }
         }
     }
 }
@@ -358,7 +394,15 @@ fn serve<S: Service, P>(
     preloaded: Preloaded<P>,
     open: impl FnOnce(Preloaded<P>, &Context) -> anyhow::Result<(S, S::Inputs)>,
 ) -> anyhow::Result<()> {
-    let presence = Presence::open(&cx.node, &cx.names, &cx.name, cx.life.get())?;
+    let presence = match cx.presence {
+        true => Some(Presence::open(
+            &cx.node,
+            &cx.names,
+            &cx.name,
+            cx.life.get(),
+        )?),
+        false => None,
+    };
     let (mut service, inputs) = open(preloaded, &cx)?;
     let waitset = WaitSetBuilder::new()
         .create::<Ipc>()
@@ -368,7 +412,9 @@ fn serve<S: Service, P>(
         true => Some(waitset.attach_notification(&cx.peers)?),
         false => None,
     };
-    presence.ready()?;
+    if let Some(p) = &presence {
+        p.ready()?;
+    }
     tracing::info!("ready (life {})", cx.life);
     let mut fired = Vec::new();
     let mut refreshed = Instant::now();
@@ -391,12 +437,23 @@ fn serve<S: Service, P>(
         };
         let next = service.wake(&inputs, &woke, &cx)?;
         for (key, a) in &mut attached {
-            if let Attached::WhileWanted(listener, guard) = a {
-                attach_while(&waitset, listener, service.wants(*key), guard)?;
+            match a {
+                Attached::WhileWanted(listener, guard) => {
+                    attach_while(&waitset, listener, service.wants(*key), guard)?
+                }
+                Attached::Later(cell, guard @ None) => {
+                    if let Some(listener) = cell.get() {
+                        attach_while(&waitset, listener, true, guard)?
+                    }
+                }
+                _ => {}
             }
         }
-        if refreshed.elapsed() >= PRESENCE_REFRESH {
-            presence.refresh();
+        if let Some(p) = presence
+            .as_ref()
+            .filter(|_| refreshed.elapsed() >= PRESENCE_REFRESH)
+        {
+            p.refresh();
             refreshed = Instant::now();
         }
         Ok(match next {
@@ -405,7 +462,9 @@ fn serve<S: Service, P>(
             Next::Stop => std::ops::ControlFlow::Break(()),
         })
     })?;
-    let _ = presence.stopping();
+    if let Some(p) = &presence {
+        let _ = p.stopping();
+    }
     service.stop(&inputs, &cx)?;
     tracing::info!("stopped");
     Ok(())
@@ -424,6 +483,8 @@ fn attach<'w, K>(
                 Source::Notified(l) => Attached::Notified(waitset.attach_notification(l)?),
                 Source::NotifiedWhileWanted(l) => Attached::WhileWanted(l, None),
                 Source::Every(d) => Attached::Interval(waitset.attach_interval(d)?),
+                Source::Later(cell) => Attached::Later(cell, None),
+                Source::Fd(w) => Attached::Notified(waitset.attach_notification(w)?),
             };
             Ok((k, a))
         })
