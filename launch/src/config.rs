@@ -199,12 +199,88 @@ pub struct Robot {
     /// each (README, "Launching a robot").
     #[serde(rename = "resource", default)]
     pub resources: Vec<ResourceDecl>,
-    /// The services to start: those of `[[service]]`, then each Resource's executor and pool.
+    /// The services to start: those of `[[service]]`, then each Resource's executor and pool,
+    /// then the bridge when `[bridge]` is there.
     #[serde(rename = "service", default)]
     pub services: Vec<Service>,
+    /// The robot's bridge to other hosts (`[bridge]`; docs/bridge.md): the launcher starts
+    /// `ap-bridge` with it.
+    pub bridge: Option<Bridge>,
     /// The Resource table `resources` make, as every process of the robot reads it.
     #[serde(skip)]
     pub table: Resources,
+}
+
+/// `[bridge]`: how the robot's services reach other hosts over Zenoh (docs/bridge.md). Unset
+/// keys take `ap-bridge`'s defaults: listen on loopback only, no scouting, status, listings and
+/// events exported read-only, no command accepted.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bridge {
+    /// Zenoh endpoints to listen on (`tcp/0.0.0.0:7447`, `tls/host:7448`).
+    #[serde(default)]
+    pub listen: Vec<String>,
+    /// Other hosts' bridges to connect to.
+    #[serde(default)]
+    pub connect: Vec<String>,
+    /// Find peers by multicast scouting too.
+    #[serde(default)]
+    pub scouting: bool,
+    /// This robot's services readable from other hosts, as patterns after `ap/<robot>/`.
+    #[serde(default)]
+    pub export: Vec<String>,
+    /// This robot's command channels writable from other hosts (needs `zenoh_config` that
+    /// authenticates every peer).
+    #[serde(default)]
+    pub accept: Vec<String>,
+    /// Other robots whose services are mirrored here (their pools' names in remote Actions).
+    #[serde(default)]
+    pub import: Vec<String>,
+    /// A Zenoh configuration file (JSON5): TLS certificates, users and passwords.
+    pub zenoh_config: Option<PathBuf>,
+}
+
+impl Bridge {
+    /// `ap-bridge`'s arguments for this table.
+    pub fn args(&self) -> Vec<String> {
+        let mut a = Vec::new();
+        let mut each = |flag: &str, values: &[String]| {
+            for v in values {
+                a.extend([format!("--{flag}"), v.clone()]);
+            }
+        };
+        each("listen", &self.listen);
+        each("connect", &self.connect);
+        each("export", &self.export);
+        each("accept", &self.accept);
+        each("import", &self.import);
+        if self.scouting {
+            a.push("--scouting".into());
+        }
+        if let Some(z) = &self.zenoh_config {
+            a.extend(["--zenoh-config".into(), z.display().to_string()]);
+        }
+        a
+    }
+
+    /// The launcher's service for it.
+    fn service(&self) -> Service {
+        Service {
+            name: "bridge".into(),
+            program: "ap-bridge".into(),
+            args: self.args(),
+            after: Vec::new(),
+            restart: Restart::Always,
+            library: false,
+            state: false,
+            world: false,
+            time_scale: false,
+            seed: false,
+            resources: true,
+            selection: None,
+            cpus: None,
+        }
+    }
 }
 
 fn default_grace() -> f64 {
@@ -232,6 +308,7 @@ pub const PROGRAMS: &[&str] = &[
     "leg-detector",
     "pose-forwarder",
     "object-search",
+    "ap-bridge",
 ];
 
 /// CPU numbers a `cpus` list may hold: the size of the set `sched_setaffinity(2)` takes.
@@ -343,6 +420,23 @@ impl Robot {
             ));
         }
         let declared = self.services.len();
+        if let Some(b) = &self.bridge {
+            if self.services.iter().any(|s| s.program == "ap-bridge") {
+                problems.push(format!(
+                    "{file}:1:1: `ap-bridge` is started from the `[bridge]` table; remove its `[[service]]`"
+                ));
+            }
+            let expanded = b.zenoh_config.as_ref().map(|z| {
+                PathBuf::from(
+                    z.to_string_lossy()
+                        .replace("${root}", &self.domain.root.to_string_lossy()),
+                )
+            });
+            let mut b = b.clone();
+            b.zenoh_config = expanded;
+            self.bridge = Some(b.clone());
+            self.services.push(b.service());
+        }
         self.add_resources(&file, text, &mut problems);
         let robot = self;
         let names: Vec<&str> = robot.services.iter().map(|s| s.name.as_str()).collect();
