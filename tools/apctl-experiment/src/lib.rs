@@ -730,6 +730,8 @@ fn launch(
         robot: Some(config.robot.clone()),
         domain: Some(prefix),
         domain_root: Some(root.clone()),
+        zenoh: None,
+        zenoh_config: None,
     })?;
     // Recording from the moment the services exist, before the pools come up.
     let recorder = if a.no_record {

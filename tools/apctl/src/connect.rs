@@ -32,6 +32,15 @@ pub struct RobotArgs {
     /// The robot's iceoryx2 domain root directory.
     #[arg(long, global = true)]
     pub domain_root: Option<PathBuf>,
+    /// Reach the robot from another machine, through its bridge at this Zenoh endpoint
+    /// (`tcp/HOST:7447`; docs/bridge.md): apctl starts `ap-bridge --operator` in a domain of its
+    /// own, which mirrors the robot's services, and talks to those.
+    #[arg(long, global = true, value_name = "ENDPOINT")]
+    pub zenoh: Option<String>,
+    /// With --zenoh: a Zenoh configuration file (JSON5) with this machine's TLS certificate or
+    /// user and password.
+    #[arg(long, global = true, requires = "zenoh")]
+    pub zenoh_config: Option<PathBuf>,
 }
 
 /// A robot's name, domain and root, and how it is started.
@@ -97,11 +106,113 @@ pub struct Robot {
     /// across lives (ARCHITECTURE.md, "Conversations").
     pub life: u64,
     ids: std::cell::RefCell<peer_protocol::RequestIds>,
+    /// The bridge to a robot on another machine (`--zenoh`), dropped after the node.
+    _operator: Option<Operator>,
+}
+
+/// An operator's bridge: `ap-bridge --operator` mirroring one robot into a domain of apctl's own.
+#[derive(Debug)]
+pub struct Operator {
+    child: std::process::Child,
+    domain: String,
+    root: PathBuf,
+}
+
+/// How long apctl waits for the robot's services to arrive over the network.
+const OPERATOR_READY: std::time::Duration = std::time::Duration::from_secs(15);
+
+impl Operator {
+    /// Starts the bridge to `endpoint` for `robot` and waits until it has mirrored the robot's
+    /// services (its `ready` line), or says why not.
+    pub fn start(
+        robot: &str,
+        endpoint: &str,
+        zenoh_config: Option<&PathBuf>,
+    ) -> anyhow::Result<Self> {
+        use std::io::BufRead;
+        use std::os::unix::process::CommandExt;
+        let exe = std::env::current_exe()
+            .context("finding apctl's own binary")?
+            .with_file_name("ap-bridge");
+        let domain = format!("ap_op_{}", std::process::id());
+        let root = std::env::temp_dir().join(format!("actionpool-operator-{}", std::process::id()));
+        std::fs::create_dir_all(&root)
+            .with_context(|| format!("making the operator's domain root {}", root.display()))?;
+        let mut cmd = std::process::Command::new(&exe);
+        cmd.args([
+            "--operator",
+            "--robot",
+            robot,
+            "--domain",
+            &domain,
+            "--connect",
+            endpoint,
+        ])
+        .arg("--domain-root")
+        .arg(&root)
+        .stdout(std::process::Stdio::piped());
+        if let Some(z) = zenoh_config {
+            cmd.arg("--zenoh-config").arg(z);
+        }
+        // The bridge ends with apctl, however apctl ends (it asks for SIGTERM at its parent's
+        // death, and checks that its parent is still this process).
+        cmd.arg("--parent").arg(std::process::id().to_string());
+        let _ = cmd.process_group(0);
+        let mut child = cmd
+            .spawn()
+            .with_context(|| format!("starting {} (build the workspace)", exe.display()))?;
+        let stdout = child.stdout.take().context("the bridge's output")?;
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let mut lines = std::io::BufReader::new(stdout).lines();
+            let ready = lines
+                .next()
+                .and_then(|l| l.ok())
+                .filter(|l| l.starts_with("ready"));
+            let _ = tx.send(ready.is_some());
+            // Keep reading so the bridge never blocks on a full pipe.
+            for _ in lines {}
+        });
+        let op = Self {
+            child,
+            domain,
+            root,
+        };
+        match rx.recv_timeout(OPERATOR_READY) {
+            Ok(true) => Ok(op),
+            Ok(false) => anyhow::bail!(
+                "the bridge to {endpoint} stopped before robot `{robot}` was reached (its log is above)"
+            ),
+            Err(_) => anyhow::bail!(
+                "no services of robot `{robot}` came from {endpoint} within {} s: is its bridge listening there (`[bridge]` in its configuration), and is the robot's name right?",
+                OPERATOR_READY.as_secs()
+            ),
+        }
+    }
+}
+
+impl Drop for Operator {
+    fn drop(&mut self) {
+        let pid = nix::unistd::Pid::from_raw(self.child.id() as i32);
+        let _ = nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM);
+        let _ = self.child.wait();
+        let _ = runtime::domain::remove_leftovers(&self.domain);
+        let _ = std::fs::remove_dir_all(&self.root);
+    }
 }
 
 impl Robot {
     pub fn connect(args: &RobotArgs) -> anyhow::Result<Self> {
-        let target = args.target()?;
+        let mut target = args.target()?;
+        let operator = match &args.zenoh {
+            Some(endpoint) => {
+                let op = Operator::start(&target.robot, endpoint, args.zenoh_config.as_ref())?;
+                target.domain = op.domain.clone();
+                target.domain_root = op.root.clone();
+                Some(op)
+            }
+            None => None,
+        };
         let config = runtime::domain::config(&target.domain, &target.domain_root)?;
         let node = NodeBuilder::new()
             .config(&config)
@@ -114,6 +225,7 @@ impl Robot {
             target,
             life: life.get(),
             ids: std::cell::RefCell::new(peer_protocol::RequestIds::new(life)),
+            _operator: operator,
         })
     }
 
