@@ -90,6 +90,8 @@ const BOOKKEEPING_DELAY: Duration = Duration::from_millis(2);
 const EAGER_LISTING_BYTES: usize = 64 * 1024;
 /// The slow tick: deadlines, the deadman's heartbeat, peers that were down, late readers.
 const TICK: Duration = Duration::from_millis(500);
+/// Ticks between two sends of an unchanged status and listing.
+const REPUBLISH_TICKS: u64 = 2;
 /// Selections, and candidates per selection, the published listing carries.
 const LISTED_EXPLANATIONS: usize = 16;
 const LISTED_CANDIDATES: usize = 64;
@@ -157,6 +159,8 @@ pub struct Pool {
     sender: String,
     /// The listing changed since it was last published.
     listing_dirty: bool,
+    /// Slow ticks since the start (the state is sent again every [`REPUBLISH_TICKS`]).
+    ticks: u64,
     /// How long the listing last published was [bytes]: a small one goes out with every
     /// change, a large one at most every tick.
     listing_bytes: usize,
@@ -274,6 +278,7 @@ pub fn open(
         life: cx.life().get(),
         sender: format!("pool/{}", r.as_str()),
         listing_dirty: true,
+        ticks: 0,
         // Not known before the first listing: that one goes out once the pool is ready (a
         // listing of thousands of Actions takes milliseconds to make), not with the first flush.
         listing_bytes: usize::MAX,
@@ -637,6 +642,14 @@ impl Pool {
             self.out.hal.heartbeat(self.life)?;
         }
         self.tick()?;
+        // Once a second the latest status and listing again (the same sequence number): a
+        // reader on another host joins through a bridge whose subscriber here took the history
+        // long before, so a state sent only on change would never reach it.
+        self.ticks += 1;
+        if self.ticks.is_multiple_of(REPUBLISH_TICKS) {
+            self.listing_dirty = true;
+            self.send_status()?;
+        }
         self.publish_listing()?;
         self.out.status.refresh()?;
         self.out.listing.refresh()?;
@@ -654,14 +667,7 @@ impl Pool {
         let f = self.driver.flush();
         if f.status {
             self.status_seq += 1;
-            let status = wire::status(
-                self.life,
-                self.stamp(),
-                self.status_seq,
-                self.settings.resource,
-                &self.driver,
-            );
-            self.out.status.send(status)?;
+            self.send_status()?;
         }
         let generation = match f.state {
             Some(changes) => self.writer.submit(changes)?,
@@ -702,6 +708,18 @@ impl Pool {
     }
 
     /// Publishes the full listing when it changed.
+    fn send_status(&mut self) -> anyhow::Result<()> {
+        let status = wire::status(
+            self.life,
+            self.stamp(),
+            self.status_seq,
+            self.settings.resource,
+            &self.driver,
+        );
+        self.out.status.send(status)?;
+        Ok(())
+    }
+
     fn publish_listing(&mut self) -> anyhow::Result<()> {
         if !self.listing_dirty {
             return Ok(());
