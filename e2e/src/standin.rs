@@ -341,6 +341,18 @@ impl Drop for Launched {
 impl Launched {
     /// Starts `ap-launch` on a configuration written under `root`, Tasks from `lib`.
     pub fn start(root: &Path, lib: &Path, tag: &str) -> Self {
+        Self::start_with(root, lib, tag, "", None)
+    }
+
+    /// [`Launched::start`] with `extra` appended to the configuration (a `[bridge]` table),
+    /// launched inside the network namespace `netns` when one is given (`ip netns exec`).
+    pub fn start_with(
+        root: &Path,
+        lib: &Path,
+        tag: &str,
+        extra: &str,
+        netns: Option<&str>,
+    ) -> Self {
         use std::io::{BufRead, BufReader};
         let prefix = format!("ap_{tag}_{}", std::process::id());
         let domain_root = root.join("domain");
@@ -353,8 +365,17 @@ impl Launched {
             root.join("state").display()
         );
         let path = root.join("robot.toml");
-        std::fs::write(&path, config).expect("config");
-        let mut child = Command::new(crate::binary("ap-launch"))
+        std::fs::write(&path, config + extra).expect("config");
+        let mut command = match netns {
+            Some(ns) => {
+                let mut c = Command::new("ip");
+                c.args(["netns", "exec", ns])
+                    .arg(crate::binary("ap-launch"));
+                c
+            }
+            None => Command::new(crate::binary("ap-launch")),
+        };
+        let mut child = command
             .arg(&path)
             .stderr(Stdio::piped())
             .stdin(Stdio::null())

@@ -84,6 +84,6 @@ fn every_service_runs_through_the_runtime() {
             run_through_runtime += 1;
         }
     }
-    // One `runtime::run` per process: each service's main.rs and each perception agent.
-    assert_eq!(run_through_runtime, 11, "{shells:?}");
+    // One `runtime::run` per process: each service's main.rs (ap-bridge included) and each perception agent.
+    assert_eq!(run_through_runtime, 12, "{shells:?}");
 }

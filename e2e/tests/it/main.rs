@@ -2,6 +2,7 @@
 //! binary per file linked the crate and iceoryx2 once each).
 
 mod apctl_commands;
+mod bridge;
 mod executor_on_sim;
 mod experiments;
 mod launcher;
