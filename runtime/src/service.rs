@@ -122,6 +122,16 @@ impl Context {
         &self.node
     }
 
+    /// Another node of this process in the domain, named `name`, for a part that takes a node
+    /// of its own (iceoryx2's link owns the node it bridges through).
+    pub fn another_node(&self, name: &str) -> anyhow::Result<Node<Ipc>> {
+        NodeBuilder::new()
+            .name(&NodeName::new(name).context("node name")?)
+            .config(&self.config)
+            .create::<Ipc>()
+            .context("creating an iceoryx2 node")
+    }
+
     /// The robot's service names.
     pub fn names(&self) -> &ServiceNames {
         &self.names

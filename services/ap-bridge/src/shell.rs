@@ -7,7 +7,6 @@ use std::collections::BTreeSet;
 use std::rc::Rc;
 use std::time::Duration;
 
-use anyhow::Context as _;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
 use iceoryx2_integrations_zenoh_link_carrier::ZenohCarrier;
@@ -142,10 +141,7 @@ impl Bridge {
         ev.max_listeners = 8;
         ev.max_notifiers = 8;
         let tunnel = Tunnel::new(carrier, &mirror_config);
-        let node = NodeBuilder::new()
-            .config(cx.config())
-            .create::<Ipc>()
-            .context("creating the link's node")?;
+        let node = cx.another_node("ap-bridge-link")?;
         let filter = scope.clone();
         let mut link =
             Link::new(node, tunnel).with_filter(move |name| filter.admits(name.as_str()));
