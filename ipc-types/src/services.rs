@@ -144,11 +144,6 @@ impl ServiceNames {
         })
     }
 
-    /// The robot's name, as its services carry it.
-    pub fn robot(&self) -> String {
-        self.prefix.trim_start_matches("ap/").to_string()
-    }
-
     /// An event service inside one pool process: its state writer thread tells its main thread
     /// that a generation is on disk. The pool creates it itself; nothing else opens it.
     pub fn pool_persisted(&self, r: Resource) -> String {
@@ -189,7 +184,7 @@ mod tests {
         let n = names.len();
         names.dedup();
         assert_eq!(names.len(), n);
-        assert_eq!(n, 32 + 12 * resources.len());
+        assert_eq!(n, 33 + 12 * resources.len());
     }
 
     #[test]

@@ -73,12 +73,16 @@ impl Hosts {
         }
     }
 
-    /// `apctl` on the operator's machine, with `args`.
-    fn apctl(&self, args: &[&str]) -> Output {
+    /// `apctl --zenoh endpoint [--zenoh-config login] args` for the robot `test`, on the
+    /// operator's machine.
+    fn apctl(&self, endpoint: &str, login: Option<&str>, args: &[&str]) -> Output {
+        let mut all = vec!["--robot", "test", "--zenoh", endpoint];
+        all.extend(login.map(|l| ["--zenoh-config", l]).into_iter().flatten());
+        all.extend_from_slice(args);
         Command::new("ip")
             .args(["netns", "exec", &self.operator])
             .arg(e2e::binary("apctl"))
-            .args(args)
+            .args(all)
             .current_dir(e2e::repo())
             .output()
             .expect("apctl")
@@ -150,18 +154,11 @@ fn an_operator_on_another_host_reads_and_commands_the_robot_and_a_stranger_canno
     let zenoh_config = operator_zenoh.to_str().expect("utf-8");
 
     // Pool status from the other host: the same pool, the same (empty) contents.
-    let remote = hosts.apctl(&[
-        "--robot",
-        "test",
-        "--zenoh",
+    let remote = hosts.apctl(
         &endpoint,
-        "--zenoh-config",
-        zenoh_config,
-        "pool",
-        "status",
-        "--pool",
-        "base",
-    ]);
+        Some(zenoh_config),
+        &["pool", "status", "--pool", "base"],
+    );
     assert!(remote.status.success(), "{}", text(&remote));
     let local = robot.apctl(&["pool", "status", "--pool", "base"]);
     let first_line = |o: &Output| {
@@ -180,17 +177,7 @@ fn an_operator_on_another_host_reads_and_commands_the_robot_and_a_stranger_canno
     );
 
     // A Task added from the other host is acknowledged there and runs in the robot's pool.
-    let added = hosts.apctl(&[
-        "--robot",
-        "test",
-        "--zenoh",
-        &endpoint,
-        "--zenoh-config",
-        zenoh_config,
-        "task",
-        "add",
-        "Visit.xml",
-    ]);
+    let added = hosts.apctl(&endpoint, Some(zenoh_config), &["task", "add", "Visit.xml"]);
     assert!(added.status.success(), "{}", text(&added));
     let on_robot = status_with(&robot, "Visit");
     assert!(
@@ -201,15 +188,7 @@ fn an_operator_on_another_host_reads_and_commands_the_robot_and_a_stranger_canno
 
     // A stranger without the password does not get in: no status, no command reaches a pool.
     let before = on_robot.matches("Visit").count();
-    let stranger = hosts.apctl(&[
-        "--robot",
-        "test",
-        "--zenoh",
-        &endpoint,
-        "task",
-        "add",
-        "Visit.xml",
-    ]);
+    let stranger = hosts.apctl(&endpoint, None, &["task", "add", "Visit.xml"]);
     assert!(!stranger.status.success(), "{}", text(&stranger));
     assert!(
         String::from_utf8_lossy(&stranger.stderr).contains("no services of robot `test`"),
@@ -233,20 +212,10 @@ fn by_default_the_bridge_exports_status_read_only() {
     robot.line_with("pool-base          running");
     robot.line_with("ap-bridge: ready");
 
-    let remote = hosts.apctl(&[
-        "--robot", "test", "--zenoh", &endpoint, "pool", "status", "--pool", "base",
-    ]);
+    let remote = hosts.apctl(&endpoint, None, &["pool", "status", "--pool", "base"]);
     assert!(remote.status.success(), "{}", text(&remote));
     // No command channel crosses: apctl on the other host finds none to send on.
-    let added = hosts.apctl(&[
-        "--robot",
-        "test",
-        "--zenoh",
-        &endpoint,
-        "task",
-        "add",
-        "Visit.xml",
-    ]);
+    let added = hosts.apctl(&endpoint, None, &["task", "add", "Visit.xml"]);
     assert!(!added.status.success(), "{}", text(&added));
     let on_robot = status_with(&robot, "never");
     assert!(!on_robot.contains("Visit"), "{on_robot}");

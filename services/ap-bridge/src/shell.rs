@@ -9,6 +9,7 @@ use std::time::Duration;
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::prelude::*;
+use iceoryx2::service::static_config::messaging_pattern::MessagingPattern as Pattern;
 use iceoryx2_integrations_zenoh_link_carrier::ZenohCarrier;
 use iceoryx2_link::Link;
 use iceoryx2_link_tunnel::Tunnel;
@@ -76,6 +77,8 @@ impl std::fmt::Debug for Bridge {
 #[derive(Debug, Clone)]
 pub struct Plan {
     pub args: BridgeArgs,
+    /// Which services cross, by name.
+    pub scope: Scope,
     /// This robot's services with how each crosses (empty on an operator's machine).
     pub own: Vec<(String, Crossing)>,
     pub operator: bool,
@@ -101,11 +104,11 @@ impl Plan {
             args.import = vec![robot.to_string()];
         }
         let names = ipc_types::services::ServiceNames::new(robot)?;
+        let scope = Scope::new((!operator).then_some(robot), &args)?;
         let own = match operator {
             true => Vec::new(),
-            false => own_services(&names, resources, &Scope::new(Some(robot), &args)?),
+            false => own_services(&names, resources, &scope),
         };
-        let scope = Scope::new((!operator).then_some(robot), &args)?;
         let zenoh = crate::config::zenoh_config(&args, &read_only_keys(&own)?, operator)?;
         if scope.accepts_commands() && !crate::config::authenticates(&zenoh) {
             anyhow::bail!(
@@ -115,6 +118,7 @@ impl Plan {
         }
         Ok(Self {
             args,
+            scope,
             own,
             operator,
             zenoh,
@@ -124,8 +128,7 @@ impl Plan {
 
 impl Bridge {
     pub fn open(plan: &Plan, cx: &Context) -> anyhow::Result<(Self, Inputs)> {
-        let robot = (!plan.operator).then(|| cx.names().robot());
-        let scope = Rc::new(Scope::new(robot.as_deref(), &plan.args)?);
+        let scope = Rc::new(plan.scope.clone());
         let carrier = ZenohCarrier::create(plan.zenoh.clone())
             .map_err(|e| anyhow::anyhow!("opening the Zenoh session: {e}"))?;
         // Mirrors are made with this domain's defaults: give them what our state topics have
@@ -188,15 +191,22 @@ impl Bridge {
             self.counts.errors += 1;
             tracing::warn!("discovery: {e}");
         }
-        let mut mirrors = Vec::new();
         let imports = self.scope.imports().to_vec();
+        if imports.is_empty() {
+            // Nothing mirrored here: the link's own listing was the only one needed.
+            return Ok(());
+        }
+        let mut mirrors = Vec::new();
         let listed = <Ipc as iceoryx2::service::Service>::list(cx.config(), |details| {
             let name = details.static_details.name().as_str().to_string();
             if imports.iter().any(|i| name.starts_with(i.as_str())) {
                 let pattern = details.static_details.messaging_pattern();
                 let foreign = match pattern {
-                    iceoryx2::service::static_config::messaging_pattern::MessagingPattern::PublishSubscribe(_) => {
-                        let t = details.static_details.publish_subscribe().message_type_details();
+                    Pattern::PublishSubscribe(_) => {
+                        let t = details
+                            .static_details
+                            .publish_subscribe()
+                            .message_type_details();
                         [&t.payload, &t.user_header]
                             .iter()
                             .map(|d| d.type_name().to_string())
@@ -204,10 +214,7 @@ impl Bridge {
                     }
                     _ => None,
                 };
-                let is_event = matches!(
-                    pattern,
-                    iceoryx2::service::static_config::messaging_pattern::MessagingPattern::Event(_)
-                );
+                let is_event = matches!(pattern, Pattern::Event(_));
                 mirrors.push((name, is_event, foreign));
             }
             CallbackProgression::Continue
