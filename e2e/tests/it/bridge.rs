@@ -2,10 +2,16 @@
 //! for the robot's computer and an operator's; each has its own iceoryx2 domain, and only Zenoh
 //! over TCP joins them.
 
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
 use e2e::standin::{Launched, write_visit_library};
+use iceoryx2::prelude::*;
+use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolReply, PoolStatus};
+use ipc_types::services::ServiceNames;
+use ipc_types::{Name, ReplyStatus, Resource};
+use runtime::channel::{Ipc, Receiver, Sender};
 
 /// Two network namespaces joined by a veth pair: `robot` at 10.77.N.1, `operator` at 10.77.N.2.
 struct Hosts {
@@ -123,34 +129,8 @@ fn status_with(robot: &Launched, what: &str) -> String {
 fn an_operator_on_another_host_reads_and_commands_the_robot_and_a_stranger_cannot() {
     let hosts = Hosts::new("op");
     let root = tempfile::tempdir().expect("tmp");
-    let lib = root.path().join("lib");
-    write_visit_library(&lib);
     // The robot accepts pool commands from authenticated peers only (user and password).
-    let users = root.path().join("users.txt");
-    std::fs::write(&users, "operator:s3cret\n").expect("users");
-    let robot_zenoh = root.path().join("robot-zenoh.json5");
-    std::fs::write(
-        &robot_zenoh,
-        format!(
-            "{{ transport: {{ auth: {{ usrpwd: {{ user: \"robot\", password: \"r0bot\", dictionary_file: \"{}\" }} }} }} }}",
-            users.display()
-        ),
-    )
-    .expect("zenoh config");
-    let operator_zenoh = root.path().join("operator-zenoh.json5");
-    std::fs::write(
-        &operator_zenoh,
-        "{ transport: { auth: { usrpwd: { user: \"operator\", password: \"s3cret\" } } } }",
-    )
-    .expect("zenoh config");
-    let endpoint = format!("tcp/{}:7447", hosts.robot_ip);
-    let bridge = format!(
-        "\n[bridge]\nlisten = [\"{endpoint}\"]\naccept = [\"*/pool/command\"]\nzenoh_config = \"{}\"\n",
-        robot_zenoh.display()
-    );
-    let robot = Launched::start_with(root.path(), &lib, "bridge", &bridge, Some(&hosts.robot));
-    robot.line_with("pool-base          running");
-    robot.line_with("ap-bridge: ready");
+    let (robot, endpoint, operator_zenoh) = logged_in_robot(&hosts, root.path(), "bridge");
     let zenoh_config = operator_zenoh.to_str().expect("utf-8");
 
     // Pool status from the other host: the same pool, the same (empty) contents.
@@ -243,5 +223,196 @@ fn a_bridge_that_accepts_commands_without_authentication_refuses_to_start() {
     assert!(
         err.contains("needs a Zenoh configuration that authenticates every peer"),
         "{err}"
+    );
+}
+
+/// A robot in `hosts.robot` whose bridge listens on the veth and accepts pool commands from
+/// peers with a user and password; returns it, its endpoint and the operator's Zenoh login file.
+fn logged_in_robot(hosts: &Hosts, root: &Path, tag: &str) -> (Launched, String, PathBuf) {
+    let lib = root.join("lib");
+    write_visit_library(&lib);
+    let users = root.join("users.txt");
+    std::fs::write(&users, "operator:s3cret\n").expect("users");
+    let robot_zenoh = root.join("robot-zenoh.json5");
+    std::fs::write(
+        &robot_zenoh,
+        format!(
+            "{{ transport: {{ auth: {{ usrpwd: {{ user: \"robot\", password: \"r0bot\", dictionary_file: \"{}\" }} }} }} }}",
+            users.display()
+        ),
+    )
+    .expect("zenoh config");
+    let operator_zenoh = root.join("operator-zenoh.json5");
+    std::fs::write(
+        &operator_zenoh,
+        "{ transport: { auth: { usrpwd: { user: \"operator\", password: \"s3cret\" } } } }",
+    )
+    .expect("zenoh config");
+    let endpoint = format!("tcp/{}:7447", hosts.robot_ip);
+    let bridge = format!(
+        "\n[bridge]\nlisten = [\"{endpoint}\"]\naccept = [\"*/pool/command\"]\nzenoh_config = \"{}\"\n",
+        robot_zenoh.display()
+    );
+    let robot = Launched::start_with(root, &lib, tag, &bridge, Some(&hosts.robot));
+    robot.line_with("pool-base          running");
+    robot.line_with("ap-bridge: ready");
+    (robot, endpoint, operator_zenoh)
+}
+
+/// An operator's bridge in `hosts.operator`, mirroring robot `test` into a domain of the
+/// test's own, once it says it is ready.
+struct OperatorBridge {
+    child: std::process::Child,
+    domain: runtime::domain::OwnedDomain,
+}
+
+impl OperatorBridge {
+    fn start(hosts: &Hosts, endpoint: &str, login: &Path, root: &Path) -> Self {
+        use std::io::BufRead;
+        let domain_root = root.join("operator-domain");
+        std::fs::create_dir_all(&domain_root).expect("root");
+        let domain = runtime::domain::OwnedDomain::unique("op", &domain_root).expect("domain");
+        let mut child = Command::new("ip")
+            .args(["netns", "exec", &hosts.operator])
+            .arg(e2e::binary("ap-bridge"))
+            .args([
+                "--operator",
+                "--robot",
+                "test",
+                "--connect",
+                endpoint,
+                "--domain",
+                &domain.prefix,
+            ])
+            .arg("--domain-root")
+            .arg(&domain_root)
+            .arg("--zenoh-config")
+            .arg(login)
+            .stdout(std::process::Stdio::piped())
+            .spawn()
+            .expect("ap-bridge");
+        let stdout = child.stdout.take().expect("stdout");
+        let line = std::io::BufReader::new(stdout).lines().next();
+        assert!(
+            line.as_ref()
+                .is_some_and(|l| l.as_ref().is_ok_and(|l| l.starts_with("ready"))),
+            "the operator's bridge said {line:?}"
+        );
+        Self { child, domain }
+    }
+
+    fn node(&self) -> Node<Ipc> {
+        NodeBuilder::new()
+            .config(&self.domain.config)
+            .create::<Ipc>()
+            .expect("node")
+    }
+}
+
+impl Drop for OperatorBridge {
+    fn drop(&mut self) {
+        let _ = nix::sys::signal::kill(
+            nix::unistd::Pid::from_raw(self.child.id() as i32),
+            nix::sys::signal::Signal::SIGTERM,
+        );
+        let _ = self.child.wait();
+    }
+}
+
+#[test]
+fn a_write_on_a_read_only_mirror_never_reaches_the_robot_while_an_accepted_one_does() {
+    let hosts = Hosts::new("fg");
+    let root = tempfile::tempdir().expect("tmp");
+    let (robot, endpoint, login) = logged_in_robot(&hosts, root.path(), "bridgefg");
+    let operator = OperatorBridge::start(&hosts, &endpoint, &login, root.path());
+    let base = Resource::named("base");
+    let names = ServiceNames::new("test").expect("names");
+
+    // On the robot: its base pool's status as the robot's own processes read it.
+    let robot_config = runtime::domain::config(
+        &robot.prefix,
+        &robot.domain_root.canonicalize().expect("root"),
+    )
+    .expect("domain");
+    let robot_node = NodeBuilder::new()
+        .config(&robot_config)
+        .create::<Ipc>()
+        .expect("node");
+    let status: Receiver<PoolStatus> =
+        Receiver::open(&robot_node, &names.pool_status(base)).expect("status");
+
+    // On the operator's machine, a forged status on the mirror of the read-only pool status. It
+    // must never reach the robot. (Seen with iceoryx2-link 0.10: even with the bridge's access
+    // control rule switched off, its frames reach the robot's Zenoh session but the link ingests
+    // none into `pool/status`, for a reason not yet found; the rule is the guard we rely on.)
+    let node = operator.node();
+    let forged: Sender<PoolStatus> =
+        Sender::open(&node, &names.pool_status(base)).expect("the status mirror");
+    const FORGED_LIFE: u64 = 0xF0F0_F0F0;
+    // A well-formed status (a real one, with another life and count), so that only the bridge
+    // can keep it from the robot, not the receiver's checks.
+    let mut real = None;
+    assert!(
+        status
+            .wait_until(Duration::from_secs(5), |s| {
+                real = Some(*s);
+                true
+            })
+            .expect("status"),
+        "the robot's pool sends its status"
+    );
+    let fake = PoolStatus {
+        life: FORGED_LIFE,
+        tasks: 99,
+        ..real.expect("a status")
+    };
+    // Forged every 100 ms for 4 s while the robot's side is read (the pool sends its own
+    // status once a second, so some of its own come in the same window).
+    let mut seen = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(4);
+    while Instant::now() < deadline {
+        forged.send(fake).expect("send");
+        status
+            .wait_until(Duration::from_millis(100), |s| {
+                seen.push(s.life);
+                false
+            })
+            .expect("status");
+    }
+    assert!(!seen.is_empty(), "the robot's own status came");
+    assert!(
+        !seen.contains(&FORGED_LIFE),
+        "a forged status reached the robot: {seen:x?}"
+    );
+
+    // The accepted command channel carries: a Task added on the mirror is acknowledged.
+    let commands: Sender<PoolCommand> =
+        Sender::open(&node, &names.pool_command(base)).expect("the command mirror");
+    let replies: Receiver<PoolReply> =
+        Receiver::open(&node, &names.pool_reply(base)).expect("the reply mirror");
+    let cmd = PoolCommand {
+        id: 7,
+        sender: Name::new("operator"),
+        kind: PoolCommandKind::AddTask.into(),
+        file: "Visit.xml".into(),
+        instances: 1,
+        ..Default::default()
+    };
+    let mut ok = false;
+    for _ in 0..20 {
+        commands.send(cmd.clone()).expect("send");
+        if replies
+            .wait_until(Duration::from_millis(500), |r| {
+                ok = r.id == 7 && r.status == ReplyStatus::Ok;
+                r.id == 7
+            })
+            .expect("reply")
+        {
+            break;
+        }
+    }
+    assert!(
+        ok,
+        "the robot's pool acknowledged the Task sent from the other host"
     );
 }

@@ -148,6 +148,10 @@ impl Bridge {
         let filter = scope.clone();
         let mut link =
             Link::new(node, tunnel).with_filter(move |name| filter.admits(name.as_str()));
+        if tracing::enabled!(tracing::Level::TRACE) {
+            // What every bridge moved at each propagation, in the log (`RUST_LOG=trace`).
+            link = link.with_monitoring();
+        }
         let wake = link
             .listener()
             .map_err(|e| anyhow::anyhow!("the link's listener: {e}"))?;
@@ -339,4 +343,20 @@ pub fn own_services(
         })
         .filter(|(_, c)| *c != Crossing::Local)
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_our_payloads_of_another_version_are_foreign() {
+        let ours = std::any::type_name::<ipc_types::pool::PoolStatus>();
+        assert!(!is_foreign_version(ours), "{ours}");
+        assert!(is_foreign_version("ipc_types::v9::pool::PoolStatus"));
+        assert!(is_foreign_version("ipc_types::pool::PoolStatus"));
+        // Not ours at all (a slice's element, another program's type): not counted.
+        assert!(!is_foreign_version("u8"));
+        assert!(!is_foreign_version("other::v9::Thing"));
+    }
 }
