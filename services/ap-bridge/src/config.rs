@@ -19,8 +19,9 @@ use iceoryx2::service::messaging_pattern::MessagingPattern;
 use iceoryx2::service::service_hash::ServiceHash;
 
 /// The default exports: what `apctl pool status`, `monitor` and a recorder read.
+/// Not the simulator's clock: it ticks at every simulation step (hundreds of times a second),
+/// and each tick would wake the bridge; export it (`--export sim/clock`) for a remote recorder.
 pub const READ_ONLY: &[&str] = &[
-    "sim/clock",
     "robot/presence",
     "robot/speech",
     "launch/status",
@@ -294,7 +295,12 @@ mod tests {
             s.crossing("ap/rolloottori/base/pool/status"),
             Crossing::Exported
         );
-        assert_eq!(s.crossing("ap/rolloottori/sim/clock"), Crossing::Exported);
+        assert_eq!(
+            s.crossing("ap/rolloottori/robot/presence"),
+            Crossing::Exported
+        );
+        // The clock ticks at every simulation step: not exported unless asked for.
+        assert_eq!(s.crossing("ap/rolloottori/sim/clock"), Crossing::Local);
         assert_eq!(
             s.crossing("ap/rolloottori/base/pool/command"),
             Crossing::Local

@@ -22,8 +22,8 @@ struct Args {
     /// runs in), export nothing, print `ready N` once its N services are here.
     #[arg(long)]
     operator: bool,
-    /// With --operator: the process that started it (apctl); the bridge ends when it does.
-    #[arg(long, requires = "operator")]
+    /// The process that started it (apctl, a benchmark); the bridge ends when it does.
+    #[arg(long)]
     parent: Option<u32>,
     /// The robot's Resources (the launcher passes them): which pools' services are exported.
     #[arg(long, default_value_t = Resources::default())]

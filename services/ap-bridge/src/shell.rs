@@ -16,12 +16,18 @@ use iceoryx2_link_tunnel::Tunnel;
 use ipc_types::bridge::BridgeStatus;
 use runtime::channel::{Ipc, Sender};
 use runtime::service::{Context, Next, Source, Woke};
+use zenoh::Wait;
 
 use crate::config::{BridgeArgs, Crossing, Scope};
 
 /// How often the bridge looks for services made or removed in its own domain (the link has no
-/// wake-up for those; offers from other hosts wake it at once).
-pub const DISCOVERY: Duration = Duration::from_millis(500);
+/// wake-up for those). A round lists every service of the domain with the nodes that hold it:
+/// about 1,800 files opened on a launched robot, a fifth of a core at two rounds a second, so
+/// rounds are slow, and run at once when a host joins or leaves.
+pub const DISCOVERY: Duration = Duration::from_secs(5);
+
+/// Rounds while an operator's bridge waits for its robot's services to come in.
+pub const FIRST_ROUNDS: Duration = Duration::from_millis(300);
 
 /// Mirrors of other hosts' services whose notifications the bridge can wait on at once.
 pub const MIRROR_SLOTS: usize = 96;
@@ -52,6 +58,10 @@ pub struct Inputs {
 /// The bridge's state.
 pub struct Bridge {
     link: Link<Ipc, Backend>,
+    /// The Zenoh session the link's carrier runs on (asked how many peers it has).
+    session: zenoh::Session,
+    /// Peers connected at the last discovery round: with none, nothing here is worth waking for.
+    peers: usize,
     scope: Rc<Scope>,
     status: Option<Sender<BridgeStatus>>,
     counts: BridgeStatus,
@@ -129,8 +139,11 @@ impl Plan {
 impl Bridge {
     pub fn open(plan: &Plan, cx: &Context) -> anyhow::Result<(Self, Inputs)> {
         let scope = Rc::new(plan.scope.clone());
-        let carrier = ZenohCarrier::create(plan.zenoh.clone())
+        let session = zenoh::open(plan.zenoh.clone())
+            .wait()
             .map_err(|e| anyhow::anyhow!("opening the Zenoh session: {e}"))?;
+        let carrier = ZenohCarrier::open(session.clone())
+            .map_err(|e| anyhow::anyhow!("the link's carrier on the Zenoh session: {e}"))?;
         // Mirrors are made with this domain's defaults: give them what our state topics have
         // (a late reader gets the latest sample) and room for several readers and writers.
         let mut mirror_config = cx.config().clone();
@@ -177,6 +190,8 @@ impl Bridge {
         };
         let bridge = Self {
             link,
+            session,
+            peers: 0,
             scope,
             status,
             counts,
@@ -191,6 +206,7 @@ impl Bridge {
     /// One discovery round: the link's, then the mirrors looked over (wake-up slots, versions).
     fn discover(&mut self, p: &Inputs, cx: &Context) -> anyhow::Result<()> {
         self.counts.discoveries += 1;
+        self.peers = self.session.info().peers_zid().wait().count();
         if let Err(e) = self.link.discover() {
             self.counts.errors += 1;
             tracing::warn!("discovery: {e}");
@@ -303,7 +319,11 @@ impl runtime::service::Service for Bridge {
 
     fn sources<'a>(&self, p: &'a Inputs) -> Vec<(Key, Source<'a>)> {
         let mut s = vec![(Key::Link, Source::Fd(&p.wake))];
-        s.extend(p.own.iter().map(|l| (Key::Local, Source::Notified(l))));
+        s.extend(
+            p.own
+                .iter()
+                .map(|l| (Key::Local, Source::NotifiedWhileWanted(l))),
+        );
         s.extend(p.mirrors.iter().map(|c| (Key::Local, Source::Later(c))));
         s.push((Key::Discover, Source::Every(DISCOVERY)));
         s
@@ -315,16 +335,25 @@ impl runtime::service::Service for Bridge {
         for l in p.own.iter().chain(p.mirrors.iter().filter_map(|c| c.get())) {
             let _ = l.try_wait(|_| {});
         }
-        if woke.first() || woke.by(Key::Discover) {
+        // A host that joins or leaves wakes the link: look at once rather than at the next tick.
+        let peers_changed =
+            woke.by(Key::Link) && self.session.info().peers_zid().wait().count() != self.peers;
+        // An operator's bridge looks often until its robot's services are in.
+        let waiting = self.announce_ready && woke.fired().is_empty();
+        if woke.first() || woke.by(Key::Discover) || peers_changed || waiting {
             self.discover(p, cx)?;
             self.publish()?;
         }
+        let next = match self.announce_ready {
+            true => Next::WaitAtMost(FIRST_ROUNDS),
+            false => Next::Wait,
+        };
         self.counts.wakes += 1;
         if let Err(e) = self.link.propagate() {
             self.counts.errors += 1;
             tracing::warn!("propagation: {e}");
         }
-        Ok(Next::Wait)
+        Ok(next)
     }
 }
 
