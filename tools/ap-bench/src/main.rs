@@ -17,6 +17,7 @@ use iceoryx2::prelude::*;
 use runtime::channel::Ipc;
 use runtime::domain::OwnedDomain;
 
+mod bridge;
 mod idle;
 mod pool;
 mod reaction;
@@ -83,6 +84,32 @@ enum Sub {
         /// Commands outstanding in the throughput run.
         #[arg(long, default_value_t = 32)]
         window: usize,
+    },
+    /// One hop between two hosts: two network namespaces, two `ap-bridge`s, against raw Zenoh
+    /// between the same namespaces in the same run (needs root for the namespaces; loopback
+    /// otherwise): `ap-bench bridge`.
+    Bridge {
+        /// Round trips per case and repeat.
+        #[arg(long, default_value_t = 500)]
+        rounds: usize,
+        /// Times each case runs, alternating.
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+    },
+    #[command(hide = true)]
+    BridgeSide {
+        #[arg(long)]
+        case: String,
+        #[arg(long)]
+        ping: bool,
+        #[arg(long)]
+        rounds: usize,
+        #[arg(long)]
+        endpoint: String,
+        #[arg(long)]
+        bridge: PathBuf,
+        #[arg(long)]
+        root: PathBuf,
     },
     #[command(hide = true)]
     Relay {
@@ -156,6 +183,20 @@ fn run() -> anyhow::Result<()> {
     }) = &args.echo
     {
         return pool::run(sizes, *commands, (*window).max(2));
+    }
+    if let Some(Sub::Bridge { rounds, repeats }) = &args.echo {
+        return bridge::run(*rounds, *repeats);
+    }
+    if let Some(Sub::BridgeSide {
+        case,
+        ping,
+        rounds,
+        endpoint,
+        bridge,
+        root,
+    }) = &args.echo
+    {
+        return bridge::side(case, *ping, *rounds, endpoint, bridge, root);
     }
     if let Some(Sub::Relay {
         domain,
