@@ -137,7 +137,7 @@ pub fn run(rounds: usize, repeats: usize) -> anyhow::Result<()> {
     let bridge = beside("ap-bridge")?;
     const CASES: [(&str, &str); 3] = [
         ("zenoh", "raw Zenoh publish-subscribe"),
-        ("bridged", "ap-bridge, the default exports (17 names)"),
+        ("bridged", "ap-bridge, the default exports"),
         ("bridged-one", "ap-bridge, only the measured channel"),
     ];
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); CASES.len()];
