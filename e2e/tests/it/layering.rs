@@ -87,3 +87,37 @@ fn every_service_runs_through_the_runtime() {
     // One `runtime::run` per process: each service's main.rs (ap-bridge included) and each perception agent.
     assert_eq!(run_through_runtime, 12, "{shells:?}");
 }
+
+/// `cargo test --workspace` builds a package's binaries only for that package's own integration
+/// tests; the end-to-end tests here run them all (`e2e::binary`), so every workspace package with a
+/// binary has at least one test of its own under `tests/`.
+#[test]
+fn every_binary_the_end_to_end_tests_run_is_built_by_the_test_command() {
+    let text = std::fs::read_to_string(repo().join("Cargo.toml")).expect("manifest");
+    let table: toml::Table = toml::from_str(&text).expect("TOML");
+    let members = table["workspace"]["members"].as_array().expect("members");
+    let mut with_binaries = 0;
+    for member in members {
+        let dir = repo().join(member.as_str().expect("member"));
+        let manifest = std::fs::read_to_string(dir.join("Cargo.toml")).expect("member manifest");
+        let has_binary = manifest.contains("[[bin]]")
+            || dir.join("src/main.rs").is_file()
+            || dir.join("src/bin").is_dir();
+        if !has_binary {
+            continue;
+        }
+        with_binaries += 1;
+        let tests = std::fs::read_dir(dir.join("tests"))
+            .map(|d| d.count())
+            .unwrap_or(0);
+        assert!(
+            tests > 0,
+            "{} has a binary but no tests/: `cargo test --workspace` would not build it",
+            dir.display()
+        );
+    }
+    assert!(
+        with_binaries >= 12,
+        "only {with_binaries} packages with binaries"
+    );
+}

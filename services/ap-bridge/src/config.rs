@@ -198,6 +198,28 @@ pub fn channel_keys(name: &str) -> anyhow::Result<[String; 2]> {
     ])
 }
 
+/// Zenoh's error for a configuration file, as `FILE:LINE:COLUMN: what` when it names a place
+/// (its parser's ` --> L:C` and `= what` lines), and without the Zenoh source location it
+/// appends (` at …/lib.rs:N.`).
+fn file_error(path: &std::path::Path, zenoh: &str) -> String {
+    let zenoh = match zenoh.rfind(" at /") {
+        Some(at) if zenoh.ends_with('.') => &zenoh[..at],
+        _ => zenoh,
+    };
+    let place = zenoh
+        .split_once("--> ")
+        .and_then(|(_, rest)| rest.split_whitespace().next())
+        .filter(|p| p.split(':').all(|n| n.parse::<u32>().is_ok()));
+    let what = zenoh
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("= "))
+        .unwrap_or(zenoh.trim());
+    match place {
+        Some(place) => format!("{}:{place}: {what}", path.display()),
+        None => format!("{}: {what}", path.display()),
+    }
+}
+
 /// Whether a Zenoh configuration authenticates every peer: TLS with client certificates, or
 /// user and password.
 pub fn authenticates(config: &zenoh::Config) -> bool {
@@ -220,7 +242,7 @@ pub fn zenoh_config(
 ) -> anyhow::Result<zenoh::Config> {
     let mut c = match &args.zenoh_config {
         Some(path) => zenoh::Config::from_file(path)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?,
+            .map_err(|e| anyhow::anyhow!("{}", file_error(path, &e.to_string())))?,
         None => zenoh::Config::default(),
     };
     let json = |v: &serde_json::Value| v.to_string();
