@@ -17,21 +17,21 @@ pub mod resources;
 pub mod services;
 
 /// The payloads, in a module named after [`PROTOCOL_VERSION`]: iceoryx2 names a payload's type by
-/// its Rust path (`ipc_types::v10::pool::PoolStatus`), a service records that name, and a process
+/// its Rust path (`ipc_types::v11::pool::PoolStatus`), a service records that name, and a process
 /// opening the service with another name is refused. So a process (or, across hosts, a bridge's
 /// peer: iceoryx2's link keys each service by a fingerprint of its type names) built from another
 /// protocol version never reads these bytes. Bump the version by renaming this module; a test
 /// checks that the two agree.
-pub mod v10;
+pub mod v11;
 
-pub use v10::common::*;
-pub use v10::*;
+pub use v11::common::*;
+pub use v11::*;
 
 /// Version of the whole protocol. Bump it when any payload's layout or meaning changes, and rename
-/// the module [`v10`] with it.
-pub const PROTOCOL_VERSION: u32 = 10;
+/// the module [`v11`] with it.
+pub const PROTOCOL_VERSION: u32 = 11;
 
-/// The path segment every payload's type name carries (`::v10::`): how a process recognises a
+/// The path segment every payload's type name carries (`::v11::`): how a process recognises a
 /// service of its own protocol version from its type name.
 pub fn version_segment() -> String {
     format!("::v{PROTOCOL_VERSION}::")

@@ -47,6 +47,41 @@ impl HalKind {
     }
 }
 
+/// A pool as Tasks and commands name it (§5.6.1, docs/bridge.md): `base` is this robot's,
+/// `mary/base` the base pool of robot `mary`, reached through the bridges. This robot's own name
+/// before the slash reads as no robot: one pool has one name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct PoolAddress<'a> {
+    /// Another robot; `None`: this one.
+    pub robot: Option<&'a str>,
+    pub resource: Resource,
+}
+
+impl<'a> PoolAddress<'a> {
+    /// `resource` or `robot/resource` as seen on robot `own`; `None` when a part is no name.
+    pub fn parse(s: &'a str, own: &str) -> Option<Self> {
+        let (robot, resource) = match s.split_once('/') {
+            Some((robot, resource)) => {
+                crate::services::ServiceNames::new(robot).ok()?;
+                (Some(robot).filter(|r| *r != own), resource)
+            }
+            None => (None, s),
+        };
+        Some(Self {
+            robot,
+            resource: Resource::parse(resource)?,
+        })
+    }
+
+    /// The pool's name as its Tasks on robot `own` would write it.
+    pub fn name(&self) -> String {
+        match self.robot {
+            Some(robot) => format!("{robot}/{}", self.resource.as_str()),
+            None => self.resource.as_str().to_string(),
+        }
+    }
+}
+
 /// One declared Resource.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ResourceSpec {
@@ -300,6 +335,29 @@ mod tests {
         ] {
             let e = Resources::parse(bad).expect_err(bad).to_string();
             assert!(e.contains(says), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_pool_of_another_robot_is_named_with_its_robot_and_this_robots_own_name_is_dropped() {
+        let mary = PoolAddress::parse("mary/base", "rolloottori").expect("valid");
+        assert_eq!(
+            (mary.robot, mary.resource.as_str(), mary.name().as_str()),
+            (Some("mary"), "base", "mary/base")
+        );
+        let own = PoolAddress::parse("rolloottori/ptu", "rolloottori").expect("valid");
+        assert_eq!((own.robot, own.name().as_str()), (None, "ptu"));
+        assert_eq!(PoolAddress::parse("ptu", "x").expect("valid").robot, None);
+        for bad in [
+            "",
+            "/base",
+            "mary/",
+            "mary/Base",
+            "a/b/c",
+            "ma ry/base",
+            "mary/base/",
+        ] {
+            assert_eq!(PoolAddress::parse(bad, "rolloottori"), None, "{bad}");
         }
     }
 }

@@ -1,4 +1,4 @@
-//! The payloads of protocol version 10 (see [`crate::PROTOCOL_VERSION`]).
+//! The payloads of protocol version 11 (see [`crate::PROTOCOL_VERSION`]).
 
 pub mod arm;
 pub mod base;

@@ -105,6 +105,8 @@ pub const MODE_MUTUAL: u32 = 2;
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
 pub struct RemoteOrigin {
+    /// The robot of `pool` (its `ap/<robot>/` name); empty: the receiver's own robot.
+    pub robot: Name,
     pub pool: Resource,
     pub task_id: u64,
     pub action_id: u64,
