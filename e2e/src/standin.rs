@@ -26,8 +26,21 @@ pub const TASK: &str = r#"<Task name="Visit" priority="0.5" permanent="0" replay
 
 /// An Action reserving the base at (x, 0) whose aPlan sleeps a second.
 pub fn action(name: &str, x: f64) -> String {
+    sleeping(
+        name,
+        &format!(r#" location="{x}, 0, 0" sigma="0.01, 0.01, 0.1""#),
+    )
+}
+
+/// An Action that needs no place (it runs on a robot with no HAL) whose aPlan sleeps a second.
+pub fn action_anywhere(name: &str) -> String {
+    sleeping(name, "")
+}
+
+/// An Action with the attributes `place` whose aPlan sleeps a second.
+fn sleeping(name: &str, place: &str) -> String {
     format!(
-        r#"<Action name="{name}" location="{x}, 0, 0" sigma="0.01, 0.01, 0.1" lambda="0.2" time="2, 1">
+        r#"<Action name="{name}"{place} lambda="0.2" time="2, 1">
   <Plan>
     <SingleTask name="STARTSTATE" category="FlowControl" id="0"/>
     <SingleTask name="sleep" category="any" id="1">
@@ -313,6 +326,7 @@ pub fn robot_services(d: &OwnedDomain) -> (Node<Ipc>, runtime::channel::Created,
 pub struct Launched {
     pub child: Child,
     pub lines: std::sync::mpsc::Receiver<String>,
+    pub robot: String,
     pub prefix: String,
     pub domain_root: std::path::PathBuf,
 }
@@ -353,11 +367,23 @@ impl Launched {
         extra: &str,
         netns: Option<&str>,
     ) -> Self {
+        Self::start_as("test", root, lib, tag, extra, netns)
+    }
+
+    /// [`Launched::start_with`] for the robot named `robot`.
+    pub fn start_as(
+        robot: &str,
+        root: &Path,
+        lib: &Path,
+        tag: &str,
+        extra: &str,
+        netns: Option<&str>,
+    ) -> Self {
         use std::io::{BufRead, BufReader};
         let prefix = format!("ap_{tag}_{}", std::process::id());
         let domain_root = root.join("domain");
         let config = format!(
-            "robot = \"test\"\n[domain]\nprefix = \"{prefix}\"\nroot = \"{}\"\n[paths]\nlibrary = [\"{}\"]\nstate = \"{}\"\n\n\
+            "robot = \"{robot}\"\n[domain]\nprefix = \"{prefix}\"\nroot = \"{}\"\n[paths]\nlibrary = [\"{}\"]\nstate = \"{}\"\n\n\
              [[resource]]\nname = \"base\"\nkind = \"base\"\ncpus = [0, 1000]\n\
              [resource.selection]\nfocus_raise = 0.07\naging_per_s = 0.001\nwind_up = [2.0, 0.5]\n",
             domain_root.display(),
@@ -392,6 +418,7 @@ impl Launched {
         Self {
             child,
             lines,
+            robot: robot.to_string(),
             prefix,
             domain_root,
         }
@@ -416,7 +443,7 @@ impl Launched {
         let root = self.domain_root.to_str().expect("utf-8 path").to_string();
         let mut all = vec![
             "--robot",
-            "test",
+            &self.robot,
             "--domain",
             &self.prefix,
             "--domain-root",

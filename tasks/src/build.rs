@@ -638,7 +638,7 @@ fn check_parameters(
 fn build_remote(r: &RawRemote, cx: &mut Checker<'_>) -> Option<RemoteSpec> {
     let pool = cx.required(&r.pool, r.at, "Remote", "pool");
     if let (Some(p), Some(v)) = (&pool, &r.pool)
-        && let Some(m) = cx.registry.unknown_pool(p.trim())
+        && let Some(m) = cx.registry.unknown_remote_pool(p.trim())
     {
         cx.err(v.pos(), m);
     }

@@ -117,6 +117,26 @@ impl Registry {
         })
     }
 
+    /// Why `pool` can take no remote Action: a pool of this robot it does not have, or a
+    /// `robot/resource` whose robot or Resource is no name (another robot's pools are not
+    /// known here: its pool refuses what it cannot take, and the sender's Action fails).
+    pub fn unknown_remote_pool(&self, pool: &str) -> Option<String> {
+        let Some((robot, resource)) = pool.split_once('/') else {
+            return self.unknown_pool(pool);
+        };
+        let robot_ok = (1..=32).contains(&robot.len())
+            && (robot.chars()).all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+        let resource_ok = (1..=16).contains(&resource.len())
+            && resource.starts_with(|c: char| c.is_ascii_lowercase())
+            && (resource.chars())
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-' || c == '_');
+        (!robot_ok || !resource_ok).then(|| {
+            format!(
+                "`{pool}` is no pool: `robot/resource` takes a robot name (letters, digits, `-`, `_`) and a Resource name (lower case)"
+            )
+        })
+    }
+
     pub fn register_utask(&mut self, spec: UTaskSpec) -> &mut Self {
         self.utasks.insert(spec.name, spec);
         self

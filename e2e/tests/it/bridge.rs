@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-use e2e::standin::{Launched, write_visit_library};
+use e2e::standin::{Launched, action_anywhere, write_visit_library};
 use iceoryx2::prelude::*;
 use ipc_types::pool::{PoolCommand, PoolCommandKind, PoolReply, PoolStatus};
 use ipc_types::services::ServiceNames;
@@ -415,4 +415,123 @@ fn a_write_on_a_read_only_mirror_never_reaches_the_robot_while_an_accepted_one_d
         ok,
         "the robot's pool acknowledged the Task sent from the other host"
     );
+}
+
+/// The two robots' library: a Task on `alpha` with a monitored and then a mutual remote Action
+/// to `beta`'s base pool, and the Action they send.
+fn write_two_robot_library(lib: &Path) {
+    std::fs::create_dir_all(lib).expect("lib");
+    let files = [
+        (
+            "Together.xml",
+            r#"<Task name="Together" priority="0.5" permanent="0" replay="0">
+  <Action filename="AskBeta.xml" order="0" wall="0" last="0"/>
+  <Action filename="HoldWithBeta.xml" order="1" wall="0" last="1"/>
+</Task>
+"#
+            .to_string(),
+        ),
+        (
+            "AskBeta.xml",
+            r#"<Action name="AskBeta" lambda="0.2" time="1, 0.5">
+  <Remote pool="beta/base" filename="BetaDwell.xml" mode="monitored"/>
+</Action>
+"#
+            .to_string(),
+        ),
+        (
+            "HoldWithBeta.xml",
+            r#"<Action name="HoldWithBeta" lambda="0.2" time="1, 0.5">
+  <Remote pool="beta/base" filename="BetaDwell.xml" mode="mutual"/>
+</Action>
+"#
+            .to_string(),
+        ),
+        ("BetaDwell.xml", action_anywhere("BetaDwell")),
+    ];
+    for (name, text) in files {
+        std::fs::write(lib.join(name), text).expect("write");
+    }
+}
+
+/// The `[bridge]` table of a robot that accepts pool commands from peers with a login (`user`
+/// in the shared `users` file) and imports the robot `other`.
+fn two_robot_bridge(root: &Path, user: &str, other: &str, endpoints: &str) -> String {
+    let users = root.join("users.txt");
+    std::fs::write(&users, "alpha:a1pha\nbeta:b3ta\n").expect("users");
+    let password = if user == "alpha" { "a1pha" } else { "b3ta" };
+    let zenoh = root.join(format!("{user}-zenoh.json5"));
+    std::fs::write(
+        &zenoh,
+        format!(
+            "{{ transport: {{ auth: {{ usrpwd: {{ user: \"{user}\", password: \"{password}\", dictionary_file: \"{}\" }} }} }} }}",
+            users.display()
+        ),
+    )
+    .expect("zenoh config");
+    format!(
+        "\n[bridge]\n{endpoints}\naccept = [\"*/pool/command\"]\nimport = [\"{other}\"]\nzenoh_config = \"{}\"\n",
+        zenoh.display()
+    )
+}
+
+/// §5.6.1 across robots: a Task on `alpha`'s base pool sends a monitored and then a mutual remote
+/// Action to `beta`'s base pool (`<Remote pool="beta/base">`); each runs on `beta`, and the Task
+/// on `alpha` ends completed, told by `beta`'s notices. The robots are on two hosts, each with its
+/// own iceoryx2 domain, joined only by their bridges over Zenoh.
+#[test]
+fn a_task_on_one_robot_runs_its_remote_actions_in_another_robots_pool() {
+    let hosts = Hosts::new("tr");
+    let root = tempfile::tempdir().expect("tmp");
+    let lib = root.path().join("lib");
+    write_two_robot_library(&lib);
+    let alpha_at = format!("tcp/{}:7447", hosts.robot_ip);
+    let (alpha_root, beta_root) = (root.path().join("alpha"), root.path().join("beta"));
+    for r in [&alpha_root, &beta_root] {
+        std::fs::create_dir_all(r).expect("root");
+    }
+    let alpha_bridge = two_robot_bridge(
+        root.path(),
+        "alpha",
+        "beta",
+        &format!("listen = [\"{alpha_at}\"]"),
+    );
+    let beta_bridge = two_robot_bridge(
+        root.path(),
+        "beta",
+        "alpha",
+        &format!("listen = [\"none\"]\nconnect = [\"{alpha_at}\"]"),
+    );
+    let alpha = Launched::start_as(
+        "alpha",
+        &alpha_root,
+        &lib,
+        "tra",
+        &alpha_bridge,
+        Some(&hosts.robot),
+    );
+    let beta = Launched::start_as(
+        "beta",
+        &beta_root,
+        &lib,
+        "trb",
+        &beta_bridge,
+        Some(&hosts.operator),
+    );
+    for r in [&alpha, &beta] {
+        r.line_with("pool-base          running");
+        r.line_with("ap-bridge: ready");
+    }
+
+    let added = alpha.apctl(&["task", "add", "Together.xml"]);
+    assert!(added.status.success(), "{}", text(&added));
+    // Both remote Actions run in beta's pool, one after the other; alpha's Task ends when the
+    // second (mutual) one is done there.
+    let ran = beta.line_with("Task 1 ended: Completed");
+    let again = beta.line_with("Task 2 ended: Completed");
+    let done = alpha.line_with("Task 1 ended: Completed");
+    assert!(done.contains("failed: 0"), "{done}\nbeta: {ran}\n{again}");
+    let status = alpha.apctl(&["pool", "status", "--pool", "base"]);
+    let status = String::from_utf8_lossy(&status.stdout).into_owned();
+    assert!(status.contains("0 Task(s)"), "{status}");
 }

@@ -87,6 +87,16 @@ impl PeerNames {
     }
 }
 
+impl PeerNames {
+    /// The node another robot's pool `robot/resource` is known by here.
+    pub fn remote_pool_node(pool: &str) -> String {
+        match pool.split_once('/') {
+            Some((robot, resource)) => format!("{robot}/action-pool-{resource}"),
+            None => format!("action-pool-{pool}"),
+        }
+    }
+}
+
 /// Where the HAL says its current command is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum HalPhase {
@@ -536,6 +546,13 @@ impl Links {
             In::ElReply { life, .. } => (self.names.event_listener.clone(), *life),
             In::PoolReply { pool, life, .. } => match self.names.pools.get(pool) {
                 Some(node) => (node.clone(), *life),
+                // Another robot's pool (`mary/base`): its lives are known from its replies (its
+                // presence stays on its robot).
+                None if pool.contains('/') => {
+                    let node = PeerNames::remote_pool_node(pool);
+                    self.names.pools.insert(pool.clone(), node.clone());
+                    (node, *life)
+                }
                 None => return,
             },
         };

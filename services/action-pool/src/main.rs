@@ -146,6 +146,7 @@ fn settings(a: &Args) -> anyhow::Result<shell::Settings> {
     Ok(shell::Settings {
         config,
         links: LinkConfig::default(),
+        robot: a.endpoint.robot.clone(),
         resource: a.resource,
         resources,
         state_dir: a.state_dir.clone(),

@@ -43,6 +43,9 @@ use crate::writer::StateWriter;
 /// Everything the process is started with.
 #[derive(Debug, Clone)]
 pub struct Settings {
+    /// The robot's name (`ap/<robot>/`): a pool named `robot/resource` with another is another
+    /// robot's, reached through the bridges (docs/bridge.md).
+    pub robot: String,
     pub resource: Resource,
     /// The robot's Resources: the other pools, and what this one rides on.
     pub resources: Resources,
@@ -148,6 +151,15 @@ struct Outlets {
     other_pools: HashMap<Resource, Sender<PoolCommand>>,
 }
 
+/// Another robot's pool (`mary/base`), through the bridges: its command channel and its replies,
+/// as the bridge mirrors them here, opened when a message first goes to it. Its replies are read
+/// at every wake-up, not on their notifications: across hosts a sample and its notification
+/// arrive in no set order (docs/bridge.md), and the pool wakes at least every tick.
+struct RemotePool {
+    commands: Sender<PoolCommand>,
+    replies: Receiver<PoolReply>,
+}
+
 pub struct Pool {
     out: Outlets,
     settings: Settings,
@@ -157,6 +169,14 @@ pub struct Pool {
     life: u64,
     /// This pool as the sender of its messages to other pools.
     sender: String,
+    /// Other robots' pools written to so far, by name (`mary/base`).
+    remote: HashMap<String, RemotePool>,
+    /// Messages to other robots' pools not yet opened: opened (with the node) at the end of
+    /// the wake-up, or dropped with a warning when the bridge has not mirrored them, and sent
+    /// again by the outbox's deadline.
+    held: Vec<(String, wire::Dest, PoolCommand)>,
+    /// Other robots' pools already said to be missing (said once until they are there).
+    missing: std::collections::HashSet<String>,
     /// The listing changed since it was last published.
     listing_dirty: bool,
     /// Slow ticks since the start (the state is sent again every [`REPUBLISH_TICKS`]).
@@ -277,6 +297,9 @@ pub fn open(
         out,
         life: cx.life().get(),
         sender: format!("pool/{}", r.as_str()),
+        remote: HashMap::new(),
+        held: Vec::new(),
+        missing: Default::default(),
         listing_dirty: true,
         ticks: 0,
         // Not known before the first listing: that one goes out once the pool is ready (a
@@ -379,12 +402,14 @@ impl Service for Pool {
             tracing::info!("`{node}` died");
             self.input(In::Gone { node })?;
         }
+        self.on_remote_replies()?;
         if ticked {
             self.on_tick()?;
         }
         if self.driver.poll_timeout().is_some_and(|t| self.now() >= t) {
             self.tick()?;
         }
+        self.open_remote(cx)?;
         let since = *self.deferred.get_or_insert_with(Instant::now);
         if !self.driver.awaiting_answer() || since.elapsed() >= BOOKKEEPING_DELAY {
             self.flush()?;
@@ -419,6 +444,68 @@ impl Pool {
         self.out.clock.now()
     }
 
+    fn me(&self) -> wire::Me<'_> {
+        wire::Me {
+            robot: &self.settings.robot,
+            resource: self.settings.resource,
+        }
+    }
+
+    /// Opens the ports of the other robots' pools messages wait for, and sends those; a pool
+    /// whose channels the bridge has not mirrored here is said once, its messages left to the
+    /// outbox's next deadline.
+    fn open_remote(&mut self, cx: &Context) -> anyhow::Result<()> {
+        for (pool, to, cmd) in std::mem::take(&mut self.held) {
+            if !self.remote.contains_key(&pool) {
+                let robot = to.robot.as_deref().unwrap_or_default();
+                let names = ipc_types::services::ServiceNames::new(robot)?;
+                let opened = Sender::open(cx.node(), &names.pool_command(to.resource)).and_then(
+                    |commands| {
+                        let replies = Receiver::open(cx.node(), &names.pool_reply(to.resource))?;
+                        Ok(RemotePool { commands, replies })
+                    },
+                );
+                match opened {
+                    Ok(r) => {
+                        tracing::info!(
+                            "robot `{robot}`'s pool `{pool}` is reached through the bridge"
+                        );
+                        self.missing.remove(&pool);
+                        self.remote.insert(pool.clone(), r);
+                    }
+                    Err(e) => {
+                        if self.missing.insert(pool.clone()) {
+                            tracing::warn!(
+                                "robot `{robot}`'s pool `{pool}` is not reachable (no bridge here mirrors `{}`: {e}); its messages wait for the next try",
+                                names.pool_command(to.resource)
+                            );
+                        }
+                        continue;
+                    }
+                }
+            }
+            if let Some(r) = self.remote.get(&pool) {
+                r.commands.send(cmd)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Other robots' pools' replies to this pool (read at every wake-up, [`RemotePool`]).
+    fn on_remote_replies(&mut self) -> anyhow::Result<()> {
+        let sender = wire::remote_sender(&self.settings.robot, &self.sender);
+        let mut inputs = Vec::new();
+        for (pool, r) in &self.remote {
+            for rep in take(&r.replies)? {
+                inputs.extend(wire::pool_reply(pool, &rep, &sender));
+            }
+        }
+        for i in inputs {
+            self.input(i)?;
+        }
+        Ok(())
+    }
+
     fn stamp(&self) -> Stamp {
         Stamp::from_secs_f64(self.out.clock.now())
     }
@@ -440,7 +527,8 @@ impl Pool {
                 }
             }
         }
-        if woke.by(Key::Commands) {
+        // At each tick too: a command from another host may come after its notification.
+        if woke.by(Key::Commands) || woke.by(Key::Tick) {
             for c in take(&p.commands)? {
                 self.on_command(&c)?;
             }
@@ -485,7 +573,7 @@ impl Pool {
         for (pool, rx) in &p.other_replies {
             if woke.by(Key::Pool(*pool)) {
                 for rep in take(rx)? {
-                    if let Some(i) = wire::pool_reply(*pool, &rep, &self.sender) {
+                    if let Some(i) = wire::pool_reply(pool.as_str(), &rep, &self.sender) {
                         self.input(i)?;
                     }
                 }
@@ -559,9 +647,7 @@ impl Pool {
             return Ok(());
         }
         let files = &self.files;
-        let decoded = wire::command(c, self.settings.resource, |f| {
-            files.load(f).map(|d| Document::clone(&d))
-        });
+        let decoded = wire::command(c, self.me(), |f| files.load(f).map(|d| Document::clone(&d)));
         let outs = (self.driver).command(meta, c.kind.known(), c.attempt, decoded, self.now());
         self.carry_out(outs)
     }
@@ -621,12 +707,22 @@ impl Pool {
                 message,
             } => {
                 let pool = message.pool().to_string();
+                let me = wire::Me {
+                    robot: &self.settings.robot,
+                    resource: me,
+                };
                 match wire::to_pool(life, me, &self.sender, (id, attempt), message) {
-                    Some((to, cmd)) => {
-                        if let Some(s) = self.out.other_pools.get(&to) {
+                    Some((to, cmd)) if to.robot.is_none() => {
+                        if let Some(s) = self.out.other_pools.get(&to.resource) {
                             s.send(cmd)?;
                         }
                     }
+                    Some((to, cmd)) => match self.remote.get(&pool) {
+                        Some(r) => {
+                            r.commands.send(cmd)?;
+                        }
+                        None => self.held.push((pool, to, cmd)),
+                    },
                     None => tracing::warn!("message for unknown pool `{pool}` dropped"),
                 }
             }

@@ -19,6 +19,8 @@ use ipc_types::el::{ElCommandHeader, ElCommandKind, ElReply};
 use ipc_types::executor::{Control, ControlKind, Outcome, RunHeader, RunResult, Severity};
 use ipc_types::pool::*;
 use ipc_types::ptu::{PtuCommand, PtuCommandKind, PtuState, PtuStatus};
+use ipc_types::resources::PoolAddress;
+use ipc_types::services::ServiceNames;
 use ipc_types::{List, Message, Name, Point3, Pose2, ReplyStatus, Resource, Stamp, Text};
 use peer_protocol::Life;
 use tasks::model::{Document, ElSource, RemoteMode};
@@ -33,11 +35,18 @@ fn text<const N: usize>(s: &str) -> Text<N> {
     Text::new(s)
 }
 
-/// A command as the pool takes it; `load` reads a library file the way validation does (every
-/// problem in one message).
+/// Who a pool is: its robot and its Resource.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Me<'a> {
+    pub robot: &'a str,
+    pub resource: Resource,
+}
+
+/// A command as the pool `me` takes it; `load` reads a library file the way validation does
+/// (every problem in one message).
 pub fn command(
     c: &PoolCommand,
-    me: Resource,
+    me: Me<'_>,
     load: impl Fn(&str) -> Result<Document, String>,
 ) -> Result<Command, String> {
     Ok(match c.kind.known() {
@@ -54,10 +63,10 @@ pub fn command(
         PoolCommandKind::PauseRobot => Command::PauseRobot,
         PoolCommandKind::ResumeRobot => Command::ResumeRobot,
         PoolCommandKind::RemoveRemoteAction => Command::RemoveRemoteAction {
-            origin: origin_from_wire(&c.origin)?,
+            origin: origin_from_wire(&c.origin, me.robot)?,
         },
         PoolCommandKind::RemoteNotice => Command::RemoteNotice {
-            origin: origin_from_wire(&c.origin)?,
+            origin: origin_from_wire(&c.origin, me.robot)?,
             notice: remote_notice(c.notice)?,
         },
         PoolCommandKind::AddEl => {
@@ -85,7 +94,7 @@ pub fn command(
             message: c.message.as_str().to_string(),
         },
         PoolCommandKind::TaskNotice => Command::OriginTask {
-            pool: c.origin.pool.as_str().to_string(),
+            pool: origin_pool(&c.origin, me.robot)?,
             task: c.origin.task_id,
             notice: match c.notice {
                 TASK_PAUSED => TaskNotice::Paused,
@@ -137,7 +146,7 @@ fn add_task(
 /// An AddAction, or another pool's remote Action (§5.6.1).
 fn add_action(
     c: &PoolCommand,
-    me: Resource,
+    me: Me<'_>,
     load: &impl Fn(&str) -> Result<Document, String>,
 ) -> Result<Command, String> {
     let file = c.file.as_str().to_string();
@@ -149,7 +158,7 @@ fn add_action(
         return Ok(Command::AddRemoteAction {
             file,
             action,
-            origin: origin_from_wire(&c.origin)?,
+            origin: origin_from_wire(&c.origin, me.robot)?,
             params: params(c),
             event_object,
         });
@@ -165,8 +174,12 @@ fn add_action(
         location: (c.has_location.known())
             .then(|| vec![c.location.x, c.location.y, c.location.theta]),
         // An EL of another pool's Task names it as the origin (§5.7.2).
-        from_task: (c.task_id == 0 && c.origin.task_id != 0 && c.origin.pool != me)
-            .then(|| (c.origin.pool.as_str().to_string(), c.origin.task_id)),
+        from_task: match origin_pool(&c.origin, me.robot) {
+            Ok(pool) if c.task_id == 0 && c.origin.task_id != 0 && pool != me.resource.as_str() => {
+                Some((pool, c.origin.task_id))
+            }
+            _ => None,
+        },
     })
 }
 
@@ -192,10 +205,13 @@ const MODES: [(RemoteMode, u32); 3] = [
     (RemoteMode::Mutual, MODE_MUTUAL),
 ];
 
-/// A remote Action's origin as the wire carries it (an unknown pool name reads as this pool's).
-pub fn origin_to_wire(o: &Origin, me: Resource) -> RemoteOrigin {
+/// A remote Action's origin as the wire carries it, from pool `me`: its robot always named (an
+/// unknown pool name reads as this pool's).
+pub fn origin_to_wire(o: &Origin, me: Me<'_>) -> RemoteOrigin {
+    let at = PoolAddress::parse(&o.pool, me.robot);
     RemoteOrigin {
-        pool: Resource::parse(&o.pool).unwrap_or(me),
+        robot: text(at.and_then(|a| a.robot).unwrap_or(me.robot)),
+        pool: at.map_or(me.resource, |a| a.resource),
         task_id: o.task,
         action_id: o.action,
         mode: (MODES.iter())
@@ -204,13 +220,28 @@ pub fn origin_to_wire(o: &Origin, me: Resource) -> RemoteOrigin {
     }
 }
 
-/// A received origin; an unknown mode is refused.
-pub fn origin_from_wire(o: &RemoteOrigin) -> Result<Origin, String> {
+/// The pool an origin names, as this robot's (`own`) Tasks name it: `base`, or `mary/base` for
+/// another robot's; a robot that is no name is refused.
+fn origin_pool(o: &RemoteOrigin, own: &str) -> Result<String, String> {
+    let robot = o.robot.as_str();
+    let robot = (!robot.is_empty() && robot != own).then_some(robot);
+    if let Some(r) = robot {
+        ServiceNames::new(r).map_err(|e| e.to_string())?;
+    }
+    Ok(PoolAddress {
+        robot,
+        resource: o.pool,
+    }
+    .name())
+}
+
+/// A received origin, on robot `own`; an unknown mode or a robot that is no name is refused.
+pub fn origin_from_wire(o: &RemoteOrigin, own: &str) -> Result<Origin, String> {
     let Some((mode, _)) = MODES.iter().find(|(_, w)| *w == o.mode) else {
         return Err(format!("no remote mode {}", o.mode));
     };
     Ok(Origin {
-        pool: o.pool.as_str().to_string(),
+        pool: origin_pool(o, own)?,
         task: o.task_id,
         action: o.action_id,
         mode: *mode,
@@ -317,10 +348,10 @@ pub fn el_reply(r: &ElReply, me: Resource) -> Option<In> {
     })
 }
 
-/// Another pool's answer; `None` for an answer to another sender.
-pub fn pool_reply(pool: Resource, rep: &PoolReply, sender: &str) -> Option<In> {
+/// Pool `pool`'s answer (as this pool's Tasks name it); `None` for an answer to another sender.
+pub fn pool_reply(pool: &str, rep: &PoolReply, sender: &str) -> Option<In> {
     (rep.sender.as_str() == sender).then(|| In::PoolReply {
-        pool: pool.as_str().to_string(),
+        pool: pool.to_string(),
         life: Life::from_raw(rep.life),
         id: rep.id,
         ok: rep.status != ReplyStatus::Rejected,
@@ -472,21 +503,43 @@ pub fn el_command(
     Ok((h, body))
 }
 
-/// A message of pool `me` (as `sender`) to another pool, and that pool; `None` for a pool the
-/// robot does not have.
+/// Where a message to another pool goes: a pool of this robot, or of robot `robot`.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Dest {
+    pub robot: Option<String>,
+    pub resource: Resource,
+}
+
+/// How pool `sender` (`pool/base`) names itself to another robot's pool: with its robot
+/// (`rolloottori/pool/base`), so replies on that pool's channel are told apart from those to the
+/// other robot's own pool of the same name.
+pub fn remote_sender(robot: &str, sender: &str) -> String {
+    format!("{robot}/{sender}")
+}
+
+/// A message of pool `me` (as `sender`) to another pool, and where it goes; `None` for a pool
+/// that is no name.
 pub fn to_pool(
     life: u64,
-    me: Resource,
+    me: Me<'_>,
     sender: &str,
     request: (u64, u32),
     message: Outgoing,
-) -> Option<(Resource, PoolCommand)> {
-    let pool = Resource::parse(message.pool())?;
+) -> Option<(Dest, PoolCommand)> {
+    let to = PoolAddress::parse(message.pool(), me.robot)?;
+    let dest = Dest {
+        robot: to.robot.map(str::to_string),
+        resource: to.resource,
+    };
+    let sender = match to.robot {
+        Some(_) => remote_sender(me.robot, sender),
+        None => sender.to_string(),
+    };
     let mut cmd = PoolCommand {
         life,
         id: request.0,
         attempt: request.1,
-        sender: text(sender),
+        sender: text(&sender),
         ..Default::default()
     };
     match message {
@@ -510,7 +563,8 @@ pub fn to_pool(
         Outgoing::TaskNotice { task, notice, .. } => {
             cmd.kind = PoolCommandKind::TaskNotice.into();
             cmd.origin = RemoteOrigin {
-                pool: me,
+                robot: text(me.robot),
+                pool: me.resource,
                 task_id: task,
                 ..Default::default()
             };
@@ -528,7 +582,7 @@ pub fn to_pool(
                 .map_or(0, |(_, w)| *w);
         }
     }
-    Some((pool, cmd))
+    Some((dest, cmd))
 }
 
 /// The reply to a command, as its sender reads it.
@@ -744,6 +798,13 @@ pub fn ptu_stop(life: u64, id: u64) -> PtuCommand {
 mod tests {
     use super::*;
 
+    fn me(resource: &'static str) -> Me<'static> {
+        Me {
+            robot: "rolloottori",
+            resource: Resource::named(resource),
+        }
+    }
+
     #[test]
     fn the_base_reserves_within_the_targets_sigma_as_standard_deviations() {
         let t = Target {
@@ -807,8 +868,8 @@ mod tests {
                 action: 9,
                 mode,
             };
-            let back =
-                origin_from_wire(&origin_to_wire(&o, Resource::named("base"))).expect("known mode");
+            let back = origin_from_wire(&origin_to_wire(&o, me("base")), "rolloottori")
+                .expect("known mode");
             assert_eq!((back.pool.as_str(), back.task, back.action), ("ptu", 4, 9));
             assert_eq!(back.mode, mode);
         }
@@ -816,8 +877,65 @@ mod tests {
             mode: 7,
             ..Default::default()
         };
-        let e = origin_from_wire(&hostile).expect_err("mode 7 is no mode");
+        let e = origin_from_wire(&hostile, "rolloottori").expect_err("mode 7 is no mode");
         assert!(e.contains("no remote mode 7"), "{e}");
+    }
+
+    /// §5.6.1 across robots: Rolloottori's base pool sends a remote Action to `mary/base`; the
+    /// command goes to MARY's pool with the sender and origin naming Rolloottori, MARY's pool
+    /// reads the origin as `rolloottori/base`, and its notice back reaches Rolloottori's own
+    /// `base`.
+    #[test]
+    fn a_remote_action_to_another_robot_names_its_origins_robot_both_ways() {
+        let sent = Outgoing::AddRemote {
+            pool: "mary/base".into(),
+            file: "LookAndDwell.xml".into(),
+            origin: Origin {
+                pool: "base".into(),
+                task: 3,
+                action: 8,
+                mode: RemoteMode::Mutual,
+            },
+            params: Vec::new(),
+            event_object: None,
+        };
+        let (dest, c) = to_pool(1, me("base"), "pool/base", (5, 0), sent).expect("a pool");
+        assert_eq!(
+            (dest.robot.as_deref(), dest.resource.as_str()),
+            (Some("mary"), "base")
+        );
+        assert_eq!(c.sender.as_str(), "rolloottori/pool/base");
+        assert_eq!(
+            (c.origin.robot.as_str(), c.origin.pool.as_str()),
+            ("rolloottori", "base")
+        );
+        let at_mary = origin_from_wire(&c.origin, "mary").expect("origin");
+        assert_eq!(at_mary.pool, "rolloottori/base");
+        // MARY's notice back: to Rolloottori's pool, read there as its own `base`.
+        let mary = Me {
+            robot: "mary",
+            resource: Resource::named("base"),
+        };
+        let notice = Outgoing::Notice {
+            origin: at_mary,
+            notice: RemoteNotice::Done,
+        };
+        let (dest, n) = to_pool(2, mary, "pool/base", (9, 0), notice).expect("a pool");
+        assert_eq!(dest.robot.as_deref(), Some("rolloottori"));
+        assert_eq!(n.sender.as_str(), "mary/pool/base");
+        let back = origin_from_wire(&n.origin, "rolloottori").expect("origin");
+        assert_eq!((back.pool.as_str(), back.task, back.action), ("base", 3, 8));
+        // Within one robot nothing changes: no robot in the sender, the pool by its Resource.
+        let local = Outgoing::RemoveRemote {
+            pool: "ptu".into(),
+            origin: back,
+        };
+        let (dest, l) = to_pool(1, me("base"), "pool/base", (6, 0), local).expect("a pool");
+        assert_eq!((dest.robot, l.sender.as_str()), (None, "pool/base"));
+        // A robot in an origin that is no name is refused, not taken as a pool.
+        let mut hostile = c.origin;
+        hostile.robot = text("ma/ry");
+        assert!(origin_from_wire(&hostile, "mary").is_err());
     }
 
     /// The shipped library, loaded as a pool loads it.
@@ -842,7 +960,7 @@ mod tests {
     fn a_task_is_added_with_every_action_it_names_and_a_file_of_another_kind_is_refused() {
         let load = shipped();
         let c = cmd(PoolCommandKind::AddTask, "TextureWallSegment.xml");
-        match command(&c, Resource::named("base"), &load) {
+        match command(&c, me("base"), &load) {
             Ok(Command::AddTask {
                 actions, instances, ..
             }) => {
@@ -856,12 +974,12 @@ mod tests {
             other => panic!("{other:?}"),
         }
         let not_a_task = cmd(PoolCommandKind::AddTask, "WallPicture.xml");
-        let e = command(&not_a_task, Resource::named("base"), &load).expect_err("an Action");
+        let e = command(&not_a_task, me("base"), &load).expect_err("an Action");
         assert_eq!(e, "`WallPicture.xml` is not a Task");
         let not_an_el = cmd(PoolCommandKind::AddEl, "WallPicture.xml");
-        assert!(command(&not_an_el, Resource::named("base"), &load).is_err());
+        assert!(command(&not_an_el, me("base"), &load).is_err());
         let missing = cmd(PoolCommandKind::AddAction, "NoSuch.xml");
-        assert!(command(&missing, Resource::named("base"), &load).is_err());
+        assert!(command(&missing, me("base"), &load).is_err());
     }
 
     #[test]
@@ -869,22 +987,22 @@ mod tests {
         let load = shipped();
         let mut c = cmd(PoolCommandKind::ActionError, "");
         c.notice = 99;
-        let e = command(&c, Resource::named("ptu"), &load).expect_err("no severity 99");
+        let e = command(&c, me("ptu"), &load).expect_err("no severity 99");
         assert_eq!(e, "no error severity 99");
         c.kind = PoolCommandKind::TaskNotice.into();
         assert_eq!(
-            command(&c, Resource::named("ptu"), &load).expect_err("no notice"),
+            command(&c, me("ptu"), &load).expect_err("no notice"),
             "no Task notice 99"
         );
         c.kind = PoolCommandKind::RemoteNotice.into();
         c.origin.mode = MODE_MUTUAL;
         assert_eq!(
-            command(&c, Resource::named("ptu"), &load).expect_err("no notice"),
+            command(&c, me("ptu"), &load).expect_err("no notice"),
             "no remote notice 99"
         );
         c.notice = NOTICE_DONE;
         assert!(matches!(
-            command(&c, Resource::named("ptu"), &load),
+            command(&c, me("ptu"), &load),
             Ok(Command::RemoteNotice {
                 notice: RemoteNotice::Done,
                 ..
@@ -901,7 +1019,7 @@ mod tests {
             task_id: 12,
             ..Default::default()
         };
-        match command(&c, Resource::named("ptu"), &load) {
+        match command(&c, me("ptu"), &load) {
             Ok(Command::AddAction {
                 from_task, task, ..
             }) => {
@@ -923,7 +1041,7 @@ mod tests {
             sender: text("executor-base"),
             ..Default::default()
         };
-        assert!(pool_reply(Resource::named("ptu"), &rep, "pool/base").is_none());
+        assert!(pool_reply("ptu", &rep, "pool/base").is_none());
         let p = ipc_types::Presence {
             state: 9,
             ..Default::default()

@@ -55,3 +55,25 @@ fn a_pool_the_robot_has_is_taken_and_another_refused_where_it_is_named() {
     assert!(e.starts_with("2:61: `arm` is no pool"), "{e}");
     load("Point.xml", REMOTE, &[]).expect("pools not known: any name");
 }
+
+#[test]
+fn a_remote_action_may_name_another_robots_pool_and_a_malformed_one_is_refused_where_it_is() {
+    let two = ["base", "ptu"];
+    let on = |pool: &str| REMOTE.replace("pool=\"arm\"", &format!("pool=\"{pool}\""));
+    load("Point.xml", &on("mary/arm"), &two).expect("MARY's arm, from another robot");
+    for bad in ["mary/Arm", "/arm", "mary/", "ma ry/arm", "mary/arm/x"] {
+        let e = load("Point.xml", &on(bad), &two).expect_err(bad);
+        assert!(e.starts_with(&format!("2:11: `{bad}` is no pool")), "{e}");
+    }
+    // An EL's response stays on its robot: its event-listener reaches only its own pools.
+    let e = load(
+        "Seen.xml",
+        &RESPONSE.replace("pool=\"arm\"", "pool=\"mary/arm\""),
+        &two,
+    )
+    .expect_err("another robot's pool in a RESPONSE");
+    assert!(
+        e.starts_with("2:61: `pool` must name a pool, not `mary/arm`"),
+        "{e}"
+    );
+}
