@@ -11,8 +11,12 @@ pub struct Retry {
     /// Each later wait is the previous one times this, up to `cap`.
     pub factor: f64,
     pub cap: f64,
-    /// Given up when this long has passed since the first send with no answer
-    /// (`f64::INFINITY`: never; the request is sent again for as long as it is wanted).
+    /// Given up when this long has passed since the first send with no answer, and as long has
+    /// passed in the waits of the deadlines it has had (`f64::INFINITY`: never; the request is
+    /// sent again for as long as it is wanted). The second condition holds a request through
+    /// a clock that jumps forward: a process that starts while the simulator is down runs on
+    /// its own clock from 0 until the simulator's time comes, and a request it sent meanwhile
+    /// is then hundreds of seconds old at once; it is sent again instead, on its schedule.
     pub give_up: f64,
 }
 
@@ -42,7 +46,8 @@ pub enum Due<K, V> {
     /// Send request `key` again (the same id: the receiver treats a repeat as a repeat);
     /// `attempt` counts the sends, the first being 0.
     Resend { key: K, attempt: u32 },
-    /// Request `key` had no answer for `waited` seconds: it is no longer pending.
+    /// Request `key` had no answer for `waited` seconds (through its deadlines' waits, and on
+    /// the clock): it is no longer pending.
     GaveUp { key: K, value: V, waited: f64 },
 }
 
@@ -52,8 +57,17 @@ struct Entry<V> {
     first_sent: f64,
     next_at: f64,
     wait: f64,
+    /// The waits of the deadlines that passed, added up.
+    waited: f64,
     attempts: u32,
     retry: Retry,
+}
+
+impl<V> Entry<V> {
+    /// How long the request has waited: on the clock and through its deadlines, the shorter.
+    fn waited(&self, now: f64) -> f64 {
+        (now - self.first_sent).min(self.waited)
+    }
 }
 
 /// Requests sent and not yet answered, by key (usually the request id), and by deadline: the
@@ -96,6 +110,7 @@ impl<K: Ord + Copy, V> Pending<K, V> {
                 first_sent: now,
                 next_at: now + wait,
                 wait,
+                waited: 0.0,
                 attempts: 1,
                 retry,
             },
@@ -162,7 +177,8 @@ impl<K: Ord + Copy, V> Pending<K, V> {
             let Some(e) = self.entries.get_mut(&key) else {
                 continue;
             };
-            if now - e.first_sent >= e.retry.give_up {
+            e.waited += e.wait;
+            if e.waited(now) >= e.retry.give_up {
                 gone.push(key);
                 continue;
             }
@@ -178,8 +194,8 @@ impl<K: Ord + Copy, V> Pending<K, V> {
             if let Some(e) = self.take(key) {
                 out.push(Due::GaveUp {
                     key,
+                    waited: e.waited(now),
                     value: e.value,
-                    waited: now - e.first_sent,
                 });
             }
         }
@@ -363,5 +379,36 @@ mod tests {
             assert_eq!(p.poll_timeout(), min, "round {round}");
             assert_eq!(p.deadlines.len(), p.entries.len());
         }
+    }
+
+    /// A process that started while the simulator was down sent a request at its own 0 s; the
+    /// simulator's time then comes as 416 s. The request is sent again, not given up, and is
+    /// given up only once its deadlines' waits have added up to the give-up time.
+    #[test]
+    fn a_clock_that_jumps_forward_does_not_give_a_request_up_before_its_schedule() {
+        let retry = Retry::backoff(2.0, 16.0).giving_up(120.0);
+        let mut p: Pending<u64, ()> = Pending::new();
+        p.sent(1, (), 0.0, retry);
+        let mut now = 416.0;
+        assert_eq!(p.due(now), vec![Due::Resend { key: 1, attempt: 1 }]);
+        let mut resends = 1;
+        loop {
+            now = p.poll_timeout().expect("still pending");
+            match p.due(now).as_slice() {
+                [Due::Resend { .. }] => resends += 1,
+                [Due::GaveUp { key: 1, waited, .. }] => {
+                    assert!(*waited >= 120.0 && *waited < 140.0, "{waited}");
+                    break;
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+        // 2, 4, 8, 16, 16, …: the same sends as with a steady clock.
+        assert_eq!(resends, 9);
+        assert!(
+            now - 416.0 >= 118.0,
+            "given up {} s after the jump",
+            now - 416.0
+        );
     }
 }
