@@ -144,6 +144,11 @@ impl ServiceNames {
         })
     }
 
+    /// The robot these are the names of.
+    pub fn robot(&self) -> &str {
+        self.prefix.strip_prefix("ap/").unwrap_or(&self.prefix)
+    }
+
     /// An event service inside one pool process: its state writer thread tells its main thread
     /// that a generation is on disk. The pool creates it itself; nothing else opens it.
     pub fn pool_persisted(&self, r: Resource) -> String {

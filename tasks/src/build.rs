@@ -842,7 +842,27 @@ fn build_response(raw: &RawResponse, cx: &mut Checker<'_>) -> Option<Response> {
         }
         (None, None) => None,
     };
-    if let Some(p) = &raw.pool
+    let other_robot = raw.pool.as_ref().filter(|p| p.text.contains('/'));
+    if let Some(p) = other_robot {
+        // Another robot's pool (`mary/ptu`, through the bridges): only what adds reaches it,
+        // since Task and Action ids are each pool's own.
+        let reaches = matches!(
+            command,
+            ResponseCommand::AddAction | ResponseCommand::AddTask
+        );
+        match cx.registry.unknown_remote_pool(p.text.trim()) {
+            Some(m) => cx.err(p.pos(), m),
+            None if !reaches => cx.err(
+                p.pos(),
+                format!(
+                    "`{}` is another robot's pool, which only addAction and addTask reach, not `{}`",
+                    p.text,
+                    command.as_str()
+                ),
+            ),
+            None => {}
+        }
+    } else if let Some(p) = &raw.pool
         && !p.text.is_empty()
         && !is_identifier(&p.text)
     {

@@ -448,6 +448,29 @@ fn write_two_robot_library(lib: &Path) {
             .to_string(),
         ),
         ("BetaDwell.xml", action_anywhere("BetaDwell")),
+        (
+            "Signal.xml",
+            r#"<Task name="Signal" priority="0.5" permanent="0" replay="0">
+  <Action filename="Watch.xml" order="0" wall="0" last="1"/>
+</Task>
+"#
+            .to_string(),
+        ),
+        (
+            "Watch.xml",
+            action_anywhere("Watch").replace(
+                "<Plan>",
+                "<ELstart>\n    <ADD EL_ID=\"1\" filename=\"TellBeta.xml\"/>\n  </ELstart>\n  <Plan>",
+            ),
+        ),
+        (
+            "TellBeta.xml",
+            r#"<ELheader name="Tell beta" threshold="0.3" exeFilename="timer" frequency="10">
+  <RESPONSE command="addAction" filename="BetaDwell.xml" pool="beta/base"/>
+</ELheader>
+"#
+            .to_string(),
+        ),
     ];
     for (name, text) in files {
         std::fs::write(lib.join(name), text).expect("write");
@@ -477,10 +500,11 @@ fn two_robot_bridge(root: &Path, user: &str, other: &str, endpoints: &str) -> St
 
 /// §5.6.1 across robots: a Task on `alpha`'s base pool sends a monitored and then a mutual remote
 /// Action to `beta`'s base pool (`<Remote pool="beta/base">`); each runs on `beta`, and the Task
-/// on `alpha` ends completed, told by `beta`'s notices. The robots are on two hosts, each with its
-/// own iceoryx2 domain, joined only by their bridges over Zenoh.
+/// on `alpha` ends completed, told by `beta`'s notices. Then an EL on `alpha` adds an Action to
+/// `beta`'s pool (§5.3, a RESPONSE with `pool="beta/base"`), which runs there. The robots are on
+/// two hosts, each with its own iceoryx2 domain, joined only by their bridges over Zenoh.
 #[test]
-fn a_task_on_one_robot_runs_its_remote_actions_in_another_robots_pool() {
+fn a_task_and_an_el_on_one_robot_run_their_actions_in_another_robots_pool() {
     let hosts = Hosts::new("tr");
     let root = tempfile::tempdir().expect("tmp");
     let lib = root.path().join("lib");
@@ -490,12 +514,13 @@ fn a_task_on_one_robot_runs_its_remote_actions_in_another_robots_pool() {
     for r in [&alpha_root, &beta_root] {
         std::fs::create_dir_all(r).expect("root");
     }
+    // alpha also runs the event-listener, whose EL adds to beta's pool.
     let alpha_bridge = two_robot_bridge(
         root.path(),
         "alpha",
         "beta",
         &format!("listen = [\"{alpha_at}\"]"),
-    );
+    ) + "\n[[service]]\nname = \"event-listener\"\nprogram = \"event-listener\"\nresources = true\nlibrary = true\nrestart = \"always\"\n";
     let beta_bridge = two_robot_bridge(
         root.path(),
         "beta",
@@ -534,4 +559,11 @@ fn a_task_on_one_robot_runs_its_remote_actions_in_another_robots_pool() {
     let status = alpha.apctl(&["pool", "status", "--pool", "base"]);
     let status = String::from_utf8_lossy(&status.stdout).into_owned();
     assert!(status.contains("0 Task(s)"), "{status}");
+
+    // An EL on alpha (a timer its Action's ELstart starts) adds an Action to beta's pool, which
+    // runs it there.
+    let added = alpha.apctl(&["task", "add", "Signal.xml"]);
+    assert!(added.status.success(), "{}", text(&added));
+    let ran = beta.line_with("Task 3 ended: Completed");
+    assert!(ran.contains("failed: 0"), "{ran}");
 }

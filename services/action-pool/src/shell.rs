@@ -33,6 +33,7 @@ use ipc_types::ptu::*;
 use ipc_types::resources::{HalKind, Resources};
 use ipc_types::{ReplyStatus, Resource, Stamp};
 use runtime::channel::{Ipc, Receiver, Sender, SliceReceiver, SliceSender};
+use runtime::remote_pools::RemotePools;
 use runtime::{Context, Next, Preloaded, RobotClock, Service, Source, Woke};
 use tasks::load::LibraryFiles;
 use tasks::model::Document;
@@ -151,15 +152,6 @@ struct Outlets {
     other_pools: HashMap<Resource, Sender<PoolCommand>>,
 }
 
-/// Another robot's pool (`mary/base`), through the bridges: its command channel and its replies,
-/// as the bridge mirrors them here, opened when a message first goes to it. Its replies are read
-/// at every wake-up, not on their notifications: across hosts a sample and its notification
-/// arrive in no set order (docs/bridge.md), and the pool wakes at least every tick.
-struct RemotePool {
-    commands: Sender<PoolCommand>,
-    replies: Receiver<PoolReply>,
-}
-
 pub struct Pool {
     out: Outlets,
     settings: Settings,
@@ -169,14 +161,9 @@ pub struct Pool {
     life: u64,
     /// This pool as the sender of its messages to other pools.
     sender: String,
-    /// Other robots' pools written to so far, by name (`mary/base`).
-    remote: HashMap<String, RemotePool>,
-    /// Messages to other robots' pools not yet opened: opened (with the node) at the end of
-    /// the wake-up, or dropped with a warning when the bridge has not mirrored them, and sent
-    /// again by the outbox's deadline.
-    held: Vec<(String, wire::Dest, PoolCommand)>,
-    /// Other robots' pools already said to be missing (said once until they are there).
-    missing: std::collections::HashSet<String>,
+    /// Other robots' pools (`mary/base`), through the bridge; what cannot go yet is sent
+    /// again by the outbox's deadlines.
+    remote: RemotePools,
     /// The listing changed since it was last published.
     listing_dirty: bool,
     /// Slow ticks since the start (the state is sent again every [`REPUBLISH_TICKS`]).
@@ -297,9 +284,7 @@ pub fn open(
         out,
         life: cx.life().get(),
         sender: format!("pool/{}", r.as_str()),
-        remote: HashMap::new(),
-        held: Vec::new(),
-        missing: Default::default(),
+        remote: RemotePools::default(),
         listing_dirty: true,
         ticks: 0,
         // Not known before the first listing: that one goes out once the pool is ready (a
@@ -409,7 +394,7 @@ impl Service for Pool {
         if self.driver.poll_timeout().is_some_and(|t| self.now() >= t) {
             self.tick()?;
         }
-        self.open_remote(cx)?;
+        self.remote.open_held(cx.node())?;
         let since = *self.deferred.get_or_insert_with(Instant::now);
         if !self.driver.awaiting_answer() || since.elapsed() >= BOOKKEEPING_DELAY {
             self.flush()?;
@@ -451,55 +436,12 @@ impl Pool {
         }
     }
 
-    /// Opens the ports of the other robots' pools messages wait for, and sends those; a pool
-    /// whose channels the bridge has not mirrored here is said once, its messages left to the
-    /// outbox's next deadline.
-    fn open_remote(&mut self, cx: &Context) -> anyhow::Result<()> {
-        for (pool, to, cmd) in std::mem::take(&mut self.held) {
-            if !self.remote.contains_key(&pool) {
-                let robot = to.robot.as_deref().unwrap_or_default();
-                let names = ipc_types::services::ServiceNames::new(robot)?;
-                let opened = Sender::open(cx.node(), &names.pool_command(to.resource)).and_then(
-                    |commands| {
-                        let replies = Receiver::open(cx.node(), &names.pool_reply(to.resource))?;
-                        Ok(RemotePool { commands, replies })
-                    },
-                );
-                match opened {
-                    Ok(r) => {
-                        tracing::info!(
-                            "robot `{robot}`'s pool `{pool}` is reached through the bridge"
-                        );
-                        self.missing.remove(&pool);
-                        self.remote.insert(pool.clone(), r);
-                    }
-                    Err(e) => {
-                        if self.missing.insert(pool.clone()) {
-                            tracing::warn!(
-                                "robot `{robot}`'s pool `{pool}` is not reachable (no bridge here mirrors `{}`: {e}); its messages wait for the next try",
-                                names.pool_command(to.resource)
-                            );
-                        }
-                        continue;
-                    }
-                }
-            }
-            if let Some(r) = self.remote.get(&pool) {
-                r.commands.send(cmd)?;
-            }
-        }
-        Ok(())
-    }
-
-    /// Other robots' pools' replies to this pool (read at every wake-up, [`RemotePool`]).
+    /// Other robots' pools' replies to this pool (read at every wake-up, [`RemotePools`]).
     fn on_remote_replies(&mut self) -> anyhow::Result<()> {
         let sender = wire::remote_sender(&self.settings.robot, &self.sender);
         let mut inputs = Vec::new();
-        for (pool, r) in &self.remote {
-            for rep in take(&r.replies)? {
-                inputs.extend(wire::pool_reply(pool, &rep, &sender));
-            }
-        }
+        self.remote
+            .replies(|pool, rep| inputs.extend(wire::pool_reply(pool, rep, &sender)))?;
         for i in inputs {
             self.input(i)?;
         }
@@ -717,12 +659,7 @@ impl Pool {
                             s.send(cmd)?;
                         }
                     }
-                    Some((to, cmd)) => match self.remote.get(&pool) {
-                        Some(r) => {
-                            r.commands.send(cmd)?;
-                        }
-                        None => self.held.push((pool, to, cmd)),
-                    },
+                    Some((_, cmd)) => self.remote.send(&pool, cmd)?,
                     None => tracing::warn!("message for unknown pool `{pool}` dropped"),
                 }
             }

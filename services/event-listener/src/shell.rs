@@ -19,6 +19,7 @@ use ipc_types::{ReplyStatus, Resource, Stamp};
 use peer_protocol::Life;
 use runtime::RobotClock;
 use runtime::channel::{Receiver, Sender, SliceReceiver, SliceSender};
+use runtime::remote_pools::RemotePools;
 use runtime::{Context, Next, Service, Source, Woke};
 use tasks::load::LibraryFiles;
 use tasks::model::{Document, ElDef};
@@ -54,6 +55,10 @@ pub struct EventListener {
     replies: HashMap<Resource, Sender<ElReply>>,
     events: Sender<ElEvent>,
     pools: HashMap<Resource, Sender<PoolCommand>>,
+    /// Other robots' pools (`mary/ptu`) the responses add to, through the bridge.
+    remote: RemotePools,
+    /// The robot's name: a response's `robot/resource` with another is another robot's pool.
+    robot: String,
     kinds: HashMap<ElKey, String>,
     /// Robot time of the latest step [s], for the stamps of events.
     now: f64,
@@ -104,7 +109,9 @@ pub fn open(cx: &Context, settings: Settings) -> anyhow::Result<(EventListener, 
         pools: senders(node, &pools, |r| names.pool_command(r))?,
         kinds: HashMap::new(),
         now: 0.0,
-        orders: Orders::new(cx.life()),
+        orders: Orders::new(cx.life(), cx.names().robot()),
+        remote: RemotePools::default(),
+        robot: cx.names().robot().to_string(),
         pool_names: pools.clone(),
         answered: VecDeque::new(),
         listing: SliceSender::open(node, &names.el_listing(), 4096)?,
@@ -144,14 +151,15 @@ impl Service for EventListener {
 
     fn wants(&self, key: Key) -> bool {
         match key {
-            Key::Replies(pool) => self.orders.waits_on(pool),
+            Key::Replies(pool) => self.orders.waits_on(pool.as_str()),
             _ => true,
         }
     }
 
-    fn wake(&mut self, p: &Ports, woke: &Woke<'_, Key>, _: &Context) -> anyhow::Result<Next> {
-        let came = Came::take(p, woke);
+    fn wake(&mut self, p: &Ports, woke: &Woke<'_, Key>, cx: &Context) -> anyhow::Result<Next> {
+        let mut came = Came::take(p, woke);
         self.now = self.clock.now();
+        self.remote.replies(|_, r| came.replies.push(r.clone()))?;
         for r in &came.replies {
             if let Some(n) = self.orders.answered(r) {
                 note(&n);
@@ -171,6 +179,7 @@ impl Service for EventListener {
         };
         self.carry_out(outputs)?;
         self.resend_due()?;
+        self.remote.open_held(cx.node())?;
         self.publish_listing()?;
         // Until the next EL's evaluation or request deadline (robot time), at most REFRESH.
         let due = [self.host.next_due(), self.orders.poll_timeout()]
@@ -225,10 +234,9 @@ impl Came {
 fn note(n: &Note) {
     match n {
         Note::Refused { pool, id, why } => {
-            tracing::warn!("the {} pool refused command {id}: {why}", pool.as_str())
+            tracing::warn!("the {pool} pool refused command {id}: {why}")
         }
         Note::GaveUp { pool, id, waited } => {
-            let pool = pool.as_str();
             tracing::warn!("the {pool} pool did not answer command {id} in {waited:.0} s; given up")
         }
     }
@@ -300,8 +308,12 @@ impl EventListener {
         Ok(())
     }
 
-    fn send_order(&self, pool: Resource, cmd: PoolCommand) -> anyhow::Result<()> {
-        if let Some(s) = self.pools.get(&pool) {
+    /// To this robot's pool `pool`, or to another robot's (`mary/ptu`) through the bridge.
+    fn send_order(&mut self, pool: &str, cmd: PoolCommand) -> anyhow::Result<()> {
+        if pool.contains('/') {
+            return self.remote.send(pool, cmd);
+        }
+        if let Some(s) = Resource::parse(pool).and_then(|r| self.pools.get(&r)) {
             s.send(cmd)?;
         }
         Ok(())
@@ -312,7 +324,7 @@ impl EventListener {
         let (again, notes) = self.orders.due(self.now);
         notes.iter().for_each(note);
         for (pool, cmd) in again {
-            self.send_order(pool, cmd)?;
+            self.send_order(&pool, cmd)?;
         }
         Ok(())
     }
@@ -324,8 +336,11 @@ impl EventListener {
         let Some(pool) = pool.filter(|_| p.ready() == Some(true)) else {
             return Ok(());
         };
-        for (pool, cmd) in self.orders.presence(pool, Life::from_raw(p.life), self.now) {
-            self.send_order(pool, cmd)?;
+        for (pool, cmd) in self
+            .orders
+            .presence(pool.as_str(), Life::from_raw(p.life), self.now)
+        {
+            self.send_order(&pool, cmd)?;
         }
         Ok(())
     }
@@ -361,10 +376,10 @@ impl EventListener {
             Output::Error { key, message } => {
                 self.event(key, ElEventKind::Error, None, &message)?
             }
-            Output::Order(order) => match wire::order(&order, &self.pool_names) {
+            Output::Order(order) => match wire::order(&order, &self.pool_names, &self.robot) {
                 Ok(Some((pool, cmd))) => {
-                    let cmd = self.orders.order(pool, cmd, self.now);
-                    self.send_order(pool, cmd)?;
+                    let cmd = self.orders.order(&pool, cmd, self.now);
+                    self.send_order(&pool, cmd)?;
                 }
                 Ok(None) => {}
                 Err(e) => tracing::warn!("{e}: dropped"),

@@ -9,6 +9,7 @@ use ipc_types::listing::{ElListing, ElRow, WantedEls};
 use ipc_types::pool::{
     ERROR_RECOVERABLE, ERROR_SERIOUS, PoolCommand, PoolCommandKind, RemoteOrigin,
 };
+use ipc_types::resources::PoolAddress;
 use ipc_types::world::{ROBOT, WmObject};
 use ipc_types::{Message, Name, ReplyStatus, Resource, Stamp};
 use tasks::model::{ErrorSeverity, ResponseCommand};
@@ -90,17 +91,20 @@ pub enum Refused {
     Sync(String),
 }
 
-/// An EL's response as the pool command it is, for the pool it names; `None` for the responses
-/// the event-listener carries out itself (add or remove an EL). A Task id means something only
-/// in the pool that holds the Task: an Action added to another pool names its EL's Task as its
-/// origin instead, whose pauses it follows (§5.7.2).
+/// An EL's response on robot `robot` as the pool command it is, for the pool it names (`ptu`, or
+/// `mary/ptu` on another robot); `None` for the responses the event-listener carries out itself
+/// (add or remove an EL). A Task id means something only in the pool that holds the Task: an
+/// Action added to another pool names its EL's Task as its origin instead, whose pauses it
+/// follows (§5.7.2).
 pub fn order(
     o: &PoolOrder,
     pools: &[Resource],
-) -> Result<Option<(Resource, PoolCommand)>, Refused> {
-    let pool = (Resource::parse(&o.pool))
-        .filter(|p| pools.contains(p))
+    robot: &str,
+) -> Result<Option<(String, PoolCommand)>, Refused> {
+    let at = (PoolAddress::parse(&o.pool, robot))
+        .filter(|a| a.robot.is_some() || pools.contains(&a.resource))
         .ok_or_else(|| Refused::UnknownPool(o.pool.clone()))?;
+    let pool = at.resource;
     let kind = match o.command {
         ResponseCommand::AddAction => PoolCommandKind::AddAction,
         ResponseCommand::RemoveAction => PoolCommandKind::RemoveAction,
@@ -111,9 +115,10 @@ pub fn order(
         ResponseCommand::Error => PoolCommandKind::ActionError,
         ResponseCommand::AddEl | ResponseCommand::RemoveEl => return Ok(None),
     };
-    let same_pool = o.owner == pool;
+    let same_pool = at.robot.is_none() && o.owner == pool;
     let origin = match kind {
         PoolCommandKind::AddAction if !same_pool && o.task != 0 => RemoteOrigin {
+            robot: Name::new(robot),
             pool: o.owner,
             task_id: o.task,
             action_id: o.action,
@@ -137,7 +142,7 @@ pub fn order(
         message: Message::new(o.error.as_ref().map_or("", |e| e.1.as_str())),
         ..Default::default()
     };
-    Ok(Some((pool, cmd)))
+    Ok(Some((at.name(), cmd)))
 }
 
 /// The set of ELs a pool's `Sync` sends.
@@ -188,22 +193,22 @@ mod tests {
     #[test]
     fn an_action_for_the_els_own_pool_joins_its_task_and_for_another_pool_names_it_as_origin() {
         let own = order_to("ptu", ResponseCommand::AddAction, Resource::named("ptu"));
-        let (pool, cmd) = order(&own, &POOLS)
+        let (pool, cmd) = order(&own, &POOLS, "rolloottori")
             .expect("known pool")
             .expect("a pool command");
         assert_eq!(
-            (pool, cmd.task_id, cmd.origin.task_id),
-            (Resource::named("ptu"), 4, 0)
+            (pool.as_str(), cmd.task_id, cmd.origin.task_id),
+            ("ptu", 4, 0)
         );
         assert_eq!(
             (cmd.event_object, cmd.file.as_str()),
             (42, "TrackHuman.xml")
         );
         let other = order_to("base", ResponseCommand::AddAction, Resource::named("ptu"));
-        let (pool, cmd) = order(&other, &POOLS)
+        let (pool, cmd) = order(&other, &POOLS, "rolloottori")
             .expect("known pool")
             .expect("a pool command");
-        assert_eq!((pool, cmd.task_id), (Resource::named("base"), 0));
+        assert_eq!((pool.as_str(), cmd.task_id), ("base", 0));
         assert_eq!(
             (cmd.origin.pool, cmd.origin.task_id),
             (Resource::named("ptu"), 4)
@@ -214,22 +219,62 @@ mod tests {
     fn a_response_for_an_unknown_pool_or_a_sync_that_does_not_decode_is_refused() {
         let unknown = order_to("arm", ResponseCommand::AddAction, Resource::named("ptu"));
         assert_eq!(
-            order(&unknown, &POOLS),
+            order(&unknown, &POOLS, "rolloottori"),
             Err(Refused::UnknownPool("arm".into()))
         );
         let el = order_to("ptu", ResponseCommand::AddEl, Resource::named("ptu"));
         assert_eq!(
-            order(&el, &POOLS),
+            order(&el, &POOLS, "rolloottori"),
             Ok(None),
             "carried out by the event-listener itself"
         );
         assert!(matches!(wanted(&[0xff; 3]), Err(Refused::Sync(_))));
         let mut error = order_to("ptu", ResponseCommand::Error, Resource::named("ptu"));
         error.error = Some((ErrorSeverity::Serious, "blocked".into()));
-        let (_, cmd) = order(&error, &POOLS).expect("known").expect("a command");
+        let (_, cmd) = order(&error, &POOLS, "rolloottori")
+            .expect("known")
+            .expect("a command");
         assert_eq!(
             (cmd.notice, cmd.message.as_str()),
             (ERROR_SERIOUS, "blocked")
         );
+    }
+
+    /// §5.7.2 across robots: an Action an EL adds to MARY's pool names the EL's Task, with this
+    /// robot, as its origin; MARY's own name reads as this robot's pool.
+    #[test]
+    fn an_action_for_another_robots_pool_names_this_robots_task_as_origin() {
+        let other = order_to(
+            "mary/ptu",
+            ResponseCommand::AddAction,
+            Resource::named("base"),
+        );
+        let (pool, cmd) = order(&other, &POOLS, "rolloottori")
+            .expect("another robot's pool")
+            .expect("a pool command");
+        assert_eq!((pool.as_str(), cmd.task_id), ("mary/ptu", 0));
+        assert_eq!(
+            (
+                cmd.origin.robot.as_str(),
+                cmd.origin.pool.as_str(),
+                cmd.origin.task_id
+            ),
+            ("rolloottori", "base", 4)
+        );
+        let own = order_to(
+            "rolloottori/ptu",
+            ResponseCommand::AddAction,
+            Resource::named("ptu"),
+        );
+        let (pool, cmd) = order(&own, &POOLS, "rolloottori")
+            .expect("own")
+            .expect("a command");
+        assert_eq!((pool.as_str(), cmd.task_id), ("ptu", 4));
+        let bad = order_to(
+            "mary/Ptu",
+            ResponseCommand::AddAction,
+            Resource::named("ptu"),
+        );
+        assert!(order(&bad, &POOLS, "rolloottori").is_err());
     }
 }

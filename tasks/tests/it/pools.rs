@@ -57,7 +57,8 @@ fn a_pool_the_robot_has_is_taken_and_another_refused_where_it_is_named() {
 }
 
 #[test]
-fn a_remote_action_may_name_another_robots_pool_and_a_malformed_one_is_refused_where_it_is() {
+fn a_remote_action_or_an_els_addition_may_name_another_robots_pool_and_a_malformed_one_is_refused()
+{
     let two = ["base", "ptu"];
     let on = |pool: &str| REMOTE.replace("pool=\"arm\"", &format!("pool=\"{pool}\""));
     load("Point.xml", &on("mary/arm"), &two).expect("MARY's arm, from another robot");
@@ -65,15 +66,15 @@ fn a_remote_action_may_name_another_robots_pool_and_a_malformed_one_is_refused_w
         let e = load("Point.xml", &on(bad), &two).expect_err(bad);
         assert!(e.starts_with(&format!("2:11: `{bad}` is no pool")), "{e}");
     }
-    // An EL's response stays on its robot: its event-listener reaches only its own pools.
-    let e = load(
-        "Seen.xml",
-        &RESPONSE.replace("pool=\"arm\"", "pool=\"mary/arm\""),
-        &two,
-    )
-    .expect_err("another robot's pool in a RESPONSE");
+    // An EL's response adds to another robot's pool; ids mean nothing there, so nothing else.
+    let response = |pool: &str| RESPONSE.replace("pool=\"arm\"", &format!("pool=\"{pool}\""));
+    load("Seen.xml", &response("mary/arm"), &two).expect("an Action added to MARY's arm");
+    let e = load("Seen.xml", &response("mary/Arm"), &two).expect_err("no Resource name");
+    assert!(e.starts_with("2:61: `mary/Arm` is no pool"), "{e}");
+    let remove = response("mary/arm").replace("addAction", "removeAction");
+    let e = load("Seen.xml", &remove, &two).expect_err("an id of another robot");
     assert!(
-        e.starts_with("2:61: `pool` must name a pool, not `mary/arm`"),
+        e.contains("`mary/arm` is another robot's pool, which only addAction and addTask reach"),
         "{e}"
     );
 }
