@@ -167,8 +167,19 @@ fn an_operator_on_another_host_reads_and_commands_the_robot_and_a_stranger_canno
     );
 
     // A stranger without the password does not get in: no status, no command reaches a pool.
-    let before = on_robot.matches("Visit").count();
-    let stranger = hosts.apctl(&endpoint, None, &["task", "add", "Visit.xml"]);
+    stranger_is_refused(&hosts, &endpoint, None, &robot, &on_robot);
+}
+
+/// `task add Visit.xml` from the operator's host with `login` finds no service of the robot, and
+/// the robot's pool, which listed `before`, gains no Task.
+fn stranger_is_refused(
+    hosts: &Hosts,
+    endpoint: &str,
+    login: Option<&str>,
+    robot: &Launched,
+    before: &str,
+) {
+    let stranger = hosts.apctl(endpoint, login, &["task", "add", "Visit.xml"]);
     assert!(!stranger.status.success(), "{}", text(&stranger));
     assert!(
         String::from_utf8_lossy(&stranger.stderr).contains("no services of robot `test`"),
@@ -176,8 +187,12 @@ fn an_operator_on_another_host_reads_and_commands_the_robot_and_a_stranger_canno
         text(&stranger)
     );
     std::thread::sleep(Duration::from_secs(1));
-    let after = status_with(&robot, "never");
-    assert_eq!(after.matches("Visit").count(), before, "{after}");
+    let after = status_with(robot, "never");
+    assert_eq!(
+        after.matches("Visit").count(),
+        before.matches("Visit").count(),
+        "{after}"
+    );
 }
 
 #[test]
@@ -566,4 +581,141 @@ fn a_task_and_an_el_on_one_robot_run_their_actions_in_another_robots_pool() {
     assert!(added.status.success(), "{}", text(&added));
     let ran = beta.line_with("Task 3 ended: Completed");
     assert!(ran.contains("failed: 0"), "{ran}");
+}
+
+/// Runs `openssl` in `dir` (the lines docs/bridge.md gives for certificates).
+fn openssl(dir: &Path, args: &[&str]) {
+    let out = Command::new("openssl")
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("openssl (these tests make TLS certificates with it)");
+    assert!(out.status.success(), "openssl {args:?}: {}", text(&out));
+}
+
+/// A certificate authority `ca` in `dir`, and for each `(name, subject_alt_name)` a key and a
+/// certificate it signed: `name.key`, `name.pem`.
+fn certificates(dir: &Path, ca: &str, hosts: &[(&str, &str)]) {
+    std::fs::create_dir_all(dir).expect("dir");
+    let (ca_key, ca_pem) = (format!("{ca}.key"), format!("{ca}.pem"));
+    openssl(
+        dir,
+        &[
+            "req",
+            "-x509",
+            "-newkey",
+            "rsa:2048",
+            "-nodes",
+            "-days",
+            "365",
+            "-subj",
+            &format!("/CN={ca}"),
+            "-keyout",
+            &ca_key,
+            "-out",
+            &ca_pem,
+        ],
+    );
+    for (name, san) in hosts {
+        let (key, csr, pem, ext) = (
+            format!("{name}.key"),
+            format!("{name}.csr"),
+            format!("{name}.pem"),
+            format!("{name}.ext"),
+        );
+        std::fs::write(dir.join(&ext), format!("subjectAltName={san}\n")).expect("ext");
+        openssl(
+            dir,
+            &[
+                "req",
+                "-newkey",
+                "rsa:2048",
+                "-nodes",
+                "-subj",
+                &format!("/CN={name}"),
+                "-keyout",
+                &key,
+                "-out",
+                &csr,
+            ],
+        );
+        openssl(
+            dir,
+            &[
+                "x509",
+                "-req",
+                "-in",
+                &csr,
+                "-CA",
+                &ca_pem,
+                "-CAkey",
+                &ca_key,
+                "-CAcreateserial",
+                "-days",
+                "365",
+                "-extfile",
+                &ext,
+                "-out",
+                &pem,
+            ],
+        );
+    }
+}
+
+/// A Zenoh configuration for TLS with client certificates: `ca`'s certificate as the root, and
+/// `name`'s key and certificate to listen and to connect with.
+fn tls_config(dir: &Path, ca: &str, name: &str) -> PathBuf {
+    let f = |n: &str| dir.join(n).display().to_string();
+    let (key, pem) = (f(&format!("{name}.key")), f(&format!("{name}.pem")));
+    let path = dir.join(format!("{name}-zenoh.json5"));
+    std::fs::write(
+        &path,
+        format!(
+            "{{ transport: {{ link: {{ tls: {{ root_ca_certificate: \"{}\", enable_mtls: true, \
+             listen_private_key: \"{key}\", listen_certificate: \"{pem}\", \
+             connect_private_key: \"{key}\", connect_certificate: \"{pem}\" }} }} }} }}",
+            f(&format!("{ca}.pem"))
+        ),
+    )
+    .expect("zenoh config");
+    path
+}
+
+/// Zenoh's TLS with client certificates (`transport.link.tls.enable_mtls`): an operator whose
+/// certificate the robot's authority signed adds a Task; one signed by another authority gets
+/// no session, so nothing of it reaches a pool.
+#[test]
+fn with_client_certificates_an_operator_the_robots_authority_signed_commands_and_another_cannot() {
+    let hosts = Hosts::new("tl");
+    let root = tempfile::tempdir().expect("tmp");
+    let lib = root.path().join("lib");
+    write_visit_library(&lib);
+    let certs = root.path().join("certs");
+    let robot_san = format!("IP:{}", hosts.robot_ip);
+    certificates(
+        &certs,
+        "actionpool-ca",
+        &[("robot", &robot_san), ("operator", "DNS:operator")],
+    );
+    certificates(&certs, "other-ca", &[("stranger", "DNS:stranger")]);
+    let robot_zenoh = tls_config(&certs, "actionpool-ca", "robot");
+    let operator_zenoh = tls_config(&certs, "actionpool-ca", "operator");
+    let stranger_zenoh = tls_config(&certs, "other-ca", "stranger");
+    let endpoint = format!("tls/{}:7447", hosts.robot_ip);
+    let bridge = format!(
+        "\n[bridge]\nlisten = [\"{endpoint}\"]\naccept = [\"*/pool/command\"]\nzenoh_config = \"{}\"\n",
+        robot_zenoh.display()
+    );
+    let robot = Launched::start_with(root.path(), &lib, "bridgetls", &bridge, Some(&hosts.robot));
+    robot.line_with("pool-base          running");
+    robot.line_with("ap-bridge: ready");
+
+    let login = operator_zenoh.to_str().expect("utf-8");
+    let added = hosts.apctl(&endpoint, Some(login), &["task", "add", "Visit.xml"]);
+    assert!(added.status.success(), "{}", text(&added));
+    let on_robot = status_with(&robot, "Visit");
+    assert!(on_robot.contains("Visit"), "{on_robot}");
+
+    let login = stranger_zenoh.to_str().expect("utf-8");
+    stranger_is_refused(&hosts, &endpoint, Some(login), &robot, &on_robot);
 }
