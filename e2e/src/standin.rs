@@ -426,7 +426,12 @@ impl Launched {
 
     /// Waits for a launcher line that contains `what`; returns it.
     pub fn line_with(&self, what: &str) -> String {
-        let deadline = std::time::Instant::now() + Duration::from_secs(30);
+        self.line_within(what, Duration::from_secs(30))
+    }
+
+    /// [`Launched::line_with`], waiting up to `wait`.
+    pub fn line_within(&self, what: &str, wait: Duration) -> String {
+        let deadline = std::time::Instant::now() + wait;
         while let Ok(l) = self
             .lines
             .recv_timeout(deadline.saturating_duration_since(std::time::Instant::now()))

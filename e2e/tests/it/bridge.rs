@@ -18,6 +18,8 @@ struct Hosts {
     robot: String,
     operator: String,
     robot_ip: String,
+    /// The robot's end of the veth pair.
+    robot_veth: String,
 }
 
 fn ip(args: &[&str]) -> Output {
@@ -76,6 +78,7 @@ impl Hosts {
             robot,
             operator,
             robot_ip,
+            robot_veth: veth_r,
         }
     }
 
@@ -464,6 +467,29 @@ fn write_two_robot_library(lib: &Path) {
         ),
         ("BetaDwell.xml", action_anywhere("BetaDwell")),
         (
+            "HoldLong.xml",
+            r#"<Task name="HoldLong" priority="0.5" permanent="0" replay="0">
+  <Action filename="HoldWithBetaLong.xml" order="0" wall="0" last="1"/>
+</Task>
+"#
+            .to_string(),
+        ),
+        (
+            "HoldWithBetaLong.xml",
+            r#"<Action name="HoldWithBetaLong" lambda="0.2" time="1, 0.5">
+  <Remote pool="beta/base" filename="BetaLong.xml" mode="mutual"/>
+</Action>
+"#
+            .to_string(),
+        ),
+        (
+            "BetaLong.xml",
+            action_anywhere("BetaLong").replace(
+                r#"value="1" name="sleepTime""#,
+                r#"value="4" name="sleepTime""#,
+            ),
+        ),
+        (
             "Signal.xml",
             r#"<Task name="Signal" priority="0.5" permanent="0" replay="0">
   <Action filename="Watch.xml" order="0" wall="0" last="1"/>
@@ -513,6 +539,53 @@ fn two_robot_bridge(root: &Path, user: &str, other: &str, endpoints: &str) -> St
     )
 }
 
+/// Robot `alpha` in `hosts.robot`, whose bridge listens, and `beta` in `hosts.operator`, whose
+/// bridge connects to it; each accepts the other's pool commands (with a login) and imports the
+/// other. alpha also runs the event-listener. Both ready, bridges included.
+fn two_robots(hosts: &Hosts, root: &Path, tag: &str) -> (Launched, Launched) {
+    let lib = root.join("lib");
+    write_two_robot_library(&lib);
+    let alpha_at = format!("tcp/{}:7447", hosts.robot_ip);
+    let (alpha_root, beta_root) = (root.join("alpha"), root.join("beta"));
+    for r in [&alpha_root, &beta_root] {
+        std::fs::create_dir_all(r).expect("root");
+    }
+    let alpha_bridge = two_robot_bridge(
+        root,
+        "alpha",
+        "beta",
+        &format!("listen = [\"{alpha_at}\"]"),
+    ) + "\n[[service]]\nname = \"event-listener\"\nprogram = \"event-listener\"\nresources = true\nlibrary = true\nrestart = \"always\"\n";
+    let beta_bridge = two_robot_bridge(
+        root,
+        "beta",
+        "alpha",
+        &format!("listen = [\"none\"]\nconnect = [\"{alpha_at}\"]"),
+    );
+    let alpha = Launched::start_as(
+        "alpha",
+        &alpha_root,
+        &lib,
+        &format!("{tag}a"),
+        &alpha_bridge,
+        Some(&hosts.robot),
+    );
+    let beta = Launched::start_as(
+        "beta",
+        &beta_root,
+        &lib,
+        &format!("{tag}b"),
+        &beta_bridge,
+        Some(&hosts.operator),
+    );
+    for r in [&alpha, &beta] {
+        r.line_with("pool-base          running");
+        r.line_with("ap-bridge: ready");
+    }
+
+    (alpha, beta)
+}
+
 /// §5.6.1 across robots: a Task on `alpha`'s base pool sends a monitored and then a mutual remote
 /// Action to `beta`'s base pool (`<Remote pool="beta/base">`); each runs on `beta`, and the Task
 /// on `alpha` ends completed, told by `beta`'s notices. Then an EL on `alpha` adds an Action to
@@ -522,46 +595,7 @@ fn two_robot_bridge(root: &Path, user: &str, other: &str, endpoints: &str) -> St
 fn a_task_and_an_el_on_one_robot_run_their_actions_in_another_robots_pool() {
     let hosts = Hosts::new("tr");
     let root = tempfile::tempdir().expect("tmp");
-    let lib = root.path().join("lib");
-    write_two_robot_library(&lib);
-    let alpha_at = format!("tcp/{}:7447", hosts.robot_ip);
-    let (alpha_root, beta_root) = (root.path().join("alpha"), root.path().join("beta"));
-    for r in [&alpha_root, &beta_root] {
-        std::fs::create_dir_all(r).expect("root");
-    }
-    // alpha also runs the event-listener, whose EL adds to beta's pool.
-    let alpha_bridge = two_robot_bridge(
-        root.path(),
-        "alpha",
-        "beta",
-        &format!("listen = [\"{alpha_at}\"]"),
-    ) + "\n[[service]]\nname = \"event-listener\"\nprogram = \"event-listener\"\nresources = true\nlibrary = true\nrestart = \"always\"\n";
-    let beta_bridge = two_robot_bridge(
-        root.path(),
-        "beta",
-        "alpha",
-        &format!("listen = [\"none\"]\nconnect = [\"{alpha_at}\"]"),
-    );
-    let alpha = Launched::start_as(
-        "alpha",
-        &alpha_root,
-        &lib,
-        "tra",
-        &alpha_bridge,
-        Some(&hosts.robot),
-    );
-    let beta = Launched::start_as(
-        "beta",
-        &beta_root,
-        &lib,
-        "trb",
-        &beta_bridge,
-        Some(&hosts.operator),
-    );
-    for r in [&alpha, &beta] {
-        r.line_with("pool-base          running");
-        r.line_with("ap-bridge: ready");
-    }
+    let (alpha, beta) = two_robots(&hosts, root.path(), "tr");
 
     let added = alpha.apctl(&["task", "add", "Together.xml"]);
     assert!(added.status.success(), "{}", text(&added));
@@ -718,4 +752,58 @@ fn with_client_certificates_an_operator_the_robots_authority_signed_commands_and
 
     let login = stranger_zenoh.to_str().expect("utf-8");
     stranger_is_refused(&hosts, &endpoint, Some(login), &robot, &on_robot);
+}
+
+/// Waits until `robot`'s base pool runs `name`; panics after 30 s.
+fn runs(robot: &Launched, name: &str) {
+    let deadline = Instant::now() + Duration::from_secs(30);
+    loop {
+        let out = robot.apctl(&["pool", "status", "--pool", "base"]);
+        let s = String::from_utf8_lossy(&out.stdout).into_owned();
+        if s.contains(name) {
+            return;
+        }
+        assert!(Instant::now() < deadline, "{name} never ran:\n{s}");
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}
+
+/// The link between two robots cut while a mutual remote Action runs on the other robot: first
+/// the veth taken down for 5 s, then the listening robot's bridge killed with SIGKILL (the
+/// launcher restarts it). Each time the pools' messages are sent again until answered (a pool's
+/// outbox gives none up), and when the link is back the origin's Task ends completed: nothing
+/// acknowledged is lost.
+#[test]
+fn a_remote_action_across_a_cut_link_ends_once_the_link_is_back() {
+    let hosts = Hosts::new("lc");
+    let root = tempfile::tempdir().expect("tmp");
+    let (alpha, beta) = two_robots(&hosts, root.path(), "lc");
+
+    let added = alpha.apctl(&["task", "add", "HoldLong.xml"]);
+    assert!(added.status.success(), "{}", text(&added));
+    runs(&beta, "BetaLong");
+    must(&["-n", &hosts.robot, "link", "set", &hosts.robot_veth, "down"]);
+    std::thread::sleep(Duration::from_secs(5));
+    must(&["-n", &hosts.robot, "link", "set", &hosts.robot_veth, "up"]);
+    let done = alpha.line_within("Task 1 ended: Completed", Duration::from_secs(90));
+    assert!(done.contains("failed: 0"), "{done}");
+
+    let added = alpha.apctl(&["task", "add", "HoldLong.xml"]);
+    assert!(added.status.success(), "{}", text(&added));
+    runs(&beta, "BetaLong");
+    let bridge = alpha.apctl(&["service", "list"]);
+    let listing = String::from_utf8_lossy(&bridge.stdout).into_owned();
+    // Columns: service, program, state, pid, restarts.
+    let pid: i32 = (listing.lines())
+        .find(|l| l.starts_with("bridge "))
+        .and_then(|l| l.split_whitespace().nth(3)?.parse().ok())
+        .unwrap_or_else(|| panic!("no bridge pid in\n{listing}"));
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(pid),
+        nix::sys::signal::Signal::SIGKILL,
+    )
+    .expect("kill the bridge");
+    alpha.line_with("bridge exited (signal: 9");
+    let done = alpha.line_within("Task 2 ended: Completed", Duration::from_secs(90));
+    assert!(done.contains("failed: 0"), "{done}");
 }
