@@ -1,6 +1,6 @@
 <Action name="Look and dwell" lambda="0.2" time="3, 1" description="Turns the PTU to a random direction, takes a picture and keeps looking there for a while: the PTU Action the remote Actions of LookThreeWays.xml send (§5.6.1)" version="1">
   <Plan>
-    <Parameter type="Double" value="2.5" name="var_maxPan" description="largest pan either way [rad]"/>
+    <Parameter type="Double" value="1.7" name="var_maxPan" description="largest pan either way [rad]; the PTU turns ±1.745 rad (±100°), and a point beyond fails"/>
     <Parameter type="Double" value="2" name="var_dwell" description="how long it keeps looking [s]"/>
     <SingleTask name="STARTSTATE" category="FlowControl" id="0"/>
     <SingleTask name="ptu_point_random" category="ptu" id="1">
