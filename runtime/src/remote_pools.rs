@@ -63,16 +63,13 @@ impl RemotePools {
                 };
                 let robot = at.robot.unwrap_or_default();
                 let names = ServiceNames::new(robot)?;
-                let (commands, replies) = (
-                    names.pool_command(at.resource),
-                    names.pool_reply(at.resource),
-                );
-                let opened = Sender::open(node, &commands).and_then(|commands| {
-                    Ok(Opened {
-                        commands,
-                        replies: Receiver::open(node, &replies)?,
-                    })
-                });
+                let opened =
+                    Sender::open(node, &names.pool_command(at.resource)).and_then(|commands| {
+                        Ok(Opened {
+                            commands,
+                            replies: Receiver::open(node, &names.pool_reply(at.resource))?,
+                        })
+                    });
                 match opened {
                     Ok(o) => {
                         tracing::info!(
@@ -84,7 +81,7 @@ impl RemotePools {
                     Err(e) => {
                         if self.missing.insert(pool.clone()) {
                             tracing::warn!(
-                                "robot `{robot}`'s pool `{pool}` is not reachable (no bridge here mirrors `{commands}`: {e}); sent again at the next deadline"
+                                "robot `{robot}`'s pool `{pool}` is not reachable: its channels are not mirrored here (yet) by a bridge ({e}); sent again at the next deadline"
                             );
                         }
                         continue;

@@ -49,6 +49,21 @@ fn keep_if(passed: bool, out: tempfile::TempDir, stdout: &str, stderr: &str) -> 
     );
 }
 
+/// Runs experiment `name` (seed 1), failing with its output and artefacts kept unless it passed;
+/// its artefacts' directory (kept while the first value lives) and its `summary.json`.
+fn passing(name: &str) -> (tempfile::TempDir, std::path::PathBuf, serde_json::Value) {
+    let out = tempfile::tempdir().expect("tmp");
+    let dir = out.path().to_str().expect("utf-8").to_string();
+    let (passed, stdout, stderr) = ok_run(&["experiment", name, "--out", &dir]);
+    let out = keep_if(passed, out, &stdout, &stderr);
+    let run = out.path().join(format!("{name}-seed1"));
+    let summary = serde_json::from_str(
+        &std::fs::read_to_string(run.join("summary.json")).expect("summary.json"),
+    )
+    .expect("JSON");
+    (out, run, summary)
+}
+
 /// The first file named `name` under `dir`.
 fn walk_for(dir: &std::path::Path, name: &str) -> Option<std::path::PathBuf> {
     for e in std::fs::read_dir(dir).ok()?.flatten() {
@@ -148,13 +163,20 @@ fn remote_modes_mutual_holds_the_base_monitored_holds_the_task_unmonitored_holds
             .expect("summary.json"),
     )
     .expect("JSON");
+    modes_held(&summary, "Look together");
+}
+
+/// The remote modes' runs in `summary`, in order: the mutual one's origin (`mutual_origin`) held
+/// the base, the monitored one left it free while its Task waited, the unmonitored one's Task
+/// ended before that run did.
+fn modes_held(summary: &serde_json::Value, mutual_origin: &str) {
     let runs = summary["remote"]["runs"].as_array().expect("runs");
     let modes: Vec<&str> = runs.iter().filter_map(|r| r["mode"].as_str()).collect();
     assert_eq!(modes, ["mutual", "monitored", "unmonitored"], "{summary}");
     assert!(
         runs[0]["base_at_start"]
             .as_str()
-            .is_some_and(|b| b.starts_with("Look together")),
+            .is_some_and(|b| b.starts_with(mutual_origin)),
         "{summary}"
     );
     assert_eq!(runs[1]["base_at_end"], "", "{summary}");
@@ -166,20 +188,28 @@ fn remote_modes_mutual_holds_the_base_monitored_holds_the_task_unmonitored_holds
     );
 }
 
+/// The three kinds of remote Action across two robots (docs/bridge.md): Rolloottori's base pool
+/// sends them to MARY's PTU pool, the two robots in domains of their own joined by their bridges
+/// over Zenoh; each mode holds what it holds within one robot, and MARY's launch log is kept
+/// beside Rolloottori's.
+#[test]
+fn two_robots_the_remote_modes_hold_across_the_bridges_as_within_one_robot() {
+    let (_out, run, summary) = passing("two-robots");
+    modes_held(&summary, "Look together with MARY");
+    let mary_log = std::fs::read_to_string(run.join("mary-launch.log")).expect("MARY's log");
+    assert!(mary_log.contains("robot `mary`"), "{mary_log}");
+    assert!(
+        mary_log.contains("`rolloottori/base`"),
+        "MARY's pool told Rolloottori's base pool:\n{mary_log}"
+    );
+}
+
 /// MARY's three Resources at once (§5.1): the base visits places, the PTU searches, and the arm
 /// points at what the search finds — each pool ran Actions, all three at the same time, none
 /// sat with work waiting on another, and the timeline has a lane for each.
 #[test]
 fn three_pools_the_arm_points_at_what_the_ptu_finds_while_the_base_drives() {
-    let out = tempfile::tempdir().expect("tmp");
-    let dir = out.path().to_str().expect("utf-8").to_string();
-    let (passed, stdout, stderr) = ok_run(&["experiment", "three-pools", "--out", &dir]);
-    let out = keep_if(passed, out, &stdout, &stderr);
-    let run = out.path().join("three-pools-seed1");
-    let summary: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(run.join("summary.json")).expect("summary.json"),
-    )
-    .expect("JSON");
+    let (_out, run, summary) = passing("three-pools");
     let pools = summary["three_pools"]["pools"].as_array().expect("pools");
     let names: Vec<&str> = pools.iter().filter_map(|p| p["pool"].as_str()).collect();
     assert_eq!(names, ["base", "ptu", "arm"], "{summary}");

@@ -63,6 +63,7 @@ mod photo;
 mod remote;
 mod textures;
 mod three_pools;
+mod two_robots;
 use apctl::record::RecordSummary;
 use apctl::timeline;
 pub use photo::PhotoReport;
@@ -91,6 +92,10 @@ pub enum Name {
     /// MARY's three pools at once (§5.1): the base visits places, the PTU searches, the arm
     /// points at each object found.
     ThreePools,
+    /// The three kinds of remote Action between two robots (§5.6.1 across the bridges,
+    /// docs/bridge.md): Rolloottori's base pool sends them to MARY's PTU pool, each robot in a
+    /// domain of its own, joined over Zenoh (`LookThreeWaysAtMary.xml`).
+    TwoRobots,
 }
 
 impl Name {
@@ -103,6 +108,7 @@ impl Name {
             Name::TextureSegments => "texture-segments",
             Name::RemoteModes => "remote-modes",
             Name::ThreePools => "three-pools",
+            Name::TwoRobots => "two-robots",
         }
     }
 }
@@ -616,16 +622,45 @@ fn wait_or_stop<
     Ok(false)
 }
 
-/// Starts `ap-launch` with the run's overrides, its log written to `launch.log` in `dir`, and
+/// One robot of a run as it is launched: its configuration, where its log goes, what the run
+/// sets in its configuration besides the run's own overrides, and whether it is recorded.
+struct Part<'a> {
+    config_path: PathBuf,
+    /// Its domain's prefix and root end with this (empty for the run's one robot).
+    suffix: &'a str,
+    log: &'a str,
+    sets: Vec<String>,
+    /// The file in the run's directory it is recorded into, if it is.
+    recording: Option<&'a str>,
+}
+
+impl Part<'_> {
+    /// The run's robot: `a.config`, logged to `launch.log`, recorded unless `--no-record`.
+    fn main(a: &Args) -> Self {
+        Part {
+            config_path: a.config_path(),
+            suffix: "",
+            log: "launch.log",
+            sets: Vec::new(),
+            recording: (!a.no_record).then_some("run.mcap"),
+        }
+    }
+}
+
+/// Starts `ap-launch` with the run's overrides, its log written to `part.log` in `dir`, and
 /// waits until it has created the robot's services.
 fn start_launcher(
     a: &Args,
+    part: &Part<'_>,
     dir: &Path,
     world_file: Option<&Path>,
     prefix: &str,
     root: &Path,
 ) -> anyhow::Result<(Launched, PathBuf)> {
     let mut launcher = Command::new(sibling("ap-launch")?);
+    for o in &part.sets {
+        launcher.args(["--set", o]);
+    }
     if let Some(w) = world_file {
         launcher.args(["--set", &format!("world={:?}", w.display().to_string())]);
     }
@@ -635,7 +670,7 @@ fn start_launcher(
         }
     }
     let mut child = launcher
-        .arg(a.config_path())
+        .arg(&part.config_path)
         // However this process ends, its robot stops.
         .args(["--parent", &std::process::id().to_string()])
         .args(["--set", &format!("time_scale={}", a.time_scale)])
@@ -650,7 +685,7 @@ fn start_launcher(
     let stderr = child.stderr.take().context("launcher stderr")?;
     let launched = Launched(Some(child));
     let (up_tx, up_rx) = mpsc::channel();
-    let log_path = dir.join("launch.log");
+    let log_path = dir.join(part.log);
     let mut log = std::fs::File::create(&log_path)?;
     std::thread::spawn(move || {
         for line in BufReader::new(stderr).lines().map_while(Result::ok) {
@@ -708,8 +743,20 @@ fn launch(
     world: &str,
     world_file: Option<&Path>,
 ) -> anyhow::Result<Graph> {
+    launch_part(a, &Part::main(a), config, dir, world, world_file)
+}
+
+/// Launches one robot of a run, `part`, in a domain of its own and waits until it is up.
+fn launch_part(
+    a: &Args,
+    part: &Part<'_>,
+    config: &Config,
+    dir: &Path,
+    world: &str,
+    world_file: Option<&Path>,
+) -> anyhow::Result<Graph> {
     let started = Instant::now();
-    let tag = format!("{}_{}", std::process::id(), a.seed);
+    let tag = format!("{}_{}{}", std::process::id(), a.seed, part.suffix);
     let root = PathBuf::from(format!("/tmp/actionpool/experiment-{tag}"));
     let prefix = format!("apx{tag}");
     // A fresh robot: no state or world database left by an earlier run with this tag.
@@ -723,10 +770,10 @@ fn launch(
         a.time_scale,
         a.seed
     );
-    let (launched, log_path) = start_launcher(a, dir, world_file, &prefix, &root)?;
+    let (launched, log_path) = start_launcher(a, part, dir, world_file, &prefix, &root)?;
     // The configuration gives the robot's Resources; the run's own domain overrides its domain.
     let robot = Robot::connect(&RobotArgs {
-        config: Some(a.config_path()),
+        config: Some(part.config_path.clone()),
         robot: Some(config.robot.clone()),
         domain: Some(prefix),
         domain_root: Some(root.clone()),
@@ -734,10 +781,9 @@ fn launch(
         zenoh_config: None,
     })?;
     // Recording from the moment the services exist, before the pools come up.
-    let recorder = if a.no_record {
-        None
-    } else {
-        Some(Recorder::start(&robot, &apctl::record::run_file(dir))?)
+    let recorder = match part.recording {
+        Some(file) => Some(Recorder::start(&robot, &dir.join(file))?),
+        None => None,
     };
     let graph = Graph {
         launched,
@@ -798,6 +844,7 @@ pub fn run(a: &Args) -> anyhow::Result<bool> {
         Name::PhotographSearch => photo::run(a, &config, &world, &dir, w)?,
         Name::RemoteModes => remote::run(a, &config, &world, &dir, w)?,
         Name::ThreePools => three_pools::run(a, &config, &world, &dir, w)?,
+        Name::TwoRobots => two_robots::run(a, &config, &world, &dir, w)?,
         Name::TextureSegment => {
             textures::run(a, &config, &world, &dir, w, plain, &[named()?], false)?
         }

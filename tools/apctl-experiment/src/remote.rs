@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::bail;
 use ipc_types::Resource;
-use ipc_types::pool::{ActionStage, PoolCommand, PoolCommandKind};
+use ipc_types::pool::{ActionStage, PoolCommand, PoolCommandKind, PoolStatus};
 use serde::Serialize;
 
 use super::{Args, Config, Follow, Summary, launch, write_artefacts};
@@ -85,62 +85,121 @@ pub fn run(
     let robot = &graph.robot;
     let mut follow = Follow::open(robot)?;
     follow.start_chaos(a, robot)?;
+    add_task(robot, TASK, "the base pool")?;
+    let deadline = graph.started + Duration::from_secs_f64(a.timeout);
+    let log = follow_pools(|t| follow.step(t), deadline)?;
+    let mut run = Judged::end(follow, robot, graph.started, log)?;
+    run.recorded = graph.stop();
+    run.report(
+        a,
+        dir,
+        TASK,
+        "mutual held the base, monitored held only the Task, unmonitored did not wait",
+    )
+}
+
+/// A followed run of the three modes, to judge and report.
+pub(super) struct Judged {
+    pub(super) log: PoolLog,
+    pub(super) ended: super::Ended,
+    pub(super) wall_time: f64,
+    pub(super) chaos: Option<super::chaos::ChaosReport>,
+    pub(super) recorded: Option<apctl::record::RecordSummary>,
+}
+
+impl Judged {
+    /// Ends following `robot` (started at `started`): the last statuses, the chaos report, how
+    /// the run ended. The recording comes once the graph is stopped.
+    pub(super) fn end(
+        mut follow: Follow,
+        robot: &apctl::connect::Robot,
+        started: Instant,
+        log: PoolLog,
+    ) -> anyhow::Result<Self> {
+        follow.step(Duration::ZERO)?;
+        let chaos = follow.end_chaos(robot)?;
+        let wall_time = started.elapsed().as_secs_f64();
+        Ok(Self {
+            log,
+            ended: follow.finish(),
+            wall_time,
+            chaos,
+            recorded: None,
+        })
+    }
+
+    /// The looks, printed, judged against what `task` sends, and written with the artefacts;
+    /// `what` heads the headline.
+    pub(super) fn report(
+        self,
+        a: &Args,
+        dir: &Path,
+        task: &str,
+        what: &str,
+    ) -> anyhow::Result<Summary> {
+        let headline = format!(
+            "{what}; {:.0} s robot time in {:.0} s",
+            self.ended.truth.stamp.as_secs_f64(),
+            self.wall_time
+        );
+        let runs = looks(&self.log);
+        let problems = judge(&runs, &self.log, task);
+        for r in &runs {
+            print_run(r);
+        }
+        let task_ended_s = self.log.task_ended_s;
+        let summary = Summary {
+            remote: Some(RemoteReport { runs, task_ended_s }),
+            ..Summary::new(a, headline, &self.ended, self.wall_time, problems)
+        }
+        .with_chaos(self.chaos);
+        write_artefacts(dir, summary, self.recorded, a.name.slug())
+    }
+}
+
+/// Adds `task` to `robot`'s base pool (`whose`: how the log names that pool).
+pub(super) fn add_task(
+    robot: &apctl::connect::Robot,
+    task: &str,
+    whose: &str,
+) -> anyhow::Result<()> {
     let reply = apctl::command::send(
         robot,
         Resource::named("base"),
         PoolCommand {
             kind: PoolCommandKind::AddTask.into(),
-            file: TASK.into(),
+            file: task.into(),
             instances: 1,
             ..Default::default()
         },
     )?;
     if reply.status != ipc_types::ReplyStatus::Ok {
-        bail!("the base pool refused {TASK}: {}", reply.message.as_str());
+        bail!("{whose} refused {task}: {}", reply.message.as_str());
     }
-    eprintln!("  added {TASK} to the base pool");
-    let deadline = graph.started + Duration::from_secs_f64(a.timeout);
-    let log = follow_pools(&mut follow, deadline)?;
-    follow.step(Duration::ZERO)?;
-    let chaos = follow.end_chaos(robot)?;
-    let wall_time = graph.started.elapsed().as_secs_f64();
-    let ended = follow.finish();
-    let truth = &ended.truth;
-    let recorded = graph.stop();
-    let runs = looks(&log);
-    let problems = judge(&runs, &log);
-    for r in &runs {
-        print_run(r);
-    }
-    let task_ended_s = log.task_ended_s;
-    let headline = format!(
-        "mutual held the base, monitored held only the Task, unmonitored did not wait; {:.0} s robot time in {wall_time:.0} s",
-        truth.stamp.as_secs_f64()
-    );
-    let summary = Summary {
-        remote: Some(RemoteReport { runs, task_ended_s }),
-        ..Summary::new(a, headline, &ended, wall_time, problems)
-    }
-    .with_chaos(chaos);
-    write_artefacts(dir, summary, recorded, a.name.slug())
+    eprintln!("  added {task} to {whose}");
+    Ok(())
 }
 
 /// Both pools' statuses over the run, and when the base pool's Task ended.
-struct PoolLog {
+pub(super) struct PoolLog {
     base: Vec<Sample>,
     ptu: Vec<Sample>,
-    task_ended_s: Option<f64>,
+    pub(super) task_ended_s: Option<f64>,
 }
 
 /// Follows both pools until the PTU looked three times, the Task ended and the PTU pool is
-/// empty, or `deadline`.
-fn follow_pools(follow: &mut Follow, deadline: Instant) -> anyhow::Result<PoolLog> {
+/// empty, or `deadline`; `step` waits up to its argument for their statuses (each with its
+/// pool: `base` or `ptu`).
+pub(super) fn follow_pools(
+    mut step: impl FnMut(Duration) -> anyhow::Result<Vec<(Resource, PoolStatus)>>,
+    deadline: Instant,
+) -> anyhow::Result<PoolLog> {
     let (mut base, mut ptu): (Vec<Sample>, Vec<Sample>) = (Vec::new(), Vec::new());
     let mut task_seen = false;
     let mut task_ended_s = None;
     let mut looks_ended = 0;
     while Instant::now() < deadline {
-        for (pool, s) in follow.step(Duration::from_millis(500))? {
+        for (pool, s) in step(Duration::from_millis(500))? {
             let sample = Sample {
                 t: s.stamp.as_secs_f64(),
                 action: s.running_action,
@@ -190,7 +249,7 @@ fn follow_pools(follow: &mut Follow, deadline: Instant) -> anyhow::Result<PoolLo
 
 /// The PTU's runs of Look and dwell, from its status samples (a run lasts while one Action id
 /// runs), with what the base ran at their start and end.
-fn looks(log: &PoolLog) -> Vec<RemoteRun> {
+pub(super) fn looks(log: &PoolLog) -> Vec<RemoteRun> {
     let (base, ptu) = (&log.base, &log.ptu);
     let mut runs = Vec::new();
     let mut i = 0;
@@ -226,7 +285,7 @@ fn looks(log: &PoolLog) -> Vec<RemoteRun> {
 
 /// What fails the run: not three looks, a mode that did not hold the base (or the Task) as its
 /// kind says, a Task that never ended, Tasks left in the PTU pool.
-fn judge(runs: &[RemoteRun], log: &PoolLog) -> Vec<String> {
+pub(super) fn judge(runs: &[RemoteRun], log: &PoolLog, task: &str) -> Vec<String> {
     let (ptu, task_ended_s) = (&log.ptu, log.task_ended_s);
     let mut problems = Vec::new();
     if runs.len() != 3 {
@@ -261,7 +320,7 @@ fn judge(runs: &[RemoteRun], log: &PoolLog) -> Vec<String> {
         problems.push("unmonitored: the Task waited for the PTU's look instead of going on".into());
     }
     if task_ended_s.is_none() {
-        problems.push(format!("{TASK} never ended"));
+        problems.push(format!("{task} never ended"));
     }
     if ptu.last().is_none_or(|p| p.tasks != 0) {
         problems.push("the PTU pool still holds Tasks at the end".into());
@@ -269,7 +328,7 @@ fn judge(runs: &[RemoteRun], log: &PoolLog) -> Vec<String> {
     problems
 }
 
-fn print_run(r: &RemoteRun) {
+pub(super) fn print_run(r: &RemoteRun) {
     eprintln!(
         "  {:<11} PTU {:6.1}–{:6.1} s; base at start: {:<28} at end: {:<28} base Tasks at end: {}",
         r.mode,
