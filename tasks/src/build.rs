@@ -842,39 +842,7 @@ fn build_response(raw: &RawResponse, cx: &mut Checker<'_>) -> Option<Response> {
         }
         (None, None) => None,
     };
-    let other_robot = raw.pool.as_ref().filter(|p| p.text.contains('/'));
-    if let Some(p) = other_robot {
-        // Another robot's pool (`mary/ptu`, through the bridges): only what adds reaches it,
-        // since Task and Action ids are each pool's own.
-        let reaches = matches!(
-            command,
-            ResponseCommand::AddAction | ResponseCommand::AddTask
-        );
-        match cx.registry.unknown_remote_pool(p.text.trim()) {
-            Some(m) => cx.err(p.pos(), m),
-            None if !reaches => cx.err(
-                p.pos(),
-                format!(
-                    "`{}` is another robot's pool, which only addAction and addTask reach, not `{}`",
-                    p.text,
-                    command.as_str()
-                ),
-            ),
-            None => {}
-        }
-    } else if let Some(p) = &raw.pool
-        && !p.text.is_empty()
-        && !is_identifier(&p.text)
-    {
-        cx.err(
-            p.pos(),
-            format!("`pool` must name a pool, not `{}`", p.text),
-        );
-    } else if let Some(p) = raw.pool.as_ref().filter(|p| !p.text.is_empty())
-        && let Some(m) = cx.registry.unknown_pool(p.text.trim())
-    {
-        cx.err(p.pos(), m);
-    }
+    check_response_pool(raw.pool.as_ref(), command, cx);
     let severity = match raw.severity.as_ref().filter(|s| !s.text.trim().is_empty()) {
         None => None,
         Some(v) if command != ResponseCommand::Error => {
@@ -911,6 +879,42 @@ fn build_response(raw: &RawResponse, cx: &mut Checker<'_>) -> Option<Response> {
         comment: text(&raw.comment),
         severity,
     })
+}
+
+/// A RESPONSE's `pool`: a pool of this robot, or another robot's (`mary/ptu`, through the
+/// bridges), which only what adds reaches, since Task and Action ids are each pool's own.
+fn check_response_pool(pool: Option<&Val>, command: ResponseCommand, cx: &mut Checker<'_>) {
+    let other_robot = pool.filter(|p| p.text.contains('/'));
+    if let Some(p) = other_robot {
+        let reaches = matches!(
+            command,
+            ResponseCommand::AddAction | ResponseCommand::AddTask
+        );
+        match cx.registry.unknown_remote_pool(p.text.trim()) {
+            Some(m) => cx.err(p.pos(), m),
+            None if !reaches => cx.err(
+                p.pos(),
+                format!(
+                    "`{}` is another robot's pool, which only addAction and addTask reach, not `{}`",
+                    p.text,
+                    command.as_str()
+                ),
+            ),
+            None => {}
+        }
+    } else if let Some(p) = pool
+        && !p.text.is_empty()
+        && !is_identifier(&p.text)
+    {
+        cx.err(
+            p.pos(),
+            format!("`pool` must name a pool, not `{}`", p.text),
+        );
+    } else if let Some(p) = pool.filter(|p| !p.text.is_empty())
+        && let Some(m) = cx.registry.unknown_pool(p.text.trim())
+    {
+        cx.err(p.pos(), m);
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
