@@ -16,9 +16,9 @@ use runtime::channel::{Ipc, Receiver, Sender};
 use runtime::domain::OwnedDomain;
 
 /// The two hosts: namespaces and the address the ping side listens on.
-struct Hosts {
-    namespaces: Option<(String, String)>,
-    ping_ip: String,
+pub(crate) struct Hosts {
+    pub(crate) namespaces: Option<(String, String)>,
+    pub(crate) ping_ip: String,
 }
 
 fn ip(args: &[&str]) -> bool {
@@ -31,7 +31,7 @@ fn ip(args: &[&str]) -> bool {
 
 impl Hosts {
     /// Two namespaces if this process may make them, else loopback.
-    fn new() -> Self {
+    pub(crate) fn new() -> Self {
         let n = std::process::id() % 250;
         let (a, b) = (format!("apb{n}a"), format!("apb{n}b"));
         let (va, vb) = (format!("vb{n}a"), format!("vb{n}b"));
@@ -78,7 +78,7 @@ impl Hosts {
     }
 
     /// A command run on the ping host (`true`) or the echo host.
-    fn command(&self, ping_host: bool, program: &std::path::Path) -> Command {
+    pub(crate) fn command(&self, ping_host: bool, program: &std::path::Path) -> Command {
         match &self.namespaces {
             Some((a, b)) => {
                 let mut c = Command::new("ip");
@@ -101,7 +101,7 @@ impl Drop for Hosts {
 }
 
 /// A child stopped with SIGTERM when dropped.
-struct Stopped(Child);
+pub(crate) struct Stopped(pub(crate) Child);
 
 impl Drop for Stopped {
     fn drop(&mut self) {
@@ -113,7 +113,7 @@ impl Drop for Stopped {
     }
 }
 
-fn beside(name: &str) -> anyhow::Result<std::path::PathBuf> {
+pub(crate) fn beside(name: &str) -> anyhow::Result<std::path::PathBuf> {
     let p = std::env::current_exe()?.with_file_name(name);
     if !p.is_file() {
         bail!(

@@ -18,6 +18,7 @@ use runtime::channel::Ipc;
 use runtime::domain::OwnedDomain;
 
 mod bridge;
+mod fleet;
 mod idle;
 mod pool;
 mod reaction;
@@ -95,6 +96,31 @@ enum Sub {
         /// Times each case runs, alternating.
         #[arg(long, default_value_t = 3)]
         repeats: usize,
+    },
+    /// A fleet's pool status through one bridge: N robots on one host, each with its own
+    /// `ap-bridge`, each base pool's status at 10 Hz; a station on another host with one bridge
+    /// importing them all; latency, statuses lost, the station bridge's CPU: `ap-bench fleet`.
+    Fleet {
+        #[arg(long, default_value_t = 10)]
+        robots: usize,
+        /// How long the station listens [s].
+        #[arg(long, default_value_t = 20.0)]
+        seconds: f64,
+    },
+    #[command(hide = true)]
+    FleetSide {
+        #[arg(long)]
+        station: bool,
+        #[arg(long)]
+        robots: usize,
+        #[arg(long)]
+        seconds: f64,
+        #[arg(long)]
+        address: String,
+        #[arg(long)]
+        bridge: PathBuf,
+        #[arg(long)]
+        root: PathBuf,
     },
     #[command(hide = true)]
     BridgeSide {
@@ -186,6 +212,20 @@ fn run() -> anyhow::Result<()> {
     }
     if let Some(Sub::Bridge { rounds, repeats }) = &args.echo {
         return bridge::run(*rounds, *repeats);
+    }
+    if let Some(Sub::Fleet { robots, seconds }) = &args.echo {
+        return fleet::run(*robots, *seconds);
+    }
+    if let Some(Sub::FleetSide {
+        station,
+        robots,
+        seconds,
+        address,
+        bridge,
+        root,
+    }) = &args.echo
+    {
+        return fleet::side(*station, *robots, *seconds, address, bridge, root);
     }
     if let Some(Sub::BridgeSide {
         case,
