@@ -13,6 +13,7 @@ use anyhow::{Context, bail};
 use iceoryx2::prelude::*;
 use ipc_types::Resource;
 use ipc_types::pool::PoolStatus;
+use ipc_types::resources::Resources;
 use ipc_types::services::ServiceNames;
 use runtime::channel::{Ipc, Receiver, Sender};
 use runtime::domain::OwnedDomain;
@@ -123,7 +124,7 @@ pub fn run(robots: usize, seconds: f64) -> anyhow::Result<()> {
 }
 
 /// One side, in its namespace: the fleet (its domain, a bridge per robot, the statuses) or the
-/// station (its domain, one bridge importing every robot, the reader; prints each latency [ns]
+/// station (its domain, one bridge importing every robot, the reader; prints each status read
 /// and a summary line).
 pub fn side(
     station: bool,
@@ -141,56 +142,89 @@ pub fn side(
         .config(&domain.config)
         .create::<Ipc>()
         .context("node")?;
-    let bridge_for = |name: &str| {
-        let mut c = Command::new(bridge);
-        c.args(["--robot", name, "--domain", &domain.prefix])
+    let host = Host {
+        node,
+        domain,
+        domain_root,
+        bridge: bridge.to_path_buf(),
+    };
+    match station {
+        true => station_side(&host, robots, seconds, address),
+        false => fleet_side(&host, robots, address),
+    }
+}
+
+/// One side's iceoryx2 domain and the bridge program.
+struct Host {
+    node: Node<Ipc>,
+    domain: OwnedDomain,
+    domain_root: std::path::PathBuf,
+    bridge: std::path::PathBuf,
+}
+
+impl Host {
+    /// `ap-bridge` for robot `name` in this domain, ending with this process.
+    fn bridge(&self, name: &str) -> Command {
+        let mut c = Command::new(&self.bridge);
+        c.args(["--robot", name, "--domain", &self.domain.prefix])
             .arg("--domain-root")
-            .arg(&domain_root)
+            .arg(&self.domain_root)
+            .args(["--resources", &Resources::default().to_string()])
             .args(["--parent", &std::process::id().to_string()])
             .env("RUST_LOG", "warn");
         c
-    };
-    let resources = ipc_types::resources::Resources::default();
-    let base = Resource::named("base");
-    if !station {
-        let mut statuses = Vec::new();
-        let mut bridges = Vec::new();
-        let mut created = Vec::new();
-        for k in 0..robots {
-            let names = ServiceNames::new(&robot(k))?;
-            created.push(runtime::channel::create_robot(
-                &node,
-                &names,
-                &resources.names(),
-            )?);
-            statuses.push(Sender::<PoolStatus>::open(&node, &names.pool_status(base))?);
-            let mut c = bridge_for(&robot(k));
-            c.args(["--resources", &resources.to_string()])
-                .args(["--listen", &format!("tcp/{address}:{}", PORT + k as u16)]);
-            bridges.push(Stopped(c.spawn().context("a fleet bridge")?));
-        }
-        let waitset = WaitSetBuilder::new().create::<Ipc>()?;
-        let _tick = waitset
-            .attach_interval(Duration::from_secs_f64(1.0 / RATE_HZ))
-            .map_err(|e| anyhow::anyhow!("attaching the interval: {e:?}"))?;
-        let mut seq = 0;
-        return runtime::serve_until(&waitset, |_| {
-            seq += 1;
-            for s in &statuses {
-                s.send(PoolStatus {
-                    seq: now_ns(),
-                    resource: base,
-                    selections: seq,
-                    ..Default::default()
-                })?;
-            }
-            Ok(std::ops::ControlFlow::Continue(Duration::MAX))
-        });
     }
-    let _created =
-        runtime::channel::create_robot(&node, &ServiceNames::new("station")?, &resources.names())?;
-    let mut c = bridge_for("station");
-    c.args(["--listen", "none", "--resources", &resources.to_string()]);
+
+    /// Every service of robot `name`, as its launcher would make them.
+    fn robot(&self, name: &str) -> anyhow::Result<(ServiceNames, runtime::channel::Created)> {
+        let names = ServiceNames::new(name)?;
+        let created =
+            runtime::channel::create_robot(&self.node, &names, &Resources::default().names())?;
+        Ok((names, created))
+    }
+}
+
+/// The fleet: `robots` robots, each with its bridge on its own port, each base pool's status sent
+/// at [`RATE_HZ`], until this process is stopped.
+fn fleet_side(host: &Host, robots: usize, address: &str) -> anyhow::Result<()> {
+    let base = Resource::named("base");
+    let (mut statuses, mut bridges, mut created) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 0..robots {
+        let (names, services) = host.robot(&robot(k))?;
+        created.push(services);
+        statuses.push(Sender::<PoolStatus>::open(
+            &host.node,
+            &names.pool_status(base),
+        )?);
+        let mut c = host.bridge(&robot(k));
+        c.args(["--listen", &format!("tcp/{address}:{}", PORT + k as u16)]);
+        bridges.push(Stopped(c.spawn().context("a fleet bridge")?));
+    }
+    let waitset = WaitSetBuilder::new().create::<Ipc>()?;
+    let _tick = waitset
+        .attach_interval(Duration::from_secs_f64(1.0 / RATE_HZ))
+        .map_err(|e| anyhow::anyhow!("attaching the interval: {e:?}"))?;
+    let mut seq = 0;
+    runtime::serve_until(&waitset, |_| {
+        seq += 1;
+        for s in &statuses {
+            s.send(PoolStatus {
+                seq: now_ns(),
+                resource: base,
+                selections: seq,
+                ..Default::default()
+            })?;
+        }
+        Ok(std::ops::ControlFlow::Continue(Duration::MAX))
+    })
+}
+
+/// The station: one bridge importing every robot of the fleet; reads every status for `seconds`.
+fn station_side(host: &Host, robots: usize, seconds: f64, address: &str) -> anyhow::Result<()> {
+    let base = Resource::named("base");
+    let _created = host.robot("station")?;
+    let mut c = host.bridge("station");
+    c.args(["--listen", "none"]);
     for k in 0..robots {
         c.args(["--import", &robot(k)])
             .args(["--connect", &format!("tcp/{address}:{}", PORT + k as u16)]);
@@ -202,7 +236,7 @@ pub fn side(
     for k in 0..robots {
         let name = ServiceNames::new(&robot(k))?.pool_status(base);
         inboxes.push(loop {
-            match Receiver::open(&node, &name) {
+            match Receiver::open(&host.node, &name) {
                 Ok(r) => break r,
                 Err(_) if Instant::now() < deadline => {
                     std::thread::sleep(Duration::from_millis(100))
