@@ -88,12 +88,9 @@ impl PeerNames {
 }
 
 impl PeerNames {
-    /// The node another robot's pool `robot/resource` is known by here.
+    /// The node another robot's pool `robot/resource` is known by here (`robot/action-pool-resource`).
     pub fn remote_pool_node(pool: &str) -> String {
-        match pool.split_once('/') {
-            Some((robot, resource)) => format!("{robot}/action-pool-{resource}"),
-            None => format!("action-pool-{pool}"),
-        }
+        pool.replacen('/', "/action-pool-", 1)
     }
 }
 

@@ -146,7 +146,6 @@ fn settings(a: &Args) -> anyhow::Result<shell::Settings> {
     Ok(shell::Settings {
         config,
         links: LinkConfig::default(),
-        robot: a.endpoint.robot.clone(),
         resource: a.resource,
         resources,
         state_dir: a.state_dir.clone(),

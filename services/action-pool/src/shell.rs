@@ -44,9 +44,6 @@ use crate::writer::StateWriter;
 /// Everything the process is started with.
 #[derive(Debug, Clone)]
 pub struct Settings {
-    /// The robot's name (`ap/<robot>/`): a pool named `robot/resource` with another is another
-    /// robot's, reached through the bridges (docs/bridge.md).
-    pub robot: String,
     pub resource: Resource,
     /// The robot's Resources: the other pools, and what this one rides on.
     pub resources: Resources,
@@ -161,6 +158,9 @@ pub struct Pool {
     life: u64,
     /// This pool as the sender of its messages to other pools.
     sender: String,
+    /// The robot's name (`ap/<robot>/`): a pool named `robot/resource` with another is another
+    /// robot's, reached through the bridges (docs/bridge.md).
+    robot: String,
     /// Other robots' pools (`mary/base`), through the bridge; what cannot go yet is sent
     /// again by the outbox's deadlines.
     remote: RemotePools,
@@ -284,6 +284,7 @@ pub fn open(
         out,
         life: cx.life().get(),
         sender: format!("pool/{}", r.as_str()),
+        robot: cx.names().robot().to_string(),
         remote: RemotePools::default(),
         listing_dirty: true,
         ticks: 0,
@@ -431,14 +432,14 @@ impl Pool {
 
     fn me(&self) -> wire::Me<'_> {
         wire::Me {
-            robot: &self.settings.robot,
+            robot: &self.robot,
             resource: self.settings.resource,
         }
     }
 
     /// Other robots' pools' replies to this pool (read at every wake-up, [`RemotePools`]).
     fn on_remote_replies(&mut self) -> anyhow::Result<()> {
-        let sender = wire::remote_sender(&self.settings.robot, &self.sender);
+        let sender = wire::remote_sender(&self.robot, &self.sender);
         let mut inputs = Vec::new();
         self.remote
             .replies(|pool, rep| inputs.extend(wire::pool_reply(pool, rep, &sender)))?;
@@ -649,11 +650,7 @@ impl Pool {
                 message,
             } => {
                 let pool = message.pool().to_string();
-                let me = wire::Me {
-                    robot: &self.settings.robot,
-                    resource: me,
-                };
-                match wire::to_pool(life, me, &self.sender, (id, attempt), message) {
+                match wire::to_pool(life, self.me(), &self.sender, (id, attempt), message) {
                     Some((to, cmd)) if to.robot.is_none() => {
                         if let Some(s) = self.out.other_pools.get(&to.resource) {
                             s.send(cmd)?;
